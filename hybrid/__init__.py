@@ -1,0 +1,15 @@
+"""hybrid: hybrid automata with event-driven integration.
+
+>>> from hybrid import load_model, simulate
+"""
+
+from .engine import simulate
+from .errors import HybridError, Location, ModelError, SimulationError
+from .loader import build_automaton, load_model
+from .model import Automaton, Mode, ModelWarning, Namespace, Transition, as_function
+from .trace import Event, Segment, Trace
+
+__all__ = ["Automaton", "Event", "HybridError", "Location", "Mode", "ModelError", "ModelWarning", "Namespace",
+           "Segment", "SimulationError", "Trace", "Transition", "as_function", "build_automaton", "load_model",
+           "simulate"]
+__version__ = "0.1.0"

@@ -1,0 +1,436 @@
+"""Event-driven simulation of a hybrid automaton.
+
+The driver integrates one mode at a time with :func:`scipy.integrate.solve_ivp`.
+Each guard of an enabled outgoing transition becomes a terminal event
+function, so the switching instant ``t_s`` is found by root finding on the
+solver's dense output.  Time events (``every``) end a segment exactly on
+their tick.  The semantics are written out in ``docs/framework.md``; in
+short:
+
+* **Urgency.**  At every instant where the mode or the discrete variables
+  change (and at the start), a transition fires at once if its ``when``
+  holds and its guard is strictly inside its firing region (``g > tol`` for
+  ``rising``, ``g < -tol`` for ``falling``), or if it has no guard at all.
+* **Re-arming.**  A guard within ``guard_tol`` of zero at the start of a
+  segment counts as zero there; it fires only if the flow then really moves
+  it into its firing region.
+* **Simultaneity.**  Guards whose roots lie within ``simultaneous_tol`` of
+  the first one trigger together; the highest ``priority`` wins, then the
+  earliest declared; the others are recorded as skipped.
+* **Resets** see the state, discrete variables and source-mode outputs at
+  ``t_s-`` and assign all their targets at once.
+* **Stops** never lose the trace: ``zeno`` (``zeno_events`` events within
+  ``zeno_window`` seconds), ``chain`` (``max_chain`` events at one instant),
+  ``max_events``, ``invariant_violated``, ``solver_failed``, ``error`` (an
+  exception in a model function, named in ``Trace.message``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .errors import SimulationError
+from .model import Automaton, Transition, cast_like
+from .trace import Event, Segment, Trace
+
+DEFAULTS = {"method": "DOP853", "rtol": 1e-10, "atol": 1e-12, "max_step": math.inf, "first_step": None}
+
+
+class UserFunctionError(Exception):
+    """An exception raised inside a model function, with where it happened."""
+
+    def __init__(self, where: str, error: Exception):
+        self.where, self.error = where, error
+        super().__init__(f"{where}: {type(error).__name__}: {error}")
+
+
+def _call(function, ns, where: str):
+    try:
+        return function(ns)
+    except UserFunctionError:
+        raise
+    except Exception as exc:  # a user's function may raise anything
+        raise UserFunctionError(where, exc) from exc
+
+
+class _Run:
+    """State of one simulation; each concern is a small method."""
+
+    def __init__(self, automaton: Automaton, t_end: float, params: dict, options: dict, *, t0: float,
+                 mode: str, x0, discrete: dict, dt_out, max_events, zeno_events, zeno_window, max_chain,
+                 guard_tol, simultaneous_tol, progress):
+        self.model = automaton
+        self.t_end = float(t_end)
+        self.params = params
+        self.options = options
+        self.t, self.mode, self.x, self.d = float(t0), mode, np.asarray(x0, dtype=float), discrete
+        self.dt_out = dt_out
+        self.max_events, self.max_chain = max_events, max_chain
+        self.zeno_window = zeno_window
+        self.recent = deque(maxlen=max(2, zeno_events))
+        self.guard_tol, self.simultaneous_tol = guard_tol, simultaneous_tol
+        self.trace = Trace(automaton, params)
+        self.same_instant = 0
+        self.chain_modes: list[str] = []
+        self.clock_fired: dict[str, float] = {}
+        self.progress = progress
+
+    # -- evaluation ----------------------------------------------------------
+    def ns(self, t, x, mode=None, d=None):
+        return self.model.namespace(mode or self.mode, t, x, self.d if d is None else d, self.params)
+
+    def flow(self, t, y):
+        mode = self.model.modes[self.mode]
+        ns = self.ns(t, y)
+        if isinstance(mode.flow, Mapping):
+            out = np.zeros(len(self.model.states))
+            for i, state in enumerate(self.model.states):
+                fn = mode.flow.get(state)
+                if fn is not None:
+                    out[i] = _call(fn, ns, f"mode {mode.name!r} flow of {state!r}")
+        else:
+            out = np.asarray(_call(mode.flow, ns, f"mode {mode.name!r} flow"), dtype=float).reshape(-1)
+            if out.shape != (len(self.model.states),):
+                raise UserFunctionError(f"mode {mode.name!r} flow",
+                                        ValueError(f"returned {out.size} values for {len(self.model.states)} states"))
+        if not np.all(np.isfinite(out)):
+            bad = [s for s, v in zip(self.model.states, out) if not np.isfinite(v)]
+            raise UserFunctionError(f"mode {mode.name!r} flow", FloatingPointError(f"non-finite derivative of {bad}"))
+        return out
+
+    def guard(self, tr: Transition, ns) -> float:
+        return float(_call(tr.guard, ns, f"transition {tr.name!r} guard"))
+
+    def enabled(self, tr: Transition, ns) -> bool:
+        return tr.when is None or bool(_call(tr.when, ns, f"transition {tr.name!r} when"))
+
+    # -- clocks ----------------------------------------------------------------
+    @staticmethod
+    def _offset(tr: Transition) -> float:
+        return tr.period if tr.offset is None else tr.offset
+
+    def next_tick(self, tr: Transition, t: float) -> float:
+        """First tick of ``tr`` strictly after ``t`` (``offset + k*period``)."""
+        offset = self._offset(tr)
+        k = max(0, math.floor((t - offset) / tr.period) + 1)
+        tick = offset + k * tr.period
+        while tick <= t:
+            k += 1
+            tick = offset + k * tr.period
+        while k > 0 and offset + (k - 1) * tr.period > t:
+            k -= 1
+            tick = offset + k * tr.period
+        return tick
+
+    def clock_due(self, tr: Transition, t: float) -> bool:
+        if self.clock_fired.get(tr.name) == t:
+            return False
+        offset = self._offset(tr)
+        if t < offset:
+            return False
+        k = round((t - offset) / tr.period)
+        return offset + k * tr.period == t
+
+    # -- firing ---------------------------------------------------------------
+    def apply_reset(self, tr: Transition, t: float, x_minus: np.ndarray):
+        ns = self.ns(t, x_minus, mode=tr.source)
+        if isinstance(tr.reset, Mapping):
+            values = {name: _call(fn, ns, f"transition {tr.name!r} reset of {name!r}") for name, fn in tr.reset.items()}
+        else:
+            values = _call(tr.reset, ns, f"transition {tr.name!r} reset")
+            if not isinstance(values, Mapping):
+                raise UserFunctionError(f"transition {tr.name!r} reset",
+                                        TypeError("a reset function must return a dict of new values"))
+        x_plus, d_plus = x_minus.copy(), dict(self.d)
+        for name, value in values.items():
+            if name in self.model.states:
+                x_plus[self.model.state_index(name)] = float(value)
+            elif name in self.model.discrete:
+                try:
+                    d_plus[name] = cast_like(self.model.discrete[name], value, name)
+                except (TypeError, ValueError) as exc:
+                    raise UserFunctionError(f"transition {tr.name!r} reset of {name!r}", exc) from exc
+            else:
+                raise UserFunctionError(f"transition {tr.name!r} reset",
+                                        KeyError(f"{name!r} is neither a state nor a discrete variable"))
+        if not np.all(np.isfinite(x_plus)):
+            raise UserFunctionError(f"transition {tr.name!r} reset", FloatingPointError("non-finite state"))
+        return x_plus, d_plus
+
+    def fire(self, tr: Transition, t: float, x_minus: np.ndarray, kind: str, skipped=()) -> bool:
+        """Fire ``tr`` at ``t``; False when the run must stop."""
+        x_plus, d_plus = self.apply_reset(tr, t, x_minus)
+        names = self.model.states
+        self.trace.events.append(Event(
+            t=t, source=tr.source, target=tr.target, name=tr.name, kind=kind,
+            state_before=dict(zip(names, map(float, x_minus))), state_after=dict(zip(names, map(float, x_plus))),
+            discrete_before=dict(self.d), discrete_after=dict(d_plus), skipped=[s.name for s in skipped]))
+        self.t, self.x, self.d, self.mode = t, x_plus, d_plus, tr.target
+        if tr.is_clock:
+            self.clock_fired[tr.name] = t
+        events = self.trace.events
+        if len(events) > 1 and events[-2].t == t:
+            self.same_instant += 1
+            self.chain_modes.append(f"{tr.name} ({tr.source} -> {tr.target})")
+        else:
+            self.same_instant = 0
+            self.chain_modes = [f"{tr.name} ({tr.source} -> {tr.target})"]
+        if self.same_instant >= self.max_chain:
+            cycle = " ; ".join(dict.fromkeys(self.chain_modes[-8:]))
+            return self.stop("chain", f"more than {self.max_chain} transitions fired at t={t!r} without time "
+                                      f"passing; the chain repeats: {cycle}")
+        if self.same_instant == 0:
+            self.recent.append(t)
+            if (len(self.recent) == self.recent.maxlen and self.recent[-1] - self.recent[0] < self.zeno_window):
+                return self.stop("zeno", f"{self.recent.maxlen} events within {self.recent[-1] - self.recent[0]:.3g} s "
+                                         f"(zeno_window={self.zeno_window:g}); stopped at t={t!r}, near the "
+                                         f"accumulation point")
+        if len(events) >= self.max_events:
+            return self.stop("max_events", f"reached max_events={self.max_events} at t={t!r}")
+        return True
+
+    def stop(self, status: str, message: str) -> bool:
+        self.trace.status, self.trace.message = status, message
+        return False
+
+    def urgent(self) -> list[Transition]:
+        """Transitions that must fire at the current instant, best first."""
+        ns = self.ns(self.t, self.x)
+        found = []
+        for tr in self.model.outgoing(self.mode):
+            if not self.enabled(tr, ns):
+                continue
+            if tr.is_clock:
+                if self.clock_due(tr, self.t):
+                    found.append(tr)
+            elif tr.guard is None:
+                found.append(tr)
+            else:
+                g = self.guard(tr, ns)
+                if (tr.direction > 0 and g > self.guard_tol) or (tr.direction < 0 and g < -self.guard_tol):
+                    found.append(tr)
+        return sorted(found, key=lambda tr: (-tr.priority, tr.order))
+
+    def settle(self) -> bool:
+        """Fire instantaneous transitions until none is due; False to stop."""
+        while True:
+            if self.model.modes[self.mode].terminal:
+                return self.stop("terminal", f"entered terminal mode {self.mode!r} at t={self.t!r}")
+            found = self.urgent()
+            if not found:
+                return True
+            best = found[0]
+            kind = "clock" if best.is_clock else "instant"
+            if not self.fire(best, self.t, self.x.copy(), kind, skipped=found[1:]):
+                return False
+
+    # -- integration ------------------------------------------------------------
+    def segment(self) -> bool:
+        """Integrate the current mode to its next event; False to stop."""
+        t_start, x_start = self.t, self.x.copy()
+        ns0 = self.ns(t_start, x_start)
+        mode = self.model.modes[self.mode]
+        guards = [tr for tr in self.model.outgoing(self.mode) if tr.guard is not None and self.enabled(tr, ns0)]
+        clocks = [tr for tr in self.model.outgoing(self.mode) if tr.is_clock and self.enabled(tr, ns0)]
+        t_tick = min((self.next_tick(tr, t_start) for tr in clocks), default=math.inf)
+        t_stop = min(self.t_end, t_tick)
+
+        events = []
+        for tr in guards:
+            neutral = abs(self.guard(tr, ns0)) <= self.guard_tol
+            events.append(self._event_function(tr, t_start, neutral))
+        if mode.invariant is not None:
+            def invariant(t, y, fn=mode.invariant):
+                return float(_call(fn, self.ns(t, y), f"mode {mode.name!r} invariant"))
+            invariant.terminal, invariant.direction = True, -1
+            events.append(invariant)
+
+        opts = {k: v for k, v in self.options.items() if v is not None}
+        sol = solve_ivp(self.flow, (t_start, t_stop), x_start, events=events or None, dense_output=True, **opts)
+        if sol.status == -1:
+            self.record(sol)
+            return self.stop("solver_failed", f"the solver failed in mode {self.mode!r} at t={sol.t[-1]!r}: "
+                                              f"{sol.message}")
+        self.record(sol)
+        if sol.status == 1:
+            hit = [i for i, te in enumerate(sol.t_events) if len(te)]
+            first = min(hit, key=lambda i: sol.t_events[i][0])
+            t_s = float(sol.t_events[first][0])
+            x_minus = np.asarray(sol.y_events[first][0], dtype=float)
+            triggered = [tr for tr in guards if self._crosses(tr, sol.sol, t_s, t_start)]
+            if first < len(guards) and guards[first] not in triggered:
+                triggered.append(guards[first])
+            if not triggered:
+                self.t, self.x = t_s, x_minus
+                return self.stop("invariant_violated", f"the invariant of mode {self.mode!r} became negative at "
+                                                       f"t={t_s!r} and no transition was enabled")
+            triggered.sort(key=lambda tr: (-tr.priority, tr.order))
+            if not self.fire(triggered[0], t_s, x_minus, "guard", skipped=triggered[1:]):
+                return False
+        else:
+            self.t, self.x = float(sol.t[-1]), np.asarray(sol.y[:, -1], dtype=float)
+            if t_stop == t_tick:
+                self.t = t_tick  # exact tick, not the solver's rounding of it
+        return self.settle()
+
+    def _event_function(self, tr: Transition, t_start: float, neutral: bool):
+        def event(t, y):
+            if neutral and t == t_start:
+                return 0.0
+            return self.guard(tr, self.ns(t, y))
+        event.terminal, event.direction = True, tr.direction
+        return event
+
+    def _crosses(self, tr: Transition, dense, t_s: float, t_start: float) -> bool:
+        """Does ``tr``'s guard cross zero, in its direction, within tolerance of ``t_s``?"""
+        tau = self.simultaneous_tol * max(1.0, abs(t_s))
+        a, b = max(t_start, t_s - tau), t_s + tau
+        ga = self.guard(tr, self.ns(a, dense(a)))
+        if a == t_start and abs(ga) <= self.guard_tol:
+            ga = 0.0
+        gb = self.guard(tr, self.ns(b, dense(b)))
+        if tr.direction > 0:
+            return ga <= 0.0 <= gb and gb > ga
+        if tr.direction < 0:
+            return ga >= 0.0 >= gb and gb < ga
+        return (ga <= 0.0 <= gb or ga >= 0.0 >= gb) and ga != gb
+
+    def record(self, sol) -> None:
+        t, x = np.asarray(sol.t, dtype=float), np.asarray(sol.y, dtype=float).T
+        if self.dt_out and len(t) > 1:
+            inner = np.arange(math.floor(t[0] / self.dt_out) + 1, math.ceil(t[-1] / self.dt_out)) * self.dt_out
+            inner = inner[(inner > t[0]) & (inner < t[-1])]
+            grid = np.concatenate([[t[0]], inner, [t[-1]]])
+            x = np.vstack([x[0], sol.sol(inner).T.reshape(len(inner), -1), x[-1]]) if len(inner) else x[[0, -1]]
+            t = grid
+        self.trace.add_segment(Segment(self.mode, t, x, dict(self.d), sol.sol))
+
+    def run(self) -> Trace:
+        bar = None
+        if self.progress:
+            from tqdm.auto import tqdm
+            bar = tqdm(total=self.t_end - self.t, unit="s", desc=self.model.name, leave=False)
+        try:
+            if self.settle():
+                while self.t < self.t_end:
+                    t_before = self.t
+                    if not self.segment():
+                        break
+                    if bar is not None:
+                        bar.update(self.t - t_before)
+                else:
+                    self.stop("completed", f"reached t_end={self.t_end!r} in mode {self.mode!r}")
+        except UserFunctionError as exc:
+            self.stop("error", f"at t={self.t!r} in mode {self.mode!r}: {exc}")
+        finally:
+            if bar is not None:
+                bar.close()
+        if not self.trace.segments or self.trace.final_t < self.t or self.trace.final_mode != self.mode:
+            # the run ended with an instant (event, stop) after the last segment: add a point for it
+            self.trace.add_segment(Segment(self.mode, np.array([self.t]), self.x[None, :].copy(), dict(self.d)))
+        return self.trace
+
+
+def _initial_values(model: Automaton, initial: Mapping | None):
+    mode = model.initial_mode
+    state = dict(model.initial_state)
+    discrete = dict(model.discrete)
+    for key, value in (initial or {}).items():
+        if key == "mode":
+            if value not in model.modes:
+                raise SimulationError(f"initial mode {value!r} is not a mode; choose one of {sorted(model.modes)}")
+            mode = value
+        elif key == "state":
+            for name, v in value.items():
+                if name not in model.states:
+                    raise SimulationError(f"initial state {name!r} is not a state; states are {list(model.states)}")
+                state[name] = float(v)
+        elif key == "discrete":
+            for name, v in value.items():
+                if name not in model.discrete:
+                    raise SimulationError(f"initial discrete {name!r} is not declared; discrete variables are "
+                                          f"{list(model.discrete)}")
+                discrete[name] = cast_like(model.discrete[name], v, name)
+        elif key in model.states:
+            state[key] = float(value)
+        elif key in model.discrete:
+            discrete[key] = cast_like(model.discrete[key], value, key)
+        else:
+            raise SimulationError(f"initial value for {key!r}, which is neither 'mode', a state nor a discrete "
+                                  f"variable")
+    x0 = np.array([state.get(name, 0.0) for name in model.states], dtype=float)
+    return mode, x0, discrete
+
+
+def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Mapping | None = None,
+             t0: float = 0.0, method: str | None = None, rtol: float | None = None, atol: float | None = None,
+             max_step: float | None = None, first_step: float | None = None, dt_out: float | None = None,
+             max_events: int = 100_000, zeno_events: int = 50, zeno_window: float = 1e-6, max_chain: int = 100,
+             guard_tol: float = 1e-9, simultaneous_tol: float = 1e-9, progress: bool = False,
+             allow_modules=()) -> Trace:
+    """Simulate a hybrid automaton from ``t0`` to ``t_end``.
+
+    Parameters
+    ----------
+    model : Automaton or path
+        A model, or the path of a YAML model to load.
+    t_end : float
+        End time (s).
+    params : dict, optional
+        Parameter values overriding the model's.
+    initial : dict, optional
+        ``{"mode": ..., "state": {...}, "discrete": {...}}``, or flat
+        ``{name: value}`` for states and discrete variables.
+    method, rtol, atol, max_step, first_step
+        Passed to :func:`scipy.integrate.solve_ivp`; defaults come from the
+        model's ``options`` and then ``DOP853``, ``1e-10``, ``1e-12``.
+    dt_out : float, optional
+        Record samples on a uniform grid (plus event instants) instead of the
+        solver's steps.
+    max_events, zeno_events, zeno_window, max_chain, guard_tol, simultaneous_tol
+        Limits and tolerances of the event semantics (``docs/framework.md``).
+    progress : bool
+        Show a tqdm progress bar over simulated time.
+
+    Returns
+    -------
+    Trace
+
+    Examples
+    --------
+    >>> from hybrid import load_model
+    >>> m = load_model("m.yaml", text="states: [x]\\nmodes: {a: {flow: {x: '-x'}}}\\n"
+    ...                "initial: {mode: a, state: {x: 1}}")
+    >>> tr = simulate(m, 1.0)
+    >>> round(float(tr.final_state["x"]), 9) == round(float(np.exp(-1.0)), 9)
+    True
+    """
+    if isinstance(model, (str, Path)):
+        from .loader import load_model
+        model = load_model(model, allow_modules=allow_modules)
+    if not isinstance(model, Automaton):
+        raise SimulationError(f"model must be an Automaton or a path, got {type(model).__name__}")
+    if not (isinstance(t_end, (int, float)) and math.isfinite(t_end)) or t_end < t0:
+        raise SimulationError(f"t_end must be a finite number >= t0={t0}, got {t_end!r}")
+    merged = dict(model.params)
+    for key, value in (params or {}).items():
+        if key not in model.params:
+            raise SimulationError(f"unknown parameter {key!r}; parameters are {sorted(model.params)}")
+        merged[key] = float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else value
+    options = dict(DEFAULTS)
+    options.update(model.options)
+    for key, value in (("method", method), ("rtol", rtol), ("atol", atol), ("max_step", max_step),
+                       ("first_step", first_step)):
+        if value is not None:
+            options[key] = value
+    mode, x0, discrete = _initial_values(model, initial)
+    run = _Run(model, t_end, merged, options, t0=t0, mode=mode, x0=x0, discrete=discrete, dt_out=dt_out,
+               max_events=max_events, zeno_events=zeno_events, zeno_window=zeno_window, max_chain=max_chain,
+               guard_tol=guard_tol, simultaneous_tol=simultaneous_tol, progress=progress)
+    return run.run()

@@ -1,0 +1,55 @@
+"""Exceptions a user of the framework can cause.
+
+Every error that comes from a model file carries a location, so that a
+message reads ``FILE:LINE:COL: what is wrong; what would be right``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Location:
+    """A place in a source file (1-based line and column)."""
+
+    file: str = "<model>"
+    line: int = 0
+    col: int = 0
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}:{self.col}"
+
+
+class HybridError(Exception):
+    """Base class of the framework's exceptions."""
+
+
+class ModelError(HybridError):
+    """One or more problems in a model, each with its location.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong and what would be right.
+    location : Location, optional
+        Where; omitted for models built in Python.
+    diagnostics : list of (Location, str), optional
+        Several problems at once (used by ``hybrid check``).
+    """
+
+    def __init__(self, message: str | None = None, location: Location | None = None,
+                 diagnostics: list[tuple[Location, str]] | None = None):
+        diags = list(diagnostics or [])
+        if message is not None:
+            diags.insert(0, (location or Location(), message))
+        self.diagnostics = diags
+        super().__init__("\n".join(f"{loc}: {msg}" for loc, msg in diags))
+
+    @property
+    def lines(self) -> list[str]:
+        return [f"{loc}: {msg}" for loc, msg in self.diagnostics]
+
+
+class SimulationError(HybridError):
+    """A run that cannot start (bad arguments to ``simulate``)."""

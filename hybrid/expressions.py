@@ -1,0 +1,182 @@
+"""Safe compilation of the expressions written in model files.
+
+An expression is parsed once with :mod:`ast`, every node is checked against
+an allow-list, and the result is compiled to a code object that is later
+evaluated with empty builtins against a :class:`~hybrid.namespace.Namespace`.
+Attribute access, dunder names, comprehensions, lambdas, imports and calls to
+anything but the math functions below are refused before anything runs.
+
+A value may also be a reference ``module:function`` to a Python callable of
+one argument (the namespace).  Importing a module runs its code, so only
+modules the caller trusts are resolved (see :func:`resolve_callable`).
+"""
+
+from __future__ import annotations
+
+import ast
+import importlib
+import os
+import re
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+#: Functions and constants an expression may use.
+FUNCTIONS: dict[str, Any] = {
+    name: getattr(np, name)
+    for name in (
+        "sin", "cos", "tan", "arcsin", "arccos", "arctan", "arctan2", "sinh", "cosh",
+        "tanh", "exp", "log", "log10", "sqrt", "abs", "sign", "floor", "ceil",
+        "hypot", "minimum", "maximum", "clip", "where", "dot", "cross", "mod",
+    )
+}
+FUNCTIONS.update({
+    "asin": np.arcsin, "acos": np.arccos, "atan": np.arctan, "atan2": np.arctan2,
+    "min": min, "max": max, "norm": np.linalg.norm, "float": float, "int": int,
+    "bool": bool, "array": np.asarray,
+})
+CONSTANTS: dict[str, Any] = {"pi": np.pi, "e": np.e, "inf": np.inf, "True": True, "False": False}
+_GLOBALS = {"__builtins__": {}, **FUNCTIONS, **CONSTANTS}
+
+_ALLOWED_NODES = (
+    ast.Expression, ast.BinOp, ast.UnaryOp, ast.BoolOp, ast.Compare, ast.IfExp,
+    ast.Call, ast.Name, ast.Load, ast.Constant, ast.Subscript, ast.Slice, ast.Tuple,
+    ast.List, ast.keyword,
+    ast.Add, ast.Sub, ast.Mult, ast.Div, ast.FloorDiv, ast.Mod, ast.Pow, ast.USub,
+    ast.UAdd, ast.Not, ast.And, ast.Or, ast.Eq, ast.NotEq, ast.Lt, ast.LtE, ast.Gt,
+    ast.GtE, ast.MatMult,
+)
+
+_REFERENCE = re.compile(r"^\s*([A-Za-z_][\w]*(?:\.[A-Za-z_]\w*)*):([A-Za-z_]\w*)\s*$")
+
+
+class ExpressionError(ValueError):
+    """An expression that is not allowed or does not parse (no location yet)."""
+
+
+@dataclass(frozen=True)
+class Expression:
+    """A compiled, checked expression.
+
+    Attributes
+    ----------
+    source : str
+        The text as written.
+    names : frozenset of str
+        The free names it reads (functions and constants excluded).
+    """
+
+    source: str
+    names: frozenset
+    code: Any = field(repr=False, compare=False)
+    location: Any = field(default=None, repr=False, compare=False)
+
+    def __call__(self, ns) -> Any:
+        return eval(self.code, _GLOBALS, ns)  # noqa: S307 - code checked by compile_expression
+
+
+@dataclass(frozen=True)
+class CallableRef:
+    """A reference ``module:function`` to a Python callable ``f(ns)``."""
+
+    source: str
+    function: Callable = field(repr=False, compare=False)
+    names: frozenset = frozenset()
+    location: Any = field(default=None, repr=False, compare=False)
+
+    def __call__(self, ns) -> Any:
+        return self.function(ns)
+
+
+def is_reference(text: str) -> bool:
+    """True when ``text`` has the form ``module:function``."""
+    return isinstance(text, str) and _REFERENCE.match(text) is not None
+
+
+def compile_expression(text: Any, location=None) -> Expression:
+    """Parse and check ``text``; return a compiled :class:`Expression`.
+
+    Numbers and booleans are accepted and become constant expressions.
+
+    Examples
+    --------
+    >>> compile_expression("-a*x + heat").names == {"a", "x", "heat"}
+    True
+    """
+    if isinstance(text, bool) or isinstance(text, (int, float)):
+        text = repr(text)
+    if not isinstance(text, str):
+        raise ExpressionError(f"expected an expression (a string or a number), got {type(text).__name__}")
+    source = text.strip()
+    if not source:
+        raise ExpressionError("empty expression")
+    try:
+        tree = ast.parse(source, mode="eval")
+    except SyntaxError as exc:
+        raise ExpressionError(f"invalid expression {source!r}: {exc.msg} at column {exc.offset}") from None
+    names: set[str] = set()
+    for node in ast.walk(tree):
+        if not isinstance(node, _ALLOWED_NODES):
+            what = type(node).__name__
+            hint = " (attribute access is not allowed)" if isinstance(node, ast.Attribute) else ""
+            raise ExpressionError(f"{what} is not allowed in an expression{hint}: {source!r}")
+        if isinstance(node, ast.Name):
+            if node.id.startswith("_"):
+                raise ExpressionError(f"name {node.id!r} is not allowed (names may not start with '_'): {source!r}")
+            if node.id not in _GLOBALS:
+                names.add(node.id)
+        elif isinstance(node, ast.Call):
+            if not isinstance(node.func, ast.Name) or node.func.id not in FUNCTIONS:
+                called = node.func.id if isinstance(node.func, ast.Name) else ast.unparse(node.func)
+                raise ExpressionError(
+                    f"call to {called!r} is not allowed; allowed functions: {', '.join(sorted(FUNCTIONS))}")
+        elif isinstance(node, ast.Constant) and not isinstance(node.value, (int, float, bool)):
+            raise ExpressionError(f"only numeric constants are allowed, got {node.value!r}: {source!r}")
+    code = compile(tree, "<expression>", "eval")
+    return Expression(source=source, names=frozenset(names), code=code, location=location)
+
+
+def trusted_modules(extra=()) -> set[str]:
+    """Module prefixes whose callables a model may reference.
+
+    The set is the union of ``extra``, the comma-separated environment
+    variable ``HYBRID_ALLOW_MODULES`` and the names installed packages
+    register under the entry-point group ``hybrid.modules``.
+    """
+    allowed = {m.strip() for m in extra if m and m.strip()}
+    allowed |= {m.strip() for m in os.environ.get("HYBRID_ALLOW_MODULES", "").split(",") if m.strip()}
+    try:
+        from importlib.metadata import entry_points
+        allowed |= {ep.value.split(":")[0].strip() for ep in entry_points(group="hybrid.modules")}
+    except Exception:  # pragma: no cover - broken metadata must not stop a load
+        pass
+    return allowed
+
+
+def resolve_callable(text: str, allowed: set[str], location=None) -> CallableRef:
+    """Import ``module:function`` if its module is trusted.
+
+    Raises
+    ------
+    ExpressionError
+        When the module is not trusted, cannot be imported, or has no such
+        callable.
+    """
+    match = _REFERENCE.match(text)
+    if match is None:
+        raise ExpressionError(f"{text!r} is not a 'module:function' reference")
+    module_name, function_name = match.groups()
+    if not any(module_name == m or module_name.startswith(m + ".") for m in allowed):
+        raise ExpressionError(
+            f"module {module_name!r} is not trusted; allow it with --allow-module {module_name.split('.')[0]} "
+            f"(or allow_modules=[...], or HYBRID_ALLOW_MODULES)")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise ExpressionError(f"cannot import module {module_name!r}: {exc}") from None
+    function = getattr(module, function_name, None)
+    if function is None or not callable(function):
+        raise ExpressionError(f"module {module_name!r} has no callable {function_name!r}")
+    names = frozenset(getattr(function, "reads", ()))
+    return CallableRef(source=text.strip(), function=function, names=names, location=location)

@@ -1,0 +1,287 @@
+"""Building an :class:`~hybrid.model.Automaton` from a YAML model file.
+
+The schema is documented in ``docs/yaml-reference.md``.  Every problem is
+reported with ``FILE:LINE:COL``, the field, and what would be right; all the
+problems found in one pass are reported together.
+"""
+
+from __future__ import annotations
+
+import difflib
+from pathlib import Path
+from typing import Any
+
+from .errors import Location, ModelError
+from .expressions import ExpressionError, compile_expression, is_reference, resolve_callable, trusted_modules
+from .model import DIRECTIONS, Automaton, Mode, Transition
+from .yamlsource import LocatedDict, LocatedList, load_yaml
+
+TOP_KEYS = {"name", "description", "states", "params", "discrete", "signals", "modes", "transitions",
+            "initial", "options"}
+MODE_KEYS = {"flow", "invariant", "outputs", "terminal", "description"}
+TRANSITION_KEYS = {"name", "from", "to", "guard", "direction", "when", "reset", "priority", "every", "offset",
+                   "description"}
+INITIAL_KEYS = {"mode", "state", "discrete"}
+OPTION_KEYS = {"method", "rtol", "atol", "max_step", "first_step"}
+
+
+class _Reader:
+    """Collects located errors while the model is read."""
+
+    def __init__(self, source: str, allow_modules=()):
+        self.source = source
+        self.errors: list[tuple[Location, str]] = []
+        self.allowed = trusted_modules(allow_modules)
+
+    def error(self, where: Location, message: str) -> None:
+        self.errors.append((where, message))
+
+    def where(self, container, key=None) -> Location:
+        if isinstance(container, (LocatedDict, LocatedList)):
+            return container.where(key)
+        return Location(self.source, 0, 0)
+
+    def mapping(self, container, key, what: str, required=False) -> LocatedDict | None:
+        value = container.get(key) if isinstance(container, dict) else None
+        if value is None:
+            if required:
+                self.error(self.where(container), f"missing field '{key}' ({what})")
+            return None
+        if not isinstance(value, dict):
+            self.error(self.where(container, key), f"field '{key}' must be a mapping ({what}), "
+                                                   f"got {type(value).__name__}")
+            return None
+        return value
+
+    def unknown_keys(self, mapping: dict, allowed: set, what: str) -> None:
+        for key in mapping:
+            if key not in allowed:
+                close = difflib.get_close_matches(str(key), sorted(allowed), n=1)
+                hint = f"; did you mean '{close[0]}'?" if close else f"; allowed: {', '.join(sorted(allowed))}"
+                self.error(mapping.where_key(key) if isinstance(mapping, LocatedDict) else self.where(mapping),
+                           f"unknown field '{key}' in {what}{hint}")
+
+    def function(self, container, key, what: str):
+        """Compile an expression or resolve a reference; None on error."""
+        value = container[key]
+        where = self.where(container, key)
+        try:
+            if is_reference(value):
+                return resolve_callable(value, self.allowed, where)
+            return compile_expression(value, where)
+        except ExpressionError as exc:
+            self.error(where, f"{what}: {exc}")
+            return None
+
+    def number(self, container, key, what: str, default=None):
+        value = container.get(key, default)
+        if value is None:
+            return None
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.error(self.where(container, key), f"{what} must be a number, got {value!r}")
+            return None
+        return float(value)
+
+    def value(self, container, key, what: str):
+        """A literal value: number, bool or a list of numbers."""
+        value = container[key]
+        ok = isinstance(value, (bool, int, float)) or (
+            isinstance(value, list) and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value))
+        if not ok:
+            self.error(self.where(container, key), f"{what} '{key}' must be a number, a bool or a list of numbers, "
+                                                   f"got {value!r}")
+            return 0.0
+        return list(value) if isinstance(value, list) else value
+
+
+def load_model(path: str | Path, *, text: str | None = None, allow_modules=()) -> Automaton:
+    """Load and check a YAML model.
+
+    Parameters
+    ----------
+    path : str or Path
+        The model file (or only its name, when ``text`` is given).
+    text : str, optional
+        The YAML text, if it is not to be read from ``path``.
+    allow_modules : iterable of str
+        Module prefixes whose ``module:function`` references may be imported,
+        besides those trusted by default (see
+        :func:`hybrid.expressions.trusted_modules`).
+
+    Returns
+    -------
+    Automaton
+
+    Raises
+    ------
+    ModelError
+        With one ``FILE:LINE:COL: message`` line per problem.
+
+    Examples
+    --------
+    >>> m = load_model("m.yaml", text="states: [x]\\nmodes: {a: {flow: {x: '-x'}}}\\n"
+    ...                "initial: {mode: a, state: {x: 1}}")
+    >>> m.states
+    ('x',)
+    """
+    source = str(path)
+    data = load_yaml(source, text)
+    return build_automaton(data, source, allow_modules=allow_modules)
+
+
+def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
+    """Turn located YAML data into an :class:`Automaton` (see :func:`load_model`)."""
+    r = _Reader(source, allow_modules)
+    if not isinstance(data, dict):
+        raise ModelError("a model must be a YAML mapping with 'states', 'modes' and 'initial'",
+                         Location(source, 1, 1))
+    r.unknown_keys(data, TOP_KEYS, "the model")
+
+    states = data.get("states")
+    if not isinstance(states, list) or not all(isinstance(s, str) and s.isidentifier() for s in states):
+        r.error(r.where(data, "states") if "states" in data else r.where(data),
+                "field 'states' must be a list of names, e.g. 'states: [x, v]'")
+        states = []
+    elif len(set(states)) != len(states):
+        r.error(r.where(data, "states"), "field 'states' names a state twice")
+
+    params = {}
+    for key in (r.mapping(data, "params", "parameter values") or {}):
+        params[key] = r.value(data["params"], key, "parameter")
+    discrete = {}
+    for key in (r.mapping(data, "discrete", "discrete variables and their initial values") or {}):
+        discrete[key] = r.value(data["discrete"], key, "discrete variable")
+    for table in (params, discrete):
+        for key in table:
+            if not (isinstance(key, str) and key.isidentifier()) or key.startswith("_"):
+                r.error(r.where(data), f"{key!r} is not a valid name (letters, digits, '_', not starting with '_')")
+
+    signals = {}
+    raw_signals = r.mapping(data, "signals", "derived quantities, name: expression") or {}
+    for key in raw_signals:
+        fn = r.function(raw_signals, key, f"signal '{key}'")
+        if fn is not None:
+            signals[key] = fn
+
+    options = {}
+    raw_options = r.mapping(data, "options", "solver options") or {}
+    r.unknown_keys(raw_options, OPTION_KEYS, "options")
+    for key in raw_options:
+        if key == "method":
+            options[key] = str(raw_options[key])
+        elif key in OPTION_KEYS:
+            value = r.number(raw_options, key, f"option '{key}'")
+            if value is not None:
+                options[key] = value
+
+    modes = []
+    raw_modes = r.mapping(data, "modes", "mode name: {flow: ...}", required=True) or {}
+    for name, body in raw_modes.items():
+        where = raw_modes.where_key(name)
+        if body is None:
+            body = LocatedDict()
+            body.location, body.key_locations, body.value_locations = where, {}, {}
+        if not isinstance(body, dict):
+            r.error(raw_modes.where(name), f"mode '{name}' must be a mapping with 'flow'")
+            continue
+        r.unknown_keys(body, MODE_KEYS, f"mode '{name}'")
+        flow: Any = {}
+        raw_flow = body.get("flow", {})
+        if isinstance(raw_flow, str) and is_reference(raw_flow):
+            flow = r.function(body, "flow", f"mode '{name}' flow")
+        elif isinstance(raw_flow, dict):
+            for state in raw_flow:
+                fn = r.function(raw_flow, state, f"mode '{name}' flow of '{state}'")
+                if fn is not None:
+                    flow[state] = fn
+        else:
+            r.error(r.where(body, "flow"), f"mode '{name}': 'flow' must map each state to an expression, "
+                                           f"or be a 'module:function' reference")
+        invariant = r.function(body, "invariant", f"mode '{name}' invariant") if "invariant" in body else None
+        outputs = {}
+        raw_outputs = r.mapping(body, "outputs", "output name: expression") or {}
+        for out in raw_outputs:
+            fn = r.function(raw_outputs, out, f"mode '{name}' output '{out}'")
+            if fn is not None:
+                outputs[out] = fn
+        terminal = body.get("terminal", False)
+        if not isinstance(terminal, bool):
+            r.error(r.where(body, "terminal"), f"mode '{name}': 'terminal' must be true or false")
+            terminal = False
+        modes.append(Mode(str(name), flow, invariant, outputs, terminal, location=where))
+
+    transitions = []
+    raw_transitions = data.get("transitions", []) or []
+    if not isinstance(raw_transitions, list):
+        r.error(r.where(data, "transitions"), "field 'transitions' must be a list of mappings")
+        raw_transitions = []
+    for index, body in enumerate(raw_transitions):
+        where = raw_transitions.where(index)
+        if not isinstance(body, dict):
+            r.error(where, "each transition must be a mapping with 'from', 'to' and a 'guard', 'when' or 'every'")
+            continue
+        r.unknown_keys(body, TRANSITION_KEYS, f"transition {index + 1}")
+        for key in ("from", "to"):
+            if key not in body:
+                r.error(where, f"transition {index + 1}: missing field '{key}' (a mode name)")
+        name = str(body.get("name", f"{body.get('from')}->{body.get('to')}#{index + 1}"))
+        guard = r.function(body, "guard", f"transition '{name}' guard") if "guard" in body else None
+        when = r.function(body, "when", f"transition '{name}' when") if "when" in body else None
+        direction = body.get("direction", "either")
+        if direction not in DIRECTIONS:
+            r.error(r.where(body, "direction"), f"transition '{name}': direction must be rising, falling or "
+                                                f"either, got {direction!r}")
+            direction = "either"
+        reset: Any = {}
+        raw_reset = body.get("reset", {})
+        if isinstance(raw_reset, str) and is_reference(raw_reset):
+            reset = r.function(body, "reset", f"transition '{name}' reset")
+        elif isinstance(raw_reset, dict):
+            for target in raw_reset:
+                fn = r.function(raw_reset, target, f"transition '{name}' reset of '{target}'")
+                if fn is not None:
+                    reset[target] = fn
+        else:
+            r.error(r.where(body, "reset"), f"transition '{name}': 'reset' must map names to expressions or be "
+                                            f"a 'module:function' reference")
+        priority = body.get("priority", 0)
+        if isinstance(priority, bool) or not isinstance(priority, int):
+            r.error(r.where(body, "priority"), f"transition '{name}': priority must be an integer")
+            priority = 0
+        period = r.number(body, "every", f"transition '{name}': 'every'")
+        offset = r.number(body, "offset", f"transition '{name}': 'offset'")
+        transitions.append(Transition(name, str(body.get("from")), str(body.get("to")), guard,
+                                      DIRECTIONS[direction], when, reset, priority, period, offset,
+                                      order=index, location=where))
+
+    initial = r.mapping(data, "initial", "{mode: ..., state: {...}}", required=True) or LocatedDict()
+    if isinstance(initial, LocatedDict):
+        r.unknown_keys(initial, INITIAL_KEYS, "initial")
+    initial_mode = str(initial.get("mode", ""))
+    if "mode" not in initial and isinstance(data.get("initial"), dict):
+        r.error(r.where(data, "initial"), "initial: missing field 'mode'")
+    initial_state = {}
+    raw_state = r.mapping(initial, "state", "state name: value") or {}
+    for key in raw_state:
+        value = r.number(raw_state, key, f"initial state '{key}'")
+        if value is not None:
+            initial_state[key] = value
+    raw_initial_discrete = r.mapping(initial, "discrete", "discrete name: value") or {}
+    for key in raw_initial_discrete:
+        if key not in discrete:
+            r.error(raw_initial_discrete.where_key(key), f"initial discrete value for {key!r}, which is not declared "
+                                                         f"under 'discrete'")
+        else:
+            discrete[key] = r.value(raw_initial_discrete, key, "discrete variable")
+
+    if r.errors:
+        raise ModelError(diagnostics=r.errors)
+    where_initial = initial.where("mode") if isinstance(initial, LocatedDict) else Location(source, 0, 0)
+    try:
+        return Automaton(name=str(data.get("name", Path(source).stem)), states=states, modes=modes,
+                         transitions=transitions, initial_mode=initial_mode, initial_state=initial_state,
+                         params=params, discrete=discrete, signals=signals, source=source, options=options)
+    except ModelError as exc:
+        fixed = [(where_initial if loc.line == 0 and "initial" in msg else
+                  (loc if loc.line else Location(source, 1, 1)), msg) for loc, msg in exc.diagnostics]
+        raise ModelError(diagnostics=fixed) from None

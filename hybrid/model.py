@@ -1,0 +1,390 @@
+"""The automaton as plain data: modes, transitions and their checks.
+
+A model knows nothing of files (see :mod:`hybrid.loader` for YAML).  The
+mode graph is a :class:`networkx.MultiDiGraph` whose nodes are mode names
+(attribute ``mode``) and whose edges carry a :class:`Transition` (attribute
+``transition``), keyed by transition name.
+
+Every function in a model (flow, guard, reset, signal, output) has one
+signature: ``f(ns)``, where ``ns`` is a :class:`Namespace` that maps the
+names of ``t``, the states, parameters, discrete variables, signals and the
+current mode's outputs to their values.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import networkx as nx
+import numpy as np
+
+from .errors import Location, ModelError
+from .expressions import compile_expression
+
+DIRECTIONS = {"rising": 1, "falling": -1, "either": 0}
+
+
+class ModelWarning(UserWarning):
+    """Something legal but suspicious in a model (e.g. an unreachable mode)."""
+
+
+def as_function(value: Any) -> Callable:
+    """A model function from a Python callable or an expression string."""
+    if callable(value):
+        return value
+    return compile_expression(value)
+
+
+def names_read(function: Callable) -> frozenset:
+    """The free names a model function reads, when it declares them."""
+    return frozenset(getattr(function, "names", None) or getattr(function, "reads", ()) or ())
+
+
+@dataclass(frozen=True)
+class Mode:
+    """A mode: continuous dynamics and what the run does inside it.
+
+    Attributes
+    ----------
+    name : str
+    flow : dict of str -> callable, or callable
+        One function per state (missing states have zero derivative), or a
+        single function returning the whole derivative vector.
+    invariant : callable or None
+        Must stay >= 0 in the mode; the run stops when it crosses below.
+    outputs : dict of str -> callable
+        Named quantities of this mode, usable by name in its flow and in the
+        resets of transitions leaving it (evaluated at ``t_s-``).
+    terminal : bool
+        The run ends on entering this mode.
+    """
+
+    name: str
+    flow: Any = field(default_factory=dict)
+    invariant: Callable | None = None
+    outputs: dict = field(default_factory=dict)
+    terminal: bool = False
+    location: Location | None = field(default=None, compare=False, repr=False)
+
+
+@dataclass(frozen=True)
+class Transition:
+    """A transition: a guard and a reset, plus when and how it may fire.
+
+    Attributes
+    ----------
+    name, source, target : str
+    guard : callable or None
+        Fires when it crosses zero in ``direction``.
+    direction : int
+        +1 rising, -1 falling, 0 either.
+    when : callable or None
+        Enabling condition over discrete variables and parameters.
+    reset : dict of str -> callable, or callable
+        New values of states / discrete variables, all computed from the
+        values at ``t_s-`` (a callable returns such a dict).
+    priority : int
+        Higher wins among simultaneous triggers; ties go to declaration order.
+    period, offset : float or None
+        A time event: fires at ``offset + k*period`` (``offset`` defaults to
+        ``period``), exactly, with no root finding.
+    order : int
+        Declaration order.
+    """
+
+    name: str
+    source: str
+    target: str
+    guard: Callable | None = None
+    direction: int = 0
+    when: Callable | None = None
+    reset: Any = field(default_factory=dict)
+    priority: int = 0
+    period: float | None = None
+    offset: float | None = None
+    order: int = 0
+    location: Location | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def is_clock(self) -> bool:
+        return self.period is not None
+
+
+class Namespace(Mapping):
+    """Values visible to model functions at one instant.
+
+    Signals and mode outputs are computed on first use and cached, so a
+    quantity used by several guards and the flow is computed once per
+    evaluation point.
+    """
+
+    __slots__ = ("automaton", "mode", "t", "x", "discrete", "_values", "_pending")
+
+    def __init__(self, automaton: "Automaton", mode: "Mode", t: float, x, discrete: Mapping,
+                 params: Mapping | None = None):
+        self.automaton = automaton
+        self.mode = mode
+        self.t = float(t)
+        self.x = x
+        self.discrete = discrete
+        values = dict(automaton.params if params is None else params)
+        values.update(discrete)
+        values.update(zip(automaton.states, x))
+        values["t"] = self.t
+        self._values = values
+        self._pending: set = set()
+
+    @property
+    def params(self) -> Mapping:
+        return {k: self._values[k] for k in self.automaton.params}
+
+    def __getitem__(self, name: str):
+        try:
+            return self._values[name]
+        except KeyError:
+            pass
+        function = self.mode.outputs.get(name) if self.mode is not None else None
+        if function is None:
+            function = self.automaton.signals.get(name)
+        if function is None:
+            raise KeyError(name)
+        if name in self._pending:
+            raise ModelError(f"signal {name!r} depends on itself")
+        self._pending.add(name)
+        try:
+            value = function(self)
+        finally:
+            self._pending.discard(name)
+        self._values[name] = value
+        return value
+
+    def __contains__(self, name) -> bool:
+        return (name in self._values or name in self.automaton.signals
+                or (self.mode is not None and name in self.mode.outputs))
+
+    def __iter__(self):
+        names = list(self._values) + list(self.automaton.signals)
+        if self.mode is not None:
+            names += list(self.mode.outputs)
+        return iter(dict.fromkeys(names))
+
+    def __len__(self) -> int:
+        return len(list(iter(self)))
+
+
+def _coerce_discrete(name: str, value: Any):
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value)
+    if isinstance(value, (list, tuple, np.ndarray)):
+        array = np.asarray(value, dtype=float)
+        if array.ndim != 1:
+            raise ModelError(f"discrete variable {name!r} must be a scalar or a flat vector")
+        return array
+    raise ModelError(f"discrete variable {name!r} must be bool, int, float or a list of numbers, "
+                     f"got {type(value).__name__}")
+
+
+def cast_like(template: Any, value: Any, name: str):
+    """Give a new value of a discrete variable the type of its initial value."""
+    if isinstance(template, bool):
+        return bool(value)
+    if isinstance(template, int):
+        number = float(value)
+        if number != round(number):
+            raise ValueError(f"integer variable {name!r} cannot take {value!r}")
+        return int(round(number))
+    if isinstance(template, np.ndarray):
+        array = np.array(value, dtype=float).reshape(-1)
+        if array.shape != template.shape:
+            raise ValueError(f"vector {name!r} has length {template.size}, reset gave {array.size}")
+        return array
+    return float(value)
+
+
+@dataclass
+class Automaton:
+    """A hybrid automaton, checked on construction.
+
+    Parameters
+    ----------
+    name : str
+    states : sequence of str
+        Continuous states, in order (the columns of ``Trace.x``).
+    modes : sequence of Mode
+    transitions : sequence of Transition
+    initial_mode : str
+    initial_state : dict of str -> float
+    params, discrete : dict
+        Parameters and discrete variables with their (initial) values.
+    signals : dict of str -> callable
+        Derived quantities usable by name.
+    source : str
+        The file the model came from, for messages.
+
+    Examples
+    --------
+    >>> a = Automaton("decay", ["x"], [Mode("m", {"x": as_function("-x")})], [],
+    ...               initial_mode="m", initial_state={"x": 1.0})
+    >>> sorted(a.graph.nodes)
+    ['m']
+    """
+
+    name: str
+    states: tuple
+    modes: Any
+    transitions: Any
+    initial_mode: str
+    initial_state: dict = field(default_factory=dict)
+    params: dict = field(default_factory=dict)
+    discrete: dict = field(default_factory=dict)
+    signals: dict = field(default_factory=dict)
+    source: str = "<model>"
+    options: dict = field(default_factory=dict)
+    warnings: list = field(default_factory=list, init=False)
+
+    def __post_init__(self):
+        self.states = tuple(self.states)
+        if isinstance(self.modes, Mapping):
+            self.modes = dict(self.modes)
+        else:
+            self.modes = {mode.name: mode for mode in self.modes}
+        self.transitions = list(self.transitions)
+        self.params = {k: (float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else v)
+                       for k, v in self.params.items()}
+        self.discrete = {k: _coerce_discrete(k, v) for k, v in self.discrete.items()}
+        self.initial_state = {k: float(v) for k, v in self.initial_state.items()}
+        self.warnings = self.check()
+        for message in self.warnings:
+            warnings.warn(message, ModelWarning, stacklevel=3)
+        self.graph = self._build_graph()
+        self._outgoing = {name: [tr for tr in self.transitions if tr.source == name] for name in self.modes}
+
+    # -- structure -------------------------------------------------------
+    def _build_graph(self) -> nx.MultiDiGraph:
+        graph = nx.MultiDiGraph(name=self.name)
+        for mode in self.modes.values():
+            graph.add_node(mode.name, mode=mode)
+        for tr in self.transitions:
+            graph.add_edge(tr.source, tr.target, key=tr.name, transition=tr)
+        return graph
+
+    def outgoing(self, mode: str) -> list:
+        """Transitions leaving ``mode``, in declaration order."""
+        return self._outgoing[mode]
+
+    def state_index(self, name: str) -> int:
+        return self.states.index(name)
+
+    # -- checks ----------------------------------------------------------
+    def _loc(self, element, function=None) -> Location:
+        return (getattr(function, "location", None) or getattr(element, "location", None)
+                or Location(self.source, 0, 0))
+
+    def check(self) -> list[str]:
+        """Raise :class:`ModelError` listing every error; return warnings."""
+        errors: list[tuple[Location, str]] = []
+        top = Location(self.source, 0, 0)
+        if not self.states:
+            errors.append((top, "the model declares no continuous states; add 'states: [x, ...]'"))
+        seen: dict[str, str] = {}
+        for kind, names in (("state", self.states), ("parameter", self.params), ("discrete variable", self.discrete),
+                            ("signal", self.signals)):
+            for n in names:
+                if n == "t":
+                    errors.append((top, f"{kind} may not be called 't' (reserved for time)"))
+                if n in seen:
+                    errors.append((top, f"{kind} {n!r} is already declared as a {seen[n]}; use distinct names"))
+                seen[n] = kind
+        if not self.modes:
+            errors.append((top, "the model has no modes; add 'modes:'"))
+        if self.initial_mode not in self.modes:
+            errors.append((top, f"initial mode {self.initial_mode!r} is not a mode; choose one of "
+                                f"{sorted(self.modes)}"))
+        for n in self.initial_state:
+            if n not in self.states:
+                errors.append((top, f"initial state names {n!r}, which is not a state; states are {list(self.states)}"))
+        base = {"t", *self.states, *self.params, *self.discrete, *self.signals}
+        for name, fn in self.signals.items():
+            for missing in sorted(names_read(fn) - base):
+                errors.append((self._loc(None, fn), f"signal {name!r} reads undefined name {missing!r}"))
+        for mode in self.modes.values():
+            visible = base | set(mode.outputs)
+            for out in mode.outputs:
+                if out in base:
+                    errors.append((self._loc(mode), f"output {out!r} of mode {mode.name!r} shadows a "
+                                                    f"declared name; rename it"))
+            functions = list(mode.outputs.items())
+            if isinstance(mode.flow, Mapping):
+                for st in mode.flow:
+                    if st not in self.states:
+                        errors.append((self._loc(mode), f"mode {mode.name!r}: flow of {st!r}, which is not a state; "
+                                                        f"states are {list(self.states)}"))
+                functions += [(f"flow of {st}", fn) for st, fn in mode.flow.items()]
+            elif callable(mode.flow):
+                functions.append(("flow", mode.flow))
+            if mode.invariant is not None:
+                functions.append(("invariant", mode.invariant))
+            for what, fn in functions:
+                for missing in sorted(names_read(fn) - visible):
+                    errors.append((self._loc(mode, fn), f"mode {mode.name!r}: {what} reads undefined name "
+                                                            f"{missing!r}"))
+        names = set()
+        for tr in self.transitions:
+            where = self._loc(tr)
+            if tr.name in names:
+                errors.append((where, f"transition name {tr.name!r} is used twice; names must be unique"))
+            names.add(tr.name)
+            for end, mode in (("from", tr.source), ("to", tr.target)):
+                if mode not in self.modes:
+                    errors.append((where, f"transition {tr.name!r}: '{end}: {mode}' is not a mode; modes are "
+                                          f"{sorted(self.modes)}"))
+            if tr.guard is None and tr.when is None and tr.period is None:
+                errors.append((where, f"transition {tr.name!r} has neither 'guard', 'when' nor 'every'; "
+                                      f"it could never fire"))
+            if tr.period is not None and (not np.isfinite(tr.period) or tr.period <= 0):
+                errors.append((where, f"transition {tr.name!r}: 'every' must be a positive number of seconds"))
+            if tr.period is not None and tr.guard is not None:
+                errors.append((where, f"transition {tr.name!r}: a time event ('every') cannot also have a guard"))
+            source_outputs = set(self.modes[tr.source].outputs) if tr.source in self.modes else set()
+            if tr.guard is not None:
+                for missing in sorted(names_read(tr.guard) - base - source_outputs):
+                    errors.append((self._loc(tr, tr.guard), f"transition {tr.name!r}: guard reads undefined name "
+                                                            f"{missing!r}"))
+            if tr.when is not None:
+                for bad in sorted(names_read(tr.when) - set(self.discrete) - set(self.params)):
+                    errors.append((self._loc(tr, tr.when), f"transition {tr.name!r}: 'when' may read only discrete variables and "
+                                          f"parameters, not {bad!r}"))
+            if isinstance(tr.reset, Mapping):
+                for target, fn in tr.reset.items():
+                    if target not in self.states and target not in self.discrete:
+                        errors.append((where, f"transition {tr.name!r}: reset of {target!r}, which is neither a "
+                                              f"state nor a discrete variable"))
+                    for missing in sorted(names_read(fn) - base - source_outputs):
+                        errors.append((self._loc(tr, fn), f"transition {tr.name!r}: reset of {target!r} reads "
+                                                          f"undefined name "
+                                              f"{missing!r}"))
+        if errors:
+            raise ModelError(diagnostics=errors)
+        found = []
+        graph = nx.DiGraph()
+        graph.add_nodes_from(self.modes)
+        graph.add_edges_from((tr.source, tr.target) for tr in self.transitions)
+        reachable = nx.descendants(graph, self.initial_mode) | {self.initial_mode}
+        for mode in self.modes.values():
+            if mode.name not in reachable:
+                found.append(f"{self._loc(mode)}: mode {mode.name!r} is unreachable from the initial mode "
+                             f"{self.initial_mode!r}")
+        missing = [s for s in self.states if s not in self.initial_state]
+        if missing:
+            found.append(f"{top}: no initial value for states {missing}; they start at 0")
+        return found
+
+    def namespace(self, mode: str, t: float, x, discrete: Mapping, params: Mapping | None = None) -> Namespace:
+        return Namespace(self, self.modes[mode], t, x, discrete, params)

@@ -1,0 +1,302 @@
+"""The record of one run: samples, segments, events and status."""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from .model import Automaton
+
+
+def _plain(value: Any):
+    """JSON-friendly copy of a number, bool or vector."""
+    if isinstance(value, np.ndarray):
+        return [float(v) for v in value]
+    if isinstance(value, (np.floating, float)):
+        return float(value)
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, (np.bool_,)):
+        return bool(value)
+    return value
+
+
+@dataclass
+class Event:
+    """One firing of a transition at ``t``.
+
+    ``state_before`` and ``discrete_before`` are the values at ``t_s-``,
+    ``state_after`` and ``discrete_after`` those after the reset.
+    ``skipped`` names transitions that triggered at the same instant and lost
+    on priority or declaration order.
+    """
+
+    t: float
+    source: str
+    target: str
+    name: str
+    kind: str
+    state_before: dict
+    state_after: dict
+    discrete_before: dict
+    discrete_after: dict
+    skipped: list = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        return {
+            "t": float(self.t), "source": self.source, "target": self.target, "name": self.name,
+            "kind": self.kind,
+            "state_before": {k: _plain(v) for k, v in self.state_before.items()},
+            "state_after": {k: _plain(v) for k, v in self.state_after.items()},
+            "discrete_before": {k: _plain(v) for k, v in self.discrete_before.items()},
+            "discrete_after": {k: _plain(v) for k, v in self.discrete_after.items()},
+            "skipped": list(self.skipped),
+        }
+
+
+@dataclass
+class Segment:
+    """A stretch of time spent in one mode with fixed discrete values."""
+
+    mode: str
+    t: np.ndarray
+    x: np.ndarray
+    discrete: dict
+    solution: Any = None  # scipy OdeSolution (dense output) or None
+
+    @property
+    def t0(self) -> float:
+        return float(self.t[0])
+
+    @property
+    def t1(self) -> float:
+        return float(self.t[-1])
+
+    def at(self, t: float) -> np.ndarray:
+        if self.solution is None or self.t0 == self.t1:
+            return self.x[-1].copy() if t >= self.t1 else self.x[0].copy()
+        return np.asarray(self.solution(t), dtype=float)
+
+
+class Trace:
+    """What :func:`hybrid.simulate` returns.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n,)
+        Sample times; an event instant appears twice (before and after).
+    x : ndarray, shape (n, len(state_names))
+    state_names : tuple of str
+    modes : list of str
+        The mode of each sample.
+    events : list of Event
+    status : str
+        ``completed`` (reached ``t_end``), ``terminal`` (entered a terminal
+        mode), ``zeno``, ``chain`` (endless instantaneous chain),
+        ``max_events``, ``invariant_violated``, ``solver_failed`` or ``error``.
+    message : str
+        Why the run stopped, in words.
+    """
+
+    def __init__(self, automaton: Automaton, params: dict):
+        self.automaton = automaton
+        self.params = dict(params)
+        self.state_names = tuple(automaton.states)
+        self.segments: list[Segment] = []
+        self.events: list[Event] = []
+        self.status = "running"
+        self.message = ""
+        self._cache: dict = {}
+
+    # -- building ----------------------------------------------------------
+    def add_segment(self, segment: Segment) -> None:
+        self.segments.append(segment)
+        self._cache.clear()
+
+    # -- arrays --------------------------------------------------------------
+    def _concat(self):
+        if "t" not in self._cache:
+            if self.segments:
+                self._cache["t"] = np.concatenate([s.t for s in self.segments])
+                self._cache["x"] = np.concatenate([s.x for s in self.segments])
+                self._cache["modes"] = [s.mode for s in self.segments for _ in s.t]
+            else:
+                self._cache["t"] = np.zeros(0)
+                self._cache["x"] = np.zeros((0, len(self.state_names)))
+                self._cache["modes"] = []
+        return self._cache
+
+    @property
+    def t(self) -> np.ndarray:
+        return self._concat()["t"]
+
+    @property
+    def x(self) -> np.ndarray:
+        return self._concat()["x"]
+
+    @property
+    def modes(self) -> list:
+        return self._concat()["modes"]
+
+    def state(self, name: str) -> np.ndarray:
+        """The samples of one state."""
+        return self.x[:, self.state_names.index(name)]
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name == "t":
+            return self.t
+        if name in self.state_names:
+            return self.state(name)
+        return self.discrete(name)
+
+    def discrete(self, name: str) -> np.ndarray:
+        """A discrete variable at every sample (rows for vectors)."""
+        values = [s.discrete[name] for s in self.segments for _ in s.t]
+        return np.array(values)
+
+    # -- final values ---------------------------------------------------------
+    @property
+    def final_t(self) -> float:
+        return float(self.segments[-1].t1) if self.segments else float("nan")
+
+    @property
+    def final_mode(self) -> str:
+        return self.segments[-1].mode if self.segments else self.automaton.initial_mode
+
+    @property
+    def final_state(self) -> dict:
+        if not self.segments:
+            return {}
+        return dict(zip(self.state_names, (float(v) for v in self.segments[-1].x[-1])))
+
+    @property
+    def final_discrete(self) -> dict:
+        return dict(self.segments[-1].discrete) if self.segments else dict(self.automaton.discrete)
+
+    # -- queries ----------------------------------------------------------------
+    def segment_at(self, t: float) -> Segment:
+        """The segment in force at ``t`` (right-continuous at events)."""
+        if not self.segments:
+            raise ValueError("the trace is empty")
+        if t < self.segments[0].t0 or t > self.final_t:
+            raise ValueError(f"t={t} is outside the run [{self.segments[0].t0}, {self.final_t}]")
+        chosen = self.segments[0]
+        for seg in self.segments:
+            if seg.t0 <= t:
+                chosen = seg
+            else:
+                break
+        return chosen
+
+    def at(self, t: float) -> np.ndarray:
+        """The state at any ``t`` of the run, from the dense output."""
+        return self.segment_at(t).at(t)
+
+    def mode_at(self, t: float) -> str:
+        return self.segment_at(t).mode
+
+    def timeline(self) -> list[tuple[str, float, float]]:
+        """``(mode, t_enter, t_leave)`` for each stay in a mode."""
+        stays: list[list] = []
+        for seg in self.segments:
+            if stays and stays[-1][0] == seg.mode and stays[-1][2] == seg.t0:
+                stays[-1][2] = seg.t1
+            else:
+                stays.append([seg.mode, seg.t0, seg.t1])
+        return [tuple(s) for s in stays]
+
+    def time_in_modes(self) -> dict:
+        totals: dict = {m: 0.0 for m in self.automaton.modes}
+        for seg in self.segments:
+            totals[seg.mode] += seg.t1 - seg.t0
+        return totals
+
+    def switches(self) -> list[Event]:
+        """Events that change the mode."""
+        return [e for e in self.events if e.source != e.target]
+
+    def evaluate(self, quantity: str | Callable, t=None) -> np.ndarray:
+        """A signal, output, or function ``f(ns)`` at every sample (or at ``t``).
+
+        At an event instant the value before the event comes from the segment
+        that ends there and the value after from the next one.
+        """
+        model = self.automaton
+        fn = quantity if callable(quantity) else (lambda ns: ns[quantity])
+        values = []
+        if t is None:
+            for seg in self.segments:
+                for ti, xi in zip(seg.t, seg.x):
+                    values.append(fn(model.namespace(seg.mode, ti, xi, seg.discrete, self.params)))
+        else:
+            for ti in np.atleast_1d(t):
+                seg = self.segment_at(float(ti))
+                values.append(fn(model.namespace(seg.mode, ti, seg.at(ti), seg.discrete, self.params)))
+        return np.array(values)
+
+    def resample(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """States on a uniform grid of step ``dt`` from the dense output."""
+        grid = np.arange(self.segments[0].t0, self.final_t + 0.5 * dt, dt)
+        grid = grid[grid <= self.final_t]
+        return grid, np.array([self.at(ti) for ti in grid])
+
+    # -- export ---------------------------------------------------------------
+    def to_dict(self) -> dict:
+        """Status, events and final values (the JSON of ``hybrid simulate``)."""
+        return {
+            "model": self.automaton.name,
+            "status": self.status,
+            "message": self.message,
+            "params": {k: _plain(v) for k, v in self.params.items()},
+            "events": [e.to_dict() for e in self.events],
+            "timeline": [{"mode": m, "t0": a, "t1": b} for m, a, b in self.timeline()],
+            "time_in_modes": self.time_in_modes(),
+            "final": {"t": self.final_t, "mode": self.final_mode, "state": self.final_state,
+                      "discrete": {k: _plain(v) for k, v in self.final_discrete.items()}},
+            "samples": int(len(self.t)),
+        }
+
+    def to_json(self, path: str | Path) -> None:
+        Path(path).write_text(json.dumps(self.to_dict(), indent=2) + "\n")
+
+    def _scalar_discrete(self) -> list[str]:
+        return [k for k, v in self.automaton.discrete.items() if not isinstance(v, np.ndarray)]
+
+    def to_csv(self, path: str | Path) -> None:
+        """One row per sample: t, mode, states, scalar discrete variables."""
+        names = self._scalar_discrete()
+        with open(path, "w", newline="") as handle:
+            writer = csv.writer(handle)
+            writer.writerow(["t", "mode", *self.state_names, *names])
+            for seg in self.segments:
+                extra = [_plain(seg.discrete[n]) for n in names]
+                for ti, xi in zip(seg.t, seg.x):
+                    writer.writerow([repr(float(ti)), seg.mode, *(repr(float(v)) for v in xi), *extra])
+
+    def to_npz(self, path: str | Path) -> None:
+        mode_names = list(self.automaton.modes)
+        np.savez(path, t=self.t, x=self.x, state_names=np.array(self.state_names),
+                 mode_names=np.array(mode_names),
+                 mode_index=np.array([mode_names.index(m) for m in self.modes], dtype=int),
+                 event_t=np.array([e.t for e in self.events]),
+                 event_name=np.array([e.name for e in self.events]),
+                 event_source=np.array([e.source for e in self.events]),
+                 event_target=np.array([e.target for e in self.events]),
+                 status=np.array(self.status))
+
+    def plot(self, path: str | Path | None = None, states=None, ax=None):
+        """States over time with mode bands and events marked.
+
+        Returns the matplotlib figure; saves it when ``path`` is given.
+        """
+        from .plotting import plot_trace
+        return plot_trace(self, path=path, states=states, ax=ax)
+
+    def __repr__(self) -> str:
+        return (f"Trace(model={self.automaton.name!r}, status={self.status!r}, samples={len(self.t)}, "
+                f"events={len(self.events)}, final_mode={self.final_mode!r}, t_final={self.final_t:.6g})")

@@ -1,0 +1,123 @@
+"""Reading YAML safely while remembering where every value came from.
+
+Only :class:`yaml.SafeLoader` constructors are used, so tags such as
+``!!python/object`` are refused before any object exists.  Mappings come
+back as :class:`LocatedDict` and sequences as :class:`LocatedList`, which
+know the location of each key and item; scalars are plain Python values.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .errors import Location, ModelError
+
+
+class LocatedDict(dict):
+    """A dict that remembers where it and each of its keys and values stand."""
+
+    location: Location
+    key_locations: dict
+    value_locations: dict
+
+    def where(self, key=None) -> Location:
+        """Location of the value of ``key`` (of the mapping itself if None)."""
+        if key is None:
+            return self.location
+        return self.value_locations.get(key, self.key_locations.get(key, self.location))
+
+    def where_key(self, key) -> Location:
+        return self.key_locations.get(key, self.location)
+
+
+class LocatedList(list):
+    """A list that remembers where it and each item stand."""
+
+    location: Location
+    item_locations: list
+
+    def where(self, index=None) -> Location:
+        if index is None or index >= len(self.item_locations):
+            return self.location
+        return self.item_locations[index]
+
+
+_BOOL = re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$")
+
+
+def _location(file: str, mark) -> Location:
+    return Location(file, mark.line + 1, mark.column + 1)
+
+
+def _make_loader(file: str):
+    class Loader(yaml.SafeLoader):
+        pass
+
+    # YAML 1.2 booleans: only true/false.  YAML 1.1 would read the mode names
+    # 'on', 'off', 'yes', 'no' as booleans.
+    Loader.yaml_implicit_resolvers = {
+        first: [(tag, regexp) for tag, regexp in resolvers if tag != "tag:yaml.org,2002:bool"]
+        for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+    }
+    Loader.add_implicit_resolver("tag:yaml.org,2002:bool", _BOOL, list("tTfF"))
+
+    def construct_mapping(loader, node, deep=False):
+        result = LocatedDict()
+        result.location = _location(file, node.start_mark)
+        result.key_locations, result.value_locations = {}, {}
+        loader.flatten_mapping(node)
+        for key_node, value_node in node.value:
+            key = loader.construct_object(key_node, deep=True)
+            try:
+                hash(key)
+            except TypeError:
+                raise ModelError("a mapping key must be a plain value", _location(file, key_node.start_mark)) from None
+            if key in result:
+                raise ModelError(f"duplicate key {key!r} (first at line {result.key_locations[key].line})",
+                                 _location(file, key_node.start_mark))
+            result[key] = loader.construct_object(value_node, deep=True)
+            result.key_locations[key] = _location(file, key_node.start_mark)
+            result.value_locations[key] = _location(file, value_node.start_mark)
+        return result
+
+    def construct_sequence(loader, node, deep=False):
+        result = LocatedList(loader.construct_object(child, deep=True) for child in node.value)
+        result.location = _location(file, node.start_mark)
+        result.item_locations = [_location(file, child.start_mark) for child in node.value]
+        return result
+
+    Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, construct_mapping)
+    Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_SEQUENCE_TAG, construct_sequence)
+    return Loader
+
+
+def load_yaml(source: str | Path, text: str | None = None) -> Any:
+    """Parse a YAML file (or ``text`` named ``source``) into located data.
+
+    Raises
+    ------
+    ModelError
+        On a syntax error, an unsafe tag, a duplicate key, or a file that
+        cannot be read, with ``FILE:LINE:COL``.
+    """
+    name = str(source)
+    if text is None:
+        try:
+            text = Path(source).read_text(encoding="utf-8")
+        except OSError as exc:
+            raise ModelError(f"cannot read the file: {exc.strerror}", Location(name, 0, 0)) from None
+    try:
+        return yaml.load(text, Loader=_make_loader(name))  # noqa: S506 - the loader is a SafeLoader subclass
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = _location(name, mark) if mark is not None else Location(name, 0, 0)
+        problem = exc.problem or "invalid YAML"
+        if "could not determine a constructor" in str(problem):
+            problem = f"{problem}; tags such as !!python/... are refused, write plain values"
+        raise ModelError(problem, where) from None
+    except yaml.YAMLError as exc:
+        raise ModelError(f"invalid YAML: {exc}", Location(name, 0, 0)) from None
