@@ -7,10 +7,12 @@ solver's dense output.  Time events (``every``) end a segment exactly on
 their tick.  The semantics are written out in ``docs/framework.md``; in
 short:
 
-* **Urgency.**  At every instant where the mode or the discrete variables
-  change (and at the start), a transition fires at once if its ``when``
-  holds and its guard is strictly inside its firing region (``g > tol`` for
-  ``rising``, ``g < -tol`` for ``falling``), or if it has no guard at all.
+* **Urgency.**  At the start, and at every event instant, a transition
+  without guard fires at once if its ``when`` holds; a transition whose
+  guard was not already watched in the mode (the mode was just entered, or
+  its ``when`` just became true) fires at once if its guard is strictly
+  inside its firing region (``g > tol`` for ``rising``, ``g < -tol`` for
+  ``falling``).  Guards already watched fire only on crossings.
 * **Re-arming.**  A guard within ``guard_tol`` of zero at the start of a
   segment counts as zero there; it fires only if the flow then really moves
   it into its firing region.
@@ -34,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 
 from .errors import SimulationError
 from .model import Automaton, Transition, cast_like
@@ -79,6 +82,7 @@ class _Run:
         self.same_instant = 0
         self.chain_modes: list[str] = []
         self.clock_fired: dict[str, float] = {}
+        self.watched: set[str] = set()  # guards watched by the solver in the mode's last segment
         self.progress = progress
 
     # -- evaluation ----------------------------------------------------------
@@ -172,6 +176,8 @@ class _Run:
             state_before=dict(zip(names, map(float, x_minus))), state_after=dict(zip(names, map(float, x_plus))),
             discrete_before=dict(self.d), discrete_after=dict(d_plus), skipped=[s.name for s in skipped]))
         self.t, self.x, self.d, self.mode = t, x_plus, d_plus, tr.target
+        if tr.target != tr.source:
+            self.watched = set()
         if tr.is_clock:
             self.clock_fired[tr.name] = t
         events = self.trace.events
@@ -211,7 +217,7 @@ class _Run:
                     found.append(tr)
             elif tr.guard is None:
                 found.append(tr)
-            else:
+            elif tr.name not in self.watched:
                 g = self.guard(tr, ns)
                 if (tr.direction > 0 and g > self.guard_tol) or (tr.direction < 0 and g < -self.guard_tol):
                     found.append(tr)
@@ -239,12 +245,13 @@ class _Run:
         guards = [tr for tr in self.model.outgoing(self.mode) if tr.guard is not None and self.enabled(tr, ns0)]
         clocks = [tr for tr in self.model.outgoing(self.mode) if tr.is_clock and self.enabled(tr, ns0)]
         t_tick = min((self.next_tick(tr, t_start) for tr in clocks), default=math.inf)
+        self.watched = {tr.name for tr in guards}
         t_stop = min(self.t_end, t_tick)
 
-        events = []
+        events, neutral = [], []
         for tr in guards:
-            neutral = abs(self.guard(tr, ns0)) <= self.guard_tol
-            events.append(self._event_function(tr, t_start, neutral))
+            neutral.append(abs(self.guard(tr, ns0)) <= self.guard_tol)
+            events.append(self._event_function(tr, t_start, x_start, neutral[-1]))
         if mode.invariant is not None:
             def invariant(t, y, fn=mode.invariant):
                 return float(_call(fn, self.ns(t, y), f"mode {mode.name!r} invariant"))
@@ -257,12 +264,21 @@ class _Run:
             self.record(sol)
             return self.stop("solver_failed", f"the solver failed in mode {self.mode!r} at t={sol.t[-1]!r}: "
                                               f"{sol.message}")
-        self.record(sol)
+        first, t_s, x_minus = None, None, None
         if sol.status == 1:
             hit = [i for i, te in enumerate(sol.t_events) if len(te)]
             first = min(hit, key=lambda i: sol.t_events[i][0])
             t_s = float(sol.t_events[first][0])
             x_minus = np.asarray(sol.y_events[first][0], dtype=float)
+        missed = self._first_step_crossing(guards, neutral, sol, t_start)
+        if missed is not None and (t_s is None or missed[1] < t_s):
+            first, t_s = missed
+            x_minus = np.asarray(sol.sol(t_s), dtype=float)
+            keep = sol.t < t_s
+            sol.t = np.append(sol.t[keep], t_s)
+            sol.y = np.column_stack([sol.y[:, keep], x_minus])
+        self.record(sol)
+        if t_s is not None:
             triggered = [tr for tr in guards if self._crosses(tr, sol.sol, t_s, t_start)]
             if first < len(guards) and guards[first] not in triggered:
                 triggered.append(guards[first])
@@ -279,10 +295,55 @@ class _Run:
                 self.t = t_tick  # exact tick, not the solver's rounding of it
         return self.settle()
 
-    def _event_function(self, tr: Transition, t_start: float, neutral: bool):
+    def _first_step_crossing(self, guards, neutral, sol, t_start):
+        """A crossing of a re-armed guard hidden inside the first solver step.
+
+        A guard that starts on zero is given a value on its firing side at
+        ``t_start`` (see :meth:`_event_function`), so the solver only sees a
+        crossing once the guard has been on the other side at a step end.
+        When the whole excursion fits in the first step, look inside it.
+        """
+        if not any(neutral) or len(sol.t) < 2:
+            return None
+        t1 = float(sol.t[1])
+        samples = np.linspace(t_start, t1, 17)[1:]
+        best = None
+        for index, (tr, is_neutral) in enumerate(zip(guards, neutral)):
+            if not is_neutral:
+                continue
+            tol = self.guard_tol
+            values = [self.guard(tr, self.ns(ti, sol.sol(ti))) for ti in samples]
+            if tr.direction == 0:
+                outside = [k for k, g in enumerate(values) if abs(g) > tol]
+            else:
+                outside = [k for k, g in enumerate(values) if (g < -tol if tr.direction > 0 else g > tol)]
+            if not outside:
+                continue
+            k0 = outside[0]
+            ref = values[k0]
+            for k in range(k0 + 1, len(values)):
+                if (values[k] >= 0 > ref) or (values[k] <= 0 < ref):
+                    a, b = samples[k - 1], samples[k]
+                    root = brentq(lambda tt: self.guard(tr, self.ns(tt, sol.sol(tt))), a, b, xtol=1e-15,
+                                  rtol=4 * np.finfo(float).eps)
+                    if best is None or root < best[1]:
+                        best = (index, float(root))
+                    break
+        return best
+
+    def _event_function(self, tr: Transition, t_start: float, x_start, neutral: bool):
+        # A guard on zero at the start counts as already on its firing side, so
+        # it fires only after really crossing back (re-arming).  For 'either'
+        # the side is the one the flow moves it to (an Euler step ahead).
+        start_value = {1: 1e-300, -1: -1e-300, 0: 1e-300}[tr.direction]
+        if neutral and tr.direction == 0:
+            h = 1e-7 * max(1.0, abs(t_start))
+            ahead = self.guard(tr, self.ns(t_start + h, x_start + h * self.flow(t_start, x_start)))
+            start_value = -1e-300 if ahead < 0 else 1e-300
+
         def event(t, y):
             if neutral and t == t_start:
-                return 0.0
+                return start_value
             return self.guard(tr, self.ns(t, y))
         event.terminal, event.direction = True, tr.direction
         return event
@@ -293,7 +354,7 @@ class _Run:
         a, b = max(t_start, t_s - tau), t_s + tau
         ga = self.guard(tr, self.ns(a, dense(a)))
         if a == t_start and abs(ga) <= self.guard_tol:
-            ga = 0.0
+            return False  # re-armed guards do not trigger at the start instant
         gb = self.guard(tr, self.ns(b, dense(b)))
         if tr.direction > 0:
             return ga <= 0.0 <= gb and gb > ga
@@ -331,7 +392,8 @@ class _Run:
         finally:
             if bar is not None:
                 bar.close()
-        if not self.trace.segments or self.trace.final_t < self.t or self.trace.final_mode != self.mode:
+        events = self.trace.events
+        if not self.trace.segments or self.trace.final_t < self.t or (events and events[-1].t >= self.trace.final_t):
             # the run ended with an instant (event, stop) after the last segment: add a point for it
             self.trace.add_segment(Segment(self.mode, np.array([self.t]), self.x[None, :].copy(), dict(self.d)))
         return self.trace

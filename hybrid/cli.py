@@ -1,0 +1,160 @@
+"""The ``hybrid`` command: check, simulate and draw models.
+
+Exit codes: 0 ok, 1 model error (``FILE:LINE:COL: message`` lines on
+stderr), 2 usage error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+
+from .errors import ModelError, SimulationError
+from .model import ModelWarning
+
+
+def _parse_value(text: str):
+    lowered = text.strip().lower()
+    if lowered in ("true", "false"):
+        return lowered == "true"
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError:
+        raise argparse.ArgumentTypeError(f"value {text!r} is not a number, true/false or a JSON list") from None
+
+
+def parse_assignment(text: str) -> tuple[str, object]:
+    """``NAME=VALUE`` -> (name, value)."""
+    if "=" not in text:
+        raise argparse.ArgumentTypeError(f"--set expects NAME=VALUE, got {text!r}")
+    name, value = text.split("=", 1)
+    return name.strip(), _parse_value(value)
+
+
+def split_assignments(model, assignments) -> tuple[dict, dict]:
+    """Sort ``--set`` values into parameters and initial values."""
+    params, initial = {}, {}
+    for name, value in assignments:
+        if name in model.params:
+            params[name] = value
+        elif name in model.states or name in model.discrete or name == "mode":
+            initial[name] = value
+        else:
+            raise SimulationError(f"--set {name}=...: {name!r} is not a parameter, state, discrete variable or "
+                                  f"'mode'; parameters are {sorted(model.params)}")
+    return params, initial
+
+
+def _load(path, allow):
+    from .loader import load_model
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ModelWarning)
+        model = load_model(path, allow_modules=allow)
+    for warning in caught:
+        print(f"warning: {warning.message}", file=sys.stderr)
+    return model
+
+
+def cmd_check(args) -> int:
+    model = _load(args.model, args.allow_module)
+    print(f"{args.model}: ok — {len(model.modes)} modes, {len(model.transitions)} transitions, "
+          f"states {list(model.states)}")
+    return 0
+
+
+def cmd_simulate(args) -> int:
+    from .engine import simulate
+    model = _load(args.model, args.allow_module)
+    params, initial = split_assignments(model, args.set or [])
+    trace = simulate(model, args.t_end, params=params, initial=initial, method=args.method, rtol=args.rtol,
+                     atol=args.atol, max_step=args.max_step, dt_out=args.dt_out, progress=args.progress)
+    if args.json:
+        trace.to_json(args.json)
+    if args.csv:
+        trace.to_csv(args.csv)
+    if args.npz:
+        trace.to_npz(args.npz)
+    if args.plot:
+        trace.plot(args.plot)
+    print(f"status: {trace.status} — {trace.message}")
+    print(f"events: {len(trace.events)}, final mode {trace.final_mode!r} at t={trace.final_t:.12g}")
+    for event in trace.events[: args.show_events]:
+        print(f"  t={event.t:.12g}  {event.name}: {event.source} -> {event.target}")
+    if len(trace.events) > args.show_events:
+        print(f"  ... {len(trace.events) - args.show_events} more (use --json for all)")
+    print("final state: " + ", ".join(f"{k}={v:.12g}" for k, v in trace.final_state.items()))
+    return 0
+
+
+def cmd_graph(args) -> int:
+    from .graph import export
+    model = _load(args.model, args.allow_module)
+    run = None
+    if args.trace:
+        with open(args.trace) as handle:
+            run = json.load(handle)
+    used = export(model, args.output, args.format, run)
+    print(f"wrote {args.output} ({used})")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="hybrid", description="Hybrid automata with event-driven integration.")
+    parser.add_argument("--allow-module", action="append", default=[], metavar="MODULE",
+                        help="trust MODULE for 'module:function' references in models (repeatable)")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    check = sub.add_parser("check", help="load and check a model")
+    check.add_argument("model")
+    check.set_defaults(run=cmd_check)
+
+    sim = sub.add_parser("simulate", help="simulate a model")
+    sim.add_argument("model")
+    sim.add_argument("--t-end", type=float, required=True, help="end time (s)")
+    sim.add_argument("--set", action="append", type=parse_assignment, metavar="NAME=VALUE",
+                     help="set a parameter or an initial value (repeatable)")
+    sim.add_argument("--json", metavar="OUT", help="write status, events and final values as JSON")
+    sim.add_argument("--csv", metavar="OUT", help="write the samples as CSV")
+    sim.add_argument("--npz", metavar="OUT", help="write the samples as NumPy NPZ")
+    sim.add_argument("--plot", metavar="OUT", help="plot the states with mode bands (PNG, SVG, PDF)")
+    sim.add_argument("--method", help="solve_ivp method (default DOP853)")
+    sim.add_argument("--rtol", type=float)
+    sim.add_argument("--atol", type=float)
+    sim.add_argument("--max-step", type=float)
+    sim.add_argument("--dt-out", type=float, help="record samples on a uniform grid of this step")
+    sim.add_argument("--show-events", type=int, default=20, help="events printed (default 20)")
+    sim.add_argument("--progress", action="store_true", help="show a progress bar")
+    sim.set_defaults(run=cmd_simulate)
+
+    graph = sub.add_parser("graph", help="export the mode graph")
+    graph.add_argument("model")
+    graph.add_argument("--format", required=True, choices=["dot", "mermaid", "graphml", "svg", "png"])
+    graph.add_argument("-o", "--output", required=True)
+    graph.add_argument("--trace", metavar="RUN.json", help="annotate with a run written by 'simulate --json'")
+    graph.set_defaults(run=cmd_graph)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command == "simulate" and args.t_end < 0:
+        parser.error("--t-end must be >= 0")
+    try:
+        return args.run(args)
+    except ModelError as exc:
+        for line in exc.lines:
+            print(line, file=sys.stderr)
+        return 1
+    except SimulationError as exc:
+        print(f"hybrid: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"hybrid: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

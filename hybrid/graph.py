@@ -1,0 +1,211 @@
+"""Mode graphs: export to DOT, Mermaid, GraphML, SVG and PNG.
+
+The graph is ``automaton.graph`` (a :class:`networkx.MultiDiGraph`); these
+functions only format it.  Each edge is labelled with the transition's name,
+guard and direction (``↑`` rising, ``↓`` falling, ``↕`` either), its ``when``
+condition in brackets and its reset after a slash.  Given a run (a
+:class:`~hybrid.trace.Trace` or the dict of its JSON), nodes show visits and
+time spent and edges show how often they fired.
+
+>>> from hybrid import load_model
+>>> m = load_model("m.yaml", text="states: [x]\\nmodes: {a: {flow: {x: '1'}}, b: {}}\\n"
+...     "transitions: [{from: a, to: b, guard: x - 1, direction: rising}]\\ninitial: {mode: a}")
+>>> print(to_mermaid(m).splitlines()[2])
+    a --> b : a->b#1 [x - 1 ↑]
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from collections import Counter
+from collections.abc import Mapping
+from pathlib import Path
+
+import networkx as nx
+
+from .model import Automaton, Transition
+
+ARROWS = {1: "↑", -1: "↓", 0: "↕"}
+
+
+def _source(fn) -> str:
+    return getattr(fn, "source", None) or getattr(fn, "__name__", "f")
+
+
+def transition_label(tr: Transition, resets: bool = True) -> str:
+    """One-line description of a transition."""
+    parts = [tr.name]
+    if tr.is_clock:
+        parts.append(f"every {tr.period:g} s")
+    if tr.guard is not None:
+        parts.append(f"[{_source(tr.guard)} {ARROWS[tr.direction]}]")
+    if tr.when is not None:
+        parts.append(f"when {_source(tr.when)}")
+    if tr.priority:
+        parts.append(f"prio {tr.priority}")
+    if resets and tr.reset:
+        if isinstance(tr.reset, Mapping):
+            parts.append("/ " + ", ".join(f"{k} := {_source(v)}" for k, v in tr.reset.items()))
+        else:
+            parts.append(f"/ {_source(tr.reset)}")
+    return " ".join(parts)
+
+
+def run_statistics(run) -> tuple[dict, dict, Counter]:
+    """Visits per mode, time per mode and firings per transition of a run."""
+    if run is None:
+        return {}, {}, Counter()
+    data = run.to_dict() if hasattr(run, "to_dict") else run
+    visits: Counter = Counter()
+    for stay in data.get("timeline", []):
+        visits[stay["mode"]] += 1
+    firings = Counter(e["name"] for e in data.get("events", []))
+    return dict(visits), dict(data.get("time_in_modes", {})), firings
+
+
+def _node_label(name: str, automaton: Automaton, visits, times) -> str:
+    label = name
+    if automaton.modes[name].terminal:
+        label += " (terminal)"
+    if name in visits or name in times:
+        label += f"\nvisits {visits.get(name, 0)}, {times.get(name, 0.0):.3g} s"
+    return label
+
+
+def to_dot(automaton: Automaton, run=None, resets: bool = True) -> str:
+    """Graphviz DOT text of the mode graph."""
+    visits, times, firings = run_statistics(run)
+
+    def quote(text: str) -> str:
+        return '"' + text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+
+    lines = [f"digraph {quote(automaton.name)} {{", "  rankdir=LR;",
+             '  node [shape=box, style="rounded", fontname="Helvetica"];',
+             '  edge [fontname="Helvetica", fontsize=10];',
+             '  __start [shape=point, label=""];',
+             f"  __start -> {quote(automaton.initial_mode)};"]
+    for name in automaton.graph.nodes:
+        shape = ', peripheries=2' if automaton.modes[name].terminal else ""
+        lines.append(f"  {quote(name)} [label={quote(_node_label(name, automaton, visits, times))}{shape}];")
+    for source, target, key, data in automaton.graph.edges(keys=True, data=True):
+        label = transition_label(data["transition"], resets)
+        if key in firings:
+            label += f" ×{firings[key]}"
+        lines.append(f"  {quote(source)} -> {quote(target)} [label={quote(label)}];")
+    lines.append("}")
+    return "\n".join(lines) + "\n"
+
+
+def _mermaid_text(text: str) -> str:
+    text = text.replace(";", "#59;").replace("<", "#lt;").replace(">", "#gt;").replace(":", "#58;")
+    return text.replace("\n", " ")
+
+
+def to_mermaid(automaton: Automaton, run=None, resets: bool = True) -> str:
+    """Mermaid ``stateDiagram-v2`` text, for Markdown docs."""
+    visits, times, firings = run_statistics(run)
+    ids = {name: (name if name.isidentifier() else f"m{i}") for i, name in enumerate(automaton.modes)}
+    lines = ["stateDiagram-v2", f"    [*] --> {ids[automaton.initial_mode]}"]
+    for name, ident in ids.items():
+        label = _node_label(name, automaton, visits, times)
+        if label != name or ident != name:
+            lines.append(f"    state \"{_mermaid_text(label)}\" as {ident}")
+    for source, target, key, data in automaton.graph.edges(keys=True, data=True):
+        label = transition_label(data["transition"], resets)
+        if key in firings:
+            label += f" ×{firings[key]}"
+        lines.append(f"    {ids[source]} --> {ids[target]} : {_mermaid_text(label)}")
+    for name, mode in automaton.modes.items():
+        if mode.terminal:
+            lines.append(f"    {ids[name]} --> [*]")
+    return "\n".join(lines) + "\n"
+
+
+def to_graphml(automaton: Automaton, path, run=None) -> None:
+    """GraphML file with string attributes for labels (and run counts)."""
+    visits, times, firings = run_statistics(run)
+    graph = nx.MultiDiGraph(name=automaton.name)
+    for name, mode in automaton.modes.items():
+        graph.add_node(name, terminal=mode.terminal, initial=(name == automaton.initial_mode),
+                       visits=int(visits.get(name, 0)), time=float(times.get(name, 0.0)))
+    for source, target, key, data in automaton.graph.edges(keys=True, data=True):
+        tr = data["transition"]
+        graph.add_edge(source, target, key=key, name=tr.name, label=transition_label(tr),
+                       guard=_source(tr.guard) if tr.guard is not None else "",
+                       priority=int(tr.priority), firings=int(firings.get(key, 0)))
+    nx.write_graphml(graph, path)
+
+
+def render(automaton: Automaton, path, fmt: str | None = None, run=None, resets: bool = True) -> str:
+    """Write an SVG or PNG picture; returns the renderer used.
+
+    Uses Graphviz's ``dot`` where it is installed, matplotlib otherwise.
+    """
+    path = Path(path)
+    fmt = (fmt or path.suffix.lstrip(".")).lower()
+    if fmt not in ("svg", "png"):
+        raise ValueError(f"render writes svg or png, not {fmt!r}")
+    dot = shutil.which("dot")
+    if dot:
+        subprocess.run([dot, f"-T{fmt}", "-o", str(path)], input=to_dot(automaton, run, resets).encode(),
+                       check=True, capture_output=True)
+        return "graphviz"
+    _render_matplotlib(automaton, path, fmt, run, resets)
+    return "matplotlib"
+
+
+def _render_matplotlib(automaton, path, fmt, run, resets):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import FancyArrowPatch
+
+    visits, times, firings = run_statistics(run)
+    graph = automaton.graph
+    positions = nx.circular_layout(graph) if len(graph) > 2 else {n: (i, 0) for i, n in enumerate(graph)}
+    fig, ax = plt.subplots(figsize=(3 + 2.2 * len(graph), 2.5 + 1.8 * len(graph)))
+    pair_count: Counter = Counter()
+    for source, target, key, data in graph.edges(keys=True, data=True):
+        label = transition_label(data["transition"], resets) + (f" ×{firings[key]}" if key in firings else "")
+        pair = (source, target)
+        bend = 0.25 + 0.18 * pair_count[pair]
+        pair_count[pair] += 1
+        (x0, y0), (x1, y1) = positions[source], positions[target]
+        if source == target:
+            ax.annotate("", xy=(x0 + 0.05, y0 + 0.08), xytext=(x0 - 0.05, y0 + 0.08),
+                        arrowprops=dict(arrowstyle="->", connectionstyle=f"arc3,rad=-{2.5 + bend}", lw=1))
+            ax.text(x0, y0 + 0.32 + 0.12 * pair_count[pair], label, ha="center", fontsize=7, wrap=True)
+            continue
+        ax.add_patch(FancyArrowPatch((x0, y0), (x1, y1), connectionstyle=f"arc3,rad={bend}", arrowstyle="-|>",
+                                     mutation_scale=12, lw=1, shrinkA=28, shrinkB=28))
+        mx, my = (x0 + x1) / 2 + bend * (y1 - y0) / 2, (y0 + y1) / 2 - bend * (x1 - x0) / 2
+        ax.text(mx, my, label, ha="center", va="center", fontsize=7,
+                bbox=dict(boxstyle="round", fc="white", ec="none", alpha=0.85))
+    for name, (x, y) in positions.items():
+        style = dict(boxstyle="round,pad=0.5", fc="#e8f0fe" if name == automaton.initial_mode else "white",
+                     ec="black", lw=2 if automaton.modes[name].terminal else 1)
+        ax.text(x, y, _node_label(name, automaton, visits, times), ha="center", va="center", fontsize=9, bbox=style)
+    ax.set_xlim(-1.6, 1.6 + (len(graph) <= 2) * (len(graph) - 1))
+    ax.set_ylim(-1.5, 1.6)
+    ax.set_axis_off()
+    ax.set_title(automaton.name)
+    fig.tight_layout()
+    fig.savefig(path, format=fmt, dpi=150)
+    plt.close(fig)
+
+
+def export(automaton: Automaton, path, fmt: str, run=None) -> str:
+    """Write the mode graph in ``fmt`` (dot, mermaid, graphml, svg, png)."""
+    fmt = fmt.lower()
+    if fmt == "dot":
+        Path(path).write_text(to_dot(automaton, run))
+    elif fmt == "mermaid":
+        Path(path).write_text(to_mermaid(automaton, run))
+    elif fmt == "graphml":
+        to_graphml(automaton, path, run)
+    elif fmt in ("svg", "png"):
+        return render(automaton, path, fmt, run)
+    else:
+        raise ValueError(f"unknown format {fmt!r}; choose dot, mermaid, graphml, svg or png")
+    return fmt

@@ -1,0 +1,11 @@
+"""Python callables referenced by test models (module 'helpers_models')."""
+
+
+def exploding_flow(ns):
+    if ns["t"] > 0.5:
+        raise RuntimeError("sensor unplugged")
+    return [1.0]
+
+
+def doubling_reset(ns):
+    return {"x": 2 * ns["x"], "n": ns["n"] + 1}

@@ -1,0 +1,202 @@
+"""Event semantics of the engine, each pinned on a small model."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from hybrid import SimulationError, load_model, simulate
+from conftest import MODELS
+
+
+def model(text, **kw):
+    return load_model("test.yaml", text=text, **kw)
+
+
+RAMP = """
+states: [x]
+modes:
+  a: {flow: {x: "1"}}
+  b: {flow: {x: "1"}}
+  c: {flow: {x: "0"}, terminal: true}
+"""
+
+
+def test_guard_zero_after_reset_does_not_fire_again():
+    m = model("""
+states: [x]
+discrete: {n: 0}
+modes: {a: {flow: {x: "1"}}}
+transitions:
+  - {name: cross, from: a, to: a, guard: "x - 1", direction: rising, reset: {n: "n + 1"}}
+  - {name: tick, from: a, to: a, every: 0.25}
+initial: {mode: a, state: {x: 0}}
+""")
+    trace = simulate(m, 5.0)
+    assert [e.name for e in trace.events if e.name == "cross"] == ["cross"]
+    assert abs(trace.events[3].t - 1.0) < 1e-12 and trace.events[3].name == "cross"
+    assert trace.final_discrete["n"] == 1
+    assert trace.status == "completed"
+
+
+def test_guard_on_zero_at_entry_waits_for_a_real_crossing():
+    m = model("""
+states: [x]
+modes:
+  a: {flow: {x: "1"}}
+  b: {flow: {x: "2 - t"}}
+  c: {flow: {x: "0"}, terminal: true}
+transitions:
+  - {name: ab, from: a, to: b, guard: "x - 1", direction: rising}
+  - {name: bc, from: b, to: c, guard: "x - 1", direction: falling}
+initial: {mode: a, state: {x: 0}}
+""")
+    # in b, x = 1 + (t-1) - (t-1)^2/2 starts on the guard moving up, and falls
+    # back through 1 at t = 3: only that crossing counts
+    trace = simulate(m, 5.0)
+    assert [e.name for e in trace.events] == ["ab", "bc"]
+    assert abs(trace.events[1].t - 3.0) < 1e-9
+    assert trace.final_mode == "c"
+
+
+def test_guard_already_inside_region_at_start_fires_immediately():
+    m = model(RAMP + """
+transitions:
+  - {name: ab, from: a, to: b, guard: "x - 1", direction: rising}
+initial: {mode: a, state: {x: 3}}
+""")
+    trace = simulate(m, 1.0)
+    assert trace.events[0].t == 0.0 and trace.events[0].kind == "instant"
+    assert trace.final_mode == "b"
+
+
+@pytest.mark.parametrize("direction, expected", [("falling", 2 * math.pi), ("rising", math.pi),
+                                                 ("either", math.pi)])
+def test_direction_is_respected(direction, expected):
+    m = model(f"""
+states: [x]
+modes: {{a: {{flow: {{x: "-cos(t)"}}}}, b: {{flow: {{x: "0"}}}}}}
+transitions:
+  - {{name: go, from: a, to: b, guard: "x", direction: {direction}}}
+initial: {{mode: a, state: {{x: 0}}}}
+""")
+    # x = -sin t starts on the guard, goes negative, rises through 0 at pi and
+    # falls through it at 2 pi
+    trace = simulate(m, 10.0)
+    assert abs(trace.events[0].t - expected) < 1e-9
+
+
+def test_endless_instantaneous_chain_stops_and_names_the_cycle():
+    m = model(RAMP + """
+transitions:
+  - {name: ping, from: a, to: b, when: "True"}
+  - {name: pong, from: b, to: a, when: "True"}
+initial: {mode: a, state: {x: 0}}
+""")
+    trace = simulate(m, 1.0, max_chain=20)
+    assert trace.status == "chain"
+    assert "ping (a -> b)" in trace.message and "pong (b -> a)" in trace.message
+    assert len(trace.events) == 21
+
+
+def test_reset_sees_state_and_source_outputs_before_the_switch():
+    m = model("""
+states: [x]
+discrete: {captured: 0.0, kappa: [0.0, 0.0]}
+modes:
+  a:
+    flow: {x: "2*t"}
+    outputs: {y: "3*x + 1"}
+  b: {flow: {x: "0"}}
+transitions:
+  - name: go
+    from: a
+    to: b
+    guard: "x - 4"
+    direction: rising
+    reset: {captured: "y", kappa: "[x, t]", x: "0"}
+initial: {mode: a, state: {x: 0}}
+""")
+    trace = simulate(m, 5.0)
+    (event,) = trace.events
+    assert abs(event.t - 2.0) < 1e-10  # x = t^2
+    assert abs(trace.final_discrete["captured"] - 13.0) < 1e-9
+    np.testing.assert_allclose(trace.final_discrete["kappa"], [4.0, 2.0], atol=1e-9)
+    assert trace.final_state["x"] == 0.0
+
+
+def test_exception_in_user_function_stops_with_status_and_keeps_trace():
+    m = model("""
+states: [x]
+modes: {a: {flow: "helpers_models:exploding_flow"}}
+initial: {mode: a, state: {x: 0}}
+""", allow_modules=["helpers_models"])
+    trace = simulate(m, 2.0, max_step=0.1)
+    assert trace.status == "error"
+    assert "sensor unplugged" in trace.message and "mode 'a' flow" in trace.message
+    assert len(trace.t) >= 1
+
+
+def test_callable_reset_returns_new_values():
+    m = model("""
+states: [x]
+discrete: {n: 0}
+modes: {a: {flow: {x: "x"}}}
+transitions:
+  - {name: double, from: a, to: a, every: 1.0, reset: "helpers_models:doubling_reset"}
+initial: {mode: a, state: {x: 1}}
+""", allow_modules=["helpers_models"])
+    trace = simulate(m, 3.0)
+    assert trace.final_discrete["n"] == 3
+    # x grows by e on each second and doubles at each tick
+    assert abs(trace.final_state["x"] - (2 * math.e) ** 3) < 1e-6
+
+
+def test_invariant_violation_stops_run():
+    m = model("""
+states: [x]
+modes: {a: {flow: {x: "-1"}, invariant: "x"}}
+initial: {mode: a, state: {x: 1}}
+""")
+    trace = simulate(m, 5.0)
+    assert trace.status == "invariant_violated"
+    assert abs(trace.final_t - 1.0) < 1e-9
+
+
+def test_dense_output_and_uniform_grid():
+    trace = simulate(MODELS / "examples/thermostat.yaml", 2.0, dt_out=0.01)
+    t = 0.1  # first stay 'on': x = 30 - 10 exp(-t)
+    assert abs(trace.at(t)[0] - (30 - 10 * math.exp(-t))) < 1e-9
+    inner = trace.t[(trace.t > 0.01) & (trace.t < 0.2)]
+    assert np.allclose(np.diff(inner), 0.01)
+    assert trace.mode_at(0.3) == "off"
+
+
+def test_params_override_and_unknown_param():
+    fast = simulate(MODELS / "examples/bouncing_ball.yaml", 0.5, params={"g": 19.62})
+    assert abs(fast.events[0].t - math.sqrt(2 / 19.62)) < 1e-10
+    with pytest.raises(SimulationError, match="unknown parameter 'gravity'"):
+        simulate(MODELS / "examples/bouncing_ball.yaml", 1.0, params={"gravity": 1})
+
+
+def test_exports_round_trip(tmp_path):
+    trace = simulate(MODELS / "examples/thermostat.yaml", 1.0)
+    trace.to_json(tmp_path / "run.json")
+    trace.to_csv(tmp_path / "run.csv")
+    trace.to_npz(tmp_path / "run.npz")
+    data = json.loads((tmp_path / "run.json").read_text())
+    assert data["status"] == "completed"
+    assert [e["name"] for e in data["events"]] == [e.name for e in trace.events]
+    assert data["final"]["mode"] == trace.final_mode
+    rows = (tmp_path / "run.csv").read_text().splitlines()
+    assert rows[0].split(",") == ["t", "mode", "x", "count"] and len(rows) == len(trace.t) + 1
+    npz = np.load(tmp_path / "run.npz")
+    np.testing.assert_array_equal(npz["t"], trace.t)
+    assert list(npz["event_name"]) == [e.name for e in trace.events]
+
+
+def test_plot_writes_png(tmp_path):
+    trace = simulate(MODELS / "examples/thermostat.yaml", 2.0)
+    trace.plot(tmp_path / "p.png")
+    assert (tmp_path / "p.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -1,0 +1,112 @@
+"""The example models against their closed forms."""
+
+import math
+
+import numpy as np
+
+from hybrid import load_model, simulate
+from conftest import MODELS
+
+
+def bounce_times(h0, g, e, n):
+    t1 = math.sqrt(2 * h0 / g)
+    v1 = math.sqrt(2 * g * h0)
+    times, t = [], t1
+    for k in range(n):
+        times.append(t)
+        t += 2 * v1 * e ** (k + 1) / g
+    return times
+
+
+def test_first_ten_bounces_match_closed_form():
+    model = load_model(MODELS / "examples/bouncing_ball.yaml")
+    trace = simulate(model, 3.8)
+    exact = bounce_times(1.0, 9.81, 0.8, 10)
+    got = [e.t for e in trace.events[:10]]
+    assert len(got) == 10
+    assert np.max(np.abs(np.array(got) - exact)) < 1e-8
+    # the speed after each bounce is e times the speed before it
+    for event in trace.events[:10]:
+        assert math.isclose(event.state_after["v"], -0.8 * event.state_before["v"], rel_tol=1e-12)
+        assert event.discrete_after["bounces"] == event.discrete_before["bounces"] + 1
+
+
+def test_bouncing_ball_stops_as_zeno_near_accumulation_time():
+    g, e, h0 = 9.81, 0.8, 1.0
+    t_inf = math.sqrt(2 * h0 / g) * (1 + 2 * e / (1 - e))
+    trace = simulate(MODELS / "examples/bouncing_ball.yaml", 100.0)
+    assert trace.status == "zeno"
+    assert abs(trace.final_t - t_inf) < 1e-5
+    assert trace.final_t < t_inf + 1e-9
+    # the whole trace so far is kept
+    assert len(trace.events) > 50 and trace.t[0] == 0.0
+
+
+def thermostat_switch_times(x0, a, heat, high, low, n):
+    """Closed-form switching instants of the thermostat, starting 'on'."""
+    times, t, x, on = [], 0.0, x0, True
+    for _ in range(n):
+        if on:  # x -> heat/a exponentially until x = high
+            t += math.log((x - heat / a) / (high - heat / a)) / a
+            x = high
+        else:
+            t += math.log(x / low) / a
+            x = low
+        on = not on
+        times.append(t)
+    return times
+
+
+def test_first_twenty_thermostat_switches_match_closed_form():
+    trace = simulate(MODELS / "examples/thermostat.yaml", 20.0)
+    switches = [e for e in trace.events if e.name in ("switch_on", "switch_off")][:20]
+    exact = thermostat_switch_times(20.0, 1.0, 30.0, 22.0, 18.0, 20)
+    assert len(switches) == 20
+    assert np.max(np.abs(np.array([e.t for e in switches]) - exact)) < 1e-8
+    assert [e.name for e in switches[:2]] == ["switch_off", "switch_on"]
+
+
+def test_thermostat_counter_ends_in_terminal_mode():
+    trace = simulate(MODELS / "examples/thermostat.yaml", 1000.0)
+    assert trace.status == "terminal" and trace.final_mode == "done"
+    assert trace.final_discrete["count"] == 100
+    assert trace.events[-1].name == "stop"
+
+
+def test_thermostat_ticks_only_in_on_mode_at_exact_half_seconds():
+    trace = simulate(MODELS / "examples/thermostat.yaml", 10.0)
+    ticks = [e for e in trace.events if e.name == "tick"]
+    assert ticks
+    for e in ticks:
+        k = round(e.t / 0.5)
+        assert e.t == k * 0.5
+        assert e.source == "on"
+
+
+def test_sampled_controller_clock_exact_and_recurrence():
+    model = load_model(MODELS / "examples/sampled_p_control.yaml")
+    a, b, kp, r, T = 0.5, 2.0, 1.5, 1.0, 0.1
+    trace = simulate(model, 2.0)
+    samples = [e for e in trace.events if e.name == "sample"]
+    assert [e.t for e in samples] == [k * T for k in range(21)]
+    x = 0.0
+    for event in samples:
+        assert abs(event.state_before["x"] - x) < 1e-10
+        u = kp * (r - x)
+        assert abs(event.discrete_after["u"] - u) < 1e-12
+        x = x * math.exp(-a * T) + b * u / a * (1 - math.exp(-a * T))
+
+
+def test_simultaneous_guards_resolved_by_priority_and_recorded():
+    trace = simulate(MODELS / "examples/priorities.yaml", 3.0)
+    assert trace.status == "terminal"
+    (event,) = trace.events
+    assert event.name == "escalate" and abs(event.t - 1.0) < 1e-9
+    assert event.skipped == ["alarm", "log"]
+
+
+def test_equal_priority_goes_to_declaration_order():
+    text = (MODELS / "examples/priorities.yaml").read_text().replace("priority: 2", "priority: 0")
+    model = load_model("priorities.yaml", text=text)
+    (event,) = simulate(model, 3.0).events
+    assert event.name == "alarm" and event.skipped == ["log", "escalate"]
