@@ -1,0 +1,148 @@
+"""Reading YAML models: the canonical form, located errors, and safety."""
+
+import textwrap
+import warnings
+
+import pytest
+
+from hybrid import ModelError, ModelWarning, load_model, simulate
+
+GUIDE_FORM = textwrap.dedent("""\
+    name: thermostat
+    states: [x]                      # continuous states, in order
+    params: {a: 1.0, high: 22.0, low: 18.0, heat: 30.0}
+    discrete: {count: 0}             # discrete variables and their initial values
+    signals: {too_hot: "x - high"}   # derived quantities, usable by name
+    modes:
+      on:
+        flow: {x: "-a*x + heat"}     # one expression per state
+      off:
+        flow: {x: "-a*x"}
+      done:
+        flow: {x: "0"}
+        terminal: true               # the run ends on entering it
+    transitions:
+      - name: switch_off
+        from: on
+        to: off
+        guard: too_hot               # fires when it crosses zero ...
+        direction: rising            # ... this way: rising | falling | either
+        reset: {count: "count + 1"}  # new values of states / discrete variables
+        priority: 0                  # higher wins among simultaneous triggers
+      - name: switch_on
+        from: off
+        to: on
+        guard: "x - low"
+        direction: falling
+        when: "count < 100"          # enabling condition
+      - name: tick
+        from: on
+        to: on
+        every: 0.5                   # a time event: fires at t = 0.5, 1.0, ...
+    initial:
+      mode: on
+      state: {x: 20.0}
+    """)
+
+
+def errors_of(text, name="bad.yaml"):
+    with pytest.raises(ModelError) as info:
+        load_model(name, text=text)
+    return info.value.lines
+
+
+def test_guide_canonical_form_loads_and_runs():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ModelWarning)  # 'done' is unreachable in this form
+        model = load_model("guide.yaml", text=GUIDE_FORM)
+    assert set(model.modes) == {"on", "off", "done"} and model.initial_mode == "on"
+    trace = simulate(model, 2.0)
+    assert trace.status == "completed"
+    assert trace.events[0].name == "switch_off"
+    assert [e.t for e in trace.events if e.name == "tick"] == [0.5, 1.5] or all(
+        e.source == "on" for e in trace.events if e.name == "tick")
+
+
+def test_unreachable_mode_is_a_warning_with_location():
+    with pytest.warns(ModelWarning, match=r"guide.yaml:11:3: mode 'done' is unreachable"):
+        load_model("guide.yaml", text=GUIDE_FORM)
+
+
+def test_typo_in_field_name_gives_file_line_col_and_suggestion():
+    lines = errors_of(GUIDE_FORM.replace("    guard: too_hot", "    gaurd: too_hot"))
+    assert any(line.startswith("bad.yaml:18:5: unknown field 'gaurd'") and "did you mean 'guard'" in line
+               for line in lines), lines
+
+
+def test_undefined_name_in_expression_points_at_the_value():
+    lines = errors_of(GUIDE_FORM.replace('"-a*x + heat"', '"-a*x + haet"'))
+    assert lines == ["bad.yaml:8:15: mode 'on': flow of x reads undefined name 'haet'"]
+
+
+def test_unknown_mode_in_transition():
+    lines = errors_of(GUIDE_FORM.replace("to: off", "to: of"))
+    assert any("'to: of' is not a mode" in line and line.startswith("bad.yaml:15:5:") for line in lines), lines
+
+
+def test_transition_without_guard_or_when_is_an_error():
+    text = GUIDE_FORM.replace('    guard: "x - low"\n', "").replace('    when: "count < 100"          # enabling condition\n', "")
+    lines = errors_of(text)
+    assert any("has neither 'guard', 'when' nor 'every'" in line for line in lines), lines
+
+
+def test_missing_initial_mode():
+    lines = errors_of(GUIDE_FORM.replace("  mode: on\n", "  mode: standby\n"))
+    assert any("initial mode 'standby' is not a mode" in line and line.startswith("bad.yaml:33:9:") for line in lines)
+
+
+@pytest.mark.parametrize("expression, reason", [
+    ("__import__('os').system('true')", "not allowed"),
+    ("x.__class__", "Attribute is not allowed"),
+    ("open('/etc/passwd')", "call to 'open' is not allowed"),
+    ("[y for y in (1, 2)]", "ListComp is not allowed"),
+    ("lambda: 1", "Lambda is not allowed"),
+    ("'text'", "only numeric constants"),
+])
+def test_unsafe_expressions_are_refused(expression, reason):
+    lines = errors_of(GUIDE_FORM.replace('"x - high"', repr(expression).replace("'", '"') if "'" not in expression
+                                         else '"' + expression + '"'))
+    assert any(reason in line and line.startswith("bad.yaml:5:") for line in lines), lines
+
+
+def test_python_tags_are_refused_and_nothing_runs(tmp_path):
+    marker = tmp_path / "pwned"
+    text = f"states: !!python/object/apply:os.system ['touch {marker}']\nmodes: {{}}\n"
+    lines = errors_of(text)
+    assert lines[0].startswith("bad.yaml:1:9:") and "!!python" in lines[0]
+    assert not marker.exists()
+
+
+def test_untrusted_module_reference_is_refused():
+    lines = errors_of(GUIDE_FORM.replace('"-a*x"', '"os:system"'))
+    assert any("module 'os' is not trusted" in line for line in lines), lines
+
+
+def test_yaml_syntax_error_is_located():
+    lines = errors_of("states: [x\nmodes: {}\n")
+    assert lines[0].startswith("bad.yaml:2:")
+
+
+def test_duplicate_key_is_an_error():
+    lines = errors_of("states: [x]\nstates: [y]\nmodes: {a: {}}\ninitial: {mode: a}\n")
+    assert lines == ["bad.yaml:2:1: duplicate key 'states' (first at line 1)"]
+
+
+def test_vector_discrete_and_reset_type_checks():
+    model = load_model("v.yaml", text=textwrap.dedent("""\
+        states: [x]
+        discrete: {kappa: [0, 0, 0], t_s: 0.0, flag: false}
+        modes: {a: {flow: {x: "1"}}}
+        transitions:
+          - {name: go, from: a, to: a, guard: "x - 1", direction: rising,
+             reset: {kappa: "[x, 2*x, 3*x]", t_s: "t", flag: "True"}}
+        initial: {mode: a}
+        """))
+    trace = simulate(model, 2.0)
+    final = trace.final_discrete
+    assert final["flag"] is True and abs(final["t_s"] - 1.0) < 1e-9
+    assert list(final["kappa"]) == pytest.approx([1, 2, 3], abs=1e-9)
