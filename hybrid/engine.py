@@ -84,6 +84,11 @@ class _Run:
         self.clock_fired: dict[str, float] = {}
         self.watched: set[str] = set()  # guards watched by the solver in the mode's last segment
         self.progress = progress
+        self.periods = {}
+        for tr in automaton.transitions:
+            if tr.period is not None:
+                value = params[tr.period] if isinstance(tr.period, str) else tr.period
+                self.periods[tr.name] = float(value)
 
     # -- evaluation ----------------------------------------------------------
     def ns(self, t, x, mode=None, d=None):
@@ -115,31 +120,30 @@ class _Run:
         return tr.when is None or bool(_call(tr.when, ns, f"transition {tr.name!r} when"))
 
     # -- clocks ----------------------------------------------------------------
-    @staticmethod
-    def _offset(tr: Transition) -> float:
-        return tr.period if tr.offset is None else tr.offset
+    def _offset(self, tr: Transition) -> float:
+        return self.periods[tr.name] if tr.offset is None else tr.offset
+
+    def clock_active(self, tr: Transition) -> bool:
+        return tr.is_clock and self.periods[tr.name] > 0
 
     def next_tick(self, tr: Transition, t: float) -> float:
         """First tick of ``tr`` strictly after ``t`` (``offset + k*period``)."""
-        offset = self._offset(tr)
-        k = max(0, math.floor((t - offset) / tr.period) + 1)
-        tick = offset + k * tr.period
-        while tick <= t:
-            k += 1
-            tick = offset + k * tr.period
-        while k > 0 and offset + (k - 1) * tr.period > t:
+        offset, period = self._offset(tr), self.periods[tr.name]
+        k = max(0, math.floor((t - offset) / period) + 1)
+        while k > 0 and offset + (k - 1) * period > t:
             k -= 1
-            tick = offset + k * tr.period
-        return tick
+        while offset + k * period <= t:
+            k += 1
+        return offset + k * period
 
     def clock_due(self, tr: Transition, t: float) -> bool:
         if self.clock_fired.get(tr.name) == t:
             return False
-        offset = self._offset(tr)
+        offset, period = self._offset(tr), self.periods[tr.name]
         if t < offset:
             return False
-        k = round((t - offset) / tr.period)
-        return offset + k * tr.period == t
+        k = round((t - offset) / period)
+        return offset + k * period == t
 
     # -- firing ---------------------------------------------------------------
     def apply_reset(self, tr: Transition, t: float, x_minus: np.ndarray):
@@ -213,7 +217,7 @@ class _Run:
             if not self.enabled(tr, ns):
                 continue
             if tr.is_clock:
-                if self.clock_due(tr, self.t):
+                if self.clock_active(tr) and self.clock_due(tr, self.t):
                     found.append(tr)
             elif tr.guard is None:
                 found.append(tr)
@@ -243,7 +247,7 @@ class _Run:
         ns0 = self.ns(t_start, x_start)
         mode = self.model.modes[self.mode]
         guards = [tr for tr in self.model.outgoing(self.mode) if tr.guard is not None and self.enabled(tr, ns0)]
-        clocks = [tr for tr in self.model.outgoing(self.mode) if tr.is_clock and self.enabled(tr, ns0)]
+        clocks = [tr for tr in self.model.outgoing(self.mode) if self.clock_active(tr) and self.enabled(tr, ns0)]
         t_tick = min((self.next_tick(tr, t_start) for tr in clocks), default=math.inf)
         self.watched = {tr.name for tr in guards}
         t_stop = min(self.t_end, t_tick)

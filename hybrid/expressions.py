@@ -34,7 +34,7 @@ FUNCTIONS: dict[str, Any] = {
 FUNCTIONS.update({
     "asin": np.arcsin, "acos": np.arccos, "atan": np.arctan, "atan2": np.arctan2,
     "min": min, "max": max, "norm": np.linalg.norm, "float": float, "int": int,
-    "bool": bool, "array": np.asarray,
+    "bool": bool, "array": np.asarray, "solve": np.linalg.solve, "inv": np.linalg.inv, "pinv": np.linalg.pinv,
 })
 CONSTANTS: dict[str, Any] = {"pi": np.pi, "e": np.e, "inf": np.inf, "True": True, "False": False}
 _GLOBALS = {"__builtins__": {}, **FUNCTIONS, **CONSTANTS}

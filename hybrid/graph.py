@@ -37,7 +37,7 @@ def transition_label(tr: Transition, resets: bool = True) -> str:
     """One-line description of a transition."""
     parts = [tr.name]
     if tr.is_clock:
-        parts.append(f"every {tr.period:g} s")
+        parts.append(f"every {tr.period} s" if isinstance(tr.period, str) else f"every {tr.period:g} s")
     if tr.guard is not None:
         parts.append(f"[{_source(tr.guard)} {ARROWS[tr.direction]}]")
     if tr.when is not None:

@@ -248,7 +248,10 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
         if isinstance(priority, bool) or not isinstance(priority, int):
             r.error(r.where(body, "priority"), f"transition '{name}': priority must be an integer")
             priority = 0
-        period = r.number(body, "every", f"transition '{name}': 'every'")
+        if isinstance(body.get("every"), str) and str(body["every"]).isidentifier():
+            period = str(body["every"])
+        else:
+            period = r.number(body, "every", f"transition '{name}': 'every' (seconds or a parameter name)")
         offset = r.number(body, "offset", f"transition '{name}': 'offset'")
         transitions.append(Transition(name, str(body.get("from")), str(body.get("to")), guard,
                                       DIRECTIONS[direction], when, reset, priority, period, offset,

@@ -90,7 +90,8 @@ class Transition:
         Higher wins among simultaneous triggers; ties go to declaration order.
     period, offset : float or None
         A time event: fires at ``offset + k*period`` (``offset`` defaults to
-        ``period``), exactly, with no root finding.
+        ``period``), exactly, with no root finding.  ``period`` may name a
+        parameter; a period <= 0 disables the time event for that run.
     order : int
         Declaration order.
     """
@@ -103,7 +104,7 @@ class Transition:
     when: Callable | None = None
     reset: Any = field(default_factory=dict)
     priority: int = 0
-    period: float | None = None
+    period: float | str | None = None
     offset: float | None = None
     order: int = 0
     location: Location | None = field(default=None, compare=False, repr=False)
@@ -348,7 +349,11 @@ class Automaton:
             if tr.guard is None and tr.when is None and tr.period is None:
                 errors.append((where, f"transition {tr.name!r} has neither 'guard', 'when' nor 'every'; "
                                       f"it could never fire"))
-            if tr.period is not None and (not np.isfinite(tr.period) or tr.period <= 0):
+            if isinstance(tr.period, str):
+                if tr.period not in self.params:
+                    errors.append((where, f"transition {tr.name!r}: 'every: {tr.period}' names no parameter; give "
+                                          f"a number of seconds or a parameter name"))
+            elif tr.period is not None and (not np.isfinite(tr.period) or tr.period <= 0):
                 errors.append((where, f"transition {tr.name!r}: 'every' must be a positive number of seconds"))
             if tr.period is not None and tr.guard is not None:
                 errors.append((where, f"transition {tr.name!r}: a time event ('every') cannot also have a guard"))

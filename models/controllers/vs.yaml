@@ -1,0 +1,70 @@
+name: vnav_vs
+description: >
+  The vs controller alone (eq 13) as a one-mode automaton, for checking it
+  in isolation.  Run with: vnav run SCENARIO --strategy vs
+states: [x, y, theta, pan, l]
+params:
+  # robot geometry (m): Dx from ViSP's Pioneer pan head; see docs/theory.md
+  Dx: 0.103
+  Cx: 0.05
+  Cy: 0.0
+  camera_height: 0.4
+  body_radius: 0.25
+  # camera: focal length and image width in pixels (60 deg field of view)
+  focal_px: 554.3
+  width_px: 640.0
+  # world, filled from a scenario file by vnav (models/scenarios/*.yaml)
+  landmark: []      # 4 corners (x, y, height), flattened
+  s_star: []        # desired features (X1, Y1, ... X4, Y4), normalized
+  z_star: []        # their depths at the goal
+  obstacles: []     # (x, y, radius, height) per obstacle, flattened
+  # envelopes: image (px) and floor (m), section 4
+  D_minus: 50.0
+  D_0: 100.0
+  D_plus: 150.0
+  d_minus: 0.3
+  d_0: 0.5
+  d_plus: 0.7
+  # gains, the same for every test and both strategies
+  lambda_vs: 0.25   # gamma_vs of eq (13) / lambda_vs of eq (32)
+  lambda_oa: 0.6
+  lambda_ca: 0.6
+  tau_vs: 1.5       # transient rates of eq (26), tau > lambda
+  tau_oa: 1.5
+  tau_ca: 1.5
+  beta_oa: 0.02
+  beta_ca: 0.002
+  k_coll: 0.6       # k of eq (10)
+  v_r: 0.15         # reference speed on xi_0 (m/s)
+  # sensing
+  sonar: 0.0        # 1: 16-sensor sonar ring, 0: exact geometry
+  sonar_noise: 0.0  # std of the sonar noise (m)
+  seed: 0.0
+  # run
+  T_sample: 0.0     # zero-order hold period (s); 0 = continuous control
+  goal_px: 0.5      # arrival: every landmark point within this of its goal (px)
+  lost_px: 0.5      # Remark 1: stop when d_occ falls below this (px)
+  eps_bord_px: 1.0  # an occluder has left the image when d_bord falls below this (px)
+discrete: {c_l: 0.0, side: 0.0, u: [0.0, 0.0, 0.0]}
+signals:
+  snap: "vnav.model:snapshot"           # every quantity of the paper at this state
+  d_occ_px: "vnav.model:d_occ_px"
+  d_bord_px: "vnav.model:d_bord_px"
+  d_coll: "vnav.model:d_coll"
+  feature_error_px: "vnav.model:feature_error_px"
+  clearance: "d_coll - body_radius"
+  qdot_vs: "vnav.model:qdot_vs"
+modes:
+  vs:
+    outputs: {qdot: "qdot_vs", qa: "u if T_sample > 0 else qdot"}
+    flow: {x: "qa[0]*cos(theta)", y: "qa[0]*sin(theta)", theta: "qa[1]", pan: "qa[2]", l: "qa[0]"}
+transitions:
+  - name: sample
+    from: vs
+    to: vs
+    every: T_sample
+    offset: 0.0
+    reset: {u: qdot}
+initial:
+  mode: vs
+  state: {x: 0.0, y: 0.0, theta: 0.0, pan: 0.0, l: 0.0}

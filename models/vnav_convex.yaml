@@ -1,0 +1,196 @@
+name: vnav_convex
+description: >
+  Convex combination of the three controllers, eq (17), with mu_occ of
+  eq (18) and mu_coll of eq (19).  One mode carries the control law; the
+  flags OCCLU, LEAVE_OCC (the leaving condition of eq 18), AVOID and LEAVE
+  are discrete variables flipped by guards at their exact crossing
+  instants, and D1, d1 are captured by the resets when the leaving
+  conditions hold (docs/theory.md).
+states: [x, y, theta, pan, l]
+params:
+  # robot geometry (m): Dx from ViSP's Pioneer pan head; see docs/theory.md
+  Dx: 0.103
+  Cx: 0.05
+  Cy: 0.0
+  camera_height: 0.4
+  body_radius: 0.25
+  # camera: focal length and image width in pixels (60 deg field of view)
+  focal_px: 554.3
+  width_px: 640.0
+  # world, filled from a scenario file by vnav (models/scenarios/*.yaml)
+  landmark: []      # 4 corners (x, y, height), flattened
+  s_star: []        # desired features (X1, Y1, ... X4, Y4), normalized
+  z_star: []        # their depths at the goal
+  obstacles: []     # (x, y, radius, height) per obstacle, flattened
+  # envelopes: image (px) and floor (m), section 4
+  D_minus: 50.0
+  D_0: 100.0
+  D_plus: 150.0
+  d_minus: 0.3
+  d_0: 0.5
+  d_plus: 0.7
+  # gains, the same for every test and both strategies
+  lambda_vs: 0.25   # gamma_vs of eq (13) / lambda_vs of eq (32)
+  lambda_oa: 0.6
+  lambda_ca: 0.6
+  tau_vs: 1.5       # transient rates of eq (26), tau > lambda
+  tau_oa: 1.5
+  tau_ca: 1.5
+  beta_oa: 0.02
+  beta_ca: 0.002
+  k_coll: 0.6       # k of eq (10)
+  v_r: 0.15         # reference speed on xi_0 (m/s)
+  # sensing
+  sonar: 0.0        # 1: 16-sensor sonar ring, 0: exact geometry
+  sonar_noise: 0.0  # std of the sonar noise (m)
+  seed: 0.0
+  # run
+  T_sample: 0.0     # zero-order hold period (s); 0 = continuous control
+  goal_px: 0.5      # arrival: every landmark point within this of its goal (px)
+  lost_px: 0.5      # Remark 1: stop when d_occ falls below this (px)
+  eps_bord_px: 1.0  # an occluder has left the image when d_bord falls below this (px)
+discrete:
+  OCCLU: false       # mu_occ has reached 1 (eq 18)
+  LEAVE_OCC: false   # the leaving condition d_bord = 0 or d_occ = D0 has held
+  D1: 0.0            # d_occ (px) when it held
+  AVOID: false       # mu_coll has reached 1 (eq 19)
+  LEAVE: false       # theta = pan reached while avoiding (camera and base aligned)
+  d1: 0.0            # d_coll (m) when LEAVE was set
+  side: 0.0          # epsilon of the avoidance motion, chosen when xi_0 is entered
+  c_l: 0.0           # l - v_r t - c_l is the first component of e_coll (eq 10)
+  u: [0.0, 0.0, 0.0] # control held by the zero-order hold
+signals:
+  snap: "vnav.model:snapshot"           # every quantity of the paper at this state
+  d_occ_px: "vnav.model:d_occ_px"
+  d_bord_px: "vnav.model:d_bord_px"
+  d_coll: "vnav.model:d_coll"
+  feature_error_px: "vnav.model:feature_error_px"
+  clearance: "d_coll - body_radius"
+  qdot_vs: "vnav.model:qdot_vs"            # eq (13)
+  qdot_oa: "vnav.model:qdot_oa"            # eq (14)
+  qdot_ca: "vnav.model:qdot_ca"            # eq (15)
+  side_now: "vnav.model:side_now"
+  c_l_now: "vnav.model:c_l_now"
+  # eq (18), with the third line corrected (docs/theory.md): after the leaving
+  # condition mu_occ falls from 1 at d_occ = D1 to 0 at D+
+  mu_occ: "(1.0 if not LEAVE_OCC else clip((D_plus - d_occ_px) / (D_plus - D1), 0.0, 1.0)) if OCCLU else clip((D_0 - d_occ_px) / (D_0 - D_minus), 0.0, 1.0)"
+  # eq (19)
+  mu_coll: "(1.0 if not LEAVE else clip((d_plus - d_coll) / (d_plus - d1), 0.0, 1.0)) if AVOID else clip((d_0 - d_coll) / (d_0 - d_minus), 0.0, 1.0)"
+modes:
+  navigate:
+    outputs:
+      # eq (17); controllers multiplied by 0 are not evaluated
+      qdot_free: "qdot_vs if mu_occ <= 0 else (qdot_oa if mu_occ >= 1 else (1 - mu_occ) * qdot_vs + mu_occ * qdot_oa)"
+      qdot: "qdot_free if mu_coll <= 0 else (qdot_ca if mu_coll >= 1 else (1 - mu_coll) * qdot_free + mu_coll * qdot_ca)"
+      qa: "u if T_sample > 0 else qdot"
+    flow: {x: "qa[0]*cos(theta)", y: "qa[0]*sin(theta)", theta: "qa[1]", pan: "qa[2]", l: "qa[0]"}
+  arrived:
+    flow: {}
+    outputs: {qdot: "[0.0, 0.0, 0.0]"}
+    terminal: true
+  occlusion_stop:      # Remark 1: the occlusion cannot be avoided, the robot stops
+    flow: {}
+    outputs: {qdot: "[0.0, 0.0, 0.0]"}
+    terminal: true
+  collided:
+    flow: {}
+    outputs: {qdot: "[0.0, 0.0, 0.0]"}
+    terminal: true
+transitions:
+  - name: occlu_on            # mu_occ reaches 1 when the features cross Xi-
+    from: navigate
+    to: navigate
+    guard: "d_occ_px - D_minus"
+    direction: falling
+    when: "not OCCLU"
+    reset: {OCCLU: "True"}
+  - name: occlu_leave_bord    # the occluder leaves the image (d_bord = 0)
+    from: navigate
+    to: navigate
+    guard: "d_bord_px - eps_bord_px"
+    direction: falling
+    when: "OCCLU and not LEAVE_OCC"
+    reset: {LEAVE_OCC: "True", D1: "min(d_occ_px, D_0)"}
+  - name: occlu_leave_D0      # or the features leave the critical zone (d_occ = D0)
+    from: navigate
+    to: navigate
+    guard: "d_occ_px - D_0"
+    direction: rising
+    when: "OCCLU and not LEAVE_OCC"
+    reset: {LEAVE_OCC: "True", D1: "D_0"}
+  - name: occlu_again         # danger again while leaving: mu_occ back to 1
+    from: navigate
+    to: navigate
+    guard: "d_occ_px - min(D1, D_minus)"
+    direction: falling
+    when: "LEAVE_OCC"
+    reset: {LEAVE_OCC: "False"}
+  - name: occlu_end           # mu_occ vanishes on Xi+
+    from: navigate
+    to: navigate
+    guard: "d_occ_px - D_plus"
+    direction: rising
+    when: "LEAVE_OCC"
+    reset: {OCCLU: "False", LEAVE_OCC: "False"}
+  - name: coll_zone           # xi_0 entered: mu_coll starts rising; fix epsilon and l
+    from: navigate
+    to: navigate
+    guard: "d_coll - d_0"
+    direction: falling
+    when: "not AVOID"
+    reset: {side: side_now, c_l: c_l_now}
+  - name: avoid_on            # mu_coll reaches 1 on xi-
+    from: navigate
+    to: navigate
+    guard: "d_coll - d_minus"
+    direction: falling
+    when: "not AVOID"
+    reset: {AVOID: "True"}
+  - name: leave               # camera and base aligned: the obstacle is overcome
+    from: navigate
+    to: navigate
+    guard: pan
+    direction: either
+    when: "AVOID and not LEAVE"
+    reset: {LEAVE: "True", d1: "min(d_coll, d_plus - 0.01)"}
+  - name: avoid_again
+    from: navigate
+    to: navigate
+    guard: "d_coll - min(d1, d_minus)"
+    direction: falling
+    when: "LEAVE"
+    reset: {LEAVE: "False"}
+  - name: leave_end           # mu_coll vanishes on xi+
+    from: navigate
+    to: navigate
+    guard: "d_coll - d_plus"
+    direction: rising
+    when: "LEAVE"
+    reset: {AVOID: "False", LEAVE: "False"}
+  - name: sample              # zero-order hold of the control (section 4: 100 ms)
+    from: navigate
+    to: navigate
+    every: T_sample
+    offset: 0.0
+    reset: {u: qdot}
+  - name: collide_navigate
+    from: navigate
+    to: collided
+    guard: clearance
+    direction: falling
+    priority: 12
+  - name: lost_navigate
+    from: navigate
+    to: occlusion_stop
+    guard: "d_occ_px - lost_px"
+    direction: falling
+    priority: 11
+  - name: arrive_navigate
+    from: navigate
+    to: arrived
+    guard: "feature_error_px - goal_px"
+    direction: falling
+    priority: 10
+initial:
+  mode: navigate
+  state: {x: 0.0, y: 0.0, theta: 0.0, pan: 0.0, l: 0.0}

@@ -1,0 +1,231 @@
+name: vnav_dynamical
+description: >
+  Dynamical sequencing, section 3.2.3: one mode per controller, eq (31).
+  At each switch a reset computes t_s and kappa by eq (27) from the previous
+  controller's value at t_s- (J_oa = J_ca = I, as in the controllers), and
+  each mode follows eq (26)/(32), so q_dot is continuous by construction.
+states: [x, y, theta, pan, l]
+params:
+  # robot geometry (m): Dx from ViSP's Pioneer pan head; see docs/theory.md
+  Dx: 0.103
+  Cx: 0.05
+  Cy: 0.0
+  camera_height: 0.4
+  body_radius: 0.25
+  # camera: focal length and image width in pixels (60 deg field of view)
+  focal_px: 554.3
+  width_px: 640.0
+  # world, filled from a scenario file by vnav (models/scenarios/*.yaml)
+  landmark: []      # 4 corners (x, y, height), flattened
+  s_star: []        # desired features (X1, Y1, ... X4, Y4), normalized
+  z_star: []        # their depths at the goal
+  obstacles: []     # (x, y, radius, height) per obstacle, flattened
+  # envelopes: image (px) and floor (m), section 4
+  D_minus: 50.0
+  D_0: 100.0
+  D_plus: 150.0
+  d_minus: 0.3
+  d_0: 0.5
+  d_plus: 0.7
+  # gains, the same for every test and both strategies
+  lambda_vs: 0.25   # gamma_vs of eq (13) / lambda_vs of eq (32)
+  lambda_oa: 0.6
+  lambda_ca: 0.6
+  tau_vs: 1.5       # transient rates of eq (26), tau > lambda
+  tau_oa: 1.5
+  tau_ca: 1.5
+  beta_oa: 0.02
+  beta_ca: 0.002
+  k_coll: 0.6       # k of eq (10)
+  v_r: 0.15         # reference speed on xi_0 (m/s)
+  # sensing
+  sonar: 0.0        # 1: 16-sensor sonar ring, 0: exact geometry
+  sonar_noise: 0.0  # std of the sonar noise (m)
+  seed: 0.0
+  # run
+  T_sample: 0.0     # zero-order hold period (s); 0 = continuous control
+  goal_px: 0.5      # arrival: every landmark point within this of its goal (px)
+  lost_px: 0.5      # Remark 1: stop when d_occ falls below this (px)
+  eps_bord_px: 1.0  # an occluder has left the image when d_bord falls below this (px)
+discrete:
+  OCC: false          # occlusion risk, d_occ <= D-
+  COLL: false         # collision risk, d_coll <= d-
+  END_OCCLU: false    # Remark 4: no return to occlusion avoidance until d_occ > D+
+  END_COLL: false     # Remark 4: no return to collision avoidance until d_coll > d+
+  t_s: 0.0            # last switching instant
+  kappa: [0.0, 0.0, 0.0]   # eq (27)
+  side: 0.0           # epsilon of the avoidance motion
+  c_l: 0.0            # l - v_r t - c_l is the first component of e_coll (eq 10)
+  u: [0.0, 0.0, 0.0]  # control held by the zero-order hold
+signals:
+  snap: "vnav.model:snapshot"           # every quantity of the paper at this state
+  d_occ_px: "vnav.model:d_occ_px"
+  d_bord_px: "vnav.model:d_bord_px"
+  d_coll: "vnav.model:d_coll"
+  feature_error_px: "vnav.model:feature_error_px"
+  clearance: "d_coll - body_radius"
+  e_vs: "vnav.model:e_vs"               # eq (3)
+  e_oa: "vnav.model:e_oa"               # eq (5)
+  e_ca: "vnav.model:e_ca"               # eq (11)
+  J_vs: "vnav.model:J_vs"
+  side_now: "vnav.model:side_now"
+  c_l_now: "vnav.model:c_l_now"
+  e_ca_entry: "vnav.model:e_ca_entry"
+  qdot_ca_entry: "vnav.model:qdot_ca_entry"
+modes:
+  start:              # the robot at rest before the mission
+    outputs: {qdot: "array([0.0, 0.0, 0.0])"}
+    flow: {}
+  vs:                 # eq (28), (32)
+    outputs: {qdot: "solve(J_vs, -lambda_vs * e_vs + kappa * exp(-tau_vs * (t - t_s)))", qa: "u if T_sample > 0 else qdot"}
+    flow: {x: "qa[0]*cos(theta)", y: "qa[0]*sin(theta)", theta: "qa[1]", pan: "qa[2]", l: "qa[0]"}
+  oa:                 # eq (29), (32), J_oa = I
+    outputs: {qdot: "-lambda_oa * e_oa + kappa * exp(-tau_oa * (t - t_s))", qa: "u if T_sample > 0 else qdot"}
+    flow: {x: "qa[0]*cos(theta)", y: "qa[0]*sin(theta)", theta: "qa[1]", pan: "qa[2]", l: "qa[0]"}
+  ca:                 # eq (30), (32), J_ca = I
+    outputs: {qdot: "-lambda_ca * e_ca + kappa * exp(-tau_ca * (t - t_s))", qa: "u if T_sample > 0 else qdot"}
+    flow: {x: "qa[0]*cos(theta)", y: "qa[0]*sin(theta)", theta: "qa[1]", pan: "qa[2]", l: "qa[0]"}
+  arrived:
+    flow: {}
+    outputs: {qdot: "[0.0, 0.0, 0.0]"}
+    terminal: true
+  occlusion_stop:      # Remark 1: the occlusion cannot be avoided, the robot stops
+    flow: {}
+    outputs: {qdot: "[0.0, 0.0, 0.0]"}
+    terminal: true
+  collided:
+    flow: {}
+    outputs: {qdot: "[0.0, 0.0, 0.0]"}
+    terminal: true
+transitions:
+  - name: begin       # from rest: kappa makes q_dot(0) = 0
+    from: start
+    to: vs
+    when: "True"
+    reset: {t_s: t, kappa: "J_vs @ qdot + lambda_vs * e_vs"}
+  - name: occ                  # OCC: d_occ <= D-
+    from: vs
+    to: oa
+    guard: "d_occ_px - D_minus"
+    direction: falling
+    when: "not END_OCCLU"
+    priority: 1
+    reset: {OCC: "True", t_s: t, kappa: "qdot + lambda_oa * e_oa"}
+  - name: occ_end_bord         # the occluder left the image: END_OCCLU
+    from: oa
+    to: vs
+    guard: "d_bord_px - eps_bord_px"
+    direction: falling
+    reset: {OCC: "False", END_OCCLU: "True", t_s: t, kappa: "J_vs @ qdot + lambda_vs * e_vs"}
+  - name: occ_end_D0           # or the features left the critical zone
+    from: oa
+    to: vs
+    guard: "d_occ_px - D_0"
+    direction: rising
+    reset: {OCC: "False", END_OCCLU: "True", t_s: t, kappa: "J_vs @ qdot + lambda_vs * e_vs"}
+  - name: end_occlu_clear
+    from: vs
+    to: vs
+    guard: "d_occ_px - D_plus"
+    direction: rising
+    when: "END_OCCLU"
+    reset: {END_OCCLU: "False"}
+  - name: coll_vs              # COLL: d_coll <= d-, has priority over OCC
+    from: vs
+    to: ca
+    guard: "d_coll - d_minus"
+    direction: falling
+    when: "not END_COLL"
+    priority: 2
+    reset: {COLL: "True", t_s: t, side: side_now, c_l: c_l_now, kappa: "qdot + lambda_ca * e_ca_entry"}
+  - name: coll_oa
+    from: oa
+    to: ca
+    guard: "d_coll - d_minus"
+    direction: falling
+    when: "not END_COLL"
+    priority: 2
+    reset: {COLL: "True", OCC: "False", t_s: t, side: side_now, c_l: c_l_now, kappa: "qdot + lambda_ca * e_ca_entry"}
+  - name: coll_end             # camera and base aligned (theta = pan, read as pan = 0): END_COLL
+    from: ca
+    to: vs
+    guard: pan
+    direction: either
+    reset: {COLL: "False", END_COLL: "True", t_s: t, kappa: "J_vs @ qdot + lambda_vs * e_vs"}
+  - name: end_coll_clear_vs
+    from: vs
+    to: vs
+    guard: "d_coll - d_plus"
+    direction: rising
+    when: "END_COLL"
+    reset: {END_COLL: "False"}
+  - name: end_coll_clear_oa
+    from: oa
+    to: oa
+    guard: "d_coll - d_plus"
+    direction: rising
+    when: "END_COLL"
+    reset: {END_COLL: "False"}
+  - name: sample_vs
+    from: vs
+    to: vs
+    every: T_sample
+    offset: 0.0
+    reset: {u: qdot}
+  - name: sample_oa
+    from: oa
+    to: oa
+    every: T_sample
+    offset: 0.0
+    reset: {u: qdot}
+  - name: sample_ca
+    from: ca
+    to: ca
+    every: T_sample
+    offset: 0.0
+    reset: {u: qdot}
+  - name: collide_vs
+    from: vs
+    to: collided
+    guard: clearance
+    direction: falling
+    priority: 12
+  - name: lost_vs
+    from: vs
+    to: occlusion_stop
+    guard: "d_occ_px - lost_px"
+    direction: falling
+    priority: 11
+  - name: arrive_vs
+    from: vs
+    to: arrived
+    guard: "feature_error_px - goal_px"
+    direction: falling
+    priority: 10
+  - name: collide_oa
+    from: oa
+    to: collided
+    guard: clearance
+    direction: falling
+    priority: 12
+  - name: lost_oa
+    from: oa
+    to: occlusion_stop
+    guard: "d_occ_px - lost_px"
+    direction: falling
+    priority: 11
+  - name: collide_ca
+    from: ca
+    to: collided
+    guard: clearance
+    direction: falling
+    priority: 12
+  - name: lost_ca
+    from: ca
+    to: occlusion_stop
+    guard: "d_occ_px - lost_px"
+    direction: falling
+    priority: 11
+initial:
+  mode: start
+  state: {x: 0.0, y: 0.0, theta: 0.0, pan: 0.0, l: 0.0}

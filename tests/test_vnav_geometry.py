@@ -1,0 +1,150 @@
+"""Jacobians of the paper against finite differences of what they differentiate."""
+
+import math
+
+import numpy as np
+import pytest
+
+from vnav import tasks
+from vnav.camera import Camera, Landmark, interaction_matrix, point_interaction, project
+from vnav.robot import Geometry, camera_pose, camera_screw, jacobian, kinematics
+from vnav.sensors import obstacle_borders, occlusion, path_errors, proximity_exact
+
+GEO = Geometry(Dx=0.103, Cx=0.05, Cy=0.02, camera_height=0.4)
+RNG = np.random.default_rng(7)
+
+
+def moved(state, qdot, h):
+    """Exact pose after moving with constant q̇ for time h (circular arc)."""
+    x, y, theta, pan = state
+    v, w, varpi = qdot
+    if abs(w) < 1e-12:
+        return np.array([x + v * h * math.cos(theta), y + v * h * math.sin(theta), theta, pan + varpi * h])
+    return np.array([x + v / w * (math.sin(theta + w * h) - math.sin(theta)),
+                     y - v / w * (math.cos(theta + w * h) - math.cos(theta)), theta + w * h, pan + varpi * h])
+
+
+@pytest.mark.parametrize("pan", [-1.2, -0.3, 0.0, 0.7, 2.0])
+def test_det_J_r_equals_Dx(pan):
+    assert np.linalg.det(jacobian(pan, GEO.Dx, GEO.Cx, GEO.Cy)) == pytest.approx(GEO.Dx, rel=1e-12)
+
+
+def test_J_r_matches_camera_screw_from_pose():
+    for _ in range(20):
+        state = np.array([*RNG.uniform(-3, 3, 2), *RNG.uniform(-math.pi, math.pi, 2)])
+        qdot = RNG.uniform(-1, 1, 3)
+        screw = camera_screw(state, qdot, GEO)
+        np.testing.assert_allclose(jacobian(state[3], GEO.Dx, GEO.Cx, GEO.Cy) @ qdot, screw, atol=1e-8)
+
+
+def test_point_interaction_matches_projection_under_small_motion():
+    landmark = Landmark(4.0, 0.5, 0.55, 0.4, math.pi)
+    for _ in range(10):
+        state = np.array([RNG.uniform(0, 2), RNG.uniform(-0.5, 0.5), RNG.uniform(-0.3, 0.3), RNG.uniform(-0.3, 0.3)])
+        qdot = RNG.uniform(-1, 1, 3)
+        h = 1e-6
+        images = []
+        for sign in (1, -1):
+            position, phi = camera_pose(moved(state, qdot, sign * h), GEO)
+            X, Y, _ = project(landmark.points(), position, phi, GEO.camera_height)
+            images.append(np.column_stack([X, Y]).reshape(-1))
+        numeric = (images[0] - images[1]) / (2 * h)
+        position, phi = camera_pose(state, GEO)
+        X, Y, z = project(landmark.points(), position, phi, GEO.camera_height)
+        analytic = interaction_matrix(X, Y, z) @ jacobian(state[3], GEO.Dx, GEO.Cx, GEO.Cy) @ qdot
+        np.testing.assert_allclose(analytic, numeric, atol=1e-6)
+        assert point_interaction(X[0], Y[0], z[0]).shape == (2, 3)
+
+
+def occlusion_at(state, obstacles, landmark, camera):
+    position, phi = camera_pose(state, GEO)
+    X, Y, z = project(landmark.points(), position, phi, GEO.camera_height)
+    return occlusion(Y, z, obstacles, position, phi, camera.y_max, 0.0), X, Y, z
+
+
+def test_J_occ_matches_finite_difference_of_e_occ():
+    """eq (7)-(8) for a thin pole (eq 8 treats the occluder's border as a point)."""
+    landmark = Landmark(5.0, 0.0, 0.4, 0.4, math.pi)
+    camera = Camera()
+    obstacles = [(2.5, -0.45, 1e-4, 2.0)]
+    state = np.array([0.0, 0.0, 0.05, -0.05])
+    D_plus = 150 / camera.focal_px
+    base, *_ = occlusion_at(state, obstacles, landmark, camera)
+    assert base.source == 0 and 0 < base.d_occ < D_plus
+    J_r = jacobian(state[3], GEO.Dx, GEO.Cx, GEO.Cy)
+    dYs = tasks.image_row_jacobian(base.Y_s, base.z_s, J_r)
+    dYo = tasks.image_row_jacobian(base.Y_occ, base.z_occ, J_r)
+    J = tasks.J_occ(base.d_occ, D_plus, base.eps_occ, base.eps_bord, dYs, dYo)
+    for k in range(3):
+        qdot = np.eye(3)[k]
+        h = 1e-6
+        values = []
+        for sign in (1, -1):
+            o, *_ = occlusion_at(moved(state, qdot, sign * h), obstacles, landmark, camera)
+            values.append(tasks.e_occ(o.d_occ, o.d_bord, D_plus))
+        np.testing.assert_allclose(J[:, k], (values[0] - values[1]) / (2 * h), rtol=1e-4, atol=1e-7)
+
+
+def test_e_occ_is_finite_when_d_occ_vanishes():
+    e = tasks.e_occ(0.0, 0.1, 0.27)
+    J = tasks.J_occ(0.0, 0.27, 1.0, 1.0, np.array([0.1, 0.2, 0.3]), np.array([0.0, 0.1, 0.5]))
+    assert np.all(np.isfinite(e)) and np.all(np.isfinite(J))
+    e_oa = tasks.e_oa(J, e, 0.1, np.array([0.1, 0.0, 0.0]))
+    assert np.all(np.isfinite(e_oa)) and np.linalg.norm(e_oa) < 10
+
+
+def test_path_error_rates_match_circle_geometry():
+    """δ̇ = v sin α and α̇ = ω - v χ cos α (eq 9) against the motion near a disc."""
+    obstacle = (0.0, 0.0, 0.4, 0.2)
+    d0 = 0.5
+    for side in (1.0, -1.0):
+        for _ in range(10):
+            bearing = RNG.uniform(-math.pi, math.pi)
+            distance = RNG.uniform(0.6, 1.3)
+            x, y = (0.4 + distance) * math.cos(bearing), (0.4 + distance) * math.sin(bearing)
+            theta = bearing + side * math.pi / 2 + RNG.uniform(-0.6, 0.6) + math.pi  # roughly tangent
+            v, w = RNG.uniform(0.1, 0.5), RNG.uniform(-0.5, 0.5)
+            state = np.array([x, y, theta, 0.0])
+
+            def errors(s):
+                return path_errors(proximity_exact(s[0], s[1], s[2], [obstacle]), d0, side)
+
+            delta, alpha, chi = errors(state)
+            h = 1e-6
+            plus, minus = errors(moved(state, (v, w, 0), h)), errors(moved(state, (v, w, 0), -h))
+            rate_delta = (plus[0] - minus[0]) / (2 * h)
+            rate_alpha = (plus[1] - minus[1]) / (2 * h)
+            expect_delta, expect_alpha = tasks.delta_alpha_rates(v, w, alpha, chi)
+            assert rate_delta == pytest.approx(expect_delta, abs=1e-6)
+            assert rate_alpha == pytest.approx(expect_alpha, abs=1e-6)
+
+
+def test_J_coll_matches_finite_difference_of_e_coll():
+    obstacle = (0.0, 0.0, 0.4, 0.2)
+    d0, k, side = 0.5, 0.6, 1.0
+    state = np.array([1.1, 0.2, 1.9, 0.3])
+    x0 = proximity_exact(*state[:3], [obstacle])
+    _, alpha, chi = path_errors(x0, d0, side)
+    J = tasks.J_coll(alpha, chi, k)
+    for j in range(3):
+        qdot = np.eye(3)[j]
+        h = 1e-6
+
+        def e_at(s, l):
+            delta, a, _ = path_errors(proximity_exact(*s[:3], [obstacle]), d0, side)
+            return tasks.e_coll(l, delta, a, k)
+
+        # l advances with v (l̇ = v); the time term -v_r t is not a function of q
+        numeric = (e_at(moved(state, qdot, h), qdot[0] * h) - e_at(moved(state, qdot, -h), -qdot[0] * h)) / (2 * h)
+        np.testing.assert_allclose(J[:, j], numeric, atol=1e-6)
+
+
+def test_obstacle_borders_bracket_the_centre():
+    lo, hi, z_lo, z_hi, rho = obstacle_borders((3.0, 0.2), 0.3, (0.0, 0.0), 0.0)
+    assert lo < 0.2 / 3.0 < hi
+    assert z_lo > 0 and z_hi > 0 and rho == pytest.approx(math.hypot(3.0, 0.2))
+
+
+def test_kinematics_is_unicycle_plus_pan():
+    np.testing.assert_allclose(kinematics(np.array([0, 0, math.pi / 2, 0.1]), np.array([2.0, 0.5, -0.3])),
+                               [0.0, 2.0, 0.5, -0.3], atol=1e-15)

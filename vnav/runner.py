@@ -1,0 +1,95 @@
+"""Running a strategy on a scenario through the hybrid engine."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from hybrid import ModelWarning, load_model, simulate
+
+from .scenario import Scenario, load_scenario
+from .system import DEFAULT_GAINS
+
+ROOT = Path(__file__).resolve().parents[1]
+MODELS = ROOT / "models"
+STRATEGIES = {
+    "convex": MODELS / "vnav_convex.yaml",
+    "dynamical": MODELS / "vnav_dynamical.yaml",
+    "dynamical2": MODELS / "vnav_dynamical_order2.yaml",
+}
+CONTROLLERS = {name: MODELS / "controllers" / f"{name}.yaml" for name in ("vs", "oa", "ca")}
+
+#: solver settings of the vnav runs (the defaults of hybrid are tighter than the
+#: perception geometry needs)
+SOLVER = {"method": "RK45", "rtol": 1e-7, "atol": 1e-9, "max_step": 0.05}
+
+
+def scenario_params(scenario: Scenario) -> dict:
+    """The model parameters a scenario sets: geometry, world, envelopes, gains."""
+    X, Y, z = scenario.desired_features()
+    env = scenario.envelopes
+    g = scenario.geometry
+    params = {
+        "Dx": g.Dx, "Cx": g.Cx, "Cy": g.Cy, "camera_height": g.camera_height, "body_radius": g.body_radius,
+        "focal_px": scenario.camera.focal_px, "width_px": scenario.camera.width_px,
+        "landmark": [float(v) for v in scenario.landmark.points().reshape(-1)],
+        "s_star": [float(v) for v in np.column_stack([X, Y]).reshape(-1)],
+        "z_star": [float(v) for v in z],
+        "obstacles": [float(v) for ob in scenario.obstacles for v in (ob.x, ob.y, ob.radius, ob.height)],
+        "D_minus": env.D_minus, "D_0": env.D_0, "D_plus": env.D_plus,
+        "d_minus": env.d_minus, "d_0": env.d_0, "d_plus": env.d_plus,
+        "sonar": 1.0 if scenario.sensing == "sonar" else 0.0, "sonar_noise": scenario.sonar_noise,
+        "seed": float(scenario.seed),
+    }
+    for key, value in scenario.gains.items():
+        if key not in DEFAULT_GAINS and key not in ("goal_px", "eps_bord_px"):
+            raise ValueError(f"{scenario.source}: unknown gain {key!r}; gains are {sorted(DEFAULT_GAINS)}")
+        params[key] = value
+    return params
+
+
+def initial_values(scenario: Scenario) -> dict:
+    x, y, theta, pan = scenario.start
+    return {"x": x, "y": y, "theta": theta, "pan": pan, "l": 0.0}
+
+
+def load(path):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ModelWarning)
+        return load_model(path)
+
+
+def run(scenario: Scenario | str | Path, strategy: str = "dynamical", *, sampled: float | None = None,
+        t_end: float | None = None, model_path=None, params: dict | None = None, progress: bool = False,
+        **options):
+    """Simulate ``strategy`` (convex, dynamical, dynamical2, or vs/oa/ca alone) on a scenario.
+
+    Parameters
+    ----------
+    sampled : float, optional
+        Sampling period of a zero-order hold on the control (the paper's 0.1 s);
+        continuous control when omitted.
+
+    Returns
+    -------
+    (Scenario, hybrid.Trace)
+    """
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
+    if model_path is None:
+        table = {**STRATEGIES, **CONTROLLERS}
+        if strategy not in table:
+            raise ValueError(f"unknown strategy {strategy!r}; choose one of {sorted(table)}")
+        model_path = table[strategy]
+    model = load(model_path)
+    merged = scenario_params(scenario)
+    merged["T_sample"] = float(sampled or 0.0)
+    merged.update(params or {})
+    merged = {k: v for k, v in merged.items() if k in model.params}
+    solver = dict(SOLVER)
+    solver.update(options)
+    trace = simulate(model, t_end or scenario.t_end, params=merged, initial=initial_values(scenario),
+                     progress=progress, **solver)
+    return scenario, trace

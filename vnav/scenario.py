@@ -1,0 +1,277 @@
+"""Scenario files: the world a run takes place in (``models/scenarios/*.yaml``).
+
+A scenario gives the robot's start, its geometry, the camera, the landmark,
+the goal (desired camera pose), the obstacles, the envelopes and optional
+gain overrides.  Loading checks it and explains each problem with
+``FILE:LINE:COL`` like the framework's model errors.  Angles are written in
+degrees in files and kept in radians in code.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from hybrid.errors import Location, ModelError
+from hybrid.yamlsource import LocatedDict, LocatedList, load_yaml
+
+from .camera import Camera, Landmark, project, visible
+from .robot import Geometry, camera_pose
+
+
+class ScenarioWarning(UserWarning):
+    """A scenario that breaks an assumption of the paper but can still run."""
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A vertical cylinder; ``height`` above the landmark's lowest point occludes."""
+
+    name: str
+    x: float
+    y: float
+    radius: float
+    height: float
+
+    @property
+    def centre(self) -> np.ndarray:
+        return np.array([self.x, self.y])
+
+
+@dataclass(frozen=True)
+class Envelopes:
+    """``D-, D0, D+`` in pixels (image) and ``d-, d0, d+`` in metres (floor)."""
+
+    D_minus: float = 50.0
+    D_0: float = 100.0
+    D_plus: float = 150.0
+    d_minus: float = 0.3
+    d_0: float = 0.5
+    d_plus: float = 0.7
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    start: tuple  # (x, y, theta, pan), radians
+    landmark: Landmark
+    goal_distance: float
+    obstacles: tuple = ()
+    geometry: Geometry = field(default_factory=Geometry)
+    camera: Camera = field(default_factory=Camera)
+    envelopes: Envelopes = field(default_factory=Envelopes)
+    gains: dict = field(default_factory=dict)
+    sensing: str = "exact"
+    sonar_noise: float = 0.0
+    seed: int = 0
+    t_end: float = 120.0
+    description: str = ""
+    source: str = "<scenario>"
+
+    def goal_camera_pose(self) -> tuple[np.ndarray, float]:
+        """The desired camera pose: ``goal_distance`` in front of the target, facing it."""
+        normal = np.array([np.cos(self.landmark.facing), np.sin(self.landmark.facing)])
+        position = np.array([self.landmark.x, self.landmark.y]) + self.goal_distance * normal
+        return position, float(self.landmark.facing + np.pi)
+
+    def desired_features(self):
+        """``s*`` (normalized ``X, Y``) and depths ``z*`` of the landmark at the goal."""
+        position, phi = self.goal_camera_pose()
+        return project(self.landmark.points(), position, phi, self.geometry.camera_height)
+
+    def with_gains(self, **gains) -> "Scenario":
+        merged = dict(self.gains)
+        merged.update(gains)
+        return _replace(self, gains=merged)
+
+
+def _replace(obj, **changes):
+    from dataclasses import replace
+    return replace(obj, **changes)
+
+
+_SECTIONS = {"name", "description", "robot", "camera", "landmark", "goal", "obstacles", "envelopes", "gains",
+             "sensing", "t_end"}
+
+
+class _Fields:
+    def __init__(self, source):
+        self.source = source
+        self.errors: list = []
+
+    def where(self, mapping, key=None):
+        if isinstance(mapping, (LocatedDict, LocatedList)):
+            return mapping.where(key)
+        return Location(self.source, 1, 1)
+
+    def section(self, data, key, required=True):
+        value = data.get(key)
+        if value is None:
+            if required:
+                self.errors.append((self.where(data), f"missing section '{key}'"))
+            return LocatedDict()
+        if not isinstance(value, dict):
+            self.errors.append((self.where(data, key), f"section '{key}' must be a mapping"))
+            return LocatedDict()
+        return value
+
+    def unknown(self, mapping, allowed, what):
+        import difflib
+        for key in mapping:
+            if key not in allowed:
+                close = difflib.get_close_matches(str(key), sorted(allowed), n=1)
+                hint = f"; did you mean '{close[0]}'?" if close else f"; allowed: {', '.join(sorted(allowed))}"
+                where = mapping.where_key(key) if isinstance(mapping, LocatedDict) else self.where(mapping)
+                self.errors.append((where, f"unknown field '{key}' in {what}{hint}"))
+
+    def number(self, mapping, key, what, default=None, positive=False):
+        if key not in mapping:
+            if default is None:
+                self.errors.append((self.where(mapping), f"{what}: missing field '{key}' (a number)"))
+                return 0.0
+            return float(default)
+        value = mapping[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            self.errors.append((self.where(mapping, key), f"{what}: '{key}' must be a number, got {value!r}"))
+            return float(default or 0.0)
+        if positive and value <= 0:
+            self.errors.append((self.where(mapping, key), f"{what}: '{key}' must be positive, got {value!r}"))
+        return float(value)
+
+
+def load_scenario(path: str | Path, text: str | None = None) -> Scenario:
+    """Load and check a scenario file.
+
+    Raises
+    ------
+    ModelError
+        With ``FILE:LINE:COL`` for a missing or mistyped field, a robot
+        starting inside or touching an obstacle, a landmark not entirely in
+        view at the start, or envelopes out of order.
+
+    Warns
+    -----
+    ScenarioWarning
+        When two obstacles are closer than ``2 d+`` (section 2.5.1).
+    """
+    source = str(path)
+    data = load_yaml(source, text)
+    f = _Fields(source)
+    if not isinstance(data, dict):
+        raise ModelError("a scenario must be a YAML mapping", Location(source, 1, 1))
+    f.unknown(data, _SECTIONS, "the scenario")
+
+    robot = f.section(data, "robot")
+    f.unknown(robot, {"start", "geometry"}, "robot")
+    start = f.section(robot, "start") if robot else LocatedDict()
+    f.unknown(start, {"x", "y", "theta_deg", "pan_deg"}, "robot.start")
+    x0 = (f.number(start, "x", "robot.start"), f.number(start, "y", "robot.start"),
+          math.radians(f.number(start, "theta_deg", "robot.start", 0.0)),
+          math.radians(f.number(start, "pan_deg", "robot.start", 0.0)))
+    geo = f.section(robot, "geometry", required=False)
+    f.unknown(geo, {"Dx", "Cx", "Cy", "camera_height", "body_radius"}, "robot.geometry")
+    base = Geometry()
+    geometry = Geometry(**{k: f.number(geo, k, "robot.geometry", getattr(base, k)) for k in
+                           ("Dx", "Cx", "Cy", "camera_height", "body_radius")})
+    if geometry.Dx == 0:
+        f.errors.append((f.where(geo, "Dx"), "robot.geometry: Dx must not be 0 (J_r is singular, det J_r = Dx)"))
+
+    cam = f.section(data, "camera", required=False)
+    f.unknown(cam, {"focal_px", "width_px"}, "camera")
+    camera = Camera(f.number(cam, "focal_px", "camera", Camera.focal_px, positive=True),
+                    f.number(cam, "width_px", "camera", Camera.width_px, positive=True))
+
+    lm = f.section(data, "landmark")
+    f.unknown(lm, {"x", "y", "height", "size", "facing_deg"}, "landmark")
+    landmark = Landmark(f.number(lm, "x", "landmark"), f.number(lm, "y", "landmark"),
+                        f.number(lm, "height", "landmark", 0.4), f.number(lm, "size", "landmark", 0.3, positive=True),
+                        math.radians(f.number(lm, "facing_deg", "landmark", 180.0)))
+    goal = f.section(data, "goal")
+    f.unknown(goal, {"distance"}, "goal")
+    goal_distance = f.number(goal, "distance", "goal", positive=True)
+
+    env = f.section(data, "envelopes", required=False)
+    f.unknown(env, {"image_px", "distance_m"}, "envelopes")
+    image = f.section(env, "image_px", required=False)
+    dist = f.section(env, "distance_m", required=False)
+    f.unknown(image, {"D_minus", "D_0", "D_plus"}, "envelopes.image_px")
+    f.unknown(dist, {"d_minus", "d_0", "d_plus"}, "envelopes.distance_m")
+    d = Envelopes()
+    envelopes = Envelopes(*(f.number(image, k, "envelopes.image_px", getattr(d, k), positive=True)
+                            for k in ("D_minus", "D_0", "D_plus")),
+                          *(f.number(dist, k, "envelopes.distance_m", getattr(d, k), positive=True)
+                            for k in ("d_minus", "d_0", "d_plus")))
+    if not envelopes.D_minus < envelopes.D_0 < envelopes.D_plus:
+        f.errors.append((f.where(env, "image_px"), "envelopes.image_px: need D_minus < D_0 < D_plus"))
+    if not envelopes.d_minus < envelopes.d_0 < envelopes.d_plus:
+        f.errors.append((f.where(env, "distance_m"), "envelopes.distance_m: need d_minus < d_0 < d_plus"))
+
+    obstacles = []
+    raw = data.get("obstacles", []) or []
+    if not isinstance(raw, list):
+        f.errors.append((f.where(data, "obstacles"), "section 'obstacles' must be a list"))
+        raw = []
+    for i, item in enumerate(raw):
+        if not isinstance(item, dict):
+            f.errors.append((raw.where(i), "each obstacle must be a mapping {x, y, radius, height}"))
+            continue
+        f.unknown(item, {"name", "x", "y", "radius", "height"}, f"obstacle {i + 1}")
+        obstacles.append(Obstacle(str(item.get("name", f"O{i + 1}")), f.number(item, "x", f"obstacle {i + 1}"),
+                                  f.number(item, "y", f"obstacle {i + 1}"),
+                                  f.number(item, "radius", f"obstacle {i + 1}", positive=True),
+                                  f.number(item, "height", f"obstacle {i + 1}", positive=True)))
+
+    gains = {}
+    raw_gains = f.section(data, "gains", required=False)
+    for key in raw_gains:
+        gains[key] = f.number(raw_gains, key, "gains")
+    sensing = f.section(data, "sensing", required=False)
+    f.unknown(sensing, {"collision", "noise_m", "seed"}, "sensing")
+    mode = sensing.get("collision", "exact")
+    if mode not in ("exact", "sonar"):
+        f.errors.append((f.where(sensing, "collision"), f"sensing.collision must be 'exact' or 'sonar', got {mode!r}"))
+    noise = f.number(sensing, "noise_m", "sensing", 0.0)
+    seed = int(f.number(sensing, "seed", "sensing", 0))
+    t_end = f.number(data, "t_end", "scenario", 120.0, positive=True)
+    if f.errors:
+        raise ModelError(diagnostics=f.errors)
+
+    scenario = Scenario(str(data.get("name", Path(source).stem)), x0, landmark, goal_distance, tuple(obstacles),
+                        geometry, camera, envelopes, gains, mode, noise, seed, t_end,
+                        str(data.get("description", "")), source)
+    _check_geometry(scenario, data, f)
+    return scenario
+
+
+def _check_geometry(s: Scenario, data, f: _Fields) -> None:
+    errors = []
+    raw = data.get("obstacles", []) or []
+    start_where = f.where(data.get("robot", LocatedDict()), "start")
+    x, y = s.start[0], s.start[1]
+    for i, ob in enumerate(s.obstacles):
+        gap = math.hypot(x - ob.x, y - ob.y) - ob.radius - s.geometry.body_radius
+        if gap <= 0:
+            errors.append((start_where, f"robot.start: the robot (body radius {s.geometry.body_radius} m) starts "
+                                        f"inside or touching obstacle {ob.name!r} (gap {gap:.3f} m); move it out"))
+    for i, a in enumerate(s.obstacles):
+        for j in range(i + 1, len(s.obstacles)):
+            b = s.obstacles[j]
+            gap = math.hypot(a.x - b.x, a.y - b.y) - a.radius - b.radius
+            if gap < 2 * s.envelopes.d_plus:
+                where = raw.where(j) if isinstance(raw, LocatedList) else f.where(data)
+                warnings.warn(f"{where}: obstacles {a.name!r} and {b.name!r} are {gap:.2f} m apart, less than "
+                              f"2 d+ = {2 * s.envelopes.d_plus:.2f} m: the collision detection may consider "
+                              f"both at once (section 2.5.1)", ScenarioWarning, stacklevel=3)
+    position, phi = camera_pose(np.array(s.start), s.geometry)
+    X, Y, z = project(s.landmark.points(), position, phi, s.geometry.camera_height)
+    if not np.all(visible(X, Y, z, s.camera)):
+        errors.append((f.where(data, "landmark"), f"landmark: not entirely in view at the start (image ordinates "
+                                                  f"{np.round(Y * s.camera.focal_px).tolist()} px, image half-width "
+                                                  f"{s.camera.width_px / 2:g} px); turn the camera (robot.start.pan_deg)"
+                                                  f" or move the robot"))
+    if errors:
+        raise ModelError(diagnostics=errors)

@@ -1,0 +1,219 @@
+"""What the robot senses: occlusions in the image (2.4.1) and obstacles (2.5.1).
+
+All functions are pure: world geometry and a pose in, numbers out.
+Image quantities are normalized (focal length 1); multiply by the focal
+length in pixels to compare with the paper's pixel envelopes.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+FIXED = math.inf  # depth given to an image side: it does not move in the image
+
+
+@dataclass(frozen=True)
+class Occlusion:
+    """The occlusion quantities of Fig. 2 for the most dangerous object.
+
+    ``source`` is the obstacle index, or -1 / -2 for the right / left image
+    side (used when nothing closer threatens the features, Remark 1).
+    """
+
+    d_occ: float
+    d_bord: float
+    Y_s: float
+    z_s: float
+    Y_occ: float
+    z_occ: float
+    Y_bord: float
+    eps_occ: float
+    eps_bord: float
+    source: int
+    occluded: bool
+    n_in_view: int
+
+
+def obstacle_borders(centre, radius, position, phi):
+    """Image ordinates ``(Y_O-, Y_O+)`` of a cylinder's silhouette and their depths.
+
+    Returns None when the cylinder is behind the camera or contains it.
+    """
+    d = np.asarray(centre) - np.asarray(position)
+    z_c = d[0] * math.cos(phi) + d[1] * math.sin(phi)
+    y_c = -d[0] * math.sin(phi) + d[1] * math.cos(phi)
+    rho = math.hypot(z_c, y_c)
+    if rho <= radius * (1 + 1e-9):
+        return None
+    beta = math.atan2(y_c, z_c)
+    half = math.asin(radius / rho)
+    lo, hi = beta - half, beta + half
+    limit = 0.5 * math.pi - 1e-6
+    if hi <= -limit or lo >= limit:
+        return None
+    lo, hi = max(lo, -limit), min(hi, limit)
+    tangent = math.sqrt(rho * rho - radius * radius)
+    return math.tan(lo), math.tan(hi), tangent * math.cos(lo), tangent * math.cos(hi), rho
+
+
+def occlusion(Y_points, z_points, obstacles, position, phi, y_max, occluder_height):
+    """``d_occ``, ``d_bord`` and the rest of Fig. 2 (section 2.4.1, Remark 1).
+
+    Parameters
+    ----------
+    Y_points, z_points : arrays
+        Image ordinates and depths of the landmark points.
+    obstacles : sequence of (x, y, radius, height)
+    position, phi : camera position (world) and heading
+    y_max : normalized half-width of the image
+    occluder_height : obstacles at least this tall can hide the landmark
+
+    Every obstacle that is tall enough, in view and nearer than the landmark
+    is a candidate, and so are the two image sides; the candidate with the
+    smallest ``d_occ`` is returned.
+    """
+    Y_points = np.asarray(Y_points)
+    i_min, i_max = int(np.argmin(Y_points)), int(np.argmax(Y_points))
+    ys_min, ys_max = float(Y_points[i_min]), float(Y_points[i_max])
+    landmark_range = float(np.min(np.hypot(z_points, Y_points * z_points)))
+    # the image sides (no obstacle): Y_occ is the side, which does not move, and d_bord = 0
+    candidates = [
+        Occlusion(ys_min + y_max, 0.0, ys_min, float(z_points[i_min]), -y_max, FIXED, -y_max, 1.0, 0.0, -1, False, 0),
+        Occlusion(y_max - ys_max, 0.0, ys_max, float(z_points[i_max]), y_max, FIXED, y_max, -1.0, 0.0, -2, False, 0),
+    ]
+    n_in_view = 0
+    for index, (ox, oy, radius, height) in enumerate(obstacles):
+        if height < occluder_height:
+            continue
+        borders = obstacle_borders((ox, oy), radius, position, phi)
+        if borders is None:
+            continue
+        y_lo, y_hi, z_lo, z_hi, rho = borders
+        if y_hi <= -y_max or y_lo >= y_max or rho - radius >= landmark_range:
+            continue
+        n_in_view += 1
+        if y_hi <= ys_min:      # to the right of the features: leaves by the right side
+            candidates.append(Occlusion(ys_min - y_hi, y_hi + y_max, ys_min, float(z_points[i_min]), y_hi, z_hi,
+                                        -y_max, 1.0, 1.0, index, False, 0))
+        elif y_lo >= ys_max:    # to the left
+            candidates.append(Occlusion(y_lo - ys_max, y_max - y_lo, ys_max, float(z_points[i_max]), y_lo, z_lo,
+                                        y_max, -1.0, -1.0, index, False, 0))
+        else:                   # overlaps the features: an occlusion
+            right = 0.5 * (y_lo + y_hi) < 0.5 * (ys_min + ys_max)
+            if right:
+                candidates.append(Occlusion(0.0, y_hi + y_max, ys_min, float(z_points[i_min]), y_hi, z_hi, -y_max,
+                                            1.0, 1.0, index, True, 0))
+            else:
+                candidates.append(Occlusion(0.0, y_max - y_lo, ys_max, float(z_points[i_max]), y_lo, z_lo, y_max,
+                                            -1.0, -1.0, index, True, 0))
+    best = min(candidates, key=lambda c: c.d_occ)
+    return Occlusion(**{**best.__dict__, "n_in_view": n_in_view})
+
+
+@dataclass(frozen=True)
+class Proximity:
+    """Collision-detection data of section 2.5.1 for the nearest obstacle.
+
+    ``theta_det`` is the direction of the obstacle relative to the heading,
+    ``sensor`` the index of the sonar (or of the nearest direction sector for
+    the exact variant), ``radius`` the obstacle's radius, ``index`` which
+    obstacle.
+    """
+
+    d_coll: float
+    theta_det: float
+    sensor: int
+    index: int
+    radius: float
+
+
+def wrap(angle):
+    """Angle in (-pi, pi]."""
+    return (angle + np.pi) % (2 * np.pi) - np.pi
+
+
+def proximity_exact(x, y, theta, obstacles) -> Proximity:
+    """Ground truth: distance from M to the nearest obstacle surface."""
+    best = Proximity(math.inf, 0.0, 0, -1, 1.0)
+    for index, (ox, oy, radius, _height) in enumerate(obstacles):
+        distance = math.hypot(ox - x, oy - y) - radius
+        if distance < best.d_coll:
+            det = float(wrap(math.atan2(oy - y, ox - x) - theta))
+            sensor = int(round(det / (2 * math.pi / 16))) % 16
+            best = Proximity(distance, det, sensor, index, radius)
+    return best
+
+
+SONAR_COUNT = 16
+
+
+def sonar_ring(x, y, theta, obstacles, body_radius, half_cone=math.radians(12.5), max_range=3.0, noise=None):
+    """Readings of 16 ultrasonic sensors at ``2 n pi / 16`` around the body (Fig. 3a).
+
+    Each sensor sits on the body circle and returns the distance to the
+    nearest obstacle surface inside its cone, ``max_range`` when nothing is
+    in range.  ``noise`` (array of 16) is added to each reading.
+    """
+    readings = np.full(SONAR_COUNT, max_range)
+    which = np.full(SONAR_COUNT, -1)
+    for n in range(SONAR_COUNT):
+        axis = theta + 2 * n * math.pi / SONAR_COUNT
+        sx, sy = x + body_radius * math.cos(axis), y + body_radius * math.sin(axis)
+        for index, (ox, oy, radius, _h) in enumerate(obstacles):
+            dx, dy = ox - sx, oy - sy
+            rho = math.hypot(dx, dy)
+            if rho <= radius:
+                readings[n], which[n] = 0.0, index
+                continue
+            off = abs(float(wrap(math.atan2(dy, dx) - axis)))
+            spread = math.asin(min(1.0, radius / rho))
+            if off <= half_cone:
+                reading = rho - radius
+            elif off - spread <= half_cone:
+                # the cone edge ray hits the circle: nearest intersection along it
+                edge = half_cone
+                proj = rho * math.cos(off - edge)
+                perp = rho * math.sin(off - edge)
+                reading = proj - math.sqrt(max(0.0, radius * radius - perp * perp))
+            else:
+                continue
+            if reading < readings[n]:
+                readings[n], which[n] = reading, index
+    if noise is not None:
+        readings = np.maximum(0.0, readings + noise)
+    return readings, which
+
+
+def proximity_sonar(x, y, theta, obstacles, body_radius, noise=None, max_range=3.0) -> Proximity:
+    """Rough collision data from the sonar ring (section 2.5.1, steps i-ii).
+
+    ``d_coll`` is the smallest reading plus the body radius (distance from M),
+    ``theta_det = 2 n pi / 16`` of the sensor that gave it.
+    """
+    readings, which = sonar_ring(x, y, theta, obstacles, body_radius, noise=noise, max_range=max_range)
+    n = int(np.argmin(readings))
+    if which[n] < 0:
+        return Proximity(math.inf, 0.0, n, -1, 1.0)
+    det = float(wrap(2 * n * math.pi / SONAR_COUNT))
+    return Proximity(float(readings[n] + body_radius), det, n, int(which[n]), float(obstacles[which[n]][2]))
+
+
+def path_errors(prox: Proximity, d0: float, side: float):
+    """Path-following errors ``(δ, α)`` and curvature ``χ`` about ξ0 (eq 9).
+
+    ``side`` is ε: +1 when the robot goes round with the obstacle on its
+    right (clockwise), -1 with it on its left (counter-clockwise).  With
+    ``θ_ob = θ + θ_det + ε π/2`` the paper's ``α = θ - θ_ob = -θ_det - ε π/2``;
+    the signed distance ``δ = ε (d_coll - d0)``, the radius ``R = -ε (r +
+    d0)`` and ``σ = -1`` give ``χ = -ε / (r + d_coll)`` and make
+    ``δ̇ = v sin α``, ``α̇ = ω - v χ cos α`` hold on both sides (tested
+    against the geometry of a disc).
+    """
+    alpha = float(wrap(-prox.theta_det - side * 0.5 * math.pi))
+    delta = side * (prox.d_coll - d0)
+    R = -side * (prox.radius + d0)
+    chi = (1.0 / R) / (1.0 - delta / R)   # eq (9) with sigma = -1
+    return delta, alpha, chi

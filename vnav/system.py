@@ -1,0 +1,228 @@
+"""Everything the controllers need at one instant, computed lazily.
+
+A :class:`Context` holds the constants of a run (robot, camera, landmark,
+desired features, obstacles, envelopes, gains); a :class:`Snapshot` is the
+robot at one state, with each quantity of the paper computed on first use:
+``J_r`` (eq 1), features and ``L`` (eq 2), ``e_vs`` (eq 3), occlusion data
+(2.4.1), ``e_occ``/``J_occ`` (eq 6-8), ``e_oa`` (eq 5), the path errors
+(eq 9), ``e_coll``/``J_coll`` (eq 10, 12), ``e_ca`` (eq 11) and the three
+controllers (eq 13-15).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from . import tasks
+from .camera import Camera, features, interaction_matrix, project
+from .robot import Geometry, camera_pose, jacobian
+from .sensors import Occlusion, Proximity, occlusion, path_errors, proximity_exact, proximity_sonar
+
+#: every parameter a vnav model needs, with its default
+DEFAULT_GAINS = {
+    "lambda_vs": 0.25, "lambda_oa": 0.6, "lambda_ca": 0.6,
+    "tau_vs": 1.5, "tau_oa": 1.5, "tau_ca": 1.5,
+    "beta_oa": 0.02, "beta_ca": 0.002, "k_coll": 0.6, "v_r": 0.15,
+}
+
+
+@dataclass(frozen=True)
+class Context:
+    geometry: Geometry
+    camera: Camera
+    landmark_points: np.ndarray
+    s_star: np.ndarray
+    z_star: np.ndarray
+    L_star_pinv: np.ndarray
+    obstacles: tuple
+    occluder_height: float
+    D: tuple          # (D-, D0, D+) normalized
+    d: tuple          # (d-, d0, d+) metres
+    gains: dict
+    sonar: bool
+    noise: np.ndarray | None
+    noise_period: float
+
+    @classmethod
+    def from_params(cls, p) -> "Context":
+        geometry = Geometry(p["Dx"], p["Cx"], p["Cy"], p["camera_height"], p["body_radius"])
+        camera = Camera(p["focal_px"], p["width_px"])
+        points = np.asarray(p["landmark"], dtype=float).reshape(-1, 3)
+        s_star = np.asarray(p["s_star"], dtype=float)
+        z_star = np.asarray(p["z_star"], dtype=float)
+        X, Y = s_star[0::2], s_star[1::2]
+        L_star = interaction_matrix(X, Y, z_star)
+        obstacles = tuple(tuple(row) for row in np.asarray(p["obstacles"], dtype=float).reshape(-1, 4))
+        f = camera.focal_px
+        noise = None
+        if p["sonar"] and p["sonar_noise"] > 0:
+            rng = np.random.default_rng(int(p["seed"]))
+            noise = rng.normal(0.0, p["sonar_noise"], size=(4096, 16))
+        return cls(geometry, camera, points, s_star, z_star, np.linalg.pinv(L_star), obstacles,
+                   float(np.min(points[:, 2])), (p["D_minus"] / f, p["D_0"] / f, p["D_plus"] / f),
+                   (p["d_minus"], p["d_0"], p["d_plus"]), {k: float(p[k]) for k in DEFAULT_GAINS},
+                   bool(p["sonar"]), noise, 0.04)
+
+
+class Snapshot:
+    """The robot at state ``(x, y, θ, ϑ)`` with curvilinear abscissa offset.
+
+    Parameters
+    ----------
+    ctx : Context
+    t : float
+    state : array (x, y, theta, pan)
+    l_offset : float
+        ``l - v_r t`` of eq (10) as the model keeps it.
+    side : float
+        ε of the avoidance motion (+1 obstacle on the right, -1 left, 0 not
+        chosen yet: chosen from the obstacle's side).
+    """
+
+    def __init__(self, ctx: Context, t: float, state, l_offset: float = 0.0, side: float = 0.0):
+        self.ctx, self.t = ctx, t
+        self.state = np.asarray(state, dtype=float)[:4]
+        self.l_offset, self._side = l_offset, side
+
+    # -- robot and camera -----------------------------------------------------
+    @cached_property
+    def J_r(self):
+        g = self.ctx.geometry
+        return jacobian(self.state[3], g.Dx, g.Cx, g.Cy)   # eq (1)
+
+    @cached_property
+    def camera_pose(self):
+        return camera_pose(self.state, self.ctx.geometry)
+
+    @cached_property
+    def image(self):
+        position, phi = self.camera_pose
+        return project(self.ctx.landmark_points, position, phi, self.ctx.geometry.camera_height)
+
+    @cached_property
+    def s(self):
+        X, Y, _ = self.image
+        return features(X, Y)
+
+    @cached_property
+    def L(self):
+        return interaction_matrix(*self.image)   # eq (2)
+
+    @cached_property
+    def feature_error_px(self) -> float:
+        """Largest distance between a landmark point and its desired position (px)."""
+        diff = (self.s - self.ctx.s_star).reshape(-1, 2)
+        return float(np.max(np.hypot(diff[:, 0], diff[:, 1])) * self.ctx.camera.focal_px)
+
+    @cached_property
+    def in_view(self) -> bool:
+        X, Y, z = self.image
+        return bool(np.all(z > 1e-6) and np.all(np.abs(Y) <= self.ctx.camera.y_max))
+
+    # -- occlusion ------------------------------------------------------------------
+    @cached_property
+    def occlusion(self) -> Occlusion:
+        _, Y, z = self.image
+        position, phi = self.camera_pose
+        return occlusion(Y, z, self.ctx.obstacles, position, phi, self.ctx.camera.y_max, self.ctx.occluder_height)
+
+    @cached_property
+    def dYs_dq(self):
+        o = self.occlusion
+        return tasks.image_row_jacobian(o.Y_s, o.z_s, self.J_r)      # eq (8)
+
+    @cached_property
+    def dYocc_dq(self):
+        o = self.occlusion
+        return tasks.image_row_jacobian(o.Y_occ, o.z_occ, self.J_r)  # eq (8)
+
+    # -- proximity ---------------------------------------------------------------------
+    @cached_property
+    def proximity(self) -> Proximity:
+        x, y, theta = self.state[:3]
+        if self.ctx.sonar:
+            noise = None
+            if self.ctx.noise is not None:
+                noise = self.ctx.noise[int(self.t / self.ctx.noise_period) % len(self.ctx.noise)]
+            return proximity_sonar(x, y, theta, self.ctx.obstacles, self.ctx.geometry.body_radius, noise)
+        return proximity_exact(x, y, theta, self.ctx.obstacles)
+
+    @cached_property
+    def side(self) -> float:
+        if self._side:
+            return float(np.sign(self._side))
+        return 1.0 if self.proximity.theta_det < 0 else -1.0
+
+    @cached_property
+    def path(self):
+        """(δ, α, χ) of eq (9)."""
+        prox = self.proximity
+        if not math.isfinite(prox.d_coll):
+            return 0.0, 0.0, 0.0
+        return path_errors(prox, self.ctx.d[1], self.side)
+
+    # -- task functions ---------------------------------------------------------------
+    @cached_property
+    def J_vs(self):
+        return tasks.J_vs(self.ctx.L_star_pinv, self.L, self.J_r)
+
+    @cached_property
+    def e_vs(self):
+        return tasks.e_vs(self.s, self.ctx.s_star, self.ctx.L_star_pinv)          # eq (3)
+
+    @cached_property
+    def e_occ(self):
+        o = self.occlusion
+        return tasks.e_occ(o.d_occ, o.d_bord, self.ctx.D[2])                      # eq (6)
+
+    @cached_property
+    def J_occ(self):
+        o = self.occlusion
+        return tasks.J_occ(o.d_occ, self.ctx.D[2], o.eps_occ, o.eps_bord, self.dYs_dq, self.dYocc_dq)  # eq (7)
+
+    @cached_property
+    def g_s(self):
+        return tasks.g_s(self.s, self.ctx.s_star, self.L, self.J_r)
+
+    @cached_property
+    def e_oa(self):
+        return tasks.e_oa(self.J_occ, self.e_occ, self.ctx.gains["beta_oa"], self.g_s)   # eq (5)
+
+    @cached_property
+    def e_coll(self):
+        delta, alpha, _ = self.path
+        return tasks.e_coll(self.l_offset, delta, alpha, self.ctx.gains["k_coll"])  # eq (10)
+
+    @cached_property
+    def J_coll(self):
+        _, alpha, chi = self.path
+        return tasks.J_coll(alpha, chi, self.ctx.gains["k_coll"])                   # eq (12)
+
+    @cached_property
+    def g_occ(self):
+        o = self.occlusion
+        return tasks.g_occ(o.d_occ, o.eps_occ, self.dYs_dq, self.dYocc_dq, self.ctx.D[2])
+
+    @cached_property
+    def e_ca(self):
+        return tasks.e_ca(self.J_coll, self.e_coll, self.ctx.gains["beta_ca"], self.g_occ)  # eq (11)
+
+    # -- controllers of section 3.1.1 ---------------------------------------------------
+    @cached_property
+    def qdot_vs(self):
+        """``q̇_vs = (L(s*)^+ L(s) J_r)^-1 (-γ_vs) e_vs`` (eq 13)."""
+        return np.linalg.solve(self.J_vs, -self.ctx.gains["lambda_vs"] * self.e_vs)
+
+    @cached_property
+    def qdot_oa(self):
+        """``q̇_oa = -γ_oa e_oa`` (eq 14)."""
+        return -self.ctx.gains["lambda_oa"] * self.e_oa
+
+    @cached_property
+    def qdot_ca(self):
+        """``q̇_ca = -γ_ca e_ca`` (eq 15)."""
+        return -self.ctx.gains["lambda_ca"] * self.e_ca

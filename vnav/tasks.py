@@ -1,0 +1,112 @@
+"""Task functions and their Jacobians (sections 2.3-2.5), as pure functions.
+
+Every function takes arrays and returns arrays; the equation it implements
+is named next to it.  ``q̇ = (v, ω, ϖ)`` throughout.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: d_occ is floored at this fraction of D+ in eq (6)-(7): tan(pi/2 (1 - 1e-3)) ~ 637,
+#: a finite value, while J_occ^+ e_occ stays bounded (it behaves as sin*cos).
+D_OCC_FLOOR = 1e-3
+
+
+def pinv(matrix: np.ndarray) -> np.ndarray:
+    """Moore-Penrose pseudo-inverse (``W+ = W^T (W W^T)^-1`` for full row rank)."""
+    return np.linalg.pinv(matrix)
+
+
+def image_row_jacobian(Y: float, z: float, J_r: np.ndarray) -> np.ndarray:
+    """``∂Y/∂q = (-1/z, Y/z, 1 + Y²) J_r`` (eq 8); zero for a fixed image side (z = inf)."""
+    if math.isinf(z):
+        return np.zeros(3)
+    return np.array([-1.0 / z, Y / z, 1.0 + Y * Y]) @ J_r
+
+
+# -- visual servoing -----------------------------------------------------------
+def e_vs(s: np.ndarray, s_star: np.ndarray, L_star_pinv: np.ndarray) -> np.ndarray:
+    """``e_vs = L(s*)^+ (s - s*)`` (eq 3)."""
+    return L_star_pinv @ (s - s_star)
+
+
+def J_vs(L_star_pinv: np.ndarray, L: np.ndarray, J_r: np.ndarray) -> np.ndarray:
+    """``∂e_vs/∂q = L(s*)^+ L(s) J_r`` (the matrix inverted in eq 13)."""
+    return L_star_pinv @ L @ J_r
+
+
+def g_s(s: np.ndarray, s_star: np.ndarray, L: np.ndarray, J_r: np.ndarray) -> np.ndarray:
+    """Gradient of ``h_s = ½ |s - s*|²``: ``((s - s*)^T L(s) J_r)^T`` (section 2.4.2)."""
+    return ((s - s_star) @ L @ J_r).T
+
+
+# -- occlusion avoidance ---------------------------------------------------------
+def _d_occ_used(d_occ: float, D_plus: float) -> float:
+    return max(d_occ, D_OCC_FLOOR * D_plus)
+
+
+def e_occ(d_occ: float, d_bord: float, D_plus: float) -> np.ndarray:
+    """``e_occ = (tan(π/2 - π/2 d_occ/D+), d_bord)`` (eq 6).
+
+    Eq (6) prints a product, but its Jacobian (eq 7) has two rows, one per
+    factor: the task is the 2-vector.  The first component is 0 for
+    ``d_occ >= D+``; ``d_occ`` is floored at ``D_OCC_FLOOR * D+``.
+    """
+    if d_occ >= D_plus:
+        return np.array([0.0, d_bord])
+    d = _d_occ_used(d_occ, D_plus)
+    return np.array([math.tan(0.5 * math.pi - 0.5 * math.pi * d / D_plus), d_bord])
+
+
+def J_occ(d_occ: float, D_plus: float, eps_occ: float, eps_bord: float, dYs_dq: np.ndarray,
+          dYocc_dq: np.ndarray) -> np.ndarray:
+    """``J_occ = ∂e_occ/∂q`` (eq 7)."""
+    if d_occ >= D_plus:
+        row1 = np.zeros(3)
+    else:
+        d = _d_occ_used(d_occ, D_plus)
+        tan = math.tan(0.5 * math.pi - 0.5 * math.pi * d / D_plus)
+        row1 = -(1.0 / D_plus) * (0.5 * math.pi) * eps_occ * (1.0 + tan * tan) * (dYs_dq - dYocc_dq)
+    return np.vstack([row1, eps_bord * dYocc_dq])
+
+
+def redundant_task(J: np.ndarray, e1: np.ndarray, beta: float, g: np.ndarray) -> np.ndarray:
+    """``e = J^+ e1 + β (I - J^+ J) g`` (eq 4), the form of eq (5) and (11)."""
+    Jp = pinv(J)
+    return Jp @ e1 + beta * (np.eye(J.shape[1]) - Jp @ J) @ g
+
+
+def e_oa(J_occ_: np.ndarray, e_occ_: np.ndarray, beta_oa: float, g_s_: np.ndarray) -> np.ndarray:
+    """``e_oa = J_occ^+ e_occ + β_oa (I - J_occ^+ J_occ) g_s`` (eq 5)."""
+    return redundant_task(J_occ_, e_occ_, beta_oa, g_s_)
+
+
+# -- collision avoidance -----------------------------------------------------------
+def delta_alpha_rates(v: float, w: float, alpha: float, chi: float) -> tuple[float, float]:
+    """``δ̇ = v sin α``, ``α̇ = ω - v χ cos α`` (eq 9)."""
+    return v * math.sin(alpha), w - v * chi * math.cos(alpha)
+
+
+def e_coll(l_offset: float, delta: float, alpha: float, k: float) -> np.ndarray:
+    """``e_coll = (l - v_r t, δ + k α)`` (eq 10); ``l_offset`` is ``l - v_r t`` as kept by the model."""
+    return np.array([l_offset, delta + k * alpha])
+
+
+def J_coll(alpha: float, chi: float, k: float) -> np.ndarray:
+    """``J_coll = ∂e_coll/∂q`` (eq 12)."""
+    return np.array([[1.0, 0.0, 0.0],
+                     [math.sin(alpha) - k * chi * math.cos(alpha), k, 0.0]])
+
+
+def g_occ(d_occ: float, eps_occ: float, dYs_dq: np.ndarray, dYocc_dq: np.ndarray, D_plus: float) -> np.ndarray:
+    """Gradient of ``h_occ = 1/d_occ``: ``-ε_occ / d_occ² (∂Y_s/∂q - ∂Y_occ/∂q)^T`` (section 2.5.2)."""
+    d = _d_occ_used(d_occ, D_plus)
+    return -eps_occ / (d * d) * (dYs_dq - dYocc_dq)
+
+
+def e_ca(J_coll_: np.ndarray, e_coll_: np.ndarray, beta_ca: float, g_occ_: np.ndarray) -> np.ndarray:
+    """``e_ca = J_coll^+ e_coll + β_ca (I - J_coll^+ J_coll) g_occ`` (eq 11)."""
+    return redundant_task(J_coll_, e_coll_, beta_ca, g_occ_)
