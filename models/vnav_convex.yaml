@@ -30,16 +30,16 @@ params:
   d_0: 0.5
   d_plus: 0.7
   # gains, the same for every test and both strategies
-  lambda_vs: 0.25   # gamma_vs of eq (13) / lambda_vs of eq (32)
+  lambda_vs: 0.05   # gamma_vs of eq (13) / lambda_vs of eq (32)
   lambda_oa: 0.6
   lambda_ca: 0.6
   tau_vs: 1.5       # transient rates of eq (26), tau > lambda
-  tau_oa: 1.5
-  tau_ca: 1.5
+  tau_oa: 2.0
+  tau_ca: 3.0
   beta_oa: 0.02
   beta_ca: 0.002
-  k_coll: 0.6       # k of eq (10)
-  v_r: 0.15         # reference speed on xi_0 (m/s)
+  k_coll: 0.4       # k of eq (10)
+  v_r: 0.25         # reference speed on xi_0 (m/s)
   # sensing
   sonar: 0.0        # 1: 16-sensor sonar ring, 0: exact geometry
   sonar_noise: 0.0  # std of the sonar noise (m)
@@ -49,6 +49,7 @@ params:
   goal_px: 0.5      # arrival: every landmark point within this of its goal (px)
   lost_px: 0.5      # Remark 1: stop when d_occ falls below this (px)
   eps_bord_px: 1.0  # an occluder has left the image when d_bord falls below this (px)
+  retarget_px: 2.0  # track another danger once it is nearer than the tracked one by this (px)
 discrete:
   OCCLU: false       # mu_occ has reached 1 (eq 18)
   LEAVE_OCC: false   # the leaving condition d_bord = 0 or d_occ = D0 has held
@@ -59,13 +60,17 @@ discrete:
   side: 0.0          # epsilon of the avoidance motion, chosen when xi_0 is entered
   c_l: 0.0           # l - v_r t - c_l is the first component of e_coll (eq 10)
   u: [0.0, 0.0, 0.0] # control held by the zero-order hold
+  occ_track: -3      # danger avoided: obstacle index, -1/-2 image side, -3 not chosen yet
 signals:
   snap: "vnav.model:snapshot"           # every quantity of the paper at this state
   d_occ_px: "vnav.model:d_occ_px"
   d_bord_px: "vnav.model:d_bord_px"
   d_coll: "vnav.model:d_coll"
   feature_error_px: "vnav.model:feature_error_px"
-  clearance: "d_coll - body_radius"
+  clearance: "d_coll"                  # the sonars measure from the body: 0 is contact
+  occ_best: "vnav.model:occ_best"       # nearest danger to the features (Remark 1)
+  occ_switch: "vnav.model:occ_switch"   # > 0: another danger is nearer by retarget_px
+  occluded: "vnav.model:occluded"
   qdot_vs: "vnav.model:qdot_vs"            # eq (13)
   qdot_oa: "vnav.model:qdot_oa"            # eq (14)
   qdot_ca: "vnav.model:qdot_ca"            # eq (15)
@@ -97,6 +102,18 @@ modes:
     outputs: {qdot: "[0.0, 0.0, 0.0]"}
     terminal: true
 transitions:
+  - name: track_start         # choose the danger to avoid (Remark 1)
+    from: navigate
+    to: navigate
+    when: "occ_track < -2"
+    priority: 5
+    reset: {occ_track: occ_best}
+  - name: retarget            # another danger became nearer by retarget_px
+    from: navigate
+    to: navigate
+    guard: occ_switch
+    direction: rising
+    reset: {occ_track: occ_best}
   - name: occlu_on            # mu_occ reaches 1 when the features cross Xi-
     from: navigate
     to: navigate
@@ -146,11 +163,11 @@ transitions:
     direction: falling
     when: "not AVOID"
     reset: {AVOID: "True"}
-  - name: leave               # camera and base aligned: the obstacle is overcome
+  - name: leave               # camera and base aligned again: the obstacle is overcome
     from: navigate
     to: navigate
-    guard: pan
-    direction: either
+    guard: "side * pan"       # pan returns to 0 from the side the avoidance turned it to
+    direction: rising
     when: "AVOID and not LEAVE"
     reset: {LEAVE: "True", d1: "min(d_coll, d_plus - 0.01)"}
   - name: avoid_again

@@ -28,16 +28,16 @@ params:
   d_0: 0.5
   d_plus: 0.7
   # gains, the same for every test and both strategies
-  lambda_vs: 0.25   # gamma_vs of eq (13) / lambda_vs of eq (32)
+  lambda_vs: 0.05   # gamma_vs of eq (13) / lambda_vs of eq (32)
   lambda_oa: 0.6
   lambda_ca: 0.6
   tau_vs: 1.5       # transient rates of eq (26), tau > lambda
-  tau_oa: 1.5
-  tau_ca: 1.5
+  tau_oa: 2.0
+  tau_ca: 3.0
   beta_oa: 0.02
   beta_ca: 0.002
-  k_coll: 0.6       # k of eq (10)
-  v_r: 0.15         # reference speed on xi_0 (m/s)
+  k_coll: 0.4       # k of eq (10)
+  v_r: 0.25         # reference speed on xi_0 (m/s)
   # sensing
   sonar: 0.0        # 1: 16-sensor sonar ring, 0: exact geometry
   sonar_noise: 0.0  # std of the sonar noise (m)
@@ -47,6 +47,7 @@ params:
   goal_px: 0.5      # arrival: every landmark point within this of its goal (px)
   lost_px: 0.5      # Remark 1: stop when d_occ falls below this (px)
   eps_bord_px: 1.0  # an occluder has left the image when d_bord falls below this (px)
+  retarget_px: 2.0  # track another danger once it is nearer than the tracked one by this (px)
 discrete:
   OCC: false          # occlusion risk, d_occ <= D-
   COLL: false         # collision risk, d_coll <= d-
@@ -57,13 +58,17 @@ discrete:
   side: 0.0           # epsilon of the avoidance motion
   c_l: 0.0            # l - v_r t - c_l is the first component of e_coll (eq 10)
   u: [0.0, 0.0, 0.0]  # control held by the zero-order hold
+  occ_track: -3       # danger avoided: obstacle index, -1/-2 image side, -3 not chosen yet
 signals:
   snap: "vnav.model:snapshot"           # every quantity of the paper at this state
   d_occ_px: "vnav.model:d_occ_px"
   d_bord_px: "vnav.model:d_bord_px"
   d_coll: "vnav.model:d_coll"
   feature_error_px: "vnav.model:feature_error_px"
-  clearance: "d_coll - body_radius"
+  clearance: "d_coll"                  # the sonars measure from the body: 0 is contact
+  occ_best: "vnav.model:occ_best"       # nearest danger to the features (Remark 1)
+  occ_switch: "vnav.model:occ_switch"   # > 0: another danger is nearer by retarget_px
+  occluded: "vnav.model:occluded"
   e_vs: "vnav.model:e_vs"               # eq (3)
   e_oa: "vnav.model:e_oa"               # eq (5)
   e_ca: "vnav.model:e_ca"               # eq (11)
@@ -71,7 +76,8 @@ signals:
   side_now: "vnav.model:side_now"
   c_l_now: "vnav.model:c_l_now"
   e_ca_entry: "vnav.model:e_ca_entry"
-  qdot_ca_entry: "vnav.model:qdot_ca_entry"
+  e_oa_retarget: "vnav.model:e_oa_retarget"
+  e_ca_retarget: "vnav.model:e_ca_retarget"
 modes:
   start:              # the robot at rest before the mission
     outputs: {qdot: "array([0.0, 0.0, 0.0])"}
@@ -98,11 +104,29 @@ modes:
     outputs: {qdot: "[0.0, 0.0, 0.0]"}
     terminal: true
 transitions:
+  - name: retarget_vs         # Remark 1 with hysteresis: follow the nearest danger
+    from: vs
+    to: vs
+    guard: occ_switch
+    direction: rising
+    reset: {occ_track: occ_best}
+  - name: retarget_oa         # the task changes: a new kappa keeps q_dot continuous
+    from: oa
+    to: oa
+    guard: occ_switch
+    direction: rising
+    reset: {occ_track: occ_best, t_s: t, w1: "qdot[0]", w2: "qdot[1]", w3: "qdot[2]"}
+  - name: retarget_ca
+    from: ca
+    to: ca
+    guard: occ_switch
+    direction: rising
+    reset: {occ_track: occ_best, t_s: t, w1: "qdot[0]", w2: "qdot[1]", w3: "qdot[2]"}
   - name: begin       # from rest: kappa makes q_dot(0) = 0
     from: start
     to: vs
     when: "True"
-    reset: {t_s: t, w1: "(J_vs @ qdot)[0]", w2: "(J_vs @ qdot)[1]", w3: "(J_vs @ qdot)[2]"}
+    reset: {occ_track: occ_best, t_s: t, w1: "(J_vs @ qdot)[0]", w2: "(J_vs @ qdot)[1]", w3: "(J_vs @ qdot)[2]"}
   - name: occ                  # OCC: d_occ <= D-
     from: vs
     to: oa
@@ -146,11 +170,11 @@ transitions:
     when: "not END_COLL"
     priority: 2
     reset: {COLL: "True", OCC: "False", t_s: t, side: side_now, c_l: c_l_now, w1: "qdot[0]", w2: "qdot[1]", w3: "qdot[2]"}
-  - name: coll_end             # camera and base aligned (theta = pan, read as pan = 0): END_COLL
+  - name: coll_end             # camera and base aligned again (pan back to 0): END_COLL
     from: ca
     to: vs
-    guard: pan
-    direction: either
+    guard: "side * pan"        # from the side the avoidance turned it to
+    direction: rising
     reset: {COLL: "False", END_COLL: "True", t_s: t, w1: "(J_vs @ qdot)[0]", w2: "(J_vs @ qdot)[1]", w3: "(J_vs @ qdot)[2]"}
   - name: end_coll_clear_vs
     from: vs

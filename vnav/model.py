@@ -35,7 +35,26 @@ def context(ns) -> Context:
 def snapshot(ns) -> Snapshot:
     ctx = context(ns)
     l_offset = ns["l"] - ctx.gains["v_r"] * ns["t"] - ns["c_l"]
-    return Snapshot(ctx, ns["t"], (ns["x"], ns["y"], ns["theta"], ns["pan"]), l_offset, ns["side"])
+    tracked = int(ns["occ_track"]) if "occ_track" in ns else None
+    return Snapshot(ctx, ns["t"], (ns["x"], ns["y"], ns["theta"], ns["pan"]), l_offset, ns["side"],
+                    None if tracked is None or tracked < -2 else tracked)
+
+
+def occ_best(ns):
+    """Index of the nearest danger to the features (Remark 1)."""
+    return int(ns["snap"].nearest_occlusion.source)
+
+
+def occ_switch(ns):
+    """Positive when another danger is nearer than the tracked one by ``retarget_px``."""
+    snap = ns["snap"]
+    gap = (snap.occlusion.d_occ - snap.nearest_occlusion.d_occ) * snap.ctx.camera.focal_px
+    return gap - ns["retarget_px"]
+
+
+def occluded(ns):
+    """1 when an obstacle in the image overlaps the landmark, else 0."""
+    return 1.0 if ns["snap"].occluded else 0.0
 
 
 def _px(value, ns):
@@ -49,8 +68,16 @@ def d_occ_px(ns):
 
 
 def d_bord_px(ns):
-    """``d_bord`` in pixels; 0 when the nearest danger is an image side."""
-    return _px(ns["snap"].occlusion.d_bord, ns)
+    """``d_bord`` in pixels for an obstacle.
+
+    When the nearest danger is an image side there is no object to leave the
+    image, so the leaving condition ``d_bord = 0`` cannot hold: the signal
+    is then the image width (the task function itself uses ``d_bord = 0``).
+    """
+    o = ns["snap"].occlusion
+    if o.source < 0:
+        return float(ns["width_px"])
+    return _px(o.d_bord, ns)
 
 
 def occluder(ns):
@@ -59,7 +86,7 @@ def occluder(ns):
 
 
 def d_coll(ns):
-    """Distance from M to the nearest obstacle surface (m); 1e3 when none is sensed."""
+    """Distance from the body to the nearest obstacle surface (m); 1e3 when none is sensed."""
     value = ns["snap"].proximity.d_coll
     return float(value) if math.isfinite(value) else 1e3
 
@@ -111,23 +138,35 @@ def side_now(ns):
     return 1.0 if ns["snap"].proximity.theta_det < 0 else -1.0
 
 
+def _l_offset_entry(ctx) -> float:
+    """``l - v_r t`` at the start of an avoidance: ``-v_r / λ_ca``, the value at
+    which ``v_ca = -λ_ca (l - v_r t) = v_r`` (eq 10, 15): the controller asks for
+    the reference speed from the first instant."""
+    return -ctx.gains["v_r"] / ctx.gains["lambda_ca"]
+
+
 def c_l_now(ns):
-    """``c_l`` that makes ``v_ca = v`` at the switch: ``l - v_r t - c_l = -v / λ_ca``."""
+    """``c_l`` such that ``l - v_r t - c_l`` starts at ``-v_r / λ_ca``."""
     snap = ns["snap"]
-    v = float(ns["qdot"][0])
-    return ns["l"] - snap.ctx.gains["v_r"] * ns["t"] + v / snap.ctx.gains["lambda_ca"]
+    return ns["l"] - snap.ctx.gains["v_r"] * ns["t"] - _l_offset_entry(snap.ctx)
 
 
 def e_ca_entry(ns):
     """``e_ca`` as it will be right after entering collision avoidance (new ε and ``c_l``)."""
     snap = ns["snap"]
-    v = float(ns["qdot"][0])
-    fresh = Snapshot(snap.ctx, ns["t"], snap.state, -v / snap.ctx.gains["lambda_ca"], side_now(ns))
+    fresh = Snapshot(snap.ctx, ns["t"], snap.state, _l_offset_entry(snap.ctx), side_now(ns), snap.tracked)
     return fresh.e_ca
 
 
-def qdot_ca_entry(ns):
+def _retargeted(ns) -> Snapshot:
     snap = ns["snap"]
-    v = float(ns["qdot"][0])
-    fresh = Snapshot(snap.ctx, ns["t"], snap.state, -v / snap.ctx.gains["lambda_ca"], side_now(ns))
-    return fresh.qdot_ca
+    return Snapshot(snap.ctx, ns["t"], snap.state, snap.l_offset, snap.side, snap.nearest_occlusion.source)
+
+
+def e_oa_retarget(ns):
+    """``e_oa`` once the nearest danger is tracked instead (for κ at a re-selection)."""
+    return _retargeted(ns).e_oa
+
+
+def e_ca_retarget(ns):
+    return _retargeted(ns).e_ca

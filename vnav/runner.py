@@ -24,6 +24,9 @@ CONTROLLERS = {name: MODELS / "controllers" / f"{name}.yaml" for name in ("vs", 
 #: solver settings of the vnav runs (the defaults of hybrid are tighter than the
 #: perception geometry needs)
 SOLVER = {"method": "RK45", "rtol": 1e-7, "atol": 1e-9, "max_step": 0.05}
+#: chattering between controllers is Zeno behaviour at the scale of the robot:
+#: 50 events within 10 ms stop the run
+ZENO = {"zeno_events": 50, "zeno_window": 0.01}
 
 
 def scenario_params(scenario: Scenario) -> dict:
@@ -89,6 +92,7 @@ def run(scenario: Scenario | str | Path, strategy: str = "dynamical", *, sampled
     merged.update(params or {})
     merged = {k: v for k, v in merged.items() if k in model.params}
     solver = dict(SOLVER)
+    solver.update(ZENO)
     solver.update(options)
     trace = simulate(model, t_end or scenario.t_end, params=merged, initial=initial_values(scenario),
                      progress=progress, **solver)

@@ -59,8 +59,8 @@ def obstacle_borders(centre, radius, position, phi):
     return math.tan(lo), math.tan(hi), tangent * math.cos(lo), tangent * math.cos(hi), rho
 
 
-def occlusion(Y_points, z_points, obstacles, position, phi, y_max, occluder_height):
-    """``d_occ``, ``d_bord`` and the rest of Fig. 2 (section 2.4.1, Remark 1).
+def occlusion_candidates(Y_points, z_points, obstacles, position, phi, y_max, occluder_height):
+    """Every danger for the features' visibility, with the quantities of Fig. 2.
 
     Parameters
     ----------
@@ -71,20 +71,22 @@ def occlusion(Y_points, z_points, obstacles, position, phi, y_max, occluder_heig
     y_max : normalized half-width of the image
     occluder_height : obstacles at least this tall can hide the landmark
 
-    Every obstacle that is tall enough, in view and nearer than the landmark
-    is a candidate, and so are the two image sides; the candidate with the
-    smallest ``d_occ`` is returned.
+    The candidates are the two image sides (Remark 1's fallback when no
+    object threatens the features) and every obstacle tall enough, in front
+    of the camera, nearer than the landmark and at least partly in the image
+    (``d_bord > 0``).  When an obstacle leaves the image its inner border
+    meets the image side, so the smallest ``d_occ`` stays continuous.
     """
     Y_points = np.asarray(Y_points)
     i_min, i_max = int(np.argmin(Y_points)), int(np.argmax(Y_points))
     ys_min, ys_max = float(Y_points[i_min]), float(Y_points[i_max])
+    z_min, z_max = float(z_points[i_min]), float(z_points[i_max])
     landmark_range = float(np.min(np.hypot(z_points, Y_points * z_points)))
-    # the image sides (no obstacle): Y_occ is the side, which does not move, and d_bord = 0
+    # the image sides: Y_occ is the side, which does not move, and d_bord = 0
     candidates = [
-        Occlusion(ys_min + y_max, 0.0, ys_min, float(z_points[i_min]), -y_max, FIXED, -y_max, 1.0, 0.0, -1, False, 0),
-        Occlusion(y_max - ys_max, 0.0, ys_max, float(z_points[i_max]), y_max, FIXED, y_max, -1.0, 0.0, -2, False, 0),
+        Occlusion(ys_min + y_max, 0.0, ys_min, z_min, -y_max, FIXED, -y_max, 1.0, 0.0, -1, False, 0),
+        Occlusion(y_max - ys_max, 0.0, ys_max, z_max, y_max, FIXED, y_max, -1.0, 0.0, -2, False, 0),
     ]
-    n_in_view = 0
     for index, (ox, oy, radius, height) in enumerate(obstacles):
         if height < occluder_height:
             continue
@@ -92,35 +94,57 @@ def occlusion(Y_points, z_points, obstacles, position, phi, y_max, occluder_heig
         if borders is None:
             continue
         y_lo, y_hi, z_lo, z_hi, rho = borders
-        if y_hi <= -y_max or y_lo >= y_max or rho - radius >= landmark_range:
+        if rho - radius >= landmark_range:
             continue
-        n_in_view += 1
+        if not (y_hi > -y_max and y_lo < y_max):
+            continue
+        in_view = 1
         if y_hi <= ys_min:      # to the right of the features: leaves by the right side
-            candidates.append(Occlusion(ys_min - y_hi, y_hi + y_max, ys_min, float(z_points[i_min]), y_hi, z_hi,
-                                        -y_max, 1.0, 1.0, index, False, 0))
+            candidates.append(Occlusion(ys_min - y_hi, y_hi + y_max, ys_min, z_min, y_hi, z_hi, -y_max, 1.0, 1.0,
+                                        index, False, in_view))
         elif y_lo >= ys_max:    # to the left
-            candidates.append(Occlusion(y_lo - ys_max, y_max - y_lo, ys_max, float(z_points[i_max]), y_lo, z_lo,
-                                        y_max, -1.0, -1.0, index, False, 0))
-        else:                   # overlaps the features: an occlusion
-            right = 0.5 * (y_lo + y_hi) < 0.5 * (ys_min + ys_max)
-            if right:
-                candidates.append(Occlusion(0.0, y_hi + y_max, ys_min, float(z_points[i_min]), y_hi, z_hi, -y_max,
-                                            1.0, 1.0, index, True, 0))
-            else:
-                candidates.append(Occlusion(0.0, y_max - y_lo, ys_max, float(z_points[i_max]), y_lo, z_lo, y_max,
-                                            -1.0, -1.0, index, True, 0))
-    best = min(candidates, key=lambda c: c.d_occ)
-    return Occlusion(**{**best.__dict__, "n_in_view": n_in_view})
+            candidates.append(Occlusion(y_lo - ys_max, y_max - y_lo, ys_max, z_max, y_lo, z_lo, y_max, -1.0, -1.0,
+                                        index, False, in_view))
+        elif 0.5 * (y_lo + y_hi) < 0.5 * (ys_min + ys_max):   # overlaps the features: an occlusion
+            candidates.append(Occlusion(0.0, y_hi + y_max, ys_min, z_min, y_hi, z_hi, -y_max, 1.0, 1.0, index,
+                                        bool(in_view), in_view))
+        else:
+            candidates.append(Occlusion(0.0, y_max - y_lo, ys_max, z_max, y_lo, z_lo, y_max, -1.0, -1.0, index,
+                                        bool(in_view), in_view))
+    return candidates
+
+
+def select_occlusion(candidates, tracked: int | None = None):
+    """The candidate to avoid: the tracked one if it still exists, else the nearest.
+
+    Remark 1 takes the smallest ``d_occ``.  Followed literally in continuous
+    time the choice chatters where two candidates are equally near, so a run
+    keeps the chosen one (``tracked``) and re-selects by an event when another
+    becomes nearer by a margin (see the ``retarget`` transitions).
+    """
+    if tracked is not None:
+        for c in candidates:
+            if c.source == tracked:
+                return c
+    return min(candidates, key=lambda c: c.d_occ)
+
+
+def occlusion(Y_points, z_points, obstacles, position, phi, y_max, occluder_height):
+    """The nearest danger of :func:`occlusion_candidates` (Remark 1)."""
+    return select_occlusion(occlusion_candidates(Y_points, z_points, obstacles, position, phi, y_max,
+                                                 occluder_height))
 
 
 @dataclass(frozen=True)
 class Proximity:
     """Collision-detection data of section 2.5.1 for the nearest obstacle.
 
-    ``theta_det`` is the direction of the obstacle relative to the heading,
-    ``sensor`` the index of the sonar (or of the nearest direction sector for
-    the exact variant), ``radius`` the obstacle's radius, ``index`` which
-    obstacle.
+    ``d_coll`` is measured from the robot's body (where the sonars are) to
+    the obstacle's surface, so ``d_coll = 0`` is contact.  ``theta_det`` is
+    the direction of the obstacle relative to the heading, ``sensor`` the
+    index of the sonar (or of the nearest direction sector for the exact
+    variant), ``radius`` the radius of the circle of centres M cannot enter
+    (obstacle radius plus body radius), ``index`` which obstacle.
     """
 
     d_coll: float
@@ -135,15 +159,15 @@ def wrap(angle):
     return (angle + np.pi) % (2 * np.pi) - np.pi
 
 
-def proximity_exact(x, y, theta, obstacles) -> Proximity:
-    """Ground truth: distance from M to the nearest obstacle surface."""
+def proximity_exact(x, y, theta, obstacles, body_radius=0.0) -> Proximity:
+    """Ground truth: distance from the body to the nearest obstacle surface."""
     best = Proximity(math.inf, 0.0, 0, -1, 1.0)
     for index, (ox, oy, radius, _height) in enumerate(obstacles):
-        distance = math.hypot(ox - x, oy - y) - radius
+        distance = math.hypot(ox - x, oy - y) - radius - body_radius
         if distance < best.d_coll:
             det = float(wrap(math.atan2(oy - y, ox - x) - theta))
             sensor = int(round(det / (2 * math.pi / 16))) % 16
-            best = Proximity(distance, det, sensor, index, radius)
+            best = Proximity(distance, det, sensor, index, radius + body_radius)
     return best
 
 
@@ -190,7 +214,7 @@ def sonar_ring(x, y, theta, obstacles, body_radius, half_cone=math.radians(12.5)
 def proximity_sonar(x, y, theta, obstacles, body_radius, noise=None, max_range=3.0) -> Proximity:
     """Rough collision data from the sonar ring (section 2.5.1, steps i-ii).
 
-    ``d_coll`` is the smallest reading plus the body radius (distance from M),
+    ``d_coll`` is the smallest reading (the sensors sit on the body),
     ``theta_det = 2 n pi / 16`` of the sensor that gave it.
     """
     readings, which = sonar_ring(x, y, theta, obstacles, body_radius, noise=noise, max_range=max_range)
@@ -198,7 +222,7 @@ def proximity_sonar(x, y, theta, obstacles, body_radius, noise=None, max_range=3
     if which[n] < 0:
         return Proximity(math.inf, 0.0, n, -1, 1.0)
     det = float(wrap(2 * n * math.pi / SONAR_COUNT))
-    return Proximity(float(readings[n] + body_radius), det, n, int(which[n]), float(obstacles[which[n]][2]))
+    return Proximity(float(readings[n]), det, n, int(which[n]), float(obstacles[which[n]][2]) + body_radius)
 
 
 def path_errors(prox: Proximity, d0: float, side: float):
@@ -208,7 +232,8 @@ def path_errors(prox: Proximity, d0: float, side: float):
     right (clockwise), -1 with it on its left (counter-clockwise).  With
     ``θ_ob = θ + θ_det + ε π/2`` the paper's ``α = θ - θ_ob = -θ_det - ε π/2``;
     the signed distance ``δ = ε (d_coll - d0)``, the radius ``R = -ε (r +
-    d0)`` and ``σ = -1`` give ``χ = -ε / (r + d_coll)`` and make
+    d0)`` and ``σ = -1`` give ``χ = -ε / (r + d_coll)`` (``r`` is
+    ``prox.radius``, obstacle plus body) and make
     ``δ̇ = v sin α``, ``α̇ = ω - v χ cos α`` hold on both sides (tested
     against the geometry of a disc).
     """

@@ -20,13 +20,14 @@ import numpy as np
 from . import tasks
 from .camera import Camera, features, interaction_matrix, project
 from .robot import Geometry, camera_pose, jacobian
-from .sensors import Occlusion, Proximity, occlusion, path_errors, proximity_exact, proximity_sonar
+from .sensors import (Occlusion, Proximity, occlusion_candidates, path_errors, proximity_exact, proximity_sonar,
+                      select_occlusion)
 
 #: every parameter a vnav model needs, with its default
 DEFAULT_GAINS = {
-    "lambda_vs": 0.25, "lambda_oa": 0.6, "lambda_ca": 0.6,
-    "tau_vs": 1.5, "tau_oa": 1.5, "tau_ca": 1.5,
-    "beta_oa": 0.02, "beta_ca": 0.002, "k_coll": 0.6, "v_r": 0.15,
+    "lambda_vs": 0.05, "lambda_oa": 0.6, "lambda_ca": 0.6,
+    "tau_vs": 1.5, "tau_oa": 2.0, "tau_ca": 3.0,
+    "beta_oa": 0.02, "beta_ca": 0.002, "k_coll": 0.4, "v_r": 0.25,
 }
 
 
@@ -83,10 +84,12 @@ class Snapshot:
         chosen yet: chosen from the obstacle's side).
     """
 
-    def __init__(self, ctx: Context, t: float, state, l_offset: float = 0.0, side: float = 0.0):
+    def __init__(self, ctx: Context, t: float, state, l_offset: float = 0.0, side: float = 0.0,
+                 tracked: int | None = None):
         self.ctx, self.t = ctx, t
         self.state = np.asarray(state, dtype=float)[:4]
         self.l_offset, self._side = l_offset, side
+        self.tracked = tracked
 
     # -- robot and camera -----------------------------------------------------
     @cached_property
@@ -125,10 +128,25 @@ class Snapshot:
 
     # -- occlusion ------------------------------------------------------------------
     @cached_property
-    def occlusion(self) -> Occlusion:
+    def occlusion_candidates(self) -> list:
         _, Y, z = self.image
         position, phi = self.camera_pose
-        return occlusion(Y, z, self.ctx.obstacles, position, phi, self.ctx.camera.y_max, self.ctx.occluder_height)
+        return occlusion_candidates(Y, z, self.ctx.obstacles, position, phi, self.ctx.camera.y_max,
+                                    self.ctx.occluder_height)
+
+    @cached_property
+    def nearest_occlusion(self) -> Occlusion:
+        return select_occlusion(self.occlusion_candidates)
+
+    @cached_property
+    def occlusion(self) -> Occlusion:
+        """The danger avoided: the tracked candidate, or the nearest (Remark 1)."""
+        return select_occlusion(self.occlusion_candidates, self.tracked)
+
+    @cached_property
+    def occluded(self) -> bool:
+        """An obstacle in the image overlaps the landmark."""
+        return any(c.occluded for c in self.occlusion_candidates)
 
     @cached_property
     def dYs_dq(self):
@@ -149,7 +167,7 @@ class Snapshot:
             if self.ctx.noise is not None:
                 noise = self.ctx.noise[int(self.t / self.ctx.noise_period) % len(self.ctx.noise)]
             return proximity_sonar(x, y, theta, self.ctx.obstacles, self.ctx.geometry.body_radius, noise)
-        return proximity_exact(x, y, theta, self.ctx.obstacles)
+        return proximity_exact(x, y, theta, self.ctx.obstacles, self.ctx.geometry.body_radius)
 
     @cached_property
     def side(self) -> float:

@@ -13,6 +13,10 @@ import numpy as np
 #: d_occ is floored at this fraction of D+ in eq (6)-(7): tan(pi/2 (1 - 1e-3)) ~ 637,
 #: a finite value, while J_occ^+ e_occ stays bounded (it behaves as sin*cos).
 D_OCC_FLOOR = 1e-3
+#: in g_occ = -ε/d_occ² ∂d_occ/∂q the floor is 0.1 D+ (15 px for D+ = 150 px): the
+#: gradient of 1/d_occ grows as 1/d², and below that it would spin the pan at
+#: hundreds of rad/s in the last pixels before an occlusion
+G_OCC_FLOOR = 0.1
 
 
 def pinv(matrix: np.ndarray) -> np.ndarray:
@@ -103,7 +107,7 @@ def J_coll(alpha: float, chi: float, k: float) -> np.ndarray:
 
 def g_occ(d_occ: float, eps_occ: float, dYs_dq: np.ndarray, dYocc_dq: np.ndarray, D_plus: float) -> np.ndarray:
     """Gradient of ``h_occ = 1/d_occ``: ``-ε_occ / d_occ² (∂Y_s/∂q - ∂Y_occ/∂q)^T`` (section 2.5.2)."""
-    d = _d_occ_used(d_occ, D_plus)
+    d = max(d_occ, G_OCC_FLOOR * D_plus)
     return -eps_occ / (d * d) * (dYs_dq - dYocc_dq)
 
 

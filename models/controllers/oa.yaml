@@ -26,16 +26,16 @@ params:
   d_0: 0.5
   d_plus: 0.7
   # gains, the same for every test and both strategies
-  lambda_vs: 0.25   # gamma_vs of eq (13) / lambda_vs of eq (32)
+  lambda_vs: 0.05   # gamma_vs of eq (13) / lambda_vs of eq (32)
   lambda_oa: 0.6
   lambda_ca: 0.6
   tau_vs: 1.5       # transient rates of eq (26), tau > lambda
-  tau_oa: 1.5
-  tau_ca: 1.5
+  tau_oa: 2.0
+  tau_ca: 3.0
   beta_oa: 0.02
   beta_ca: 0.002
-  k_coll: 0.6       # k of eq (10)
-  v_r: 0.15         # reference speed on xi_0 (m/s)
+  k_coll: 0.4       # k of eq (10)
+  v_r: 0.25         # reference speed on xi_0 (m/s)
   # sensing
   sonar: 0.0        # 1: 16-sensor sonar ring, 0: exact geometry
   sonar_noise: 0.0  # std of the sonar noise (m)
@@ -45,20 +45,35 @@ params:
   goal_px: 0.5      # arrival: every landmark point within this of its goal (px)
   lost_px: 0.5      # Remark 1: stop when d_occ falls below this (px)
   eps_bord_px: 1.0  # an occluder has left the image when d_bord falls below this (px)
-discrete: {c_l: 0.0, side: 0.0, u: [0.0, 0.0, 0.0]}
+  retarget_px: 2.0  # track another danger once it is nearer than the tracked one by this (px)
+discrete: {c_l: 0.0, side: 0.0, u: [0.0, 0.0, 0.0], occ_track: -3}
 signals:
   snap: "vnav.model:snapshot"           # every quantity of the paper at this state
   d_occ_px: "vnav.model:d_occ_px"
   d_bord_px: "vnav.model:d_bord_px"
   d_coll: "vnav.model:d_coll"
   feature_error_px: "vnav.model:feature_error_px"
-  clearance: "d_coll - body_radius"
+  clearance: "d_coll"                  # the sonars measure from the body: 0 is contact
+  occ_best: "vnav.model:occ_best"       # nearest danger to the features (Remark 1)
+  occ_switch: "vnav.model:occ_switch"   # > 0: another danger is nearer by retarget_px
+  occluded: "vnav.model:occluded"
   qdot_oa: "vnav.model:qdot_oa"
 modes:
   oa:
     outputs: {qdot: "qdot_oa", qa: "u if T_sample > 0 else qdot"}
     flow: {x: "qa[0]*cos(theta)", y: "qa[0]*sin(theta)", theta: "qa[1]", pan: "qa[2]", l: "qa[0]"}
 transitions:
+  - name: retarget         # Remark 1 with hysteresis: follow the nearest danger
+    from: oa
+    to: oa
+    guard: occ_switch
+    direction: rising
+    reset: {occ_track: occ_best}
+  - name: track_start
+    from: oa
+    to: oa
+    when: "occ_track < -2"
+    reset: {occ_track: occ_best}
   - name: sample
     from: oa
     to: oa

@@ -1,0 +1,150 @@
+"""Numbers that say how a run went (the metrics JSON of ``vnav run``)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: events of the convex model that change which controllers are mixed (eq 18-19)
+CONVEX_FLAG_EVENTS = {"occlu_on", "occlu_leave_bord", "occlu_leave_D0", "occlu_again", "occlu_end", "coll_zone",
+                      "avoid_on", "leave", "avoid_again", "leave_end", "retarget"}
+TERMINALS = {"arrived": "arrived", "occlusion_stop": "occlusion_unavoidable", "collided": "collision"}
+#: parameters that shape the sequencing, as counted in section 4.2
+PARAMETERS = {
+    "convex": {"gains": 3, "flags": 3, "switching_functions": 2, "distances": 6, "total": 14},
+    "dynamical": {"gains": 2, "flags": 4, "distances": 3, "total": 9},
+}
+
+
+def is_switch(event) -> bool:
+    """An event that changes the control law (not a sample or bookkeeping)."""
+    if event.source != event.target:
+        return event.source != "start"
+    return event.name in CONVEX_FLAG_EVENTS or event.name.startswith("retarget")
+
+
+def _boundaries(trace):
+    """For each event instant: the last sample before and the first after."""
+    segments = [s for s in trace.segments if len(s.t)]
+    pairs = {}
+    for before, after in zip(segments, segments[1:]):
+        if after.t0 == before.t1:
+            pairs[before.t1] = (before, after)
+    return pairs
+
+
+def control_at(trace, segment, index):
+    model = trace.automaton
+    ns = model.namespace(segment.mode, segment.t[index], segment.x[index], segment.discrete, trace.params)
+    return np.asarray(ns["qdot"], dtype=float)
+
+
+def switch_jumps(trace) -> list[dict]:
+    """``|q̇(t_s+) - q̇(t_s-)|`` at every switch of the control law."""
+    pairs = _boundaries(trace)
+    rows = []
+    seen = set()
+    for event in trace.events:
+        if not is_switch(event) or event.t in seen:
+            continue
+        seen.add(event.t)
+        row = {"t": float(event.t), "from": event.source, "to": event.target, "name": event.name}
+        if event.t in pairs and event.target not in TERMINALS:
+            before, after = pairs[event.t]
+            jump = control_at(trace, after, 0) - control_at(trace, before, -1)
+            row["jump"] = float(np.linalg.norm(jump))
+        rows.append(row)
+    return rows
+
+
+def _uniform(trace, dt=0.01):
+    """Samples of t, state, q̇ and the mode on a uniform grid (dense output)."""
+    grid = np.append(np.arange(trace.segments[0].t0, trace.final_t, dt), trace.final_t)
+    model = trace.automaton
+    states, controls, modes, mus = [], [], [], []
+    for t in grid:
+        seg = trace.segment_at(float(t))
+        x = seg.at(float(t))
+        ns = model.namespace(seg.mode, float(t), x, seg.discrete, trace.params)
+        states.append(x)
+        controls.append(np.asarray(ns["qdot"], dtype=float))
+        modes.append(seg.mode)
+        mus.append((float(ns["mu_occ"]), float(ns["mu_coll"])) if "mu_occ" in ns else (math.nan, math.nan))
+    return grid, np.array(states), np.array(controls), modes, np.array(mus)
+
+
+def active_controller(mode: str, mu_occ: float, mu_coll: float) -> str:
+    if mode in ("vs", "oa", "ca"):
+        return mode
+    if mode != "navigate":
+        return mode
+    if mu_coll >= 1:
+        return "ca"
+    if mu_coll <= 0 and mu_occ <= 0:
+        return "vs"
+    if mu_coll <= 0 and mu_occ >= 1:
+        return "oa"
+    return "blend"
+
+
+def run_metrics(scenario, trace, strategy: str, dt: float = 0.01) -> dict:
+    """The metrics of one run (see ``docs/results.md`` for their meaning)."""
+    grid, states, controls, modes, mus = _uniform(trace, dt)
+    model = trace.automaton
+    clearance, occluded, feature_error, delta = [], [], [], []
+    for t, x, mode in zip(grid, states, modes):
+        seg = trace.segment_at(float(t))
+        ns = model.namespace(mode, float(t), x, seg.discrete, trace.params)
+        clearance.append(ns["clearance"])
+        occluded.append(ns["occluded"])
+        delta.append(float(ns["snap"].path[0]))
+    final_seg = trace.segments[-1]
+    ns_final = model.namespace(final_seg.mode, final_seg.t1, final_seg.x[-1], final_seg.discrete, trace.params)
+    final_error = float(ns_final["feature_error_px"])
+    clearance = np.array(clearance + [ns_final["clearance"]])
+    collision = bool(np.min(clearance) <= 0.0 or trace.final_mode == "collided")
+    occlusion = bool(np.any(np.array(occluded) > 0))
+    if trace.final_mode in TERMINALS:
+        status = TERMINALS[trace.final_mode]
+    elif trace.status == "completed":
+        status = "timeout"
+    else:
+        status = trace.status
+    jumps = switch_jumps(trace)
+    measured = [j["jump"] for j in jumps if "jump" in j]
+    v = controls[:, 0]
+    moving = v[np.abs(v) > 1e-3]
+    reversals = int(np.sum(np.diff(np.sign(moving)) != 0)) if len(moving) > 1 else 0
+    accel = np.diff(controls[:-1], axis=0) / dt if len(controls) > 2 else np.zeros((1, 3))
+    active = [active_controller(m, *mu) for m, mu in zip(modes, mus)]
+    time_in = {name: float(dt * sum(1 for a in active if a == name)) for name in ("vs", "oa", "ca", "blend")}
+    in_ca = np.array([a == "ca" or (a == "blend" and mu[1] > 0) for a, mu in zip(active, mus)])
+    rms_delta = float(np.sqrt(np.mean(np.square(np.array(delta)[in_ca])))) if in_ca.any() else None
+    xy = np.vstack([states[:, :2], final_seg.x[-1][:2]])
+    return {
+        "scenario": scenario.name,
+        "strategy": strategy,
+        "sampled_s": float(trace.params.get("T_sample", 0.0)),
+        "success": bool(status == "arrived" and not collision and not occlusion and final_error < 1.0),
+        "status": status,
+        "engine_status": trace.status,
+        "message": trace.message,
+        "collision": collision,
+        "occlusion": occlusion,
+        "min_clearance_m": float(np.min(clearance)),
+        "final_feature_error_px": final_error,
+        "t_final_s": float(trace.final_t),
+        "switches": jumps,
+        "max_control_jump": float(max(measured)) if measured else 0.0,
+        "path_length_m": float(np.sum(np.hypot(*np.diff(xy, axis=0).T))),
+        "rms_delta_ca_m": rms_delta,
+        "manoeuvres": reversals,
+        "peak_linear_acceleration": float(np.max(np.abs(accel[:, 0]))),
+        "peak_angular_acceleration": float(np.max(np.abs(accel[:, 1]))),
+        "peak_pan_acceleration": float(np.max(np.abs(accel[:, 2]))),
+        "max_speed": float(np.max(np.abs(v))),
+        "time_in_controller_s": time_in,
+        "events": len(trace.events),
+        "parameters": PARAMETERS.get("dynamical" if strategy.startswith("dynamical") else strategy, {}),
+    }
