@@ -53,6 +53,7 @@ discrete:
   COLL: false         # collision risk, d_coll <= d-
   END_OCCLU: false    # Remark 4: no return to occlusion avoidance until d_occ > D+
   END_COLL: false     # Remark 4: no return to collision avoidance until d_coll > d+
+  coll_obstacle: -1   # the obstacle avoided last (END_COLL applies to it only)
   t_s: 0.0            # last switching instant
   kappa: [0.0, 0.0, 0.0]   # eq (27)
   side: 0.0           # epsilon of the avoidance motion
@@ -69,6 +70,7 @@ signals:
   occ_best: "vnav.model:occ_best"       # nearest danger to the features (Remark 1)
   occ_switch: "vnav.model:occ_switch"   # > 0: another danger is nearer by retarget_px
   occluded: "vnav.model:occluded"
+  nearest_obstacle: "vnav.model:nearest_obstacle"
   e_vs: "vnav.model:e_vs"               # eq (3)
   e_oa: "vnav.model:e_oa"               # eq (5)
   e_ca: "vnav.model:e_ca"               # eq (11)
@@ -161,7 +163,7 @@ transitions:
     direction: falling
     when: "not END_COLL"
     priority: 2
-    reset: {COLL: "True", t_s: t, side: side_now, c_l: c_l_now, kappa: "qdot + lambda_ca * e_ca_entry"}
+    reset: {COLL: "True", coll_obstacle: nearest_obstacle, t_s: t, side: side_now, c_l: c_l_now, kappa: "qdot + lambda_ca * e_ca_entry"}
   - name: coll_oa
     from: oa
     to: ca
@@ -169,7 +171,7 @@ transitions:
     direction: falling
     when: "not END_COLL"
     priority: 2
-    reset: {COLL: "True", OCC: "False", t_s: t, side: side_now, c_l: c_l_now, kappa: "qdot + lambda_ca * e_ca_entry"}
+    reset: {COLL: "True", OCC: "False", coll_obstacle: nearest_obstacle, t_s: t, side: side_now, c_l: c_l_now, kappa: "qdot + lambda_ca * e_ca_entry"}
   - name: coll_end             # camera and base aligned again (pan back to 0): END_COLL
     from: ca
     to: vs
@@ -183,10 +185,24 @@ transitions:
     direction: rising
     when: "END_COLL"
     reset: {END_COLL: "False"}
+  - name: end_coll_other_vs   # another obstacle is now the nearest: END_COLL was about the last one
+    from: vs
+    to: vs
+    guard: "abs(nearest_obstacle - coll_obstacle) - 0.5"
+    direction: rising
+    when: "END_COLL"
+    reset: {END_COLL: "False"}
   - name: end_coll_clear_oa
     from: oa
     to: oa
     guard: "d_coll - d_plus"
+    direction: rising
+    when: "END_COLL"
+    reset: {END_COLL: "False"}
+  - name: end_coll_other_oa   # another obstacle is now the nearest: END_COLL was about the last one
+    from: oa
+    to: oa
+    guard: "abs(nearest_obstacle - coll_obstacle) - 0.5"
     direction: rising
     when: "END_COLL"
     reset: {END_COLL: "False"}

@@ -91,6 +91,11 @@ def d_coll(ns):
     return float(value) if math.isfinite(value) else 1e3
 
 
+def nearest_obstacle(ns):
+    """Index of the obstacle behind ``d_coll`` (-1: none sensed)."""
+    return float(ns["snap"].proximity.index)
+
+
 def feature_error_px(ns):
     return ns["snap"].feature_error_px
 

@@ -266,6 +266,17 @@ def _check_geometry(s: Scenario, data, f: _Fields) -> None:
                 warnings.warn(f"{where}: obstacles {a.name!r} and {b.name!r} are {gap:.2f} m apart, less than "
                               f"2 d+ = {2 * s.envelopes.d_plus:.2f} m: the collision detection may consider "
                               f"both at once (section 2.5.1)", ScenarioWarning, stacklevel=3)
+    goal_position, goal_phi = s.goal_camera_pose()
+    # where M stands when the camera is at the goal (pan 0, camera on the base axis)
+    reach = s.geometry.Dx + s.geometry.Cx
+    goal_m = goal_position - reach * np.array([np.cos(goal_phi), np.sin(goal_phi)])
+    for i, ob in enumerate(s.obstacles):
+        gap = math.hypot(*(goal_m - ob.centre)) - ob.radius - s.geometry.body_radius
+        if gap < s.envelopes.d_plus:
+            where = raw.where(i) if isinstance(raw, LocatedList) else f.where(data)
+            warnings.warn(f"{where}: obstacle {ob.name!r} is {gap:.2f} m from the robot at the goal, inside d+ = "
+                          f"{s.envelopes.d_plus} m: collision avoidance would stay active at the end",
+                          ScenarioWarning, stacklevel=3)
     position, phi = camera_pose(np.array(s.start), s.geometry)
     X, Y, z = project(s.landmark.points(), position, phi, s.geometry.camera_height)
     if not np.all(visible(X, Y, z, s.camera)):
