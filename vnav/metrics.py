@@ -44,17 +44,20 @@ def switch_jumps(trace) -> list[dict]:
     """``|q̇(t_s+) - q̇(t_s-)|`` at every switch of the control law."""
     pairs = _boundaries(trace)
     rows = []
-    seen = set()
     for event in trace.events:
-        if not is_switch(event) or event.t in seen:
+        if not is_switch(event):
             continue
-        seen.add(event.t)
-        row = {"t": float(event.t), "from": event.source, "to": event.target, "name": event.name}
-        if event.t in pairs and event.target not in TERMINALS:
-            before, after = pairs[event.t]
+        if rows and rows[-1]["t"] == event.t:
+            # an instantaneous chain (e.g. ca -> vs -> oa): one switch from the first mode to the last
+            rows[-1]["to"] = event.target
+            rows[-1]["name"] += "+" + event.name
+            continue
+        rows.append({"t": float(event.t), "from": event.source, "to": event.target, "name": event.name})
+    for row in rows:
+        if row["t"] in pairs and row["to"] not in TERMINALS:
+            before, after = pairs[row["t"]]
             jump = control_at(trace, after, 0) - control_at(trace, before, -1)
             row["jump"] = float(np.linalg.norm(jump))
-        rows.append(row)
     return rows
 
 

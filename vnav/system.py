@@ -27,7 +27,7 @@ from .sensors import (Occlusion, Proximity, occlusion_candidates, path_errors, p
 DEFAULT_GAINS = {
     "lambda_vs": 0.05, "lambda_oa": 0.6, "lambda_ca": 0.6,
     "tau_vs": 1.5, "tau_oa": 2.0, "tau_ca": 3.0,
-    "beta_oa": 0.02, "beta_ca": 0.002, "k_coll": 0.4, "v_r": 0.25,
+    "beta_oa": 0.02, "beta_ca": 0.006, "k_coll": 0.4, "v_r": 0.25,
 }
 
 

@@ -1,0 +1,133 @@
+"""The ``vnav`` command: run a strategy, compare both, reproduce the study."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+from pathlib import Path
+
+from hybrid.errors import ModelError
+
+from .runner import MODELS, STRATEGIES, CONTROLLERS
+
+
+def _write_json(path, data):
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    Path(path).write_text(json.dumps(data, indent=2) + "\n")
+
+
+def _summary(m: dict) -> str:
+    rms = m["rms_delta_ca_m"]
+    return (f"{m['scenario']:8s} {m['strategy']:10s} sampled={m['sampled_s']:<4g} {m['status']:22s} "
+            f"success={m['success']!s:5s} t={m['t_final_s']:6.1f}s clearance={m['min_clearance_m']:.3f}m "
+            f"error={m['final_feature_error_px']:.2f}px max_jump={m['max_control_jump']:.2e} "
+            f"rms_delta={'-' if rms is None else f'{rms:.3f}'}m manoeuvres={m['manoeuvres']}")
+
+
+def cmd_run(args) -> int:
+    from .metrics import run_metrics
+    from .plots import animate, figure_run
+    from .runner import run
+    scenario, trace = run(args.scenario, args.strategy, sampled=args.sampled, t_end=args.t_end,
+                          progress=args.progress)
+    metrics = run_metrics(scenario, trace, args.strategy)
+    print(_summary(metrics))
+    for s in metrics["switches"]:
+        jump = f"  jump {s['jump']:.2e}" if "jump" in s else ""
+        print(f"  t={s['t']:10.6f}  {s['name']:18s} {s['from']} -> {s['to']}{jump}")
+    if args.json:
+        _write_json(args.json, metrics)
+    if args.events:
+        trace.to_json(args.events)
+    if args.plots:
+        out = Path(args.plots)
+        out.mkdir(parents=True, exist_ok=True)
+        figure_run(scenario, trace, args.strategy, out / f"{scenario.name}_{args.strategy}.png")
+        figure_run(scenario, trace, args.strategy, out / f"{scenario.name}_{args.strategy}.svg")
+        print(f"figures in {out}/")
+    if args.animate:
+        animate(scenario, trace, args.animate)
+        print(f"animation: {args.animate}")
+    return 0
+
+
+def cmd_compare(args) -> int:
+    from .metrics import run_metrics
+    from .plots import figure_compare
+    from .runner import run
+    runs, table = {}, []
+    for strategy in ("convex", "dynamical"):
+        scenario, trace = run(args.scenario, strategy, sampled=args.sampled)
+        runs[strategy] = trace
+        table.append(run_metrics(scenario, trace, strategy))
+        print(_summary(table[-1]))
+    if args.json:
+        _write_json(args.json, table)
+    if args.plots:
+        out = Path(args.plots)
+        out.mkdir(parents=True, exist_ok=True)
+        figure_compare(scenario, runs, out / f"{scenario.name}_compare.png")
+        print(f"figure: {out / f'{scenario.name}_compare.png'}")
+    return 0
+
+
+def cmd_reproduce(args) -> int:
+    from .study import reproduce
+    reproduce(Path(args.out), docs=Path(args.docs) if args.docs else None, jobs=args.jobs,
+              scenarios=args.scenarios, progress=not args.quiet)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="vnav", description="Vision-based navigation with sequenced controllers.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    strategies = sorted({**STRATEGIES, **CONTROLLERS})
+
+    run = sub.add_parser("run", help="run one strategy on a scenario")
+    run.add_argument("scenario", help="scenario file, e.g. models/scenarios/test1.yaml")
+    run.add_argument("--strategy", default="dynamical", choices=strategies)
+    run.add_argument("--sampled", type=float, metavar="T", help="zero-order hold period (s), e.g. 0.1")
+    run.add_argument("--t-end", type=float, help="end time (default: the scenario's)")
+    run.add_argument("--json", metavar="OUT", help="write the metrics JSON")
+    run.add_argument("--events", metavar="OUT", help="write the engine's run JSON (event log, final state)")
+    run.add_argument("--plots", metavar="DIR", help="write figures (PNG and SVG)")
+    run.add_argument("--animate", metavar="OUT.gif", help="write an animation")
+    run.add_argument("--progress", action="store_true")
+    run.set_defaults(run=cmd_run)
+
+    compare = sub.add_parser("compare", help="both strategies on one scenario")
+    compare.add_argument("scenario")
+    compare.add_argument("--sampled", type=float, metavar="T")
+    compare.add_argument("--json", metavar="OUT")
+    compare.add_argument("--plots", metavar="DIR", default=None)
+    compare.set_defaults(run=cmd_compare)
+
+    rep = sub.add_parser("reproduce", help="the paper's study end to end")
+    rep.add_argument("--out", default="out/study", help="figures and JSON (default out/study)")
+    rep.add_argument("--docs", default=None, help="also write results.md and its figures here (e.g. docs)")
+    rep.add_argument("--jobs", type=int, default=2, help="parallel processes (default 2)")
+    rep.add_argument("--scenarios", nargs="*", default=None, help="subset of test1 test2 test3")
+    rep.add_argument("--quiet", action="store_true")
+    rep.set_defaults(run=cmd_reproduce)
+    return parser
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("default")
+            return args.run(args)
+    except ModelError as exc:
+        for line in exc.lines:
+            print(line, file=sys.stderr)
+        return 1
+    except (OSError, ValueError) as exc:
+        print(f"vnav: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,198 @@
+"""The comparative study of section 4: every run, the figures and ``results.md``."""
+
+from __future__ import annotations
+
+import json
+import platform
+import time
+import warnings
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+from .runner import MODELS
+
+SCENARIOS = ("test1", "test2", "test3")
+STRATEGIES = ("convex", "dynamical")
+SAMPLINGS = (None, 0.1)
+
+
+def _one(job):
+    scenario_name, strategy, sampled, out = job
+    warnings.simplefilter("ignore")
+    from .metrics import run_metrics
+    from .plots import figure_run
+    from .runner import run
+    start = time.perf_counter()
+    scenario, trace = run(MODELS / "scenarios" / f"{scenario_name}.yaml", strategy, sampled=sampled)
+    metrics = run_metrics(scenario, trace, strategy)
+    metrics["wall_s"] = time.perf_counter() - start
+    tag = f"{scenario_name}_{strategy}_{'sampled' if sampled else 'continuous'}"
+    Path(out, f"{tag}.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    trace.to_json(Path(out, f"{tag}_events.json"))
+    if not sampled:
+        figure_run(scenario, trace, strategy, Path(out, f"{tag}.png"))
+    return tag, metrics
+
+
+def run_all(out: Path, jobs: int = 2, scenarios=None, progress=True) -> dict:
+    out.mkdir(parents=True, exist_ok=True)
+    todo = [(s, st, T, str(out)) for s in (scenarios or SCENARIOS) for st in STRATEGIES for T in SAMPLINGS]
+    results = {}
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=len(todo), desc="runs", unit="run")
+    with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
+        futures = [pool.submit(_one, job) for job in todo]
+        for future in as_completed(futures):
+            tag, metrics = future.result()
+            results[tag] = metrics
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix_str(tag)
+    if bar is not None:
+        bar.close()
+    return results
+
+
+def _compare_figures(out: Path, scenarios):
+    from .plots import figure_compare
+    from .runner import run
+    for name in scenarios:
+        runs = {}
+        for strategy in STRATEGIES:
+            scenario, runs[strategy] = run(MODELS / "scenarios" / f"{name}.yaml", strategy)
+        figure_compare(scenario, runs, out / f"{name}_compare.png")
+
+
+def _graphs(out: Path) -> dict:
+    from hybrid.graph import render, to_mermaid
+    from .runner import load
+    texts = {}
+    for strategy in STRATEGIES:
+        model = load(MODELS / f"vnav_{strategy}.yaml")
+        texts[strategy] = to_mermaid(model)
+        render(model, out / f"graph_{strategy}.svg", "svg")
+    return texts
+
+
+def _fmt(value, digits=3):
+    if value is None:
+        return "–"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        return f"{value:.{digits}g}" if abs(value) < 1e-2 and value != 0 else f"{value:.{digits}f}"
+    return str(value)
+
+
+def claims(results: dict, scenarios) -> list[tuple[str, str, str]]:
+    """Each claim of section 4 / Table 2 with our numbers and a verdict."""
+    def get(s, st, mode="continuous"):
+        return results.get(f"{s}_{st}_{mode}")
+
+    rows = []
+    for st in STRATEGIES:
+        ok = [(s, m, get(s, st, m)) for s in scenarios for m in ("continuous", "sampled")]
+        good = [f"{s}/{m}" for s, m, r in ok if r and r["success"]]
+        bad = [f"{s}/{m}: {r['status']}" for s, m, r in ok if r and not r["success"]]
+        verdict = "holds" if not bad else "does not hold"
+        rows.append((f"{st}: the mission succeeds on every test, no collision, no occlusion",
+                     f"succeeded: {', '.join(good) or 'none'}; failed: {', '.join(bad) or 'none'}", verdict))
+    for st in STRATEGIES:
+        jumps = [(s, get(s, st)["max_control_jump"]) for s in scenarios if get(s, st)]
+        worst = max((j for _, j in jumps), default=0.0)
+        rows.append((f"{st}: the control is continuous through every switch (continuous runs)",
+                     ", ".join(f"{s}: {_fmt(j)}" for s, j in jumps),
+                     "holds" if worst < 1e-6 else ("holds up to O(1e-2)" if worst < 2e-2 else "does not hold")))
+    pairs = [(s, get(s, "convex"), get(s, "dynamical")) for s in scenarios]
+    closer = [(s, c["rms_delta_ca_m"], d["rms_delta_ca_m"]) for s, c, d in pairs if c and d]
+    comparable = [(s, c, d) for s, c, d in closer if c is not None and d is not None]
+    rows.append(("dynamical sequencing follows ξ0 more closely (RMS of δ while collision avoidance acts, m)",
+                 "; ".join(f"{s}: convex {_fmt(c)}, dynamical {_fmt(d)}" for s, c, d in closer),
+                 "holds" if comparable and all(d < c for _, c, d in comparable) else "does not hold"))
+    c2, d2 = get("test2", "convex"), get("test2", "dynamical")
+    if c2 and d2:
+        rows.append(("test 2: convex combination manoeuvres (reversals of v), dynamical sequencing does not",
+                     f"convex {c2['manoeuvres']}, dynamical {d2['manoeuvres']}",
+                     "holds" if c2["manoeuvres"] > 0 and d2["manoeuvres"] == 0 else "does not hold"))
+    rows.append(("dynamical sequencing needs fewer parameters (section 4.2)",
+                 "convex 14 (3 gains, 3 flags, 2 switching functions, 6 distances); dynamical 9 (2 gains, "
+                 "4 flags, 3 distances)", "holds (by construction)"))
+    acc = [(s, get(s, "convex"), get(s, "dynamical")) for s in scenarios]
+    rows.append(("sudden variations of the acceleration may occur with dynamical sequencing (Table 2)",
+                 "; ".join(f"{s}: peak |dv/dt| convex {_fmt(c['peak_linear_acceleration'])}, dynamical "
+                           f"{_fmt(d['peak_linear_acceleration'])} m/s², peak |dω/dt| convex "
+                           f"{_fmt(c['peak_angular_acceleration'])}, dynamical {_fmt(d['peak_angular_acceleration'])}"
+                           f" rad/s²" for s, c, d in acc if c and d), "see numbers"))
+    return rows
+
+
+def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenarios, wall: float):
+    lines = ["# Results: the comparative study", "",
+             "Generated by `vnav reproduce --docs docs` — do not edit by hand. Every number below comes from "
+             "the runs of this command (the metrics JSON of each run is in `out/study/`).", "",
+             f"Machine: {platform.machine()}, Python {platform.python_version()}; the study took {wall:.0f} s "
+             "of wall time.", "",
+             "## Claims of section 4 and Table 2, checked", "",
+             "| claim | our numbers | verdict |", "|---|---|---|"]
+    for claim, numbers, verdict in claims(results, scenarios):
+        lines.append(f"| {claim} | {numbers} | {verdict} |")
+    lines += ["", "## Every run", "",
+              "| test | strategy | control | status | success | t [s] | min clearance [m] | final error [px] | "
+              "max jump | RMS δ in ca [m] | manoeuvres | peak v [m/s] | path [m] |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for tag in sorted(results):
+        m = results[tag]
+        control = "sampled 0.1 s" if m["sampled_s"] else "continuous"
+        lines.append(f"| {m['scenario']} | {m['strategy']} | {control} | {m['status']} | {_fmt(m['success'])} | "
+                     f"{m['t_final_s']:.1f} | {m['min_clearance_m']:.3f} | {m['final_feature_error_px']:.2f} | "
+                     f"{_fmt(m['max_control_jump'])} | {_fmt(m['rms_delta_ca_m'])} | {m['manoeuvres']} | "
+                     f"{m['max_speed']:.2f} | {m['path_length_m']:.2f} |")
+    lines += ["", "## Figures", ""]
+    for name in scenarios:
+        lines += [f"### {name}", "", f"![{name}: both strategies]({figures}/{name}_compare.png)", ""]
+        for st in STRATEGIES:
+            lines += [f"![{name} {st}]({figures}/{name}_{st}_continuous.png)", ""]
+    lines += ["## Event logs (continuous runs)", ""]
+    for name in scenarios:
+        for st in STRATEGIES:
+            m = results.get(f"{name}_{st}_continuous")
+            if not m:
+                continue
+            lines += [f"### {name}, {st}", "", "| t [s] | transition | from | to | jump of q̇ |", "|---|---|---|---|---|"]
+            for s in m["switches"]:
+                lines.append(f"| {s['t']:.6f} | {s['name']} | {s['from']} | {s['to']} | {_fmt(s.get('jump'))} |")
+            lines.append("")
+    lines += ["## Mode graphs", ""]
+    for st, text in graphs.items():
+        lines += [f"### {st} (`models/vnav_{st}.yaml`, [SVG]({figures}/graph_{st}.svg))", "", "```mermaid",
+                  text.rstrip(), "```", ""]
+    (docs / "results.md").write_text("\n".join(lines) + "\n")
+
+
+def reproduce(out: Path, docs: Path | None = None, jobs: int = 2, scenarios=None, progress=True) -> dict:
+    """Run the study; write JSON and figures to ``out`` (and ``results.md`` to ``docs``)."""
+    start = time.perf_counter()
+    scenarios = list(scenarios or SCENARIOS)
+    results = run_all(out, jobs=jobs, scenarios=scenarios, progress=progress)
+    figures_dir = (docs / "figures") if docs else out
+    figures_dir.mkdir(parents=True, exist_ok=True)
+    _compare_figures(figures_dir, scenarios)
+    if docs:
+        import shutil
+        for name in scenarios:
+            for st in STRATEGIES:
+                src = out / f"{name}_{st}_continuous.png"
+                if src.exists():
+                    shutil.copy(src, figures_dir / src.name)
+    graphs = _graphs(figures_dir)
+    (out / "summary.json").write_text(json.dumps(results, indent=2) + "\n")
+    if docs:
+        write_results(results, docs, "figures", graphs, scenarios, time.perf_counter() - start)
+    for tag in sorted(results):
+        m = results[tag]
+        print(f"{tag:32s} {m['status']:22s} success={m['success']!s:5s} t={m['t_final_s']:6.1f}s "
+              f"clearance={m['min_clearance_m']:.3f} max_jump={m['max_control_jump']:.2e}")
+    print(f"study written to {out}" + (f" and {docs / 'results.md'}" if docs else ""))
+    return results
