@@ -108,15 +108,20 @@ class _Fields:
             return mapping.where(key)
         return Location(self.source, 1, 1)
 
+    def empty(self, parent):
+        blank = LocatedDict()
+        blank.location, blank.key_locations, blank.value_locations = self.where(parent), {}, {}
+        return blank
+
     def section(self, data, key, required=True):
         value = data.get(key)
         if value is None:
             if required:
                 self.errors.append((self.where(data), f"missing section '{key}'"))
-            return LocatedDict()
+            return self.empty(data)
         if not isinstance(value, dict):
             self.errors.append((self.where(data, key), f"section '{key}' must be a mapping"))
-            return LocatedDict()
+            return self.empty(data)
         return value
 
     def unknown(self, mapping, allowed, what):
@@ -167,7 +172,7 @@ def load_scenario(path: str | Path, text: str | None = None) -> Scenario:
 
     robot = f.section(data, "robot")
     f.unknown(robot, {"start", "geometry"}, "robot")
-    start = f.section(robot, "start") if robot else LocatedDict()
+    start = f.section(robot, "start") if robot else f.empty(data)
     f.unknown(start, {"x", "y", "theta_deg", "pan_deg"}, "robot.start")
     x0 = (f.number(start, "x", "robot.start"), f.number(start, "y", "robot.start"),
           math.radians(f.number(start, "theta_deg", "robot.start", 0.0)),
@@ -250,7 +255,7 @@ def load_scenario(path: str | Path, text: str | None = None) -> Scenario:
 def _check_geometry(s: Scenario, data, f: _Fields) -> None:
     errors = []
     raw = data.get("obstacles", []) or []
-    start_where = f.where(data.get("robot", LocatedDict()), "start")
+    start_where = f.where(data.get("robot") or f.empty(data), "start")
     x, y = s.start[0], s.start[1]
     for i, ob in enumerate(s.obstacles):
         gap = math.hypot(x - ob.x, y - ob.y) - ob.radius - s.geometry.body_radius

@@ -1,0 +1,64 @@
+"""Scenario files: located errors and warnings."""
+
+import pytest
+
+from hybrid import ModelError
+from vnav.scenario import ScenarioWarning, load_scenario
+from conftest import MODELS
+
+GOOD = """\
+name: t
+robot:
+  start: {x: 0.0, y: 0.0, theta_deg: 0.0, pan_deg: 0.0}
+landmark: {x: 6.0, y: 0.0, height: 0.4, size: 0.5, facing_deg: 180}
+goal: {distance: 2.0}
+obstacles:
+  - {name: A, x: 2.0, y: 1.0, radius: 0.3, height: 0.2}
+  - {name: B, x: 4.0, y: -1.0, radius: 0.3, height: 0.2}
+"""
+
+
+def errors(text):
+    with pytest.raises(ModelError) as info:
+        load_scenario("s.yaml", text=text)
+    return info.value.lines
+
+
+def test_good_scenario_loads():
+    s = load_scenario("s.yaml", text=GOOD)
+    assert len(s.obstacles) == 2 and s.goal_distance == 2.0
+
+
+@pytest.mark.parametrize("name", ["test1", "test2", "test3"])
+def test_paper_scenarios_load(name):
+    s = load_scenario(MODELS / "scenarios" / f"{name}.yaml")
+    assert s.envelopes.D_minus == 50 and s.envelopes.d_plus == 0.7
+
+
+def test_robot_inside_obstacle_is_located():
+    lines = errors(GOOD.replace("x: 2.0, y: 1.0", "x: 0.3, y: 0.2"))
+    assert lines[0].startswith("s.yaml:3:10: robot.start: the robot") and "obstacle 'A'" in lines[0]
+
+
+def test_obstacles_closer_than_two_d_plus_warn_naming_both():
+    with pytest.warns(ScenarioWarning, match=r"s.yaml:8:5: obstacles 'A' and 'B' are 0.\d+ m apart"):
+        load_scenario("s.yaml", text=GOOD.replace("x: 4.0, y: -1.0", "x: 2.5, y: 0.3"))
+
+
+def test_landmark_out_of_view_is_an_error():
+    lines = errors(GOOD.replace("pan_deg: 0.0", "pan_deg: 90.0"))
+    assert any(line.startswith("s.yaml:4:11: landmark: not entirely in view") for line in lines), lines
+
+
+def test_mistyped_and_missing_fields():
+    lines = errors(GOOD.replace("radius: 0.3, height: 0.2}\n  - {name: B", "raduis: 0.3, height: 0.2}\n  - {name: B")
+                   .replace("goal: {distance: 2.0}\n", ""))
+    assert any("unknown field 'raduis' in obstacle 1; did you mean 'radius'?" in l and l.startswith("s.yaml:6:")
+               for l in lines), lines
+    assert any("missing section 'goal'" in l for l in lines)
+    assert any("obstacle 1: missing field 'radius'" in l for l in lines)
+
+
+def test_number_with_wrong_type():
+    lines = errors(GOOD.replace("size: 0.5", "size: big"))
+    assert lines == ["s.yaml:4:47: landmark: 'size' must be a number, got 'big'"]
