@@ -121,8 +121,8 @@ def claims(results: dict, scenarios) -> list[tuple[str, str, str]]:
                  "4 flags, 3 distances)", "holds (by construction)"))
     acc = [(s, get(s, "convex"), get(s, "dynamical")) for s in scenarios]
     rows.append(("sudden variations of the acceleration may occur with dynamical sequencing (Table 2)",
-                 "; ".join(f"{s}: peak |dv/dt| convex {_fmt(c['peak_linear_acceleration'])}, dynamical "
-                           f"{_fmt(d['peak_linear_acceleration'])} m/s², peak |dω/dt| convex "
+                 "; ".join(f"{s}: peak dv/dt convex {_fmt(c['peak_linear_acceleration'])}, dynamical "
+                           f"{_fmt(d['peak_linear_acceleration'])} m/s², peak dω/dt convex "
                            f"{_fmt(c['peak_angular_acceleration'])}, dynamical {_fmt(d['peak_angular_acceleration'])}"
                            f" rad/s²" for s, c, d in acc if c and d), "see numbers"))
     return rows
