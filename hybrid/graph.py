@@ -64,6 +64,15 @@ def run_statistics(run) -> tuple[dict, dict, Counter]:
     return dict(visits), dict(data.get("time_in_modes", {})), firings
 
 
+def _edges(automaton: Automaton, firings, resets: bool):
+    """``(source, target, label)`` of every transition, with its firing count."""
+    for source, target, key, data in automaton.graph.edges(keys=True, data=True):
+        label = transition_label(data["transition"], resets)
+        if key in firings:
+            label += f" ×{firings[key]}"
+        yield source, target, label
+
+
 def _node_label(name: str, automaton: Automaton, visits, times) -> str:
     label = name
     if automaton.modes[name].terminal:
@@ -88,10 +97,7 @@ def to_dot(automaton: Automaton, run=None, resets: bool = True) -> str:
     for name in automaton.graph.nodes:
         shape = ', peripheries=2' if automaton.modes[name].terminal else ""
         lines.append(f"  {quote(name)} [label={quote(_node_label(name, automaton, visits, times))}{shape}];")
-    for source, target, key, data in automaton.graph.edges(keys=True, data=True):
-        label = transition_label(data["transition"], resets)
-        if key in firings:
-            label += f" ×{firings[key]}"
+    for source, target, label in _edges(automaton, firings, resets):
         lines.append(f"  {quote(source)} -> {quote(target)} [label={quote(label)}];")
     lines.append("}")
     return "\n".join(lines) + "\n"
@@ -111,10 +117,7 @@ def to_mermaid(automaton: Automaton, run=None, resets: bool = True) -> str:
         label = _node_label(name, automaton, visits, times)
         if label != name or ident != name:
             lines.append(f"    state \"{_mermaid_text(label)}\" as {ident}")
-    for source, target, key, data in automaton.graph.edges(keys=True, data=True):
-        label = transition_label(data["transition"], resets)
-        if key in firings:
-            label += f" ×{firings[key]}"
+    for source, target, label in _edges(automaton, firings, resets):
         lines.append(f"    {ids[source]} --> {ids[target]} : {_mermaid_text(label)}")
     for name, mode in automaton.modes.items():
         if mode.terminal:

@@ -24,6 +24,14 @@ def _mark_switches(ax, trace):
             ax.axvline(event.t, color="0.55", lw=0.6, ls=":")
 
 
+def _finish(fig, path):
+    fig.tight_layout()
+    if path:
+        fig.savefig(path, dpi=130)
+        plt.close(fig)
+    return fig
+
+
 def draw_world(ax, scenario, envelopes=True):
     """Obstacles (with ξ-, ξ0, ξ+), the landmark, the start and the goal."""
     env = scenario.envelopes
@@ -107,11 +115,7 @@ def figure_run(scenario, trace, strategy, path=None):
         _mark_switches(ax, trace)
         ax.set_xlabel("t [s]")
         ax.grid(alpha=0.3)
-    fig.tight_layout()
-    if path:
-        fig.savefig(path, dpi=130)
-        plt.close(fig)
-    return fig
+    return _finish(fig, path)
 
 
 def figure_compare(scenario, runs, path=None):
@@ -132,11 +136,7 @@ def figure_compare(scenario, runs, path=None):
         ax.set_xlabel("t [s]")
         ax.legend(fontsize=7)
         ax.grid(alpha=0.3)
-    fig.tight_layout()
-    if path:
-        fig.savefig(path, dpi=130)
-        plt.close(fig)
-    return fig
+    return _finish(fig, path)
 
 
 def animate(scenario, trace, path, fps=15, speedup=4.0):
