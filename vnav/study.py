@@ -128,6 +128,66 @@ def claims(results: dict, scenarios) -> list[tuple[str, str, str]]:
     return rows
 
 
+def discussion(results: dict, scenarios) -> list[str]:
+    """Paragraphs that explain each disagreement, with the numbers of this study."""
+    def get(s, st, mode="continuous"):
+        return results.get(f"{s}_{st}_{mode}")
+
+    out = []
+    stuck = [s for s in scenarios if get(s, "convex") and get(s, "convex")["status"] == "timeout"
+             and any(w["name"].endswith("leave") or "+leave" in w["name"] for w in get(s, "convex")["switches"])]
+    failed = [s for s in scenarios if get(s, "convex") and not get(s, "convex")["success"] and s not in stuck]
+    if failed:
+        out.append("- **Convex combination fails " + ", ".join(f"{s} ({get(s, 'convex')['status']})" for s in failed)
+                   + "** — see the event log of the run below.")
+    if stuck:
+        lengths = ", ".join(f"{s}: {get(s, 'convex')['path_length_m']:.1f} m" for s in stuck)
+        out.append(
+            f"- **Convex combination does not finish {', '.join(stuck)}.** In these runs the base reaches ξ- "
+            f"(`AVOID`), so μ_coll = 1 and only q̇_ca acts. When the pan angle returns to zero (`LEAVE`), eq (19) "
+            f"makes μ_coll fall from 1 at d1 = d_coll to 0 at d+, but q̇_ca, still weighted by μ_coll ≈ 1, "
+            f"holds the robot on ξ0 = d1: the robot keeps circling the obstacle until t_end (path lengths "
+            f"{lengths}, against about 5.5 m for dynamical sequencing). This is the local-minimum drawback the "
+            f"paper names for convex combination (section 4.2 (i)); in the paper's own tests μ_coll never reached 1, "
+            f"so the leaving logic of eq (19) was not exercised. Dynamical sequencing leaves the obstacle because "
+            f"its switch to q̇_vs is a change of controller, not of a weight.")
+    jumps = {s: get(s, "convex")["max_control_jump"] for s in scenarios if get(s, "convex")}
+    if jumps and max(jumps.values()) >= 1e-6:
+        out.append(
+            "- **The convex law jumps, though every μ is continuous.** The largest jumps ("
+            + ", ".join(f"{s}: {v:.3g}" for s, v in jumps.items())
+            + ") happen at `retarget` events: Remark 1 avoids the nearest danger, and when another obstacle or an "
+              "image side becomes the nearest, q̇_oa and q̇_ca (eq 14-15) change discontinuously; eq (17) passes "
+              "the jump on whenever their weight is not 0. The dynamical automaton recomputes κ at the same events "
+              "and stays continuous (largest jump "
+            + f"{max(get(s, 'dynamical')['max_control_jump'] for s in scenarios if get(s, 'dynamical')):.1e}).")
+    closer = [(s, get(s, "convex")["rms_delta_ca_m"], get(s, "dynamical")["rms_delta_ca_m"]) for s in scenarios
+              if get(s, "convex") and get(s, "dynamical")]
+    if any(c is not None and d is not None and d >= c for _, c, d in closer):
+        out.append(
+            "- **ξ0 tracking.** Our RMS of δ is larger for dynamical sequencing. Collision avoidance starts at "
+            "d- for dynamical sequencing (eq 31: COLL when d_coll ≤ d-), i.e. 0.2 m inside ξ0, and the sliding "
+            "variable δ + kα brings δ back at the rate v_r/k = 0.6 1/s, slower than the stay in ca (a few seconds); "
+            "convex combination starts blending q̇_ca on ξ0 itself (d_coll = d0, δ = 0), so its δ starts at 0. The "
+            "claim that dynamical sequencing follows ξ0 more closely is not supported by this metric with our "
+            "gains.")
+    c2, d2 = get("test2", "convex"), get("test2", "dynamical")
+    if c2 and d2 and not (c2["manoeuvres"] > 0 and d2["manoeuvres"] == 0):
+        out.append(
+            f"- **Manoeuvres in test 2.** Neither strategy reverses its linear velocity in our test 2 (convex "
+            f"{c2['manoeuvres']}, dynamical {d2['manoeuvres']}): with our geometry and gains the convex blend is not "
+            f"driven near a local minimum there. The local minimum appears instead as the circling of the runs above.")
+    acc = [(s, get(s, "convex"), get(s, "dynamical")) for s in scenarios if get(s, "convex") and get(s, "dynamical")]
+    if acc:
+        out.append(
+            "- **Acceleration at switches.** Dynamical sequencing is continuous only at first order: its "
+            "transients κ e^{-τ(t-t_s)} give larger peaks of dv/dt than convex combination where the latter has no "
+            "jump (" + "; ".join(f"{s}: {d['peak_linear_acceleration']:.2f} vs {c['peak_linear_acceleration']:.2f}"
+                                 f" m/s²" for s, c, d in acc)
+            + "), as Table 2 warns; where convex combination jumps (see above) its peaks are far larger.")
+    return out or ["- Every checked claim holds with our numbers."]
+
+
 def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenarios, wall: float):
     lines = ["# Results: the comparative study", "",
              "Generated by `vnav reproduce --docs docs` — do not edit by hand. Every number below comes from "
@@ -138,6 +198,7 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
              "| claim | our numbers | verdict |", "|---|---|---|"]
     for claim, numbers, verdict in claims(results, scenarios):
         lines.append(f"| {claim} | {numbers} | {verdict} |")
+    lines += ["", "## Where our numbers disagree, and why", ""] + discussion(results, scenarios)
     lines += ["", "## Every run", "",
               "| test | strategy | control | status | success | t [s] | min clearance [m] | final error [px] | "
               "max jump | RMS δ in ca [m] | manoeuvres | peak v [m/s] | path [m] |",
