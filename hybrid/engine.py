@@ -12,7 +12,8 @@ short:
   guard was not already watched in the mode (the mode was just entered, or
   its ``when`` just became true) fires at once if its guard is strictly
   inside its firing region (``g > tol`` for ``rising``, ``g < -tol`` for
-  ``falling``).  Guards already watched fire only on crossings.
+  ``falling``).  Guards already watched, and a self-loop that has just
+  fired, fire only on crossings.
 * **Re-arming.**  A guard within ``guard_tol`` of zero at the start of a
   segment counts as zero there; it fires only if the flow then really moves
   it into its firing region.
@@ -182,6 +183,8 @@ class _Run:
         self.t, self.x, self.d, self.mode = t, x_plus, d_plus, tr.target
         if tr.target != tr.source:
             self.watched = set()
+        elif tr.guard is not None:
+            self.watched.add(tr.name)  # taken: it fires again only on a new crossing
         if tr.is_clock:
             self.clock_fired[tr.name] = t
         events = self.trace.events

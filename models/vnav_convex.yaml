@@ -50,6 +50,7 @@ params:
   lost_px: 0.5      # Remark 1: stop when d_occ falls below this (px)
   eps_bord_px: 1.0  # an occluder has left the image when d_bord falls below this (px)
   retarget_px: 2.0  # track another danger once it is nearer than the tracked one by this (px)
+  leave_ramp_s: 2.0 # after LEAVE, mu_coll also falls linearly to 0 within this time (.inf: eq (19) alone)
 discrete:
   OCCLU: false       # mu_occ has reached 1 (eq 18)
   LEAVE_OCC: false   # the leaving condition d_bord = 0 or d_occ = D0 has held
@@ -57,6 +58,7 @@ discrete:
   AVOID: false       # mu_coll has reached 1 (eq 19)
   LEAVE: false       # theta = pan reached while avoiding (camera and base aligned)
   d1: 0.0            # d_coll (m) when LEAVE was set
+  t_leave: 0.0       # when LEAVE was set
   side: 0.0          # epsilon of the avoidance motion, chosen when xi_0 is entered
   c_l: 0.0           # l - v_r t - c_l is the first component of e_coll (eq 10)
   u: [0.0, 0.0, 0.0] # control held by the zero-order hold
@@ -79,8 +81,13 @@ signals:
   # eq (18), with the third line corrected (docs/theory.md): after the leaving
   # condition mu_occ falls from 1 at d_occ = D1 to 0 at D+
   mu_occ: "(1.0 if not LEAVE_OCC else clip((D_plus - d_occ_px) / (D_plus - D1), 0.0, 1.0)) if OCCLU else clip((D_0 - d_occ_px) / (D_0 - D_minus), 0.0, 1.0)"
-  # eq (19)
-  mu_coll: "(1.0 if not LEAVE else clip((d_plus - d_coll) / (d_plus - d1), 0.0, 1.0)) if AVOID else clip((d_0 - d_coll) / (d_0 - d_minus), 0.0, 1.0)"
+  # eq (19).  After LEAVE the decrease is also bounded by a ramp in time ("rapidly decreased",
+  # section 3.1.2): on xi_0 the distance law alone keeps mu_coll at 1 and the robot circles
+  # (docs/theory.md).  The free-regime law (line 2) stays a lower bound, so mu_coll is
+  # continuous at every flag change.
+  mu_coll_free: "clip((d_0 - d_coll) / (d_0 - d_minus), 0.0, 1.0)"
+  mu_coll_leave: "min(clip((d_plus - d_coll) / (d_plus - d1), 0.0, 1.0), clip(1.0 - (t - t_leave) / leave_ramp_s, 0.0, 1.0))"
+  mu_coll: "(1.0 if not LEAVE else max(mu_coll_leave, mu_coll_free)) if AVOID else mu_coll_free"
 modes:
   navigate:
     outputs:
@@ -169,7 +176,7 @@ transitions:
     guard: "side * pan"       # pan returns to 0 from the side the avoidance turned it to
     direction: rising
     when: "AVOID and not LEAVE"
-    reset: {LEAVE: "True", d1: "min(d_coll, d_plus - 0.01)"}
+    reset: {LEAVE: "True", d1: "min(d_coll, d_plus - 0.01)", t_leave: t}
   - name: avoid_again
     from: navigate
     to: navigate

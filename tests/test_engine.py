@@ -200,3 +200,21 @@ def test_plot_writes_png(tmp_path):
     trace = simulate(MODELS / "examples/thermostat.yaml", 2.0)
     trace.plot(tmp_path / "p.png")
     assert (tmp_path / "p.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_self_loop_enabled_inside_its_region_fires_once():
+    m = model("""
+states: [x]
+discrete: {armed: false, n: 0}
+modes: {a: {flow: {x: "1"}}}
+transitions:
+  - {name: arm, from: a, to: a, every: 1.0, reset: {armed: "True"}}
+  - {name: count, from: a, to: a, guard: "0.5 - x", direction: falling, when: "armed", reset: {n: "n + 1"}}
+initial: {mode: a, state: {x: 0}}
+""")
+    # at t = 1 'arm' enables 'count' whose guard is already inside (x = 1 > 0.5): it fires at once, once
+    trace = simulate(m, 3.5)
+    assert trace.status == "completed"
+    counts = [e for e in trace.events if e.name == "count"]
+    assert len(counts) == 1 and counts[0].t == 1.0
+    assert trace.final_discrete["n"] == 1

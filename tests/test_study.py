@@ -25,7 +25,7 @@ def test_dynamical_sequencing_succeeds_with_continuous_control(test):
     assert any(s["to"] == "ca" for s in m["switches"])   # collision avoidance was needed
 
 
-def test_convex_combination_succeeds_on_test2_but_jumps_when_the_danger_changes():
+def test_convex_combination_jumps_when_the_danger_changes():
     m = metrics("test2", "convex")
     assert m["success"], m["status"]
     jumps = [s for s in m["switches"] if "jump" in s]
@@ -37,9 +37,18 @@ def test_convex_combination_succeeds_on_test2_but_jumps_when_the_danger_changes(
     assert max(retarget_jumps) > 1e-3
 
 
-def test_convex_combination_circles_test1_after_leave():
-    """With eq (19) as written, mu_coll stays near 1 on xi0 after LEAVE: a limit cycle (docs/results.md)."""
-    m = metrics("test1", "convex")
+@pytest.mark.parametrize("test", ["test1", "test3"])
+def test_convex_combination_succeeds_after_leave_with_the_time_ramp(test):
+    m = metrics(test, "convex")
+    assert m["success"], m["status"]
+    names = [s["name"] for s in m["switches"]]
+    assert "avoid_on" in names and "leave" in names   # mu_coll reached 1 and came back down
+
+
+def test_convex_combination_with_eq19_alone_circles_after_leave():
+    """With eq (19) alone, mu_coll stays near 1 on xi0 after LEAVE: a limit cycle (docs/theory.md)."""
+    scenario, trace = run(MODELS / "scenarios" / "test1.yaml", "convex", params={"leave_ramp_s": float("inf")})
+    m = run_metrics(scenario, trace, "convex")
     assert m["status"] == "timeout" and not m["collision"]
     assert any(s["name"] == "leave" for s in m["switches"])
     assert m["path_length_m"] > 20.0

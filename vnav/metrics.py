@@ -8,7 +8,7 @@ import numpy as np
 
 #: events of the convex model that change which controllers are mixed (eq 18-19)
 CONVEX_FLAG_EVENTS = {"occlu_on", "occlu_leave_bord", "occlu_leave_D0", "occlu_again", "occlu_end", "coll_zone",
-                      "avoid_on", "leave", "avoid_again", "leave_end", "retarget"}
+                      "avoid_on", "leave", "avoid_again", "leave_end", "leave_done", "retarget"}
 TERMINALS = {"arrived": "arrived", "occlusion_stop": "occlusion_unavoidable", "collided": "collision"}
 #: parameters that shape the sequencing, as counted in section 4.2
 PARAMETERS = {
