@@ -133,7 +133,11 @@ def discussion(results: dict, scenarios) -> list[str]:
     def get(s, st, mode="continuous"):
         return results.get(f"{s}_{st}_{mode}")
 
-    out = []
+    out = ["- **Leaving an obstacle with convex combination relies on one deviation from eq (19).** After "
+           "`LEAVE` the decrease of μ_coll is also bounded by a 2 s ramp in time (`leave_ramp_s`, "
+           "docs/theory.md): with eq (19) alone μ_coll stays at 1 on ξ0 and the robot circles the obstacle "
+           "(pinned by `tests/test_study.py::test_convex_combination_with_eq19_alone_circles_after_leave`). "
+           "It adds a 15th parameter to the 14 of section 4.2."]
     stuck = [s for s in scenarios if get(s, "convex") and get(s, "convex")["status"] == "timeout"
              and any(w["name"].endswith("leave") or "+leave" in w["name"] for w in get(s, "convex")["switches"])]
     failed = [s for s in scenarios if get(s, "convex") and not get(s, "convex")["success"] and s not in stuck]
@@ -176,7 +180,8 @@ def discussion(results: dict, scenarios) -> list[str]:
         out.append(
             f"- **Manoeuvres in test 2.** Neither strategy reverses its linear velocity in our test 2 (convex "
             f"{c2['manoeuvres']}, dynamical {d2['manoeuvres']}): with our geometry and gains the convex blend is not "
-            f"driven near a local minimum there. The local minimum appears instead as the circling of the runs above.")
+            f"driven near a local minimum there. The local minimum shows instead as the circling of eq (19) alone "
+            f"(first point).")
     acc = [(s, get(s, "convex"), get(s, "dynamical")) for s in scenarios if get(s, "convex") and get(s, "dynamical")]
     if acc:
         out.append(
