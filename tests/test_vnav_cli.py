@@ -1,0 +1,32 @@
+"""The vnav command on short runs."""
+
+import json
+
+from PIL import Image
+
+from vnav.cli import main
+from conftest import MODELS
+
+
+def test_run_writes_metrics_figures_and_animation(tmp_path):
+    out = tmp_path / "m.json"
+    code = main(["run", str(MODELS / "scenarios" / "test2.yaml"), "--strategy", "dynamical", "--t-end", "6",
+                 "--json", str(out), "--plots", str(tmp_path / "figs"), "--animate", str(tmp_path / "a.gif"),
+                 "--events", str(tmp_path / "events.json")])
+    assert code == 0
+    m = json.loads(out.read_text())
+    assert m["status"] == "timeout" and m["t_final_s"] == 6.0
+    assert (tmp_path / "figs" / "test2_dynamical.png").read_bytes()[:4] == b"\x89PNG"
+    assert (tmp_path / "figs" / "test2_dynamical.svg").exists()
+    gif = Image.open(tmp_path / "a.gif")
+    assert gif.n_frames >= 20
+    events = json.loads((tmp_path / "events.json").read_text())
+    assert events["events"][0]["name"] == "begin" and events["final"]["mode"] in ("vs", "oa", "ca")
+
+
+def test_bad_scenario_exits_1_with_location(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text((MODELS / "scenarios" / "test1.yaml").read_text().replace("radius: 0.3", "radius: -0.3"))
+    assert main(["run", str(bad)]) == 1
+    err = capsys.readouterr().err
+    assert f"{bad}:" in err and "'radius' must be positive" in err
