@@ -159,8 +159,6 @@ def render(automaton: Automaton, path, fmt: str | None = None, run=None, resets:
 
 
 def _render_matplotlib(automaton, path, fmt, run, resets):
-    import matplotlib
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.patches import FancyArrowPatch
 

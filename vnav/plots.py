@@ -5,14 +5,11 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import Circle, Polygon
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.patches import Circle, Polygon  # noqa: E402
-
-from .metrics import _uniform, active_controller, is_switch  # noqa: E402
+from .metrics import _uniform, active_controller, is_switch
 
 COLORS = {"vs": "#1f77b4", "oa": "#2ca02c", "ca": "#d62728", "blend": "#9467bd", "start": "0.5",
           "arrived": "k", "occlusion_stop": "k", "collided": "k"}
