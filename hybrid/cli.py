@@ -144,6 +144,9 @@ def main(argv=None) -> int:
         parser.error("--t-end must be >= 0")
     try:
         return args.run(args)
+    except BrokenPipeError:  # output piped into head & co.
+        sys.stderr.close()
+        return 0
     except ModelError as exc:
         for line in exc.lines:
             print(line, file=sys.stderr)

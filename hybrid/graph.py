@@ -154,7 +154,8 @@ def render(automaton: Automaton, path, fmt: str | None = None, run=None, resets:
         subprocess.run([dot, f"-T{fmt}", "-o", str(path)], input=to_dot(automaton, run, resets).encode(),
                        check=True, capture_output=True)
         return "graphviz"
-    _render_matplotlib(automaton, path, fmt, run, resets)
+    # without Graphviz the layout is a circle: drop the resets from crowded graphs to keep labels legible
+    _render_matplotlib(automaton, path, fmt, run, resets and automaton.graph.number_of_edges() <= 8)
     return "matplotlib"
 
 

@@ -120,6 +120,9 @@ def main(argv=None) -> int:
         with warnings.catch_warnings():
             warnings.simplefilter("default")
             return args.run(args)
+    except BrokenPipeError:  # output piped into head & co.
+        sys.stderr.close()
+        return 0
     except ModelError as exc:
         for line in exc.lines:
             print(line, file=sys.stderr)
