@@ -30,3 +30,16 @@ def test_bad_scenario_exits_1_with_location(tmp_path, capsys):
     assert main(["run", str(bad)]) == 1
     err = capsys.readouterr().err
     assert f"{bad}:" in err and "'radius' must be positive" in err
+
+
+def test_sweep_runs_the_grid_in_order(tmp_path):
+    import csv
+    out = tmp_path / "sweep.csv"
+    scenario = str(MODELS.parent / "tests" / "scenarios" / "free.yaml")
+    assert main(["sweep", scenario, "--strategy", "vs", "--set", "lambda_vs=0.1,0.3", "--t-end", "10",
+                 "--jobs", "2", "--csv", str(out), "--quiet"]) == 0
+    rows = list(csv.DictReader(out.open()))
+    assert [float(r["lambda_vs"]) for r in rows] == [0.1, 0.3]
+    errors = [float(r["final_feature_error_px"]) for r in rows]
+    # e_vs decays as exp(-lambda t): the faster gain ends closer to the goal
+    assert errors[1] < errors[0]

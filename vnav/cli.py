@@ -80,6 +80,33 @@ def cmd_reproduce(args) -> int:
     return 0
 
 
+def _values(text: str):
+    if "=" not in text:
+        raise argparse.ArgumentTypeError(f"--set expects NAME=V1,V2,..., got {text!r}")
+    name, raw = text.split("=", 1)
+    try:
+        return name.strip(), [float(v) for v in raw.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--set {name}: values must be numbers, got {raw!r}") from None
+
+
+def cmd_sweep(args) -> int:
+    from .sweep import sweep, write_csv
+    values = dict(args.set or [])
+    rows = sweep(args.scenarios, args.strategy, values, sampled=args.sampled, t_end=args.t_end, jobs=args.jobs,
+                 dask=args.dask, progress=not args.quiet)
+    names = list(values)
+    for row in rows:
+        setting = " ".join(f"{n}={row[n]:g}" for n in names)
+        print(f"{row['scenario']:8s} {row['strategy']:10s} {setting:30s} {row['status']:22s} "
+              f"success={row['success']!s:5s} t={row['t_final_s']:6.1f}s clearance={row['min_clearance_m']:.3f}")
+    if args.csv:
+        write_csv(rows, args.csv)
+    if args.json:
+        _write_json(args.json, rows)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="vnav", description="Vision-based navigation with sequenced controllers.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -103,6 +130,20 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--json", metavar="OUT")
     compare.add_argument("--plots", metavar="DIR", default=None)
     compare.set_defaults(run=cmd_compare)
+
+    sw = sub.add_parser("sweep", help="runs over a grid of parameter values, to a table of metrics")
+    sw.add_argument("scenarios", nargs="+", help="scenario files")
+    sw.add_argument("--strategy", nargs="+", default=["dynamical"], choices=strategies)
+    sw.add_argument("--set", action="append", type=_values, metavar="NAME=V1,V2,...",
+                    help="a model parameter and its values (repeatable: the grid is their product)")
+    sw.add_argument("--sampled", type=float, metavar="T")
+    sw.add_argument("--t-end", type=float)
+    sw.add_argument("--jobs", type=int, default=2, help="local processes (default 2)")
+    sw.add_argument("--dask", metavar="ADDRESS", help="run on a Dask scheduler instead (pip install -e '.[dask]')")
+    sw.add_argument("--csv", metavar="OUT")
+    sw.add_argument("--json", metavar="OUT")
+    sw.add_argument("--quiet", action="store_true")
+    sw.set_defaults(run=cmd_sweep)
 
     rep = sub.add_parser("reproduce", help="the paper's study end to end")
     rep.add_argument("--out", default="out/study", help="figures and JSON (default out/study)")
