@@ -66,3 +66,11 @@ def test_metrics_have_the_guide_fields(strategy):
     assert all({"t", "from", "to"} <= set(s) for s in m["switches"])
     # path length against the integral of |v| on the same samples
     assert m["path_length_m"] == pytest.approx(np.sum(np.abs(np.diff(trace.state("l")))), rel=0.02)
+
+
+def test_manoeuvres_count_reversals_between_real_motions():
+    from vnav.metrics import count_manoeuvres
+    t = np.linspace(0, 10, 1001)
+    assert count_manoeuvres(0.3 * np.sin(2 * np.pi * t / 4)) == 4        # sign changes at 2, 4, 6, 8 s
+    assert count_manoeuvres(np.r_[-0.005, np.full(50, 0.2)]) == 0         # a creep at the start
+    assert count_manoeuvres(np.r_[np.full(5, 0.2), np.full(5, -0.2), np.full(5, 0.2)]) == 2

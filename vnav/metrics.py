@@ -10,11 +10,26 @@ import numpy as np
 CONVEX_FLAG_EVENTS = {"occlu_on", "occlu_leave_bord", "occlu_leave_D0", "occlu_again", "occlu_end", "coll_zone",
                       "avoid_on", "leave", "avoid_again", "leave_end", "leave_done", "retarget"}
 TERMINALS = {"arrived": "arrived", "occlusion_stop": "occlusion_unavoidable", "collided": "collision"}
+#: speed (m/s) below which the sign of v does not count for manoeuvres
+MANOEUVRE_SPEED = 0.01
 #: parameters that shape the sequencing, as counted in section 4.2
 PARAMETERS = {
     "convex": {"gains": 3, "flags": 3, "switching_functions": 2, "distances": 6, "total": 14},
     "dynamical": {"gains": 2, "flags": 4, "distances": 3, "total": 9},
 }
+
+
+def count_manoeuvres(v) -> int:
+    """Reversals of the linear velocity between real motions (``|v| > MANOEUVRE_SPEED``).
+
+    A creep through zero (a start from rest, numerical noise) does not count.
+
+    >>> count_manoeuvres([0.0, -0.005, 0.2, 0.1, -0.05, -0.02, 0.1])
+    2
+    """
+    v = np.asarray(v, dtype=float)
+    moving = v[np.abs(v) > MANOEUVRE_SPEED]
+    return int(np.sum(np.diff(np.sign(moving)) != 0)) if len(moving) > 1 else 0
 
 
 def is_switch(event) -> bool:
@@ -117,8 +132,7 @@ def run_metrics(scenario, trace, strategy: str, dt: float = 0.01) -> dict:
     jumps = switch_jumps(trace)
     measured = [j["jump"] for j in jumps if "jump" in j]
     v = controls[:, 0]
-    moving = v[np.abs(v) > 1e-3]
-    reversals = int(np.sum(np.diff(np.sign(moving)) != 0)) if len(moving) > 1 else 0
+    reversals = count_manoeuvres(v)
     accel = np.diff(controls[:-1], axis=0) / dt if len(controls) > 2 else np.zeros((1, 3))
     active = [active_controller(m, *mu) for m, mu in zip(modes, mus)]
     time_in = {name: float(dt * sum(1 for a in active if a == name)) for name in ("vs", "oa", "ca", "blend")}
