@@ -43,3 +43,13 @@ def test_sweep_runs_the_grid_in_order(tmp_path):
     errors = [float(r["final_feature_error_px"]) for r in rows]
     # e_vs decays as exp(-lambda t): the faster gain ends closer to the goal
     assert errors[1] < errors[0]
+
+
+def test_compare_runs_both_strategies(tmp_path):
+    out = tmp_path / "both.json"
+    assert main(["compare", str(MODELS / "scenarios" / "test1.yaml"), "--t-end", "5", "--json", str(out),
+                 "--plots", str(tmp_path)]) == 0
+    table = json.loads(out.read_text())
+    assert [m["strategy"] for m in table] == ["convex", "dynamical"]
+    assert all(m["t_final_s"] == 5.0 for m in table)
+    assert (tmp_path / "test1_compare.png").exists()

@@ -59,7 +59,7 @@ def cmd_compare(args) -> int:
     from .runner import run
     runs, table = {}, []
     for strategy in ("convex", "dynamical"):
-        scenario, trace = run(args.scenario, strategy, sampled=args.sampled)
+        scenario, trace = run(args.scenario, strategy, sampled=args.sampled, t_end=args.t_end)
         runs[strategy] = trace
         table.append(run_metrics(scenario, trace, strategy))
         print(_summary(table[-1]))
@@ -127,6 +127,7 @@ def build_parser() -> argparse.ArgumentParser:
     compare = sub.add_parser("compare", help="both strategies on one scenario")
     compare.add_argument("scenario")
     compare.add_argument("--sampled", type=float, metavar="T")
+    compare.add_argument("--t-end", type=float, help="end time (default: the scenario's)")
     compare.add_argument("--json", metavar="OUT")
     compare.add_argument("--plots", metavar="DIR", default=None)
     compare.set_defaults(run=cmd_compare)
