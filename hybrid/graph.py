@@ -9,9 +9,10 @@ time spent and edges show how often they fired.
 
 >>> from hybrid import load_model
 >>> m = load_model("m.yaml", text="states: [x]\\nmodes: {a: {flow: {x: '1'}}, b: {}}\\n"
-...     "transitions: [{from: a, to: b, guard: x - 1, direction: rising}]\\ninitial: {mode: a}")
+...     "transitions: [{name: go, from: a, to: b, guard: x - 1, direction: rising}]\\n"
+...     "initial: {mode: a, state: {x: 0}}")
 >>> print(to_mermaid(m).splitlines()[2])
-    a --> b : a->b#1 [x - 1 ↑]
+    a --> b : go [x - 1 ↑]
 """
 
 from __future__ import annotations
