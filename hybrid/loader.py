@@ -283,7 +283,8 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
     try:
         return Automaton(name=str(data.get("name", Path(source).stem)), states=states, modes=modes,
                          transitions=transitions, initial_mode=initial_mode, initial_state=initial_state,
-                         params=params, discrete=discrete, signals=signals, source=source, options=options)
+                         params=params, discrete=discrete, signals=signals, source=source, options=options,
+                         initial_location=initial.where() if isinstance(initial, LocatedDict) else None)
     except ModelError as exc:
         fixed = [(where_initial if loc.line == 0 and "initial" in msg else
                   (loc if loc.line else Location(source, 1, 1)), msg) for loc, msg in exc.diagnostics]

@@ -248,6 +248,7 @@ class Automaton:
     signals: dict = field(default_factory=dict)
     source: str = "<model>"
     options: dict = field(default_factory=dict)
+    initial_location: Location | None = field(default=None, repr=False, compare=False)
     warnings: list = field(default_factory=list, init=False)
 
     def __post_init__(self):
@@ -388,7 +389,7 @@ class Automaton:
                              f"{self.initial_mode!r}")
         missing = [s for s in self.states if s not in self.initial_state]
         if missing:
-            found.append(f"{top}: no initial value for states {missing}; they start at 0")
+            found.append(f"{self.initial_location or top}: no initial value for states {missing}; they start at 0")
         return found
 
     def namespace(self, mode: str, t: float, x, discrete: Mapping, params: Mapping | None = None) -> Namespace:

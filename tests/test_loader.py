@@ -146,3 +146,8 @@ def test_vector_discrete_and_reset_type_checks():
     final = trace.final_discrete
     assert final["flag"] is True and abs(final["t_s"] - 1.0) < 1e-9
     assert list(final["kappa"]) == pytest.approx([1, 2, 3], abs=1e-9)
+
+
+def test_missing_initial_state_warning_points_at_initial():
+    with pytest.warns(ModelWarning, match=r"m.yaml:3:10: no initial value for states \['x'\]"):
+        load_model("m.yaml", text="states: [x]\nmodes: {a: {flow: {x: '1'}}}\ninitial: {mode: a}\n")
