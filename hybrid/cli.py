@@ -137,13 +137,10 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv=None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if args.command == "simulate" and args.t_end < 0:
-        parser.error("--t-end must be >= 0")
+def run_command(command, args, prog: str, usage_errors=(SimulationError, OSError)) -> int:
+    """Run a subcommand with the exit codes of both CLIs: 0 ok, 1 model error, 2 usage error."""
     try:
-        return args.run(args)
+        return command(args)
     except BrokenPipeError:  # output piped into head & co.
         sys.stderr.close()
         return 0
@@ -151,12 +148,17 @@ def main(argv=None) -> int:
         for line in exc.lines:
             print(line, file=sys.stderr)
         return 1
-    except SimulationError as exc:
-        print(f"hybrid: error: {exc}", file=sys.stderr)
+    except usage_errors as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
-    except OSError as exc:
-        print(f"hybrid: error: {exc}", file=sys.stderr)
-        return 2
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command == "simulate" and args.t_end < 0:
+        parser.error("--t-end must be >= 0")
+    return run_command(args.run, args, "hybrid")
 
 
 if __name__ == "__main__":  # pragma: no cover

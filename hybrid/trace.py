@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import bisect
 import csv
 import json
 from dataclasses import dataclass, field
@@ -185,13 +186,10 @@ class Trace:
             raise ValueError("the trace is empty")
         if t < self.segments[0].t0 or t > self.final_t:
             raise ValueError(f"t={t} is outside the run [{self.segments[0].t0}, {self.final_t}]")
-        chosen = self.segments[0]
-        for seg in self.segments:
-            if seg.t0 <= t:
-                chosen = seg
-            else:
-                break
-        return chosen
+        if "t0" not in self._cache:
+            self._cache["t0"] = [seg.t0 for seg in self.segments]
+        # the last segment starting at or before t (segments start in time order)
+        return self.segments[max(0, bisect.bisect_right(self._cache["t0"], t) - 1)]
 
     def at(self, t: float) -> np.ndarray:
         """The state at any ``t`` of the run, from the dense output."""

@@ -8,7 +8,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from hybrid.errors import ModelError
+from hybrid.cli import run_command
 
 from .runner import MODELS, STRATEGIES, CONTROLLERS
 
@@ -158,20 +158,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("default")
-            return args.run(args)
-    except BrokenPipeError:  # output piped into head & co.
-        sys.stderr.close()
-        return 0
-    except ModelError as exc:
-        for line in exc.lines:
-            print(line, file=sys.stderr)
-        return 1
-    except (OSError, ValueError) as exc:
-        print(f"vnav: error: {exc}", file=sys.stderr)
-        return 2
+    with warnings.catch_warnings():
+        warnings.simplefilter("default")
+        return run_command(args.run, args, "vnav", usage_errors=(OSError, ValueError))
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -76,20 +76,35 @@ def switch_jumps(trace) -> list[dict]:
     return rows
 
 
-def _uniform(trace, dt=0.01):
-    """Samples of t, state, q̇ and the mode on a uniform grid (dense output)."""
+def sample_grid(trace, dt, quantities: dict):
+    """States, modes and ``{name: values}`` of ``f(ns)`` on a uniform grid (dense output)."""
     grid = np.append(np.arange(trace.segments[0].t0, trace.final_t, dt), trace.final_t)
     model = trace.automaton
-    states, controls, modes, mus = [], [], [], []
+    states, modes = [], []
+    values = {name: [] for name in quantities}
     for t in grid:
         seg = trace.segment_at(float(t))
         x = seg.at(float(t))
         ns = model.namespace(seg.mode, float(t), x, seg.discrete, trace.params)
         states.append(x)
-        controls.append(np.asarray(ns["qdot"], dtype=float))
         modes.append(seg.mode)
-        mus.append((float(ns["mu_occ"]), float(ns["mu_coll"])) if "mu_occ" in ns else (math.nan, math.nan))
-    return grid, np.array(states), np.array(controls), modes, np.array(mus)
+        for name, function in quantities.items():
+            values[name].append(function(ns))
+    return grid, np.array(states), modes, values
+
+
+def _control(ns):
+    return np.asarray(ns["qdot"], dtype=float)
+
+
+def _weights(ns):
+    return (float(ns["mu_occ"]), float(ns["mu_coll"])) if "mu_occ" in ns else (math.nan, math.nan)
+
+
+def _uniform(trace, dt=0.01):
+    """Samples of t, state, q̇, mode and (μ_occ, μ_coll) on a uniform grid."""
+    grid, states, modes, values = sample_grid(trace, dt, {"qdot": _control, "mu": _weights})
+    return grid, states, np.array(values["qdot"]), modes, np.array(values["mu"])
 
 
 def active_controller(mode: str, mu_occ: float, mu_coll: float) -> str:
@@ -108,19 +123,17 @@ def active_controller(mode: str, mu_occ: float, mu_coll: float) -> str:
 
 def run_metrics(scenario, trace, strategy: str, dt: float = 0.01) -> dict:
     """The metrics of one run (see ``docs/results.md`` for their meaning)."""
-    grid, states, controls, modes, mus = _uniform(trace, dt)
-    model = trace.automaton
-    clearance, occluded, feature_error, delta = [], [], [], []
-    for t, x, mode in zip(grid, states, modes):
-        seg = trace.segment_at(float(t))
-        ns = model.namespace(mode, float(t), x, seg.discrete, trace.params)
-        clearance.append(ns["clearance"])
-        occluded.append(ns["occluded"])
-        delta.append(float(ns["snap"].path[0]))
+    # one pass over the grid; its last point is the end of the run
+    grid, states, modes, values = sample_grid(trace, dt, {
+        "qdot": _control, "mu": _weights, "clearance": lambda ns: float(ns["clearance"]),
+        "occluded": lambda ns: float(ns["occluded"]), "delta": lambda ns: float(ns["snap"].path[0]),
+    })
+    controls, mus = np.array(values["qdot"]), np.array(values["mu"])
+    clearance, occluded, delta = np.array(values["clearance"]), values["occluded"], values["delta"]
     final_seg = trace.segments[-1]
-    ns_final = model.namespace(final_seg.mode, final_seg.t1, final_seg.x[-1], final_seg.discrete, trace.params)
+    ns_final = trace.automaton.namespace(final_seg.mode, final_seg.t1, final_seg.x[-1], final_seg.discrete,
+                                         trace.params)
     final_error = float(ns_final["feature_error_px"])
-    clearance = np.array(clearance + [ns_final["clearance"]])
     collision = bool(np.min(clearance) <= 0.0 or trace.final_mode == "collided")
     occlusion = bool(np.any(np.array(occluded) > 0))
     if trace.final_mode in TERMINALS:
@@ -138,7 +151,7 @@ def run_metrics(scenario, trace, strategy: str, dt: float = 0.01) -> dict:
     time_in = {name: float(dt * sum(1 for a in active if a == name)) for name in ("vs", "oa", "ca", "blend")}
     in_ca = np.array([a == "ca" or (a == "blend" and mu[1] > 0) for a, mu in zip(active, mus)])
     rms_delta = float(np.sqrt(np.mean(np.square(np.array(delta)[in_ca])))) if in_ca.any() else None
-    xy = np.vstack([states[:, :2], final_seg.x[-1][:2]])
+    xy = states[:, :2]
     return {
         "scenario": scenario.name,
         "strategy": strategy,
