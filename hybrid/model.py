@@ -122,7 +122,7 @@ class Namespace(Mapping):
     evaluation point.
     """
 
-    __slots__ = ("automaton", "mode", "t", "x", "discrete", "_values", "_pending")
+    __slots__ = ("automaton", "mode", "t", "x", "discrete", "param_source", "_values", "_pending")
 
     def __init__(self, automaton: "Automaton", mode: "Mode", t: float, x, discrete: Mapping,
                  params: Mapping | None = None):
@@ -131,7 +131,10 @@ class Namespace(Mapping):
         self.t = float(t)
         self.x = x
         self.discrete = discrete
-        values = dict(automaton.params if params is None else params)
+        #: the mapping the parameters came from (the same object for every point of a run), so that
+        #: model functions can cache what they derive from the parameters by its identity
+        self.param_source = automaton.params if params is None else params
+        values = dict(self.param_source)
         values.update(discrete)
         values.update(zip(automaton.states, x))
         values["t"] = self.t

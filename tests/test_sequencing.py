@@ -74,3 +74,69 @@ def test_manoeuvres_count_reversals_between_real_motions():
     assert count_manoeuvres(0.3 * np.sin(2 * np.pi * t / 4)) == 4        # sign changes at 2, 4, 6, 8 s
     assert count_manoeuvres(np.r_[-0.005, np.full(50, 0.2)]) == 0         # a creep at the start
     assert count_manoeuvres(np.r_[np.full(5, 0.2), np.full(5, -0.2), np.full(5, 0.2)]) == 2
+
+
+def _delta_from_geometry(trace, t):
+    """δ = ε (d_coll - d0) from the pose and the obstacles alone (eq 9), not from the model's snapshot."""
+    from vnav.sensors import proximity_exact
+    x, y, theta = trace.at(t)[:3]
+    params = trace.params
+    obstacles = np.reshape(params["obstacles"], (-1, 4))
+    prox = proximity_exact(x, y, theta, [tuple(o) for o in obstacles], params["body_radius"])
+    return trace.segment_at(t).discrete["side"] * (prox.d_coll - params["d_0"])
+
+
+@pytest.mark.parametrize("strategy", ["convex", "dynamical"])
+def test_tracking_metrics_match_an_independent_computation(strategy):
+    """RMS and peak of δ while q̇_ca acts, recomputed from the poses on the metrics' 10 ms grid."""
+    scenario, trace = run(MODELS / "scenarios" / "test1.yaml", strategy, t_end=22.0)
+    m = run_metrics(scenario, trace, strategy)
+    grid = np.linspace(0.0, trace.final_t, int(round(trace.final_t / 0.01)) + 1)
+    if strategy == "dynamical":
+        alone = np.array([trace.mode_at(t) == "ca" for t in grid])
+        weighted = alone
+    else:
+        mu = np.array(trace.evaluate("mu_coll", grid))
+        alone, weighted = mu >= 1.0, mu > 0.0
+    assert alone.sum() > 200                 # collision avoidance acted alone for more than 2 s
+    delta = np.array([_delta_from_geometry(trace, t) for t in grid])
+    assert m["rms_delta_ca_only_m"] == pytest.approx(np.sqrt(np.mean(delta[alone] ** 2)), rel=0.02)
+    assert m["rms_delta_ca_m"] == pytest.approx(np.sqrt(np.mean(delta[weighted] ** 2)), rel=0.02)
+    assert m["peak_delta_ca_m"] == pytest.approx(np.max(np.abs(delta[weighted])), rel=0.02)
+    v = np.array(trace.evaluate(lambda ns: float(ns["qdot"][0]), grid))
+    assert m["min_linear_velocity"] == pytest.approx(np.min(v), abs=1e-3)
+
+
+def _hidden_jumps(trace, dt=1e-3, refine=20):
+    """Jumps of q̇ inside segments (no event there): for each segment the steepest 1 ms step is
+    resampled ``refine`` times finer; a jump keeps its size, a steep but continuous change shrinks
+    about ``refine`` times.  Returns the largest (1 ms change, finest change) pair."""
+    def control(seg, t):
+        return np.asarray(trace.automaton.namespace(seg.mode, t, seg.at(t), seg.discrete, trace.params)["qdot"])
+
+    worst = (0.0, 0.0)
+    for seg in trace.segments:
+        if seg.t1 - seg.t0 < 2 * dt:
+            continue
+        grid = np.arange(seg.t0, seg.t1 - dt / 2, dt)
+        q = np.array([control(seg, t) for t in grid])
+        steps = np.linalg.norm(np.diff(q, axis=0), axis=1)
+        k = int(np.argmax(steps))
+        fine = np.array([control(seg, t) for t in np.linspace(grid[k], grid[k + 1], refine + 1)])
+        finest = float(np.max(np.linalg.norm(np.diff(fine, axis=0), axis=1)))
+        if steps[k] > worst[0]:
+            worst = (float(steps[k]), finest)
+    return worst
+
+
+@pytest.mark.parametrize("strategy", ["convex", "dynamical"])
+def test_the_avoided_danger_changes_only_at_events(strategy):
+    """When the tracked occluder leaves the image, a retarget event re-selects the danger (Remark 1);
+    between events the control is smooth, and dynamical sequencing stays continuous through them."""
+    scenario, trace = run(SCENARIOS / "leaving.yaml", strategy, t_end=7.0)
+    tracks = [e.discrete_after["occ_track"] for e in trace.events if "track" in e.name or "retarget" in e.name]
+    assert {0, -2, 1} <= set(tracks)       # O1, then the left image side, then O2
+    coarse, finest = _hidden_jumps(trace)
+    assert coarse < 0.01 or finest < 0.2 * coarse, (coarse, finest)
+    if strategy == "dynamical":
+        assert run_metrics(scenario, trace, strategy)["max_control_jump"] < 1e-6

@@ -52,3 +52,19 @@ def test_convex_combination_with_eq19_alone_circles_after_leave():
     assert m["status"] == "timeout" and not m["collision"]
     assert any(s["name"] == "leave" for s in m["switches"])
     assert m["path_length_m"] > 20.0
+
+
+def test_dynamical_sequencing_enters_collision_avoidance_on_xi_minus_and_goes_deeper():
+    """Our ξ0 finding (docs/results.md, 'ξ0 tracking'): dynamical sequencing switches to q̇_ca on ξ-
+    (eq 31), so δ starts at d- - d0, and its transient carries the robot deeper than convex
+    combination, which blends q̇_ca in from ξ0; the paper reports the opposite ranking."""
+    peaks = {}
+    for strategy in ("convex", "dynamical"):
+        scenario, trace = run(MODELS / "scenarios" / "test1.yaml", strategy, t_end=22.0)
+        peaks[strategy] = run_metrics(scenario, trace, strategy)["peak_delta_ca_m"]
+        if strategy == "dynamical":
+            entry = next(e for e in trace.events if e.target == "ca" and e.source != "ca")
+            x = [entry.state_after[name] for name in trace.automaton.states]
+            ns = trace.automaton.namespace("ca", entry.t, x, entry.discrete_after, trace.params)
+            assert abs(ns["snap"].path[0]) == pytest.approx(trace.params["d_0"] - trace.params["d_minus"], abs=1e-6)
+    assert peaks["dynamical"] > peaks["convex"] + 0.05

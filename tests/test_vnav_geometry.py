@@ -139,6 +139,22 @@ def test_J_coll_matches_finite_difference_of_e_coll():
         np.testing.assert_allclose(J[:, j], numeric, atol=1e-6)
 
 
+def test_collision_controller_speed_is_minus_lambda_times_the_abscissa_error():
+    """Eq (11)-(12): the first row of J_coll is (1, 0, 0) and its null space is the pan axis, so the
+    linear velocity of q̇_ca = -λ e_ca is exactly -λ (l - v_r t): the closed form that decides when a
+    convex blend can reverse (docs/theory.md)."""
+    for _ in range(20):
+        alpha, chi, k = RNG.uniform(-1.2, 1.2), RNG.uniform(-2.0, 2.0), RNG.uniform(0.1, 1.0)
+        e = RNG.normal(size=2)
+        g = RNG.normal(size=3)
+        J = tasks.J_coll(alpha, chi, k)
+        e_ca = tasks.e_ca(J, e, RNG.uniform(0.0, 0.1), g)
+        assert e_ca[0] == pytest.approx(e[0], abs=1e-12)
+        assert e_ca[1] == pytest.approx((e[1] - (math.sin(alpha) - k * chi * math.cos(alpha)) * e[0]) / k,
+                                        abs=1e-10)
+        np.testing.assert_allclose(J @ e_ca, e, atol=1e-12)
+
+
 def test_obstacle_borders_bracket_the_centre():
     lo, hi, z_lo, z_hi, rho = obstacle_borders((3.0, 0.2), 0.3, (0.0, 0.0), 0.0)
     assert lo < 0.2 / 3.0 < hi

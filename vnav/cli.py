@@ -28,7 +28,7 @@ def _summary(m: dict) -> str:
 
 def cmd_run(args) -> int:
     from .metrics import run_metrics
-    from .plots import animate, figure_run
+    from .plots import RunSamples, animate, figure_run
     from .runner import run
     scenario, trace = run(args.scenario, args.strategy, sampled=args.sampled, t_end=args.t_end,
                           progress=args.progress)
@@ -44,8 +44,9 @@ def cmd_run(args) -> int:
     if args.plots:
         out = Path(args.plots)
         out.mkdir(parents=True, exist_ok=True)
-        figure_run(scenario, trace, args.strategy, out / f"{scenario.name}_{args.strategy}.png")
-        figure_run(scenario, trace, args.strategy, out / f"{scenario.name}_{args.strategy}.svg")
+        samples = RunSamples.of(trace)
+        for ext in ("png", "svg"):
+            figure_run(scenario, samples, args.strategy, out / f"{scenario.name}_{args.strategy}.{ext}")
         print(f"figures in {out}/")
     if args.animate:
         animate(scenario, trace, args.animate)

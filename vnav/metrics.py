@@ -107,6 +107,11 @@ def _uniform(trace, dt=0.01):
     return grid, states, np.array(values["qdot"]), modes, np.array(values["mu"])
 
 
+def _rms(values):
+    """Root mean square, None for no samples."""
+    return float(np.sqrt(np.mean(np.square(values)))) if len(values) else None
+
+
 def active_controller(mode: str, mu_occ: float, mu_coll: float) -> str:
     if mode in ("vs", "oa", "ca"):
         return mode
@@ -149,8 +154,12 @@ def run_metrics(scenario, trace, strategy: str, dt: float = 0.01) -> dict:
     accel = np.diff(controls[:-1], axis=0) / dt if len(controls) > 2 else np.zeros((1, 3))
     active = [active_controller(m, *mu) for m, mu in zip(modes, mus)]
     time_in = {name: float(dt * sum(1 for a in active if a == name)) for name in ("vs", "oa", "ca", "blend")}
+    delta = np.array(delta)
     in_ca = np.array([a == "ca" or (a == "blend" and mu[1] > 0) for a, mu in zip(active, mus)])
-    rms_delta = float(np.sqrt(np.mean(np.square(np.array(delta)[in_ca])))) if in_ca.any() else None
+    only_ca = np.array([a == "ca" for a in active])
+    rms_delta = _rms(delta[in_ca])
+    rms_delta_only = _rms(delta[only_ca])
+    peak_delta = float(np.max(np.abs(delta[in_ca]))) if in_ca.any() else None
     xy = states[:, :2]
     return {
         "scenario": scenario.name,
@@ -169,11 +178,14 @@ def run_metrics(scenario, trace, strategy: str, dt: float = 0.01) -> dict:
         "max_control_jump": float(max(measured)) if measured else 0.0,
         "path_length_m": float(np.sum(np.hypot(*np.diff(xy, axis=0).T))),
         "rms_delta_ca_m": rms_delta,
+        "rms_delta_ca_only_m": rms_delta_only,
+        "peak_delta_ca_m": peak_delta,
         "manoeuvres": reversals,
         "peak_linear_acceleration": float(np.max(np.abs(accel[:, 0]))),
         "peak_angular_acceleration": float(np.max(np.abs(accel[:, 1]))),
         "peak_pan_acceleration": float(np.max(np.abs(accel[:, 2]))),
         "max_speed": float(np.max(np.abs(v))),
+        "min_linear_velocity": float(np.min(v)),
         "time_in_controller_s": time_in,
         "events": len(trace.events),
         "parameters": PARAMETERS.get("dynamical" if strategy.startswith("dynamical") else strategy, {}),

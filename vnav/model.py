@@ -19,16 +19,29 @@ import numpy as np
 from .system import Context, Snapshot
 
 _CONTEXTS: dict = {}
+_BY_SOURCE: dict = {}
 
 
 def context(ns) -> Context:
-    """The run's constants, built once per parameter set."""
+    """The run's constants, built once per parameter set.
+
+    Looked up first by the identity of the parameter mapping the namespace was
+    built from (one object per run: a dict lookup instead of hashing every
+    parameter at each evaluation point), then by the parameter values.
+    """
+    source = ns.param_source
+    hit = _BY_SOURCE.get(id(source))
+    if hit is not None and hit[0] is source:
+        return hit[1]
     key = tuple((k, id(v) if isinstance(v, (list, np.ndarray)) else v) for k, v in sorted(ns.params.items()))
     ctx = _CONTEXTS.get(key)
     if ctx is None:
         if len(_CONTEXTS) > 32:
             _CONTEXTS.clear()
         ctx = _CONTEXTS[key] = Context.from_params(ns)
+    if len(_BY_SOURCE) > 32:
+        _BY_SOURCE.clear()
+    _BY_SOURCE[id(source)] = (source, ctx)   # holding ``source`` keeps its id from being reused
     return ctx
 
 
@@ -40,16 +53,39 @@ def snapshot(ns) -> Snapshot:
                     None if tracked is None or tracked < -2 else tracked)
 
 
+def _nearest_to_track(ns):
+    snap = ns["snap"]
+    return snap.nearest_to_track(ns["eps_bord_px"] / snap.ctx.camera.focal_px)
+
+
 def occ_best(ns):
     """Index of the nearest danger to the features (Remark 1)."""
-    return int(ns["snap"].nearest_occlusion.source)
+    return int(_nearest_to_track(ns).source)
 
 
 def occ_switch(ns):
-    """Positive when another danger is nearer than the tracked one by ``retarget_px``."""
+    """Positive when the avoided danger must be re-selected (Remark 1, with hysteresis).
+
+    Three cases: another danger is nearer than the tracked one by
+    ``retarget_px``; the tracked obstacle is leaving the image (its border is
+    within ``eps_bord_px / 2`` of the side: occlusion avoidance drives it
+    there, and right on the side it flickers in and out of the image); or the
+    tracked danger is gone for another reason (the guard then jumps to
+    ``retarget_px`` and the root finder locates the instant).  Without these
+    the danger would fall back to the nearest one silently, a jump of
+    ``q̇_oa`` inside a flow that no reset could make continuous.  An obstacle
+    whose border is within ``eps_bord_px`` of the side is never chosen
+    (:meth:`vnav.system.Snapshot.nearest_to_track`), so one that has left is
+    tracked again only once it is ``retarget_px`` nearer than the side.
+    """
     snap = ns["snap"]
-    gap = (snap.occlusion.d_occ - snap.nearest_occlusion.d_occ) * snap.ctx.camera.focal_px
-    return gap - ns["retarget_px"]
+    if snap.tracked_lost:
+        return float(ns["retarget_px"])
+    focal = snap.ctx.camera.focal_px
+    value = (snap.occlusion.d_occ - _nearest_to_track(ns).d_occ) * focal - ns["retarget_px"]
+    if snap.tracked is not None and snap.tracked >= 0:
+        value = max(value, 0.5 * ns["eps_bord_px"] - snap.occlusion.d_bord * focal)
+    return value
 
 
 def occluded(ns):
@@ -165,7 +201,7 @@ def e_ca_entry(ns):
 
 def _retargeted(ns) -> Snapshot:
     snap = ns["snap"]
-    return Snapshot(snap.ctx, ns["t"], snap.state, snap.l_offset, snap.side, snap.nearest_occlusion.source)
+    return Snapshot(snap.ctx, ns["t"], snap.state, snap.l_offset, snap.side, _nearest_to_track(ns).source)
 
 
 def e_oa_retarget(ns):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -15,10 +16,36 @@ COLORS = {"vs": "#1f77b4", "oa": "#2ca02c", "ca": "#d62728", "blend": "#9467bd",
           "arrived": "k", "occlusion_stop": "k", "collided": "k"}
 
 
-def _mark_switches(ax, trace):
-    for event in trace.events:
-        if is_switch(event):
-            ax.axvline(event.t, color="0.55", lw=0.6, ls=":")
+@dataclass(frozen=True)
+class RunSamples:
+    """What the figures draw of a run, on a uniform grid: small and picklable.
+
+    A :class:`hybrid.Trace` holds the compiled model and does not cross process
+    boundaries; these samples do, so a study's workers can hand them back
+    instead of the parent simulating the runs again.
+    """
+
+    grid: np.ndarray       # t [s]
+    states: np.ndarray     # x, y, theta, pan, l per grid point
+    controls: np.ndarray   # v, omega, pan rate
+    modes: list
+    mus: np.ndarray        # (mu_occ, mu_coll), nan for the dynamical models
+    switch_times: tuple    # instants where the control law changes
+
+    @classmethod
+    def of(cls, trace, dt: float = 0.05) -> "RunSamples":
+        grid, states, controls, modes, mus = _uniform(trace, dt)
+        return cls(grid, states, controls, list(modes), mus,
+                   tuple(float(e.t) for e in trace.events if is_switch(e)))
+
+
+def _samples(run, dt: float = 0.05) -> RunSamples:
+    return run if isinstance(run, RunSamples) else RunSamples.of(run, dt)
+
+
+def _mark_switches(ax, samples: RunSamples):
+    for t in samples.switch_times:
+        ax.axvline(t, color="0.55", lw=0.6, ls=":")
 
 
 def _finish(fig, path):
@@ -59,9 +86,10 @@ def draw_robot(ax, x, y, theta, pan, scenario, color="k"):
                          closed=True, alpha=0.25, color=color))
 
 
-def plot_trajectory(ax, scenario, trace, title=None, samples=None):
-    """The path of M coloured by the controller in force."""
-    grid, states, controls, modes, mus = samples or _uniform(trace, 0.05)
+def plot_trajectory(ax, scenario, run, title=None):
+    """The path of M coloured by the controller in force (``run``: a trace or :class:`RunSamples`)."""
+    samples = _samples(run)
+    grid, states, modes, mus = samples.grid, samples.states, samples.modes, samples.mus
     draw_world(ax, scenario)
     active = [active_controller(m, *mu) for m, mu in zip(modes, mus)]
     for k in range(len(grid) - 1):
@@ -80,13 +108,13 @@ def plot_trajectory(ax, scenario, trace, title=None, samples=None):
     ax.grid(alpha=0.3)
 
 
-def figure_run(scenario, trace, strategy, path=None):
-    """Trajectory, risks / active controller, v, and ω, ϖ (deg/s) of one run."""
-    samples = _uniform(trace, 0.05)
-    grid, states, controls, modes, mus = samples
+def figure_run(scenario, run, strategy, path=None):
+    """Trajectory, risks / active controller, v, and ω, ϖ (deg/s) of one run (a trace or :class:`RunSamples`)."""
+    samples = _samples(run)
+    grid, controls, modes, mus = samples.grid, samples.controls, samples.modes, samples.mus
     fig = plt.figure(figsize=(11, 7.5))
     ax_traj = fig.add_subplot(2, 2, 1)
-    plot_trajectory(ax_traj, scenario, trace, f"{scenario.name} — {strategy}", samples)
+    plot_trajectory(ax_traj, scenario, samples, f"{scenario.name} — {strategy}")
     ax_mu = fig.add_subplot(2, 2, 2)
     if strategy == "convex":
         ax_mu.plot(grid, mus[:, 0], label="μ_occ")
@@ -109,19 +137,22 @@ def figure_run(scenario, trace, strategy, path=None):
     ax_w.set_ylabel("[deg/s]")
     ax_w.legend(fontsize=7)
     for ax in (ax_mu, ax_v, ax_w):
-        _mark_switches(ax, trace)
+        _mark_switches(ax, samples)
         ax.set_xlabel("t [s]")
         ax.grid(alpha=0.3)
     return _finish(fig, path)
 
 
 def figure_compare(scenario, runs, path=None):
-    """Both strategies on one scenario: trajectories side by side, and v."""
+    """Both strategies on one scenario: trajectories side by side, and v.
+
+    ``runs`` maps a strategy to its trace or :class:`RunSamples`.
+    """
     fig, axes = plt.subplots(2, len(runs), figsize=(5.5 * len(runs), 8), squeeze=False)
-    for col, (strategy, trace) in enumerate(runs.items()):
-        samples = _uniform(trace, 0.05)
-        plot_trajectory(axes[0, col], scenario, trace, f"{scenario.name} — {strategy}", samples)
-        grid, states, controls, modes, mus = samples
+    for col, (strategy, run) in enumerate(runs.items()):
+        samples = _samples(run)
+        plot_trajectory(axes[0, col], scenario, samples, f"{scenario.name} — {strategy}")
+        grid, controls, mus = samples.grid, samples.controls, samples.mus
         ax = axes[1, col]
         ax.plot(grid, controls[:, 0], color="k", label="v [m/s]")
         ax.plot(grid, controls[:, 1], color="tab:blue", lw=0.8, label="ω [rad/s]")
@@ -129,7 +160,7 @@ def figure_compare(scenario, runs, path=None):
         if strategy == "convex":
             ax.plot(grid, mus[:, 0], color="tab:orange", ls="--", lw=0.8, label="μ_occ")
             ax.plot(grid, mus[:, 1], color="tab:red", ls="--", lw=0.8, label="μ_coll")
-        _mark_switches(ax, trace)
+        _mark_switches(ax, samples)
         ax.set_xlabel("t [s]")
         ax.legend(fontsize=7)
         ax.grid(alpha=0.3)

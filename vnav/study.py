@@ -20,7 +20,7 @@ def _one(job):
     scenario_name, strategy, sampled, out = job
     warnings.simplefilter("ignore")
     from .metrics import run_metrics
-    from .plots import figure_run
+    from .plots import RunSamples, figure_run
     from .runner import run
     start = time.perf_counter()
     scenario, trace = run(MODELS / "scenarios" / f"{scenario_name}.yaml", strategy, sampled=sampled)
@@ -29,12 +29,16 @@ def _one(job):
     tag = f"{scenario_name}_{strategy}_{'sampled' if sampled else 'continuous'}"
     Path(out, f"{tag}.json").write_text(json.dumps(metrics, indent=2) + "\n")
     trace.to_json(Path(out, f"{tag}_events.json"))
+    samples = None
     if not sampled:
-        figure_run(scenario, trace, strategy, Path(out, f"{tag}.png"))
-    return tag, metrics
+        samples = RunSamples.of(trace)
+        figure_run(scenario, samples, strategy, Path(out, f"{tag}.png"))
+    return tag, metrics, samples
 
 
-def run_all(out: Path, jobs: int = 2, scenarios=None, progress=True) -> dict:
+def run_all(out: Path, jobs: int = 2, scenarios=None, progress=True, samples: dict | None = None) -> dict:
+    """Every run of the study; metrics by tag.  ``samples``, when given, receives the
+    :class:`~vnav.plots.RunSamples` of each continuous run (for the comparison figures)."""
     out.mkdir(parents=True, exist_ok=True)
     todo = [(s, st, T, str(out)) for s in (scenarios or SCENARIOS) for st in STRATEGIES for T in SAMPLINGS]
     results = {}
@@ -45,8 +49,10 @@ def run_all(out: Path, jobs: int = 2, scenarios=None, progress=True) -> dict:
     with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
         futures = [pool.submit(_one, job) for job in todo]
         for future in as_completed(futures):
-            tag, metrics = future.result()
+            tag, metrics, run_samples = future.result()
             results[tag] = metrics
+            if samples is not None and run_samples is not None:
+                samples[tag] = run_samples
             if bar is not None:
                 bar.update(1)
                 bar.set_postfix_str(tag)
@@ -55,14 +61,12 @@ def run_all(out: Path, jobs: int = 2, scenarios=None, progress=True) -> dict:
     return results
 
 
-def _compare_figures(out: Path, scenarios):
+def _compare_figures(out: Path, scenarios, samples: dict):
     from .plots import figure_compare
-    from .runner import run
+    from .scenario import load_scenario
     for name in scenarios:
-        runs = {}
-        for strategy in STRATEGIES:
-            scenario, runs[strategy] = run(MODELS / "scenarios" / f"{name}.yaml", strategy)
-        figure_compare(scenario, runs, out / f"{name}_compare.png")
+        runs = {st: samples[f"{name}_{st}_continuous"] for st in STRATEGIES}
+        figure_compare(load_scenario(MODELS / "scenarios" / f"{name}.yaml"), runs, out / f"{name}_compare.png")
 
 
 def _graphs(out: Path) -> dict:
@@ -74,6 +78,26 @@ def _graphs(out: Path) -> dict:
         texts[strategy] = to_mermaid(model)
         render(model, out / f"graph_{strategy}.svg", "svg")
     return texts
+
+
+METRICS_HELP = [
+    "Each run's JSON (`vnav run --json`) holds these fields; sampled on a 10 ms grid unless said otherwise.",
+    "",
+    "- `success`: arrived (every landmark point within `goal_px` of its goal), no collision, no occlusion, "
+    "final feature error under 1 px. `status`: `arrived`, `occlusion_unavoidable` (Remark 1: the robot stopped), "
+    "`collision`, `timeout`, or the engine's error status.",
+    "- `min_clearance_m`: smallest distance from the body to an obstacle surface (0 is contact).",
+    "- `max_control_jump`: largest |q̇(t_s+) - q̇(t_s-)| over the switches of the control law, evaluated at "
+    "the event instants themselves (not on the grid); `switches` lists each one.",
+    "- `rms_delta_ca_m`: RMS of δ (signed distance to ξ0, eq 9) while q̇_ca has any weight (dynamical: mode "
+    "`ca`; convex: μ_coll > 0). `rms_delta_ca_only_m`: the same while q̇_ca acts alone (dynamical: mode `ca`; "
+    "convex: μ_coll = 1), the comparison in which both strategies apply the same law. `peak_delta_ca_m`: "
+    "largest |δ| while q̇_ca has any weight.",
+    "- `manoeuvres`: reversals of v between speeds above 1 cm/s; `min_linear_velocity`: the lowest v.",
+    "- `peak_linear_acceleration`, `peak_angular_acceleration`, `peak_pan_acceleration`: largest finite "
+    "differences of q̇ on the grid (a jump of the control shows as jump/10 ms).",
+    "- `time_in_controller_s`: time with vs, oa or ca alone in force, and blended (convex only).",
+]
 
 
 def _fmt(value, digits=3):
@@ -105,16 +129,21 @@ def claims(results: dict, scenarios) -> list[tuple[str, str, str]]:
         rows.append((f"{st}: the control is continuous through every switch (continuous runs)",
                      ", ".join(f"{s}: {_fmt(j)}" for s, j in jumps),
                      "holds" if worst < 1e-6 else ("holds up to O(1e-2)" if worst < 2e-2 else "does not hold")))
-    pairs = [(s, get(s, "convex"), get(s, "dynamical")) for s in scenarios]
-    closer = [(s, c["rms_delta_ca_m"], d["rms_delta_ca_m"]) for s, c, d in pairs if c and d]
-    comparable = [(s, c, d) for s, c, d in closer if c is not None and d is not None]
-    rows.append(("dynamical sequencing follows ξ0 more closely (RMS of δ while collision avoidance acts, m)",
-                 "; ".join(f"{s}: convex {_fmt(c)}, dynamical {_fmt(d)}" for s, c, d in closer),
-                 "holds" if comparable and all(d < c for _, c, d in comparable) else "does not hold"))
+    pairs = [(s, c, d) for s, c, d in ((s, get(s, "convex"), get(s, "dynamical")) for s in scenarios) if c and d]
+    only = [(s, c["rms_delta_ca_only_m"], d["rms_delta_ca_only_m"]) for s, c, d in pairs
+            if c["rms_delta_ca_only_m"] is not None and d["rms_delta_ca_only_m"] is not None]
+    rows.append(("dynamical sequencing follows ξ0 more closely (δ = signed distance to ξ0, m)",
+                 "; ".join(f"{s}: RMS while q̇_ca acts alone convex {_fmt(c['rms_delta_ca_only_m'])}, dynamical "
+                           f"{_fmt(d['rms_delta_ca_only_m'])}; RMS while q̇_ca has any weight convex "
+                           f"{_fmt(c['rms_delta_ca_m'])}, dynamical {_fmt(d['rms_delta_ca_m'])}; peak |δ| convex "
+                           f"{_fmt(c['peak_delta_ca_m'])}, dynamical {_fmt(d['peak_delta_ca_m'])}"
+                           for s, c, d in pairs),
+                 "holds" if only and all(d < c for _, c, d in only) else "does not hold"))
     c2, d2 = get("test2", "convex"), get("test2", "dynamical")
     if c2 and d2:
         rows.append(("test 2: convex combination manoeuvres (reversals of v), dynamical sequencing does not",
-                     f"convex {c2['manoeuvres']}, dynamical {d2['manoeuvres']}",
+                     f"reversals: convex {c2['manoeuvres']}, dynamical {d2['manoeuvres']}; lowest v: convex "
+                     f"{c2['min_linear_velocity']:.3f}, dynamical {d2['min_linear_velocity']:.3f} m/s",
                      "holds" if c2["manoeuvres"] > 0 and d2["manoeuvres"] == 0 else "does not hold"))
     rows.append(("dynamical sequencing needs fewer parameters (section 4.2)",
                  "convex 14 (3 gains, 3 flags, 2 switching functions, 6 distances); dynamical 9 (2 gains, "
@@ -165,23 +194,36 @@ def discussion(results: dict, scenarios) -> list[str]:
               "the jump on whenever their weight is not 0. The dynamical automaton recomputes κ at the same events "
               "and stays continuous (largest jump "
             + f"{max(get(s, 'dynamical')['max_control_jump'] for s in scenarios if get(s, 'dynamical')):.1e}).")
-    closer = [(s, get(s, "convex")["rms_delta_ca_m"], get(s, "dynamical")["rms_delta_ca_m"]) for s in scenarios
-              if get(s, "convex") and get(s, "dynamical")]
-    if any(c is not None and d is not None and d >= c for _, c, d in closer):
+    pairs = [(s, get(s, "convex"), get(s, "dynamical")) for s in scenarios if get(s, "convex") and get(s, "dynamical")]
+    worse = [(s, c, d) for s, c, d in pairs if c["rms_delta_ca_only_m"] is not None
+             and d["rms_delta_ca_only_m"] is not None and d["rms_delta_ca_only_m"] >= c["rms_delta_ca_only_m"]]
+    if worse:
         out.append(
-            "- **ξ0 tracking.** Our RMS of δ is larger for dynamical sequencing. Collision avoidance starts at "
-            "d- for dynamical sequencing (eq 31: COLL when d_coll ≤ d-), i.e. 0.2 m inside ξ0, and the sliding "
-            "variable δ + kα brings δ back at the rate v_r/k = 0.6 1/s, slower than the stay in ca (a few seconds); "
-            "convex combination starts blending q̇_ca on ξ0 itself (d_coll = d0, δ = 0), so its δ starts at 0. The "
-            "claim that dynamical sequencing follows ξ0 more closely is not supported by this metric with our "
-            "gains.")
+            "- **ξ0 tracking.** Once q̇_ca acts alone both strategies apply the same law (eq 15 and eq 32 share "
+            "e_ca and λ_ca, and both start it on ξ-), yet our δ is larger for dynamical sequencing ("
+            + "; ".join(f"{s}: RMS {d['rms_delta_ca_only_m']:.3f} vs {c['rms_delta_ca_only_m']:.3f} m, peak |δ| "
+                        f"{d['peak_delta_ca_m']:.3f} vs {c['peak_delta_ca_m']:.3f} m" for s, c, d in worse)
+            + "). The difference is how each arrives on ξ-: convex combination has been blending q̇_ca in since ξ0, "
+              "so the base reaches ξ- already turned along the envelope; dynamical sequencing switches at ξ- "
+              "(COLL, eq 31) with the full visual-servoing velocity, and the transient κ e^{-τ_ca (t-t_s)} that "
+              "makes the switch continuous keeps that inward motion for about 1/τ_ca. From the deepest point δ "
+              "returns through the sliding variable δ + kα at the rates λ_ca and v_r/k (0.6 1/s each with our "
+              "gains), over several seconds, and collision avoidance ends (pan back to 0) before it has settled, "
+              "as the paper itself notes for its first obstacle. The claim is not supported by our runs.")
     c2, d2 = get("test2", "convex"), get("test2", "dynamical")
     if c2 and d2 and not (c2["manoeuvres"] > 0 and d2["manoeuvres"] == 0):
         out.append(
-            f"- **Manoeuvres in test 2.** Neither strategy reverses its linear velocity in our test 2 (convex "
-            f"{c2['manoeuvres']}, dynamical {d2['manoeuvres']}): with our geometry and gains the convex blend is not "
-            f"driven near a local minimum there. The local minimum shows instead as the circling of eq (19) alone "
-            f"(first point).")
+            f"- **Manoeuvres in test 2.** Neither strategy reverses its linear velocity in our test 2 (reversals: "
+            f"convex {c2['manoeuvres']}, dynamical {d2['manoeuvres']}; lowest v {c2['min_linear_velocity']:.3f} and "
+            f"{d2['min_linear_velocity']:.3f} m/s). In eq (17) v can only change sign if one of the blended "
+            f"controllers asks for v < 0; in our runs q̇_vs keeps v > 0 until the goal. The linear velocity of q̇_ca is exactly -λ_ca (l - v_r t - c_l) (the first row of J_coll is (1, 0, 0), "
+            f"eq 12; tested), so it turns negative only after the blend has outrun the reference abscissa by "
+            f"v_r/λ_ca = 0.42 m inside ξ0 — and in our runs the blended speed there is close to v_r. q̇_oa asks for "
+            f"v < 0 only when moving forward brings the occluder towards the features in the image; in our test 2 "
+            f"the occlusion risk is over (d_occ > D0) before the base reaches ξ0. A random search over test-2 "
+            f"variants (`scripts/manoeuvre_search.py`, results in docs/theory.md) found no reversal near an "
+            f"obstacle either. The local minimum of convex combination shows instead as the circling of "
+            f"eq (19) alone (first point).")
     acc = [(s, get(s, "convex"), get(s, "dynamical")) for s in scenarios if get(s, "convex") and get(s, "dynamical")]
     if acc:
         out.append(
@@ -204,16 +246,19 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
     for claim, numbers, verdict in claims(results, scenarios):
         lines.append(f"| {claim} | {numbers} | {verdict} |")
     lines += ["", "## Where our numbers disagree, and why", ""] + discussion(results, scenarios)
+    lines += ["", "## What the metrics mean", ""] + METRICS_HELP
     lines += ["", "## Every run", "",
               "| test | strategy | control | status | success | t [s] | min clearance [m] | final error [px] | "
-              "max jump | RMS δ in ca [m] | manoeuvres | peak v [m/s] | path [m] |",
-              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+              "max jump | RMS δ in ca [m] | RMS δ, ca alone [m] | peak abs(δ) [m] | manoeuvres | min v [m/s] | "
+              "peak v [m/s] | path [m] |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for tag in sorted(results):
         m = results[tag]
         control = "sampled 0.1 s" if m["sampled_s"] else "continuous"
         lines.append(f"| {m['scenario']} | {m['strategy']} | {control} | {m['status']} | {_fmt(m['success'])} | "
                      f"{m['t_final_s']:.1f} | {m['min_clearance_m']:.3f} | {m['final_feature_error_px']:.2f} | "
-                     f"{_fmt(m['max_control_jump'])} | {_fmt(m['rms_delta_ca_m'])} | {m['manoeuvres']} | "
+                     f"{_fmt(m['max_control_jump'])} | {_fmt(m['rms_delta_ca_m'])} | {_fmt(m['rms_delta_ca_only_m'])} | "
+                     f"{_fmt(m['peak_delta_ca_m'])} | {m['manoeuvres']} | {m['min_linear_velocity']:.3f} | "
                      f"{m['max_speed']:.2f} | {m['path_length_m']:.2f} |")
     lines += ["", "## Figures", ""]
     for name in scenarios:
@@ -241,10 +286,11 @@ def reproduce(out: Path, docs: Path | None = None, jobs: int = 2, scenarios=None
     """Run the study; write JSON and figures to ``out`` (and ``results.md`` to ``docs``)."""
     start = time.perf_counter()
     scenarios = list(scenarios or SCENARIOS)
-    results = run_all(out, jobs=jobs, scenarios=scenarios, progress=progress)
+    samples: dict = {}
+    results = run_all(out, jobs=jobs, scenarios=scenarios, progress=progress, samples=samples)
     figures_dir = (docs / "figures") if docs else out
     figures_dir.mkdir(parents=True, exist_ok=True)
-    _compare_figures(figures_dir, scenarios)
+    _compare_figures(figures_dir, scenarios, samples)
     if docs:
         import shutil
         for name in scenarios:

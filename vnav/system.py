@@ -138,10 +138,22 @@ class Snapshot:
     def nearest_occlusion(self) -> Occlusion:
         return select_occlusion(self.occlusion_candidates)
 
+    def nearest_to_track(self, eps_bord: float) -> Occlusion:
+        """The nearest danger worth tracking: an obstacle whose border is within ``eps_bord``
+        (normalized) of the image side is leaving the image and is skipped, so that a
+        re-selection when the tracked obstacle leaves picks what remains."""
+        staying = [c for c in self.occlusion_candidates if c.source < 0 or c.d_bord >= eps_bord]
+        return select_occlusion(staying)
+
     @cached_property
     def occlusion(self) -> Occlusion:
         """The danger avoided: the tracked candidate, or the nearest (Remark 1)."""
         return select_occlusion(self.occlusion_candidates, self.tracked)
+
+    @cached_property
+    def tracked_lost(self) -> bool:
+        """The tracked danger is no longer a candidate (it left the image, or went behind the landmark)."""
+        return self.tracked is not None and all(c.source != self.tracked for c in self.occlusion_candidates)
 
     @cached_property
     def occluded(self) -> bool:

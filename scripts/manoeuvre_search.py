@@ -1,0 +1,126 @@
+"""Search test-2-like geometries for a convex-combination manoeuvre (section 4, test 2).
+
+The paper reports that near its first obstacle convex combination reverses the
+linear velocity (a local minimum) while dynamical sequencing does not.  This
+script draws random variants of ``models/scenarios/test2.yaml`` (position,
+radius and height of O1 and O2, start heading and pan), runs convex
+combination on the first ``--t-end`` seconds (the part near the obstacles) and
+counts reversals of v after ``--skip`` seconds (a reversal at the very start is
+occlusion avoidance backing away from an occluder the robot starts next to).
+
+    python scripts/manoeuvre_search.py --samples 40 --seed 7 --jobs 2
+
+runs variants until ``--samples`` of them have moved (variants whose landmark is
+hidden at the start stop at once and are counted apart) and prints one row per
+variant and a summary; ``--csv FILE`` keeps the rows.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import math
+import sys
+import warnings
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIO = ROOT / "models" / "scenarios" / "test2.yaml"
+
+
+def draw(rng) -> dict:
+    """One random variant: two obstacles (0.1 m high: only a danger for the base; 1.5 m: can hide
+    the landmark) and a start pose."""
+    return {
+        "o1": (rng.uniform(1.5, 3.5), rng.uniform(-0.3, 1.0), rng.uniform(0.25, 0.6), float(rng.choice([0.1, 1.5]))),
+        "o2": (rng.uniform(2.5, 4.5), rng.uniform(-1.2, 1.2), rng.uniform(0.2, 0.35), float(rng.choice([0.1, 1.5]))),
+        "theta_deg": rng.uniform(-15.0, 15.0),
+        "pan_deg": rng.uniform(-25.0, 25.0),
+    }
+
+
+def run_variant(variant: dict, strategy: str, t_end: float, skip: float) -> dict:
+    warnings.simplefilter("ignore")
+    from vnav.metrics import count_manoeuvres
+    from vnav.runner import run
+    from vnav.scenario import Obstacle, load_scenario
+
+    base = load_scenario(SCENARIO)
+    obstacles = [Obstacle(name, *values) for name, values in (("O1", variant["o1"]), ("O2", variant["o2"]))]
+    scenario = dataclasses.replace(base, obstacles=obstacles,
+                                   start=(0.0, 0.0, math.radians(variant["theta_deg"]),
+                                          math.radians(variant["pan_deg"])))
+    row = {"o1": " ".join(f"{v:.2f}" for v in variant["o1"]), "o2": " ".join(f"{v:.2f}" for v in variant["o2"]),
+           "theta_deg": round(variant["theta_deg"], 1), "pan_deg": round(variant["pan_deg"], 1),
+           "strategy": strategy}
+    try:
+        _, trace = run(scenario, strategy, t_end=t_end)
+    except ValueError as error:          # e.g. a start inside an obstacle
+        return {**row, "outcome": f"rejected: {error}"}
+    grid = np.arange(0.0, trace.final_t, 0.02)
+    if len(grid) < 2:
+        return {**row, "outcome": f"stopped at t=0 ({trace.final_mode})"}
+    v = np.array(trace.evaluate(lambda ns: float(ns["qdot"][0]), grid))
+    mu_coll = np.array(trace.evaluate(lambda ns: float(ns["mu_coll"]) if "mu_coll" in ns else math.nan, grid))
+    late = grid > skip
+    return {**row, "outcome": trace.final_mode, "t_s": round(float(trace.final_t), 1),
+            "reversals_after_skip": count_manoeuvres(v[late]), "reversals_all": count_manoeuvres(v),
+            "min_v_after_skip": round(float(np.min(v[late])), 3) if late.any() else None,
+            "t_min_v": round(float(grid[late][np.argmin(v[late])]), 2) if late.any() else None,
+            "max_mu_coll": round(float(np.nanmax(mu_coll)), 2) if np.isfinite(mu_coll).any() else None}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--samples", type=int, default=40)
+    parser.add_argument("--seed", type=int, default=7)
+    parser.add_argument("--strategy", default="convex")
+    parser.add_argument("--t-end", type=float, default=30.0)
+    parser.add_argument("--skip", type=float, default=2.0, help="ignore reversals before this time (s)")
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--csv")
+    one = parser.add_argument_group("one given variant instead of a random search")
+    one.add_argument("--o1", type=float, nargs=4, metavar=("X", "Y", "R", "H"))
+    one.add_argument("--o2", type=float, nargs=4, metavar=("X", "Y", "R", "H"), default=(3.9, -1.1, 0.25, 0.3))
+    one.add_argument("--theta", type=float, default=0.0, help="start heading (deg)")
+    one.add_argument("--pan", type=float, default=0.0, help="start pan angle (deg)")
+    args = parser.parse_args(argv)
+    if args.o1:
+        variant = {"o1": tuple(args.o1), "o2": tuple(args.o2), "theta_deg": args.theta, "pan_deg": args.pan}
+        row = run_variant(variant, args.strategy, args.t_end, args.skip)
+        print(", ".join(f"{k}={v}" for k, v in row.items()))
+        return 0
+    rng = np.random.default_rng(args.seed)
+    rows: list[dict] = []
+    ran: list[dict] = []
+    # variants whose landmark is hidden at the start stop at once: draw until --samples have run
+    with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        while len(ran) < args.samples and len(rows) < 20 * args.samples:
+            variants = [draw(rng) for _ in range(2 * (args.samples - len(ran)))]
+            for row in pool.map(run_variant, variants, [args.strategy] * len(variants),
+                                [args.t_end] * len(variants), [args.skip] * len(variants)):
+                if len(ran) >= args.samples:
+                    break
+                rows.append(row)
+                print(", ".join(f"{k}={v}" for k, v in row.items()), flush=True)
+                if "reversals_after_skip" in row:
+                    ran.append(row)
+    late = [r for r in ran if r["reversals_after_skip"] > 0]
+    early = [r for r in ran if r["reversals_all"] > r["reversals_after_skip"]]
+    print(f"\n{len(rows)} variants, {len(ran)} ran ({len(rows) - len(ran)} stopped at once: the landmark hidden "
+          f"or the start inside an obstacle); {len(early)} reversed v before {args.skip:g} s, {len(late)} after.")
+    if args.csv:
+        names = sorted({k for r in rows for k in r}, key=lambda k: list(rows[-1]).index(k) if k in rows[-1] else 99)
+        with open(args.csv, "w", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=names)
+            writer.writeheader()
+            writer.writerows(rows)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
