@@ -55,6 +55,9 @@ def test_occlusion_avoidance_alone_pushes_the_occluder_out_keeping_the_landmark(
     _, trace = run(SCENARIOS / "occluder.yaml", "oa", t_end=30.0)
     d_bord = along(trace, lambda s: s.occlusion.d_bord if s.occlusion.source >= 0 else 0.0) * 554.3
     assert d_bord[0] > 200
-    assert d_bord[-1] < 1.0
+    # pushed onto the image side; once within 0.5 px it is let go and the image side is avoided instead,
+    # until it comes back 2 px into the image (the re-selection hysteresis, docs/theory.md)
+    assert d_bord[-1] < 2.0
+    assert np.min(d_bord[len(d_bord) // 2:]) < 0.5 + 1e-6
     assert np.all(along(trace, lambda s: s.in_view))
     assert not np.any(trace.evaluate("occluded"))

@@ -185,6 +185,7 @@ def run_metrics(scenario, trace, strategy: str, dt: float = 0.01) -> dict:
         "peak_angular_acceleration": float(np.max(np.abs(accel[:, 1]))),
         "peak_pan_acceleration": float(np.max(np.abs(accel[:, 2]))),
         "max_speed": float(np.max(np.abs(v))),
+        "peak_angular_velocity": float(np.max(np.abs(controls[:, 1]))),
         "min_linear_velocity": float(np.min(v)),
         "time_in_controller_s": time_in,
         "events": len(trace.events),

@@ -93,7 +93,8 @@ METRICS_HELP = [
     "`ca`; convex: μ_coll > 0). `rms_delta_ca_only_m`: the same while q̇_ca acts alone (dynamical: mode `ca`; "
     "convex: μ_coll = 1), the comparison in which both strategies apply the same law. `peak_delta_ca_m`: "
     "largest |δ| while q̇_ca has any weight.",
-    "- `manoeuvres`: reversals of v between speeds above 1 cm/s; `min_linear_velocity`: the lowest v.",
+    "- `manoeuvres`: reversals of v between speeds above 1 cm/s; `min_linear_velocity`: the lowest v (0 for a "
+    "run that starts or ends at rest, negative when the robot backs up); `peak_angular_velocity`: the largest |ω|.",
     "- `peak_linear_acceleration`, `peak_angular_acceleration`, `peak_pan_acceleration`: largest finite "
     "differences of q̇ on the grid (a jump of the control shows as jump/10 ms).",
     "- `time_in_controller_s`: time with vs, oa or ca alone in force, and blended (convex only).",
@@ -135,15 +136,14 @@ def claims(results: dict, scenarios) -> list[tuple[str, str, str]]:
     rows.append(("dynamical sequencing follows ξ0 more closely (δ = signed distance to ξ0, m)",
                  "; ".join(f"{s}: RMS while q̇_ca acts alone convex {_fmt(c['rms_delta_ca_only_m'])}, dynamical "
                            f"{_fmt(d['rms_delta_ca_only_m'])}; RMS while q̇_ca has any weight convex "
-                           f"{_fmt(c['rms_delta_ca_m'])}, dynamical {_fmt(d['rms_delta_ca_m'])}; peak |δ| convex "
+                           f"{_fmt(c['rms_delta_ca_m'])}, dynamical {_fmt(d['rms_delta_ca_m'])}; peak abs(δ) convex "
                            f"{_fmt(c['peak_delta_ca_m'])}, dynamical {_fmt(d['peak_delta_ca_m'])}"
                            for s, c, d in pairs),
                  "holds" if only and all(d < c for _, c, d in only) else "does not hold"))
     c2, d2 = get("test2", "convex"), get("test2", "dynamical")
     if c2 and d2:
         rows.append(("test 2: convex combination manoeuvres (reversals of v), dynamical sequencing does not",
-                     f"reversals: convex {c2['manoeuvres']}, dynamical {d2['manoeuvres']}; lowest v: convex "
-                     f"{c2['min_linear_velocity']:.3f}, dynamical {d2['min_linear_velocity']:.3f} m/s",
+                     f"reversals: convex {c2['manoeuvres']}, dynamical {d2['manoeuvres']}",
                      "holds" if c2["manoeuvres"] > 0 and d2["manoeuvres"] == 0 else "does not hold"))
     rows.append(("dynamical sequencing needs fewer parameters (section 4.2)",
                  "convex 14 (3 gains, 3 flags, 2 switching functions, 6 distances); dynamical 9 (2 gains, "
@@ -173,6 +173,17 @@ def discussion(results: dict, scenarios) -> list[str]:
     if failed:
         out.append("- **Convex combination fails " + ", ".join(f"{s} ({get(s, 'convex')['status']})" for s in failed)
                    + "** — see the event log of the run below.")
+    sampled_failures = [(s, st, get(s, st, "sampled")) for s in scenarios for st in STRATEGIES
+                        if get(s, st, "sampled") and not get(s, st, "sampled")["success"]
+                        and get(s, st) and get(s, st)["success"]]
+    for s, st, m in sampled_failures:
+        out.append(
+            f"- **{st.capitalize()} {s} fails with the 100 ms hold only** ({m['status']} at t = {m['t_final_s']:.1f} s; "
+            f"the continuous run arrives). Near an obstacle met head-on the collision controller turns the base "
+            f"fast (peak |ω| {m['peak_angular_velocity']:.2f} rad/s, up to {0.1 * m['peak_angular_velocity']:.2f} rad "
+            f"per held sample) while the pan lags; the landmark reaches the image side and Remark 1 stops the "
+            f"robot. docs/theory.md (\"A tracked obstacle that leaves\") says "
+            f"why this run changed with the event-driven re-selection of the danger.")
     if stuck:
         lengths = ", ".join(f"{s}: {get(s, 'convex')['path_length_m']:.1f} m" for s in stuck)
         out.append(
@@ -214,8 +225,7 @@ def discussion(results: dict, scenarios) -> list[str]:
     if c2 and d2 and not (c2["manoeuvres"] > 0 and d2["manoeuvres"] == 0):
         out.append(
             f"- **Manoeuvres in test 2.** Neither strategy reverses its linear velocity in our test 2 (reversals: "
-            f"convex {c2['manoeuvres']}, dynamical {d2['manoeuvres']}; lowest v {c2['min_linear_velocity']:.3f} and "
-            f"{d2['min_linear_velocity']:.3f} m/s). In eq (17) v can only change sign if one of the blended "
+            f"convex {c2['manoeuvres']}, dynamical {d2['manoeuvres']}). In eq (17) v can only change sign if one of the blended "
             f"controllers asks for v < 0; in our runs q̇_vs keeps v > 0 until the goal. The linear velocity of q̇_ca is exactly -λ_ca (l - v_r t - c_l) (the first row of J_coll is (1, 0, 0), "
             f"eq 12; tested), so it turns negative only after the blend has outrun the reference abscissa by "
             f"v_r/λ_ca = 0.42 m inside ξ0 — and in our runs the blended speed there is close to v_r. q̇_oa asks for "
