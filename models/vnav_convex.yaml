@@ -50,6 +50,7 @@ params:
   lost_px: 0.5      # Remark 1: stop when d_occ falls below this (px)
   eps_bord_px: 1.0  # an occluder has left the image when d_bord falls below this (px)
   retarget_px: 2.0  # track another danger once it is nearer than the tracked one by this (px)
+  pan_arm: 1.0e-3   # rad: the pan must reach this far on the avoidance side before its return to 0 ends it
   leave_ramp_s: 2.0 # after LEAVE, mu_coll also falls linearly to 0 within this time (.inf: eq (19) alone)
 discrete:
   OCCLU: false       # mu_occ has reached 1 (eq 18)
@@ -60,6 +61,7 @@ discrete:
   d1: 0.0            # d_coll (m) when LEAVE was set
   t_leave: 0.0       # when LEAVE was set
   side: 0.0          # epsilon of the avoidance motion, chosen when xi_0 is entered
+  pan_armed: false   # the pan has been on the avoidance side since xi_0 was entered (LEAVE may fire)
   c_l: 0.0           # l - v_r t - c_l is the first component of e_coll (eq 10)
   u: [0.0, 0.0, 0.0] # control held by the zero-order hold
   occ_track: -3      # danger avoided: obstacle index, -1/-2 image side, -3 not chosen yet
@@ -162,7 +164,7 @@ transitions:
     guard: "d_coll - d_0"
     direction: falling
     when: "not AVOID"
-    reset: {side: side_now, c_l: c_l_now}
+    reset: {side: side_now, c_l: c_l_now, pan_armed: "False"}
   - name: avoid_on            # mu_coll reaches 1 on xi-
     from: navigate
     to: navigate
@@ -170,12 +172,19 @@ transitions:
     direction: falling
     when: "not AVOID"
     reset: {AVOID: "True"}
+  - name: arm_leave           # the pan is on the avoidance side: its return to 0 will mean LEAVE
+    from: navigate
+    to: navigate
+    guard: "side * pan + pan_arm"
+    direction: falling
+    when: "side != 0 and not pan_armed"
+    reset: {pan_armed: "True"}
   - name: leave               # camera and base aligned again: the obstacle is overcome
     from: navigate
     to: navigate
     guard: "side * pan"       # pan returns to 0 from the side the avoidance turned it to
     direction: rising
-    when: "AVOID and not LEAVE"
+    when: "AVOID and not LEAVE and pan_armed"   # not at once when the pan starts on the other side
     reset: {LEAVE: "True", d1: "min(d_coll, d_plus - 0.01)", t_leave: t}
   - name: avoid_again
     from: navigate

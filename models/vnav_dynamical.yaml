@@ -48,11 +48,13 @@ params:
   lost_px: 0.5      # Remark 1: stop when d_occ falls below this (px)
   eps_bord_px: 1.0  # an occluder has left the image when d_bord falls below this (px)
   retarget_px: 2.0  # track another danger once it is nearer than the tracked one by this (px)
+  pan_arm: 1.0e-3   # rad: the pan must reach this far on the avoidance side before its return to 0 ends it
 discrete:
   OCC: false          # occlusion risk, d_occ <= D-
   COLL: false         # collision risk, d_coll <= d-
   END_OCCLU: false    # Remark 4: no return to occlusion avoidance until d_occ > D+
   END_COLL: false     # Remark 4: no return to collision avoidance until d_coll > d+
+  pan_armed: false    # the pan has been on the avoidance side since entering ca (coll_end may fire)
   coll_obstacle: -1   # the obstacle avoided last (END_COLL applies to it only)
   t_s: 0.0            # last switching instant
   kappa: [0.0, 0.0, 0.0]   # eq (27)
@@ -163,7 +165,7 @@ transitions:
     direction: falling
     when: "not END_COLL"
     priority: 2
-    reset: {COLL: "True", coll_obstacle: nearest_obstacle, t_s: t, side: side_now, c_l: c_l_now, kappa: "qdot + lambda_ca * e_ca_entry"}
+    reset: {COLL: "True", coll_obstacle: nearest_obstacle, t_s: t, side: side_now, c_l: c_l_now, pan_armed: "False", kappa: "qdot + lambda_ca * e_ca_entry"}
   - name: coll_oa
     from: oa
     to: ca
@@ -171,12 +173,20 @@ transitions:
     direction: falling
     when: "not END_COLL"
     priority: 2
-    reset: {COLL: "True", OCC: "False", coll_obstacle: nearest_obstacle, t_s: t, side: side_now, c_l: c_l_now, kappa: "qdot + lambda_ca * e_ca_entry"}
+    reset: {COLL: "True", OCC: "False", coll_obstacle: nearest_obstacle, t_s: t, side: side_now, c_l: c_l_now, pan_armed: "False", kappa: "qdot + lambda_ca * e_ca_entry"}
+  - name: arm_coll_end         # the pan is on the avoidance side: its return to 0 will end ca
+    from: ca
+    to: ca
+    guard: "side * pan + pan_arm"
+    direction: falling
+    when: "not pan_armed"
+    reset: {pan_armed: "True"}
   - name: coll_end             # camera and base aligned again (pan back to 0): END_COLL
     from: ca
     to: vs
     guard: "side * pan"        # from the side the avoidance turned it to
     direction: rising
+    when: "pan_armed"          # not at entry when the pan starts on the other side
     reset: {COLL: "False", END_COLL: "True", t_s: t, kappa: "J_vs @ qdot + lambda_vs * e_vs"}
   - name: end_coll_clear_vs
     from: vs

@@ -140,3 +140,21 @@ def test_the_avoided_danger_changes_only_at_events(strategy):
     assert coarse < 0.01 or finest < 0.2 * coarse, (coarse, finest)
     if strategy == "dynamical":
         assert run_metrics(scenario, trace, strategy)["max_control_jump"] < 1e-6
+
+
+@pytest.mark.parametrize("strategy", ["convex", "dynamical"])
+def test_leaving_an_obstacle_needs_the_pan_to_come_back_from_the_avoidance_side(strategy):
+    """θ = ϑ ends an avoidance only when the pan returns to 0 from the side the avoidance turned it to;
+    a pan that starts on the other side must not end it at once (Remark 4 would then disable it)."""
+    scenario, trace = run(SCENARIOS / "pan_other_side.yaml", strategy, t_end=12.0)
+    m = run_metrics(scenario, trace, strategy)
+    assert not m["collision"] and m["min_clearance_m"] > 0.05
+    enter = "coll_vs" if strategy == "dynamical" else "avoid_on"
+    leave = "coll_end" if strategy == "dynamical" else "leave"
+    t_enter = next(e.t for e in trace.events if e.name == enter)
+    t_leave = next(e.t for e in trace.events if e.name == leave)
+    entry = next(e for e in trace.events if e.name == enter)
+    side = entry.discrete_after["side"]
+    assert side * entry.state_after["pan"] > 0          # the case: the pan starts on the other side
+    assert t_leave - t_enter > 1.0                      # the avoidance lasted
+    assert trace.at(t_leave)[3] == pytest.approx(0.0, abs=1e-6)   # it ended with the pan back at 0
