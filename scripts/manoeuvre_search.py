@@ -114,7 +114,7 @@ def main(argv=None) -> int:
     print(f"\n{len(rows)} variants, {len(ran)} ran ({len(rows) - len(ran)} stopped at once: the landmark hidden "
           f"or the start inside an obstacle); {len(early)} reversed v before {args.skip:g} s, {len(late)} after.")
     if args.csv:
-        names = sorted({k for r in rows for k in r}, key=lambda k: list(rows[-1]).index(k) if k in rows[-1] else 99)
+        names = list(dict.fromkeys(k for r in rows for k in r))   # every field, in first-seen order
         with open(args.csv, "w", newline="") as handle:
             writer = csv.DictWriter(handle, fieldnames=names)
             writer.writeheader()
