@@ -35,6 +35,7 @@ params:
   tau_oa: 2.0
   tau_ca: 3.0
   beta_oa: 0.02
+  damping_oa: 0.0 # rho > 0: damped inverse of J_occ in eq (5), bounded near rank loss (not in the paper)
   beta_ca: 0.006
   k_coll: 0.4       # k of eq (10)
   v_r: 0.25         # reference speed on xi_0 (m/s)

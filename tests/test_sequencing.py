@@ -158,3 +158,16 @@ def test_leaving_an_obstacle_needs_the_pan_to_come_back_from_the_avoidance_side(
     assert side * entry.state_after["pan"] > 0          # the case: the pan starts on the other side
     assert t_leave - t_enter > 1.0                      # the avoidance lasted
     assert trace.at(t_leave)[3] == pytest.approx(0.0, abs=1e-6)   # it ended with the pan back at 0
+
+
+def test_damping_the_inverse_of_J_occ_removes_the_convex_reversal_of_leaving_yaml():
+    """Eq (5) near a rank loss of J_occ makes q̇_oa swing and convex combination back up
+    (docs/theory.md); the damped inverse (damping_oa, not in the paper) keeps v > 0 there."""
+    from vnav.metrics import count_manoeuvres
+    reversals = {}
+    for rho in (0.0, 0.2):
+        _, trace = run(SCENARIOS / "leaving.yaml", "convex", t_end=12.0, params={"damping_oa": rho})
+        grid = np.arange(2.0, trace.final_t, 0.02)
+        v = np.array(trace.evaluate(lambda ns: float(ns["qdot"][0]), grid))
+        reversals[rho] = count_manoeuvres(v)
+    assert reversals[0.0] >= 1 and reversals[0.2] == 0

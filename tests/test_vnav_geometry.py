@@ -155,6 +155,21 @@ def test_collision_controller_speed_is_minus_lambda_times_the_abscissa_error():
         np.testing.assert_allclose(J @ e_ca, e, atol=1e-12)
 
 
+def test_damped_inverse_matches_its_svd_form_and_stays_bounded():
+    """``W^T (W W^T + ρ² I)^-1`` has singular values σ/(σ² + ρ²) (at most 1/(2ρ)); ρ = 0 is W^+."""
+    for rho in (0.1, 0.5):
+        for smallest in (1.0, 1e-3, 0.0):
+            U, _, Vt = np.linalg.svd(RNG.normal(size=(2, 3)))
+            sigma = np.array([2.0, smallest])
+            W = U @ np.diag(sigma) @ Vt[:2]
+            damped = tasks.pinv(W, rho)
+            expected = Vt[:2].T @ np.diag(sigma / (sigma ** 2 + rho ** 2)) @ U.T
+            np.testing.assert_allclose(damped, expected, atol=1e-12)
+            assert np.linalg.norm(damped, 2) <= 1.0 / (2.0 * rho) + 1e-12
+    W = RNG.normal(size=(2, 3))
+    np.testing.assert_allclose(tasks.pinv(W, 0.0), np.linalg.pinv(W), atol=1e-14)
+
+
 def test_obstacle_borders_bracket_the_centre():
     lo, hi, z_lo, z_hi, rho = obstacle_borders((3.0, 0.2), 0.3, (0.0, 0.0), 0.0)
     assert lo < 0.2 / 3.0 < hi

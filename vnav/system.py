@@ -28,6 +28,7 @@ DEFAULT_GAINS = {
     "lambda_vs": 0.05, "lambda_oa": 0.6, "lambda_ca": 0.6,
     "tau_vs": 1.5, "tau_oa": 2.0, "tau_ca": 3.0,
     "beta_oa": 0.02, "beta_ca": 0.006, "k_coll": 0.4, "v_r": 0.25,
+    "damping_oa": 0.0,
 }
 
 
@@ -220,7 +221,8 @@ class Snapshot:
 
     @cached_property
     def e_oa(self):
-        return tasks.e_oa(self.J_occ, self.e_occ, self.ctx.gains["beta_oa"], self.g_s)   # eq (5)
+        return tasks.e_oa(self.J_occ, self.e_occ, self.ctx.gains["beta_oa"], self.g_s,   # eq (5)
+                          self.ctx.gains["damping_oa"])
 
     @cached_property
     def e_coll(self):

@@ -19,8 +19,13 @@ D_OCC_FLOOR = 1e-3
 G_OCC_FLOOR = 0.1
 
 
-def pinv(matrix: np.ndarray) -> np.ndarray:
-    """Moore-Penrose pseudo-inverse (``W+ = W^T (W W^T)^-1`` for full row rank)."""
+def pinv(matrix: np.ndarray, damping: float = 0.0) -> np.ndarray:
+    """Moore-Penrose pseudo-inverse (``W+ = W^T (W W^T)^-1`` for full row rank), or with
+    ``damping`` ρ > 0 the damped least-squares inverse ``W^T (W W^T + ρ² I)^-1``, which stays
+    bounded (by 1/(2ρ)) where ``W`` loses rank."""
+    if damping > 0.0:
+        rows = matrix.shape[0]
+        return matrix.T @ np.linalg.inv(matrix @ matrix.T + damping * damping * np.eye(rows))
     return np.linalg.pinv(matrix)
 
 
@@ -77,15 +82,18 @@ def J_occ(d_occ: float, D_plus: float, eps_occ: float, eps_bord: float, dYs_dq: 
     return np.vstack([row1, eps_bord * dYocc_dq])
 
 
-def redundant_task(J: np.ndarray, e1: np.ndarray, beta: float, g: np.ndarray) -> np.ndarray:
-    """``e = J^+ e1 + β (I - J^+ J) g`` (eq 4), the form of eq (5) and (11)."""
-    Jp = pinv(J)
+def redundant_task(J: np.ndarray, e1: np.ndarray, beta: float, g: np.ndarray, damping: float = 0.0) -> np.ndarray:
+    """``e = J^+ e1 + β (I - J^+ J) g`` (eq 4), the form of eq (5) and (11); ``damping`` > 0 uses the
+    damped inverse of :func:`pinv` for ``J^+``."""
+    Jp = pinv(J, damping)
     return Jp @ e1 + beta * (np.eye(J.shape[1]) - Jp @ J) @ g
 
 
-def e_oa(J_occ_: np.ndarray, e_occ_: np.ndarray, beta_oa: float, g_s_: np.ndarray) -> np.ndarray:
-    """``e_oa = J_occ^+ e_occ + β_oa (I - J_occ^+ J_occ) g_s`` (eq 5)."""
-    return redundant_task(J_occ_, e_occ_, beta_oa, g_s_)
+def e_oa(J_occ_: np.ndarray, e_occ_: np.ndarray, beta_oa: float, g_s_: np.ndarray,
+         damping: float = 0.0) -> np.ndarray:
+    """``e_oa = J_occ^+ e_occ + β_oa (I - J_occ^+ J_occ) g_s`` (eq 5); ``damping`` ρ > 0 replaces
+    ``J_occ^+`` by its damped least-squares inverse (not in the paper; 0 by default)."""
+    return redundant_task(J_occ_, e_occ_, beta_oa, g_s_, damping)
 
 
 # -- collision avoidance -----------------------------------------------------------
