@@ -53,14 +53,9 @@ def snapshot(ns) -> Snapshot:
                     None if tracked is None or tracked < -2 else tracked)
 
 
-def _nearest_to_track(ns):
-    snap = ns["snap"]
-    return snap.nearest_to_track(ns["eps_bord_px"] / snap.ctx.camera.focal_px)
-
-
 def occ_best(ns):
     """Index of the nearest danger to the features (Remark 1)."""
-    return int(_nearest_to_track(ns).source)
+    return int(ns["snap"].nearest_to_track.source)
 
 
 def occ_switch(ns):
@@ -75,16 +70,16 @@ def occ_switch(ns):
     the danger would fall back to the nearest one silently, a jump of
     ``q̇_oa`` inside a flow that no reset could make continuous.  An obstacle
     whose border is within ``eps_bord_px`` of the side is never chosen
-    (:meth:`vnav.system.Snapshot.nearest_to_track`), so one that has left is
+    (:attr:`vnav.system.Snapshot.nearest_to_track`), so one that has left is
     tracked again only once it is ``retarget_px`` nearer than the side.
     """
     snap = ns["snap"]
     if snap.tracked_lost:
         return float(ns["retarget_px"])
     focal = snap.ctx.camera.focal_px
-    value = (snap.occlusion.d_occ - _nearest_to_track(ns).d_occ) * focal - ns["retarget_px"]
+    value = (snap.occlusion.d_occ - snap.nearest_to_track.d_occ) * focal - ns["retarget_px"]
     if snap.tracked is not None and snap.tracked >= 0:
-        value = max(value, 0.5 * ns["eps_bord_px"] - snap.occlusion.d_bord * focal)
+        value = max(value, (0.5 * snap.ctx.eps_bord - snap.occlusion.d_bord) * focal)
     return value
 
 
@@ -201,7 +196,7 @@ def e_ca_entry(ns):
 
 def _retargeted(ns) -> Snapshot:
     snap = ns["snap"]
-    return Snapshot(snap.ctx, ns["t"], snap.state, snap.l_offset, snap.side, _nearest_to_track(ns).source)
+    return Snapshot(snap.ctx, ns["t"], snap.state, snap.l_offset, snap.side, snap.nearest_to_track.source)
 
 
 def e_oa_retarget(ns):

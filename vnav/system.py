@@ -48,6 +48,7 @@ class Context:
     sonar: bool
     noise: np.ndarray | None
     noise_period: float
+    eps_bord: float   # normalized: an obstacle this near the image side is leaving it
 
     @classmethod
     def from_params(cls, p) -> "Context":
@@ -67,7 +68,7 @@ class Context:
         return cls(geometry, camera, points, s_star, z_star, np.linalg.pinv(L_star), obstacles,
                    float(np.min(points[:, 2])), (p["D_minus"] / f, p["D_0"] / f, p["D_plus"] / f),
                    (p["d_minus"], p["d_0"], p["d_plus"]), {k: float(p[k]) for k in DEFAULT_GAINS},
-                   bool(p["sonar"]), noise, 0.04)
+                   bool(p["sonar"]), noise, 0.04, p["eps_bord_px"] / f)
 
 
 class Snapshot:
@@ -136,15 +137,12 @@ class Snapshot:
                                     self.ctx.occluder_height)
 
     @cached_property
-    def nearest_occlusion(self) -> Occlusion:
-        return select_occlusion(self.occlusion_candidates)
-
-    def nearest_to_track(self, eps_bord: float) -> Occlusion:
-        """The nearest danger worth tracking: an obstacle whose border is within ``eps_bord``
-        (normalized) of the image side is leaving the image and is skipped, so that a
+    def nearest_to_track(self) -> Occlusion:
+        """The nearest danger worth tracking (Remark 1): an obstacle whose border is within
+        ``eps_bord`` of the image side is leaving the image and is skipped, so that a
         re-selection when the tracked obstacle leaves picks what remains."""
-        staying = [c for c in self.occlusion_candidates if c.source < 0 or c.d_bord >= eps_bord]
-        return select_occlusion(staying)
+        eps = self.ctx.eps_bord
+        return select_occlusion([c for c in self.occlusion_candidates if c.source < 0 or c.d_bord >= eps])
 
     @cached_property
     def occlusion(self) -> Occlusion:
