@@ -178,12 +178,12 @@ def discussion(results: dict, scenarios) -> list[str]:
                         and get(s, st) and get(s, st)["success"]]
     for s, st, m in sampled_failures:
         out.append(
-            f"- **{st.capitalize()} {s} fails with the 100 ms hold only** ({m['status']} at t = {m['t_final_s']:.1f} s; "
-            f"the continuous run arrives). Near an obstacle met head-on the collision controller turns the base "
-            f"fast (peak |ω| {m['peak_angular_velocity']:.2f} rad/s, up to {0.1 * m['peak_angular_velocity']:.2f} rad "
-            f"per held sample) while the pan lags; the landmark reaches the image side and Remark 1 stops the "
-            f"robot. docs/theory.md (\"A tracked obstacle that leaves\") says "
-            f"why this run changed with the event-driven re-selection of the danger.")
+            f"- **{st.capitalize()} {s} fails with the {1000 * m['sampled_s']:g} ms hold only** ({m['status']} at "
+            f"t = {m['t_final_s']:.1f} s; the continuous run arrives). Its base turns at up to "
+            f"{m['peak_angular_velocity']:.2f} rad/s ({m['sampled_s'] * m['peak_angular_velocity']:.2f} rad per held "
+            f"sample). docs/theory.md (\"A tracked obstacle that leaves\") analyses the convex test-3 case: near O3 "
+            f"the held pan rate compensates only part of that turn and the landmark reaches the image side; it also "
+            f"says why that run changed with the event-driven re-selection of the danger.")
     if stuck:
         lengths = ", ".join(f"{s}: {get(s, 'convex')['path_length_m']:.1f} m" for s in stuck)
         out.append(
