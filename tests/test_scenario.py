@@ -62,3 +62,12 @@ def test_mistyped_and_missing_fields():
 def test_number_with_wrong_type():
     lines = errors(GOOD.replace("size: 0.5", "size: big"))
     assert lines == ["s.yaml:4:47: landmark: 'size' must be a number, got 'big'"]
+
+
+def test_test3_is_a_cluttered_room_with_occluding_and_non_occluding_obstacles():
+    """Issue 4: at least 5 obstacles, some able to hide the landmark and some not."""
+    s = load_scenario(MODELS / "scenarios" / "test3.yaml")
+    lowest = min(p[2] for p in s.landmark.points())
+    tall = [ob.name for ob in s.obstacles if ob.height >= lowest]
+    short = [ob.name for ob in s.obstacles if ob.height < lowest]
+    assert len(s.obstacles) >= 5 and tall and short, (tall, short)

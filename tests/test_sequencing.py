@@ -55,6 +55,20 @@ def test_unavoidable_occlusion_stops_the_robot_with_a_status():
     assert trace.status == "terminal"
 
 
+
+def test_the_hold_alone_can_make_an_occlusion_unavoidable_for_convex_combination():
+    """hold_stop.yaml: with μ_coll = 1 only q̇_ca acts (Table 1), and under the 100 ms hold
+    its pan rate lags the base's turn until the landmark is lost; the continuous run goes on."""
+    scenario, held = run(SCENARIOS / "hold_stop.yaml", "convex", sampled=0.1)
+    m = run_metrics(scenario, held, "convex")
+    assert m["status"] == "occlusion_unavoidable" and not m["collision"]
+    assert held.final_mode == "occlusion_stop"
+    assert held.discrete("AVOID")[-1], "the stop happens while collision avoidance acts alone"
+    assert held.evaluate("d_occ_px")[-1] == pytest.approx(0.5, abs=1e-3)   # lost_px, located exactly
+    _, continuous = run(SCENARIOS / "hold_stop.yaml", "convex")
+    assert continuous.final_mode == "navigate" and continuous.status == "completed"
+
+
 @pytest.mark.parametrize("strategy", ["convex", "dynamical"])
 def test_metrics_have_the_guide_fields(strategy):
     scenario, trace = run(MODELS / "scenarios" / "test1.yaml", strategy, t_end=8.0)
