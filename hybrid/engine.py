@@ -172,9 +172,44 @@ class _Run:
             raise UserFunctionError(f"transition {tr.name!r} reset", FloatingPointError("non-finite state"))
         return x_plus, d_plus
 
+    def _side(self, tr: Transition, g: float) -> int:
+        """+1 strictly inside ``tr``'s firing region, -1 strictly outside, 0 within ``guard_tol``."""
+        if abs(g) <= self.guard_tol:
+            return 0
+        inside = g > 0 if tr.direction >= 0 else g < 0
+        return 1 if inside else -1
+
+    def _jumped(self, tr: Transition, t: float, x_minus, x_plus, d_plus) -> set[str]:
+        """Watched guards of a self-loop's mode that the reset carried across zero in their direction.
+
+        A reset can move a guard without any flow (a discrete variable it reads
+        changed, or a state was reset).  A jump from strictly outside to
+        strictly inside the firing region is a crossing like any other; the
+        guard is then no longer counted as watched, so the urgency rule fires
+        it at this instant.
+        """
+        if not self.watched:
+            return set()
+        before = self.ns(t, x_minus, mode=tr.source)
+        after = self.ns(t, x_plus, mode=tr.target, d=d_plus)
+        crossed = set()
+        for other in self.model.outgoing(tr.source):
+            if other.name == tr.name or other.name not in self.watched or other.guard is None:
+                continue
+            if not (self.enabled(other, before) and self.enabled(other, after)):
+                continue
+            g0, g1 = self.guard(other, before), self.guard(other, after)
+            if other.direction == 0:
+                if abs(g0) > self.guard_tol and abs(g1) > self.guard_tol and (g0 > 0) != (g1 > 0):
+                    crossed.add(other.name)
+            elif self._side(other, g0) < 0 < self._side(other, g1):
+                crossed.add(other.name)
+        return crossed
+
     def fire(self, tr: Transition, t: float, x_minus: np.ndarray, kind: str, skipped=()) -> bool:
         """Fire ``tr`` at ``t``; False when the run must stop."""
         x_plus, d_plus = self.apply_reset(tr, t, x_minus)
+        jumped = self._jumped(tr, t, x_minus, x_plus, d_plus) if tr.target == tr.source else set()
         names = self.model.states
         self.trace.events.append(Event(
             t=t, source=tr.source, target=tr.target, name=tr.name, kind=kind,
@@ -183,8 +218,10 @@ class _Run:
         self.t, self.x, self.d, self.mode = t, x_plus, d_plus, tr.target
         if tr.target != tr.source:
             self.watched = set()
-        elif tr.guard is not None:
-            self.watched.add(tr.name)  # taken: it fires again only on a new crossing
+        else:
+            if tr.guard is not None:
+                self.watched.add(tr.name)  # taken: it fires again only on a new crossing
+            self.watched -= jumped         # crossed by the reset: urgent now
         if tr.is_clock:
             self.clock_fired[tr.name] = t
         events = self.trace.events

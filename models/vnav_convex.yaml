@@ -52,6 +52,9 @@ params:
   eps_bord_px: 1.0  # an occluder has left the image when d_bord falls below this (px)
   retarget_px: 2.0  # track another danger once it is nearer than the tracked one by this (px)
   pan_arm: 1.0e-3   # rad: the pan must reach this far on the avoidance side before its return to 0 ends it
+  retarget_m: 0.02  # m: an avoidance moves to another obstacle once it is nearer than the tracked one by this
+  sonar_margin_m: 0.01 # m: the tracked sonar changes once another reads less by this (sensing: sonar)
+  sonar_period: 0.0 # s: the ring fires this often, each time with new noise (0: noise drawn once)
   leave_ramp_s: 2.0 # after LEAVE, mu_coll also falls linearly to 0 within this time (.inf: eq (19) alone)
 discrete:
   OCCLU: false       # mu_occ has reached 1 (eq 18)
@@ -65,6 +68,9 @@ discrete:
   pan_armed: false   # the pan has been on the avoidance side since xi_0 was entered (LEAVE may fire)
   c_l: 0.0           # l - v_r t - c_l is the first component of e_coll (eq 10)
   u: [0.0, 0.0, 0.0] # control held by the zero-order hold
+  coll_track: -1     # obstacle collision avoidance follows: index, -1 none (the nearest)
+  sonar_n: -1        # sonar d_coll and theta_det come from (-1: exact geometry)
+  sonar_k: 0         # the firing of the sonar ring in effect (t / sonar_period; which noise row)
   occ_track: -3      # danger avoided: obstacle index, -1/-2 image side, -3 not chosen yet
 signals:
   snap: "vnav.model:snapshot"           # every quantity of the paper at this state
@@ -72,9 +78,15 @@ signals:
   d_bord_px: "vnav.model:d_bord_px"
   d_coll: "vnav.model:d_coll"
   feature_error_px: "vnav.model:feature_error_px"
-  clearance: "d_coll"                  # the sonars measure from the body: 0 is contact
+  clearance: "vnav.model:clearance"    # to the nearest obstacle, from the body (the sonars): 0 is contact
+  coll_switch: "vnav.model:coll_switch" # > 0: another obstacle is nearer than the tracked one by retarget_m
+  sonar_best: "vnav.model:sonar_best"   # the sensor with the smallest reading
+  sonar_switch: "vnav.model:sonar_switch" # > 0: another sensor reads less than the tracked one by sonar_margin_m
+  sonar_fired: "vnav.model:sonar_fired"   # the sensor tracked after the firing at this tick
+  sonar_tick: "vnav.model:sonar_tick"     # number of the firing at this tick
   occ_best: "vnav.model:occ_best"       # nearest danger to the features (Remark 1)
   occ_switch: "vnav.model:occ_switch"   # > 0: another danger is nearer by retarget_px
+  nearest_obstacle: "vnav.model:nearest_obstacle"
   occluded: "vnav.model:occluded"
   qdot_vs: "vnav.model:qdot_vs"            # eq (13)
   qdot_oa: "vnav.model:qdot_oa"            # eq (14)
@@ -117,7 +129,19 @@ transitions:
     to: navigate
     when: "occ_track < -2"
     priority: 5
-    reset: {occ_track: occ_best}
+    reset: {occ_track: occ_best, sonar_n: sonar_best}
+  - name: sonar_retrack       # another sonar reads less by sonar_margin_m: theta_det changes here
+    from: navigate
+    to: navigate
+    guard: sonar_switch
+    direction: rising
+    when: "sonar_n >= 0"
+    reset: {sonar_n: sonar_best}
+  - name: sonar_fire          # the ring fires again: new noise, and perhaps another sensor
+    from: navigate
+    to: navigate
+    every: sonar_period
+    reset: {sonar_k: sonar_tick, sonar_n: sonar_fired}
   - name: retarget            # another danger became nearer by retarget_px
     from: navigate
     to: navigate
@@ -165,7 +189,21 @@ transitions:
     guard: "d_coll - d_0"
     direction: falling
     when: "not AVOID"
-    reset: {side: side_now, c_l: c_l_now, pan_armed: "False"}
+    reset: {side: side_now, c_l: c_l_now, pan_armed: "False", coll_track: nearest_obstacle}
+  - name: coll_zone_exit      # back out of xi_0 before xi-: mu_coll is 0 again, nothing tracked
+    from: navigate
+    to: navigate
+    guard: "d_coll - d_0"
+    direction: rising
+    when: "not AVOID and coll_track >= 0"
+    reset: {coll_track: -1}
+  - name: coll_retarget       # another obstacle became nearer by retarget_m: a new avoidance, of it
+    from: navigate            # (epsilon and l chosen as at an entry into xi_0)
+    to: navigate
+    guard: coll_switch
+    direction: rising
+    when: "coll_track >= 0"
+    reset: {coll_track: nearest_obstacle, side: side_now, c_l: c_l_now, pan_armed: "False"}
   - name: avoid_on            # mu_coll reaches 1 on xi-
     from: navigate
     to: navigate
@@ -200,7 +238,7 @@ transitions:
     guard: "d_coll - d_plus"
     direction: rising
     when: "LEAVE"
-    reset: {AVOID: "False", LEAVE: "False"}
+    reset: {AVOID: "False", LEAVE: "False", coll_track: -1}
   - name: sample              # zero-order hold of the control (section 4: 100 ms)
     from: navigate
     to: navigate

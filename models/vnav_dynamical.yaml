@@ -50,6 +50,9 @@ params:
   eps_bord_px: 1.0  # an occluder has left the image when d_bord falls below this (px)
   retarget_px: 2.0  # track another danger once it is nearer than the tracked one by this (px)
   pan_arm: 1.0e-3   # rad: the pan must reach this far on the avoidance side before its return to 0 ends it
+  retarget_m: 0.02  # m: an avoidance moves to another obstacle once it is nearer than the tracked one by this
+  sonar_margin_m: 0.01 # m: the tracked sonar changes once another reads less by this (sensing: sonar)
+  sonar_period: 0.0 # s: the ring fires this often, each time with new noise (0: noise drawn once)
 discrete:
   OCC: false          # occlusion risk, d_occ <= D-
   COLL: false         # collision risk, d_coll <= d-
@@ -62,6 +65,9 @@ discrete:
   side: 0.0           # epsilon of the avoidance motion
   c_l: 0.0            # l - v_r t - c_l is the first component of e_coll (eq 10)
   u: [0.0, 0.0, 0.0]  # control held by the zero-order hold
+  coll_track: -1      # obstacle collision avoidance follows: index, -1 none (the nearest)
+  sonar_n: -1         # sonar d_coll and theta_det come from (-1: exact geometry)
+  sonar_k: 0          # the firing of the sonar ring in effect (t / sonar_period; which noise row)
   occ_track: -3       # danger avoided: obstacle index, -1/-2 image side, -3 not chosen yet
 signals:
   snap: "vnav.model:snapshot"           # every quantity of the paper at this state
@@ -69,7 +75,12 @@ signals:
   d_bord_px: "vnav.model:d_bord_px"
   d_coll: "vnav.model:d_coll"
   feature_error_px: "vnav.model:feature_error_px"
-  clearance: "d_coll"                  # the sonars measure from the body: 0 is contact
+  clearance: "vnav.model:clearance"    # to the nearest obstacle, from the body (the sonars): 0 is contact
+  coll_switch: "vnav.model:coll_switch" # > 0: another obstacle is nearer than the tracked one by retarget_m
+  sonar_best: "vnav.model:sonar_best"   # the sensor with the smallest reading
+  sonar_switch: "vnav.model:sonar_switch" # > 0: another sensor reads less than the tracked one by sonar_margin_m
+  sonar_fired: "vnav.model:sonar_fired"   # the sensor tracked after the firing at this tick
+  sonar_tick: "vnav.model:sonar_tick"     # number of the firing at this tick
   occ_best: "vnav.model:occ_best"       # nearest danger to the features (Remark 1)
   occ_switch: "vnav.model:occ_switch"   # > 0: another danger is nearer by retarget_px
   occluded: "vnav.model:occluded"
@@ -81,6 +92,7 @@ signals:
   side_now: "vnav.model:side_now"
   c_l_now: "vnav.model:c_l_now"
   e_ca_entry: "vnav.model:e_ca_entry"
+  e_ca_sonar: "vnav.model:e_ca_sonar"
   e_oa_retarget: "vnav.model:e_oa_retarget"
   e_ca_retarget: "vnav.model:e_ca_retarget"
 modes:
@@ -127,11 +139,53 @@ transitions:
     guard: occ_switch
     direction: rising
     reset: {occ_track: occ_best, t_s: t, kappa: "qdot + lambda_ca * e_ca_retarget"}
+  - name: coll_retarget        # another obstacle became nearer by retarget_m: a new avoidance, of it
+    from: ca                   # (epsilon and l as at an entry), with the kappa that keeps q_dot continuous
+    to: ca
+    guard: coll_switch
+    direction: rising
+    reset: {coll_track: nearest_obstacle, coll_obstacle: nearest_obstacle, side: side_now, c_l: c_l_now, pan_armed: "False", t_s: t, kappa: "qdot + lambda_ca * e_ca_entry"}
+  - name: sonar_vs             # another sonar reads less by sonar_margin_m: theta_det changes here
+    from: vs
+    to: vs
+    guard: sonar_switch
+    direction: rising
+    when: "sonar_n >= 0"
+    reset: {sonar_n: sonar_best}
+  - name: sonar_oa
+    from: oa
+    to: oa
+    guard: sonar_switch
+    direction: rising
+    when: "sonar_n >= 0"
+    reset: {sonar_n: sonar_best}
+  - name: sonar_ca             # alpha jumps by 2 pi / 16: a new kappa keeps q_dot continuous
+    from: ca
+    to: ca
+    guard: sonar_switch
+    direction: rising
+    when: "sonar_n >= 0"
+    reset: {sonar_n: sonar_best, t_s: t, kappa: "qdot + lambda_ca * e_ca_sonar"}
+  - name: sonar_fire_vs        # the ring fires again: new noise, and perhaps another sensor
+    from: vs
+    to: vs
+    every: sonar_period
+    reset: {sonar_k: sonar_tick, sonar_n: sonar_fired}
+  - name: sonar_fire_oa
+    from: oa
+    to: oa
+    every: sonar_period
+    reset: {sonar_k: sonar_tick, sonar_n: sonar_fired}
+  - name: sonar_fire_ca        # new readings are a jump of the measured e_ca, not a switch: no new kappa
+    from: ca
+    to: ca
+    every: sonar_period
+    reset: {sonar_k: sonar_tick, sonar_n: sonar_fired}
   - name: begin       # from rest: kappa makes q_dot(0) = 0
     from: start
     to: vs
     when: "True"
-    reset: {occ_track: occ_best, t_s: t, kappa: "J_vs @ qdot + lambda_vs * e_vs"}
+    reset: {occ_track: occ_best, sonar_n: sonar_best, t_s: t, kappa: "J_vs @ qdot + lambda_vs * e_vs"}
   - name: occ                  # OCC: d_occ <= D-
     from: vs
     to: oa
@@ -166,7 +220,7 @@ transitions:
     direction: falling
     when: "not END_COLL"
     priority: 2
-    reset: {COLL: "True", coll_obstacle: nearest_obstacle, t_s: t, side: side_now, c_l: c_l_now, pan_armed: "False", kappa: "qdot + lambda_ca * e_ca_entry"}
+    reset: {COLL: "True", coll_obstacle: nearest_obstacle, coll_track: nearest_obstacle, t_s: t, side: side_now, c_l: c_l_now, pan_armed: "False", kappa: "qdot + lambda_ca * e_ca_entry"}
   - name: coll_oa
     from: oa
     to: ca
@@ -174,7 +228,7 @@ transitions:
     direction: falling
     when: "not END_COLL"
     priority: 2
-    reset: {COLL: "True", OCC: "False", coll_obstacle: nearest_obstacle, t_s: t, side: side_now, c_l: c_l_now, pan_armed: "False", kappa: "qdot + lambda_ca * e_ca_entry"}
+    reset: {COLL: "True", OCC: "False", coll_obstacle: nearest_obstacle, coll_track: nearest_obstacle, t_s: t, side: side_now, c_l: c_l_now, pan_armed: "False", kappa: "qdot + lambda_ca * e_ca_entry"}
   - name: arm_coll_end         # the pan is on the avoidance side: its return to 0 will end ca
     from: ca
     to: ca
@@ -188,7 +242,7 @@ transitions:
     guard: "side * pan"        # from the side the avoidance turned it to
     direction: rising
     when: "pan_armed"          # not at entry when the pan starts on the other side
-    reset: {COLL: "False", END_COLL: "True", t_s: t, kappa: "J_vs @ qdot + lambda_vs * e_vs"}
+    reset: {COLL: "False", END_COLL: "True", coll_track: -1, t_s: t, kappa: "J_vs @ qdot + lambda_vs * e_vs"}
   - name: end_coll_clear_vs
     from: vs
     to: vs

@@ -96,8 +96,11 @@ def _delta_from_geometry(trace, t):
     x, y, theta = trace.at(t)[:3]
     params = trace.params
     obstacles = np.reshape(params["obstacles"], (-1, 4))
-    prox = proximity_exact(x, y, theta, [tuple(o) for o in obstacles], params["body_radius"])
-    return trace.segment_at(t).discrete["side"] * (prox.d_coll - params["d_0"])
+    discrete = trace.segment_at(t).discrete
+    tracked = int(discrete.get("coll_track", -1))
+    prox = proximity_exact(x, y, theta, [tuple(o) for o in obstacles], params["body_radius"],
+                           only=tracked if tracked >= 0 else None)
+    return discrete["side"] * (prox.d_coll - params["d_0"])
 
 
 @pytest.mark.parametrize("strategy", ["convex", "dynamical"])
@@ -156,6 +159,38 @@ def test_the_avoided_danger_changes_only_at_events(strategy):
         assert run_metrics(scenario, trace, strategy)["max_control_jump"] < 1e-6
 
 
+def _surface_distances(trace, t):
+    """Distance from the body to each obstacle's surface, from the pose alone."""
+    x, y = trace.at(t)[:2]
+    obstacles = np.reshape(trace.params["obstacles"], (-1, 4))
+    return np.hypot(obstacles[:, 0] - x, obstacles[:, 1] - y) - obstacles[:, 2] - trace.params["body_radius"]
+
+
+@pytest.mark.parametrize("strategy", ["convex", "dynamical"])
+def test_collision_avoidance_moves_to_a_nearer_obstacle_only_at_an_event(strategy):
+    """close_pair.yaml: going round O1 brings O2 nearer.  The obstacle q̇_ca follows changes by a
+    coll_retarget event, located where O2 is nearer by retarget_m; between events q̇ is smooth and
+    δ is measured to the tracked obstacle; dynamical sequencing stays continuous through the change."""
+    scenario, trace = run(SCENARIOS / "close_pair.yaml", strategy, t_end=12.0)
+    moves = [e for e in trace.events if e.name == "coll_retarget"]
+    assert moves and (moves[0].discrete_before["coll_track"], moves[0].discrete_after["coll_track"]) == (0, 1)
+    for e in moves:            # located where the new obstacle is nearer by retarget_m
+        d = _surface_distances(trace, e.t)
+        old, new = int(e.discrete_before["coll_track"]), int(e.discrete_after["coll_track"])
+        assert d[old] - d[new] == pytest.approx(trace.params["retarget_m"], abs=1e-6)
+    for t in np.linspace(moves[0].t - 1.0, moves[0].t + 1.0, 9):
+        discrete = trace.segment_at(t).discrete
+        d = _surface_distances(trace, t)
+        assert trace.evaluate("d_coll", [t])[0] == pytest.approx(d[int(discrete["coll_track"])], abs=1e-9)
+        assert trace.evaluate("clearance", [t])[0] == pytest.approx(d.min(), abs=1e-9)
+    coarse, finest = _hidden_jumps(trace)
+    assert coarse < 0.01 or finest < 0.2 * coarse, (coarse, finest)
+    m = run_metrics(scenario, trace, strategy)
+    assert not m["collision"]
+    if strategy == "dynamical":
+        assert m["max_control_jump"] < 1e-6
+
+
 @pytest.mark.parametrize("strategy", ["convex", "dynamical"])
 def test_leaving_an_obstacle_needs_the_pan_to_come_back_from_the_avoidance_side(strategy):
     """θ = ϑ ends an avoidance only when the pan returns to 0 from the side the avoidance turned it to;
@@ -185,3 +220,48 @@ def test_damping_the_inverse_of_J_occ_removes_the_convex_reversal_of_leaving_yam
         v = np.array(trace.evaluate(lambda ns: float(ns["qdot"][0]), grid))
         reversals[rho] = count_manoeuvres(v)
     assert reversals[0.0] >= 1 and reversals[0.2] == 0
+
+
+def _sonar(name, noise=0.0):
+    import dataclasses
+    from vnav.scenario import load_scenario
+    return dataclasses.replace(load_scenario(MODELS / "scenarios" / f"{name}.yaml"), sensing="sonar",
+                               sonar_noise=noise)
+
+
+@pytest.mark.parametrize("strategy", ["convex", "dynamical"])
+def test_sonar_direction_changes_only_at_events(strategy):
+    """θ_det = 2nπ/16 of the smallest reading (section 2.5.1) jumps where two readings cross.  The
+    tracked sensor changes by an event instead (hysteresis sonar_margin_m): between events q̇ is
+    smooth, and the run passes 18 s (it stalled near 17 s when the jump was left inside the flow)."""
+    scenario, trace = run(_sonar("test1"), strategy, t_end=25.0)
+    assert trace.status == "completed"
+    retracks = [e for e in trace.events if e.name.startswith("sonar_") and e.name != "sonar_fire"]
+    assert len(retracks) >= 5
+    assert all(e.discrete_before["sonar_n"] != e.discrete_after["sonar_n"] for e in retracks)
+    coarse, finest = _hidden_jumps(trace)
+    assert coarse < 0.01 or finest < 0.2 * coarse, (coarse, finest)
+    m = run_metrics(scenario, trace, strategy)
+    assert not m["collision"]
+    if strategy == "dynamical":
+        assert m["max_control_jump"] < 1e-6
+
+
+def test_a_new_sonar_reading_below_d_minus_starts_collision_avoidance_at_the_firing():
+    """With noise the ring's readings change at each firing (every 40 ms): d_coll can jump below d-
+    without crossing it in a flow.  The engine counts that jump as a crossing, so COLL is set at the
+    firing instant."""
+    scenario, trace = run(_sonar("test1", noise=0.01), "dynamical", t_end=14.0)
+    entry = next(e for e in trace.events if e.name == "coll_vs")
+    i = trace.events.index(entry)
+    assert trace.events[i - 1].name == "sonar_fire_vs" and trace.events[i - 1].t == entry.t
+    assert entry.t / 0.04 == pytest.approx(round(entry.t / 0.04), abs=1e-9)
+
+    def d_coll(seg):
+        return trace.automaton.namespace(seg.mode, entry.t, seg.at(entry.t), seg.discrete, trace.params)["d_coll"]
+
+    before = [s for s in trace.segments if s.t1 == entry.t][-1]
+    after = [s for s in trace.segments if s.t0 == entry.t][0]
+    d_minus = trace.params["d_minus"]
+    assert d_coll(before) > d_minus > d_coll(after)
+    assert run_metrics(scenario, trace, "dynamical")["collision"] is False

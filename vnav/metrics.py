@@ -9,6 +9,8 @@ import numpy as np
 #: events of the convex model that change which controllers are mixed (eq 18-19)
 CONVEX_FLAG_EVENTS = {"occlu_on", "occlu_leave_bord", "occlu_leave_D0", "occlu_again", "occlu_end", "coll_zone",
                       "avoid_on", "leave", "avoid_again", "leave_end", "leave_done", "retarget"}
+#: self-loops of either model that change the obstacle or sonar the law acts on
+RETARGET_EVENTS = ("retarget", "coll_retarget", "sonar_retrack", "sonar_vs", "sonar_oa", "sonar_ca")
 TERMINALS = {"arrived": "arrived", "occlusion_stop": "occlusion_unavoidable", "collided": "collision"}
 #: speed (m/s) below which the sign of v does not count for manoeuvres
 MANOEUVRE_SPEED = 0.01
@@ -36,7 +38,7 @@ def is_switch(event) -> bool:
     """An event that changes the control law (not a sample or bookkeeping)."""
     if event.source != event.target:
         return event.source != "start"
-    return event.name in CONVEX_FLAG_EVENTS or event.name.startswith("retarget")
+    return event.name in CONVEX_FLAG_EVENTS or event.name.startswith(RETARGET_EVENTS)
 
 
 def _boundaries(trace):

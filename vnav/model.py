@@ -49,8 +49,11 @@ def snapshot(ns) -> Snapshot:
     ctx = context(ns)
     l_offset = ns["l"] - ctx.gains["v_r"] * ns["t"] - ns["c_l"]
     tracked = int(ns["occ_track"]) if "occ_track" in ns else None
+    coll = int(ns["coll_track"]) if "coll_track" in ns else -1
+    sensor = int(ns["sonar_n"]) if "sonar_n" in ns else -1
     return Snapshot(ctx, ns["t"], (ns["x"], ns["y"], ns["theta"], ns["pan"]), l_offset, ns["side"],
-                    None if tracked is None or tracked < -2 else tracked)
+                    None if tracked is None or tracked < -2 else tracked, coll if coll >= 0 else None,
+                    sensor if sensor >= 0 else None, int(ns["sonar_k"]) if "sonar_k" in ns else 0)
 
 
 def occ_best(ns):
@@ -116,15 +119,44 @@ def occluder(ns):
     return float(ns["snap"].occlusion.source)
 
 
-def d_coll(ns):
-    """Distance from the body to the nearest obstacle surface (m); 1e3 when none is sensed."""
-    value = ns["snap"].proximity.d_coll
+def _metres(value) -> float:
     return float(value) if math.isfinite(value) else 1e3
 
 
+def d_coll(ns):
+    """Distance from the body to the surface of the obstacle collision avoidance acts on (m):
+    the tracked one during an avoidance, else the nearest; 1e3 when none is sensed."""
+    return _metres(ns["snap"].proximity.d_coll)
+
+
+def clearance(ns):
+    """Distance from the body to the nearest obstacle surface (m) from the geometry, also when
+    the robot senses with its sonars: 0 is contact."""
+    return _metres(ns["snap"].true_clearance)
+
+
 def nearest_obstacle(ns):
-    """Index of the obstacle behind ``d_coll`` (-1: none sensed)."""
-    return float(ns["snap"].proximity.index)
+    """Index of the nearest obstacle (-1: none sensed)."""
+    return float(ns["snap"].nearest_proximity.index)
+
+
+def coll_switch(ns):
+    """Positive once another obstacle is nearer than the tracked one by ``retarget_m``.
+
+    Collision avoidance follows ξ0 of one obstacle (eq 9-10).  Where two
+    obstacles are closer than the paper's 2 (d+ + body) the nearest one can
+    change during an avoidance; re-selecting it silently would make ``q̇_ca``
+    jump inside a flow.  This guard makes the change an event, where the
+    reset picks the nearest obstacle, a new ε and ``c_l`` (and, for dynamical
+    sequencing, a new κ).  Negative when nothing is tracked.
+    """
+    snap = ns["snap"]
+    if snap.coll_tracked is None or snap.ctx.sonar:     # the sonar ring: sonar_switch instead
+        return -float(ns["retarget_m"])
+    near, tracked = snap.nearest_proximity, snap.proximity
+    if near.index == tracked.index:
+        return -float(ns["retarget_m"])
+    return _metres(tracked.d_coll) - _metres(near.d_coll) - float(ns["retarget_m"])
 
 
 def feature_error_px(ns):
@@ -171,7 +203,7 @@ def J_vs(ns):
 # -- entering collision avoidance --------------------------------------------------------------
 def side_now(ns):
     """ε chosen at the onset of an avoidance: keep the obstacle on the side it is on."""
-    return 1.0 if ns["snap"].proximity.theta_det < 0 else -1.0
+    return 1.0 if ns["snap"].nearest_proximity.theta_det < 0 else -1.0
 
 
 def _l_offset_entry(ctx) -> float:
@@ -188,15 +220,63 @@ def c_l_now(ns):
 
 
 def e_ca_entry(ns):
-    """``e_ca`` as it will be right after entering collision avoidance (new ε and ``c_l``)."""
+    """``e_ca`` as it will be right after entering collision avoidance of the nearest obstacle
+    (new ε and ``c_l``): at an entry and at a change of the tracked obstacle."""
     snap = ns["snap"]
-    fresh = Snapshot(snap.ctx, ns["t"], snap.state, _l_offset_entry(snap.ctx), side_now(ns), snap.tracked)
-    return fresh.e_ca
+    nearest = snap.nearest_proximity.index
+    return snap.but(l_offset=_l_offset_entry(snap.ctx), side=side_now(ns),
+                    coll_tracked=nearest if nearest >= 0 else None).e_ca
+
+
+def sonar_best(ns):
+    """The sensor with the smallest reading (-1 with exact geometry)."""
+    snap = ns["snap"]
+    return snap.nearest_proximity.sensor if snap.ctx.sonar else -1
+
+
+def sonar_switch(ns):
+    """Positive once another sensor reads less than the tracked one by ``sonar_margin_m``.
+
+    Section 2.5.1 takes ``d_coll`` from the smallest reading and
+    ``θ_det = 2 n π / 16`` from its sensor, so ``α`` (and ``q̇_ca``) jumps by
+    2π/16 where two readings cross.  Left inside the flow, such a jump can
+    turn into sliding along the crossing, where an adaptive integrator stalls;
+    here the sensor is tracked, the change is an event with hysteresis, and
+    dynamical sequencing recomputes κ there.  Negative with exact geometry.
+    """
+    snap = ns["snap"]
+    margin = snap.ctx.sonar_margin
+    if not snap.ctx.sonar or snap.sonar_n is None:
+        return -margin
+    return _metres(snap.proximity.d_coll) - _metres(snap.nearest_proximity.d_coll) - margin
+
+
+def e_ca_sonar(ns):
+    """``e_ca`` once the sensor with the smallest reading is tracked (for κ at ``sonar_switch``)."""
+    snap = ns["snap"]
+    return snap.but(sonar_n=snap.nearest_proximity.sensor).e_ca
+
+
+def sonar_tick(ns) -> int:
+    """Number of the ring's firing at this tick (``t / sonar_period``).  Counting from time, not
+    from events, makes a second firing at the same instant (a mode entered on a tick) a no-op."""
+    return int(round(ns["t"] / ns["sonar_period"]))
+
+
+def sonar_fired(ns):
+    """The sensor to track once the ring has fired at this tick (reset of ``sonar_fire``): new
+    noise, and the same sensor unless another then reads less by ``sonar_margin_m``."""
+    after = ns["snap"].but(sonar_k=sonar_tick(ns))
+    if after.sonar_n is None or not after.ctx.sonar:
+        return -1 if after.sonar_n is None else after.sonar_n
+    if _metres(after.proximity.d_coll) - _metres(after.nearest_proximity.d_coll) > after.ctx.sonar_margin:
+        return after.nearest_proximity.sensor
+    return after.sonar_n
 
 
 def _retargeted(ns) -> Snapshot:
     snap = ns["snap"]
-    return Snapshot(snap.ctx, ns["t"], snap.state, snap.l_offset, snap.side, snap.nearest_to_track.source)
+    return snap.but(tracked=snap.nearest_to_track.source)
 
 
 def e_oa_retarget(ns):

@@ -27,6 +27,8 @@ SOLVER = {"method": "RK45", "rtol": 1e-7, "atol": 1e-9, "max_step": 0.05}
 #: chattering between controllers is Zeno behaviour at the scale of the robot:
 #: 50 events within 10 ms stop the run
 ZENO = {"zeno_events": 50, "zeno_window": 0.01}
+#: the sonar ring fires every 40 ms (16 sensors in turn); with noise each firing draws new readings
+SONAR_PERIOD = 0.04
 
 
 def scenario_params(scenario: Scenario) -> dict:
@@ -44,6 +46,7 @@ def scenario_params(scenario: Scenario) -> dict:
         "D_minus": env.D_minus, "D_0": env.D_0, "D_plus": env.D_plus,
         "d_minus": env.d_minus, "d_0": env.d_0, "d_plus": env.d_plus,
         "sonar": 1.0 if scenario.sensing == "sonar" else 0.0, "sonar_noise": scenario.sonar_noise,
+        "sonar_period": SONAR_PERIOD if scenario.sensing == "sonar" and scenario.sonar_noise > 0 else 0.0,
         "seed": float(scenario.seed),
     }
     for key, value in scenario.gains.items():

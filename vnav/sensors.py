@@ -159,10 +159,13 @@ def wrap(angle):
     return (angle + np.pi) % (2 * np.pi) - np.pi
 
 
-def proximity_exact(x, y, theta, obstacles, body_radius=0.0) -> Proximity:
-    """Ground truth: distance from the body to the nearest obstacle surface."""
+def proximity_exact(x, y, theta, obstacles, body_radius=0.0, only: int | None = None) -> Proximity:
+    """Ground truth: distance from the body to the nearest obstacle surface
+    (to obstacle ``only`` when given: the one an avoidance tracks)."""
     best = Proximity(math.inf, 0.0, 0, -1, 1.0)
     for index, (ox, oy, radius, _height) in enumerate(obstacles):
+        if only is not None and index != only:
+            continue
         distance = math.hypot(ox - x, oy - y) - radius - body_radius
         if distance < best.d_coll:
             det = float(wrap(math.atan2(oy - y, ox - x) - theta))
@@ -218,7 +221,17 @@ def proximity_sonar(x, y, theta, obstacles, body_radius, noise=None, max_range=3
     ``theta_det = 2 n pi / 16`` of the sensor that gave it.
     """
     readings, which = sonar_ring(x, y, theta, obstacles, body_radius, noise=noise, max_range=max_range)
-    n = int(np.argmin(readings))
+    return sonar_proximity(readings, which, obstacles, body_radius)
+
+
+def sonar_proximity(readings, which, obstacles, body_radius, sensor: int | None = None) -> Proximity:
+    """Collision data from the reading of ``sensor`` (default: the smallest reading).
+
+    A tracked sensor keeps ``theta_det`` fixed between events
+    (``vnav.model.sonar_switch``): with the smallest reading alone it jumps by
+    2 pi / 16 wherever two readings cross, inside the flow.
+    """
+    n = int(np.argmin(readings)) if sensor is None else int(sensor)
     if which[n] < 0:
         return Proximity(math.inf, 0.0, n, -1, 1.0)
     det = float(wrap(2 * n * math.pi / SONAR_COUNT))

@@ -20,8 +20,8 @@ import numpy as np
 from . import tasks
 from .camera import Camera, features, interaction_matrix, project
 from .robot import Geometry, camera_pose, jacobian
-from .sensors import (Occlusion, Proximity, occlusion_candidates, path_errors, proximity_exact, proximity_sonar,
-                      select_occlusion)
+from .sensors import (Occlusion, Proximity, occlusion_candidates, path_errors, proximity_exact, select_occlusion,
+                      sonar_proximity, sonar_ring)
 
 #: every parameter a vnav model needs, with its default
 DEFAULT_GAINS = {
@@ -46,9 +46,9 @@ class Context:
     d: tuple          # (d-, d0, d+) metres
     gains: dict
     sonar: bool
-    noise: np.ndarray | None
-    noise_period: float
+    noise: np.ndarray | None   # one row of 16 per firing of the ring (discrete sonar_k)
     eps_bord: float   # normalized: an obstacle this near the image side is leaving it
+    sonar_margin: float  # m: hysteresis of the tracked sonar
 
     @classmethod
     def from_params(cls, p) -> "Context":
@@ -68,7 +68,7 @@ class Context:
         return cls(geometry, camera, points, s_star, z_star, np.linalg.pinv(L_star), obstacles,
                    float(np.min(points[:, 2])), (p["D_minus"] / f, p["D_0"] / f, p["D_plus"] / f),
                    (p["d_minus"], p["d_0"], p["d_plus"]), {k: float(p[k]) for k in DEFAULT_GAINS},
-                   bool(p["sonar"]), noise, 0.04, p["eps_bord_px"] / f)
+                   bool(p["sonar"]), noise, p["eps_bord_px"] / f, float(p["sonar_margin_m"]))
 
 
 class Snapshot:
@@ -87,11 +87,26 @@ class Snapshot:
     """
 
     def __init__(self, ctx: Context, t: float, state, l_offset: float = 0.0, side: float = 0.0,
-                 tracked: int | None = None):
+                 tracked: int | None = None, coll_tracked: int | None = None, sonar_n: int | None = None,
+                 sonar_k: int = 0):
         self.ctx, self.t = ctx, t
         self.state = np.asarray(state, dtype=float)[:4]
         self.l_offset, self._side = l_offset, side
         self.tracked = tracked
+        self.coll_tracked = coll_tracked
+        self.sonar_n = sonar_n
+        self.sonar_k = sonar_k
+
+    def but(self, **changes) -> "Snapshot":
+        """The same instant with some discrete choices changed (what a reset would make them):
+        ``l_offset``, ``side``, ``tracked``, ``coll_tracked``, ``sonar_n``, ``sonar_k``."""
+        fields = {"l_offset": self.l_offset, "side": self._side, "tracked": self.tracked,
+                  "coll_tracked": self.coll_tracked, "sonar_n": self.sonar_n, "sonar_k": self.sonar_k}
+        unknown = set(changes) - set(fields)
+        if unknown:
+            raise TypeError(f"Snapshot.but: unknown field(s) {sorted(unknown)}; choose from {sorted(fields)}")
+        fields.update(changes)
+        return Snapshot(self.ctx, self.t, self.state, **fields)
 
     # -- robot and camera -----------------------------------------------------
     @cached_property
@@ -171,20 +186,52 @@ class Snapshot:
 
     # -- proximity ---------------------------------------------------------------------
     @cached_property
-    def proximity(self) -> Proximity:
+    def sonar_readings(self):
+        """The 16 readings and the obstacle behind each (section 2.5.1)."""
         x, y, theta = self.state[:3]
+        noise = None
+        if self.ctx.noise is not None:
+            noise = self.ctx.noise[self.sonar_k % len(self.ctx.noise)]
+        return sonar_ring(x, y, theta, self.ctx.obstacles, self.ctx.geometry.body_radius, noise=noise)
+
+    def _sonar(self, sensor: int | None) -> Proximity:
+        readings, which = self.sonar_readings
+        return sonar_proximity(readings, which, self.ctx.obstacles, self.ctx.geometry.body_radius, sensor)
+
+    @cached_property
+    def true_clearance(self) -> float:
+        """Distance from the body to the nearest obstacle surface from the geometry, whatever the
+        sensing: contact is a fact of the world, not a sensor reading."""
+        x, y, theta = self.state[:3]
+        return proximity_exact(x, y, theta, self.ctx.obstacles, self.ctx.geometry.body_radius).d_coll
+
+    @cached_property
+    def nearest_proximity(self) -> Proximity:
+        """The nearest obstacle (sonar: the smallest reading): what the zone entries and a new
+        avoidance use."""
         if self.ctx.sonar:
-            noise = None
-            if self.ctx.noise is not None:
-                noise = self.ctx.noise[int(self.t / self.ctx.noise_period) % len(self.ctx.noise)]
-            return proximity_sonar(x, y, theta, self.ctx.obstacles, self.ctx.geometry.body_radius, noise)
+            return self._sonar(None)
+        x, y, theta = self.state[:3]
         return proximity_exact(x, y, theta, self.ctx.obstacles, self.ctx.geometry.body_radius)
+
+    @cached_property
+    def proximity(self) -> Proximity:
+        """What collision avoidance acts on; it changes only at events, like the avoided danger of
+        Remark 1.  Exact geometry: the obstacle tracked during an avoidance (``coll_track``), else
+        the nearest.  Sonar: the tracked sensor (``sonar_n``; the ring cannot tell obstacles apart)."""
+        if self.ctx.sonar:
+            return self._sonar(self.sonar_n)
+        if self.coll_tracked is None:
+            return self.nearest_proximity
+        x, y, theta = self.state[:3]
+        return proximity_exact(x, y, theta, self.ctx.obstacles, self.ctx.geometry.body_radius,
+                               only=self.coll_tracked)
 
     @cached_property
     def side(self) -> float:
         if self._side:
             return float(np.sign(self._side))
-        return 1.0 if self.proximity.theta_det < 0 else -1.0
+        return 1.0 if self.nearest_proximity.theta_det < 0 else -1.0
 
     @cached_property
     def path(self):

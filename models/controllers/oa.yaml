@@ -47,14 +47,20 @@ params:
   lost_px: 0.5      # Remark 1: stop when d_occ falls below this (px)
   eps_bord_px: 1.0  # an occluder has left the image when d_bord falls below this (px)
   retarget_px: 2.0  # track another danger once it is nearer than the tracked one by this (px)
-discrete: {c_l: 0.0, side: 0.0, u: [0.0, 0.0, 0.0], occ_track: -3}
+  sonar_margin_m: 0.01 # m: the tracked sonar changes once another reads less by this (sensing: sonar)
+  sonar_period: 0.0 # s: the ring fires this often, each time with new noise (0: noise drawn once)
+discrete: {c_l: 0.0, side: 0.0, u: [0.0, 0.0, 0.0], occ_track: -3, sonar_n: -1, sonar_k: 0}
 signals:
   snap: "vnav.model:snapshot"           # every quantity of the paper at this state
   d_occ_px: "vnav.model:d_occ_px"
   d_bord_px: "vnav.model:d_bord_px"
   d_coll: "vnav.model:d_coll"
   feature_error_px: "vnav.model:feature_error_px"
-  clearance: "d_coll"                  # the sonars measure from the body: 0 is contact
+  clearance: "vnav.model:clearance"    # to the nearest obstacle, from the body: 0 is contact
+  sonar_best: "vnav.model:sonar_best"   # the sensor with the smallest reading
+  sonar_switch: "vnav.model:sonar_switch" # > 0: another sensor reads less by sonar_margin_m
+  sonar_fired: "vnav.model:sonar_fired"   # the sensor tracked after the firing at this tick
+  sonar_tick: "vnav.model:sonar_tick"     # number of the firing at this tick
   occ_best: "vnav.model:occ_best"       # nearest danger to the features (Remark 1)
   occ_switch: "vnav.model:occ_switch"   # > 0: another danger is nearer by retarget_px
   occluded: "vnav.model:occluded"
@@ -74,7 +80,19 @@ transitions:
     from: oa
     to: oa
     when: "occ_track < -2"
-    reset: {occ_track: occ_best}
+    reset: {occ_track: occ_best, sonar_n: sonar_best}
+  - name: sonar_retrack    # another sonar reads less by sonar_margin_m
+    from: oa
+    to: oa
+    guard: sonar_switch
+    direction: rising
+    when: "sonar_n >= 0"
+    reset: {sonar_n: sonar_best}
+  - name: sonar_fire       # the ring fires again: new noise, and perhaps another sensor
+    from: oa
+    to: oa
+    every: sonar_period
+    reset: {sonar_k: sonar_tick, sonar_n: sonar_fired}
   - name: sample
     from: oa
     to: oa

@@ -1,0 +1,83 @@
+"""The 16-sensor sonar ring and the proximity data of section 2.5.1."""
+
+import math
+
+import numpy as np
+import pytest
+
+from vnav.sensors import SONAR_COUNT, proximity_exact, proximity_sonar, sonar_proximity, sonar_ring
+
+BODY = 0.25
+
+
+def test_an_obstacle_on_a_sensor_axis_reads_its_surface_distance():
+    """Obstacle centred on the axis of sensor 3: reading = centre distance - body - radius."""
+    theta, n = 0.3, 3
+    axis = theta + 2 * n * math.pi / SONAR_COUNT
+    obstacle = (1.0 + 2.0 * math.cos(axis), -0.5 + 2.0 * math.sin(axis), 0.4, 1.0)
+    readings, which = sonar_ring(1.0, -0.5, theta, [obstacle], BODY)
+    assert readings[n] == pytest.approx(2.0 - BODY - 0.4, abs=1e-12) and which[n] == 0
+    prox = proximity_sonar(1.0, -0.5, theta, [obstacle], BODY)
+    assert prox.sensor == n and prox.d_coll == pytest.approx(1.35, abs=1e-12)
+    assert prox.theta_det == pytest.approx(2 * n * math.pi / SONAR_COUNT)
+
+
+def test_a_cone_edge_reading_is_the_intersection_of_the_edge_ray_with_the_disc():
+    """Off the axis by more than the half cone, the disc is hit by the cone's edge ray first."""
+    half = math.radians(12.5)
+    off = math.radians(20.0)
+    rho, radius = 1.5, 0.4                       # from sensor 0's position, which is (BODY, 0)
+    centre = np.array([BODY + rho * math.cos(off), rho * math.sin(off)])
+    readings, which = sonar_ring(0.0, 0.0, 0.0, [(*centre, radius, 1.0)], BODY)
+    # independent: solve |s + t u - c| = r for the edge ray u at +12.5 deg from sensor 0
+    s, u = np.array([BODY, 0.0]), np.array([math.cos(half), math.sin(half)])
+    b = u @ (s - centre)
+    t = -b - math.sqrt(b * b - ((s - centre) @ (s - centre) - radius ** 2))
+    assert which[0] == 0 and readings[0] == pytest.approx(t, abs=1e-12)
+
+
+def test_nothing_in_range_reads_max_range_and_no_obstacle():
+    readings, which = sonar_ring(0.0, 0.0, 0.0, [(10.0, 0.0, 0.3, 1.0)], BODY, max_range=3.0)
+    assert np.all(readings == 3.0) and np.all(which == -1)
+    assert math.isinf(proximity_sonar(0.0, 0.0, 0.0, [(10.0, 0.0, 0.3, 1.0)], BODY).d_coll)
+
+
+def test_the_sonar_never_reads_less_than_the_true_distance_from_the_body():
+    """The sensors sit on the body circle, so their smallest reading bounds the exact d_coll from above."""
+    rng = np.random.default_rng(3)
+    obstacles = [(2.0, 0.5, 0.3, 1.0), (-1.0, 1.5, 0.5, 0.1), (0.5, -2.0, 0.25, 1.0)]
+    for _ in range(200):
+        x, y, theta = rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(-math.pi, math.pi)
+        exact = proximity_exact(x, y, theta, obstacles, BODY)
+        sonar = proximity_sonar(x, y, theta, obstacles, BODY)
+        assert sonar.d_coll >= exact.d_coll - 1e-12
+        # the sector of the detected direction lies within one sensor spacing of the true direction
+        if sonar.index == exact.index:
+            error = abs((sonar.theta_det - exact.theta_det + math.pi) % (2 * math.pi) - math.pi)
+            assert error <= math.asin(min(1.0, obstacles[exact.index][2] / (exact.d_coll + BODY + obstacles[exact.index][2]))) + math.pi / 8
+
+
+def test_only_restricts_exact_proximity_to_the_tracked_obstacle():
+    """An avoidance tracks one obstacle (vnav.model.coll_switch): ``only`` ignores a nearer one."""
+    near, far = (1.0, 0.2, 0.3, 0.1), (0.0, 1.6, 0.3, 0.1)
+    both = proximity_exact(0.0, 0.0, 0.0, [near, far], BODY)
+    tracked = proximity_exact(0.0, 0.0, 0.0, [near, far], BODY, only=1)
+    alone = proximity_exact(0.0, 0.0, 0.0, [far], BODY)
+    assert both.index == 0 and tracked.index == 1
+    assert tracked.d_coll == pytest.approx(alone.d_coll) and tracked.theta_det == pytest.approx(alone.theta_det)
+    assert tracked.d_coll == pytest.approx(math.hypot(0.0, 1.6) - 0.3 - BODY) and tracked.d_coll > both.d_coll
+
+
+def test_a_tracked_sensor_reports_its_own_reading_and_direction():
+    """With the sensor tracked (vnav.model.sonar_switch) θ_det stays 2nπ/16 of that sensor even
+    when a neighbour reads less; without, the smallest reading wins (section 2.5.1)."""
+    obstacle = (2.0, 0.4, 0.3, 0.1)            # between the axes of sensors 0 and 1
+    readings, which = sonar_ring(0.0, 0.0, 0.0, [obstacle], BODY)
+    n = int(np.argmin(readings))
+    other = (n + 1) % SONAR_COUNT if which[(n + 1) % SONAR_COUNT] == 0 else (n - 1) % SONAR_COUNT
+    assert which[other] == 0 and readings[other] > readings[n]
+    best = sonar_proximity(readings, which, [obstacle], BODY)
+    held = sonar_proximity(readings, which, [obstacle], BODY, sensor=other)
+    assert best.sensor == n and best.d_coll == readings[n]
+    assert held.sensor == other and held.d_coll == readings[other]
+    assert held.theta_det == pytest.approx(2 * other * math.pi / SONAR_COUNT - (2 * math.pi if other > 8 else 0))
