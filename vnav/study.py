@@ -13,24 +13,36 @@ from .runner import MODELS
 
 SCENARIOS = ("test1", "test2", "test3")
 STRATEGIES = ("convex", "dynamical")
-SAMPLINGS = (None, 0.1)
+#: how each test is run: exact sensing with continuous control, with the paper's 100 ms hold,
+#: and with the 16-sonar ring of section 2.5.1 (noise 1 cm, drawn at each 40 ms firing)
+VARIANTS = {"continuous": {"sampled": None, "sonar_noise": None},
+            "sampled": {"sampled": 0.1, "sonar_noise": None},
+            "sonar": {"sampled": None, "sonar_noise": 0.01}}
 
 
 def _one(job):
-    scenario_name, strategy, sampled, out = job
+    scenario_name, strategy, variant, out = job
     warnings.simplefilter("ignore")
+    import dataclasses
     from .metrics import run_metrics
     from .plots import RunSamples, figure_run
     from .runner import run
+    from .scenario import load_scenario
+    how = VARIANTS[variant]
     start = time.perf_counter()
-    scenario, trace = run(MODELS / "scenarios" / f"{scenario_name}.yaml", strategy, sampled=sampled)
+    scenario = load_scenario(MODELS / "scenarios" / f"{scenario_name}.yaml")
+    if how["sonar_noise"] is not None:
+        scenario = dataclasses.replace(scenario, sensing="sonar", sonar_noise=how["sonar_noise"])
+    scenario, trace = run(scenario, strategy, sampled=how["sampled"])
     metrics = run_metrics(scenario, trace, strategy)
     metrics["wall_s"] = time.perf_counter() - start
-    tag = f"{scenario_name}_{strategy}_{'sampled' if sampled else 'continuous'}"
+    metrics["sensing"] = scenario.sensing
+    metrics["sonar_noise_m"] = scenario.sonar_noise if scenario.sensing == "sonar" else None
+    tag = f"{scenario_name}_{strategy}_{variant}"
     Path(out, f"{tag}.json").write_text(json.dumps(metrics, indent=2) + "\n")
     trace.to_json(Path(out, f"{tag}_events.json"))
     samples = None
-    if not sampled:
+    if variant == "continuous":
         samples = RunSamples.of(trace)
         figure_run(scenario, samples, strategy, Path(out, f"{tag}.png"))
     return tag, metrics, samples
@@ -40,7 +52,7 @@ def run_all(out: Path, jobs: int = 2, scenarios=None, progress=True, samples: di
     """Every run of the study; metrics by tag.  ``samples``, when given, receives the
     :class:`~vnav.plots.RunSamples` of each continuous run (for the comparison figures)."""
     out.mkdir(parents=True, exist_ok=True)
-    todo = [(s, st, T, str(out)) for s in (scenarios or SCENARIOS) for st in STRATEGIES for T in SAMPLINGS]
+    todo = [(s, st, v, str(out)) for s in (scenarios or SCENARIOS) for st in STRATEGIES for v in VARIANTS]
     results = {}
     bar = None
     if progress:
@@ -124,6 +136,13 @@ def claims(results: dict, scenarios) -> list[tuple[str, str, str]]:
         verdict = "holds" if not bad else "does not hold"
         rows.append((f"{st}: the mission succeeds on every test, no collision, no occlusion",
                      f"succeeded: {', '.join(good) or 'none'}; failed: {', '.join(bad) or 'none'}", verdict))
+    sonar = [(s, st, get(s, st, "sonar")) for s in scenarios for st in STRATEGIES if get(s, st, "sonar")]
+    if sonar:
+        bad = [f"{s}/{st}: {r['status']}" for s, st, r in sonar if not r["success"]]
+        rows.append(("the rough d_coll and α of the 16-sonar ring suffice for the avoidance (section 2.5.1; "
+                     f"noise {_fmt(VARIANTS['sonar']['sonar_noise'])} m)",
+                     "; ".join(f"{s}/{st}: {r['status']}, min clearance {r['min_clearance_m']:.3f} m"
+                               for s, st, r in sonar), "holds" if not bad else "does not hold"))
     for st in STRATEGIES:
         jumps = [(s, get(s, st)["max_control_jump"]) for s in scenarios if get(s, st)]
         worst = max((j for _, j in jumps), default=0.0)
@@ -265,6 +284,8 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
     for tag in sorted(results):
         m = results[tag]
         control = "sampled 0.1 s" if m["sampled_s"] else "continuous"
+        if m.get("sensing") == "sonar":
+            control += f", sonar (noise {_fmt(m['sonar_noise_m'])} m)"
         lines.append(f"| {m['scenario']} | {m['strategy']} | {control} | {m['status']} | {_fmt(m['success'])} | "
                      f"{m['t_final_s']:.1f} | {m['min_clearance_m']:.3f} | {m['final_feature_error_px']:.2f} | "
                      f"{_fmt(m['max_control_jump'])} | {_fmt(m['rms_delta_ca_m'])} | {_fmt(m['rms_delta_ca_only_m'])} | "
