@@ -123,11 +123,16 @@ def _fmt(value, digits=3):
     return str(value)
 
 
-def claims(results: dict, scenarios) -> list[tuple[str, str, str]]:
-    """Each claim of section 4 / Table 2 with our numbers and a verdict."""
+def _lookup(results: dict):
+    """``get(test, strategy, variant="continuous")``: a run's metrics, or None when it did not run."""
     def get(s, st, mode="continuous"):
         return results.get(f"{s}_{st}_{mode}")
+    return get
 
+
+def claims(results: dict, scenarios) -> list[tuple[str, str, str]]:
+    """Each claim of section 4 / Table 2 with our numbers and a verdict."""
+    get = _lookup(results)
     rows = []
     for st in STRATEGIES:
         ok = [(s, m, get(s, st, m)) for s in scenarios for m in ("continuous", "sampled")]
@@ -178,9 +183,7 @@ def claims(results: dict, scenarios) -> list[tuple[str, str, str]]:
 
 def discussion(results: dict, scenarios) -> list[str]:
     """Paragraphs that explain each disagreement, with the numbers of this study."""
-    def get(s, st, mode="continuous"):
-        return results.get(f"{s}_{st}_{mode}")
-
+    get = _lookup(results)
     out = ["- **Leaving an obstacle with convex combination relies on one deviation from eq (19).** After "
            "`LEAVE` the decrease of μ_coll is also bounded by a 2 s ramp in time (`leave_ramp_s`, "
            "docs/theory.md): with eq (19) alone μ_coll stays at 1 on ξ0 and the robot circles the obstacle "
