@@ -71,3 +71,23 @@ def test_test3_is_a_cluttered_room_with_occluding_and_non_occluding_obstacles():
     tall = [ob.name for ob in s.obstacles if ob.height >= lowest]
     short = [ob.name for ob in s.obstacles if ob.height < lowest]
     assert len(s.obstacles) >= 5 and tall and short, (tall, short)
+
+
+def test_negative_sonar_noise_is_located():
+    lines = errors(GOOD + "sensing: {collision: sonar, noise_m: -0.01}\n")
+    assert any(l.startswith("s.yaml:9:") and "'noise_m' is a standard deviation" in l for l in lines), lines
+
+
+def test_the_example_of_docs_scenarios_md_loads_and_runs():
+    """The documented example stays a valid scenario (and the sonar section in it works)."""
+    import re
+    from conftest import ROOT
+    from vnav.runner import run
+    text = (ROOT / "docs" / "scenarios.md").read_text()
+    example = re.search(r"## Example\n\n```yaml\n(.*?)```", text, re.S).group(1)
+    s = load_scenario("example.yaml", text=example)
+    assert s.sensing == "sonar" and s.sonar_noise == 0.01 and [o.name for o in s.obstacles] == ["pole", "box"]
+    _, trace = run(s, "dynamical", t_end=3.0)
+    assert trace.status == "completed"
+    ticks = [e.t for e in trace.events if e.name.startswith("sonar_fire")]
+    assert ticks[:3] == pytest.approx([0.04, 0.08, 0.12], abs=1e-12)

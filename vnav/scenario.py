@@ -240,6 +240,9 @@ def load_scenario(path: str | Path, text: str | None = None) -> Scenario:
     if mode not in ("exact", "sonar"):
         f.errors.append((f.where(sensing, "collision"), f"sensing.collision must be 'exact' or 'sonar', got {mode!r}"))
     noise = f.number(sensing, "noise_m", "sensing", 0.0)
+    if noise < 0:
+        f.errors.append((f.where(sensing, "noise_m"), f"sensing: 'noise_m' is a standard deviation and must be "
+                                                      f">= 0, got {noise!r}"))
     seed = int(f.number(sensing, "seed", "sensing", 0))
     t_end = f.number(data, "t_end", "scenario", 120.0, positive=True)
     if f.errors:
