@@ -314,6 +314,9 @@ class _Run:
             first = min(hit, key=lambda i: sol.t_events[i][0])
             t_s = float(sol.t_events[first][0])
             x_minus = np.asarray(sol.y_events[first][0], dtype=float)
+        if sol.status == 1 and first < len(guards):
+            t_s = self._past_jump(guards[first], sol.sol, t_s)
+            x_minus = np.asarray(sol.sol(t_s), dtype=float)
         missed = self._first_step_crossing(guards, neutral, sol, t_start)
         if missed is not None and (t_s is None or missed[1] < t_s):
             first, t_s = missed
@@ -338,6 +341,40 @@ class _Run:
             if t_stop == t_tick:
                 self.t = t_tick  # exact tick, not the solver's rounding of it
         return self.settle()
+
+    def _past_jump(self, tr: Transition, dense, t_root: float) -> float:
+        """The first instant at or after ``t_root`` where ``tr``'s guard is on its firing side.
+
+        For a continuous guard the root finder's point already is (within
+        ``guard_tol`` of zero).  A guard that jumps (a model function with a
+        discontinuity, such as a sensor whose reading appears) may be located
+        just before its jump; the reset would then see the value before it,
+        change nothing, and the same crossing would be found again at once.
+        Here the instant is moved past the jump by bisection, within
+        ``simultaneous_tol``; a guard still on the far side there is left
+        as located.
+        """
+        def side(t):
+            g = self.guard(tr, self.ns(t, dense(t)))
+            if abs(g) <= self.guard_tol:
+                return 0
+            return 1 if (g > 0) == (tr.direction >= 0) else -1
+
+        if tr.direction == 0 or side(t_root) >= 0:
+            return t_root
+        hi = t_root + self.simultaneous_tol * max(1.0, abs(t_root))
+        if side(hi) < 0:
+            return t_root
+        lo = t_root
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            if mid <= lo or mid >= hi:
+                break
+            if side(mid) < 0:
+                lo = mid
+            else:
+                hi = mid
+        return hi
 
     def _first_step_crossing(self, guards, neutral, sol, t_start):
         """A crossing of a re-armed guard hidden inside the first solver step.

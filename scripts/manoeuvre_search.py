@@ -13,6 +13,18 @@ occlusion avoidance backing away from an occluder the robot starts next to).
 runs variants until ``--samples`` of them have moved (variants whose landmark is
 hidden at the start stop at once and are counted apart) and prints one row per
 variant and a summary; ``--csv FILE`` keeps the rows.
+
+``--family graze`` draws a narrower family instead: one tall obstacle O1 beside
+the straight way to the landmark, at 0.30-0.55 m from the body's path (inside
+xi_0, outside xi_-), so that near it the collision and occlusion risks come
+together while mu_coll stays below 1 (the situation section 4 describes for
+test 2), and a low O2 off the path.  ``models/scenarios/test2.yaml`` is the
+variant of ``--family graze --samples 30 --seed 5 --t-end 40`` with two
+reversals:
+
+    python scripts/manoeuvre_search.py --family graze --samples 30 --seed 5 --t-end 40
+
+``--family near_test2`` perturbs test 2 itself (its robustness, docs/theory.md).
 """
 
 from __future__ import annotations
@@ -41,6 +53,25 @@ def draw(rng) -> dict:
         "theta_deg": rng.uniform(-15.0, 15.0),
         "pan_deg": rng.uniform(-25.0, 25.0),
     }
+
+
+def draw_graze(rng) -> dict:
+    """One tall obstacle grazed by the straight way to the landmark (see the module docstring)."""
+    radius, x, clearance = rng.uniform(0.3, 0.6), rng.uniform(2.5, 5.0), rng.uniform(0.3, 0.55)
+    side = float(rng.choice([-1, 1]))
+    return {"o1": (x, side * (radius + 0.25 + clearance), radius, 1.5), "o2": (6.0, -2.5 * side, 0.2, 0.1),
+            "theta_deg": rng.uniform(-5.0, 5.0), "pan_deg": rng.uniform(-5.0, 5.0)}
+
+
+def draw_near_test2(rng) -> dict:
+    """test2.yaml with O1 moved by up to 10 cm along x, 5 cm along y, its radius changed by up to
+    3 cm and the start angles by up to 2 degrees: is the test-2 finding robust?"""
+    x, y, radius = 3.89 + rng.uniform(-0.1, 0.1), 0.98 + rng.uniform(-0.05, 0.05), 0.31 + rng.uniform(-0.03, 0.03)
+    return {"o1": (x, y, radius, 1.5), "o2": (6.0, -2.5, 0.2, 0.1),
+            "theta_deg": 1.0 + rng.uniform(-2.0, 2.0), "pan_deg": 2.3 + rng.uniform(-2.0, 2.0)}
+
+
+FAMILIES = {"variants": draw, "graze": draw_graze, "near_test2": draw_near_test2}
 
 
 def run_variant(variant: dict, strategy: str, t_end: float, skip: float) -> dict:
@@ -83,6 +114,8 @@ def main(argv=None) -> int:
     parser.add_argument("--skip", type=float, default=2.0, help="ignore reversals before this time (s)")
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--csv")
+    parser.add_argument("--family", choices=sorted(FAMILIES), default="variants",
+                        help="what to draw: test-2 variants (default) or a grazed tall obstacle")
     one = parser.add_argument_group("one given variant instead of a random search")
     one.add_argument("--o1", type=float, nargs=4, metavar=("X", "Y", "R", "H"))
     one.add_argument("--o2", type=float, nargs=4, metavar=("X", "Y", "R", "H"), default=(3.9, -1.1, 0.25, 0.3))
@@ -100,7 +133,7 @@ def main(argv=None) -> int:
     # variants whose landmark is hidden at the start stop at once: draw until --samples have run
     with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         while len(ran) < args.samples and len(rows) < 20 * args.samples:
-            variants = [draw(rng) for _ in range(2 * (args.samples - len(ran)))]
+            variants = [FAMILIES[args.family](rng) for _ in range(2 * (args.samples - len(ran)))]
             for row in pool.map(run_variant, variants, [args.strategy] * len(variants),
                                 [args.t_end] * len(variants), [args.skip] * len(variants)):
                 if len(ran) >= args.samples:

@@ -61,6 +61,23 @@ initial: {mode: a, state: {x: 0}}
     assert trace.events[-1].discrete_before["c"] == pytest.approx(0.4)
 
 
+def test_a_guard_that_jumps_fires_once_with_the_reset_past_the_jump():
+    """A step guard (-1 before x = 1, +1 from there): the root finder may land just before the step;
+    the event is moved past it, so the reset sees x >= 1 and the crossing is not found again at once."""
+    m = model("""
+states: [x]
+discrete: {n: 0, seen: 0.0}
+modes: {a: {flow: {x: "1"}}}
+transitions:
+  - {name: step, from: a, to: a, guard: "1.0 if x >= 1.0 else -1.0", direction: rising,
+     reset: {n: "n + 1", seen: "x"}}
+initial: {mode: a, state: {x: 0.5}}
+""")
+    trace = simulate(m, 3.0)
+    assert trace.status == "completed" and [e.name for e in trace.events] == ["step"]
+    assert trace.final_discrete["seen"] >= 1.0 and trace.events[0].t == pytest.approx(0.5, abs=1e-9)
+
+
 def test_a_reset_that_moves_a_guard_away_from_zero_is_not_a_crossing():
     """The same model with c raised instead: the guard jumps further from zero and never fires."""
     m = model("""

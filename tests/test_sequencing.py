@@ -11,7 +11,7 @@ SCENARIOS = ROOT / "tests" / "scenarios"
 
 
 def test_dynamical_sequencing_is_continuous_at_every_switch():
-    scenario, trace = run(MODELS / "scenarios" / "test2.yaml", "dynamical", t_end=16.0)
+    scenario, trace = run(MODELS / "scenarios" / "test1.yaml", "dynamical", t_end=22.0)
     jumps = [s for s in switch_jumps(trace) if "jump" in s]
     kinds = {s["to"] for s in jumps}
     assert {"ca", "vs"} <= kinds and len(jumps) >= 3

@@ -22,7 +22,40 @@ def test_dynamical_sequencing_succeeds_with_continuous_control(test):
     assert not m["collision"] and not m["occlusion"]
     assert m["final_feature_error_px"] < 1.0
     assert m["max_control_jump"] < 1e-6
-    assert any(s["to"] == "ca" for s in m["switches"])   # collision avoidance was needed
+    # COLL is set exactly when the robot reaches ξ- (eq 31): test 1 and 3 need collision avoidance,
+    # test 2 only grazes O1 inside ξ0
+    reached = m["min_clearance_m"] <= 0.3 + 1e-9
+    assert any(s["to"] == "ca" for s in m["switches"]) == reached
+    assert reached == (test != "test2")
+
+
+def test_in_test2_convex_combination_reverses_near_a_local_minimum_and_dynamical_sequencing_does_not():
+    """Section 4, test 2: near O1 μ_coll stays below 1 and the blend of q̇_vs, q̇_oa and q̇_ca
+    drives the robot forward, then backward, then forward; dynamical sequencing applies one
+    controller at a time and never reverses, and it arrives sooner."""
+    import numpy as np
+    from vnav.metrics import MANOEUVRE_SPEED, count_manoeuvres
+    scenario, convex = run(MODELS / "scenarios" / "test2.yaml", "convex")
+    _, dynamical = run(MODELS / "scenarios" / "test2.yaml", "dynamical")
+    grid = np.arange(2.0, 80.0, 0.02)
+    signals = np.array(convex.evaluate(lambda ns: (float(ns["qdot"][0]), float(ns["mu_occ"]), float(ns["mu_coll"]),
+                                                   float(ns["d_coll"])), grid))
+    v, mu_occ, mu_coll, d_coll = signals.T
+    assert count_manoeuvres(v) >= 2 and v.min() < -2 * MANOEUVRE_SPEED
+    backward = v < 0
+    onset = int(np.argmax(backward))
+    # the robot starts backing up inside ξ0 of O1 with all three controllers weighted, and occlusion
+    # avoidance keeps weight while it backs (out of ξ0); μ_coll never reaches 1 (ξ-)
+    assert 0 < mu_coll[onset] < 1 and mu_occ[onset] > 0 and d_coll[onset] < float(convex.params["d_0"])
+    assert np.all(mu_occ[backward] > 0)
+    assert mu_coll.max() < 1.0
+    v_dyn = np.array(dynamical.evaluate(lambda ns: float(ns["qdot"][0]), grid))
+    assert count_manoeuvres(v_dyn) == 0 and v_dyn.min() > -MANOEUVRE_SPEED
+    m_convex = run_metrics(scenario, convex, "convex")
+    m_dynamical = run_metrics(scenario, dynamical, "dynamical")
+    assert m_convex["success"] and m_dynamical["success"]
+    assert m_convex["manoeuvres"] >= 2 and m_dynamical["manoeuvres"] == 0
+    assert m_dynamical["t_final_s"] < m_convex["t_final_s"] - 30.0
 
 
 def test_convex_combination_jumps_when_the_danger_changes():

@@ -209,8 +209,9 @@ def sonar_ring(x, y, theta, obstacles, body_radius, half_cone=math.radians(12.5)
                 continue
             if reading < readings[n]:
                 readings[n], which[n] = reading, index
-    if noise is not None:
-        readings = np.maximum(0.0, readings + noise)
+    if noise is not None:   # on echoes only: a sensor with nothing in range keeps reading max_range
+        echo = which >= 0
+        readings[echo] = np.maximum(0.0, readings[echo] + noise[echo])
     return readings, which
 
 
@@ -231,7 +232,11 @@ def sonar_proximity(readings, which, obstacles, body_radius, sensor: int | None 
     (``vnav.model.sonar_switch``): with the smallest reading alone it jumps by
     2 pi / 16 wherever two readings cross, inside the flow.
     """
-    n = int(np.argmin(readings)) if sensor is None else int(sensor)
+    if sensor is None:
+        echoes = np.flatnonzero(which >= 0)
+        n = int(echoes[np.argmin(readings[echoes])]) if len(echoes) else 0
+    else:
+        n = int(sensor)
     if which[n] < 0:
         return Proximity(math.inf, 0.0, n, -1, 1.0)
     det = float(wrap(2 * n * math.pi / SONAR_COUNT))

@@ -167,7 +167,9 @@ def claims(results: dict, scenarios) -> list[tuple[str, str, str]]:
     c2, d2 = get("test2", "convex"), get("test2", "dynamical")
     if c2 and d2:
         rows.append(("test 2: convex combination manoeuvres (reversals of v), dynamical sequencing does not",
-                     f"reversals: convex {c2['manoeuvres']}, dynamical {d2['manoeuvres']}",
+                     f"reversals: convex {c2['manoeuvres']}, dynamical {d2['manoeuvres']}; lowest v convex "
+                     f"{c2['min_linear_velocity']:.3f}, dynamical {d2['min_linear_velocity']:.3f} m/s; arrival convex "
+                     f"{c2['t_final_s']:.1f} s, dynamical {d2['t_final_s']:.1f} s",
                      "holds" if c2["manoeuvres"] > 0 and d2["manoeuvres"] == 0 else "does not hold"))
     rows.append(("dynamical sequencing needs fewer parameters (section 4.2)",
                  "convex 14 (3 gains, 3 flags, 2 switching functions, 6 distances); dynamical 9 (2 gains, "
@@ -256,6 +258,17 @@ def discussion(results: dict, scenarios) -> list[str]:
             f"variants (`scripts/manoeuvre_search.py`, results in docs/theory.md) found no reversal near an "
             f"obstacle either. The local minimum of convex combination shows instead as the circling of "
             f"eq (19) alone (first point).")
+    if c2 and d2 and c2["manoeuvres"] > 0 and d2["manoeuvres"] == 0:
+        reached = any(w["to"] == "ca" for w in d2["switches"])
+        out.append(
+            f"- **Test 2 manoeuvres: the claim holds, on a geometry chosen for it.** Convex combination reverses v "
+            f"{c2['manoeuvres']} times (lowest v {c2['min_linear_velocity']:.3f} m/s) near O1 while μ_coll stays "
+            f"below 1, and arrives at {c2['t_final_s']:.1f} s; dynamical sequencing does not reverse and arrives at "
+            f"{d2['t_final_s']:.1f} s. test2.yaml was found by a search over a tall obstacle grazed inside ξ0 "
+            f"(docs/theory.md gives the commands, how rare the manoeuvre is in that family and how robust it is "
+            f"near this geometry). The reversals are small (a few cm/s). "
+            + ("Dynamical sequencing never reaches ξ- in this test, so the paper's remark that it follows the "
+               "envelope in test 2 is not exercised here." if not reached else ""))
     acc = [(s, get(s, "convex"), get(s, "dynamical")) for s in scenarios if get(s, "convex") and get(s, "dynamical")]
     if acc:
         out.append(
