@@ -81,3 +81,16 @@ def test_a_tracked_sensor_reports_its_own_reading_and_direction():
     assert best.sensor == n and best.d_coll == readings[n]
     assert held.sensor == other and held.d_coll == readings[other]
     assert held.theta_det == pytest.approx(2 * other * math.pi / SONAR_COUNT - (2 * math.pi if other > 8 else 0))
+
+
+def test_noise_applies_to_echoes_and_the_nearest_reading_is_an_echo():
+    """A sensor with nothing in range reads max_range whatever the noise; with noise a silent
+    sensor could otherwise read less than a real echo and be taken for the nearest obstacle."""
+    obstacle = (2.7, 0.0, 0.2, 0.1)              # 2.25 m from sensor 0, out of range of most others
+    noise = np.full(SONAR_COUNT, -0.5)
+    readings, which = sonar_ring(0.0, 0.0, 0.0, [obstacle], BODY, noise=noise)
+    silent = which < 0
+    assert silent.any() and np.all(readings[silent] == 3.0)
+    assert readings[0] == pytest.approx(2.7 - 0.2 - BODY - 0.5)
+    prox = sonar_proximity(readings, which, [obstacle], BODY)
+    assert prox.index == 0 and which[prox.sensor] == 0
