@@ -265,3 +265,14 @@ def test_a_new_sonar_reading_below_d_minus_starts_collision_avoidance_at_the_fir
     d_minus = trace.params["d_minus"]
     assert d_coll(before) > d_minus > d_coll(after)
     assert run_metrics(scenario, trace, "dynamical")["collision"] is False
+
+
+def test_half_return_time_matches_an_exponential_decay():
+    """|δ| = 0.4 e^{-t/2} after its peak halves at 2 ln 2 s; a second, smaller avoidance is ignored."""
+    from vnav.metrics import half_return_time
+    dt = 0.001
+    t = np.arange(0.0, 6.0, dt)
+    delta = np.r_[np.linspace(0.0, 0.4, 500), 0.4 * np.exp(-t / 2.0), np.zeros(100), np.full(50, 0.1)]
+    active = np.r_[np.ones(500 + len(t), bool), np.zeros(100, bool), np.ones(50, bool)]
+    assert half_return_time(delta, active, dt) == pytest.approx(2 * np.log(2), abs=2 * dt)
+    assert half_return_time(delta, np.zeros(len(delta), bool), dt) is None

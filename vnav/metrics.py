@@ -128,6 +128,29 @@ def active_controller(mode: str, mu_occ: float, mu_coll: float) -> str:
     return "blend"
 
 
+def half_return_time(delta, active, dt: float):
+    """Time from the largest ``|δ|`` of an avoidance to ``|δ|`` half of it, in the same avoidance.
+
+    ``active`` marks the samples where ``q̇_ca`` acts; an avoidance is a run
+    of consecutive active samples.  How fast the robot is brought back
+    towards ξ0 (section 4, first test).  None when nothing was avoided or
+    ``|δ|`` never halved before the avoidance ended.
+
+    >>> half_return_time([0.0, 0.1, 0.4, 0.3, 0.2, 0.1], [False, True, True, True, True, True], 0.5)
+    1.0
+    """
+    delta, active = np.abs(np.asarray(delta, dtype=float)), np.asarray(active, dtype=bool)
+    idx = np.flatnonzero(active)
+    if not len(idx):
+        return None
+    episodes = np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1)
+    episode = max(episodes, key=lambda ep: float(np.max(delta[ep])))
+    d = delta[episode]
+    k = int(np.argmax(d))
+    below = np.flatnonzero(d[k:] <= 0.5 * d[k])
+    return float(below[0] * dt) if len(below) else None
+
+
 def run_metrics(scenario, trace, strategy: str, dt: float = 0.01) -> dict:
     """The metrics of one run (see ``docs/results.md`` for their meaning)."""
     # one pass over the grid; its last point is the end of the run
@@ -182,6 +205,7 @@ def run_metrics(scenario, trace, strategy: str, dt: float = 0.01) -> dict:
         "rms_delta_ca_m": rms_delta,
         "rms_delta_ca_only_m": rms_delta_only,
         "peak_delta_ca_m": peak_delta,
+        "delta_half_return_s": half_return_time(delta, in_ca, dt),
         "manoeuvres": reversals,
         "peak_linear_acceleration": float(np.max(np.abs(accel[:, 0]))),
         "peak_angular_acceleration": float(np.max(np.abs(accel[:, 1]))),

@@ -104,7 +104,8 @@ METRICS_HELP = [
     "- `rms_delta_ca_m`: RMS of δ (signed distance to ξ0, eq 9) while q̇_ca has any weight (dynamical: mode "
     "`ca`; convex: μ_coll > 0). `rms_delta_ca_only_m`: the same while q̇_ca acts alone (dynamical: mode `ca`; "
     "convex: μ_coll = 1), the comparison in which both strategies apply the same law. `peak_delta_ca_m`: "
-    "largest |δ| while q̇_ca has any weight.",
+    "largest |δ| while q̇_ca has any weight. `delta_half_return_s`: in the avoidance with that peak, the time "
+    "from it until |δ| is half of it (how fast the robot is brought back towards ξ0).",
     "- `manoeuvres`: reversals of v between speeds above 1 cm/s; `min_linear_velocity`: the lowest v (0 for a "
     "run that starts or ends at rest, negative when the robot backs up); `peak_angular_velocity`: the largest |ω|.",
     "- `peak_linear_acceleration`, `peak_angular_acceleration`, `peak_pan_acceleration`: largest finite "
@@ -161,7 +162,9 @@ def claims(results: dict, scenarios) -> list[tuple[str, str, str]]:
                  "; ".join(f"{s}: RMS while q̇_ca acts alone convex {_fmt(c['rms_delta_ca_only_m'])}, dynamical "
                            f"{_fmt(d['rms_delta_ca_only_m'])}; RMS while q̇_ca has any weight convex "
                            f"{_fmt(c['rms_delta_ca_m'])}, dynamical {_fmt(d['rms_delta_ca_m'])}; peak abs(δ) convex "
-                           f"{_fmt(c['peak_delta_ca_m'])}, dynamical {_fmt(d['peak_delta_ca_m'])}"
+                           f"{_fmt(c['peak_delta_ca_m'])}, dynamical {_fmt(d['peak_delta_ca_m'])}; from that peak back "
+                           f"to half convex {_fmt(c['delta_half_return_s'])} s, dynamical "
+                           f"{_fmt(d['delta_half_return_s'])} s"
                            for s, c, d in pairs),
                  "holds" if only and all(d < c for _, c, d in only) else "does not hold"))
     c2, d2 = get("test2", "convex"), get("test2", "dynamical")
