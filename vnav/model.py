@@ -7,7 +7,13 @@ signal ``snap`` (a :class:`~vnav.system.Snapshot`), which the others read.
 
 States of every vnav model: ``x, y, theta, pan, l`` (``l`` the curvilinear
 abscissa, ``l̇ = v``).  Discrete variables read here: ``c_l`` (so that
-``l - v_r t - c_l`` is the first component of ``e_coll``) and ``side`` (ε).
+``l - v_r t - c_l`` is the first component of ``e_coll``), ``side`` (ε),
+and the choices that change only at events: ``occ_track`` (the danger
+avoided, Remark 1), ``coll_track`` (the obstacle collision avoidance
+follows), ``sonar_n`` (the sonar ``d_coll`` and ``θ_det`` come from) and
+``sonar_k`` (the firing of the ring in effect, for its noise).  Each has a
+guard here that makes its change an event (``occ_switch``, ``coll_switch``,
+``sonar_switch``) and a function giving the new value for the reset.
 """
 
 from __future__ import annotations
