@@ -355,10 +355,7 @@ class _Run:
         as located.
         """
         def side(t):
-            g = self.guard(tr, self.ns(t, dense(t)))
-            if abs(g) <= self.guard_tol:
-                return 0
-            return 1 if (g > 0) == (tr.direction >= 0) else -1
+            return self._side(tr, self.guard(tr, self.ns(t, dense(t))))
 
         if tr.direction == 0 or side(t_root) >= 0:
             return t_root

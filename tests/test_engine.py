@@ -40,23 +40,27 @@ initial: {mode: a, state: {x: 0}}
     assert trace.status == "completed"
 
 
-def test_a_reset_that_carries_a_guard_across_zero_fires_it_at_that_instant():
-    """g = x + c - 0.5 with x(t) = 0.01 t and c lowered by 0.3 at each tick: the reset at t = 2 takes
-    g from +0.22 to -0.08 with no flow in between; that is a crossing, and it fires at t = 2."""
-    m = model("""
+def _offset_clock(step):
+    """g = x + c - 0.5 with x(t) = 0.01 t, and a clock that adds ``step`` to c every second."""
+    return model(f"""
 states: [x]
-discrete: {c: 1.0}
+discrete: {{c: 1.0}}
 modes:
-  a: {flow: {x: "0.01"}}
-  b: {flow: {x: "0"}, terminal: true}
+  a: {{flow: {{x: "0.01"}}}}
+  b: {{flow: {{x: "0"}}, terminal: true}}
 transitions:
-  - {name: lower, from: a, to: a, every: 1.0, reset: {c: "c - 0.3"}}
-  - {name: cross, from: a, to: b, guard: "x + c - 0.5", direction: falling}
-initial: {mode: a, state: {x: 0}}
+  - {{name: tick, from: a, to: a, every: 1.0, reset: {{c: "c + {step}"}}}}
+  - {{name: cross, from: a, to: b, guard: "x + c - 0.5", direction: falling}}
+initial: {{mode: a, state: {{x: 0}}}}
 """)
-    trace = simulate(m, 10.0)
+
+
+def test_a_reset_that_carries_a_guard_across_zero_fires_it_at_that_instant():
+    """c lowered by 0.3 at each tick: the reset at t = 2 takes g from +0.22 to -0.08 with no flow
+    in between; that is a crossing, and it fires at t = 2."""
+    trace = simulate(_offset_clock(-0.3), 10.0)
     # g = 0.01 t + 0.5 - 0.3 k after k ticks: 0.21 just after t = 1, 0.22 -> -0.08 at t = 2
-    assert [e.name for e in trace.events] == ["lower", "lower", "cross"]
+    assert [e.name for e in trace.events] == ["tick", "tick", "cross"]
     assert trace.events[-1].t == 2.0 and trace.final_mode == "b"
     assert trace.events[-1].discrete_before["c"] == pytest.approx(0.4)
 
@@ -80,19 +84,8 @@ initial: {mode: a, state: {x: 0.5}}
 
 def test_a_reset_that_moves_a_guard_away_from_zero_is_not_a_crossing():
     """The same model with c raised instead: the guard jumps further from zero and never fires."""
-    m = model("""
-states: [x]
-discrete: {c: 1.0}
-modes:
-  a: {flow: {x: "0.01"}}
-  b: {flow: {x: "0"}, terminal: true}
-transitions:
-  - {name: raise, from: a, to: a, every: 1.0, reset: {c: "c + 0.3"}}
-  - {name: cross, from: a, to: b, guard: "x + c - 0.5", direction: falling}
-initial: {mode: a, state: {x: 0}}
-""")
-    trace = simulate(m, 5.0)
-    assert {e.name for e in trace.events} == {"raise"} and trace.final_mode == "a"
+    trace = simulate(_offset_clock(0.3), 5.0)
+    assert {e.name for e in trace.events} == {"tick"} and trace.final_mode == "a"
 
 
 def test_guard_on_zero_at_entry_waits_for_a_real_crossing():

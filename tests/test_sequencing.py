@@ -159,6 +159,16 @@ def test_the_avoided_danger_changes_only_at_events(strategy):
         assert run_metrics(scenario, trace, strategy)["max_control_jump"] < 1e-6
 
 
+def _assert_smooth_between_events_and_safe(scenario, trace, strategy):
+    """q̇ has no jump inside a segment, no collision, and dynamical sequencing is continuous at events."""
+    coarse, finest = _hidden_jumps(trace)
+    assert coarse < 0.01 or finest < 0.2 * coarse, (coarse, finest)
+    m = run_metrics(scenario, trace, strategy)
+    assert not m["collision"]
+    if strategy == "dynamical":
+        assert m["max_control_jump"] < 1e-6
+
+
 def _surface_distances(trace, t):
     """Distance from the body to each obstacle's surface, from the pose alone."""
     x, y = trace.at(t)[:2]
@@ -183,12 +193,7 @@ def test_collision_avoidance_moves_to_a_nearer_obstacle_only_at_an_event(strateg
         d = _surface_distances(trace, t)
         assert trace.evaluate("d_coll", [t])[0] == pytest.approx(d[int(discrete["coll_track"])], abs=1e-9)
         assert trace.evaluate("clearance", [t])[0] == pytest.approx(d.min(), abs=1e-9)
-    coarse, finest = _hidden_jumps(trace)
-    assert coarse < 0.01 or finest < 0.2 * coarse, (coarse, finest)
-    m = run_metrics(scenario, trace, strategy)
-    assert not m["collision"]
-    if strategy == "dynamical":
-        assert m["max_control_jump"] < 1e-6
+    _assert_smooth_between_events_and_safe(scenario, trace, strategy)
 
 
 @pytest.mark.parametrize("strategy", ["convex", "dynamical"])
@@ -236,15 +241,10 @@ def test_sonar_direction_changes_only_at_events(strategy):
     smooth, and the run passes 18 s (it stalled near 17 s when the jump was left inside the flow)."""
     scenario, trace = run(_sonar("test1"), strategy, t_end=25.0)
     assert trace.status == "completed"
-    retracks = [e for e in trace.events if e.name.startswith("sonar_") and e.name != "sonar_fire"]
+    retracks = [e for e in trace.events if e.name.startswith("sonar_") and not e.name.startswith("sonar_fire")]
     assert len(retracks) >= 5
     assert all(e.discrete_before["sonar_n"] != e.discrete_after["sonar_n"] for e in retracks)
-    coarse, finest = _hidden_jumps(trace)
-    assert coarse < 0.01 or finest < 0.2 * coarse, (coarse, finest)
-    m = run_metrics(scenario, trace, strategy)
-    assert not m["collision"]
-    if strategy == "dynamical":
-        assert m["max_control_jump"] < 1e-6
+    _assert_smooth_between_events_and_safe(scenario, trace, strategy)
 
 
 def test_a_new_sonar_reading_below_d_minus_starts_collision_avoidance_at_the_firing():

@@ -202,6 +202,8 @@ class Snapshot:
     def true_clearance(self) -> float:
         """Distance from the body to the nearest obstacle surface from the geometry, whatever the
         sensing: contact is a fact of the world, not a sensor reading."""
+        if not self.ctx.sonar:
+            return self.nearest_proximity.d_coll
         x, y, theta = self.state[:3]
         return proximity_exact(x, y, theta, self.ctx.obstacles, self.ctx.geometry.body_radius).d_coll
 
