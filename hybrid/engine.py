@@ -315,8 +315,11 @@ class _Run:
             t_s = float(sol.t_events[first][0])
             x_minus = np.asarray(sol.y_events[first][0], dtype=float)
         if sol.status == 1 and first < len(guards):
-            t_s = self._past_jump(guards[first], sol.sol, t_s)
-            x_minus = np.asarray(sol.sol(t_s), dtype=float)
+            moved = self._past_jump(guards[first], sol.sol, t_s)
+            if moved != t_s:   # the segment then ends where the event is
+                t_s, x_minus = moved, np.asarray(sol.sol(moved), dtype=float)
+                sol.t = np.append(sol.t[:-1], t_s)
+                sol.y = np.column_stack([sol.y[:, :-1], x_minus])
         missed = self._first_step_crossing(guards, neutral, sol, t_start)
         if missed is not None and (t_s is None or missed[1] < t_s):
             first, t_s = missed

@@ -80,6 +80,7 @@ initial: {mode: a, state: {x: 0.5}}
     trace = simulate(m, 3.0)
     assert trace.status == "completed" and [e.name for e in trace.events] == ["step"]
     assert trace.final_discrete["seen"] >= 1.0 and trace.events[0].t == pytest.approx(0.5, abs=1e-9)
+    assert trace.segments[0].t1 == trace.events[0].t == trace.segments[1].t0   # no gap in the trace
 
 
 def test_a_reset_that_moves_a_guard_away_from_zero_is_not_a_crossing():
