@@ -53,3 +53,18 @@ def test_compare_runs_both_strategies(tmp_path):
     assert [m["strategy"] for m in table] == ["convex", "dynamical"]
     assert all(m["t_final_s"] == 5.0 for m in table)
     assert (tmp_path / "test1_compare.png").exists()
+
+
+def test_run_with_the_sonar_ring_fires_it_every_40_ms(tmp_path):
+    out, events = tmp_path / "m.json", tmp_path / "events.json"
+    assert main(["run", str(MODELS / "scenarios" / "test1.yaml"), "--sonar", "0.01", "--t-end", "2",
+                 "--json", str(out), "--events", str(events)]) == 0
+    m = json.loads(out.read_text())
+    assert m["sensing"] == "sonar" and m["sonar_noise_m"] == 0.01
+    fired = [e["t"] for e in json.loads(events.read_text())["events"] if e["name"].startswith("sonar_fire")]
+    assert len(fired) == 50 and abs(fired[-1] - 2.0) < 1e-9
+
+
+def test_negative_sonar_noise_is_a_usage_error_naming_the_option(capsys):
+    assert main(["run", str(MODELS / "scenarios" / "test1.yaml"), "--sonar", "-0.1"]) == 2
+    assert "--sonar: the noise is a standard deviation" in capsys.readouterr().err

@@ -20,17 +20,31 @@ def _write_json(path, data):
 
 def _summary(m: dict) -> str:
     rms = m["rms_delta_ca_m"]
-    return (f"{m['scenario']:8s} {m['strategy']:10s} sampled={m['sampled_s']:<4g} {m['status']:22s} "
+    sensing = "" if m["sensing"] != "sonar" else f" sonar={m['sonar_noise_m']:g}m"
+    return (f"{m['scenario']:8s} {m['strategy']:10s} sampled={m['sampled_s']:<4g}{sensing} {m['status']:22s} "
             f"success={m['success']!s:5s} t={m['t_final_s']:6.1f}s clearance={m['min_clearance_m']:.3f}m "
             f"error={m['final_feature_error_px']:.2f}px max_jump={m['max_control_jump']:.2e} "
             f"rms_delta={'-' if rms is None else f'{rms:.3f}'}m manoeuvres={m['manoeuvres']}")
+
+
+def _scenario(args):
+    """The scenario file, with ``--sonar`` applied."""
+    import dataclasses
+    from .scenario import load_scenario
+    scenario = load_scenario(args.scenario)
+    if args.sonar is not None:
+        if args.sonar < 0:
+            raise ValueError(f"--sonar: the noise is a standard deviation in metres and must be >= 0, "
+                             f"got {args.sonar:g}")
+        scenario = dataclasses.replace(scenario, sensing="sonar", sonar_noise=args.sonar)
+    return scenario
 
 
 def cmd_run(args) -> int:
     from .metrics import run_metrics
     from .plots import RunSamples, animate, figure_run
     from .runner import run
-    scenario, trace = run(args.scenario, args.strategy, sampled=args.sampled, t_end=args.t_end,
+    scenario, trace = run(_scenario(args), args.strategy, sampled=args.sampled, t_end=args.t_end,
                           progress=args.progress)
     metrics = run_metrics(scenario, trace, args.strategy)
     print(_summary(metrics))
@@ -60,7 +74,7 @@ def cmd_compare(args) -> int:
     from .runner import run
     runs, table = {}, []
     for strategy in ("convex", "dynamical"):
-        scenario, trace = run(args.scenario, strategy, sampled=args.sampled, t_end=args.t_end)
+        scenario, trace = run(_scenario(args), strategy, sampled=args.sampled, t_end=args.t_end)
         runs[strategy] = trace
         table.append(run_metrics(scenario, trace, strategy))
         print(_summary(table[-1]))
@@ -118,6 +132,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--strategy", default="dynamical", choices=strategies)
     run.add_argument("--sampled", type=float, metavar="T", help="zero-order hold period (s), e.g. 0.1")
     run.add_argument("--t-end", type=float, help="end time (default: the scenario's)")
+    run.add_argument("--sonar", type=float, nargs="?", const=0.0, metavar="NOISE_M",
+                     help="sense obstacles with the 16-sonar ring (optional noise, m) instead of the scenario's sensing")
     run.add_argument("--json", metavar="OUT", help="write the metrics JSON")
     run.add_argument("--events", metavar="OUT", help="write the engine's run JSON (event log, final state)")
     run.add_argument("--plots", metavar="DIR", help="write figures (PNG and SVG)")
@@ -129,6 +145,8 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("scenario")
     compare.add_argument("--sampled", type=float, metavar="T")
     compare.add_argument("--t-end", type=float, help="end time (default: the scenario's)")
+    compare.add_argument("--sonar", type=float, nargs="?", const=0.0, metavar="NOISE_M",
+                         help="sense obstacles with the 16-sonar ring (optional noise, m)")
     compare.add_argument("--json", metavar="OUT")
     compare.add_argument("--plots", metavar="DIR", default=None)
     compare.set_defaults(run=cmd_compare)

@@ -36,8 +36,6 @@ def _one(job):
     scenario, trace = run(scenario, strategy, sampled=how["sampled"])
     metrics = run_metrics(scenario, trace, strategy)
     metrics["wall_s"] = time.perf_counter() - start
-    metrics["sensing"] = scenario.sensing
-    metrics["sonar_noise_m"] = scenario.sonar_noise if scenario.sensing == "sonar" else None
     tag = f"{scenario_name}_{strategy}_{variant}"
     Path(out, f"{tag}.json").write_text(json.dumps(metrics, indent=2) + "\n")
     trace.to_json(Path(out, f"{tag}_events.json"))
