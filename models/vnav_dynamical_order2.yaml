@@ -333,4 +333,4 @@ transitions:
     priority: 11
 initial:
   mode: start
-  state: {x: 0.0, y: 0.0, theta: 0.0, pan: 0.0, l: 0.0}
+  state: {x: 0.0, y: 0.0, theta: 0.0, pan: 0.0, l: 0.0, w1: 0.0, w2: 0.0, w3: 0.0}   # e_dot* = 0: at rest
