@@ -135,6 +135,12 @@ def d_coll(ns):
     return _metres(ns["snap"].proximity.d_coll)
 
 
+def _nearer_by(tracked, near, margin: float) -> float:
+    """How much nearer ``near`` is than ``tracked`` beyond ``margin`` (m): the hysteresis test of
+    every re-selection of what collision avoidance acts on (positive: re-select)."""
+    return _metres(tracked.d_coll) - _metres(near.d_coll) - margin
+
+
 def clearance(ns):
     """Distance from the body to the nearest obstacle surface (m) from the geometry, also when
     the robot senses with its sonars: 0 is contact."""
@@ -162,7 +168,7 @@ def coll_switch(ns):
     near, tracked = snap.nearest_proximity, snap.proximity
     if near.index == tracked.index:
         return -float(ns["retarget_m"])
-    return _metres(tracked.d_coll) - _metres(near.d_coll) - float(ns["retarget_m"])
+    return _nearer_by(tracked, near, float(ns["retarget_m"]))
 
 
 def feature_error_px(ns):
@@ -254,7 +260,7 @@ def sonar_switch(ns):
     margin = snap.ctx.sonar_margin
     if not snap.ctx.sonar or snap.sonar_n is None:
         return -margin
-    return _metres(snap.proximity.d_coll) - _metres(snap.nearest_proximity.d_coll) - margin
+    return _nearer_by(snap.proximity, snap.nearest_proximity, margin)
 
 
 def e_ca_sonar(ns):
@@ -275,7 +281,7 @@ def sonar_fired(ns):
     after = ns["snap"].but(sonar_k=sonar_tick(ns))
     if after.sonar_n is None or not after.ctx.sonar:
         return -1 if after.sonar_n is None else after.sonar_n
-    if _metres(after.proximity.d_coll) - _metres(after.nearest_proximity.d_coll) > after.ctx.sonar_margin:
+    if _nearer_by(after.proximity, after.nearest_proximity, after.ctx.sonar_margin) > 0:
         return after.nearest_proximity.sensor
     return after.sonar_n
 
