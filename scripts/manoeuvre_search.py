@@ -66,9 +66,13 @@ def draw_graze(rng) -> dict:
 def draw_near_test2(rng) -> dict:
     """test2.yaml with O1 moved by up to 10 cm along x, 5 cm along y, its radius changed by up to
     3 cm and the start angles by up to 2 degrees: is the test-2 finding robust?"""
-    x, y, radius = 3.89 + rng.uniform(-0.1, 0.1), 0.98 + rng.uniform(-0.05, 0.05), 0.31 + rng.uniform(-0.03, 0.03)
-    return {"o1": (x, y, radius, 1.5), "o2": (6.0, -2.5, 0.2, 0.1),
-            "theta_deg": 1.0 + rng.uniform(-2.0, 2.0), "pan_deg": 2.3 + rng.uniform(-2.0, 2.0)}
+    from vnav.scenario import load_scenario
+    test2 = load_scenario(SCENARIO)
+    o1, o2 = test2.obstacles[:2]
+    theta, pan = (math.degrees(a) for a in test2.start[2:])
+    x, y, radius = o1.x + rng.uniform(-0.1, 0.1), o1.y + rng.uniform(-0.05, 0.05), o1.radius + rng.uniform(-0.03, 0.03)
+    return {"o1": (x, y, radius, o1.height), "o2": (o2.x, o2.y, o2.radius, o2.height),
+            "theta_deg": theta + rng.uniform(-2.0, 2.0), "pan_deg": pan + rng.uniform(-2.0, 2.0)}
 
 
 FAMILIES = {"variants": draw, "graze": draw_graze, "near_test2": draw_near_test2}
