@@ -276,3 +276,21 @@ def test_half_return_time_matches_an_exponential_decay():
     active = np.r_[np.ones(500 + len(t), bool), np.zeros(100, bool), np.ones(50, bool)]
     assert half_return_time(delta, active, dt) == pytest.approx(2 * np.log(2), abs=2 * dt)
     assert half_return_time(delta, np.zeros(len(delta), bool), dt) is None
+
+
+def test_back_on_envelope_time_matches_an_exponential_decay_and_needs_the_same_avoidance():
+    """|δ| = 0.3 e^{-t/2} is back within 2 cm of ξ0 at 2 ln 15 s; cut the avoidance before that and
+    it is never back (None), however close a later avoidance comes."""
+    from vnav.metrics import back_on_envelope_time, on_envelope
+    dt = 0.001
+    t = np.arange(0.0, 8.0, dt)
+    decay = 0.3 * np.exp(-t / 2.0)
+    assert back_on_envelope_time(decay, np.ones(len(t), bool), dt, 0.02) == pytest.approx(2 * np.log(15), abs=2 * dt)
+    short = t < 4.0
+    delta = np.r_[decay[short], np.full(100, 0.5), np.zeros(50)]
+    active = np.r_[np.ones(short.sum(), bool), np.zeros(100, bool), np.ones(50, bool)]
+    assert back_on_envelope_time(delta, active, dt, 0.02) is None
+    # on ξ0 means near (δ, α) = (0, 0): crossing the envelope steeply does not count
+    alpha = np.where(t < 6.0, 0.5, 0.0)
+    on = on_envelope(decay, alpha, np.ones(len(t), bool), 0.02, 0.1)
+    assert on.sum() * dt == pytest.approx(2.0, abs=2 * dt)

@@ -101,3 +101,42 @@ def test_dynamical_sequencing_enters_collision_avoidance_on_xi_minus_and_goes_de
             ns = trace.automaton.namespace("ca", entry.t, x, entry.discrete_after, trace.params)
             assert abs(ns["snap"].path[0]) == pytest.approx(trace.params["d_0"] - trace.params["d_minus"], abs=1e-6)
     assert peaks["dynamical"] > peaks["convex"] + 0.05
+
+
+def test_over_the_approach_family_dynamical_sequencing_leaves_collision_avoidance_before_it_is_back_on_xi0():
+    """The ξ0 finding over approaches (docs/results.md, 'ξ0 tracking against the approach'): with the
+    straight way 0.1 and 0.2 m from the obstacle, dynamical sequencing enters q̇_ca on ξ- and goes deeper
+    than convex combination; END_COLL (pan back to 0, θ = ϑ) ends the avoidance while |δ| is still
+    several cm, whereas convex combination, weighting q̇_ca until ξ+, gets back on ξ0 and follows it."""
+    from vnav.metrics import XI0_TOLERANCE_M
+    from vnav.study import approach_scenario
+    for clearance in (0.1, 0.2):
+        got = {}
+        for strategy in ("convex", "dynamical"):
+            scenario, trace = run(approach_scenario(clearance), strategy, t_end=32.0)
+            got[strategy] = run_metrics(scenario, trace, strategy)
+            if strategy == "dynamical":
+                leave = next(e for e in trace.events if e.source == "ca" and e.target != "ca")
+                x = [leave.state_after[name] for name in trace.automaton.states]
+                ns = trace.automaton.namespace(leave.target, leave.t, x, leave.discrete_after, trace.params)
+                assert abs(leave.state_after["pan"]) < 1e-6          # θ = ϑ: the camera along the base
+                assert abs(ns["snap"].path[0]) > 2 * XI0_TOLERANCE_M   # not back on ξ0
+        c, d = got["convex"], got["dynamical"]
+        assert d["time_in_controller_s"]["ca"] > 0 and d["back_on_xi0_s"] is None and d["time_on_xi0_s"] == 0
+        assert c["back_on_xi0_s"] is not None and c["time_on_xi0_s"] > 1.0
+        assert d["peak_delta_ca_m"] > c["peak_delta_ca_m"] + 0.05
+
+
+def test_with_stiffer_path_following_dynamical_sequencing_is_back_on_xi0_sooner_but_still_deeper():
+    """The gain study (docs/results.md): with λ_ca = 2, k = 0.2 for both strategies, dynamical sequencing is
+    back within 2 cm of ξ0 sooner after its deepest point than convex combination (the paper's "more
+    rapidly brought back"), while still going deeper; with our gains it is never back (test above)."""
+    got = {}
+    for strategy in ("convex", "dynamical"):
+        scenario, trace = run(MODELS / "scenarios" / "test1.yaml", strategy, t_end=40.0,
+                              params={"lambda_ca": 2.0, "k_coll": 0.2})
+        got[strategy] = run_metrics(scenario, trace, strategy)
+    c, d = got["convex"], got["dynamical"]
+    assert d["back_on_xi0_s"] is not None and c["back_on_xi0_s"] is not None
+    assert d["back_on_xi0_s"] < c["back_on_xi0_s"] - 2.0
+    assert d["peak_delta_ca_m"] > c["peak_delta_ca_m"] + 0.05

@@ -14,6 +14,9 @@ RETARGET_EVENTS = ("retarget", "coll_retarget", "sonar_retrack", "sonar_vs", "so
 TERMINALS = {"arrived": "arrived", "occlusion_stop": "occlusion_unavoidable", "collided": "collision"}
 #: speed (m/s) below which the sign of v does not count for manoeuvres
 MANOEUVRE_SPEED = 0.01
+#: |δ| (m) and |α| (rad) within which the robot is on ξ0 and moving along it (eq 9's goal (0, 0))
+XI0_TOLERANCE_M = 0.02
+XI0_ALPHA_RAD = 0.1
 #: parameters that shape the sequencing, as counted in section 4.2
 PARAMETERS = {
     "convex": {"gains": 3, "flags": 3, "switching_functions": 2, "distances": 6, "total": 14},
@@ -128,17 +131,9 @@ def active_controller(mode: str, mu_occ: float, mu_coll: float) -> str:
     return "blend"
 
 
-def half_return_time(delta, active, dt: float):
-    """Time from the largest ``|δ|`` of an avoidance to ``|δ|`` half of it, in the same avoidance.
-
-    ``active`` marks the samples where ``q̇_ca`` acts; an avoidance is a run
-    of consecutive active samples.  How fast the robot is brought back
-    towards ξ0 (section 4, first test).  None when nothing was avoided or
-    ``|δ|`` never halved before the avoidance ended.
-
-    >>> half_return_time([0.0, 0.1, 0.4, 0.3, 0.2, 0.1], [False, True, True, True, True, True], 0.5)
-    1.0
-    """
+def _deepest_avoidance(delta, active):
+    """``|δ|`` from the largest ``|δ|`` of the avoidance that holds it to that avoidance's end
+    (``active`` marks the samples where ``q̇_ca`` acts; an avoidance is a run of active samples)."""
     delta, active = np.abs(np.asarray(delta, dtype=float)), np.asarray(active, dtype=bool)
     idx = np.flatnonzero(active)
     if not len(idx):
@@ -146,9 +141,48 @@ def half_return_time(delta, active, dt: float):
     episodes = np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1)
     episode = max(episodes, key=lambda ep: float(np.max(delta[ep])))
     d = delta[episode]
-    k = int(np.argmax(d))
-    below = np.flatnonzero(d[k:] <= 0.5 * d[k])
+    return d[int(np.argmax(d)):]
+
+
+def _first_below(values, level, dt):
+    below = np.flatnonzero(values <= level)
     return float(below[0] * dt) if len(below) else None
+
+
+def half_return_time(delta, active, dt: float):
+    """Time from the largest ``|δ|`` of an avoidance to ``|δ|`` half of it, in the same avoidance.
+
+    How fast the robot is brought back towards ξ0 (section 4, first test).
+    None when nothing was avoided or ``|δ|`` never halved before the
+    avoidance ended.
+
+    >>> half_return_time([0.0, 0.1, 0.4, 0.3, 0.2, 0.1], [False, True, True, True, True, True], 0.5)
+    1.0
+    """
+    d = _deepest_avoidance(delta, active)
+    return None if d is None else _first_below(d, 0.5 * d[0], dt)
+
+
+def back_on_envelope_time(delta, active, dt: float, tolerance: float = XI0_TOLERANCE_M):
+    """Time from the largest ``|δ|`` of an avoidance until ``|δ| <= tolerance`` (the robot is back
+    on ξ0), in the same avoidance; None when the avoidance ends first.
+
+    >>> back_on_envelope_time([0.3, 0.2, 0.1, 0.01], [True] * 4, 0.5, 0.02)
+    1.5
+    """
+    d = _deepest_avoidance(delta, active)
+    return None if d is None else _first_below(d, tolerance, dt)
+
+
+def on_envelope(delta, alpha, active, tolerance: float = XI0_TOLERANCE_M, alpha_tolerance: float = XI0_ALPHA_RAD):
+    """Samples where the robot follows ξ0 while ``q̇_ca`` acts: the path-following errors of eq (9)
+    are near their goal ``(δ, α) = (0, 0)`` — on the envelope and along it, not crossing it.
+
+    >>> on_envelope([0.0, 0.01, 0.01, 0.3], [0.0, 0.5, 0.05, 0.0], [True, True, True, True]).tolist()
+    [True, False, True, False]
+    """
+    delta, alpha = np.abs(np.asarray(delta, dtype=float)), np.abs(np.asarray(alpha, dtype=float))
+    return np.asarray(active, dtype=bool) & (delta <= tolerance) & (alpha <= alpha_tolerance)
 
 
 def run_metrics(scenario, trace, strategy: str, dt: float = 0.01) -> dict:
@@ -156,10 +190,11 @@ def run_metrics(scenario, trace, strategy: str, dt: float = 0.01) -> dict:
     # one pass over the grid; its last point is the end of the run
     grid, states, modes, values = sample_grid(trace, dt, {
         "qdot": _control, "mu": _weights, "clearance": lambda ns: float(ns["clearance"]),
-        "occluded": lambda ns: float(ns["occluded"]), "delta": lambda ns: float(ns["snap"].path[0]),
+        "occluded": lambda ns: float(ns["occluded"]), "path": lambda ns: ns["snap"].path[:2],
     })
     controls, mus = np.array(values["qdot"]), np.array(values["mu"])
-    clearance, occluded, delta = np.array(values["clearance"]), values["occluded"], values["delta"]
+    clearance, occluded = np.array(values["clearance"]), values["occluded"]
+    delta, alpha = np.array(values["path"], dtype=float).T
     final_seg = trace.segments[-1]
     ns_final = trace.automaton.namespace(final_seg.mode, final_seg.t1, final_seg.x[-1], final_seg.discrete,
                                          trace.params)
@@ -179,7 +214,6 @@ def run_metrics(scenario, trace, strategy: str, dt: float = 0.01) -> dict:
     accel = np.diff(controls[:-1], axis=0) / dt if len(controls) > 2 else np.zeros((1, 3))
     active = [active_controller(m, *mu) for m, mu in zip(modes, mus)]
     time_in = {name: float(dt * sum(1 for a in active if a == name)) for name in ("vs", "oa", "ca", "blend")}
-    delta = np.array(delta)
     in_ca = np.array([a == "ca" or (a == "blend" and mu[1] > 0) for a, mu in zip(active, mus)])
     only_ca = np.array([a == "ca" for a in active])
     rms_delta = _rms(delta[in_ca])
@@ -208,6 +242,8 @@ def run_metrics(scenario, trace, strategy: str, dt: float = 0.01) -> dict:
         "rms_delta_ca_only_m": rms_delta_only,
         "peak_delta_ca_m": peak_delta,
         "delta_half_return_s": half_return_time(delta, in_ca, dt),
+        "back_on_xi0_s": back_on_envelope_time(delta, in_ca, dt),
+        "time_on_xi0_s": float(dt * np.sum(on_envelope(delta, alpha, in_ca))),
         "manoeuvres": reversals,
         "peak_linear_acceleration": float(np.max(np.abs(accel[:, 0]))),
         "peak_angular_acceleration": float(np.max(np.abs(accel[:, 1]))),

@@ -57,15 +57,21 @@ def _finish(fig, path):
 
 
 def draw_world(ax, scenario, envelopes=True):
-    """Obstacles (with ξ-, ξ0, ξ+), the landmark, the start and the goal."""
+    """Obstacles (with ξ-, ξ0, ξ+), the landmark, the start and the goal.
+
+    The envelopes are drawn where the base's centre M is when ``d_coll`` (measured from the body,
+    section 2.5.1) is d-, d0, d+: at obstacle radius + body radius + d, so that the path of M
+    lies on the ξ0 circle while the robot follows ξ0.
+    """
     env = scenario.envelopes
+    body = scenario.geometry.body_radius
     for ob in scenario.obstacles:
         tall = ob.height >= float(np.min(scenario.landmark.points()[:, 2]))
         ax.add_patch(Circle((ob.x, ob.y), ob.radius, color="0.25" if tall else "0.6", zorder=3))
         ax.text(ob.x, ob.y, ob.name, color="w", ha="center", va="center", fontsize=7, zorder=4)
         if envelopes:
             for d, style in ((env.d_minus, ":"), (env.d_0, "--"), (env.d_plus, ":")):
-                ax.add_patch(Circle((ob.x, ob.y), ob.radius + d, fill=False, ls=style, lw=0.7, color="0.4"))
+                ax.add_patch(Circle((ob.x, ob.y), ob.radius + body + d, fill=False, ls=style, lw=0.7, color="0.4"))
     pts = scenario.landmark.points()
     ax.plot(pts[:2, 0], pts[:2, 1], color="orange", lw=4, solid_capstyle="butt", zorder=4, label="landmark")
     goal, phi = scenario.goal_camera_pose()
@@ -86,14 +92,21 @@ def draw_robot(ax, x, y, theta, pan, scenario, color="k"):
                          closed=True, alpha=0.25, color=color))
 
 
+def _path_by_controller(ax, samples: RunSamples, origin=(0.0, 0.0), lw=1.6) -> list:
+    """The path of M (less ``origin``), each piece in the colour of the controller in force; the controllers."""
+    active = [active_controller(m, *mu) for m, mu in zip(samples.modes, samples.mus)]
+    xy = samples.states[:, :2] - np.asarray(origin, dtype=float)
+    for k in range(len(xy) - 1):
+        ax.plot(xy[k:k + 2, 0], xy[k:k + 2, 1], color=COLORS.get(active[k], "k"), lw=lw)
+    return active
+
+
 def plot_trajectory(ax, scenario, run, title=None):
     """The path of M coloured by the controller in force (``run``: a trace or :class:`RunSamples`)."""
     samples = _samples(run)
     grid, states, modes, mus = samples.grid, samples.states, samples.modes, samples.mus
     draw_world(ax, scenario)
-    active = [active_controller(m, *mu) for m, mu in zip(modes, mus)]
-    for k in range(len(grid) - 1):
-        ax.plot(states[k:k + 2, 0], states[k:k + 2, 1], color=COLORS.get(active[k], "k"), lw=1.6)
+    active = _path_by_controller(ax, samples)
     for label in ("vs", "oa", "ca", "blend"):
         if label in active:
             ax.plot([], [], color=COLORS[label], lw=2, label=label)
@@ -162,6 +175,55 @@ def figure_compare(scenario, runs, path=None):
             ax.plot(grid, mus[:, 1], color="tab:red", ls="--", lw=0.8, label="μ_coll")
         _mark_switches(ax, samples)
         ax.set_xlabel("t [s]")
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3)
+    return _finish(fig, path)
+
+
+def figure_approach(rows, samples: dict, envelopes, radius: float, body: float, path=None, shown=(0.0, 0.1, 0.2)):
+    """ξ0 tracking against the approach (the approach family of the study).
+
+    ``rows``: one per run (``clearance_m``, ``strategy``, ``obstacle_xy`` and the metrics of
+    :func:`vnav.study.approach_family`); ``samples``: :class:`RunSamples` by
+    ``(clearance, strategy)``.  Top: the paths of the ``shown`` clearances in
+    the obstacle's frame, with ξ-, ξ0, ξ+ where M is on them (radius + ``body`` + d); bottom: peak ``|δ|`` and the time
+    on ξ0 against the clearance of the straight way.
+    """
+    strategies = list(dict.fromkeys(r["strategy"] for r in rows))
+    fig, axes = plt.subplots(2, len(strategies), figsize=(5.5 * len(strategies), 8), squeeze=False)
+    for col, strategy in enumerate(strategies):
+        ax = axes[0, col]
+        ax.add_patch(Circle((0, 0), radius, color="0.6", zorder=3))
+        for d, style in ((envelopes.d_minus, ":"), (envelopes.d_0, "--"), (envelopes.d_plus, ":")):
+            ax.add_patch(Circle((0, 0), radius + body + d, fill=False, ls=style, lw=0.8, color="0.4"))
+        used = set()
+        for clearance in shown:
+            run = samples.get((clearance, strategy))
+            if run is None:
+                continue
+            (row,) = [r for r in rows if r["clearance_m"] == clearance and r["strategy"] == strategy]
+            used.update(_path_by_controller(ax, run, origin=row["obstacle_xy"], lw=1.2))
+        for label in ("vs", "ca", "blend"):
+            if label in used:
+                ax.plot([], [], color=COLORS[label], lw=2, label=label)
+        reach = radius + body + envelopes.d_plus + 0.3
+        ax.set_xlim(-reach - 0.3, reach + 0.5)
+        ax.set_ylim(-reach, 0.6 * reach)
+        ax.set_aspect("equal")
+        ax.set_title(f"{strategy}: straight way at {', '.join(f'{c:g}' for c in shown)} m (obstacle frame)")
+        ax.set_xlabel("x - x_O [m]")
+        ax.set_ylabel("y - y_O [m]")
+        ax.legend(fontsize=7, loc="upper left")
+        ax.grid(alpha=0.3)
+    for col, (key, label) in enumerate((("peak_delta_ca_m", "peak |δ| while q̇_ca acts [m]"),
+                                        ("time_on_xi0_s", "time on ξ0 (|δ| ≤ 2 cm, |α| ≤ 0.1) [s]"))):
+        ax = axes[1, min(col, len(strategies) - 1)]
+        for strategy in strategies:
+            mine = [r for r in rows if r["strategy"] == strategy]
+            ax.plot([r["clearance_m"] for r in mine], [np.nan if r[key] is None else r[key] for r in mine],
+                    "o-", label=strategy)
+        ax.set_xlabel("clearance of the straight way [m]")
+        ax.set_ylabel(label)
         ax.legend(fontsize=7)
         ax.grid(alpha=0.3)
     return _finish(fig, path)

@@ -46,6 +46,82 @@ def _one(job):
     return tag, metrics, samples
 
 
+#: the approach family: models/scenarios/approach.yaml with its obstacle moved sideways so that the
+#: straight way to the landmark passes at these distances (m) from its surface; runs end at APPROACH_T_END,
+#: after the avoidance
+APPROACH_CLEARANCES = tuple(round(0.05 * i, 2) for i in range(10))
+APPROACH_T_END = 40.0
+#: what the approach table keeps of each run's metrics
+APPROACH_FIELDS = ("min_clearance_m", "peak_delta_ca_m", "rms_delta_ca_m", "back_on_xi0_s", "time_on_xi0_s")
+
+
+#: the gain study: path-following gains of q̇_ca (eq 10, 15, 32) tried on test 1 and on approach.yaml as
+#: written, both strategies, runs ending at APPROACH_T_END
+GAIN_STUDY = {"lambda_ca": [0.6, 1.2, 2.0], "k_coll": [0.4, 0.2]}
+
+
+def gain_study(jobs: int = 2) -> list[dict]:
+    """ξ0 tracking against the gains of collision avoidance (rows of :func:`vnav.sweep.sweep`)."""
+    from .sweep import sweep
+    scenes = [MODELS / "scenarios" / f"{name}.yaml" for name in ("test1", "approach")]
+    return sweep(scenes, STRATEGIES, GAIN_STUDY, t_end=APPROACH_T_END, jobs=jobs, progress=False)
+
+
+def _gain_pairs(gains):
+    """(scenario, λ_ca, k, convex row, dynamical row) for each gain setting."""
+    key = lambda r: (r["scenario"], r["lambda_ca"], r["k_coll"])
+    by = {(key(r), r["strategy"]): r for r in gains}
+    return [(*k, by[(k, "convex")], by[(k, "dynamical")]) for k in dict.fromkeys(key(r) for r in gains)
+            if (k, "convex") in by and (k, "dynamical") in by]
+
+
+def _sooner(c, d) -> bool:
+    """Dynamical sequencing back on ξ0 sooner after its deepest point than convex combination."""
+    return d["back_on_xi0_s"] is not None and (c["back_on_xi0_s"] is None or d["back_on_xi0_s"] < c["back_on_xi0_s"])
+
+
+def approach_scenario(clearance: float):
+    """approach.yaml with the straight way at ``clearance`` m from the obstacle's surface."""
+    import dataclasses
+    from .scenario import load_scenario
+    base = load_scenario(MODELS / "scenarios" / "approach.yaml")
+    (ob,) = base.obstacles
+    y = base.start[1] + ob.radius + base.geometry.body_radius + clearance
+    return dataclasses.replace(base, obstacles=(dataclasses.replace(ob, y=y),))
+
+
+def _approach_one(job):
+    clearance, strategy, t_end = job
+    warnings.simplefilter("ignore")
+    from .metrics import run_metrics
+    from .runner import run
+    from .plots import RunSamples
+    scenario, trace = run(approach_scenario(clearance), strategy, t_end=t_end)
+    metrics = run_metrics(scenario, trace, strategy)
+    (ob,) = scenario.obstacles
+    row = {"clearance_m": clearance, "strategy": strategy, "obstacle_xy": [ob.x, ob.y],
+           "avoided": metrics["rms_delta_ca_m"] is not None,
+           # q̇_ca alone at some point: dynamical COLL (d_coll <= d-), convex AVOID (μ_coll = 1)
+           "reached_xi_minus": metrics["time_in_controller_s"]["ca"] > 0,
+           **{k: metrics[k] for k in APPROACH_FIELDS}}
+    return row, RunSamples.of(trace)
+
+
+def approach_family(clearances=APPROACH_CLEARANCES, jobs: int = 2, t_end: float = APPROACH_T_END,
+                    samples: dict | None = None) -> list[dict]:
+    """Both strategies on the approach family (ξ0 tracking against the approach offset): one row per run,
+    in the order of ``clearances``; ``samples``, when given, receives each run's
+    :class:`~vnav.plots.RunSamples` by ``(clearance, strategy)``."""
+    todo = [(c, st, t_end) for c in clearances for st in STRATEGIES]
+    rows = []
+    with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
+        for (clearance, strategy, _), (row, run_samples) in zip(todo, pool.map(_approach_one, todo)):
+            rows.append(row)
+            if samples is not None:
+                samples[(clearance, strategy)] = run_samples
+    return rows
+
+
 def run_all(out: Path, jobs: int = 2, scenarios=None, progress=True, samples: dict | None = None) -> dict:
     """Every run of the study; metrics by tag.  ``samples``, when given, receives the
     :class:`~vnav.plots.RunSamples` of each continuous run (for the comparison figures)."""
@@ -103,7 +179,10 @@ METRICS_HELP = [
     "`ca`; convex: μ_coll > 0). `rms_delta_ca_only_m`: the same while q̇_ca acts alone (dynamical: mode `ca`; "
     "convex: μ_coll = 1), the comparison in which both strategies apply the same law. `peak_delta_ca_m`: "
     "largest |δ| while q̇_ca has any weight. `delta_half_return_s`: in the avoidance with that peak, the time "
-    "from it until |δ| is half of it (how fast the robot is brought back towards ξ0).",
+    "from it until |δ| is half of it (how fast the robot is brought back towards ξ0). `back_on_xi0_s`: the "
+    "same until |δ| ≤ 2 cm (back on ξ0), none when the avoidance ends first. `time_on_xi0_s`: time with "
+    "|δ| ≤ 2 cm and |α| ≤ 0.1 rad while q̇_ca has any weight — the robot on ξ0 and moving along it, the goal "
+    "(δ, α) = (0, 0) of the path following (eq 9), not merely crossing the envelope.",
     "- `manoeuvres`: reversals of v between speeds above 1 cm/s; `min_linear_velocity`: the lowest v (0 for a "
     "run that starts or ends at rest, negative when the robot backs up); `peak_angular_velocity`: the largest |ω|.",
     "- `peak_linear_acceleration`, `peak_angular_acceleration`, `peak_pan_acceleration`: largest finite "
@@ -129,8 +208,36 @@ def _lookup(results: dict):
     return get
 
 
-def claims(results: dict, scenarios) -> list[tuple[str, str, str]]:
-    """Each claim of section 4 / Table 2 with our numbers and a verdict."""
+def _approach_summary(approach) -> dict:
+    """Per strategy over the approach family: runs that avoided, that got back on ξ0, time on ξ0, peak |δ|."""
+    out = {}
+    for st in STRATEGIES:
+        mine = [r for r in approach if r["strategy"] == st and r["avoided"]]
+        out[st] = {"avoided": len(mine), "back": sum(r["back_on_xi0_s"] is not None for r in mine),
+                   "on_s": sum(r["time_on_xi0_s"] for r in mine)}
+    both = [(c, d) for c in approach for d in approach if c["strategy"] == "convex" and d["strategy"] == "dynamical"
+            and c["clearance_m"] == d["clearance_m"] and c["avoided"] and d["avoided"]]
+    out["pairs"] = len(both)
+    out["dynamical_deeper"] = sum(d["peak_delta_ca_m"] > c["peak_delta_ca_m"] for c, d in both)
+    return out
+
+
+def _approach_claim(summary) -> str:
+    c, d = summary["convex"], summary["dynamical"]
+    return (f"; approach family ({len(APPROACH_CLEARANCES)} offsets): back on ξ0 (abs(δ) ≤ 2 cm) before the "
+            f"avoidance ends convex {c['back']}/{c['avoided']}, dynamical {d['back']}/{d['avoided']}; time on ξ0 "
+            f"(abs(δ) ≤ 2 cm, abs(α) ≤ 0.1) convex {c['on_s']:.1f} s, dynamical {d['on_s']:.1f} s; dynamical "
+            f"deeper in {summary['dynamical_deeper']}/{summary['pairs']} offsets both avoid")
+
+
+def _approach_favours_dynamical(summary) -> bool:
+    c, d = summary["convex"], summary["dynamical"]
+    return d["on_s"] > c["on_s"] and summary["dynamical_deeper"] < summary["pairs"]
+
+
+def claims(results: dict, scenarios, approach=None, gains=None) -> list[tuple[str, str, str]]:
+    """Each claim of section 4 / Table 2 with our numbers and a verdict (``approach``, ``gains``: the rows
+    of :func:`approach_family` and :func:`gain_study`, when they ran)."""
     get = _lookup(results)
     rows = []
     for st in STRATEGIES:
@@ -163,8 +270,23 @@ def claims(results: dict, scenarios) -> list[tuple[str, str, str]]:
                            f"{_fmt(c['peak_delta_ca_m'])}, dynamical {_fmt(d['peak_delta_ca_m'])}; from that peak back "
                            f"to half convex {_fmt(c['delta_half_return_s'])} s, dynamical "
                            f"{_fmt(d['delta_half_return_s'])} s"
-                           for s, c, d in pairs),
-                 "holds" if only and all(d < c for _, c, d in only) else "does not hold"))
+                           for s, c, d in pairs)
+                 + (_approach_claim(_approach_summary(approach)) if approach else ""),
+                 "holds" if only and all(d < c for _, c, d in only)
+                 and (not approach or _approach_favours_dynamical(_approach_summary(approach)))
+                 else "does not hold"))
+    if gains:
+        pairs_g = _gain_pairs(gains)
+        sooner = [(s, lam, k) for s, lam, k, c, d in pairs_g if _sooner(c, d)]
+        deeper = sum(d["peak_delta_ca_m"] > c["peak_delta_ca_m"] for *_, c, d in pairs_g
+                     if c["peak_delta_ca_m"] is not None and d["peak_delta_ca_m"] is not None)
+        rows.append(("dynamical sequencing brings the robot back towards ξ0 more rapidly (test 1), against the "
+                     "gains of q̇_ca",
+                     f"back on ξ0 (abs(δ) ≤ 2 cm) sooner after the deepest point with dynamical sequencing in "
+                     f"{len(sooner)} of {len(pairs_g)} (scenario, λ_ca, k) settings ("
+                     + (", ".join(f"{s} λ_ca={lam:g} k={k:g}" for s, lam, k in sooner) or "none")
+                     + f"); dynamical deeper in {deeper} of {len(pairs_g)}",
+                     "holds with stiffer path following only" if sooner else "does not hold"))
     c2, d2 = get("test2", "convex"), get("test2", "dynamical")
     if c2 and d2:
         rows.append(("test 2: convex combination manoeuvres (reversals of v), dynamical sequencing does not",
@@ -184,7 +306,7 @@ def claims(results: dict, scenarios) -> list[tuple[str, str, str]]:
     return rows
 
 
-def discussion(results: dict, scenarios) -> list[str]:
+def discussion(results: dict, scenarios, approach=None, gains=None) -> list[str]:
     """Paragraphs that explain each disagreement, with the numbers of this study."""
     get = _lookup(results)
     out = ["- **Leaving an obstacle with convex combination relies on one deviation from eq (19).** After "
@@ -245,7 +367,8 @@ def discussion(results: dict, scenarios) -> list[str]:
               "makes the switch continuous keeps that inward motion for about 1/τ_ca. From the deepest point δ "
               "returns through the sliding variable δ + kα at the rates λ_ca and v_r/k (0.6 1/s each with our "
               "gains), over several seconds, and collision avoidance ends (pan back to 0) before it has settled, "
-              "as the paper itself notes for its first obstacle. The claim is not supported by our runs.")
+              "as the paper itself notes for its first obstacle. The claim is not supported by our runs."
+            + (_approach_paragraph(approach) if approach else "") + (_gain_paragraph(gains) if gains else ""))
     c2, d2 = get("test2", "convex"), get("test2", "dynamical")
     if c2 and d2 and not (c2["manoeuvres"] > 0 and d2["manoeuvres"] == 0):
         out.append(
@@ -281,7 +404,70 @@ def discussion(results: dict, scenarios) -> list[str]:
     return out or ["- Every checked claim holds with our numbers."]
 
 
-def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenarios, wall: float):
+def _approach_paragraph(approach) -> str:
+    summary = _approach_summary(approach)
+    c, d = summary["convex"], summary["dynamical"]
+    return (f" The approach family (one low obstacle, the straight way moved from contact to "
+            f"{max(APPROACH_CLEARANCES):g} m off its surface; table and figure below) shows the same at every "
+            f"offset: where both avoid, dynamical sequencing goes deeper ({summary['dynamical_deeper']} of "
+            f"{summary['pairs']}) and is never back on ξ0 when `END_COLL` ends the avoidance ({d['back']} of "
+            f"{d['avoided']}), because the pan is back to 0 — the base heads for the landmark again — after a "
+            f"short arc; convex combination keeps q̇_ca weighted until ξ+, is back on ξ0 in {c['back']} of "
+            f"{c['avoided']} avoidances and follows it for {c['on_s']:.1f} s in all (dynamical {d['on_s']:.1f} s).")
+
+
+def _gain_paragraph(gains) -> str:
+    sooner = [(s, lam, k, c, d) for s, lam, k, c, d in _gain_pairs(gains) if _sooner(c, d)]
+    if not sooner:
+        return (" Stiffer path following (the gain study below) does not change this: dynamical sequencing is "
+                "never back on ξ0 sooner than convex combination.")
+    return (" Stiffer path following (the gain study below) changes one half of the picture: with "
+            + "; ".join(f"λ_ca={lam:g}, k={k:g} on {s} ({d['back_on_xi0_s']:.1f} s against "
+                        + (f"{c['back_on_xi0_s']:.1f} s" if c["back_on_xi0_s"] is not None else "never") + ")"
+                        for s, lam, k, c, d in sooner)
+            + " dynamical sequencing is back on ξ0 sooner after its deepest point than convex combination, whose "
+              "blended q̇_ca lets the robot drift back: the paper's \"more rapidly brought back\". It still goes "
+              "deeper in every setting (the gains are the same for both strategies, as in the paper).")
+
+
+def gain_section(gains) -> list[str]:
+    """The gain study's table for results.md."""
+    lines = ["## ξ0 tracking against the gains of collision avoidance", "",
+             f"test1 and `approach.yaml` (as written: the straight way 0.1 m from the obstacle) with λ_ca and k "
+             f"(eq 10, 15, 32) varied, the same for both strategies; runs end at {APPROACH_T_END:g} s. Columns as "
+             f"in the previous table; `vnav sweep models/scenarios/test1.yaml models/scenarios/approach.yaml "
+             f"--strategy convex dynamical --set lambda_ca=0.6,1.2,2.0 --set k_coll=0.4,0.2 --t-end 40` gives the "
+             f"same rows.", "",
+             "| scenario | λ_ca | k | peak abs(δ) convex / dynamical [m] | back on ξ0 convex / dynamical [s] | "
+             "time on ξ0 convex / dynamical [s] | min clearance convex / dynamical [m] |", "|---|---|---|---|---|---|---|"]
+    for s, lam, k, c, d in _gain_pairs(gains):
+        lines.append(f"| {s} | {lam:g} | {k:g} | {_fmt(c['peak_delta_ca_m'])} / {_fmt(d['peak_delta_ca_m'])} | "
+                     f"{_fmt(c['back_on_xi0_s'])} / {_fmt(d['back_on_xi0_s'])} | {c['time_on_xi0_s']:.2f} / "
+                     f"{d['time_on_xi0_s']:.2f} | {c['min_clearance_m']:.3f} / {d['min_clearance_m']:.3f} |")
+    return lines + [""]
+
+
+def approach_section(approach, figures: str) -> list[str]:
+    """The approach family's table and figure for results.md."""
+    lines = ["## ξ0 tracking against the approach", "",
+             f"`models/scenarios/approach.yaml` with its obstacle moved sideways: the straight way to the landmark "
+             f"passes at the given clearance from the obstacle's surface (0: the body would graze it). Each run "
+             f"ends at {APPROACH_T_END:g} s, after the avoidance. *back on ξ0*: from the deepest point to "
+             f"abs(δ) ≤ 2 cm within the avoidance (– : the avoidance ended first); *time on ξ0*: abs(δ) ≤ 2 cm and "
+             f"abs(α) ≤ 0.1 rad while q̇_ca acts (the goal (δ, α) = (0, 0) of eq 9). *q̇_ca alone*: dynamical "
+             f"`COLL` (d_coll ≤ d-), convex `AVOID` (μ_coll = 1).", "",
+             "| clearance [m] | strategy | avoided | q̇_ca alone | min clearance [m] | peak abs(δ) [m] | "
+             "RMS δ [m] | back on ξ0 [s] | time on ξ0 [s] |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in approach:
+        lines.append(f"| {r['clearance_m']:.2f} | {r['strategy']} | {_fmt(r['avoided'])} | "
+                     f"{_fmt(r['reached_xi_minus'])} | {r['min_clearance_m']:.3f} | {_fmt(r['peak_delta_ca_m'])} | "
+                     f"{_fmt(r['rms_delta_ca_m'])} | {_fmt(r['back_on_xi0_s'])} | {r['time_on_xi0_s']:.2f} |")
+    lines += ["", f"![ξ0 tracking against the approach]({figures}/approach.png)", ""]
+    return lines
+
+
+def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenarios, wall: float, approach=None,
+                  gains=None):
     lines = ["# Results: the comparative study", "",
              "Generated by `vnav reproduce --docs docs` — do not edit by hand. Every number below comes from "
              "the runs of this command (the metrics JSON of each run is in `out/study/`).", "",
@@ -289,9 +475,9 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
              "of wall time.", "",
              "## Claims of section 4 and Table 2, checked", "",
              "| claim | our numbers | verdict |", "|---|---|---|"]
-    for claim, numbers, verdict in claims(results, scenarios):
+    for claim, numbers, verdict in claims(results, scenarios, approach, gains):
         lines.append(f"| {claim} | {numbers} | {verdict} |")
-    lines += ["", "## Where our numbers disagree, and why", ""] + discussion(results, scenarios)
+    lines += ["", "## Where our numbers disagree, and why", ""] + discussion(results, scenarios, approach, gains)
     lines += ["", "## What the metrics mean", ""] + METRICS_HELP
     lines += ["", "## Every run", "",
               "| test | strategy | control | status | success | t [s] | min clearance [m] | final error [px] | "
@@ -308,6 +494,10 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
                      f"{_fmt(m['max_control_jump'])} | {_fmt(m['rms_delta_ca_m'])} | {_fmt(m['rms_delta_ca_only_m'])} | "
                      f"{_fmt(m['peak_delta_ca_m'])} | {m['manoeuvres']} | {m['min_linear_velocity']:.3f} | "
                      f"{m['max_speed']:.2f} | {m['path_length_m']:.2f} |")
+    if approach:
+        lines += [""] + approach_section(approach, figures)
+    if gains:
+        lines += gain_section(gains)
     lines += ["", "## Figures", ""]
     for name in scenarios:
         lines += [f"### {name}", "", f"![{name}: both strategies]({figures}/{name}_compare.png)", ""]
@@ -348,8 +538,17 @@ def reproduce(out: Path, docs: Path | None = None, jobs: int = 2, scenarios=None
                     shutil.copy(src, figures_dir / src.name)
     graphs = _graphs(figures_dir)
     (out / "summary.json").write_text(json.dumps(results, indent=2) + "\n")
+    approach_samples: dict = {}
+    approach = approach_family(jobs=jobs, samples=approach_samples)
+    (out / "approach.json").write_text(json.dumps(approach, indent=2) + "\n")
+    from .plots import figure_approach
+    shape = approach_scenario(0.0)
+    figure_approach(approach, approach_samples, shape.envelopes, shape.obstacles[0].radius,
+                    shape.geometry.body_radius, figures_dir / "approach.png")
+    gains = gain_study(jobs=jobs)
+    (out / "gains.json").write_text(json.dumps(gains, indent=2) + "\n")
     if docs:
-        write_results(results, docs, "figures", graphs, scenarios, time.perf_counter() - start)
+        write_results(results, docs, "figures", graphs, scenarios, time.perf_counter() - start, approach, gains)
     for tag in sorted(results):
         m = results[tag]
         print(f"{tag:32s} {m['status']:22s} success={m['success']!s:5s} t={m['t_final_s']:6.1f}s "
