@@ -294,3 +294,25 @@ def test_back_on_envelope_time_matches_an_exponential_decay_and_needs_the_same_a
     alpha = np.where(t < 6.0, 0.5, 0.0)
     on = on_envelope(decay, alpha, np.ones(len(t), bool), 0.02, 0.1)
     assert on.sum() * dt == pytest.approx(2.0, abs=2 * dt)
+
+
+def test_acceleration_jump_at_a_switch_matches_a_closed_form(tmp_path):
+    """q̇ = (t², 0, 0) until t = 1, then (1 + 3 (t - 1), 0, 0): the control is continuous at the switch and
+    its derivative jumps from 2 to 3, so the acceleration jump is 1 (a sampled run reports none)."""
+    from hybrid import load_model, simulate
+    path = tmp_path / "ramp.yaml"
+    path.write_text(
+        "name: ramp\nstates: [x]\nparams: {T_sample: 0.0}\n"
+        "modes:\n"
+        "  a: {flow: {x: '1.0'}, outputs: {qdot: '[t * t, 0.0, 0.0]'}}\n"
+        "  b: {flow: {x: '1.0'}, outputs: {qdot: '[1.0 + 3.0 * (t - 1.0), 0.0, 0.0]'}}\n"
+        "transitions:\n"
+        "  - {name: go, from: a, to: b, guard: 'x - 1.0', direction: rising}\n"
+        "initial: {mode: a, state: {x: 0.0}}\n")
+    model = load_model(path)
+    (row,) = switch_jumps(simulate(model, t_end=2.0))
+    assert row["t"] == pytest.approx(1.0, abs=1e-9)
+    assert row["jump"] == pytest.approx(0.0, abs=1e-8)
+    assert row["accel_jump"] == pytest.approx(1.0, abs=1e-5)
+    (held,) = switch_jumps(simulate(model, t_end=2.0, params={"T_sample": 0.1}))
+    assert "accel_jump" not in held and row["jump"] == pytest.approx(held["jump"])

@@ -27,6 +27,9 @@ def test_dynamical_sequencing_succeeds_with_continuous_control(test):
     reached = m["min_clearance_m"] <= 0.3 + 1e-9
     assert any(s["to"] == "ca" for s in m["switches"]) == reached
     assert reached == (test != "test2")
+    # continuity at first order only (Table 2): where controllers switch, q̈ jumps
+    if reached:
+        assert m["max_acceleration_jump"] > 0.1
 
 
 def test_in_test2_convex_combination_reverses_near_a_local_minimum_and_dynamical_sequencing_does_not():

@@ -60,8 +60,27 @@ def control_at(trace, segment, index):
     return np.asarray(ns["qdot"], dtype=float)
 
 
+def _control_rate(trace, segment, t: float, side: int) -> np.ndarray | None:
+    """One-sided ``dq̇/dt`` at ``t`` within ``segment`` (``side`` +1: from the right, -1: from the left),
+    by a second-order one-sided difference on the dense output; None for a segment of no duration."""
+    length = segment.t1 - segment.t0
+    if length <= 0:
+        return None
+    h = min(1e-3, length / 4)
+    model = trace.automaton
+
+    def qdot(time):
+        ns = model.namespace(segment.mode, time, segment.at(time), segment.discrete, trace.params)
+        return np.asarray(ns["qdot"], dtype=float)
+
+    f0, f1, f2 = qdot(t), qdot(t + side * h), qdot(t + 2 * side * h)
+    return side * (-3.0 * f0 + 4.0 * f1 - f2) / (2.0 * h)
+
+
 def switch_jumps(trace) -> list[dict]:
-    """``|q̇(t_s+) - q̇(t_s-)|`` at every switch of the control law."""
+    """``|q̇(t_s+) - q̇(t_s-)|`` at every switch of the control law, and with continuous control (no
+    zero-order hold) the jump of the acceleration ``|q̈(t_s+) - q̈(t_s-)|`` (dynamical sequencing is
+    continuous at first order only, section 4.2)."""
     pairs = _boundaries(trace)
     rows = []
     for event in trace.events:
@@ -78,6 +97,10 @@ def switch_jumps(trace) -> list[dict]:
             before, after = pairs[row["t"]]
             jump = control_at(trace, after, 0) - control_at(trace, before, -1)
             row["jump"] = float(np.linalg.norm(jump))
+            if not trace.params.get("T_sample"):
+                left, right = _control_rate(trace, before, row["t"], -1), _control_rate(trace, after, row["t"], +1)
+                if left is not None and right is not None:
+                    row["accel_jump"] = float(np.linalg.norm(right - left))
     return rows
 
 
@@ -209,6 +232,7 @@ def run_metrics(scenario, trace, strategy: str, dt: float = 0.01) -> dict:
         status = trace.status
     jumps = switch_jumps(trace)
     measured = [j["jump"] for j in jumps if "jump" in j]
+    accel_jumps = [j["accel_jump"] for j in jumps if "accel_jump" in j]
     v = controls[:, 0]
     reversals = count_manoeuvres(v)
     accel = np.diff(controls[:-1], axis=0) / dt if len(controls) > 2 else np.zeros((1, 3))
@@ -237,6 +261,7 @@ def run_metrics(scenario, trace, strategy: str, dt: float = 0.01) -> dict:
         "t_final_s": float(trace.final_t),
         "switches": jumps,
         "max_control_jump": float(max(measured)) if measured else 0.0,
+        "max_acceleration_jump": float(max(accel_jumps)) if accel_jumps else None,
         "path_length_m": float(np.sum(np.hypot(*np.diff(xy, axis=0).T))),
         "rms_delta_ca_m": rms_delta,
         "rms_delta_ca_only_m": rms_delta_only,

@@ -183,6 +183,9 @@ METRICS_HELP = [
     "same until |δ| ≤ 2 cm (back on ξ0), none when the avoidance ends first. `time_on_xi0_s`: time with "
     "|δ| ≤ 2 cm and |α| ≤ 0.1 rad while q̇_ca has any weight — the robot on ξ0 and moving along it, the goal "
     "(δ, α) = (0, 0) of the path following (eq 9), not merely crossing the envelope.",
+    "- `max_acceleration_jump`: largest |q̈(t_s+) - q̈(t_s-)| over the switches (one-sided differences of q̇ on "
+    "the dense output at each event; continuous control only, none under a zero-order hold); `accel_jump` in "
+    "`switches` gives each one.",
     "- `manoeuvres`: reversals of v between speeds above 1 cm/s; `min_linear_velocity`: the lowest v (0 for a "
     "run that starts or ends at rest, negative when the robot backs up); `peak_angular_velocity`: the largest |ω|.",
     "- `peak_linear_acceleration`, `peak_angular_acceleration`, `peak_pan_acceleration`: largest finite "
@@ -298,11 +301,16 @@ def claims(results: dict, scenarios, approach=None, gains=None) -> list[tuple[st
                  "convex 14 (3 gains, 3 flags, 2 switching functions, 6 distances); dynamical 9 (2 gains, "
                  "4 flags, 3 distances)", "holds (by construction)"))
     acc = [(s, get(s, "convex"), get(s, "dynamical")) for s in scenarios]
-    rows.append(("sudden variations of the acceleration may occur with dynamical sequencing (Table 2)",
-                 "; ".join(f"{s}: peak dv/dt convex {_fmt(c['peak_linear_acceleration'])}, dynamical "
-                           f"{_fmt(d['peak_linear_acceleration'])} m/s², peak dω/dt convex "
-                           f"{_fmt(c['peak_angular_acceleration'])}, dynamical {_fmt(d['peak_angular_acceleration'])}"
-                           f" rad/s²" for s, c, d in acc if c and d), "see numbers"))
+    acc = [(s, c, d) for s, c, d in acc if c and d]
+    rows.append(("sudden variations of the acceleration may occur with dynamical sequencing (Table 2: continuity "
+                 "at first order only)",
+                 "; ".join(f"{s}: largest jump of q̈ at a switch convex {_fmt(c['max_acceleration_jump'])}, dynamical "
+                           f"{_fmt(d['max_acceleration_jump'])}; peak dv/dt convex "
+                           f"{_fmt(c['peak_linear_acceleration'])}, dynamical {_fmt(d['peak_linear_acceleration'])} "
+                           f"m/s², peak dω/dt convex {_fmt(c['peak_angular_acceleration'])}, dynamical "
+                           f"{_fmt(d['peak_angular_acceleration'])} rad/s²" for s, c, d in acc),
+                 "holds (it occurs where controllers switch)"
+                 if any((d["max_acceleration_jump"] or 0.0) > 0.1 for _, _, d in acc) else "does not hold"))
     return rows
 
 
@@ -396,11 +404,15 @@ def discussion(results: dict, scenarios, approach=None, gains=None) -> list[str]
     acc = [(s, get(s, "convex"), get(s, "dynamical")) for s in scenarios if get(s, "convex") and get(s, "dynamical")]
     if acc:
         out.append(
-            "- **Acceleration at switches.** Dynamical sequencing is continuous only at first order: its "
-            "transients κ e^{-τ(t-t_s)} give larger peaks of dv/dt than convex combination where the latter has no "
-            "jump (" + "; ".join(f"{s}: {d['peak_linear_acceleration']:.2f} vs {c['peak_linear_acceleration']:.2f}"
-                                 f" m/s²" for s, c, d in acc)
-            + "), as Table 2 warns; where convex combination jumps (see above) its peaks are far larger.")
+            "- **Acceleration at switches.** Dynamical sequencing is continuous only at first order: at a switch "
+            "κ e^{-τ(t-t_s)} starts with the slope -τκ while the previous law stops, so q̈ jumps (largest jump "
+            + "; ".join(f"{s}: {_fmt(d['max_acceleration_jump'])} dynamical against {_fmt(c['max_acceleration_jump'])} "
+                        f"convex" for s, c, d in acc)
+            + "), as Table 2 warns, and its peaks of dv/dt are larger where convex combination has no jump ("
+            + "; ".join(f"{s}: {d['peak_linear_acceleration']:.2f} vs {c['peak_linear_acceleration']:.2f} m/s²"
+                        for s, c, d in acc)
+            + "). Convex combination is not C¹ at its switches either: μ_occ and μ_coll (eq 18-19) start and stop "
+              "their ramps with a non-zero slope; where it jumps (see above) its peaks are far larger.")
     return out or ["- Every checked claim holds with our numbers."]
 
 

@@ -14,6 +14,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 COLUMNS = ("success", "status", "t_final_s", "min_clearance_m", "final_feature_error_px", "max_control_jump",
+           "max_acceleration_jump",
            "rms_delta_ca_m", "rms_delta_ca_only_m", "peak_delta_ca_m", "delta_half_return_s", "back_on_xi0_s",
            "time_on_xi0_s", "manoeuvres",
            "min_linear_velocity", "max_speed", "path_length_m")
