@@ -225,6 +225,13 @@ transitions:
     direction: rising
     when: "AVOID and not LEAVE and pan_armed"   # not at once when the pan starts on the other side
     reset: {LEAVE: "True", d1: "min(d_coll, d_plus - 0.01)", t_leave: t}
+  - name: leave_turn          # or aligned again a full turn later (θ = ϑ as directions: pan = 2π on the other side)
+    from: navigate            # the pan never reached the avoidance side: the base went round the obstacle
+    to: navigate
+    guard: "side * pan - 2 * pi"
+    direction: rising
+    when: "AVOID and not LEAVE"
+    reset: {LEAVE: "True", d1: "min(d_coll, d_plus - 0.01)", t_leave: t}
   - name: avoid_again
     from: navigate
     to: navigate

@@ -24,7 +24,10 @@ reversals:
 
     python scripts/manoeuvre_search.py --family graze --samples 30 --seed 5 --t-end 40
 
-``--family near_test2`` perturbs test 2 itself (its robustness, docs/theory.md).
+``--family near_test2`` perturbs test 2 itself (its robustness, docs/theory.md).  ``--family test1_like``
+puts two low obstacles beside test 1's path (how often each strategy gets past both, docs/theory.md):
+
+    python scripts/manoeuvre_search.py --family test1_like --samples 24 --seed 2 --strategy dynamical --t-end 200
 """
 
 from __future__ import annotations
@@ -75,7 +78,31 @@ def draw_near_test2(rng) -> dict:
             "theta_deg": theta + rng.uniform(-2.0, 2.0), "pan_deg": pan + rng.uniform(-2.0, 2.0)}
 
 
-FAMILIES = {"variants": draw, "graze": draw_graze, "near_test2": draw_near_test2}
+#: test 1 without obstacles: M's path (x, y) sampled from the runs (both strategies pass within a few cm)
+TEST1_PATH = np.array([[0.79, -0.33], [1.06, -0.44], [2.0, -0.58], [2.29, -0.63], [2.82, -0.57], [3.0, -0.58],
+                       [3.33, -0.49], [3.45, -0.5], [3.68, -0.42], [3.76, -0.43], [3.92, -0.35], [3.98, -0.36],
+                       [4.1, -0.3]])
+
+
+def draw_test1_like(rng) -> dict:
+    """test 1's start with two low obstacles beside its obstacle-free path, one near x = 1.6-2.3 m and one
+    near x = 3.6-4.3 m, each 0.05-0.25 m from the body's path on either side, at least 1.45 m apart
+    (surfaces): does each strategy get past both?"""
+    xs, ys = TEST1_PATH.T
+    while True:
+        obstacles = []
+        for low, high in ((1.6, 2.3), (3.6, 4.3)):
+            x, r, c, side = rng.uniform(low, high), rng.choice([0.25, 0.3]), rng.uniform(0.05, 0.25), rng.choice([-1, 1])
+            y = np.interp(x, xs, ys)
+            heading = math.atan((np.interp(x + 0.05, xs, ys) - np.interp(x - 0.05, xs, ys)) / 0.1)
+            offset = side * (r + 0.25 + c)
+            obstacles.append((x - offset * math.sin(heading), y + offset * math.cos(heading), float(r), 0.1))
+        (a, b) = obstacles
+        if math.hypot(a[0] - b[0], a[1] - b[1]) - a[2] - b[2] >= 1.45:
+            return {"o1": a, "o2": b, "theta_deg": 0.0, "pan_deg": -26.0}
+
+
+FAMILIES = {"variants": draw, "graze": draw_graze, "near_test2": draw_near_test2, "test1_like": draw_test1_like}
 
 
 def run_variant(variant: dict, strategy: str, t_end: float, skip: float) -> dict:

@@ -214,6 +214,23 @@ def test_leaving_an_obstacle_needs_the_pan_to_come_back_from_the_avoidance_side(
     assert trace.at(t_leave)[3] == pytest.approx(0.0, abs=1e-6)   # it ended with the pan back at 0
 
 
+def test_camera_and_base_aligned_again_a_full_turn_later_also_ends_collision_avoidance():
+    """θ = ϑ compares directions: pan = 2π on the side opposite the avoidance is the camera along the base
+    again.  In round_the_back.yaml the pan never reaches the avoidance side, so pan = 0 never comes back;
+    the avoidance ends at pan = 2π (coll_end_turn) after one turn round O1, and the robot arrives."""
+    scenario, trace = run(SCENARIOS / "round_the_back.yaml", "dynamical")
+    m = run_metrics(scenario, trace, "dynamical")
+    assert m["success"], m["status"]
+    (turn,) = [e for e in trace.events if e.name == "coll_end_turn"]
+    entry = [e for e in trace.events if e.name.startswith("coll_") and e.target == "ca" and e.t < turn.t][-1]
+    side = entry.discrete_after["side"]
+    assert not turn.discrete_before["pan_armed"]                 # pan = 0 from the avoidance side: impossible
+    assert side * turn.state_before["pan"] == pytest.approx(2 * np.pi, abs=1e-6)
+    # between entry and this end the pan stayed on the other side, so it never crossed 0
+    grid = np.linspace(entry.t, turn.t, 400)
+    assert np.all(side * np.array([trace.at(t)[3] for t in grid]) > 0)
+
+
 def test_damping_the_inverse_of_J_occ_removes_the_convex_reversal_of_leaving_yaml():
     """Eq (5) near a rank loss of J_occ makes q̇_oa swing and convex combination back up
     (docs/theory.md); the damped inverse (damping_oa, not in the paper) keeps v > 0 there."""

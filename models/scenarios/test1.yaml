@@ -9,8 +9,8 @@ robot:
 landmark: {x: 7.0, y: 0.0, height: 0.4, size: 0.5, facing_deg: 180}
 goal: {distance: 2.0}
 obstacles:
-  - {name: O1, x: 2.0, y: 0.55, radius: 0.3, height: 0.15}
-  - {name: O2, x: 3.7, y: -0.55, radius: 0.25, height: 0.15}
+  - {name: O1, x: 2.0, y: 0.55, radius: 0.3, height: 0.1}
+  - {name: O2, x: 3.7, y: -0.55, radius: 0.25, height: 0.1}
 envelopes:
   image_px: {D_minus: 50, D_0: 100, D_plus: 150}
   distance_m: {d_minus: 0.3, d_0: 0.5, d_plus: 0.7}
