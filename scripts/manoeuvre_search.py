@@ -129,7 +129,12 @@ def run_variant(variant: dict, strategy: str, t_end: float, skip: float) -> dict
     v = np.array(trace.evaluate(lambda ns: float(ns["qdot"][0]), grid))
     mu_coll = np.array(trace.evaluate(lambda ns: float(ns["mu_coll"]) if "mu_coll" in ns else math.nan, grid))
     late = grid > skip
+    # the obstacles whose xi_0 the base entered (convex) or whose xi_- started collision avoidance (dynamical)
+    met = sorted({int(e.discrete_after["coll_track"]) for e in trace.events
+                  if e.name in ("coll_zone", "coll_retarget")} if strategy == "convex" else
+                 {int(e.discrete_after["coll_obstacle"]) for e in trace.events if e.target == "ca" and e.source != "ca"})
     return {**row, "outcome": trace.final_mode, "t_s": round(float(trace.final_t), 1),
+            "obstacles_met": " ".join(f"O{i + 1}" for i in met) or "none",
             "reversals_after_skip": count_manoeuvres(v[late]), "reversals_all": count_manoeuvres(v),
             "min_v_after_skip": round(float(np.min(v[late])), 3) if late.any() else None,
             "t_min_v": round(float(grid[late][np.argmin(v[late])]), 2) if late.any() else None,
