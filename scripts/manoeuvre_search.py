@@ -86,8 +86,8 @@ TEST1_PATH = np.array([[0.79, -0.33], [1.06, -0.44], [2.0, -0.58], [2.29, -0.63]
 
 def draw_test1_like(rng) -> dict:
     """test 1's start with two low obstacles beside its obstacle-free path, one near x = 1.6-2.3 m and one
-    near x = 3.6-4.3 m, each 0.05-0.25 m from the body's path on either side, at least 1.45 m apart
-    (surfaces): does each strategy get past both?"""
+    near x = 3.6-4.3 m, each on the path's normal with its surface 0.05-0.25 m from the body there, on
+    either side, at least 1.45 m apart (surfaces): does each strategy get past both?"""
     xs, ys = TEST1_PATH.T
     while True:
         obstacles = []

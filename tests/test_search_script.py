@@ -1,0 +1,46 @@
+"""scripts/manoeuvre_search.py: its families draw what their docstrings say, and one variant runs."""
+
+import importlib.util
+import math
+
+import numpy as np
+import pytest
+
+from conftest import ROOT
+
+
+@pytest.fixture(scope="module")
+def search():
+    spec = importlib.util.spec_from_file_location("manoeuvre_search", ROOT / "scripts" / "manoeuvre_search.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_test1_like_obstacles_sit_beside_the_path_and_apart(search):
+    rng = np.random.default_rng(0)
+    xs, ys = search.TEST1_PATH.T
+    for _ in range(50):
+        v = search.draw_test1_like(rng)
+        (a, b) = v["o1"], v["o2"]
+        assert math.hypot(a[0] - b[0], a[1] - b[1]) - a[2] - b[2] >= 1.45
+        for (x, y, r, h), (low, high) in zip((a, b), ((1.6, 2.3), (3.6, 4.3))):
+            assert h == 0.1
+            # the obstacle lies on the path's normal at some x in the range, its surface 0.05-0.25 m
+            # from the body (radius 0.25) there: find where the tangent component of (O - P(x)) vanishes
+            px = np.linspace(low, high, 20001)
+            py = np.interp(px, xs, ys)
+            slope = (np.interp(px + 0.05, xs, ys) - np.interp(px - 0.05, xs, ys)) / 0.1
+            tangent = np.stack([np.ones_like(px), slope]) / np.hypot(1.0, slope)
+            along = (x - px) * tangent[0] + (y - py) * tangent[1]
+            feet = np.flatnonzero(np.abs(along) < 2e-4)
+            gaps = np.hypot(x - px[feet], y - py[feet]) - r - 0.25
+            assert len(feet) and np.any((gaps >= 0.05 - 1e-3) & (gaps <= 0.25 + 1e-3))
+        assert (v["theta_deg"], v["pan_deg"]) == (0.0, -26.0)
+
+
+def test_one_given_variant_runs_and_reports(search, capsys):
+    assert search.main(["--o1", "2.0", "-1.2", "0.3", "0.1", "--o2", "3.9", "0.9", "0.3", "0.1",
+                        "--pan", "-26", "--t-end", "3", "--strategy", "dynamical"]) == 0
+    out = capsys.readouterr().out
+    assert "outcome=" in out and "obstacles_met=none" in out
