@@ -84,21 +84,29 @@ TEST1_PATH = np.array([[0.79, -0.33], [1.06, -0.44], [2.0, -0.58], [2.29, -0.63]
                        [4.1, -0.3]])
 
 
+#: where test1_like puts its two obstacles along x (m)
+TEST1_RANGES = ((1.6, 2.3), (3.2, 3.9))
+
+
 def draw_test1_like(rng) -> dict:
     """test 1's start with two low obstacles beside its obstacle-free path, one near x = 1.6-2.3 m and one
-    near x = 3.6-4.3 m, each on the path's normal with its surface 0.05-0.25 m from the body there, on
-    either side, at least 1.45 m apart (surfaces): does each strategy get past both?"""
+    near x = 3.2-3.9 m, each on the path's normal with its surface 0.05-0.25 m from the body there, on
+    either side, at least 1.45 m apart (surfaces) and outside d+ of the robot at the goal (the spacing
+    and the goal assumptions of section 2.5.1): does each strategy get past both?"""
+    from vnav.scenario import Obstacle, load_scenario
+    test1 = load_scenario(ROOT / "models" / "scenarios" / "test1.yaml")
     xs, ys = TEST1_PATH.T
     while True:
         obstacles = []
-        for low, high in ((1.6, 2.3), (3.6, 4.3)):
+        for low, high in TEST1_RANGES:
             x, r, c, side = rng.uniform(low, high), rng.choice([0.25, 0.3]), rng.uniform(0.05, 0.25), rng.choice([-1, 1])
             y = np.interp(x, xs, ys)
             heading = math.atan((np.interp(x + 0.05, xs, ys) - np.interp(x - 0.05, xs, ys)) / 0.1)
             offset = side * (r + 0.25 + c)
             obstacles.append((x - offset * math.sin(heading), y + offset * math.cos(heading), float(r), 0.1))
         (a, b) = obstacles
-        if math.hypot(a[0] - b[0], a[1] - b[1]) - a[2] - b[2] >= 1.45:
+        if (math.hypot(a[0] - b[0], a[1] - b[1]) - a[2] - b[2] >= 1.45
+                and min(test1.goal_clearance(Obstacle("O", *o)) for o in obstacles) >= test1.envelopes.d_plus):
             return {"o1": a, "o2": b, "theta_deg": 0.0, "pan_deg": -26.0}
 
 

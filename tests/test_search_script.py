@@ -18,13 +18,16 @@ def search():
 
 
 def test_test1_like_obstacles_sit_beside_the_path_and_apart(search):
+    from vnav.scenario import Obstacle, load_scenario
+    test1 = load_scenario(ROOT / "models" / "scenarios" / "test1.yaml")
     rng = np.random.default_rng(0)
     xs, ys = search.TEST1_PATH.T
     for _ in range(50):
         v = search.draw_test1_like(rng)
         (a, b) = v["o1"], v["o2"]
         assert math.hypot(a[0] - b[0], a[1] - b[1]) - a[2] - b[2] >= 1.45
-        for (x, y, r, h), (low, high) in zip((a, b), ((1.6, 2.3), (3.6, 4.3))):
+        for (x, y, r, h), (low, high) in zip((a, b), search.TEST1_RANGES):
+            assert test1.goal_clearance(Obstacle("O", x, y, r, h)) >= 0.7
             assert h == 0.1
             # the obstacle lies on the path's normal at some x in the range, its surface 0.05-0.25 m
             # from the body (radius 0.25) there: find where the tangent component of (O - P(x)) vanishes

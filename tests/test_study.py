@@ -143,3 +143,22 @@ def test_with_stiffer_path_following_dynamical_sequencing_is_back_on_xi0_sooner_
     assert d["back_on_xi0_s"] is not None and c["back_on_xi0_s"] is not None
     assert d["back_on_xi0_s"] < c["back_on_xi0_s"] - 2.0
     assert d["peak_delta_ca_m"] > c["peak_delta_ca_m"] + 0.05
+
+
+def test_the_xi0_rows_of_the_claims_table_follow_the_numbers():
+    """The verdicts of the two ξ0 rows come from the approach and gain rows given, not from text."""
+    from vnav.study import claims
+    def run_row(strategy, peak, back, on, clearance=0.1):
+        return {"clearance_m": clearance, "strategy": strategy, "avoided": peak is not None, "peak_delta_ca_m": peak,
+                "back_on_xi0_s": back, "time_on_xi0_s": on}
+    approach = [run_row("convex", 0.2, 5.0, 3.0), run_row("dynamical", 0.3, None, 0.0)]
+    def gain_row(strategy, back):
+        return {"scenario": "test1", "lambda_ca": 2.0, "k_coll": 0.2, "strategy": strategy, "peak_delta_ca_m": 0.3,
+                "back_on_xi0_s": back, "time_on_xi0_s": 1.0, "min_clearance_m": 0.2}
+    rows = {c: (n, v) for c, n, v in claims({}, [], approach, [gain_row("convex", 10.0), gain_row("dynamical", 3.0)])}
+    (closely,) = [k for k in rows if k.startswith("dynamical sequencing follows ξ0")]
+    (rapidly,) = [k for k in rows if k.startswith("dynamical sequencing brings the robot back")]
+    assert rows[closely][1] == "does not hold" and "dynamical 0/1" in rows[closely][0]
+    assert rows[rapidly][1] == "holds with stiffer path following only" and "1 of 1" in rows[rapidly][0]
+    rows = {c: v for c, _, v in claims({}, [], approach, [gain_row("convex", 3.0), gain_row("dynamical", 10.0)])}
+    assert rows[rapidly] == "does not hold"

@@ -78,6 +78,14 @@ class Scenario:
         position = np.array([self.landmark.x, self.landmark.y]) + self.goal_distance * normal
         return position, float(self.landmark.facing + np.pi)
 
+    def goal_clearance(self, obstacle: "Obstacle") -> float:
+        """Distance from the body to ``obstacle``'s surface with the camera at the goal (pan 0, camera on
+        the base axis); below d+ collision avoidance would stay active at the end."""
+        position, phi = self.goal_camera_pose()
+        reach = self.geometry.Dx + self.geometry.Cx
+        goal_m = position - reach * np.array([np.cos(phi), np.sin(phi)])
+        return float(math.hypot(*(goal_m - obstacle.centre)) - obstacle.radius - self.geometry.body_radius)
+
     def desired_features(self):
         """``s*`` (normalized ``X, Y``) and depths ``z*`` of the landmark at the goal."""
         position, phi = self.goal_camera_pose()
@@ -274,12 +282,8 @@ def _check_geometry(s: Scenario, data, f: _Fields) -> None:
                 warnings.warn(f"{where}: obstacles {a.name!r} and {b.name!r} are {gap:.2f} m apart, less than "
                               f"2 d+ = {2 * s.envelopes.d_plus:.2f} m: the collision detection may consider "
                               f"both at once (section 2.5.1)", ScenarioWarning, stacklevel=3)
-    goal_position, goal_phi = s.goal_camera_pose()
-    # where M stands when the camera is at the goal (pan 0, camera on the base axis)
-    reach = s.geometry.Dx + s.geometry.Cx
-    goal_m = goal_position - reach * np.array([np.cos(goal_phi), np.sin(goal_phi)])
     for i, ob in enumerate(s.obstacles):
-        gap = math.hypot(*(goal_m - ob.centre)) - ob.radius - s.geometry.body_radius
+        gap = s.goal_clearance(ob)
         if gap < s.envelopes.d_plus:
             where = raw.where(i) if isinstance(raw, LocatedList) else f.where(data)
             warnings.warn(f"{where}: obstacle {ob.name!r} is {gap:.2f} m from the robot at the goal, inside d+ = "
