@@ -67,6 +67,7 @@ discrete:
   side: 0.0          # epsilon of the avoidance motion, chosen when xi_0 is entered
   pan_armed: false   # the pan has been on the avoidance side since xi_0 was entered (LEAVE may fire)
   c_l: 0.0           # l - v_r t - c_l is the first component of e_coll (eq 10)
+  zone_out: false    # while leaving: the base has been out of xi_0 since LEAVE (q_ca lost its weight)
   u: [0.0, 0.0, 0.0] # control held by the zero-order hold
   coll_track: -1     # obstacle collision avoidance follows: index, -1 none (the nearest)
   sonar_n: -1        # sonar d_coll and theta_det come from (-1: exact geometry)
@@ -224,14 +225,28 @@ transitions:
     guard: "side * pan"       # pan returns to 0 from the side the avoidance turned it to
     direction: rising
     when: "AVOID and not LEAVE and pan_armed"   # not at once when the pan starts on the other side
-    reset: {LEAVE: "True", d1: "min(d_coll, d_plus - 0.01)", t_leave: t}
+    reset: {LEAVE: "True", d1: "min(d_coll, d_plus - 0.01)", t_leave: t, zone_out: "d_coll > d_0"}
   - name: leave_turn          # or aligned again a full turn later (θ = ϑ as directions: pan = 2π on the other side)
     from: navigate            # the pan never reached the avoidance side: the base went round the obstacle
     to: navigate
     guard: "side * pan - 2 * pi"
     direction: rising
     when: "AVOID and not LEAVE"
-    reset: {LEAVE: "True", d1: "min(d_coll, d_plus - 0.01)", t_leave: t}
+    reset: {LEAVE: "True", d1: "min(d_coll, d_plus - 0.01)", t_leave: t, zone_out: "d_coll > d_0"}
+  - name: zone_out_leaving    # out of xi_0 while leaving: the free-regime term no longer weights q_ca
+    from: navigate
+    to: navigate
+    guard: "d_coll - d_0"
+    direction: rising
+    when: "AVOID and LEAVE and not zone_out"
+    reset: {zone_out: "True"}
+  - name: coll_zone_leaving   # xi_0 entered again while leaving: q_ca gets weight again (mu_coll_free > 0),
+    from: navigate            # so its abscissa reference restarts here as at coll_zone (else l - v_r t has
+    to: navigate              # run on through the slow blend and q_ca asks for a sprint)
+    guard: "d_coll - d_0"
+    direction: falling
+    when: "AVOID and LEAVE and zone_out"
+    reset: {c_l: c_l_now, zone_out: "False"}
   - name: avoid_again
     from: navigate
     to: navigate

@@ -231,6 +231,25 @@ def test_camera_and_base_aligned_again_a_full_turn_later_also_ends_collision_avo
     assert np.all(side * np.array([trace.at(t)[3] for t in grid]) > 0)
 
 
+def test_entering_xi0_again_while_leaving_restarts_the_abscissa_reference_of_convex_combination():
+    """slow_leave.yaml: q̇_ca regains weight inside ξ0 during LEAVE; its reference l - v_r t restarts there
+    (coll_zone_leaving) as at an entry into ξ0, and the speed stays near v_r
+    instead of the 2.5 m/s catch-up that drove the base into O2."""
+    scenario, trace = run(SCENARIOS / "slow_leave.yaml", "convex", t_end=60.0)
+    m = run_metrics(scenario, trace, "convex")
+    assert not m["collision"] and m["min_clearance_m"] > 0.1
+    again = [e for e in trace.events if e.name == "coll_zone_leaving"]
+    assert again
+    for e in again:
+        assert e.discrete_before["zone_out"]      # a return into ξ0, not the instant of LEAVE
+        x = [e.state_after[name] for name in trace.automaton.states]
+        ns = trace.automaton.namespace("navigate", e.t, x, e.discrete_after, trace.params)
+        # as at coll_zone: l - v_r t - c_l = -v_r / λ_ca, so that q̇_ca asks for v = v_r (eq 10, 15)
+        lag = ns["l"] - trace.params["v_r"] * e.t - e.discrete_after["c_l"]
+        assert lag == pytest.approx(-trace.params["v_r"] / trace.params["lambda_ca"], abs=1e-9)
+    assert m["max_speed"] < 2 * trace.params["v_r"]
+
+
 def test_damping_the_inverse_of_J_occ_removes_the_convex_reversal_of_leaving_yaml():
     """Eq (5) near a rank loss of J_occ makes q̇_oa swing and convex combination back up
     (docs/theory.md); the damped inverse (damping_oa, not in the paper) keeps v > 0 there."""

@@ -8,6 +8,7 @@ import numpy as np
 
 #: events of the convex model that change which controllers are mixed (eq 18-19)
 CONVEX_FLAG_EVENTS = {"occlu_on", "occlu_leave_bord", "occlu_leave_D0", "occlu_again", "occlu_end", "coll_zone",
+                      "coll_zone_leaving",
                       "avoid_on", "leave", "avoid_again", "leave_end", "leave_done", "retarget"}
 #: self-loops of either model that change the obstacle or sonar the law acts on
 RETARGET_EVENTS = ("retarget", "coll_retarget", "sonar_retrack", "sonar_vs", "sonar_oa", "sonar_ca")
