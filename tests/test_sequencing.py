@@ -352,3 +352,14 @@ def test_acceleration_jump_at_a_switch_matches_a_closed_form(tmp_path):
     assert row["accel_jump"] == pytest.approx(1.0, abs=1e-5)
     (held,) = switch_jumps(simulate(model, t_end=2.0, params={"T_sample": 0.1}))
     assert "accel_jump" not in held and row["jump"] == pytest.approx(held["jump"])
+
+
+def test_the_second_order_model_has_every_transition_of_the_first_order_one():
+    """vnav_dynamical_order2.yaml repeats the automaton of vnav_dynamical.yaml with eq (25) in the flows:
+    the same transitions between the same modes, in the same direction (a fix to one must reach the other;
+    coll_end_turn once reached only the first)."""
+    from vnav.runner import STRATEGIES, load
+    first, second = (load(STRATEGIES[s]) for s in ("dynamical", "dynamical2"))
+    def shape(model):
+        return {t.name: (t.source, t.target, t.direction, t.guard is None) for t in model.transitions}
+    assert shape(first) == shape(second)
