@@ -55,10 +55,14 @@ def _boundaries(trace):
     return pairs
 
 
-def control_at(trace, segment, index):
-    model = trace.automaton
-    ns = model.namespace(segment.mode, segment.t[index], segment.x[index], segment.discrete, trace.params)
+def _qdot(trace, segment, t: float, x) -> np.ndarray:
+    ns = trace.automaton.namespace(segment.mode, t, x, segment.discrete, trace.params)
     return np.asarray(ns["qdot"], dtype=float)
+
+
+def control_at(trace, segment, index):
+    """q̇ at a stored sample of ``segment`` (its ends are the states before and after an event)."""
+    return _qdot(trace, segment, segment.t[index], segment.x[index])
 
 
 def _control_rate(trace, segment, t: float, side: int) -> np.ndarray | None:
@@ -68,13 +72,7 @@ def _control_rate(trace, segment, t: float, side: int) -> np.ndarray | None:
     if length <= 0:
         return None
     h = min(1e-3, length / 4)
-    model = trace.automaton
-
-    def qdot(time):
-        ns = model.namespace(segment.mode, time, segment.at(time), segment.discrete, trace.params)
-        return np.asarray(ns["qdot"], dtype=float)
-
-    f0, f1, f2 = qdot(t), qdot(t + side * h), qdot(t + 2 * side * h)
+    f0, f1, f2 = (_qdot(trace, segment, t + k * side * h, segment.at(t + k * side * h)) for k in range(3))
     return side * (-3.0 * f0 + 4.0 * f1 - f2) / (2.0 * h)
 
 
