@@ -35,6 +35,7 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
+import functools
 import math
 import sys
 import warnings
@@ -44,7 +45,13 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-SCENARIO = ROOT / "models" / "scenarios" / "test2.yaml"
+
+
+@functools.lru_cache(maxsize=None)
+def stored_scenario(name: str):
+    """A scenario of models/scenarios, read once per process (draws and runs reuse it)."""
+    from vnav.scenario import load_scenario
+    return load_scenario(ROOT / "models" / "scenarios" / f"{name}.yaml")
 
 
 def draw(rng) -> dict:
@@ -69,8 +76,7 @@ def draw_graze(rng) -> dict:
 def draw_near_test2(rng) -> dict:
     """test2.yaml with O1 moved by up to 10 cm along x, 5 cm along y, its radius changed by up to
     3 cm and the start angles by up to 2 degrees: is the test-2 finding robust?"""
-    from vnav.scenario import load_scenario
-    test2 = load_scenario(SCENARIO)
+    test2 = stored_scenario("test2")
     o1, o2 = test2.obstacles[:2]
     theta, pan = (math.degrees(a) for a in test2.start[2:])
     x, y, radius = o1.x + rng.uniform(-0.1, 0.1), o1.y + rng.uniform(-0.05, 0.05), o1.radius + rng.uniform(-0.03, 0.03)
@@ -93,8 +99,8 @@ def draw_test1_like(rng) -> dict:
     near x = 3.2-3.9 m, each on the path's normal with its surface 0.05-0.25 m from the body there, on
     either side, at least 1.45 m apart (surfaces) and outside d+ of the robot at the goal (the spacing
     and the goal assumptions of section 2.5.1): does each strategy get past both?"""
-    from vnav.scenario import Obstacle, load_scenario
-    test1 = load_scenario(ROOT / "models" / "scenarios" / "test1.yaml")
+    from vnav.scenario import Obstacle
+    test1 = stored_scenario("test1")
     xs, ys = TEST1_PATH.T
     while True:
         obstacles = []
@@ -117,9 +123,9 @@ def run_variant(variant: dict, strategy: str, t_end: float, skip: float) -> dict
     warnings.simplefilter("ignore")
     from vnav.metrics import count_manoeuvres
     from vnav.runner import run
-    from vnav.scenario import Obstacle, load_scenario
+    from vnav.scenario import Obstacle
 
-    base = load_scenario(SCENARIO)
+    base = stored_scenario("test2")
     obstacles = [Obstacle(name, *values) for name, values in (("O1", variant["o1"]), ("O2", variant["o2"]))]
     scenario = dataclasses.replace(base, obstacles=obstacles,
                                    start=(0.0, 0.0, math.radians(variant["theta_deg"]),

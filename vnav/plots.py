@@ -10,7 +10,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Circle, Polygon
 
-from .metrics import _uniform, active_controller, is_switch
+from .metrics import XI0_ALPHA_RAD, XI0_TOLERANCE_M, _uniform, active_controller, is_switch
 
 COLORS = {"vs": "#1f77b4", "oa": "#2ca02c", "ca": "#d62728", "blend": "#9467bd", "start": "0.5",
           "arrived": "k", "occlusion_stop": "k", "collided": "k"}
@@ -216,7 +216,7 @@ def figure_approach(rows, samples: dict, envelopes, radius: float, body: float, 
         ax.legend(fontsize=7, loc="upper left")
         ax.grid(alpha=0.3)
     for col, (key, label) in enumerate((("peak_delta_ca_m", "peak |δ| while q̇_ca acts [m]"),
-                                        ("time_on_xi0_s", "time on ξ0 (|δ| ≤ 2 cm, |α| ≤ 0.1) [s]"))):
+                                        ("time_on_xi0_s", f"time on ξ0 (|δ| ≤ {100 * XI0_TOLERANCE_M:g} cm, |α| ≤ {XI0_ALPHA_RAD:g}) [s]"))):
         ax = axes[1, min(col, len(strategies) - 1)]
         for strategy in strategies:
             mine = [r for r in rows if r["strategy"] == strategy]

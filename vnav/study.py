@@ -9,7 +9,12 @@ import warnings
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
+from .metrics import XI0_ALPHA_RAD, XI0_TOLERANCE_M
 from .runner import MODELS
+
+#: how the ξ0 tolerances read in the tables and the text (from the metric's own constants)
+ON_XI0 = f"{100 * XI0_TOLERANCE_M:g} cm"
+ALONG_XI0 = f"{XI0_ALPHA_RAD:g} rad"
 
 SCENARIOS = ("test1", "test2", "test3")
 STRATEGIES = ("convex", "dynamical")
@@ -75,9 +80,11 @@ def _gain_pairs(gains):
             if (k, "convex") in by and (k, "dynamical") in by]
 
 
-def _sooner(c, d) -> bool:
-    """Dynamical sequencing back on ξ0 sooner after its deepest point than convex combination."""
-    return d["back_on_xi0_s"] is not None and (c["back_on_xi0_s"] is None or d["back_on_xi0_s"] < c["back_on_xi0_s"])
+def _sooner(gains):
+    """The gain settings (scenario, λ_ca, k, convex row, dynamical row) where dynamical sequencing is back on
+    ξ0 sooner after its deepest point than convex combination."""
+    return [(s, lam, k, c, d) for s, lam, k, c, d in _gain_pairs(gains) if d["back_on_xi0_s"] is not None
+            and (c["back_on_xi0_s"] is None or d["back_on_xi0_s"] < c["back_on_xi0_s"])]
 
 
 def approach_scenario(clearance: float):
@@ -180,8 +187,8 @@ METRICS_HELP = [
     "convex: μ_coll = 1), the comparison in which both strategies apply the same law. `peak_delta_ca_m`: "
     "largest |δ| while q̇_ca has any weight. `delta_half_return_s`: in the avoidance with that peak, the time "
     "from it until |δ| is half of it (how fast the robot is brought back towards ξ0). `back_on_xi0_s`: the "
-    "same until |δ| ≤ 2 cm (back on ξ0), none when the avoidance ends first. `time_on_xi0_s`: time with "
-    "|δ| ≤ 2 cm and |α| ≤ 0.1 rad while q̇_ca has any weight — the robot on ξ0 and moving along it, the goal "
+    f"same until |δ| ≤ {ON_XI0} (back on ξ0), none when the avoidance ends first. `time_on_xi0_s`: time with "
+    f"|δ| ≤ {ON_XI0} and |α| ≤ {ALONG_XI0} while q̇_ca has any weight — the robot on ξ0 and moving along it, the goal "
     "(δ, α) = (0, 0) of the path following (eq 9), not merely crossing the envelope.",
     "- `max_acceleration_jump`: largest |q̈(t_s+) - q̈(t_s-)| over the switches (one-sided differences of q̇ on "
     "the dense output at each event; continuous control only, none under a zero-order hold); `accel_jump` in "
@@ -227,9 +234,9 @@ def _approach_summary(approach) -> dict:
 
 def _approach_claim(summary) -> str:
     c, d = summary["convex"], summary["dynamical"]
-    return (f"; approach family ({len(APPROACH_CLEARANCES)} offsets): back on ξ0 (abs(δ) ≤ 2 cm) before the "
+    return (f"; approach family ({len(APPROACH_CLEARANCES)} offsets): back on ξ0 (abs(δ) ≤ {ON_XI0}) before the "
             f"avoidance ends convex {c['back']}/{c['avoided']}, dynamical {d['back']}/{d['avoided']}; time on ξ0 "
-            f"(abs(δ) ≤ 2 cm, abs(α) ≤ 0.1) convex {c['on_s']:.1f} s, dynamical {d['on_s']:.1f} s; dynamical "
+            f"(abs(δ) ≤ {ON_XI0}, abs(α) ≤ {ALONG_XI0}) convex {c['on_s']:.1f} s, dynamical {d['on_s']:.1f} s; dynamical "
             f"deeper in {summary['dynamical_deeper']}/{summary['pairs']} offsets both avoid")
 
 
@@ -264,6 +271,7 @@ def claims(results: dict, scenarios, approach=None, gains=None) -> list[tuple[st
                      ", ".join(f"{s}: {_fmt(j)}" for s, j in jumps),
                      "holds" if worst < 1e-6 else ("holds up to O(1e-2)" if worst < 2e-2 else "does not hold")))
     pairs = [(s, c, d) for s, c, d in ((s, get(s, "convex"), get(s, "dynamical")) for s in scenarios) if c and d]
+    summary = _approach_summary(approach) if approach else None
     only = [(s, c["rms_delta_ca_only_m"], d["rms_delta_ca_only_m"]) for s, c, d in pairs
             if c["rms_delta_ca_only_m"] is not None and d["rms_delta_ca_only_m"] is not None]
     rows.append(("dynamical sequencing follows ξ0 more closely (δ = signed distance to ξ0, m)",
@@ -274,20 +282,20 @@ def claims(results: dict, scenarios, approach=None, gains=None) -> list[tuple[st
                            f"to half convex {_fmt(c['delta_half_return_s'])} s, dynamical "
                            f"{_fmt(d['delta_half_return_s'])} s"
                            for s, c, d in pairs)
-                 + (_approach_claim(_approach_summary(approach)) if approach else ""),
+                 + (_approach_claim(summary) if summary else ""),
                  "holds" if only and all(d < c for _, c, d in only)
-                 and (not approach or _approach_favours_dynamical(_approach_summary(approach)))
+                 and (not summary or _approach_favours_dynamical(summary))
                  else "does not hold"))
     if gains:
         pairs_g = _gain_pairs(gains)
-        sooner = [(s, lam, k) for s, lam, k, c, d in pairs_g if _sooner(c, d)]
+        sooner = _sooner(gains)
         deeper = sum(d["peak_delta_ca_m"] > c["peak_delta_ca_m"] for *_, c, d in pairs_g
                      if c["peak_delta_ca_m"] is not None and d["peak_delta_ca_m"] is not None)
         rows.append(("dynamical sequencing brings the robot back towards ξ0 more rapidly (test 1), against the "
                      "gains of q̇_ca",
-                     f"back on ξ0 (abs(δ) ≤ 2 cm) sooner after the deepest point with dynamical sequencing in "
+                     f"back on ξ0 (abs(δ) ≤ {ON_XI0}) sooner after the deepest point with dynamical sequencing in "
                      f"{len(sooner)} of {len(pairs_g)} (scenario, λ_ca, k) settings ("
-                     + (", ".join(f"{s} λ_ca={lam:g} k={k:g}" for s, lam, k in sooner) or "none")
+                     + (", ".join(f"{s} λ_ca={lam:g} k={k:g}" for s, lam, k, _, _ in sooner) or "none")
                      + f"); dynamical deeper in {deeper} of {len(pairs_g)}",
                      "holds with stiffer path following only" if sooner else "does not hold"))
     c2, d2 = get("test2", "convex"), get("test2", "dynamical")
@@ -429,7 +437,7 @@ def _approach_paragraph(approach) -> str:
 
 
 def _gain_paragraph(gains) -> str:
-    sooner = [(s, lam, k, c, d) for s, lam, k, c, d in _gain_pairs(gains) if _sooner(c, d)]
+    sooner = _sooner(gains)
     if not sooner:
         return (" Stiffer path following (the gain study below) does not change this: dynamical sequencing is "
                 "never back on ξ0 sooner than convex combination.")
@@ -448,7 +456,8 @@ def gain_section(gains) -> list[str]:
              f"test1 and `approach.yaml` (as written: the straight way 0.1 m from the obstacle) with λ_ca and k "
              f"(eq 10, 15, 32) varied, the same for both strategies; runs end at {APPROACH_T_END:g} s. Columns as "
              f"in the previous table; `vnav sweep models/scenarios/test1.yaml models/scenarios/approach.yaml "
-             f"--strategy convex dynamical --set lambda_ca=0.6,1.2,2.0 --set k_coll=0.4,0.2 --t-end 40` gives the "
+             f"--strategy convex dynamical {' '.join(f'--set {k}=' + ','.join(f'{v:g}' for v in vs) for k, vs in GAIN_STUDY.items())} "
+             f"--t-end {APPROACH_T_END:g}` gives the "
              f"same rows.", "",
              "| scenario | λ_ca | k | peak abs(δ) convex / dynamical [m] | back on ξ0 convex / dynamical [s] | "
              "time on ξ0 convex / dynamical [s] | min clearance convex / dynamical [m] |", "|---|---|---|---|---|---|---|"]
@@ -465,8 +474,8 @@ def approach_section(approach, figures: str) -> list[str]:
              f"`models/scenarios/approach.yaml` with its obstacle moved sideways: the straight way to the landmark "
              f"passes at the given clearance from the obstacle's surface (0: the body would graze it). Each run "
              f"ends at {APPROACH_T_END:g} s, after the avoidance. *back on ξ0*: from the deepest point to "
-             f"abs(δ) ≤ 2 cm within the avoidance (– : the avoidance ended first); *time on ξ0*: abs(δ) ≤ 2 cm and "
-             f"abs(α) ≤ 0.1 rad while q̇_ca acts (the goal (δ, α) = (0, 0) of eq 9). *q̇_ca alone*: dynamical "
+             f"abs(δ) ≤ {ON_XI0} within the avoidance (– : the avoidance ended first); *time on ξ0*: abs(δ) ≤ "
+             f"{ON_XI0} and abs(α) ≤ {ALONG_XI0} while q̇_ca acts (the goal (δ, α) = (0, 0) of eq 9). *q̇_ca alone*: dynamical "
              f"`COLL` (d_coll ≤ d-), convex `AVOID` (μ_coll = 1).", "",
              "| clearance [m] | strategy | avoided | q̇_ca alone | min clearance [m] | peak abs(δ) [m] | "
              "RMS δ [m] | back on ξ0 [s] | time on ξ0 [s] |", "|---|---|---|---|---|---|---|---|---|"]
