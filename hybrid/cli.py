@@ -13,6 +13,9 @@ import warnings
 
 from .errors import ModelError, SimulationError
 from .model import ModelWarning
+from .outputs import check_outputs, write_or_rescue
+
+SIMULATE_OUTPUTS = {"--json": False, "--csv": False, "--npz": False, "--plot": False}
 
 
 def _parse_value(text: str):
@@ -68,16 +71,12 @@ def cmd_simulate(args) -> int:
     from .engine import simulate
     model = _load(args.model, args.allow_module)
     params, initial = split_assignments(model, args.set or [])
+    check_outputs(args, SIMULATE_OUTPUTS)
     trace = simulate(model, args.t_end, params=params, initial=initial, method=args.method, rtol=args.rtol,
                      atol=args.atol, max_step=args.max_step, dt_out=args.dt_out, progress=args.progress)
-    if args.json:
-        trace.to_json(args.json)
-    if args.csv:
-        trace.to_csv(args.csv)
-    if args.npz:
-        trace.to_npz(args.npz)
-    if args.plot:
-        trace.plot(args.plot)
+    writers = {"--json": trace.to_json, "--csv": trace.to_csv, "--npz": trace.to_npz, "--plot": trace.plot}
+    written = [write_or_rescue(option, getattr(args, option[2:]), write)
+               for option, write in writers.items() if getattr(args, option[2:])]
     print(f"status: {trace.status} — {trace.message}")
     print(f"events: {len(trace.events)}, final mode {trace.final_mode!r} at t={trace.final_t:.12g}")
     for event in trace.events[: args.show_events]:
@@ -85,12 +84,13 @@ def cmd_simulate(args) -> int:
     if len(trace.events) > args.show_events:
         print(f"  ... {len(trace.events) - args.show_events} more (use --json for all)")
     print("final state: " + ", ".join(f"{k}={v:.12g}" for k, v in trace.final_state.items()))
-    return 0
+    return 0 if all(written) else 2
 
 
 def cmd_graph(args) -> int:
     from .graph import export
     model = _load(args.model, args.allow_module)
+    check_outputs(args, {"--output": False})
     run = None
     if args.trace:
         with open(args.trace) as handle:

@@ -37,7 +37,35 @@ FUNCTIONS.update({
     "bool": bool, "array": np.asarray, "solve": np.linalg.solve, "inv": np.linalg.inv, "pinv": np.linalg.pinv,
 })
 CONSTANTS: dict[str, Any] = {"pi": np.pi, "e": np.e, "inf": np.inf, "True": True, "False": False}
-_GLOBALS = {"__builtins__": {}, **FUNCTIONS, **CONSTANTS}
+
+#: Largest exact integer power, in bits; past it ``a ** b`` of two integers is
+#: computed in floating point (so ``9**9**9**9`` overflows at once instead of
+#: building an integer of billions of digits).
+MAX_INT_POWER_BITS = 4096
+
+
+def _pow(base, exponent):
+    if (type(base) is int and type(exponent) is int and exponent > 0
+            and base.bit_length() * exponent > MAX_INT_POWER_BITS):
+        try:
+            return float(base) ** exponent
+        except OverflowError:
+            raise OverflowError(f"{base} ** {exponent} is too large for a float") from None
+    return base ** exponent
+
+
+class _PowerToCall(ast.NodeTransformer):
+    """``a ** b`` becomes ``_pow(a, b)`` (the name is out of users' reach)."""
+
+    def visit_BinOp(self, node):
+        self.generic_visit(node)
+        if isinstance(node.op, ast.Pow) and not (isinstance(node.right, ast.Constant)
+                                                 and type(node.right.value) is float):
+            return ast.copy_location(ast.Call(ast.Name("_pow", ast.Load()), [node.left, node.right], []), node)
+        return node
+
+
+_GLOBALS = {"__builtins__": {}, **FUNCTIONS, **CONSTANTS, "_pow": _pow}
 
 _ALLOWED_NODES = (
     ast.Expression, ast.BinOp, ast.UnaryOp, ast.BoolOp, ast.Compare, ast.IfExp,
@@ -133,6 +161,12 @@ def compile_expression(text: Any, location=None) -> Expression:
                     f"call to {called!r} is not allowed; allowed functions: {', '.join(sorted(FUNCTIONS))}")
         elif isinstance(node, ast.Constant) and not isinstance(node.value, (int, float, bool)):
             raise ExpressionError(f"only numeric constants are allowed, got {node.value!r}: {source!r}")
+        elif isinstance(node, ast.BinOp) and any(isinstance(side, (ast.List, ast.Tuple))
+                                                 for side in (node.left, node.right)):
+            raise ExpressionError(
+                f"arithmetic on a list repeats or joins it instead of computing with its numbers; "
+                f"write array([...]) for a vector: {source!r}")
+    tree = ast.fix_missing_locations(_PowerToCall().visit(tree))
     code = compile(tree, "<expression>", "eval")
     return Expression(source=source, names=frozenset(names), code=code, location=location)
 

@@ -81,3 +81,38 @@ def test_graphml_round_trip(tmp_path):
     model = load_model(THERMOSTAT)
     assert set(graph.nodes) == set(model.modes)
     assert graph.number_of_edges() == len(model.transitions)
+
+
+def test_an_output_that_cannot_be_written_is_refused_before_the_run(tmp_path, capsys, monkeypatch):
+    import hybrid.engine
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    ran = []
+    monkeypatch.setattr(hybrid.engine, "simulate", lambda *a, **k: ran.append(1))
+    assert main(["simulate", THERMOSTAT, "--t-end", "1", "--csv", str(blocker / "x.csv")]) == 2
+    assert main(["simulate", THERMOSTAT, "--t-end", "1", "--json", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert f"--csv {blocker / 'x.csv'}: {blocker} is a file, not a directory" in err
+    assert f"--json {tmp_path}: is a directory" in err
+    assert not ran
+
+
+def test_a_write_that_fails_after_the_run_keeps_the_results_in_a_rescue_file(tmp_path, capsys, monkeypatch):
+    import hybrid.trace
+    real = hybrid.trace.Trace.to_json
+
+    def flaky(self, path):              # the disk fills up between the check and the write
+        if str(path).startswith(str(tmp_path)):
+            raise OSError(28, "No space left on device")
+        real(self, path)
+
+    monkeypatch.setattr(hybrid.trace.Trace, "to_json", flaky)
+    out = tmp_path / "run.json"
+    code = main(["simulate", THERMOSTAT, "--t-end", "3", "--json", str(out), "--csv", str(tmp_path / "run.csv")])
+    err = capsys.readouterr().err
+    assert code == 2 and not out.exists() and (tmp_path / "run.csv").exists()
+    rescue = err.split("the results are in ")[1].strip()
+    assert "No space left on device" in err
+    saved = json.loads(open(rescue).read())
+    direct = simulate(load_model(THERMOSTAT), 3.0)
+    assert [e["t"] for e in saved["events"]] == pytest.approx([e.t for e in direct.events], abs=1e-12)

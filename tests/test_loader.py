@@ -102,11 +102,30 @@ def test_missing_initial_mode():
     ("[y for y in (1, 2)]", "ListComp is not allowed"),
     ("lambda: 1", "Lambda is not allowed"),
     ("'text'", "only numeric constants"),
+    ("[x] * 1000000000", "write array([...]) for a vector"),
+    ("(x, x) + (x,)", "write array([...]) for a vector"),
 ])
 def test_unsafe_expressions_are_refused(expression, reason):
     lines = errors_of(GUIDE_FORM.replace('"x - high"', repr(expression).replace("'", '"') if "'" not in expression
                                          else '"' + expression + '"'))
     assert any(reason in line and line.startswith("bad.yaml:5:") for line in lines), lines
+
+
+def test_integer_power_too_large_to_hold_ends_the_run_with_an_error_at_once():
+    # 9**9**9**9 as Python integers would take hours and all the memory; past
+    # MAX_INT_POWER_BITS it is a float power, which overflows at once.
+    from hybrid.expressions import MAX_INT_POWER_BITS, compile_expression
+    model = load_model("p.yaml", text=GUIDE_FORM.replace('"-a*x + heat"', '"9**9**9**9"'))
+    trace = simulate(model, t_end=1.0)
+    assert trace.status == "error" and "too large for a float" in trace.message
+    # below the bound the power stays exact, and floats and negatives are untouched
+    assert compile_expression("3**40")({}) == 3 ** 40 and type(compile_expression("3**40")({})) is int
+    assert compile_expression("2**-1")({}) == 0.5
+    assert compile_expression("x**0.5")({"x": 2.25}) == 1.5
+    exact = MAX_INT_POWER_BITS // 2           # 2 has bit_length 2
+    assert compile_expression(f"2**{exact}")({}) == 2 ** exact
+    with pytest.raises(OverflowError, match="too large for a float"):
+        compile_expression(f"2**{exact + 1}")({})
 
 
 def test_python_tags_are_refused_and_nothing_runs(tmp_path):

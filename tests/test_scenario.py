@@ -50,6 +50,16 @@ def test_landmark_out_of_view_is_an_error():
     assert any(line.startswith("s.yaml:4:11: landmark: not entirely in view") for line in lines), lines
 
 
+def test_landmark_facing_away_from_the_robot_is_an_error_at_its_field():
+    # Seen from behind, the landmark's image is mirrored and the goal is on its far side: such a run
+    # went 37 m at 8.5 m/s before this check.
+    lines = errors(GOOD.replace("facing_deg: 180", "facing_deg: 10"))
+    assert any(line.startswith("s.yaml:4:64: landmark: the camera starts") and "e.g. facing_deg 180" in line
+               for line in lines), lines
+    # edge-on but still in front (the plane's normal 95° off the line of sight): accepted
+    assert load_scenario("s.yaml", text=GOOD.replace("facing_deg: 180", "facing_deg: 95")).landmark
+
+
 def test_mistyped_and_missing_fields():
     lines = errors(GOOD.replace("radius: 0.3, height: 0.2}\n  - {name: B", "raduis: 0.3, height: 0.2}\n  - {name: B")
                    .replace("goal: {distance: 2.0}\n", ""))

@@ -68,3 +68,12 @@ def test_run_with_the_sonar_ring_fires_it_every_40_ms(tmp_path):
 def test_negative_sonar_noise_is_a_usage_error_naming_the_option(capsys):
     assert main(["run", str(MODELS / "scenarios" / "test1.yaml"), "--sonar", "-0.1"]) == 2
     assert "--sonar: the noise is a standard deviation" in capsys.readouterr().err
+
+
+def test_sweep_refuses_an_unwritable_table_before_running_anything(tmp_path, capsys, monkeypatch):
+    import vnav.sweep
+    monkeypatch.setattr(vnav.sweep, "sweep", lambda *a, **k: (_ for _ in ()).throw(AssertionError("ran")))
+    blocker = tmp_path / "f"
+    blocker.write_text("")
+    code = main(["sweep", str(MODELS / "scenarios" / "test1.yaml"), "--csv", str(blocker / "t.csv")])
+    assert code == 2 and f"--csv {blocker / 't.csv'}: {blocker} is a file" in capsys.readouterr().err

@@ -9,13 +9,13 @@ import warnings
 from pathlib import Path
 
 from hybrid.cli import run_command
+from hybrid.outputs import check_outputs, write_or_rescue
 
 from .runner import MODELS, STRATEGIES, CONTROLLERS
 
 
-def _write_json(path, data):
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    Path(path).write_text(json.dumps(data, indent=2) + "\n")
+def _write_json(option, path, data) -> bool:
+    return write_or_rescue(option, path, lambda p: p.write_text(json.dumps(data, indent=2) + "\n"))
 
 
 def _summary(m: dict) -> str:
@@ -44,17 +44,18 @@ def cmd_run(args) -> int:
     from .metrics import run_metrics
     from .plots import RunSamples, animate, figure_run
     from .runner import run
-    scenario, trace = run(_scenario(args), args.strategy, sampled=args.sampled, t_end=args.t_end,
+    scenario = _scenario(args)
+    check_outputs(args, {"--json": False, "--events": False, "--plots": True, "--animate": False})
+    scenario, trace = run(scenario, args.strategy, sampled=args.sampled, t_end=args.t_end,
                           progress=args.progress)
     metrics = run_metrics(scenario, trace, args.strategy)
     print(_summary(metrics))
     for s in metrics["switches"]:
         jump = f"  jump {s['jump']:.2e}" if "jump" in s else ""
         print(f"  t={s['t']:10.6f}  {s['name']:18s} {s['from']} -> {s['to']}{jump}")
-    if args.json:
-        _write_json(args.json, metrics)
+    written = [_write_json("--json", args.json, metrics)] if args.json else []
     if args.events:
-        trace.to_json(args.events)
+        written.append(write_or_rescue("--events", args.events, trace.to_json))
     if args.plots:
         out = Path(args.plots)
         out.mkdir(parents=True, exist_ok=True)
@@ -65,7 +66,7 @@ def cmd_run(args) -> int:
     if args.animate:
         animate(scenario, trace, args.animate)
         print(f"animation: {args.animate}")
-    return 0
+    return 0 if all(written) else 2
 
 
 def cmd_compare(args) -> int:
@@ -73,23 +74,25 @@ def cmd_compare(args) -> int:
     from .plots import figure_compare
     from .runner import run
     runs, table = {}, []
+    scenario = _scenario(args)
+    check_outputs(args, {"--json": False, "--plots": True})
     for strategy in ("convex", "dynamical"):
-        scenario, trace = run(_scenario(args), strategy, sampled=args.sampled, t_end=args.t_end)
+        _, trace = run(scenario, strategy, sampled=args.sampled, t_end=args.t_end)
         runs[strategy] = trace
         table.append(run_metrics(scenario, trace, strategy))
         print(_summary(table[-1]))
-    if args.json:
-        _write_json(args.json, table)
+    written = _write_json("--json", args.json, table) if args.json else True
     if args.plots:
         out = Path(args.plots)
         out.mkdir(parents=True, exist_ok=True)
         figure_compare(scenario, runs, out / f"{scenario.name}_compare.png")
         print(f"figure: {out / f'{scenario.name}_compare.png'}")
-    return 0
+    return 0 if written else 2
 
 
 def cmd_reproduce(args) -> int:
     from .study import reproduce
+    check_outputs(args, {"--out": True, "--docs": True})
     reproduce(Path(args.out), docs=Path(args.docs) if args.docs else None, jobs=args.jobs,
               scenarios=args.scenarios, progress=not args.quiet)
     return 0
@@ -108,6 +111,7 @@ def _values(text: str):
 def cmd_sweep(args) -> int:
     from .sweep import sweep, write_csv
     values = dict(args.set or [])
+    check_outputs(args, {"--csv": False, "--json": False})
     rows = sweep(args.scenarios, args.strategy, values, sampled=args.sampled, t_end=args.t_end, jobs=args.jobs,
                  dask=args.dask, progress=not args.quiet)
     names = list(values)
@@ -115,11 +119,10 @@ def cmd_sweep(args) -> int:
         setting = " ".join(f"{n}={row[n]:g}" for n in names)
         print(f"{row['scenario']:8s} {row['strategy']:10s} {setting:30s} {row['status']:22s} "
               f"success={row['success']!s:5s} t={row['t_final_s']:6.1f}s clearance={row['min_clearance_m']:.3f}")
-    if args.csv:
-        write_csv(rows, args.csv)
+    written = [write_or_rescue("--csv", args.csv, lambda p: write_csv(rows, p))] if args.csv else []
     if args.json:
-        _write_json(args.json, rows)
-    return 0
+        written.append(_write_json("--json", args.json, rows))
+    return 0 if all(written) else 2
 
 
 def build_parser() -> argparse.ArgumentParser:

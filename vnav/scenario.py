@@ -263,6 +263,12 @@ def load_scenario(path: str | Path, text: str | None = None) -> Scenario:
     return scenario
 
 
+def _degrees_pm180(angle: float) -> float:
+    """``angle`` (radians) in degrees, in (-180, 180]."""
+    d = math.degrees(angle) % 360.0
+    return d - 360.0 if d > 180.0 else d
+
+
 def _check_geometry(s: Scenario, data, f: _Fields) -> None:
     errors = []
     raw = data.get("obstacles", []) or []
@@ -296,5 +302,14 @@ def _check_geometry(s: Scenario, data, f: _Fields) -> None:
                                                   f"{np.round(Y * s.camera.focal_px).tolist()} px, image half-width "
                                                   f"{s.camera.width_px / 2:g} px); turn the camera (robot.start.pan_deg)"
                                                   f" or move the robot"))
+    to_camera = position - np.array([s.landmark.x, s.landmark.y])
+    front = float(np.array([math.cos(s.landmark.facing), math.sin(s.landmark.facing)]) @ to_camera)
+    if front <= 0:
+        lm = data.get("landmark")
+        where = f.where(lm, "facing_deg") if isinstance(lm, dict) and "facing_deg" in lm else f.where(data, "landmark")
+        errors.append((where, f"landmark: the camera starts {-front:.2f} m behind the side it faces "
+                              f"(facing_deg {math.degrees(s.landmark.facing):g}) and the goal is in front of it; "
+                              f"turn it towards the robot, e.g. facing_deg "
+                              f"{_degrees_pm180(math.atan2(to_camera[1], to_camera[0])):.0f}"))
     if errors:
         raise ModelError(diagnostics=errors)

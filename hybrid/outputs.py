@@ -1,0 +1,68 @@
+"""Output files of the command-line tools: checked before a run, rescued after it.
+
+A run can take minutes; an output path that cannot be written should be
+refused before it starts, and a write that still fails (disk full, a
+directory removed meanwhile) must not lose what was computed.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+from pathlib import Path
+from typing import Callable
+
+
+class OutputError(OSError):
+    """An output path that cannot be written, named by its option."""
+
+
+def check_output(option: str, path, *, directory: bool = False) -> None:
+    """Raise :class:`OutputError` unless ``path`` (a file, or a directory if
+    ``directory``) can be created or overwritten.
+
+    Missing parent directories are fine as long as the nearest existing one is
+    a writable directory: the writers create them.
+    """
+    p = Path(path)
+    if p.exists():
+        if directory and not p.is_dir():
+            raise OutputError(f"{option} {path}: exists and is not a directory")
+        if not directory and p.is_dir():
+            raise OutputError(f"{option} {path}: is a directory; give a file name")
+        if not os.access(p, os.W_OK):
+            raise OutputError(f"{option} {path}: not writable")
+        return
+    ancestor = p.absolute().parent
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise OutputError(f"{option} {path}: {ancestor} is a file, not a directory")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise OutputError(f"{option} {path}: cannot create it, {ancestor} is not writable")
+
+
+def check_outputs(args, options: dict[str, bool]) -> None:
+    """:func:`check_output` for each ``--option`` of ``args`` that is set;
+    ``options`` maps the option to True when it names a directory."""
+    for option, directory in options.items():
+        value = getattr(args, option.lstrip("-").replace("-", "_"), None)
+        if value:
+            check_output(option, value, directory=directory)
+
+
+def write_or_rescue(option: str, path, write: Callable[[Path], None]) -> bool:
+    """Call ``write(path)``; if it fails, write to a temporary file instead and
+    say where on stderr.  Returns True when ``path`` itself was written."""
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write(path)
+        return True
+    except OSError as exc:
+        handle, rescue = tempfile.mkstemp(prefix=f"{path.stem}-", suffix=path.suffix)
+        os.close(handle)
+        write(Path(rescue))
+        print(f"error: {option} {path}: {exc.strerror or exc}; the results are in {rescue}", file=sys.stderr)
+        return False
