@@ -77,3 +77,10 @@ def test_sweep_refuses_an_unwritable_table_before_running_anything(tmp_path, cap
     blocker.write_text("")
     code = main(["sweep", str(MODELS / "scenarios" / "test1.yaml"), "--csv", str(blocker / "t.csv")])
     assert code == 2 and f"--csv {blocker / 't.csv'}: {blocker} is a file" in capsys.readouterr().err
+
+
+def test_a_vnav_model_simulated_without_a_scenario_says_where_its_world_comes_from():
+    from hybrid import load_model, simulate
+    trace = simulate(load_model(MODELS / "vnav_convex.yaml"), t_end=1.0)
+    assert trace.status == "error" and "world parameters are not set" in trace.message
+    assert "vnav run models/scenarios/test1.yaml" in trace.message

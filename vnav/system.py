@@ -57,6 +57,12 @@ class Context:
         points = np.asarray(p["landmark"], dtype=float).reshape(-1, 3)
         s_star = np.asarray(p["s_star"], dtype=float)
         z_star = np.asarray(p["z_star"], dtype=float)
+        if len(points) < 3 or s_star.size != 2 * len(points) or z_star.size != len(points):
+            raise ValueError(
+                f"the world parameters are not set (landmark: {np.size(p['landmark'])} values, s_star: "
+                f"{s_star.size}, z_star: {z_star.size}; need 3 per corner, 2 per corner, 1 per corner): the vnav "
+                f"models take them from a scenario file, so run 'vnav run models/scenarios/test1.yaml --strategy "
+                f"...' (or vnav.runner.run) rather than 'hybrid simulate' on the model alone")
         X, Y = s_star[0::2], s_star[1::2]
         L_star = interaction_matrix(X, Y, z_star)
         obstacles = tuple(tuple(row) for row in np.asarray(p["obstacles"], dtype=float).reshape(-1, 4))
