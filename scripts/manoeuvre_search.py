@@ -119,7 +119,7 @@ def draw_test1_like(rng) -> dict:
 FAMILIES = {"variants": draw, "graze": draw_graze, "near_test2": draw_near_test2, "test1_like": draw_test1_like}
 
 
-def run_variant(variant: dict, strategy: str, t_end: float, skip: float) -> dict:
+def run_variant(variant: dict, strategy: str, t_end: float, skip: float, params: dict | None = None) -> dict:
     warnings.simplefilter("ignore")
     from vnav.metrics import count_manoeuvres
     from vnav.runner import run
@@ -134,7 +134,7 @@ def run_variant(variant: dict, strategy: str, t_end: float, skip: float) -> dict
            "theta_deg": round(variant["theta_deg"], 1), "pan_deg": round(variant["pan_deg"], 1),
            "strategy": strategy}
     try:
-        _, trace = run(scenario, strategy, t_end=t_end)
+        _, trace = run(scenario, strategy, t_end=t_end, params=params)
     except ValueError as error:          # e.g. a start inside an obstacle
         return {**row, "outcome": f"rejected: {error}"}
     grid = np.arange(0.0, trace.final_t, 0.02)
@@ -155,6 +155,14 @@ def run_variant(variant: dict, strategy: str, t_end: float, skip: float) -> dict
             "max_mu_coll": round(float(np.nanmax(mu_coll)), 2) if np.isfinite(mu_coll).any() else None}
 
 
+def _assignment(text: str) -> tuple[str, float]:
+    name, sep, value = text.partition("=")
+    try:
+        return name.strip(), float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--set expects NAME=NUMBER, got {text!r}") from None
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--samples", type=int, default=40)
@@ -166,15 +174,18 @@ def main(argv=None) -> int:
     parser.add_argument("--csv")
     parser.add_argument("--family", choices=sorted(FAMILIES), default="variants",
                         help="what to draw: test-2 variants (default) or a grazed tall obstacle")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", type=_assignment,
+                        help="a model parameter (a gain) for every run, e.g. --set lambda_ca=2 (repeatable)")
     one = parser.add_argument_group("one given variant instead of a random search")
     one.add_argument("--o1", type=float, nargs=4, metavar=("X", "Y", "R", "H"))
     one.add_argument("--o2", type=float, nargs=4, metavar=("X", "Y", "R", "H"), default=(3.9, -1.1, 0.25, 0.3))
     one.add_argument("--theta", type=float, default=0.0, help="start heading (deg)")
     one.add_argument("--pan", type=float, default=0.0, help="start pan angle (deg)")
     args = parser.parse_args(argv)
+    params = dict(args.set)
     if args.o1:
         variant = {"o1": tuple(args.o1), "o2": tuple(args.o2), "theta_deg": args.theta, "pan_deg": args.pan}
-        row = run_variant(variant, args.strategy, args.t_end, args.skip)
+        row = run_variant(variant, args.strategy, args.t_end, args.skip, params)
         print(", ".join(f"{k}={v}" for k, v in row.items()))
         return 0
     rng = np.random.default_rng(args.seed)
@@ -185,7 +196,8 @@ def main(argv=None) -> int:
         while len(ran) < args.samples and len(rows) < 20 * args.samples:
             variants = [FAMILIES[args.family](rng) for _ in range(2 * (args.samples - len(ran)))]
             for row in pool.map(run_variant, variants, [args.strategy] * len(variants),
-                                [args.t_end] * len(variants), [args.skip] * len(variants)):
+                                [args.t_end] * len(variants), [args.skip] * len(variants),
+                                [params] * len(variants)):
                 if len(ran) >= args.samples:
                     break
                 rows.append(row)

@@ -84,3 +84,10 @@ def test_a_vnav_model_simulated_without_a_scenario_says_where_its_world_comes_fr
     trace = simulate(load_model(MODELS / "vnav_convex.yaml"), t_end=1.0)
     assert trace.status == "error" and "world parameters are not set" in trace.message
     assert "vnav run models/scenarios/test1.yaml" in trace.message
+
+
+def test_a_mistyped_parameter_is_an_error_with_the_nearest_name_not_silently_ignored(capsys):
+    code = main(["sweep", str(MODELS / "scenarios" / "test1.yaml"), "--set", "lamda_ca=2", "--t-end", "1",
+                 "--quiet", "--jobs", "1"])
+    assert code == 2
+    assert "'lamda_ca' (did you mean 'lambda_ca'?): not a parameter of vnav_dynamical.yaml" in capsys.readouterr().err

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import difflib
 import warnings
 from pathlib import Path
 
@@ -92,6 +93,11 @@ def run(scenario: Scenario | str | Path, strategy: str = "dynamical", *, sampled
     model = load(model_path)
     merged = scenario_params(scenario)
     merged["T_sample"] = float(sampled or 0.0)
+    unknown = sorted(set(params or {}) - set(model.params))
+    if unknown:
+        hints = [f"{name!r}" + (f" (did you mean {close[0]!r}?)" if (close := difflib.get_close_matches(
+            name, list(model.params), n=1)) else "") for name in unknown]
+        raise ValueError(f"{', '.join(hints)}: not a parameter of {Path(model_path).name}")
     merged.update(params or {})
     merged = {k: v for k, v in merged.items() if k in model.params}
     solver = dict(SOLVER)
