@@ -183,6 +183,12 @@ def main(argv=None) -> int:
     one.add_argument("--pan", type=float, default=0.0, help="start pan angle (deg)")
     args = parser.parse_args(argv)
     params = dict(args.set)
+    if params:
+        from vnav.runner import CONTROLLERS, STRATEGIES, load
+        known = load({**STRATEGIES, **CONTROLLERS}[args.strategy]).params
+        unknown = sorted(set(params) - set(known))
+        if unknown:
+            parser.error(f"--set {', '.join(unknown)}: not a parameter of the {args.strategy} model")
     if args.o1:
         variant = {"o1": tuple(args.o1), "o2": tuple(args.o2), "theta_deg": args.theta, "pan_deg": args.pan}
         row = run_variant(variant, args.strategy, args.t_end, args.skip, params)

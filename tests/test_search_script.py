@@ -47,3 +47,14 @@ def test_one_given_variant_runs_and_reports(search, capsys):
                         "--pan", "-26", "--t-end", "3", "--strategy", "dynamical"]) == 0
     out = capsys.readouterr().out
     assert "outcome=" in out and "obstacles_met=none" in out
+
+
+def test_set_gives_the_runs_a_gain_and_a_mistyped_one_is_refused(search, capsys):
+    variant = {"o1": (3.89, 0.98, 0.31, 1.5), "o2": (3.9, -1.1, 0.25, 0.3), "theta_deg": 1.0, "pan_deg": 2.3}
+    soft = search.run_variant(variant, "convex", 12.0, 2.0)
+    stiff = search.run_variant(variant, "convex", 12.0, 2.0, {"lambda_ca": 2.0, "k_coll": 0.2})
+    assert soft["t_s"] == stiff["t_s"] == 12.0 and soft["max_mu_coll"] > 0
+    assert soft["max_mu_coll"] != stiff["max_mu_coll"]     # q̇_ca's gains change where the blend takes the base
+    with pytest.raises(SystemExit):
+        search.main(["--set", "lamda_ca=2", "--samples", "1"])
+    assert "--set lamda_ca: not a parameter of the convex model" in capsys.readouterr().err

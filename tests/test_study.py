@@ -130,19 +130,42 @@ def test_over_the_approach_family_dynamical_sequencing_leaves_collision_avoidanc
         assert d["peak_delta_ca_m"] > c["peak_delta_ca_m"] + 0.05
 
 
-def test_with_stiffer_path_following_dynamical_sequencing_is_back_on_xi0_sooner_but_still_deeper():
-    """The gain study (docs/results.md): with λ_ca = 2, k = 0.2 for both strategies, dynamical sequencing is
-    back within 2 cm of ξ0 sooner after its deepest point than convex combination (the paper's "more
-    rapidly brought back"), while still going deeper; with our gains it is never back (test above)."""
+def test_with_stiffer_collision_avoidance_dynamical_sequencing_is_back_on_xi0_sooner_and_follows_it():
+    """The stiff study (docs/results.md): with STIFF_GAINS for both strategies, in test 1 dynamical sequencing
+    is back within 2 cm of ξ0 sooner after its deepest point than convex combination and then follows it
+    (on ξ0 and along it), which convex combination never does — the paper's "more rapidly brought back" and
+    "even follows it"; convex combination never applies q̇_ca alone (μ_coll < 1, as in the paper's test 1);
+    dynamical sequencing still goes deeper (it starts on ξ-). With our gains it is never back (tests above)."""
+    from vnav.study import STIFF_GAINS
     got = {}
     for strategy in ("convex", "dynamical"):
-        scenario, trace = run(MODELS / "scenarios" / "test1.yaml", strategy, t_end=40.0,
-                              params={"lambda_ca": 2.0, "k_coll": 0.2})
+        scenario, trace = run(MODELS / "scenarios" / "test1.yaml", strategy, t_end=30.0, params=STIFF_GAINS)
         got[strategy] = run_metrics(scenario, trace, strategy)
+        if strategy == "convex":
+            assert "avoid_on" not in {e.name for e in trace.events}
     c, d = got["convex"], got["dynamical"]
     assert d["back_on_xi0_s"] is not None and c["back_on_xi0_s"] is not None
     assert d["back_on_xi0_s"] < c["back_on_xi0_s"] - 2.0
-    assert d["peak_delta_ca_m"] > c["peak_delta_ca_m"] + 0.05
+    assert d["time_on_xi0_s"] > 1.0 and c["time_on_xi0_s"] == 0.0
+    assert c["rms_delta_ca_only_m"] is None and c["peak_delta_ca_m"] < d["peak_delta_ca_m"] - 0.05
+
+
+def test_the_stiff_row_of_the_claims_table_follows_the_numbers():
+    from vnav.study import claims
+    def row(scenario, strategy, back, on, manoeuvres=0, success=True, sampled=0.0):
+        return {"scenario": scenario, "strategy": strategy, "sampled_s": sampled, "success": success,
+                "status": "arrived" if success else "occlusion_unavoidable", "peak_delta_ca_m": 0.2,
+                "back_on_xi0_s": back, "time_on_xi0_s": on, "manoeuvres": manoeuvres}
+    good = [row("test1", "convex", 9.0, 0.0), row("test1", "dynamical", 3.0, 3.0),
+            row("test2", "convex", 2.0, 0.0), row("test2", "dynamical", 1.0, 0.5)]
+    def verdict(stiff):
+        (v,) = [v for c, _, v in claims({}, [], None, None, stiff) if c.startswith("with stiffer collision")]
+        return v
+    assert verdict(good) == "holds; but test 2's manoeuvre is gone"
+    assert verdict([*good[:2], row("test2", "convex", 2.0, 0.0, 2), *good[3:]]) == "holds"
+    assert verdict([*good, row("test1", "dynamical", 3.0, 3.0, success=False, sampled=0.1)]) == "does not hold"
+    assert verdict([row("test1", "convex", 9.0, 4.0), row("test1", "dynamical", 3.0, 3.0)]) == "does not hold"
+    assert verdict([row("test1", "convex", 2.0, 0.0), row("test1", "dynamical", 3.0, 3.0)]) == "does not hold"
 
 
 def test_the_xi0_rows_of_the_claims_table_follow_the_numbers():

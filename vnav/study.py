@@ -72,6 +72,52 @@ def gain_study(jobs: int = 2) -> list[dict]:
     return sweep(scenes, STRATEGIES, GAIN_STUDY, t_end=APPROACH_T_END, jobs=jobs, progress=False)
 
 
+#: a stiffer collision avoidance, the same for both strategies and every test (docs/theory.md, "Against the
+#: gains"): faster path following (λ_ca, k of eq 10, 15, 32), and a larger β_ca (eq 11) so that the pan keeps
+#: the landmark in view while the base turns faster under the 100 ms hold (with 0.006 test 1 stops, Remark 1)
+STIFF_GAINS = {"lambda_ca": 2.0, "k_coll": 0.2, "beta_ca": 0.06}
+
+
+def stiff_study(jobs: int = 2, scenarios=None) -> list[dict]:
+    """The paper's tests, continuous and under the hold, with :data:`STIFF_GAINS` (rows of
+    :func:`vnav.sweep.sweep`)."""
+    from .sweep import sweep
+    scenes = [MODELS / "scenarios" / f"{name}.yaml" for name in (scenarios or SCENARIOS)]
+    values = {name: [value] for name, value in STIFF_GAINS.items()}
+    return [row for variant in ("continuous", "sampled")
+            for row in sweep(scenes, STRATEGIES, values, sampled=VARIANTS[variant]["sampled"], jobs=jobs,
+                             progress=False)]
+
+
+def _stiff_pairs(stiff):
+    """{scenario: (convex row, dynamical row)} of the continuous runs of :func:`stiff_study`."""
+    by = {(r["scenario"], r["strategy"]): r for r in stiff if not r["sampled_s"]}
+    return {s: (by[(s, "convex")], by[(s, "dynamical")]) for s in dict.fromkeys(r["scenario"] for r in stiff)
+            if (s, "convex") in by and (s, "dynamical") in by}
+
+
+def _stiff_findings(stiff) -> dict:
+    """What the stiff study says about the claims: every run's success, the ξ0 tracking of each test where
+    both strategies avoid, and the test-2 reversals."""
+    pairs = _stiff_pairs(stiff)
+    avoided = {s: (c, d) for s, (c, d) in pairs.items() if c["peak_delta_ca_m"] is not None
+               and d["peak_delta_ca_m"] is not None}
+    back_sooner = {s: d["back_on_xi0_s"] is not None and (c["back_on_xi0_s"] is None
+                                                          or d["back_on_xi0_s"] < c["back_on_xi0_s"])
+                   for s, (c, d) in avoided.items()}
+    follows = {s: d["time_on_xi0_s"] > c["time_on_xi0_s"] for s, (c, d) in avoided.items()}
+    c2, d2 = pairs.get("test2", (None, None))
+    return {"failed": [f"{r['scenario']}/{r['strategy']}/{'sampled' if r['sampled_s'] else 'continuous'}: "
+                       f"{r['status']}" for r in stiff if not r["success"]],
+            "avoided": avoided, "back_sooner": back_sooner, "follows": follows,
+            "xi0_holds": bool(avoided) and all(back_sooner.values()) and all(follows.values()),
+            "test2": (c2["manoeuvres"], d2["manoeuvres"]) if c2 and d2 else None}
+
+
+def _stiff_setting() -> str:
+    return ", ".join(f"{name}={value:g}" for name, value in STIFF_GAINS.items())
+
+
 def _gain_pairs(gains):
     """(scenario, λ_ca, k, convex row, dynamical row) for each gain setting."""
     key = lambda r: (r["scenario"], r["lambda_ca"], r["k_coll"])
@@ -245,9 +291,9 @@ def _approach_favours_dynamical(summary) -> bool:
     return d["on_s"] > c["on_s"] and summary["dynamical_deeper"] < summary["pairs"]
 
 
-def claims(results: dict, scenarios, approach=None, gains=None) -> list[tuple[str, str, str]]:
-    """Each claim of section 4 / Table 2 with our numbers and a verdict (``approach``, ``gains``: the rows
-    of :func:`approach_family` and :func:`gain_study`, when they ran)."""
+def claims(results: dict, scenarios, approach=None, gains=None, stiff=None) -> list[tuple[str, str, str]]:
+    """Each claim of section 4 / Table 2 with our numbers and a verdict (``approach``, ``gains``, ``stiff``:
+    the rows of :func:`approach_family`, :func:`gain_study` and :func:`stiff_study`, when they ran)."""
     get = _lookup(results)
     rows = []
     for st in STRATEGIES:
@@ -298,6 +344,22 @@ def claims(results: dict, scenarios, approach=None, gains=None) -> list[tuple[st
                      + (", ".join(f"{s} λ_ca={lam:g} k={k:g}" for s, lam, k, _, _ in sooner) or "none")
                      + f"); dynamical deeper in {deeper} of {len(pairs_g)}",
                      "holds with stiffer path following only" if sooner else "does not hold"))
+    if stiff:
+        f = _stiff_findings(stiff)
+        numbers = "; ".join(
+            f"{s}: back on ξ0 after the deepest point convex {_fmt(c['back_on_xi0_s'])} s, dynamical "
+            f"{_fmt(d['back_on_xi0_s'])} s; on ξ0 convex {c['time_on_xi0_s']:.2f} s, dynamical "
+            f"{d['time_on_xi0_s']:.2f} s; peak abs(δ) convex {_fmt(c['peak_delta_ca_m'])}, dynamical "
+            f"{_fmt(d['peak_delta_ca_m'])}" for s, (c, d) in f["avoided"].items())
+        numbers += (f"; runs that fail (of {len(stiff)}): {', '.join(f['failed']) or 'none'}"
+                    + (f"; test-2 reversals convex {f['test2'][0]}, dynamical {f['test2'][1]}" if f["test2"] else ""))
+        if f["xi0_holds"] and not f["failed"]:
+            verdict = "holds" + ("; but test 2's manoeuvre is gone" if f["test2"] and f["test2"][0] == 0 else "")
+        else:
+            verdict = "does not hold"
+        rows.append((f"with stiffer collision avoidance ({_stiff_setting()}, every test, both strategies): "
+                     "dynamical sequencing is brought back to ξ0 more rapidly and follows it (on ξ0 longer)",
+                     numbers, verdict))
     c2, d2 = get("test2", "convex"), get("test2", "dynamical")
     if c2 and d2:
         rows.append(("test 2: convex combination manoeuvres (reversals of v), dynamical sequencing does not",
@@ -322,7 +384,7 @@ def claims(results: dict, scenarios, approach=None, gains=None) -> list[tuple[st
     return rows
 
 
-def discussion(results: dict, scenarios, approach=None, gains=None) -> list[str]:
+def discussion(results: dict, scenarios, approach=None, gains=None, stiff=None) -> list[str]:
     """Paragraphs that explain each disagreement, with the numbers of this study."""
     get = _lookup(results)
     out = ["- **Leaving an obstacle with convex combination relies on one deviation from eq (19).** After "
@@ -383,7 +445,7 @@ def discussion(results: dict, scenarios, approach=None, gains=None) -> list[str]
               "makes the switch continuous keeps that inward motion for about 1/τ_ca. From the deepest point δ "
               "returns through the sliding variable δ + kα at the rates λ_ca and v_r/k (0.6 1/s each with our "
               "gains), over several seconds, and collision avoidance ends (pan back to 0) before it has settled, "
-              "as the paper itself notes for its first obstacle. The claim is not supported by our runs."
+              "as the paper itself notes for its first obstacle. With our gains the claim is not supported by our runs."
             + (_approach_paragraph(approach) if approach else "") + (_gain_paragraph(gains) if gains else ""))
     c2, d2 = get("test2", "convex"), get("test2", "dynamical")
     if c2 and d2 and not (c2["manoeuvres"] > 0 and d2["manoeuvres"] == 0):
@@ -409,6 +471,8 @@ def discussion(results: dict, scenarios, approach=None, gains=None) -> list[str]
             f"near this geometry). The reversals are small (a few cm/s). "
             + ("Dynamical sequencing never reaches ξ- in this test, so the paper's remark that it follows the "
                "envelope in test 2 is not exercised here." if not reached else ""))
+    if stiff:
+        out.append(_stiff_paragraph(stiff))
     acc = [(s, get(s, "convex"), get(s, "dynamical")) for s in scenarios if get(s, "convex") and get(s, "dynamical")]
     if acc:
         out.append(
@@ -422,6 +486,55 @@ def discussion(results: dict, scenarios, approach=None, gains=None) -> list[str]
             + "). Convex combination is not C¹ at its switches either: μ_occ and μ_coll (eq 18-19) start and stop "
               "their ramps with a non-zero slope; where it jumps (see above) its peaks are far larger.")
     return out or ["- Every checked claim holds with our numbers."]
+
+
+def _stiff_paragraph(stiff) -> str:
+    f = _stiff_findings(stiff)
+    pairs = _stiff_pairs(stiff)
+    text = (f"- **One gain set for each claim.** With stiffer collision avoidance ({_stiff_setting()}; the same for "
+            f"both strategies and every test; section \"The tests with stiffer collision avoidance\" below) "
+            + (f"every run succeeds ({len(stiff)} of {len(stiff)}, continuous and under the 100 ms hold)"
+               if not f["failed"] else f"some runs fail ({', '.join(f['failed'])})")
+            + " and dynamical sequencing "
+            + ("is" if f["xi0_holds"] else "is not everywhere")
+            + " brought back to ξ0 more rapidly and follows it longer ("
+            + "; ".join(f"{s}: back after {_fmt(d['back_on_xi0_s'])} s against {_fmt(c['back_on_xi0_s'])} s, on ξ0 "
+                        f"{d['time_on_xi0_s']:.1f} s against {c['time_on_xi0_s']:.1f} s"
+                        for s, (c, d) in f["avoided"].items())
+            + "), the paper's account of its test 1. It still goes deeper: it starts on ξ- by design (eq 31).")
+    c1 = pairs.get("test1", (None, None))[0]
+    if c1 is not None and c1["peak_delta_ca_m"] is not None and c1["rms_delta_ca_only_m"] is None:
+        text += (f" Convex combination no longer reaches μ_coll = 1 in test 1 (peak abs(δ) "
+                 f"{c1['peak_delta_ca_m']:.3f} m, short of ξ-): q̇_ca is never applied alone, as in the paper.")
+    if f["test2"] is not None:
+        c2, d2 = pairs["test2"]
+        if c2["manoeuvres"] == 0:
+            text += (f" But test 2's manoeuvre is gone (reversals: convex {c2['manoeuvres']}, dynamical "
+                     f"{d2['manoeuvres']}; arrival {c2['t_final_s']:.1f} s and {d2['t_final_s']:.1f} s): the blend "
+                     "no longer stalls near O1. With our gains the manoeuvre is there and the ξ0 claim is not; no "
+                     "set of gains we tried gives both, nor did a search for a test-2 geometry at the stiffer gains "
+                     "(docs/theory.md).")
+        else:
+            text += f" Test 2's manoeuvre stays (reversals: convex {c2['manoeuvres']}, dynamical {d2['manoeuvres']})."
+    return text
+
+
+def stiff_section(stiff) -> list[str]:
+    """The table of the stiff study for results.md."""
+    lines = ["## The tests with stiffer collision avoidance", "",
+             f"test1-3 with {_stiff_setting()} (our gains otherwise), the same for both strategies; `vnav sweep "
+             f"models/scenarios/test1.yaml models/scenarios/test2.yaml models/scenarios/test3.yaml --strategy "
+             f"convex dynamical {' '.join(f'--set {k}={v:g}' for k, v in STIFF_GAINS.items())}` (and with "
+             f"`--sampled 0.1`) gives the same rows. *q̇_ca alone*: RMS of δ while it acts alone (convex: μ_coll "
+             "= 1), – when it never does.", "",
+             "| test | strategy | control | status | t [s] | min clearance [m] | manoeuvres | peak abs(δ) [m] | "
+             "back on ξ0 [s] | on ξ0 [s] | q̇_ca alone, RMS δ [m] | max jump |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in stiff:
+        lines.append(f"| {r['scenario']} | {r['strategy']} | {'sampled 0.1 s' if r['sampled_s'] else 'continuous'} | "
+                     f"{r['status']} | {r['t_final_s']:.1f} | {r['min_clearance_m']:.3f} | {r['manoeuvres']} | "
+                     f"{_fmt(r['peak_delta_ca_m'])} | {_fmt(r['back_on_xi0_s'])} | {r['time_on_xi0_s']:.2f} | "
+                     f"{_fmt(r['rms_delta_ca_only_m'])} | {_fmt(r['max_control_jump'])} |")
+    return lines + [""]
 
 
 def _approach_paragraph(approach) -> str:
@@ -488,7 +601,7 @@ def approach_section(approach, figures: str) -> list[str]:
 
 
 def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenarios, wall: float, approach=None,
-                  gains=None):
+                  gains=None, stiff=None):
     lines = ["# Results: the comparative study", "",
              "Generated by `vnav reproduce --docs docs` — do not edit by hand. Every number below comes from "
              "the runs of this command (the metrics JSON of each run is in `out/study/`).", "",
@@ -496,9 +609,9 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
              "of wall time.", "",
              "## Claims of section 4 and Table 2, checked", "",
              "| claim | our numbers | verdict |", "|---|---|---|"]
-    for claim, numbers, verdict in claims(results, scenarios, approach, gains):
+    for claim, numbers, verdict in claims(results, scenarios, approach, gains, stiff):
         lines.append(f"| {claim} | {numbers} | {verdict} |")
-    lines += ["", "## Where our numbers disagree, and why", ""] + discussion(results, scenarios, approach, gains)
+    lines += ["", "## Where our numbers disagree, and why", ""] + discussion(results, scenarios, approach, gains, stiff)
     lines += ["", "## What the metrics mean", ""] + METRICS_HELP
     lines += ["", "## Every run", "",
               "| test | strategy | control | status | success | t [s] | min clearance [m] | final error [px] | "
@@ -519,6 +632,8 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
         lines += [""] + approach_section(approach, figures)
     if gains:
         lines += gain_section(gains)
+    if stiff:
+        lines += stiff_section(stiff)
     lines += ["", "## Figures", ""]
     for name in scenarios:
         lines += [f"### {name}", "", f"![{name}: both strategies]({figures}/{name}_compare.png)", ""]
@@ -568,8 +683,11 @@ def reproduce(out: Path, docs: Path | None = None, jobs: int = 2, scenarios=None
                     shape.geometry.body_radius, figures_dir / "approach.png")
     gains = gain_study(jobs=jobs)
     (out / "gains.json").write_text(json.dumps(gains, indent=2) + "\n")
+    stiff = stiff_study(jobs=jobs, scenarios=scenarios)
+    (out / "stiff.json").write_text(json.dumps(stiff, indent=2) + "\n")
     if docs:
-        write_results(results, docs, "figures", graphs, scenarios, time.perf_counter() - start, approach, gains)
+        write_results(results, docs, "figures", graphs, scenarios, time.perf_counter() - start, approach, gains,
+                      stiff)
     for tag in sorted(results):
         m = results[tag]
         print(f"{tag:32s} {m['status']:22s} success={m['success']!s:5s} t={m['t_final_s']:6.1f}s "
