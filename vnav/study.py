@@ -65,11 +65,12 @@ APPROACH_FIELDS = ("min_clearance_m", "peak_delta_ca_m", "rms_delta_ca_m", "back
 GAIN_STUDY = {"lambda_ca": [0.6, 1.2, 2.0], "k_coll": [0.4, 0.2]}
 
 
-def gain_study(jobs: int = 2) -> list[dict]:
+def gain_study(jobs: int = 2, progress: bool = False) -> list[dict]:
     """ξ0 tracking against the gains of collision avoidance (rows of :func:`vnav.sweep.sweep`)."""
     from .sweep import sweep
     scenes = [MODELS / "scenarios" / f"{name}.yaml" for name in ("test1", "approach")]
-    return sweep(scenes, STRATEGIES, GAIN_STUDY, t_end=APPROACH_T_END, jobs=jobs, progress=False)
+    return sweep(scenes, STRATEGIES, GAIN_STUDY, t_end=APPROACH_T_END, jobs=jobs, progress=progress,
+                 desc="gain study")
 
 
 #: a stiffer collision avoidance, the same for both strategies and every test (docs/theory.md, "Against the
@@ -78,7 +79,7 @@ def gain_study(jobs: int = 2) -> list[dict]:
 STIFF_GAINS = {"lambda_ca": 2.0, "k_coll": 0.2, "beta_ca": 0.06}
 
 
-def stiff_study(jobs: int = 2, scenarios=None) -> list[dict]:
+def stiff_study(jobs: int = 2, scenarios=None, progress: bool = False) -> list[dict]:
     """The paper's tests, continuous and under the hold, with :data:`STIFF_GAINS` (rows of
     :func:`vnav.sweep.sweep`)."""
     from .sweep import sweep
@@ -86,7 +87,7 @@ def stiff_study(jobs: int = 2, scenarios=None) -> list[dict]:
     values = {name: [value] for name, value in STIFF_GAINS.items()}
     return [row for variant in ("continuous", "sampled")
             for row in sweep(scenes, STRATEGIES, values, sampled=VARIANTS[variant]["sampled"], jobs=jobs,
-                             progress=False)]
+                             progress=progress, desc=f"stiff study, {variant}")]
 
 
 def _stiff_pairs(stiff):
@@ -161,15 +162,18 @@ def _approach_one(job):
 
 
 def approach_family(clearances=APPROACH_CLEARANCES, jobs: int = 2, t_end: float = APPROACH_T_END,
-                    samples: dict | None = None) -> list[dict]:
+                    samples: dict | None = None, progress: bool = False) -> list[dict]:
     """Both strategies on the approach family (ξ0 tracking against the approach offset): one row per run,
     in the order of ``clearances``; ``samples``, when given, receives each run's
     :class:`~vnav.plots.RunSamples` by ``(clearance, strategy)``."""
+    from tqdm import tqdm
     todo = [(c, st, t_end) for c in clearances for st in STRATEGIES]
     rows = []
-    with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
+    with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool, \
+            tqdm(total=len(todo), desc="approach family", unit="run", disable=not progress) as bar:
         for (clearance, strategy, _), (row, run_samples) in zip(todo, pool.map(_approach_one, todo)):
             rows.append(row)
+            bar.update(1)
             if samples is not None:
                 samples[(clearance, strategy)] = run_samples
     return rows
@@ -501,7 +505,11 @@ def _stiff_paragraph(stiff) -> str:
             + "; ".join(f"{s}: back after {_fmt(d['back_on_xi0_s'])} s against {_fmt(c['back_on_xi0_s'])} s, on ξ0 "
                         f"{d['time_on_xi0_s']:.1f} s against {c['time_on_xi0_s']:.1f} s"
                         for s, (c, d) in f["avoided"].items())
-            + "), the paper's account of its test 1. It still goes deeper: it starts on ξ- by design (eq 31).")
+            + "), the paper's account of its test 1.")
+    deeper = [s for s, (c, d) in f["avoided"].items() if d["peak_delta_ca_m"] > c["peak_delta_ca_m"]]
+    if deeper:
+        text += (f" It still goes deeper ({', '.join(deeper)}): it starts collision avoidance on ξ- by design "
+                 "(eq 31), where convex combination has been blending q̇_ca in since ξ0.")
     c1 = pairs.get("test1", (None, None))[0]
     if c1 is not None and c1["peak_delta_ca_m"] is not None and c1["rms_delta_ca_only_m"] is None:
         text += (f" Convex combination no longer reaches μ_coll = 1 in test 1 (peak abs(δ) "
@@ -675,15 +683,15 @@ def reproduce(out: Path, docs: Path | None = None, jobs: int = 2, scenarios=None
     graphs = _graphs(figures_dir)
     (out / "summary.json").write_text(json.dumps(results, indent=2) + "\n")
     approach_samples: dict = {}
-    approach = approach_family(jobs=jobs, samples=approach_samples)
+    approach = approach_family(jobs=jobs, samples=approach_samples, progress=progress)
     (out / "approach.json").write_text(json.dumps(approach, indent=2) + "\n")
     from .plots import figure_approach
     shape = approach_scenario(0.0)
     figure_approach(approach, approach_samples, shape.envelopes, shape.obstacles[0].radius,
                     shape.geometry.body_radius, figures_dir / "approach.png")
-    gains = gain_study(jobs=jobs)
+    gains = gain_study(jobs=jobs, progress=progress)
     (out / "gains.json").write_text(json.dumps(gains, indent=2) + "\n")
-    stiff = stiff_study(jobs=jobs, scenarios=scenarios)
+    stiff = stiff_study(jobs=jobs, scenarios=scenarios, progress=progress)
     (out / "stiff.json").write_text(json.dumps(stiff, indent=2) + "\n")
     if docs:
         write_results(results, docs, "figures", graphs, scenarios, time.perf_counter() - start, approach, gains,

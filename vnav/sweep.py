@@ -39,7 +39,7 @@ def run_one(scenario: str, strategy: str, params: dict, sampled=None, t_end=None
 
 
 def sweep(scenarios, strategies, values: dict, *, sampled=None, t_end=None, jobs: int = 2, dask: str | None = None,
-          progress: bool = True) -> list[dict]:
+          progress: bool = True, desc: str = "sweep") -> list[dict]:
     """Run the product of scenarios, strategies and parameter values.
 
     Parameters
@@ -53,7 +53,7 @@ def sweep(scenarios, strategies, values: dict, *, sampled=None, t_end=None, jobs
     bar = None
     if progress:
         from tqdm import tqdm
-        bar = tqdm(total=len(tasks), desc="sweep", unit="run")
+        bar = tqdm(total=len(tasks), desc=desc, unit="run")
     if dask:
         try:
             from dask.distributed import Client, as_completed as dask_completed
