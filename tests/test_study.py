@@ -151,7 +151,7 @@ def test_with_stiffer_collision_avoidance_dynamical_sequencing_is_back_on_xi0_so
 
 
 def test_the_stiff_row_of_the_claims_table_follows_the_numbers():
-    from vnav.study import claims
+    from vnav.report import claims
     def row(scenario, strategy, back, on, manoeuvres=0, success=True, sampled=0.0):
         return {"scenario": scenario, "strategy": strategy, "sampled_s": sampled, "success": success,
                 "status": "arrived" if success else "occlusion_unavoidable", "peak_delta_ca_m": 0.2,
@@ -170,7 +170,7 @@ def test_the_stiff_row_of_the_claims_table_follows_the_numbers():
 
 def test_the_xi0_rows_of_the_claims_table_follow_the_numbers():
     """The verdicts of the two ξ0 rows come from the approach and gain rows given, not from text."""
-    from vnav.study import claims
+    from vnav.report import claims
     def run_row(strategy, peak, back, on, clearance=0.1):
         return {"clearance_m": clearance, "strategy": strategy, "avoided": peak is not None, "peak_delta_ca_m": peak,
                 "back_on_xi0_s": back, "time_on_xi0_s": on}

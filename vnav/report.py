@@ -1,0 +1,497 @@
+"""The report of the study: the claims table, the discussion and ``results.md``.
+
+:mod:`vnav.study` runs the study; this module turns its rows into the verdicts and text of
+``docs/results.md``.  Every number written comes from those rows.
+"""
+
+from __future__ import annotations
+
+import platform
+from pathlib import Path
+
+from .study import (ALONG_XI0, APPROACH_CLEARANCES, APPROACH_T_END, GAIN_STUDY, ON_XI0, STIFF_GAINS, STRATEGIES,
+                    VARIANTS)
+
+def _stiff_pairs(stiff):
+    """{scenario: (convex row, dynamical row)} of the continuous runs of :func:`stiff_study`."""
+    by = {(r["scenario"], r["strategy"]): r for r in stiff if not r["sampled_s"]}
+    return {s: (by[(s, "convex")], by[(s, "dynamical")]) for s in dict.fromkeys(r["scenario"] for r in stiff)
+            if (s, "convex") in by and (s, "dynamical") in by}
+
+
+def _stiff_findings(stiff) -> dict:
+    """What the stiff study says about the claims: every run's success, the ξ0 tracking of each test where
+    both strategies avoid, and the test-2 reversals."""
+    pairs = _stiff_pairs(stiff)
+    avoided = {s: (c, d) for s, (c, d) in pairs.items() if c["peak_delta_ca_m"] is not None
+               and d["peak_delta_ca_m"] is not None}
+    back_sooner = {s: d["back_on_xi0_s"] is not None and (c["back_on_xi0_s"] is None
+                                                          or d["back_on_xi0_s"] < c["back_on_xi0_s"])
+                   for s, (c, d) in avoided.items()}
+    follows = {s: d["time_on_xi0_s"] > c["time_on_xi0_s"] for s, (c, d) in avoided.items()}
+    c2, d2 = pairs.get("test2", (None, None))
+    return {"failed": [f"{r['scenario']}/{r['strategy']}/{'sampled' if r['sampled_s'] else 'continuous'}: "
+                       f"{r['status']}" for r in stiff if not r["success"]],
+            "avoided": avoided, "back_sooner": back_sooner, "follows": follows,
+            "xi0_holds": bool(avoided) and all(back_sooner.values()) and all(follows.values()),
+            "test2": (c2["manoeuvres"], d2["manoeuvres"]) if c2 and d2 else None}
+
+
+def _stiff_setting() -> str:
+    return ", ".join(f"{name}={value:g}" for name, value in STIFF_GAINS.items())
+
+
+def _gain_pairs(gains):
+    """(scenario, λ_ca, k, convex row, dynamical row) for each gain setting."""
+    key = lambda r: (r["scenario"], r["lambda_ca"], r["k_coll"])
+    by = {(key(r), r["strategy"]): r for r in gains}
+    return [(*k, by[(k, "convex")], by[(k, "dynamical")]) for k in dict.fromkeys(key(r) for r in gains)
+            if (k, "convex") in by and (k, "dynamical") in by]
+
+
+def _sooner(gains):
+    """The gain settings (scenario, λ_ca, k, convex row, dynamical row) where dynamical sequencing is back on
+    ξ0 sooner after its deepest point than convex combination."""
+    return [(s, lam, k, c, d) for s, lam, k, c, d in _gain_pairs(gains) if d["back_on_xi0_s"] is not None
+            and (c["back_on_xi0_s"] is None or d["back_on_xi0_s"] < c["back_on_xi0_s"])]
+
+
+METRICS_HELP = [
+    "Each run's JSON (`vnav run --json`) holds these fields; sampled on a 10 ms grid unless said otherwise.",
+    "",
+    "- `success`: arrived (every landmark point within `goal_px` of its goal), no collision, no occlusion, "
+    "final feature error under 1 px. `status`: `arrived`, `occlusion_unavoidable` (Remark 1: the robot stopped), "
+    "`collision`, `timeout`, or the engine's error status.",
+    "- `min_clearance_m`: smallest distance from the body to an obstacle surface (0 is contact).",
+    "- `max_control_jump`: largest |q̇(t_s+) - q̇(t_s-)| over the switches of the control law, evaluated at "
+    "the event instants themselves (not on the grid); `switches` lists each one.",
+    "- `rms_delta_ca_m`: RMS of δ (signed distance to ξ0, eq 9) while q̇_ca has any weight (dynamical: mode "
+    "`ca`; convex: μ_coll > 0). `rms_delta_ca_only_m`: the same while q̇_ca acts alone (dynamical: mode `ca`; "
+    "convex: μ_coll = 1), the comparison in which both strategies apply the same law. `peak_delta_ca_m`: "
+    "largest |δ| while q̇_ca has any weight. `delta_half_return_s`: in the avoidance with that peak, the time "
+    "from it until |δ| is half of it (how fast the robot is brought back towards ξ0). `back_on_xi0_s`: the "
+    f"same until |δ| ≤ {ON_XI0} (back on ξ0), none when the avoidance ends first. `time_on_xi0_s`: time with "
+    f"|δ| ≤ {ON_XI0} and |α| ≤ {ALONG_XI0} while q̇_ca has any weight — the robot on ξ0 and moving along it, the goal "
+    "(δ, α) = (0, 0) of the path following (eq 9), not merely crossing the envelope.",
+    "- `max_acceleration_jump`: largest |q̈(t_s+) - q̈(t_s-)| over the switches (one-sided differences of q̇ on "
+    "the dense output at each event; continuous control only, none under a zero-order hold); `accel_jump` in "
+    "`switches` gives each one.",
+    "- `manoeuvres`: reversals of v between speeds above 1 cm/s; `min_linear_velocity`: the lowest v (0 for a "
+    "run that starts or ends at rest, negative when the robot backs up); `peak_angular_velocity`: the largest |ω|.",
+    "- `peak_linear_acceleration`, `peak_angular_acceleration`, `peak_pan_acceleration`: largest finite "
+    "differences of q̇ on the grid (a jump of the control shows as jump/10 ms).",
+    "- `time_in_controller_s`: time with vs, oa or ca alone in force, and blended (convex only).",
+]
+
+
+def _fmt(value, digits=3):
+    if value is None:
+        return "–"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        return f"{value:.{digits}g}" if abs(value) < 1e-2 and value != 0 else f"{value:.{digits}f}"
+    return str(value)
+
+
+def _lookup(results: dict):
+    """``get(test, strategy, variant="continuous")``: a run's metrics, or None when it did not run."""
+    def get(s, st, mode="continuous"):
+        return results.get(f"{s}_{st}_{mode}")
+    return get
+
+
+def _approach_summary(approach) -> dict:
+    """Per strategy over the approach family: runs that avoided, that got back on ξ0, time on ξ0, peak |δ|."""
+    out = {}
+    for st in STRATEGIES:
+        mine = [r for r in approach if r["strategy"] == st and r["avoided"]]
+        out[st] = {"avoided": len(mine), "back": sum(r["back_on_xi0_s"] is not None for r in mine),
+                   "on_s": sum(r["time_on_xi0_s"] for r in mine)}
+    both = [(c, d) for c in approach for d in approach if c["strategy"] == "convex" and d["strategy"] == "dynamical"
+            and c["clearance_m"] == d["clearance_m"] and c["avoided"] and d["avoided"]]
+    out["pairs"] = len(both)
+    out["dynamical_deeper"] = sum(d["peak_delta_ca_m"] > c["peak_delta_ca_m"] for c, d in both)
+    return out
+
+
+def _approach_claim(summary) -> str:
+    c, d = summary["convex"], summary["dynamical"]
+    return (f"; approach family ({len(APPROACH_CLEARANCES)} offsets): back on ξ0 (abs(δ) ≤ {ON_XI0}) before the "
+            f"avoidance ends convex {c['back']}/{c['avoided']}, dynamical {d['back']}/{d['avoided']}; time on ξ0 "
+            f"(abs(δ) ≤ {ON_XI0}, abs(α) ≤ {ALONG_XI0}) convex {c['on_s']:.1f} s, dynamical {d['on_s']:.1f} s; dynamical "
+            f"deeper in {summary['dynamical_deeper']}/{summary['pairs']} offsets both avoid")
+
+
+def _approach_favours_dynamical(summary) -> bool:
+    c, d = summary["convex"], summary["dynamical"]
+    return d["on_s"] > c["on_s"] and summary["dynamical_deeper"] < summary["pairs"]
+
+
+def claims(results: dict, scenarios, approach=None, gains=None, stiff=None) -> list[tuple[str, str, str]]:
+    """Each claim of section 4 / Table 2 with our numbers and a verdict (``approach``, ``gains``, ``stiff``:
+    the rows of :func:`approach_family`, :func:`gain_study` and :func:`stiff_study`, when they ran)."""
+    get = _lookup(results)
+    rows = []
+    for st in STRATEGIES:
+        ok = [(s, m, get(s, st, m)) for s in scenarios for m in ("continuous", "sampled")]
+        good = [f"{s}/{m}" for s, m, r in ok if r and r["success"]]
+        bad = [f"{s}/{m}: {r['status']}" for s, m, r in ok if r and not r["success"]]
+        verdict = "holds" if not bad else "does not hold"
+        rows.append((f"{st}: the mission succeeds on every test, no collision, no occlusion",
+                     f"succeeded: {', '.join(good) or 'none'}; failed: {', '.join(bad) or 'none'}", verdict))
+    sonar = [(s, st, get(s, st, "sonar")) for s in scenarios for st in STRATEGIES if get(s, st, "sonar")]
+    if sonar:
+        bad = [f"{s}/{st}: {r['status']}" for s, st, r in sonar if not r["success"]]
+        rows.append(("the rough d_coll and α of the 16-sonar ring suffice for the avoidance (section 2.5.1; "
+                     f"noise {_fmt(VARIANTS['sonar']['sonar_noise'])} m)",
+                     "; ".join(f"{s}/{st}: {r['status']}, min clearance {r['min_clearance_m']:.3f} m"
+                               for s, st, r in sonar), "holds" if not bad else "does not hold"))
+    for st in STRATEGIES:
+        jumps = [(s, get(s, st)["max_control_jump"]) for s in scenarios if get(s, st)]
+        worst = max((j for _, j in jumps), default=0.0)
+        rows.append((f"{st}: the control is continuous through every switch (continuous runs)",
+                     ", ".join(f"{s}: {_fmt(j)}" for s, j in jumps),
+                     "holds" if worst < 1e-6 else ("holds up to O(1e-2)" if worst < 2e-2 else "does not hold")))
+    pairs = [(s, c, d) for s, c, d in ((s, get(s, "convex"), get(s, "dynamical")) for s in scenarios) if c and d]
+    summary = _approach_summary(approach) if approach else None
+    only = [(s, c["rms_delta_ca_only_m"], d["rms_delta_ca_only_m"]) for s, c, d in pairs
+            if c["rms_delta_ca_only_m"] is not None and d["rms_delta_ca_only_m"] is not None]
+    rows.append(("dynamical sequencing follows ξ0 more closely (δ = signed distance to ξ0, m)",
+                 "; ".join(f"{s}: RMS while q̇_ca acts alone convex {_fmt(c['rms_delta_ca_only_m'])}, dynamical "
+                           f"{_fmt(d['rms_delta_ca_only_m'])}; RMS while q̇_ca has any weight convex "
+                           f"{_fmt(c['rms_delta_ca_m'])}, dynamical {_fmt(d['rms_delta_ca_m'])}; peak abs(δ) convex "
+                           f"{_fmt(c['peak_delta_ca_m'])}, dynamical {_fmt(d['peak_delta_ca_m'])}; from that peak back "
+                           f"to half convex {_fmt(c['delta_half_return_s'])} s, dynamical "
+                           f"{_fmt(d['delta_half_return_s'])} s"
+                           for s, c, d in pairs)
+                 + (_approach_claim(summary) if summary else ""),
+                 "holds" if only and all(d < c for _, c, d in only)
+                 and (not summary or _approach_favours_dynamical(summary))
+                 else "does not hold"))
+    if gains:
+        pairs_g = _gain_pairs(gains)
+        sooner = _sooner(gains)
+        deeper = sum(d["peak_delta_ca_m"] > c["peak_delta_ca_m"] for *_, c, d in pairs_g
+                     if c["peak_delta_ca_m"] is not None and d["peak_delta_ca_m"] is not None)
+        rows.append(("dynamical sequencing brings the robot back towards ξ0 more rapidly (test 1), against the "
+                     "gains of q̇_ca",
+                     f"back on ξ0 (abs(δ) ≤ {ON_XI0}) sooner after the deepest point with dynamical sequencing in "
+                     f"{len(sooner)} of {len(pairs_g)} (scenario, λ_ca, k) settings ("
+                     + (", ".join(f"{s} λ_ca={lam:g} k={k:g}" for s, lam, k, _, _ in sooner) or "none")
+                     + f"); dynamical deeper in {deeper} of {len(pairs_g)}",
+                     "holds with stiffer path following only" if sooner else "does not hold"))
+    if stiff:
+        f = _stiff_findings(stiff)
+        numbers = "; ".join(
+            f"{s}: back on ξ0 after the deepest point convex {_fmt(c['back_on_xi0_s'])} s, dynamical "
+            f"{_fmt(d['back_on_xi0_s'])} s; on ξ0 convex {c['time_on_xi0_s']:.2f} s, dynamical "
+            f"{d['time_on_xi0_s']:.2f} s; peak abs(δ) convex {_fmt(c['peak_delta_ca_m'])}, dynamical "
+            f"{_fmt(d['peak_delta_ca_m'])}" for s, (c, d) in f["avoided"].items())
+        numbers += (f"; runs that fail (of {len(stiff)}): {', '.join(f['failed']) or 'none'}"
+                    + (f"; test-2 reversals convex {f['test2'][0]}, dynamical {f['test2'][1]}" if f["test2"] else ""))
+        if f["xi0_holds"] and not f["failed"]:
+            verdict = "holds" + ("; but test 2's manoeuvre is gone" if f["test2"] and f["test2"][0] == 0 else "")
+        else:
+            verdict = "does not hold"
+        rows.append((f"with stiffer collision avoidance ({_stiff_setting()}, every test, both strategies): "
+                     "dynamical sequencing is brought back to ξ0 more rapidly and follows it (on ξ0 longer)",
+                     numbers, verdict))
+    c2, d2 = get("test2", "convex"), get("test2", "dynamical")
+    if c2 and d2:
+        rows.append(("test 2: convex combination manoeuvres (reversals of v), dynamical sequencing does not",
+                     f"reversals: convex {c2['manoeuvres']}, dynamical {d2['manoeuvres']}; lowest v convex "
+                     f"{c2['min_linear_velocity']:.3f}, dynamical {d2['min_linear_velocity']:.3f} m/s; arrival convex "
+                     f"{c2['t_final_s']:.1f} s, dynamical {d2['t_final_s']:.1f} s",
+                     "holds" if c2["manoeuvres"] > 0 and d2["manoeuvres"] == 0 else "does not hold"))
+    rows.append(("dynamical sequencing needs fewer parameters (section 4.2)",
+                 "convex 14 (3 gains, 3 flags, 2 switching functions, 6 distances); dynamical 9 (2 gains, "
+                 "4 flags, 3 distances)", "holds (by construction)"))
+    acc = [(s, get(s, "convex"), get(s, "dynamical")) for s in scenarios]
+    acc = [(s, c, d) for s, c, d in acc if c and d]
+    rows.append(("sudden variations of the acceleration may occur with dynamical sequencing (Table 2: continuity "
+                 "at first order only)",
+                 "; ".join(f"{s}: largest jump of q̈ at a switch convex {_fmt(c['max_acceleration_jump'])}, dynamical "
+                           f"{_fmt(d['max_acceleration_jump'])}; peak dv/dt convex "
+                           f"{_fmt(c['peak_linear_acceleration'])}, dynamical {_fmt(d['peak_linear_acceleration'])} "
+                           f"m/s², peak dω/dt convex {_fmt(c['peak_angular_acceleration'])}, dynamical "
+                           f"{_fmt(d['peak_angular_acceleration'])} rad/s²" for s, c, d in acc),
+                 "holds (it occurs where controllers switch)"
+                 if any((d["max_acceleration_jump"] or 0.0) > 0.1 for _, _, d in acc) else "does not hold"))
+    return rows
+
+
+def discussion(results: dict, scenarios, approach=None, gains=None, stiff=None) -> list[str]:
+    """Paragraphs that explain each disagreement, with the numbers of this study."""
+    get = _lookup(results)
+    out = ["- **Leaving an obstacle with convex combination relies on one deviation from eq (19).** After "
+           "`LEAVE` the decrease of μ_coll is also bounded by a 2 s ramp in time (`leave_ramp_s`, "
+           "docs/theory.md): with eq (19) alone μ_coll stays at 1 on ξ0 and the robot circles the obstacle "
+           "(pinned by `tests/test_study.py::test_convex_combination_with_eq19_alone_circles_after_leave`). "
+           "It adds a 15th parameter to the 14 of section 4.2."]
+    stuck = [s for s in scenarios if get(s, "convex") and get(s, "convex")["status"] == "timeout"
+             and any(w["name"].endswith("leave") or "+leave" in w["name"] for w in get(s, "convex")["switches"])]
+    failed = [s for s in scenarios if get(s, "convex") and not get(s, "convex")["success"] and s not in stuck]
+    if failed:
+        out.append("- **Convex combination fails " + ", ".join(f"{s} ({get(s, 'convex')['status']})" for s in failed)
+                   + "** — see the event log of the run below.")
+    sampled_failures = [(s, st, get(s, st, "sampled")) for s in scenarios for st in STRATEGIES
+                        if get(s, st, "sampled") and not get(s, st, "sampled")["success"]
+                        and get(s, st) and get(s, st)["success"]]
+    for s, st, m in sampled_failures:
+        out.append(
+            f"- **{st.capitalize()} {s} fails with the {1000 * m['sampled_s']:g} ms hold only** ({m['status']} at "
+            f"t = {m['t_final_s']:.1f} s; the continuous run arrives). Its base turns at up to "
+            f"{m['peak_angular_velocity']:.2f} rad/s ({m['sampled_s'] * m['peak_angular_velocity']:.2f} rad per held "
+            f"sample). docs/theory.md (\"A tracked obstacle that leaves\") analyses the convex test-3 case: near O3 "
+            f"the held pan rate compensates only part of that turn and the landmark reaches the image side; it also "
+            f"says why that run changed with the event-driven re-selection of the danger.")
+    if stuck:
+        lengths = ", ".join(f"{s}: {get(s, 'convex')['path_length_m']:.1f} m" for s in stuck)
+        out.append(
+            f"- **Convex combination does not finish {', '.join(stuck)}.** In these runs the base reaches ξ- "
+            f"(`AVOID`), so μ_coll = 1 and only q̇_ca acts. When the pan angle returns to zero (`LEAVE`), eq (19) "
+            f"makes μ_coll fall from 1 at d1 = d_coll to 0 at d+, but q̇_ca, still weighted by μ_coll ≈ 1, "
+            f"holds the robot on ξ0 = d1: the robot keeps circling the obstacle until t_end (path lengths "
+            f"{lengths}, against about 5.5 m for dynamical sequencing). This is the local-minimum drawback the "
+            f"paper names for convex combination (section 4.2 (i)); in the paper's own tests μ_coll never reached 1, "
+            f"so the leaving logic of eq (19) was not exercised. Dynamical sequencing leaves the obstacle because "
+            f"its switch to q̇_vs is a change of controller, not of a weight.")
+    jumps = {s: get(s, "convex")["max_control_jump"] for s in scenarios if get(s, "convex")}
+    if jumps and max(jumps.values()) >= 1e-6:
+        out.append(
+            "- **The convex law jumps, though every μ is continuous.** The largest jumps ("
+            + ", ".join(f"{s}: {v:.3g}" for s, v in jumps.items())
+            + ") happen at `retarget` events: Remark 1 avoids the nearest danger, and when another obstacle or an "
+              "image side becomes the nearest, q̇_oa and q̇_ca (eq 14-15) change discontinuously; eq (17) passes "
+              "the jump on whenever their weight is not 0. The dynamical automaton recomputes κ at the same events "
+              "and stays continuous (largest jump "
+            + f"{max(get(s, 'dynamical')['max_control_jump'] for s in scenarios if get(s, 'dynamical')):.1e}).")
+    pairs = [(s, get(s, "convex"), get(s, "dynamical")) for s in scenarios if get(s, "convex") and get(s, "dynamical")]
+    worse = [(s, c, d) for s, c, d in pairs if c["rms_delta_ca_only_m"] is not None
+             and d["rms_delta_ca_only_m"] is not None and d["rms_delta_ca_only_m"] >= c["rms_delta_ca_only_m"]]
+    if worse:
+        out.append(
+            "- **ξ0 tracking.** Once q̇_ca acts alone both strategies apply the same law (eq 15 and eq 32 share "
+            "e_ca and λ_ca, and both start it on ξ-), yet our δ is larger for dynamical sequencing ("
+            + "; ".join(f"{s}: RMS {d['rms_delta_ca_only_m']:.3f} vs {c['rms_delta_ca_only_m']:.3f} m, peak |δ| "
+                        f"{d['peak_delta_ca_m']:.3f} vs {c['peak_delta_ca_m']:.3f} m" for s, c, d in worse)
+            + "). The difference is how each arrives on ξ-: convex combination has been blending q̇_ca in since ξ0, "
+              "so the base reaches ξ- already turned along the envelope; dynamical sequencing switches at ξ- "
+              "(COLL, eq 31) with the full visual-servoing velocity, and the transient κ e^{-τ_ca (t-t_s)} that "
+              "makes the switch continuous keeps that inward motion for about 1/τ_ca. From the deepest point δ "
+              "returns through the sliding variable δ + kα at the rates λ_ca and v_r/k (0.6 1/s each with our "
+              "gains), over several seconds, and collision avoidance ends (pan back to 0) before it has settled, "
+              "as the paper itself notes for its first obstacle. With our gains the claim is not supported by our runs."
+            + (_approach_paragraph(approach) if approach else "") + (_gain_paragraph(gains) if gains else ""))
+    c2, d2 = get("test2", "convex"), get("test2", "dynamical")
+    if c2 and d2 and not (c2["manoeuvres"] > 0 and d2["manoeuvres"] == 0):
+        out.append(
+            f"- **Manoeuvres in test 2.** Neither strategy reverses its linear velocity in our test 2 (reversals: "
+            f"convex {c2['manoeuvres']}, dynamical {d2['manoeuvres']}). In eq (17) v can only change sign if one of the blended "
+            f"controllers asks for v < 0; in our runs q̇_vs keeps v > 0 until the goal. The linear velocity of q̇_ca is exactly -λ_ca (l - v_r t - c_l) (the first row of J_coll is (1, 0, 0), "
+            f"eq 12; tested), so it turns negative only after the blend has outrun the reference abscissa by "
+            f"v_r/λ_ca = 0.42 m inside ξ0 — and in our runs the blended speed there is close to v_r. q̇_oa asks for "
+            f"v < 0 only when moving forward brings the occluder towards the features in the image; in our test 2 "
+            f"the occlusion risk is over (d_occ > D0) before the base reaches ξ0. A random search over test-2 "
+            f"variants (`scripts/manoeuvre_search.py`, results in docs/theory.md) found no reversal near an "
+            f"obstacle either. The local minimum of convex combination shows instead as the circling of "
+            f"eq (19) alone (first point).")
+    if c2 and d2 and c2["manoeuvres"] > 0 and d2["manoeuvres"] == 0:
+        reached = any(w["to"] == "ca" for w in d2["switches"])
+        out.append(
+            f"- **Test 2 manoeuvres: the claim holds, on a geometry chosen for it.** Convex combination reverses v "
+            f"{c2['manoeuvres']} times (lowest v {c2['min_linear_velocity']:.3f} m/s) near O1 while μ_coll stays "
+            f"below 1, and arrives at {c2['t_final_s']:.1f} s; dynamical sequencing does not reverse and arrives at "
+            f"{d2['t_final_s']:.1f} s. test2.yaml was found by a search over a tall obstacle grazed inside ξ0 "
+            f"(docs/theory.md gives the commands, how rare the manoeuvre is in that family and how robust it is "
+            f"near this geometry). The reversals are small (a few cm/s). "
+            + ("Dynamical sequencing never reaches ξ- in this test, so the paper's remark that it follows the "
+               "envelope in test 2 is not exercised here." if not reached else ""))
+    if stiff:
+        out.append(_stiff_paragraph(stiff))
+    acc = [(s, get(s, "convex"), get(s, "dynamical")) for s in scenarios if get(s, "convex") and get(s, "dynamical")]
+    if acc:
+        out.append(
+            "- **Acceleration at switches.** Dynamical sequencing is continuous only at first order: at a switch "
+            "κ e^{-τ(t-t_s)} starts with the slope -τκ while the previous law stops, so q̈ jumps (largest jump "
+            + "; ".join(f"{s}: {_fmt(d['max_acceleration_jump'])} dynamical against {_fmt(c['max_acceleration_jump'])} "
+                        f"convex" for s, c, d in acc)
+            + "), as Table 2 warns, and its peaks of dv/dt are larger where convex combination has no jump ("
+            + "; ".join(f"{s}: {d['peak_linear_acceleration']:.2f} vs {c['peak_linear_acceleration']:.2f} m/s²"
+                        for s, c, d in acc)
+            + "). Convex combination is not C¹ at its switches either: μ_occ and μ_coll (eq 18-19) start and stop "
+              "their ramps with a non-zero slope; where it jumps (see above) its peaks are far larger.")
+    return out or ["- Every checked claim holds with our numbers."]
+
+
+def _stiff_paragraph(stiff) -> str:
+    f = _stiff_findings(stiff)
+    pairs = _stiff_pairs(stiff)
+    text = (f"- **One gain set for each claim.** With stiffer collision avoidance ({_stiff_setting()}; the same for "
+            f"both strategies and every test; section \"The tests with stiffer collision avoidance\" below) "
+            + (f"every run succeeds ({len(stiff)} of {len(stiff)}, continuous and under the 100 ms hold)"
+               if not f["failed"] else f"some runs fail ({', '.join(f['failed'])})")
+            + " and dynamical sequencing "
+            + ("is" if f["xi0_holds"] else "is not everywhere")
+            + " brought back to ξ0 more rapidly and follows it longer ("
+            + "; ".join(f"{s}: back after {_fmt(d['back_on_xi0_s'])} s against {_fmt(c['back_on_xi0_s'])} s, on ξ0 "
+                        f"{d['time_on_xi0_s']:.1f} s against {c['time_on_xi0_s']:.1f} s"
+                        for s, (c, d) in f["avoided"].items())
+            + "), the paper's account of its test 1.")
+    deeper = [s for s, (c, d) in f["avoided"].items() if d["peak_delta_ca_m"] > c["peak_delta_ca_m"]]
+    if deeper:
+        text += (f" It still goes deeper ({', '.join(deeper)}): it starts collision avoidance on ξ- by design "
+                 "(eq 31), where convex combination has been blending q̇_ca in since ξ0.")
+    c1 = pairs.get("test1", (None, None))[0]
+    if c1 is not None and c1["peak_delta_ca_m"] is not None and c1["rms_delta_ca_only_m"] is None:
+        text += (f" Convex combination no longer reaches μ_coll = 1 in test 1 (peak abs(δ) "
+                 f"{c1['peak_delta_ca_m']:.3f} m, short of ξ-): q̇_ca is never applied alone, as in the paper.")
+    if f["test2"] is not None:
+        c2, d2 = pairs["test2"]
+        if c2["manoeuvres"] == 0:
+            text += (f" But test 2's manoeuvre is gone (reversals: convex {c2['manoeuvres']}, dynamical "
+                     f"{d2['manoeuvres']}; arrival {c2['t_final_s']:.1f} s and {d2['t_final_s']:.1f} s): the blend "
+                     "no longer stalls near O1. With our gains the manoeuvre is there and the ξ0 claim is not; no "
+                     "set of gains we tried gives both, nor did a search for a test-2 geometry at the stiffer gains "
+                     "(docs/theory.md).")
+        else:
+            text += f" Test 2's manoeuvre stays (reversals: convex {c2['manoeuvres']}, dynamical {d2['manoeuvres']})."
+    return text
+
+
+def stiff_section(stiff) -> list[str]:
+    """The table of the stiff study for results.md."""
+    lines = ["## The tests with stiffer collision avoidance", "",
+             f"test1-3 with {_stiff_setting()} (our gains otherwise), the same for both strategies; `vnav sweep "
+             f"models/scenarios/test1.yaml models/scenarios/test2.yaml models/scenarios/test3.yaml --strategy "
+             f"convex dynamical {' '.join(f'--set {k}={v:g}' for k, v in STIFF_GAINS.items())}` (and with "
+             f"`--sampled 0.1`) gives the same rows. *q̇_ca alone*: RMS of δ while it acts alone (convex: μ_coll "
+             "= 1), – when it never does.", "",
+             "| test | strategy | control | status | t [s] | min clearance [m] | manoeuvres | peak abs(δ) [m] | "
+             "back on ξ0 [s] | on ξ0 [s] | q̇_ca alone, RMS δ [m] | max jump |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in stiff:
+        lines.append(f"| {r['scenario']} | {r['strategy']} | {'sampled 0.1 s' if r['sampled_s'] else 'continuous'} | "
+                     f"{r['status']} | {r['t_final_s']:.1f} | {r['min_clearance_m']:.3f} | {r['manoeuvres']} | "
+                     f"{_fmt(r['peak_delta_ca_m'])} | {_fmt(r['back_on_xi0_s'])} | {r['time_on_xi0_s']:.2f} | "
+                     f"{_fmt(r['rms_delta_ca_only_m'])} | {_fmt(r['max_control_jump'])} |")
+    return lines + [""]
+
+
+def _approach_paragraph(approach) -> str:
+    summary = _approach_summary(approach)
+    c, d = summary["convex"], summary["dynamical"]
+    return (f" The approach family (one low obstacle, the straight way moved from contact to "
+            f"{max(APPROACH_CLEARANCES):g} m off its surface; table and figure below) shows the same at every "
+            f"offset: where both avoid, dynamical sequencing goes deeper ({summary['dynamical_deeper']} of "
+            f"{summary['pairs']}) and is never back on ξ0 when `END_COLL` ends the avoidance ({d['back']} of "
+            f"{d['avoided']}), because the pan is back to 0 — the base heads for the landmark again — after a "
+            f"short arc; convex combination keeps q̇_ca weighted until ξ+, is back on ξ0 in {c['back']} of "
+            f"{c['avoided']} avoidances and follows it for {c['on_s']:.1f} s in all (dynamical {d['on_s']:.1f} s).")
+
+
+def _gain_paragraph(gains) -> str:
+    sooner = _sooner(gains)
+    if not sooner:
+        return (" Stiffer path following (the gain study below) does not change this: dynamical sequencing is "
+                "never back on ξ0 sooner than convex combination.")
+    return (" Stiffer path following (the gain study below) changes one half of the picture: with "
+            + "; ".join(f"λ_ca={lam:g}, k={k:g} on {s} ({d['back_on_xi0_s']:.1f} s against "
+                        + (f"{c['back_on_xi0_s']:.1f} s" if c["back_on_xi0_s"] is not None else "never") + ")"
+                        for s, lam, k, c, d in sooner)
+            + " dynamical sequencing is back on ξ0 sooner after its deepest point than convex combination, whose "
+              "blended q̇_ca lets the robot drift back: the paper's \"more rapidly brought back\". It still goes "
+              "deeper in every setting (the gains are the same for both strategies, as in the paper).")
+
+
+def gain_section(gains) -> list[str]:
+    """The gain study's table for results.md."""
+    lines = ["## ξ0 tracking against the gains of collision avoidance", "",
+             f"test1 and `approach.yaml` (as written: the straight way 0.1 m from the obstacle) with λ_ca and k "
+             f"(eq 10, 15, 32) varied, the same for both strategies; runs end at {APPROACH_T_END:g} s. Columns as "
+             f"in the previous table; `vnav sweep models/scenarios/test1.yaml models/scenarios/approach.yaml "
+             f"--strategy convex dynamical {' '.join(f'--set {k}=' + ','.join(f'{v:g}' for v in vs) for k, vs in GAIN_STUDY.items())} "
+             f"--t-end {APPROACH_T_END:g}` gives the "
+             f"same rows.", "",
+             "| scenario | λ_ca | k | peak abs(δ) convex / dynamical [m] | back on ξ0 convex / dynamical [s] | "
+             "time on ξ0 convex / dynamical [s] | min clearance convex / dynamical [m] |", "|---|---|---|---|---|---|---|"]
+    for s, lam, k, c, d in _gain_pairs(gains):
+        lines.append(f"| {s} | {lam:g} | {k:g} | {_fmt(c['peak_delta_ca_m'])} / {_fmt(d['peak_delta_ca_m'])} | "
+                     f"{_fmt(c['back_on_xi0_s'])} / {_fmt(d['back_on_xi0_s'])} | {c['time_on_xi0_s']:.2f} / "
+                     f"{d['time_on_xi0_s']:.2f} | {c['min_clearance_m']:.3f} / {d['min_clearance_m']:.3f} |")
+    return lines + [""]
+
+
+def approach_section(approach, figures: str) -> list[str]:
+    """The approach family's table and figure for results.md."""
+    lines = ["## ξ0 tracking against the approach", "",
+             f"`models/scenarios/approach.yaml` with its obstacle moved sideways: the straight way to the landmark "
+             f"passes at the given clearance from the obstacle's surface (0: the body would graze it). Each run "
+             f"ends at {APPROACH_T_END:g} s, after the avoidance. *back on ξ0*: from the deepest point to "
+             f"abs(δ) ≤ {ON_XI0} within the avoidance (– : the avoidance ended first); *time on ξ0*: abs(δ) ≤ "
+             f"{ON_XI0} and abs(α) ≤ {ALONG_XI0} while q̇_ca acts (the goal (δ, α) = (0, 0) of eq 9). *q̇_ca alone*: dynamical "
+             f"`COLL` (d_coll ≤ d-), convex `AVOID` (μ_coll = 1).", "",
+             "| clearance [m] | strategy | avoided | q̇_ca alone | min clearance [m] | peak abs(δ) [m] | "
+             "RMS δ [m] | back on ξ0 [s] | time on ξ0 [s] |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in approach:
+        lines.append(f"| {r['clearance_m']:.2f} | {r['strategy']} | {_fmt(r['avoided'])} | "
+                     f"{_fmt(r['reached_xi_minus'])} | {r['min_clearance_m']:.3f} | {_fmt(r['peak_delta_ca_m'])} | "
+                     f"{_fmt(r['rms_delta_ca_m'])} | {_fmt(r['back_on_xi0_s'])} | {r['time_on_xi0_s']:.2f} |")
+    lines += ["", f"![ξ0 tracking against the approach]({figures}/approach.png)", ""]
+    return lines
+
+
+def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenarios, wall: float, approach=None,
+                  gains=None, stiff=None):
+    lines = ["# Results: the comparative study", "",
+             "Generated by `vnav reproduce --docs docs` — do not edit by hand. Every number below comes from "
+             "the runs of this command (the metrics JSON of each run is in `out/study/`).", "",
+             f"Machine: {platform.machine()}, Python {platform.python_version()}; the study took {wall:.0f} s "
+             "of wall time.", "",
+             "## Claims of section 4 and Table 2, checked", "",
+             "| claim | our numbers | verdict |", "|---|---|---|"]
+    for claim, numbers, verdict in claims(results, scenarios, approach, gains, stiff):
+        lines.append(f"| {claim} | {numbers} | {verdict} |")
+    lines += ["", "## Where our numbers disagree, and why", ""] + discussion(results, scenarios, approach, gains, stiff)
+    lines += ["", "## What the metrics mean", ""] + METRICS_HELP
+    lines += ["", "## Every run", "",
+              "| test | strategy | control | status | success | t [s] | min clearance [m] | final error [px] | "
+              "max jump | RMS δ in ca [m] | RMS δ, ca alone [m] | peak abs(δ) [m] | manoeuvres | min v [m/s] | "
+              "peak v [m/s] | path [m] |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for tag in sorted(results):
+        m = results[tag]
+        control = "sampled 0.1 s" if m["sampled_s"] else "continuous"
+        if m.get("sensing") == "sonar":
+            control += f", sonar (noise {_fmt(m['sonar_noise_m'])} m)"
+        lines.append(f"| {m['scenario']} | {m['strategy']} | {control} | {m['status']} | {_fmt(m['success'])} | "
+                     f"{m['t_final_s']:.1f} | {m['min_clearance_m']:.3f} | {m['final_feature_error_px']:.2f} | "
+                     f"{_fmt(m['max_control_jump'])} | {_fmt(m['rms_delta_ca_m'])} | {_fmt(m['rms_delta_ca_only_m'])} | "
+                     f"{_fmt(m['peak_delta_ca_m'])} | {m['manoeuvres']} | {m['min_linear_velocity']:.3f} | "
+                     f"{m['max_speed']:.2f} | {m['path_length_m']:.2f} |")
+    if approach:
+        lines += [""] + approach_section(approach, figures)
+    if gains:
+        lines += gain_section(gains)
+    if stiff:
+        lines += stiff_section(stiff)
+    lines += ["", "## Figures", ""]
+    for name in scenarios:
+        lines += [f"### {name}", "", f"![{name}: both strategies]({figures}/{name}_compare.png)", ""]
+        for st in STRATEGIES:
+            lines += [f"![{name} {st}]({figures}/{name}_{st}_continuous.png)", ""]
+    lines += ["## Event logs (continuous runs)", ""]
+    for name in scenarios:
+        for st in STRATEGIES:
+            m = results.get(f"{name}_{st}_continuous")
+            if not m:
+                continue
+            lines += [f"### {name}, {st}", "", "| t [s] | transition | from | to | jump of q̇ |", "|---|---|---|---|---|"]
+            for s in m["switches"]:
+                lines.append(f"| {s['t']:.6f} | {s['name']} | {s['from']} | {s['to']} | {_fmt(s.get('jump'))} |")
+            lines.append("")
+    lines += ["## Mode graphs", ""]
+    for st, text in graphs.items():
+        lines += [f"### {st} (`models/vnav_{st}.yaml`, [SVG]({figures}/graph_{st}.svg))", "", "```mermaid",
+                  text.rstrip(), "```", ""]
+    (docs / "results.md").write_text("\n".join(lines) + "\n")
