@@ -360,12 +360,18 @@ def _stiff_paragraph(stiff) -> str:
     return text
 
 
+def _set_options(values: dict) -> str:
+    """``vnav sweep``'s ``--set`` options for ``{name: value or [values]}``."""
+    return " ".join(f"--set {name}=" + ",".join(f"{v:g}" for v in (vs if isinstance(vs, (list, tuple)) else [vs]))
+                    for name, vs in values.items())
+
+
 def stiff_section(stiff) -> list[str]:
     """The table of the stiff study for results.md."""
     lines = ["## The tests with stiffer collision avoidance", "",
              f"test1-3 with {_stiff_setting()} (our gains otherwise), the same for both strategies; `vnav sweep "
              f"models/scenarios/test1.yaml models/scenarios/test2.yaml models/scenarios/test3.yaml --strategy "
-             f"convex dynamical {' '.join(f'--set {k}={v:g}' for k, v in STIFF_GAINS.items())}` (and with "
+             f"convex dynamical {_set_options(STIFF_GAINS)}` (and with "
              f"`--sampled 0.1`) gives the same rows. *q̇_ca alone*: RMS of δ while it acts alone (convex: μ_coll "
              "= 1), – when it never does.", "",
              "| test | strategy | control | status | t [s] | min clearance [m] | manoeuvres | peak abs(δ) [m] | "
@@ -410,7 +416,7 @@ def gain_section(gains) -> list[str]:
              f"test1 and `approach.yaml` (as written: the straight way 0.1 m from the obstacle) with λ_ca and k "
              f"(eq 10, 15, 32) varied, the same for both strategies; runs end at {APPROACH_T_END:g} s. Columns as "
              f"in the previous table; `vnav sweep models/scenarios/test1.yaml models/scenarios/approach.yaml "
-             f"--strategy convex dynamical {' '.join(f'--set {k}=' + ','.join(f'{v:g}' for v in vs) for k, vs in GAIN_STUDY.items())} "
+             f"--strategy convex dynamical {_set_options(GAIN_STUDY)} "
              f"--t-end {APPROACH_T_END:g}` gives the "
              f"same rows.", "",
              "| scenario | λ_ca | k | peak abs(δ) convex / dynamical [m] | back on ξ0 convex / dynamical [s] | "
