@@ -158,16 +158,16 @@ class _Run:
                                         TypeError("a reset function must return a dict of new values"))
         x_plus, d_plus = x_minus.copy(), dict(self.d)
         for name, value in values.items():
-            if name in self.model.states:
-                x_plus[self.model.state_index(name)] = float(value)
-            elif name in self.model.discrete:
-                try:
-                    d_plus[name] = cast_like(self.model.discrete[name], value, name)
-                except (TypeError, ValueError) as exc:
-                    raise UserFunctionError(f"transition {tr.name!r} reset of {name!r}", exc) from exc
-            else:
+            if name not in self.model.states and name not in self.model.discrete:
                 raise UserFunctionError(f"transition {tr.name!r} reset",
                                         KeyError(f"{name!r} is neither a state nor a discrete variable"))
+            try:
+                if name in self.model.states:
+                    x_plus[self.model.state_index(name)] = float(value)
+                else:
+                    d_plus[name] = cast_like(self.model.discrete[name], value, name)
+            except (TypeError, ValueError, OverflowError) as exc:
+                raise UserFunctionError(f"transition {tr.name!r} reset of {name!r}", exc) from exc
         if not np.all(np.isfinite(x_plus)):
             raise UserFunctionError(f"transition {tr.name!r} reset", FloatingPointError("non-finite state"))
         return x_plus, d_plus

@@ -200,10 +200,17 @@ def cast_like(template: Any, value: Any, name: str):
     if isinstance(template, bool):
         return bool(value)
     if isinstance(template, int):
-        number = float(value)
-        if number != round(number):
-            raise ValueError(f"integer variable {name!r} cannot take {value!r}")
-        return int(round(number))
+        if isinstance(value, (int, np.integer)):
+            number = int(value)
+        else:
+            number = float(value)
+            if not np.isfinite(number) or number != round(number):
+                raise ValueError(f"integer variable {name!r} cannot take {value!r}")
+            number = int(round(number))
+        # an integer grows without bound in Python (c*c at every event would soon take all the memory)
+        if not -2 ** 63 <= number < 2 ** 63:
+            raise ValueError(f"integer variable {name!r} left the 64-bit range (a value of {number.bit_length()} bits)")
+        return number
     if isinstance(template, np.ndarray):
         array = np.array(value, dtype=float).reshape(-1)
         if array.shape != template.shape:

@@ -128,6 +128,22 @@ def test_integer_power_too_large_to_hold_ends_the_run_with_an_error_at_once():
         compile_expression(f"2**{exact + 1}")({})
 
 
+def test_an_integer_discrete_variable_squared_at_every_event_stops_at_64_bits_with_an_error():
+    # 3, 9, 81, ... : 3**(2**n) has 2**n * log2(3) bits, past 63 at the 6th squaring (t = 0.06)
+    model = load_model("g.yaml", text=textwrap.dedent("""\
+        states: [x]
+        discrete: {c: 3, n: 0}
+        modes: {a: {flow: {x: "1"}}}
+        transitions:
+          - {name: sq, from: a, to: a, every: 0.01, reset: {c: "c*c", n: "n + 1"}}
+        initial: {mode: a, state: {x: 0}}
+        """))
+    trace = simulate(model, t_end=1.0)
+    assert trace.status == "error" and "integer variable 'c' left the 64-bit range" in trace.message
+    assert [e.discrete_after["c"] for e in trace.events if e.name == "sq"] == [3 ** 2 ** k for k in range(1, 6)]
+    assert trace.final_t == pytest.approx(0.06)
+
+
 def test_python_tags_are_refused_and_nothing_runs(tmp_path):
     marker = tmp_path / "pwned"
     text = f"states: !!python/object/apply:os.system ['touch {marker}']\nmodes: {{}}\n"
