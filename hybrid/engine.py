@@ -54,9 +54,17 @@ class UserFunctionError(Exception):
         super().__init__(f"{where}: {type(error).__name__}: {error}")
 
 
-def _call(function, ns, where: str):
+def _vector(value) -> np.ndarray:
+    return np.asarray(value, dtype=float).reshape(-1)
+
+
+def _call(function, ns, where: str, convert=None):
+    """``function(ns)``, then ``convert`` of its value; any error of either is a :class:`UserFunctionError`
+    naming ``where`` (a flow that returns an integer too large for a float, or a vector for a scalar, must
+    end the run with a status, not a traceback)."""
     try:
-        return function(ns)
+        value = function(ns)
+        return value if convert is None else convert(value)
     except UserFunctionError:
         raise
     except Exception as exc:  # a user's function may raise anything
@@ -103,9 +111,9 @@ class _Run:
             for i, state in enumerate(self.model.states):
                 fn = mode.flow.get(state)
                 if fn is not None:
-                    out[i] = _call(fn, ns, f"mode {mode.name!r} flow of {state!r}")
+                    out[i] = _call(fn, ns, f"mode {mode.name!r} flow of {state!r}", float)
         else:
-            out = np.asarray(_call(mode.flow, ns, f"mode {mode.name!r} flow"), dtype=float).reshape(-1)
+            out = _call(mode.flow, ns, f"mode {mode.name!r} flow", _vector)
             if out.shape != (len(self.model.states),):
                 raise UserFunctionError(f"mode {mode.name!r} flow",
                                         ValueError(f"returned {out.size} values for {len(self.model.states)} states"))
@@ -115,10 +123,10 @@ class _Run:
         return out
 
     def guard(self, tr: Transition, ns) -> float:
-        return float(_call(tr.guard, ns, f"transition {tr.name!r} guard"))
+        return _call(tr.guard, ns, f"transition {tr.name!r} guard", float)
 
     def enabled(self, tr: Transition, ns) -> bool:
-        return tr.when is None or bool(_call(tr.when, ns, f"transition {tr.name!r} when"))
+        return tr.when is None or _call(tr.when, ns, f"transition {tr.name!r} when", bool)
 
     # -- clocks ----------------------------------------------------------------
     def _offset(self, tr: Transition) -> float:
@@ -298,7 +306,7 @@ class _Run:
             events.append(self._event_function(tr, t_start, x_start, neutral[-1]))
         if mode.invariant is not None:
             def invariant(t, y, fn=mode.invariant):
-                return float(_call(fn, self.ns(t, y), f"mode {mode.name!r} invariant"))
+                return _call(fn, self.ns(t, y), f"mode {mode.name!r} invariant", float)
             invariant.terminal, invariant.direction = True, -1
             events.append(invariant)
 

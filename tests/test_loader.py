@@ -144,6 +144,22 @@ def test_an_integer_discrete_variable_squared_at_every_event_stops_at_64_bits_wi
     assert trace.final_t == pytest.approx(0.06)
 
 
+@pytest.mark.parametrize("flow, guard, error", [
+    ("2**2000", "x - 2", "flow of 'x': OverflowError"),             # an exact integer no float can hold
+    ("array([1, 2])", "x - 2", "flow of 'x': TypeError"),             # a vector for a scalar state
+    ("1", "array([x, x])", "guard: TypeError"),                        # a vector for a zero-crossing function
+])
+def test_a_value_that_is_not_a_number_ends_the_run_with_an_error_status_not_a_traceback(flow, guard, error):
+    model = load_model("n.yaml", text=textwrap.dedent(f"""\
+        states: [x]
+        modes: {{a: {{flow: {{x: "{flow}"}}}}, b: {{flow: {{x: "0"}}}}}}
+        transitions: [{{name: up, from: a, to: b, guard: "{guard}", direction: rising}}]
+        initial: {{mode: a, state: {{x: 1}}}}
+        """))
+    trace = simulate(model, t_end=1.0)
+    assert trace.status == "error" and error in trace.message, trace.message
+
+
 def test_python_tags_are_refused_and_nothing_runs(tmp_path):
     marker = tmp_path / "pwned"
     text = f"states: !!python/object/apply:os.system ['touch {marker}']\nmodes: {{}}\n"
