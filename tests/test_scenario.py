@@ -101,3 +101,24 @@ def test_the_example_of_docs_scenarios_md_loads_and_runs():
     assert trace.status == "completed"
     ticks = [e.t for e in trace.events if e.name.startswith("sonar_fire")]
     assert ticks[:3] == pytest.approx([0.04, 0.08, 0.12], abs=1e-12)
+
+
+def test_gains_are_checked_at_load_naming_the_field():
+    lines = errors(GOOD + "gains: {lamda_ca: 2.0, tau_ca: -3, beta_ca: -0.1, damping_oa: 0}\n")
+    assert any(l.startswith("s.yaml:9:9: unknown field 'lamda_ca' in gains; did you mean 'lambda_ca'?") for l in lines)
+    assert any(l.startswith("s.yaml:9:" ) and "'tau_ca' must be positive, got -3" in l for l in lines), lines
+    assert any("'beta_ca' must be >= 0, got -0.1" in l for l in lines), lines
+    assert not any("damping_oa" in l for l in lines)           # 0 is allowed: no damping
+    s = load_scenario("s.yaml", text=GOOD + "gains: {lambda_ca: 2.0, beta_ca: 0}\n")
+    assert s.gains == {"lambda_ca": 2.0, "beta_ca": 0.0}
+
+
+def test_every_vnav_model_carries_the_same_gains():
+    """The paper's tests use one set of gains for both strategies: each model file must hold DEFAULT_GAINS."""
+    from hybrid import load_model
+    from vnav.system import DEFAULT_GAINS
+    files = sorted(MODELS.glob("vnav_*.yaml")) + sorted((MODELS / "controllers").glob("*.yaml"))
+    assert len(files) >= 6
+    for path in files:
+        params = load_model(path).params
+        assert {k: params[k] for k in DEFAULT_GAINS} == DEFAULT_GAINS, path.name

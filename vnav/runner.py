@@ -10,7 +10,7 @@ import numpy as np
 
 from hybrid import ModelWarning, load_model, simulate
 
-from .scenario import Scenario, load_scenario
+from .scenario import SCENARIO_PARAMS, Scenario, load_scenario
 from .system import DEFAULT_GAINS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -51,7 +51,7 @@ def scenario_params(scenario: Scenario) -> dict:
         "seed": float(scenario.seed),
     }
     for key, value in scenario.gains.items():
-        if key not in DEFAULT_GAINS and key not in ("goal_px", "eps_bord_px"):
+        if key not in DEFAULT_GAINS and key not in SCENARIO_PARAMS:
             raise ValueError(f"{scenario.source}: unknown gain {key!r}; gains are {sorted(DEFAULT_GAINS)}")
         params[key] = value
     return params

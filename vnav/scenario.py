@@ -21,6 +21,10 @@ from hybrid.yamlsource import LocatedDict, LocatedList, load_yaml
 
 from .camera import Camera, Landmark, project, visible
 from .robot import Geometry, camera_pose
+from .system import DEFAULT_GAINS, NON_NEGATIVE_GAINS
+
+#: model parameters besides the gains that a scenario may set (``gains:``)
+SCENARIO_PARAMS = {"goal_px", "eps_bord_px"}
 
 
 class ScenarioWarning(UserWarning):
@@ -240,8 +244,12 @@ def load_scenario(path: str | Path, text: str | None = None) -> Scenario:
 
     gains = {}
     raw_gains = f.section(data, "gains", required=False)
+    f.unknown(raw_gains, set(DEFAULT_GAINS) | SCENARIO_PARAMS, "gains")
     for key in raw_gains:
-        gains[key] = f.number(raw_gains, key, "gains")
+        if key in DEFAULT_GAINS or key in SCENARIO_PARAMS:
+            gains[key] = f.number(raw_gains, key, "gains", positive=key not in NON_NEGATIVE_GAINS)
+            if key in NON_NEGATIVE_GAINS and gains[key] < 0:
+                f.errors.append((f.where(raw_gains, key), f"gains: '{key}' must be >= 0, got {gains[key]:g}"))
     sensing = f.section(data, "sensing", required=False)
     f.unknown(sensing, {"collision", "noise_m", "seed"}, "sensing")
     mode = sensing.get("collision", "exact")

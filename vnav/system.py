@@ -23,13 +23,16 @@ from .robot import Geometry, camera_pose, jacobian
 from .sensors import (Occlusion, Proximity, occlusion_candidates, path_errors, proximity_exact, select_occlusion,
                       sonar_proximity, sonar_ring)
 
-#: every parameter a vnav model needs, with its default
+#: the gains of the vnav models, the same in every model file (a test keeps them equal) and for every test
 DEFAULT_GAINS = {
     "lambda_vs": 0.05, "lambda_oa": 0.6, "lambda_ca": 0.6,
     "tau_vs": 1.5, "tau_oa": 2.0, "tau_ca": 3.0,
     "beta_oa": 0.02, "beta_ca": 0.006, "k_coll": 0.4, "v_r": 0.25,
     "damping_oa": 0.0,
 }
+#: gains that may be 0 (no secondary task, no damping); every other gain must be positive (λ, τ > 0, eq 26;
+#: k > 0, eq 10; v_r > 0, so that v never vanishes on ξ0)
+NON_NEGATIVE_GAINS = {"beta_oa", "beta_ca", "damping_oa"}
 
 
 @dataclass(frozen=True)
