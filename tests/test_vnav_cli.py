@@ -2,6 +2,8 @@
 
 import json
 
+import pytest
+
 from PIL import Image
 
 from vnav.cli import main
@@ -91,3 +93,20 @@ def test_a_mistyped_parameter_is_an_error_with_the_nearest_name_not_silently_ign
                  "--quiet", "--jobs", "1"])
     assert code == 2
     assert "'lamda_ca' (did you mean 'lambda_ca'?): not a parameter of vnav_dynamical.yaml" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", ["run", "compare", "sweep"])
+@pytest.mark.parametrize("option, value", [("--sampled", "-0.1"), ("--sampled", "nan"), ("--t-end", "0"),
+                                           ("--t-end", "-5")])
+def test_hold_periods_and_end_times_that_are_not_positive_are_usage_errors(command, option, value, capsys):
+    # --t-end 0 used to run the scenario's whole t_end, --sampled -0.1 continuous control, --t-end -5 a traceback
+    assert main([command, str(MODELS / "scenarios" / "test2.yaml"), option, value]) == 2
+    assert f"{option} must be a positive number of seconds" in capsys.readouterr().err
+
+
+def test_run_refuses_a_negative_hold_period_and_a_zero_end_time():
+    from vnav.runner import run
+    with pytest.raises(ValueError, match="hold period"):
+        run(MODELS / "scenarios" / "test2.yaml", "dynamical", sampled=-0.1)
+    with pytest.raises(ValueError, match="t_end must be a positive"):
+        run(MODELS / "scenarios" / "test2.yaml", "dynamical", t_end=0.0)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import warnings
 from pathlib import Path
@@ -27,8 +28,15 @@ def _summary(m: dict) -> str:
             f"rms_delta={'-' if rms is None else f'{rms:.3f}'}m manoeuvres={m['manoeuvres']}")
 
 
+def _check_times(args) -> None:
+    for option, value in (("--sampled", getattr(args, "sampled", None)), ("--t-end", getattr(args, "t_end", None))):
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise ValueError(f"{option} must be a positive number of seconds, got {value:g}")
+
+
 def _scenario(args):
-    """The scenario file, with ``--sonar`` applied."""
+    """The scenario file, with ``--sonar`` applied; ``--sampled`` and ``--t-end`` checked."""
+    _check_times(args)
     import dataclasses
     from .scenario import load_scenario
     scenario = load_scenario(args.scenario)
@@ -111,6 +119,7 @@ def _values(text: str):
 def cmd_sweep(args) -> int:
     from .sweep import sweep, write_csv
     values = dict(args.set or [])
+    _check_times(args)
     check_outputs(args, {"--csv": False, "--json": False})
     rows = sweep(args.scenarios, args.strategy, values, sampled=args.sampled, t_end=args.t_end, jobs=args.jobs,
                  dask=args.dask, progress=not args.quiet)

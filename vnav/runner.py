@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import difflib
+import math
 import warnings
 from pathlib import Path
 
@@ -83,6 +84,11 @@ def run(scenario: Scenario | str | Path, strategy: str = "dynamical", *, sampled
     -------
     (Scenario, hybrid.Trace)
     """
+    if sampled is not None and not (isinstance(sampled, (int, float)) and math.isfinite(sampled) and sampled >= 0):
+        raise ValueError(f"sampled: the hold period must be a number of seconds > 0 (0 or None: continuous "
+                         f"control), got {sampled!r}")
+    if t_end is not None and not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0):
+        raise ValueError(f"t_end must be a positive number of seconds (None: the scenario's), got {t_end!r}")
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     if model_path is None:
@@ -103,6 +109,6 @@ def run(scenario: Scenario | str | Path, strategy: str = "dynamical", *, sampled
     solver = dict(SOLVER)
     solver.update(ZENO)
     solver.update(options)
-    trace = simulate(model, t_end or scenario.t_end, params=merged, initial=initial_values(scenario),
+    trace = simulate(model, scenario.t_end if t_end is None else t_end, params=merged, initial=initial_values(scenario),
                      progress=progress, **solver)
     return scenario, trace
