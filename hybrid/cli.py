@@ -13,9 +13,9 @@ import warnings
 
 from .errors import ModelError, SimulationError
 from .model import ModelWarning
-from .outputs import check_outputs, write_or_rescue
+from .outputs import FIGURE_SUFFIXES, OutputError, check_outputs, write_or_rescue
 
-SIMULATE_OUTPUTS = {"--json": False, "--csv": False, "--npz": False, "--plot": False}
+SIMULATE_OUTPUTS = {"--json": False, "--csv": False, "--npz": False, "--plot": FIGURE_SUFFIXES}
 
 
 def _parse_value(text: str):
@@ -87,14 +87,25 @@ def cmd_simulate(args) -> int:
     return 0 if all(written) else 2
 
 
+def _read_run(path) -> dict:
+    """The JSON of ``hybrid simulate --json`` named by ``--trace``."""
+    try:
+        with open(path) as handle:
+            run = json.load(handle)
+    except OSError as exc:
+        raise OutputError(f"--trace {path}: {exc.strerror}") from None
+    except json.JSONDecodeError as exc:
+        raise OutputError(f"--trace {path}:{exc.lineno}:{exc.colno}: not JSON ({exc.msg})") from None
+    if not isinstance(run, dict) or not isinstance(run.get("events"), list):
+        raise OutputError(f"--trace {path}: not a run written by 'hybrid simulate --json' (no 'events' list)")
+    return run
+
+
 def cmd_graph(args) -> int:
     from .graph import export
     model = _load(args.model, args.allow_module)
     check_outputs(args, {"--output": False})
-    run = None
-    if args.trace:
-        with open(args.trace) as handle:
-            run = json.load(handle)
+    run = _read_run(args.trace) if args.trace else None
     used = export(model, args.output, args.format, run)
     print(f"wrote {args.output} ({used})")
     return 0

@@ -18,14 +18,21 @@ class OutputError(OSError):
     """An output path that cannot be written, named by its option."""
 
 
-def check_output(option: str, path, *, directory: bool = False) -> None:
+#: what a figure file may end with (the formats matplotlib writes without extra software)
+FIGURE_SUFFIXES = (".png", ".svg", ".pdf", ".eps", ".ps", ".jpg", ".jpeg", ".tif", ".tiff", ".webp")
+
+
+def check_output(option: str, path, *, directory: bool = False, suffixes=None) -> None:
     """Raise :class:`OutputError` unless ``path`` (a file, or a directory if
-    ``directory``) can be created or overwritten.
+    ``directory``) can be created or overwritten, and ends with one of
+    ``suffixes`` when they are given.
 
     Missing parent directories are fine as long as the nearest existing one is
     a writable directory: the writers create them.
     """
     p = Path(path)
+    if suffixes and p.suffix.lower() not in suffixes:
+        raise OutputError(f"{option} {path}: the file name must end with {' or '.join(suffixes)}")
     if p.exists():
         if directory and not p.is_dir():
             raise OutputError(f"{option} {path}: exists and is not a directory")
@@ -43,13 +50,15 @@ def check_output(option: str, path, *, directory: bool = False) -> None:
         raise OutputError(f"{option} {path}: cannot create it, {ancestor} is not writable")
 
 
-def check_outputs(args, options: dict[str, bool]) -> None:
+def check_outputs(args, options: dict) -> None:
     """:func:`check_output` for each ``--option`` of ``args`` that is set;
-    ``options`` maps the option to True when it names a directory."""
-    for option, directory in options.items():
+    ``options`` maps the option to True when it names a directory, False
+    for any file, or the suffixes its file may have."""
+    for option, kind in options.items():
         value = getattr(args, option.lstrip("-").replace("-", "_"), None)
         if value:
-            check_output(option, value, directory=directory)
+            check_output(option, value, directory=kind is True,
+                         suffixes=None if isinstance(kind, bool) else tuple(kind))
 
 
 def write_or_rescue(option: str, path, write: Callable[[Path], None]) -> bool:

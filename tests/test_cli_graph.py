@@ -116,3 +116,22 @@ def test_a_write_that_fails_after_the_run_keeps_the_results_in_a_rescue_file(tmp
     saved = json.loads(open(rescue).read())
     direct = simulate(load_model(THERMOSTAT), 3.0)
     assert [e["t"] for e in saved["events"]] == pytest.approx([e.t for e in direct.events], abs=1e-12)
+
+
+def test_a_bad_trace_or_figure_name_is_a_usage_error_naming_the_option(tmp_path, capsys):
+    broken = tmp_path / "run.json"
+    broken.write_text("{not json")
+    out = str(tmp_path / "g.svg")
+    assert main(["graph", THERMOSTAT, "--format", "svg", "-o", out, "--trace", str(broken)]) == 2
+    assert f"--trace {broken}:1:2: not JSON" in capsys.readouterr().err
+    broken.write_text('{"status": "completed"}')
+    assert main(["graph", THERMOSTAT, "--format", "svg", "-o", out, "--trace", str(broken)]) == 2
+    assert "no 'events' list" in capsys.readouterr().err
+    assert main(["simulate", THERMOSTAT, "--t-end", "1", "--plot", str(tmp_path / "p.txt")]) == 2
+    assert "--plot" in capsys.readouterr().err and not (tmp_path / "p.txt").exists()
+
+
+def test_the_figure_suffixes_accepted_are_ones_matplotlib_writes():
+    from matplotlib.backend_bases import FigureCanvasBase
+    from hybrid.outputs import FIGURE_SUFFIXES
+    assert {s.lstrip(".") for s in FIGURE_SUFFIXES} <= set(FigureCanvasBase.get_supported_filetypes())

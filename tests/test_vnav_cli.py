@@ -110,3 +110,10 @@ def test_run_refuses_a_negative_hold_period_and_a_zero_end_time():
         run(MODELS / "scenarios" / "test2.yaml", "dynamical", sampled=-0.1)
     with pytest.raises(ValueError, match="t_end must be a positive"):
         run(MODELS / "scenarios" / "test2.yaml", "dynamical", t_end=0.0)
+
+
+def test_an_animation_that_is_not_a_gif_is_refused_before_the_run(tmp_path, capsys, monkeypatch):
+    import vnav.runner
+    monkeypatch.setattr(vnav.runner, "run", lambda *a, **k: (_ for _ in ()).throw(AssertionError("ran")))
+    assert main(["run", str(MODELS / "scenarios" / "test2.yaml"), "--animate", str(tmp_path / "a.txt")]) == 2
+    assert f"--animate {tmp_path / 'a.txt'}: the file name must end with .gif" in capsys.readouterr().err

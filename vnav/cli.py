@@ -53,7 +53,7 @@ def cmd_run(args) -> int:
     from .plots import RunSamples, animate, figure_run
     from .runner import run
     scenario = _scenario(args)
-    check_outputs(args, {"--json": False, "--events": False, "--plots": True, "--animate": False})
+    check_outputs(args, {"--json": False, "--events": False, "--plots": True, "--animate": (".gif",)})
     scenario, trace = run(scenario, args.strategy, sampled=args.sampled, t_end=args.t_end,
                           progress=args.progress)
     metrics = run_metrics(scenario, trace, args.strategy)
