@@ -501,22 +501,55 @@ def _initial_values(model: Automaton, initial: Mapping | None):
             for name, v in value.items():
                 if name not in model.states:
                     raise SimulationError(f"initial state {name!r} is not a state; states are {list(model.states)}")
-                state[name] = float(v)
+                state[name] = _initial_number(name, v)
         elif key == "discrete":
             for name, v in value.items():
                 if name not in model.discrete:
                     raise SimulationError(f"initial discrete {name!r} is not declared; discrete variables are "
                                           f"{list(model.discrete)}")
-                discrete[name] = cast_like(model.discrete[name], v, name)
+                discrete[name] = _initial_discrete(model, name, v)
         elif key in model.states:
-            state[key] = float(value)
+            state[key] = _initial_number(key, value)
         elif key in model.discrete:
-            discrete[key] = cast_like(model.discrete[key], value, key)
+            discrete[key] = _initial_discrete(model, key, value)
         else:
             raise SimulationError(f"initial value for {key!r}, which is neither 'mode', a state nor a discrete "
                                   f"variable")
     x0 = np.array([state.get(name, 0.0) for name in model.states], dtype=float)
     return mode, x0, discrete
+
+
+def _initial_number(name: str, value) -> float:
+    try:
+        return float(value)
+    except (TypeError, ValueError, OverflowError):
+        raise SimulationError(f"initial value of state {name!r} must be a number, got {value!r}") from None
+
+
+def _initial_discrete(model, name: str, value):
+    try:
+        return cast_like(model.discrete[name], value, name)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise SimulationError(f"initial value of discrete variable {name!r}: {exc}") from None
+
+
+def _param_value(template, value, name: str):
+    """``value`` for parameter ``name`` in the kind of its declared value (number, bool or vector)."""
+    if isinstance(template, bool):
+        if not isinstance(value, (bool, np.bool_)):
+            raise SimulationError(f"parameter {name!r} is a bool (true/false), got {value!r}")
+        return bool(value)
+    if isinstance(template, (int, float)):
+        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
+            raise SimulationError(f"parameter {name!r} must be a number, got {value!r}")
+        try:
+            return float(value)
+        except OverflowError:
+            raise SimulationError(f"parameter {name!r} is too large for a float") from None
+    try:
+        return list(np.asarray(value, dtype=float).reshape(-1))
+    except (TypeError, ValueError, OverflowError):
+        raise SimulationError(f"parameter {name!r} must be a list of numbers, got {value!r}") from None
 
 
 def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Mapping | None = None,
@@ -573,7 +606,7 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
     for key, value in (params or {}).items():
         if key not in model.params:
             raise SimulationError(f"unknown parameter {key!r}; parameters are {sorted(model.params)}")
-        merged[key] = float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else value
+        merged[key] = _param_value(model.params[key], value, key)
     options = dict(DEFAULTS)
     options.update(model.options)
     for key, value in (("method", method), ("rtol", rtol), ("atol", atol), ("max_step", max_step),

@@ -267,3 +267,16 @@ initial: {mode: a, state: {x: 0}}
     counts = [e for e in trace.events if e.name == "count"]
     assert len(counts) == 1 and counts[0].t == 1.0
     assert trace.final_discrete["n"] == 1
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"params": {"a": "fast"}}, "parameter 'a' must be a number, got 'fast'"),
+    ({"params": {"a": True}}, "parameter 'a' must be a number, got True"),
+    ({"initial": {"x": [1, 2]}}, "initial value of state 'x' must be a number, got [1, 2]"),
+    ({"initial": {"count": 1.5}}, "initial value of discrete variable 'count': integer variable 'count' cannot take 1.5"),
+])
+def test_parameters_and_initial_values_of_the_wrong_kind_are_refused_before_the_run(kwargs, message):
+    model = load_model(MODELS / "examples" / "thermostat.yaml")
+    with pytest.raises(SimulationError) as info:
+        simulate(model, t_end=1.0, **kwargs)
+    assert str(info.value) == message
