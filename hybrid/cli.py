@@ -1,7 +1,8 @@
 """The ``hybrid`` command: check, simulate and draw models.
 
 Exit codes: 0 ok, 1 model error (``FILE:LINE:COL: message`` lines on
-stderr), 2 usage error.
+stderr), 2 usage error, 3 the run stopped with status ``error`` (a model
+function failed; the outputs asked for are written all the same).
 """
 
 from __future__ import annotations
@@ -14,6 +15,9 @@ import warnings
 from .errors import ModelError, SimulationError
 from .model import ModelWarning
 from .outputs import FIGURE_SUFFIXES, OutputError, check_outputs, write_or_rescue
+
+#: exit code of a run that stopped with status 'error'
+RUN_ERROR = 3
 
 SIMULATE_OUTPUTS = {"--json": False, "--csv": False, "--npz": False, "--plot": FIGURE_SUFFIXES}
 
@@ -84,7 +88,9 @@ def cmd_simulate(args) -> int:
     if len(trace.events) > args.show_events:
         print(f"  ... {len(trace.events) - args.show_events} more (use --json for all)")
     print("final state: " + ", ".join(f"{k}={v:.12g}" for k, v in trace.final_state.items()))
-    return 0 if all(written) else 2
+    if not all(written):
+        return 2
+    return RUN_ERROR if trace.status == "error" else 0
 
 
 def _read_run(path) -> dict:
@@ -149,7 +155,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def run_command(command, args, prog: str, usage_errors=(SimulationError, OSError)) -> int:
-    """Run a subcommand with the exit codes of both CLIs: 0 ok, 1 model error, 2 usage error."""
+    """Run a subcommand with the exit codes of both CLIs: 0 ok, 1 model error, 2 usage error (3, a run that
+    stopped with status 'error', is the subcommand's own return value)."""
     try:
         return command(args)
     except BrokenPipeError:  # output piped into head & co.

@@ -135,3 +135,13 @@ def test_the_figure_suffixes_accepted_are_ones_matplotlib_writes():
     from matplotlib.backend_bases import FigureCanvasBase
     from hybrid.outputs import FIGURE_SUFFIXES
     assert {s.lstrip(".") for s in FIGURE_SUFFIXES} <= set(FigureCanvasBase.get_supported_filetypes())
+
+
+def test_a_run_that_stops_with_an_error_exits_3_and_still_writes_its_outputs(tmp_path, capsys):
+    model = tmp_path / "bad.yaml"
+    model.write_text("states: [x]\nmodes: {a: {flow: {x: \"log(x - 2)\"}}}\ninitial: {mode: a, state: {x: 1}}\n")
+    out = tmp_path / "run.json"
+    assert main(["simulate", str(model), "--t-end", "1", "--json", str(out)]) == 3
+    assert json.loads(out.read_text())["status"] == "error"
+    assert "status: error" in capsys.readouterr().out
+    assert main(["simulate", THERMOSTAT, "--t-end", "1"]) == 0

@@ -9,7 +9,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from hybrid.cli import run_command
+from hybrid.cli import RUN_ERROR, run_command
 from hybrid.outputs import check_outputs, write_or_rescue
 
 from .runner import MODELS, STRATEGIES, CONTROLLERS
@@ -74,7 +74,9 @@ def cmd_run(args) -> int:
     if args.animate:
         animate(scenario, trace, args.animate)
         print(f"animation: {args.animate}")
-    return 0 if all(written) else 2
+    if not all(written):
+        return 2
+    return RUN_ERROR if trace.status == "error" else 0
 
 
 def cmd_compare(args) -> int:
