@@ -225,14 +225,14 @@ transitions:
     guard: "side * pan"       # pan returns to 0 from the side the avoidance turned it to
     direction: rising
     when: "AVOID and not LEAVE and pan_armed"   # not at once when the pan starts on the other side
-    reset: {LEAVE: "True", d1: "min(d_coll, d_plus - 0.01)", t_leave: t, zone_out: "d_coll > d_0"}
+    reset: &leave {LEAVE: "True", d1: "min(d_coll, d_plus - 0.01)", t_leave: t, zone_out: "d_coll > d_0"}
   - name: leave_turn          # or aligned again a full turn later (θ = ϑ as directions: pan = 2π on the other side)
     from: navigate            # the pan never reached the avoidance side: the base went round the obstacle
     to: navigate
     guard: "side * pan - 2 * pi"
     direction: rising
     when: "AVOID and not LEAVE"
-    reset: {LEAVE: "True", d1: "min(d_coll, d_plus - 0.01)", t_leave: t, zone_out: "d_coll > d_0"}
+    reset: *leave   # the same reset as leave
   - name: zone_out_leaving    # out of xi_0 while leaving: the free-regime term no longer weights q_ca
     from: navigate
     to: navigate

@@ -242,13 +242,13 @@ transitions:
     guard: "side * pan"        # from the side the avoidance turned it to
     direction: rising
     when: "pan_armed"          # not at entry when the pan starts on the other side
-    reset: {COLL: "False", END_COLL: "True", coll_track: -1, t_s: t, w1: "(J_vs @ qdot)[0]", w2: "(J_vs @ qdot)[1]", w3: "(J_vs @ qdot)[2]"}
+    reset: &end_coll {COLL: "False", END_COLL: "True", coll_track: -1, t_s: t, w1: "(J_vs @ qdot)[0]", w2: "(J_vs @ qdot)[1]", w3: "(J_vs @ qdot)[2]"}
   - name: coll_end_turn        # or aligned again a full turn later (θ = ϑ as directions: pan = 2π on the other side)
     from: ca                   # the pan never reached the avoidance side: the base went round the obstacle
     to: vs
     guard: "side * pan - 2 * pi"
     direction: rising
-    reset: {COLL: "False", END_COLL: "True", coll_track: -1, t_s: t, w1: "(J_vs @ qdot)[0]", w2: "(J_vs @ qdot)[1]", w3: "(J_vs @ qdot)[2]"}
+    reset: *end_coll   # the same reset as coll_end
   - name: end_coll_clear_vs
     from: vs
     to: vs

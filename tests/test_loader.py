@@ -160,6 +160,29 @@ def test_a_value_that_is_not_a_number_ends_the_run_with_an_error_status_not_a_tr
     assert trace.status == "error" and error in trace.message, trace.message
 
 
+def test_anchors_aliases_and_merge_keys_share_a_reset():
+    text = textwrap.dedent("""\
+        states: [x]
+        discrete: {n: 0, hits: 0}
+        modes: {a: {flow: {x: "1"}}}
+        transitions:
+          - {name: one, from: a, to: a, guard: "x - 1", direction: rising, reset: &count {n: "n + 1", x: "0"}}
+          - {name: two, from: a, to: a, guard: "x - 0.5", direction: rising, reset: *count}
+          - {name: three, from: a, to: a, guard: "x - 0.25", direction: rising, reset: {<<: *count, hits: "hits + 1"}}
+        initial: {mode: a, state: {x: 0}}
+        """)
+    model = load_model("a.yaml", text=text)
+    resets = {t.name: {k: v.source for k, v in t.reset.items()} for t in model.transitions}
+    assert resets["one"] == resets["two"] == {"n": "n + 1", "x": "0"}
+    assert resets["three"] == {"n": "n + 1", "x": "0", "hits": "hits + 1"}
+    # x climbs 0 -> 0.25 (three: back to 0), over and over: only 'three' ever fires, 4 times a second
+    trace = simulate(model, t_end=1.1)
+    assert {e.name for e in trace.events} == {"three"} and trace.final_discrete["hits"] == 4
+    # an error inside the anchored mapping is reported where it is written
+    lines = errors_of(text.replace('n: "n + 1"', 'n: "n + nope"'))
+    assert any(line.startswith("bad.yaml:5:") and "'nope'" in line for line in lines), lines
+
+
 def test_python_tags_are_refused_and_nothing_runs(tmp_path):
     marker = tmp_path / "pwned"
     text = f"states: !!python/object/apply:os.system ['touch {marker}']\nmodes: {{}}\n"
