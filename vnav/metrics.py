@@ -259,6 +259,7 @@ def run_metrics(scenario, trace, strategy: str, dt: float = 0.01) -> dict:
         "final_feature_error_px": final_error,
         "t_final_s": float(trace.final_t),
         "switches": jumps,
+        "switch_count": len(jumps),
         "max_control_jump": float(max(measured)) if measured else 0.0,
         "max_acceleration_jump": float(max(accel_jumps)) if accel_jumps else None,
         "path_length_m": float(np.sum(np.hypot(*np.diff(xy, axis=0).T))),

@@ -156,15 +156,16 @@ def figure_run(scenario, run, strategy, path=None):
     return _finish(fig, path)
 
 
-def figure_compare(scenario, runs, path=None):
+def figure_compare(scenario, runs, path=None, note: str = ""):
     """Both strategies on one scenario: trajectories side by side, and v.
 
-    ``runs`` maps a strategy to its trace or :class:`RunSamples`.
+    ``runs`` maps a strategy to its trace or :class:`RunSamples`; ``note`` is added to each title
+    (the gains, when they are not the models' own).
     """
     fig, axes = plt.subplots(2, len(runs), figsize=(5.5 * len(runs), 8), squeeze=False)
     for col, (strategy, run) in enumerate(runs.items()):
         samples = _samples(run)
-        plot_trajectory(axes[0, col], scenario, samples, f"{scenario.name} — {strategy}")
+        plot_trajectory(axes[0, col], scenario, samples, f"{scenario.name} — {strategy}" + (f" ({note})" if note else ""))
         grid, controls, mus = samples.grid, samples.controls, samples.mus
         ax = axes[1, col]
         ax.plot(grid, controls[:, 0], color="k", label="v [m/s]")

@@ -64,7 +64,7 @@ METRICS_HELP = [
     "`collision`, `timeout`, or the engine's error status.",
     "- `min_clearance_m`: smallest distance from the body to an obstacle surface (0 is contact).",
     "- `max_control_jump`: largest |q̇(t_s+) - q̇(t_s-)| over the switches of the control law, evaluated at "
-    "the event instants themselves (not on the grid); `switches` lists each one.",
+    "the event instants themselves (not on the grid); `switches` lists each one, `switch_count` counts them.",
     "- `rms_delta_ca_m`: RMS of δ (signed distance to ξ0, eq 9) while q̇_ca has any weight (dynamical: mode "
     "`ca`; convex: μ_coll > 0). `rms_delta_ca_only_m`: the same while q̇_ca acts alone (dynamical: mode `ca`; "
     "convex: μ_coll = 1), the comparison in which both strategies apply the same law. `peak_delta_ca_m`: "
@@ -309,7 +309,7 @@ def discussion(results: dict, scenarios, approach=None, gains=None, stiff=None) 
             + ("Dynamical sequencing never reaches ξ- in this test, so the paper's remark that it follows the "
                "envelope in test 2 is not exercised here." if not reached else ""))
     if stiff:
-        out.append(_stiff_paragraph(stiff))
+        out.append(_stiff_paragraph(stiff, get))
     acc = [(s, get(s, "convex"), get(s, "dynamical")) for s in scenarios if get(s, "convex") and get(s, "dynamical")]
     if acc:
         out.append(
@@ -325,7 +325,7 @@ def discussion(results: dict, scenarios, approach=None, gains=None, stiff=None) 
     return out or ["- Every checked claim holds with our numbers."]
 
 
-def _stiff_paragraph(stiff) -> str:
+def _stiff_paragraph(stiff, get=None) -> str:
     f = _stiff_findings(stiff)
     pairs = _stiff_pairs(stiff)
     text = (f"- **One gain set for each claim.** With stiffer collision avoidance ({_stiff_setting()}; the same for "
@@ -347,6 +347,15 @@ def _stiff_paragraph(stiff) -> str:
     if c1 is not None and c1["peak_delta_ca_m"] is not None and c1["rms_delta_ca_only_m"] is None:
         text += (f" Convex combination no longer reaches μ_coll = 1 in test 1 (peak abs(δ) "
                  f"{c1['peak_delta_ca_m']:.3f} m, short of ξ-): q̇_ca is never applied alone, as in the paper.")
+    if get is not None:
+        counts = [(s, st, r["switch_count"], get(s, st)["switch_count"]) for s, (c, d) in pairs.items()
+                  for st, r in (("convex", c), ("dynamical", d)) if get(s, st) and "switch_count" in get(s, st)]
+        more = [(s, st, n, m) for s, st, n, m in counts if n > 3 * max(m, 1)]
+        if more:
+            text += (" The stronger pan term has a price: the features' nearest danger flips between the two image "
+                     "sides as the pan pushes them off whichever is nearer (the `retarget` events of d_occ, eq 11's "
+                     "g = ∂(1/d_occ)/∂q turning with it), and the pan chatters (switches of the control law "
+                     + ", ".join(f"{s} {st} {n} against {m} with our gains" for s, st, n, m in more) + ").")
     if f["test2"] is not None:
         c2, d2 = pairs["test2"]
         if c2["manoeuvres"] == 0:
@@ -366,8 +375,9 @@ def _set_options(values: dict) -> str:
                     for name, vs in values.items())
 
 
-def stiff_section(stiff) -> list[str]:
-    """The table of the stiff study for results.md."""
+def stiff_section(stiff, figures: str | None = None) -> list[str]:
+    """The table of the stiff study for results.md (and its figures, ``stiff_<test>_compare.png`` in
+    ``figures``)."""
     lines = ["## The tests with stiffer collision avoidance", "",
              f"test1-3 with {_stiff_setting()} (our gains otherwise), the same for both strategies; `vnav sweep "
              f"models/scenarios/test1.yaml models/scenarios/test2.yaml models/scenarios/test3.yaml --strategy "
@@ -375,13 +385,18 @@ def stiff_section(stiff) -> list[str]:
              f"`--sampled 0.1`) gives the same rows. *q̇_ca alone*: RMS of δ while it acts alone (convex: μ_coll "
              "= 1), – when it never does.", "",
              "| test | strategy | control | status | t [s] | min clearance [m] | manoeuvres | peak abs(δ) [m] | "
-             "back on ξ0 [s] | on ξ0 [s] | q̇_ca alone, RMS δ [m] | max jump |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "back on ξ0 [s] | on ξ0 [s] | q̇_ca alone, RMS δ [m] | max jump | switches |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in stiff:
         lines.append(f"| {r['scenario']} | {r['strategy']} | {'sampled 0.1 s' if r['sampled_s'] else 'continuous'} | "
                      f"{r['status']} | {r['t_final_s']:.1f} | {r['min_clearance_m']:.3f} | {r['manoeuvres']} | "
                      f"{_fmt(r['peak_delta_ca_m'])} | {_fmt(r['back_on_xi0_s'])} | {r['time_on_xi0_s']:.2f} | "
-                     f"{_fmt(r['rms_delta_ca_only_m'])} | {_fmt(r['max_control_jump'])} |")
-    return lines + [""]
+                     f"{_fmt(r['rms_delta_ca_only_m'])} | {_fmt(r['max_control_jump'])} | {r['switch_count']} |")
+    lines.append("")
+    if figures:
+        for name in dict.fromkeys(r["scenario"] for r in stiff):
+            lines += [f"![{name} with stiffer collision avoidance]({figures}/stiff_{name}_compare.png)", ""]
+    return lines
 
 
 def _approach_paragraph(approach) -> str:
@@ -480,7 +495,7 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
     if gains:
         lines += gain_section(gains)
     if stiff:
-        lines += stiff_section(stiff)
+        lines += stiff_section(stiff, figures)
     lines += ["", "## Figures", ""]
     for name in scenarios:
         lines += [f"### {name}", "", f"![{name}: both strategies]({figures}/{name}_compare.png)", ""]

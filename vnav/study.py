@@ -81,15 +81,25 @@ def gain_study(jobs: int = 2, progress: bool = False) -> list[dict]:
 STIFF_GAINS = {"lambda_ca": 2.0, "k_coll": 0.2, "beta_ca": 0.06}
 
 
-def stiff_study(jobs: int = 2, scenarios=None, progress: bool = False) -> list[dict]:
-    """The paper's tests, continuous and under the hold, with :data:`STIFF_GAINS` (rows of
-    :func:`vnav.sweep.sweep`)."""
-    from .sweep import sweep
-    scenes = [MODELS / "scenarios" / f"{name}.yaml" for name in (scenarios or SCENARIOS)]
-    values = {name: [value] for name, value in STIFF_GAINS.items()}
-    return [row for variant in ("continuous", "sampled")
-            for row in sweep(scenes, STRATEGIES, values, sampled=VARIANTS[variant]["sampled"], jobs=jobs,
-                             progress=progress, desc=f"stiff study, {variant}")]
+def stiff_study(jobs: int = 2, scenarios=None, progress: bool = False, samples: dict | None = None) -> list[dict]:
+    """The paper's tests, continuous and under the hold, with :data:`STIFF_GAINS`: rows as those of
+    :func:`vnav.sweep.sweep`, continuous runs first; ``samples``, when given, receives the
+    :class:`~vnav.plots.RunSamples` of each continuous run by ``(scenario, strategy)``."""
+    from tqdm import tqdm
+    from .sweep import run_one
+    todo = [(str(MODELS / "scenarios" / f"{name}.yaml"), st, dict(STIFF_GAINS), VARIANTS[variant]["sampled"], None,
+             variant == "continuous")
+            for variant in ("continuous", "sampled") for name in (scenarios or SCENARIOS) for st in STRATEGIES]
+    rows = []
+    with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool, \
+            tqdm(total=len(todo), desc="stiff study", unit="run", disable=not progress) as bar:
+        for job, result in zip(todo, pool.map(run_one, *zip(*todo))):
+            row, run_samples = result if job[-1] else (result, None)
+            rows.append(row)
+            bar.update(1)
+            if samples is not None and run_samples is not None:
+                samples[(row["scenario"], row["strategy"])] = run_samples
+    return rows
 
 
 def approach_scenario(clearance: float):
@@ -170,6 +180,19 @@ def _compare_figures(out: Path, scenarios, samples: dict):
         figure_compare(load_scenario(MODELS / "scenarios" / f"{name}.yaml"), runs, out / f"{name}_compare.png")
 
 
+def _stiff_figures(out: Path, scenarios, samples: dict):
+    """``stiff_<test>_compare.png``: both strategies with :data:`STIFF_GAINS`, for the tests where
+    collision avoidance acts (the ξ0 claims)."""
+    from .plots import figure_compare
+    from .scenario import load_scenario
+    for name in scenarios:
+        runs = {st: samples[(name, st)] for st in STRATEGIES if (name, st) in samples}
+        if len(runs) == len(STRATEGIES):
+            note = ", ".join(f"{k} {v:g}" for k, v in STIFF_GAINS.items())
+            figure_compare(load_scenario(MODELS / "scenarios" / f"{name}.yaml"), runs,
+                           out / f"stiff_{name}_compare.png", note=note)
+
+
 def _graphs(out: Path) -> dict:
     from hybrid.graph import render, to_mermaid
     from .runner import load
@@ -208,8 +231,10 @@ def reproduce(out: Path, docs: Path | None = None, jobs: int = 2, scenarios=None
                     shape.geometry.body_radius, figures_dir / "approach.png")
     gains = gain_study(jobs=jobs, progress=progress)
     (out / "gains.json").write_text(json.dumps(gains, indent=2) + "\n")
-    stiff = stiff_study(jobs=jobs, scenarios=scenarios, progress=progress)
+    stiff_samples: dict = {}
+    stiff = stiff_study(jobs=jobs, scenarios=scenarios, progress=progress, samples=stiff_samples)
     (out / "stiff.json").write_text(json.dumps(stiff, indent=2) + "\n")
+    _stiff_figures(figures_dir, scenarios, stiff_samples)
     if docs:
         from .report import write_results
         write_results(results, docs, "figures", graphs, scenarios, time.perf_counter() - start, approach, gains,

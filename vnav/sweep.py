@@ -16,7 +16,7 @@ from pathlib import Path
 COLUMNS = ("success", "status", "t_final_s", "min_clearance_m", "final_feature_error_px", "max_control_jump",
            "max_acceleration_jump",
            "rms_delta_ca_m", "rms_delta_ca_only_m", "peak_delta_ca_m", "delta_half_return_s", "back_on_xi0_s",
-           "time_on_xi0_s", "manoeuvres",
+           "time_on_xi0_s", "manoeuvres", "switch_count",
            "min_linear_velocity", "max_speed", "path_length_m")
 
 
@@ -26,8 +26,9 @@ def grid(values: dict) -> list[dict]:
     return [dict(zip(names, combo)) for combo in itertools.product(*(values[n] for n in names))]
 
 
-def run_one(scenario: str, strategy: str, params: dict, sampled=None, t_end=None) -> dict:
-    """One run of the sweep: the parameters and the metrics of :func:`vnav.metrics.run_metrics`."""
+def run_one(scenario: str, strategy: str, params: dict, sampled=None, t_end=None, samples: bool = False):
+    """One run of the sweep: the parameters and the metrics of :func:`vnav.metrics.run_metrics`
+    (and, with ``samples``, the run's :class:`~vnav.plots.RunSamples` for figures: ``(row, samples)``)."""
     warnings.simplefilter("ignore")
     from .metrics import run_metrics
     from .runner import run
@@ -35,6 +36,9 @@ def run_one(scenario: str, strategy: str, params: dict, sampled=None, t_end=None
     metrics = run_metrics(scene, trace, strategy)
     row = {"scenario": scene.name, "strategy": strategy, "sampled_s": sampled or 0.0, **params}
     row.update({k: metrics[k] for k in COLUMNS})
+    if samples:
+        from .plots import RunSamples
+        return row, RunSamples.of(trace)
     return row
 
 
