@@ -101,6 +101,12 @@ def _lookup(results: dict):
     return get
 
 
+def _strategy_pairs(get, scenarios) -> list:
+    """(scenario, convex metrics, dynamical metrics) of the continuous runs, where both ran."""
+    runs = [(s, get(s, "convex"), get(s, "dynamical")) for s in scenarios]
+    return [(s, c, d) for s, c, d in runs if c and d]
+
+
 def _approach_summary(approach) -> dict:
     """Per strategy over the approach family: runs that avoided, that got back on ξ0, time on ξ0, peak |δ|."""
     out = {}
@@ -153,7 +159,7 @@ def claims(results: dict, scenarios, approach=None, gains=None, stiff=None) -> l
         rows.append((f"{st}: the control is continuous through every switch (continuous runs)",
                      ", ".join(f"{s}: {_fmt(j)}" for s, j in jumps),
                      "holds" if worst < 1e-6 else ("holds up to O(1e-2)" if worst < 2e-2 else "does not hold")))
-    pairs = [(s, c, d) for s, c, d in ((s, get(s, "convex"), get(s, "dynamical")) for s in scenarios) if c and d]
+    pairs = _strategy_pairs(get, scenarios)
     summary = _approach_summary(approach) if approach else None
     only = [(s, c["rms_delta_ca_only_m"], d["rms_delta_ca_only_m"]) for s, c, d in pairs
             if c["rms_delta_ca_only_m"] is not None and d["rms_delta_ca_only_m"] is not None]
@@ -207,17 +213,15 @@ def claims(results: dict, scenarios, approach=None, gains=None, stiff=None) -> l
     rows.append(("dynamical sequencing needs fewer parameters (section 4.2)",
                  "convex 14 (3 gains, 3 flags, 2 switching functions, 6 distances); dynamical 9 (2 gains, "
                  "4 flags, 3 distances)", "holds (by construction)"))
-    acc = [(s, get(s, "convex"), get(s, "dynamical")) for s in scenarios]
-    acc = [(s, c, d) for s, c, d in acc if c and d]
     rows.append(("sudden variations of the acceleration may occur with dynamical sequencing (Table 2: continuity "
                  "at first order only)",
                  "; ".join(f"{s}: largest jump of q̈ at a switch convex {_fmt(c['max_acceleration_jump'])}, dynamical "
                            f"{_fmt(d['max_acceleration_jump'])}; peak dv/dt convex "
                            f"{_fmt(c['peak_linear_acceleration'])}, dynamical {_fmt(d['peak_linear_acceleration'])} "
                            f"m/s², peak dω/dt convex {_fmt(c['peak_angular_acceleration'])}, dynamical "
-                           f"{_fmt(d['peak_angular_acceleration'])} rad/s²" for s, c, d in acc),
+                           f"{_fmt(d['peak_angular_acceleration'])} rad/s²" for s, c, d in pairs),
                  "holds (it occurs where controllers switch)"
-                 if any((d["max_acceleration_jump"] or 0.0) > 0.1 for _, _, d in acc) else "does not hold"))
+                 if any((d["max_acceleration_jump"] or 0.0) > 0.1 for _, _, d in pairs) else "does not hold"))
     return rows
 
 
@@ -267,7 +271,7 @@ def discussion(results: dict, scenarios, approach=None, gains=None, stiff=None) 
               "the jump on whenever their weight is not 0. The dynamical automaton recomputes κ at the same events "
               "and stays continuous (largest jump "
             + f"{max(get(s, 'dynamical')['max_control_jump'] for s in scenarios if get(s, 'dynamical')):.1e}).")
-    pairs = [(s, get(s, "convex"), get(s, "dynamical")) for s in scenarios if get(s, "convex") and get(s, "dynamical")]
+    pairs = _strategy_pairs(get, scenarios)
     worse = [(s, c, d) for s, c, d in pairs if c["rms_delta_ca_only_m"] is not None
              and d["rms_delta_ca_only_m"] is not None and d["rms_delta_ca_only_m"] >= c["rms_delta_ca_only_m"]]
     if worse:
@@ -310,16 +314,15 @@ def discussion(results: dict, scenarios, approach=None, gains=None, stiff=None) 
                "envelope in test 2 is not exercised here." if not reached else ""))
     if stiff:
         out.append(_stiff_paragraph(stiff, get))
-    acc = [(s, get(s, "convex"), get(s, "dynamical")) for s in scenarios if get(s, "convex") and get(s, "dynamical")]
-    if acc:
+    if pairs:
         out.append(
             "- **Acceleration at switches.** Dynamical sequencing is continuous only at first order: at a switch "
             "κ e^{-τ(t-t_s)} starts with the slope -τκ while the previous law stops, so q̈ jumps (largest jump "
             + "; ".join(f"{s}: {_fmt(d['max_acceleration_jump'])} dynamical against {_fmt(c['max_acceleration_jump'])} "
-                        f"convex" for s, c, d in acc)
+                        f"convex" for s, c, d in pairs)
             + "), as Table 2 warns, and its peaks of dv/dt are larger where convex combination has no jump ("
             + "; ".join(f"{s}: {d['peak_linear_acceleration']:.2f} vs {c['peak_linear_acceleration']:.2f} m/s²"
-                        for s, c, d in acc)
+                        for s, c, d in pairs)
             + "). Convex combination is not C¹ at its switches either: μ_occ and μ_coll (eq 18-19) start and stop "
               "their ramps with a non-zero slope; where it jumps (see above) its peaks are far larger.")
     return out or ["- Every checked claim holds with our numbers."]
