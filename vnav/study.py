@@ -181,8 +181,7 @@ def _compare_figures(out: Path, scenarios, samples: dict):
 
 
 def _stiff_figures(out: Path, scenarios, samples: dict):
-    """``stiff_<test>_compare.png``: both strategies with :data:`STIFF_GAINS`, for the tests where
-    collision avoidance acts (the ξ0 claims)."""
+    """``stiff_<test>_compare.png``: both strategies with :data:`STIFF_GAINS` on each test (continuous runs)."""
     from .plots import figure_compare
     from .scenario import load_scenario
     for name in scenarios:
