@@ -24,6 +24,10 @@ reversals:
 
     python scripts/manoeuvre_search.py --family graze --samples 30 --seed 5 --t-end 40
 
+``--family low_and_tall`` separates the two risks: a low O1 grazed inside xi_0 and a tall O2 near the line
+of sight beyond it.  A run the engine stopped says so in ``outcome`` (``zeno in navigate``), and
+``max_pan_rate`` shows a blow-up of the pan.
+
 ``--family near_test2`` perturbs test 2 itself (its robustness, docs/theory.md).  ``--family test1_like``
 puts two low obstacles beside test 1's path (how often each strategy gets past both, docs/theory.md):
 
@@ -84,6 +88,19 @@ def draw_near_test2(rng) -> dict:
             "theta_deg": theta + rng.uniform(-2.0, 2.0), "pan_deg": pan + rng.uniform(-2.0, 2.0)}
 
 
+def draw_low_and_tall(rng) -> dict:
+    """Two obstacles that bring the two risks from different places: a low O1 (0.1 m: a danger for the base
+    only) beside the straight way, its surface 0.30-0.55 m from the body's path (inside xi_0), at x = 2-3.5 m,
+    and a tall O2 (1.5 m: it can hide the landmark) at x = 3.8-5 m, 0.35-0.9 m off the line of sight, on
+    either side of it."""
+    r1 = rng.uniform(0.25, 0.45)
+    y1 = float(rng.choice([-1, 1])) * (0.25 + r1 + rng.uniform(0.30, 0.55))
+    r2 = rng.uniform(0.2, 0.4)
+    return {"o1": (rng.uniform(2.0, 3.5), y1, r1, 0.1),
+            "o2": (rng.uniform(3.8, 5.0), float(rng.choice([-1, 1])) * rng.uniform(0.35, 0.9), r2, 1.5),
+            "theta_deg": rng.uniform(-3.0, 3.0), "pan_deg": rng.uniform(-3.0, 3.0)}
+
+
 #: test 1 without obstacles: M's path (x, y) sampled from the runs (both strategies pass within a few cm)
 TEST1_PATH = np.array([[0.79, -0.33], [1.06, -0.44], [2.0, -0.58], [2.29, -0.63], [2.82, -0.57], [3.0, -0.58],
                        [3.33, -0.49], [3.45, -0.5], [3.68, -0.42], [3.76, -0.43], [3.92, -0.35], [3.98, -0.36],
@@ -116,7 +133,8 @@ def draw_test1_like(rng) -> dict:
             return {"o1": a, "o2": b, "theta_deg": 0.0, "pan_deg": -26.0}
 
 
-FAMILIES = {"variants": draw, "graze": draw_graze, "near_test2": draw_near_test2, "test1_like": draw_test1_like}
+FAMILIES = {"variants": draw, "graze": draw_graze, "near_test2": draw_near_test2, "test1_like": draw_test1_like,
+            "low_and_tall": draw_low_and_tall}
 
 
 def run_variant(variant: dict, strategy: str, t_end: float, skip: float, params: dict | None = None) -> dict:
@@ -140,19 +158,23 @@ def run_variant(variant: dict, strategy: str, t_end: float, skip: float, params:
     grid = np.arange(0.0, trace.final_t, 0.02)
     if len(grid) < 2:
         return {**row, "outcome": f"stopped at t=0 ({trace.final_mode})"}
-    v = np.array(trace.evaluate(lambda ns: float(ns["qdot"][0]), grid))
+    qdot = np.array(trace.evaluate(lambda ns: [float(u) for u in ns["qdot"]], grid))
+    v = qdot[:, 0]
     mu_coll = np.array(trace.evaluate(lambda ns: float(ns["mu_coll"]) if "mu_coll" in ns else math.nan, grid))
     late = grid > skip
     # the obstacles whose xi_0 the base entered (convex) or whose xi_- started collision avoidance (dynamical)
     met = sorted({int(e.discrete_after["coll_track"]) for e in trace.events
                   if e.name in ("coll_zone", "coll_retarget")} if strategy == "convex" else
                  {int(e.discrete_after["coll_obstacle"]) for e in trace.events if e.target == "ca" and e.source != "ca"})
-    return {**row, "outcome": trace.final_mode, "t_s": round(float(trace.final_t), 1),
+    # a run the engine stopped (zeno, error) says so: its reversals may be a blow-up, not a manoeuvre
+    outcome = trace.final_mode if trace.status in ("completed", "terminal") else f"{trace.status} in {trace.final_mode}"
+    return {**row, "outcome": outcome, "t_s": round(float(trace.final_t), 1),
             "obstacles_met": " ".join(f"O{i + 1}" for i in met) or "none",
             "reversals_after_skip": count_manoeuvres(v[late]), "reversals_all": count_manoeuvres(v),
             "min_v_after_skip": round(float(np.min(v[late])), 3) if late.any() else None,
             "t_min_v": round(float(grid[late][np.argmin(v[late])]), 2) if late.any() else None,
-            "max_mu_coll": round(float(np.nanmax(mu_coll)), 2) if np.isfinite(mu_coll).any() else None}
+            "max_mu_coll": round(float(np.nanmax(mu_coll)), 2) if np.isfinite(mu_coll).any() else None,
+            "max_pan_rate": round(float(np.max(np.abs(qdot[:, 2]))), 2)}
 
 
 def _assignment(text: str) -> tuple[str, float]:

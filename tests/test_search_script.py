@@ -58,3 +58,22 @@ def test_set_gives_the_runs_a_gain_and_a_mistyped_one_is_refused(search, capsys)
     with pytest.raises(SystemExit):
         search.main(["--set", "lamda_ca=2", "--samples", "1"])
     assert "--set lamda_ca: not a parameter of the convex model" in capsys.readouterr().err
+
+
+def test_low_and_tall_puts_a_low_obstacle_inside_xi0_of_the_way_and_a_tall_one_beyond(search):
+    rng = np.random.default_rng(1)
+    for _ in range(100):
+        v = search.draw_low_and_tall(rng)
+        (x1, y1, r1, h1), (x2, y2, r2, h2) = v["o1"], v["o2"]
+        assert h1 == 0.1 and h2 == 1.5 and 2.0 <= x1 <= 3.5 and 3.8 <= x2 <= 5.0
+        assert 0.30 <= abs(y1) - r1 - 0.25 <= 0.55          # surface to body on the straight way y = 0
+        assert 0.35 <= abs(y2) <= 0.9 and 0.2 <= r2 <= 0.4
+        assert abs(v["theta_deg"]) <= 3 and abs(v["pan_deg"]) <= 3
+
+
+def test_a_run_the_engine_stops_is_reported_with_its_status(search):
+    # one variant of the family whose pan blows up near the image side at stiff gains (eq 5 near-singular):
+    # the engine stops it as zeno, and the row must not read as an ordinary run still under way
+    variant = {"o1": (2.39, -0.93, 0.29, 0.1), "o2": (4.31, 0.41, 0.2, 1.5), "theta_deg": 0.8, "pan_deg": -0.7}
+    row = search.run_variant(variant, "convex", 40.0, 2.0, {"lambda_ca": 2.0, "k_coll": 0.2, "beta_ca": 0.06})
+    assert row["outcome"] == "zeno in navigate" and row["t_s"] < 40.0 and row["max_pan_rate"] > 10.0
