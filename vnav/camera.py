@@ -53,6 +53,11 @@ class Landmark:
     size: float = 0.3
     facing: float = np.pi
 
+    @property
+    def normal(self) -> np.ndarray:
+        """Unit vector of the floor plane along which the target faces (towards where it is seen from)."""
+        return np.array([np.cos(self.facing), np.sin(self.facing)])
+
     def points(self) -> np.ndarray:
         """World coordinates ``(x, y, z_up)`` of the corners, shape (4, 3)."""
         a = 0.5 * self.size

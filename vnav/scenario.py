@@ -78,8 +78,7 @@ class Scenario:
 
     def goal_camera_pose(self) -> tuple[np.ndarray, float]:
         """The desired camera pose: ``goal_distance`` in front of the target, facing it."""
-        normal = np.array([np.cos(self.landmark.facing), np.sin(self.landmark.facing)])
-        position = np.array([self.landmark.x, self.landmark.y]) + self.goal_distance * normal
+        position = np.array([self.landmark.x, self.landmark.y]) + self.goal_distance * self.landmark.normal
         return position, float(self.landmark.facing + np.pi)
 
     def goal_clearance(self, obstacle: "Obstacle") -> float:
@@ -311,7 +310,7 @@ def _check_geometry(s: Scenario, data, f: _Fields) -> None:
                                                   f"{s.camera.width_px / 2:g} px); turn the camera (robot.start.pan_deg)"
                                                   f" or move the robot"))
     to_camera = position - np.array([s.landmark.x, s.landmark.y])
-    front = float(np.array([math.cos(s.landmark.facing), math.sin(s.landmark.facing)]) @ to_camera)
+    front = float(s.landmark.normal @ to_camera)
     if front <= 0:
         lm = data.get("landmark")
         where = f.where(lm, "facing_deg") if isinstance(lm, dict) and "facing_deg" in lm else f.where(data, "landmark")
