@@ -19,6 +19,14 @@ from .outputs import FIGURE_SUFFIXES, OutputError, check_outputs, write_or_rescu
 #: exit code of a run that stopped with status 'error'
 RUN_ERROR = 3
 
+
+def exit_code(written, trace=None) -> int:
+    """A command's exit code once its run is over: 2 if one of its outputs had to be rescued (``written``:
+    one bool per output), else 3 if ``trace`` stopped with status 'error', else 0."""
+    if not all(written):
+        return 2
+    return RUN_ERROR if trace is not None and trace.status == "error" else 0
+
 SIMULATE_OUTPUTS = {"--json": False, "--csv": False, "--npz": False, "--plot": FIGURE_SUFFIXES}
 
 
@@ -88,9 +96,7 @@ def cmd_simulate(args) -> int:
     if len(trace.events) > args.show_events:
         print(f"  ... {len(trace.events) - args.show_events} more (use --json for all)")
     print("final state: " + ", ".join(f"{k}={v:.12g}" for k, v in trace.final_state.items()))
-    if not all(written):
-        return 2
-    return RUN_ERROR if trace.status == "error" else 0
+    return exit_code(written, trace)
 
 
 def _read_run(path) -> dict:

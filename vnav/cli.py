@@ -9,7 +9,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from hybrid.cli import RUN_ERROR, run_command
+from hybrid.cli import exit_code, run_command
 from hybrid.outputs import check_outputs, write_or_rescue
 
 from .runner import MODELS, STRATEGIES, CONTROLLERS
@@ -74,9 +74,7 @@ def cmd_run(args) -> int:
     if args.animate:
         animate(scenario, trace, args.animate)
         print(f"animation: {args.animate}")
-    if not all(written):
-        return 2
-    return RUN_ERROR if trace.status == "error" else 0
+    return exit_code(written, trace)
 
 
 def cmd_compare(args) -> int:
@@ -91,13 +89,13 @@ def cmd_compare(args) -> int:
         runs[strategy] = trace
         table.append(run_metrics(scenario, trace, strategy))
         print(_summary(table[-1]))
-    written = _write_json("--json", args.json, table) if args.json else True
+    written = [_write_json("--json", args.json, table)] if args.json else []
     if args.plots:
         out = Path(args.plots)
         out.mkdir(parents=True, exist_ok=True)
         figure_compare(scenario, runs, out / f"{scenario.name}_compare.png")
         print(f"figure: {out / f'{scenario.name}_compare.png'}")
-    return 0 if written else 2
+    return exit_code(written)
 
 
 def cmd_reproduce(args) -> int:
@@ -133,7 +131,7 @@ def cmd_sweep(args) -> int:
     written = [write_or_rescue("--csv", args.csv, lambda p: write_csv(rows, p))] if args.csv else []
     if args.json:
         written.append(_write_json("--json", args.json, rows))
-    return 0 if all(written) else 2
+    return exit_code(written)
 
 
 def build_parser() -> argparse.ArgumentParser:
