@@ -26,7 +26,8 @@ reversals:
 
 ``--family low_and_tall`` separates the two risks: a low O1 grazed inside xi_0 and a tall O2 near the line
 of sight beyond it.  A run the engine stopped says so in ``outcome`` (``zeno in navigate``), and
-``max_pan_rate`` shows a blow-up of the pan.
+``max_pan_rate`` shows a blow-up of the pan; ``heading_range_deg`` above 180 says the base went back on
+itself (it circled an obstacle) and ``max_abs_pan_deg`` how far the pan turned to keep the landmark.
 
 ``--family near_test2`` perturbs test 2 itself (its robustness, docs/theory.md).  ``--family test1_like``
 puts two low obstacles beside test 1's path (how often each strategy gets past both, docs/theory.md):
@@ -159,6 +160,7 @@ def run_variant(variant: dict, strategy: str, t_end: float, skip: float, params:
     if len(grid) < 2:
         return {**row, "outcome": f"stopped at t=0 ({trace.final_mode})"}
     qdot = np.array(trace.evaluate(lambda ns: [float(u) for u in ns["qdot"]], grid))
+    heading, pan = np.array(trace.evaluate(lambda ns: [float(ns["theta"]), float(ns["pan"])], grid)).T
     v = qdot[:, 0]
     mu_coll = np.array(trace.evaluate(lambda ns: float(ns["mu_coll"]) if "mu_coll" in ns else math.nan, grid))
     late = grid > skip
@@ -174,7 +176,10 @@ def run_variant(variant: dict, strategy: str, t_end: float, skip: float, params:
             "min_v_after_skip": round(float(np.min(v[late])), 3) if late.any() else None,
             "t_min_v": round(float(grid[late][np.argmin(v[late])]), 2) if late.any() else None,
             "max_mu_coll": round(float(np.nanmax(mu_coll)), 2) if np.isfinite(mu_coll).any() else None,
-            "max_pan_rate": round(float(np.max(np.abs(qdot[:, 2]))), 2)}
+            "max_pan_rate": round(float(np.max(np.abs(qdot[:, 2]))), 2),
+            # a base that has turned through more than 180 deg has gone back on itself (circled an obstacle)
+            "heading_range_deg": round(math.degrees(float(np.ptp(heading))), 1),
+            "max_abs_pan_deg": round(math.degrees(float(np.max(np.abs(pan)))), 1)}
 
 
 def _assignment(text: str) -> tuple[str, float]:
@@ -235,7 +240,8 @@ def main(argv=None) -> int:
     late = [r for r in ran if r["reversals_after_skip"] > 0]
     early = [r for r in ran if r["reversals_all"] > r["reversals_after_skip"]]
     print(f"\n{len(rows)} variants, {len(ran)} ran ({len(rows) - len(ran)} stopped at once: the landmark hidden "
-          f"or the start inside an obstacle); {len(early)} reversed v before {args.skip:g} s, {len(late)} after.")
+          f"or the start inside an obstacle); {len(early)} reversed v before {args.skip:g} s, {len(late)} after; "
+          f"{sum(r['heading_range_deg'] > 180 for r in ran)} turned the base through more than 180 deg.")
     if args.csv:
         names = list(dict.fromkeys(k for r in rows for k in r))   # every field, in first-seen order
         with open(args.csv, "w", newline="") as handle:

@@ -77,3 +77,6 @@ def test_a_run_the_engine_stops_is_reported_with_its_status(search):
     variant = {"o1": (2.39, -0.93, 0.29, 0.1), "o2": (4.31, 0.41, 0.2, 1.5), "theta_deg": 0.8, "pan_deg": -0.7}
     row = search.run_variant(variant, "convex", 40.0, 2.0, {"lambda_ca": 2.0, "k_coll": 0.2, "beta_ca": 0.06})
     assert row["outcome"] == "zeno in navigate" and row["t_s"] < 40.0 and row["max_pan_rate"] > 10.0
+    # how it gets there: the blend holds the base inside xi_0 of O2 and it circles the obstacle (heading through
+    # more than 180 deg) while the pan turns the other way to keep the landmark, past 180 deg (docs/theory.md)
+    assert row["heading_range_deg"] > 180.0 and row["max_abs_pan_deg"] > 180.0 and row["max_mu_coll"] < 1.0
