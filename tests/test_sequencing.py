@@ -80,6 +80,11 @@ def test_metrics_have_the_guide_fields(strategy):
     assert all({"t", "from", "to"} <= set(s) for s in m["switches"])
     # path length against the integral of |v| on the same samples
     assert m["path_length_m"] == pytest.approx(np.sum(np.abs(np.diff(trace.state("l")))), rel=0.02)
+    # the pan's travel and rate against the solver's own samples of the pan state (its finite differences)
+    pan, t = trace.state("pan"), trace.t
+    assert m["max_abs_pan_deg"] == pytest.approx(np.degrees(np.max(np.abs(pan))), rel=0.01)
+    steps = np.diff(t) > 1e-6
+    assert m["peak_pan_rate"] == pytest.approx(np.max(np.abs(np.diff(pan)[steps] / np.diff(t)[steps])), rel=0.05)
 
 
 def test_manoeuvres_count_reversals_between_real_motions():

@@ -275,6 +275,9 @@ def run_metrics(scenario, trace, strategy: str, dt: float = 0.01) -> dict:
         "peak_pan_acceleration": float(np.max(np.abs(accel[:, 2]))),
         "max_speed": float(np.max(np.abs(v))),
         "peak_angular_velocity": float(np.max(np.abs(controls[:, 1]))),
+        "peak_pan_rate": float(np.max(np.abs(controls[:, 2]))),
+        # the paper's pan platform has no travel limit; a real one does (beyond 180 deg the camera looks back)
+        "max_abs_pan_deg": float(np.degrees(np.max(np.abs(states[:, trace.automaton.state_index("pan")])))),
         "min_linear_velocity": float(np.min(v)),
         "time_in_controller_s": time_in,
         "events": len(trace.events),

@@ -77,7 +77,8 @@ METRICS_HELP = [
     "the dense output at each event; continuous control only, none under a zero-order hold); `accel_jump` in "
     "`switches` gives each one.",
     "- `manoeuvres`: reversals of v between speeds above 1 cm/s; `min_linear_velocity`: the lowest v (0 for a "
-    "run that starts or ends at rest, negative when the robot backs up); `peak_angular_velocity`: the largest |ω|.",
+    "run that starts or ends at rest, negative when the robot backs up); `peak_angular_velocity`: the largest |ω|; `peak_pan_rate`: the largest "
+    "|ϖ|; `max_abs_pan_deg`: the largest |ϑ| (the paper's pan platform has no travel limit, a real one does).",
     "- `peak_linear_acceleration`, `peak_angular_acceleration`, `peak_pan_acceleration`: largest finite "
     "differences of q̇ on the grid (a jump of the control shows as jump/10 ms).",
     "- `time_in_controller_s`: time with vs, oa or ca alone in force, and blended (convex only).",
