@@ -59,6 +59,13 @@ def test_in_test2_convex_combination_reverses_near_a_local_minimum_and_dynamical
     assert m_convex["success"] and m_dynamical["success"]
     assert m_convex["manoeuvres"] >= 2 and m_dynamical["manoeuvres"] == 0
     assert m_dynamical["t_final_s"] < m_convex["t_final_s"] - 30.0
+    # the base gets back from O1 by turning round, not by backing up: its heading sweeps more than a turn
+    # and the pan winds the other way to keep the landmark; dynamical sequencing hardly turns the pan
+    heading, pan = convex.state("theta"), convex.state("pan")
+    assert np.ptp(heading) > 2 * np.pi and np.max(np.abs(pan)) > 2 * np.pi
+    assert np.max(np.abs(heading + pan - heading[0] - pan[0])) < np.pi / 2   # the camera keeps its direction
+    assert m_convex["heading_range_deg"] == pytest.approx(np.degrees(np.ptp(heading)), rel=0.01)
+    assert m_dynamical["max_abs_pan_deg"] < 10.0
 
 
 def test_convex_combination_jumps_when_the_danger_changes():

@@ -278,6 +278,8 @@ def run_metrics(scenario, trace, strategy: str, dt: float = 0.01) -> dict:
         "peak_pan_rate": float(np.max(np.abs(controls[:, 2]))),
         # the paper's pan platform has no travel limit; a real one does (beyond 180 deg the camera looks back)
         "max_abs_pan_deg": float(np.degrees(np.max(np.abs(states[:, trace.automaton.state_index("pan")])))),
+        # above 180 deg the base has gone back on itself (turned round, circled an obstacle)
+        "heading_range_deg": float(np.degrees(np.ptp(states[:, trace.automaton.state_index("theta")]))),
         "min_linear_velocity": float(np.min(v)),
         "time_in_controller_s": time_in,
         "events": len(trace.events),

@@ -78,7 +78,8 @@ METRICS_HELP = [
     "`switches` gives each one.",
     "- `manoeuvres`: reversals of v between speeds above 1 cm/s; `min_linear_velocity`: the lowest v (0 for a "
     "run that starts or ends at rest, negative when the robot backs up); `peak_angular_velocity`: the largest |ω|; `peak_pan_rate`: the largest "
-    "|ϖ|; `max_abs_pan_deg`: the largest |ϑ| (the paper's pan platform has no travel limit, a real one does).",
+    "|ϖ|; `max_abs_pan_deg`: the largest |ϑ| (the paper's pan platform has no travel limit, a real one does); "
+    "`heading_range_deg`: max θ - min θ over the run (above 180° the base has turned round).",
     "- `peak_linear_acceleration`, `peak_angular_acceleration`, `peak_pan_acceleration`: largest finite "
     "differences of q̇ on the grid (a jump of the control shows as jump/10 ms).",
     "- `time_in_controller_s`: time with vs, oa or ca alone in force, and blended (convex only).",
@@ -209,7 +210,8 @@ def claims(results: dict, scenarios, approach=None, gains=None, stiff=None) -> l
         rows.append(("test 2: convex combination manoeuvres (reversals of v), dynamical sequencing does not",
                      f"reversals: convex {c2['manoeuvres']}, dynamical {d2['manoeuvres']}; lowest v convex "
                      f"{c2['min_linear_velocity']:.3f}, dynamical {d2['min_linear_velocity']:.3f} m/s; arrival convex "
-                     f"{c2['t_final_s']:.1f} s, dynamical {d2['t_final_s']:.1f} s",
+                     f"{c2['t_final_s']:.1f} s, dynamical {d2['t_final_s']:.1f} s; pan turned up to convex "
+                     f"{c2['max_abs_pan_deg']:.0f}°, dynamical {d2['max_abs_pan_deg']:.0f}°",
                      "holds" if c2["manoeuvres"] > 0 and d2["manoeuvres"] == 0 else "does not hold"))
     rows.append(("dynamical sequencing needs fewer parameters (section 4.2)",
                  "convex 14 (3 gains, 3 flags, 2 switching functions, 6 distances); dynamical 9 (2 gains, "
@@ -310,7 +312,12 @@ def discussion(results: dict, scenarios, approach=None, gains=None, stiff=None) 
             f"below 1, and arrives at {c2['t_final_s']:.1f} s; dynamical sequencing does not reverse and arrives at "
             f"{d2['t_final_s']:.1f} s. test2.yaml was found by a search over a tall obstacle grazed inside ξ0 "
             f"(docs/theory.md gives the commands, how rare the manoeuvre is in that family and how robust it is "
-            f"near this geometry). The reversals are small (a few cm/s). "
+            f"near this geometry). The reversals are small (a few cm/s): the base gets back from O1 by turning "
+            f"round rather than by backing up. Its heading sweeps {c2['heading_range_deg']:.0f}° over the run "
+            f"while the pan turns the other way to keep the landmark in view, to {c2['max_abs_pan_deg']:.0f}° "
+            f"(dynamical sequencing: {d2['heading_range_deg']:.0f}° and {d2['max_abs_pan_deg']:.0f}°), "
+            + ("more than a full turn of the camera on its platform, which a pan with a travel limit could not "
+               "follow (the paper models none). " if c2["max_abs_pan_deg"] > 360 else "") +
             + ("Dynamical sequencing never reaches ξ- in this test, so the paper's remark that it follows the "
                "envelope in test 2 is not exercised here." if not reached else ""))
     if stiff:
@@ -482,8 +489,8 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
     lines += ["", "## Every run", "",
               "| test | strategy | control | status | success | t [s] | min clearance [m] | final error [px] | "
               "max jump | RMS δ in ca [m] | RMS δ, ca alone [m] | peak abs(δ) [m] | manoeuvres | min v [m/s] | "
-              "peak v [m/s] | path [m] |",
-              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+              "peak v [m/s] | max abs(ϑ) [°] | path [m] |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for tag in sorted(results):
         m = results[tag]
         control = "sampled 0.1 s" if m["sampled_s"] else "continuous"
@@ -493,7 +500,7 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
                      f"{m['t_final_s']:.1f} | {m['min_clearance_m']:.3f} | {m['final_feature_error_px']:.2f} | "
                      f"{_fmt(m['max_control_jump'])} | {_fmt(m['rms_delta_ca_m'])} | {_fmt(m['rms_delta_ca_only_m'])} | "
                      f"{_fmt(m['peak_delta_ca_m'])} | {m['manoeuvres']} | {m['min_linear_velocity']:.3f} | "
-                     f"{m['max_speed']:.2f} | {m['path_length_m']:.2f} |")
+                     f"{m['max_speed']:.2f} | {m['max_abs_pan_deg']:.0f} | {m['path_length_m']:.2f} |")
     if approach:
         lines += [""] + approach_section(approach, figures)
     if gains:

@@ -17,7 +17,8 @@ COLUMNS = ("success", "status", "t_final_s", "min_clearance_m", "final_feature_e
            "max_acceleration_jump",
            "rms_delta_ca_m", "rms_delta_ca_only_m", "peak_delta_ca_m", "delta_half_return_s", "back_on_xi0_s",
            "time_on_xi0_s", "manoeuvres", "switch_count",
-           "min_linear_velocity", "max_speed", "peak_pan_rate", "max_abs_pan_deg", "path_length_m")
+           "min_linear_velocity", "max_speed", "peak_pan_rate", "max_abs_pan_deg", "heading_range_deg",
+           "path_length_m")
 
 
 def grid(values: dict) -> list[dict]:
