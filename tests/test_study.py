@@ -192,3 +192,22 @@ def test_the_xi0_rows_of_the_claims_table_follow_the_numbers():
     assert rows[rapidly][1] == "holds with stiffer path following only" and "1 of 1" in rows[rapidly][0]
     rows = {c: v for c, _, v in claims({}, [], approach, [gain_row("convex", 3.0), gain_row("dynamical", 10.0)])}
     assert rows[rapidly] == "does not hold"
+
+
+def test_the_test2_paragraph_reports_the_turn_and_the_pan_travel():
+    """The test-2 paragraph of results.md quotes the heading sweep and pan travel of the rows given, and adds
+    the travel-limit sentence only when the pan went past a full turn."""
+    from vnav.report import discussion
+    def row(strategy, manoeuvres, heading, pan):
+        return {"scenario": "test2", "strategy": strategy, "sampled_s": 0.0, "sensing": "exact", "success": True,
+                "status": "arrived", "switches": [], "manoeuvres": manoeuvres, "min_linear_velocity": -0.03,
+                "t_final_s": 100.0, "heading_range_deg": heading, "max_abs_pan_deg": pan, "max_control_jump": 0.0,
+                "max_acceleration_jump": None, "rms_delta_ca_only_m": None, "peak_delta_ca_m": None,
+                "peak_linear_acceleration": 0.1}
+    def paragraph(pan):
+        results = {"test2_convex_continuous": row("convex", 2, 376.0, pan),
+                   "test2_dynamical_continuous": row("dynamical", 0, 10.0, 4.0)}
+        (text,) = [p for p in discussion(results, ["test2"]) if p.startswith("- **Test 2 manoeuvres")]
+        return text
+    assert "sweeps 376° over the run" in paragraph(373.0) and "to 373° (dynamical sequencing: 10° and 4°)" in paragraph(373.0)
+    assert "travel limit" in paragraph(373.0) and "travel limit" not in paragraph(90.0)

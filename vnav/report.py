@@ -77,8 +77,8 @@ METRICS_HELP = [
     "the dense output at each event; continuous control only, none under a zero-order hold); `accel_jump` in "
     "`switches` gives each one.",
     "- `manoeuvres`: reversals of v between speeds above 1 cm/s; `min_linear_velocity`: the lowest v (0 for a "
-    "run that starts or ends at rest, negative when the robot backs up); `peak_angular_velocity`: the largest |ω|; `peak_pan_rate`: the largest "
-    "|ϖ|; `max_abs_pan_deg`: the largest |ϑ| (the paper's pan platform has no travel limit, a real one does); "
+    "run that starts or ends at rest, negative when the robot backs up); `peak_angular_velocity`: the largest "
+    "|ω|; `peak_pan_rate`: the largest |ϖ|; `max_abs_pan_deg`: the largest |ϑ| (the paper's pan platform has no travel limit, a real one does); "
     "`heading_range_deg`: max θ - min θ over the run (above 180° the base has turned round).",
     "- `peak_linear_acceleration`, `peak_angular_acceleration`, `peak_pan_acceleration`: largest finite "
     "differences of q̇ on the grid (a jump of the control shows as jump/10 ms).",
@@ -317,7 +317,7 @@ def discussion(results: dict, scenarios, approach=None, gains=None, stiff=None) 
             f"while the pan turns the other way to keep the landmark in view, to {c2['max_abs_pan_deg']:.0f}° "
             f"(dynamical sequencing: {d2['heading_range_deg']:.0f}° and {d2['max_abs_pan_deg']:.0f}°), "
             + ("more than a full turn of the camera on its platform, which a pan with a travel limit could not "
-               "follow (the paper models none). " if c2["max_abs_pan_deg"] > 360 else "") +
+               "follow (the paper models none). " if c2["max_abs_pan_deg"] > 360 else "")
             + ("Dynamical sequencing never reaches ξ- in this test, so the paper's remark that it follows the "
                "envelope in test 2 is not exercised here." if not reached else ""))
     if stiff:
