@@ -83,6 +83,8 @@ def draw_world(ax, scenario, envelopes=True):
 def draw_robot(ax, x, y, theta, pan, scenario, color="k"):
     r = scenario.geometry.body_radius
     ax.add_patch(Circle((x, y), r, fill=False, color=color, lw=0.8))
+    # the base's heading θ as a tick to the body's edge (the camera's wedge below points along θ + ϑ)
+    ax.plot([x, x + r * math.cos(theta)], [y, y + r * math.sin(theta)], color=color, lw=0.8)
     px, py = x + scenario.geometry.Dx * math.cos(theta), y + scenario.geometry.Dx * math.sin(theta)
     half = math.atan(scenario.camera.y_max)
     reach = 0.6
@@ -253,9 +255,9 @@ def animate(scenario, trace, path, fps=15, speedup=4.0):
             p.remove()
         patches.clear()
         line.set_data(xs[: k + 1], ys[: k + 1])
-        before = set(ax.patches)
+        before = set(ax.patches) | set(ax.lines)
         draw_robot(ax, *states[k, :4], scenario, color=COLORS.get(active_controller(modes[k], *mus[k]), "k"))
-        patches.extend(p for p in ax.patches if p not in before)
+        patches.extend(p for p in [*ax.patches, *ax.lines] if p not in before)   # the body, wedge and heading tick
         title.set_text(f"{scenario.name}  t = {grid[k]:5.1f} s  [{active_controller(modes[k], *mus[k])}]")
         return [line, title, *patches]
 
