@@ -67,7 +67,6 @@ discrete:
   side: 0.0          # epsilon of the avoidance motion, chosen when xi_0 is entered
   pan_armed: false   # the pan has been on the avoidance side since xi_0 was entered (LEAVE may fire)
   c_l: 0.0           # l - v_r t - c_l is the first component of e_coll (eq 10)
-  zone_out: false    # while leaving: the base has been out of xi_0 since LEAVE (q_ca lost its weight)
   u: [0.0, 0.0, 0.0] # control held by the zero-order hold
   coll_track: -1     # obstacle collision avoidance follows: index, -1 none (the nearest)
   sonar_n: -1        # sonar d_coll and theta_det come from (-1: exact geometry)
@@ -99,11 +98,12 @@ signals:
   mu_occ: "(1.0 if not LEAVE_OCC else clip((D_plus - d_occ_px) / (D_plus - D1), 0.0, 1.0)) if OCCLU else clip((D_0 - d_occ_px) / (D_0 - D_minus), 0.0, 1.0)"
   # eq (19).  After LEAVE the decrease is also bounded by a ramp in time ("rapidly decreased",
   # section 3.1.2): on xi_0 the distance law alone keeps mu_coll at 1 and the robot circles
-  # (docs/theory.md).  The free-regime law (line 2) stays a lower bound, so mu_coll is
-  # continuous at every flag change.
+  # (docs/theory.md).  Eq (19)'s "1 below d1" while leaving becomes a ramp from 0 at d1 to 1 at
+  # xi- (mu_coll_back), so mu_coll is continuous at every flag change (avoid_again, leave_end).
   mu_coll_free: "clip((d_0 - d_coll) / (d_0 - d_minus), 0.0, 1.0)"
   mu_coll_leave: "min(clip((d_plus - d_coll) / (d_plus - d1), 0.0, 1.0), clip(1.0 - (t - t_leave) / leave_ramp_s, 0.0, 1.0))"
-  mu_coll: "(1.0 if not LEAVE else max(mu_coll_leave, mu_coll_free)) if AVOID else mu_coll_free"
+  mu_coll_back: "clip((max(d1, d_minus + 0.01) - d_coll) / (max(d1, d_minus + 0.01) - d_minus), 0.0, 1.0)"
+  mu_coll: "(1.0 if not LEAVE else max(mu_coll_leave, mu_coll_back)) if AVOID else mu_coll_free"
 modes:
   navigate:
     outputs:
@@ -225,7 +225,7 @@ transitions:
     guard: "side * pan"       # pan returns to 0 from the side the avoidance turned it to
     direction: rising
     when: "AVOID and not LEAVE and pan_armed"   # not at once when the pan starts on the other side
-    reset: &leave {LEAVE: "True", d1: "min(d_coll, d_plus - 0.01)", t_leave: t, zone_out: "d_coll > d_0"}
+    reset: &leave {LEAVE: "True", d1: "min(d_coll, d_plus - 0.01)", t_leave: t}
   - name: leave_turn          # or aligned again a full turn later (θ = ϑ as directions: pan = 2π on the other side)
     from: navigate            # the pan never reached the avoidance side: the base went round the obstacle
     to: navigate
@@ -233,20 +233,13 @@ transitions:
     direction: rising
     when: "AVOID and not LEAVE"
     reset: *leave   # the same reset as leave
-  - name: zone_out_leaving    # out of xi_0 while leaving: the free-regime term no longer weights q_ca
-    from: navigate
-    to: navigate
-    guard: "d_coll - d_0"
-    direction: rising
-    when: "AVOID and LEAVE and not zone_out"
-    reset: {zone_out: "True"}
-  - name: coll_zone_leaving   # xi_0 entered again while leaving: q_ca gets weight again (mu_coll_free > 0),
-    from: navigate            # so its abscissa reference restarts here as at coll_zone (else l - v_r t has
-    to: navigate              # run on through the slow blend and q_ca asks for a sprint)
-    guard: "d_coll - d_0"
-    direction: falling
-    when: "AVOID and LEAVE and zone_out"
-    reset: {c_l: c_l_now, zone_out: "False"}
+  - name: coll_zone_leaving   # back below d1 while leaving: q_ca gets weight again (mu_coll_back > 0), so its
+    from: navigate            # abscissa reference restarts here as at coll_zone (else l - v_r t has run on
+    to: navigate              # while q_ca had no weight and it asks for a sprint).  At LEAVE the guard is 0
+    guard: "d_coll - d1"      # (d1 = d_coll there) and re-armed: it fires only once the base has been
+    direction: falling        # farther than d1 and comes back
+    when: "AVOID and LEAVE"
+    reset: {c_l: c_l_now}
   - name: avoid_again
     from: navigate
     to: navigate

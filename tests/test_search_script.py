@@ -80,3 +80,16 @@ def test_a_run_the_engine_stops_is_reported_with_its_status(search):
     # how it gets there: the blend holds the base inside xi_0 of O2 and it circles the obstacle (heading through
     # more than 180 deg) while the pan turns the other way to keep the landmark, past 180 deg (docs/theory.md)
     assert row["heading_range_deg"] > 180.0 and row["max_abs_pan_deg"] > 180.0 and row["max_mu_coll"] < 1.0
+
+
+def test_head_on_script_puts_the_obstacle_across_the_way_and_reports_each_run(capsys):
+    spec = importlib.util.spec_from_file_location("head_on", ROOT / "scripts" / "head_on.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    from vnav.study import head_on_scenario
+    (ob,) = head_on_scenario(0.6, 0.4).obstacles
+    assert (ob.x, ob.y, ob.radius) == (3.5, 0.4, 0.6) and ob.height < 0.4      # low: a danger for the base only
+    assert module.main(["--radius", "0.6", "--y", "0.4", "--strategy", "dynamical", "--t-end", "3", "--jobs", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "radius_m=0.6, y_m=0.4, strategy=dynamical, status=timeout, t_final_s=3.0" in out
+    assert "dynamical: 0 of 1 arrive; 0 turn the base through more than 360 deg" in out

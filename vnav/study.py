@@ -112,6 +112,16 @@ def approach_scenario(clearance: float):
     return dataclasses.replace(base, obstacles=(dataclasses.replace(ob, y=y),))
 
 
+def head_on_scenario(radius: float, y: float, x: float = 3.5):
+    """approach.yaml with its low obstacle of ``radius`` centred at (``x``, ``y``): across the straight way
+    (y = 0) when ``y`` < radius + body radius (``scripts/head_on.py``, docs/theory.md)."""
+    import dataclasses
+    from .scenario import load_scenario
+    base = load_scenario(MODELS / "scenarios" / "approach.yaml")
+    (ob,) = base.obstacles
+    return dataclasses.replace(base, obstacles=(dataclasses.replace(ob, x=x, y=y, radius=radius),))
+
+
 def _approach_one(job):
     clearance, strategy, t_end = job
     warnings.simplefilter("ignore")
