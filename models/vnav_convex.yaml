@@ -98,11 +98,13 @@ signals:
   mu_occ: "(1.0 if not LEAVE_OCC else clip((D_plus - d_occ_px) / (D_plus - D1), 0.0, 1.0)) if OCCLU else clip((D_0 - d_occ_px) / (D_0 - D_minus), 0.0, 1.0)"
   # eq (19).  After LEAVE the decrease is also bounded by a ramp in time ("rapidly decreased",
   # section 3.1.2): on xi_0 the distance law alone keeps mu_coll at 1 and the robot circles
-  # (docs/theory.md).  Eq (19)'s "1 below d1" while leaving becomes a ramp from 0 at d1 to 1 at
-  # xi- (mu_coll_back), so mu_coll is continuous at every flag change (avoid_again, leave_end).
+  # (docs/theory.md).  Eq (19)'s "1 below d1" while leaving becomes a ramp from 0 at d_back =
+  # min(d1, d_0) to 1 at xi- (mu_coll_back), so mu_coll is continuous at every flag change
+  # (avoid_again, leave_end) and q_ca regains weight only nearer than where LEAVE was set.
   mu_coll_free: "clip((d_0 - d_coll) / (d_0 - d_minus), 0.0, 1.0)"
   mu_coll_leave: "min(clip((d_plus - d_coll) / (d_plus - d1), 0.0, 1.0), clip(1.0 - (t - t_leave) / leave_ramp_s, 0.0, 1.0))"
-  mu_coll_back: "clip((max(d1, d_minus + 0.01) - d_coll) / (max(d1, d_minus + 0.01) - d_minus), 0.0, 1.0)"
+  d_back: "clip(d1, d_minus + 0.01, d_0)"
+  mu_coll_back: "clip((d_back - d_coll) / (d_back - d_minus), 0.0, 1.0)"
   mu_coll: "(1.0 if not LEAVE else max(mu_coll_leave, mu_coll_back)) if AVOID else mu_coll_free"
 modes:
   navigate:
@@ -233,11 +235,11 @@ transitions:
     direction: rising
     when: "AVOID and not LEAVE"
     reset: *leave   # the same reset as leave
-  - name: coll_zone_leaving   # back below d1 while leaving: q_ca gets weight again (mu_coll_back > 0), so its
-    from: navigate            # abscissa reference restarts here as at coll_zone (else l - v_r t has run on
-    to: navigate              # while q_ca had no weight and it asks for a sprint).  At LEAVE the guard is 0
-    guard: "d_coll - d1"      # (d1 = d_coll there) and re-armed: it fires only once the base has been
-    direction: falling        # farther than d1 and comes back
+  - name: coll_zone_leaving   # back below d_back while leaving: q_ca gets weight again (mu_coll_back > 0), so
+    from: navigate            # its abscissa reference restarts here as at coll_zone (else l - v_r t has run
+    to: navigate              # on while q_ca had no weight and it asks for a sprint).  When LEAVE is set
+    guard: "d_coll - d_back"  # inside xi_0 the guard is 0 there (d_back = d1 = d_coll) and re-armed: it fires
+    direction: falling        # only once the base has been farther out and comes back
     when: "AVOID and LEAVE"
     reset: {c_l: c_l_now}
   - name: avoid_again

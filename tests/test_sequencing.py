@@ -246,11 +246,11 @@ def test_entering_xi0_again_while_leaving_restarts_the_abscissa_reference_of_con
     again = [e for e in trace.events if e.name == "coll_zone_leaving"]
     assert again
     for e in again:
-        # a return below d1 after the base had been farther out, not the instant of LEAVE (where d_coll = d1)
+        # a return below min(d1, d0) after the base had been farther out, not the instant of LEAVE
         (leave,) = [w for w in trace.events if w.name in ("leave", "leave_turn") and w.t < e.t][-1:]
-        d1 = e.discrete_before["d1"]
+        back = min(e.discrete_before["d1"], trace.params["d_0"])
         grid = np.linspace(leave.t, e.t, 200)[1:-1]
-        assert e.t > leave.t and max(trace.evaluate("d_coll", grid)) > d1 + 1e-3
+        assert e.t > leave.t and max(trace.evaluate("d_coll", grid)) > back + 1e-3
         x = [e.state_after[name] for name in trace.automaton.states]
         ns = trace.automaton.namespace("navigate", e.t, x, e.discrete_after, trace.params)
         # as at coll_zone: l - v_r t - c_l = -v_r / λ_ca, so that q̇_ca asks for v = v_r (eq 10, 15)
@@ -377,7 +377,8 @@ def test_the_second_order_model_has_every_transition_of_the_first_order_one():
 def test_after_leave_convex_combination_weights_q_ca_again_only_nearer_than_d1():
     """A low obstacle across the way (r 0.6 m, centre 0.4 m off it): with ξ0 as the floor of μ_coll after
     LEAVE the base circled it until t_end; with d1 as the floor it gets past and arrives.  While leaving,
-    μ_coll is max(min(eq 19 line 3, time ramp), ramp from 0 at d1 to 1 at ξ-), recomputed here from d_coll."""
+    μ_coll is max(min(eq 19 line 3, time ramp), ramp from 0 at min(d1, d0) to 1 at ξ-), recomputed here
+    from d_coll."""
     from vnav.study import head_on_scenario
     scenario, trace = run(head_on_scenario(0.6, 0.4), "convex", t_end=200.0)
     m = run_metrics(scenario, trace, "convex")
@@ -393,7 +394,7 @@ def test_after_leave_convex_combination_weights_q_ca_again_only_nearer_than_d1()
         d = np.array(trace.evaluate("d_coll", grid))
         eq19 = np.clip((p["d_plus"] - d) / (p["d_plus"] - d1), 0, 1)
         ramp = np.clip(1 - (grid - t_leave) / p["leave_ramp_s"], 0, 1)
-        top = max(d1, p["d_minus"] + 0.01)
+        top = min(max(d1, p["d_minus"] + 0.01), p["d_0"])
         floor = np.clip((top - d) / (top - p["d_minus"]), 0, 1)
         np.testing.assert_allclose(trace.evaluate("mu_coll", grid), np.maximum(np.minimum(eq19, ramp), floor),
                                    atol=1e-9)
