@@ -102,24 +102,24 @@ def stiff_study(jobs: int = 2, scenarios=None, progress: bool = False, samples: 
     return rows
 
 
-def approach_scenario(clearance: float):
-    """approach.yaml with the straight way at ``clearance`` m from the obstacle's surface."""
+def _approach_with(changes):
+    """approach.yaml with its one obstacle's fields replaced by ``changes(scenario, obstacle)`` (a dict)."""
     import dataclasses
     from .scenario import load_scenario
     base = load_scenario(MODELS / "scenarios" / "approach.yaml")
     (ob,) = base.obstacles
-    y = base.start[1] + ob.radius + base.geometry.body_radius + clearance
-    return dataclasses.replace(base, obstacles=(dataclasses.replace(ob, y=y),))
+    return dataclasses.replace(base, obstacles=(dataclasses.replace(ob, **changes(base, ob)),))
+
+
+def approach_scenario(clearance: float):
+    """approach.yaml with the straight way at ``clearance`` m from the obstacle's surface."""
+    return _approach_with(lambda base, ob: {"y": base.start[1] + ob.radius + base.geometry.body_radius + clearance})
 
 
 def head_on_scenario(radius: float, y: float, x: float = 3.5):
     """approach.yaml with its low obstacle of ``radius`` centred at (``x``, ``y``): across the straight way
     (y = 0) when ``y`` < radius + body radius (``scripts/head_on.py``, docs/theory.md)."""
-    import dataclasses
-    from .scenario import load_scenario
-    base = load_scenario(MODELS / "scenarios" / "approach.yaml")
-    (ob,) = base.obstacles
-    return dataclasses.replace(base, obstacles=(dataclasses.replace(ob, x=x, y=y, radius=radius),))
+    return _approach_with(lambda base, ob: {"x": x, "y": y, "radius": radius})
 
 
 def _approach_one(job):
