@@ -91,5 +91,5 @@ def test_head_on_script_puts_the_obstacle_across_the_way_and_reports_each_run(ca
     assert (ob.x, ob.y, ob.radius) == (3.5, 0.4, 0.6) and ob.height < 0.4      # low: a danger for the base only
     assert module.main(["--radius", "0.6", "--y", "0.4", "--strategy", "dynamical", "--t-end", "3", "--jobs", "1"]) == 0
     out = capsys.readouterr().out
-    assert "radius_m=0.6, y_m=0.4, strategy=dynamical, status=timeout, t_final_s=3.0" in out
+    assert "radius_m=0.6, y_m=0.4, strategy=dynamical, status=timeout, t_final_s=3.0," in out
     assert "dynamical: 0 of 1 arrive; 0 turn the base through more than 360 deg" in out

@@ -211,3 +211,25 @@ def test_the_test2_paragraph_reports_the_turn_and_the_pan_travel():
         return text
     assert "sweeps 376° over the run" in paragraph(373.0) and "to 373° (dynamical sequencing: 10° and 4°)" in paragraph(373.0)
     assert "travel limit" in paragraph(373.0) and "travel limit" not in paragraph(90.0)
+
+
+def test_the_local_minima_row_follows_the_head_on_numbers():
+    """Section 4.2 (i) / Remark 4 against the head-on family: holds when dynamical sequencing gets past every
+    obstacle and convex combination fails more often or turns round more often; not otherwise."""
+    from vnav.report import _head_on_claim, head_on_section
+    def row(radius, strategy, status="arrived", turned=100.0):
+        return {"radius_m": radius, "y_m": 0.1, "strategy": strategy, "status": status, "t_final_s": 150.0,
+                "min_clearance_m": 0.1, "heading_range_deg": turned, "path_length_m": 5.0 + turned / 100,
+                "manoeuvres": 0}
+    dyn = [row(0.4, "dynamical"), row(0.6, "dynamical")]
+    def verdict(convex, dynamical=dyn):
+        return _head_on_claim(convex + dynamical)
+    claim, numbers, v = verdict([row(0.4, "convex"), row(0.6, "convex", turned=480.0)])
+    assert v == "holds" and "turned through more than 360° convex 1/2, dynamical 0/2" in numbers
+    assert "path convex 6.0-9.8 m, dynamical 6.0-6.0 m" in numbers
+    assert verdict([row(0.4, "convex", "timeout"), row(0.6, "convex")])[2] == "holds"
+    assert verdict([row(0.4, "convex"), row(0.6, "convex")])[2] == "does not hold"
+    assert verdict([row(0.4, "convex", turned=480.0), row(0.6, "convex")],
+                   [row(0.4, "dynamical", "timeout"), row(0.6, "dynamical")])[2] == "does not hold"
+    table = head_on_section([row(0.4, "convex", turned=480.0), row(0.4, "dynamical")])
+    assert "| 0.4 | 0.1 | arrived / arrived | 150.0 / 150.0 | 0.100 / 0.100 | 480 / 100 | 9.8 / 6.0 | 0 / 0 |" in table

@@ -9,8 +9,9 @@ from __future__ import annotations
 import platform
 from pathlib import Path
 
-from .study import (ALONG_XI0, APPROACH_CLEARANCES, APPROACH_T_END, GAIN_STUDY, ON_XI0, STIFF_GAINS, STRATEGIES,
-                    VARIANTS)
+from .study import (ALONG_XI0, APPROACH_CLEARANCES, APPROACH_T_END, GAIN_STUDY, HEAD_ON, HEAD_ON_T_END, ON_XI0,
+                    STIFF_GAINS, STRATEGIES, VARIANTS)
+
 
 def _stiff_pairs(stiff):
     """{scenario: (convex row, dynamical row)} of the continuous runs of :func:`stiff_study`."""
@@ -136,9 +137,11 @@ def _approach_favours_dynamical(summary) -> bool:
     return d["on_s"] > c["on_s"] and summary["dynamical_deeper"] < summary["pairs"]
 
 
-def claims(results: dict, scenarios, approach=None, gains=None, stiff=None) -> list[tuple[str, str, str]]:
-    """Each claim of section 4 / Table 2 with our numbers and a verdict (``approach``, ``gains``, ``stiff``:
-    the rows of :func:`approach_family`, :func:`gain_study` and :func:`stiff_study`, when they ran)."""
+def claims(results: dict, scenarios, approach=None, gains=None, stiff=None,
+           head_on=None) -> list[tuple[str, str, str]]:
+    """Each claim of section 4 / Table 2 with our numbers and a verdict (``approach``, ``gains``, ``stiff``,
+    ``head_on``: the rows of :func:`approach_family`, :func:`gain_study`, :func:`stiff_study` and
+    :func:`head_on_family`, when they ran)."""
     get = _lookup(results)
     rows = []
     for st in STRATEGIES:
@@ -213,6 +216,8 @@ def claims(results: dict, scenarios, approach=None, gains=None, stiff=None) -> l
                      f"{c2['t_final_s']:.1f} s, dynamical {d2['t_final_s']:.1f} s; pan turned up to convex "
                      f"{c2['max_abs_pan_deg']:.0f}°, dynamical {d2['max_abs_pan_deg']:.0f}°",
                      "holds" if c2["manoeuvres"] > 0 and d2["manoeuvres"] == 0 else "does not hold"))
+    if head_on:
+        rows.append(_head_on_claim(head_on, c2, d2))
     rows.append(("dynamical sequencing needs fewer parameters (section 4.2)",
                  "convex 14 (3 gains, 3 flags, 2 switching functions, 6 distances); dynamical 9 (2 gains, "
                  "4 flags, 3 distances)", "holds (by construction)"))
@@ -226,6 +231,26 @@ def claims(results: dict, scenarios, approach=None, gains=None, stiff=None) -> l
                  "holds (it occurs where controllers switch)"
                  if any((d["max_acceleration_jump"] or 0.0) > 0.1 for _, _, d in pairs) else "does not hold"))
     return rows
+
+
+def _head_on_claim(head_on, c2=None, d2=None) -> tuple[str, str, str]:
+    """Section 4.2 (i) and Remark 4 against the head-on family (and test 2, when given): convex combination,
+    where opposite controllers act together, is held near an obstacle; dynamical sequencing much less."""
+    counts = {}
+    for st in STRATEGIES:
+        mine = [r for r in head_on if r["strategy"] == st]
+        paths = [r["path_length_m"] for r in mine]
+        counts[st] = (sum(r["status"] == "arrived" for r in mine), sum(r["heading_range_deg"] > 360 for r in mine),
+                      len(mine), min(paths), max(paths))
+    (ca, cr, n, cp0, cp1), (da, dr, _, dp0, dp1) = counts["convex"], counts["dynamical"]
+    numbers = (f"head-on family ({n} obstacles across the way): arrived convex {ca}/{n}, dynamical {da}/{n}; "
+               f"base turned through more than 360° convex {cr}/{n}, dynamical {dr}/{n}; path convex "
+               f"{cp0:.1f}-{cp1:.1f} m, dynamical {dp0:.1f}-{dp1:.1f} m")
+    if c2 and d2:
+        numbers += f"; test 2: reversals convex {c2['manoeuvres']}, dynamical {d2['manoeuvres']}"
+    holds = da == n and (ca < da or cr > dr)
+    return ("convex combination is prone to local minima where opposite controllers act together; dynamical "
+            "sequencing much less (section 4.2 (i), Remark 4)", numbers, "holds" if holds else "does not hold")
 
 
 def discussion(results: dict, scenarios, approach=None, gains=None, stiff=None) -> list[str]:
@@ -454,6 +479,28 @@ def gain_section(gains) -> list[str]:
     return lines + [""]
 
 
+def head_on_section(head_on) -> list[str]:
+    """The head-on family's table for results.md."""
+    lines = ["## Past a low obstacle across the way", "",
+             f"`models/scenarios/approach.yaml` with its low obstacle at x = 3.5 m, of the given radius and centred "
+             f"y off the straight way (so across it); runs end at {HEAD_ON_T_END:g} s. `python scripts/head_on.py` "
+             f"gives the same rows; docs/theory.md (\"The floor after LEAVE starts at d1\") explains what convex "
+             f"combination does there. *turned*: max θ - min θ (above 360°: the base went round the obstacle).", "",
+             "| radius [m] | y [m] | status convex / dynamical | t [s] | min clearance [m] | turned [°] | "
+             "path [m] | manoeuvres |", "|---|---|---|---|---|---|---|---|"]
+    by = {(r["radius_m"], r["y_m"], r["strategy"]): r for r in head_on}
+    for radius in HEAD_ON["radius"]:
+        for y in HEAD_ON["y"]:
+            c, d = by.get((radius, y, "convex")), by.get((radius, y, "dynamical"))
+            if not (c and d):
+                continue
+            lines.append(f"| {radius:g} | {y:g} | {c['status']} / {d['status']} | {c['t_final_s']:.1f} / "
+                         f"{d['t_final_s']:.1f} | {c['min_clearance_m']:.3f} / {d['min_clearance_m']:.3f} | "
+                         f"{c['heading_range_deg']:.0f} / {d['heading_range_deg']:.0f} | {c['path_length_m']:.1f} / "
+                         f"{d['path_length_m']:.1f} | {c['manoeuvres']} / {d['manoeuvres']} |")
+    return lines + [""]
+
+
 def approach_section(approach, figures: str) -> list[str]:
     """The approach family's table and figure for results.md."""
     lines = ["## ξ0 tracking against the approach", "",
@@ -474,7 +521,7 @@ def approach_section(approach, figures: str) -> list[str]:
 
 
 def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenarios, wall: float, approach=None,
-                  gains=None, stiff=None):
+                  gains=None, stiff=None, head_on=None):
     lines = ["# Results: the comparative study", "",
              "Generated by `vnav reproduce --docs docs` — do not edit by hand. Every number below comes from "
              "the runs of this command (the metrics JSON of each run is in `out/study/`).", "",
@@ -482,7 +529,7 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
              "of wall time.", "",
              "## Claims of section 4 and Table 2, checked", "",
              "| claim | our numbers | verdict |", "|---|---|---|"]
-    for claim, numbers, verdict in claims(results, scenarios, approach, gains, stiff):
+    for claim, numbers, verdict in claims(results, scenarios, approach, gains, stiff, head_on):
         lines.append(f"| {claim} | {numbers} | {verdict} |")
     lines += ["", "## Where our numbers disagree, and why", ""] + discussion(results, scenarios, approach, gains, stiff)
     lines += ["", "## What the metrics mean", ""] + METRICS_HELP
@@ -507,6 +554,8 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
         lines += gain_section(gains)
     if stiff:
         lines += stiff_section(stiff, figures)
+    if head_on:
+        lines += [""] + head_on_section(head_on)
     lines += ["", "## Figures", ""]
     for name in scenarios:
         lines += [f"### {name}", "", f"![{name}: both strategies]({figures}/{name}_compare.png)", ""]

@@ -122,6 +122,39 @@ def head_on_scenario(radius: float, y: float, x: float = 3.5):
     return _approach_with(lambda base, ob: {"x": x, "y": y, "radius": radius})
 
 
+#: the head-on family: approach.yaml's low obstacle across the straight way, of these radii (m) and centred
+#: at these distances (m) off it (docs/theory.md, "The floor after LEAVE"); runs end at HEAD_ON_T_END
+HEAD_ON = {"radius": (0.4, 0.6, 0.8), "y": (0.1, 0.4, 0.7)}
+HEAD_ON_T_END = 200.0
+#: what the head-on table keeps of each run's metrics
+HEAD_ON_FIELDS = ("status", "t_final_s", "min_clearance_m", "heading_range_deg", "path_length_m", "manoeuvres")
+
+
+def _head_on_one(job):
+    radius, y, strategy, t_end = job
+    warnings.simplefilter("ignore")
+    from .metrics import run_metrics
+    from .runner import run
+    scenario, trace = run(head_on_scenario(radius, y), strategy, t_end=t_end)
+    metrics = run_metrics(scenario, trace, strategy)
+    return {"radius_m": radius, "y_m": y, "strategy": strategy, **{k: metrics[k] for k in HEAD_ON_FIELDS}}
+
+
+def head_on_family(radii=HEAD_ON["radius"], ys=HEAD_ON["y"], strategies=STRATEGIES, t_end: float = HEAD_ON_T_END,
+                   jobs: int = 2, progress: bool = False) -> list[dict]:
+    """Both strategies past a low obstacle across the way (:func:`head_on_scenario`): one row per run, in the
+    order radius, y, strategy."""
+    from tqdm import tqdm
+    todo = [(r, y, st, t_end) for r in radii for y in ys for st in strategies]
+    rows = []
+    with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool, \
+            tqdm(total=len(todo), desc="head-on family", unit="run", disable=not progress) as bar:
+        for row in pool.map(_head_on_one, todo):
+            rows.append(row)
+            bar.update(1)
+    return rows
+
+
 def _approach_one(job):
     clearance, strategy, t_end = job
     warnings.simplefilter("ignore")
@@ -244,10 +277,12 @@ def reproduce(out: Path, docs: Path | None = None, jobs: int = 2, scenarios=None
     stiff = stiff_study(jobs=jobs, scenarios=scenarios, progress=progress, samples=stiff_samples)
     (out / "stiff.json").write_text(json.dumps(stiff, indent=2) + "\n")
     _stiff_figures(figures_dir, scenarios, stiff_samples)
+    head_on = head_on_family(jobs=jobs, progress=progress)
+    (out / "head_on.json").write_text(json.dumps(head_on, indent=2) + "\n")
     if docs:
         from .report import write_results
         write_results(results, docs, "figures", graphs, scenarios, time.perf_counter() - start, approach, gains,
-                      stiff)
+                      stiff, head_on)
     for tag in sorted(results):
         m = results[tag]
         print(f"{tag:32s} {m['status']:22s} success={m['success']!s:5s} t={m['t_final_s']:6.1f}s "
