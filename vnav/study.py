@@ -81,24 +81,30 @@ def gain_study(jobs: int = 2, progress: bool = False) -> list[dict]:
 STIFF_GAINS = {"lambda_ca": 2.0, "k_coll": 0.2, "beta_ca": 0.06}
 
 
+def _pool_map(function, *iterables, jobs: int, desc: str, progress: bool):
+    """``map(function, *iterables)`` in ``jobs`` worker processes, results in order, with a progress bar."""
+    from tqdm import tqdm
+    with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool, \
+            tqdm(total=len(iterables[0]), desc=desc, unit="run", disable=not progress) as bar:
+        for result in pool.map(function, *iterables):
+            bar.update(1)
+            yield result
+
+
 def stiff_study(jobs: int = 2, scenarios=None, progress: bool = False, samples: dict | None = None) -> list[dict]:
     """The paper's tests, continuous and under the hold, with :data:`STIFF_GAINS`: rows as those of
     :func:`vnav.sweep.sweep`, continuous runs first; ``samples``, when given, receives the
     :class:`~vnav.plots.RunSamples` of each continuous run by ``(scenario, strategy)``."""
-    from tqdm import tqdm
     from .sweep import run_one
     todo = [(str(MODELS / "scenarios" / f"{name}.yaml"), st, dict(STIFF_GAINS), VARIANTS[variant]["sampled"], None,
              variant == "continuous")
             for variant in ("continuous", "sampled") for name in (scenarios or SCENARIOS) for st in STRATEGIES]
     rows = []
-    with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool, \
-            tqdm(total=len(todo), desc="stiff study", unit="run", disable=not progress) as bar:
-        for job, result in zip(todo, pool.map(run_one, *zip(*todo))):
-            row, run_samples = result if job[-1] else (result, None)
-            rows.append(row)
-            bar.update(1)
-            if samples is not None and run_samples is not None:
-                samples[(row["scenario"], row["strategy"])] = run_samples
+    for job, result in zip(todo, _pool_map(run_one, *zip(*todo), jobs=jobs, desc="stiff study", progress=progress)):
+        row, run_samples = result if job[-1] else (result, None)
+        rows.append(row)
+        if samples is not None and run_samples is not None:
+            samples[(row["scenario"], row["strategy"])] = run_samples
     return rows
 
 
@@ -144,15 +150,8 @@ def head_on_family(radii=HEAD_ON["radius"], ys=HEAD_ON["y"], strategies=STRATEGI
                    jobs: int = 2, progress: bool = False) -> list[dict]:
     """Both strategies past a low obstacle across the way (:func:`head_on_scenario`): one row per run, in the
     order radius, y, strategy."""
-    from tqdm import tqdm
     todo = [(r, y, st, t_end) for r in radii for y in ys for st in strategies]
-    rows = []
-    with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool, \
-            tqdm(total=len(todo), desc="head-on family", unit="run", disable=not progress) as bar:
-        for row in pool.map(_head_on_one, todo):
-            rows.append(row)
-            bar.update(1)
-    return rows
+    return list(_pool_map(_head_on_one, todo, jobs=jobs, desc="head-on family", progress=progress))
 
 
 def _approach_one(job):
@@ -177,16 +176,13 @@ def approach_family(clearances=APPROACH_CLEARANCES, jobs: int = 2, t_end: float 
     """Both strategies on the approach family (ξ0 tracking against the approach offset): one row per run,
     in the order of ``clearances``; ``samples``, when given, receives each run's
     :class:`~vnav.plots.RunSamples` by ``(clearance, strategy)``."""
-    from tqdm import tqdm
     todo = [(c, st, t_end) for c in clearances for st in STRATEGIES]
     rows = []
-    with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool, \
-            tqdm(total=len(todo), desc="approach family", unit="run", disable=not progress) as bar:
-        for (clearance, strategy, _), (row, run_samples) in zip(todo, pool.map(_approach_one, todo)):
-            rows.append(row)
-            bar.update(1)
-            if samples is not None:
-                samples[(clearance, strategy)] = run_samples
+    for (clearance, strategy, _), (row, run_samples) in zip(
+            todo, _pool_map(_approach_one, todo, jobs=jobs, desc="approach family", progress=progress)):
+        rows.append(row)
+        if samples is not None:
+            samples[(clearance, strategy)] = run_samples
     return rows
 
 
