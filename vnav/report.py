@@ -9,7 +9,7 @@ from __future__ import annotations
 import platform
 from pathlib import Path
 
-from .study import (ALONG_XI0, APPROACH_CLEARANCES, APPROACH_T_END, GAIN_STUDY, HEAD_ON, HEAD_ON_T_END, ON_XI0,
+from .study import (ALONG_XI0, APPROACH_CLEARANCES, APPROACH_T_END, GAIN_STUDY, HEAD_ON_T_END, ON_XI0,
                     STIFF_GAINS, STRATEGIES, VARIANTS)
 
 
@@ -79,7 +79,8 @@ METRICS_HELP = [
     "`switches` gives each one.",
     "- `manoeuvres`: reversals of v between speeds above 1 cm/s; `min_linear_velocity`: the lowest v (0 for a "
     "run that starts or ends at rest, negative when the robot backs up); `peak_angular_velocity`: the largest "
-    "|ω|; `peak_pan_rate`: the largest |ϖ|; `max_abs_pan_deg`: the largest |ϑ| (the paper's pan platform has no travel limit, a real one does); "
+    "|ω|; `peak_pan_rate`: the largest |ϖ|; `max_abs_pan_deg`: the largest |ϑ| (the paper's pan platform has "
+    "no travel limit, a real one does); "
     "`heading_range_deg`: max θ - min θ over the run (above 180° the base has turned round).",
     "- `peak_linear_acceleration`, `peak_angular_acceleration`, `peak_pan_acceleration`: largest finite "
     "differences of q̇ on the grid (a jump of the control shows as jump/10 ms).",
@@ -489,11 +490,9 @@ def head_on_section(head_on) -> list[str]:
              "| radius [m] | y [m] | status convex / dynamical | t [s] | min clearance [m] | turned [°] | "
              "path [m] | manoeuvres |", "|---|---|---|---|---|---|---|---|"]
     by = {(r["radius_m"], r["y_m"], r["strategy"]): r for r in head_on}
-    for radius in HEAD_ON["radius"]:
-        for y in HEAD_ON["y"]:
-            c, d = by.get((radius, y, "convex")), by.get((radius, y, "dynamical"))
-            if not (c and d):
-                continue
+    for radius, y in dict.fromkeys((r["radius_m"], r["y_m"]) for r in head_on):   # the geometries, in run order
+        c, d = by.get((radius, y, "convex")), by.get((radius, y, "dynamical"))
+        if c and d:
             lines.append(f"| {radius:g} | {y:g} | {c['status']} / {d['status']} | {c['t_final_s']:.1f} / "
                          f"{d['t_final_s']:.1f} | {c['min_clearance_m']:.3f} / {d['min_clearance_m']:.3f} | "
                          f"{c['heading_range_deg']:.0f} / {d['heading_range_deg']:.0f} | {c['path_length_m']:.1f} / "
