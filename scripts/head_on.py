@@ -8,7 +8,10 @@ round the obstacle) and the path length.
     python scripts/head_on.py --radius 0.4 0.6 0.8 --y 0.1 0.4 0.7 --t-end 200
 
 (these are the defaults: the family `vnav reproduce` runs for docs/results.md; docs/theory.md, "The floor
-after LEAVE starts at d1").
+after LEAVE starts at d1"); `vnav reproduce` runs it again with the stiffer collision avoidance of
+``vnav.study.STIFF_GAINS``:
+
+    python scripts/head_on.py --set lambda_ca=2 --set k_coll=0.2 --set beta_ca=0.06
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ import sys
 
 
 def main(argv=None) -> int:
+    from vnav.cli import assignment, check_parameters
     from vnav.study import HEAD_ON, HEAD_ON_T_END, STRATEGIES, head_on_family
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--radius", type=float, nargs="+", default=list(HEAD_ON["radius"]))
@@ -25,10 +29,14 @@ def main(argv=None) -> int:
     parser.add_argument("--strategy", nargs="+", default=list(STRATEGIES))
     parser.add_argument("--t-end", type=float, default=HEAD_ON_T_END)
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", type=assignment,
+                        help="a model parameter (a gain) for every run, e.g. --set lambda_ca=2 (repeatable)")
     args = parser.parse_args(argv)
     if args.t_end <= 0 or any(r <= 0 for r in args.radius):
         parser.error("--t-end and --radius must be positive")
-    rows = head_on_family(args.radius, args.y, args.strategy, args.t_end, jobs=args.jobs)
+    params = dict(args.set)
+    check_parameters(parser, params, args.strategy)
+    rows = head_on_family(args.radius, args.y, args.strategy, args.t_end, jobs=args.jobs, params=params or None)
     for row in rows:
         print(", ".join(f"{k}={round(v, 3) if isinstance(v, float) else v}" for k, v in row.items()), flush=True)
     for st in args.strategy:

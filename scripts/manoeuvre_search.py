@@ -182,15 +182,8 @@ def run_variant(variant: dict, strategy: str, t_end: float, skip: float, params:
             "max_abs_pan_deg": round(math.degrees(float(np.max(np.abs(pan)))), 1)}
 
 
-def _assignment(text: str) -> tuple[str, float]:
-    name, sep, value = text.partition("=")
-    try:
-        return name.strip(), float(value)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--set expects NAME=NUMBER, got {text!r}") from None
-
-
 def main(argv=None) -> int:
+    from vnav.cli import assignment, check_parameters
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--samples", type=int, default=40)
     parser.add_argument("--seed", type=int, default=7)
@@ -201,7 +194,7 @@ def main(argv=None) -> int:
     parser.add_argument("--csv")
     parser.add_argument("--family", choices=sorted(FAMILIES), default="variants",
                         help="what to draw: test-2 variants (default) or a grazed tall obstacle")
-    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", type=_assignment,
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", type=assignment,
                         help="a model parameter (a gain) for every run, e.g. --set lambda_ca=2 (repeatable)")
     one = parser.add_argument_group("one given variant instead of a random search")
     one.add_argument("--o1", type=float, nargs=4, metavar=("X", "Y", "R", "H"))
@@ -210,12 +203,7 @@ def main(argv=None) -> int:
     one.add_argument("--pan", type=float, default=0.0, help="start pan angle (deg)")
     args = parser.parse_args(argv)
     params = dict(args.set)
-    if params:
-        from vnav.runner import CONTROLLERS, STRATEGIES, load
-        known = load({**STRATEGIES, **CONTROLLERS}[args.strategy]).params
-        unknown = sorted(set(params) - set(known))
-        if unknown:
-            parser.error(f"--set {', '.join(unknown)}: not a parameter of the {args.strategy} model")
+    check_parameters(parser, params, [args.strategy])
     if args.o1:
         variant = {"o1": tuple(args.o1), "o2": tuple(args.o2), "theta_deg": args.theta, "pan_deg": args.pan}
         row = run_variant(variant, args.strategy, args.t_end, args.skip, params)

@@ -93,3 +93,22 @@ def test_head_on_script_puts_the_obstacle_across_the_way_and_reports_each_run(ca
     out = capsys.readouterr().out
     assert "radius_m=0.6, y_m=0.4, strategy=dynamical, status=timeout, t_final_s=3.0," in out
     assert "dynamical: 0 of 1 arrive; 0 turn the base through more than 360 deg" in out
+
+
+def test_head_on_script_set_changes_the_gains_of_every_run_and_a_mistyped_one_is_refused(capsys):
+    """``--set`` reaches the runs (the stiff set takes the base round the obstacle on another path than our
+    gains, as in results.md's two head-on tables), and a name the model lacks is refused before any run."""
+    spec = importlib.util.spec_from_file_location("head_on", ROOT / "scripts" / "head_on.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    from vnav.study import STIFF_GAINS, head_on_family
+    args = ["--radius", "0.6", "--y", "0.1", "--strategy", "convex", "--t-end", "12", "--jobs", "1"]
+    assert module.main(args + [f"--set={k}={v}" for k, v in STIFF_GAINS.items()]) == 0
+    out = capsys.readouterr().out
+    (ours,) = head_on_family([0.6], [0.1], ["convex"], 12.0, jobs=1)
+    (stiff,) = head_on_family([0.6], [0.1], ["convex"], 12.0, jobs=1, params=STIFF_GAINS)
+    assert f"min_clearance_m={round(stiff['min_clearance_m'], 3)}," in out
+    assert abs(stiff["min_clearance_m"] - ours["min_clearance_m"]) > 0.05
+    with pytest.raises(SystemExit):
+        module.main(args + ["--set", "lamda_ca=2"])
+    assert "--set lamda_ca: not a parameter of the convex model" in capsys.readouterr().err

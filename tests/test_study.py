@@ -217,10 +217,10 @@ def test_the_local_minima_row_follows_the_head_on_numbers():
     """Section 4.2 (i) / Remark 4 against the head-on family: holds when dynamical sequencing gets past every
     obstacle and convex combination fails more often or turns round more often; not otherwise."""
     from vnav.report import _head_on_claim, head_on_section
-    def row(radius, strategy, status="arrived", turned=100.0):
+    def row(radius, strategy, status="arrived", turned=100.0, manoeuvres=0):
         return {"radius_m": radius, "y_m": 0.1, "strategy": strategy, "status": status, "t_final_s": 150.0,
                 "min_clearance_m": 0.1, "heading_range_deg": turned, "path_length_m": 5.0 + turned / 100,
-                "manoeuvres": 0}
+                "manoeuvres": manoeuvres, "peak_delta_ca_m": 0.2, "back_on_xi0_s": None, "time_on_xi0_s": 0.0}
     dyn = [row(0.4, "dynamical"), row(0.6, "dynamical")]
     def verdict(convex, dynamical=dyn):
         return _head_on_claim(convex + dynamical)
@@ -231,5 +231,54 @@ def test_the_local_minima_row_follows_the_head_on_numbers():
     assert verdict([row(0.4, "convex"), row(0.6, "convex")])[2] == "does not hold"
     assert verdict([row(0.4, "convex", turned=480.0), row(0.6, "convex")],
                    [row(0.4, "dynamical", "timeout"), row(0.6, "dynamical")])[2] == "does not hold"
+    assert "v reversed convex 1/2, dynamical 0/2" in verdict([row(0.4, "convex", manoeuvres=2), row(0.6, "convex")])[1]
     table = head_on_section([row(0.4, "convex", turned=480.0), row(0.4, "dynamical")])
-    assert "| 0.4 | 0.1 | arrived / arrived | 150.0 / 150.0 | 0.100 / 0.100 | 480 / 100 | 9.8 / 6.0 | 0 / 0 |" in table
+    assert ("| 0.4 | 0.1 | arrived / arrived | 150.0 / 150.0 | 0.100 / 0.100 | 480 / 100 | 9.8 / 6.0 | 0 / 0 | – / – "
+            "| 0.00 / 0.00 |") in table
+
+
+def test_the_stiff_head_on_row_follows_the_numbers():
+    """The head-on family with STIFF_GAINS: the row holds when dynamical sequencing arrives every time, is back
+    on ξ0 sooner and on ξ0 longer at every obstacle both avoid, and convex combination arrives no more often;
+    it says so when convex combination does not reverse v; the table names the gains and the command."""
+    from vnav.report import _head_on_stiff_claim, head_on_section
+    from vnav.study import STIFF_GAINS
+    def row(y, strategy, back, on, status="arrived", manoeuvres=0):
+        return {"radius_m": 0.6, "y_m": y, "strategy": strategy, "status": status, "t_final_s": 120.0,
+                "min_clearance_m": 0.2, "heading_range_deg": 150.0, "path_length_m": 6.0, "manoeuvres": manoeuvres,
+                "peak_delta_ca_m": 0.3 if strategy == "dynamical" else 0.15, "back_on_xi0_s": back,
+                "time_on_xi0_s": on}
+    good = [row(0.1, "convex", 15.0, 0.8), row(0.1, "dynamical", 3.1, 6.4),
+            row(0.4, "convex", None, 0.0, "timeout"), row(0.4, "dynamical", 3.0, 4.4)]
+    claim, numbers, verdict = _head_on_stiff_claim(good)
+    assert verdict == "holds; but convex combination does not reverse v"
+    assert "arrived convex 1/2, dynamical 2/2" in numbers and "sooner after the deepest point in 2 and on ξ0 longer in 2" in numbers
+    assert "back on ξ0 convex 15.0-15.0 s (never: 1), dynamical 3.0-3.1 s (never: 0)" in numbers
+    assert "on ξ0 convex 0.0-0.8 s, dynamical 4.4-6.4 s" in numbers
+    assert _head_on_stiff_claim([*good[:3], row(0.4, "dynamical", 3.0, 4.4), row(0.7, "convex", 9.0, 0.0, manoeuvres=2),
+                                 row(0.7, "dynamical", 3.0, 2.0)])[2] == "holds"
+    assert _head_on_stiff_claim([*good[:3], row(0.4, "dynamical", 3.0, 4.4, "timeout")])[2] == "does not hold"
+    assert _head_on_stiff_claim([*good[:3], row(0.4, "dynamical", None, 4.4)])[2] == "does not hold"
+    assert _head_on_stiff_claim([row(0.1, "convex", 2.0, 0.8), row(0.1, "dynamical", 3.1, 6.4)])[2] == "does not hold"
+    assert _head_on_stiff_claim([row(0.1, "convex", 9.0, 7.0), row(0.1, "dynamical", 3.1, 6.4)])[2] == "does not hold"
+    table = "\n".join(head_on_section(good, STIFF_GAINS))
+    assert "## Past a low obstacle across the way, with lambda_ca=2, k_coll=0.2, beta_ca=0.06" in table
+    assert "`python scripts/head_on.py --set lambda_ca=2 --set k_coll=0.2 --set beta_ca=0.06`" in table
+    assert "| 0.6 | 0.4 | timeout / arrived | 120.0 / 120.0 | 0.200 / 0.200 | 150 / 150 | 6.0 / 6.0 | 0 / 0 | – / 3.000 | 0.00 / 4.40 |" in table
+
+
+def test_with_stiffer_collision_avoidance_dynamical_sequencing_follows_xi0_past_an_obstacle_across_the_way():
+    """The head-on family at STIFF_GAINS (docs/results.md): with the obstacle straight ahead dynamical
+    sequencing, which switches to q̇_ca on ξ-, is back within 2 cm of ξ0 soon after its deepest point and
+    follows it for seconds; convex combination, blending q̇_ca in from ξ0, stays shallower but drifts back
+    slowly and is hardly ever on ξ0 and along it. The avoidance is over by 40 s (the rows at 200 s agree)."""
+    from vnav.study import STIFF_GAINS, head_on_scenario
+    got = {}
+    for strategy in ("convex", "dynamical"):
+        scenario, trace = run(head_on_scenario(0.6, 0.1), strategy, t_end=40.0, params=STIFF_GAINS)
+        got[strategy] = run_metrics(scenario, trace, strategy)
+    c, d = got["convex"], got["dynamical"]
+    assert d["back_on_xi0_s"] is not None and d["back_on_xi0_s"] < 5.0
+    assert c["back_on_xi0_s"] is None or c["back_on_xi0_s"] > d["back_on_xi0_s"] + 5.0
+    assert d["time_on_xi0_s"] > 3.0 and d["time_on_xi0_s"] > 3 * c["time_on_xi0_s"]
+    assert d["peak_delta_ca_m"] > c["peak_delta_ca_m"]

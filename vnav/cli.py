@@ -106,6 +106,24 @@ def cmd_reproduce(args) -> int:
     return 0
 
 
+def assignment(text: str) -> tuple[str, float]:
+    """An argparse type for ``--set NAME=NUMBER`` (one value; the scripts' form of ``vnav sweep --set``)."""
+    name, _, value = text.partition("=")
+    try:
+        return name.strip(), float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--set expects NAME=NUMBER, got {text!r}") from None
+
+
+def check_parameters(parser: argparse.ArgumentParser, params: dict, strategies) -> None:
+    """``parser.error`` unless every name of ``params`` is a parameter of each strategy's model."""
+    from .runner import CONTROLLERS, STRATEGIES, load
+    for strategy in strategies:
+        unknown = sorted(set(params) - set(load({**STRATEGIES, **CONTROLLERS}[strategy]).params))
+        if unknown:
+            parser.error(f"--set {', '.join(unknown)}: not a parameter of the {strategy} model")
+
+
 def _values(text: str):
     if "=" not in text:
         raise argparse.ArgumentTypeError(f"--set expects NAME=V1,V2,..., got {text!r}")

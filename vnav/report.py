@@ -24,22 +24,33 @@ def _stiff_findings(stiff) -> dict:
     """What the stiff study says about the claims: every run's success, the ξ0 tracking of each test where
     both strategies avoid, and the test-2 reversals."""
     pairs = _stiff_pairs(stiff)
+    c2, d2 = pairs.get("test2", (None, None))
+    return {"failed": [f"{r['scenario']}/{r['strategy']}/{'sampled' if r['sampled_s'] else 'continuous'}: "
+                       f"{r['status']}" for r in stiff if not r["success"]],
+            **_xi0_comparison(pairs), "test2": (c2["manoeuvres"], d2["manoeuvres"]) if c2 and d2 else None}
+
+
+def _xi0_comparison(pairs) -> dict:
+    """For ``{key: (convex row, dynamical row)}``: the pairs where both avoid, whether dynamical sequencing is
+    back on ξ0 sooner after its deepest point (convex never back counts as later) and on ξ0 longer in each,
+    and whether both hold in every one."""
     avoided = {s: (c, d) for s, (c, d) in pairs.items() if c["peak_delta_ca_m"] is not None
                and d["peak_delta_ca_m"] is not None}
     back_sooner = {s: d["back_on_xi0_s"] is not None and (c["back_on_xi0_s"] is None
                                                           or d["back_on_xi0_s"] < c["back_on_xi0_s"])
                    for s, (c, d) in avoided.items()}
     follows = {s: d["time_on_xi0_s"] > c["time_on_xi0_s"] for s, (c, d) in avoided.items()}
-    c2, d2 = pairs.get("test2", (None, None))
-    return {"failed": [f"{r['scenario']}/{r['strategy']}/{'sampled' if r['sampled_s'] else 'continuous'}: "
-                       f"{r['status']}" for r in stiff if not r["success"]],
-            "avoided": avoided, "back_sooner": back_sooner, "follows": follows,
-            "xi0_holds": bool(avoided) and all(back_sooner.values()) and all(follows.values()),
-            "test2": (c2["manoeuvres"], d2["manoeuvres"]) if c2 and d2 else None}
+    return {"avoided": avoided, "back_sooner": back_sooner, "follows": follows,
+            "xi0_holds": bool(avoided) and all(back_sooner.values()) and all(follows.values())}
+
+
+def _setting(params: dict) -> str:
+    """``name=value, ...`` of the parameters a study replaced."""
+    return ", ".join(f"{name}={value:g}" for name, value in params.items())
 
 
 def _stiff_setting() -> str:
-    return ", ".join(f"{name}={value:g}" for name, value in STIFF_GAINS.items())
+    return _setting(STIFF_GAINS)
 
 
 def _gain_pairs(gains):
@@ -139,10 +150,11 @@ def _approach_favours_dynamical(summary) -> bool:
 
 
 def claims(results: dict, scenarios, approach=None, gains=None, stiff=None,
-           head_on=None) -> list[tuple[str, str, str]]:
+           head_on=None, head_on_stiff=None) -> list[tuple[str, str, str]]:
     """Each claim of section 4 / Table 2 with our numbers and a verdict (``approach``, ``gains``, ``stiff``,
-    ``head_on``: the rows of :func:`approach_family`, :func:`gain_study`, :func:`stiff_study` and
-    :func:`head_on_family`, when they ran)."""
+    ``head_on``, ``head_on_stiff``: the rows of :func:`approach_family`, :func:`gain_study`,
+    :func:`stiff_study` and :func:`head_on_family` with our gains and with :data:`STIFF_GAINS`, when they
+    ran)."""
     get = _lookup(results)
     rows = []
     for st in STRATEGIES:
@@ -219,6 +231,8 @@ def claims(results: dict, scenarios, approach=None, gains=None, stiff=None,
                      "holds" if c2["manoeuvres"] > 0 and d2["manoeuvres"] == 0 else "does not hold"))
     if head_on:
         rows.append(_head_on_claim(head_on, c2, d2))
+    if head_on_stiff:
+        rows.append(_head_on_stiff_claim(head_on_stiff))
     rows.append(("dynamical sequencing needs fewer parameters (section 4.2)",
                  "convex 14 (3 gains, 3 flags, 2 switching functions, 6 distances); dynamical 9 (2 gains, "
                  "4 flags, 3 distances)", "holds (by construction)"))
@@ -244,9 +258,10 @@ def _head_on_claim(head_on, c2=None, d2=None) -> tuple[str, str, str]:
         counts[st] = (sum(r["status"] == "arrived" for r in mine), sum(r["heading_range_deg"] > 360 for r in mine),
                       len(mine), min(paths), max(paths))
     (ca, cr, n, cp0, cp1), (da, dr, _, dp0, dp1) = counts["convex"], counts["dynamical"]
+    cv, dv = (sum(r["manoeuvres"] > 0 for r in head_on if r["strategy"] == st) for st in STRATEGIES)
     numbers = (f"head-on family ({n} obstacles across the way): arrived convex {ca}/{n}, dynamical {da}/{n}; "
-               f"base turned through more than 360° convex {cr}/{n}, dynamical {dr}/{n}; path convex "
-               f"{cp0:.1f}-{cp1:.1f} m, dynamical {dp0:.1f}-{dp1:.1f} m")
+               f"base turned through more than 360° convex {cr}/{n}, dynamical {dr}/{n}; v reversed convex "
+               f"{cv}/{n}, dynamical {dv}/{n}; path convex {cp0:.1f}-{cp1:.1f} m, dynamical {dp0:.1f}-{dp1:.1f} m")
     if c2 and d2:
         numbers += f"; test 2: reversals convex {c2['manoeuvres']}, dynamical {d2['manoeuvres']}"
     holds = da == n and (ca < da or cr > dr)
@@ -254,7 +269,49 @@ def _head_on_claim(head_on, c2=None, d2=None) -> tuple[str, str, str]:
             "sequencing much less (section 4.2 (i), Remark 4)", numbers, "holds" if holds else "does not hold")
 
 
-def discussion(results: dict, scenarios, approach=None, gains=None, stiff=None) -> list[str]:
+def _head_on_pairs(head_on) -> dict:
+    """{(radius, y): (convex row, dynamical row)} of a head-on family, in run order."""
+    by = {(r["radius_m"], r["y_m"], r["strategy"]): r for r in head_on}
+    return {g: (by[(*g, "convex")], by[(*g, "dynamical")]) for g in dict.fromkeys(
+        (r["radius_m"], r["y_m"]) for r in head_on) if (*g, "convex") in by and (*g, "dynamical") in by}
+
+
+def _span(values, unit: str, digits: int = 1) -> str:
+    """``min-max unit`` of the numbers among ``values`` (``–`` when there are none)."""
+    got = [v for v in values if v is not None]
+    return f"{min(got):.{digits}f}-{max(got):.{digits}f} {unit}" if got else "–"
+
+
+def _head_on_stiff_claim(head_on_stiff) -> tuple[str, str, str]:
+    """The ξ0 claims and section 4.2 (i) against the head-on family run with :data:`STIFF_GAINS`: the setting
+    of the paper's test 2 (a collision risk straight ahead), where it says dynamical sequencing follows ξ0."""
+    pairs = _head_on_pairs(head_on_stiff)
+    f = _xi0_comparison(pairs)
+    n = len(pairs)
+    arrived = {st: sum(r["status"] == "arrived" for r in head_on_stiff if r["strategy"] == st) for st in STRATEGIES}
+    reversed_ = {st: sum(r["manoeuvres"] > 0 for r in head_on_stiff if r["strategy"] == st) for st in STRATEGIES}
+    rows = {st: [pair[i] for pair in f["avoided"].values()] for i, st in enumerate(STRATEGIES)}
+    back = {st: [r["back_on_xi0_s"] for r in rows[st]] for st in STRATEGIES}
+    numbers = (f"head-on family ({n} obstacles across the way): arrived convex {arrived['convex']}/{n}, dynamical "
+               f"{arrived['dynamical']}/{n}; of the {len(f['avoided'])} where both avoid, dynamical back on ξ0 "
+               f"sooner after the deepest point in {sum(f['back_sooner'].values())} and on ξ0 longer in "
+               f"{sum(f['follows'].values())}; back on ξ0 convex {_span(back['convex'], 's')} "
+               f"(never: {sum(b is None for b in back['convex'])}), dynamical {_span(back['dynamical'], 's')} "
+               f"(never: {sum(b is None for b in back['dynamical'])}); on ξ0 convex "
+               f"{_span([r['time_on_xi0_s'] for r in rows['convex']], 's')}, dynamical "
+               f"{_span([r['time_on_xi0_s'] for r in rows['dynamical']], 's')}; peak abs(δ) convex "
+               f"{_span([r['peak_delta_ca_m'] for r in rows['convex']], 'm', 3)}, dynamical "
+               f"{_span([r['peak_delta_ca_m'] for r in rows['dynamical']], 'm', 3)}; v reversed convex "
+               f"{reversed_['convex']}/{n}, dynamical {reversed_['dynamical']}/{n}")
+    holds = f["xi0_holds"] and arrived["dynamical"] == n and arrived["convex"] <= arrived["dynamical"]
+    verdict = ("holds" + ("; but convex combination does not reverse v" if holds and reversed_["convex"] == 0 else "")
+               if holds else "does not hold")
+    return (f"with stiffer collision avoidance ({_stiff_setting()}), past a low obstacle across the way (a "
+            "collision risk straight ahead, as at test 2's first obstacle): dynamical sequencing is brought back to "
+            "ξ0 more rapidly and follows it, and gets past where convex combination may not", numbers, verdict)
+
+
+def discussion(results: dict, scenarios, approach=None, gains=None, stiff=None, head_on_stiff=None) -> list[str]:
     """Paragraphs that explain each disagreement, with the numbers of this study."""
     get = _lookup(results)
     out = ["- **Leaving an obstacle with convex combination relies on one deviation from eq (19).** After "
@@ -347,7 +404,7 @@ def discussion(results: dict, scenarios, approach=None, gains=None, stiff=None) 
             + ("Dynamical sequencing never reaches ξ- in this test, so the paper's remark that it follows the "
                "envelope in test 2 is not exercised here." if not reached else ""))
     if stiff:
-        out.append(_stiff_paragraph(stiff, get))
+        out.append(_stiff_paragraph(stiff, get, head_on_stiff))
     if pairs:
         out.append(
             "- **Acceleration at switches.** Dynamical sequencing is continuous only at first order: at a switch "
@@ -362,7 +419,7 @@ def discussion(results: dict, scenarios, approach=None, gains=None, stiff=None) 
     return out or ["- Every checked claim holds with our numbers."]
 
 
-def _stiff_paragraph(stiff, get=None) -> str:
+def _stiff_paragraph(stiff, get=None, head_on_stiff=None) -> str:
     f = _stiff_findings(stiff)
     pairs = _stiff_pairs(stiff)
     text = (f"- **One gain set for each claim.** With stiffer collision avoidance ({_stiff_setting()}; the same for "
@@ -403,6 +460,21 @@ def _stiff_paragraph(stiff, get=None) -> str:
                      "(docs/theory.md).")
         else:
             text += f" Test 2's manoeuvre stays (reversals: convex {c2['manoeuvres']}, dynamical {d2['manoeuvres']})."
+    if head_on_stiff:
+        pairs = _head_on_pairs(head_on_stiff)
+        h = _xi0_comparison(pairs)
+        stuck = [f"radius {g[0]:g} m, y {g[1]:g} m: {c['status']} at {c['t_final_s']:.0f} s, the base turned through "
+                 f"{c['heading_range_deg']:.0f}°" for g, (c, _) in pairs.items() if c["status"] != "arrived"]
+        reversing = sum(r["manoeuvres"] > 0 for pair in pairs.values() for r in pair)
+        text += (f" Past a low obstacle across the way (the head-on family at these gains, section below: a "
+                 f"collision risk straight ahead, the setting in which the paper's test 2 has dynamical sequencing "
+                 f"follow the envelope) dynamical sequencing is back on ξ0 sooner at {sum(h['back_sooner'].values())}"
+                 f" and on ξ0 longer at {sum(h['follows'].values())} of the {len(h['avoided'])} obstacles both avoid "
+                 f"(on ξ0 {_span([d['time_on_xi0_s'] for _, d in h['avoided'].values()], 's')} against "
+                 f"{_span([c['time_on_xi0_s'] for c, _ in h['avoided'].values()], 's')})"
+                 + (f", and convex combination does not get past {len(stuck)} ({'; '.join(stuck)})" if stuck else "")
+                 + ("; no run reverses v, so test 2's back-and-forth is not there either." if not reversing
+                    else f"; {reversing} runs reverse v."))
     return text
 
 
@@ -480,23 +552,27 @@ def gain_section(gains) -> list[str]:
     return lines + [""]
 
 
-def head_on_section(head_on) -> list[str]:
-    """The head-on family's table for results.md."""
-    lines = ["## Past a low obstacle across the way", "",
+def head_on_section(head_on, params: dict | None = None) -> list[str]:
+    """The head-on family's table for results.md (``params``: the gains its runs replaced, if any)."""
+    setting = _setting(params or {})
+    see = "\"The head-on family at the stiff gains\"" if params else "\"The floor after LEAVE starts at d1\""
+    command = "python scripts/head_on.py" + (" " + _set_options(params) if params else "")
+    lines = ["## Past a low obstacle across the way" + (f", with {setting}" if setting else ""), "",
              f"`models/scenarios/approach.yaml` with its low obstacle at x = 3.5 m, of the given radius and centred "
-             f"y off the straight way (so across it); runs end at {HEAD_ON_T_END:g} s. `python scripts/head_on.py` "
-             f"gives the same rows; docs/theory.md (\"The floor after LEAVE starts at d1\") explains what convex "
-             f"combination does there. *turned*: max θ - min θ (above 360°: the base went round the obstacle).", "",
+             f"y off the straight way (so across it); runs end at {HEAD_ON_T_END:g} s"
+             + (f"; {setting} for both strategies (our gains otherwise)" if setting else "")
+             + f". `{command}` gives the same rows; docs/theory.md ({see}) explains what each strategy does "
+             f"there. *turned*: max θ - min θ (above 360°: the base went round the obstacle); *back on ξ0*, "
+             f"*on ξ0*: as in the approach table (– : never back).", "",
              "| radius [m] | y [m] | status convex / dynamical | t [s] | min clearance [m] | turned [°] | "
-             "path [m] | manoeuvres |", "|---|---|---|---|---|---|---|---|"]
-    by = {(r["radius_m"], r["y_m"], r["strategy"]): r for r in head_on}
-    for radius, y in dict.fromkeys((r["radius_m"], r["y_m"]) for r in head_on):   # the geometries, in run order
-        c, d = by.get((radius, y, "convex")), by.get((radius, y, "dynamical"))
-        if c and d:
-            lines.append(f"| {radius:g} | {y:g} | {c['status']} / {d['status']} | {c['t_final_s']:.1f} / "
-                         f"{d['t_final_s']:.1f} | {c['min_clearance_m']:.3f} / {d['min_clearance_m']:.3f} | "
-                         f"{c['heading_range_deg']:.0f} / {d['heading_range_deg']:.0f} | {c['path_length_m']:.1f} / "
-                         f"{d['path_length_m']:.1f} | {c['manoeuvres']} / {d['manoeuvres']} |")
+             "path [m] | manoeuvres | back on ξ0 [s] | on ξ0 [s] |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for (radius, y), (c, d) in _head_on_pairs(head_on).items():
+        lines.append(f"| {radius:g} | {y:g} | {c['status']} / {d['status']} | {c['t_final_s']:.1f} / "
+                     f"{d['t_final_s']:.1f} | {c['min_clearance_m']:.3f} / {d['min_clearance_m']:.3f} | "
+                     f"{c['heading_range_deg']:.0f} / {d['heading_range_deg']:.0f} | {c['path_length_m']:.1f} / "
+                     f"{d['path_length_m']:.1f} | {c['manoeuvres']} / {d['manoeuvres']} | "
+                     f"{_fmt(c['back_on_xi0_s'])} / {_fmt(d['back_on_xi0_s'])} | "
+                     f"{c['time_on_xi0_s']:.2f} / {d['time_on_xi0_s']:.2f} |")
     return lines + [""]
 
 
@@ -520,7 +596,7 @@ def approach_section(approach, figures: str) -> list[str]:
 
 
 def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenarios, wall: float, approach=None,
-                  gains=None, stiff=None, head_on=None):
+                  gains=None, stiff=None, head_on=None, head_on_stiff=None):
     lines = ["# Results: the comparative study", "",
              "Generated by `vnav reproduce --docs docs` — do not edit by hand. Every number below comes from "
              "the runs of this command (the metrics JSON of each run is in `out/study/`).", "",
@@ -528,9 +604,10 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
              "of wall time.", "",
              "## Claims of section 4 and Table 2, checked", "",
              "| claim | our numbers | verdict |", "|---|---|---|"]
-    for claim, numbers, verdict in claims(results, scenarios, approach, gains, stiff, head_on):
+    for claim, numbers, verdict in claims(results, scenarios, approach, gains, stiff, head_on, head_on_stiff):
         lines.append(f"| {claim} | {numbers} | {verdict} |")
-    lines += ["", "## Where our numbers disagree, and why", ""] + discussion(results, scenarios, approach, gains, stiff)
+    lines += (["", "## Where our numbers disagree, and why", ""]
+              + discussion(results, scenarios, approach, gains, stiff, head_on_stiff))
     lines += ["", "## What the metrics mean", ""] + METRICS_HELP
     lines += ["", "## Every run", "",
               "| test | strategy | control | status | success | t [s] | min clearance [m] | final error [px] | "
@@ -555,6 +632,8 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
         lines += stiff_section(stiff, figures)
     if head_on:
         lines += [""] + head_on_section(head_on)
+    if head_on_stiff:
+        lines += [""] + head_on_section(head_on_stiff, STIFF_GAINS)
     lines += ["", "## Figures", ""]
     for name in scenarios:
         lines += [f"### {name}", "", f"![{name}: both strategies]({figures}/{name}_compare.png)", ""]

@@ -133,25 +133,27 @@ def head_on_scenario(radius: float, y: float, x: float = 3.5):
 HEAD_ON = {"radius": (0.4, 0.6, 0.8), "y": (0.1, 0.4, 0.7)}
 HEAD_ON_T_END = 200.0
 #: what the head-on table keeps of each run's metrics
-HEAD_ON_FIELDS = ("status", "t_final_s", "min_clearance_m", "heading_range_deg", "path_length_m", "manoeuvres")
+HEAD_ON_FIELDS = ("status", "t_final_s", "min_clearance_m", "heading_range_deg", "path_length_m", "manoeuvres",
+                  "peak_delta_ca_m", "back_on_xi0_s", "time_on_xi0_s")
 
 
 def _head_on_one(job):
-    radius, y, strategy, t_end = job
+    radius, y, strategy, t_end, params = job
     warnings.simplefilter("ignore")
     from .metrics import run_metrics
     from .runner import run
-    scenario, trace = run(head_on_scenario(radius, y), strategy, t_end=t_end)
+    scenario, trace = run(head_on_scenario(radius, y), strategy, t_end=t_end, params=params)
     metrics = run_metrics(scenario, trace, strategy)
     return {"radius_m": radius, "y_m": y, "strategy": strategy, **{k: metrics[k] for k in HEAD_ON_FIELDS}}
 
 
 def head_on_family(radii=HEAD_ON["radius"], ys=HEAD_ON["y"], strategies=STRATEGIES, t_end: float = HEAD_ON_T_END,
-                   jobs: int = 2, progress: bool = False) -> list[dict]:
+                   jobs: int = 2, progress: bool = False, params: dict | None = None) -> list[dict]:
     """Both strategies past a low obstacle across the way (:func:`head_on_scenario`): one row per run, in the
-    order radius, y, strategy."""
-    todo = [(r, y, st, t_end) for r in radii for y in ys for st in strategies]
-    return list(_pool_map(_head_on_one, todo, jobs=jobs, desc="head-on family", progress=progress))
+    order radius, y, strategy; ``params`` (e.g. :data:`STIFF_GAINS`) replaces model parameters in every run."""
+    todo = [(r, y, st, t_end, params) for r in radii for y in ys for st in strategies]
+    desc = "head-on family" + (" (" + ", ".join(f"{k}={v:g}" for k, v in params.items()) + ")" if params else "")
+    return list(_pool_map(_head_on_one, todo, jobs=jobs, desc=desc, progress=progress))
 
 
 def _approach_one(job):
@@ -275,10 +277,12 @@ def reproduce(out: Path, docs: Path | None = None, jobs: int = 2, scenarios=None
     _stiff_figures(figures_dir, scenarios, stiff_samples)
     head_on = head_on_family(jobs=jobs, progress=progress)
     (out / "head_on.json").write_text(json.dumps(head_on, indent=2) + "\n")
+    head_on_stiff = head_on_family(jobs=jobs, progress=progress, params=dict(STIFF_GAINS))
+    (out / "head_on_stiff.json").write_text(json.dumps(head_on_stiff, indent=2) + "\n")
     if docs:
         from .report import write_results
         write_results(results, docs, "figures", graphs, scenarios, time.perf_counter() - start, approach, gains,
-                      stiff, head_on)
+                      stiff, head_on, head_on_stiff)
     for tag in sorted(results):
         m = results[tag]
         print(f"{tag:32s} {m['status']:22s} success={m['success']!s:5s} t={m['t_final_s']:6.1f}s "
