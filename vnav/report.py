@@ -10,7 +10,7 @@ import platform
 from pathlib import Path
 
 from .study import (ALONG_XI0, APPROACH_CLEARANCES, APPROACH_T_END, GAIN_STUDY, HEAD_ON_T_END, ON_XI0,
-                    STIFF_GAINS, STRATEGIES, VARIANTS)
+                    STIFF_GAINS, STRATEGIES, VARIANTS, setting)
 
 
 def _stiff_pairs(stiff):
@@ -44,13 +44,13 @@ def _xi0_comparison(pairs) -> dict:
             "xi0_holds": bool(avoided) and all(back_sooner.values()) and all(follows.values())}
 
 
-def _setting(params: dict) -> str:
-    """``name=value, ...`` of the parameters a study replaced."""
-    return ", ".join(f"{name}={value:g}" for name, value in params.items())
-
-
 def _stiff_setting() -> str:
-    return _setting(STIFF_GAINS)
+    return setting(STIFF_GAINS)
+
+
+def _per_strategy(rows, test) -> dict:
+    """{strategy: how many of its rows pass ``test``}."""
+    return {st: sum(bool(test(r)) for r in rows if r["strategy"] == st) for st in STRATEGIES}
 
 
 def _gain_pairs(gains):
@@ -258,7 +258,7 @@ def _head_on_claim(head_on, c2=None, d2=None) -> tuple[str, str, str]:
         counts[st] = (sum(r["status"] == "arrived" for r in mine), sum(r["heading_range_deg"] > 360 for r in mine),
                       len(mine), min(paths), max(paths))
     (ca, cr, n, cp0, cp1), (da, dr, _, dp0, dp1) = counts["convex"], counts["dynamical"]
-    cv, dv = (sum(r["manoeuvres"] > 0 for r in head_on if r["strategy"] == st) for st in STRATEGIES)
+    cv, dv = _per_strategy(head_on, lambda r: r["manoeuvres"] > 0).values()
     numbers = (f"head-on family ({n} obstacles across the way): arrived convex {ca}/{n}, dynamical {da}/{n}; "
                f"base turned through more than 360° convex {cr}/{n}, dynamical {dr}/{n}; v reversed convex "
                f"{cv}/{n}, dynamical {dv}/{n}; path convex {cp0:.1f}-{cp1:.1f} m, dynamical {dp0:.1f}-{dp1:.1f} m")
@@ -288,8 +288,8 @@ def _head_on_stiff_claim(head_on_stiff) -> tuple[str, str, str]:
     pairs = _head_on_pairs(head_on_stiff)
     f = _xi0_comparison(pairs)
     n = len(pairs)
-    arrived = {st: sum(r["status"] == "arrived" for r in head_on_stiff if r["strategy"] == st) for st in STRATEGIES}
-    reversed_ = {st: sum(r["manoeuvres"] > 0 for r in head_on_stiff if r["strategy"] == st) for st in STRATEGIES}
+    arrived = _per_strategy(head_on_stiff, lambda r: r["status"] == "arrived")
+    reversed_ = _per_strategy(head_on_stiff, lambda r: r["manoeuvres"] > 0)
     rows = {st: [pair[i] for pair in f["avoided"].values()] for i, st in enumerate(STRATEGIES)}
     back = {st: [r["back_on_xi0_s"] for r in rows[st]] for st in STRATEGIES}
     numbers = (f"head-on family ({n} obstacles across the way): arrived convex {arrived['convex']}/{n}, dynamical "
@@ -554,13 +554,13 @@ def gain_section(gains) -> list[str]:
 
 def head_on_section(head_on, params: dict | None = None) -> list[str]:
     """The head-on family's table for results.md (``params``: the gains its runs replaced, if any)."""
-    setting = _setting(params or {})
+    replaced = setting(params or {})
     see = "\"The head-on family at the stiff gains\"" if params else "\"The floor after LEAVE starts at d1\""
     command = "python scripts/head_on.py" + (" " + _set_options(params) if params else "")
-    lines = ["## Past a low obstacle across the way" + (f", with {setting}" if setting else ""), "",
+    lines = ["## Past a low obstacle across the way" + (f", with {replaced}" if replaced else ""), "",
              f"`models/scenarios/approach.yaml` with its low obstacle at x = 3.5 m, of the given radius and centred "
              f"y off the straight way (so across it); runs end at {HEAD_ON_T_END:g} s"
-             + (f"; {setting} for both strategies (our gains otherwise)" if setting else "")
+             + (f"; {replaced} for both strategies (our gains otherwise)" if replaced else "")
              + f". `{command}` gives the same rows; docs/theory.md ({see}) explains what each strategy does "
              f"there. *turned*: max θ - min θ (above 360°: the base went round the obstacle); *back on ξ0*, "
              f"*on ξ0*: as in the approach table (– : never back).", "",

@@ -81,6 +81,11 @@ def gain_study(jobs: int = 2, progress: bool = False) -> list[dict]:
 STIFF_GAINS = {"lambda_ca": 2.0, "k_coll": 0.2, "beta_ca": 0.06}
 
 
+def setting(params: dict) -> str:
+    """``name=value, ...`` of the model parameters a study replaces (its progress bar, results.md)."""
+    return ", ".join(f"{name}={value:g}" for name, value in params.items())
+
+
 def _pool_map(function, *iterables, jobs: int, desc: str, progress: bool):
     """``map(function, *iterables)`` in ``jobs`` worker processes, results in order, with a progress bar."""
     from tqdm import tqdm
@@ -152,7 +157,7 @@ def head_on_family(radii=HEAD_ON["radius"], ys=HEAD_ON["y"], strategies=STRATEGI
     """Both strategies past a low obstacle across the way (:func:`head_on_scenario`): one row per run, in the
     order radius, y, strategy; ``params`` (e.g. :data:`STIFF_GAINS`) replaces model parameters in every run."""
     todo = [(r, y, st, t_end, params) for r in radii for y in ys for st in strategies]
-    desc = "head-on family" + (" (" + ", ".join(f"{k}={v:g}" for k, v in params.items()) + ")" if params else "")
+    desc = "head-on family" + (f" ({setting(params)})" if params else "")
     return list(_pool_map(_head_on_one, todo, jobs=jobs, desc=desc, progress=progress))
 
 
