@@ -29,6 +29,11 @@ of sight beyond it.  A run the engine stopped says so in ``outcome`` (``zeno in 
 ``max_pan_rate`` shows a blow-up of the pan; ``heading_range_deg`` above 180 says the base went back on
 itself (it circled an obstacle) and ``max_abs_pan_deg`` how far the pan turned to keep the landmark.
 
+``--family tall_across`` moves graze's tall O1 nearer the way (from 0.2 m across the body's path to 0.3 m
+beside it) and ``--family low_across`` puts a low O1 across the way with a tall O2 beyond it: the searches
+for a test-2 manoeuvre at stiffer collision avoidance (``--set lambda_ca=2 --set k_coll=0.2 --set
+beta_ca=0.06``, docs/theory.md).
+
 ``--family near_test2`` perturbs test 2 itself (its robustness, docs/theory.md).  ``--family test1_like``
 puts two low obstacles beside test 1's path (how often each strategy gets past both, docs/theory.md):
 
@@ -70,12 +75,36 @@ def draw(rng) -> dict:
     }
 
 
-def draw_graze(rng) -> dict:
-    """One tall obstacle grazed by the straight way to the landmark (see the module docstring)."""
-    radius, x, clearance = rng.uniform(0.3, 0.6), rng.uniform(2.5, 5.0), rng.uniform(0.3, 0.55)
+def _tall_beside(rng, radii: tuple, clearances: tuple) -> dict:
+    """A tall O1 of radius in ``radii`` at x = 2.5-5 m, its surface ``clearances`` (m) from the body's path
+    along the straight way y = 0 (negative: across it), on either side; a low O2 off the path."""
+    radius, x, clearance = rng.uniform(*radii), rng.uniform(2.5, 5.0), rng.uniform(*clearances)
     side = float(rng.choice([-1, 1]))
     return {"o1": (x, side * (radius + 0.25 + clearance), radius, 1.5), "o2": (6.0, -2.5 * side, 0.2, 0.1),
             "theta_deg": rng.uniform(-5.0, 5.0), "pan_deg": rng.uniform(-5.0, 5.0)}
+
+
+def draw_graze(rng) -> dict:
+    """One tall obstacle grazed by the straight way to the landmark (see the module docstring)."""
+    return _tall_beside(rng, (0.3, 0.6), (0.3, 0.55))
+
+
+def draw_tall_across(rng) -> dict:
+    """``graze`` with O1 nearer the way: its surface from 0.2 m across the body's path to 0.3 m beside it
+    (radius 0.25-0.6 m), so that the collision risk is straight ahead (xi_- is reached unless the base turns
+    away) while O1's border is near the landmark in the image."""
+    return _tall_beside(rng, (0.25, 0.6), (-0.2, 0.3))
+
+
+def draw_low_across(rng) -> dict:
+    """A low O1 across the straight way (radius 0.3-0.8 m, centre 0-0.6 m off it, at x = 2.5-4 m: the body's
+    path along the way crosses it, or passes at most 5 cm from it, as in the head-on family) and a tall O2 whose centre is 1-2 m beyond O1's far side, 0.3-0.9 m
+    off the line of sight on either side (radius 0.2-0.35 m), near the way out. Not always 2 d+ apart."""
+    r1 = rng.uniform(0.3, 0.8)
+    o1 = (rng.uniform(2.5, 4.0), float(rng.choice([-1, 1])) * rng.uniform(0.0, 0.6), r1, 0.1)
+    o2 = (o1[0] + r1 + rng.uniform(1.0, 2.0), float(rng.choice([-1, 1])) * rng.uniform(0.3, 0.9),
+          rng.uniform(0.2, 0.35), 1.5)
+    return {"o1": o1, "o2": o2, "theta_deg": rng.uniform(-3.0, 3.0), "pan_deg": rng.uniform(-3.0, 3.0)}
 
 
 def draw_near_test2(rng) -> dict:
@@ -135,7 +164,7 @@ def draw_test1_like(rng) -> dict:
 
 
 FAMILIES = {"variants": draw, "graze": draw_graze, "near_test2": draw_near_test2, "test1_like": draw_test1_like,
-            "low_and_tall": draw_low_and_tall}
+            "low_and_tall": draw_low_and_tall, "tall_across": draw_tall_across, "low_across": draw_low_across}
 
 
 def run_variant(variant: dict, strategy: str, t_end: float, skip: float, params: dict | None = None) -> dict:
@@ -193,7 +222,7 @@ def main(argv=None) -> int:
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--csv")
     parser.add_argument("--family", choices=sorted(FAMILIES), default="variants",
-                        help="what to draw: test-2 variants (default) or a grazed tall obstacle")
+                        help="what to draw: test-2 variants (default) or another family (module docstring)")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", type=assignment,
                         help="a model parameter (a gain) for every run, e.g. --set lambda_ca=2 (repeatable)")
     one = parser.add_argument_group("one given variant instead of a random search")

@@ -71,6 +71,32 @@ def test_low_and_tall_puts_a_low_obstacle_inside_xi0_of_the_way_and_a_tall_one_b
         assert abs(v["theta_deg"]) <= 3 and abs(v["pan_deg"]) <= 3
 
 
+def test_tall_across_puts_a_tall_obstacle_from_across_the_way_to_just_beside_it(search):
+    rng = np.random.default_rng(11)
+    clearances = []
+    for _ in range(200):
+        v = search.draw_tall_across(rng)
+        (x1, y1, r1, h1), (x2, y2, r2, h2) = v["o1"], v["o2"]
+        clearances.append(abs(y1) - r1 - 0.25)              # surface to body on the straight way y = 0
+        assert h1 == 1.5 and h2 == 0.1 and 2.5 <= x1 <= 5.0 and 0.25 <= r1 <= 0.6 and -0.2 <= clearances[-1] <= 0.3
+        assert np.sign(y2) == -np.sign(y1) and abs(v["theta_deg"]) <= 5 and abs(v["pan_deg"]) <= 5
+    assert min(clearances) < 0 < max(clearances)            # across the way (head-on) and beside it, both drawn
+
+
+def test_low_across_puts_a_low_obstacle_across_the_way_and_a_tall_one_beyond_it(search):
+    rng = np.random.default_rng(21)
+    crossing = 0
+    for _ in range(200):
+        v = search.draw_low_across(rng)
+        crossing += abs(v["o1"][1]) < v["o1"][2] + 0.25
+        (x1, y1, r1, h1), (x2, y2, r2, h2) = v["o1"], v["o2"]
+        assert h1 == 0.1 and h2 == 1.5 and 2.5 <= x1 <= 4.0 and 0.3 <= r1 <= 0.8
+        assert abs(y1) - r1 - 0.25 <= 0.05                  # the body's path crosses O1 or passes within 5 cm
+        assert 1.0 <= x2 - (x1 + r1) <= 2.0 and 0.3 <= abs(y2) <= 0.9 and 0.2 <= r2 <= 0.35
+        assert abs(v["theta_deg"]) <= 3 and abs(v["pan_deg"]) <= 3
+    assert crossing > 190                                   # nearly always the body cannot pass straight
+
+
 def test_a_run_the_engine_stops_is_reported_with_its_status(search):
     # one variant of the family whose pan blows up near the image side at stiff gains (eq 5 near-singular):
     # the engine stops it as zeno, and the row must not read as an ordinary run still under way
@@ -106,7 +132,13 @@ def test_head_on_script_set_changes_the_gains_of_every_run_and_a_mistyped_one_is
     assert module.main(args + [f"--set={k}={v}" for k, v in STIFF_GAINS.items()]) == 0
     out = capsys.readouterr().out
     (ours,) = head_on_family([0.6], [0.1], ["convex"], 12.0, jobs=1)
-    (stiff,) = head_on_family([0.6], [0.1], ["convex"], 12.0, jobs=1, params=STIFF_GAINS)
+    samples = {}
+    (stiff,) = head_on_family([0.6], [0.1], ["convex"], 12.0, jobs=1, params=STIFF_GAINS, samples=samples)
+    (key,) = samples
+    assert key == (0.6, 0.1, "convex") and abs(samples[key].grid[-1] - 12.0) <= 0.05   # the run, for the figure
+    kept = {}
+    head_on_family([0.4, 0.6], [0.1], ["dynamical"], 3.0, jobs=1, samples=kept, drawn=[(0.6, 0.1)])
+    assert list(kept) == [(0.6, 0.1, "dynamical")]                    # only the geometries drawn are sampled
     assert f"min_clearance_m={round(stiff['min_clearance_m'], 3)}," in out
     assert abs(stiff["min_clearance_m"] - ours["min_clearance_m"]) > 0.05
     with pytest.raises(SystemExit):

@@ -261,7 +261,9 @@ def test_the_stiff_head_on_row_follows_the_numbers():
     assert _head_on_stiff_claim([*good[:3], row(0.4, "dynamical", None, 4.4)])[2] == "does not hold"
     assert _head_on_stiff_claim([row(0.1, "convex", 2.0, 0.8), row(0.1, "dynamical", 3.1, 6.4)])[2] == "does not hold"
     assert _head_on_stiff_claim([row(0.1, "convex", 9.0, 7.0), row(0.1, "dynamical", 3.1, 6.4)])[2] == "does not hold"
-    table = "\n".join(head_on_section(good, STIFF_GAINS))
+    table = "\n".join(head_on_section(good, STIFF_GAINS, "figures/h.png"))
+    assert "![radius 0.8 m, y 0.1 m, lambda_ca=2, k_coll=0.2, beta_ca=0.06](figures/h.png)" in table
+    assert "![" not in "\n".join(head_on_section(good))
     assert "## Past a low obstacle across the way, with lambda_ca=2, k_coll=0.2, beta_ca=0.06" in table
     assert "`python scripts/head_on.py --set lambda_ca=2 --set k_coll=0.2 --set beta_ca=0.06`" in table
     assert "| 0.6 | 0.4 | timeout / arrived | 120.0 / 120.0 | 0.200 / 0.200 | 150 / 150 | 6.0 / 6.0 | 0 / 0 | – / 3.000 | 0.00 / 4.40 |" in table

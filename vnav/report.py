@@ -9,8 +9,8 @@ from __future__ import annotations
 import platform
 from pathlib import Path
 
-from .study import (ALONG_XI0, APPROACH_CLEARANCES, APPROACH_T_END, GAIN_STUDY, HEAD_ON_T_END, ON_XI0,
-                    STIFF_GAINS, STRATEGIES, VARIANTS, setting)
+from .study import (ALONG_XI0, APPROACH_CLEARANCES, APPROACH_T_END, GAIN_STUDY, HEAD_ON_SHOWN, HEAD_ON_T_END,
+                    ON_XI0, STIFF_GAINS, STRATEGIES, VARIANTS, setting)
 
 
 def _stiff_pairs(stiff):
@@ -552,8 +552,9 @@ def gain_section(gains) -> list[str]:
     return lines + [""]
 
 
-def head_on_section(head_on, params: dict | None = None) -> list[str]:
-    """The head-on family's table for results.md (``params``: the gains its runs replaced, if any)."""
+def head_on_section(head_on, params: dict | None = None, figure: str | None = None) -> list[str]:
+    """The head-on family's table for results.md (``params``: the gains its runs replaced, if any; ``figure``:
+    the path of its figure of :data:`HEAD_ON_SHOWN`, if drawn)."""
     replaced = setting(params or {})
     see = "\"The head-on family at the stiff gains\"" if params else "\"The floor after LEAVE starts at d1\""
     command = "python scripts/head_on.py" + (" " + _set_options(params) if params else "")
@@ -573,6 +574,9 @@ def head_on_section(head_on, params: dict | None = None) -> list[str]:
                      f"{d['path_length_m']:.1f} | {c['manoeuvres']} / {d['manoeuvres']} | "
                      f"{_fmt(c['back_on_xi0_s'])} / {_fmt(d['back_on_xi0_s'])} | "
                      f"{c['time_on_xi0_s']:.2f} / {d['time_on_xi0_s']:.2f} |")
+    if figure:
+        radius, y = HEAD_ON_SHOWN
+        lines += ["", f"![radius {radius:g} m, y {y:g} m{', ' + replaced if replaced else ''}]({figure})"]
     return lines + [""]
 
 
@@ -631,9 +635,9 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
     if stiff:
         lines += stiff_section(stiff, figures)
     if head_on:
-        lines += [""] + head_on_section(head_on)
+        lines += [""] + head_on_section(head_on, figure=f"{figures}/head_on_compare.png")
     if head_on_stiff:
-        lines += [""] + head_on_section(head_on_stiff, STIFF_GAINS)
+        lines += [""] + head_on_section(head_on_stiff, STIFF_GAINS, f"{figures}/head_on_stiff_compare.png")
     lines += ["", "## Figures", ""]
     for name in scenarios:
         lines += [f"### {name}", "", f"![{name}: both strategies]({figures}/{name}_compare.png)", ""]

@@ -5,6 +5,7 @@ The claims table and the text of ``results.md`` are written by :mod:`vnav.report
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 import warnings
@@ -30,7 +31,6 @@ VARIANTS = {"continuous": {"sampled": None, "sonar_noise": None},
 def _one(job):
     scenario_name, strategy, variant, out = job
     warnings.simplefilter("ignore")
-    import dataclasses
     from .metrics import run_metrics
     from .plots import RunSamples, figure_run
     from .runner import run
@@ -115,7 +115,6 @@ def stiff_study(jobs: int = 2, scenarios=None, progress: bool = False, samples: 
 
 def _approach_with(changes):
     """approach.yaml with its one obstacle's fields replaced by ``changes(scenario, obstacle)`` (a dict)."""
-    import dataclasses
     from .scenario import load_scenario
     base = load_scenario(MODELS / "scenarios" / "approach.yaml")
     (ob,) = base.obstacles
@@ -130,7 +129,7 @@ def approach_scenario(clearance: float):
 def head_on_scenario(radius: float, y: float, x: float = 3.5):
     """approach.yaml with its low obstacle of ``radius`` centred at (``x``, ``y``): across the straight way
     (y = 0) when ``y`` < radius + body radius (``scripts/head_on.py``, docs/theory.md)."""
-    return _approach_with(lambda base, ob: {"x": x, "y": y, "radius": radius})
+    return dataclasses.replace(_approach_with(lambda base, ob: {"x": x, "y": y, "radius": radius}), name="head_on")
 
 
 #: the head-on family: approach.yaml's low obstacle across the straight way, of these radii (m) and centred
@@ -142,23 +141,38 @@ HEAD_ON_FIELDS = ("status", "t_final_s", "min_clearance_m", "heading_range_deg",
                   "peak_delta_ca_m", "back_on_xi0_s", "time_on_xi0_s")
 
 
+#: the head-on geometry (radius, y) whose runs results.md draws: the widest obstacle, nearest the straight way
+HEAD_ON_SHOWN = (0.8, 0.1)
+
+
 def _head_on_one(job):
-    radius, y, strategy, t_end, params = job
+    radius, y, strategy, t_end, params, keep = job
     warnings.simplefilter("ignore")
     from .metrics import run_metrics
+    from .plots import RunSamples
     from .runner import run
     scenario, trace = run(head_on_scenario(radius, y), strategy, t_end=t_end, params=params)
     metrics = run_metrics(scenario, trace, strategy)
-    return {"radius_m": radius, "y_m": y, "strategy": strategy, **{k: metrics[k] for k in HEAD_ON_FIELDS}}
+    row = {"radius_m": radius, "y_m": y, "strategy": strategy, **{k: metrics[k] for k in HEAD_ON_FIELDS}}
+    return row, RunSamples.of(trace) if keep else None
 
 
 def head_on_family(radii=HEAD_ON["radius"], ys=HEAD_ON["y"], strategies=STRATEGIES, t_end: float = HEAD_ON_T_END,
-                   jobs: int = 2, progress: bool = False, params: dict | None = None) -> list[dict]:
+                   jobs: int = 2, progress: bool = False, params: dict | None = None,
+                   samples: dict | None = None, drawn=None) -> list[dict]:
     """Both strategies past a low obstacle across the way (:func:`head_on_scenario`): one row per run, in the
-    order radius, y, strategy; ``params`` (e.g. :data:`STIFF_GAINS`) replaces model parameters in every run."""
-    todo = [(r, y, st, t_end, params) for r in radii for y in ys for st in strategies]
+    order radius, y, strategy; ``params`` (e.g. :data:`STIFF_GAINS`) replaces model parameters in every run;
+    ``samples``, when given, receives the :class:`~vnav.plots.RunSamples` of each run by ``(radius, y,
+    strategy)``, of the geometries ``(radius, y)`` in ``drawn`` only when that is given."""
+    todo = [(r, y, st, t_end, params, samples is not None and (drawn is None or (r, y) in drawn))
+            for r in radii for y in ys for st in strategies]
     desc = "head-on family" + (f" ({setting(params)})" if params else "")
-    return list(_pool_map(_head_on_one, todo, jobs=jobs, desc=desc, progress=progress))
+    rows = []
+    for job, (row, run_samples) in zip(todo, _pool_map(_head_on_one, todo, jobs=jobs, desc=desc, progress=progress)):
+        rows.append(row)
+        if run_samples is not None:
+            samples[job[:3]] = run_samples
+    return rows
 
 
 def _approach_one(job):
@@ -226,6 +240,14 @@ def _compare_figures(out: Path, scenarios, samples: dict):
         figure_compare(load_scenario(MODELS / "scenarios" / f"{name}.yaml"), runs, out / f"{name}_compare.png")
 
 
+def _head_on_figure(path: Path, samples: dict, params: dict | None = None):
+    """Both strategies on the head-on geometry :data:`HEAD_ON_SHOWN` (``samples`` of :func:`head_on_family`)."""
+    from .plots import figure_compare
+    runs = {st: samples[(*HEAD_ON_SHOWN, st)] for st in STRATEGIES}
+    note = f"r {HEAD_ON_SHOWN[0]:g} m, y {HEAD_ON_SHOWN[1]:g} m" + (f"; {setting(params)}" if params else "")
+    figure_compare(head_on_scenario(*HEAD_ON_SHOWN), runs, path, note=note)
+
+
 def _stiff_figures(out: Path, scenarios, samples: dict):
     """``stiff_<test>_compare.png``: both strategies with :data:`STIFF_GAINS` on each test (continuous runs)."""
     from .plots import figure_compare
@@ -280,10 +302,15 @@ def reproduce(out: Path, docs: Path | None = None, jobs: int = 2, scenarios=None
     stiff = stiff_study(jobs=jobs, scenarios=scenarios, progress=progress, samples=stiff_samples)
     (out / "stiff.json").write_text(json.dumps(stiff, indent=2) + "\n")
     _stiff_figures(figures_dir, scenarios, stiff_samples)
-    head_on = head_on_family(jobs=jobs, progress=progress)
+    head_on_samples: dict = {}
+    head_on = head_on_family(jobs=jobs, progress=progress, samples=head_on_samples, drawn=[HEAD_ON_SHOWN])
     (out / "head_on.json").write_text(json.dumps(head_on, indent=2) + "\n")
-    head_on_stiff = head_on_family(jobs=jobs, progress=progress, params=dict(STIFF_GAINS))
+    head_on_stiff_samples: dict = {}
+    head_on_stiff = head_on_family(jobs=jobs, progress=progress, params=dict(STIFF_GAINS),
+                                   samples=head_on_stiff_samples, drawn=[HEAD_ON_SHOWN])
     (out / "head_on_stiff.json").write_text(json.dumps(head_on_stiff, indent=2) + "\n")
+    _head_on_figure(figures_dir / "head_on_compare.png", head_on_samples)
+    _head_on_figure(figures_dir / "head_on_stiff_compare.png", head_on_stiff_samples, STIFF_GAINS)
     if docs:
         from .report import write_results
         write_results(results, docs, "figures", graphs, scenarios, time.perf_counter() - start, approach, gains,
