@@ -98,8 +98,9 @@ def draw_tall_across(rng) -> dict:
 
 def draw_low_across(rng) -> dict:
     """A low O1 across the straight way (radius 0.3-0.8 m, centre 0-0.6 m off it, at x = 2.5-4 m: the body's
-    path along the way crosses it, or passes at most 5 cm from it, as in the head-on family) and a tall O2 whose centre is 1-2 m beyond O1's far side, 0.3-0.9 m
-    off the line of sight on either side (radius 0.2-0.35 m), near the way out. Not always 2 d+ apart."""
+    path along the way crosses it, or passes at most 5 cm from it, as in the head-on family) and a tall O2
+    (radius 0.2-0.35 m) whose centre is 1-2 m beyond O1's far side and 0.3-0.9 m off the line of sight, on
+    either side, near the way out. The two are not always 2 d+ apart."""
     r1 = rng.uniform(0.3, 0.8)
     o1 = (rng.uniform(2.5, 4.0), float(rng.choice([-1, 1])) * rng.uniform(0.0, 0.6), r1, 0.1)
     o2 = (o1[0] + r1 + rng.uniform(1.0, 2.0), float(rng.choice([-1, 1])) * rng.uniform(0.3, 0.9),

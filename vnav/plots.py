@@ -167,7 +167,8 @@ def figure_compare(scenario, runs, path=None, note: str = ""):
     fig, axes = plt.subplots(2, len(runs), figsize=(5.5 * len(runs), 8), squeeze=False)
     for col, (strategy, run) in enumerate(runs.items()):
         samples = _samples(run)
-        plot_trajectory(axes[0, col], scenario, samples, f"{scenario.name} — {strategy}" + (f"\n({note})" if note else ""))
+        title = f"{scenario.name} — {strategy}" + (f"\n({note})" if note else "")
+        plot_trajectory(axes[0, col], scenario, samples, title)
         grid, controls, mus = samples.grid, samples.controls, samples.mus
         ax = axes[1, col]
         ax.plot(grid, controls[:, 0], color="k", label="v [m/s]")

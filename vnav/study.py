@@ -255,9 +255,8 @@ def _stiff_figures(out: Path, scenarios, samples: dict):
     for name in scenarios:
         runs = {st: samples[(name, st)] for st in STRATEGIES if (name, st) in samples}
         if len(runs) == len(STRATEGIES):
-            note = ", ".join(f"{k} {v:g}" for k, v in STIFF_GAINS.items())
             figure_compare(load_scenario(MODELS / "scenarios" / f"{name}.yaml"), runs,
-                           out / f"stiff_{name}_compare.png", note=note)
+                           out / f"stiff_{name}_compare.png", note=setting(STIFF_GAINS))
 
 
 def _graphs(out: Path) -> dict:
