@@ -251,20 +251,19 @@ def claims(results: dict, scenarios, approach=None, gains=None, stiff=None,
 def _head_on_claim(head_on, c2=None, d2=None) -> tuple[str, str, str]:
     """Section 4.2 (i) and Remark 4 against the head-on family (and test 2, when given): convex combination,
     where opposite controllers act together, is held near an obstacle; dynamical sequencing much less."""
-    counts = {}
-    for st in STRATEGIES:
-        mine = [r for r in head_on if r["strategy"] == st]
-        paths = [r["path_length_m"] for r in mine]
-        counts[st] = (sum(r["status"] == "arrived" for r in mine), sum(r["heading_range_deg"] > 360 for r in mine),
-                      len(mine), min(paths), max(paths))
-    (ca, cr, n, cp0, cp1), (da, dr, _, dp0, dp1) = counts["convex"], counts["dynamical"]
-    cv, dv = _per_strategy(head_on, lambda r: r["manoeuvres"] > 0).values()
-    numbers = (f"head-on family ({n} obstacles across the way): arrived convex {ca}/{n}, dynamical {da}/{n}; "
-               f"base turned through more than 360° convex {cr}/{n}, dynamical {dr}/{n}; v reversed convex "
-               f"{cv}/{n}, dynamical {dv}/{n}; path convex {cp0:.1f}-{cp1:.1f} m, dynamical {dp0:.1f}-{dp1:.1f} m")
+    n = _per_strategy(head_on, lambda r: True)["convex"]
+    arrived = _per_strategy(head_on, lambda r: r["status"] == "arrived")
+    turned = _per_strategy(head_on, lambda r: r["heading_range_deg"] > 360)
+    reversed_ = _per_strategy(head_on, lambda r: r["manoeuvres"] > 0)
+    path = {st: _span([r["path_length_m"] for r in head_on if r["strategy"] == st], "m") for st in STRATEGIES}
+    numbers = (f"head-on family ({n} obstacles across the way): arrived convex {arrived['convex']}/{n}, dynamical "
+               f"{arrived['dynamical']}/{n}; base turned through more than 360° convex {turned['convex']}/{n}, "
+               f"dynamical {turned['dynamical']}/{n}; v reversed convex {reversed_['convex']}/{n}, dynamical "
+               f"{reversed_['dynamical']}/{n}; path convex {path['convex']}, dynamical {path['dynamical']}")
     if c2 and d2:
         numbers += f"; test 2: reversals convex {c2['manoeuvres']}, dynamical {d2['manoeuvres']}"
-    holds = da == n and (ca < da or cr > dr)
+    holds = arrived["dynamical"] == n and (arrived["convex"] < arrived["dynamical"]
+                                          or turned["convex"] > turned["dynamical"])
     return ("convex combination is prone to local minima where opposite controllers act together; dynamical "
             "sequencing much less (section 4.2 (i), Remark 4)", numbers, "holds" if holds else "does not hold")
 
