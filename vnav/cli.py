@@ -9,7 +9,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from hybrid.cli import exit_code, run_command
+from hybrid.cli import RUN_ERROR, exit_code, run_command
 from hybrid.outputs import check_outputs, write_or_rescue
 
 from .runner import MODELS, STRATEGIES, CONTROLLERS
@@ -117,9 +117,9 @@ def assignment(text: str) -> tuple[str, float]:
 
 def check_parameters(parser: argparse.ArgumentParser, params: dict, strategies) -> None:
     """``parser.error`` unless every name of ``params`` is a parameter of each strategy's model."""
-    from .runner import CONTROLLERS, STRATEGIES, load
+    from .runner import load, strategy_model
     for strategy in strategies:
-        unknown = sorted(set(params) - set(load({**STRATEGIES, **CONTROLLERS}[strategy]).params))
+        unknown = sorted(set(params) - set(load(strategy_model(strategy)).params))
         if unknown:
             parser.error(f"--set {', '.join(unknown)}: not a parameter of the {strategy} model")
 
@@ -135,21 +135,33 @@ def _values(text: str):
 
 
 def cmd_sweep(args) -> int:
-    from .sweep import sweep, write_csv
+    from .sweep import SweepInterrupted, sweep, write_csv
     values = dict(args.set or [])
     _check_times(args)
     check_outputs(args, {"--csv": False, "--json": False})
-    rows = sweep(args.scenarios, args.strategy, values, sampled=args.sampled, t_end=args.t_end, jobs=args.jobs,
-                 dask=args.dask, progress=not args.quiet)
+    try:
+        rows = sweep(args.scenarios, args.strategy, values, sampled=args.sampled, t_end=args.t_end,
+                     jobs=args.jobs, dask=args.dask, progress=not args.quiet)
+        interrupted = None
+    except SweepInterrupted as stop:
+        rows, interrupted = stop.rows, stop
     names = list(values)
     for row in rows:
         setting = " ".join(f"{n}={row[n]:g}" for n in names)
+        if row["status"] == "error":
+            print(f"error: {row['scenario']} {row['strategy']} {setting}: {row['message']}", file=sys.stderr)
+            continue
         print(f"{row['scenario']:8s} {row['strategy']:10s} {setting:30s} {row['status']:22s} "
               f"success={row['success']!s:5s} t={row['t_final_s']:6.1f}s clearance={row['min_clearance_m']:.3f}")
     written = [write_or_rescue("--csv", args.csv, lambda p: write_csv(rows, p))] if args.csv else []
     if args.json:
         written.append(_write_json("--json", args.json, rows))
-    return exit_code(written)
+    if interrupted is not None:
+        print(f"vnav sweep: {interrupted}; their rows are written", file=sys.stderr)
+        return 130
+    code = exit_code(written)
+    # a run that raised or that the engine stopped on an error fails the sweep, once every row is written
+    return code or (RUN_ERROR if any(row["status"] == "error" for row in rows) else 0)
 
 
 def build_parser() -> argparse.ArgumentParser:

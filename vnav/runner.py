@@ -69,6 +69,24 @@ def load(path):
         return load_model(path)
 
 
+def strategy_model(strategy: str) -> Path:
+    """The YAML model of a strategy (convex, dynamical, dynamical2) or of one controller alone."""
+    table = {**STRATEGIES, **CONTROLLERS}
+    if strategy not in table:
+        raise ValueError(f"unknown strategy {strategy!r}; choose one of {sorted(table)}")
+    return table[strategy]
+
+
+def check_params(params, model, path) -> None:
+    """ValueError naming every key of ``params`` that is not a parameter of ``model`` (loaded from
+    ``path``), with the nearest parameter name when there is one."""
+    unknown = sorted(set(params or {}) - set(model.params))
+    if unknown:
+        hints = [f"{name!r}" + (f" (did you mean {close[0]!r}?)" if (close := difflib.get_close_matches(
+            name, list(model.params), n=1)) else "") for name in unknown]
+        raise ValueError(f"{', '.join(hints)}: not a parameter of {Path(path).name}")
+
+
 def run(scenario: Scenario | str | Path, strategy: str = "dynamical", *, sampled: float | None = None,
         t_end: float | None = None, model_path=None, params: dict | None = None, progress: bool = False,
         **options):
@@ -91,19 +109,11 @@ def run(scenario: Scenario | str | Path, strategy: str = "dynamical", *, sampled
         raise ValueError(f"t_end must be a positive number of seconds (None: the scenario's), got {t_end!r}")
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
-    if model_path is None:
-        table = {**STRATEGIES, **CONTROLLERS}
-        if strategy not in table:
-            raise ValueError(f"unknown strategy {strategy!r}; choose one of {sorted(table)}")
-        model_path = table[strategy]
-    model = load(model_path)
+    path = strategy_model(strategy) if model_path is None else model_path
+    model = load(path)
     merged = scenario_params(scenario)
     merged["T_sample"] = float(sampled or 0.0)
-    unknown = sorted(set(params or {}) - set(model.params))
-    if unknown:
-        hints = [f"{name!r}" + (f" (did you mean {close[0]!r}?)" if (close := difflib.get_close_matches(
-            name, list(model.params), n=1)) else "") for name in unknown]
-        raise ValueError(f"{', '.join(hints)}: not a parameter of {Path(model_path).name}")
+    check_params(params, model, path)
     merged.update(params or {})
     merged = {k: v for k, v in merged.items() if k in model.params}
     solver = dict(SOLVER)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import itertools
+import signal
 import warnings
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
@@ -37,15 +38,55 @@ def run_one(scenario: str, strategy: str, params: dict, sampled=None, t_end=None
     metrics = run_metrics(scene, trace, strategy)
     row = {"scenario": scene.name, "strategy": strategy, "sampled_s": sampled or 0.0, **params}
     row.update({k: metrics[k] for k in COLUMNS})
+    if metrics["status"] == "error":   # the engine stopped the run: a flow, guard or reset failed
+        row["message"] = metrics["message"]
     if samples:
         from .plots import RunSamples
         return row, RunSamples.of(trace)
     return row
 
 
+class SweepInterrupted(Exception):
+    """Ctrl-C during a sweep.  ``rows`` holds the runs that had finished, in the order of the grid (the
+    others are left out); ``total`` is the number of runs asked for."""
+
+    def __init__(self, rows: list[dict], total: int):
+        super().__init__(f"interrupted: {len(rows)} of {total} runs had finished")
+        self.rows, self.total = rows, total
+
+
+def check(scenarios, strategies, values: dict) -> dict:
+    """Load every scenario and every strategy's model before anything runs: the first bad file,
+    strategy or parameter name is a ValueError (a scenario's names its file, line and field).
+    Returns each scenario's name by its path."""
+    from .runner import check_params, load, scenario_params, strategy_model
+    from .scenario import load_scenario
+    names = {}
+    for path in scenarios:
+        scene = load_scenario(path)
+        scenario_params(scene)   # its gains are the models' (a ValueError naming the file otherwise)
+        names[str(path)] = scene.name
+    for strategy in strategies:
+        path = strategy_model(strategy)
+        check_params(values, load(path), path)
+    return names
+
+
+def failed_row(name: str, strategy: str, params: dict, sampled, error: BaseException) -> dict:
+    """The row of a run that raised: status ``error``, the exception in ``message``, no metrics."""
+    row = {"scenario": name, "strategy": strategy, "sampled_s": sampled or 0.0, **params}
+    row.update(dict.fromkeys(COLUMNS))
+    row.update(success=False, status="error", message=f"{type(error).__name__}: {error}")
+    return row
+
+
 def sweep(scenarios, strategies, values: dict, *, sampled=None, t_end=None, jobs: int = 2, dask: str | None = None,
-          progress: bool = True, desc: str = "sweep") -> list[dict]:
+          progress: bool = True, desc: str = "sweep", function=None) -> list[dict]:
     """Run the product of scenarios, strategies and parameter values.
+
+    Everything is checked before the first run (:func:`check`).  A run that raises gives a row with
+    status ``error`` and the exception in ``message``; the other runs go on.  Ctrl-C stops the sweep
+    with :class:`SweepInterrupted`, which carries the rows of the runs that had finished.
 
     Parameters
     ----------
@@ -53,43 +94,94 @@ def sweep(scenarios, strategies, values: dict, *, sampled=None, t_end=None, jobs
         Model parameters to vary (any parameter of the vnav models).
     dask : str, optional
         Address of a Dask scheduler (``tcp://host:8786``); local processes otherwise.
+    function : callable, optional
+        What runs one task, ``function(scenario, strategy, params, sampled, t_end)`` (default
+        :func:`run_one`; the worker processes must be able to import it).
     """
+    function = function or run_one
+    names = check(scenarios, strategies, values)
     tasks = [(str(s), st, p) for s in scenarios for st in strategies for p in grid(values)]
-    bar = None
-    if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=len(tasks), desc=desc, unit="run")
-    if dask:
+    rows: list = [None] * len(tasks)
+    from tqdm import tqdm
+    bar = tqdm(total=len(tasks), desc=desc, unit="run", disable=not progress)
+
+    def finished(index: int, result) -> None:
+        """Store a task's result once: ``result()`` gives its row or raises what the run raised."""
+        if rows[index] is not None:
+            return
         try:
-            from dask.distributed import Client, as_completed as dask_completed
-        except ImportError:
-            raise ValueError("--dask needs Dask: pip install -e \".[dask]\"") from None
-        client = Client(dask)
-        try:
-            futures = [client.submit(run_one, s, st, p, sampled, t_end, pure=False) for s, st, p in tasks]
-            for _ in dask_completed(futures):
-                if bar is not None:
-                    bar.update(1)
-            rows = client.gather(futures)
-        finally:
-            client.close()
-    else:
-        with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
-            futures = [pool.submit(run_one, s, st, p, sampled, t_end) for s, st, p in tasks]
-            for _ in as_completed(futures):
-                if bar is not None:
-                    bar.update(1)
-            rows = [f.result() for f in futures]   # in the order of the grid
-    if bar is not None:
+            rows[index] = result()
+        except Exception as error:   # a failed run is a row; KeyboardInterrupt stops the sweep
+            scenario, strategy, params = tasks[index]
+            rows[index] = failed_row(names[scenario], strategy, params, sampled, error)
+        bar.update(1)
+
+    try:
+        (_on_dask if dask else _on_processes)(dask or jobs, function, tasks, sampled, t_end, finished)
+    except KeyboardInterrupt:
+        raise SweepInterrupted([r for r in rows if r is not None], len(tasks)) from None
+    finally:
         bar.close()
     return rows
 
 
+def _keep_finished(index: dict, finished) -> None:
+    """After Ctrl-C: store the runs that had finished but were not collected yet."""
+    for future, i in index.items():
+        if future.done() and not future.cancelled():
+            try:
+                finished(i, future.result)
+            except KeyboardInterrupt:   # the run Ctrl-C stopped
+                pass
+
+
+def _ignore_sigint() -> None:
+    """Worker initializer: Ctrl-C is the main process's to handle (it stops the workers itself)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _on_processes(jobs: int, function, tasks, sampled, t_end, finished) -> None:
+    with ProcessPoolExecutor(max_workers=max(1, jobs), initializer=_ignore_sigint) as pool:
+        index = {pool.submit(function, s, st, p, sampled, t_end): i for i, (s, st, p) in enumerate(tasks)}
+        try:
+            for future in as_completed(index):
+                finished(index[future], future.result)
+        except KeyboardInterrupt:
+            # Python 3.14 has pool.terminate_workers(); before it, the processes, which shutdown forgets
+            workers = list((getattr(pool, "_processes", None) or {}).values())
+            pool.shutdown(wait=False, cancel_futures=True)
+            _keep_finished(index, finished)   # before the workers stop: their runs would read as failed
+            for process in workers:
+                process.terminate()
+            raise
+
+
+def _on_dask(address: str, function, tasks, sampled, t_end, finished) -> None:
+    try:
+        from dask.distributed import Client, as_completed as dask_completed
+    except ImportError:
+        raise ValueError("--dask needs Dask: pip install -e \".[dask]\"") from None
+    client = Client(address)
+    try:
+        index = {client.submit(function, s, st, p, sampled, t_end, pure=False): i for i, (s, st, p) in enumerate(tasks)}
+        try:
+            for future in dask_completed(list(index)):
+                finished(index[future], future.result)
+        except KeyboardInterrupt:
+            client.cancel([f for f in index if not f.done()])
+            _keep_finished(index, finished)
+            raise
+    finally:
+        client.close()
+
+
 def write_csv(rows: list[dict], path) -> None:
+    """The rows as CSV; the columns are every key of any row, in order of appearance (a failed run's row
+    has a ``message``), empty where a row has none."""
     if not rows:
         Path(path).write_text("")
         return
     with open(path, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer = csv.DictWriter(handle, fieldnames=list(dict.fromkeys(k for row in rows for k in row)))
         writer.writeheader()
         writer.writerows(rows)

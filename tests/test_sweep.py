@@ -1,0 +1,116 @@
+"""Sweeps keep what they have computed: a run that raises is a row, Ctrl-C keeps the finished rows."""
+
+import csv
+import math
+
+import pytest
+
+import vnav.sweep
+from vnav.cli import main
+from vnav.sweep import SweepInterrupted, sweep
+from conftest import ROOT
+
+FREE = str(ROOT / "tests" / "scenarios" / "free.yaml")
+GAINS = [0.1, 0.3, 0.5]
+RUN_ONE = vnav.sweep.run_one   # the tests patch vnav.sweep.run_one with the two below
+
+
+def broken_at_03(scenario, strategy, params, sampled, t_end):
+    """run_one, except that the run with lambda_vs = 0.3 raises (the worker processes import this)."""
+    if params["lambda_vs"] == 0.3:
+        raise RuntimeError("the model function failed")
+    return RUN_ONE(scenario, strategy, params, sampled, t_end)
+
+
+def interrupted_at_03(scenario, strategy, params, sampled, t_end):
+    """run_one, except that Ctrl-C arrives during the run with lambda_vs = 0.3."""
+    if params["lambda_vs"] == 0.3:
+        raise KeyboardInterrupt
+    return RUN_ONE(scenario, strategy, params, sampled, t_end)
+
+
+def test_a_run_that_raises_is_a_row_with_its_message_and_the_other_runs_are_kept(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(vnav.sweep, "run_one", broken_at_03)
+    out = tmp_path / "sweep.csv"
+    code = main(["sweep", FREE, "--strategy", "vs", "--set", "lambda_vs=0.1,0.3,0.5", "--t-end", "3",
+                 "--jobs", "2", "--csv", str(out), "--quiet"])
+    assert code == 3   # a failed run fails the sweep, after the table is written
+    rows = list(csv.DictReader(out.open()))
+    assert [float(r["lambda_vs"]) for r in rows] == GAINS
+    assert [r["status"] for r in rows] == ["timeout", "error", "timeout"]
+    assert rows[1]["message"] == "RuntimeError: the model function failed" and rows[1]["t_final_s"] == ""
+    assert rows[0]["message"] == "" and float(rows[2]["t_final_s"]) == 3.0
+    # e_vs decays as exp(-lambda t): the rows kept are real runs of their own gains
+    assert float(rows[2]["final_feature_error_px"]) < float(rows[0]["final_feature_error_px"])
+    err = capsys.readouterr().err
+    assert "error: free vs lambda_vs=0.3: RuntimeError: the model function failed" in err
+
+
+def test_ctrl_c_keeps_the_runs_that_had_finished_in_grid_order():
+    with pytest.raises(SweepInterrupted) as stop:
+        sweep([FREE], ["vs"], {"lambda_vs": GAINS}, t_end=3, jobs=1, progress=False, function=interrupted_at_03)
+    # one worker runs the grid in order: 0.1 had finished when 0.3 was stopped; 0.5 may have run or not
+    kept = [row["lambda_vs"] for row in stop.value.rows]
+    assert kept in ([0.1], [0.1, 0.5]) and stop.value.total == 3
+    assert all(row["status"] == "timeout" and row["t_final_s"] == 3.0 for row in stop.value.rows)
+    assert str(stop.value) == f"interrupted: {len(kept)} of 3 runs had finished"
+
+
+def test_ctrl_c_in_the_cli_writes_the_finished_rows_and_exits_130(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(vnav.sweep, "run_one", interrupted_at_03)
+    out = tmp_path / "sweep.csv"
+    code = main(["sweep", FREE, "--strategy", "vs", "--set", "lambda_vs=0.1,0.3,0.5", "--t-end", "3",
+                 "--jobs", "1", "--csv", str(out), "--quiet"])
+    assert code == 130
+    rows = list(csv.DictReader(out.open()))
+    assert [float(r["lambda_vs"]) for r in rows][:1] == [0.1] and "0.3" not in [r["lambda_vs"] for r in rows]
+    assert "runs had finished; their rows are written" in capsys.readouterr().err
+
+
+def test_a_bad_scenario_among_good_ones_stops_the_sweep_before_any_run(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(vnav.sweep, "run_one", lambda *a: (_ for _ in ()).throw(AssertionError("ran")))
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(open(FREE).read().replace("distance: 2.0", "distance: far"))
+    assert main(["sweep", FREE, str(bad), "--strategy", "vs", "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert f"{bad}:" in err and "distance" in err
+
+
+def test_the_dask_backend_gives_the_rows_of_local_processes():
+    distributed = pytest.importorskip("distributed")
+    values = {"lambda_vs": [0.1, 0.3]}
+    local = sweep([FREE], ["vs"], values, t_end=3, jobs=2, progress=False)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=None) as cluster:
+        remote = sweep([FREE], ["vs"], values, t_end=3, dask=cluster.scheduler_address, progress=False,
+                       function=broken_at_03)
+    assert remote[0] == local[0]
+    assert remote[1]["status"] == "error" and remote[1]["message"] == "RuntimeError: the model function failed"
+    assert math.isclose(local[1]["t_final_s"], 3.0)
+
+
+def test_ctrl_c_from_the_terminal_exits_130_quietly_and_writes_what_had_finished(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    out = tmp_path / "sweep.csv"
+    command = [sys.executable, "-m", "vnav.cli", "sweep", str(ROOT / "models" / "scenarios" / "test1.yaml"),
+               "--strategy", "dynamical", "--set", "lambda_ca=0.6,1,2", "--t-end", "40", "--jobs", "1",
+               "--csv", str(out)]
+    # Ctrl-C reaches the whole foreground process group: the sweep and its worker processes
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT,
+                               start_new_session=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    progress = b""
+    while b"1/3" not in progress:   # the progress bar: the first run has finished
+        chunk = os.read(process.stderr.fileno(), 4096)
+        assert chunk, f"the sweep ended before its first run finished: {progress!r}"
+        progress += chunk
+    os.killpg(process.pid, signal.SIGINT)
+    _, err = process.communicate(timeout=120)
+    err = err.decode()
+    assert process.returncode == 130, err
+    assert "Traceback" not in err and "runs had finished; their rows are written" in err
+    rows = list(csv.DictReader(out.open()))
+    assert 1 <= len(rows) < 3 and float(rows[0]["lambda_ca"]) == 0.6
+    assert all(r["status"] == "timeout" and float(r["t_final_s"]) == 40.0 for r in rows)
