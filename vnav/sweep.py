@@ -117,7 +117,10 @@ def sweep(scenarios, strategies, values: dict, *, sampled=None, t_end=None, jobs
         bar.update(1)
 
     try:
-        (_on_dask if dask else _on_processes)(dask or jobs, function, tasks, sampled, t_end, finished)
+        if dask:
+            _on_dask(dask, function, tasks, sampled, t_end, finished)
+        else:
+            _on_processes(jobs, function, tasks, sampled, t_end, finished)
     except KeyboardInterrupt:
         raise SweepInterrupted([r for r in rows if r is not None], len(tasks)) from None
     finally:
@@ -147,7 +150,8 @@ def _on_processes(jobs: int, function, tasks, sampled, t_end, finished) -> None:
             for future in as_completed(index):
                 finished(index[future], future.result)
         except KeyboardInterrupt:
-            # Python 3.14 has pool.terminate_workers(); before it, the processes, which shutdown forgets
+            # the worker processes, to stop them: before Python 3.14 (terminate_workers) the executor has
+            # no public way to, and shutdown() forgets them
             workers = list((getattr(pool, "_processes", None) or {}).values())
             pool.shutdown(wait=False, cancel_futures=True)
             _keep_finished(index, finished)   # before the workers stop: their runs would read as failed
