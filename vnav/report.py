@@ -455,8 +455,9 @@ def _stiff_paragraph(stiff, get=None, head_on_stiff=None) -> str:
             text += (f" But test 2's manoeuvre is gone (reversals: convex {c2['manoeuvres']}, dynamical "
                      f"{d2['manoeuvres']}; arrival {c2['t_final_s']:.1f} s and {d2['t_final_s']:.1f} s): the blend "
                      "no longer stalls near O1. With our gains the manoeuvre is there and the ξ0 claim is not; no "
-                     "set of gains we tried gives both, nor did a search for a test-2 geometry at the stiffer gains "
-                     "(docs/theory.md).")
+                     "set of gains we tried gives both (nor a slower reference speed v_r, which also gives the ξ0 "
+                     "claim and takes the manoeuvre away), nor did a search for a test-2 geometry at the stiffer "
+                     "gains (docs/theory.md).")
         else:
             text += f" Test 2's manoeuvre stays (reversals: convex {c2['manoeuvres']}, dynamical {d2['manoeuvres']})."
     if head_on_stiff:
