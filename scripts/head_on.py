@@ -21,14 +21,15 @@ import sys
 
 
 def main(argv=None) -> int:
-    from vnav.cli import assignment, check_parameters
+    from vnav.cli import JOBS_HELP, assignment, check_parameters, worker_count
+    from vnav.sweep import default_jobs
     from vnav.study import HEAD_ON, HEAD_ON_T_END, STRATEGIES, head_on_family
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--radius", type=float, nargs="+", default=list(HEAD_ON["radius"]))
     parser.add_argument("--y", type=float, nargs="+", default=list(HEAD_ON["y"]))
     parser.add_argument("--strategy", nargs="+", default=list(STRATEGIES))
     parser.add_argument("--t-end", type=float, default=HEAD_ON_T_END)
-    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--jobs", type=worker_count, default=None, help=JOBS_HELP % default_jobs())
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", type=assignment,
                         help="a model parameter (a gain) for every run, e.g. --set lambda_ca=2 (repeatable)")
     args = parser.parse_args(argv)

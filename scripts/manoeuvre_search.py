@@ -213,14 +213,15 @@ def run_variant(variant: dict, strategy: str, t_end: float, skip: float, params:
 
 
 def main(argv=None) -> int:
-    from vnav.cli import assignment, check_parameters
+    from vnav.cli import JOBS_HELP, assignment, check_parameters, worker_count
+    from vnav.sweep import default_jobs
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--samples", type=int, default=40)
     parser.add_argument("--seed", type=int, default=7)
     parser.add_argument("--strategy", default="convex")
     parser.add_argument("--t-end", type=float, default=30.0)
     parser.add_argument("--skip", type=float, default=2.0, help="ignore reversals before this time (s)")
-    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--jobs", type=worker_count, default=None, help=JOBS_HELP % default_jobs())
     parser.add_argument("--csv")
     parser.add_argument("--family", choices=sorted(FAMILIES), default="variants",
                         help="what to draw: test-2 variants (default) or another family (module docstring)")
@@ -243,7 +244,7 @@ def main(argv=None) -> int:
     rows: list[dict] = []
     ran: list[dict] = []
     # variants whose landmark is hidden at the start stop at once: draw until --samples have run
-    with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+    with ProcessPoolExecutor(max_workers=args.jobs or default_jobs()) as pool:
         while len(ran) < args.samples and len(rows) < 20 * args.samples:
             variants = [FAMILIES[args.family](rng) for _ in range(2 * (args.samples - len(ran)))]
             for row in pool.map(run_variant, variants, [args.strategy] * len(variants),

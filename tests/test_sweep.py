@@ -114,3 +114,18 @@ def test_ctrl_c_from_the_terminal_exits_130_quietly_and_writes_what_had_finished
     rows = list(csv.DictReader(out.open()))
     assert 1 <= len(rows) < 3 and float(rows[0]["lambda_ca"]) == 0.6
     assert all(r["status"] == "timeout" and float(r["t_final_s"]) == 40.0 for r in rows)
+
+
+def test_the_rows_do_not_depend_on_the_number_of_worker_processes():
+    values = {"lambda_vs": GAINS}
+    one = sweep([FREE], ["vs", "dynamical"], values, t_end=3, jobs=1, progress=False)
+    default = sweep([FREE], ["vs", "dynamical"], values, t_end=3, progress=False)   # every processor
+    assert one == default and [r["lambda_vs"] for r in one] == GAINS * 2
+
+
+@pytest.mark.parametrize("jobs", ["0", "-2", "two"])
+def test_a_jobs_count_that_is_not_a_whole_number_above_0_is_a_usage_error(jobs, capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["sweep", FREE, "--jobs", jobs])
+    assert stop.value.code == 2
+    assert f"--jobs expects a whole number of processes >= 1, got '{jobs}'" in capsys.readouterr().err

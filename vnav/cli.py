@@ -13,6 +13,7 @@ from hybrid.cli import RUN_ERROR, exit_code, run_command
 from hybrid.outputs import check_outputs, write_or_rescue
 
 from .runner import MODELS, STRATEGIES, CONTROLLERS
+from .sweep import default_jobs
 
 
 def _write_json(option, path, data) -> bool:
@@ -124,6 +125,20 @@ def check_parameters(parser: argparse.ArgumentParser, params: dict, strategies) 
             parser.error(f"--set {', '.join(unknown)}: not a parameter of the {strategy} model")
 
 
+def worker_count(text: str) -> int:
+    """An argparse type for ``--jobs``: a whole number of worker processes, at least 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"--jobs expects a whole number of processes >= 1, got {text!r}")
+    return value
+
+
+JOBS_HELP = "worker processes (default: every processor this process may use, %d here)"
+
+
 def _values(text: str):
     if "=" not in text:
         raise argparse.ArgumentTypeError(f"--set expects NAME=V1,V2,..., got {text!r}")
@@ -200,7 +215,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="a model parameter and its values (repeatable: the grid is their product)")
     sw.add_argument("--sampled", type=float, metavar="T")
     sw.add_argument("--t-end", type=float)
-    sw.add_argument("--jobs", type=int, default=2, help="local processes (default 2)")
+    sw.add_argument("--jobs", type=worker_count, default=None, help=JOBS_HELP % default_jobs())
     sw.add_argument("--dask", metavar="ADDRESS", help="run on a Dask scheduler instead (pip install -e '.[dask]')")
     sw.add_argument("--csv", metavar="OUT")
     sw.add_argument("--json", metavar="OUT")
@@ -210,7 +225,7 @@ def build_parser() -> argparse.ArgumentParser:
     rep = sub.add_parser("reproduce", help="the paper's study end to end")
     rep.add_argument("--out", default="out/study", help="figures and JSON (default out/study)")
     rep.add_argument("--docs", default=None, help="also write results.md and its figures here (e.g. docs)")
-    rep.add_argument("--jobs", type=int, default=2, help="parallel processes (default 2)")
+    rep.add_argument("--jobs", type=worker_count, default=None, help=JOBS_HELP % default_jobs())
     rep.add_argument("--scenarios", nargs="*", default=None, help="subset of test1 test2 test3")
     rep.add_argument("--quiet", action="store_true")
     rep.set_defaults(run=cmd_reproduce)

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from .metrics import XI0_ALPHA_RAD, XI0_TOLERANCE_M
 from .runner import MODELS
+from .sweep import default_jobs
 
 #: how the ξ0 tolerances read in the tables and the text (from the metric's own constants)
 ON_XI0 = f"{100 * XI0_TOLERANCE_M:g} cm"
@@ -67,7 +68,7 @@ APPROACH_FIELDS = ("min_clearance_m", "peak_delta_ca_m", "rms_delta_ca_m", "back
 GAIN_STUDY = {"lambda_ca": [0.6, 1.2, 2.0], "k_coll": [0.4, 0.2]}
 
 
-def gain_study(jobs: int = 2, progress: bool = False) -> list[dict]:
+def gain_study(jobs: int | None = None, progress: bool = False) -> list[dict]:
     """ξ0 tracking against the gains of collision avoidance (rows of :func:`vnav.sweep.sweep`)."""
     from .sweep import sweep
     scenes = [MODELS / "scenarios" / f"{name}.yaml" for name in ("test1", "approach")]
@@ -89,14 +90,14 @@ def setting(params: dict) -> str:
 def _pool_map(function, *iterables, jobs: int, desc: str, progress: bool):
     """``map(function, *iterables)`` in ``jobs`` worker processes, results in order, with a progress bar."""
     from tqdm import tqdm
-    with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool, \
+    with ProcessPoolExecutor(max_workers=jobs or default_jobs()) as pool, \
             tqdm(total=len(iterables[0]), desc=desc, unit="run", disable=not progress) as bar:
         for result in pool.map(function, *iterables):
             bar.update(1)
             yield result
 
 
-def stiff_study(jobs: int = 2, scenarios=None, progress: bool = False, samples: dict | None = None) -> list[dict]:
+def stiff_study(jobs: int | None = None, scenarios=None, progress: bool = False, samples: dict | None = None) -> list[dict]:
     """The paper's tests, continuous and under the hold, with :data:`STIFF_GAINS`: rows as those of
     :func:`vnav.sweep.sweep`, continuous runs first; ``samples``, when given, receives the
     :class:`~vnav.plots.RunSamples` of each continuous run by ``(scenario, strategy)``."""
@@ -158,7 +159,7 @@ def _head_on_one(job):
 
 
 def head_on_family(radii=HEAD_ON["radius"], ys=HEAD_ON["y"], strategies=STRATEGIES, t_end: float = HEAD_ON_T_END,
-                   jobs: int = 2, progress: bool = False, params: dict | None = None,
+                   jobs: int | None = None, progress: bool = False, params: dict | None = None,
                    samples: dict | None = None, drawn=None) -> list[dict]:
     """Both strategies past a low obstacle across the way (:func:`head_on_scenario`): one row per run, in the
     order radius, y, strategy; ``params`` (e.g. :data:`STIFF_GAINS`) replaces model parameters in every run;
@@ -192,7 +193,7 @@ def _approach_one(job):
     return row, RunSamples.of(trace)
 
 
-def approach_family(clearances=APPROACH_CLEARANCES, jobs: int = 2, t_end: float = APPROACH_T_END,
+def approach_family(clearances=APPROACH_CLEARANCES, jobs: int | None = None, t_end: float = APPROACH_T_END,
                     samples: dict | None = None, progress: bool = False) -> list[dict]:
     """Both strategies on the approach family (ξ0 tracking against the approach offset): one row per run,
     in the order of ``clearances``; ``samples``, when given, receives each run's
@@ -207,7 +208,7 @@ def approach_family(clearances=APPROACH_CLEARANCES, jobs: int = 2, t_end: float 
     return rows
 
 
-def run_all(out: Path, jobs: int = 2, scenarios=None, progress=True, samples: dict | None = None) -> dict:
+def run_all(out: Path, jobs: int | None = None, scenarios=None, progress=True, samples: dict | None = None) -> dict:
     """Every run of the study; metrics by tag.  ``samples``, when given, receives the
     :class:`~vnav.plots.RunSamples` of each continuous run (for the comparison figures)."""
     out.mkdir(parents=True, exist_ok=True)
@@ -217,7 +218,7 @@ def run_all(out: Path, jobs: int = 2, scenarios=None, progress=True, samples: di
     if progress:
         from tqdm import tqdm
         bar = tqdm(total=len(todo), desc="runs", unit="run")
-    with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
+    with ProcessPoolExecutor(max_workers=jobs or default_jobs()) as pool:
         futures = [pool.submit(_one, job) for job in todo]
         for future in as_completed(futures):
             tag, metrics, run_samples = future.result()
@@ -270,7 +271,7 @@ def _graphs(out: Path) -> dict:
     return texts
 
 
-def reproduce(out: Path, docs: Path | None = None, jobs: int = 2, scenarios=None, progress=True) -> dict:
+def reproduce(out: Path, docs: Path | None = None, jobs: int | None = None, scenarios=None, progress=True) -> dict:
     """Run the study; write JSON and figures to ``out`` (and ``results.md`` to ``docs``)."""
     start = time.perf_counter()
     scenarios = list(scenarios or SCENARIOS)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import itertools
+import os
 import signal
 import warnings
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -20,6 +21,15 @@ COLUMNS = ("success", "status", "t_final_s", "min_clearance_m", "final_feature_e
            "time_on_xi0_s", "manoeuvres", "switch_count",
            "min_linear_velocity", "max_speed", "peak_pan_rate", "max_abs_pan_deg", "heading_range_deg",
            "path_length_m")
+
+
+def default_jobs() -> int:
+    """Worker processes when none are asked for: the processors this process may run on (its CPU
+    affinity, which containers and batch schedulers set), else the machine's count."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:   # no affinity on macOS and Windows
+        return os.cpu_count() or 1
 
 
 def grid(values: dict) -> list[dict]:
@@ -80,7 +90,7 @@ def failed_row(name: str, strategy: str, params: dict, sampled, error: BaseExcep
     return row
 
 
-def sweep(scenarios, strategies, values: dict, *, sampled=None, t_end=None, jobs: int = 2, dask: str | None = None,
+def sweep(scenarios, strategies, values: dict, *, sampled=None, t_end=None, jobs: int | None = None, dask: str | None = None,
           progress: bool = True, desc: str = "sweep", function=None) -> list[dict]:
     """Run the product of scenarios, strategies and parameter values.
 
@@ -92,6 +102,8 @@ def sweep(scenarios, strategies, values: dict, *, sampled=None, t_end=None, jobs
     ----------
     values : dict of name -> list
         Model parameters to vary (any parameter of the vnav models).
+    jobs : int, optional
+        Local worker processes (default :func:`default_jobs`).
     dask : str, optional
         Address of a Dask scheduler (``tcp://host:8786``); local processes otherwise.
     function : callable, optional
@@ -143,8 +155,8 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _on_processes(jobs: int, function, tasks, sampled, t_end, finished) -> None:
-    with ProcessPoolExecutor(max_workers=max(1, jobs), initializer=_ignore_sigint) as pool:
+def _on_processes(jobs: int | None, function, tasks, sampled, t_end, finished) -> None:
+    with ProcessPoolExecutor(max_workers=jobs or default_jobs(), initializer=_ignore_sigint) as pool:
         index = {pool.submit(function, s, st, p, sampled, t_end): i for i, (s, st, p) in enumerate(tasks)}
         try:
             for future in as_completed(index):
