@@ -57,7 +57,7 @@ def test_set_gives_the_runs_a_gain_and_a_mistyped_one_is_refused(search, capsys)
     assert soft["max_mu_coll"] != stiff["max_mu_coll"]     # q̇_ca's gains change where the blend takes the base
     with pytest.raises(SystemExit):
         search.main(["--set", "lamda_ca=2", "--samples", "1"])
-    assert "--set lamda_ca: not a parameter of the convex model" in capsys.readouterr().err
+    assert "--set 'lamda_ca' (did you mean 'lambda_ca'?): not a parameter of vnav_convex.yaml" in capsys.readouterr().err
 
 
 def test_low_and_tall_puts_a_low_obstacle_inside_xi0_of_the_way_and_a_tall_one_beyond(search):
@@ -143,4 +143,42 @@ def test_head_on_script_set_changes_the_gains_of_every_run_and_a_mistyped_one_is
     assert abs(stiff["min_clearance_m"] - ours["min_clearance_m"]) > 0.05
     with pytest.raises(SystemExit):
         module.main(args + ["--set", "lamda_ca=2"])
-    assert "--set lamda_ca: not a parameter of the convex model" in capsys.readouterr().err
+    assert "--set 'lamda_ca' (did you mean 'lambda_ca'?): not a parameter of vnav_convex.yaml" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def findings_map():
+    spec = importlib.util.spec_from_file_location("findings_map", ROOT / "scripts" / "findings_map.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _map_row(scenario, strategy, lam, back, on, manoeuvres=0, success=True, peak=0.2):
+    return {"scenario": scenario, "strategy": strategy, "lambda_ca": lam, "k_coll": 0.4, "v_r": 0.25,
+            "beta_ca": 0.006, "success": success, "status": "arrived" if success else "timeout",
+            "peak_delta_ca_m": peak, "back_on_xi0_s": back, "time_on_xi0_s": on, "manoeuvres": manoeuvres}
+
+
+def test_the_findings_map_classifies_each_setting_from_its_rows(findings_map, tmp_path):
+    rows = [  # lambda_ca 2: the xi0 finding in both tests, no test-2 reversal
+            _map_row("test1", "convex", 2.0, 9.0, 0.0), _map_row("test1", "dynamical", 2.0, 3.0, 3.0),
+            _map_row("test3", "convex", 2.0, None, 0.0), _map_row("test3", "dynamical", 2.0, 3.0, 1.0),
+            _map_row("test2", "convex", 2.0, 1.0, 0.0),
+            # lambda_ca 0.6: back sooner in both, but on xi0 longer only in test 1; test 2 reverses; one fails
+            _map_row("test1", "convex", 0.6, 9.0, 0.0), _map_row("test1", "dynamical", 0.6, 3.0, 3.0),
+            _map_row("test3", "convex", 0.6, 8.0, 2.0), _map_row("test3", "dynamical", 0.6, 3.0, 1.0),
+            _map_row("test2", "convex", 0.6, 1.0, 0.0, manoeuvres=2, success=False),
+            # lambda_ca 1.2: dynamical sequencing never avoids in test 3, so the finding is not shown there
+            _map_row("test1", "convex", 1.2, 9.0, 0.0), _map_row("test1", "dynamical", 1.2, 3.0, 3.0),
+            _map_row("test3", "convex", 1.2, 8.0, 0.0), _map_row("test3", "dynamical", 1.2, None, 0.0, peak=None)]
+    result = findings_map.findings(rows)
+    assert result[(2.0, 0.4, 0.25, 0.006)] == {"xi0": True, "reversals": 0, "fails": []}
+    assert result[(0.6, 0.4, 0.25, 0.006)] == {"xi0": False, "reversals": 2, "fails": ["test2/convex: timeout"]}
+    assert result[(1.2, 0.4, 0.25, 0.006)] == {"xi0": False, "reversals": None, "fails": []}
+    # the rows survive a CSV round trip, and the figure is drawn from them
+    from vnav.sweep import write_csv
+    write_csv(rows, tmp_path / "rows.csv")
+    assert findings_map.findings(findings_map.read_rows(tmp_path / "rows.csv")) == result
+    assert findings_map.main(["--from-csv", str(tmp_path / "rows.csv"), "--out", str(tmp_path / "map.png")]) == 0
+    assert (tmp_path / "map.png").read_bytes()[:4] == b"\x89PNG"

@@ -117,12 +117,15 @@ def assignment(text: str) -> tuple[str, float]:
 
 
 def check_parameters(parser: argparse.ArgumentParser, params: dict, strategies) -> None:
-    """``parser.error`` unless every name of ``params`` is a parameter of each strategy's model."""
-    from .runner import load, strategy_model
+    """``parser.error`` unless every name of ``params`` is a parameter of each strategy's model (the message of
+    :func:`vnav.runner.check_params`: the nearest name, the model file)."""
+    from .runner import check_params, load, strategy_model
     for strategy in strategies:
-        unknown = sorted(set(params) - set(load(strategy_model(strategy)).params))
-        if unknown:
-            parser.error(f"--set {', '.join(unknown)}: not a parameter of the {strategy} model")
+        path = strategy_model(strategy)
+        try:
+            check_params(params, load(path), path)
+        except ValueError as exc:
+            parser.error(f"--set {exc}")
 
 
 def worker_count(text: str) -> int:

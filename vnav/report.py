@@ -27,10 +27,10 @@ def _stiff_findings(stiff) -> dict:
     c2, d2 = pairs.get("test2", (None, None))
     return {"failed": [f"{r['scenario']}/{r['strategy']}/{'sampled' if r['sampled_s'] else 'continuous'}: "
                        f"{r['status']}" for r in stiff if not r["success"]],
-            **_xi0_comparison(pairs), "test2": (c2["manoeuvres"], d2["manoeuvres"]) if c2 and d2 else None}
+            **xi0_comparison(pairs), "test2": (c2["manoeuvres"], d2["manoeuvres"]) if c2 and d2 else None}
 
 
-def _xi0_comparison(pairs) -> dict:
+def xi0_comparison(pairs) -> dict:
     """For ``{key: (convex row, dynamical row)}``: the pairs where both avoid, whether dynamical sequencing is
     back on ξ0 sooner after its deepest point (convex never back counts as later) and on ξ0 longer in each,
     and whether both hold in every one."""
@@ -285,7 +285,7 @@ def _head_on_stiff_claim(head_on_stiff) -> tuple[str, str, str]:
     """The ξ0 claims and section 4.2 (i) against the head-on family run with :data:`STIFF_GAINS`: the setting
     of the paper's test 2 (a collision risk straight ahead), where it says dynamical sequencing follows ξ0."""
     pairs = _head_on_pairs(head_on_stiff)
-    f = _xi0_comparison(pairs)
+    f = xi0_comparison(pairs)
     n = len(pairs)
     arrived = _per_strategy(head_on_stiff, lambda r: r["status"] == "arrived")
     reversed_ = _per_strategy(head_on_stiff, lambda r: r["manoeuvres"] > 0)
@@ -462,7 +462,7 @@ def _stiff_paragraph(stiff, get=None, head_on_stiff=None) -> str:
             text += f" Test 2's manoeuvre stays (reversals: convex {c2['manoeuvres']}, dynamical {d2['manoeuvres']})."
     if head_on_stiff:
         pairs = _head_on_pairs(head_on_stiff)
-        h = _xi0_comparison(pairs)
+        h = xi0_comparison(pairs)
         stuck = [f"radius {g[0]:g} m, y {g[1]:g} m: {c['status']} at {c['t_final_s']:.0f} s, the base turned through "
                  f"{c['heading_range_deg']:.0f}°" for g, (c, _) in pairs.items() if c["status"] != "arrived"]
         reversing = sum(r["manoeuvres"] > 0 for pair in pairs.values() for r in pair)
