@@ -23,7 +23,8 @@ short:
 * **Resets** see the state, discrete variables and source-mode outputs at
   ``t_s-`` and assign all their targets at once.
 * **Stops** never lose the trace: ``zeno`` (``zeno_events`` events within
-  ``zeno_window`` seconds), ``chain`` (``max_chain`` events at one instant),
+  ``zeno_window`` seconds, or shrinking gaps between events down to the
+  resolution of t), ``chain`` (``max_chain`` events at one instant),
   ``max_events``, ``invariant_violated``, ``solver_failed``, ``error`` (an
   exception in a model function, named in ``Trace.message``).
 """
@@ -44,6 +45,11 @@ from .model import Automaton, Transition, cast_like
 from .trace import Event, Segment, Trace
 
 DEFAULTS = {"method": "DOP853", "rtol": 1e-10, "atol": 1e-12, "max_step": math.inf, "first_step": None}
+#: two events closer than this many units in the last place of t are at the resolution of the solver: if the
+#: gaps between the events before them were shrinking too, the events accumulate (Zeno), whatever zeno_window
+#: says (fast accumulations, a bouncing ball with e = 0.1, reach the resolution of t with few events in the
+#: window, and the next crossing is then lost)
+UNRESOLVED_ULPS, SHRINKING_GAPS = 1000, 3
 
 
 class UserFunctionError(Exception):
@@ -86,6 +92,7 @@ class _Run:
         self.max_events, self.max_chain = max_events, max_chain
         self.zeno_window = zeno_window
         self.recent = deque(maxlen=max(2, zeno_events))
+        self.gaps: deque = deque(maxlen=SHRINKING_GAPS + 1)   # between the last events at distinct instants
         self.guard_tol, self.simultaneous_tol = guard_tol, simultaneous_tol
         self.trace = Trace(automaton, params)
         self.same_instant = 0
@@ -244,11 +251,20 @@ class _Run:
             return self.stop("chain", f"more than {self.max_chain} transitions fired at t={t!r} without time "
                                       f"passing; the chain repeats: {cycle}")
         if self.same_instant == 0:
+            if self.recent:
+                self.gaps.append(t - self.recent[-1])
             self.recent.append(t)
             if (len(self.recent) == self.recent.maxlen and self.recent[-1] - self.recent[0] < self.zeno_window):
                 return self.stop("zeno", f"{self.recent.maxlen} events within {self.recent[-1] - self.recent[0]:.3g} s "
                                          f"(zeno_window={self.zeno_window:g}); stopped at t={t!r}, near the "
                                          f"accumulation point")
+            resolution = UNRESOLVED_ULPS * np.spacing(max(1.0, abs(t)))
+            gaps = list(self.gaps)
+            if (len(gaps) == self.gaps.maxlen and gaps[-1] < resolution
+                    and all(later < earlier for earlier, later in zip(gaps, gaps[1:]))):
+                return self.stop("zeno", f"events {gaps[-1]:.2g} s apart, finer than the solver resolves "
+                                         f"({UNRESOLVED_ULPS} units in the last place of t), after gaps shrinking "
+                                         f"from {gaps[0]:.2g} s; stopped at t={t!r}, near the accumulation point")
         if len(events) >= self.max_events:
             return self.stop("max_events", f"reached max_events={self.max_events} at t={t!r}")
         return True

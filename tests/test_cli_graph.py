@@ -36,10 +36,12 @@ def test_simulate_json_has_guide_fields(tmp_path):
                  "--set", "h=2.0", "--json", str(out), "--csv", str(tmp_path / "r.csv"),
                  "--plot", str(tmp_path / "r.png")]) == 0
     data = json.loads(out.read_text())
-    assert data["status"] == "completed"
     assert {"t", "source", "target", "name"} <= set(data["events"][0])
-    # h0 = 2 m: first bounce at sqrt(2 h0 / g)
-    assert abs(data["events"][0]["t"] - (2 * 2.0 / 9.81) ** 0.5) < 1e-9
+    # h0 = 2 m: first bounce at t1 = sqrt(2 h0 / g), the bounces accumulate at t1 (1 + e) / (1 - e) = 1.916 s,
+    # before t_end (the ball used to fall through the floor there and the run 'completed')
+    t1 = (2 * 2.0 / 9.81) ** 0.5
+    assert abs(data["events"][0]["t"] - t1) < 1e-9
+    assert data["status"] == "zeno" and abs(data["events"][-1]["t"] - 3 * t1) < 1e-9
     assert data["final"]["mode"] == "flying" and set(data["final"]["state"]) == {"h", "v"}
     assert data["params"]["e"] == 0.5
 

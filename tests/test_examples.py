@@ -2,6 +2,8 @@
 
 import math
 
+import pytest
+
 import numpy as np
 
 from hybrid import load_model, simulate
@@ -40,6 +42,47 @@ def test_bouncing_ball_stops_as_zeno_near_accumulation_time():
     assert trace.final_t < t_inf + 1e-9
     # the whole trace so far is kept
     assert len(trace.events) > 50 and trace.t[0] == 0.0
+
+
+@pytest.mark.parametrize("e", [0.01, 0.1, 0.3, 0.5, 0.7, 0.95])
+def test_a_ball_of_any_restitution_stops_as_zeno_on_the_floor_and_never_falls_through(e):
+    # with fast accumulations (small e) the bounces reach the resolution of t with fewer than zeno_events
+    # events in zeno_window, and the next crossing used to be lost: the ball fell through the floor to -400 m
+    # and the run 'completed' at t_end
+    g, h0 = 9.81, 1.0
+    t_inf = math.sqrt(2 * h0 / g) * (1 + 2 * e / (1 - e))
+    trace = simulate(MODELS / "examples/bouncing_ball.yaml", 30.0, params={"e": e})
+    assert trace.status == "zeno", trace.message
+    assert t_inf - 1e-6 < trace.final_t <= t_inf + 1e-12
+    assert np.min(trace.x[:, 0]) >= -1e-9           # h never below the floor
+    assert all(abs(ev.state_before["h"]) <= 1e-9 and ev.state_before["v"] <= 0 for ev in trace.events)
+
+
+HALVING = """
+states: [x]
+discrete: {n: 0}
+modes: {a: {flow: {x: "1"}}}
+transitions:
+  - {name: cross, from: a, to: a, guard: "1e6 * (x - (2 - 0.5**n))", direction: rising, reset: {n: "n + 1"}%s}
+initial: {mode: a, state: {x: 0}}
+"""
+
+
+def test_crossings_whose_gaps_halve_accumulate_at_their_closed_form_and_stop_as_zeno():
+    # x = 1, 1.5, 1.75, ...: the gaps halve and the crossings accumulate at t = 2; 50 of them within 1e-6 s
+    # never happens before the gaps reach the resolution of t.  (The guard is scaled so that guard_tol, 1e-9
+    # in guard units, is finer than the resolution of t: see docs/framework.md on crossings within guard_tol.)
+    trace = simulate(load_model("halving.yaml", text=HALVING % ""), 5.0)
+    assert trace.status == "zeno" and "finer than the solver resolves" in trace.message
+    assert 2.0 - 1e-12 < trace.final_t <= 2.0
+    gaps = np.diff([ev.t for ev in trace.events])
+    assert trace.events[0].t == pytest.approx(1.0) and np.allclose(gaps[:20], 0.5 ** np.arange(1, 21), rtol=1e-9)
+
+
+def test_a_few_crossings_with_shrinking_gaps_are_not_zeno():
+    trace = simulate(load_model("halving.yaml", text=HALVING % ", when: n < 6"), 5.0)
+    assert trace.status == "completed" and trace.final_discrete["n"] == 6
+    assert np.allclose([ev.t for ev in trace.events], 2 - 0.5 ** np.arange(6), rtol=1e-12)
 
 
 def thermostat_switch_times(x0, a, heat, high, low, n):
