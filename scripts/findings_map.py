@@ -148,10 +148,17 @@ def main(argv=None) -> int:
     parser.add_argument("--jobs", type=worker_count, default=None, help=JOBS_HELP % default_jobs())
     parser.add_argument("--quiet", action="store_true")
     args = parser.parse_args(argv)
+    from hybrid.outputs import FIGURE_SUFFIXES, OutputError, check_output, write_or_rescue
+    try:   # before the runs: a bad name must not cost them
+        check_output("--out", args.out, suffixes=FIGURE_SUFFIXES)
+        if args.csv:
+            check_output("--csv", args.csv)
+    except OutputError as exc:
+        parser.error(str(exc))
     axes = {name: getattr(args, name) for name in AXES}
     rows = read_rows(args.from_csv) if args.from_csv else run_rows(axes, args.jobs, not args.quiet)
     if args.csv:
-        write_csv(rows, args.csv)
+        write_or_rescue("--csv", args.csv, lambda path: write_csv(rows, path))
     result = findings(rows)
     for key, cell in result.items():
         print(", ".join(f"{a}={v:g}" for a, v in zip(AXES, key)), f"xi0={cell['xi0']}",

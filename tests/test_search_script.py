@@ -182,3 +182,10 @@ def test_the_findings_map_classifies_each_setting_from_its_rows(findings_map, tm
     assert findings_map.findings(findings_map.read_rows(tmp_path / "rows.csv")) == result
     assert findings_map.main(["--from-csv", str(tmp_path / "rows.csv"), "--out", str(tmp_path / "map.png")]) == 0
     assert (tmp_path / "map.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_the_findings_map_refuses_a_figure_name_it_cannot_write_before_running(findings_map, capsys, monkeypatch):
+    monkeypatch.setattr(findings_map, "run_rows", lambda *a: (_ for _ in ()).throw(AssertionError("ran")))
+    with pytest.raises(SystemExit) as stop:
+        findings_map.main(["--out", "map.txt"])
+    assert stop.value.code == 2 and "--out map.txt: the file name must end with .png" in capsys.readouterr().err
