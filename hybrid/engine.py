@@ -14,9 +14,11 @@ short:
   inside its firing region (``g > tol`` for ``rising``, ``g < -tol`` for
   ``falling``).  Guards already watched, and a self-loop that has just
   fired, fire only on crossings.
-* **Re-arming.**  A guard within ``guard_tol`` of zero at the start of a
-  segment counts as zero there; it fires only if the flow then really moves
-  it into its firing region.
+* **Re-arming.**  A guard on a root (it fired, was skipped or was urgent at
+  this instant, or the mode was just entered) and within ``guard_tol`` of
+  zero at the start of a segment counts as zero there; it fires only if the
+  flow then really moves it into its firing region.  A watched guard on no
+  root, strictly on its non-firing side, fires at its crossing however close.
 * **Simultaneity.**  Guards whose roots lie within ``simultaneous_tol`` of
   the first one trigger together; the highest ``priority`` wins, then the
   earliest declared; the others are recorded as skipped.
@@ -99,6 +101,10 @@ class _Run:
         self.chain_modes: list[str] = []
         self.clock_fired: dict[str, float] = {}
         self.watched: set[str] = set()  # guards watched by the solver in the mode's last segment
+        # guards at a root at the instant rooted_t (they fired, were skipped, or were urgent there): on zero
+        # just after, their value is the root finder's residual, and re-arming applies to them
+        self.rooted: set[str] = set()
+        self.rooted_t = math.nan
         self.progress = progress
         self.periods = {}
         for tr in automaton.transitions:
@@ -221,10 +227,24 @@ class _Run:
                 crossed.add(other.name)
         return crossed
 
+    def _moved_off_by_reset(self, tr: Transition, t: float, x_minus, x_plus, d_plus) -> bool:
+        """Did a self-loop's reset move its own guard off its root, strictly to the non-firing side (a
+        threshold raised, as in x - (2 - 0.5**n) with n + 1)?  Its value is then no residual of the root."""
+        if tr.target != tr.source or tr.guard is None or tr.direction == 0:
+            return False
+        g0 = self.guard(tr, self.ns(t, x_minus, mode=tr.source))
+        g1 = self.guard(tr, self.ns(t, x_plus, mode=tr.target, d=d_plus))
+        return g1 * tr.direction < 0 and abs(g1) > 2 * abs(g0)
+
     def fire(self, tr: Transition, t: float, x_minus: np.ndarray, kind: str, skipped=()) -> bool:
         """Fire ``tr`` at ``t``; False when the run must stop."""
         x_plus, d_plus = self.apply_reset(tr, t, x_minus)
         jumped = self._jumped(tr, t, x_minus, x_plus, d_plus) if tr.target == tr.source else set()
+        if t != self.rooted_t:
+            self.rooted, self.rooted_t = set(), t
+        self.rooted.update(s.name for s in skipped)
+        if not self._moved_off_by_reset(tr, t, x_minus, x_plus, d_plus):
+            self.rooted.add(tr.name)
         names = self.model.states
         self.trace.events.append(Event(
             t=t, source=tr.source, target=tr.target, name=tr.name, kind=kind,
@@ -313,12 +333,20 @@ class _Run:
         guards = [tr for tr in self.model.outgoing(self.mode) if tr.guard is not None and self.enabled(tr, ns0)]
         clocks = [tr for tr in self.model.outgoing(self.mode) if self.clock_active(tr) and self.enabled(tr, ns0)]
         t_tick = min((self.next_tick(tr, t_start) for tr in clocks), default=math.inf)
+        watched_before = self.watched
+        rooted = self.rooted if self.rooted_t == t_start else set()
         self.watched = {tr.name for tr in guards}
         t_stop = min(self.t_end, t_tick)
 
         events, neutral = [], []
         for tr in guards:
-            neutral.append(abs(self.guard(tr, ns0)) <= self.guard_tol)
+            g0 = self.guard(tr, ns0)
+            # within guard_tol of zero counts as zero (re-arming), except for a guard strictly on its
+            # non-firing side that was watched before and is no root residual: it is approaching zero
+            # (another event ended the segment just before its crossing, or its own reset moved it)
+            approaching = (tr.direction != 0 and g0 * tr.direction < 0 and tr.name in watched_before
+                           and tr.name not in rooted)
+            neutral.append(abs(g0) <= self.guard_tol and not approaching)
             events.append(self._event_function(tr, t_start, x_start, neutral[-1]))
         if mode.invariant is not None:
             def invariant(t, y, fn=mode.invariant):

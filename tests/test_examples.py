@@ -63,20 +63,39 @@ states: [x]
 discrete: {n: 0}
 modes: {a: {flow: {x: "1"}}}
 transitions:
-  - {name: cross, from: a, to: a, guard: "1e6 * (x - (2 - 0.5**n))", direction: rising, reset: {n: "n + 1"}%s}
+  - {name: cross, from: a, to: a, guard: "x - (2 - 0.5**n)", direction: rising, reset: {n: "n + 1"}%s}
 initial: {mode: a, state: {x: 0}}
 """
 
 
 def test_crossings_whose_gaps_halve_accumulate_at_their_closed_form_and_stop_as_zeno():
     # x = 1, 1.5, 1.75, ...: the gaps halve and the crossings accumulate at t = 2; 50 of them within 1e-6 s
-    # never happens before the gaps reach the resolution of t.  (The guard is scaled so that guard_tol, 1e-9
-    # in guard units, is finer than the resolution of t: see docs/framework.md on crossings within guard_tol.)
+    # never happens before the gaps reach the resolution of t.  From n = 30 each reset leaves the guard
+    # closer to zero than guard_tol (9.3e-10 below it): it is approaching, not on a root, and still fires
+    # (the run used to complete at t_end with n = 30)
     trace = simulate(load_model("halving.yaml", text=HALVING % ""), 5.0)
     assert trace.status == "zeno" and "finer than the solver resolves" in trace.message
     assert 2.0 - 1e-12 < trace.final_t <= 2.0
     gaps = np.diff([ev.t for ev in trace.events])
     assert trace.events[0].t == pytest.approx(1.0) and np.allclose(gaps[:20], 0.5 ** np.arange(1, 21), rtol=1e-9)
+
+
+def test_a_crossing_a_hair_after_a_clock_tick_is_not_lost():
+    # the tick ends a segment 1e-14 before the crossing: the guard starts the next one within guard_tol of
+    # zero, on its non-firing side, watched before and no root: it fires when it crosses
+    trace = simulate(load_model("near.yaml", text="""
+states: [x]
+discrete: {n: 0}
+modes: {a: {flow: {x: "1"}}}
+transitions:
+  - {name: cross, from: a, to: a, guard: "x - 0.3 - 1e-14", direction: rising, reset: {n: "n + 1"}}
+  - {name: tick, from: a, to: a, every: 0.1}
+initial: {mode: a, state: {x: 0}}
+"""), 1.0)
+    assert trace.status == "completed" and trace.final_discrete["n"] == 1
+    (cross,) = [ev.t for ev in trace.events if ev.name == "cross"]
+    (tick,) = [ev.t for ev in trace.events if ev.name == "tick" and abs(ev.t - 0.3) < 1e-6]
+    assert 0 < cross - tick < 1e-13
 
 
 def test_a_few_crossings_with_shrinking_gaps_are_not_zeno():
