@@ -51,7 +51,7 @@ DEFAULTS = {"method": "DOP853", "rtol": 1e-10, "atol": 1e-12, "max_step": math.i
 #: gaps between the events before them were shrinking too, the events accumulate (Zeno), whatever zeno_window
 #: says (fast accumulations, a bouncing ball with e = 0.1, reach the resolution of t with few events in the
 #: window, and the next crossing is then lost)
-UNRESOLVED_ULPS, SHRINKING_GAPS = 1000, 3
+UNRESOLVED_ULPS, SHRINKING_GAPS = 1000, 5
 
 
 class UserFunctionError(Exception):
