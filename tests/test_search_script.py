@@ -9,12 +9,17 @@ import pytest
 from conftest import ROOT
 
 
-@pytest.fixture(scope="module")
-def search():
-    spec = importlib.util.spec_from_file_location("manoeuvre_search", ROOT / "scripts" / "manoeuvre_search.py")
+def script(name: str):
+    """scripts/NAME.py loaded as a module (the scripts are not a package)."""
+    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+@pytest.fixture(scope="module")
+def search():
+    return script("manoeuvre_search")
 
 
 def test_test1_like_obstacles_sit_beside_the_path_and_apart(search):
@@ -109,9 +114,7 @@ def test_a_run_the_engine_stops_is_reported_with_its_status(search):
 
 
 def test_head_on_script_puts_the_obstacle_across_the_way_and_reports_each_run(capsys):
-    spec = importlib.util.spec_from_file_location("head_on", ROOT / "scripts" / "head_on.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = script("head_on")
     from vnav.study import head_on_scenario
     (ob,) = head_on_scenario(0.6, 0.4).obstacles
     assert (ob.x, ob.y, ob.radius) == (3.5, 0.4, 0.6) and ob.height < 0.4      # low: a danger for the base only
@@ -124,9 +127,7 @@ def test_head_on_script_puts_the_obstacle_across_the_way_and_reports_each_run(ca
 def test_head_on_script_set_changes_the_gains_of_every_run_and_a_mistyped_one_is_refused(capsys):
     """``--set`` reaches the runs (the stiff set takes the base round the obstacle on another path than our
     gains, as in results.md's two head-on tables), and a name the model lacks is refused before any run."""
-    spec = importlib.util.spec_from_file_location("head_on", ROOT / "scripts" / "head_on.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = script("head_on")
     from vnav.study import STIFF_GAINS, head_on_family
     args = ["--radius", "0.6", "--y", "0.1", "--strategy", "convex", "--t-end", "12", "--jobs", "1"]
     assert module.main(args + [f"--set={k}={v}" for k, v in STIFF_GAINS.items()]) == 0
@@ -148,10 +149,7 @@ def test_head_on_script_set_changes_the_gains_of_every_run_and_a_mistyped_one_is
 
 @pytest.fixture(scope="module")
 def findings_map():
-    spec = importlib.util.spec_from_file_location("findings_map", ROOT / "scripts" / "findings_map.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return script("findings_map")
 
 
 def _map_row(scenario, strategy, lam, back, on, manoeuvres=0, success=True, peak=0.2):
