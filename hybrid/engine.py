@@ -200,7 +200,7 @@ class _Run:
         inside = g > 0 if tr.direction >= 0 else g < 0
         return 1 if inside else -1
 
-    def _jumped(self, tr: Transition, t: float, x_minus, x_plus, d_plus) -> set[str]:
+    def _jumped(self, tr: Transition, before, after) -> set[str]:
         """Watched guards of a self-loop's mode that the reset carried across zero in their direction.
 
         A reset can move a guard without any flow (a discrete variable it reads
@@ -211,8 +211,6 @@ class _Run:
         """
         if not self.watched:
             return set()
-        before = self.ns(t, x_minus, mode=tr.source)
-        after = self.ns(t, x_plus, mode=tr.target, d=d_plus)
         crossed = set()
         for other in self.model.outgoing(tr.source):
             if other.name == tr.name or other.name not in self.watched or other.guard is None:
@@ -227,23 +225,26 @@ class _Run:
                 crossed.add(other.name)
         return crossed
 
-    def _moved_off_by_reset(self, tr: Transition, t: float, x_minus, x_plus, d_plus) -> bool:
+    def _moved_off_by_reset(self, tr: Transition, before, after) -> bool:
         """Did a self-loop's reset move its own guard off its root, strictly to the non-firing side (a
         threshold raised, as in x - (2 - 0.5**n) with n + 1)?  Its value is then no residual of the root."""
-        if tr.target != tr.source or tr.guard is None or tr.direction == 0:
+        if tr.guard is None or tr.direction == 0:
             return False
-        g0 = self.guard(tr, self.ns(t, x_minus, mode=tr.source))
-        g1 = self.guard(tr, self.ns(t, x_plus, mode=tr.target, d=d_plus))
+        g0, g1 = self.guard(tr, before), self.guard(tr, after)
         return g1 * tr.direction < 0 and abs(g1) > 2 * abs(g0)
 
     def fire(self, tr: Transition, t: float, x_minus: np.ndarray, kind: str, skipped=()) -> bool:
         """Fire ``tr`` at ``t``; False when the run must stop."""
         x_plus, d_plus = self.apply_reset(tr, t, x_minus)
-        jumped = self._jumped(tr, t, x_minus, x_plus, d_plus) if tr.target == tr.source else set()
+        jumped, moved_off = set(), False
+        if tr.target == tr.source:   # the values at t_s- and after the reset, shared by both checks
+            before = self.ns(t, x_minus, mode=tr.source)
+            after = self.ns(t, x_plus, mode=tr.target, d=d_plus)
+            jumped, moved_off = self._jumped(tr, before, after), self._moved_off_by_reset(tr, before, after)
         if t != self.rooted_t:
             self.rooted, self.rooted_t = set(), t
         self.rooted.update(s.name for s in skipped)
-        if not self._moved_off_by_reset(tr, t, x_minus, x_plus, d_plus):
+        if not moved_off:
             self.rooted.add(tr.name)
         names = self.model.states
         self.trace.events.append(Event(
