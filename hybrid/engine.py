@@ -19,6 +19,9 @@ short:
   zero at the start of a segment counts as zero there; it fires only if the
   flow then really moves it into its firing region.  A watched guard on no
   root, strictly on its non-firing side, fires at its crossing however close.
+* **Jumps.**  A self-loop's reset that carries a watched guard across zero
+  fires it at that instant; one that puts it on zero (within ``guard_tol``,
+  not back on its old side) fires it there if the flow then moves it inwards.
 * **Simultaneity.**  Guards whose roots lie within ``simultaneous_tol`` of
   the first one trigger together; the highest ``priority`` wins, then the
   earliest declared; the others are recorded as skipped.
@@ -105,6 +108,8 @@ class _Run:
         # just after, their value is the root finder's residual, and re-arming applies to them
         self.rooted: set[str] = set()
         self.rooted_t = math.nan
+        # guards a self-loop's reset put on their boundary at rooted_t while the flow carries them inwards
+        self.landed: set[str] = set()
         self.progress = progress
         self.periods = {}
         for tr in automaton.transitions:
@@ -200,18 +205,22 @@ class _Run:
         inside = g > 0 if tr.direction >= 0 else g < 0
         return 1 if inside else -1
 
-    def _jumped(self, tr: Transition, before, after) -> set[str]:
-        """Watched guards of a self-loop's mode that the reset carried across zero in their direction.
+    def _jumped(self, tr: Transition, before, after) -> tuple[set[str], dict]:
+        """Watched guards of a self-loop's mode that the reset carried from strictly outside their firing
+        region: (the names of those it carried strictly inside, {name: (transition, the guard's sign before)} of
+        those it put onto zero or within ``guard_tol`` past it).
 
         A reset can move a guard without any flow (a discrete variable it reads
         changed, or a state was reset).  A jump from strictly outside to
         strictly inside the firing region is a crossing like any other; the
         guard is then no longer counted as watched, so the urgency rule fires
-        it at this instant.
+        it at this instant.  A jump onto the boundary (a state reset to the
+        threshold itself) is half a crossing: :meth:`fire` completes it when
+        the flow then moves the guard inwards.
         """
+        crossed, landed = set(), {}
         if not self.watched:
-            return set()
-        crossed = set()
+            return crossed, landed
         for other in self.model.outgoing(tr.source):
             if other.name == tr.name or other.name not in self.watched or other.guard is None:
                 continue
@@ -221,9 +230,20 @@ class _Run:
             if other.direction == 0:
                 if abs(g0) > self.guard_tol and abs(g1) > self.guard_tol and (g0 > 0) != (g1 > 0):
                     crossed.add(other.name)
-            elif self._side(other, g0) < 0 < self._side(other, g1):
-                crossed.add(other.name)
-        return crossed
+                elif abs(g0) > self.guard_tol and abs(g1) <= self.guard_tol and g1 * g0 <= 0:
+                    landed[other.name] = (other, math.copysign(1.0, g0))
+            elif self._side(other, g0) < 0:
+                side = self._side(other, g1)
+                if side > 0:
+                    crossed.add(other.name)
+                elif side == 0 and g1 * other.direction >= 0:
+                    landed[other.name] = (other, -float(other.direction))
+        return crossed, landed
+
+    def _ahead(self, tr: Transition, t: float, x) -> float:
+        """``tr``'s guard one short Euler step of the current mode's flow after ``(t, x)``."""
+        h = 1e-7 * max(1.0, abs(t))
+        return self.guard(tr, self.ns(t + h, x + h * self.flow(t, x)))
 
     def _moved_off_by_reset(self, tr: Transition, before, after) -> bool:
         """Did a self-loop's reset move its own guard off its root, strictly to the non-firing side (a
@@ -236,13 +256,15 @@ class _Run:
     def fire(self, tr: Transition, t: float, x_minus: np.ndarray, kind: str, skipped=()) -> bool:
         """Fire ``tr`` at ``t``; False when the run must stop."""
         x_plus, d_plus = self.apply_reset(tr, t, x_minus)
-        jumped, moved_off = set(), False
+        jumped, landed, moved_off = set(), {}, False
         if tr.target == tr.source:   # the values at t_s- and after the reset, shared by both checks
             before = self.ns(t, x_minus, mode=tr.source)
             after = self.ns(t, x_plus, mode=tr.target, d=d_plus)
-            jumped, moved_off = self._jumped(tr, before, after), self._moved_off_by_reset(tr, before, after)
+            jumped, landed = self._jumped(tr, before, after)
+            moved_off = self._moved_off_by_reset(tr, before, after)
         if t != self.rooted_t:
-            self.rooted, self.rooted_t = set(), t
+            self.rooted, self.rooted_t, self.landed = set(), t, set()
+        self.landed.discard(tr.name)
         self.rooted.update(s.name for s in skipped)
         if not moved_off:
             self.rooted.add(tr.name)
@@ -253,11 +275,17 @@ class _Run:
             discrete_before=dict(self.d), discrete_after=dict(d_plus), skipped=[s.name for s in skipped]))
         self.t, self.x, self.d, self.mode = t, x_plus, d_plus, tr.target
         if tr.target != tr.source:
-            self.watched = set()
+            self.watched, self.landed = set(), set()
         else:
             if tr.guard is not None:
                 self.watched.add(tr.name)  # taken: it fires again only on a new crossing
             self.watched -= jumped         # crossed by the reset: urgent now
+            # put on its boundary by the reset: urgent now if the flow carries it inwards (a state reset to
+            # the threshold and still rising), else watched as before (re-armed at the next segment)
+            for other, came_from in landed.values():
+                step = self._ahead(other, t, x_plus) - self.guard(other, self.ns(t, x_plus))
+                if step * came_from < 0:
+                    self.landed.add(other.name)
         if tr.is_clock:
             self.clock_fired[tr.name] = t
         events = self.trace.events
@@ -305,6 +333,8 @@ class _Run:
                 if self.clock_active(tr) and self.clock_due(tr, self.t):
                     found.append(tr)
             elif tr.guard is None:
+                found.append(tr)
+            elif tr.name in self.landed:
                 found.append(tr)
             elif tr.name not in self.watched:
                 g = self.guard(tr, ns)
@@ -471,9 +501,7 @@ class _Run:
         # the side is the one the flow moves it to (an Euler step ahead).
         start_value = {1: 1e-300, -1: -1e-300, 0: 1e-300}[tr.direction]
         if neutral and tr.direction == 0:
-            h = 1e-7 * max(1.0, abs(t_start))
-            ahead = self.guard(tr, self.ns(t_start + h, x_start + h * self.flow(t_start, x_start)))
-            start_value = -1e-300 if ahead < 0 else 1e-300
+            start_value = -1e-300 if self._ahead(tr, t_start, x_start) < 0 else 1e-300
 
         def event(t, y):
             if neutral and t == t_start:

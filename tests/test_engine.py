@@ -89,6 +89,40 @@ def test_a_reset_that_moves_a_guard_away_from_zero_is_not_a_crossing():
     assert {e.name for e in trace.events} == {"tick"} and trace.final_mode == "a"
 
 
+_RESET_ONTO = """
+states: [x]
+params: {r: 1.0, s: 1.0}
+discrete: {n: 0}
+modes:
+  a: {flow: {x: "s*cos(t)"}}
+  b: {flow: {x: "0"}, terminal: true}
+transitions:
+  - {name: tick, from: a, to: a, every: 0.5, reset: {x: "r", n: "n + 1"}, when: "n < 1"}
+  - {name: up, from: a, to: b, guard: "x - 1", direction: DIRECTION}
+initial: {mode: a, state: {x: 0.0}}
+"""
+
+
+@pytest.mark.parametrize("r", [1.0, 1.0 + 1e-12, 1.0 + 5e-10])
+@pytest.mark.parametrize("direction", ["rising", "either"])
+def test_a_reset_onto_the_threshold_fires_the_guard_when_the_flow_carries_it_inwards(direction, r):
+    """x = sin t < 1 until the tick at t = 0.5 resets it to the threshold itself (or within guard_tol past
+    it) while x' = cos t > 0: the guard has come from below and goes on rising, a crossing at t = 0.5.
+    (It was missed: on zero, it counted as re-armed and never fired.)"""
+    trace = simulate(model(_RESET_ONTO.replace("DIRECTION", direction)), 6.0, params={"r": r})
+    assert [(e.name, e.t) for e in trace.events] == [("tick", 0.5), ("up", 0.5)]
+    assert trace.final_mode == "b"
+
+
+@pytest.mark.parametrize("direction", ["rising", "either"])
+def test_a_reset_onto_the_threshold_moving_back_waits_for_the_crossing(direction):
+    """The same reset with x' = -cos t < 0 at t = 0.5: x leaves the threshold downwards and comes back up
+    through it where 1 - sin t + sin 0.5 = 1 rises, at t = pi - 0.5, and fires there."""
+    trace = simulate(model(_RESET_ONTO.replace("DIRECTION", direction)), 6.0, params={"s": -1.0})
+    assert [e.name for e in trace.events] == ["tick", "up"]
+    assert trace.events[1].t == pytest.approx(math.pi - 0.5, abs=1e-9)
+
+
 def test_guard_on_zero_at_entry_waits_for_a_real_crossing():
     m = model("""
 states: [x]
