@@ -314,3 +314,63 @@ def test_parameters_and_initial_values_of_the_wrong_kind_are_refused_before_the_
     with pytest.raises(SimulationError) as info:
         simulate(model, t_end=1.0, **kwargs)
     assert str(info.value) == message
+
+
+_SAWTOOTH = """
+states: [x]
+params: {th: 1.0, drop: 0.5, p: 0.37, jump: 0.2, land: 3, past: 0.0}
+discrete: {n: 0}
+modes:
+  a: {flow: {x: "1"}}
+transitions:
+  - {name: up, from: a, to: a, guard: "x - th", direction: rising, reset: {x: "x - drop"}}
+  - {name: tick, from: a, to: a, every: p,
+     reset: {x: "th + past if n % land == land - 1 else x + jump", n: "n + 1"}}
+initial: {mode: a, state: {x: 0.0}}
+"""
+
+
+def _sawtooth_events(x0, th, drop, p, jump, land, past, t_end):
+    """The sawtooth's events by an independent loop with exact crossing times (x' = 1): ``up`` where x
+    reaches th, a tick every p that raises x by ``jump`` or (every ``land``-th tick) puts it on th + past;
+    a tick that takes x to th or beyond is followed by ``up`` at the same instant."""
+    t, x, n, k, events = 0.0, x0, 0, 1, []
+    while True:
+        t_cross, t_tick = t + (th - x), k * p
+        if min(t_cross, t_tick) > t_end:
+            return events
+        if t_cross < t_tick:
+            t, x = t_cross, th - drop
+            events.append(("up", t))
+            continue
+        x += t_tick - t
+        t, k = t_tick, k + 1
+        x = th + past if n % land == land - 1 else x + jump
+        n += 1
+        events.append(("tick", t))
+        if x >= th:
+            events.append(("up", t))
+            x -= drop
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_random_sawtooths_give_the_events_of_an_independent_loop(seed):
+    """Random thresholds, drops, periods, jumps and landings (a tick resetting x onto the threshold, or
+    within guard_tol past it): every event of the engine, in order, at the independent loop's time. The
+    draws keep crossings and ticks at least 1e-6 s apart, where the order would be a matter of tolerance."""
+    rng = np.random.default_rng(seed)
+    while True:
+        values = dict(th=float(rng.uniform(0.5, 1.5)), drop=float(rng.uniform(0.3, 0.9)),
+                      p=float(rng.uniform(0.1, 0.6)), jump=float(rng.uniform(0.02, 0.25)),
+                      land=int(rng.integers(2, 5)), past=float(rng.choice([0.0, 0.0, 1e-12, 5e-10])))
+        x0 = float(rng.uniform(0.0, 0.4))
+        expected = _sawtooth_events(x0, t_end=12.0, **values)
+        times = sorted({t for _, t in expected})
+        ticks = [t for name, t in expected if name == "tick"]
+        if all(min(abs(t - s) for s in ticks) > 1e-6 for name, t in expected if name == "up" and t not in ticks):
+            break
+    trace = simulate(model(_SAWTOOTH), 12.0, params=values, initial={"x": x0})
+    got = [(e.name, e.t) for e in trace.events]
+    assert trace.status == "completed" and len(times) > 20
+    assert [name for name, _ in got] == [name for name, _ in expected]
+    np.testing.assert_allclose([t for _, t in got], [t for _, t in expected], rtol=0, atol=1e-9)
