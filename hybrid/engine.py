@@ -335,7 +335,8 @@ class _Run:
             elif tr.guard is None:
                 found.append(tr)
             elif tr.name in self.landed:
-                found.append(tr)
+                if self._side(tr, self.guard(tr, ns)) >= 0:   # still there (no later reset moved it back)
+                    found.append(tr)
             elif tr.name not in self.watched:
                 g = self.guard(tr, ns)
                 if (tr.direction > 0 and g > self.guard_tol) or (tr.direction < 0 and g < -self.guard_tol):
