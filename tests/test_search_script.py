@@ -1,6 +1,7 @@
 """scripts/manoeuvre_search.py: its families draw what their docstrings say, and one variant runs."""
 
 import importlib.util
+import json
 import math
 
 import numpy as np
@@ -187,3 +188,33 @@ def test_the_findings_map_refuses_a_figure_name_it_cannot_write_before_running(f
     with pytest.raises(SystemExit) as stop:
         findings_map.main(["--out", "map.txt"])
     assert stop.value.code == 2 and "--out map.txt: the file name must end with .png" in capsys.readouterr().err
+
+
+def test_the_study_s_switching_instants_do_not_depend_on_the_solver_tolerance(tmp_path):
+    """scripts/tolerance_check.py on test 1 (40 s): at the study's tolerances (rtol 1e-7) and looser (1e-6)
+    the outcome, the switches and the manoeuvres are those of a run at rtol 1e-9, and every switching
+    instant is within 1e-7 s (dynamical sequencing; measured 1.3e-9) or 1e-4 s (convex combination, whose
+    blends cross the envelopes of eqs 18-19 at a shallow angle; measured 4.3e-6) of the tighter run's."""
+    module = script("tolerance_check")
+    out = tmp_path / "tol.json"
+    assert module.main(["--scenarios", "test1", "--t-end", "40", "--jobs", "2", "--quiet", "--json", str(out)]) == 0
+    rows = json.loads(out.read_text())
+    assert {(r["strategy"], r["setting"]) for r in rows} == {(s, g) for s in ("convex", "dynamical")
+                                                           for g in ("looser", "study", "tighter")}
+    for row in rows:
+        a = row["agreement"]
+        assert a["same_status"] and a["same_switches"] and a["same_manoeuvres"], row["setting"]
+        assert row["metrics"]["switch_count"] >= 6
+        bound = 1e-7 if row["strategy"] == "dynamical" else 1e-4
+        assert a["max_switch_dt_s"] < bound * (10 if row["setting"] == "looser" else 1)
+        if row["setting"] != "tighter":   # the solver settings took effect: not the same run again
+            assert a["max_switch_dt_s"] > 0.0
+        assert a["min_clearance_dm"] < 1e-5 and a["path_length_dm"] < 1e-5
+    tighter = [r for r in rows if r["setting"] == "tighter"]
+    assert all(r["agreement"]["max_switch_dt_s"] == 0.0 for r in tighter)   # the reference against itself
+
+
+def test_the_tolerance_check_refuses_a_scenario_it_cannot_find(capsys):
+    with pytest.raises(SystemExit) as stop:
+        script("tolerance_check").main(["--scenarios", "test9"])
+    assert stop.value.code == 2 and "test9" in capsys.readouterr().err

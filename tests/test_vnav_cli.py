@@ -117,3 +117,35 @@ def test_an_animation_that_is_not_a_gif_is_refused_before_the_run(tmp_path, caps
     monkeypatch.setattr(vnav.runner, "run", lambda *a, **k: (_ for _ in ()).throw(AssertionError("ran")))
     assert main(["run", str(MODELS / "scenarios" / "test2.yaml"), "--animate", str(tmp_path / "a.txt")]) == 2
     assert f"--animate {tmp_path / 'a.txt'}: the file name must end with .gif" in capsys.readouterr().err
+
+
+def test_run_set_and_solver_options_reach_the_run_and_are_recorded(tmp_path):
+    """`vnav run --set lambda_vs=0.3 --rtol 1e-9`: the metrics are those of vnav.runner.run with the same
+    parameter and solver option, and the JSON says what was changed."""
+    from vnav.metrics import run_metrics
+    from vnav.runner import run
+    scenario = str(MODELS.parent / "tests" / "scenarios" / "free.yaml")
+    out = tmp_path / "m.json"
+    assert main(["run", scenario, "--strategy", "vs", "--t-end", "10", "--set", "lambda_vs=0.3", "--rtol", "1e-9",
+                 "--json", str(out)]) == 0
+    m = json.loads(out.read_text())
+    assert m["set"] == {"lambda_vs": 0.3} and m["solver"] == {"rtol": 1e-9}
+    scene, trace = run(scenario, "vs", t_end=10.0, params={"lambda_vs": 0.3}, rtol=1e-9)
+    direct = run_metrics(scene, trace, "vs")
+    assert m["final_feature_error_px"] == pytest.approx(direct["final_feature_error_px"], rel=1e-12)
+    scene, trace = run(scenario, "vs", t_end=10.0)   # the model's own gain is slower: further from the goal
+    assert run_metrics(scene, trace, "vs")["final_feature_error_px"] > 1.5 * m["final_feature_error_px"]
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--set", "lamda_vs=0.3"], "did you mean 'lambda_vs'"),
+    (["--set", "lambda_vs"], "NAME=NUMBER"),
+    (["--rtol", "0"], "--rtol must be a positive number"),
+    (["--max-step", "-1"], "--max-step must be a positive number"),
+])
+@pytest.mark.parametrize("command", ["run", "compare"])
+def test_run_and_compare_refuse_bad_changes_before_running(command, args, message, capsys):
+    scenario = str(MODELS / "scenarios" / "test1.yaml")
+    with pytest.raises(SystemExit) as stop:
+        main([command, scenario, "--t-end", "1"] + args)
+    assert stop.value.code == 2 and message in capsys.readouterr().err

@@ -49,15 +49,36 @@ def _scenario(args):
     return scenario
 
 
+def _overrides(args) -> tuple[dict, dict]:
+    """``--set`` values (checked against the model of every strategy the command runs) and solver options."""
+    params = dict(args.set or [])
+    strategies = [args.strategy] if hasattr(args, "strategy") else ["convex", "dynamical"]
+    check_parameters(args.parser, params, strategies)
+    solver = {}
+    for option, key in (("--rtol", "rtol"), ("--atol", "atol"), ("--max-step", "max_step")):
+        value = getattr(args, key)
+        if value is not None:
+            if not (math.isfinite(value) and value > 0):
+                args.parser.error(f"{option} must be a positive number, got {value:g}")
+            solver[key] = value
+    return params, solver
+
+
+def _recorded(metrics: dict, params: dict, solver: dict) -> dict:
+    """The metrics with what the command changed: ``set`` (parameters) and ``solver`` (options)."""
+    return {**metrics, "set": params, "solver": solver}
+
+
 def cmd_run(args) -> int:
     from .metrics import run_metrics
     from .plots import RunSamples, animate, figure_run
     from .runner import run
     scenario = _scenario(args)
+    params, solver = _overrides(args)
     check_outputs(args, {"--json": False, "--events": False, "--plots": True, "--animate": (".gif",)})
-    scenario, trace = run(scenario, args.strategy, sampled=args.sampled, t_end=args.t_end,
-                          progress=args.progress)
-    metrics = run_metrics(scenario, trace, args.strategy)
+    scenario, trace = run(scenario, args.strategy, sampled=args.sampled, t_end=args.t_end, params=params,
+                          progress=args.progress, **solver)
+    metrics = _recorded(run_metrics(scenario, trace, args.strategy), params, solver)
     print(_summary(metrics))
     for s in metrics["switches"]:
         jump = f"  jump {s['jump']:.2e}" if "jump" in s else ""
@@ -84,11 +105,12 @@ def cmd_compare(args) -> int:
     from .runner import run
     runs, table = {}, []
     scenario = _scenario(args)
+    params, solver = _overrides(args)
     check_outputs(args, {"--json": False, "--plots": True})
     for strategy in ("convex", "dynamical"):
-        _, trace = run(scenario, strategy, sampled=args.sampled, t_end=args.t_end)
+        _, trace = run(scenario, strategy, sampled=args.sampled, t_end=args.t_end, params=params, **solver)
         runs[strategy] = trace
-        table.append(run_metrics(scenario, trace, strategy))
+        table.append(_recorded(run_metrics(scenario, trace, strategy), params, solver))
         print(_summary(table[-1]))
     written = [_write_json("--json", args.json, table)] if args.json else []
     if args.plots:
@@ -182,6 +204,18 @@ def cmd_sweep(args) -> int:
     return code or (RUN_ERROR if any(row["status"] == "error" for row in rows) else 0)
 
 
+def _change_options(parser: argparse.ArgumentParser) -> None:
+    """``--set`` and the solver options of ``vnav run`` and ``vnav compare``."""
+    parser.add_argument("--set", action="append", type=assignment, metavar="NAME=VALUE",
+                        help="a model parameter (a gain, a distance) for this run, e.g. --set lambda_ca=2 "
+                             "(repeatable)")
+    solver = parser.add_argument_group("solver (defaults: vnav.runner.SOLVER)")
+    solver.add_argument("--rtol", type=float, help="relative tolerance of solve_ivp (default 1e-7)")
+    solver.add_argument("--atol", type=float, help="absolute tolerance (default 1e-9)")
+    solver.add_argument("--max-step", type=float, help="largest solver step in s (default 0.05)")
+    parser.set_defaults(parser=parser)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="vnav", description="Vision-based navigation with sequenced controllers.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -199,6 +233,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--plots", metavar="DIR", help="write figures (PNG and SVG)")
     run.add_argument("--animate", metavar="OUT.gif", help="write an animation")
     run.add_argument("--progress", action="store_true")
+    _change_options(run)
     run.set_defaults(run=cmd_run)
 
     compare = sub.add_parser("compare", help="both strategies on one scenario")
@@ -209,6 +244,7 @@ def build_parser() -> argparse.ArgumentParser:
                          help="sense obstacles with the 16-sonar ring (optional noise, m)")
     compare.add_argument("--json", metavar="OUT")
     compare.add_argument("--plots", metavar="DIR", default=None)
+    _change_options(compare)
     compare.set_defaults(run=cmd_compare)
 
     sw = sub.add_parser("sweep", help="runs over a grid of parameter values, to a table of metrics")

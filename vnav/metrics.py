@@ -285,3 +285,21 @@ def run_metrics(scenario, trace, strategy: str, dt: float = 0.01) -> dict:
         "events": len(trace.events),
         "parameters": PARAMETERS.get("dynamical" if strategy.startswith("dynamical") else strategy, {}),
     }
+
+
+def agreement(reference: dict, other: dict) -> dict:
+    """How far the metrics of one run (``other``) are from those of the same run made more accurately
+    (``reference``, e.g. at tighter solver tolerances): the same outcome and sequence of switches, and the
+    largest differences of the switching instants and of the main numbers."""
+    ref_sw, oth_sw = reference["switches"], other["switches"]
+    same_switches = [(s["name"], s["to"]) for s in ref_sw] == [(s["name"], s["to"]) for s in oth_sw]
+    return {
+        "same_status": reference["status"] == other["status"],
+        "same_switches": same_switches,
+        "same_manoeuvres": reference["manoeuvres"] == other["manoeuvres"],
+        "max_switch_dt_s": (max((abs(a["t"] - b["t"]) for a, b in zip(ref_sw, oth_sw)), default=0.0)
+                            if same_switches else None),
+        "t_final_dt_s": abs(reference["t_final_s"] - other["t_final_s"]),
+        "min_clearance_dm": abs(reference["min_clearance_m"] - other["min_clearance_m"]),
+        "path_length_dm": abs(reference["path_length_m"] - other["path_length_m"]),
+    }

@@ -97,6 +97,39 @@ def _pool_map(function, *iterables, jobs: int, desc: str, progress: bool):
             yield result
 
 
+#: solver settings of the tolerance check, against the last: looser than the study's, the study's own
+#: (vnav.runner.SOLVER: RK45, rtol 1e-7, atol 1e-9, steps up to 50 ms), tighter
+TOLERANCES = {
+    "looser": {"rtol": 1e-6, "atol": 1e-8},
+    "study": {},
+    "tighter": {"rtol": 1e-9, "atol": 1e-11, "max_step": 0.02},
+}
+
+
+def _tolerance_one(job):
+    scenario, strategy, setting_name, sampled, t_end = job
+    warnings.simplefilter("ignore")
+    from .metrics import run_metrics
+    from .runner import run
+    scene, trace = run(scenario, strategy, sampled=sampled, t_end=t_end, **TOLERANCES[setting_name])
+    return run_metrics(scene, trace, strategy)
+
+
+def tolerance_check(scenarios, strategies=STRATEGIES, sampled=None, t_end=None, jobs: int | None = None,
+                    progress: bool = False) -> list[dict]:
+    """Each (scenario file, strategy) at every solver setting of :data:`TOLERANCES`: one row per run with
+    its ``metrics`` and their ``agreement`` (:func:`vnav.metrics.agreement`) with the run at the last,
+    tightest setting."""
+    from .metrics import agreement
+    jobs_ = [(str(f), st, name, sampled, t_end) for f in scenarios for st in strategies for name in TOLERANCES]
+    metrics = list(_pool_map(_tolerance_one, jobs_, jobs=jobs, desc="tolerances", progress=progress))
+    runs = {job[:3]: m for job, m in zip(jobs_, metrics)}
+    reference = list(TOLERANCES)[-1]
+    return [{"scenario": m["scenario"], "strategy": job[1], "setting": job[2], "solver": TOLERANCES[job[2]],
+             "agreement": agreement(runs[(job[0], job[1], reference)], m), "metrics": m}
+            for job, m in zip(jobs_, metrics)]
+
+
 def stiff_study(jobs: int | None = None, scenarios=None, progress: bool = False, samples: dict | None = None) -> list[dict]:
     """The paper's tests, continuous and under the hold, with :data:`STIFF_GAINS`: rows as those of
     :func:`vnav.sweep.sweep`, continuous runs first; ``samples``, when given, receives the
