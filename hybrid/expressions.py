@@ -142,7 +142,9 @@ def compile_expression(text: Any, location=None) -> Expression:
     try:
         tree = ast.parse(source, mode="eval")
     except SyntaxError as exc:
-        raise ExpressionError(f"invalid expression {source!r}: {exc.msg} at column {exc.offset}") from None
+        # the parser gives a 1-based column, or 0 when the text ends before the expression does
+        place = f"at column {exc.offset}" if exc.offset and exc.offset <= len(source) else "at its end"
+        raise ExpressionError(f"invalid expression {source!r}: {exc.msg} {place}") from None
     names: set[str] = set()
     for node in ast.walk(tree):
         if not isinstance(node, _ALLOWED_NODES):

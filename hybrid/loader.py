@@ -8,6 +8,7 @@ problems found in one pass are reported together.
 from __future__ import annotations
 
 import difflib
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +24,16 @@ TRANSITION_KEYS = {"name", "from", "to", "guard", "direction", "when", "reset", 
                    "description"}
 INITIAL_KEYS = {"mode", "state", "discrete"}
 OPTION_KEYS = {"method", "rtol", "atol", "max_step", "first_step"}
+
+
+class _Unreadable:
+    """What :meth:`_Reader.function` gives for an expression that does not compile: it reads no names, so
+    the checks of the whole model can still run (and report everything else) on a model that is rejected."""
+
+    names = frozenset()
+
+    def __call__(self, ns):  # pragma: no cover - a model with one is never built
+        raise ModelError("this expression did not compile")
 
 
 class _Reader:
@@ -62,7 +73,8 @@ class _Reader:
                            f"unknown field '{key}' in {what}{hint}")
 
     def function(self, container, key, what: str):
-        """Compile an expression or resolve a reference; None on error."""
+        """Compile an expression or resolve a reference; on error, record it and give an
+        :class:`_Unreadable` in its place."""
         value = container[key]
         where = self.where(container, key)
         try:
@@ -71,7 +83,7 @@ class _Reader:
             return compile_expression(value, where)
         except ExpressionError as exc:
             self.error(where, f"{what}: {exc}")
-            return None
+            return _Unreadable()
 
     def number(self, container, key, what: str, default=None):
         value = container.get(key, default)
@@ -138,7 +150,8 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
     r.unknown_keys(data, TOP_KEYS, "the model")
 
     states = data.get("states")
-    if not isinstance(states, list) or not all(isinstance(s, str) and s.isidentifier() for s in states):
+    states_ok = isinstance(states, list) and all(isinstance(s, str) and s.isidentifier() for s in states)
+    if not states_ok:
         r.error(r.where(data, "states") if "states" in data else r.where(data),
                 "field 'states' must be a list of names, e.g. 'states: [x, v]'")
         states = []
@@ -255,7 +268,9 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
         offset = r.number(body, "offset", f"transition '{name}': 'offset'")
         transitions.append(Transition(name, str(body.get("from")), str(body.get("to")), guard,
                                       DIRECTIONS[direction], when, reset, priority, period, offset,
-                                      order=index, location=where))
+                                      order=index, location=where,
+                                      field_locations={key: r.where(body, key) for key in ("from", "to", "every")
+                                                       if key in body}))
 
     initial = r.mapping(data, "initial", "{mode: ..., state: {...}}", required=True) or LocatedDict()
     if isinstance(initial, LocatedDict):
@@ -277,15 +292,22 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
         else:
             discrete[key] = r.value(raw_initial_discrete, key, "discrete variable")
 
-    if r.errors:
-        raise ModelError(diagnostics=r.errors)
     where_initial = initial.where("mode") if isinstance(initial, LocatedDict) else Location(source, 0, 0)
+    if r.errors and not (states_ok and raw_modes):
+        raise ModelError(diagnostics=r.errors)   # the checks of the whole model would only repeat these
     try:
-        return Automaton(name=str(data.get("name", Path(source).stem)), states=states, modes=modes,
-                         transitions=transitions, initial_mode=initial_mode, initial_state=initial_state,
-                         params=params, discrete=discrete, signals=signals, source=source, options=options,
-                         initial_location=initial.where() if isinstance(initial, LocatedDict) else None)
+        with warnings.catch_warnings():
+            if r.errors:   # rejected anyway: its warnings are noise
+                warnings.simplefilter("ignore")
+            automaton = Automaton(name=str(data.get("name", Path(source).stem)), states=states, modes=modes,
+                                  transitions=transitions, initial_mode=initial_mode, initial_state=initial_state,
+                                  params=params, discrete=discrete, signals=signals, source=source, options=options,
+                                  initial_location=initial.where() if isinstance(initial, LocatedDict) else None)
     except ModelError as exc:
+        # the checks of the whole model (names, modes, references) with what could be read: every problem at once
         fixed = [(where_initial if loc.line == 0 and "initial" in msg else
                   (loc if loc.line else Location(source, 1, 1)), msg) for loc, msg in exc.diagnostics]
-        raise ModelError(diagnostics=fixed) from None
+        raise ModelError(diagnostics=sorted(r.errors + fixed, key=lambda d: (d[0].line, d[0].col))) from None
+    if r.errors:
+        raise ModelError(diagnostics=r.errors)
+    return automaton

@@ -108,6 +108,8 @@ class Transition:
     offset: float | None = None
     order: int = 0
     location: Location | None = field(default=None, compare=False, repr=False)
+    #: where each field's value is written (``from``, ``to``, ``every``), for errors that concern one
+    field_locations: dict = field(default_factory=dict, compare=False, repr=False)
 
     @property
     def is_clock(self) -> bool:
@@ -355,17 +357,19 @@ class Automaton:
             names.add(tr.name)
             for end, mode in (("from", tr.source), ("to", tr.target)):
                 if mode not in self.modes:
-                    errors.append((where, f"transition {tr.name!r}: '{end}: {mode}' is not a mode; modes are "
+                    errors.append((tr.field_locations.get(end, where),
+                                   f"transition {tr.name!r}: '{end}: {mode}' is not a mode; modes are "
                                           f"{sorted(self.modes)}"))
             if tr.guard is None and tr.when is None and tr.period is None:
                 errors.append((where, f"transition {tr.name!r} has neither 'guard', 'when' nor 'every'; "
                                       f"it could never fire"))
+            where_every = tr.field_locations.get("every", where)
             if isinstance(tr.period, str):
                 if tr.period not in self.params:
-                    errors.append((where, f"transition {tr.name!r}: 'every: {tr.period}' names no parameter; give "
-                                          f"a number of seconds or a parameter name"))
+                    errors.append((where_every, f"transition {tr.name!r}: 'every: {tr.period}' names no parameter; "
+                                                f"give a number of seconds or a parameter name"))
             elif tr.period is not None and (not np.isfinite(tr.period) or tr.period <= 0):
-                errors.append((where, f"transition {tr.name!r}: 'every' must be a positive number of seconds"))
+                errors.append((where_every, f"transition {tr.name!r}: 'every' must be a positive number of seconds"))
             if tr.period is not None and tr.guard is not None:
                 errors.append((where, f"transition {tr.name!r}: a time event ('every') cannot also have a guard"))
             source_outputs = set(self.modes[tr.source].outputs) if tr.source in self.modes else set()
@@ -380,8 +384,8 @@ class Automaton:
             if isinstance(tr.reset, Mapping):
                 for target, fn in tr.reset.items():
                     if target not in self.states and target not in self.discrete:
-                        errors.append((where, f"transition {tr.name!r}: reset of {target!r}, which is neither a "
-                                              f"state nor a discrete variable"))
+                        errors.append((self._loc(tr, fn), f"transition {tr.name!r}: reset of {target!r}, which is "
+                                                          f"neither a state nor a discrete variable"))
                     for missing in sorted(names_read(fn) - base - source_outputs):
                         errors.append((self._loc(tr, fn), f"transition {tr.name!r}: reset of {target!r} reads "
                                                           f"undefined name "

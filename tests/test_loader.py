@@ -81,7 +81,28 @@ def test_undefined_name_in_expression_points_at_the_value():
 
 def test_unknown_mode_in_transition():
     lines = errors_of(GUIDE_FORM.replace("to: off", "to: of"))
-    assert any("'to: of' is not a mode" in line and line.startswith("bad.yaml:15:5:") for line in lines), lines
+    assert any("'to: of' is not a mode" in line and line.startswith("bad.yaml:17:9:") for line in lines), lines
+
+
+def test_every_problem_of_a_file_is_reported_at_once_syntax_and_references_together():
+    """An expression that does not parse, a field of the wrong kind, a transition to no mode and a reset of
+    no state: one `hybrid check` lists all four, in file order (the references were only checked once the
+    file had parsed, so fixing the first two revealed the others)."""
+    text = (GUIDE_FORM.replace('"-a*x + heat"', '"-a*x +"').replace("direction: rising", "direction: up")
+            .replace("to: off", "to: of").replace('reset: {count: "count + 1"}', 'reset: {cnt: "count + 1"}'))
+    lines = errors_of(text)
+    assert len(lines) == 4, lines
+    assert lines[0].startswith("bad.yaml:8:15:") and "invalid expression '-a*x +': invalid syntax at its end" in lines[0]
+    assert lines[1].startswith("bad.yaml:17:9:") and "'to: of' is not a mode" in lines[1]
+    assert lines[2].startswith("bad.yaml:19:16:") and "direction must be rising, falling or either" in lines[2]
+    assert lines[3].startswith("bad.yaml:20:18:") and "reset of 'cnt', which is neither" in lines[3]
+
+
+def test_an_expression_that_does_not_parse_adds_no_cascade_of_its_own():
+    """A guard that does not compile is reported once: not also as a transition with no guard, nor as
+    reading nothing defined."""
+    lines = errors_of(GUIDE_FORM.replace("guard: too_hot ", 'guard: "x -* high"'))
+    assert len(lines) == 1 and "guard: invalid expression 'x -* high': invalid syntax at column 4" in lines[0], lines
 
 
 def test_transition_without_guard_or_when_is_an_error():
