@@ -12,6 +12,11 @@ after LEAVE starts at d1"); `vnav reproduce` runs it again with the stiffer coll
 ``vnav.study.STIFF_GAINS``:
 
     python scripts/head_on.py --set lambda_ca=2 --set k_coll=0.2 --set beta_ca=0.06
+
+``--height`` makes the obstacle tall enough to hide the landmark (collision and occlusion risks from one
+obstacle, docs/theory.md, "A tall obstacle across the way"):
+
+    python scripts/head_on.py --radius 0.3 0.4 0.6 --y 0.3 0.5 0.7 0.9 --height 1.5
 """
 
 from __future__ import annotations
@@ -29,15 +34,18 @@ def main(argv=None) -> int:
     parser.add_argument("--y", type=float, nargs="+", default=list(HEAD_ON["y"]))
     parser.add_argument("--strategy", nargs="+", default=list(STRATEGIES))
     parser.add_argument("--t-end", type=float, default=HEAD_ON_T_END)
+    parser.add_argument("--height", type=float, help="the obstacle's height in m (default 0.1: a danger for the "
+                                                     "base only; from 0.4 m it can hide the landmark)")
     parser.add_argument("--jobs", type=worker_count, default=None, help=JOBS_HELP % default_jobs())
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", type=assignment,
                         help="a model parameter (a gain) for every run, e.g. --set lambda_ca=2 (repeatable)")
     args = parser.parse_args(argv)
-    if args.t_end <= 0 or any(r <= 0 for r in args.radius):
-        parser.error("--t-end and --radius must be positive")
+    if args.t_end <= 0 or any(r <= 0 for r in args.radius) or (args.height is not None and args.height <= 0):
+        parser.error("--t-end, --radius and --height must be positive")
     params = dict(args.set)
     check_parameters(parser, params, args.strategy)
-    rows = head_on_family(args.radius, args.y, args.strategy, args.t_end, jobs=args.jobs, params=params or None)
+    rows = head_on_family(args.radius, args.y, args.strategy, args.t_end, jobs=args.jobs, params=params or None,
+                          height=args.height)
     for row in rows:
         print(", ".join(f"{k}={round(v, 3) if isinstance(v, float) else v}" for k, v in row.items()), flush=True)
     for st in args.strategy:

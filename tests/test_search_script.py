@@ -125,6 +125,20 @@ def test_head_on_script_puts_the_obstacle_across_the_way_and_reports_each_run(ca
     assert "dynamical: 0 of 1 arrive; 0 turn the base through more than 360 deg" in out
 
 
+def test_head_on_height_makes_the_obstacle_hide_the_landmark(capsys):
+    """``--height 1.5``: the obstacle of radius 0.3 m centred 0.3 m off the straight way, tall now, stands
+    between camera and landmark from the start, so Remark 1 stops the robot at once; at its own 0.1 m it is
+    below the line of sight and the run goes on."""
+    module = script("head_on")
+    args = ["--radius", "0.3", "--y", "0.3", "--strategy", "dynamical", "--t-end", "2", "--jobs", "1"]
+    assert module.main(args + ["--height", "1.5"]) == 0
+    assert "status=occlusion_unavoidable, t_final_s=0.0," in capsys.readouterr().out
+    assert module.main(args) == 0
+    assert "status=timeout, t_final_s=2.0," in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        module.main(args + ["--height", "0"])
+
+
 def test_head_on_script_set_changes_the_gains_of_every_run_and_a_mistyped_one_is_refused(capsys):
     """``--set`` reaches the runs (the stiff set takes the base round the obstacle on another path than our
     gains, as in results.md's two head-on tables), and a name the model lacks is refused before any run."""

@@ -160,10 +160,13 @@ def approach_scenario(clearance: float):
     return _approach_with(lambda base, ob: {"y": base.start[1] + ob.radius + base.geometry.body_radius + clearance})
 
 
-def head_on_scenario(radius: float, y: float, x: float = 3.5):
+def head_on_scenario(radius: float, y: float, x: float = 3.5, height: float | None = None):
     """approach.yaml with its low obstacle of ``radius`` centred at (``x``, ``y``): across the straight way
-    (y = 0) when ``y`` < radius + body radius (``scripts/head_on.py``, docs/theory.md)."""
-    return dataclasses.replace(_approach_with(lambda base, ob: {"x": x, "y": y, "radius": radius}), name="head_on")
+    (y = 0) when ``y`` < radius + body radius (``scripts/head_on.py``, docs/theory.md); ``height`` (m) makes
+    it taller (from 0.4 m, the landmark's height, it can hide the landmark)."""
+    tall = {} if height is None else {"height": height}
+    return dataclasses.replace(_approach_with(lambda base, ob: {"x": x, "y": y, "radius": radius, **tall}),
+                               name="head_on")
 
 
 #: the head-on family: approach.yaml's low obstacle across the straight way, of these radii (m) and centred
@@ -172,7 +175,7 @@ HEAD_ON = {"radius": (0.4, 0.6, 0.8), "y": (0.1, 0.4, 0.7)}
 HEAD_ON_T_END = 200.0
 #: what the head-on table keeps of each run's metrics
 HEAD_ON_FIELDS = ("status", "t_final_s", "min_clearance_m", "heading_range_deg", "path_length_m", "manoeuvres",
-                  "peak_delta_ca_m", "back_on_xi0_s", "time_on_xi0_s")
+                  "min_linear_velocity", "peak_delta_ca_m", "back_on_xi0_s", "time_on_xi0_s", "time_in_controller_s")
 
 
 #: the head-on geometry (radius, y) whose runs results.md draws: the widest obstacle, nearest the straight way
@@ -180,12 +183,12 @@ HEAD_ON_SHOWN = (0.8, 0.1)
 
 
 def _head_on_one(job):
-    radius, y, strategy, t_end, params, keep = job
+    radius, y, strategy, t_end, params, keep, height = job
     warnings.simplefilter("ignore")
     from .metrics import run_metrics
     from .plots import RunSamples
     from .runner import run
-    scenario, trace = run(head_on_scenario(radius, y), strategy, t_end=t_end, params=params)
+    scenario, trace = run(head_on_scenario(radius, y, height=height), strategy, t_end=t_end, params=params)
     metrics = run_metrics(scenario, trace, strategy)
     row = {"radius_m": radius, "y_m": y, "strategy": strategy, **{k: metrics[k] for k in HEAD_ON_FIELDS}}
     return row, RunSamples.of(trace) if keep else None
@@ -193,12 +196,13 @@ def _head_on_one(job):
 
 def head_on_family(radii=HEAD_ON["radius"], ys=HEAD_ON["y"], strategies=STRATEGIES, t_end: float = HEAD_ON_T_END,
                    jobs: int | None = None, progress: bool = False, params: dict | None = None,
-                   samples: dict | None = None, drawn=None) -> list[dict]:
+                   samples: dict | None = None, drawn=None, height: float | None = None) -> list[dict]:
     """Both strategies past a low obstacle across the way (:func:`head_on_scenario`): one row per run, in the
     order radius, y, strategy; ``params`` (e.g. :data:`STIFF_GAINS`) replaces model parameters in every run;
     ``samples``, when given, receives the :class:`~vnav.plots.RunSamples` of each run by ``(radius, y,
-    strategy)``, of the geometries ``(radius, y)`` in ``drawn`` only when that is given."""
-    todo = [(r, y, st, t_end, params, samples is not None and (drawn is None or (r, y) in drawn))
+    strategy)``, of the geometries ``(radius, y)`` in ``drawn`` only when that is given; ``height`` makes the
+    obstacle taller (:func:`head_on_scenario`)."""
+    todo = [(r, y, st, t_end, params, samples is not None and (drawn is None or (r, y) in drawn), height)
             for r in radii for y in ys for st in strategies]
     desc = "head-on family" + (f" ({setting(params)})" if params else "")
     rows = []
