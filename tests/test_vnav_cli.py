@@ -149,3 +149,14 @@ def test_run_and_compare_refuse_bad_changes_before_running(command, args, messag
     with pytest.raises(SystemExit) as stop:
         main([command, scenario, "--t-end", "1"] + args)
     assert stop.value.code == 2 and message in capsys.readouterr().err
+
+
+def test_compare_applies_a_parameter_of_one_strategy_to_that_strategy_only(tmp_path):
+    """``leave_ramp_s`` is a parameter of the convex model only: `vnav compare --set leave_ramp_s=3` runs
+    convex combination with it and dynamical sequencing as it is, and each row says what it was given."""
+    out = tmp_path / "c.json"
+    assert main(["compare", str(MODELS / "scenarios" / "test1.yaml"), "--t-end", "2", "--set", "leave_ramp_s=3",
+                 "--json", str(out)]) == 0
+    convex, dynamical = json.loads(out.read_text())
+    assert (convex["strategy"], convex["set"]) == ("convex", {"leave_ramp_s": 3.0})
+    assert (dynamical["strategy"], dynamical["set"]) == ("dynamical", {})

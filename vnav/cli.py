@@ -49,11 +49,23 @@ def _scenario(args):
     return scenario
 
 
+def _applying(strategy: str, params: dict) -> dict:
+    """The values of ``params`` that name parameters of ``strategy``'s model."""
+    from .runner import load, strategy_model
+    known = load(strategy_model(strategy)).params
+    return {name: value for name, value in params.items() if name in known}
+
+
 def _overrides(args) -> tuple[dict, dict]:
-    """``--set`` values (checked against the model of every strategy the command runs) and solver options."""
+    """``--set`` values and solver options.  `vnav run` refuses a name its model lacks; `vnav compare` one
+    that neither model has (a parameter of one strategy only, such as convex combination's ``leave_ramp_s``,
+    is applied to that strategy's runs)."""
     params = dict(args.set or [])
-    strategies = [args.strategy] if hasattr(args, "strategy") else ["convex", "dynamical"]
-    check_parameters(args.parser, params, strategies)
+    if hasattr(args, "strategy"):
+        check_parameters(args.parser, params, [args.strategy])
+    else:
+        used = set().union(*(_applying(st, params) for st in ("convex", "dynamical")))
+        check_parameters(args.parser, {k: v for k, v in params.items() if k not in used}, ["convex"])
     solver = {}
     for option, key in (("--rtol", "rtol"), ("--atol", "atol"), ("--max-step", "max_step")):
         value = getattr(args, key)
@@ -108,9 +120,10 @@ def cmd_compare(args) -> int:
     params, solver = _overrides(args)
     check_outputs(args, {"--json": False, "--plots": True})
     for strategy in ("convex", "dynamical"):
-        _, trace = run(scenario, strategy, sampled=args.sampled, t_end=args.t_end, params=params, **solver)
+        applied = _applying(strategy, params)
+        _, trace = run(scenario, strategy, sampled=args.sampled, t_end=args.t_end, params=applied, **solver)
         runs[strategy] = trace
-        table.append(_recorded(run_metrics(scenario, trace, strategy), params, solver))
+        table.append(_recorded(run_metrics(scenario, trace, strategy), applied, solver))
         print(_summary(table[-1]))
     written = [_write_json("--json", args.json, table)] if args.json else []
     if args.plots:
