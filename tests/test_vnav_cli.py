@@ -95,6 +95,14 @@ def test_a_mistyped_parameter_is_an_error_with_the_nearest_name_not_silently_ign
     assert "'lamda_ca' (did you mean 'lambda_ca'?): not a parameter of vnav_dynamical.yaml" in capsys.readouterr().err
 
 
+def test_a_sweep_over_a_parameter_of_one_strategy_only_says_which_strategy_has_it(capsys):
+    code = main(["sweep", str(MODELS / "scenarios" / "test1.yaml"), "--strategy", "convex", "dynamical",
+                 "--set", "leave_ramp_s=2,3", "--t-end", "1", "--quiet", "--jobs", "1"])
+    assert code == 2
+    assert ("'leave_ramp_s': not a parameter of vnav_dynamical.yaml; a parameter of convex: sweep it with "
+            "--strategy convex") in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("command", ["run", "compare", "sweep"])
 @pytest.mark.parametrize("option, value", [("--sampled", "-0.1"), ("--sampled", "nan"), ("--t-end", "0"),
                                            ("--t-end", "-5")])

@@ -76,9 +76,16 @@ def check(scenarios, strategies, values: dict) -> dict:
         scene = load_scenario(path)
         scenario_params(scene)   # its gains are the models' (a ValueError naming the file otherwise)
         names[str(path)] = scene.name
-    for strategy in strategies:
-        path = strategy_model(strategy)
-        check_params(values, load(path), path)
+    models = {strategy: load(strategy_model(strategy)) for strategy in strategies}
+    for strategy, model in models.items():
+        try:
+            check_params(values, model, strategy_model(strategy))
+        except ValueError as exc:
+            # names other strategies of the sweep know (convex combination's leave_ramp_s): say so
+            unknown = set(values) - set(model.params)
+            others = [other for other, m in models.items() if other != strategy and unknown <= set(m.params)]
+            hint = f"; a parameter of {' and '.join(others)}: sweep it with --strategy {' '.join(others)}" if others else ""
+            raise ValueError(f"{exc}{hint}") from None
     return names
 
 
