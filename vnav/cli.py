@@ -12,7 +12,7 @@ from pathlib import Path
 from hybrid.cli import RUN_ERROR, exit_code, run_command
 from hybrid.outputs import check_outputs, write_or_rescue
 
-from .runner import MODELS, STRATEGIES, CONTROLLERS
+from .runner import MODELS, SOLVER, STRATEGIES, CONTROLLERS
 from .sweep import default_jobs
 
 
@@ -222,10 +222,10 @@ def _change_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--set", action="append", type=assignment, metavar="NAME=VALUE",
                         help="a model parameter (a gain, a distance) for this run, e.g. --set lambda_ca=2 "
                              "(repeatable)")
-    solver = parser.add_argument_group("solver (defaults: vnav.runner.SOLVER)")
-    solver.add_argument("--rtol", type=float, help="relative tolerance of solve_ivp (default 1e-7)")
-    solver.add_argument("--atol", type=float, help="absolute tolerance (default 1e-9)")
-    solver.add_argument("--max-step", type=float, help="largest solver step in s (default 0.05)")
+    solver = parser.add_argument_group(f"solver ({SOLVER['method']}; vnav.runner.SOLVER)")
+    solver.add_argument("--rtol", type=float, help=f"relative tolerance of solve_ivp (default {SOLVER['rtol']:g})")
+    solver.add_argument("--atol", type=float, help=f"absolute tolerance (default {SOLVER['atol']:g})")
+    solver.add_argument("--max-step", type=float, help=f"largest solver step in s (default {SOLVER['max_step']:g})")
     parser.set_defaults(parser=parser)
 
 
