@@ -307,7 +307,14 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
         # the checks of the whole model (names, modes, references) with what could be read: every problem at once
         fixed = [(where_initial if loc.line == 0 and "initial" in msg else
                   (loc if loc.line else Location(source, 1, 1)), msg) for loc, msg in exc.diagnostics]
+        # one found where a reading error is (a transition without 'from' has 'from: None') follows from it
+        read = {(loc.line, loc.col) for loc, _ in r.errors}
+        fixed = [(loc, msg) for loc, msg in fixed if (loc.line, loc.col) not in read]
         raise ModelError(diagnostics=sorted(r.errors + fixed, key=lambda d: (d[0].line, d[0].col))) from None
+    except Exception:
+        if r.errors:   # what could be read did not make a model: the reading errors say why
+            raise ModelError(diagnostics=r.errors) from None
+        raise
     if r.errors:
         raise ModelError(diagnostics=r.errors)
     return automaton

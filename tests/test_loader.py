@@ -103,6 +103,9 @@ def test_an_expression_that_does_not_parse_adds_no_cascade_of_its_own():
     reading nothing defined."""
     lines = errors_of(GUIDE_FORM.replace("guard: too_hot ", 'guard: "x -* high"'))
     assert len(lines) == 1 and "guard: invalid expression 'x -* high': invalid syntax at column 4" in lines[0], lines
+    # a transition without 'from': missing, and not also "'from: None' is not a mode"
+    lines = errors_of(GUIDE_FORM.replace("    from: on\n    to: off", "    to: off", 1))
+    assert len(lines) == 1 and "missing field 'from'" in lines[0], lines
 
 
 def test_transition_without_guard_or_when_is_an_error():
