@@ -284,10 +284,22 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None, _default=warnings.showwarning):
+    """A scenario's or a model's warning as one ``warning: FILE:LINE:COL: ...`` line (it names its own place
+    in the YAML); any other warning as Python shows it."""
+    from hybrid import ModelWarning
+    from .scenario import ScenarioWarning
+    if issubclass(category, (ScenarioWarning, ModelWarning)):
+        print(f"warning: {message}", file=sys.stderr if file is None else file)
+    else:
+        _default(message, category, filename, lineno, file, line)
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     with warnings.catch_warnings():
         warnings.simplefilter("default")
+        warnings.showwarning = _show_warning
         return run_command(args.run, args, "vnav", usage_errors=(OSError, ValueError))
 
 
