@@ -129,3 +129,14 @@ def test_a_jobs_count_that_is_not_a_whole_number_above_0_is_a_usage_error(jobs, 
         main(["sweep", FREE, "--jobs", jobs])
     assert stop.value.code == 2
     assert f"--jobs expects a whole number of processes >= 1, got '{jobs}'" in capsys.readouterr().err
+
+
+def test_a_sweep_with_the_sonar_ring_over_seeds_repeats_a_seed_exactly_and_varies_with_it(tmp_path, capsys):
+    """`vnav sweep --sonar 0.01 --set seed=0,1,0`: the noise draws follow the seed (the same seed gives the
+    same row, to the last digit; another seed another run), and the rows say they used the ring."""
+    out = tmp_path / "seeds.csv"
+    assert main(["sweep", str(ROOT / "models" / "scenarios" / "test1.yaml"), "--sonar", "0.01", "--set", "seed=0,1,0",
+                 "--t-end", "15", "--quiet", "--jobs", "2", "--csv", str(out)]) == 0
+    first, other, again = list(csv.DictReader(out.open()))
+    assert first == {**again} and first["sensing"] == "sonar" and float(first["sonar_noise_m"]) == 0.01
+    assert first["min_clearance_m"] != other["min_clearance_m"]

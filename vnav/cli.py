@@ -192,8 +192,11 @@ def cmd_sweep(args) -> int:
     values = dict(args.set or [])
     _check_times(args)
     check_outputs(args, {"--csv": False, "--json": False})
+    scenarios = args.scenarios
+    if args.sonar is not None:   # each scenario with the sonar ring (seeds: --set seed=0,1,...)
+        scenarios = [_scenario(argparse.Namespace(scenario=path, sonar=args.sonar)) for path in args.scenarios]
     try:
-        rows = sweep(args.scenarios, args.strategy, values, sampled=args.sampled, t_end=args.t_end,
+        rows = sweep(scenarios, args.strategy, values, sampled=args.sampled, t_end=args.t_end,
                      jobs=args.jobs, dask=args.dask, progress=not args.quiet)
         interrupted = None
     except SweepInterrupted as stop:
@@ -267,6 +270,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="a model parameter and its values (repeatable: the grid is their product)")
     sw.add_argument("--sampled", type=float, metavar="T")
     sw.add_argument("--t-end", type=float)
+    sw.add_argument("--sonar", type=float, nargs="?", const=0.0, metavar="NOISE_M",
+                    help="sense obstacles with the 16-sonar ring (optional noise, m); vary the noise draws "
+                         "with --set seed=0,1,2")
     sw.add_argument("--jobs", type=worker_count, default=None, help=JOBS_HELP % default_jobs())
     sw.add_argument("--dask", metavar="ADDRESS", help="run on a Dask scheduler instead (pip install -e '.[dask]')")
     sw.add_argument("--csv", metavar="OUT")

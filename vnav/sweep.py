@@ -48,6 +48,8 @@ def run_one(scenario: str, strategy: str, params: dict, sampled=None, t_end=None
     metrics = run_metrics(scene, trace, strategy)
     row = {"scenario": scene.name, "strategy": strategy, "sampled_s": sampled or 0.0, **params}
     row.update({k: metrics[k] for k in COLUMNS})
+    if metrics["sensing"] == "sonar":   # the ring instead of exact distances: say so, with its noise
+        row.update(sensing="sonar", sonar_noise_m=metrics["sonar_noise_m"])
     if metrics["status"] == "error":   # the engine stopped the run: a flow, guard or reset failed
         row["message"] = metrics["message"]
     if samples:
@@ -70,12 +72,12 @@ def check(scenarios, strategies, values: dict) -> dict:
     strategy or parameter name is a ValueError (a scenario's names its file, line and field).
     Returns each scenario's name by its path."""
     from .runner import check_params, load, scenario_params, strategy_model
-    from .scenario import load_scenario
+    from .scenario import Scenario, load_scenario
     names = {}
     for path in scenarios:
-        scene = load_scenario(path)
+        scene = path if isinstance(path, Scenario) else load_scenario(path)
         scenario_params(scene)   # its gains are the models' (a ValueError naming the file otherwise)
-        names[str(path)] = scene.name
+        names[_key(path)] = scene.name
     models = {strategy: load(strategy_model(strategy)) for strategy in strategies}
     for strategy, model in models.items():
         try:
@@ -87,6 +89,12 @@ def check(scenarios, strategies, values: dict) -> dict:
             hint = f"; a parameter of {' and '.join(others)}: sweep it with --strategy {' '.join(others)}" if others else ""
             raise ValueError(f"{exc}{hint}") from None
     return names
+
+
+def _key(scenario) -> str:
+    """A scenario of the sweep by its file, or by its name when it is given as a Scenario."""
+    from .scenario import Scenario
+    return f"<{scenario.name}>" if isinstance(scenario, Scenario) else str(scenario)
 
 
 def failed_row(name: str, strategy: str, params: dict, sampled, error: BaseException) -> dict:
@@ -107,6 +115,8 @@ def sweep(scenarios, strategies, values: dict, *, sampled=None, t_end=None, jobs
 
     Parameters
     ----------
+    scenarios : list of scenario files, or of :class:`~vnav.scenario.Scenario` (e.g. one with its sensing
+        replaced: ``vnav sweep --sonar``)
     values : dict of name -> list
         Model parameters to vary (any parameter of the vnav models).
     jobs : int, optional
@@ -117,9 +127,11 @@ def sweep(scenarios, strategies, values: dict, *, sampled=None, t_end=None, jobs
         What runs one task, ``function(scenario, strategy, params, sampled, t_end)`` (default
         :func:`run_one`; the worker processes must be able to import it).
     """
+    from .scenario import Scenario
     function = function or run_one
     names = check(scenarios, strategies, values)
-    tasks = [(str(s), st, p) for s in scenarios for st in strategies for p in grid(values)]
+    tasks = [(s if isinstance(s, Scenario) else str(s), st, p) for s in scenarios for st in strategies
+             for p in grid(values)]
     rows: list = [None] * len(tasks)
     from tqdm import tqdm
     bar = tqdm(total=len(tasks), desc=desc, unit="run", disable=not progress)
@@ -132,7 +144,7 @@ def sweep(scenarios, strategies, values: dict, *, sampled=None, t_end=None, jobs
             rows[index] = result()
         except Exception as error:   # a failed run is a row; KeyboardInterrupt stops the sweep
             scenario, strategy, params = tasks[index]
-            rows[index] = failed_row(names[scenario], strategy, params, sampled, error)
+            rows[index] = failed_row(names[_key(scenario)], strategy, params, sampled, error)
         bar.update(1)
 
     try:
