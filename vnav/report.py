@@ -168,7 +168,8 @@ def claims(results: dict, scenarios, approach=None, gains=None, stiff=None,
     if sonar:
         bad = [f"{s}/{st}: {r['status']}" for s, st, r in sonar if not r["success"]]
         rows.append(("the rough d_coll and α of the 16-sonar ring suffice for the avoidance (section 2.5.1; "
-                     f"noise {_fmt(VARIANTS['sonar']['sonar_noise'])} m)",
+                     f"noise {_fmt(VARIANTS['sonar']['sonar_noise'])} m, one draw of it: the scenarios' seed; "
+                     "docs/theory.md, \"Over ten draws of the noise\", runs ten)",
                      "; ".join(f"{s}/{st}: {r['status']}, min clearance {r['min_clearance_m']:.3f} m"
                                for s, st, r in sonar), "holds" if not bad else "does not hold"))
     for st in STRATEGIES:
