@@ -38,9 +38,10 @@ def grid(values: dict) -> list[dict]:
     return [dict(zip(names, combo)) for combo in itertools.product(*(values[n] for n in names))]
 
 
-def run_one(scenario: str, strategy: str, params: dict, sampled=None, t_end=None, samples: bool = False):
-    """One run of the sweep: the parameters and the metrics of :func:`vnav.metrics.run_metrics`
-    (and, with ``samples``, the run's :class:`~vnav.plots.RunSamples` for figures: ``(row, samples)``)."""
+def run_one(scenario, strategy: str, params: dict, sampled=None, t_end=None, samples: bool = False):
+    """One run of the sweep (``scenario``: a file or a Scenario): the parameters and the metrics of
+    :func:`vnav.metrics.run_metrics` (and, with ``samples``, the run's :class:`~vnav.plots.RunSamples` for
+    figures: ``(row, samples)``)."""
     warnings.simplefilter("ignore")
     from .metrics import run_metrics
     from .runner import run
@@ -86,7 +87,8 @@ def check(scenarios, strategies, values: dict) -> dict:
             # names other strategies of the sweep know (convex combination's leave_ramp_s): say so
             unknown = set(values) - set(model.params)
             others = [other for other, m in models.items() if other != strategy and unknown <= set(m.params)]
-            hint = f"; a parameter of {' and '.join(others)}: sweep it with --strategy {' '.join(others)}" if others else ""
+            hint = (f"; a parameter of {' and '.join(others)}: sweep it with --strategy {' '.join(others)}"
+                    if others else "")
             raise ValueError(f"{exc}{hint}") from None
     return names
 
