@@ -42,8 +42,10 @@ def test_a_run_that_raises_is_a_row_with_its_message_and_the_other_runs_are_kept
     assert rows[0]["message"] == "" and float(rows[2]["t_final_s"]) == 3.0
     # e_vs decays as exp(-lambda t): the rows kept are real runs of their own gains
     assert float(rows[2]["final_feature_error_px"]) < float(rows[0]["final_feature_error_px"])
-    err = capsys.readouterr().err
-    assert "error: free vs lambda_vs=0.3: RuntimeError: the model function failed" in err
+    captured = capsys.readouterr()
+    assert "error: free vs lambda_vs=0.3: RuntimeError: the model function failed" in captured.err
+    # the summary counts the rows as the table has them
+    assert "free vs: 0 of 3 succeed (timeout 2; error 1)" in captured.out.splitlines()
 
 
 def test_ctrl_c_keeps_the_runs_that_had_finished_in_grid_order():
@@ -138,5 +140,6 @@ def test_a_sweep_with_the_sonar_ring_over_seeds_repeats_a_seed_exactly_and_varie
     assert main(["sweep", str(ROOT / "models" / "scenarios" / "test1.yaml"), "--sonar", "0.01", "--set", "seed=0,1,0",
                  "--t-end", "15", "--quiet", "--jobs", "2", "--csv", str(out)]) == 0
     first, other, again = list(csv.DictReader(out.open()))
+    assert "test1 dynamical: 0 of 3 succeed (timeout 3)" in capsys.readouterr().out
     assert first == {**again} and first["sensing"] == "sonar" and float(first["sonar_noise_m"]) == 0.01
     assert first["min_clearance_m"] != other["min_clearance_m"]

@@ -187,6 +187,21 @@ def _values(text: str):
         raise argparse.ArgumentTypeError(f"--set {name}: values must be numbers, got {raw!r}") from None
 
 
+def _sweep_summary(rows: list[dict]) -> list[str]:
+    """One line per (scenario, strategy) of a sweep: how many of its runs succeed, and how the others end."""
+    from collections import Counter
+    groups: dict = {}
+    for row in rows:
+        groups.setdefault((row["scenario"], row["strategy"]), []).append(row)
+    lines = []
+    for (scenario, strategy), mine in groups.items():
+        failed = Counter(r["status"] for r in mine if not r["success"])
+        how = "; ".join(f"{status} {n}" for status, n in failed.items())
+        lines.append(f"{scenario} {strategy}: {sum(bool(r['success']) for r in mine)} of {len(mine)} succeed"
+                     + (f" ({how})" if how else ""))
+    return lines
+
+
 def cmd_sweep(args) -> int:
     from .sweep import SweepInterrupted, sweep, write_csv
     values = dict(args.set or [])
@@ -209,6 +224,9 @@ def cmd_sweep(args) -> int:
             continue
         print(f"{row['scenario']:8s} {row['strategy']:10s} {setting:30s} {row['status']:22s} "
               f"success={row['success']!s:5s} t={row['t_final_s']:6.1f}s clearance={row['min_clearance_m']:.3f}")
+    if len(rows) > 1:
+        for line in _sweep_summary(rows):
+            print(line)
     written = [write_or_rescue("--csv", args.csv, lambda p: write_csv(rows, p))] if args.csv else []
     if args.json:
         written.append(_write_json("--json", args.json, rows))
