@@ -207,8 +207,8 @@ class _Run:
 
     def _jumped(self, tr: Transition, before, after) -> tuple[set[str], dict]:
         """Watched guards of a self-loop's mode that the reset carried from strictly outside their firing
-        region: (the names of those it carried strictly inside, {name: (transition, the guard's sign before)} of
-        those it put onto zero or within ``guard_tol`` past it).
+        region: (the names of those it carried strictly inside, {name: (transition, the guard's sign before, its
+        value after)} of those it put onto zero or within ``guard_tol`` past it).
 
         A reset can move a guard without any flow (a discrete variable it reads
         changed, or a state was reset).  A jump from strictly outside to
@@ -231,13 +231,13 @@ class _Run:
                 if abs(g0) > self.guard_tol and abs(g1) > self.guard_tol and (g0 > 0) != (g1 > 0):
                     crossed.add(other.name)
                 elif abs(g0) > self.guard_tol and abs(g1) <= self.guard_tol and g1 * g0 <= 0:
-                    landed[other.name] = (other, math.copysign(1.0, g0))
+                    landed[other.name] = (other, math.copysign(1.0, g0), g1)
             elif self._side(other, g0) < 0:
                 side = self._side(other, g1)
                 if side > 0:
                     crossed.add(other.name)
                 elif side == 0 and g1 * other.direction >= 0:
-                    landed[other.name] = (other, -float(other.direction))
+                    landed[other.name] = (other, -float(other.direction), g1)
         return crossed, landed
 
     def _ahead(self, tr: Transition, t: float, x) -> float:
@@ -282,9 +282,8 @@ class _Run:
             self.watched -= jumped         # crossed by the reset: urgent now
             # put on its boundary by the reset: urgent now if the flow carries it inwards (a state reset to
             # the threshold and still rising), else watched as before (re-armed at the next segment)
-            for other, came_from in landed.values():
-                step = self._ahead(other, t, x_plus) - self.guard(other, self.ns(t, x_plus))
-                if step * came_from < 0:
+            for other, came_from, g1 in landed.values():
+                if (self._ahead(other, t, x_plus) - g1) * came_from < 0:
                     self.landed.add(other.name)
         if tr.is_clock:
             self.clock_fired[tr.name] = t
