@@ -57,14 +57,16 @@ def _applying(strategy: str, params: dict) -> dict:
 
 
 def _overrides(args) -> tuple[dict, dict]:
-    """``--set`` values and solver options.  `vnav run` refuses a name its model lacks; `vnav compare` one
-    that neither model has (a parameter of one strategy only, such as convex combination's ``leave_ramp_s``,
-    is applied to that strategy's runs)."""
+    """``--set`` values for each strategy the command runs, and solver options.  `vnav run` refuses a name
+    its model lacks; `vnav compare` one that neither model has (a parameter of one strategy only, such as
+    convex combination's ``leave_ramp_s``, is applied to that strategy's runs)."""
     params = dict(args.set or [])
     if hasattr(args, "strategy"):
         check_parameters(args.parser, params, [args.strategy])
+        per_strategy = {args.strategy: params}
     else:
-        used = set().union(*(_applying(st, params) for st in ("convex", "dynamical")))
+        per_strategy = {st: _applying(st, params) for st in ("convex", "dynamical")}
+        used = set().union(*per_strategy.values())
         check_parameters(args.parser, {k: v for k, v in params.items() if k not in used}, ["convex"])
     solver = {}
     for option, key in (("--rtol", "rtol"), ("--atol", "atol"), ("--max-step", "max_step")):
@@ -73,7 +75,7 @@ def _overrides(args) -> tuple[dict, dict]:
             if not (math.isfinite(value) and value > 0):
                 args.parser.error(f"{option} must be a positive number, got {value:g}")
             solver[key] = value
-    return params, solver
+    return per_strategy, solver
 
 
 def _recorded(metrics: dict, params: dict, solver: dict) -> dict:
@@ -86,7 +88,8 @@ def cmd_run(args) -> int:
     from .plots import RunSamples, animate, figure_run
     from .runner import run
     scenario = _scenario(args)
-    params, solver = _overrides(args)
+    per_strategy, solver = _overrides(args)
+    params = per_strategy[args.strategy]
     check_outputs(args, {"--json": False, "--events": False, "--plots": True, "--animate": (".gif",)})
     scenario, trace = run(scenario, args.strategy, sampled=args.sampled, t_end=args.t_end, params=params,
                           progress=args.progress, **solver)
@@ -117,10 +120,9 @@ def cmd_compare(args) -> int:
     from .runner import run
     runs, table = {}, []
     scenario = _scenario(args)
-    params, solver = _overrides(args)
+    per_strategy, solver = _overrides(args)
     check_outputs(args, {"--json": False, "--plots": True})
-    for strategy in ("convex", "dynamical"):
-        applied = _applying(strategy, params)
+    for strategy, applied in per_strategy.items():
         _, trace = run(scenario, strategy, sampled=args.sampled, t_end=args.t_end, params=applied, **solver)
         runs[strategy] = trace
         table.append(_recorded(run_metrics(scenario, trace, strategy), applied, solver))
