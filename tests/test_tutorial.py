@@ -9,6 +9,7 @@ import shlex
 import pytest
 
 from conftest import ROOT
+from test_search_script import script
 
 TEXT = (ROOT / "docs" / "tutorial.md").read_text()
 
@@ -134,10 +135,7 @@ def test_part_2_sweep_python_and_tolerance_check_run_as_written(scratch, capsys)
     switches = [(s["t"], s["to"]) for s in ns["m"]["switches"]]
     assert switches and ns["trace"].params["tau_ca"] == 6.0 and (scratch / "my_room.png").exists()
     # the tolerance check of the last paragraph, on the room
-    command = re.search(r"`python\s+(scripts/tolerance_check\.py[^`]*)`", TEXT).group(1).split()
-    import importlib.util
-    spec = importlib.util.spec_from_file_location("tolerance_check", ROOT / command[0])
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    assert module.main(command[1:] + ["--quiet"]) == 0
+    command = re.search(r"`python\s+scripts/(\w+)\.py([^`]*)`", TEXT)
+    assert command.group(1) == "tolerance_check"
+    assert script(command.group(1)).main(command.group(2).split() + ["--quiet"]) == 0
     assert "my_room" in capsys.readouterr().out
