@@ -55,6 +55,8 @@ DEFAULTS = {"method": "DOP853", "rtol": 1e-10, "atol": 1e-12, "max_step": math.i
 #: says (fast accumulations, a bouncing ball with e = 0.1, reach the resolution of t with few events in the
 #: window, and the next crossing is then lost)
 UNRESOLVED_ULPS, SHRINKING_GAPS = 1000, 5
+#: namespaces kept by _Run.ns for the points evaluated again (a step's end after DOP853's dense output)
+KEPT_NAMESPACES = 8
 
 
 class UserFunctionError(Exception):
@@ -111,6 +113,7 @@ class _Run:
         # guards a self-loop's reset put on their boundary at rooted_t while the flow carries them inwards
         self.landed: set[str] = set()
         self.progress = progress
+        self._kept_ns: dict = {}   # the last namespaces ns() made: {key: (discrete values, namespace)}
         self.periods = {}
         for tr in automaton.transitions:
             if tr.period is not None:
@@ -119,7 +122,24 @@ class _Run:
 
     # -- evaluation ----------------------------------------------------------
     def ns(self, t, x, mode=None, d=None):
-        return self.model.namespace(mode or self.mode, t, x, self.d if d is None else d, self.params)
+        """The namespace at ``(t, x)`` in ``mode`` with discrete values ``d`` (the current ones by default).
+
+        The last few are kept: the solver evaluates the flow at the end of each step and then every guard
+        there (DOP853 evaluates the flow at three more points for its dense output in between), and the
+        root checks evaluate several guards at one point, so these share one namespace, and each signal is
+        computed once per point (the namespace caches what it computes)."""
+        mode = mode or self.mode
+        d = self.d if d is None else d
+        x = np.array(x, dtype=float)
+        key = (mode, float(t), x.tobytes(), id(d))
+        kept = self._kept_ns.get(key)
+        if kept is not None and kept[0] is d:   # holding d keeps its id from being reused
+            return kept[1]
+        ns = self.model.namespace(mode, t, x, d, self.params)
+        if len(self._kept_ns) >= KEPT_NAMESPACES:
+            del self._kept_ns[next(iter(self._kept_ns))]
+        self._kept_ns[key] = (d, ns)
+        return ns
 
     def flow(self, t, y):
         mode = self.model.modes[self.mode]

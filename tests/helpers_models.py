@@ -9,3 +9,13 @@ def exploding_flow(ns):
 
 def doubling_reset(ns):
     return {"x": 2 * ns["x"], "n": ns["n"] + 1}
+
+
+#: how many times ``counted_signal`` was computed at each evaluation point (t, x)
+COUNTS: dict = {}
+
+
+def counted_signal(ns):
+    key = (ns["t"], ns["x"])
+    COUNTS[key] = COUNTS.get(key, 0) + 1
+    return ns["x"] - 0.5

@@ -374,3 +374,34 @@ def test_random_sawtooths_give_the_events_of_an_independent_loop(seed):
     assert trace.status == "completed" and len(times) > 20
     assert [name for name, _ in got] == [name for name, _ in expected]
     np.testing.assert_allclose([t for _, t in got], [t for _, t in expected], rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("method", ["RK45", "DOP853"])
+def test_the_flow_and_the_guards_at_one_point_share_its_signals(method):
+    # the solver evaluates the flow at the end of each step and then every guard there: one namespace
+    # serves them all, so a signal read by the flow and three guards is computed once per point
+    # (DOP853 evaluates three more points for its dense output in between; the engine keeps a few)
+    import helpers_models
+    helpers_models.COUNTS.clear()
+    m = model("""
+states: [x]
+signals: {s: "helpers_models:counted_signal"}
+modes:
+  a: {flow: {x: "1 - 0.1 * s"}}
+  b: {flow: {x: "0"}, terminal: true}
+transitions:
+  - {name: up, from: a, to: b, guard: "s - 1", direction: rising}
+  - {name: down, from: a, to: b, guard: "s + 1", direction: falling}
+  - {name: near, from: a, to: b, guard: "s * s - 4", direction: rising}
+initial: {mode: a, state: {x: 0}}
+""", allow_modules=["helpers_models"])
+    trace = simulate(m, 5.0, max_step=0.1, method=method)
+    assert trace.final_mode == "b" and trace.events[0].name == "up"
+    # x' = 1 - 0.1 (x - 0.5) from 0: s = 1 where x = 1.5
+    t_up = -10 * math.log((10.5 - 1.5) / 10.5)
+    assert abs(trace.events[0].t - t_up) < 1e-9
+    points, computed = len(helpers_models.COUNTS), sum(helpers_models.COUNTS.values())
+    assert points > 50
+    # RK45 needs no extra points for its dense output: every point once; DOP853: one point twice here, at
+    # the root search (without the kept namespaces: 191 computations for 123 points, 363 for 294)
+    assert computed - points <= (0 if method == "RK45" else 0.02 * points)
