@@ -312,6 +312,32 @@ def test_a_new_sonar_reading_below_d_minus_starts_collision_avoidance_at_the_fir
     assert run_metrics(scenario, trace, "dynamical")["collision"] is False
 
 
+def test_the_sonar_hysteresis_follows_the_noise():
+    """With noise of std sigma the tracked sensor changes once another reads less by 3 sigma (1 cm at
+    least): two sensors at the same distance then swap by noise alone with probability 1.7 % at a firing
+    instead of 24 %.  Test 3, seed 3, dynamical sequencing: with 1 cm at sigma = 1 cm theta_det swaps 20
+    times in its collision avoidance, q̇_ca's turn rate jumps with it, the pan handed to vs after it is
+    too fast and the landmark is lost (Remark 1 at 7.9 s); with 3 cm it swaps 6 times and the robot is
+    still under way at 10 s."""
+    from scipy.stats import norm
+    from vnav.runner import sonar_margin
+    assert sonar_margin(0.0, 0.01) == 0.01 and sonar_margin(0.002, 0.01) == 0.01
+    assert sonar_margin(0.01, 0.01) == pytest.approx(0.03)
+    assert norm.sf(3 / np.sqrt(2)) == pytest.approx(0.017, abs=5e-4)
+    assert norm.sf(1 / np.sqrt(2)) == pytest.approx(0.24, abs=5e-3)
+    swaps, ends = {}, {}
+    for margin in (0.01, None):
+        params = {"seed": 3} if margin is None else {"seed": 3, "sonar_margin_m": margin}
+        scenario, trace = run(_sonar("test3", noise=0.01), "dynamical", t_end=10.0, params=params)
+        assert trace.params["sonar_margin_m"] == pytest.approx(0.01 if margin else 0.03)
+        swaps[margin] = sum(1 for e in trace.events
+                            if e.source == "ca" and e.discrete_before["sonar_n"] != e.discrete_after["sonar_n"])
+        ends[margin] = (trace.final_mode, trace.final_t)
+    assert ends[0.01][0] == "occlusion_stop" and ends[0.01][1] < 8.5
+    assert ends[None][0] in ("vs", "oa", "ca") and ends[None][1] == 10.0   # under way: no stop
+    assert swaps[None] * 2 < swaps[0.01]
+
+
 def test_half_return_time_matches_an_exponential_decay():
     """|δ| = 0.4 e^{-t/2} after its peak halves at 2 ln 2 s; a second, smaller avoidance is ignored."""
     from vnav.metrics import half_return_time

@@ -142,4 +142,5 @@ def test_a_sweep_with_the_sonar_ring_over_seeds_repeats_a_seed_exactly_and_varie
     first, other, again = list(csv.DictReader(out.open()))
     assert "test1 dynamical: 0 of 3 succeed (timeout 3)" in capsys.readouterr().out
     assert first == {**again} and first["sensing"] == "sonar" and float(first["sonar_noise_m"]) == 0.01
+    assert float(first["sonar_margin_m"]) == 0.03   # 3 sigma (vnav.runner.sonar_margin)
     assert first["min_clearance_m"] != other["min_clearance_m"]

@@ -62,7 +62,7 @@ def test_run_with_the_sonar_ring_fires_it_every_40_ms(tmp_path):
     assert main(["run", str(MODELS / "scenarios" / "test1.yaml"), "--sonar", "0.01", "--t-end", "2",
                  "--json", str(out), "--events", str(events)]) == 0
     m = json.loads(out.read_text())
-    assert m["sensing"] == "sonar" and m["sonar_noise_m"] == 0.01
+    assert m["sensing"] == "sonar" and m["sonar_noise_m"] == 0.01 and m["sonar_margin_m"] == pytest.approx(0.03)
     fired = [e["t"] for e in json.loads(events.read_text())["events"] if e["name"].startswith("sonar_fire")]
     assert len(fired) == 50 and abs(fired[-1] - 2.0) < 1e-9
 

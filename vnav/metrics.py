@@ -249,6 +249,7 @@ def run_metrics(scenario, trace, strategy: str, dt: float = 0.01) -> dict:
         "sampled_s": float(trace.params.get("T_sample", 0.0)),
         "sensing": scenario.sensing,
         "sonar_noise_m": scenario.sonar_noise if scenario.sensing == "sonar" else None,
+        "sonar_margin_m": trace.params.get("sonar_margin_m") if scenario.sensing == "sonar" else None,
         "success": bool(status == "arrived" and not collision and not occlusion and final_error < 1.0),
         "status": status,
         "engine_status": trace.status,

@@ -623,7 +623,7 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
         m = results[tag]
         control = "sampled 0.1 s" if m["sampled_s"] else "continuous"
         if m.get("sensing") == "sonar":
-            control += f", sonar (noise {_fmt(m['sonar_noise_m'])} m)"
+            control += f", sonar (noise {_fmt(m['sonar_noise_m'])} m, hysteresis {_fmt(m['sonar_margin_m'])} m)"
         lines.append(f"| {m['scenario']} | {m['strategy']} | {control} | {m['status']} | {_fmt(m['success'])} | "
                      f"{m['t_final_s']:.1f} | {m['min_clearance_m']:.3f} | {m['final_feature_error_px']:.2f} | "
                      f"{_fmt(m['max_control_jump'])} | {_fmt(m['rms_delta_ca_m'])} | {_fmt(m['rms_delta_ca_only_m'])} | "

@@ -31,6 +31,16 @@ SOLVER = {"method": "RK45", "rtol": 1e-7, "atol": 1e-9, "max_step": 0.05}
 ZENO = {"zeno_events": 50, "zeno_window": 0.01}
 #: the sonar ring fires every 40 ms (16 sensors in turn); with noise each firing draws new readings
 SONAR_PERIOD = 0.04
+#: hysteresis of the tracked sonar with noise of std sigma: at least SONAR_MARGIN_SIGMAS * sigma, so that two
+#: sensors at the same distance swap by noise alone at a firing with probability P(N(0, 2 sigma^2) > 3 sigma)
+#: = 1.7 % (24 % with the models' 1 cm at sigma = 1 cm; docs/theory.md, "The hysteresis follows the noise")
+SONAR_MARGIN_SIGMAS = 3.0
+
+
+def sonar_margin(noise: float, floor: float) -> float:
+    """The hysteresis (m) of the tracked sonar for readings with noise of std ``noise`` (m), ``floor`` at
+    least (the model's ``sonar_margin_m``)."""
+    return max(float(floor), SONAR_MARGIN_SIGMAS * float(noise))
 
 
 def scenario_params(scenario: Scenario) -> dict:
@@ -113,6 +123,8 @@ def run(scenario: Scenario | str | Path, strategy: str = "dynamical", *, sampled
     model = load(path)
     merged = scenario_params(scenario)
     merged["T_sample"] = float(sampled or 0.0)
+    if scenario.sensing == "sonar" and "sonar_margin_m" in model.params:
+        merged["sonar_margin_m"] = sonar_margin(scenario.sonar_noise, model.params["sonar_margin_m"])
     check_params(params, model, path)
     merged.update(params or {})
     merged = {k: v for k, v in merged.items() if k in model.params}

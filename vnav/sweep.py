@@ -50,7 +50,7 @@ def run_one(scenario, strategy: str, params: dict, sampled=None, t_end=None, sam
     row = {"scenario": scene.name, "strategy": strategy, "sampled_s": sampled or 0.0, **params}
     row.update({k: metrics[k] for k in COLUMNS})
     if metrics["sensing"] == "sonar":   # the ring instead of exact distances: say so, with its noise
-        row.update(sensing="sonar", sonar_noise_m=metrics["sonar_noise_m"])
+        row.update(sensing="sonar", sonar_noise_m=metrics["sonar_noise_m"], sonar_margin_m=metrics["sonar_margin_m"])
     if metrics["status"] == "error":   # the engine stopped the run: a flow, guard or reset failed
         row["message"] = metrics["message"]
     if samples:
