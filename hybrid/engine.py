@@ -130,12 +130,12 @@ class _Run:
         computed once per point (the namespace caches what it computes)."""
         mode = mode or self.mode
         d = self.d if d is None else d
-        x = np.array(x, dtype=float)
+        x = np.asarray(x, dtype=float)
         key = (mode, float(t), x.tobytes(), id(d))
         kept = self._kept_ns.get(key)
         if kept is not None and kept[0] is d:   # holding d keeps its id from being reused
             return kept[1]
-        ns = self.model.namespace(mode, t, x, d, self.params)
+        ns = self.model.namespace(mode, t, x.copy(), d, self.params)   # its own x: it may be used again
         if len(self._kept_ns) >= KEPT_NAMESPACES:
             del self._kept_ns[next(iter(self._kept_ns))]
         self._kept_ns[key] = (d, ns)
