@@ -2,6 +2,7 @@
 
 import json
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import networkx as nx
 import pytest
@@ -115,7 +116,7 @@ def test_a_write_that_fails_after_the_run_keeps_the_results_in_a_rescue_file(tmp
     assert code == 2 and not out.exists() and (tmp_path / "run.csv").exists()
     rescue = err.split("the results are in ")[1].strip()
     assert "No space left on device" in err
-    saved = json.loads(open(rescue).read())
+    saved = json.loads(Path(rescue).read_text())
     direct = simulate(load_model(THERMOSTAT), 3.0)
     assert [e["t"] for e in saved["events"]] == pytest.approx([e.t for e in direct.events], abs=1e-12)
 
