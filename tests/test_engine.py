@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from hybrid import SimulationError, load_model, simulate
-from conftest import MODELS
+from conftest import MODELS, tick_and_crossing
 
 
 def model(text, **kw):
@@ -24,15 +24,7 @@ modes:
 
 
 def test_guard_zero_after_reset_does_not_fire_again():
-    m = model("""
-states: [x]
-discrete: {n: 0}
-modes: {a: {flow: {x: "1"}}}
-transitions:
-  - {name: cross, from: a, to: a, guard: "x - 1", direction: rising, reset: {n: "n + 1"}}
-  - {name: tick, from: a, to: a, every: 0.25}
-initial: {mode: a, state: {x: 0}}
-""")
+    m = model(tick_and_crossing("x - 1", 0.25))
     trace = simulate(m, 5.0)
     assert [e.name for e in trace.events if e.name == "cross"] == ["cross"]
     assert abs(trace.events[3].t - 1.0) < 1e-12 and trace.events[3].name == "cross"

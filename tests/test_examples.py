@@ -7,7 +7,7 @@ import pytest
 import numpy as np
 
 from hybrid import load_model, simulate
-from conftest import MODELS
+from conftest import MODELS, tick_and_crossing
 
 
 def bounce_times(h0, g, e, n):
@@ -83,15 +83,7 @@ def test_crossings_whose_gaps_halve_accumulate_at_their_closed_form_and_stop_as_
 def test_a_crossing_a_hair_after_a_clock_tick_is_not_lost():
     # the tick ends a segment 1e-14 before the crossing: the guard starts the next one within guard_tol of
     # zero, on its non-firing side, watched before and no root: it fires when it crosses
-    trace = simulate(load_model("near.yaml", text="""
-states: [x]
-discrete: {n: 0}
-modes: {a: {flow: {x: "1"}}}
-transitions:
-  - {name: cross, from: a, to: a, guard: "x - 0.3 - 1e-14", direction: rising, reset: {n: "n + 1"}}
-  - {name: tick, from: a, to: a, every: 0.1}
-initial: {mode: a, state: {x: 0}}
-"""), 1.0)
+    trace = simulate(load_model("near.yaml", text=tick_and_crossing("x - 0.3 - 1e-14", 0.1)), 1.0)
     assert trace.status == "completed" and trace.final_discrete["n"] == 1
     (cross,) = [ev.t for ev in trace.events if ev.name == "cross"]
     (tick,) = [ev.t for ev in trace.events if ev.name == "tick" and abs(ev.t - 0.3) < 1e-6]
