@@ -119,6 +119,11 @@ def test_part_2_commands_run_and_the_room_gives_what_the_page_says(scratch, caps
     said = re.search(r"convex combination at ([\d.]+) s and dynamical sequencing at ([\d.]+) s", TEXT)
     assert convex["status"] == dynamical["status"] == "arrived"
     assert (f"{convex['t_final_s']:.1f}", f"{dynamical['t_final_s']:.1f}") == said.groups()
+    # the avoidances' ends the page quotes for --time-window
+    ends = re.search(r"`coll_end`\s+at ([\d.]+) s, `leave` at ([\d.]+) s", TEXT)
+    coll_end = [s["t"] for s in dynamical["switches"] if s["name"] == "coll_end"][-1]
+    leave = [s["t"] for s in convex["switches"] if s["name"] == "leave"][-1]
+    assert (f"{coll_end:.1f}", f"{leave:.1f}") == ends.groups()
 
 
 def test_part_2_sweep_python_and_tolerance_check_run_as_written(scratch, capsys):

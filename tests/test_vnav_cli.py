@@ -168,3 +168,64 @@ def test_compare_applies_a_parameter_of_one_strategy_to_that_strategy_only(tmp_p
     convex, dynamical = json.loads(out.read_text())
     assert (convex["strategy"], convex["set"]) == ("convex", {"leave_ramp_s": 3.0})
     assert (dynamical["strategy"], dynamical["set"]) == ("dynamical", {})
+
+
+def test_a_time_window_limits_the_time_plots_and_keeps_the_whole_trajectory(tmp_path):
+    import matplotlib
+    matplotlib.use("Agg")
+    from vnav.plots import RunSamples, figure_compare, figure_run
+    from vnav.runner import run
+    scenario, trace = run(MODELS / "scenarios" / "test1.yaml", "dynamical", t_end=12.0)
+    whole = RunSamples.of(trace)
+    part = whole.within((2.0, 6.0))
+    inside = (whole.grid >= 2.0) & (whole.grid <= 6.0)
+    assert list(part.grid) == list(whole.grid[inside]) and len(part.modes) == inside.sum()
+    assert part.controls.tolist() == whole.controls[inside].tolist()
+    assert set(part.switch_times) == {t for t in whole.switch_times if 2.0 <= t <= 6.0} and part.switch_times
+    fig = figure_run(scenario, whole, "dynamical", time_window=(2, 6))
+    trajectory, *timed = fig.axes
+    assert all(ax.get_xlim() == (2.0, 6.0) for ax in timed)
+    for ax in timed:
+        for line in ax.get_lines():
+            x = line.get_xdata()
+            if len(x) > 2:   # a curve, not a switch marker
+                assert min(x) >= 2.0 and max(x) <= 6.0
+    # the trajectory is the whole run's: its path (a piece per sample, coloured by controller) ends where the
+    # run does, after the window
+    ends = [line.get_xydata()[-1] for line in trajectory.get_lines() if len(line.get_xdata())]
+    assert any(abs(x - whole.states[-1, 0]) < 1e-9 and abs(y - whole.states[-1, 1]) < 1e-9 for x, y in ends)
+    fig = figure_compare(scenario, {"dynamical": whole}, time_window=(2, 6))
+    assert fig.axes[1].get_xlim() == (2.0, 6.0)
+    with pytest.raises(ValueError, match="holds no sample of the run"):
+        whole.within((20.0, 30.0))
+
+
+def test_vnav_run_and_compare_take_a_time_window_for_their_figures(tmp_path, capsys):
+    scenario = str(MODELS / "scenarios" / "test1.yaml")
+    assert main(["run", scenario, "--t-end", "6", "--plots", str(tmp_path), "--time-window", "1", "5"]) == 0
+    assert (tmp_path / "test1_dynamical.png").exists() and (tmp_path / "test1_dynamical.svg").exists()
+    assert main(["compare", scenario, "--t-end", "4", "--plots", str(tmp_path), "--time-window", "0", "3"]) == 0
+    assert (tmp_path / "test1_compare.png").exists()
+    # after the run's end: the metrics are kept, no figure, exit 2
+    out = tmp_path / "late"
+    code = main(["run", scenario, "--t-end", "3", "--plots", str(out), "--time-window", "10", "20",
+                 "--json", str(tmp_path / "m.json")])
+    assert code == 2 and json.loads((tmp_path / "m.json").read_text())["t_final_s"] == 3.0
+    assert "--time-window: the time window 10-20 s holds no sample of the run (0-3 s)" in capsys.readouterr().err
+    assert not list(out.glob("*.png"))
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--plots", "DIR", "--time-window", "5", "1"], "--time-window: a time window needs T0 < T1 (s), got 5 1"),
+    (["--plots", "DIR", "--time-window", "0", "inf"], "--time-window: a time window needs T0 < T1 (s), got 0 inf"),
+    (["--time-window", "0", "5"], "--time-window shapes the figures of --plots: give --plots DIR too"),
+])
+def test_a_time_window_that_cannot_be_right_is_a_usage_error_before_the_run(args, message, tmp_path, capsys,
+                                                                             monkeypatch):
+    import vnav.runner
+    monkeypatch.setattr(vnav.runner, "run", lambda *a, **k: pytest.fail("ran"))
+    args = [str(tmp_path / "figs") if a == "DIR" else a for a in args]
+    for command in ("run", "compare"):
+        with pytest.raises(SystemExit) as stop:
+            main([command, str(MODELS / "scenarios" / "test1.yaml"), *args])
+        assert stop.value.code == 2 and message in capsys.readouterr().err

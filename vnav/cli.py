@@ -91,6 +91,7 @@ def cmd_run(args) -> int:
     per_strategy, solver = _overrides(args)
     params = per_strategy[args.strategy]
     check_outputs(args, {"--json": False, "--events": False, "--plots": True, "--animate": (".gif",)})
+    _check_window(args)
     scenario, trace = run(scenario, args.strategy, sampled=args.sampled, t_end=args.t_end, params=params,
                           progress=args.progress, **solver)
     metrics = _recorded(run_metrics(scenario, trace, args.strategy), params, solver)
@@ -105,9 +106,13 @@ def cmd_run(args) -> int:
         out = Path(args.plots)
         out.mkdir(parents=True, exist_ok=True)
         samples = RunSamples.of(trace)
-        for ext in ("png", "svg"):
-            figure_run(scenario, samples, args.strategy, out / f"{scenario.name}_{args.strategy}.{ext}")
-        print(f"figures in {out}/")
+
+        def write():
+            for ext in ("png", "svg"):
+                figure_run(scenario, samples, args.strategy, out / f"{scenario.name}_{args.strategy}.{ext}",
+                           time_window=args.time_window)
+            print(f"figures in {out}/")
+        written.append(_figures(write))
     if args.animate:
         animate(scenario, trace, args.animate)
         print(f"animation: {args.animate}")
@@ -122,6 +127,7 @@ def cmd_compare(args) -> int:
     scenario = _scenario(args)
     per_strategy, solver = _overrides(args)
     check_outputs(args, {"--json": False, "--plots": True})
+    _check_window(args)
     for strategy, applied in per_strategy.items():
         _, trace = run(scenario, strategy, sampled=args.sampled, t_end=args.t_end, params=applied, **solver)
         runs[strategy] = trace
@@ -131,8 +137,11 @@ def cmd_compare(args) -> int:
     if args.plots:
         out = Path(args.plots)
         out.mkdir(parents=True, exist_ok=True)
-        figure_compare(scenario, runs, out / f"{scenario.name}_compare.png")
-        print(f"figure: {out / f'{scenario.name}_compare.png'}")
+
+        def write():
+            figure_compare(scenario, runs, out / f"{scenario.name}_compare.png", time_window=args.time_window)
+            print(f"figure: {out / f'{scenario.name}_compare.png'}")
+        written.append(_figures(write))
     return exit_code(written)
 
 
@@ -240,6 +249,35 @@ def cmd_sweep(args) -> int:
     return code or (RUN_ERROR if any(row["status"] == "error" for row in rows) else 0)
 
 
+def _window_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--time-window", nargs=2, type=float, metavar=("T0", "T1"),
+                        help="the time plots of --plots show T0 <= t <= T1 (s) only, the trajectory the whole run")
+
+
+def _check_window(args) -> None:
+    """A usage error (exit 2) before the run for a window that cannot be right."""
+    from .plots import check_window
+    if args.time_window is None:
+        return
+    if not args.plots:
+        args.parser.error("--time-window shapes the figures of --plots: give --plots DIR too")
+    try:
+        check_window(args.time_window)
+    except ValueError as exc:
+        args.parser.error(f"--time-window: {exc}")
+
+
+def _figures(write) -> bool:
+    """``write()`` the figures; False, with the reason on stderr, when the time window holds nothing of the
+    run (known only once it is over, e.g. it arrived before T0): what was written before is kept."""
+    try:
+        write()
+    except ValueError as exc:
+        print(f"error: --time-window: {exc}; no figures written", file=sys.stderr)
+        return False
+    return True
+
+
 def _change_options(parser: argparse.ArgumentParser) -> None:
     """``--set`` and the solver options of ``vnav run`` and ``vnav compare``."""
     parser.add_argument("--set", action="append", type=assignment, metavar="NAME=VALUE",
@@ -268,6 +306,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--events", metavar="OUT", help="write the engine's run JSON (event log, final state)")
     run.add_argument("--plots", metavar="DIR", help="write figures (PNG and SVG)")
     run.add_argument("--animate", metavar="OUT.gif", help="write an animation")
+    _window_option(run)
     run.add_argument("--progress", action="store_true")
     _change_options(run)
     run.set_defaults(run=cmd_run)
@@ -280,6 +319,7 @@ def build_parser() -> argparse.ArgumentParser:
                          help="sense obstacles with the 16-sonar ring (optional noise, m)")
     compare.add_argument("--json", metavar="OUT")
     compare.add_argument("--plots", metavar="DIR", default=None)
+    _window_option(compare)
     _change_options(compare)
     compare.set_defaults(run=cmd_compare)
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -38,14 +38,48 @@ class RunSamples:
         return cls(grid, states, controls, list(modes), mus,
                    tuple(float(e.t) for e in trace.events if is_switch(e)))
 
+    def within(self, window) -> "RunSamples":
+        """The samples with ``window[0] <= t <= window[1]`` (all of them for ``None``), for time plots that
+        show part of a run: the axes then scale to what is shown."""
+        if window is None:
+            return self
+        t0, t1 = window
+        keep = (self.grid >= t0) & (self.grid <= t1)
+        if not keep.any():
+            raise ValueError(f"the time window {t0:g}-{t1:g} s holds no sample of the run "
+                             f"({self.grid[0]:g}-{self.grid[-1]:g} s)")
+        return replace(self, grid=self.grid[keep], states=self.states[keep], controls=self.controls[keep],
+                       modes=[m for m, k in zip(self.modes, keep) if k], mus=self.mus[keep],
+                       switch_times=tuple(t for t in self.switch_times if t0 <= t <= t1))
+
 
 def _samples(run, dt: float = 0.05) -> RunSamples:
     return run if isinstance(run, RunSamples) else RunSamples.of(run, dt)
 
 
+def check_window(window) -> tuple[float, float] | None:
+    """``window`` as ``(t0, t1)`` with t0 < t1, or None; a ValueError that says what is wrong otherwise."""
+    if window is None:
+        return None
+    try:
+        t0, t1 = (float(v) for v in window)
+    except (TypeError, ValueError):
+        raise ValueError(f"a time window is two times T0 T1 (s), got {window!r}") from None
+    if not (math.isfinite(t0) and math.isfinite(t1) and t0 < t1):
+        raise ValueError(f"a time window needs T0 < T1 (s), got {t0:g} {t1:g}")
+    return t0, t1
+
+
 def _mark_switches(ax, samples: RunSamples):
     for t in samples.switch_times:
         ax.axvline(t, color="0.55", lw=0.6, ls=":")
+
+
+def _time_axis(ax, window):
+    ax.set_xlabel("t [s]")
+    ax.grid(alpha=0.3)
+    if window is not None:
+        ax.set_xlim(*window)
 
 
 def _finish(fig, path):
@@ -123,13 +157,18 @@ def plot_trajectory(ax, scenario, run, title=None):
     ax.grid(alpha=0.3)
 
 
-def figure_run(scenario, run, strategy, path=None):
-    """Trajectory, risks / active controller, v, and ω, ϖ (deg/s) of one run (a trace or :class:`RunSamples`)."""
-    samples = _samples(run)
+def figure_run(scenario, run, strategy, path=None, time_window=None):
+    """Trajectory, risks / active controller, v, and ω, ϖ (deg/s) of one run (a trace or :class:`RunSamples`).
+
+    ``time_window``: ``(t0, t1)`` in s, the part of the run the time plots show (the trajectory is always
+    the whole run); the whole run when omitted."""
+    window = check_window(time_window)
+    whole = _samples(run)
+    samples = whole.within(window)
     grid, controls, modes, mus = samples.grid, samples.controls, samples.modes, samples.mus
     fig = plt.figure(figsize=(11, 7.5))
     ax_traj = fig.add_subplot(2, 2, 1)
-    plot_trajectory(ax_traj, scenario, samples, f"{scenario.name} — {strategy}")
+    plot_trajectory(ax_traj, scenario, whole, f"{scenario.name} — {strategy}")
     ax_mu = fig.add_subplot(2, 2, 2)
     if strategy == "convex":
         ax_mu.plot(grid, mus[:, 0], label="μ_occ")
@@ -153,22 +192,23 @@ def figure_run(scenario, run, strategy, path=None):
     ax_w.legend(fontsize=7)
     for ax in (ax_mu, ax_v, ax_w):
         _mark_switches(ax, samples)
-        ax.set_xlabel("t [s]")
-        ax.grid(alpha=0.3)
+        _time_axis(ax, window)
     return _finish(fig, path)
 
 
-def figure_compare(scenario, runs, path=None, note: str = ""):
+def figure_compare(scenario, runs, path=None, note: str = "", time_window=None):
     """Both strategies on one scenario: trajectories side by side, and v.
 
     ``runs`` maps a strategy to its trace or :class:`RunSamples`; ``note`` is added to each title
-    (the gains, when they are not the models' own).
+    (the gains, when they are not the models' own); ``time_window`` as for :func:`figure_run`.
     """
+    window = check_window(time_window)
     fig, axes = plt.subplots(2, len(runs), figsize=(5.5 * len(runs), 8), squeeze=False)
     for col, (strategy, run) in enumerate(runs.items()):
-        samples = _samples(run)
+        whole = _samples(run)
+        samples = whole.within(window)
         title = f"{scenario.name} — {strategy}" + (f"\n({note})" if note else "")
-        plot_trajectory(axes[0, col], scenario, samples, title)
+        plot_trajectory(axes[0, col], scenario, whole, title)
         grid, controls, mus = samples.grid, samples.controls, samples.mus
         ax = axes[1, col]
         ax.plot(grid, controls[:, 0], color="k", label="v [m/s]")
@@ -178,9 +218,8 @@ def figure_compare(scenario, runs, path=None, note: str = ""):
             ax.plot(grid, mus[:, 0], color="tab:orange", ls="--", lw=0.8, label="μ_occ")
             ax.plot(grid, mus[:, 1], color="tab:red", ls="--", lw=0.8, label="μ_coll")
         _mark_switches(ax, samples)
-        ax.set_xlabel("t [s]")
+        _time_axis(ax, window)
         ax.legend(fontsize=7)
-        ax.grid(alpha=0.3)
     return _finish(fig, path)
 
 
