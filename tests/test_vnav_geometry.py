@@ -179,3 +179,12 @@ def test_obstacle_borders_bracket_the_centre():
 def test_kinematics_is_unicycle_plus_pan():
     np.testing.assert_allclose(kinematics(np.array([0, 0, math.pi / 2, 0.1]), np.array([2.0, 0.5, -0.3])),
                                [0.0, 2.0, 0.5, -0.3], atol=1e-15)
+
+
+def test_the_stacked_interaction_matrix_is_the_rows_of_each_point_exactly():
+    rng = np.random.default_rng(4)
+    for n in (1, 4, 9):
+        X, Y = rng.uniform(-0.6, 0.6, n), rng.uniform(-0.6, 0.6, n)
+        z = rng.uniform(0.3, 8.0, n)
+        stacked = np.vstack([point_interaction(x, y, d) for x, y, d in zip(X, Y, z)])
+        assert np.array_equal(interaction_matrix(X, Y, z), stacked)

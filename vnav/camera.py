@@ -102,8 +102,21 @@ def point_interaction(X: float, Y: float, z: float) -> np.ndarray:
 
 
 def interaction_matrix(X, Y, z) -> np.ndarray:
-    """Stacked interaction matrix ``L_(s,z)`` of all points, shape (2n, 3) (eq 2)."""
-    return np.vstack([point_interaction(xi, yi, zi) for xi, yi, zi in zip(X, Y, z)])
+    """Stacked interaction matrix ``L_(s,z)`` of all points, shape (2n, 3) (eq 2): the rows of
+    :func:`point_interaction` for each point in turn, filled at once.
+
+    Examples
+    --------
+    >>> X, Y, z = np.array([0.0, 0.2]), np.array([0.1, -0.3]), np.array([2.0, 4.0])
+    >>> bool(np.array_equal(interaction_matrix(X, Y, z),
+    ...                     np.vstack([point_interaction(*p) for p in zip(X, Y, z)])))
+    True
+    """
+    X, Y, z = (np.asarray(a, dtype=float) for a in (X, Y, z))
+    L = np.zeros((2 * len(X), 3))
+    L[0::2, 1], L[0::2, 2] = X / z, X * Y
+    L[1::2, 0], L[1::2, 1], L[1::2, 2] = -1.0 / z, Y / z, 1.0 + Y * Y   # eq (8)
+    return L
 
 
 def features(X, Y) -> np.ndarray:
