@@ -60,11 +60,13 @@ KEPT_NAMESPACES = 8
 
 
 class UserFunctionError(Exception):
-    """An exception raised inside a model function, with where it happened."""
+    """An exception raised inside a model function, with where it happened and the instant of the evaluation
+    (``t``: often a trial point of the solver's step, after the last accepted state)."""
 
-    def __init__(self, where: str, error: Exception):
-        self.where, self.error = where, error
-        super().__init__(f"{where}: {type(error).__name__}: {error}")
+    def __init__(self, where: str, error: Exception, t: float | None = None):
+        self.where, self.error, self.t = where, error, t
+        at = "" if t is None else f" (evaluated at t={t:.10g})"
+        super().__init__(f"{where}: {type(error).__name__}: {error}{at}")
 
 
 def _vector(value) -> np.ndarray:
@@ -81,7 +83,7 @@ def _call(function, ns, where: str, convert=None):
     except UserFunctionError:
         raise
     except Exception as exc:  # a user's function may raise anything
-        raise UserFunctionError(where, exc) from exc
+        raise UserFunctionError(where, exc, getattr(ns, "t", None)) from exc
 
 
 class _Run:
@@ -154,14 +156,19 @@ class _Run:
             out = _call(mode.flow, ns, f"mode {mode.name!r} flow", _vector)
             if out.shape != (len(self.model.states),):
                 raise UserFunctionError(f"mode {mode.name!r} flow",
-                                        ValueError(f"returned {out.size} values for {len(self.model.states)} states"))
+                                        ValueError(f"returned {out.size} values for {len(self.model.states)} states"), t)
         if not np.all(np.isfinite(out)):
             bad = [s for s, v in zip(self.model.states, out) if not np.isfinite(v)]
-            raise UserFunctionError(f"mode {mode.name!r} flow", FloatingPointError(f"non-finite derivative of {bad}"))
+            raise UserFunctionError(f"mode {mode.name!r} flow", FloatingPointError(f"non-finite derivative of {bad}"), t)
         return out
 
     def guard(self, tr: Transition, ns) -> float:
-        return _call(tr.guard, ns, f"transition {tr.name!r} guard", float)
+        value = _call(tr.guard, ns, f"transition {tr.name!r} guard", float)
+        if value != value:   # nan has no side: the solver would see no crossing and lose the event
+            raise UserFunctionError(f"transition {tr.name!r} guard", FloatingPointError(
+                "the guard is nan: it must be a number wherever the solver evaluates it, in every state the "
+                "mode can reach within a step (±inf is allowed: it has a side)"), ns.t)
+        return value
 
     def enabled(self, tr: Transition, ns) -> bool:
         return tr.when is None or _call(tr.when, ns, f"transition {tr.name!r} when", bool)

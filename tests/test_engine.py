@@ -397,3 +397,37 @@ initial: {mode: a, state: {x: 0}}
     # RK45 needs no extra points for its dense output: every point once; DOP853: one point twice here, at
     # the root search (without the kept namespaces: 191 computations for 123 points, 363 for 294)
     assert computed - points <= (0 if method == "RK45" else 0.02 * points)
+
+
+def test_a_guard_that_is_nan_where_the_solver_evaluates_it_ends_the_run_with_an_error_not_a_lost_event():
+    # sqrt(1.5 - x) - 0.5 falls through zero at x = 1.25, but a step that reaches past x = 1.5 sees nan
+    # there, which has no sign: solve_ivp found no crossing and the run "completed" in mode a
+    m = model("""
+states: [x]
+modes: {a: {flow: {x: "1"}}, b: {flow: {x: "0"}}}
+transitions: [{name: g, from: a, to: b, guard: "sqrt(1.5 - x) - 0.5", direction: falling}]
+initial: {mode: a, state: {x: 0}}
+""")
+    with np.errstate(invalid="ignore"):
+        trace = simulate(m, 3.0)
+    assert trace.status == "error" and trace.final_mode == "a"
+    assert "transition 'g' guard: FloatingPointError: the guard is nan" in trace.message
+    t = float(trace.message.split("(evaluated at t=")[1].rstrip(")"))
+    assert 1.5 < t <= 3.0 and trace.final_t < 1.25   # a point where sqrt(1.5 - x) is nan; before the crossing
+    # with steps short enough never to pass x = 1.5 the crossing is found, at 1.25 exactly
+    ok = simulate(m, 3.0, max_step=0.1)
+    assert ok.final_mode == "b" and abs(ok.events[0].t - 1.25) < 1e-12
+
+
+def test_an_error_in_a_model_function_says_when_it_was_evaluated():
+    # log(1 - t) is defined up to t = 1: the first failing evaluation is past 1, after the last accepted state
+    m = model("""
+states: [x]
+modes: {a: {flow: {x: "log(1 - t)"}}}
+initial: {mode: a, state: {x: 0}}
+""")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        trace = simulate(m, 2.0, max_step=0.01)
+    assert trace.status == "error" and "non-finite derivative of ['x']" in trace.message
+    t = float(trace.message.split("(evaluated at t=")[1].rstrip(")"))
+    assert t >= 1.0 and trace.final_t <= 1.0
