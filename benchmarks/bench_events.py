@@ -12,6 +12,12 @@ closed forms, and the wall time, for
 
 Both use the same model functions, so the comparison is about the event
 handling and the integrator, measured in the same run.
+
+A second table counts the first events lost on 100 guards that vary faster
+than their flow (``tests/test_engine.py::fast_guard_case``: sin(w x + phi) - c
+with x' = 1, w up to 30, |c| up to 0.95, no bound on the step), for
+``guard_samples`` 0 (step ends only), 4 and 10 (the default), and without and
+with ``max_step`` 0.4 s.
 """
 
 from __future__ import annotations
@@ -29,6 +35,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 
 from hybrid import load_model, simulate  # noqa: E402
 from hybrid.engine import _Run  # noqa: E402
+from test_engine import fast_guard_case, model as yaml_model  # noqa: E402
 from test_examples import bounce_times, thermostat_switch_times  # noqa: E402
 
 
@@ -91,5 +98,22 @@ def main():
             print(f"{name:28s} {label:22s} {err:>26s} {wall * 1000:10.1f}")
 
 
+def fast_guards(n: int = 100, seed: int = 2) -> None:
+    rng = np.random.default_rng(seed)
+    cases = [fast_guard_case(rng, c_max=0.95) for _ in range(n)]
+    print(f"\n{'guards faster than the flow':28s} {'guard_samples':>13s} {'max_step':>9s} {'first event wrong':>18s} "
+          f"{'wall [ms]':>10s}")
+    for max_step in (None, 0.4):
+        for samples in (0, 4, 10):
+            start, wrong = time.perf_counter(), 0
+            for text, expected in cases:
+                trace = simulate(yaml_model(text), 10.0, guard_samples=samples, max_step=max_step)
+                wrong += not trace.events or abs(trace.events[0].t - expected) > 1e-9
+            wall = (time.perf_counter() - start) * 1000
+            print(f"{f'{n} cases, DOP853':28s} {samples:13d} {'-' if max_step is None else max_step:>9} "
+                  f"{f'{wrong} of {n}':>18s} {wall:10.1f}")
+
+
 if __name__ == "__main__":
     main()
+    fast_guards()

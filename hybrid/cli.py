@@ -79,13 +79,25 @@ def cmd_check(args) -> int:
     return 0
 
 
+def _whole(text: str) -> int:
+    """A whole number >= 0 for an option (argparse reports the ValueError's message as a usage error)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expects a whole number >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expects a whole number >= 0, got {text!r}")
+    return value
+
+
 def cmd_simulate(args) -> int:
     from .engine import simulate
     model = _load(args.model, args.allow_module)
     params, initial = split_assignments(model, args.set or [])
     check_outputs(args, SIMULATE_OUTPUTS)
     trace = simulate(model, args.t_end, params=params, initial=initial, method=args.method, rtol=args.rtol,
-                     atol=args.atol, max_step=args.max_step, dt_out=args.dt_out, progress=args.progress)
+                     atol=args.atol, max_step=args.max_step, dt_out=args.dt_out, progress=args.progress,
+                     guard_samples=args.guard_samples)
     writers = {"--json": trace.to_json, "--csv": trace.to_csv, "--npz": trace.to_npz, "--plot": trace.plot}
     written = [write_or_rescue(option, getattr(args, option[2:]), write)
                for option, write in writers.items() if getattr(args, option[2:])]
@@ -146,6 +158,9 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--rtol", type=float)
     sim.add_argument("--atol", type=float)
     sim.add_argument("--max-step", type=float)
+    sim.add_argument("--guard-samples", type=_whole, metavar="N",
+                     help="points inside each solver step where every guard is checked too (default 10; 0: step "
+                          "ends only)")
     sim.add_argument("--dt-out", type=float, help="record samples on a uniform grid of this step")
     sim.add_argument("--show-events", type=int, default=20, help="events printed (default 20)")
     sim.add_argument("--progress", action="store_true", help="show a progress bar")

@@ -55,6 +55,10 @@ DEFAULTS = {"method": "DOP853", "rtol": 1e-10, "atol": 1e-12, "max_step": math.i
 #: says (fast accumulations, a bouncing ball with e = 0.1, reach the resolution of t with few events in the
 #: window, and the next crossing is then lost)
 UNRESOLVED_ULPS, SHRINKING_GAPS = 1000, 5
+#: points inside each solver step at which every guard is checked as well as at the step's ends (simulate's
+#: guard_samples): a guard that crosses zero twice within one step is found when the two crossings are further
+#: apart than a fifth of the step
+GUARD_SAMPLES = 10
 #: namespaces kept by _Run.ns for the points evaluated again (a step's end after DOP853's dense output)
 KEPT_NAMESPACES = 8
 
@@ -91,7 +95,7 @@ class _Run:
 
     def __init__(self, automaton: Automaton, t_end: float, params: dict, options: dict, *, t0: float,
                  mode: str, x0, discrete: dict, dt_out, max_events, zeno_events, zeno_window, max_chain,
-                 guard_tol, simultaneous_tol, progress):
+                 guard_tol, simultaneous_tol, progress, guard_samples=0):
         self.model = automaton
         self.t_end = float(t_end)
         self.params = params
@@ -103,6 +107,7 @@ class _Run:
         self.recent = deque(maxlen=max(2, zeno_events))
         self.gaps: deque = deque(maxlen=SHRINKING_GAPS + 1)   # between the last events at distinct instants
         self.guard_tol, self.simultaneous_tol = guard_tol, simultaneous_tol
+        self.guard_samples = int(guard_samples)   # points inside each solver step where every guard is checked
         self.trace = Trace(automaton, params)
         self.same_instant = 0
         self.chain_modes: list[str] = []
@@ -430,13 +435,17 @@ class _Run:
                 t_s, x_minus = moved, np.asarray(sol.sol(moved), dtype=float)
                 sol.t = np.append(sol.t[:-1], t_s)
                 sol.y = np.column_stack([sol.y[:, :-1], x_minus])
-        missed = self._first_step_crossing(guards, neutral, sol, t_start)
-        if missed is not None and (t_s is None or missed[1] < t_s):
-            first, t_s = missed
-            x_minus = np.asarray(sol.sol(t_s), dtype=float)
-            keep = sol.t < t_s
-            sol.t = np.append(sol.t[keep], t_s)
-            sol.y = np.column_stack([sol.y[:, keep], x_minus])
+        for missed, margin in ((self._first_step_crossing(guards, neutral, sol, t_start), 0.0),
+                               (self._crossing_inside_steps(guards, neutral, sol, t_start,
+                                                            float(sol.t[-1]) if t_s is None else t_s),
+                                # the solver's own root, found again on a finer bracket, is no earlier crossing
+                                self.simultaneous_tol * max(1.0, abs(t_s or 0.0)))):
+            if missed is not None and (t_s is None or missed[1] < t_s - margin):
+                first, t_s = missed
+                x_minus = np.asarray(sol.sol(t_s), dtype=float)
+                keep = sol.t < t_s
+                sol.t = np.append(sol.t[keep], t_s)
+                sol.y = np.column_stack([sol.y[:, keep], x_minus])
         self.record(sol)
         if t_s is not None:
             triggered = [tr for tr in guards if self._crosses(tr, sol.sol, t_s, t_start)]
@@ -514,13 +523,51 @@ class _Run:
             ref = values[k0]
             for k in range(k0 + 1, len(values)):
                 if (values[k] >= 0 > ref) or (values[k] <= 0 < ref):
-                    a, b = samples[k - 1], samples[k]
-                    root = brentq(lambda tt: self.guard(tr, self.ns(tt, sol.sol(tt))), a, b, xtol=1e-15,
-                                  rtol=4 * np.finfo(float).eps)
+                    root = self._root(tr, sol.sol, samples[k - 1], samples[k])
                     if best is None or root < best[1]:
-                        best = (index, float(root))
+                        best = (index, root)
                     break
         return best
+
+    def _root(self, tr: Transition, dense, a: float, b: float) -> float:
+        """The zero of ``tr``'s guard on the dense output between ``a`` and ``b`` (a bracket)."""
+        return float(brentq(lambda tt: self.guard(tr, self.ns(tt, dense(tt))), a, b, xtol=1e-15,
+                            rtol=4 * np.finfo(float).eps))
+
+    def _crossing_inside_steps(self, guards, neutral, sol, t_start: float, t_limit: float):
+        """The first crossing, in its direction, of a watched guard between two points ``guard_samples``
+        apart inside the solver's steps up to ``t_limit``: ``(index of the guard, instant)`` or None.
+
+        The solver compares each guard's signs at the ends of its steps only, so a guard that crosses zero
+        twice within one step (it varies faster than the flow, which sets the step) is not seen there; here
+        each step is checked at ``guard_samples`` points between its ends.  A re-armed guard (on zero at
+        ``t_start``) counts only once it has left zero."""
+        if self.guard_samples <= 0 or not guards:
+            return None
+        ends = [float(t) for t in sol.t if t < t_limit] + [t_limit]
+        armed = [not n for n in neutral]   # a re-armed guard counts once it is further than guard_tol from zero
+        for a, b in zip(ends[:-1], ends[1:]):
+            if not b > a:
+                continue
+            points = np.linspace(a, b, self.guard_samples + 2)
+            best = None
+            for index, tr in enumerate(guards):
+                values = [self.guard(tr, self.ns(float(t), sol.sol(float(t)))) for t in points]
+                for k in range(len(points) - 1):
+                    g0, g1 = values[k], values[k + 1]
+                    if not armed[index]:
+                        armed[index] = abs(g1) > self.guard_tol
+                        continue
+                    up = (g0 < 0 <= g1) or (g0 <= 0 < g1)
+                    down = (g0 > 0 >= g1) or (g0 >= 0 > g1)
+                    if up if tr.direction > 0 else down if tr.direction < 0 else (up or down):
+                        root = self._root(tr, sol.sol, float(points[k]), float(points[k + 1]))
+                        if best is None or root < best[1]:
+                            best = (index, root)
+                        break
+            if best is not None:
+                return best
+        return None
 
     def _event_function(self, tr: Transition, t_start: float, x_start, neutral: bool):
         # A guard on zero at the start counts as already on its firing side, so
@@ -656,8 +703,8 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
              t0: float = 0.0, method: str | None = None, rtol: float | None = None, atol: float | None = None,
              max_step: float | None = None, first_step: float | None = None, dt_out: float | None = None,
              max_events: int = 100_000, zeno_events: int = 50, zeno_window: float = 1e-6, max_chain: int = 100,
-             guard_tol: float = 1e-9, simultaneous_tol: float = 1e-9, progress: bool = False,
-             allow_modules=()) -> Trace:
+             guard_tol: float = 1e-9, simultaneous_tol: float = 1e-9, guard_samples: int | None = None,
+             progress: bool = False, allow_modules=()) -> Trace:
     """Simulate a hybrid automaton from ``t0`` to ``t_end``.
 
     Parameters
@@ -679,6 +726,10 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
         solver's steps.
     max_events, zeno_events, zeno_window, max_chain, guard_tol, simultaneous_tol
         Limits and tolerances of the event semantics (``docs/framework.md``).
+    guard_samples : int, optional
+        Points inside each solver step at which every guard is also checked, so that a guard crossing zero
+        twice within one step is not lost (the solver itself compares signs at step ends only); default the
+        model's ``options`` and then ``GUARD_SAMPLES``; 0 checks step ends only.
     progress : bool
         Show a tqdm progress bar over simulated time.
 
@@ -713,8 +764,13 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
                        ("first_step", first_step)):
         if value is not None:
             options[key] = value
+    samples = options.pop("guard_samples", GUARD_SAMPLES) if guard_samples is None else guard_samples
+    options.pop("guard_samples", None)
+    if isinstance(samples, bool) or not isinstance(samples, (int, float)) or samples < 0 or samples != int(samples):
+        raise SimulationError(f"guard_samples must be a whole number >= 0, got {samples!r}")
     mode, x0, discrete = _initial_values(model, initial)
     run = _Run(model, t_end, merged, options, t0=t0, mode=mode, x0=x0, discrete=discrete, dt_out=dt_out,
                max_events=max_events, zeno_events=zeno_events, zeno_window=zeno_window, max_chain=max_chain,
-               guard_tol=guard_tol, simultaneous_tol=simultaneous_tol, progress=progress)
+               guard_tol=guard_tol, simultaneous_tol=simultaneous_tol, progress=progress,
+               guard_samples=int(samples))
     return run.run()

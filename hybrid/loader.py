@@ -23,7 +23,7 @@ MODE_KEYS = {"flow", "invariant", "outputs", "terminal", "description"}
 TRANSITION_KEYS = {"name", "from", "to", "guard", "direction", "when", "reset", "priority", "every", "offset",
                    "description"}
 INITIAL_KEYS = {"mode", "state", "discrete"}
-OPTION_KEYS = {"method", "rtol", "atol", "max_step", "first_step"}
+OPTION_KEYS = {"method", "rtol", "atol", "max_step", "first_step", "guard_samples"}
 
 
 class _Unreadable:
@@ -184,8 +184,10 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
             options[key] = str(raw_options[key])
         elif key in OPTION_KEYS:
             value = r.number(raw_options, key, f"option '{key}'")
-            if value is not None:
-                options[key] = value
+            if value is not None and key == "guard_samples" and (value < 0 or value != int(value)):
+                r.error(r.where(raw_options, key), f"option 'guard_samples' must be a whole number >= 0, got {value:g}")
+            elif value is not None:
+                options[key] = int(value) if key == "guard_samples" else value
 
     modes = []
     raw_modes = r.mapping(data, "modes", "mode name: {flow: ...}", required=True) or {}

@@ -387,7 +387,8 @@ transitions:
   - {name: near, from: a, to: b, guard: "s * s - 4", direction: rising}
 initial: {mode: a, state: {x: 0}}
 """, allow_modules=["helpers_models"])
-    trace = simulate(m, 5.0, max_step=0.1, method=method)
+    # the solver's own evaluations (guard_samples=0: no scan inside the steps, which evaluates other points)
+    trace = simulate(m, 5.0, max_step=0.1, method=method, guard_samples=0)
     assert trace.final_mode == "b" and trace.events[0].name == "up"
     # x' = 1 - 0.1 (x - 0.5) from 0: s = 1 where x = 1.5
     t_up = -10 * math.log((10.5 - 1.5) / 10.5)
@@ -431,3 +432,57 @@ initial: {mode: a, state: {x: 0}}
     assert trace.status == "error" and "non-finite derivative of ['x']" in trace.message
     t = float(trace.message.split("(evaluated at t=")[1].rstrip(")"))
     assert t >= 1.0 and trace.final_t <= 1.0
+
+
+def fast_guard_case(rng, c_max=0.8):
+    """A model whose guard sin(w x + phi) - c varies faster than its flow x' = 1 (which lets the solver take
+    steps of seconds), and the instant of its first crossing in its direction (0 when it starts inside).
+    With w <= 30 and |c| <= c_max each excursion of the guard to either side lasts at least
+    2 acos(c_max) / 30 s (0.043 s for c_max = 0.8)."""
+    w, phi, c = rng.uniform(1, 30), rng.uniform(0, 2 * math.pi), rng.uniform(-c_max, c_max)
+    direction = str(rng.choice(["rising", "falling"]))
+    text = f"""
+states: [x]
+modes: {{a: {{flow: {{x: "1"}}}}, b: {{flow: {{x: "0"}}, terminal: true}}}}
+transitions: [{{name: g, from: a, to: b, guard: "sin({w!r}*x + {phi!r}) - {c!r}", direction: {direction}}}]
+initial: {{mode: a, state: {{x: 0.0}}}}
+"""
+    g0 = math.sin(phi) - c
+    if (g0 > 0) if direction == "rising" else (g0 < 0):
+        return text, 0.0   # inside its firing region when the mode is entered: fires at once
+    # sin u = c rising at asin(c) + 2 pi n, falling at pi - asin(c) + 2 pi n; the first such u after phi
+    target = math.asin(c) if direction == "rising" else math.pi - math.asin(c)
+    u = target + 2 * math.pi * math.ceil((phi - target) / (2 * math.pi))
+    if u <= phi:
+        u += 2 * math.pi
+    return text, (u - phi) / w
+
+
+@pytest.mark.parametrize("method", ["DOP853", "RK45", "LSODA"])
+def test_a_guard_crossing_twice_within_one_solver_step_is_found(method):
+    # the solver compares a guard's signs at its step ends only; the engine also checks guard_samples points
+    # inside each step (default 10), so two crossings further apart than step / 11 are both seen and the
+    # first one fires: here steps are at most 0.4 s (0.036 s between points) and the guard's excursions
+    # last at least 0.043 s
+    rng = np.random.default_rng(2)
+    cases = [fast_guard_case(rng) for _ in range(40)]
+    wrong = {}
+    for samples in (0, None):
+        wrong[samples] = 0
+        for text, expected in cases:
+            trace = simulate(model(text), 10.0, method=method, guard_samples=samples, max_step=0.4)
+            if not trace.events or abs(trace.events[0].t - expected) > 1e-9:
+                wrong[samples] += 1
+    assert wrong[None] == 0
+    assert wrong[0] >= 2   # lost with the step ends alone (DOP853 4, RK45 9, LSODA 2 of these 40)
+
+
+def test_guard_samples_must_be_a_whole_number():
+    m = model("""
+states: [x]
+modes: {a: {flow: {x: "1"}}}
+initial: {mode: a, state: {x: 0}}
+""")
+    for bad in (-1, 2.5, True, "3"):
+        with pytest.raises(SimulationError, match="guard_samples must be a whole number >= 0"):
+            simulate(m, 1.0, guard_samples=bad)

@@ -29,6 +29,12 @@ SOLVER = {"method": "RK45", "rtol": 1e-7, "atol": 1e-9, "max_step": 0.05}
 #: chattering between controllers is Zeno behaviour at the scale of the robot:
 #: 50 events within 10 ms stop the run
 ZENO = {"zeno_events": 50, "zeno_window": 0.01}
+#: guards checked at the solver's step ends only (hybrid's default also checks 10 points inside each step): with
+#: SOLVER's 50 ms steps the scan found no crossing the step ends miss in the three tests (exact, sonar with
+#: noise, 100 ms hold, both strategies: metrics identical to the last digit) and took 238 s for those 14 runs
+#: and their metrics instead of 57 s (docs/framework.md, "Guards faster than the flow"); run(..., guard_samples=10)
+#: turns it on
+GUARD_SAMPLES = 0
 #: the sonar ring fires every 40 ms (16 sensors in turn); with noise each firing draws new readings
 SONAR_PERIOD = 0.04
 #: hysteresis of the tracked sonar with noise of std sigma: at least SONAR_MARGIN_SIGMAS * sigma, so that two
@@ -130,6 +136,7 @@ def run(scenario: Scenario | str | Path, strategy: str = "dynamical", *, sampled
     merged = {k: v for k, v in merged.items() if k in model.params}
     solver = dict(SOLVER)
     solver.update(ZENO)
+    solver["guard_samples"] = GUARD_SAMPLES
     solver.update(options)
     trace = simulate(model, scenario.t_end if t_end is None else t_end, params=merged, initial=initial_values(scenario),
                      progress=progress, **solver)
