@@ -436,7 +436,8 @@ class _Run:
                 sol.t = np.append(sol.t[:-1], t_s)
                 sol.y = np.column_stack([sol.y[:, :-1], x_minus])
         for missed, margin in ((self._first_step_crossing(guards, neutral, sol, t_start), 0.0),
-                               (self._crossing_inside_steps(guards, neutral, sol, t_start,
+                               (self._crossing_inside_steps(events, neutral + [False] * (len(events) - len(guards)),
+                                                            sol, t_start,
                                                             float(sol.t[-1]) if t_s is None else t_s),
                                 # the solver's own root, found again on a finer bracket, is no earlier crossing
                                 self.simultaneous_tol * max(1.0, abs(t_s or 0.0)))):
@@ -523,26 +524,29 @@ class _Run:
             ref = values[k0]
             for k in range(k0 + 1, len(values)):
                 if (values[k] >= 0 > ref) or (values[k] <= 0 < ref):
-                    root = self._root(tr, sol.sol, samples[k - 1], samples[k])
+                    root = self._root(lambda tt, tr=tr: self.guard(tr, self.ns(tt, sol.sol(tt))), samples[k - 1],
+                                      samples[k])
                     if best is None or root < best[1]:
                         best = (index, root)
                     break
         return best
 
-    def _root(self, tr: Transition, dense, a: float, b: float) -> float:
-        """The zero of ``tr``'s guard on the dense output between ``a`` and ``b`` (a bracket)."""
-        return float(brentq(lambda tt: self.guard(tr, self.ns(tt, dense(tt))), a, b, xtol=1e-15,
-                            rtol=4 * np.finfo(float).eps))
+    @staticmethod
+    def _root(f, a: float, b: float) -> float:
+        """The zero of ``f(t)`` between ``a`` and ``b`` (a bracket: a sign change or a zero at an end)."""
+        return float(brentq(f, a, b, xtol=1e-15, rtol=4 * np.finfo(float).eps))
 
-    def _crossing_inside_steps(self, guards, neutral, sol, t_start: float, t_limit: float):
-        """The first crossing, in its direction, of a watched guard between two points ``guard_samples``
-        apart inside the solver's steps up to ``t_limit``: ``(index of the guard, instant)`` or None.
+    def _crossing_inside_steps(self, events, neutral, sol, t_start: float, t_limit: float):
+        """The first crossing, in its direction, of one of the segment's event functions (the watched
+        guards, then the invariant) between two points ``guard_samples`` apart inside the solver's steps up
+        to ``t_limit``: ``(index of the event function, instant)`` or None.
 
-        The solver compares each guard's signs at the ends of its steps only, so a guard that crosses zero
-        twice within one step (it varies faster than the flow, which sets the step) is not seen there; here
-        each step is checked at ``guard_samples`` points between its ends.  A re-armed guard (on zero at
-        ``t_start``) counts only once it has left zero."""
-        if self.guard_samples <= 0 or not guards:
+        The solver compares each event function's signs at the ends of its steps only, so a guard that
+        crosses zero twice within one step (it varies faster than the flow, which sets the step) is not
+        seen there, nor an invariant that dips below zero and comes back; here each step is checked at
+        ``guard_samples`` points between its ends.  A re-armed guard (on zero at ``t_start``) counts only
+        once it has left zero."""
+        if self.guard_samples <= 0 or not events:
             return None
         ends = [float(t) for t in sol.t if t < t_limit] + [t_limit]
         armed = [not n for n in neutral]   # a re-armed guard counts once it is further than guard_tol from zero
@@ -551,8 +555,8 @@ class _Run:
                 continue
             points = np.linspace(a, b, self.guard_samples + 2)
             best = None
-            for index, tr in enumerate(guards):
-                values = [self.guard(tr, self.ns(float(t), sol.sol(float(t)))) for t in points]
+            for index, event in enumerate(events):
+                values = [event(float(t), sol.sol(float(t))) for t in points]
                 for k in range(len(points) - 1):
                     g0, g1 = values[k], values[k + 1]
                     if not armed[index]:
@@ -560,8 +564,9 @@ class _Run:
                         continue
                     up = (g0 < 0 <= g1) or (g0 <= 0 < g1)
                     down = (g0 > 0 >= g1) or (g0 >= 0 > g1)
-                    if up if tr.direction > 0 else down if tr.direction < 0 else (up or down):
-                        root = self._root(tr, sol.sol, float(points[k]), float(points[k + 1]))
+                    if up if event.direction > 0 else down if event.direction < 0 else (up or down):
+                        root = self._root(lambda tt, ev=event: ev(tt, sol.sol(tt)), float(points[k]),
+                                          float(points[k + 1]))
                         if best is None or root < best[1]:
                             best = (index, root)
                         break

@@ -486,3 +486,18 @@ initial: {mode: a, state: {x: 0}}
     for bad in (-1, 2.5, True, "3"):
         with pytest.raises(SimulationError, match="guard_samples must be a whole number >= 0"):
             simulate(m, 1.0, guard_samples=bad)
+
+
+def test_an_invariant_that_dips_below_zero_within_one_step_is_violated_at_the_first_dip():
+    # sin(20 x) + 0.9 < 0 first for 20 x in (pi + asin 0.9, 2 pi - asin 0.9): x from 0.2131 to 0.2582 s,
+    # wider than a 0.4 s step over 11; with step ends only (and no bound on the step, which grows to
+    # seconds under x' = 1) the run went through every dip and completed
+    m = model("""
+states: [x]
+modes: {a: {flow: {x: "1"}, invariant: "sin(20*x) + 0.9"}}
+initial: {mode: a, state: {x: 0}}
+""")
+    trace = simulate(m, 10.0, max_step=0.4)
+    assert trace.status == "invariant_violated"
+    assert abs(trace.final_t - (math.pi + math.asin(0.9)) / 20) < 1e-9
+    assert simulate(m, 10.0, guard_samples=0).status == "completed"
