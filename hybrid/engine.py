@@ -55,9 +55,9 @@ DEFAULTS = {"method": "DOP853", "rtol": 1e-10, "atol": 1e-12, "max_step": math.i
 #: says (fast accumulations, a bouncing ball with e = 0.1, reach the resolution of t with few events in the
 #: window, and the next crossing is then lost)
 UNRESOLVED_ULPS, SHRINKING_GAPS = 1000, 5
-#: points inside each solver step at which every guard is checked as well as at the step's ends (simulate's
-#: guard_samples): a guard that crosses zero twice within one step is found when the two crossings are further
-#: apart than a fifth of the step
+#: points inside each solver step at which every guard (and the invariant) is checked as well as at the step's
+#: ends (simulate's guard_samples): a guard that crosses zero twice within one step is found when the two
+#: crossings are further apart than the step over GUARD_SAMPLES + 1 (docs/framework.md)
 GUARD_SAMPLES = 10
 #: namespaces kept by _Run.ns for the points evaluated again (a step's end after DOP853's dense output)
 KEPT_NAMESPACES = 8
@@ -435,18 +435,22 @@ class _Run:
                 t_s, x_minus = moved, np.asarray(sol.sol(moved), dtype=float)
                 sol.t = np.append(sol.t[:-1], t_s)
                 sol.y = np.column_stack([sol.y[:, :-1], x_minus])
-        for missed, margin in ((self._first_step_crossing(guards, neutral, sol, t_start), 0.0),
-                               (self._crossing_inside_steps(events, neutral + [False] * (len(events) - len(guards)),
-                                                            sol, t_start,
-                                                            float(sol.t[-1]) if t_s is None else t_s),
-                                # the solver's own root, found again on a finer bracket, is no earlier crossing
-                                self.simultaneous_tol * max(1.0, abs(t_s or 0.0)))):
-            if missed is not None and (t_s is None or missed[1] < t_s - margin):
-                first, t_s = missed
-                x_minus = np.asarray(sol.sol(t_s), dtype=float)
-                keep = sol.t < t_s
-                sol.t = np.append(sol.t[keep], t_s)
-                sol.y = np.column_stack([sol.y[:, keep], x_minus])
+        # crossings the solver's sign checks at its step ends cannot see: first in the first step, then inside
+        # every step up to the first event found so far (not again the solver's own root on a finer bracket)
+        earlier = self._first_step_crossing(guards, neutral, sol, t_start)
+        if earlier is not None and t_s is not None and earlier[1] >= t_s:
+            earlier = None
+        t_seen = t_s if earlier is None else earlier[1]
+        inside = self._crossing_inside_steps(events, neutral + [False] * (len(events) - len(guards)), sol, t_start,
+                                             float(sol.t[-1]) if t_seen is None else t_seen)
+        if inside is not None and (t_seen is None or inside[1] < t_seen - self.simultaneous_tol * max(1.0, abs(t_seen))):
+            earlier = inside
+        if earlier is not None:
+            first, t_s = earlier
+            x_minus = np.asarray(sol.sol(t_s), dtype=float)
+            keep = sol.t < t_s
+            sol.t = np.append(sol.t[keep], t_s)
+            sol.y = np.column_stack([sol.y[:, keep], x_minus])
         self.record(sol)
         if t_s is not None:
             triggered = [tr for tr in guards if self._crosses(tr, sol.sol, t_s, t_start)]
@@ -550,13 +554,16 @@ class _Run:
             return None
         ends = [float(t) for t in sol.t if t < t_limit] + [t_limit]
         armed = [not n for n in neutral]   # a re-armed guard counts once it is further than guard_tol from zero
+        at_end: dict = {}                  # each event function's value at the end of the step before
         for a, b in zip(ends[:-1], ends[1:]):
             if not b > a:
                 continue
             points = np.linspace(a, b, self.guard_samples + 2)
             best = None
             for index, event in enumerate(events):
-                values = [event(float(t), sol.sol(float(t))) for t in points]
+                start = at_end[index] if index in at_end else event(a, sol.sol(a))
+                values = [start] + [event(float(t), sol.sol(float(t))) for t in points[1:]]
+                at_end[index] = values[-1]
                 for k in range(len(points) - 1):
                     g0, g1 = values[k], values[k + 1]
                     if not armed[index]:
