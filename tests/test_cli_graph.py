@@ -148,3 +148,28 @@ def test_a_run_that_stops_with_an_error_exits_3_and_still_writes_its_outputs(tmp
     assert json.loads(out.read_text())["status"] == "error"
     assert "status: error" in capsys.readouterr().out
     assert main(["simulate", THERMOSTAT, "--t-end", "1"]) == 0
+
+
+def test_simulate_guard_samples_option(tmp_path, capsys):
+    # sin(29.3 x + 3.8) - 0.5 rising under x' = 1: first crossing at (2 pi + asin 0.5 - 3.8) / 29.3; the steps
+    # of the solver (seconds long) pass over it when only their ends are checked
+    import math
+    model = tmp_path / "fast.yaml"
+    model.write_text("""
+states: [x]
+modes: {a: {flow: {x: "1"}}, b: {flow: {x: "0"}, terminal: true}}
+transitions: [{name: g, from: a, to: b, guard: "sin(29.3*x + 3.8) - 0.5", direction: rising}]
+initial: {mode: a, state: {x: 0}}
+""")
+    exact = (2 * math.pi + math.asin(0.5) - 3.8) / 29.3
+    firsts = {}
+    for option in ([], ["--guard-samples", "0"]):
+        out = tmp_path / "run.json"
+        assert main(["simulate", str(model), "--t-end", "10", "--json", str(out), *option]) == 0
+        events = json.loads(out.read_text())["events"]
+        firsts[tuple(option)] = events[0]["t"] if events else None
+    assert abs(firsts[()] - exact) < 1e-9
+    assert firsts[("--guard-samples", "0")] is None or abs(firsts[("--guard-samples", "0")] - exact) > 1e-3
+    with pytest.raises(SystemExit) as stop:
+        main(["simulate", str(model), "--t-end", "1", "--guard-samples", "-1"])
+    assert stop.value.code == 2 and "--guard-samples: expects a whole number >= 0, got '-1'" in capsys.readouterr().err

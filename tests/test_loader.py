@@ -1,6 +1,7 @@
 """Reading YAML models: the canonical form, located errors, and safety."""
 
 import textwrap
+import math
 import warnings
 
 import pytest
@@ -249,3 +250,21 @@ def test_vector_discrete_and_reset_type_checks():
 def test_missing_initial_state_warning_points_at_initial():
     with pytest.warns(ModelWarning, match=r"m.yaml:3:10: no initial value for states \['x'\]"):
         load_model("m.yaml", text="states: [x]\nmodes: {a: {flow: {x: '1'}}}\ninitial: {mode: a}\n")
+
+
+def test_guard_samples_in_options_is_a_whole_number_and_reaches_the_engine():
+    fast = textwrap.dedent("""\
+        states: [x]
+        modes: {a: {flow: {x: "1"}}, b: {flow: {x: "0"}, terminal: true}}
+        transitions: [{name: g, from: a, to: b, guard: "sin(29.3*x + 3.8) - 0.5", direction: rising}]
+        initial: {mode: a, state: {x: 0}}
+        options: {guard_samples: %s}
+        """)
+    assert errors_of(fast % "-2") == ["bad.yaml:5:26: option 'guard_samples' must be a whole number >= 0, got -2"]
+    assert errors_of(fast % "2.5") == ["bad.yaml:5:26: option 'guard_samples' must be a whole number >= 0, got 2.5"]
+    # the first rising crossing, (2 pi + asin 0.5 - 3.8) / 29.3, is inside a solver step: the model's 0 checks
+    # the step ends only and passes over it; the argument of simulate overrides the model's option
+    exact = (2 * math.pi + math.asin(0.5) - 3.8) / 29.3
+    model = load_model("fast.yaml", text=fast % "0")
+    assert not simulate(model, 10.0).events or abs(simulate(model, 10.0).events[0].t - exact) > 1e-3
+    assert abs(simulate(model, 10.0, guard_samples=10).events[0].t - exact) < 1e-9
