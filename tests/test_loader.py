@@ -1,7 +1,7 @@
 """Reading YAML models: the canonical form, located errors, and safety."""
 
-import textwrap
 import math
+import textwrap
 import warnings
 
 import pytest
