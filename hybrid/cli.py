@@ -79,15 +79,17 @@ def cmd_check(args) -> int:
     return 0
 
 
-def _whole(text: str) -> int:
-    """A whole number >= 0 for an option (argparse reports the ValueError's message as a usage error)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expects a whole number >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expects a whole number >= 0, got {text!r}")
-    return value
+def whole_number(minimum: int, what: str):
+    """An argparse type: an int >= ``minimum``; otherwise a usage error "``what`` >= minimum, got TEXT"."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = None
+        if value is None or value < minimum:
+            raise argparse.ArgumentTypeError(f"{what} >= {minimum}, got {text!r}")
+        return value
+    return parse
 
 
 def cmd_simulate(args) -> int:
@@ -158,7 +160,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--rtol", type=float)
     sim.add_argument("--atol", type=float)
     sim.add_argument("--max-step", type=float)
-    sim.add_argument("--guard-samples", type=_whole, metavar="N",
+    sim.add_argument("--guard-samples", type=whole_number(0, "expects a whole number"), metavar="N",
                      help="points inside each solver step where every guard is checked too (default 10; 0: step "
                           "ends only)")
     sim.add_argument("--dt-out", type=float, help="record samples on a uniform grid of this step")

@@ -9,7 +9,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from hybrid.cli import RUN_ERROR, exit_code, run_command
+from hybrid.cli import RUN_ERROR, exit_code, run_command, whole_number
 from hybrid.outputs import check_outputs, write_or_rescue
 
 from .runner import MODELS, SOLVER, STRATEGIES, CONTROLLERS
@@ -174,15 +174,8 @@ def check_parameters(parser: argparse.ArgumentParser, params: dict, strategies) 
             parser.error(f"--set {exc}")
 
 
-def worker_count(text: str) -> int:
-    """An argparse type for ``--jobs``: a whole number of worker processes, at least 1."""
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"--jobs expects a whole number of processes >= 1, got {text!r}")
-    return value
+#: an argparse type for ``--jobs``: a whole number of worker processes, at least 1
+worker_count = whole_number(1, "--jobs expects a whole number of processes")
 
 
 JOBS_HELP = "worker processes (default: every processor this process may use, %d here)"
