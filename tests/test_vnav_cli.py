@@ -229,3 +229,29 @@ def test_a_time_window_that_cannot_be_right_is_a_usage_error_before_the_run(args
         with pytest.raises(SystemExit) as stop:
             main([command, str(MODELS / "scenarios" / "test1.yaml"), *args])
         assert stop.value.code == 2 and message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("text, values", [
+    ("seed=0:4", [0.0, 1.0, 2.0, 3.0]),
+    ("tau_ca=1:2:0.25", [1.0, 1.25, 1.5, 1.75]),
+    ("seed=0:3,10", [0.0, 1.0, 2.0, 10.0]),
+    ("lambda_ca=0.5:0.8:0.1", [0.5, 0.6, 0.7]),    # STOP excluded, 0.5 + k 0.1 each (no drift)
+    ("tau_ca=2,3", [2.0, 3.0]),
+])
+def test_sweep_values_take_ranges(text, values):
+    from vnav.cli import _values
+    name, got = _values(text)
+    assert name == text.split("=")[0] and got == pytest.approx(values, abs=1e-12) and len(got) == len(values)
+
+
+@pytest.mark.parametrize("text, message", [
+    ("seed=3:1", "--set seed: the range '3:1' holds no value (STOP is excluded)"),
+    ("seed=0:5:0", "--set seed: a range needs finite bounds and a STEP > 0, got '0:5:0'"),
+    ("seed=a:3", "--set seed: a range is START:STOP[:STEP] in numbers, got 'a:3'"),
+    ("seed=1:2:3:4", "--set seed: a range is START:STOP[:STEP], got '1:2:3:4'"),
+    ("seed=b", "--set seed: values must be numbers or ranges START:STOP[:STEP], got 'b'"),
+])
+def test_a_bad_range_is_a_usage_error_naming_the_parameter(text, message, capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["sweep", str(MODELS / "scenarios" / "test1.yaml"), "--set", text])
+    assert stop.value.code == 2 and message in capsys.readouterr().err

@@ -181,14 +181,44 @@ worker_count = whole_number(1, "--jobs expects a whole number of processes")
 JOBS_HELP = "worker processes (default: every processor this process may use, %d here)"
 
 
+def _span(name: str, part: str) -> list[float]:
+    """``START:STOP[:STEP]`` (STEP 1 by default): START, START + STEP, ... below STOP, each START + k STEP
+    (no accumulated rounding); a usage error naming ``name`` when it is not such a range or holds nothing."""
+    try:
+        bounds = [float(v) for v in part.split(":")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--set {name}: a range is START:STOP[:STEP] in numbers, "
+                                         f"got {part!r}") from None
+    if len(bounds) not in (2, 3):
+        raise argparse.ArgumentTypeError(f"--set {name}: a range is START:STOP[:STEP], got {part!r}")
+    start, stop, step = (*bounds, 1.0) if len(bounds) == 2 else bounds
+    if not (math.isfinite(start) and math.isfinite(stop) and math.isfinite(step) and step > 0):
+        raise argparse.ArgumentTypeError(f"--set {name}: a range needs finite bounds and a STEP > 0, got {part!r}")
+    count = math.ceil((stop - start) / step - 1e-9)
+    if count < 1:
+        raise argparse.ArgumentTypeError(f"--set {name}: the range {part!r} holds no value (STOP is excluded)")
+    return [start + k * step for k in range(count)]
+
+
 def _values(text: str):
+    """``NAME=V1,V2,...`` where each item is a number or a range ``START:STOP[:STEP]`` (``seed=0:40``)."""
     if "=" not in text:
         raise argparse.ArgumentTypeError(f"--set expects NAME=V1,V2,..., got {text!r}")
     name, raw = text.split("=", 1)
-    try:
-        return name.strip(), [float(v) for v in raw.split(",") if v.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--set {name}: values must be numbers, got {raw!r}") from None
+    name = name.strip()
+    values = []
+    for part in (v.strip() for v in raw.split(",")):
+        if not part:
+            continue
+        if ":" in part:
+            values.extend(_span(name, part))
+            continue
+        try:
+            values.append(float(part))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"--set {name}: values must be numbers or ranges START:STOP[:STEP], "
+                                             f"got {raw!r}") from None
+    return name, values
 
 
 def _sweep_summary(rows: list[dict]) -> list[str]:
@@ -320,7 +350,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("scenarios", nargs="+", help="scenario files")
     sw.add_argument("--strategy", nargs="+", default=["dynamical"], choices=strategies)
     sw.add_argument("--set", action="append", type=_values, metavar="NAME=V1,V2,...",
-                    help="a model parameter and its values (repeatable: the grid is their product)")
+                    help="a model parameter and its values, numbers or ranges START:STOP[:STEP] (seed=0:10 is "
+                         "0,1,...,9; repeatable: the grid is their product)")
     sw.add_argument("--sampled", type=float, metavar="T")
     sw.add_argument("--t-end", type=float)
     sw.add_argument("--sonar", type=float, nargs="?", const=0.0, metavar="NOISE_M",
