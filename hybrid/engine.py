@@ -776,8 +776,8 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
                        ("first_step", first_step)):
         if value is not None:
             options[key] = value
-    samples = options.pop("guard_samples", GUARD_SAMPLES) if guard_samples is None else guard_samples
-    options.pop("guard_samples", None)
+    from_model = options.pop("guard_samples", GUARD_SAMPLES)   # not an option of solve_ivp
+    samples = from_model if guard_samples is None else guard_samples
     if isinstance(samples, bool) or not isinstance(samples, (int, float)) or samples < 0 or samples != int(samples):
         raise SimulationError(f"guard_samples must be a whole number >= 0, got {samples!r}")
     mode, x0, discrete = _initial_values(model, initial)

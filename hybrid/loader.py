@@ -184,10 +184,15 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
             options[key] = str(raw_options[key])
         elif key in OPTION_KEYS:
             value = r.number(raw_options, key, f"option '{key}'")
-            if value is not None and key == "guard_samples" and (value < 0 or value != int(value)):
-                r.error(r.where(raw_options, key), f"option 'guard_samples' must be a whole number >= 0, got {value:g}")
-            elif value is not None:
-                options[key] = int(value) if key == "guard_samples" else value
+            if value is None:
+                continue
+            if key == "guard_samples":
+                if value < 0 or value != int(value):
+                    r.error(r.where(raw_options, key),
+                            f"option 'guard_samples' must be a whole number >= 0, got {value:g}")
+                    continue
+                value = int(value)
+            options[key] = value
 
     modes = []
     raw_modes = r.mapping(data, "modes", "mode name: {flow: ...}", required=True) or {}

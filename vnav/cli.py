@@ -293,9 +293,10 @@ def _check_window(args) -> None:
 def _figures(write) -> bool:
     """``write()`` the figures; False, with the reason on stderr, when the time window holds nothing of the
     run (known only once it is over, e.g. it arrived before T0): what was written before is kept."""
+    from .plots import EmptyWindow
     try:
         write()
-    except ValueError as exc:
+    except EmptyWindow as exc:
         print(f"error: --time-window: {exc}; no figures written", file=sys.stderr)
         return False
     return True

@@ -16,6 +16,10 @@ COLORS = {"vs": "#1f77b4", "oa": "#2ca02c", "ca": "#d62728", "blend": "#9467bd",
           "arrived": "k", "occlusion_stop": "k", "collided": "k"}
 
 
+class EmptyWindow(ValueError):
+    """A time window that holds no sample of the run (known only once the run is over)."""
+
+
 @dataclass(frozen=True)
 class RunSamples:
     """What the figures draw of a run, on a uniform grid: small and picklable.
@@ -46,7 +50,7 @@ class RunSamples:
         t0, t1 = window
         keep = (self.grid >= t0) & (self.grid <= t1)
         if not keep.any():
-            raise ValueError(f"the time window {t0:g}-{t1:g} s holds no sample of the run "
+            raise EmptyWindow(f"the time window {t0:g}-{t1:g} s holds no sample of the run "
                              f"({self.grid[0]:g}-{self.grid[-1]:g} s)")
         return replace(self, grid=self.grid[keep], states=self.states[keep], controls=self.controls[keep],
                        modes=[m for m, k in zip(self.modes, keep) if k], mus=self.mus[keep],
