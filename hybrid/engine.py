@@ -19,6 +19,8 @@ short:
   zero at the start of a segment counts as zero there; it fires only if the
   flow then really moves it into its firing region.  A watched guard on no
   root, strictly on its non-firing side, fires at its crossing however close.
+  Zero counts as the firing side: a guard that reaches zero and stays there
+  fires on arriving, one that sits on zero or leaves it does not fire.
 * **Jumps.**  A self-loop's reset that carries a watched guard across zero
   fires it at that instant; one that puts it on zero (within ``guard_tol``,
   not back on its old side) fires it there if the flow then moves it inwards.
@@ -59,6 +61,9 @@ UNRESOLVED_ULPS, SHRINKING_GAPS = 1000, 5
 #: ends (simulate's guard_samples): a guard that crosses zero twice within one step is found when the two
 #: crossings are further apart than the step over GUARD_SAMPLES + 1 (docs/framework.md)
 GUARD_SAMPLES = 10
+#: the value an event function gives for a guard exactly on zero, on its firing side (an invariant: on its
+#: holding side); the solver sees a crossing only between the two sides, never 0 -> 0 (docs/framework.md)
+ON_ZERO = 1e-300
 #: namespaces kept by _Run.ns for the points evaluated again (a step's end after DOP853's dense output)
 KEPT_NAMESPACES = 8
 
@@ -401,8 +406,10 @@ class _Run:
         self.watched = {tr.name for tr in guards}
         t_stop = min(self.t_end, t_tick)
 
-        events, neutral = [], []
-        for tr in guards:
+        # the solver's event functions: one per guard, two for an 'either' guard (its rising and its falling
+        # view), then the invariant; owner[i] is the index in guards of events[i] (len(guards): the invariant)
+        events, neutral, owner, neutral_events = [], [], [], []
+        for index, tr in enumerate(guards):
             g0 = self.guard(tr, ns0)
             # within guard_tol of zero counts as zero (re-arming), except for a guard strictly on its
             # non-firing side that was watched before and is no root residual: it is approaching zero
@@ -410,12 +417,18 @@ class _Run:
             approaching = (tr.direction != 0 and g0 * tr.direction < 0 and tr.name in watched_before
                            and tr.name not in rooted)
             neutral.append(abs(g0) <= self.guard_tol and not approaching)
-            events.append(self._event_function(tr, t_start, x_start, neutral[-1]))
+            for direction in (1, -1) if tr.direction == 0 else (tr.direction,):
+                events.append(self._event_function(tr, direction, t_start, neutral[-1]))
+                owner.append(index)
+                neutral_events.append(neutral[-1])
         if mode.invariant is not None:
             def invariant(t, y, fn=mode.invariant):
-                return _call(fn, self.ns(t, y), f"mode {mode.name!r} invariant", float)
+                value = _call(fn, self.ns(t, y), f"mode {mode.name!r} invariant", float)
+                return value if value != 0.0 else ON_ZERO   # zero still holds the invariant
             invariant.terminal, invariant.direction = True, -1
             events.append(invariant)
+            owner.append(len(guards))
+            neutral_events.append(False)
 
         opts = {k: v for k, v in self.options.items() if v is not None}
         sol = solve_ivp(self.flow, (t_start, t_stop), x_start, events=events or None, dense_output=True, **opts)
@@ -426,9 +439,9 @@ class _Run:
         first, t_s, x_minus = None, None, None
         if sol.status == 1:
             hit = [i for i, te in enumerate(sol.t_events) if len(te)]
-            first = min(hit, key=lambda i: sol.t_events[i][0])
-            t_s = float(sol.t_events[first][0])
-            x_minus = np.asarray(sol.y_events[first][0], dtype=float)
+            found = min(hit, key=lambda i: sol.t_events[i][0])
+            first, t_s = owner[found], float(sol.t_events[found][0])
+            x_minus = np.asarray(sol.y_events[found][0], dtype=float)
         if sol.status == 1 and first < len(guards):
             moved = self._past_jump(guards[first], sol.sol, t_s)
             if moved != t_s:   # the segment then ends where the event is
@@ -441,10 +454,10 @@ class _Run:
         if earlier is not None and t_s is not None and earlier[1] >= t_s:
             earlier = None
         t_seen = t_s if earlier is None else earlier[1]
-        inside = self._crossing_inside_steps(events, neutral + [False] * (len(events) - len(guards)), sol, t_start,
+        inside = self._crossing_inside_steps(events, neutral_events, sol, t_start,
                                              float(sol.t[-1]) if t_seen is None else t_seen)
         if inside is not None and (t_seen is None or inside[1] < t_seen - self.simultaneous_tol * max(1.0, abs(t_seen))):
-            earlier = inside
+            earlier = (owner[inside[0]], inside[1])
         if earlier is not None:
             first, t_s = earlier
             x_minus = np.asarray(sol.sol(t_s), dtype=float)
@@ -581,19 +594,25 @@ class _Run:
                 return best
         return None
 
-    def _event_function(self, tr: Transition, t_start: float, x_start, neutral: bool):
-        # A guard on zero at the start counts as already on its firing side, so
-        # it fires only after really crossing back (re-arming).  For 'either'
-        # the side is the one the flow moves it to (an Euler step ahead).
-        start_value = {1: 1e-300, -1: -1e-300, 0: 1e-300}[tr.direction]
-        if neutral and tr.direction == 0:
-            start_value = -1e-300 if self._ahead(tr, t_start, x_start) < 0 else 1e-300
+    def _event_function(self, tr: Transition, direction: int, t_start: float, neutral: bool):
+        """``tr``'s guard as the solver sees it, watched in ``direction`` (+1 rising, -1 falling; an 'either'
+        guard has one of each).
+
+        Zero counts as the firing side: the function is never exactly zero, an exact zero of the guard is
+        given a tiny value on that side.  A guard that reaches zero from the other side and stays there (a
+        saturation, a clipped signal, a frozen state) fires on arriving, at the first instant it is zero; one
+        that sits on zero fires at no instant of it (without this the solver, which counts 0 -> 0 between its
+        steps as a crossing, fired it at every step), nor on leaving zero.  A guard on zero at the start
+        (re-armed) is on its firing side there too, so it fires only after really crossing back.
+        """
+        on_zero = direction * ON_ZERO
 
         def event(t, y):
             if neutral and t == t_start:
-                return start_value
-            return self.guard(tr, self.ns(t, y))
-        event.terminal, event.direction = True, tr.direction
+                return on_zero
+            value = self.guard(tr, self.ns(t, y))
+            return value if value != 0.0 else on_zero
+        event.terminal, event.direction = True, direction
         return event
 
     def _crosses(self, tr: Transition, dense, t_s: float, t_start: float) -> bool:

@@ -501,3 +501,78 @@ initial: {mode: a, state: {x: 0}}
     assert trace.status == "invariant_violated"
     assert abs(trace.final_t - (math.pi + math.asin(0.9)) / 20) < 1e-9
     assert simulate(m, 10.0, guard_samples=0).status == "completed"
+
+
+def _plateau(guard, direction, invariant=None, method="DOP853", guard_samples=10):
+    """``x' = 1`` from 0 in mode a; ``guard`` (a function of x that is exactly zero on intervals) leads to b."""
+    inv = f', invariant: "{invariant}"' if invariant else ""
+    m = model(f"""
+states: [x]
+modes:
+  a: {{flow: {{x: "1"}}{inv}}}
+  b: {{flow: {{x: "1"}}}}
+transitions:
+  - {{name: go, from: a, to: b, guard: "{guard}", direction: {direction}}}
+initial: {{mode: a, state: {{x: 0}}}}
+""")
+    return simulate(m, 4.0, method=method, guard_samples=guard_samples)
+
+
+@pytest.mark.parametrize("method", ["DOP853", "RK45", "LSODA"])
+@pytest.mark.parametrize("samples", [0, 10])
+def test_a_guard_that_reaches_zero_and_stays_there_fires_when_it_arrives(method, samples):
+    """min(x - 1, 0) is -1 at the start, rises to 0 at t = 1 and stays 0: zero counts as the firing side of a
+    rising guard, so it fires on arriving, at t = 1 (it fired somewhere on the plateau, t = 1.23, when the
+    solver's root finder took any zero for the crossing)."""
+    for direction in ("rising", "either"):
+        trace = _plateau("min(x - 1, 0)", direction, method=method, guard_samples=samples)
+        assert [e.name for e in trace.events] == ["go"]
+        assert trace.events[0].t == pytest.approx(1.0, abs=1e-12)
+    # the mirror image, falling onto zero from above
+    trace = _plateau("max(1 - x, 0)", "falling", method=method, guard_samples=samples)
+    assert [e.name for e in trace.events] == ["go"] and trace.events[0].t == pytest.approx(1.0, abs=1e-12)
+    trace = _plateau("max(1 - x, 0)", "either", method=method, guard_samples=samples)
+    assert trace.events[0].t == pytest.approx(1.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("direction", ["rising", "falling", "either"])
+def test_a_guard_that_sits_on_zero_or_leaves_it_fires_at_no_instant_of_it(direction):
+    """A guard on zero at the start is re-armed; staying on zero, or leaving it, is no crossing (the solver
+    counts 0 -> 0 between two steps as one, and the engine fired every such guard at the first step's end,
+    t = 1e-4, before zero counted as the firing side)."""
+    for guard in ("0", "max(x - 1, 0)", "-max(x - 1, 0)", "max(x - 1, 0) - max(x - 2, 0)"):
+        trace = _plateau(guard, direction)
+        assert trace.events == [] and trace.status == "completed" and trace.final_mode == "a", guard
+    # on zero until t = 1, below it until t = 3: leaving zero downwards re-arms a rising guard, which then
+    # fires at its crossing at t = 3; a falling one stays on its firing side and never fires
+    expected = {"rising": [3.0], "either": [3.0], "falling": []}[direction]
+    trace = _plateau("max(x - 1, 0) * (x - 3)", direction)
+    assert [e.t for e in trace.events] == pytest.approx(expected, abs=1e-12)
+
+
+def test_guards_of_a_frozen_state_on_zero_do_not_fire_at_every_step():
+    """Two modes whose guards sit on zero, a frozen state (x' = 0 at x = 1) and a discrete variable on its
+    threshold (n = 3): nothing crosses.  Before zero counted as the firing side the two guards fired in
+    turn at every solver step, 100000 events by t = 0.1 and the run stopped with max_events."""
+    m = model("""
+states: [x]
+discrete: {n: 3}
+modes:
+  a: {flow: {x: "0"}}
+  b: {flow: {x: "0"}}
+transitions:
+  - {name: ab, from: a, to: b, guard: "x - 1", direction: rising}
+  - {name: ba, from: b, to: a, guard: "n - 3", direction: rising}
+initial: {mode: a, state: {x: 1}}
+""")
+    trace = simulate(m, 5.0)
+    assert trace.events == [] and trace.status == "completed" and trace.final_t == 5.0
+
+
+def test_an_invariant_that_is_zero_holds_and_is_violated_when_it_goes_below():
+    """The invariant holds while it is >= 0: "0" holds for the whole run (it was reported violated at t = 0),
+    and -max(x - 1, 0), zero until t = 1, is violated on going negative there."""
+    trace = _plateau("x - 10", "rising", invariant="0")
+    assert trace.status == "completed" and trace.final_t == 4.0
+    trace = _plateau("x - 10", "rising", invariant="-max(x - 1, 0)")
+    assert trace.status == "invariant_violated" and trace.final_t == pytest.approx(1.0, abs=1e-12)
