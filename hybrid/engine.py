@@ -26,7 +26,9 @@ short:
   not back on its old side) fires it there if the flow then moves it inwards.
 * **Simultaneity.**  Guards whose roots lie within ``simultaneous_tol`` of
   the first one trigger together; the highest ``priority`` wins, then the
-  earliest declared; the others are recorded as skipped.
+  earliest declared; the others are recorded as skipped.  A tick due at the
+  instant competes by the same rule; when it wins, the best guard follows
+  it at that instant if still on its firing side.
 * **Resets** see the state, discrete variables and source-mode outputs at
   ``t_s-`` and assign all their targets at once.
 * **Stops** never lose the trace: ``zeno`` (``zeno_events`` events within
@@ -124,6 +126,8 @@ class _Run:
         self.rooted_t = math.nan
         # guards a self-loop's reset put on their boundary at rooted_t while the flow carries them inwards
         self.landed: set[str] = set()
+        # the guards that crossed beside the one in landed that a tick outranked at rooted_t: skipped when it fires
+        self.companions: dict[str, list] = {}
         self.progress = progress
         self._kept_ns: dict = {}   # the last namespaces ns() made: {key: (discrete values, namespace)}
         self.periods = {}
@@ -300,8 +304,9 @@ class _Run:
             jumped, landed = self._jumped(tr, before, after)
             moved_off = self._moved_off_by_reset(tr, before, after)
         if t != self.rooted_t:
-            self.rooted, self.rooted_t, self.landed = set(), t, set()
+            self.rooted, self.rooted_t, self.landed, self.companions = set(), t, set(), {}
         self.landed.discard(tr.name)
+        skipped = [*skipped, *self.companions.pop(tr.name, ())]
         self.rooted.update(s.name for s in skipped)
         if not moved_off:
             self.rooted.add(tr.name)
@@ -464,16 +469,29 @@ class _Run:
             keep = sol.t < t_s
             sol.t = np.append(sol.t[keep], t_s)
             sol.y = np.column_stack([sol.y[:, keep], x_minus])
-        self.record(sol)
+        triggered = []
         if t_s is not None:
             triggered = [tr for tr in guards if self._crosses(tr, sol.sol, t_s, t_start)]
             if first < len(guards) and guards[first] not in triggered:
                 triggered.append(guards[first])
+            triggered.sort(key=lambda tr: (-tr.priority, tr.order))
+            tick = self._outranking_tick(clocks, triggered, t_start, t_s, t_stop, t_tick)
+            if tick is not None:
+                # the segment ends on the tick, which fires first; the best of the guards that cross with it
+                # follows at that instant if it is still on its firing side (urgent()), the others are skipped
+                x_tick = np.asarray(sol.sol(t_tick), dtype=float)
+                sol.t[-1], sol.y[:, -1] = t_tick, x_tick
+                self.record(sol)
+                self.t, self.x = t_tick, x_tick
+                self.rooted, self.rooted_t = {tr.name for tr in triggered}, t_tick
+                self.landed, self.companions = {triggered[0].name}, {triggered[0].name: triggered[1:]}
+                return self.settle()
+        self.record(sol)
+        if t_s is not None:
             if not triggered:
                 self.t, self.x = t_s, x_minus
                 return self.stop("invariant_violated", f"the invariant of mode {self.mode!r} became negative at "
                                                        f"t={t_s!r} and no transition was enabled")
-            triggered.sort(key=lambda tr: (-tr.priority, tr.order))
             if not self.fire(triggered[0], t_s, x_minus, "guard", skipped=triggered[1:]):
                 return False
         else:
@@ -481,6 +499,19 @@ class _Run:
             if t_stop == t_tick:
                 self.t = t_tick  # exact tick, not the solver's rounding of it
         return self.settle()
+
+    def _outranking_tick(self, clocks, triggered, t_start: float, t_s: float, t_stop: float, t_tick: float):
+        """A clock due on the tick that ends the segment, when the guards in ``triggered`` (best first) cross
+        within ``simultaneous_tol`` of it and the clock outranks them all (higher ``priority``, or the same and
+        declared first); None otherwise.  Without this a guard crossing on a tick always fired first, whatever
+        the priorities said."""
+        if not triggered or t_stop != t_tick or t_tick - t_s > self.simultaneous_tol * max(1.0, abs(t_tick)):
+            return None
+        due = [c for c in clocks if self.next_tick(c, t_start) == t_tick]
+        if not due:
+            return None
+        best = min(due, key=lambda tr: (-tr.priority, tr.order))
+        return best if (-best.priority, best.order) < (-triggered[0].priority, triggered[0].order) else None
 
     def _past_jump(self, tr: Transition, dense, t_root: float) -> float:
         """The first instant at or after ``t_root`` where ``tr``'s guard is on its firing side.

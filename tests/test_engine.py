@@ -576,3 +576,49 @@ def test_an_invariant_that_is_zero_holds_and_is_violated_when_it_goes_below():
     assert trace.status == "completed" and trace.final_t == 4.0
     trace = _plateau("x - 10", "rising", invariant="-max(x - 1, 0)")
     assert trace.status == "invariant_violated" and trace.final_t == pytest.approx(1.0, abs=1e-12)
+
+
+def _tick_beside_crossing(tick_priority, cross_priority, tick_first=True, tick_to="c", tick_reset=""):
+    """x' = 1 from 0; ``cross`` (a -> b) on x - 0.5 rising and a clock ``tick`` every 0.5 s (to ``tick_to``)
+    are due at the same instant, t = 0.5."""
+    tick = (f'  - {{name: tick, from: a, to: {tick_to}, every: 0.5, priority: {tick_priority}'
+            f'{", reset: {" + tick_reset + "}" if tick_reset else ""}}}')
+    cross = f'  - {{name: cross, from: a, to: b, guard: "x - 0.5", direction: rising, priority: {cross_priority}}}'
+    lines = [tick, cross] if tick_first else [cross, tick]
+    return simulate(model(f"""
+states: [x]
+discrete: {{n: 0}}
+modes:
+  a: {{flow: {{x: "1"}}}}
+  b: {{flow: {{x: "1"}}}}
+  c: {{flow: {{x: "1"}}}}
+transitions:
+{chr(10).join(lines)}
+initial: {{mode: a, state: {{x: 0}}}}
+"""), 1.2)
+
+
+def test_a_tick_and_a_guard_due_at_one_instant_fire_in_the_order_of_their_priorities():
+    """The guard crossing on the tick fired first whatever the priorities said (the solver's root ends the
+    segment before the tick is looked at); priorities, then declaration order, decide as among guards."""
+    for tick_priority, cross_priority, tick_first, winner in [(2, 1, True, "tick"), (2, 1, False, "tick"),
+                                                               (1, 2, True, "cross"), (1, 2, False, "cross"),
+                                                               (0, 0, True, "tick"), (0, 0, False, "cross")]:
+        trace = _tick_beside_crossing(tick_priority, cross_priority, tick_first)
+        first = trace.events[0]
+        assert first.t == 0.5 and first.name == winner, (tick_priority, cross_priority, tick_first)
+        assert trace.final_mode == {"tick": "c", "cross": "b"}[winner]
+        assert len(trace.events) == 1   # the loser's source mode is left at that instant
+        if winner == "tick":
+            assert first.skipped == ["cross"] and first.kind == "clock"
+            assert trace.at(0.5 + 1e-9)[0] == pytest.approx(0.5, abs=1e-8)   # the segment ended on the tick
+
+
+def test_a_guard_outranked_by_a_self_loop_tick_fires_after_it_at_that_instant_unless_the_tick_moved_it_back():
+    trace = _tick_beside_crossing(2, 1, tick_to="a", tick_reset='n: "n + 1"')
+    assert [(e.t, e.name) for e in trace.events[:2]] == [(0.5, "tick"), (0.5, "cross")]
+    assert trace.final_mode == "b" and trace.events[1].discrete_before["n"] == 1
+    # the tick's reset takes x back to 0: the guard is on its non-firing side after it, and does not fire
+    trace = _tick_beside_crossing(2, 1, tick_to="a", tick_reset='x: "0"')
+    assert [e.name for e in trace.events] == ["tick", "tick"] and trace.final_mode == "a"
+    assert trace.events[0].skipped == ["cross"]
