@@ -184,6 +184,13 @@ class _Run:
                 "mode can reach within a step (±inf is allowed: it has a side)"), ns.t)
         return value
 
+    def invariant(self, mode, ns) -> float:
+        value = _call(mode.invariant, ns, f"mode {mode.name!r} invariant", float)
+        if value != value:   # nan: neither holds nor is violated, the solver would see no crossing
+            raise UserFunctionError(f"mode {mode.name!r} invariant", FloatingPointError(
+                "the invariant is nan: it must be a number wherever the solver evaluates it"), ns.t)
+        return value
+
     def enabled(self, tr: Transition, ns) -> bool:
         return tr.when is None or _call(tr.when, ns, f"transition {tr.name!r} when", bool)
 
@@ -427,8 +434,14 @@ class _Run:
                 owner.append(index)
                 neutral_events.append(neutral[-1])
         if mode.invariant is not None:
-            def invariant(t, y, fn=mode.invariant):
-                value = _call(fn, self.ns(t, y), f"mode {mode.name!r} invariant", float)
+            held = self.invariant(mode, ns0)
+            if held < -self.guard_tol:   # entered (or started) outside it: the solver would only see it rise
+                return self.stop("invariant_violated", f"the invariant of mode {self.mode!r} is {held!r} < 0 at "
+                                                       f"t={t_start!r}, where the run entered the mode, and no "
+                                                       f"transition was enabled")
+
+            def invariant(t, y):
+                value = self.invariant(mode, self.ns(t, y))
                 return value if value != 0.0 else ON_ZERO   # zero still holds the invariant
             invariant.terminal, invariant.direction = True, -1
             events.append(invariant)

@@ -622,3 +622,41 @@ def test_a_guard_outranked_by_a_self_loop_tick_fires_after_it_at_that_instant_un
     trace = _tick_beside_crossing(2, 1, tick_to="a", tick_reset='x: "0"')
     assert [e.name for e in trace.events] == ["tick", "tick"] and trace.final_mode == "a"
     assert trace.events[0].skipped == ["cross"]
+
+
+def test_a_mode_entered_outside_its_invariant_stops_the_run_there():
+    """The invariant x - 1 is -1 when the run starts in it: violated at t = 0 (the solver, which looks for the
+    invariant going negative, saw it rise to zero and the run completed).  Entered by a transition at t = 2
+    with x = 0.5 after the reset: violated at t = 2.  Left at once by an urgent transition: no stop."""
+    base = """
+states: [x]
+modes:
+  a: {flow: {x: "1"}%s}
+  b: {flow: {x: "1"}, invariant: "x - 1"}
+transitions:
+%s
+initial: {mode: a, state: {x: 0}}
+"""
+    trace = simulate(model(base % (', invariant: "x - 1"', "  []")), 3.0)
+    assert trace.status == "invariant_violated" and trace.final_t == 0.0 and "is -1.0 < 0 at t=0.0" in trace.message
+    trace = simulate(model(base % ("", '  - {name: go, from: a, to: b, guard: "x - 2", direction: rising, '
+                                   'reset: {x: "0.5"}}')), 5.0)
+    assert trace.status == "invariant_violated" and trace.final_t == pytest.approx(2.0, abs=1e-12)
+    assert [e.name for e in trace.events] == ["go"] and trace.final_mode == "b"
+    trace = simulate(model(base % (', invariant: "x - 1"', '  - {name: leave, from: a, to: b, when: "True", '
+                                   'reset: {x: "1.5"}}')), 1.0)
+    assert trace.status == "completed" and trace.final_mode == "b" and trace.final_state["x"] == pytest.approx(2.5)
+
+
+def test_an_invariant_that_is_nan_where_the_solver_evaluates_it_ends_the_run_with_an_error():
+    """sqrt(1.5 - x) is nan past x = 1.5: the solver saw no sign there and the run completed at x = 3,
+    through the invariant's boundary; it is an error, as for a guard."""
+    m = model("""
+states: [x]
+modes:
+  a: {flow: {x: "1"}, invariant: "sqrt(1.5 - x)"}
+initial: {mode: a, state: {x: 0}}
+""")
+    with np.errstate(invalid="ignore"):
+        trace = simulate(m, 3.0)
+    assert trace.status == "error" and "invariant is nan" in trace.message
