@@ -72,9 +72,14 @@ def _load(path, allow):
     return model
 
 
+def _count(n: int, noun: str) -> str:
+    """``1 mode``, ``2 modes``."""
+    return f"{n} {noun}{'' if n == 1 else 's'}"
+
+
 def cmd_check(args) -> int:
     model = _load(args.model, args.allow_module)
-    print(f"{args.model}: ok — {len(model.modes)} modes, {len(model.transitions)} transitions, "
+    print(f"{args.model}: ok — {_count(len(model.modes), 'mode')}, {_count(len(model.transitions), 'transition')}, "
           f"states {list(model.states)}")
     return 0
 

@@ -743,9 +743,15 @@ def _initial_values(model: Automaton, initial: Mapping | None):
 
 def _initial_number(name: str, value) -> float:
     try:
-        return float(value)
+        number = float(value)
     except (TypeError, ValueError, OverflowError):
+        number = math.nan
+        if isinstance(value, (int, float)):   # an int too large for a float
+            raise SimulationError(f"initial value of state {name!r} must be a finite number, got {value!r}") from None
         raise SimulationError(f"initial value of state {name!r} must be a number, got {value!r}") from None
+    if not math.isfinite(number):
+        raise SimulationError(f"initial value of state {name!r} must be a finite number, got {value!r}")
+    return number
 
 
 def _initial_discrete(model, name: str, value):
@@ -841,7 +847,8 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
             options[key] = value
     from_model = options.pop("guard_samples", GUARD_SAMPLES)   # not an option of solve_ivp
     samples = from_model if guard_samples is None else guard_samples
-    if isinstance(samples, bool) or not isinstance(samples, (int, float)) or samples < 0 or samples != int(samples):
+    if (isinstance(samples, bool) or not isinstance(samples, (int, float)) or not math.isfinite(samples)
+            or samples < 0 or samples != int(samples)):
         raise SimulationError(f"guard_samples must be a whole number >= 0, got {samples!r}")
     mode, x0, discrete = _initial_values(model, initial)
     run = _Run(model, t_end, merged, options, t0=t0, mode=mode, x0=x0, discrete=discrete, dt_out=dt_out,

@@ -8,6 +8,7 @@ problems found in one pass are reported together.
 from __future__ import annotations
 
 import difflib
+import math
 import warnings
 from pathlib import Path
 from typing import Any
@@ -85,14 +86,23 @@ class _Reader:
             self.error(where, f"{what}: {exc}")
             return _Unreadable()
 
-    def number(self, container, key, what: str, default=None):
+    def number(self, container, key, what: str, default=None, infinite=False):
+        """A number; never nan, and ±inf (``.inf`` in YAML) only where ``infinite`` allows it."""
         value = container.get(key, default)
         if value is None:
             return None
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.error(self.where(container, key), f"{what} must be a number, got {value!r}")
             return None
-        return float(value)
+        try:
+            number = float(value)
+        except OverflowError:
+            number = math.inf
+        if number != number or (math.isinf(number) and not infinite):
+            self.error(self.where(container, key), f"{what} must be a {'number' if infinite else 'finite number'}, "
+                                                   f"got {value!r}")
+            return None
+        return number
 
     def value(self, container, key, what: str):
         """A literal value: number, bool or a list of numbers."""
@@ -183,11 +193,11 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
         if key == "method":
             options[key] = str(raw_options[key])
         elif key in OPTION_KEYS:
-            value = r.number(raw_options, key, f"option '{key}'")
+            value = r.number(raw_options, key, f"option '{key}'", infinite=True)
             if value is None:
                 continue
             if key == "guard_samples":
-                if value < 0 or value != int(value):
+                if value < 0 or math.isinf(value) or value != int(value):
                     r.error(r.where(raw_options, key),
                             f"option 'guard_samples' must be a whole number >= 0, got {value:g}")
                     continue

@@ -184,7 +184,7 @@ class Trace:
         """The segment in force at ``t`` (right-continuous at events)."""
         if not self.segments:
             raise ValueError("the trace is empty")
-        if t < self.segments[0].t0 or t > self.final_t:
+        if not self.segments[0].t0 <= t <= self.final_t:   # nan too
             raise ValueError(f"t={t} is outside the run [{self.segments[0].t0}, {self.final_t}]")
         if "t0" not in self._cache:
             self._cache["t0"] = [seg.t0 for seg in self.segments]

@@ -483,7 +483,7 @@ states: [x]
 modes: {a: {flow: {x: "1"}}}
 initial: {mode: a, state: {x: 0}}
 """)
-    for bad in (-1, 2.5, True, "3"):
+    for bad in (-1, 2.5, True, "3", math.inf, math.nan):
         with pytest.raises(SimulationError, match="guard_samples must be a whole number >= 0"):
             simulate(m, 1.0, guard_samples=bad)
 
@@ -660,3 +660,11 @@ initial: {mode: a, state: {x: 0}}
     with np.errstate(invalid="ignore"):
         trace = simulate(m, 3.0)
     assert trace.status == "error" and "invariant is nan" in trace.message
+
+
+def test_the_state_of_a_trace_is_asked_for_only_within_the_run():
+    trace = simulate(load_model(MODELS / "examples/bouncing_ball.yaml"), 1.0)
+    assert trace.at(0.3)[0] == pytest.approx(1.0 - 9.81 * 0.3 ** 2 / 2, rel=1e-9)   # free fall before the bounce
+    for t in (-0.1, 1.5, math.nan):   # nan was answered with a state of nans
+        with pytest.raises(ValueError, match="outside the run"):
+            trace.at(t)

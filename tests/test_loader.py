@@ -6,7 +6,8 @@ import warnings
 
 import pytest
 
-from hybrid import ModelError, ModelWarning, load_model, simulate
+from hybrid import ModelError, ModelWarning, SimulationError, load_model, simulate
+from conftest import MODELS
 
 GUIDE_FORM = textwrap.dedent("""\
     name: thermostat
@@ -268,3 +269,32 @@ def test_guard_samples_in_options_is_a_whole_number_and_reaches_the_engine():
     model = load_model("fast.yaml", text=fast % "0")
     assert not simulate(model, 10.0).events or abs(simulate(model, 10.0).events[0].t - exact) > 1e-3
     assert abs(simulate(model, 10.0, guard_samples=10).events[0].t - exact) < 1e-9
+
+
+def test_numbers_of_a_model_that_are_nan_or_infinite_are_errors_at_their_place():
+    """YAML writes .nan and .inf as numbers: an initial state that is not finite reached solve_ivp, whose
+    ValueError came out as a traceback; an 'every' or 'offset' that is not finite, or a nan solver option,
+    would break the clock or the solver.  Each is an error at its line and column (max_step may be .inf)."""
+    head = "states: [h]\nmodes:\n  a: {flow: {h: \"1\"}}\n"
+    assert errors_of(head + "initial: {mode: a, state: {h: .nan}}\n") == [
+        "bad.yaml:4:31: initial state 'h' must be a finite number, got nan"]
+    assert errors_of(head + "initial: {mode: a, state: {h: -.inf}}\n") == [
+        "bad.yaml:4:31: initial state 'h' must be a finite number, got -inf"]
+    start = "initial: {mode: a, state: {h: 1}}\n"
+    assert errors_of(head + start + "options: {max_step: .inf, rtol: .nan}\n") == [
+        "bad.yaml:5:33: option 'rtol' must be a number, got nan"]
+    assert errors_of(head + start + "options: {guard_samples: .inf}\n") == [
+        "bad.yaml:5:26: option 'guard_samples' must be a whole number >= 0, got inf"]
+    assert "bad.yaml:6:49: transition 't': 'offset' must be a finite number, got nan" in errors_of(
+        head + start + "transitions:\n  - {name: t, from: a, to: a, every: 1, offset: .nan}\n")
+    assert "bad.yaml:6:38: transition 't': 'every' (seconds or a parameter name) must be a finite number, got inf" \
+        in errors_of(head + start + "transitions:\n  - {name: t, from: a, to: a, every: .inf}\n")
+    model = load_model("ok.yaml", text=head + start + "options: {max_step: .inf}\n")
+    assert simulate(model, 1.0).final_state["h"] == pytest.approx(2.0)
+
+
+def test_an_initial_state_given_to_simulate_must_be_a_finite_number():
+    model = load_model(MODELS / "examples/bouncing_ball.yaml")
+    for bad in (math.nan, math.inf, 10 ** 400):
+        with pytest.raises(SimulationError, match="initial value of state 'h' must be a finite number"):
+            simulate(model, 1.0, initial={"h": bad})
