@@ -33,7 +33,8 @@ short:
   ``t_s-`` and assign all their targets at once.
 * **Stops** never lose the trace: ``zeno`` (``zeno_events`` events within
   ``zeno_window`` seconds, or shrinking gaps between events down to the
-  resolution of t), ``chain`` (``max_chain`` events at one instant),
+  resolution of t or at a rate that puts the accumulation point within
+  ``zeno_window``), ``chain`` (``max_chain`` events at one instant),
   ``max_events``, ``invariant_violated``, ``solver_failed``, ``error`` (an
   exception in a model function, named in ``Trace.message``).
 """
@@ -355,13 +356,23 @@ class _Run:
                 return self.stop("zeno", f"{self.recent.maxlen} events within {self.recent[-1] - self.recent[0]:.3g} s "
                                          f"(zeno_window={self.zeno_window:g}); stopped at t={t!r}, near the "
                                          f"accumulation point")
-            resolution = UNRESOLVED_ULPS * np.spacing(max(1.0, abs(t)))
             gaps = list(self.gaps)
-            if (len(gaps) == self.gaps.maxlen and gaps[-1] < resolution
-                    and all(later < earlier for earlier, later in zip(gaps, gaps[1:]))):
-                return self.stop("zeno", f"events {gaps[-1]:.2g} s apart, finer than the solver resolves "
-                                         f"({UNRESOLVED_ULPS} units in the last place of t), after gaps shrinking "
-                                         f"from {gaps[0]:.2g} s; stopped at t={t!r}, near the accumulation point")
+            if len(gaps) == self.gaps.maxlen and all(later < earlier for earlier, later in zip(gaps, gaps[1:])):
+                if gaps[-1] < UNRESOLVED_ULPS * np.spacing(max(1.0, abs(t))):
+                    return self.stop("zeno", f"events {gaps[-1]:.2g} s apart, finer than the solver resolves "
+                                             f"({UNRESOLVED_ULPS} units in the last place of t), after gaps "
+                                             f"shrinking from {gaps[0]:.2g} s; stopped at t={t!r}, near the "
+                                             f"accumulation point")
+                # the gaps shrink at least geometrically: where the next ones, at the slowest ratio seen, add up to
+                # less than zeno_window, the events accumulate that close ahead (a solver that resolves the state
+                # less finely than DOP853, BDF or LSODA, loses the next crossing long before the resolution of t)
+                ratio = max(later / earlier for earlier, later in zip(gaps, gaps[1:]))
+                ahead = gaps[-1] * ratio / (1.0 - ratio)
+                if ahead < self.zeno_window:
+                    return self.stop("zeno", f"events at gaps shrinking from {gaps[0]:.2g} to {gaps[-1]:.2g} s, each "
+                                             f"at most {ratio:.2g} times the one before: at that rate they "
+                                             f"accumulate within {ahead:.2g} s (zeno_window={self.zeno_window:g}); "
+                                             f"stopped at t={t!r}, near the accumulation point")
         if len(events) >= self.max_events:
             return self.stop("max_events", f"reached max_events={self.max_events} at t={t!r}")
         return True

@@ -42,7 +42,7 @@ def test_simulate_json_has_guide_fields(tmp_path):
     # before t_end (the ball used to fall through the floor there and the run 'completed')
     t1 = (2 * 2.0 / 9.81) ** 0.5
     assert abs(data["events"][0]["t"] - t1) < 1e-9
-    assert data["status"] == "zeno" and abs(data["events"][-1]["t"] - 3 * t1) < 1e-9
+    assert data["status"] == "zeno" and 0 <= 3 * t1 - data["events"][-1]["t"] < 1e-6
     assert data["final"]["mode"] == "flying" and set(data["final"]["state"]) == {"h", "v"}
     assert data["params"]["e"] == 0.5
 

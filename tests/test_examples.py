@@ -69,15 +69,35 @@ initial: {mode: a, state: {x: 0}}
 
 
 def test_crossings_whose_gaps_halve_accumulate_at_their_closed_form_and_stop_as_zeno():
-    # x = 1, 1.5, 1.75, ...: the gaps halve and the crossings accumulate at t = 2; 50 of them within 1e-6 s
-    # never happens before the gaps reach the resolution of t.  From n = 30 each reset leaves the guard
-    # closer to zero than guard_tol (9.3e-10 below it): it is approaching, not on a root, and still fires
-    # (the run used to complete at t_end with n = 30)
+    # x = 1, 1.5, 1.75, ...: the gaps halve and the crossings accumulate at t = 2.  At that rate the gaps
+    # still to come add up to the last one: the run stops once that is below zeno_window (1e-6 s)
     trace = simulate(load_model("halving.yaml", text=HALVING % ""), 5.0)
+    assert trace.status == "zeno" and "each at most 0.5 times the one before" in trace.message
+    assert 2.0 - 1e-6 < trace.final_t <= 2.0 and 2.0 - trace.final_t == pytest.approx(np.diff(
+        [ev.t for ev in trace.events])[-1], rel=1e-6)
+    # with a zeno_window too small for that, 50 of them within it never happens before the gaps reach the
+    # resolution of t.  From n = 30 each reset leaves the guard closer to zero than guard_tol (9.3e-10 below
+    # it): it is approaching, not on a root, and still fires (the run used to complete at t_end with n = 30)
+    trace = simulate(load_model("halving.yaml", text=HALVING % ""), 5.0, zeno_window=1e-300)
     assert trace.status == "zeno" and "finer than the solver resolves" in trace.message
     assert 2.0 - 1e-12 < trace.final_t <= 2.0
     gaps = np.diff([ev.t for ev in trace.events])
     assert trace.events[0].t == pytest.approx(1.0) and np.allclose(gaps[:20], 0.5 ** np.arange(1, 21), rtol=1e-9)
+
+
+@pytest.mark.parametrize("method", ["DOP853", "RK45", "Radau", "BDF", "LSODA"])
+def test_under_every_method_the_ball_stops_as_zeno_and_never_falls_through(method):
+    # BDF and LSODA resolve the state less finely than DOP853: near the accumulation point a bounce was
+    # located where the ball still rose (v = +5.8e-7 m/s under BDF), the reset sent it down through the floor
+    # and the run completed at t_end with h = -173 m.  The gaps shrink at least geometrically by then, and at
+    # that rate the bounces to come add up to less than zeno_window: the run stops there as zeno
+    g, h0, e = 9.81, 1.0, 0.8
+    t_inf = math.sqrt(2 * h0 / g) * (1 + 2 * e / (1 - e))
+    trace = simulate(MODELS / "examples/bouncing_ball.yaml", 10.0, method=method)
+    assert trace.status == "zeno", trace.message
+    assert np.min(trace.x[:, 0]) >= -1e-9 and trace.final_t <= t_inf + 1e-9
+    # how near the closed form the stop is depends on how finely the method resolves the bounces
+    assert t_inf - trace.final_t < (1e-6 if method in ("DOP853", "RK45", "Radau") else 2e-5)
 
 
 def test_a_crossing_a_hair_after_a_clock_tick_is_not_lost():
