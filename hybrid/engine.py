@@ -51,7 +51,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from .errors import SimulationError
-from .model import Automaton, Transition, cast_like
+from .model import Automaton, Transition, cast_like, solver_option_problem
 from .trace import Event, Segment, Trace
 
 DEFAULTS = {"method": "DOP853", "rtol": 1e-10, "atol": 1e-12, "max_step": math.inf, "first_step": None}
@@ -60,6 +60,10 @@ DEFAULTS = {"method": "DOP853", "rtol": 1e-10, "atol": 1e-12, "max_step": math.i
 #: says (fast accumulations, a bouncing ball with e = 0.1, reach the resolution of t with few events in the
 #: window, and the next crossing is then lost)
 UNRESOLVED_ULPS, SHRINKING_GAPS = 1000, 5
+#: ... or if, at the slowest ratio of those shrinking gaps, the events still to come add up to less than this
+#: (s) and than zeno_window: the accumulation point is reached for the solver (BDF and LSODA lose the next
+#: crossing of a bouncing ball long before the resolution of t)
+ACCUMULATION_AHEAD = 1e-6
 #: points inside each solver step at which every guard (and the invariant) is checked as well as at the step's
 #: ends (simulate's guard_samples): a guard that crosses zero twice within one step is found when the two
 #: crossings are further apart than the step over GUARD_SAMPLES + 1 (docs/framework.md)
@@ -368,11 +372,11 @@ class _Run:
                 # less finely than DOP853, BDF or LSODA, loses the next crossing long before the resolution of t)
                 ratio = max(later / earlier for earlier, later in zip(gaps, gaps[1:]))
                 ahead = gaps[-1] * ratio / (1.0 - ratio)
-                if ahead < self.zeno_window:
+                if ahead < min(self.zeno_window, ACCUMULATION_AHEAD):
                     return self.stop("zeno", f"events at gaps shrinking from {gaps[0]:.2g} to {gaps[-1]:.2g} s, each "
                                              f"at most {ratio:.2g} times the one before: at that rate they "
-                                             f"accumulate within {ahead:.2g} s (zeno_window={self.zeno_window:g}); "
-                                             f"stopped at t={t!r}, near the accumulation point")
+                                             f"accumulate within {ahead:.2g} s; stopped at t={t!r}, near the "
+                                             f"accumulation point")
         if len(events) >= self.max_events:
             return self.stop("max_events", f"reached max_events={self.max_events} at t={t!r}")
         return True
@@ -850,12 +854,14 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
         if key not in model.params:
             raise SimulationError(f"unknown parameter {key!r}; parameters are {sorted(model.params)}")
         merged[key] = _param_value(model.params[key], value, key)
+    given = {"method": method, "rtol": rtol, "atol": atol, "max_step": max_step, "first_step": first_step}
     options = dict(DEFAULTS)
     options.update(model.options)
-    for key, value in (("method", method), ("rtol", rtol), ("atol", atol), ("max_step", max_step),
-                       ("first_step", first_step)):
-        if value is not None:
-            options[key] = value
+    options.update({key: value for key, value in given.items() if value is not None})
+    for key, value in options.items():
+        problem = None if value is None or key == "guard_samples" else solver_option_problem(key, value)
+        if problem:
+            raise SimulationError(f"{'argument' if given.get(key) is not None else 'model option'} {key} {problem}")
     from_model = options.pop("guard_samples", GUARD_SAMPLES)   # not an option of solve_ivp
     samples = from_model if guard_samples is None else guard_samples
     if (isinstance(samples, bool) or not isinstance(samples, (int, float)) or not math.isfinite(samples)

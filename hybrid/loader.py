@@ -15,7 +15,7 @@ from typing import Any
 
 from .errors import Location, ModelError
 from .expressions import ExpressionError, compile_expression, is_reference, resolve_callable, trusted_modules
-from .model import DIRECTIONS, Automaton, Mode, Transition
+from .model import DIRECTIONS, SOLVER_METHODS, Automaton, Mode, Transition, solver_option_problem
 from .yamlsource import LocatedDict, LocatedList, load_yaml
 
 TOP_KEYS = {"name", "description", "states", "params", "discrete", "signals", "modes", "transitions",
@@ -191,7 +191,7 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
     r.unknown_keys(raw_options, OPTION_KEYS, "options")
     for key in raw_options:
         if key == "method":
-            options[key] = str(raw_options[key])
+            value = raw_options[key]
         elif key in OPTION_KEYS:
             value = r.number(raw_options, key, f"option '{key}'", infinite=True)
             if value is None:
@@ -202,7 +202,15 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
                             f"option 'guard_samples' must be a whole number >= 0, got {value:g}")
                     continue
                 value = int(value)
-            options[key] = value
+        else:
+            continue
+        problem = None if key == "guard_samples" else solver_option_problem(key, value)
+        if key == "method" and not isinstance(value, str):
+            problem = f"must be one of {', '.join(SOLVER_METHODS)}, got {value!r}"
+        if problem:
+            r.error(r.where(raw_options, key), f"option '{key}' {problem}")
+            continue
+        options[key] = value
 
     modes = []
     raw_modes = r.mapping(data, "modes", "mode name: {flow: ...}", required=True) or {}

@@ -25,6 +25,35 @@ from .errors import Location, ModelError
 from .expressions import compile_expression
 
 DIRECTIONS = {"rising": 1, "falling": -1, "either": 0}
+#: the methods of scipy.integrate.solve_ivp, by name
+SOLVER_METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
+#: the smallest rtol solve_ivp uses (100 machine epsilons): it raises a smaller one to this, with a warning
+RTOL_FLOOR = 100 * float(np.finfo(float).eps)
+
+
+def solver_option_problem(key: str, value) -> str | None:
+    """What is wrong with the value of a solver option (``method``, ``rtol``, ``atol``, ``max_step``,
+    ``first_step``), or None; solve_ivp itself would fail with a long message on a bad method and
+    quietly raise an rtol below 2.2e-14 (a negative one too) to that floor."""
+    if key == "method":
+        if isinstance(value, str):
+            return None if value in SOLVER_METHODS else f"must be one of {', '.join(SOLVER_METHODS)}, got {value!r}"
+        return None if isinstance(value, type) else f"must be a method name or an OdeSolver class, got {value!r}"
+    if key == "atol" and isinstance(value, (list, tuple, np.ndarray)):   # one per state
+        values = np.asarray(value, dtype=float) if all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in np.ravel(value)) else None
+        ok = values is not None and values.ndim == 1 and np.all(np.isfinite(values)) and np.all(values >= 0)
+        return None if ok else f"must be a number >= 0 or one per state, got {value!r}"
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return f"must be a number, got {value!r}"
+    if key == "atol":   # 0: relative control only
+        return None if 0 <= value < float("inf") else f"must be a finite number >= 0, got {value!r}"
+    infinite_ok = key == "max_step"
+    if not value > 0 or (value == float("inf") and not infinite_ok):
+        return f"must be a {'number' if infinite_ok else 'finite number'} > 0, got {value!r}"
+    if key == "rtol" and value < RTOL_FLOOR:
+        return f"must be at least {RTOL_FLOOR:.3g} (solve_ivp would raise it to that), got {value!r}"
+    return None
 
 
 class ModelWarning(UserWarning):

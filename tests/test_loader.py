@@ -298,3 +298,26 @@ def test_an_initial_state_given_to_simulate_must_be_a_finite_number():
     for bad in (math.nan, math.inf, 10 ** 400):
         with pytest.raises(SimulationError, match="initial value of state 'h' must be a finite number"):
             simulate(model, 1.0, initial={"h": bad})
+
+
+def test_solver_options_are_checked_where_they_are_given():
+    """A method solve_ivp does not know failed at the first segment with scipy's long message; an rtol
+    below 2.2e-14 (a negative one too) was raised to it with only a warning.  In a model each is an error
+    at its place; as an argument of simulate, a SimulationError naming it."""
+    head = "states: [h]\nmodes:\n  a: {flow: {h: \"1\"}}\ninitial: {mode: a, state: {h: 1}}\n"
+    assert errors_of(head + "options: {method: Euler, rtol: -1, first_step: 0}\n") == [
+        "bad.yaml:5:19: option 'method' must be one of RK45, RK23, DOP853, Radau, BDF, LSODA, got 'Euler'",
+        "bad.yaml:5:32: option 'rtol' must be a finite number > 0, got -1.0",
+        "bad.yaml:5:48: option 'first_step' must be a finite number > 0, got 0.0"]
+    assert errors_of(head + "options: {rtol: 1.0e-15}\n") == [
+        "bad.yaml:5:17: option 'rtol' must be at least 2.22e-14 (solve_ivp would raise it to that), got 1e-15"]
+    model = load_model("ball.yaml", text=head + "options: {method: LSODA, rtol: 3.0e-14, atol: 0.0}\n")
+    assert model.options["method"] == "LSODA"
+    ball = load_model(MODELS / "examples/bouncing_ball.yaml")
+    for kw, message in [({"method": "Euler"}, "argument method must be one of RK45"),
+                        ({"rtol": -1.0}, "argument rtol must be a finite number > 0"),
+                        ({"max_step": 0.0}, "argument max_step must be a number > 0"),
+                        ({"atol": [1e-9, -1.0]}, "argument atol must be a number >= 0 or one per state")]:
+        with pytest.raises(SimulationError, match=message):
+            simulate(ball, 1.0, **kw)
+    assert simulate(ball, 1.0, atol=[1e-12, 1e-10], max_step=math.inf).status == "completed"
