@@ -725,6 +725,15 @@ class _Run:
         return self.trace
 
 
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _check_whole(name: str, value, minimum: int) -> None:
+    if not _is_number(value) or not math.isfinite(value) or value < minimum or value != int(value):
+        raise SimulationError(f"{name} must be a whole number >= {minimum}, got {value!r}")
+
+
 def _initial_values(model: Automaton, initial: Mapping | None):
     mode = model.initial_mode
     state = dict(model.initial_state)
@@ -864,9 +873,14 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
             raise SimulationError(f"{'argument' if given.get(key) is not None else 'model option'} {key} {problem}")
     from_model = options.pop("guard_samples", GUARD_SAMPLES)   # not an option of solve_ivp
     samples = from_model if guard_samples is None else guard_samples
-    if (isinstance(samples, bool) or not isinstance(samples, (int, float)) or not math.isfinite(samples)
-            or samples < 0 or samples != int(samples)):
-        raise SimulationError(f"guard_samples must be a whole number >= 0, got {samples!r}")
+    _check_whole("guard_samples", samples, 0)
+    for name, value in (("max_events", max_events), ("zeno_events", zeno_events), ("max_chain", max_chain)):
+        _check_whole(name, value, 1)
+    for name, value in (("zeno_window", zeno_window), ("guard_tol", guard_tol), ("simultaneous_tol", simultaneous_tol)):
+        if not _is_number(value) or not 0 <= value < math.inf:
+            raise SimulationError(f"{name} must be a finite number >= 0, got {value!r}")
+    if dt_out is not None and (not _is_number(dt_out) or not 0 < dt_out < math.inf):
+        raise SimulationError(f"dt_out must be a finite number > 0 (or None: the solver's steps), got {dt_out!r}")
     mode, x0, discrete = _initial_values(model, initial)
     run = _Run(model, t_end, merged, options, t0=t0, mode=mode, x0=x0, discrete=discrete, dt_out=dt_out,
                max_events=max_events, zeno_events=zeno_events, zeno_window=zeno_window, max_chain=max_chain,

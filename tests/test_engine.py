@@ -668,3 +668,21 @@ def test_the_state_of_a_trace_is_asked_for_only_within_the_run():
     for t in (-0.1, 1.5, math.nan):   # nan was answered with a state of nans
         with pytest.raises(ValueError, match="outside the run"):
             trace.at(t)
+
+
+def test_the_limits_and_tolerances_given_to_simulate_are_checked():
+    """dt_out = -1 gave a grid of its own, nan a raw ValueError of numpy; each limit or tolerance out of its
+    range is a SimulationError naming it and what it must be."""
+    thermostat = MODELS / "examples/thermostat.yaml"
+    for kw, message in [({"dt_out": -1.0}, "dt_out must be a finite number > 0"),
+                        ({"dt_out": math.nan}, "dt_out must be a finite number > 0"),
+                        ({"max_events": 0}, "max_events must be a whole number >= 1"),
+                        ({"zeno_events": 2.5}, "zeno_events must be a whole number >= 1"),
+                        ({"max_chain": True}, "max_chain must be a whole number >= 1"),
+                        ({"zeno_window": -1.0}, "zeno_window must be a finite number >= 0"),
+                        ({"guard_tol": math.nan}, "guard_tol must be a finite number >= 0"),
+                        ({"simultaneous_tol": math.inf}, "simultaneous_tol must be a finite number >= 0")]:
+        with pytest.raises(SimulationError, match=message):
+            simulate(thermostat, 1.0, **kw)
+    grid = simulate(thermostat, 1.0, dt_out=0.25).t
+    assert set(np.round([0.25, 0.5, 0.75], 12)) <= set(np.round(grid, 12))
