@@ -133,10 +133,21 @@ def _read_run(path) -> dict:
 
 
 def cmd_graph(args) -> int:
-    from .graph import export
+    from .graph import export, to_dot, to_graphml, to_mermaid
+    to_stdout = args.output == "-"
+    if to_stdout and args.format in ("svg", "png"):
+        raise OutputError(f"--output -: {args.format} is an image; give a file name (standard output takes "
+                          f"dot, mermaid and graphml)")
     model = _load(args.model, args.allow_module)
-    check_outputs(args, {"--output": False})
+    if not to_stdout:
+        check_outputs(args, {"--output": False})
     run = _read_run(args.trace) if args.trace else None
+    if to_stdout:
+        if args.format == "graphml":
+            to_graphml(model, sys.stdout.buffer, run)
+        else:
+            sys.stdout.write((to_dot if args.format == "dot" else to_mermaid)(model, run))
+        return 0
     used = export(model, args.output, args.format, run)
     print(f"wrote {args.output} ({used})")
     return 0
@@ -176,7 +187,8 @@ def build_parser() -> argparse.ArgumentParser:
     graph = sub.add_parser("graph", help="export the mode graph")
     graph.add_argument("model")
     graph.add_argument("--format", required=True, choices=["dot", "mermaid", "graphml", "svg", "png"])
-    graph.add_argument("-o", "--output", required=True)
+    graph.add_argument("-o", "--output", required=True, help="the file to write, or - for standard output "
+                                                               "(dot, mermaid, graphml)")
     graph.add_argument("--trace", metavar="RUN.json", help="annotate with a run written by 'simulate --json'")
     graph.set_defaults(run=cmd_graph)
     return parser

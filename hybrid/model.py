@@ -424,7 +424,12 @@ class Automaton:
         found = []
         graph = nx.DiGraph()
         graph.add_nodes_from(self.modes)
-        graph.add_edges_from((tr.source, tr.target) for tr in self.transitions)
+        for tr in self.transitions:
+            if self.modes[tr.source].terminal:   # the run ends on entering it: nothing leaves it
+                found.append(f"{self._loc(tr)}: transition {tr.name!r} leaves the terminal mode {tr.source!r}, "
+                             f"where the run ends: it never fires")
+            else:
+                graph.add_edge(tr.source, tr.target)
         reachable = nx.descendants(graph, self.initial_mode) | {self.initial_mode}
         for mode in self.modes.values():
             if mode.name not in reachable:

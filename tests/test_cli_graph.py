@@ -173,3 +173,16 @@ initial: {mode: a, state: {x: 0}}
     with pytest.raises(SystemExit) as stop:
         main(["simulate", str(model), "--t-end", "1", "--guard-samples", "-1"])
     assert stop.value.code == 2 and "--guard-samples: expects a whole number >= 0, got '-1'" in capsys.readouterr().err
+
+
+def test_graph_to_standard_output_with_dash(tmp_path, monkeypatch, capsys):
+    """-o - wrote a file named '-' in the working directory; it is standard output for the text formats."""
+    monkeypatch.chdir(tmp_path)
+    model = load_model(THERMOSTAT)
+    assert main(["graph", THERMOSTAT, "--format", "mermaid", "-o", "-"]) == 0
+    assert capsys.readouterr().out == to_mermaid(model)
+    assert main(["graph", THERMOSTAT, "--format", "dot", "-o", "-"]) == 0
+    assert capsys.readouterr().out == to_dot(model)
+    assert main(["graph", THERMOSTAT, "--format", "svg", "-o", "-"]) == 2
+    assert "svg is an image; give a file name" in capsys.readouterr().err
+    assert not (tmp_path / "-").exists()

@@ -321,3 +321,27 @@ def test_solver_options_are_checked_where_they_are_given():
         with pytest.raises(SimulationError, match=message):
             simulate(ball, 1.0, **kw)
     assert simulate(ball, 1.0, atol=[1e-12, 1e-10], max_step=math.inf).status == "completed"
+
+
+def test_a_transition_leaving_a_terminal_mode_is_a_warning_and_leads_nowhere():
+    """The run ends on entering a terminal mode, so a transition out of it never fires, and a mode reached
+    only through it is unreachable (it counted as reachable)."""
+    text = textwrap.dedent("""\
+        states: [x]
+        modes:
+          a: {flow: {x: "1"}}
+          b: {flow: {x: "1"}, terminal: true}
+          c: {flow: {x: "1"}}
+        transitions:
+          - {name: ab, from: a, to: b, guard: "x - 1", direction: rising}
+          - {name: bc, from: b, to: c, when: "True"}
+        initial: {mode: a, state: {x: 0}}
+        """)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ModelWarning)
+        model = load_model("t.yaml", text=text)
+    messages = [str(w.message) for w in caught]
+    assert "t.yaml:8:5: transition 'bc' leaves the terminal mode 'b', where the run ends: it never fires" in messages
+    assert "t.yaml:5:3: mode 'c' is unreachable from the initial mode 'a'" in messages
+    trace = simulate(model, 3.0)
+    assert trace.final_mode == "b" and trace.status == "terminal" and [e.name for e in trace.events] == ["ab"]
