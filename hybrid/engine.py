@@ -368,8 +368,9 @@ class _Run:
                                              f"shrinking from {gaps[0]:.2g} s; stopped at t={t!r}, near the "
                                              f"accumulation point")
                 # the gaps shrink at least geometrically: where the next ones, at the slowest ratio seen, add up to
-                # less than zeno_window, the events accumulate that close ahead (a solver that resolves the state
-                # less finely than DOP853, BDF or LSODA, loses the next crossing long before the resolution of t)
+                # less than ACCUMULATION_AHEAD (and zeno_window), the events accumulate that close ahead; a method
+                # that resolves the state less finely than DOP853 (BDF, LSODA) loses the next crossing long
+                # before the gaps reach the resolution of t
                 ratio = max(later / earlier for earlier, later in zip(gaps, gaps[1:]))
                 ahead = gaps[-1] * ratio / (1.0 - ratio)
                 if ahead < min(self.zeno_window, ACCUMULATION_AHEAD):
@@ -768,11 +769,9 @@ def _initial_values(model: Automaton, initial: Mapping | None):
 def _initial_number(name: str, value) -> float:
     try:
         number = float(value)
-    except (TypeError, ValueError, OverflowError):
-        number = math.nan
-        if isinstance(value, (int, float)):   # an int too large for a float
-            raise SimulationError(f"initial value of state {name!r} must be a finite number, got {value!r}") from None
-        raise SimulationError(f"initial value of state {name!r} must be a number, got {value!r}") from None
+    except (TypeError, ValueError, OverflowError):   # an int too large for a float is a number, not finite
+        kind = "a finite number" if _is_number(value) else "a number"
+        raise SimulationError(f"initial value of state {name!r} must be {kind}, got {value!r}") from None
     if not math.isfinite(number):
         raise SimulationError(f"initial value of state {name!r} must be a finite number, got {value!r}")
     return number
