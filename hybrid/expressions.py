@@ -92,7 +92,8 @@ class Expression:
     source : str
         The text as written.
     names : frozenset of str
-        The free names it reads (functions and constants excluded).
+        The free names it reads, functions excluded; ``pi``, ``e`` and ``inf`` included: a name the
+        model declares (the bouncing ball's restitution ``e``) takes the place of the constant.
     """
 
     source: str
@@ -154,7 +155,7 @@ def compile_expression(text: Any, location=None) -> Expression:
         if isinstance(node, ast.Name):
             if node.id.startswith("_"):
                 raise ExpressionError(f"name {node.id!r} is not allowed (names may not start with '_'): {source!r}")
-            if node.id not in _GLOBALS:
+            if node.id not in FUNCTIONS:   # a constant's name too: a name the model declares stands for it
                 names.add(node.id)
         elif isinstance(node, ast.Call):
             if not isinstance(node.func, ast.Name) or node.func.id not in FUNCTIONS:

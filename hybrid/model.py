@@ -22,7 +22,7 @@ import networkx as nx
 import numpy as np
 
 from .errors import Location, ModelError
-from .expressions import compile_expression
+from .expressions import CONSTANTS, FUNCTIONS, compile_expression
 
 DIRECTIONS = {"rising": 1, "falling": -1, "either": 0}
 #: the methods of scipy.integrate.solve_ivp, by name
@@ -342,6 +342,9 @@ class Automaton:
             for n in names:
                 if n == "t":
                     errors.append((top, f"{kind} may not be called 't' (reserved for time)"))
+                if n in FUNCTIONS:   # it would hide the function from every expression
+                    errors.append((top, f"{kind} may not be called {n!r}: expressions call the function {n}(); "
+                                        f"rename it"))
                 if n in seen:
                     errors.append((top, f"{kind} {n!r} is already declared as a {seen[n]}; use distinct names"))
                 seen[n] = kind
@@ -353,10 +356,22 @@ class Automaton:
         for n in self.initial_state:
             if n not in self.states:
                 errors.append((top, f"initial state names {n!r}, which is not a state; states are {list(self.states)}"))
-        base = {"t", *self.states, *self.params, *self.discrete, *self.signals}
+        # names an expression may read: a constant (pi, e, inf) unless the model declares that name
+        base = {"t", *CONSTANTS, *self.states, *self.params, *self.discrete, *self.signals}
         for name, fn in self.signals.items():
             for missing in sorted(names_read(fn) - base):
                 errors.append((self._loc(None, fn), f"signal {name!r} reads undefined name {missing!r}"))
+        # a signal that reads itself, directly or through others, has no value (found at the first evaluation
+        # otherwise, as an error of the run)
+        reads = nx.DiGraph((name, other) for name, fn in self.signals.items() for other in names_read(fn)
+                           if other in self.signals)
+        loops = []
+        for cycle in nx.simple_cycles(reads):   # in the order of reading, from its first name in sorted order
+            start = cycle.index(min(cycle))
+            loops.append(cycle[start:] + cycle[:start] + [cycle[start]])
+        for loop in sorted(loops):
+            errors.append((self._loc(None, self.signals[loop[0]]),
+                           f"signal {loop[0]!r} depends on itself: {' -> '.join(loop)}"))
         for mode in self.modes.values():
             visible = base | set(mode.outputs)
             for out in mode.outputs:
@@ -407,7 +422,7 @@ class Automaton:
                     errors.append((self._loc(tr, tr.guard), f"transition {tr.name!r}: guard reads undefined name "
                                                             f"{missing!r}"))
             if tr.when is not None:
-                for bad in sorted(names_read(tr.when) - set(self.discrete) - set(self.params)):
+                for bad in sorted(names_read(tr.when) - set(self.discrete) - set(self.params) - set(CONSTANTS)):
                     errors.append((self._loc(tr, tr.when), f"transition {tr.name!r}: 'when' may read only discrete variables and "
                                           f"parameters, not {bad!r}"))
             if isinstance(tr.reset, Mapping):

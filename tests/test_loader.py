@@ -345,3 +345,42 @@ def test_a_transition_leaving_a_terminal_mode_is_a_warning_and_leads_nowhere():
     assert "t.yaml:5:3: mode 'c' is unreachable from the initial mode 'a'" in messages
     trace = simulate(model, 3.0)
     assert trace.final_mode == "b" and trace.status == "terminal" and [e.name for e in trace.events] == ["ab"]
+
+
+def test_signals_that_depend_on_themselves_are_errors_at_load():
+    """A cycle among signals has no value: it was found at the first evaluation, as an error of the run
+    ('hybrid check' said ok); it is an error of the model, at the first signal of the cycle, naming it."""
+    text = textwrap.dedent("""\
+        states: [x]
+        signals: {a: "b + 1", b: "2 * a", c: "c", d: "x", e: "f", f: "g", g: "e + d"}
+        modes:
+          m: {flow: {x: "a + c + d + e"}}
+        initial: {mode: m, state: {x: 0}}
+        """)
+    assert errors_of(text) == ["bad.yaml:2:14: signal 'a' depends on itself: a -> b -> a",
+                               "bad.yaml:2:38: signal 'c' depends on itself: c -> c",
+                               "bad.yaml:2:54: signal 'e' depends on itself: e -> f -> g -> e"]
+
+
+def test_a_declared_name_may_stand_for_a_constant_but_not_for_a_function():
+    """A parameter called max hid the function from every expression (the run failed at t = 0 with
+    "'float' object is not callable"): an error at load.  A name the model declares takes the place of a
+    constant (the ball's restitution e); undeclared, e is Euler's number, and inf may be read by a when."""
+    lines = errors_of("states: [x]\nparams: {max: 1.0, pi: 3.0}\nmodes:\n  m: {flow: {x: \"max(x, pi)\"}}\n"
+                      "initial: {mode: m, state: {x: 0}}\n")
+    assert lines == ["bad.yaml:1:1: parameter may not be called 'max': expressions call the function max(); "
+                     "rename it"]
+    declared = load_model("p.yaml", text="states: [x]\nparams: {pi: 3.0}\nmodes:\n  m: {flow: {x: \"pi\"}}\n"
+                                         "initial: {mode: m, state: {x: 0}}\n")
+    assert simulate(declared, 1.0).final_state["x"] == pytest.approx(3.0)
+    constant = load_model("c.yaml", text=textwrap.dedent("""\
+        states: [x]
+        discrete: {n: 0}
+        modes:
+          m: {flow: {x: "e"}}
+        transitions:
+          - {name: tick, from: m, to: m, every: 0.5, when: "n < inf", reset: {n: "n + 1"}}
+        initial: {mode: m, state: {x: 0}}
+        """))
+    trace = simulate(constant, 1.0)
+    assert trace.final_state["x"] == pytest.approx(math.e) and trace.final_discrete["n"] == 2
