@@ -7,11 +7,30 @@ directory removed meanwhile) must not lose what was computed.
 
 from __future__ import annotations
 
+import json
+import math
 import os
 import sys
 import tempfile
 from pathlib import Path
 from typing import Callable
+
+
+def json_text(data, indent: int = 2) -> str:
+    """``data`` as JSON that any reader takes: a number that is not finite becomes the string ``"inf"``,
+    ``"-inf"`` or ``"nan"`` (Python's json writes the bare words Infinity and NaN, which JSON has not, and
+    which jq, JavaScript or a strict parser refuse), numpy scalars and arrays plain numbers and lists."""
+    def plain(value):
+        if isinstance(value, dict):
+            return {key: plain(v) for key, v in value.items()}
+        if isinstance(value, (list, tuple)):
+            return [plain(v) for v in value]
+        if hasattr(value, "tolist") and not isinstance(value, (str, bytes)):   # numpy scalar or array
+            return plain(value.tolist())
+        if isinstance(value, float) and not math.isfinite(value):
+            return "nan" if value != value else ("inf" if value > 0 else "-inf")
+        return value
+    return json.dumps(plain(data), indent=indent, allow_nan=False) + "\n"
 
 
 class OutputError(OSError):

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import bisect
 import csv
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
@@ -12,6 +11,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .model import Automaton
+from .outputs import json_text
 
 
 def _plain(value: Any):
@@ -260,7 +260,7 @@ class Trace:
         }
 
     def to_json(self, path: str | Path) -> None:
-        Path(path).write_text(json.dumps(self.to_dict(), indent=2) + "\n")
+        Path(path).write_text(json_text(self.to_dict()))
 
     def _scalar_discrete(self) -> list[str]:
         return [k for k, v in self.automaton.discrete.items() if not isinstance(v, np.ndarray)]

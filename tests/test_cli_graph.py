@@ -186,3 +186,18 @@ def test_graph_to_standard_output_with_dash(tmp_path, monkeypatch, capsys):
     assert main(["graph", THERMOSTAT, "--format", "svg", "-o", "-"]) == 2
     assert "svg is an image; give a file name" in capsys.readouterr().err
     assert not (tmp_path / "-").exists()
+
+
+def test_json_of_a_run_is_strict_json_with_numbers_that_are_not_finite_as_strings(tmp_path):
+    """Python's json wrote an infinite parameter as the bare word Infinity, which JSON has not (jq and
+    JavaScript refuse it); it is the string "inf" now, and every other number stays a number."""
+    model = tmp_path / "inf.yaml"
+    model.write_text('states: [x]\nparams: {big: .inf, k: 2.0}\nmodes:\n  a: {flow: {x: "k"}}\n'
+                     'initial: {mode: a, state: {x: 0}}\n')
+    out = tmp_path / "run.json"
+    assert main(["simulate", str(model), "--t-end", "1", "--json", str(out)]) == 0
+
+    def refuse(word):
+        raise ValueError(word)
+    data = json.loads(out.read_text(), parse_constant=refuse)
+    assert data["params"] == {"big": "inf", "k": 2.0} and data["final"]["state"]["x"] == pytest.approx(2.0)

@@ -3,21 +3,20 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import warnings
 from pathlib import Path
 
 from hybrid.cli import RUN_ERROR, exit_code, run_command, whole_number
-from hybrid.outputs import check_outputs, write_or_rescue
+from hybrid.outputs import check_outputs, json_text, write_or_rescue
 
 from .runner import MODELS, SOLVER, STRATEGIES, CONTROLLERS
 from .sweep import default_jobs
 
 
 def _write_json(option, path, data) -> bool:
-    return write_or_rescue(option, path, lambda p: p.write_text(json.dumps(data, indent=2) + "\n"))
+    return write_or_rescue(option, path, lambda p: p.write_text(json_text(data)))
 
 
 def _summary(m: dict) -> str:

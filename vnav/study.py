@@ -6,11 +6,12 @@ The claims table and the text of ``results.md`` are written by :mod:`vnav.report
 from __future__ import annotations
 
 import dataclasses
-import json
 import time
 import warnings
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
+
+from hybrid.outputs import json_text
 
 from .metrics import XI0_ALPHA_RAD, XI0_TOLERANCE_M
 from .runner import MODELS
@@ -45,7 +46,7 @@ def _one(job):
     metrics = run_metrics(scenario, trace, strategy)
     metrics["wall_s"] = time.perf_counter() - start
     tag = f"{scenario_name}_{strategy}_{variant}"
-    Path(out, f"{tag}.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    Path(out, f"{tag}.json").write_text(json_text(metrics))
     trace.to_json(Path(out, f"{tag}_events.json"))
     samples = None
     if variant == "continuous":
@@ -325,27 +326,27 @@ def reproduce(out: Path, docs: Path | None = None, jobs: int | None = None, scen
                 if src.exists():
                     shutil.copy(src, figures_dir / src.name)
     graphs = _graphs(figures_dir)
-    (out / "summary.json").write_text(json.dumps(results, indent=2) + "\n")
+    (out / "summary.json").write_text(json_text(results))
     approach_samples: dict = {}
     approach = approach_family(jobs=jobs, samples=approach_samples, progress=progress)
-    (out / "approach.json").write_text(json.dumps(approach, indent=2) + "\n")
+    (out / "approach.json").write_text(json_text(approach))
     from .plots import figure_approach
     shape = approach_scenario(0.0)
     figure_approach(approach, approach_samples, shape.envelopes, shape.obstacles[0].radius,
                     shape.geometry.body_radius, figures_dir / "approach.png")
     gains = gain_study(jobs=jobs, progress=progress)
-    (out / "gains.json").write_text(json.dumps(gains, indent=2) + "\n")
+    (out / "gains.json").write_text(json_text(gains))
     stiff_samples: dict = {}
     stiff = stiff_study(jobs=jobs, scenarios=scenarios, progress=progress, samples=stiff_samples)
-    (out / "stiff.json").write_text(json.dumps(stiff, indent=2) + "\n")
+    (out / "stiff.json").write_text(json_text(stiff))
     _stiff_figures(figures_dir, scenarios, stiff_samples)
     head_on_samples: dict = {}
     head_on = head_on_family(jobs=jobs, progress=progress, samples=head_on_samples, drawn=[HEAD_ON_SHOWN])
-    (out / "head_on.json").write_text(json.dumps(head_on, indent=2) + "\n")
+    (out / "head_on.json").write_text(json_text(head_on))
     head_on_stiff_samples: dict = {}
     head_on_stiff = head_on_family(jobs=jobs, progress=progress, params=dict(STIFF_GAINS),
                                    samples=head_on_stiff_samples, drawn=[HEAD_ON_SHOWN])
-    (out / "head_on_stiff.json").write_text(json.dumps(head_on_stiff, indent=2) + "\n")
+    (out / "head_on_stiff.json").write_text(json_text(head_on_stiff))
     _head_on_figure(figures_dir / "head_on_compare.png", head_on_samples)
     _head_on_figure(figures_dir / "head_on_stiff_compare.png", head_on_stiff_samples, STIFF_GAINS)
     if docs:
