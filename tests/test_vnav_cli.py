@@ -255,3 +255,26 @@ def test_a_bad_range_is_a_usage_error_naming_the_parameter(text, message, capsys
     with pytest.raises(SystemExit) as stop:
         main(["sweep", str(MODELS / "scenarios" / "test1.yaml"), "--set", text])
     assert stop.value.code == 2 and message in capsys.readouterr().err
+
+
+def test_a_gain_set_out_of_its_range_is_a_usage_error_before_any_run(capsys):
+    """--set lambda_ca=-1 (an unstable law, eq 15) or tau_ca=nan ran: a scenario's own gains were checked,
+    those given on the command line were not.  Every command refuses them, naming the parameter; the
+    secondary-task gains may be 0."""
+    test1 = str(MODELS / "scenarios" / "test1.yaml")
+    cases = [(["run", test1, "--strategy", "dynamical", "--set", "lambda_ca=-1"], "'lambda_ca': the gain must be > 0"),
+             (["run", test1, "--set", "tau_ca=nan"], "'tau_ca': must be a finite number, got nan"),
+             (["compare", test1, "--set", "k_coll=0"], "'k_coll': the gain must be > 0, got 0.0"),
+             (["sweep", test1, "--set", "lambda_ca=0.6,-2", "--quiet", "--jobs", "1"],
+              "'lambda_ca': the gain must be > 0, got -2.0")]
+    for argv, message in cases:
+        try:
+            code = main(argv + ["--t-end", "1"])
+        except SystemExit as exc:   # argparse's usage error
+            code = exc.code
+        assert code == 2, argv
+        assert message in capsys.readouterr().err, argv
+    from vnav.runner import run
+    with pytest.raises(ValueError, match="'beta_oa': the gain must be >= 0"):
+        run(test1, "dynamical", t_end=0.5, params={"beta_oa": -0.1})
+    assert run(test1, "dynamical", t_end=0.5, params={"beta_ca": 0.0})[1].status == "completed"

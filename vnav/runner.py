@@ -12,7 +12,7 @@ import numpy as np
 from hybrid import ModelWarning, load_model, simulate
 
 from .scenario import SCENARIO_PARAMS, Scenario, load_scenario
-from .system import DEFAULT_GAINS
+from .system import DEFAULT_GAINS, NON_NEGATIVE_GAINS
 
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = ROOT / "models"
@@ -95,12 +95,28 @@ def strategy_model(strategy: str) -> Path:
 
 def check_params(params, model, path) -> None:
     """ValueError naming every key of ``params`` that is not a parameter of ``model`` (loaded from
-    ``path``), with the nearest parameter name when there is one."""
+    ``path``), with the nearest parameter name when there is one, or whose value is out of its range
+    (:func:`check_values`)."""
     unknown = sorted(set(params or {}) - set(model.params))
     if unknown:
         hints = [f"{name!r}" + (f" (did you mean {close[0]!r}?)" if (close := difflib.get_close_matches(
             name, list(model.params), n=1)) else "") for name in unknown]
         raise ValueError(f"{', '.join(hints)}: not a parameter of {Path(path).name}")
+    check_values(params)
+
+
+def check_values(params) -> None:
+    """ValueError naming a value of ``params`` that no run can use: a number that is not finite, or a gain
+    that is not > 0 (λ, τ, k, v_r; the secondary-task gains β and the damping may be 0), as a scenario's
+    ``gains`` are checked (``vnav.scenario``)."""
+    for name, value in (params or {}).items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            continue
+        if not math.isfinite(value):
+            raise ValueError(f"{name!r}: must be a finite number, got {value!r}")
+        if name in DEFAULT_GAINS and (value < 0 if name in NON_NEGATIVE_GAINS else value <= 0):
+            raise ValueError(f"{name!r}: the gain must be {'>= 0' if name in NON_NEGATIVE_GAINS else '> 0'}, "
+                             f"got {value!r}")
 
 
 def run(scenario: Scenario | str | Path, strategy: str = "dynamical", *, sampled: float | None = None,

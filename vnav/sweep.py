@@ -72,13 +72,16 @@ def check(scenarios, strategies, values: dict) -> dict:
     """Load every scenario and every strategy's model before anything runs: the first bad file,
     strategy or parameter name is a ValueError (a scenario's names its file, line and field).
     Returns each scenario's name by its path."""
-    from .runner import check_params, load, scenario_params, strategy_model
+    from .runner import check_params, check_values, load, scenario_params, strategy_model
     from .scenario import Scenario, load_scenario
     names = {}
     for path in scenarios:
         scene = path if isinstance(path, Scenario) else load_scenario(path)
         scenario_params(scene)   # its gains are the models' (a ValueError naming the file otherwise)
         names[_key(path)] = scene.name
+    for name, options in values.items():   # each value, before any run
+        for value in options:
+            check_values({name: value})
     models = {strategy: load(strategy_model(strategy)) for strategy in strategies}
     for strategy, model in models.items():
         try:
