@@ -262,17 +262,20 @@ class Trace:
     def to_json(self, path: str | Path) -> None:
         Path(path).write_text(json_text(self.to_dict()))
 
-    def _scalar_discrete(self) -> list[str]:
-        return [k for k, v in self.automaton.discrete.items() if not isinstance(v, np.ndarray)]
-
     def to_csv(self, path: str | Path) -> None:
-        """One row per sample: t, mode, states, scalar discrete variables."""
-        names = self._scalar_discrete()
+        """One row per sample: t, mode, states, discrete variables (a vector one column per element,
+        ``kappa[0]``, ``kappa[1]``, ...)."""
+        columns = []   # (header, name, index or None)
+        for name, value in self.automaton.discrete.items():
+            if isinstance(value, np.ndarray):
+                columns += [(f"{name}[{i}]", name, i) for i in range(len(value))]
+            else:
+                columns.append((name, name, None))
         with open(path, "w", newline="") as handle:
             writer = csv.writer(handle)
-            writer.writerow(["t", "mode", *self.state_names, *names])
+            writer.writerow(["t", "mode", *self.state_names, *(header for header, _, _ in columns)])
             for seg in self.segments:
-                extra = [_plain(seg.discrete[n]) for n in names]
+                extra = [_plain(seg.discrete[name] if i is None else seg.discrete[name][i]) for _, name, i in columns]
                 for ti, xi in zip(seg.t, seg.x):
                     writer.writerow([repr(float(ti)), seg.mode, *(repr(float(v)) for v in xi), *extra])
 

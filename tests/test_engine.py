@@ -686,3 +686,21 @@ def test_the_limits_and_tolerances_given_to_simulate_are_checked():
             simulate(thermostat, 1.0, **kw)
     grid = simulate(thermostat, 1.0, dt_out=0.25).t
     assert set(np.round([0.25, 0.5, 0.75], 12)) <= set(np.round(grid, 12))
+
+
+def test_the_csv_of_a_run_has_a_column_for_each_element_of_a_vector_discrete_variable(tmp_path):
+    """A vector discrete variable (vnav's kappa) was left out of the CSV; it has one column per element."""
+    m = model("""
+states: [x]
+discrete: {v: [1.0, -2.0], n: 0}
+modes: {a: {flow: {x: "1"}}}
+transitions:
+  - {name: tick, from: a, to: a, every: 0.5, reset: {v: "v * 2", n: "n + 1"}}
+initial: {mode: a, state: {x: 0}}
+""")
+    trace = simulate(m, 1.2)
+    trace.to_csv(tmp_path / "run.csv")
+    rows = [line.split(",") for line in (tmp_path / "run.csv").read_text().splitlines()]
+    assert rows[0] == ["t", "mode", "x", "v[0]", "v[1]", "n"]
+    last = rows[-1]   # after the ticks at 0.5 and 1.0: v = (1, -2) * 4, n = 2
+    assert float(last[0]) == pytest.approx(1.2) and [float(c) for c in last[3:5]] == [4.0, -8.0] and last[5] == "2"

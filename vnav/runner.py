@@ -106,13 +106,13 @@ def check_params(params, model, path) -> None:
 
 
 def check_values(params) -> None:
-    """ValueError naming a value of ``params`` that no run can use: a number that is not finite, or a gain
-    that is not > 0 (λ, τ, k, v_r; the secondary-task gains β and the damping may be 0), as a scenario's
-    ``gains`` are checked (``vnav.scenario``)."""
+    """ValueError naming a value of ``params`` that no run can use: nan, or a gain that is not finite and
+    > 0 (λ, τ, k, v_r; the secondary-task gains β and the damping may be 0), as a scenario's ``gains`` are
+    checked (``vnav.scenario``).  Other parameters may be infinite (``leave_ramp_s=inf``: eq (19) alone)."""
     for name, value in (params or {}).items():
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             continue
-        if not math.isfinite(value):
+        if value != value or (name in DEFAULT_GAINS and math.isinf(value)):
             raise ValueError(f"{name!r}: must be a finite number, got {value!r}")
         if name in DEFAULT_GAINS and (value < 0 if name in NON_NEGATIVE_GAINS else value <= 0):
             raise ValueError(f"{name!r}: the gain must be {'>= 0' if name in NON_NEGATIVE_GAINS else '> 0'}, "
