@@ -42,12 +42,13 @@ def solver_option_problem(key: str, value) -> str | None:
     if key == "atol" and isinstance(value, (list, tuple, np.ndarray)):   # one per state
         values = np.asarray(value, dtype=float) if all(
             isinstance(v, (int, float)) and not isinstance(v, bool) for v in np.ravel(value)) else None
-        ok = values is not None and values.ndim == 1 and np.all(np.isfinite(values)) and np.all(values >= 0)
-        return None if ok else f"must be a number >= 0 or one per state, got {value!r}"
+        ok = values is not None and values.ndim == 1 and np.all(np.isfinite(values)) and np.all(values > 0)
+        return None if ok else f"must be a number > 0 or one per state, got {value!r}"
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         return f"must be a number, got {value!r}"
-    if key == "atol":   # 0: relative control only
-        return None if 0 <= value < float("inf") else f"must be a finite number >= 0, got {value!r}"
+    if key == "atol" and value == 0:   # solve_ivp takes it, then divides by the error scale of a state at zero
+        return ("must be > 0: with 0 the error of a state that is zero is divided by zero (solve_ivp's first "
+                "step is then nan)")
     infinite_ok = key == "max_step"
     if not value > 0 or (value == float("inf") and not infinite_ok):
         return f"must be a {'number' if infinite_ok else 'finite number'} > 0, got {value!r}"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import bisect
+import math
 import csv
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -225,6 +226,12 @@ class Trace:
         that ends there and the value after from the next one.
         """
         model = self.automaton
+        if not callable(quantity):
+            known = {*model.states, *model.params, *model.discrete, *model.signals,
+                     *(name for mode in model.modes.values() for name in mode.outputs), "t"}
+            if quantity not in known:
+                raise KeyError(f"{quantity!r} is not a state, parameter, discrete variable, signal or output of "
+                               f"model {model.name!r}; signals are {sorted(model.signals)}")
         fn = quantity if callable(quantity) else (lambda ns: ns[quantity])
         values = []
         if t is None:
@@ -239,6 +246,8 @@ class Trace:
 
     def resample(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """States on a uniform grid of step ``dt`` from the dense output."""
+        if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not 0 < dt < math.inf:
+            raise ValueError(f"dt must be a finite number of seconds > 0, got {dt!r}")
         grid = np.arange(self.segments[0].t0, self.final_t + 0.5 * dt, dt)
         grid = grid[grid <= self.final_t]
         return grid, np.array([self.at(ti) for ti in grid])

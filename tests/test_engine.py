@@ -704,3 +704,17 @@ initial: {mode: a, state: {x: 0}}
     assert rows[0] == ["t", "mode", "x", "v[0]", "v[1]", "n"]
     last = rows[-1]   # after the ticks at 0.5 and 1.0: v = (1, -2) * 4, n = 2
     assert float(last[0]) == pytest.approx(1.2) and [float(c) for c in last[3:5]] == [4.0, -8.0] and last[5] == "2"
+
+
+def test_resample_and_evaluate_name_what_is_wrong_with_their_argument():
+    """resample(0) raised ZeroDivisionError, resample(-1) gave no samples, resample(nan) numpy's ValueError;
+    evaluate('nope') a bare KeyError."""
+    trace = simulate(MODELS / "examples/thermostat.yaml", 2.0)
+    grid, states = trace.resample(0.5)
+    assert grid.tolist() == [0.0, 0.5, 1.0, 1.5, 2.0] and states.shape == (5, 1)
+    for dt in (0, -1.0, math.nan, math.inf):
+        with pytest.raises(ValueError, match="dt must be a finite number of seconds > 0"):
+            trace.resample(dt)
+    assert len(trace.evaluate("too_hot")) == len(trace.t)
+    with pytest.raises(KeyError, match="'nope' is not a state, parameter, discrete variable, signal or output"):
+        trace.evaluate("nope")

@@ -311,13 +311,13 @@ def test_solver_options_are_checked_where_they_are_given():
         "bad.yaml:5:48: option 'first_step' must be a finite number > 0, got 0.0"]
     assert errors_of(head + "options: {rtol: 1.0e-15}\n") == [
         "bad.yaml:5:17: option 'rtol' must be at least 2.22e-14 (solve_ivp would raise it to that), got 1e-15"]
-    model = load_model("ball.yaml", text=head + "options: {method: LSODA, rtol: 3.0e-14, atol: 0.0}\n")
+    model = load_model("ball.yaml", text=head + "options: {method: LSODA, rtol: 3.0e-14, atol: 1.0e-20}\n")
     assert model.options["method"] == "LSODA"
     ball = load_model(MODELS / "examples/bouncing_ball.yaml")
     for kw, message in [({"method": "Euler"}, "argument method must be one of RK45"),
                         ({"rtol": -1.0}, "argument rtol must be a finite number > 0"),
                         ({"max_step": 0.0}, "argument max_step must be a number > 0"),
-                        ({"atol": [1e-9, -1.0]}, "argument atol must be a number >= 0 or one per state")]:
+                        ({"atol": [1e-9, -1.0]}, "argument atol must be a number > 0 or one per state")]:
         with pytest.raises(SimulationError, match=message):
             simulate(ball, 1.0, **kw)
     assert simulate(ball, 1.0, atol=[1e-12, 1e-10], max_step=math.inf).status == "completed"
@@ -384,3 +384,14 @@ def test_a_declared_name_may_stand_for_a_constant_but_not_for_a_function():
         """))
     trace = simulate(constant, 1.0)
     assert trace.final_state["x"] == pytest.approx(math.e) and trace.final_discrete["n"] == 2
+
+
+def test_an_atol_of_zero_is_refused_with_the_reason():
+    """solve_ivp takes atol = 0, then divides by the error scale of a state that is zero: the ball (v = 0 at
+    the start) ended with an error blaming its flow ('non-finite derivative')."""
+    head = "states: [h]\nmodes:\n  a: {flow: {h: \"1\"}}\ninitial: {mode: a, state: {h: 1}}\n"
+    assert errors_of(head + "options: {atol: 0}\n") == [
+        "bad.yaml:5:17: option 'atol' must be > 0: with 0 the error of a state that is zero is divided by zero "
+        "(solve_ivp's first step is then nan)"]
+    with pytest.raises(SimulationError, match="argument atol must be > 0"):
+        simulate(load_model(MODELS / "examples/bouncing_ball.yaml"), 1.0, atol=0.0)
