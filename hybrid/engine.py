@@ -71,6 +71,9 @@ GUARD_SAMPLES = 10
 #: the value an event function gives for a guard exactly on zero, on its firing side (an invariant: on its
 #: holding side); the solver sees a crossing only between the two sides, never 0 -> 0 (docs/framework.md)
 ON_ZERO = 1e-300
+#: a clock's period must span at least this many floats near the end of the run (its ticks, offset + k*period,
+#: are rounded to floats; finer, they collapse onto each other)
+TICK_SPACINGS = 100
 #: namespaces kept by _Run.ns for the points evaluated again (a step's end after DOP853's dense output)
 KEPT_NAMESPACES = 8
 
@@ -139,7 +142,13 @@ class _Run:
         for tr in automaton.transitions:
             if tr.period is not None:
                 value = params[tr.period] if isinstance(tr.period, str) else tr.period
-                self.periods[tr.name] = float(value)
+                self.periods[tr.name] = period = float(value)
+                # ticks closer than the spacing of floats near the end of the run cannot be told apart there
+                spacing = np.spacing(max(1.0, abs(self.t), abs(self.t_end)))
+                if period != period or period == math.inf or 0 < period < TICK_SPACINGS * spacing:
+                    raise SimulationError(f"transition {tr.name!r}: a period of {period!r} s cannot be kept up to "
+                                          f"t={self.t_end!r}, where floats are {spacing:.2g} s apart: give a "
+                                          f"period of at least {TICK_SPACINGS * spacing:.2g} s (<= 0 disables it)")
 
     # -- evaluation ----------------------------------------------------------
     def ns(self, t, x, mode=None, d=None):

@@ -718,3 +718,21 @@ def test_resample_and_evaluate_name_what_is_wrong_with_their_argument():
     assert len(trace.evaluate("too_hot")) == len(trace.t)
     with pytest.raises(KeyError, match="'nope' is not a state, parameter, discrete variable, signal or output"):
         trace.evaluate("nope")
+
+
+def test_a_clock_finer_than_the_floats_near_the_end_of_the_run_is_refused():
+    """Ticks every 1e-10 s from t0 = 1e7, where floats are 1.9e-9 s apart, collapsed onto each other and the
+    run ended as zeno; the period is an error naming the transition and the smallest period that works."""
+    m = model("""
+states: [x]
+discrete: {n: 0}
+modes: {a: {flow: {x: "1"}}}
+transitions:
+  - {name: tick, from: a, to: a, every: 1.0e-10, reset: {n: "n + 1"}}
+initial: {mode: a, state: {x: 0}}
+""")
+    with pytest.raises(SimulationError, match=r"transition 'tick': a period of 1e-10 s cannot be kept up to "
+                                              r"t=10000000.000001, where floats are 1.9e-09 s apart"):
+        simulate(m, 1e7 + 1e-6, t0=1e7)
+    trace = simulate(m, 1e-8 + 1e-12, zeno_window=0.0)   # near t = 0 the same period is fine: 100 ticks
+    assert trace.final_discrete["n"] == 100 and trace.events[-1].t == pytest.approx(1e-8, rel=1e-12)
