@@ -45,6 +45,8 @@ def parse_assignment(text: str) -> tuple[str, object]:
     if "=" not in text:
         raise argparse.ArgumentTypeError(f"--set expects NAME=VALUE, got {text!r}")
     name, value = text.split("=", 1)
+    if name.strip() == "mode":   # the initial mode: a name, not a number
+        return "mode", value.strip()
     return name.strip(), _parse_value(value)
 
 
@@ -167,7 +169,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("model")
     sim.add_argument("--t-end", type=float, required=True, help="end time (s)")
     sim.add_argument("--set", action="append", type=parse_assignment, metavar="NAME=VALUE",
-                     help="set a parameter or an initial value (repeatable)")
+                     help="set a parameter, an initial value or the initial mode (mode=NAME) (repeatable)")
     sim.add_argument("--json", metavar="OUT", help="write status, events and final values as JSON")
     sim.add_argument("--csv", metavar="OUT", help="write the samples as CSV")
     sim.add_argument("--npz", metavar="OUT", help="write the samples as NumPy NPZ")

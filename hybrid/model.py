@@ -246,7 +246,8 @@ def cast_like(template: Any, value: Any, name: str):
     if isinstance(template, np.ndarray):
         array = np.array(value, dtype=float).reshape(-1)
         if array.shape != template.shape:
-            raise ValueError(f"vector {name!r} has length {template.size}, reset gave {array.size}")
+            raise ValueError(f"vector {name!r} has length {template.size}, got {array.size} "
+                             f"value{'' if array.size == 1 else 's'}")
         return array
     return float(value)
 

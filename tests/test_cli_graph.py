@@ -201,3 +201,13 @@ def test_json_of_a_run_is_strict_json_with_numbers_that_are_not_finite_as_string
         raise ValueError(word)
     data = json.loads(out.read_text(), parse_constant=refuse)
     assert data["params"] == {"big": "inf", "k": 2.0} and data["final"]["state"]["x"] == pytest.approx(2.0)
+
+
+def test_set_chooses_the_initial_mode_by_name(tmp_path, capsys):
+    """--set mode=off was refused as 'not a number', although the error for an unknown name offers 'mode'."""
+    out = tmp_path / "run.json"
+    assert main(["simulate", THERMOSTAT, "--t-end", "1", "--set", "mode=off", "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert data["events"][0]["source"] == "off"   # started in off, it switches on first
+    assert main(["simulate", THERMOSTAT, "--t-end", "1", "--set", "mode=nope"]) == 2
+    assert "initial mode 'nope' is not a mode" in capsys.readouterr().err
