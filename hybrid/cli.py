@@ -182,7 +182,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="points inside each solver step where every guard is checked too (default 10; 0: step "
                           "ends only)")
     sim.add_argument("--dt-out", type=float, help="record samples on a uniform grid of this step")
-    sim.add_argument("--show-events", type=int, default=20, help="events printed (default 20)")
+    sim.add_argument("--show-events", type=whole_number(0, "--show-events expects a whole number of events"),
+                     default=20, metavar="N", help="events printed (default 20; 0: none)")
     sim.add_argument("--progress", action="store_true", help="show a progress bar")
     sim.set_defaults(run=cmd_simulate)
 

@@ -211,3 +211,13 @@ def test_set_chooses_the_initial_mode_by_name(tmp_path, capsys):
     assert data["events"][0]["source"] == "off"   # started in off, it switches on first
     assert main(["simulate", THERMOSTAT, "--t-end", "1", "--set", "mode=nope"]) == 2
     assert "initial mode 'nope' is not a mode" in capsys.readouterr().err
+
+
+def test_show_events_is_a_whole_number_of_events(capsys):
+    """--show-events -1 printed all but the last event and then '5 more' of a run with 4."""
+    assert main(["simulate", THERMOSTAT, "--t-end", "1", "--show-events", "2"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("  t=") == 2 and "... 2 more" in out
+    with pytest.raises(SystemExit) as info:
+        main(["simulate", THERMOSTAT, "--t-end", "1", "--show-events", "-1"])
+    assert info.value.code == 2 and "--show-events expects a whole number of events >= 0" in capsys.readouterr().err
