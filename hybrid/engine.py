@@ -34,7 +34,7 @@ short:
 * **Stops** never lose the trace: ``zeno`` (``zeno_events`` events within
   ``zeno_window`` seconds, or shrinking gaps between events down to the
   resolution of t or at a rate that puts the accumulation point within
-  ``zeno_window``), ``chain`` (``max_chain`` events at one instant),
+  ``ACCUMULATION_AHEAD`` and ``zeno_window``), ``chain`` (``max_chain`` events at one instant),
   ``max_events``, ``invariant_violated``, ``solver_failed``, ``error`` (an
   exception in a model function, named in ``Trace.message``).
 """
@@ -51,7 +51,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from .errors import SimulationError
-from .model import Automaton, Transition, cast_like, solver_option_problem
+from .model import Automaton, Transition, cast_like, is_number, solver_option_problem
 from .trace import Event, Segment, Trace
 
 DEFAULTS = {"method": "DOP853", "rtol": 1e-10, "atol": 1e-12, "max_step": math.inf, "first_step": None}
@@ -76,6 +76,11 @@ ON_ZERO = 1e-300
 TICK_SPACINGS = 100
 #: namespaces kept by _Run.ns for the points evaluated again (a step's end after DOP853's dense output)
 KEPT_NAMESPACES = 8
+
+
+def _rank(tr: Transition) -> tuple:
+    """The order in which transitions due at one instant win: higher ``priority`` first, then declared first."""
+    return -tr.priority, tr.order
 
 
 class UserFunctionError(Exception):
@@ -103,6 +108,17 @@ def _call(function, ns, where: str, convert=None):
         raise
     except Exception as exc:  # a user's function may raise anything
         raise UserFunctionError(where, exc, getattr(ns, "t", None)) from exc
+
+
+def _signed(function, ns, where: str, what: str) -> float:
+    """A guard's or an invariant's value, whose sign the solver watches: nan has no sign, so the solver would
+    see no crossing there and lose the event (or the violation); it is an error."""
+    value = _call(function, ns, where, float)
+    if value != value:
+        raise UserFunctionError(where, FloatingPointError(
+            f"the {what} is nan: it must be a number wherever the solver evaluates it, in every state the "
+            f"mode can reach within a step (±inf is allowed: it has a side)"), ns.t)
+    return value
 
 
 class _Run:
@@ -191,19 +207,10 @@ class _Run:
         return out
 
     def guard(self, tr: Transition, ns) -> float:
-        value = _call(tr.guard, ns, f"transition {tr.name!r} guard", float)
-        if value != value:   # nan has no side: the solver would see no crossing and lose the event
-            raise UserFunctionError(f"transition {tr.name!r} guard", FloatingPointError(
-                "the guard is nan: it must be a number wherever the solver evaluates it, in every state the "
-                "mode can reach within a step (±inf is allowed: it has a side)"), ns.t)
-        return value
+        return _signed(tr.guard, ns, f"transition {tr.name!r} guard", "guard")
 
     def invariant(self, mode, ns) -> float:
-        value = _call(mode.invariant, ns, f"mode {mode.name!r} invariant", float)
-        if value != value:   # nan: neither holds nor is violated, the solver would see no crossing
-            raise UserFunctionError(f"mode {mode.name!r} invariant", FloatingPointError(
-                "the invariant is nan: it must be a number wherever the solver evaluates it"), ns.t)
-        return value
+        return _signed(mode.invariant, ns, f"mode {mode.name!r} invariant", "invariant")
 
     def enabled(self, tr: Transition, ns) -> bool:
         return tr.when is None or _call(tr.when, ns, f"transition {tr.name!r} when", bool)
@@ -414,7 +421,7 @@ class _Run:
                 g = self.guard(tr, ns)
                 if (tr.direction > 0 and g > self.guard_tol) or (tr.direction < 0 and g < -self.guard_tol):
                     found.append(tr)
-        return sorted(found, key=lambda tr: (-tr.priority, tr.order))
+        return sorted(found, key=_rank)
 
     def settle(self) -> bool:
         """Fire instantaneous transitions until none is due; False to stop."""
@@ -445,7 +452,7 @@ class _Run:
 
         # the solver's event functions: one per guard, two for an 'either' guard (its rising and its falling
         # view), then the invariant; owner[i] is the index in guards of events[i] (len(guards): the invariant)
-        events, neutral, owner, neutral_events = [], [], [], []
+        events, neutral, owner = [], [], []
         for index, tr in enumerate(guards):
             g0 = self.guard(tr, ns0)
             # within guard_tol of zero counts as zero (re-arming), except for a guard strictly on its
@@ -457,7 +464,6 @@ class _Run:
             for direction in (1, -1) if tr.direction == 0 else (tr.direction,):
                 events.append(self._event_function(tr, direction, t_start, neutral[-1]))
                 owner.append(index)
-                neutral_events.append(neutral[-1])
         if mode.invariant is not None:
             held = self.invariant(mode, ns0)
             if held < -self.guard_tol:   # entered (or started) outside it: the solver would only see it rise
@@ -471,7 +477,6 @@ class _Run:
             invariant.terminal, invariant.direction = True, -1
             events.append(invariant)
             owner.append(len(guards))
-            neutral_events.append(False)
 
         opts = {k: v for k, v in self.options.items() if v is not None}
         sol = solve_ivp(self.flow, (t_start, t_stop), x_start, events=events or None, dense_output=True, **opts)
@@ -497,6 +502,7 @@ class _Run:
         if earlier is not None and t_s is not None and earlier[1] >= t_s:
             earlier = None
         t_seen = t_s if earlier is None else earlier[1]
+        neutral_events = [index < len(guards) and neutral[index] for index in owner]   # the invariant: never
         inside = self._crossing_inside_steps(events, neutral_events, sol, t_start,
                                              float(sol.t[-1]) if t_seen is None else t_seen)
         if inside is not None and (t_seen is None or inside[1] < t_seen - self.simultaneous_tol * max(1.0, abs(t_seen))):
@@ -512,7 +518,7 @@ class _Run:
             triggered = [tr for tr in guards if self._crosses(tr, sol.sol, t_s, t_start)]
             if first < len(guards) and guards[first] not in triggered:
                 triggered.append(guards[first])
-            triggered.sort(key=lambda tr: (-tr.priority, tr.order))
+            triggered.sort(key=_rank)
             tick = self._outranking_tick(clocks, triggered, t_start, t_s, t_stop, t_tick)
             if tick is not None:
                 # the segment ends on the tick, which fires first; the best of the guards that cross with it
@@ -548,8 +554,8 @@ class _Run:
         due = [c for c in clocks if self.next_tick(c, t_start) == t_tick]
         if not due:
             return None
-        best = min(due, key=lambda tr: (-tr.priority, tr.order))
-        return best if (-best.priority, best.order) < (-triggered[0].priority, triggered[0].order) else None
+        best = min(due, key=_rank)
+        return best if _rank(best) < _rank(triggered[0]) else None
 
     def _past_jump(self, tr: Transition, dense, t_root: float) -> float:
         """The first instant at or after ``t_root`` where ``tr``'s guard is on its firing side.
@@ -735,12 +741,8 @@ class _Run:
         return self.trace
 
 
-def _is_number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-
 def _check_whole(name: str, value, minimum: int) -> None:
-    if not _is_number(value) or not math.isfinite(value) or value < minimum or value != int(value):
+    if not is_number(value) or not math.isfinite(value) or value < minimum or value != int(value):
         raise SimulationError(f"{name} must be a whole number >= {minimum}, got {value!r}")
 
 
@@ -779,7 +781,7 @@ def _initial_number(name: str, value) -> float:
     try:
         number = float(value)
     except (TypeError, ValueError, OverflowError):   # an int too large for a float is a number, not finite
-        kind = "a finite number" if _is_number(value) else "a number"
+        kind = "a finite number" if is_number(value) else "a number"
         raise SimulationError(f"initial value of state {name!r} must be {kind}, got {value!r}") from None
     if not math.isfinite(number):
         raise SimulationError(f"initial value of state {name!r} must be a finite number, got {value!r}")
@@ -885,9 +887,9 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
     for name, value in (("max_events", max_events), ("zeno_events", zeno_events), ("max_chain", max_chain)):
         _check_whole(name, value, 1)
     for name, value in (("zeno_window", zeno_window), ("guard_tol", guard_tol), ("simultaneous_tol", simultaneous_tol)):
-        if not _is_number(value) or not 0 <= value < math.inf:
+        if not is_number(value) or not 0 <= value < math.inf:
             raise SimulationError(f"{name} must be a finite number >= 0, got {value!r}")
-    if dt_out is not None and (not _is_number(dt_out) or not 0 < dt_out < math.inf):
+    if dt_out is not None and (not is_number(dt_out) or not 0 < dt_out < math.inf):
         raise SimulationError(f"dt_out must be a finite number > 0 (or None: the solver's steps), got {dt_out!r}")
     mode, x0, discrete = _initial_values(model, initial)
     run = _Run(model, t_end, merged, options, t0=t0, mode=mode, x0=x0, discrete=discrete, dt_out=dt_out,

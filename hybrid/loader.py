@@ -15,7 +15,7 @@ from typing import Any
 
 from .errors import Location, ModelError
 from .expressions import ExpressionError, compile_expression, is_reference, resolve_callable, trusted_modules
-from .model import DIRECTIONS, SOLVER_METHODS, Automaton, Mode, Transition, solver_option_problem
+from .model import DIRECTIONS, SOLVER_METHODS, Automaton, Mode, Transition, is_number, solver_option_problem
 from .yamlsource import LocatedDict, LocatedList, load_yaml
 
 TOP_KEYS = {"name", "description", "states", "params", "discrete", "signals", "modes", "transitions",
@@ -91,7 +91,7 @@ class _Reader:
         value = container.get(key, default)
         if value is None:
             return None
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
+        if not is_number(value):
             self.error(self.where(container, key), f"{what} must be a number, got {value!r}")
             return None
         try:
@@ -108,7 +108,7 @@ class _Reader:
         """A literal value: number, bool or a list of numbers."""
         value = container[key]
         ok = isinstance(value, (bool, int, float)) or (
-            isinstance(value, list) and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value))
+            isinstance(value, list) and all(is_number(v) for v in value))
         if not ok:
             self.error(self.where(container, key), f"{what} '{key}' must be a number, a bool or a list of numbers, "
                                                    f"got {value!r}")

@@ -25,6 +25,11 @@ from .errors import Location, ModelError
 from .expressions import CONSTANTS, FUNCTIONS, compile_expression
 
 DIRECTIONS = {"rising": 1, "falling": -1, "either": 0}
+def is_number(value) -> bool:
+    """An int or a float, not a bool (which Python counts as an int)."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
 #: the methods of scipy.integrate.solve_ivp, by name
 SOLVER_METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 #: the smallest rtol solve_ivp uses (100 machine epsilons): it raises a smaller one to this, with a warning
@@ -41,10 +46,10 @@ def solver_option_problem(key: str, value) -> str | None:
         return None if isinstance(value, type) else f"must be a method name or an OdeSolver class, got {value!r}"
     if key == "atol" and isinstance(value, (list, tuple, np.ndarray)):   # one per state
         values = np.asarray(value, dtype=float) if all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) for v in np.ravel(value)) else None
+            is_number(v) for v in np.ravel(value)) else None
         ok = values is not None and values.ndim == 1 and np.all(np.isfinite(values)) and np.all(values > 0)
         return None if ok else f"must be a number > 0 or one per state, got {value!r}"
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if not is_number(value):
         return f"must be a number, got {value!r}"
     if key == "atol" and value == 0:   # solve_ivp takes it, then divides by the error scale of a state at zero
         return ("must be > 0: with 0 the error of a state that is zero is divided by zero (solve_ivp's first "
@@ -301,7 +306,7 @@ class Automaton:
         else:
             self.modes = {mode.name: mode for mode in self.modes}
         self.transitions = list(self.transitions)
-        self.params = {k: (float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else v)
+        self.params = {k: (float(v) if is_number(v) else v)
                        for k, v in self.params.items()}
         self.discrete = {k: _coerce_discrete(k, v) for k, v in self.discrete.items()}
         self.initial_state = {k: float(v) for k, v in self.initial_state.items()}

@@ -11,7 +11,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .model import Automaton
+from .model import Automaton, is_number
 from .outputs import json_text
 
 
@@ -246,7 +246,7 @@ class Trace:
 
     def resample(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """States on a uniform grid of step ``dt`` from the dense output."""
-        if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not 0 < dt < math.inf:
+        if not is_number(dt) or not 0 < dt < math.inf:
             raise ValueError(f"dt must be a finite number of seconds > 0, got {dt!r}")
         grid = np.arange(self.segments[0].t0, self.final_t + 0.5 * dt, dt)
         grid = grid[grid <= self.final_t]

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from hybrid import ModelWarning, load_model, simulate
+from hybrid.model import is_number
 
 from .scenario import SCENARIO_PARAMS, Scenario, load_scenario
 from .system import DEFAULT_GAINS, NON_NEGATIVE_GAINS
@@ -110,7 +111,7 @@ def check_values(params) -> None:
     > 0 (λ, τ, k, v_r; the secondary-task gains β and the damping may be 0), as a scenario's ``gains`` are
     checked (``vnav.scenario``).  Other parameters may be infinite (``leave_ramp_s=inf``: eq (19) alone)."""
     for name, value in (params or {}).items():
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
+        if not is_number(value):
             continue
         if value != value or (name in DEFAULT_GAINS and math.isinf(value)):
             raise ValueError(f"{name!r}: must be a finite number, got {value!r}")
