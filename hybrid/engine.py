@@ -324,6 +324,7 @@ class _Run:
 
     def fire(self, tr: Transition, t: float, x_minus: np.ndarray, kind: str, skipped=()) -> bool:
         """Fire ``tr`` at ``t``; False when the run must stop."""
+        self.t, self.x = t, x_minus   # where the run is if the reset fails
         x_plus, d_plus = self.apply_reset(tr, t, x_minus)
         jumped, landed, moved_off = set(), {}, False
         if tr.target == tr.source:   # the values at t_s- and after the reset, shared by both checks
@@ -478,12 +479,65 @@ class _Run:
             events.append(invariant)
             owner.append(len(guards))
 
+        while True:
+            try:
+                found = self._integrate(guards, events, neutral, owner, t_start, x_start, t_stop)
+                break
+            except UserFunctionError as exc:
+                # a function failed at a point the solver reached inside this segment (a stage past the domain
+                # of a flow, a step end past that of a guard): what came before it is kept, and a guard that
+                # crosses before it still fires, by integrating again to halfway there; at the resolution of t
+                # the run ends with the error, its trace up to that point
+                t_stop = self._short_of(exc, t_start)
+        if found is None:
+            return False
+        sol, first, t_s, x_minus, triggered = found
+        if triggered:
+            tick = self._outranking_tick(clocks, triggered, t_start, t_s, t_stop, t_tick)
+            if tick is not None:
+                # the segment ends on the tick, which fires first; the best of the guards that cross with it
+                # follows at that instant if it is still on its firing side (urgent()), the others are skipped
+                x_tick = np.asarray(sol.sol(t_tick), dtype=float)
+                sol.t[-1], sol.y[:, -1] = t_tick, x_tick
+                self.record(sol)
+                self.t, self.x = t_tick, x_tick
+                self.rooted, self.rooted_t = {tr.name for tr in triggered}, t_tick
+                self.landed, self.companions = {triggered[0].name}, {triggered[0].name: triggered[1:]}
+                return self.settle()
+        self.record(sol)
+        if t_s is not None:
+            if not triggered:
+                self.t, self.x = t_s, x_minus
+                return self.stop("invariant_violated", f"the invariant of mode {self.mode!r} became negative at "
+                                                       f"t={t_s!r} and no transition was enabled")
+            if not self.fire(triggered[0], t_s, x_minus, "guard", skipped=triggered[1:]):
+                return False
+        else:
+            self.t, self.x = float(sol.t[-1]), np.asarray(sol.y[:, -1], dtype=float)
+            if t_stop == t_tick:
+                self.t = t_tick  # exact tick, not the solver's rounding of it
+        return self.settle()
+
+    def _short_of(self, exc: UserFunctionError, t_start: float) -> float:
+        """Where to end a segment again after ``exc`` was raised at a point the solver reached in it: halfway
+        there; ``exc`` itself when that point is the segment's start or within the resolution of t of it."""
+        t_fail = exc.t
+        if t_fail is None or not t_fail - t_start > UNRESOLVED_ULPS * np.spacing(max(1.0, abs(t_start))):
+            raise exc
+        return t_start + 0.5 * (t_fail - t_start)
+
+    def _integrate(self, guards, events, neutral, owner, t_start: float, x_start, t_stop: float):
+        """solve_ivp from ``t_start`` to ``t_stop`` and the checks inside its steps: ``(sol, first, t_s, x_minus,
+        triggered)`` (``t_s`` None: no event before ``t_stop``; ``triggered`` the guards crossing at ``t_s``, best
+        first, empty for the invariant), or None when the solver failed (the run is stopped)."""
         opts = {k: v for k, v in self.options.items() if v is not None}
+        if "first_step" in opts:   # solve_ivp refuses a first step longer than the span (a tick's segment)
+            opts["first_step"] = min(opts["first_step"], t_stop - t_start)
         sol = solve_ivp(self.flow, (t_start, t_stop), x_start, events=events or None, dense_output=True, **opts)
         if sol.status == -1:
             self.record(sol)
-            return self.stop("solver_failed", f"the solver failed in mode {self.mode!r} at t={sol.t[-1]!r}: "
-                                              f"{sol.message}")
+            self.stop("solver_failed", f"the solver failed in mode {self.mode!r} at t={sol.t[-1]!r}: {sol.message}")
+            return None
         first, t_s, x_minus = None, None, None
         if sol.status == 1:
             hit = [i for i, te in enumerate(sol.t_events) if len(te)]
@@ -519,30 +573,7 @@ class _Run:
             if first < len(guards) and guards[first] not in triggered:
                 triggered.append(guards[first])
             triggered.sort(key=_rank)
-            tick = self._outranking_tick(clocks, triggered, t_start, t_s, t_stop, t_tick)
-            if tick is not None:
-                # the segment ends on the tick, which fires first; the best of the guards that cross with it
-                # follows at that instant if it is still on its firing side (urgent()), the others are skipped
-                x_tick = np.asarray(sol.sol(t_tick), dtype=float)
-                sol.t[-1], sol.y[:, -1] = t_tick, x_tick
-                self.record(sol)
-                self.t, self.x = t_tick, x_tick
-                self.rooted, self.rooted_t = {tr.name for tr in triggered}, t_tick
-                self.landed, self.companions = {triggered[0].name}, {triggered[0].name: triggered[1:]}
-                return self.settle()
-        self.record(sol)
-        if t_s is not None:
-            if not triggered:
-                self.t, self.x = t_s, x_minus
-                return self.stop("invariant_violated", f"the invariant of mode {self.mode!r} became negative at "
-                                                       f"t={t_s!r} and no transition was enabled")
-            if not self.fire(triggered[0], t_s, x_minus, "guard", skipped=triggered[1:]):
-                return False
-        else:
-            self.t, self.x = float(sol.t[-1]), np.asarray(sol.y[:, -1], dtype=float)
-            if t_stop == t_tick:
-                self.t = t_tick  # exact tick, not the solver's rounding of it
-        return self.settle()
+        return sol, first, t_s, x_minus, triggered
 
     def _outranking_tick(self, clocks, triggered, t_start: float, t_s: float, t_stop: float, t_tick: float):
         """A clock due on the tick that ends the segment, when the guards in ``triggered`` (best first) cross

@@ -400,24 +400,103 @@ initial: {mode: a, state: {x: 0}}
     assert computed - points <= (0 if method == "RK45" else 0.02 * points)
 
 
-def test_a_guard_that_is_nan_where_the_solver_evaluates_it_ends_the_run_with_an_error_not_a_lost_event():
-    # sqrt(1.5 - x) - 0.5 falls through zero at x = 1.25, but a step that reaches past x = 1.5 sees nan
-    # there, which has no sign: solve_ivp found no crossing and the run "completed" in mode a
-    m = model("""
+def nan_guard_run(guard: str, **options):
+    """x' = 1 from 0 in mode a, leaving for b when ``guard`` (nan past x = 1.5) falls through zero."""
+    m = model(f"""
 states: [x]
-modes: {a: {flow: {x: "1"}}, b: {flow: {x: "0"}}}
-transitions: [{name: g, from: a, to: b, guard: "sqrt(1.5 - x) - 0.5", direction: falling}]
-initial: {mode: a, state: {x: 0}}
+modes: {{a: {{flow: {{x: "1"}}}}, b: {{flow: {{x: "0"}}}}}}
+transitions: [{{name: g, from: a, to: b, guard: "{guard}", direction: falling}}]
+initial: {{mode: a, state: {{x: 0}}}}
 """)
     with np.errstate(invalid="ignore"):
-        trace = simulate(m, 3.0)
+        return simulate(m, 3.0, **options)
+
+
+def test_a_guard_that_is_nan_past_a_step_end_still_fires_at_its_crossing():
+    # sqrt(1.5 - x) - 0.5 falls through zero at x = 1.25, but a step that reaches past x = 1.5 sees nan
+    # there, which has no sign: solve_ivp found no crossing and the run "completed" in mode a; the engine
+    # integrates again to halfway to the failing point, as often as needed, and finds the crossing
+    trace = nan_guard_run("sqrt(1.5 - x) - 0.5")
+    assert trace.status == "completed" and trace.final_mode == "b"
+    assert abs(trace.events[0].t - 1.25) < 1e-12
+    # with steps short enough never to pass x = 1.5 the crossing is found at the same instant
+    ok = nan_guard_run("sqrt(1.5 - x) - 0.5", max_step=0.1)
+    assert ok.final_mode == "b" and abs(ok.events[0].t - trace.events[0].t) < 1e-12
+
+
+def test_a_guard_that_is_nan_on_the_path_ends_the_run_with_an_error_there_keeping_the_trace():
+    # sqrt(1.5 - x) + 1 never crosses zero, and is nan once x = t passes 1.5: the run ends with the error
+    # at x = 1.5 (to the resolution of t), everything before it kept
+    trace = nan_guard_run("sqrt(1.5 - x) + 1")
     assert trace.status == "error" and trace.final_mode == "a"
     assert "transition 'g' guard: FloatingPointError: the guard is nan" in trace.message
     t = float(trace.message.split("(evaluated at t=")[1].rstrip(")"))
-    assert 1.5 < t <= 3.0 and trace.final_t < 1.25   # a point where sqrt(1.5 - x) is nan; before the crossing
-    # with steps short enough never to pass x = 1.5 the crossing is found, at 1.25 exactly
-    ok = simulate(m, 3.0, max_step=0.1)
-    assert ok.final_mode == "b" and abs(ok.events[0].t - 1.25) < 1e-12
+    assert 1.5 <= t <= 3.0   # printed to 10 digits: a point past 1.5
+    assert 1.5 - 1e-9 < trace.final_t <= 1.5 and f"at t={trace.final_t!r} in mode 'a'" in trace.message
+    assert abs(trace.at(1.2)[0] - 1.2) < 1e-12
+
+
+def test_a_guard_before_the_edge_of_the_flows_domain_fires_although_a_solver_stage_passes_the_edge():
+    # x' = sqrt(1 - x) from 0: x = 1 - (1 - t/2)^2 reaches 1 at t = 2, and the guard x - (1 - 1e-8) crosses
+    # at t = 2 (1 - 1e-4); a stage of the step across it evaluated the flow past x = 1 (nan), which ended the
+    # run with an error at t = 0 and nothing computed
+    m = model("""
+states: [x]
+modes: {a: {flow: {x: "sqrt(1 - x)"}}, b: {flow: {x: "0"}}}
+transitions: [{name: near, from: a, to: b, guard: "x - (1 - 1e-8)", direction: rising}]
+initial: {mode: a, state: {x: 0}}
+""")
+    with np.errstate(invalid="ignore"):
+        trace = simulate(m, 5.0)
+    assert trace.status == "completed" and trace.final_mode == "b"
+    assert abs(trace.events[0].t - 2 * (1 - 1e-4)) < 1e-8
+    for t in (0.5, 1.0, 1.9):
+        assert abs(trace.at(t)[0] - (1 - (1 - t / 2) ** 2)) < 1e-9
+
+
+def test_a_flow_that_fails_on_the_path_keeps_what_was_computed_before_it():
+    # x' = sqrt(0.5 - t) is nan past t = 0.5: the run ends there with the error, and the trace holds the
+    # solution up to it, x = (2/3) (0.5^1.5 - (0.5 - t)^1.5) (it ended at t = 0, x = 0, all of it lost)
+    m = model("""
+states: [x]
+modes: {a: {flow: {x: "sqrt(0.5 - t)"}}}
+initial: {mode: a, state: {x: 0}}
+""")
+    with np.errstate(invalid="ignore"):
+        trace = simulate(m, 2.0)
+    assert trace.status == "error" and "non-finite derivative of ['x']" in trace.message
+    assert 0.5 - 1e-9 < trace.final_t <= 0.5 and f"at t={trace.final_t!r} in mode 'a'" in trace.message
+    exact = lambda t: 2 / 3 * (0.5 ** 1.5 - (0.5 - t) ** 1.5)
+    for t in (0.1, 0.3, 0.45, trace.final_t):
+        assert abs(trace.at(t)[0] - exact(t)) < 1e-9
+
+
+def test_an_error_in_a_reset_names_the_instant_of_the_event():
+    m = model("""
+states: [x]
+params: {p: -1}
+modes: {a: {flow: {x: "1"}}}
+transitions: [{name: half, from: a, to: a, guard: "x - 0.5", direction: rising, reset: {x: "sqrt(p)"}}]
+initial: {mode: a, state: {x: 0}}
+""")
+    with np.errstate(invalid="ignore"):
+        trace = simulate(m, 1.0)
+    assert trace.status == "error" and "transition 'half' reset" in trace.message
+    assert abs(trace.final_t - 0.5) < 1e-12 and f"at t={trace.final_t!r}" in trace.message
+
+
+def test_a_first_step_longer_than_a_clocks_period_is_cut_to_the_segment():
+    # solve_ivp refuses a first_step longer than its span: every segment between ticks 0.1 apart raised
+    # "first_step exceeds bounds" out of simulate
+    m = model("""
+states: [x]
+modes: {a: {flow: {x: "1"}}}
+transitions: [{name: tick, from: a, to: a, every: 0.1}]
+initial: {mode: a, state: {x: 0}}
+""")
+    trace = simulate(m, 1.0, first_step=0.5)
+    assert trace.status == "completed" and len(trace.events) == 10
+    assert abs(trace.final_state["x"] - 1.0) < 1e-12
 
 
 def test_an_error_in_a_model_function_says_when_it_was_evaluated():
