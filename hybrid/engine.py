@@ -113,7 +113,12 @@ def _call(function, ns, where: str, convert=None):
 def _signed(function, ns, where: str, what: str) -> float:
     """A guard's or an invariant's value, whose sign the solver watches: nan has no sign, so the solver would
     see no crossing there and lose the event (or the violation); it is an error."""
-    value = _call(function, ns, where, float)
+    value = _call(function, ns, where)
+    if isinstance(value, (bool, np.bool_)):   # a Python function's condition: 1 and 0 are on one side
+        raise UserFunctionError(where, TypeError(
+            f"the {what} gave {bool(value)}, a truth value; it must be a number whose sign the solver watches "
+            f"(x - 1, not x > 1)"), ns.t)
+    value = _call(lambda _: float(value), ns, where)
     if value != value:
         raise UserFunctionError(where, FloatingPointError(
             f"the {what} is nan: it must be a number wherever the solver evaluates it, in every state the "
@@ -836,13 +841,21 @@ def _param_value(template, value, name: str):
         if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
             raise SimulationError(f"parameter {name!r} must be a number, got {value!r}")
         try:
-            return float(value)
+            number = float(value)
         except OverflowError:
             raise SimulationError(f"parameter {name!r} is too large for a float") from None
+        if number != number:
+            raise SimulationError(f"parameter {name!r} cannot be nan (no comparison holds for it); inf is allowed")
+        return number
     try:
-        return list(np.asarray(value, dtype=float).reshape(-1))
+        vector = np.asarray(value, dtype=float).reshape(-1)
     except (TypeError, ValueError, OverflowError):
         raise SimulationError(f"parameter {name!r} must be a list of numbers, got {value!r}") from None
+    if len(template) and len(vector) != len(template):   # a list declared empty is one to be given, any length
+        raise SimulationError(f"parameter {name!r} is a list of {len(template)} numbers, got {len(vector)}")
+    if np.isnan(vector).any():
+        raise SimulationError(f"parameter {name!r} cannot hold nan; inf is allowed")
+    return list(vector)
 
 
 def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Mapping | None = None,

@@ -100,9 +100,27 @@ class Expression:
     names: frozenset
     code: Any = field(repr=False, compare=False)
     location: Any = field(default=None, repr=False, compare=False)
+    #: its value is a truth value (a comparison, ``and``/``or``/``not`` of them, True/False, ``bool(...)``):
+    #: a condition, which a guard or an invariant cannot be (true and false are 1 and 0, both on one side)
+    truth: bool = field(default=False, compare=False)
 
     def __call__(self, ns) -> Any:
         return eval(self.code, _GLOBALS, ns)  # noqa: S307 - code checked by compile_expression
+
+
+def _is_truth(node) -> bool:
+    """Is the value of ``node`` always a truth value?"""
+    if isinstance(node, ast.Compare):
+        return True
+    if isinstance(node, ast.UnaryOp):
+        return isinstance(node.op, ast.Not)
+    if isinstance(node, ast.BoolOp):   # 'a or b' is one of its operands: a truth value when both are
+        return all(_is_truth(value) for value in node.values)
+    if isinstance(node, ast.IfExp):
+        return _is_truth(node.body) and _is_truth(node.orelse)
+    if isinstance(node, ast.Constant):
+        return isinstance(node.value, bool)
+    return isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "bool"
 
 
 @dataclass(frozen=True)
@@ -169,9 +187,10 @@ def compile_expression(text: Any, location=None) -> Expression:
             raise ExpressionError(
                 f"arithmetic on a list repeats or joins it instead of computing with its numbers; "
                 f"write array([...]) for a vector: {source!r}")
+    truth = _is_truth(tree.body)
     tree = ast.fix_missing_locations(_PowerToCall().visit(tree))
     code = compile(tree, "<expression>", "eval")
-    return Expression(source=source, names=frozenset(names), code=code, location=location)
+    return Expression(source=source, names=frozenset(names), code=code, location=location, truth=truth)
 
 
 def trusted_modules(extra=()) -> set[str]:

@@ -90,11 +90,14 @@ def to_dot(automaton: Automaton, run=None, resets: bool = True) -> str:
     def quote(text: str) -> str:
         return '"' + text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
 
+    start = "__start"   # the initial arrow's tail: a node of its own, whatever the modes are called
+    while start in automaton.modes:
+        start += "_"
     lines = [f"digraph {quote(automaton.name)} {{", "  rankdir=LR;",
              '  node [shape=box, style="rounded", fontname="Helvetica"];',
              '  edge [fontname="Helvetica", fontsize=10];',
-             '  __start [shape=point, label=""];',
-             f"  __start -> {quote(automaton.initial_mode)};"]
+             f'  {quote(start)} [shape=point, label=""];',
+             f"  {quote(start)} -> {quote(automaton.initial_mode)};"]
     for name in automaton.graph.nodes:
         shape = ', peripheries=2' if automaton.modes[name].terminal else ""
         lines.append(f"  {quote(name)} [label={quote(_node_label(name, automaton, visits, times))}{shape}];")
@@ -102,6 +105,33 @@ def to_dot(automaton: Automaton, run=None, resets: bool = True) -> str:
         lines.append(f"  {quote(source)} -> {quote(target)} [label={quote(label)}];")
     lines.append("}")
     return "\n".join(lines) + "\n"
+
+
+#: words Mermaid's state-diagram lexer takes as keywords at the start of a statement, whatever follows
+#: (``defaultMode`` lexes as ``default`` + ``Mode``), case-insensitive; and those it takes as keywords
+#: when a space follows (``state --> b`` opens a state declaration)
+MERMAID_PREFIX_WORDS = ("default", "click", "href")
+MERMAID_WORDS = ("state", "note", "class", "classdef", "style", "scale", "statediagram", "direction", "hide")
+
+
+def mermaid_ids(names) -> dict:
+    """A Mermaid state id for each mode name: the name itself where Mermaid reads it as an id, else
+    ``mode_<i>`` (made unique), shown with the name as its label."""
+    def plain(name: str) -> bool:
+        low = name.lower()
+        return (name.isidentifier() and low not in MERMAID_WORDS
+                and not any(low.startswith(word) for word in MERMAID_PREFIX_WORDS))
+    names = list(names)
+    ids = {name: name for name in names if plain(name)}
+    taken = set(ids.values())
+    for i, name in enumerate(names):
+        if name not in ids:
+            ident = f"mode_{i}"
+            while ident in taken:
+                ident += "_"
+            ids[name] = ident
+            taken.add(ident)
+    return {name: ids[name] for name in names}
 
 
 def _mermaid_text(text: str) -> str:
@@ -112,7 +142,7 @@ def _mermaid_text(text: str) -> str:
 def to_mermaid(automaton: Automaton, run=None, resets: bool = True) -> str:
     """Mermaid ``stateDiagram-v2`` text, for Markdown docs."""
     visits, times, firings = run_statistics(run)
-    ids = {name: (name if name.isidentifier() else f"m{i}") for i, name in enumerate(automaton.modes)}
+    ids = mermaid_ids(automaton.modes)
     lines = ["stateDiagram-v2", f"    [*] --> {ids[automaton.initial_mode]}"]
     for name, ident in ids.items():
         label = _node_label(name, automaton, visits, times)

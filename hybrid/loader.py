@@ -113,6 +113,10 @@ class _Reader:
             self.error(self.where(container, key), f"{what} '{key}' must be a number, a bool or a list of numbers, "
                                                    f"got {value!r}")
             return 0.0
+        if any(v != v for v in (value if isinstance(value, list) else [value])):
+            self.error(self.where(container, key), f"{what} '{key}' cannot be .nan (no comparison holds for it); "
+                                                   f".inf is allowed")
+            return 0.0
         return list(value) if isinstance(value, list) else value
 
 
@@ -236,6 +240,10 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
             r.error(r.where(body, "flow"), f"mode '{name}': 'flow' must map each state to an expression, "
                                            f"or be a 'module:function' reference")
         invariant = r.function(body, "invariant", f"mode '{name}' invariant") if "invariant" in body else None
+        if getattr(invariant, "truth", False):
+            r.error(r.where(body, "invariant"), f"mode '{name}': invariant {invariant.source!r} is a condition "
+                                                f"(true or false, 1 or 0: both hold); an invariant is a quantity "
+                                                f"that must stay >= 0, e.g. '2 - x' for x <= 2")
         outputs = {}
         raw_outputs = r.mapping(body, "outputs", "output name: expression") or {}
         for out in raw_outputs:
@@ -264,6 +272,12 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
                 r.error(where, f"transition {index + 1}: missing field '{key}' (a mode name)")
         name = str(body.get("name", f"{body.get('from')}->{body.get('to')}#{index + 1}"))
         guard = r.function(body, "guard", f"transition '{name}' guard") if "guard" in body else None
+        if getattr(guard, "truth", False):
+            r.error(r.where(body, "guard"), f"transition '{name}': guard {guard.source!r} is a condition (true or "
+                                            f"false, 1 or 0: it jumps onto zero, never through it, so its "
+                                            f"instant is not located and a rising one never fires); a guard is a quantity whose "
+                                            f"zero crossing is the event, e.g. 'x - 1' with direction: rising "
+                                            f"for x reaching 1; a condition belongs in 'when'")
         when = r.function(body, "when", f"transition '{name}' when") if "when" in body else None
         direction = body.get("direction", "either")
         if direction not in DIRECTIONS:

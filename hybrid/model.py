@@ -233,9 +233,27 @@ def _coerce_discrete(name: str, value: Any):
 
 
 def cast_like(template: Any, value: Any, name: str):
-    """Give a new value of a discrete variable the type of its initial value."""
+    """Give a new value of a discrete variable the type of its initial value: a bool takes true, false, 0 or 1
+    (0.5 is no truth value); an int a whole number; a float any number but nan (which no guard can compare);
+    a vector as many numbers as it has, none nan."""
+    if isinstance(template, np.ndarray):
+        array = np.array(value, dtype=float).reshape(-1)
+        if array.shape != template.shape:
+            raise ValueError(f"vector {name!r} has length {template.size}, got {array.size} "
+                             f"value{'' if array.size == 1 else 's'}")
+        if np.isnan(array).any():
+            raise ValueError(f"vector {name!r} cannot take nan (element {int(np.flatnonzero(np.isnan(array))[0])})")
+        return array
+    if np.ndim(value) != 0:
+        raise ValueError(f"variable {name!r} holds one number, got a list of {np.size(value)}: {value!r}")
+    if isinstance(value, np.ndarray):
+        value = value.item()
     if isinstance(template, bool):
-        return bool(value)
+        if isinstance(value, (bool, np.bool_)):
+            return bool(value)
+        if isinstance(value, (int, float, np.integer, np.floating)) and value in (0, 1):
+            return value == 1
+        raise ValueError(f"boolean variable {name!r} takes true, false, 0 or 1, got {value!r}")
     if isinstance(template, int):
         if isinstance(value, (int, np.integer)):
             number = int(value)
@@ -248,13 +266,10 @@ def cast_like(template: Any, value: Any, name: str):
         if not -2 ** 63 <= number < 2 ** 63:
             raise ValueError(f"integer variable {name!r} left the 64-bit range (a value of {number.bit_length()} bits)")
         return number
-    if isinstance(template, np.ndarray):
-        array = np.array(value, dtype=float).reshape(-1)
-        if array.shape != template.shape:
-            raise ValueError(f"vector {name!r} has length {template.size}, got {array.size} "
-                             f"value{'' if array.size == 1 else 's'}")
-        return array
-    return float(value)
+    number = float(value)
+    if number != number:
+        raise ValueError(f"variable {name!r} cannot take nan")
+    return number
 
 
 @dataclass

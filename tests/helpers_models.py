@@ -19,3 +19,8 @@ def counted_signal(ns):
     key = (ns["t"], ns["x"])
     COUNTS[key] = COUNTS.get(key, 0) + 1
     return ns["x"] - 0.5
+
+
+def truth_guard(ns):
+    """A guard written as a condition (x > 1 instead of x - 1)."""
+    return ns["x"] > 1

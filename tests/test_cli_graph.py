@@ -1,6 +1,7 @@
 """The hybrid command and mode-graph exports."""
 
 import json
+import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -221,3 +222,31 @@ def test_show_events_is_a_whole_number_of_events(capsys):
     with pytest.raises(SystemExit) as info:
         main(["simulate", THERMOSTAT, "--t-end", "1", "--show-events", "-1"])
     assert info.value.code == 2 and "--show-events expects a whole number of events >= 0" in capsys.readouterr().err
+
+
+def test_mode_names_that_mermaid_or_dot_would_misread_get_ids_of_their_own():
+    """Mermaid's state-diagram lexer (case-insensitive) reads ``state``/``note``/``class``/... followed by a
+    space as keywords, and ``default``/``click``/``href`` at the start of any word (``defaultMode``); a mode
+    with a name that is no identifier got the id ``m<i>``, which could be another mode's name (``a b`` and
+    ``m0`` merged into one state). In DOT a mode called ``__start`` was the initial arrow's point node."""
+    names = ["__start", "state", "Note", "defaultMode", "clicked", "hrefs", "a b", "m0", "mode_6", "ok"]
+    modes = ", ".join(f'"{n}": {{flow: {{x: "1"}}}}' for n in names)
+    chain = ", ".join(f'{{from: "{a}", to: "{b}", guard: "x - {i + 1}", direction: rising}}'
+                      for i, (a, b) in enumerate(zip(names, names[1:])))
+    model = load_model("m.yaml", text=f"states: [x]\nmodes: {{{modes}}}\ntransitions: [{chain}]\n"
+                                      f"initial: {{mode: __start, state: {{x: 0}}}}\n")
+    lines = to_mermaid(model).splitlines()
+    declared = dict(re.fullmatch(r'    state "(.*)" as (\w+)', line).groups() for line in lines if "state \"" in line)
+    ids = {name: declared.get(name, name) for name in names}
+    assert len(set(ids.values())) == len(names)           # one state per mode
+    for ident in ids.values():                             # none lexes as a keyword (mermaid's stateDiagram.jison)
+        low = ident.lower()
+        assert low not in ("state", "note", "class", "classdef", "style", "scale", "statediagram", "direction")
+        assert not low.startswith(("default", "click", "href")) and re.fullmatch(r"[^:\s\-{]+", ident)
+    edges = [re.fullmatch(r"    (\S+) --> (\S+) : .*", line).groups() for line in lines if " : " in line]
+    assert edges == [(ids[a], ids[b]) for a, b in zip(names, names[1:])]
+    assert lines[1] == f"    [*] --> {ids['__start']}"
+    dot = to_dot(model)
+    point = re.search(r'  "(\w+)" \[shape=point', dot).group(1)
+    assert point not in names and f'"{point}" -> "__start";' in dot
+    assert f'"__start" [label="__start"];' in dot and '"__start" [shape=point' not in dot

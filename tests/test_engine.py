@@ -471,6 +471,18 @@ initial: {mode: a, state: {x: 0}}
         assert abs(trace.at(t)[0] - exact(t)) < 1e-9
 
 
+def test_a_python_guard_that_returns_a_truth_value_is_an_error_naming_it():
+    m = model("""
+states: [x]
+modes: {a: {flow: {x: "1"}}, b: {}}
+transitions: [{name: over, from: a, to: b, guard: "helpers_models:truth_guard", direction: rising}]
+initial: {mode: a, state: {x: 0}}
+""", allow_modules=["helpers_models"])
+    trace = simulate(m, 2.0)
+    assert trace.status == "error" and "transition 'over' guard" in trace.message
+    assert "gave False, a truth value; it must be a number whose sign the solver watches" in trace.message
+
+
 def test_an_error_in_a_reset_names_the_instant_of_the_event():
     m = model("""
 states: [x]
@@ -739,6 +751,7 @@ initial: {mode: a, state: {x: 0}}
     with np.errstate(invalid="ignore"):
         trace = simulate(m, 3.0)
     assert trace.status == "error" and "invariant is nan" in trace.message
+    assert 1.5 - 1e-9 < trace.final_t <= 1.5   # at the edge of its domain, the path up to it kept
 
 
 def test_the_state_of_a_trace_is_asked_for_only_within_the_run():

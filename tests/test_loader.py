@@ -1,9 +1,11 @@
 """Reading YAML models: the canonical form, located errors, and safety."""
 
 import math
+import re
 import textwrap
 import warnings
 
+import numpy as np
 import pytest
 
 from hybrid import ModelError, ModelWarning, SimulationError, load_model, simulate
@@ -246,6 +248,72 @@ def test_vector_discrete_and_reset_type_checks():
     final = trace.final_discrete
     assert final["flag"] is True and abs(final["t_s"] - 1.0) < 1e-9
     assert list(final["kappa"]) == pytest.approx([1, 2, 3], abs=1e-9)
+
+
+def test_a_discrete_variable_takes_only_values_of_its_kind_on_reset():
+    """A bool took any number (0.5 became True), a float nan (sqrt(-1): no guard can compare it), a float or
+    an int a list (scipy's 'float() argument must be ...'): each is an error naming the variable."""
+    text = textwrap.dedent("""\
+        states: [x]
+        discrete: {n: %s}
+        modes: {a: {flow: {x: "1"}}}
+        transitions: [{name: go, from: a, to: a, guard: "x - 0.5", direction: rising, reset: {n: "%s"}}]
+        initial: {mode: a, state: {x: 0}}
+        """)
+    for init, value, final in (("false", "1", True), ("false", "x > 0", True), ("true", "0", False),
+                               ("0.0", "inf", math.inf), ("0", "2.0", 2), ("[0, 0]", "[1, inf]", [1, math.inf])):
+        trace = simulate(load_model("ok.yaml", text=text % (init, value)), 1.0)
+        assert trace.status == "completed" and np.all(trace.final_discrete["n"] == final)
+    for init, value, message in (("false", "0.5", "boolean variable 'n' takes true, false, 0 or 1, got 0.5"),
+                                 ("false", "2", "boolean variable 'n' takes true, false, 0 or 1, got 2"),
+                                 ("0.0", "sqrt(-1)", "variable 'n' cannot take nan"),
+                                 ("[0, 0]", "[1, sqrt(-1)]", "vector 'n' cannot take nan (element 1)"),
+                                 ("0", "[1]", "variable 'n' holds one number, got a list of 1"),
+                                 ("0.0", "[1, 2]", "variable 'n' holds one number, got a list of 2")):
+        with np.errstate(invalid="ignore"):
+            trace = simulate(load_model("bad.yaml", text=text % (init, value)), 1.0)
+        assert trace.status == "error" and "transition 'go' reset of 'n'" in trace.message
+        assert message in trace.message and abs(trace.final_t - 0.5) < 1e-12
+
+
+def test_parameters_and_discrete_variables_are_never_nan():
+    """The reference says numbers are never .nan, but parameters and discrete variables took it at load
+    and through simulate (the run then failed in a flow, or a guard reading it never fired)."""
+    assert errors_of("states: [x]\nparams: {p: .nan, q: [1, .nan], r: .inf}\ndiscrete: {n: .nan}\n"
+                     "modes: {a: {flow: {x: '1'}}}\ninitial: {mode: a, state: {x: 0}}\n") == [
+        "bad.yaml:2:13: parameter 'p' cannot be .nan (no comparison holds for it); .inf is allowed",
+        "bad.yaml:2:22: parameter 'q' cannot be .nan (no comparison holds for it); .inf is allowed",
+        "bad.yaml:3:15: discrete variable 'n' cannot be .nan (no comparison holds for it); .inf is allowed"]
+    model = load_model("ok.yaml", text="states: [x]\nparams: {p: 1, q: [1, 2]}\ndiscrete: {n: 0.0}\n"
+                                       "modes: {a: {flow: {x: 'p + q[1]'}}}\ninitial: {mode: a, state: {x: 0}}\n")
+    for kwargs, message in ((dict(params={"p": math.nan}), "parameter 'p' cannot be nan"),
+                            (dict(params={"q": [1, math.nan]}), "parameter 'q' cannot hold nan"),
+                            (dict(params={"q": [1, 2, 3]}), "parameter 'q' is a list of 2 numbers, got 3"),
+                            (dict(initial={"n": math.nan}), "discrete variable 'n': variable 'n' cannot take nan")):
+        with pytest.raises(SimulationError, match=re.escape(message)):
+            simulate(model, 1.0, **kwargs)
+    assert simulate(model, 1.0, params={"p": math.inf}).status == "error"   # inf is a value: x' = inf is not
+
+
+def test_a_guard_or_an_invariant_written_as_a_condition_is_an_error_at_its_place():
+    """'x > 1' as a guard is 1 or 0: it jumps onto zero and never through it, so a rising one never fired
+    (the run completed in mode a, silently); 'x < 2' as an invariant is 1 or 0, both >= 0: never violated."""
+    head = "states: [x]\nmodes:\n  a: {flow: {x: '1'}%s}\n  b: {}\n"
+    tail = "initial: {mode: a, state: {x: 0}}\n"
+    for guard in ("x > 1", "x > 1 and x < 3", "not x", "True", "bool(x)", "x > 1 if x > 0 else x < -1"):
+        lines = errors_of(head % "" + f"transitions: [{{from: a, to: b, guard: '{guard}', direction: rising}}]\n"
+                          + tail)
+        assert len(lines) == 1 and lines[0].startswith(f"bad.yaml:5:39: transition 'a->b#1': guard {guard!r} "
+                                                       f"is a condition")
+        assert "a condition belongs in 'when'" in lines[0]
+    assert errors_of(head % ", invariant: 'x < 2'" + tail) == [
+        "bad.yaml:3:34: mode 'a': invariant 'x < 2' is a condition (true or false, 1 or 0: both hold); an "
+        "invariant is a quantity that must stay >= 0, e.g. '2 - x' for x <= 2"]
+    # quantities that use conditions inside are guards
+    for guard in ("x - 1 if x > 0 else x + 1", "where(x > 1, 1.0, -1.0) * (x - 1)", "(x > 1) - 0.5"):
+        model = load_model("ok.yaml", text=head % "" + f"transitions: [{{from: a, to: b, guard: '{guard}', "
+                                                         f"direction: rising}}]\n" + tail)
+        assert simulate(model, 2.0).final_mode == "b"
 
 
 def test_missing_initial_state_warning_points_at_initial():
