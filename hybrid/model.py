@@ -332,6 +332,22 @@ class Automaton:
         self._outgoing = {name: [tr for tr in self.transitions if tr.source == name] for name in self.modes}
 
     # -- structure -------------------------------------------------------
+    def steady_signals(self) -> set:
+        """The signals that read only parameters, discrete variables, constants and other such signals: they
+        keep their value between events, so an enabling condition ('when') may read them.  A Python signal
+        counts only when it declares what it reads (``reads = (...)``)."""
+        fixed = set(self.params) | set(self.discrete) | set(CONSTANTS)
+        steady: set = set()
+        grew = True
+        while grew:
+            grew = False
+            for name, fn in self.signals.items():
+                declared = hasattr(fn, "code") or hasattr(getattr(fn, "function", None), "reads")
+                if name not in steady and declared and names_read(fn) <= fixed | steady:
+                    steady.add(name)
+                    grew = True
+        return steady
+
     def _build_graph(self) -> nx.MultiDiGraph:
         graph = nx.MultiDiGraph(name=self.name)
         for mode in self.modes.values():
@@ -415,6 +431,7 @@ class Automaton:
                 for missing in sorted(names_read(fn) - visible):
                     errors.append((self._loc(mode, fn), f"mode {mode.name!r}: {what} reads undefined name "
                                                             f"{missing!r}"))
+        steady = self.steady_signals()
         names = set()
         for tr in self.transitions:
             where = self._loc(tr)
@@ -434,6 +451,10 @@ class Automaton:
                 if tr.period not in self.params:
                     errors.append((where_every, f"transition {tr.name!r}: 'every: {tr.period}' names no parameter; "
                                                 f"give a number of seconds or a parameter name"))
+                elif not is_number(self.params[tr.period]):
+                    errors.append((where_every, f"transition {tr.name!r}: 'every: {tr.period}' names a parameter "
+                                                f"that is not a number ({self.params[tr.period]!r}); a period is a "
+                                                f"number of seconds"))
             elif tr.period is not None and (not np.isfinite(tr.period) or tr.period <= 0):
                 errors.append((where_every, f"transition {tr.name!r}: 'every' must be a positive number of seconds"))
             if tr.period is not None and tr.guard is not None:
@@ -444,9 +465,12 @@ class Automaton:
                     errors.append((self._loc(tr, tr.guard), f"transition {tr.name!r}: guard reads undefined name "
                                                             f"{missing!r}"))
             if tr.when is not None:
-                for bad in sorted(names_read(tr.when) - set(self.discrete) - set(self.params) - set(CONSTANTS)):
-                    errors.append((self._loc(tr, tr.when), f"transition {tr.name!r}: 'when' may read only discrete variables and "
-                                          f"parameters, not {bad!r}"))
+                for bad in sorted(names_read(tr.when) - set(self.discrete) - set(self.params) - set(CONSTANTS)
+                                  - steady):
+                    errors.append((self._loc(tr, tr.when), f"transition {tr.name!r}: 'when' may read only discrete "
+                                                           f"variables, parameters and signals of those alone, not "
+                                                           f"{bad!r} (it is checked at events only, so it must not "
+                                                           f"change between them)"))
             if isinstance(tr.reset, Mapping):
                 for target, fn in tr.reset.items():
                     if target not in self.states and target not in self.discrete:

@@ -316,6 +316,36 @@ def test_a_guard_or_an_invariant_written_as_a_condition_is_an_error_at_its_place
         assert simulate(model, 2.0).final_mode == "b"
 
 
+def test_when_may_read_signals_of_parameters_and_discrete_variables_but_not_of_the_state():
+    """'when' is checked at events only, so it may not read what changes between them (a state, t, a signal
+    of those); a signal of parameters alone was refused like a state."""
+    text = textwrap.dedent("""\
+        states: [x]
+        params: {k: 2}
+        discrete: {n: 1}
+        signals: {s: "k * n", s2: "s + 1", u: "x + s", w: "t * k"}
+        modes: {a: {flow: {x: "1"}}, b: {}}
+        transitions: [{from: a, to: b, when: "%s"}]
+        initial: {mode: a, state: {x: 0}}
+        """)
+    model = load_model("ok.yaml", text=text % "s2 > 2.5")
+    assert model.steady_signals() == {"s", "s2"}
+    assert simulate(model, 1.0).final_mode == "b" and simulate(model, 1.0, params={"k": 1}).final_mode == "a"
+    for bad in ("u", "w"):
+        assert errors_of(text % f"{bad} > 0") == [
+            f"bad.yaml:6:38: transition 'a->b#1': 'when' may read only discrete variables, parameters and signals "
+            f"of those alone, not {bad!r} (it is checked at events only, so it must not change between them)"]
+
+
+def test_a_clock_period_named_by_a_parameter_must_name_a_number():
+    """'every: T' with T true ticked every second (True is 1); with T a list the run failed in float()."""
+    for value in ("true", "[1, 2]"):
+        assert errors_of(f"states: [x]\nparams: {{T: {value}}}\nmodes: {{a: {{flow: {{x: '1'}}}}}}\n"
+                         f"transitions: [{{from: a, to: a, every: T}}]\ninitial: {{mode: a, state: {{x: 0}}}}\n") == [
+            f"bad.yaml:4:39: transition 'a->a#1': 'every: T' names a parameter that is not a number "
+            f"({'True' if value == 'true' else value}); a period is a number of seconds"]
+
+
 def test_missing_initial_state_warning_points_at_initial():
     with pytest.warns(ModelWarning, match=r"m.yaml:3:10: no initial value for states \['x'\]"):
         load_model("m.yaml", text="states: [x]\nmodes: {a: {flow: {x: '1'}}}\ninitial: {mode: a}\n")
