@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import warnings
 
@@ -34,10 +35,13 @@ def _parse_value(text: str):
     lowered = text.strip().lower()
     if lowered in ("true", "false"):
         return lowered == "true"
+    if lowered in ("inf", "+inf", "-inf", ".inf", "-.inf"):   # as a parameter may be .inf in YAML
+        return -math.inf if lowered.startswith("-") else math.inf
     try:
         return json.loads(text)
     except json.JSONDecodeError:
-        raise argparse.ArgumentTypeError(f"value {text!r} is not a number, true/false or a JSON list") from None
+        raise argparse.ArgumentTypeError(f"value {text!r} is not a number (inf allowed), true/false or a JSON "
+                                         f"list") from None
 
 
 def parse_assignment(text: str) -> tuple[str, object]:

@@ -1,6 +1,7 @@
 """The hybrid command and mode-graph exports."""
 
 import json
+import math
 import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -250,3 +251,19 @@ def test_mode_names_that_mermaid_or_dot_would_misread_get_ids_of_their_own():
     point = re.search(r'  "(\w+)" \[shape=point', dot).group(1)
     assert point not in names and f'"{point}" -> "__start";' in dot
     assert f'"__start" [label="__start"];' in dot and '"__start" [shape=point' not in dot
+
+
+def test_set_takes_an_infinite_parameter_as_a_model_file_may_and_refuses_nan(tmp_path, capsys):
+    """A parameter may be .inf in YAML, but --set p=inf was 'not a number' (only JSON's Infinity passed)."""
+    model = tmp_path / "m.yaml"
+    model.write_text("states: [x]\nparams: {p: 1}\nmodes: {a: {flow: {x: 'min(p, 2)'}}}\n"
+                     "initial: {mode: a, state: {x: 0}}\n")
+    for text, rate in (("inf", 2.0), ("-inf", -math.inf), ("3", 2.0), ("0.5", 0.5)):
+        out = tmp_path / "run.json"
+        code = main(["simulate", str(model), "--t-end", "1", "--set", f"p={text}", "--json", str(out)])
+        if math.isfinite(rate):
+            assert code == 0 and json.loads(out.read_text())["final"]["state"]["x"] == pytest.approx(rate)
+        else:   # x' = -inf is a result the flow check refuses: an error of the run
+            assert code == 3
+    assert main(["simulate", str(model), "--t-end", "1", "--set", "p=NaN"]) == 2
+    assert "parameter 'p' cannot be nan" in capsys.readouterr().err
