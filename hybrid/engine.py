@@ -110,15 +110,19 @@ def _call(function, ns, where: str, convert=None):
         raise UserFunctionError(where, exc, getattr(ns, "t", None)) from exc
 
 
+def _sign_value(value) -> float:
+    """A guard's or an invariant's value as a float; a truth value (a Python function's condition, x > 1) is
+    an error: true and false are 1 and 0, on one side of zero, and the solver sees no crossing between them."""
+    if isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"gave {bool(value)}, a truth value; it must be a number whose sign the solver watches "
+                        f"(x - 1, not x > 1)")
+    return float(value)
+
+
 def _signed(function, ns, where: str, what: str) -> float:
     """A guard's or an invariant's value, whose sign the solver watches: nan has no sign, so the solver would
     see no crossing there and lose the event (or the violation); it is an error."""
-    value = _call(function, ns, where)
-    if isinstance(value, (bool, np.bool_)):   # a Python function's condition: 1 and 0 are on one side
-        raise UserFunctionError(where, TypeError(
-            f"the {what} gave {bool(value)}, a truth value; it must be a number whose sign the solver watches "
-            f"(x - 1, not x > 1)"), ns.t)
-    value = _call(lambda _: float(value), ns, where)
+    value = _call(function, ns, where, _sign_value)
     if value != value:
         raise UserFunctionError(where, FloatingPointError(
             f"the {what} is nan: it must be a number wherever the solver evaluates it, in every state the "

@@ -480,7 +480,7 @@ initial: {mode: a, state: {x: 0}}
 """, allow_modules=["helpers_models"])
     trace = simulate(m, 2.0)
     assert trace.status == "error" and "transition 'over' guard" in trace.message
-    assert "gave False, a truth value; it must be a number whose sign the solver watches" in trace.message
+    assert "TypeError: gave False, a truth value; it must be a number whose sign the solver watches" in trace.message
 
 
 def test_an_error_in_a_reset_names_the_instant_of_the_event():
