@@ -289,8 +289,13 @@ class Trace:
                     writer.writerow([repr(float(ti)), seg.mode, *(repr(float(v)) for v in xi), *extra])
 
     def to_npz(self, path: str | Path) -> None:
+        """Arrays of the samples (``t``, ``x``, ``mode_index`` into ``mode_names``), one ``discrete_<name>`` per
+        discrete variable (a row per sample, a vector's elements in columns; ``discrete_names`` lists them),
+        and the events' instants, names, sources and targets.  No array needs pickle to load."""
         mode_names = list(self.automaton.modes)
+        discrete = {f"discrete_{name}": self.discrete(name) for name in self.automaton.discrete}
         np.savez(path, t=self.t, x=self.x, state_names=np.array(self.state_names),
+                 discrete_names=np.array(list(self.automaton.discrete), dtype=str), **discrete,
                  mode_names=np.array(mode_names),
                  mode_index=np.array([mode_names.index(m) for m in self.modes], dtype=int),
                  event_t=np.array([e.t for e in self.events]),

@@ -798,6 +798,29 @@ initial: {mode: a, state: {x: 0}}
     assert float(last[0]) == pytest.approx(1.2) and [float(c) for c in last[3:5]] == [4.0, -8.0] and last[5] == "2"
 
 
+def test_the_npz_of_a_run_holds_every_discrete_variable_at_every_sample(tmp_path):
+    """The NPZ file had the states and events but no discrete variable (vnav's flags and kappa)."""
+    m = model("""
+states: [x]
+discrete: {v: [1.0, -2.0], n: 0, up: false}
+modes: {a: {flow: {x: "1"}}}
+transitions:
+  - {name: tick, from: a, to: a, every: 0.5, reset: {v: "v * 2", n: "n + 1", up: "not up"}}
+initial: {mode: a, state: {x: 0}}
+""")
+    trace = simulate(m, 1.2, dt_out=0.1)
+    trace.to_npz(tmp_path / "run.npz")
+    data = np.load(tmp_path / "run.npz", allow_pickle=False)
+    assert list(data["discrete_names"]) == ["v", "n", "up"]
+    t = data["t"]
+    first = {ti: j for j, ti in reversed(list(enumerate(t)))}   # an event's instant has a sample before it and one after
+    steps = np.array([sum(e.t < ti or (e.t == ti and j > first[ti]) for e in trace.events) for j, ti in enumerate(t)])
+    assert data["discrete_v"].shape == (len(t), 2) and data["discrete_up"].dtype == bool
+    assert np.array_equal(data["discrete_n"], steps)   # the ticks before each sample (the one at an event: after)
+    assert np.array_equal(data["discrete_v"], np.column_stack([2.0 ** steps, -2.0 * 2.0 ** steps]))
+    assert np.array_equal(data["discrete_up"], steps % 2 == 1)
+
+
 def test_resample_and_evaluate_name_what_is_wrong_with_their_argument():
     """resample(0) raised ZeroDivisionError, resample(-1) gave no samples, resample(nan) numpy's ValueError;
     evaluate('nope') a bare KeyError."""
