@@ -159,20 +159,35 @@ def compile_expression(text: Any, location=None) -> Expression:
     if not source:
         raise ExpressionError("empty expression")
     try:
+        return _compile(source, location)
+    except (RecursionError, MemoryError):   # Python's parser and compiler recurse once per level of nesting
+        raise ExpressionError(f"expression {_quoted(source)} nests too deeply for Python to read; split it into "
+                              f"signals") from None
+
+
+def _quoted(text, limit: int = 100) -> str:
+    """``repr`` of ``text`` for a message, cut to about ``limit`` characters."""
+    text = str(text)
+    return repr(text) if len(text) <= limit else repr(text[:limit]) + f"... ({len(text):,} characters)"
+
+
+def _compile(source: str, location) -> Expression:
+    try:
         tree = ast.parse(source, mode="eval")
     except SyntaxError as exc:
         # the parser gives a 1-based column, or 0 when the text ends before the expression does
         place = f"at column {exc.offset}" if exc.offset and exc.offset <= len(source) else "at its end"
-        raise ExpressionError(f"invalid expression {source!r}: {exc.msg} {place}") from None
+        raise ExpressionError(f"invalid expression {_quoted(source)}: {exc.msg} {place}") from None
     names: set[str] = set()
     for node in ast.walk(tree):
         if not isinstance(node, _ALLOWED_NODES):
             what = type(node).__name__
             hint = " (attribute access is not allowed)" if isinstance(node, ast.Attribute) else ""
-            raise ExpressionError(f"{what} is not allowed in an expression{hint}: {source!r}")
+            raise ExpressionError(f"{what} is not allowed in an expression{hint}: {_quoted(source)}")
         if isinstance(node, ast.Name):
             if node.id.startswith("_"):
-                raise ExpressionError(f"name {node.id!r} is not allowed (names may not start with '_'): {source!r}")
+                raise ExpressionError(f"name {node.id!r} is not allowed (names may not start with '_'): "
+                                      f"{_quoted(source)}")
             if node.id not in FUNCTIONS:   # a constant's name too: a name the model declares stands for it
                 names.add(node.id)
         elif isinstance(node, ast.Call):
@@ -181,12 +196,12 @@ def compile_expression(text: Any, location=None) -> Expression:
                 raise ExpressionError(
                     f"call to {called!r} is not allowed; allowed functions: {', '.join(sorted(FUNCTIONS))}")
         elif isinstance(node, ast.Constant) and not isinstance(node.value, (int, float, bool)):
-            raise ExpressionError(f"only numeric constants are allowed, got {node.value!r}: {source!r}")
+            raise ExpressionError(f"only numeric constants are allowed, got {_quoted(node.value)}: {_quoted(source)}")
         elif isinstance(node, ast.BinOp) and any(isinstance(side, (ast.List, ast.Tuple))
                                                  for side in (node.left, node.right)):
             raise ExpressionError(
                 f"arithmetic on a list repeats or joins it instead of computing with its numbers; "
-                f"write array([...]) for a vector: {source!r}")
+                f"write array([...]) for a vector: {_quoted(source)}")
     truth = _is_truth(tree.body)
     tree = ast.fix_missing_locations(_PowerToCall().visit(tree))
     code = compile(tree, "<expression>", "eval")

@@ -95,6 +95,41 @@ def _make_loader(file: str):
     return Loader
 
 
+#: values a file may hold once its aliases are expanded: YAML lets an alias repeat a piece written once, and
+#: nine lines of aliases of aliases stand for a billion values, which any use of them (a message quoting one,
+#: a walk over them) would spend hours and all the memory on; a model written out holds a few thousand
+MAX_EXPANDED_VALUES = 1_000_000
+
+
+def expanded_size(data) -> int:
+    """How many values ``data`` holds with every alias written out (each shared piece counted once per use),
+    computed once per distinct piece, so in time linear in the file."""
+    sizes: dict[int, int] = {}
+    stack = [(data, False)]
+    while stack:
+        item, children_done = stack.pop()
+        if id(item) in sizes:
+            continue
+        children = list(item.values()) if isinstance(item, dict) else list(item) if isinstance(item, list) else []
+        if children_done or not children:
+            sizes[id(item)] = 1 + sum(sizes[id(child)] for child in children)
+        else:
+            stack.append((item, True))
+            stack.extend((child, False) for child in children if id(child) not in sizes)
+    return sizes[id(data)]
+
+
+def _check_expansion(data, name: str) -> None:
+    if expanded_size(data) <= MAX_EXPANDED_VALUES:
+        return
+    where, field, size = Location(name, 0, 0), "the file", expanded_size(data)
+    if isinstance(data, LocatedDict):   # the largest field, at its place
+        size, key = max(((expanded_size(value), key) for key, value in data.items()), key=lambda pair: pair[0])
+        where, field = data.value_locations[key], f"field {key!r}"
+    raise ModelError(f"{field} stands, through YAML aliases, for {size:,} values, more than "
+                     f"{MAX_EXPANDED_VALUES:,}: write it out, or alias only pieces that are used a few times", where)
+
+
 def load_yaml(source: str | Path, text: str | None = None) -> Any:
     """Parse a YAML file (or ``text`` named ``source``) into located data.
 
@@ -111,7 +146,10 @@ def load_yaml(source: str | Path, text: str | None = None) -> Any:
         except OSError as exc:
             raise ModelError(f"cannot read the file: {exc.strerror}", Location(name, 0, 0)) from None
     try:
-        return yaml.load(text, Loader=_make_loader(name))  # noqa: S506 - the loader is a SafeLoader subclass
+        data = yaml.load(text, Loader=_make_loader(name))  # noqa: S506 - the loader is a SafeLoader subclass
+    except RecursionError:
+        raise ModelError("the file nests lists or mappings too deeply to be read (a model needs a few levels)",
+                         Location(name, 0, 0)) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         where = _location(name, mark) if mark is not None else Location(name, 0, 0)
@@ -121,3 +159,5 @@ def load_yaml(source: str | Path, text: str | None = None) -> Any:
         raise ModelError(problem, where) from None
     except yaml.YAMLError as exc:
         raise ModelError(f"invalid YAML: {exc}", Location(name, 0, 0)) from None
+    _check_expansion(data, name)
+    return data

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from hybrid import ModelError, ModelWarning, SimulationError, load_model, simulate
+from hybrid.yamlsource import load_yaml
 from conftest import MODELS
 
 GUIDE_FORM = textwrap.dedent("""\
@@ -217,6 +218,43 @@ def test_python_tags_are_refused_and_nothing_runs(tmp_path):
     lines = errors_of(text)
     assert lines[0].startswith("bad.yaml:1:9:") and "!!python" in lines[0]
     assert not marker.exists()
+
+
+def test_a_file_whose_aliases_stand_for_a_billion_values_is_refused_at_once():
+    """Nine lines of aliases of aliases ('billion laughs') stand for 1.1e9 values: 'name: *a8' hung hybrid
+    check (str() of the name); any field so large is refused, at its place, in time linear in the file."""
+    lines = ['a0: &a0 ["x", "x", "x", "x", "x", "x", "x", "x", "x", "x"]']
+    lines += [f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 10)}]" for i in range(1, 9)]
+    text = ("states: [x]\ndescription: {" + ", ".join(lines) + "}\nname: *a8\n"
+            "modes: {a: {flow: {x: '1'}}}\ninitial: {mode: a, state: {x: 0}}\n")
+    (line,) = errors_of(text)
+    size = 1 + sum((10 ** k - 1) // 9 for k in range(2, 11))   # the mapping, and a_i: 1 + 10 size(a_(i-1))
+    assert line.startswith(f"bad.yaml:2:14: field 'description' stands, through YAML aliases, for {size:,} "
+                           f"values, more than 1,000,000")
+    # the count is the one of the values written out: an independent count on a small case
+    from hybrid.yamlsource import expanded_size
+    assert expanded_size([[1, 2], [1, 2]]) == 7
+    shared = [1, 2]
+    assert expanded_size({"a": shared, "b": [shared, shared]}) == 1 + 3 + (1 + 3 + 3)
+    # the models' own anchors are far below the limit
+    for path in sorted(MODELS.glob("*.yaml")):
+        assert expanded_size(load_yaml(path)) < 10_000
+
+
+def test_nesting_deeper_than_python_reads_is_an_error_not_a_traceback():
+    """A description of 2000 nested lists, or an expression of 1000 unary minuses, raised RecursionError out
+    of hybrid check; a 100 000-character expression quoted itself whole in its error."""
+    nested = "[" * 2000 + "]" * 2000
+    assert errors_of(f"states: [x]\ndescription: {nested}\nmodes: {{a: {{flow: {{x: '1'}}}}}}\n"
+                     f"initial: {{mode: a, state: {{x: 0}}}}\n") == [
+        "bad.yaml:0:0: the file nests lists or mappings too deeply to be read (a model needs a few levels)"]
+    for text, message in (("-" * 1000 + "x", "nests too deeply for Python to read; split it into signals"),
+                          ("(" * 100_000 + "x" + ")" * 100_000, "too many nested parentheses")):
+        (line,) = errors_of(f"states: [x]\nmodes: {{a: {{flow: {{x: '{text}'}}}}}}\n"
+                            f"initial: {{mode: a, state: {{x: 0}}}}\n")
+        assert line.startswith("bad.yaml:2:23: mode 'a' flow of 'x': ") and message in line
+        assert len(line) < 400 and f"({len(text):,} characters)" in line
+    assert load_yaml("ok.yaml", text="a: " + "-" * 150 + "x\n")["a"].count("-") == 150
 
 
 def test_untrusted_module_reference_is_refused():
