@@ -14,7 +14,7 @@ import sys
 import warnings
 
 from .errors import ModelError, SimulationError
-from .model import ModelWarning
+from .model import ModelWarning, is_number
 from .outputs import FIGURE_SUFFIXES, OutputError, check_outputs, write_or_rescue
 
 #: exit code of a run that stopped with status 'error'
@@ -124,8 +124,10 @@ def cmd_simulate(args) -> int:
     return exit_code(written, trace)
 
 
-def _read_run(path) -> dict:
-    """The JSON of ``hybrid simulate --json`` named by ``--trace``."""
+def _read_run(path, model) -> dict:
+    """The JSON of ``hybrid simulate --json`` named by ``--trace``, checked against ``model``: what the graph
+    reads of it (the events' transitions, the timeline's modes, the time in each mode) must be there, of the
+    right kind, and name the model's own transitions and modes."""
     try:
         with open(path) as handle:
             run = json.load(handle)
@@ -133,8 +135,25 @@ def _read_run(path) -> dict:
         raise OutputError(f"--trace {path}: {exc.strerror}") from None
     except json.JSONDecodeError as exc:
         raise OutputError(f"--trace {path}:{exc.lineno}:{exc.colno}: not JSON ({exc.msg})") from None
+    except RecursionError:
+        raise OutputError(f"--trace {path}: nests too deeply to be a run written by 'hybrid simulate --json'") from None
+    written = "written by 'hybrid simulate --json'"
     if not isinstance(run, dict) or not isinstance(run.get("events"), list):
-        raise OutputError(f"--trace {path}: not a run written by 'hybrid simulate --json' (no 'events' list)")
+        raise OutputError(f"--trace {path}: not a run {written} (no 'events' list)")
+    transitions = {tr.name for tr in model.transitions}
+    for index, event in enumerate(run["events"]):
+        if not isinstance(event, dict) or event.get("name") not in transitions:
+            name = event.get("name") if isinstance(event, dict) else event
+            raise OutputError(f"--trace {path}: event {index} is {name!r}, not a transition of model "
+                              f"{model.name!r}; give a run of this model, {written}")
+    for index, stay in enumerate(run.get("timeline", [])):
+        if not isinstance(stay, dict) or stay.get("mode") not in model.modes:
+            raise OutputError(f"--trace {path}: timeline entry {index} is not a stay in a mode of model "
+                              f"{model.name!r}; give a run of this model, {written}")
+    times = run.get("time_in_modes", {})
+    if not isinstance(times, dict) or any(m not in model.modes or not is_number(v) for m, v in times.items()):
+        raise OutputError(f"--trace {path}: 'time_in_modes' is not a number of seconds for modes of model "
+                          f"{model.name!r}; give a run of this model, {written}")
     return run
 
 
@@ -147,7 +166,7 @@ def cmd_graph(args) -> int:
     model = _load(args.model, args.allow_module)
     if not to_stdout:
         check_outputs(args, {"--output": False})
-    run = _read_run(args.trace) if args.trace else None
+    run = _read_run(args.trace, model) if args.trace else None
     if to_stdout:
         if args.format == "graphml":
             to_graphml(model, sys.stdout.buffer, run)

@@ -267,3 +267,26 @@ def test_set_takes_an_infinite_parameter_as_a_model_file_may_and_refuses_nan(tmp
             assert code == 3
     assert main(["simulate", str(model), "--t-end", "1", "--set", "p=NaN"]) == 2
     assert "parameter 'p' cannot be nan" in capsys.readouterr().err
+
+
+def test_a_trace_of_another_model_or_not_of_a_run_is_refused_naming_what_is_wrong(tmp_path, capsys):
+    """The run's events, timeline and times were taken as they came: a bouncing ball's run annotated the
+    thermostat with nothing, a time given as text raised ValueError from a format, 100 000 nested lists
+    RecursionError from json."""
+    simulate(MODELS / "examples/bouncing_ball.yaml", 2.0).to_json(tmp_path / "ball.json")
+    simulate(THERMOSTAT, 3.0).to_json(tmp_path / "ok.json")
+    good = json.loads((tmp_path / "ok.json").read_text())
+    cases = {
+        "ball": (None, "event 0 is 'bounce', not a transition of model 'thermostat'"),
+        "deep": ("[" * 100_000 + "]" * 100_000, "nests too deeply"),
+        "time": (json.dumps({**good, "time_in_modes": {"on": "1 s"}}), "'time_in_modes' is not a number"),
+        "mode": (json.dumps({**good, "timeline": [{"mode": "nowhere", "t0": 0, "t1": 1}]}),
+                 "timeline entry 0 is not a stay in a mode of model 'thermostat'"),
+    }
+    for name, (text, message) in cases.items():
+        path = tmp_path / ("ball.json" if text is None else f"{name}.json")
+        if text is not None:
+            path.write_text(text)
+        assert main(["graph", THERMOSTAT, "--format", "dot", "-o", "-", "--trace", str(path)]) == 2
+        assert message in capsys.readouterr().err
+    assert main(["graph", THERMOSTAT, "--format", "dot", "-o", "-", "--trace", str(tmp_path / "ok.json")]) == 0
