@@ -818,11 +818,12 @@ def _initial_values(model: Automaton, initial: Mapping | None):
 
 
 def _initial_number(name: str, value) -> float:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
+        raise SimulationError(f"initial value of state {name!r} must be a number, got {value!r}")
     try:
         number = float(value)
-    except (TypeError, ValueError, OverflowError):   # an int too large for a float is a number, not finite
-        kind = "a finite number" if is_number(value) else "a number"
-        raise SimulationError(f"initial value of state {name!r} must be {kind}, got {value!r}") from None
+    except OverflowError:   # an int too large for a float is a number, not finite
+        raise SimulationError(f"initial value of state {name!r} must be a finite number, got {value!r}") from None
     if not math.isfinite(number):
         raise SimulationError(f"initial value of state {name!r} must be a finite number, got {value!r}")
     return number

@@ -434,6 +434,10 @@ def test_an_initial_state_given_to_simulate_must_be_a_finite_number():
     for bad in (math.nan, math.inf, 10 ** 400):
         with pytest.raises(SimulationError, match="initial value of state 'h' must be a finite number"):
             simulate(model, 1.0, initial={"h": bad})
+    for bad in ("1", True, None, [1.0]):   # the text "1" and True were taken as 1.0
+        with pytest.raises(SimulationError, match="initial value of state 'h' must be a number, got"):
+            simulate(model, 1.0, initial={"state": {"h": bad}})
+    assert simulate(model, 0.1, initial={"h": np.float32(2.0)}).at(0.0)[0] == 2.0
 
 
 def test_solver_options_are_checked_where_they_are_given():
