@@ -1,6 +1,7 @@
 """The vnav command on short runs."""
 
 import json
+import math
 
 import pytest
 
@@ -118,6 +119,21 @@ def test_run_refuses_a_negative_hold_period_and_a_zero_end_time():
         run(MODELS / "scenarios" / "test2.yaml", "dynamical", sampled=-0.1)
     with pytest.raises(ValueError, match="t_end must be a positive"):
         run(MODELS / "scenarios" / "test2.yaml", "dynamical", t_end=0.0)
+    with pytest.raises(ValueError, match="t_end must be a positive"):   # True ran for 1 s
+        run(MODELS / "scenarios" / "test2.yaml", "dynamical", t_end=True)
+
+
+def test_the_metrics_grid_step_must_be_a_positive_number_of_seconds():
+    """dt=0 raised ZeroDivisionError, dt=-1 gave metrics of one sample (a path of length 0), nan a numpy
+    error."""
+    from vnav.metrics import run_metrics
+    from vnav.runner import run
+    scenario, trace = run(MODELS / "scenarios" / "test2.yaml", "dynamical", t_end=0.5)
+    for dt in (0, -1, math.nan, True):
+        with pytest.raises(ValueError, match="dt: the grid step must be a number of seconds > 0"):
+            run_metrics(scenario, trace, "dynamical", dt=dt)
+    fine, coarse = (run_metrics(scenario, trace, "dynamical", dt=dt)["path_length_m"] for dt in (0.01, 0.1))
+    assert fine == pytest.approx(coarse, rel=1e-3) and fine > 0
 
 
 def test_an_animation_that_is_not_a_gif_is_refused_before_the_run(tmp_path, capsys, monkeypatch):

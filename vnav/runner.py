@@ -135,10 +135,10 @@ def run(scenario: Scenario | str | Path, strategy: str = "dynamical", *, sampled
     -------
     (Scenario, hybrid.Trace)
     """
-    if sampled is not None and not (isinstance(sampled, (int, float)) and math.isfinite(sampled) and sampled >= 0):
+    if sampled is not None and not (is_number(sampled) and math.isfinite(sampled) and sampled >= 0):
         raise ValueError(f"sampled: the hold period must be a number of seconds >= 0 (0 or None: continuous "
                          f"control), got {sampled!r}")
-    if t_end is not None and not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0):
+    if t_end is not None and not (is_number(t_end) and math.isfinite(t_end) and t_end > 0):
         raise ValueError(f"t_end must be a positive number of seconds (None: the scenario's), got {t_end!r}")
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
