@@ -144,3 +144,18 @@ def test_a_sweep_with_the_sonar_ring_over_seeds_repeats_a_seed_exactly_and_varie
     assert first == {**again} and first["sensing"] == "sonar" and float(first["sonar_noise_m"]) == 0.01
     assert float(first["sonar_margin_m"]) == 0.03   # 3 sigma (vnav.runner.sonar_margin)
     assert first["min_clearance_m"] != other["min_clearance_m"]
+
+
+def test_a_sweep_of_more_runs_than_max_runs_is_refused_before_its_values_are_made(monkeypatch, capsys):
+    """--set lambda_vs=1e-9:1:1e-9 built a billion values (all the memory) before anything said no."""
+    monkeypatch.setattr(vnav.sweep, "run_one", lambda *a: (_ for _ in ()).throw(AssertionError("ran")))
+    with pytest.raises(SystemExit) as usage:
+        main(["sweep", FREE, "--strategy", "vs", "--set", "lambda_vs=1e-9:1:1e-9", "--quiet"])
+    assert usage.value.code == 2 and "the range '1e-9:1:1e-9' holds 999,999,999 values" in capsys.readouterr().err
+    # each range allowed, their product not: 2 strategies x 1000 x 100 runs
+    assert main(["sweep", FREE, "--strategy", "vs", "oa", "--set", "lambda_vs=0:1:0.001",
+                 "--set", "tau_vs=1:101", "--quiet"]) == 2
+    assert (f"the sweep would make 200,000 runs (1 scenarios x 2 strategies x 1000 lambda_vs x 100 tau_vs), "
+            f"more than {vnav.sweep.MAX_RUNS:,}") in capsys.readouterr().err
+    with pytest.raises(ValueError, match="would make 200,000 runs"):
+        sweep([FREE], ["vs", "oa"], {"lambda_vs": [0.1] * 1000, "tau_vs": [1.0] * 100}, progress=False)

@@ -12,7 +12,7 @@ from hybrid.cli import RUN_ERROR, exit_code, run_command, whole_number
 from hybrid.outputs import check_outputs, json_text, write_or_rescue
 
 from .runner import MODELS, SOLVER, STRATEGIES, CONTROLLERS
-from .sweep import default_jobs
+from .sweep import MAX_RUNS, default_jobs
 
 
 def _write_json(option, path, data) -> bool:
@@ -196,6 +196,9 @@ def _span(name: str, part: str) -> list[float]:
     count = math.ceil((stop - start) / step - 1e-9)
     if count < 1:
         raise argparse.ArgumentTypeError(f"--set {name}: the range {part!r} holds no value (STOP is excluded)")
+    if count > MAX_RUNS:   # counted before the values are made (0:1:1e-9 would be a billion of them)
+        raise argparse.ArgumentTypeError(f"--set {name}: the range {part!r} holds {count:,} values, more runs "
+                                         f"than a sweep makes ({MAX_RUNS:,}); give a larger STEP")
     return [start + k * step for k in range(count)]
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import itertools
+import math
 import os
 import signal
 import warnings
@@ -68,12 +69,22 @@ class SweepInterrupted(Exception):
         self.rows, self.total = rows, total
 
 
+#: runs one sweep may make: a run takes seconds, so more is a mistyped range (0:1:1e-9 held a billion values,
+#: and building them took all the memory)
+MAX_RUNS = 100_000
+
+
 def check(scenarios, strategies, values: dict) -> dict:
     """Load every scenario and every strategy's model before anything runs: the first bad file,
-    strategy or parameter name is a ValueError (a scenario's names its file, line and field).
-    Returns each scenario's name by its path."""
+    strategy or parameter name is a ValueError (a scenario's names its file, line and field), as is a sweep
+    of more than MAX_RUNS runs.  Returns each scenario's name by its path."""
     from .runner import check_params, check_values, load, scenario_params, strategy_model
     from .scenario import Scenario, load_scenario
+    runs = len(scenarios) * len(strategies) * math.prod(len(options) for options in values.values())
+    if runs > MAX_RUNS:
+        raise ValueError(f"the sweep would make {runs:,} runs ({len(scenarios)} scenarios x {len(strategies)} "
+                         f"strategies x {' x '.join(f'{len(v)} {n}' for n, v in values.items())}), more than "
+                         f"{MAX_RUNS:,}; sweep fewer values")
     names = {}
     for path in scenarios:
         scene = path if isinstance(path, Scenario) else load_scenario(path)
