@@ -275,9 +275,9 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
         if getattr(guard, "truth", False):
             r.error(r.where(body, "guard"), f"transition '{name}': guard {guard.source!r} is a condition (true or "
                                             f"false, 1 or 0: it jumps onto zero, never through it, so its "
-                                            f"instant is not located and a rising one never fires); a guard is a quantity whose "
-                                            f"zero crossing is the event, e.g. 'x - 1' with direction: rising "
-                                            f"for x reaching 1; a condition belongs in 'when'")
+                                            f"instant is not located and a rising one never fires); a guard is "
+                                            f"a quantity whose zero crossing is the event, e.g. 'x - 1' with "
+                                            f"direction: rising for x reaching 1; a condition belongs in 'when'")
         when = r.function(body, "when", f"transition '{name}' when") if "when" in body else None
         direction = body.get("direction", "either")
         if direction not in DIRECTIONS:

@@ -120,9 +120,10 @@ def expanded_size(data) -> int:
 
 
 def _check_expansion(data, name: str) -> None:
-    if expanded_size(data) <= MAX_EXPANDED_VALUES:
+    size = expanded_size(data)
+    if size <= MAX_EXPANDED_VALUES:
         return
-    where, field, size = Location(name, 0, 0), "the file", expanded_size(data)
+    where, field = Location(name, 0, 0), "the file"
     if isinstance(data, LocatedDict):   # the largest field, at its place
         size, key = max(((expanded_size(value), key) for key, value in data.items()), key=lambda pair: pair[0])
         where, field = data.value_locations[key], f"field {key!r}"
