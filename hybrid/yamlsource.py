@@ -143,9 +143,16 @@ def load_yaml(source: str | Path, text: str | None = None) -> Any:
     name = str(source)
     if text is None:
         try:
-            text = Path(source).read_text(encoding="utf-8")
+            raw = Path(source).read_bytes()
         except OSError as exc:
             raise ModelError(f"cannot read the file: {exc.strerror}", Location(name, 0, 0)) from None
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:   # at the line and column of the first byte that is not UTF-8
+            line_start = raw.rfind(b"\n", 0, exc.start) + 1
+            where = Location(name, raw.count(b"\n", 0, exc.start) + 1, exc.start - line_start + 1)
+            raise ModelError(f"the file is not UTF-8 text (byte 0x{raw[exc.start]:02x} here); save it as UTF-8",
+                             where) from None
     try:
         data = yaml.load(text, Loader=_make_loader(name))  # noqa: S506 - the loader is a SafeLoader subclass
     except RecursionError:

@@ -257,6 +257,19 @@ def test_nesting_deeper_than_python_reads_is_an_error_not_a_traceback():
     assert load_yaml("ok.yaml", text="a: " + "-" * 150 + "x\n")["a"].count("-") == 150
 
 
+def test_a_file_that_is_not_utf8_is_an_error_at_its_first_bad_byte(tmp_path):
+    """A Latin-1 description raised UnicodeDecodeError out of hybrid check (and vnav run for a scenario)."""
+    path = tmp_path / "latin.yaml"
+    path.write_bytes(b'states: [x]\ndescription: "caf\xe9"\nmodes: {a: {flow: {x: "1"}}}\n'
+                     b'initial: {mode: a, state: {x: 0}}\n')
+    with pytest.raises(ModelError) as info:
+        load_model(path)
+    assert info.value.lines == [f"{path}:2:18: the file is not UTF-8 text (byte 0xe9 here); save it as UTF-8"]
+    path.write_bytes("states: [x]\ndescription: \"café\"\nmodes: {a: {flow: {x: '1'}}}\n"
+                     "initial: {mode: a, state: {x: 0}}\n".encode("utf-8"))
+    assert load_yaml(path)["description"] == "café" and load_model(path).name == "latin"
+
+
 def test_untrusted_module_reference_is_refused():
     lines = errors_of(GUIDE_FORM.replace('"-a*x"', '"os:system"'))
     assert any("module 'os' is not trusted" in line for line in lines), lines
