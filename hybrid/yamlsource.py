@@ -47,6 +47,11 @@ class LocatedList(list):
 
 
 _BOOL = re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$")
+#: YAML 1.2 (core schema) floats: a dot or an exponent (1.5, .5, 1., 1e-3, 2E5, -1e+2), or .inf, .nan
+_FLOAT = re.compile(r"""^(?:[-+]?(?:[0-9]+\.[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?
+                        |[-+]?[0-9]+[eE][-+]?[0-9]+
+                        |[-+]?\.(?:inf|Inf|INF)
+                        |\.(?:nan|NaN|NAN))$""", re.X)
 
 
 def _location(file: str, mark) -> Location:
@@ -59,11 +64,15 @@ def _make_loader(file: str):
 
     # YAML 1.2 booleans: only true/false.  YAML 1.1 would read the mode names
     # 'on', 'off', 'yes', 'no' as booleans.
+    # and YAML 1.2 floats: 1e-3 is a number (YAML 1.1 wants a dot and a signed exponent, 1.0e-3, and read
+    # 1e-3 as the text '1e-3', which every numeric field then refused)
     Loader.yaml_implicit_resolvers = {
-        first: [(tag, regexp) for tag, regexp in resolvers if tag != "tag:yaml.org,2002:bool"]
+        first: [(tag, regexp) for tag, regexp in resolvers
+                if tag not in ("tag:yaml.org,2002:bool", "tag:yaml.org,2002:float")]
         for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
     }
     Loader.add_implicit_resolver("tag:yaml.org,2002:bool", _BOOL, list("tTfF"))
+    Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT, list("-+0123456789."))
 
     def construct_mapping(loader, node, deep=False):
         result = LocatedDict()

@@ -270,6 +270,17 @@ def test_a_file_that_is_not_utf8_is_an_error_at_its_first_bad_byte(tmp_path):
     assert load_yaml(path)["description"] == "café" and load_model(path).name == "latin"
 
 
+def test_numbers_in_exponent_form_are_numbers_as_in_yaml_1_2():
+    """YAML 1.1 wants a dot and a signed exponent (1.0e-3): 'rtol: 1e-9' and 'k: 1e-3' were read as text and
+    refused ("must be a number, got '1e-9'")."""
+    model = load_model("sci.yaml", text="states: [x]\nparams: {k: 1e-3, j: 2E5, n: -1e+2}\noptions: {rtol: 1e-9}\n"
+                                        "modes: {a: {flow: {x: 'k'}}}\ninitial: {mode: a, state: {x: 0}}\n")
+    assert model.params == {"k": 0.001, "j": 200000.0, "n": -100.0} and model.options["rtol"] == 1e-9
+    assert simulate(model, 2.0).final_state["x"] == pytest.approx(0.002)
+    values = load_yaml("v.yaml", text="v: [1.5, .5, 1., 1.0e-3, 1, 0x1F, .inf, abc, 1e, e5, '1e3', 1.2.3]\n")["v"]
+    assert values[:7] == [1.5, 0.5, 1.0, 0.001, 1, 31, math.inf] and values[7:] == ["abc", "1e", "e5", "1e3", "1.2.3"]
+
+
 def test_untrusted_module_reference_is_refused():
     lines = errors_of(GUIDE_FORM.replace('"-a*x"', '"os:system"'))
     assert any("module 'os' is not trusted" in line for line in lines), lines
