@@ -4,7 +4,8 @@ Run:  python benchmarks/bench_profile.py [--t-end 30] [--scenario models/scenari
 
 Profiles (cProfile) dynamical sequencing on the scenario three ways — exact sensing, the sonar ring
 without noise, the sonar ring with 1 cm noise (a firing every 40 ms: many self-loop events) — and
-prints, for each, the wall time without the profiler, the number of events, and the share of the
+prints, for each, the wall time without the profiler, the wall time of its metrics (``run_metrics``: the
+model evaluated on a 10 ms grid) against the run's, the number of events, and the share of the
 profiled time spent in solve_ivp, in the engine's check of guards carried across zero by a reset
 (``_jumped``) and in the vnav geometry of proximity and occlusion (called from both, so the shares
 overlap).  Shares are ratios measured in the same run, so they mean something on a shared machine
@@ -25,6 +26,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from vnav.metrics import run_metrics  # noqa: E402
 from vnav.runner import run  # noqa: E402
 from vnav.scenario import load_scenario  # noqa: E402
 
@@ -44,11 +46,15 @@ def main(argv=None) -> int:
     cases = {"exact": base, "sonar": dataclasses.replace(base, sensing="sonar", sonar_noise=0.0),
              "sonar, 1 cm noise": dataclasses.replace(base, sensing="sonar", sonar_noise=0.01)}
     print(f"{base.name}, dynamical sequencing, {args.t_end:g} s simulated")
-    print(f"{'sensing':20s} {'wall [s]':>9s} {'events':>7s} {'solve_ivp':>10s} {'_jumped':>8s} {'sensors':>8s}")
+    print(f"{'sensing':20s} {'wall [s]':>9s} {'metrics':>8s} {'events':>7s} {'solve_ivp':>10s} {'_jumped':>8s} "
+          f"{'sensors':>8s}")
     for name, scenario in cases.items():
         start = time.perf_counter()
-        _, trace = run(scenario, "dynamical", t_end=args.t_end)
+        ran, trace = run(scenario, "dynamical", t_end=args.t_end)
         wall = time.perf_counter() - start
+        start = time.perf_counter()
+        run_metrics(ran, trace, "dynamical")
+        metrics = (time.perf_counter() - start) / wall
         profile = cProfile.Profile()
         profile.enable()
         run(scenario, "dynamical", t_end=args.t_end)
@@ -58,7 +64,8 @@ def main(argv=None) -> int:
         shares = [cumulative(stats, "solve_ivp") / total, cumulative(stats, "_jumped", "engine") / total,
                   sum(cumulative(stats, f, "sensors") for f in ("proximity_exact", "sonar_proximity",
                                                                   "occlusion_candidates")) / total]
-        print(f"{name:20s} {wall:9.2f} {len(trace.events):7d} " + " ".join(f"{100 * s:9.1f}%" for s in shares))
+        print(f"{name:20s} {wall:9.2f} {metrics:7.2f}x {len(trace.events):7d} "
+              + " ".join(f"{100 * s:9.1f}%" for s in shares))
     return 0
 
 

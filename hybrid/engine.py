@@ -210,7 +210,7 @@ class _Run:
             if out.shape != (len(self.model.states),):
                 raise UserFunctionError(f"mode {mode.name!r} flow",
                                         ValueError(f"returned {out.size} values for {len(self.model.states)} states"), t)
-        if not np.all(np.isfinite(out)):
+        if not np.isfinite(out).all():   # the method: np.all dispatches through Python at every evaluation
             bad = [s for s, v in zip(self.model.states, out) if not np.isfinite(v)]
             raise UserFunctionError(f"mode {mode.name!r} flow", FloatingPointError(f"non-finite derivative of {bad}"), t)
         return out

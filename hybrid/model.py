@@ -151,6 +151,9 @@ class Transition:
         return self.period is not None
 
 
+_UNSET = object()
+
+
 class Namespace(Mapping):
     """Values visible to model functions at one instant.
 
@@ -183,10 +186,9 @@ class Namespace(Mapping):
         return {k: self._values[k] for k in self.automaton.params}
 
     def __getitem__(self, name: str):
-        try:
-            return self._values[name]
-        except KeyError:
-            pass
+        value = self._values.get(name, _UNSET)   # not try/except: a miss (a signal not computed yet) is common
+        if value is not _UNSET:
+            return value
         function = self.mode.outputs.get(name) if self.mode is not None else None
         if function is None:
             function = self.automaton.signals.get(name)

@@ -84,6 +84,16 @@ class Segment:
             return self.x[-1].copy() if t >= self.t1 else self.x[0].copy()
         return np.asarray(self.solution(t), dtype=float)
 
+    def at_many(self, times) -> np.ndarray:
+        """The states at ``times`` (1-D), one row each: :meth:`at` with one call of the dense output, which
+        may differ from it in the last bit (a matrix product where :meth:`at` takes a vector one)."""
+        times = np.asarray(times, dtype=float).reshape(-1)
+        if self.solution is None or self.t0 == self.t1:
+            return np.where((times >= self.t1)[:, None], self.x[-1], self.x[0]).astype(float)
+        if times.size == 0:
+            return np.empty((0, self.x.shape[1]))
+        return np.asarray(self.solution(times), dtype=float).reshape(self.x.shape[1], times.size).T
+
 
 class Trace:
     """What :func:`hybrid.simulate` returns.
@@ -196,6 +206,23 @@ class Trace:
         """The state at any ``t`` of the run, from the dense output."""
         return self.segment_at(t).at(t)
 
+    def states_at(self, times) -> tuple[list, np.ndarray]:
+        """The segment in force at each of ``times`` (as :meth:`segment_at`) and the states there, one row
+        each: :meth:`at` for many instants, each segment's dense output called once on its instants."""
+        times = np.asarray(times, dtype=float).reshape(-1)
+        if not self.segments:
+            raise ValueError("the trace is empty")
+        outside = ~((times >= self.segments[0].t0) & (times <= self.final_t))   # nan too
+        if outside.any():
+            raise ValueError(f"t={times[outside][0]} is outside the run [{self.segments[0].t0}, {self.final_t}]")
+        starts = np.array([seg.t0 for seg in self.segments])
+        index = np.maximum(np.searchsorted(starts, times, side="right") - 1, 0)
+        states = np.empty((times.size, len(self.state_names)))
+        for i in np.unique(index):
+            where = index == i
+            states[where] = self.segments[i].at_many(times[where])
+        return [self.segments[i] for i in index], states
+
     def mode_at(self, t: float) -> str:
         return self.segment_at(t).mode
 
@@ -239,9 +266,9 @@ class Trace:
                 for ti, xi in zip(seg.t, seg.x):
                     values.append(fn(model.namespace(seg.mode, ti, xi, seg.discrete, self.params)))
         else:
-            for ti in np.atleast_1d(t):
-                seg = self.segment_at(float(ti))
-                values.append(fn(model.namespace(seg.mode, ti, seg.at(ti), seg.discrete, self.params)))
+            times = np.atleast_1d(np.asarray(t, dtype=float))
+            for ti, seg, xi in zip(times, *self.states_at(times)):
+                values.append(fn(model.namespace(seg.mode, ti, xi, seg.discrete, self.params)))
         return np.array(values)
 
     def resample(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -250,7 +277,7 @@ class Trace:
             raise ValueError(f"dt must be a finite number of seconds > 0, got {dt!r}")
         grid = np.arange(self.segments[0].t0, self.final_t + 0.5 * dt, dt)
         grid = grid[grid <= self.final_t]
-        return grid, np.array([self.at(ti) for ti in grid])
+        return grid, self.states_at(grid)[1]
 
     # -- export ---------------------------------------------------------------
     def to_dict(self) -> dict:

@@ -851,3 +851,24 @@ initial: {mode: a, state: {x: 0}}
         simulate(m, 1e7 + 1e-6, t0=1e7)
     trace = simulate(m, 1e-8 + 1e-12, zeno_window=0.0)   # near t = 0 the same period is fine: 100 ticks
     assert trace.final_discrete["n"] == 100 and trace.events[-1].t == pytest.approx(1e-8, rel=1e-12)
+
+
+@pytest.mark.parametrize("example, t_end", [("bouncing_ball.yaml", 3.0), ("thermostat.yaml", 30.0)])
+def test_states_at_many_instants_are_those_of_each_instant_in_turn(example, t_end):
+    """``Trace.states_at`` calls each segment's dense output once on its instants (the metrics' grid, resample,
+    evaluate): the segments and states of ``segment_at`` and ``at``, event instants included (right-continuous),
+    in any order."""
+    trace = simulate(MODELS / "examples" / example, t_end)
+    assert len(trace.events) >= 3
+    times = np.concatenate([np.linspace(0.0, trace.final_t, 397), [e.t for e in trace.events]])
+    times = np.random.default_rng(0).permutation(times)
+    segments, states = trace.states_at(times)
+    assert [seg is trace.segment_at(t) for seg, t in zip(segments, times)] == [True] * len(times)
+    one_by_one = np.array([trace.at(t) for t in times])
+    assert states.shape == one_by_one.shape
+    np.testing.assert_allclose(states, one_by_one, rtol=1e-14, atol=1e-14)
+    grid, resampled = trace.resample(0.1)
+    np.testing.assert_allclose(resampled, [trace.at(t) for t in grid], rtol=1e-14, atol=1e-14)
+    for bad in ([-1.0], [trace.final_t + 1.0], [math.nan]):
+        with pytest.raises(ValueError, match="outside the run"):
+            trace.states_at(bad)

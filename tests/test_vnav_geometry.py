@@ -188,3 +188,40 @@ def test_the_stacked_interaction_matrix_is_the_rows_of_each_point_exactly():
         z = rng.uniform(0.3, 8.0, n)
         stacked = np.vstack([point_interaction(x, y, d) for x, y, d in zip(X, Y, z)])
         assert np.array_equal(interaction_matrix(X, Y, z), stacked)
+
+
+def test_camera_frame_and_features_of_random_points_match_a_rotation_written_out():
+    """to_camera_frame and features fill their arrays in place (no column_stack at every evaluation): the
+    camera frame is the world offset turned by -φ (depth z along the optical axis, y to its left), x the
+    height below the camera; s interleaves X and Y."""
+    from vnav.camera import features, to_camera_frame
+    rng = np.random.default_rng(7)
+    for n in (1, 4, 6):
+        points = rng.uniform([-5, -5, 0], [5, 5, 1.5], (n, 3))
+        position, phi, h = rng.uniform(-2, 2, 2), rng.uniform(-math.pi, math.pi), 0.4
+        frame = to_camera_frame(points, position, phi, h)
+        for p, (x, y, z) in zip(points, frame):
+            dx, dy = p[0] - position[0], p[1] - position[1]
+            assert z == pytest.approx(math.cos(phi) * dx + math.sin(phi) * dy, abs=1e-12)
+            assert y == pytest.approx(-math.sin(phi) * dx + math.cos(phi) * dy, abs=1e-12)
+            assert x == h - p[2]
+        X, Y = rng.normal(size=n), rng.normal(size=n)
+        assert features(X, Y).tolist() == [v for pair in zip(X, Y) for v in pair]
+
+
+def test_a_snapshot_computes_each_quantity_once_and_keeps_it_per_instant():
+    """Snapshot quantities are computed on first use and kept (``vnav.system.lazy``, cached_property without
+    its lock): a second read is the same object, another snapshot computes its own."""
+    from vnav.system import Snapshot, lazy
+    calls = []
+
+    class Probe:
+        @lazy
+        def value(self):
+            """doc of value"""
+            calls.append(self)
+            return [len(calls)]
+
+    a, b = Probe(), Probe()
+    assert a.value is a.value and a.value == [1] and b.value == [2] and calls == [a, b]
+    assert Probe.value.__doc__ == "doc of value" and isinstance(Snapshot.J_vs, lazy)

@@ -70,11 +70,15 @@ class Landmark:
 
 def to_camera_frame(points: np.ndarray, position, phi: float, camera_height: float) -> np.ndarray:
     """Camera-frame coordinates ``(x_C, y_C, z_C)`` of world points, shape (n, 3)."""
-    d = np.asarray(points)[:, :2] - np.asarray(position)
-    z = d[:, 0] * np.cos(phi) + d[:, 1] * np.sin(phi)
-    y = -d[:, 0] * np.sin(phi) + d[:, 1] * np.cos(phi)
-    x = camera_height - np.asarray(points)[:, 2]
-    return np.column_stack([x, y, z])
+    points = np.asarray(points)
+    d = points[:, :2] - np.asarray(position)
+    c, s = np.cos(phi), np.sin(phi)
+    dx, dy = d[:, 0], d[:, 1]
+    out = np.empty((len(points), 3))
+    out[:, 0] = camera_height - points[:, 2]
+    out[:, 1] = -dx * s + dy * c
+    out[:, 2] = dx * c + dy * s
+    return out
 
 
 def project(points: np.ndarray, position, phi: float, camera_height: float):
@@ -121,7 +125,10 @@ def interaction_matrix(X, Y, z) -> np.ndarray:
 
 def features(X, Y) -> np.ndarray:
     """The feature vector ``s = (X_1, Y_1, ..., X_n, Y_n)``."""
-    return np.column_stack([X, Y]).reshape(-1)
+    X, Y = np.asarray(X, dtype=float), np.asarray(Y, dtype=float)
+    s = np.empty(2 * X.size)
+    s[0::2], s[1::2] = X.reshape(-1), Y.reshape(-1)
+    return s
 
 
 def visible(X, Y, z, camera: Camera) -> np.ndarray:

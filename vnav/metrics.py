@@ -111,17 +111,13 @@ def sample_grid(trace, dt, quantities: dict):
         raise ValueError(f"dt: the grid step must be a number of seconds > 0, got {dt!r}")
     grid = np.append(np.arange(trace.segments[0].t0, trace.final_t, dt), trace.final_t)
     model = trace.automaton
-    states, modes = [], []
+    segments, states = trace.states_at(grid)
     values = {name: [] for name in quantities}
-    for t in grid:
-        seg = trace.segment_at(float(t))
-        x = seg.at(float(t))
+    for t, seg, x in zip(grid, segments, states):
         ns = model.namespace(seg.mode, float(t), x, seg.discrete, trace.params)
-        states.append(x)
-        modes.append(seg.mode)
         for name, function in quantities.items():
             values[name].append(function(ns))
-    return grid, np.array(states), modes, values
+    return grid, states, [seg.mode for seg in segments], values
 
 
 def _control(ns):

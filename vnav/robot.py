@@ -63,9 +63,10 @@ def camera_pose(state, geometry: Geometry) -> tuple[np.ndarray, float]:
     """World position of the camera centre C and its heading ``theta + pan``."""
     x, y, theta, pan = state[:4]
     phi = theta + pan
+    cos_phi, sin_phi = np.cos(phi), np.sin(phi)
     px, py = x + geometry.Dx * np.cos(theta), y + geometry.Dx * np.sin(theta)
-    cx = px + geometry.Cx * np.cos(phi) - geometry.Cy * np.sin(phi)
-    cy = py + geometry.Cx * np.sin(phi) + geometry.Cy * np.cos(phi)
+    cx = px + geometry.Cx * cos_phi - geometry.Cy * sin_phi
+    cy = py + geometry.Cx * sin_phi + geometry.Cy * cos_phi
     return np.array([cx, cy]), float(phi)
 
 

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
 
@@ -22,6 +21,25 @@ from .camera import Camera, features, interaction_matrix, project
 from .robot import Geometry, camera_pose, jacobian
 from .sensors import (Occlusion, Proximity, occlusion_candidates, path_errors, proximity_exact, select_occlusion,
                       sonar_proximity, sonar_ring)
+
+class lazy:
+    """A property computed on first use and kept in the instance, like :func:`functools.cached_property`
+    without its lock: Python 3.11's takes an ``RLock`` on every first use, and a snapshot computes a few
+    dozen quantities once each, at every point the solver evaluates (3.12 dropped the lock)."""
+
+    def __init__(self, function):
+        self.function, self.name = function, function.__name__
+        self.__doc__ = function.__doc__
+
+    def __set_name__(self, owner, name):
+        self.name = name
+
+    def __get__(self, instance, owner=None):
+        if instance is None:
+            return self
+        value = instance.__dict__[self.name] = self.function(instance)
+        return value
+
 
 #: the gains of the vnav models, the same in every model file (a test keeps them equal) and for every test
 DEFAULT_GAINS = {
@@ -118,49 +136,49 @@ class Snapshot:
         return Snapshot(self.ctx, self.t, self.state, **fields)
 
     # -- robot and camera -----------------------------------------------------
-    @cached_property
+    @lazy
     def J_r(self):
         g = self.ctx.geometry
         return jacobian(self.state[3], g.Dx, g.Cx, g.Cy)   # eq (1)
 
-    @cached_property
+    @lazy
     def camera_pose(self):
         return camera_pose(self.state, self.ctx.geometry)
 
-    @cached_property
+    @lazy
     def image(self):
         position, phi = self.camera_pose
         return project(self.ctx.landmark_points, position, phi, self.ctx.geometry.camera_height)
 
-    @cached_property
+    @lazy
     def s(self):
         X, Y, _ = self.image
         return features(X, Y)
 
-    @cached_property
+    @lazy
     def L(self):
         return interaction_matrix(*self.image)   # eq (2)
 
-    @cached_property
+    @lazy
     def feature_error_px(self) -> float:
         """Largest distance between a landmark point and its desired position (px)."""
         diff = (self.s - self.ctx.s_star).reshape(-1, 2)
         return float(np.max(np.hypot(diff[:, 0], diff[:, 1])) * self.ctx.camera.focal_px)
 
-    @cached_property
+    @lazy
     def in_view(self) -> bool:
         X, Y, z = self.image
         return bool(np.all(z > 1e-6) and np.all(np.abs(Y) <= self.ctx.camera.y_max))
 
     # -- occlusion ------------------------------------------------------------------
-    @cached_property
+    @lazy
     def occlusion_candidates(self) -> list:
         _, Y, z = self.image
         position, phi = self.camera_pose
         return occlusion_candidates(Y, z, self.ctx.obstacles, position, phi, self.ctx.camera.y_max,
                                     self.ctx.occluder_height)
 
-    @cached_property
+    @lazy
     def nearest_to_track(self) -> Occlusion:
         """The nearest danger worth tracking (Remark 1): an obstacle whose border is within
         ``eps_bord`` of the image side is leaving the image and is skipped, so that a
@@ -168,33 +186,33 @@ class Snapshot:
         eps = self.ctx.eps_bord
         return select_occlusion([c for c in self.occlusion_candidates if c.source < 0 or c.d_bord >= eps])
 
-    @cached_property
+    @lazy
     def occlusion(self) -> Occlusion:
         """The danger avoided: the tracked candidate, or the nearest (Remark 1)."""
         return select_occlusion(self.occlusion_candidates, self.tracked)
 
-    @cached_property
+    @lazy
     def tracked_lost(self) -> bool:
         """The tracked danger is no longer a candidate (it left the image, or went behind the landmark)."""
         return self.tracked is not None and all(c.source != self.tracked for c in self.occlusion_candidates)
 
-    @cached_property
+    @lazy
     def occluded(self) -> bool:
         """An obstacle in the image overlaps the landmark."""
         return any(c.occluded for c in self.occlusion_candidates)
 
-    @cached_property
+    @lazy
     def dYs_dq(self):
         o = self.occlusion
         return tasks.image_row_jacobian(o.Y_s, o.z_s, self.J_r)      # eq (8)
 
-    @cached_property
+    @lazy
     def dYocc_dq(self):
         o = self.occlusion
         return tasks.image_row_jacobian(o.Y_occ, o.z_occ, self.J_r)  # eq (8)
 
     # -- proximity ---------------------------------------------------------------------
-    @cached_property
+    @lazy
     def sonar_readings(self):
         """The 16 readings and the obstacle behind each (section 2.5.1)."""
         x, y, theta = self.state[:3]
@@ -207,7 +225,7 @@ class Snapshot:
         readings, which = self.sonar_readings
         return sonar_proximity(readings, which, self.ctx.obstacles, self.ctx.geometry.body_radius, sensor)
 
-    @cached_property
+    @lazy
     def true_clearance(self) -> float:
         """Distance from the body to the nearest obstacle surface from the geometry, whatever the
         sensing: contact is a fact of the world, not a sensor reading."""
@@ -216,7 +234,7 @@ class Snapshot:
         x, y, theta = self.state[:3]
         return proximity_exact(x, y, theta, self.ctx.obstacles, self.ctx.geometry.body_radius).d_coll
 
-    @cached_property
+    @lazy
     def nearest_proximity(self) -> Proximity:
         """The nearest obstacle (sonar: the smallest reading): what the zone entries and a new
         avoidance use."""
@@ -225,7 +243,7 @@ class Snapshot:
         x, y, theta = self.state[:3]
         return proximity_exact(x, y, theta, self.ctx.obstacles, self.ctx.geometry.body_radius)
 
-    @cached_property
+    @lazy
     def proximity(self) -> Proximity:
         """What collision avoidance acts on; it changes only at events, like the avoided danger of
         Remark 1.  Exact geometry: the obstacle tracked during an avoidance (``coll_track``), else
@@ -238,13 +256,13 @@ class Snapshot:
         return proximity_exact(x, y, theta, self.ctx.obstacles, self.ctx.geometry.body_radius,
                                only=self.coll_tracked)
 
-    @cached_property
+    @lazy
     def side(self) -> float:
         if self._side:
             return float(np.sign(self._side))
         return 1.0 if self.nearest_proximity.theta_det < 0 else -1.0
 
-    @cached_property
+    @lazy
     def path(self):
         """(δ, α, χ) of eq (9)."""
         prox = self.proximity
@@ -253,64 +271,64 @@ class Snapshot:
         return path_errors(prox, self.ctx.d[1], self.side)
 
     # -- task functions ---------------------------------------------------------------
-    @cached_property
+    @lazy
     def J_vs(self):
         return tasks.J_vs(self.ctx.L_star_pinv, self.L, self.J_r)
 
-    @cached_property
+    @lazy
     def e_vs(self):
         return tasks.e_vs(self.s, self.ctx.s_star, self.ctx.L_star_pinv)          # eq (3)
 
-    @cached_property
+    @lazy
     def e_occ(self):
         o = self.occlusion
         return tasks.e_occ(o.d_occ, o.d_bord, self.ctx.D[2])                      # eq (6)
 
-    @cached_property
+    @lazy
     def J_occ(self):
         o = self.occlusion
         return tasks.J_occ(o.d_occ, self.ctx.D[2], o.eps_occ, o.eps_bord, self.dYs_dq, self.dYocc_dq)  # eq (7)
 
-    @cached_property
+    @lazy
     def g_s(self):
         return tasks.g_s(self.s, self.ctx.s_star, self.L, self.J_r)
 
-    @cached_property
+    @lazy
     def e_oa(self):
         return tasks.e_oa(self.J_occ, self.e_occ, self.ctx.gains["beta_oa"], self.g_s,   # eq (5)
                           self.ctx.gains["damping_oa"])
 
-    @cached_property
+    @lazy
     def e_coll(self):
         delta, alpha, _ = self.path
         return tasks.e_coll(self.l_offset, delta, alpha, self.ctx.gains["k_coll"])  # eq (10)
 
-    @cached_property
+    @lazy
     def J_coll(self):
         _, alpha, chi = self.path
         return tasks.J_coll(alpha, chi, self.ctx.gains["k_coll"])                   # eq (12)
 
-    @cached_property
+    @lazy
     def g_occ(self):
         o = self.occlusion
         return tasks.g_occ(o.d_occ, o.eps_occ, self.dYs_dq, self.dYocc_dq, self.ctx.D[2])
 
-    @cached_property
+    @lazy
     def e_ca(self):
         return tasks.e_ca(self.J_coll, self.e_coll, self.ctx.gains["beta_ca"], self.g_occ)  # eq (11)
 
     # -- controllers of section 3.1.1 ---------------------------------------------------
-    @cached_property
+    @lazy
     def qdot_vs(self):
         """``q̇_vs = (L(s*)^+ L(s) J_r)^-1 (-γ_vs) e_vs`` (eq 13)."""
         return np.linalg.solve(self.J_vs, -self.ctx.gains["lambda_vs"] * self.e_vs)
 
-    @cached_property
+    @lazy
     def qdot_oa(self):
         """``q̇_oa = -γ_oa e_oa`` (eq 14)."""
         return -self.ctx.gains["lambda_oa"] * self.e_oa
 
-    @cached_property
+    @lazy
     def qdot_ca(self):
         """``q̇_ca = -γ_ca e_ca`` (eq 15)."""
         return -self.ctx.gains["lambda_ca"] * self.e_ca
