@@ -6,9 +6,11 @@ The claims table and the text of ``results.md`` are written by :mod:`vnav.report
 from __future__ import annotations
 
 import dataclasses
+import pickle
 import time
 import warnings
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import ProcessPoolExecutor
+from contextlib import nullcontext
 from pathlib import Path
 
 from hybrid.outputs import json_text
@@ -69,12 +71,23 @@ APPROACH_FIELDS = ("min_clearance_m", "peak_delta_ca_m", "rms_delta_ca_m", "back
 GAIN_STUDY = {"lambda_ca": [0.6, 1.2, 2.0], "k_coll": [0.4, 0.2]}
 
 
-def gain_study(jobs: int | None = None, progress: bool = False) -> list[dict]:
-    """ξ0 tracking against the gains of collision avoidance (rows of :func:`vnav.sweep.sweep`)."""
-    from .sweep import sweep
-    scenes = [MODELS / "scenarios" / f"{name}.yaml" for name in ("test1", "approach")]
-    return sweep(scenes, STRATEGIES, GAIN_STUDY, t_end=APPROACH_T_END, jobs=jobs, progress=progress,
-                 desc="gain study")
+def _gain_calls() -> list[tuple]:
+    """The arguments of :func:`vnav.sweep.run_one` for each run of :func:`gain_study`, in the sweep's order."""
+    from .sweep import grid
+    scenes = [str(MODELS / "scenarios" / f"{name}.yaml") for name in ("test1", "approach")]
+    return [(scene, st, params, None, APPROACH_T_END) for scene in scenes for st in STRATEGIES
+            for params in grid(GAIN_STUDY)]
+
+
+def gain_study(jobs: int | None = None, progress: bool = False, pool: StudyPool | None = None) -> list[dict]:
+    """ξ0 tracking against the gains of collision avoidance: the rows :func:`vnav.sweep.sweep` gives (a run
+    that raised is a row with status ``error``), its runs in ``pool`` when given."""
+    from .sweep import check, failed_row, run_one
+    calls = _gain_calls()
+    names = check(list(dict.fromkeys(call[0] for call in calls)), STRATEGIES, GAIN_STUDY)
+    return [failed_row(names[call[0]], call[1], call[2], call[3], row) if isinstance(row, Exception) else row
+            for call, row in zip(calls, _pool_map(run_one, *zip(*calls), jobs=jobs, desc="gain study",
+                                                  progress=progress, pool=pool, errors=True))]
 
 
 #: a stiffer collision avoidance, the same for both strategies and every test (docs/theory.md, "Against the
@@ -88,12 +101,63 @@ def setting(params: dict) -> str:
     return ", ".join(f"{name}={value:g}" for name, value in params.items())
 
 
-def _pool_map(function, *iterables, jobs: int, desc: str, progress: bool):
-    """``map(function, *iterables)`` in ``jobs`` worker processes, results in order, with a progress bar."""
+class StudyPool:
+    """Worker processes shared by the phases of a study (:func:`reproduce`).
+
+    With a pool per phase the workers waited at the end of each phase for its slowest run, and stood idle
+    while the parent drew the figures between phases.  Here :meth:`submit` queues runs of any phase ahead
+    (``reproduce`` queues every run of the study at once), and a phase takes its results in order from
+    :meth:`results`, which queues what is not queued yet: a phase gets the same results either way.
+    """
+
+    def __init__(self, jobs: int | None = None):
+        self.executor = ProcessPoolExecutor(max_workers=jobs or default_jobs())
+        self.futures: dict = {}
+        #: runs handed to the workers so far (a run asked for twice is made once)
+        self.submitted = 0
+
+    def __enter__(self) -> "StudyPool":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.executor.shutdown(wait=True, cancel_futures=True)
+
+    @staticmethod
+    def _key(function, args) -> tuple:
+        return function.__module__, function.__qualname__, pickle.dumps(args)
+
+    def submit(self, function, calls) -> None:
+        """Queue ``function(*args)`` for each ``args`` of ``calls``."""
+        for args in calls:
+            key = self._key(function, args)
+            if key not in self.futures:
+                self.futures[key] = self.executor.submit(function, *args)
+                self.submitted += 1
+
+    def results(self, function, calls, errors: bool = False):
+        """``function(*args)`` for each ``args`` of ``calls``, in order; with ``errors`` an exception a run
+        raised is yielded in its place instead of raised."""
+        calls = list(calls)
+        self.submit(function, calls)
+        keys = [self._key(function, args) for args in calls]
+        for key in keys:
+            future = self.futures[key]
+            if errors and future.exception() is not None:
+                yield future.exception()
+            else:
+                yield future.result()
+        for key in keys:
+            self.futures.pop(key, None)
+
+
+def _pool_map(function, *iterables, jobs: int | None, desc: str, progress: bool, pool: StudyPool | None = None,
+              errors: bool = False):
+    """``map(function, *iterables)`` in ``pool`` (in ``jobs`` worker processes of its own when None), results
+    in order, with a progress bar."""
     from tqdm import tqdm
-    with ProcessPoolExecutor(max_workers=jobs or default_jobs()) as pool, \
+    with (nullcontext(pool) if pool is not None else StudyPool(jobs)) as workers, \
             tqdm(total=len(iterables[0]), desc=desc, unit="run", disable=not progress) as bar:
-        for result in pool.map(function, *iterables):
+        for result in workers.results(function, list(zip(*iterables)), errors=errors):
             bar.update(1)
             yield result
 
@@ -131,16 +195,24 @@ def tolerance_check(scenarios, strategies=STRATEGIES, sampled=None, t_end=None, 
             for job, m in zip(jobs_, metrics)]
 
 
-def stiff_study(jobs: int | None = None, scenarios=None, progress: bool = False, samples: dict | None = None) -> list[dict]:
-    """The paper's tests, continuous and under the hold, with :data:`STIFF_GAINS`: rows as those of
-    :func:`vnav.sweep.sweep`, continuous runs first; ``samples``, when given, receives the
-    :class:`~vnav.plots.RunSamples` of each continuous run by ``(scenario, strategy)``."""
-    from .sweep import run_one
-    todo = [(str(MODELS / "scenarios" / f"{name}.yaml"), st, dict(STIFF_GAINS), VARIANTS[variant]["sampled"], None,
+def _stiff_calls(scenarios=None) -> list[tuple]:
+    """The arguments of :func:`vnav.sweep.run_one` for each run of :func:`stiff_study`."""
+    return [(str(MODELS / "scenarios" / f"{name}.yaml"), st, dict(STIFF_GAINS), VARIANTS[variant]["sampled"], None,
              variant == "continuous")
             for variant in ("continuous", "sampled") for name in (scenarios or SCENARIOS) for st in STRATEGIES]
+
+
+def stiff_study(jobs: int | None = None, scenarios=None, progress: bool = False, samples: dict | None = None,
+                pool: StudyPool | None = None) -> list[dict]:
+    """The paper's tests, continuous and under the hold, with :data:`STIFF_GAINS`: rows as those of
+    :func:`vnav.sweep.sweep`, continuous runs first; ``samples``, when given, receives the
+    :class:`~vnav.plots.RunSamples` of each continuous run by ``(scenario, strategy)``; the runs go to
+    ``pool`` when given."""
+    from .sweep import run_one
+    todo = _stiff_calls(scenarios)
     rows = []
-    for job, result in zip(todo, _pool_map(run_one, *zip(*todo), jobs=jobs, desc="stiff study", progress=progress)):
+    for job, result in zip(todo, _pool_map(run_one, *zip(*todo), jobs=jobs, desc="stiff study", progress=progress,
+                                           pool=pool)):
         row, run_samples = result if job[-1] else (result, None)
         rows.append(row)
         if samples is not None and run_samples is not None:
@@ -195,19 +267,27 @@ def _head_on_one(job):
     return row, RunSamples.of(trace) if keep else None
 
 
+def _head_on_calls(radii=HEAD_ON["radius"], ys=HEAD_ON["y"], strategies=STRATEGIES, t_end: float = HEAD_ON_T_END,
+                   params: dict | None = None, samples: bool = False, drawn=None, height: float | None = None):
+    """The jobs of :func:`head_on_family` (its arguments; ``samples``: whether it keeps any)."""
+    return [(r, y, st, t_end, params, samples and (drawn is None or (r, y) in drawn), height)
+            for r in radii for y in ys for st in strategies]
+
+
 def head_on_family(radii=HEAD_ON["radius"], ys=HEAD_ON["y"], strategies=STRATEGIES, t_end: float = HEAD_ON_T_END,
                    jobs: int | None = None, progress: bool = False, params: dict | None = None,
-                   samples: dict | None = None, drawn=None, height: float | None = None) -> list[dict]:
+                   samples: dict | None = None, drawn=None, height: float | None = None,
+                   pool: StudyPool | None = None) -> list[dict]:
     """Both strategies past a low obstacle across the way (:func:`head_on_scenario`): one row per run, in the
     order radius, y, strategy; ``params`` (e.g. :data:`STIFF_GAINS`) replaces model parameters in every run;
     ``samples``, when given, receives the :class:`~vnav.plots.RunSamples` of each run by ``(radius, y,
     strategy)``, of the geometries ``(radius, y)`` in ``drawn`` only when that is given; ``height`` makes the
-    obstacle taller (:func:`head_on_scenario`)."""
-    todo = [(r, y, st, t_end, params, samples is not None and (drawn is None or (r, y) in drawn), height)
-            for r in radii for y in ys for st in strategies]
+    obstacle taller (:func:`head_on_scenario`); the runs go to ``pool`` when given."""
+    todo = _head_on_calls(radii, ys, strategies, t_end, params, samples is not None, drawn, height)
     desc = "head-on family" + (f" ({setting(params)})" if params else "")
     rows = []
-    for job, (row, run_samples) in zip(todo, _pool_map(_head_on_one, todo, jobs=jobs, desc=desc, progress=progress)):
+    for job, (row, run_samples) in zip(todo, _pool_map(_head_on_one, todo, jobs=jobs, desc=desc, progress=progress,
+                                                       pool=pool)):
         rows.append(row)
         if run_samples is not None:
             samples[job[:3]] = run_samples
@@ -231,43 +311,43 @@ def _approach_one(job):
     return row, RunSamples.of(trace)
 
 
+def _approach_calls(clearances=APPROACH_CLEARANCES, t_end: float = APPROACH_T_END) -> list[tuple]:
+    """The jobs of :func:`approach_family`."""
+    return [(c, st, t_end) for c in clearances for st in STRATEGIES]
+
+
 def approach_family(clearances=APPROACH_CLEARANCES, jobs: int | None = None, t_end: float = APPROACH_T_END,
-                    samples: dict | None = None, progress: bool = False) -> list[dict]:
+                    samples: dict | None = None, progress: bool = False, pool: StudyPool | None = None) -> list[dict]:
     """Both strategies on the approach family (ξ0 tracking against the approach offset): one row per run,
     in the order of ``clearances``; ``samples``, when given, receives each run's
-    :class:`~vnav.plots.RunSamples` by ``(clearance, strategy)``."""
-    todo = [(c, st, t_end) for c in clearances for st in STRATEGIES]
+    :class:`~vnav.plots.RunSamples` by ``(clearance, strategy)``; the runs go to ``pool`` when given."""
+    todo = _approach_calls(clearances, t_end)
     rows = []
     for (clearance, strategy, _), (row, run_samples) in zip(
-            todo, _pool_map(_approach_one, todo, jobs=jobs, desc="approach family", progress=progress)):
+            todo, _pool_map(_approach_one, todo, jobs=jobs, desc="approach family", progress=progress, pool=pool)):
         rows.append(row)
         if samples is not None:
             samples[(clearance, strategy)] = run_samples
     return rows
 
 
-def run_all(out: Path, jobs: int | None = None, scenarios=None, progress=True, samples: dict | None = None) -> dict:
-    """Every run of the study; metrics by tag.  ``samples``, when given, receives the
-    :class:`~vnav.plots.RunSamples` of each continuous run (for the comparison figures)."""
+def _main_calls(out: Path, scenarios=None) -> list[tuple]:
+    """The jobs of :func:`run_all`."""
+    return [(s, st, v, str(out)) for s in (scenarios or SCENARIOS) for st in STRATEGIES for v in VARIANTS]
+
+
+def run_all(out: Path, jobs: int | None = None, scenarios=None, progress=True, samples: dict | None = None,
+            pool: StudyPool | None = None) -> dict:
+    """The paper's tests, each strategy and variant; metrics by tag.  ``samples``, when given, receives the
+    :class:`~vnav.plots.RunSamples` of each continuous run (for the comparison figures); the runs go to
+    ``pool`` when given."""
     out.mkdir(parents=True, exist_ok=True)
-    todo = [(s, st, v, str(out)) for s in (scenarios or SCENARIOS) for st in STRATEGIES for v in VARIANTS]
     results = {}
-    bar = None
-    if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=len(todo), desc="runs", unit="run")
-    with ProcessPoolExecutor(max_workers=jobs or default_jobs()) as pool:
-        futures = [pool.submit(_one, job) for job in todo]
-        for future in as_completed(futures):
-            tag, metrics, run_samples = future.result()
-            results[tag] = metrics
-            if samples is not None and run_samples is not None:
-                samples[tag] = run_samples
-            if bar is not None:
-                bar.update(1)
-                bar.set_postfix_str(tag)
-    if bar is not None:
-        bar.close()
+    for tag, metrics, run_samples in _pool_map(_one, _main_calls(out, scenarios), jobs=jobs, desc="runs",
+                                               progress=progress, pool=pool):
+        results[tag] = metrics
+        if samples is not None and run_samples is not None:
+            samples[tag] = run_samples
     return results
 
 
@@ -309,44 +389,61 @@ def _graphs(out: Path) -> dict:
     return texts
 
 
+def queue_study(pool: StudyPool, out: Path, scenarios) -> None:
+    """Queue every run of :func:`reproduce` in ``pool`` (each phase then takes its own): the paper's tests
+    first (their figures are drawn while the workers go on), then the long head-on runs, the short ones last
+    (so that the workers finish together)."""
+    from .sweep import run_one
+    pool.submit(_one, [(job,) for job in _main_calls(out, scenarios)])
+    for params in (None, dict(STIFF_GAINS)):
+        pool.submit(_head_on_one, [(job,) for job in _head_on_calls(params=params, samples=True,
+                                                                      drawn=[HEAD_ON_SHOWN])])
+    pool.submit(run_one, _stiff_calls(scenarios))
+    pool.submit(run_one, _gain_calls())
+    pool.submit(_approach_one, [(job,) for job in _approach_calls()])
+
+
 def reproduce(out: Path, docs: Path | None = None, jobs: int | None = None, scenarios=None, progress=True) -> dict:
     """Run the study; write JSON and figures to ``out`` (and ``results.md`` to ``docs``)."""
     start = time.perf_counter()
     scenarios = list(scenarios or SCENARIOS)
-    samples: dict = {}
-    results = run_all(out, jobs=jobs, scenarios=scenarios, progress=progress, samples=samples)
-    figures_dir = (docs / "figures") if docs else out
-    figures_dir.mkdir(parents=True, exist_ok=True)
-    _compare_figures(figures_dir, scenarios, samples)
-    if docs:
-        import shutil
-        for name in scenarios:
-            for st in STRATEGIES:
-                src = out / f"{name}_{st}_continuous.png"
-                if src.exists():
-                    shutil.copy(src, figures_dir / src.name)
-    graphs = _graphs(figures_dir)
-    (out / "summary.json").write_text(json_text(results))
-    approach_samples: dict = {}
-    approach = approach_family(jobs=jobs, samples=approach_samples, progress=progress)
-    (out / "approach.json").write_text(json_text(approach))
-    from .plots import figure_approach
-    shape = approach_scenario(0.0)
-    figure_approach(approach, approach_samples, shape.envelopes, shape.obstacles[0].radius,
-                    shape.geometry.body_radius, figures_dir / "approach.png")
-    gains = gain_study(jobs=jobs, progress=progress)
-    (out / "gains.json").write_text(json_text(gains))
-    stiff_samples: dict = {}
-    stiff = stiff_study(jobs=jobs, scenarios=scenarios, progress=progress, samples=stiff_samples)
-    (out / "stiff.json").write_text(json_text(stiff))
-    _stiff_figures(figures_dir, scenarios, stiff_samples)
-    head_on_samples: dict = {}
-    head_on = head_on_family(jobs=jobs, progress=progress, samples=head_on_samples, drawn=[HEAD_ON_SHOWN])
-    (out / "head_on.json").write_text(json_text(head_on))
-    head_on_stiff_samples: dict = {}
-    head_on_stiff = head_on_family(jobs=jobs, progress=progress, params=dict(STIFF_GAINS),
-                                   samples=head_on_stiff_samples, drawn=[HEAD_ON_SHOWN])
-    (out / "head_on_stiff.json").write_text(json_text(head_on_stiff))
+    out.mkdir(parents=True, exist_ok=True)
+    with StudyPool(jobs) as pool:
+        queue_study(pool, out, scenarios)
+        samples: dict = {}
+        results = run_all(out, scenarios=scenarios, progress=progress, samples=samples, pool=pool)
+        figures_dir = (docs / "figures") if docs else out
+        figures_dir.mkdir(parents=True, exist_ok=True)
+        _compare_figures(figures_dir, scenarios, samples)
+        if docs:
+            import shutil
+            for name in scenarios:
+                for st in STRATEGIES:
+                    src = out / f"{name}_{st}_continuous.png"
+                    if src.exists():
+                        shutil.copy(src, figures_dir / src.name)
+        graphs = _graphs(figures_dir)
+        (out / "summary.json").write_text(json_text(results))
+        approach_samples: dict = {}
+        approach = approach_family(samples=approach_samples, progress=progress, pool=pool)
+        (out / "approach.json").write_text(json_text(approach))
+        from .plots import figure_approach
+        shape = approach_scenario(0.0)
+        figure_approach(approach, approach_samples, shape.envelopes, shape.obstacles[0].radius,
+                        shape.geometry.body_radius, figures_dir / "approach.png")
+        gains = gain_study(progress=progress, pool=pool)
+        (out / "gains.json").write_text(json_text(gains))
+        stiff_samples: dict = {}
+        stiff = stiff_study(scenarios=scenarios, progress=progress, samples=stiff_samples, pool=pool)
+        (out / "stiff.json").write_text(json_text(stiff))
+        _stiff_figures(figures_dir, scenarios, stiff_samples)
+        head_on_samples: dict = {}
+        head_on = head_on_family(progress=progress, samples=head_on_samples, drawn=[HEAD_ON_SHOWN], pool=pool)
+        (out / "head_on.json").write_text(json_text(head_on))
+        head_on_stiff_samples: dict = {}
+        head_on_stiff = head_on_family(progress=progress, params=dict(STIFF_GAINS), samples=head_on_stiff_samples,
+                                       drawn=[HEAD_ON_SHOWN], pool=pool)
+        (out / "head_on_stiff.json").write_text(json_text(head_on_stiff))
     _head_on_figure(figures_dir / "head_on_compare.png", head_on_samples)
     _head_on_figure(figures_dir / "head_on_stiff_compare.png", head_on_stiff_samples, STIFF_GAINS)
     if docs:

@@ -1,0 +1,56 @@
+"""The worker pool a study shares between its phases (vnav.study.StudyPool)."""
+
+import math
+
+import pytest
+
+from vnav import study
+from vnav.study import HEAD_ON_SHOWN, SCENARIOS, STIFF_GAINS, StudyPool
+from vnav.sweep import grid
+
+
+def test_a_shared_pool_gives_each_phase_its_results_in_order_and_makes_a_queued_run_once():
+    with StudyPool(2) as pool:
+        pool.submit(math.sqrt, [(4.0,), (9.0,)])
+        assert pool.submitted == 2
+        assert list(pool.results(math.sqrt, [(9.0,), (16.0,), (4.0,)])) == [3.0, 4.0, 2.0]
+        assert pool.submitted == 3 and not pool.futures   # 9 and 4 were queued; a phase's results are let go
+        with pytest.raises(ValueError, match="math domain error"):
+            list(pool.results(math.sqrt, [(-1.0,)]))
+        first, second = pool.results(math.sqrt, [(-4.0,), (25.0,)], errors=True)
+        assert isinstance(first, ValueError) and second == 5.0
+
+
+class _Recorder(StudyPool):
+    """A pool that runs nothing: it keeps what is queued and what each phase asks for (the phases get no
+    results, so they return at once)."""
+
+    def __init__(self):
+        self.futures, self.submitted, self.asked = {}, 0, []
+
+    def submit(self, function, calls):
+        for args in calls:
+            self.futures.setdefault(self._key(function, args), None)
+
+    def results(self, function, calls, errors=False):
+        self.asked += [self._key(function, args) for args in calls]
+        return iter(())
+
+
+def test_reproduce_queues_exactly_the_runs_its_phases_take(tmp_path):
+    """reproduce queues the whole study at once (queue_study), so that the workers never wait between phases; a
+    run queued that no phase takes would be made for nothing, a run a phase takes that was not queued would wait
+    for its phase.  The phases are called here as reproduce calls them."""
+    pool = _Recorder()
+    study.queue_study(pool, tmp_path, list(SCENARIOS))
+    queued = set(pool.futures)
+    study.run_all(tmp_path, scenarios=list(SCENARIOS), progress=False, samples={}, pool=pool)
+    study.approach_family(samples={}, pool=pool)
+    study.gain_study(pool=pool)
+    study.stiff_study(scenarios=list(SCENARIOS), samples={}, pool=pool)
+    study.head_on_family(samples={}, drawn=[HEAD_ON_SHOWN], pool=pool)
+    study.head_on_family(params=dict(STIFF_GAINS), samples={}, drawn=[HEAD_ON_SHOWN], pool=pool)
+    runs = (len(SCENARIOS) * 2 * len(study.VARIANTS) + 2 * len(study.APPROACH_CLEARANCES) + 2 * 2 * len(grid(study.GAIN_STUDY))
+            + 2 * 2 * len(SCENARIOS) + 2 * 2 * len(study.HEAD_ON["radius"]) * len(study.HEAD_ON["y"]))
+    assert len(pool.asked) == len(set(pool.asked)) == runs
+    assert set(pool.asked) == queued
