@@ -16,7 +16,7 @@ from typing import Any
 from .errors import Location, ModelError
 from .expressions import ExpressionError, compile_expression, is_reference, resolve_callable, trusted_modules
 from .model import DIRECTIONS, SOLVER_METHODS, Automaton, Mode, Transition, is_number, solver_option_problem
-from .yamlsource import LocatedDict, LocatedList, load_yaml
+from .yamlsource import LocatedDict, LocatedList, kind_of, load_yaml
 
 TOP_KEYS = {"name", "description", "states", "params", "discrete", "signals", "modes", "transitions",
             "initial", "options"}
@@ -53,6 +53,20 @@ class _Reader:
             return container.where(key)
         return Location(self.source, 0, 0)
 
+    def name(self, container, default: str, what: str) -> str:
+        """The ``name`` field of ``container`` as text (a number is taken as its digits), ``default`` without
+        one; anything else is an error (a list would have been its Python repr)."""
+        value = container.get("name", default)
+        if isinstance(value, bool) or not isinstance(value, (str, int, float)):
+            self.error(self.where(container, "name"), f"field 'name' of {what} must be text, got {kind_of(value)}")
+            return default
+        return str(value)
+
+    def where_key(self, container, key) -> Location:
+        if isinstance(container, LocatedDict):
+            return container.where_key(key)
+        return self.where(container)
+
     def mapping(self, container, key, what: str, required=False) -> LocatedDict | None:
         value = container.get(key) if isinstance(container, dict) else None
         if value is None:
@@ -61,7 +75,7 @@ class _Reader:
             return None
         if not isinstance(value, dict):
             self.error(self.where(container, key), f"field '{key}' must be a mapping ({what}), "
-                                                   f"got {type(value).__name__}")
+                                                   f"got {kind_of(value)}")
             return None
         return value
 
@@ -172,20 +186,28 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
     elif len(set(states)) != len(states):
         r.error(r.where(data, "states"), "field 'states' names a state twice")
 
+    # where each name is declared, for the checks of the whole model (a name taken twice, or reserved)
+    names_at = {("state", name): data["states"].where(i) for i, name in enumerate(states)
+                if isinstance(data.get("states"), LocatedList)}
     params = {}
-    for key in (r.mapping(data, "params", "parameter values") or {}):
-        params[key] = r.value(data["params"], key, "parameter")
+    raw_params = r.mapping(data, "params", "parameter values") or {}
+    for key in raw_params:
+        params[key] = r.value(raw_params, key, "parameter")
     discrete = {}
-    for key in (r.mapping(data, "discrete", "discrete variables and their initial values") or {}):
-        discrete[key] = r.value(data["discrete"], key, "discrete variable")
-    for table in (params, discrete):
-        for key in table:
+    raw_discrete = r.mapping(data, "discrete", "discrete variables and their initial values") or {}
+    for key in raw_discrete:
+        discrete[key] = r.value(raw_discrete, key, "discrete variable")
+    for kind, raw in (("parameter", raw_params), ("discrete variable", raw_discrete)):
+        for key in raw:
+            names_at[kind, key] = r.where_key(raw, key)
             if not (isinstance(key, str) and key.isidentifier()) or key.startswith("_"):
-                r.error(r.where(data), f"{key!r} is not a valid name (letters, digits, '_', not starting with '_')")
+                r.error(r.where_key(raw, key),
+                        f"{key!r} is not a valid name (letters, digits, '_', not starting with '_')")
 
     signals = {}
     raw_signals = r.mapping(data, "signals", "derived quantities, name: expression") or {}
     for key in raw_signals:
+        names_at["signal", key] = r.where_key(raw_signals, key)
         fn = r.function(raw_signals, key, f"signal '{key}'")
         if fn is not None:
             signals[key] = fn
@@ -221,8 +243,7 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
     for name, body in raw_modes.items():
         where = raw_modes.where_key(name)
         if body is None:
-            body = LocatedDict()
-            body.location, body.key_locations, body.value_locations = where, {}, {}
+            body = LocatedDict(location=where)
         if not isinstance(body, dict):
             r.error(raw_modes.where(name), f"mode '{name}' must be a mapping with 'flow'")
             continue
@@ -270,7 +291,7 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
         for key in ("from", "to"):
             if key not in body:
                 r.error(where, f"transition {index + 1}: missing field '{key}' (a mode name)")
-        name = str(body.get("name", f"{body.get('from')}->{body.get('to')}#{index + 1}"))
+        name = r.name(body, f"{body.get('from')}->{body.get('to')}#{index + 1}", f"transition {index + 1}")
         guard = r.function(body, "guard", f"transition '{name}' guard") if "guard" in body else None
         if getattr(guard, "truth", False):
             r.error(r.where(body, "guard"), f"transition '{name}': guard {guard.source!r} is a condition (true or "
@@ -311,7 +332,8 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
                                       field_locations={key: r.where(body, key) for key in ("from", "to", "every")
                                                        if key in body}))
 
-    initial = r.mapping(data, "initial", "{mode: ..., state: {...}}", required=True) or LocatedDict()
+    initial = (r.mapping(data, "initial", "{mode: ..., state: {...}}", required=True)
+               or LocatedDict(location=r.where(data, "initial")))
     if isinstance(initial, LocatedDict):
         r.unknown_keys(initial, INITIAL_KEYS, "initial")
     initial_mode = str(initial.get("mode", ""))
@@ -331,6 +353,7 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
         else:
             discrete[key] = r.value(raw_initial_discrete, key, "discrete variable")
 
+    model_name = r.name(data, Path(source).stem, "the model")
     where_initial = initial.where("mode") if isinstance(initial, LocatedDict) else Location(source, 0, 0)
     if r.errors and not (states_ok and raw_modes):
         raise ModelError(diagnostics=r.errors)   # the checks of the whole model would only repeat these
@@ -338,10 +361,11 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
         with warnings.catch_warnings():
             if r.errors:   # rejected anyway: its warnings are noise
                 warnings.simplefilter("ignore")
-            automaton = Automaton(name=str(data.get("name", Path(source).stem)), states=states, modes=modes,
+            automaton = Automaton(name=model_name, states=states, modes=modes,
                                   transitions=transitions, initial_mode=initial_mode, initial_state=initial_state,
                                   params=params, discrete=discrete, signals=signals, source=source, options=options,
-                                  initial_location=initial.where() if isinstance(initial, LocatedDict) else None)
+                                  initial_location=initial.where() if isinstance(initial, LocatedDict) else None,
+                                  name_locations=names_at)
     except ModelError as exc:
         # the checks of the whole model (names, modes, references) with what could be read: every problem at once
         fixed = [(where_initial if loc.line == 0 and "initial" in msg else

@@ -314,6 +314,8 @@ class Automaton:
     source: str = "<model>"
     options: dict = field(default_factory=dict)
     initial_location: Location | None = field(default=None, repr=False, compare=False)
+    #: where each name is declared, by ``(kind, name)`` (kind: state, parameter, discrete variable, signal)
+    name_locations: dict = field(default_factory=dict, repr=False, compare=False)
     warnings: list = field(default_factory=list, init=False)
 
     def __post_init__(self):
@@ -380,13 +382,14 @@ class Automaton:
         for kind, names in (("state", self.states), ("parameter", self.params), ("discrete variable", self.discrete),
                             ("signal", self.signals)):
             for n in names:
+                where = self.name_locations.get((kind, n), top)
                 if n == "t":
-                    errors.append((top, f"{kind} may not be called 't' (reserved for time)"))
+                    errors.append((where, f"{kind} may not be called 't' (reserved for time)"))
                 if n in FUNCTIONS:   # it would hide the function from every expression
-                    errors.append((top, f"{kind} may not be called {n!r}: expressions call the function {n}(); "
-                                        f"rename it"))
+                    errors.append((where, f"{kind} may not be called {n!r}: expressions call the function {n}(); "
+                                          f"rename it"))
                 if n in seen:
-                    errors.append((top, f"{kind} {n!r} is already declared as a {seen[n]}; use distinct names"))
+                    errors.append((where, f"{kind} {n!r} is already declared as a {seen[n]}; use distinct names"))
                 seen[n] = kind
         if not self.modes:
             errors.append((top, "the model has no modes; add 'modes:'"))

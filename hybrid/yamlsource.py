@@ -24,6 +24,12 @@ class LocatedDict(dict):
     key_locations: dict
     value_locations: dict
 
+    def __init__(self, *args, location: Location | None = None, **kwargs):
+        super().__init__(*args, **kwargs)
+        # one made in code (a missing section's stand-in) stands where it is given, at no key
+        self.location = Location() if location is None else location
+        self.key_locations, self.value_locations = {}, {}
+
     def where(self, key=None) -> Location:
         """Location of the value of ``key`` (of the mapping itself if None)."""
         if key is None:
@@ -44,6 +50,17 @@ class LocatedList(list):
         if index is None or index >= len(self.item_locations):
             return self.location
         return self.item_locations[index]
+
+
+def kind_of(value) -> str:
+    """What a YAML value is, in the file's terms (a list, not a LocatedList)."""
+    if isinstance(value, dict):
+        return "a mapping"
+    if isinstance(value, list):
+        return "a list"
+    if isinstance(value, str):
+        return "text"
+    return type(value).__name__
 
 
 _BOOL = re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$")
@@ -75,9 +92,7 @@ def _make_loader(file: str):
     Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT, list("-+0123456789."))
 
     def construct_mapping(loader, node, deep=False):
-        result = LocatedDict()
-        result.location = _location(file, node.start_mark)
-        result.key_locations, result.value_locations = {}, {}
+        result = LocatedDict(location=_location(file, node.start_mark))
         loader.flatten_mapping(node)
         for key_node, value_node in node.value:
             key = loader.construct_object(key_node, deep=True)

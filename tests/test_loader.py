@@ -532,7 +532,7 @@ def test_a_declared_name_may_stand_for_a_constant_but_not_for_a_function():
     constant (the ball's restitution e); undeclared, e is Euler's number, and inf may be read by a when."""
     lines = errors_of("states: [x]\nparams: {max: 1.0, pi: 3.0}\nmodes:\n  m: {flow: {x: \"max(x, pi)\"}}\n"
                       "initial: {mode: m, state: {x: 0}}\n")
-    assert lines == ["bad.yaml:1:1: parameter may not be called 'max': expressions call the function max(); "
+    assert lines == ["bad.yaml:2:10: parameter may not be called 'max': expressions call the function max(); "
                      "rename it"]
     declared = load_model("p.yaml", text="states: [x]\nparams: {pi: 3.0}\nmodes:\n  m: {flow: {x: \"pi\"}}\n"
                                          "initial: {mode: m, state: {x: 0}}\n")
@@ -559,3 +559,38 @@ def test_an_atol_of_zero_is_refused_with_the_reason():
         "(solve_ivp's first step is then nan)"]
     with pytest.raises(SimulationError, match="argument atol must be > 0"):
         simulate(load_model(MODELS / "examples/bouncing_ball.yaml"), 1.0, atol=0.0)
+
+
+BODY = "modes:\n  a: {flow: {x: '1'}}\n"
+
+
+def test_a_model_without_initial_or_with_initial_not_a_mapping_is_one_error_at_its_place():
+    """A model without 'initial' raised AttributeError ('LocatedDict' object has no attribute 'value_locations')
+    out of hybrid check; 'initial: 5' is its own error, not also 'initial mode None is not a mode'."""
+    assert errors_of("states: [x]\n" + BODY) == ["bad.yaml:1:1: missing field 'initial' ({mode: ..., state: {...}})"]
+    assert errors_of("states: [x]\n" + BODY + "initial: 5\n") == [
+        "bad.yaml:4:10: field 'initial' must be a mapping ({mode: ..., state: {...}}), got int"]
+    assert errors_of("states: [x]\nmodes: [a]\ninitial: {mode: a}\n") == [
+        "bad.yaml:2:8: field 'modes' must be a mapping (mode name: {flow: ...}), got a list"]
+
+
+def test_a_name_that_is_reserved_taken_twice_or_invalid_is_an_error_where_it_is_declared():
+    """These were all at line 1, column 1 of the file, whatever line declared the name."""
+    assert errors_of("states: [y, t]\n" + BODY.replace("x", "y") + "initial: {mode: a}\n") == [
+        "bad.yaml:1:13: state may not be called 't' (reserved for time)"]
+    assert errors_of("states: [x]\nparams:\n  k: 1.0\n  x: 2.0\n" + BODY + "initial: {mode: a}\n") == [
+        "bad.yaml:4:3: parameter 'x' is already declared as a state; use distinct names"]
+    assert errors_of("states: [x]\ndiscrete: {n: 0}\nsignals:\n  cos: 'x'\n" + BODY + "initial: {mode: a}\n") == [
+        "bad.yaml:4:3: signal may not be called 'cos': expressions call the function cos(); rename it"]
+    assert errors_of("states: [x]\nparams: {k: 1.0, _k: 2.0}\n" + BODY + "initial: {mode: a}\n") == [
+        "bad.yaml:2:18: '_k' is not a valid name (letters, digits, '_', not starting with '_')"]
+
+
+def test_a_name_that_is_not_text_is_an_error():
+    """'name: [1, 2]' made a model called "[1, 2]" (str of the list), a transition's likewise."""
+    assert errors_of("name: [1, 2]\nstates: [x]\n" + BODY + "initial: {mode: a}\n") == [
+        "bad.yaml:1:7: field 'name' of the model must be text, got a list"]
+    assert errors_of("states: [x]\n" + BODY + "initial: {mode: a}\ntransitions:\n"
+                     "  - {name: {a: 1}, from: a, to: a, guard: x - 1}\n") == [
+        "bad.yaml:6:12: field 'name' of transition 1 must be text, got a mapping"]
+    assert load_model("ok.yaml", text="name: 7\nstates: [x]\n" + BODY + "initial: {mode: a, state: {x: 0}}\n").name == "7"
