@@ -16,7 +16,7 @@ from typing import Any
 from .errors import Location, ModelError
 from .expressions import ExpressionError, compile_expression, is_reference, resolve_callable, trusted_modules
 from .model import DIRECTIONS, SOLVER_METHODS, Automaton, Mode, Transition, is_number, solver_option_problem
-from .yamlsource import LocatedDict, LocatedList, kind_of, load_yaml
+from .yamlsource import LocatedDict, LocatedList, as_name, kind_of, load_yaml
 
 TOP_KEYS = {"name", "description", "states", "params", "discrete", "signals", "modes", "transitions",
             "initial", "options"}
@@ -57,10 +57,10 @@ class _Reader:
         """The ``name`` field of ``container`` as text (a number is taken as its digits), ``default`` without
         one; anything else is an error (a list would have been its Python repr)."""
         value = container.get("name", default)
-        if isinstance(value, bool) or not isinstance(value, (str, int, float)):
+        name = as_name(value)
+        if name is None:
             self.error(self.where(container, "name"), f"field 'name' of {what} must be text, got {kind_of(value)}")
-            return default
-        return str(value)
+        return default if name is None else name
 
     def where_key(self, container, key) -> Location:
         if isinstance(container, LocatedDict):

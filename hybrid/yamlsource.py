@@ -63,6 +63,14 @@ def kind_of(value) -> str:
     return type(value).__name__
 
 
+def as_name(value) -> str | None:
+    """A ``name`` field's value as text (a number is taken as its digits), None for anything else: str() of
+    a list or a mapping would be its Python repr."""
+    if isinstance(value, bool) or not isinstance(value, (str, int, float)):
+        return None
+    return str(value)
+
+
 _BOOL = re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$")
 #: YAML 1.2 (core schema) floats: a dot or an exponent (1.5, .5, 1., 1e-3, 2E5, -1e+2), or .inf, .nan
 _FLOAT = re.compile(r"""^(?:[-+]?(?:[0-9]+\.[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?

@@ -122,3 +122,25 @@ def test_every_vnav_model_carries_the_same_gains():
     for path in files:
         params = load_model(path).params
         assert {k: params[k] for k in DEFAULT_GAINS} == DEFAULT_GAINS, path.name
+
+
+def test_a_world_that_cannot_be_is_an_error_at_its_field():
+    """A landmark below the floor, a camera below it, a body of negative radius, two obstacles of one name and
+    a name that is a list were all taken, and ran (the landmark at height -1 m gave a 440 px error at the start,
+    the negative body a clearance of 1000 m)."""
+    assert errors(GOOD.replace("height: 0.4, size: 0.5", "height: 0.2, size: 0.5")) == [
+        "s.yaml:4:36: landmark: its lower edge (height - size/2 = -0.05 m) is below the floor; 'height' is the "
+        "height of its centre"]
+    geometry = GOOD.replace("pan_deg: 0.0}\n", "pan_deg: 0.0}\n  geometry: {body_radius: -0.1, camera_height: 0}\n")
+    assert errors(geometry) == [
+        "s.yaml:4:27: robot.geometry: 'body_radius' must be >= 0 (0: a point robot), got -0.1",
+        "s.yaml:4:48: robot.geometry: 'camera_height' is the camera's height above the floor and must be positive, "
+        "got 0"]
+    assert errors(GOOD.replace("name: B", "name: A")) == [
+        "s.yaml:8:12: obstacle 2: name 'A' is obstacle 1's already; give each obstacle its own"]
+    assert errors(GOOD.replace("name: t", "name: [t]")) == ["s.yaml:1:7: the scenario: 'name' must be text, got a list"]
+    # on the floor exactly, a point robot, and obstacles named by number or not at all
+    edge = GOOD.replace("height: 0.4, size: 0.5", "height: 0.25, size: 0.5").replace("name: A", "name: 7")
+    s = load_scenario("s.yaml", text=edge.replace("name: B, ", "").replace(
+        "pan_deg: 0.0}\n", "pan_deg: 0.0}\n  geometry: {body_radius: 0}\n"))
+    assert [ob.name for ob in s.obstacles] == ["7", "O2"] and s.geometry.body_radius == 0.0

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from hybrid.errors import Location, ModelError
-from hybrid.yamlsource import LocatedDict, LocatedList, load_yaml
+from hybrid.yamlsource import LocatedDict, LocatedList, as_name, kind_of, load_yaml
 
 from .camera import Camera, Landmark, project, visible
 from .robot import Geometry, camera_pose
@@ -120,9 +120,7 @@ class _Fields:
         return Location(self.source, 1, 1)
 
     def empty(self, parent):
-        blank = LocatedDict()
-        blank.location, blank.key_locations, blank.value_locations = self.where(parent), {}, {}
-        return blank
+        return LocatedDict(location=self.where(parent))
 
     def section(self, data, key, required=True):
         value = data.get(key)
@@ -143,6 +141,14 @@ class _Fields:
                 hint = f"; did you mean '{close[0]}'?" if close else f"; allowed: {', '.join(sorted(allowed))}"
                 where = mapping.where_key(key) if isinstance(mapping, LocatedDict) else self.where(mapping)
                 self.errors.append((where, f"unknown field '{key}' in {what}{hint}"))
+
+    def name(self, mapping, default: str, what: str) -> str:
+        """The ``name`` field of ``mapping`` as text (a number as its digits), ``default`` without one."""
+        value = mapping.get("name", default)
+        name = as_name(value)
+        if name is None:
+            self.errors.append((self.where(mapping, "name"), f"{what}: 'name' must be text, got {kind_of(value)}"))
+        return default if name is None else name
 
     def number(self, mapping, key, what, default=None, positive=False):
         if key not in mapping:
@@ -195,6 +201,13 @@ def load_scenario(path: str | Path, text: str | None = None) -> Scenario:
                            ("Dx", "Cx", "Cy", "camera_height", "body_radius")})
     if geometry.Dx == 0:
         f.errors.append((f.where(geo, "Dx"), "robot.geometry: Dx must not be 0 (J_r is singular, det J_r = Dx)"))
+    if geometry.body_radius < 0:
+        f.errors.append((f.where(geo, "body_radius"), f"robot.geometry: 'body_radius' must be >= 0 (0: a point "
+                                                      f"robot), got {geometry.body_radius:g}"))
+    if geometry.camera_height <= 0:
+        f.errors.append((f.where(geo, "camera_height"), f"robot.geometry: 'camera_height' is the camera's height "
+                                                        f"above the floor and must be positive, got "
+                                                        f"{geometry.camera_height:g}"))
 
     cam = f.section(data, "camera", required=False)
     f.unknown(cam, {"focal_px", "width_px"}, "camera")
@@ -206,6 +219,10 @@ def load_scenario(path: str | Path, text: str | None = None) -> Scenario:
     landmark = Landmark(f.number(lm, "x", "landmark"), f.number(lm, "y", "landmark"),
                         f.number(lm, "height", "landmark", 0.4), f.number(lm, "size", "landmark", 0.3, positive=True),
                         math.radians(f.number(lm, "facing_deg", "landmark", 180.0)))
+    if landmark.height - 0.5 * landmark.size < 0:
+        f.errors.append((f.where(lm, "height"), f"landmark: its lower edge (height - size/2 = "
+                                                f"{landmark.height - 0.5 * landmark.size:g} m) is below the floor; "
+                                                f"'height' is the height of its centre"))
     goal = f.section(data, "goal")
     f.unknown(goal, {"distance"}, "goal")
     goal_distance = f.number(goal, "distance", "goal", positive=True)
@@ -231,12 +248,18 @@ def load_scenario(path: str | Path, text: str | None = None) -> Scenario:
     if not isinstance(raw, list):
         f.errors.append((f.where(data, "obstacles"), "section 'obstacles' must be a list"))
         raw = []
+    named = {}
     for i, item in enumerate(raw):
         if not isinstance(item, dict):
             f.errors.append((raw.where(i), "each obstacle must be a mapping {x, y, radius, height}"))
             continue
         f.unknown(item, {"name", "x", "y", "radius", "height"}, f"obstacle {i + 1}")
-        obstacles.append(Obstacle(str(item.get("name", f"O{i + 1}")), f.number(item, "x", f"obstacle {i + 1}"),
+        name = f.name(item, f"O{i + 1}", f"obstacle {i + 1}")
+        if name in named:   # messages and figures name obstacles: two of one name could not be told apart
+            f.errors.append((f.where(item, "name"), f"obstacle {i + 1}: name {name!r} is obstacle {named[name]}'s "
+                                                    f"already; give each obstacle its own"))
+        named.setdefault(name, i + 1)
+        obstacles.append(Obstacle(name, f.number(item, "x", f"obstacle {i + 1}"),
                                   f.number(item, "y", f"obstacle {i + 1}"),
                                   f.number(item, "radius", f"obstacle {i + 1}", positive=True),
                                   f.number(item, "height", f"obstacle {i + 1}", positive=True)))
@@ -260,10 +283,11 @@ def load_scenario(path: str | Path, text: str | None = None) -> Scenario:
                                                       f">= 0, got {noise!r}"))
     seed = int(f.number(sensing, "seed", "sensing", 0))
     t_end = f.number(data, "t_end", "scenario", 120.0, positive=True)
+    name = f.name(data, Path(source).stem, "the scenario")
     if f.errors:
         raise ModelError(diagnostics=f.errors)
 
-    scenario = Scenario(str(data.get("name", Path(source).stem)), x0, landmark, goal_distance, tuple(obstacles),
+    scenario = Scenario(name, x0, landmark, goal_distance, tuple(obstacles),
                         geometry, camera, envelopes, gains, mode, noise, seed, t_end,
                         str(data.get("description", "")), source)
     _check_geometry(scenario, data, f)
