@@ -159,3 +159,16 @@ def test_a_sweep_of_more_runs_than_max_runs_is_refused_before_its_values_are_mad
             f"more than {vnav.sweep.MAX_RUNS:,}") in capsys.readouterr().err
     with pytest.raises(ValueError, match="would make 200,000 runs"):
         sweep([FREE], ["vs", "oa"], {"lambda_vs": [0.1] * 1000, "tau_vs": [1.0] * 100}, progress=False)
+
+
+def test_a_sweep_of_no_run_is_refused(monkeypatch, capsys):
+    """--set lambda_vs= (no value) made a sweep of 0 runs that exited 0 and wrote an empty table; sweep() with no
+    scenario, strategy or value likewise."""
+    monkeypatch.setattr(vnav.sweep, "run_one", lambda *a: (_ for _ in ()).throw(AssertionError("ran")))
+    with pytest.raises(SystemExit) as usage:
+        main(["sweep", FREE, "--strategy", "vs", "--set", "lambda_vs=", "--quiet"])
+    assert usage.value.code == 2 and "--set lambda_vs= gives no value" in capsys.readouterr().err
+    for scenarios, strategies, values, what in (([], ["vs"], {}, "scenario"), ([FREE], [], {}, "strategy"),
+                                                ([FREE], ["vs"], {"tau_vs": []}, "value of 'tau_vs'")):
+        with pytest.raises(ValueError, match=f"the sweep has no {what}: give at least one"):
+            sweep(scenarios, strategies, values, progress=False)

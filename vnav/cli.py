@@ -220,6 +220,8 @@ def _values(text: str):
         except ValueError:
             raise argparse.ArgumentTypeError(f"--set {name}: values must be numbers or ranges START:STOP[:STEP], "
                                              f"got {raw!r}") from None
+    if not values:   # the sweep would make no run and write an empty table
+        raise argparse.ArgumentTypeError(f"--set {name}= gives no value; write NAME=V1,V2,... or NAME=START:STOP")
     return name, values
 
 

@@ -80,6 +80,10 @@ def check(scenarios, strategies, values: dict) -> dict:
     of more than MAX_RUNS runs.  Returns each scenario's name by its path."""
     from .runner import check_params, check_values, load, scenario_params, strategy_model
     from .scenario import Scenario, load_scenario
+    for what, given in (("scenario", scenarios), ("strategy", strategies),
+                        *((f"value of {name!r}", options) for name, options in values.items())):
+        if len(given) == 0:   # the product would be empty: no run, an empty table and no word
+            raise ValueError(f"the sweep has no {what}: give at least one")
     runs = len(scenarios) * len(strategies) * math.prod(len(options) for options in values.values())
     if runs > MAX_RUNS:
         raise ValueError(f"the sweep would make {runs:,} runs ({len(scenarios)} scenarios x {len(strategies)} "
