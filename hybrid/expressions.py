@@ -215,6 +215,8 @@ def trusted_modules(extra=()) -> set[str]:
     variable ``HYBRID_ALLOW_MODULES`` and the names installed packages
     register under the entry-point group ``hybrid.modules``.
     """
+    if isinstance(extra, str):   # one name, or several as in HYBRID_ALLOW_MODULES (not its letters)
+        extra = extra.split(",")
     allowed = {m.strip() for m in extra if m and m.strip()}
     allowed |= {m.strip() for m in os.environ.get("HYBRID_ALLOW_MODULES", "").split(",") if m.strip()}
     try:

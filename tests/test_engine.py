@@ -872,3 +872,18 @@ def test_states_at_many_instants_are_those_of_each_instant_in_turn(example, t_en
     for bad in ([-1.0], [trace.final_t + 1.0], [math.nan]):
         with pytest.raises(ValueError, match="outside the run"):
             trace.states_at(bad)
+
+
+@pytest.mark.parametrize("t0", [math.nan, math.inf, -math.inf, True, "0"])
+def test_a_start_time_that_is_not_a_finite_number_is_refused(t0):
+    """simulate(t0=nan) 'completed' at t = nan with no event (every comparison with nan is false)."""
+    with pytest.raises(SimulationError, match="t0 must be a finite number of seconds, got"):
+        simulate(MODELS / "examples" / "bouncing_ball.yaml", 3.0, t0=t0)
+
+
+def test_allow_modules_given_as_one_name_is_that_module_not_its_letters():
+    """allow_modules="helpers_models" was iterated letter by letter, so the module stayed refused."""
+    text = "states: [x]\nmodes:\n  m: {flow: 'helpers_models:exploding_flow'}\ninitial: {mode: m, state: {x: 1}}\n"
+    for allowed in ("helpers_models", "numpy, helpers_models", ["helpers_models"]):
+        trace = simulate(model(text, allow_modules=allowed), 0.4)   # x' = 1 up to t = 0.5
+        assert trace.status == "completed" and trace.x[-1, 0] == pytest.approx(1.4, abs=1e-12)
