@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import bisect
-import math
 import csv
+import math
+import numbers
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
@@ -157,6 +158,9 @@ class Trace:
 
     def state(self, name: str) -> np.ndarray:
         """The samples of one state."""
+        if name not in self.state_names:
+            raise KeyError(f"{name!r} is not a state of model {self.automaton.name!r}; states are "
+                           f"{list(self.state_names)}")
         return self.x[:, self.state_names.index(name)]
 
     def __getitem__(self, name: str) -> np.ndarray:
@@ -168,6 +172,9 @@ class Trace:
 
     def discrete(self, name: str) -> np.ndarray:
         """A discrete variable at every sample (rows for vectors)."""
+        if name not in self.automaton.discrete:
+            raise KeyError(f"{name!r} is not a discrete variable of model {self.automaton.name!r}; they are "
+                           f"{sorted(self.automaton.discrete)}")
         values = [s.discrete[name] for s in self.segments for _ in s.t]
         return np.array(values)
 
@@ -195,6 +202,9 @@ class Trace:
         """The segment in force at ``t`` (right-continuous at events)."""
         if not self.segments:
             raise ValueError("the trace is empty")
+        if not isinstance(t, numbers.Real) or isinstance(t, (bool, np.bool_)):   # a list, text, True
+            raise TypeError(f"t must be a number of seconds, got {t!r}"
+                            + ("; states_at(times) takes many instants" if np.ndim(t) else ""))
         if not self.segments[0].t0 <= t <= self.final_t:   # nan too
             raise ValueError(f"t={t} is outside the run [{self.segments[0].t0}, {self.final_t}]")
         if "t0" not in self._cache:

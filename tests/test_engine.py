@@ -887,3 +887,19 @@ def test_allow_modules_given_as_one_name_is_that_module_not_its_letters():
     for allowed in ("helpers_models", "numpy, helpers_models", ["helpers_models"]):
         trace = simulate(model(text, allow_modules=allowed), 0.4)   # x' = 1 up to t = 0.5
         assert trace.status == "completed" and trace.x[-1, 0] == pytest.approx(1.4, abs=1e-12)
+
+
+def test_trace_queries_name_what_is_wrong_with_their_argument():
+    """at('1') raised "'<=' not supported between float and str", at(True) gave the state at t = 1,
+    state('nope') "tuple.index(x): x not in tuple", discrete('nope') a bare KeyError."""
+    trace = simulate(MODELS / "examples/thermostat.yaml", 3.0)
+    for bad in ("1", True, None):
+        with pytest.raises(TypeError, match="t must be a number of seconds"):
+            trace.at(bad)
+    with pytest.raises(TypeError, match="states_at"):
+        trace.mode_at([1.0, 2.0])
+    assert trace.at(np.int64(1))[0] == trace.at(1.0)[0]
+    with pytest.raises(KeyError, match=r"'nope' is not a state of model 'thermostat'; states are \['x'\]"):
+        trace.state("nope")
+    with pytest.raises(KeyError, match=r"'nope' is not a discrete variable of model 'thermostat'; they are \['count'\]"):
+        trace.discrete("nope")
