@@ -294,3 +294,22 @@ def test_a_gain_set_out_of_its_range_is_a_usage_error_before_any_run(capsys):
     with pytest.raises(ValueError, match="'beta_oa': the gain must be >= 0"):
         run(test1, "dynamical", t_end=0.5, params={"beta_oa": -0.1})
     assert run(test1, "dynamical", t_end=0.5, params={"beta_ca": 0.0})[1].status == "completed"
+
+
+@pytest.mark.parametrize("setting, message", [
+    ("sonar=2", "'sonar': a flag, 1 (the sonar ring) or 0 (exact distances), got 2.0"),
+    ("seed=1.5", "'seed': the noise's seed, a whole number >= 0, got 1.5"),
+    ("seed=inf", "'seed': the noise's seed, a whole number >= 0, got inf"),
+    ("sonar_noise=-0.01", "'sonar_noise': a standard deviation, >= 0 m, got -0.01"),
+    ("T_sample=-0.1", "'T_sample': the hold period, >= 0 s (0: continuous control), got -0.1"),
+])
+def test_a_setting_out_of_its_range_is_a_usage_error(setting, message, capsys):
+    """sonar=2 switched the ring on, seed=1.5 drew the noise of seed 1, T_sample=-0.1 ran with continuous
+    control (a period <= 0 disables a clock): each is refused like a gain, by every command."""
+    test1 = str(MODELS / "scenarios" / "test1.yaml")
+    for argv in (["run", test1, "--set", setting], ["sweep", test1, "--set", setting, "--quiet", "--jobs", "1"]):
+        try:
+            code = main(argv + ["--t-end", "1"])
+        except SystemExit as exc:
+            code = exc.code
+        assert code == 2 and message in capsys.readouterr().err, argv

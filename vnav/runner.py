@@ -106,10 +106,20 @@ def check_params(params, model, path) -> None:
     check_values(params)
 
 
+#: model parameters of the run's settings that take only some numbers: (what they must be, the test)
+SETTINGS = {
+    "sonar": ("a flag, 1 (the sonar ring) or 0 (exact distances)", lambda v: v in (0, 1)),
+    "seed": ("the noise's seed, a whole number >= 0", lambda v: math.isfinite(v) and v >= 0 and v == int(v)),
+    "sonar_noise": ("a standard deviation, >= 0 m", lambda v: v >= 0),
+    "sonar_period": ("a period, >= 0 s (0: the noise drawn once)", lambda v: v >= 0),
+    "T_sample": ("the hold period, >= 0 s (0: continuous control)", lambda v: v >= 0),
+}
+
+
 def check_values(params) -> None:
     """ValueError naming a value of ``params`` that no run can use: nan, or a gain that is not finite and
     > 0 (λ, τ, k, v_r; the secondary-task gains β and the damping may be 0), as a scenario's ``gains`` are
-    checked (``vnav.scenario``).  Other parameters may be infinite (``leave_ramp_s=inf``: eq (19) alone)."""
+    checked (``vnav.scenario``), or a setting of :data:`SETTINGS` out of its range.  Other parameters may be infinite (``leave_ramp_s=inf``: eq (19) alone)."""
     for name, value in (params or {}).items():
         if not is_number(value):
             continue
@@ -118,6 +128,10 @@ def check_values(params) -> None:
         if name in DEFAULT_GAINS and (value < 0 if name in NON_NEGATIVE_GAINS else value <= 0):
             raise ValueError(f"{name!r}: the gain must be {'>= 0' if name in NON_NEGATIVE_GAINS else '> 0'}, "
                              f"got {value!r}")
+        if name in SETTINGS:
+            rule, allowed = SETTINGS[name]
+            if not allowed(value):
+                raise ValueError(f"{name!r}: {rule}, got {value!r}")
 
 
 def run(scenario: Scenario | str | Path, strategy: str = "dynamical", *, sampled: float | None = None,
