@@ -52,7 +52,7 @@ from scipy.optimize import brentq
 
 from .errors import SimulationError
 from .model import Automaton, Transition, cast_like, is_number, solver_option_problem
-from .trace import Event, Segment, Trace
+from .trace import Event, Segment, Trace, check_grid
 
 DEFAULTS = {"method": "DOP853", "rtol": 1e-10, "atol": 1e-12, "max_step": math.inf, "first_step": None}
 #: two events closer than this many units in the last place of t are at the resolution of the solver: if the
@@ -943,6 +943,11 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
             raise SimulationError(f"{name} must be a finite number >= 0, got {value!r}")
     if dt_out is not None and (not is_number(dt_out) or not 0 < dt_out < math.inf):
         raise SimulationError(f"dt_out must be a finite number > 0 (or None: the solver's steps), got {dt_out!r}")
+    if dt_out is not None:
+        try:
+            check_grid(t_end - t0, dt_out, "dt_out")
+        except ValueError as exc:
+            raise SimulationError(str(exc)) from None
     mode, x0, discrete = _initial_values(model, initial)
     run = _Run(model, t_end, merged, options, t0=t0, mode=mode, x0=x0, discrete=discrete, dt_out=dt_out,
                max_events=max_events, zeno_events=zeno_events, zeno_window=zeno_window, max_chain=max_chain,

@@ -62,6 +62,19 @@ class Event:
         }
 
 
+#: samples a uniform grid may hold (``dt_out`` of :func:`hybrid.simulate`, :meth:`Trace.resample`): a step
+#: mistyped by a few orders (1e-9 s over a second) would fill the memory before anything said no
+MAX_GRID_SAMPLES = 10_000_000
+
+
+def check_grid(span: float, dt: float, what: str) -> None:
+    """A ValueError when a grid of step ``dt`` over ``span`` seconds holds more than MAX_GRID_SAMPLES."""
+    count = span / dt
+    if count > MAX_GRID_SAMPLES:
+        raise ValueError(f"{what}={dt:g} s over {span:g} s makes {count:.3g} samples, more than "
+                         f"{MAX_GRID_SAMPLES:,}; give a step of at least {span / MAX_GRID_SAMPLES:.3g} s")
+
+
 @dataclass
 class Segment:
     """A stretch of time spent in one mode with fixed discrete values."""
@@ -285,6 +298,7 @@ class Trace:
         """States on a uniform grid of step ``dt`` from the dense output."""
         if not is_number(dt) or not 0 < dt < math.inf:
             raise ValueError(f"dt must be a finite number of seconds > 0, got {dt!r}")
+        check_grid(self.final_t - self.segments[0].t0, dt, "dt")
         grid = np.arange(self.segments[0].t0, self.final_t + 0.5 * dt, dt)
         grid = grid[grid <= self.final_t]
         return grid, self.states_at(grid)[1]

@@ -903,3 +903,20 @@ def test_trace_queries_name_what_is_wrong_with_their_argument():
         trace.state("nope")
     with pytest.raises(KeyError, match=r"'nope' is not a discrete variable of model 'thermostat'; they are \['count'\]"):
         trace.discrete("nope")
+
+
+def test_a_grid_of_more_samples_than_the_memory_holds_is_refused_before_it_is_made(monkeypatch):
+    """dt_out=1e-9 over 1 s (a billion samples, 70 bytes each) filled the memory: dt_out=1e-7 already took
+    0.7 GB and 5.5 s.  A grid of more than MAX_GRID_SAMPLES is an error naming the step that would do."""
+    import hybrid.trace
+    ball = MODELS / "examples" / "bouncing_ball.yaml"
+    with pytest.raises(SimulationError, match=r"dt_out=1e-09 s over 1 s makes 1e\+09 samples, more than "
+                                              r"10,000,000; give a step of at least 1e-07 s"):
+        simulate(ball, 1.0, dt_out=1e-9)
+    trace = simulate(ball, 1.0)
+    with pytest.raises(ValueError, match="dt=1e-08 s over 1 s makes 1e"):
+        trace.resample(1e-8)
+    monkeypatch.setattr(hybrid.trace, "MAX_GRID_SAMPLES", 1000)
+    assert len(trace.resample(1e-3)[0]) == 1001   # the limit itself is a grid
+    with pytest.raises(ValueError, match="more than 1,000; give a step of at least 0.001 s"):
+        trace.resample(5e-4)

@@ -132,6 +132,8 @@ def test_the_metrics_grid_step_must_be_a_positive_number_of_seconds():
     for dt in (0, -1, math.nan, True):
         with pytest.raises(ValueError, match="dt: the grid step must be a number of seconds > 0"):
             run_metrics(scenario, trace, "dynamical", dt=dt)
+    with pytest.raises(ValueError, match=r"dt=1e-09 s over 0.5 s makes 5e\+08 samples"):   # a grid the memory
+        run_metrics(scenario, trace, "dynamical", dt=1e-9)                             # cannot hold
     fine, coarse = (run_metrics(scenario, trace, "dynamical", dt=dt)["path_length_m"] for dt in (0.01, 0.1))
     assert fine == pytest.approx(coarse, rel=1e-3) and fine > 0
 

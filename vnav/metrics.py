@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from hybrid.model import is_number
+from hybrid.trace import check_grid
 
 #: events of the convex model that change which controllers are mixed (eq 18-19)
 CONVEX_FLAG_EVENTS = {"occlu_on", "occlu_leave_bord", "occlu_leave_D0", "occlu_again", "occlu_end", "coll_zone",
@@ -109,6 +110,7 @@ def sample_grid(trace, dt, quantities: dict):
     """States, modes and ``{name: values}`` of ``f(ns)`` on a uniform grid (dense output)."""
     if not (is_number(dt) and math.isfinite(dt) and dt > 0):
         raise ValueError(f"dt: the grid step must be a number of seconds > 0, got {dt!r}")
+    check_grid(trace.final_t - trace.segments[0].t0, dt, "dt")
     grid = np.append(np.arange(trace.segments[0].t0, trace.final_t, dt), trace.final_t)
     model = trace.automaton
     segments, states = trace.states_at(grid)
