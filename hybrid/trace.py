@@ -241,9 +241,12 @@ class Trace:
         starts = np.array([seg.t0 for seg in self.segments])
         index = np.maximum(np.searchsorted(starts, times, side="right") - 1, 0)
         states = np.empty((times.size, len(self.state_names)))
-        for i in np.unique(index):
-            where = index == i
-            states[where] = self.segments[i].at_many(times[where])
+        # the instants grouped by segment in one sort (a mask per segment would cost segments x instants:
+        # a run with noisy sonars has thousands of segments)
+        order = np.argsort(index, kind="stable")
+        for group in np.split(order, np.flatnonzero(np.diff(index[order])) + 1):
+            if group.size:
+                states[group] = self.segments[index[group[0]]].at_many(times[group])
         return [self.segments[i] for i in index], states
 
     def mode_at(self, t: float) -> str:
