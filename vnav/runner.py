@@ -119,7 +119,8 @@ SETTINGS = {
 def check_values(params) -> None:
     """ValueError naming a value of ``params`` that no run can use: nan, or a gain that is not finite and
     > 0 (λ, τ, k, v_r; the secondary-task gains β and the damping may be 0), as a scenario's ``gains`` are
-    checked (``vnav.scenario``), or a setting of :data:`SETTINGS` out of its range.  Other parameters may be infinite (``leave_ramp_s=inf``: eq (19) alone)."""
+    checked (``vnav.scenario``), or a setting of :data:`SETTINGS` out of its range.  Other parameters may be
+    infinite (``leave_ramp_s=inf``: eq (19) alone)."""
     for name, value in (params or {}).items():
         if not is_number(value):
             continue
