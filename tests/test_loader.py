@@ -593,4 +593,5 @@ def test_a_name_that_is_not_text_is_an_error():
     assert errors_of("states: [x]\n" + BODY + "initial: {mode: a}\ntransitions:\n"
                      "  - {name: {a: 1}, from: a, to: a, guard: x - 1}\n") == [
         "bad.yaml:6:12: field 'name' of transition 1 must be text, got a mapping"]
-    assert load_model("ok.yaml", text="name: 7\nstates: [x]\n" + BODY + "initial: {mode: a, state: {x: 0}}\n").name == "7"
+    named = load_model("ok.yaml", text="name: 7\nstates: [x]\n" + BODY + "initial: {mode: a, state: {x: 0}}\n")
+    assert named.name == "7"

@@ -50,7 +50,8 @@ def test_reproduce_queues_exactly_the_runs_its_phases_take(tmp_path):
     study.stiff_study(scenarios=list(SCENARIOS), samples={}, pool=pool)
     study.head_on_family(samples={}, drawn=[HEAD_ON_SHOWN], pool=pool)
     study.head_on_family(params=dict(STIFF_GAINS), samples={}, drawn=[HEAD_ON_SHOWN], pool=pool)
-    runs = (len(SCENARIOS) * 2 * len(study.VARIANTS) + 2 * len(study.APPROACH_CLEARANCES) + 2 * 2 * len(grid(study.GAIN_STUDY))
+    runs = (len(SCENARIOS) * 2 * len(study.VARIANTS) + 2 * len(study.APPROACH_CLEARANCES)
+            + 2 * 2 * len(grid(study.GAIN_STUDY))
             + 2 * 2 * len(SCENARIOS) + 2 * 2 * len(study.HEAD_ON["radius"]) * len(study.HEAD_ON["y"]))
     assert len(pool.asked) == len(set(pool.asked)) == runs
     assert set(pool.asked) == queued
