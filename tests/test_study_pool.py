@@ -40,7 +40,7 @@ class _Recorder(StudyPool):
 def test_reproduce_queues_exactly_the_runs_its_phases_take(tmp_path):
     """reproduce queues the whole study at once (queue_study), so that the workers never wait between phases; a
     run queued that no phase takes would be made for nothing, a run a phase takes that was not queued would wait
-    for its phase.  The phases are called here as reproduce calls them."""
+    for its phase.  The phases are called here as reproduce calls them (a phase added there belongs here too)."""
     pool = _Recorder()
     study.queue_study(pool, tmp_path, list(SCENARIOS))
     queued = set(pool.futures)
