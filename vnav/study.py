@@ -390,17 +390,17 @@ def _graphs(out: Path) -> dict:
 
 
 def queue_study(pool: StudyPool, out: Path, scenarios) -> None:
-    """Queue every run of :func:`reproduce` in ``pool`` (each phase then takes its own): the paper's tests
-    first (their figures are drawn while the workers go on), then the long head-on runs, the short ones last
-    (so that the workers finish together)."""
+    """Queue every run of :func:`reproduce` in ``pool``, in the order its phases take them (each phase's
+    progress bar then moves as its runs finish, and the parent draws a phase's figures while the workers go on
+    with the next phases)."""
     from .sweep import run_one
     pool.submit(_one, [(job,) for job in _main_calls(out, scenarios)])
+    pool.submit(_approach_one, [(job,) for job in _approach_calls()])
+    pool.submit(run_one, _gain_calls())
+    pool.submit(run_one, _stiff_calls(scenarios))
     for params in (None, dict(STIFF_GAINS)):
         pool.submit(_head_on_one, [(job,) for job in _head_on_calls(params=params, samples=True,
                                                                       drawn=[HEAD_ON_SHOWN])])
-    pool.submit(run_one, _stiff_calls(scenarios))
-    pool.submit(run_one, _gain_calls())
-    pool.submit(_approach_one, [(job,) for job in _approach_calls()])
 
 
 def reproduce(out: Path, docs: Path | None = None, jobs: int | None = None, scenarios=None, progress=True) -> dict:
