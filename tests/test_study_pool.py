@@ -55,3 +55,15 @@ def test_reproduce_queues_exactly_the_runs_its_phases_take(tmp_path):
             + 2 * 2 * len(SCENARIOS) + 2 * 2 * len(study.HEAD_ON["radius"]) * len(study.HEAD_ON["y"]))
     assert len(pool.asked) == len(set(pool.asked)) == runs
     assert set(pool.asked) == queued
+
+
+def test_reproduce_refuses_a_test_it_does_not_have_before_any_run(tmp_path, capsys):
+    """--scenarios test9 was found missing by a worker once the study was under way (7 s in, the other worker
+    busy): a usage error, and reproduce() a ValueError, before anything runs."""
+    from vnav.cli import main
+    with pytest.raises(SystemExit) as usage:
+        main(["reproduce", "--scenarios", "test1", "test9", "--out", str(tmp_path)])
+    assert usage.value.code == 2 and "invalid choice: 'test9'" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="the study's tests are test1, test2, test3, got nope"):
+        study.reproduce(tmp_path, scenarios=["test1", "nope"], progress=False)
+    assert not any(tmp_path.iterdir())

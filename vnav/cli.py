@@ -12,6 +12,7 @@ from hybrid.cli import RUN_ERROR, exit_code, run_command, whole_number
 from hybrid.outputs import check_outputs, json_text, write_or_rescue
 
 from .runner import MODELS, SOLVER, STRATEGIES, CONTROLLERS
+from .study import SCENARIOS
 from .sweep import MAX_RUNS, default_jobs
 
 
@@ -373,7 +374,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--out", default="out/study", help="figures and JSON (default out/study)")
     rep.add_argument("--docs", default=None, help="also write results.md and its figures here (e.g. docs)")
     rep.add_argument("--jobs", type=worker_count, default=None, help=JOBS_HELP % default_jobs())
-    rep.add_argument("--scenarios", nargs="*", default=None, help="subset of test1 test2 test3")
+    rep.add_argument("--scenarios", nargs="*", default=None, choices=SCENARIOS,
+                     help="subset of test1 test2 test3")
     rep.add_argument("--quiet", action="store_true")
     rep.set_defaults(run=cmd_reproduce)
     return parser

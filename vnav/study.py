@@ -407,6 +407,9 @@ def reproduce(out: Path, docs: Path | None = None, jobs: int | None = None, scen
     """Run the study; write JSON and figures to ``out`` (and ``results.md`` to ``docs``)."""
     start = time.perf_counter()
     scenarios = list(scenarios or SCENARIOS)
+    unknown = [name for name in scenarios if name not in SCENARIOS]
+    if unknown:   # before any run: a worker would find out only once the study is under way
+        raise ValueError(f"scenarios: the study's tests are {', '.join(SCENARIOS)}, got {', '.join(unknown)}")
     out.mkdir(parents=True, exist_ok=True)
     with StudyPool(jobs) as pool:
         queue_study(pool, out, scenarios)
