@@ -915,7 +915,7 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
         model = load_model(model, allow_modules=allow_modules)
     if not isinstance(model, Automaton):
         raise SimulationError(f"model must be an Automaton or a path, got {type(model).__name__}")
-    if isinstance(t0, bool) or not (isinstance(t0, (int, float)) and math.isfinite(t0)):
+    if not (is_number(t0) and math.isfinite(t0)):
         # nan passed every comparison's 'else': the run 'completed' at t = nan with no event
         raise SimulationError(f"t0 must be a finite number of seconds, got {t0!r}")
     if not (isinstance(t_end, (int, float)) and math.isfinite(t_end)) or t_end < t0:

@@ -32,8 +32,7 @@ VARIANTS = {"continuous": {"sampled": None, "sonar_noise": None},
             "sonar": {"sampled": None, "sonar_noise": 0.01}}
 
 
-def _one(job):
-    scenario_name, strategy, variant, out = job
+def _one(scenario_name, strategy, variant, out):
     warnings.simplefilter("ignore")
     from .metrics import run_metrics
     from .plots import RunSamples, figure_run
@@ -73,10 +72,9 @@ GAIN_STUDY = {"lambda_ca": [0.6, 1.2, 2.0], "k_coll": [0.4, 0.2]}
 
 def _gain_calls() -> list[tuple]:
     """The arguments of :func:`vnav.sweep.run_one` for each run of :func:`gain_study`, in the sweep's order."""
-    from .sweep import grid
-    scenes = [str(MODELS / "scenarios" / f"{name}.yaml") for name in ("test1", "approach")]
-    return [(scene, st, params, None, APPROACH_T_END) for scene in scenes for st in STRATEGIES
-            for params in grid(GAIN_STUDY)]
+    from .sweep import sweep_tasks
+    scenes = [MODELS / "scenarios" / f"{name}.yaml" for name in ("test1", "approach")]
+    return [(*task, None, APPROACH_T_END) for task in sweep_tasks(scenes, STRATEGIES, GAIN_STUDY)]
 
 
 def gain_study(jobs: int | None = None, progress: bool = False, pool: StudyPool | None = None) -> list[dict]:
@@ -86,7 +84,7 @@ def gain_study(jobs: int | None = None, progress: bool = False, pool: StudyPool 
     calls = _gain_calls()
     names = check(list(dict.fromkeys(call[0] for call in calls)), STRATEGIES, GAIN_STUDY)
     return [failed_row(names[call[0]], call[1], call[2], call[3], row) if isinstance(row, Exception) else row
-            for call, row in zip(calls, _pool_map(run_one, *zip(*calls), jobs=jobs, desc="gain study",
+            for call, row in zip(calls, _pool_map(run_one, calls, jobs=jobs, desc="gain study",
                                                   progress=progress, pool=pool, errors=True))]
 
 
@@ -150,14 +148,14 @@ class StudyPool:
             self.futures.pop(key, None)
 
 
-def _pool_map(function, *iterables, jobs: int | None, desc: str, progress: bool, pool: StudyPool | None = None,
+def _pool_map(function, calls, *, jobs: int | None, desc: str, progress: bool, pool: StudyPool | None = None,
               errors: bool = False):
-    """``map(function, *iterables)`` in ``pool`` (in ``jobs`` worker processes of its own when None), results
-    in order, with a progress bar."""
+    """``function(*args)`` for each ``args`` of ``calls`` in ``pool`` (in ``jobs`` worker processes of its own
+    when None), results in order, with a progress bar."""
     from tqdm import tqdm
     with (nullcontext(pool) if pool is not None else StudyPool(jobs)) as workers, \
-            tqdm(total=len(iterables[0]), desc=desc, unit="run", disable=not progress) as bar:
-        for result in workers.results(function, list(zip(*iterables)), errors=errors):
+            tqdm(total=len(calls), desc=desc, unit="run", disable=not progress) as bar:
+        for result in workers.results(function, calls, errors=errors):
             bar.update(1)
             yield result
 
@@ -171,8 +169,7 @@ TOLERANCES = {
 }
 
 
-def _tolerance_one(job):
-    scenario, strategy, setting_name, sampled, t_end = job
+def _tolerance_one(scenario, strategy, setting_name, sampled, t_end):
     warnings.simplefilter("ignore")
     from .metrics import run_metrics
     from .runner import run
@@ -211,7 +208,7 @@ def stiff_study(jobs: int | None = None, scenarios=None, progress: bool = False,
     from .sweep import run_one
     todo = _stiff_calls(scenarios)
     rows = []
-    for job, result in zip(todo, _pool_map(run_one, *zip(*todo), jobs=jobs, desc="stiff study", progress=progress,
+    for job, result in zip(todo, _pool_map(run_one, todo, jobs=jobs, desc="stiff study", progress=progress,
                                            pool=pool)):
         row, run_samples = result if job[-1] else (result, None)
         rows.append(row)
@@ -255,8 +252,7 @@ HEAD_ON_FIELDS = ("status", "t_final_s", "min_clearance_m", "heading_range_deg",
 HEAD_ON_SHOWN = (0.8, 0.1)
 
 
-def _head_on_one(job):
-    radius, y, strategy, t_end, params, keep, height = job
+def _head_on_one(radius, y, strategy, t_end, params, keep, height):
     warnings.simplefilter("ignore")
     from .metrics import run_metrics
     from .plots import RunSamples
@@ -294,8 +290,7 @@ def head_on_family(radii=HEAD_ON["radius"], ys=HEAD_ON["y"], strategies=STRATEGI
     return rows
 
 
-def _approach_one(job):
-    clearance, strategy, t_end = job
+def _approach_one(clearance, strategy, t_end):
     warnings.simplefilter("ignore")
     from .metrics import run_metrics
     from .runner import run
@@ -394,13 +389,12 @@ def queue_study(pool: StudyPool, out: Path, scenarios) -> None:
     progress bar then moves as its runs finish, and the parent draws a phase's figures while the workers go on
     with the next phases)."""
     from .sweep import run_one
-    pool.submit(_one, [(job,) for job in _main_calls(out, scenarios)])
-    pool.submit(_approach_one, [(job,) for job in _approach_calls()])
+    pool.submit(_one, _main_calls(out, scenarios))
+    pool.submit(_approach_one, _approach_calls())
     pool.submit(run_one, _gain_calls())
     pool.submit(run_one, _stiff_calls(scenarios))
     for params in (None, dict(STIFF_GAINS)):
-        pool.submit(_head_on_one, [(job,) for job in _head_on_calls(params=params, samples=True,
-                                                                      drawn=[HEAD_ON_SHOWN])])
+        pool.submit(_head_on_one, _head_on_calls(params=params, samples=True, drawn=[HEAD_ON_SHOWN]))
 
 
 def reproduce(out: Path, docs: Path | None = None, jobs: int | None = None, scenarios=None, progress=True) -> dict:

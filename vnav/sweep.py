@@ -125,6 +125,14 @@ def failed_row(name: str, strategy: str, params: dict, sampled, error: BaseExcep
     return row
 
 
+def sweep_tasks(scenarios, strategies, values: dict) -> list[tuple]:
+    """``(scenario, strategy, params)`` of each run of a sweep, in the order of its rows (a scenario file as
+    its path's text)."""
+    from .scenario import Scenario
+    return [(s if isinstance(s, Scenario) else str(s), st, p) for s in scenarios for st in strategies
+            for p in grid(values)]
+
+
 def sweep(scenarios, strategies, values: dict, *, sampled=None, t_end=None, jobs: int | None = None, dask: str | None = None,
           progress: bool = True, desc: str = "sweep", function=None) -> list[dict]:
     """Run the product of scenarios, strategies and parameter values.
@@ -147,11 +155,9 @@ def sweep(scenarios, strategies, values: dict, *, sampled=None, t_end=None, jobs
         What runs one task, ``function(scenario, strategy, params, sampled, t_end)`` (default
         :func:`run_one`; the worker processes must be able to import it).
     """
-    from .scenario import Scenario
     function = function or run_one
     names = check(scenarios, strategies, values)
-    tasks = [(s if isinstance(s, Scenario) else str(s), st, p) for s in scenarios for st in strategies
-             for p in grid(values)]
+    tasks = sweep_tasks(scenarios, strategies, values)
     rows: list = [None] * len(tasks)
     from tqdm import tqdm
     bar = tqdm(total=len(tasks), desc=desc, unit="run", disable=not progress)
