@@ -28,9 +28,25 @@ FUNCTIONS: dict[str, Any] = {
     for name in (
         "sin", "cos", "tan", "arcsin", "arccos", "arctan", "arctan2", "sinh", "cosh",
         "tanh", "exp", "log", "log10", "sqrt", "abs", "sign", "floor", "ceil",
-        "hypot", "minimum", "maximum", "clip", "where", "dot", "cross", "mod",
+        "hypot", "minimum", "maximum", "where", "dot", "cross", "mod",
     )
 }
+
+
+_SCALARS = frozenset({float, int, np.float64})
+
+
+def _clip(x, lo, hi):
+    """``np.clip``; three numbers, none of them nan, are clipped by ``min``/``max``: the same value without
+    the dispatch numpy's wrapper costs on a scalar (a blend weight is clipped at every point the solver
+    evaluates)."""
+    if (type(x) in _SCALARS and type(lo) in _SCALARS and type(hi) in _SCALARS
+            and x == x and lo == lo and hi == hi):
+        return min(max(x, lo), hi)
+    return np.clip(x, lo, hi)
+
+
+FUNCTIONS["clip"] = _clip
 FUNCTIONS.update({
     "asin": np.arcsin, "acos": np.arccos, "atan": np.arctan, "atan2": np.arctan2,
     "min": min, "max": max, "norm": np.linalg.norm, "float": float, "int": int,

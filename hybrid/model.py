@@ -14,7 +14,7 @@ current mode's outputs to their values.
 from __future__ import annotations
 
 import warnings
-from collections.abc import Mapping
+from collections.abc import ItemsView, KeysView, Mapping, ValuesView
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -154,15 +154,20 @@ class Transition:
 _UNSET = object()
 
 
-class Namespace(Mapping):
-    """Values visible to model functions at one instant.
+class Namespace(dict):
+    """Values visible to model functions at one instant: a read-only mapping of names to values.
 
     Signals and mode outputs are computed on first use and cached, so a
     quantity used by several guards and the flow is computed once per
-    evaluation point.
+    evaluation point.  It is a ``dict`` of the values known so far whose
+    ``__missing__`` computes the others, so that an expression's names
+    (looked up by ``eval``) and ``ns[name]`` in a Python function find a
+    known value without a call into Python; what it shows as a mapping
+    (``in``, ``get``, iteration, ``len``, ``keys``) includes every signal
+    and output, computed or not, and it cannot be changed.
     """
 
-    __slots__ = ("automaton", "mode", "t", "x", "discrete", "param_source", "_values", "_pending")
+    __slots__ = ("automaton", "mode", "t", "x", "discrete", "param_source", "_pending")
 
     def __init__(self, automaton: "Automaton", mode: "Mode", t: float, x, discrete: Mapping,
                  params: Mapping | None = None):
@@ -174,21 +179,17 @@ class Namespace(Mapping):
         #: the mapping the parameters came from (the same object for every point of a run), so that
         #: model functions can cache what they derive from the parameters by its identity
         self.param_source = automaton.params if params is None else params
-        values = dict(self.param_source)
-        values.update(discrete)
-        values.update(zip(automaton.states, x))
-        values["t"] = self.t
-        self._values = values
+        dict.__init__(self, self.param_source)
+        dict.update(self, discrete)
+        dict.update(self, zip(automaton.states, x))
+        dict.__setitem__(self, "t", self.t)
         self._pending: set = set()
 
     @property
     def params(self) -> Mapping:
-        return {k: self._values[k] for k in self.automaton.params}
+        return {k: dict.__getitem__(self, k) for k in self.automaton.params}
 
-    def __getitem__(self, name: str):
-        value = self._values.get(name, _UNSET)   # not try/except: a miss (a signal not computed yet) is common
-        if value is not _UNSET:
-            return value
+    def __missing__(self, name: str):
         function = self.mode.outputs.get(name) if self.mode is not None else None
         if function is None:
             function = self.automaton.signals.get(name)
@@ -201,21 +202,47 @@ class Namespace(Mapping):
             value = function(self)
         finally:
             self._pending.discard(name)
-        self._values[name] = value
+        dict.__setitem__(self, name, value)
         return value
 
+    def get(self, name, default=None):
+        try:
+            return self[name]
+        except KeyError:
+            return default
+
     def __contains__(self, name) -> bool:
-        return (name in self._values or name in self.automaton.signals
+        return (dict.__contains__(self, name) or name in self.automaton.signals
                 or (self.mode is not None and name in self.mode.outputs))
 
     def __iter__(self):
-        names = list(self._values) + list(self.automaton.signals)
+        names = list(dict.keys(self)) + list(self.automaton.signals)
         if self.mode is not None:
             names += list(self.mode.outputs)
         return iter(dict.fromkeys(names))
 
     def __len__(self) -> int:
         return len(list(iter(self)))
+
+    def keys(self):
+        return KeysView(self)
+
+    def items(self):
+        return ItemsView(self)
+
+    def values(self):
+        return ValuesView(self)
+
+    def __eq__(self, other) -> bool:   # the values of one instant: equal to itself only
+        return self is other
+
+    def __repr__(self) -> str:
+        return f"<Namespace of mode {getattr(self.mode, 'name', None)!r} at t={self.t!r}>"
+
+    def _read_only(self, *args, **kwargs):
+        raise TypeError("a Namespace is read-only: model functions return values, they do not assign names")
+
+    __setitem__ = __delitem__ = update = pop = popitem = setdefault = clear = __ior__ = _read_only
 
 
 def _coerce_discrete(name: str, value: Any):

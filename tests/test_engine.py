@@ -920,3 +920,36 @@ def test_a_grid_of_more_samples_than_the_memory_holds_is_refused_before_it_is_ma
     assert len(trace.resample(1e-3)[0]) == 1001   # the limit itself is a grid
     with pytest.raises(ValueError, match="more than 1,000; give a step of at least 0.001 s"):
         trace.resample(5e-4)
+
+
+def test_a_namespace_shows_every_name_computes_a_signal_once_and_cannot_be_changed():
+    """ns[name] finds params, discrete values, states and t, and computes a signal or a mode output on
+    first use (once); ``in``, ``get``, iteration and ``len`` include the signals not computed yet; an
+    assignment is refused."""
+    import helpers_models
+    helpers_models.COUNTS.clear()
+    m = model("""
+states: [x]
+params: {a: 2.0}
+discrete: {n: 3}
+signals: {s: "helpers_models:counted_signal", double: "2 * s"}
+modes:
+  m: {flow: {x: "1"}, outputs: {out: "double + a"}}
+initial: {mode: m, state: {x: 0}}
+""", allow_modules=["helpers_models"])
+    ns = m.namespace("m", 0.25, np.array([1.5]), {"n": 3})
+    names = {"a", "n", "x", "t", "s", "double", "out"}
+    assert set(ns) == names and len(ns) == len(names) and set(ns.keys()) == names
+    assert all(name in ns for name in names) and "nope" not in ns and ns.get("nope", 7) == 7
+    assert ns["t"] == 0.25 and ns["x"] == 1.5 and ns["n"] == 3 and ns["a"] == 2.0
+    assert helpers_models.COUNTS == {}                 # nothing computed by the questions above
+    assert ns.get("out") == 2 * (1.5 - 0.5) + 2.0      # counted_signal is x - 0.5
+    assert ns["double"] == 2.0 and ns["s"] == 1.0 and sum(helpers_models.COUNTS.values()) == 1
+    assert dict(ns.items())["out"] == 4.0 and len(list(ns.values())) == len(names)
+    with pytest.raises(KeyError):
+        ns["nope"]
+    for change in (lambda: ns.__setitem__("x", 0.0), lambda: ns.update(x=0.0), lambda: ns.pop("x"),
+                   lambda: ns.setdefault("y", 1.0), lambda: ns.clear(), lambda: ns.__delitem__("x")):
+        with pytest.raises(TypeError, match="read-only"):
+            change()
+    assert ns["x"] == 1.5 and ns == ns and ns != m.namespace("m", 0.25, np.array([1.5]), {"n": 3})

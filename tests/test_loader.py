@@ -595,3 +595,18 @@ def test_a_name_that_is_not_text_is_an_error():
         "bad.yaml:6:12: field 'name' of transition 1 must be text, got a mapping"]
     named = load_model("ok.yaml", text="name: 7\nstates: [x]\n" + BODY + "initial: {mode: a, state: {x: 0}}\n")
     assert named.name == "7"
+
+
+def test_clip_in_an_expression_gives_numpy_clip_for_numbers_and_arrays():
+    """``clip`` clips plain numbers without numpy's dispatch: the value must be numpy's for every case,
+    bounds crossed (lo > hi), infinities, nan anywhere, signed zeros, integers and numpy floats."""
+    from hybrid.expressions import compile_expression
+    clip = compile_expression("clip(x, lo, hi)")
+    values = [-2.5, -0.0, 0.0, 0.3, 1.0, 7, np.float64(0.5), math.inf, -math.inf, math.nan]
+    for x in values:
+        for lo in (0.0, -1, 0.5, -math.inf, math.nan):
+            for hi in (1.0, 0.2, 2, math.inf, math.nan):
+                got, expected = clip({"x": x, "lo": lo, "hi": hi}), np.clip(x, lo, hi)
+                assert (math.isnan(got) and math.isnan(expected)) or got == expected, (x, lo, hi, got)
+    array = np.array([-1.0, 0.5, 2.0])
+    assert np.array_equal(clip({"x": array, "lo": 0.0, "hi": 1.0}), [0.0, 0.5, 1.0])

@@ -94,3 +94,58 @@ def test_noise_applies_to_echoes_and_the_nearest_reading_is_an_echo():
     assert readings[0] == pytest.approx(2.7 - 0.2 - BODY - 0.5)
     prox = sonar_proximity(readings, which, [obstacle], BODY)
     assert prox.index == 0 and which[prox.sensor] == 0
+
+
+def _ray_cast(sx, sy, axis, obstacles, half_cone, rays=4001):
+    """Nearest surface point inside a sensor's cone by casting ``rays`` rays across it, and the
+    obstacle it belongs to: an independent computation of one reading (from above, to the rays'
+    resolution)."""
+    angles = axis + np.linspace(-half_cone, half_cone, rays)
+    u = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    best, which = math.inf, -1
+    for index, (ox, oy, radius, _h) in enumerate(obstacles):
+        w = np.array([sx - ox, sy - oy])
+        c = w @ w - radius * radius
+        if c <= 0:
+            return 0.0, index
+        b = u @ w
+        disc = b * b - c
+        hit = disc >= 0
+        t = -b[hit] - np.sqrt(disc[hit])
+        t = t[t > 0]
+        if len(t) and t.min() < best:
+            best, which = float(t.min()), index
+    return best, which
+
+
+def test_each_reading_is_the_nearest_surface_in_its_cone_found_by_ray_casting():
+    """Random rooms of 0-6 discs around random poses: each of the 16 readings against rays cast across
+    its cone; nothing within max_range reads max_range and no obstacle."""
+    rng = np.random.default_rng(11)
+    half, max_range = math.radians(12.5), 3.0
+    checked = 0
+    for _ in range(60):
+        obstacles = [(rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(0.05, 0.8), 1.0)
+                     for _ in range(rng.integers(0, 7))]
+        x, y, theta = rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-4, 4)
+        readings, which = sonar_ring(x, y, theta, obstacles, BODY, half_cone=half, max_range=max_range)
+        assert readings.shape == which.shape == (SONAR_COUNT,)
+        for n in range(SONAR_COUNT):
+            axis = theta + 2 * n * math.pi / SONAR_COUNT
+            cast, index = _ray_cast(x + BODY * math.cos(axis), y + BODY * math.sin(axis), axis, obstacles, half)
+            if cast >= max_range + 1e-3:
+                assert readings[n] == max_range and which[n] == -1
+                continue
+            if cast <= max_range - 1e-3:
+                # the rays miss the exact nearest point by at most their spacing's worth of arc
+                assert readings[n] <= cast + 1e-12 and cast - readings[n] < 2e-3
+                assert which[n] == index
+                checked += 1
+    assert checked > 100
+
+
+def test_a_sensor_inside_an_obstacle_reads_zero_and_a_ring_without_obstacles_reads_max_range():
+    readings, which = sonar_ring(0.0, 0.0, 0.0, [(BODY + 0.1, 0.0, 0.2, 1.0)], BODY)
+    assert readings[0] == 0.0 and which[0] == 0
+    readings, which = sonar_ring(0.0, 0.0, 0.0, [], BODY, max_range=2.5)
+    assert np.all(readings == 2.5) and np.all(which == -1)

@@ -170,6 +170,24 @@ def test_damped_inverse_matches_its_svd_form_and_stays_bounded():
     np.testing.assert_allclose(tasks.pinv(W, 0.0), np.linalg.pinv(W), atol=1e-14)
 
 
+def test_the_pseudo_inverse_of_two_rows_is_the_moore_penrose_one_at_every_conditioning():
+    """The closed form for two rows against the SVD, with the four Moore-Penrose conditions, from
+    well-conditioned matrices through the switch to the SVD (PINV_CLOSED_FORM_LIMIT) to a zero row
+    (eq 7's first row past D+) and rank 1."""
+    for smallest in (1.0, 0.3, 0.05, 0.011, 0.009, 1e-3, 1e-9, 0.0):
+        for scale in (1e-3, 1.0, 1e3):
+            U, _, Vt = np.linalg.svd(RNG.normal(size=(2, 3)))
+            W = scale * (U @ np.diag([1.0, smallest]) @ Vt[:2])
+            P = tasks.pinv(W)
+            np.testing.assert_allclose(P, np.linalg.pinv(W), rtol=0, atol=1e-11 * np.abs(P).max())
+            if smallest < 1e-6:   # the conditions themselves lose cond(W) * eps of accuracy
+                continue
+            for left, right in ((W @ P @ W, W), (P @ W @ P, P), ((W @ P).T, W @ P), ((P @ W).T, P @ W)):
+                np.testing.assert_allclose(left, right, rtol=0, atol=1e-10 * max(1.0, np.abs(right).max()))
+    row = np.vstack([np.zeros(3), RNG.normal(size=3)])
+    np.testing.assert_allclose(tasks.pinv(row), np.linalg.pinv(row), atol=1e-15)
+
+
 def test_obstacle_borders_bracket_the_centre():
     lo, hi, z_lo, z_hi, rho = obstacle_borders((3.0, 0.2), 0.3, (0.0, 0.0), 0.0)
     assert lo < 0.2 / 3.0 < hi

@@ -9,6 +9,7 @@ envelopes into normalized distances (``docs/theory.md``).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -69,15 +70,14 @@ class Landmark:
 
 
 def to_camera_frame(points: np.ndarray, position, phi: float, camera_height: float) -> np.ndarray:
-    """Camera-frame coordinates ``(x_C, y_C, z_C)`` of world points, shape (n, 3)."""
+    """Camera-frame coordinates ``(x_C, y_C, z_C)`` of world points, shape (n, 3): the height below the
+    camera, and the horizontal offset turned by ``-phi`` (``y_C`` to the left of the optical axis,
+    ``z_C`` along it)."""
     points = np.asarray(points)
-    d = points[:, :2] - np.asarray(position)
-    c, s = np.cos(phi), np.sin(phi)
-    dx, dy = d[:, 0], d[:, 1]
+    c, s = math.cos(phi), math.sin(phi)
     out = np.empty((len(points), 3))
     out[:, 0] = camera_height - points[:, 2]
-    out[:, 1] = -dx * s + dy * c
-    out[:, 2] = dx * c + dy * s
+    out[:, 1:] = (points[:, :2] - position) @ np.array([[-s, c], [c, s]])
     return out
 
 

@@ -179,41 +179,42 @@ def proximity_exact(x, y, theta, obstacles, body_radius=0.0, only: int | None = 
 SONAR_COUNT = 16
 
 
+#: each sensor's axis against the heading, 2 n π / 16 (Fig. 3a)
+SONAR_AXES = 2 * np.arange(SONAR_COUNT) * math.pi / SONAR_COUNT
+
+
 def sonar_ring(x, y, theta, obstacles, body_radius, half_cone=math.radians(12.5), max_range=3.0, noise=None):
     """Readings of 16 ultrasonic sensors at ``2 n pi / 16`` around the body (Fig. 3a).
 
     Each sensor sits on the body circle and returns the distance to the
     nearest obstacle surface inside its cone, ``max_range`` when nothing is
-    in range.  ``noise`` (array of 16) is added to each reading.
+    in range, 0 when it is inside an obstacle.  ``noise`` (array of 16) is
+    added to each echo.  Returns the readings and, for each sensor, the
+    obstacle that gave its reading (-1: none in range).
     """
-    readings = np.full(SONAR_COUNT, max_range)
-    which = np.full(SONAR_COUNT, -1)
-    for n in range(SONAR_COUNT):
-        axis = theta + 2 * n * math.pi / SONAR_COUNT
-        sx, sy = x + body_radius * math.cos(axis), y + body_radius * math.sin(axis)
-        for index, (ox, oy, radius, _h) in enumerate(obstacles):
-            dx, dy = ox - sx, oy - sy
-            rho = math.hypot(dx, dy)
-            if rho <= radius:
-                readings[n], which[n] = 0.0, index
-                continue
-            off = abs(float(wrap(math.atan2(dy, dx) - axis)))
-            spread = math.asin(min(1.0, radius / rho))
-            if off <= half_cone:
-                reading = rho - radius
-            elif off - spread <= half_cone:
-                # the cone edge ray hits the circle: nearest intersection along it
-                edge = half_cone
-                proj = rho * math.cos(off - edge)
-                perp = rho * math.sin(off - edge)
-                reading = proj - math.sqrt(max(0.0, radius * radius - perp * perp))
-            else:
-                continue
-            if reading < readings[n]:
-                readings[n], which[n] = reading, index
+    axis = theta + SONAR_AXES
+    sx, sy = x + body_radius * np.cos(axis), y + body_radius * np.sin(axis)
+    obs = np.asarray(obstacles, dtype=float).reshape(-1, 4)
+    if not len(obs):
+        return np.full(SONAR_COUNT, float(max_range)), np.full(SONAR_COUNT, -1)
+    radius = obs[:, 2]
+    # sensors x obstacles: distance and bearing of each centre from each sensor, off its axis
+    dx, dy = obs[:, 0] - sx[:, None], obs[:, 1] - sy[:, None]
+    rho = np.hypot(dx, dy)
+    off = np.abs(wrap(np.arctan2(dy, dx) - axis[:, None]))
+    spread = np.arcsin(radius / np.maximum(rho, radius))   # half the angle the disc subtends (inside: read 0 below)
+    # centre outside the cone but the disc across its edge: the edge ray's nearest intersection
+    perp = rho * np.sin(off - half_cone)
+    edge = rho * np.cos(off - half_cone) - np.sqrt(np.maximum(0.0, radius * radius - perp * perp))
+    reading = np.where(off <= half_cone, rho - radius, np.where(off - spread <= half_cone, edge, np.inf))
+    reading[rho <= radius] = 0.0
+    nearest = reading.argmin(axis=1)   # of equal readings, the first obstacle's
+    best = reading[np.arange(SONAR_COUNT), nearest]
+    echo = best < max_range
+    readings = np.where(echo, best, float(max_range))
+    which = np.where(echo, nearest, -1)
     if noise is not None:   # on echoes only: a sensor with nothing in range keeps reading max_range
-        echo = which >= 0
-        readings[echo] = np.maximum(0.0, readings[echo] + noise[echo])
+        readings[echo] = np.maximum(0.0, readings[echo] + np.asarray(noise)[echo])
     return readings, which
 
 

@@ -19,13 +19,27 @@ D_OCC_FLOOR = 1e-3
 G_OCC_FLOOR = 0.1
 
 
+#: a task Jacobian of two rows is inverted as ``W^T (W W^T)^-1`` while ``det(W W^T) / tr(W W^T)²``, about
+#: 1/cond(W)², is above this (the error then stays below ~1e-12 relative); nearer rank loss (a row of
+#: zeros, as eq 7's first row past D+) by the SVD
+PINV_CLOSED_FORM_LIMIT = 1e-4
+
+
 def pinv(matrix: np.ndarray, damping: float = 0.0) -> np.ndarray:
     """Moore-Penrose pseudo-inverse (``W+ = W^T (W W^T)^-1`` for full row rank), or with
     ``damping`` ρ > 0 the damped least-squares inverse ``W^T (W W^T + ρ² I)^-1``, which stays
-    bounded (by 1/(2ρ)) where ``W`` loses rank."""
+    bounded (by 1/(2ρ)) where ``W`` loses rank.
+
+    The task Jacobians of eq (7) and (12) have two rows: far from rank loss their ``W W^T`` is
+    inverted in closed form (an SVD costs ten times as much, at every point the solver evaluates)."""
     if damping > 0.0:
         rows = matrix.shape[0]
         return matrix.T @ np.linalg.inv(matrix @ matrix.T + damping * damping * np.eye(rows))
+    if matrix.shape[0] == 2 and matrix.shape[1] >= 2:
+        (a, b), (c, d) = (matrix @ matrix.T).tolist()
+        det, trace = a * d - b * c, a + d
+        if det > PINV_CLOSED_FORM_LIMIT * trace * trace:
+            return matrix.T @ np.array([[d / det, -b / det], [-c / det, a / det]])
     return np.linalg.pinv(matrix)
 
 
