@@ -918,7 +918,7 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
     if not (is_number(t0) and math.isfinite(t0)):
         # nan passed every comparison's 'else': the run 'completed' at t = nan with no event
         raise SimulationError(f"t0 must be a finite number of seconds, got {t0!r}")
-    if not (isinstance(t_end, (int, float)) and math.isfinite(t_end)) or t_end < t0:
+    if not (is_number(t_end) and math.isfinite(t_end)) or t_end < t0:
         raise SimulationError(f"t_end must be a finite number >= t0={t0}, got {t_end!r}")
     merged = dict(model.params)
     for key, value in (params or {}).items():

@@ -26,8 +26,9 @@ from .expressions import CONSTANTS, FUNCTIONS, compile_expression
 
 DIRECTIONS = {"rising": 1, "falling": -1, "either": 0}
 def is_number(value) -> bool:
-    """An int or a float, not a bool (which Python counts as an int)."""
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
+    """An int or a float, Python's or numpy's (``np.int64(2)``, ``np.float32(0.5)``: what a value computed
+    with numpy is), not a bool (which Python counts as an int)."""
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
 
 
 #: the methods of scipy.integrate.solve_ivp, by name

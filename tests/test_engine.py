@@ -953,3 +953,27 @@ initial: {mode: m, state: {x: 0}}
         with pytest.raises(TypeError, match="read-only"):
             change()
     assert ns["x"] == 1.5 and ns == ns and ns != m.namespace("m", 0.25, np.array([1.5]), {"n": 3})
+
+
+def test_numpy_numbers_are_numbers_for_every_argument_and_a_bool_is_not_a_time():
+    """A value computed with numpy (np.int64, np.float32) is taken wherever a number is, with the same result
+    as the Python number; a bool (True == 1 for Python) is refused as t_end, as it is elsewhere."""
+    m = model("""
+states: [x]
+params: {a: 1.0}
+discrete: {k: 0}
+modes: {m: {flow: {x: "a"}}}
+transitions: [{name: tick, from: m, to: m, every: 0.5, reset: {k: "k + 1"}}]
+initial: {mode: m, state: {x: 0}}
+""")
+    plain = simulate(m, 2.0, t0=0, params={"a": 3}, max_step=1, rtol=1e-6, guard_samples=2, dt_out=0.25)
+    numpy = simulate(m, np.int64(2), t0=np.int32(0), params={"a": np.int64(3)}, max_step=np.int64(1),
+                     rtol=np.float32(1e-6), guard_samples=np.int64(2), dt_out=np.float64(0.25))
+    assert numpy.status == plain.status == "completed" and numpy.final_discrete == plain.final_discrete == {"k": 4}
+    assert numpy.final_state == plain.final_state and plain.final_state["x"] == pytest.approx(6.0, abs=1e-9)
+    assert [(e.name, e.t) for e in numpy.events] == [(e.name, e.t) for e in plain.events]
+    for bad in (True, np.float64("nan")):
+        with pytest.raises(SimulationError, match="t_end must be a finite number"):
+            simulate(m, bad)
+    with pytest.raises(SimulationError, match="guard_samples must be a whole number"):
+        simulate(m, 1.0, guard_samples=np.bool_(True))
