@@ -158,7 +158,7 @@ def _read_run(path, model) -> dict:
 
 
 def cmd_graph(args) -> int:
-    from .graph import export, to_dot, to_graphml, to_mermaid
+    from .graph import export
     to_stdout = args.output == "-"
     if to_stdout and args.format in ("svg", "png"):
         raise OutputError(f"--output -: {args.format} is an image; give a file name (standard output takes "
@@ -168,10 +168,9 @@ def cmd_graph(args) -> int:
         check_outputs(args, {"--output": False})
     run = _read_run(args.trace, model) if args.trace else None
     if to_stdout:
-        if args.format == "graphml":
-            to_graphml(model, sys.stdout.buffer, run)
-        else:
-            sys.stdout.write((to_dot if args.format == "dot" else to_mermaid)(model, run))
+        sys.stdout.flush()
+        export(model, sys.stdout.buffer, args.format, run)
+        sys.stdout.buffer.flush()
         return 0
     used = export(model, args.output, args.format, run)
     print(f"wrote {args.output} ({used})")

@@ -229,15 +229,21 @@ def _render_matplotlib(automaton, path, fmt, run, resets):
 
 
 def export(automaton: Automaton, path, fmt: str, run=None) -> str:
-    """Write the mode graph in ``fmt`` (dot, mermaid, graphml, svg, png)."""
+    """Write the mode graph in ``fmt`` (dot, mermaid, graphml, svg, png) to the file ``path``, or to a binary
+    stream (``sys.stdout.buffer``; not for the images); returns the format, or the renderer of an image."""
     fmt = fmt.lower()
-    if fmt == "dot":
-        Path(path).write_text(to_dot(automaton, run))
-    elif fmt == "mermaid":
-        Path(path).write_text(to_mermaid(automaton, run))
+    stream = hasattr(path, "write")
+    if fmt in ("dot", "mermaid"):
+        text = (to_dot if fmt == "dot" else to_mermaid)(automaton, run)
+        if stream:
+            path.write(text.encode("utf-8"))
+        else:
+            Path(path).write_text(text, encoding="utf-8")
     elif fmt == "graphml":
         to_graphml(automaton, path, run)
     elif fmt in ("svg", "png"):
+        if stream:
+            raise ValueError(f"{fmt} is an image: it is written to a file, not to a stream")
         return render(automaton, path, fmt, run)
     else:
         raise ValueError(f"unknown format {fmt!r}; choose dot, mermaid, graphml, svg or png")

@@ -1,5 +1,6 @@
 """The hybrid command and mode-graph exports."""
 
+import io
 import json
 import math
 import re
@@ -11,7 +12,7 @@ import pytest
 
 from hybrid import load_model, simulate
 from hybrid.cli import main
-from hybrid.graph import to_dot, to_mermaid
+from hybrid.graph import export, to_dot, to_mermaid
 from conftest import MODELS
 
 THERMOSTAT = str(MODELS / "examples/thermostat.yaml")
@@ -185,9 +186,14 @@ def test_graph_to_standard_output_with_dash(tmp_path, monkeypatch, capsys):
     assert capsys.readouterr().out == to_mermaid(model)
     assert main(["graph", THERMOSTAT, "--format", "dot", "-o", "-"]) == 0
     assert capsys.readouterr().out == to_dot(model)
+    assert main(["graph", THERMOSTAT, "--format", "graphml", "-o", "-"]) == 0
+    graph = nx.read_graphml(io.BytesIO(capsys.readouterr().out.encode("utf-8")))
+    assert set(graph.nodes) == set(model.modes) and graph.number_of_edges() == model.graph.number_of_edges()
     assert main(["graph", THERMOSTAT, "--format", "svg", "-o", "-"]) == 2
     assert "svg is an image; give a file name" in capsys.readouterr().err
     assert not (tmp_path / "-").exists()
+    with pytest.raises(ValueError, match="svg is an image"):
+        export(model, io.BytesIO(), "svg")
 
 
 def test_json_of_a_run_is_strict_json_with_numbers_that_are_not_finite_as_strings(tmp_path):

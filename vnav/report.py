@@ -44,8 +44,8 @@ def xi0_comparison(pairs) -> dict:
             "xi0_holds": bool(avoided) and all(back_sooner.values()) and all(follows.values())}
 
 
-def _stiff_setting() -> str:
-    return setting(STIFF_GAINS)
+#: the stiff gain set as the text writes it (lambda_ca=2, k_coll=0.2, beta_ca=0.06)
+STIFF_SETTING = setting(STIFF_GAINS)
 
 
 def _per_strategy(rows, test) -> dict:
@@ -219,7 +219,7 @@ def claims(results: dict, scenarios, approach=None, gains=None, stiff=None,
             verdict = "holds" + ("; but test 2's manoeuvre is gone" if f["test2"] and f["test2"][0] == 0 else "")
         else:
             verdict = "does not hold"
-        rows.append((f"with stiffer collision avoidance ({_stiff_setting()}, every test, both strategies): "
+        rows.append((f"with stiffer collision avoidance ({STIFF_SETTING}, every test, both strategies): "
                      "dynamical sequencing is brought back to ξ0 more rapidly and follows it (on ξ0 longer)",
                      numbers, verdict))
     c2, d2 = get("test2", "convex"), get("test2", "dynamical")
@@ -306,7 +306,7 @@ def _head_on_stiff_claim(head_on_stiff) -> tuple[str, str, str]:
     holds = f["xi0_holds"] and arrived["dynamical"] == n and arrived["convex"] <= arrived["dynamical"]
     verdict = ("holds" + ("; but convex combination does not reverse v" if holds and reversed_["convex"] == 0 else "")
                if holds else "does not hold")
-    return (f"with stiffer collision avoidance ({_stiff_setting()}), past a low obstacle across the way (a "
+    return (f"with stiffer collision avoidance ({STIFF_SETTING}), past a low obstacle across the way (a "
             "collision risk straight ahead, as at test 2's first obstacle): dynamical sequencing is brought back to "
             "ξ0 more rapidly and follows it, and gets past where convex combination may not", numbers, verdict)
 
@@ -422,7 +422,7 @@ def discussion(results: dict, scenarios, approach=None, gains=None, stiff=None, 
 def _stiff_paragraph(stiff, get=None, head_on_stiff=None) -> str:
     f = _stiff_findings(stiff)
     pairs = _stiff_pairs(stiff)
-    text = (f"- **One gain set for each claim.** With stiffer collision avoidance ({_stiff_setting()}; the same for "
+    text = (f"- **One gain set for each claim.** With stiffer collision avoidance ({STIFF_SETTING}; the same for "
             f"both strategies and every test; section \"The tests with stiffer collision avoidance\" below) "
             + (f"every run succeeds ({len(stiff)} of {len(stiff)}, continuous and under the 100 ms hold)"
                if not f["failed"] else f"some runs fail ({', '.join(f['failed'])})")
@@ -489,7 +489,7 @@ def stiff_section(stiff, figures: str | None = None) -> list[str]:
     """The table of the stiff study for results.md (and its figures, ``stiff_<test>_compare.png`` in
     ``figures``)."""
     lines = ["## The tests with stiffer collision avoidance", "",
-             f"test1-3 with {_stiff_setting()} (our gains otherwise), the same for both strategies; `vnav sweep "
+             f"test1-3 with {STIFF_SETTING} (our gains otherwise), the same for both strategies; `vnav sweep "
              f"models/scenarios/test1.yaml models/scenarios/test2.yaml models/scenarios/test3.yaml --strategy "
              f"convex dynamical {_set_options(STIFF_GAINS)}` (and with "
              f"`--sampled 0.1`) gives the same rows. *q̇_ca alone*: RMS of δ while it acts alone (convex: μ_coll "
