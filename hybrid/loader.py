@@ -15,7 +15,7 @@ from typing import Any
 
 from .errors import Location, ModelError
 from .expressions import ExpressionError, compile_expression, is_reference, resolve_callable, trusted_modules
-from .model import DIRECTIONS, SOLVER_METHODS, Automaton, Mode, Transition, is_number, solver_option_problem
+from .model import DIRECTIONS, Automaton, Mode, Transition, is_number, solver_option_problem
 from .yamlsource import LocatedDict, LocatedList, as_name, kind_of, load_yaml
 
 TOP_KEYS = {"name", "description", "states", "params", "discrete", "signals", "modes", "transitions",
@@ -230,9 +230,7 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
                 value = int(value)
         else:
             continue
-        problem = None if key == "guard_samples" else solver_option_problem(key, value)
-        if key == "method" and not isinstance(value, str):
-            problem = f"must be one of {', '.join(SOLVER_METHODS)}, got {value!r}"
+        problem = None if key == "guard_samples" else solver_option_problem(key, value, classes=False)
         if problem:
             r.error(r.where(raw_options, key), f"option '{key}' {problem}")
             continue

@@ -37,12 +37,13 @@ SOLVER_METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 RTOL_FLOOR = 100 * float(np.finfo(float).eps)
 
 
-def solver_option_problem(key: str, value) -> str | None:
+def solver_option_problem(key: str, value, classes: bool = True) -> str | None:
     """What is wrong with the value of a solver option (``method``, ``rtol``, ``atol``, ``max_step``,
     ``first_step``), or None; solve_ivp itself would fail with a long message on a bad method and
-    quietly raise an rtol below 2.2e-14 (a negative one too) to that floor."""
+    quietly raise an rtol below 2.2e-14 (a negative one too) to that floor.  ``classes``: a method may be an
+    OdeSolver class (from Python; a model file names one)."""
     if key == "method":
-        if isinstance(value, str):
+        if isinstance(value, str) or not classes:
             return None if value in SOLVER_METHODS else f"must be one of {', '.join(SOLVER_METHODS)}, got {value!r}"
         return None if isinstance(value, type) else f"must be a method name or an OdeSolver class, got {value!r}"
     if key == "atol" and isinstance(value, (list, tuple, np.ndarray)):   # one per state
