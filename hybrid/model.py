@@ -241,6 +241,29 @@ class Namespace(dict):
     def __repr__(self) -> str:
         return f"<Namespace of mode {getattr(self.mode, 'name', None)!r} at t={self.t!r}>"
 
+    def __copy__(self) -> "Namespace":
+        """The same instant, with the values computed so far (each computes the others on its own)."""
+        other = Namespace.__new__(Namespace)
+        for slot in ("automaton", "mode", "t", "x", "discrete", "param_source"):
+            setattr(other, slot, getattr(self, slot))
+        other._pending = set()
+        dict.update(other, self.known())
+        return other
+
+    copy = __copy__
+
+    def __deepcopy__(self, memo) -> "Namespace":
+        import copy
+        other = self.__copy__()
+        other.x = copy.deepcopy(self.x, memo)
+        dict.update(other, copy.deepcopy(self.known(), memo))
+        return other
+
+    def known(self) -> dict:
+        """The values known at this point without computing anything: parameters, discrete variables, states,
+        ``t`` and the signals and outputs computed so far."""
+        return dict(dict.items(self))
+
     def _read_only(self, *args, **kwargs):
         raise TypeError("a Namespace is read-only: model functions return values, they do not assign names")
 

@@ -953,6 +953,14 @@ initial: {mode: m, state: {x: 0}}
         with pytest.raises(TypeError, match="read-only"):
             change()
     assert ns["x"] == 1.5 and ns == ns and ns != m.namespace("m", 0.25, np.array([1.5]), {"n": 3})
+    # a copy is the same instant with what is known so far; it computes the rest on its own
+    import copy
+    fresh = m.namespace("m", 0.25, np.array([1.5]), {"n": 3})
+    assert fresh.known() == {"a": 2.0, "n": 3, "x": 1.5, "t": 0.25}
+    fresh["s"]
+    for other in (copy.copy(fresh), copy.deepcopy(fresh), fresh.copy()):
+        assert type(other) is type(fresh) and other.known() == fresh.known() and other["out"] == 4.0
+        assert "out" not in fresh.known() and other.t == 0.25
 
 
 def test_numpy_numbers_are_numbers_for_every_argument_and_a_bool_is_not_a_time():
