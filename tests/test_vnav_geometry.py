@@ -184,8 +184,11 @@ def test_the_pseudo_inverse_of_two_rows_is_the_moore_penrose_one_at_every_condit
                 continue
             for left, right in ((W @ P @ W, W), (P @ W @ P, P), ((W @ P).T, W @ P), ((P @ W).T, P @ W)):
                 np.testing.assert_allclose(left, right, rtol=0, atol=1e-10 * max(1.0, np.abs(right).max()))
-    row = np.vstack([np.zeros(3), RNG.normal(size=3)])
-    np.testing.assert_allclose(tasks.pinv(row), np.linalg.pinv(row), atol=1e-15)
+    for rows in ([np.zeros(3), RNG.normal(size=3)], [RNG.normal(size=3) * 1e-3, np.zeros(3)], [np.zeros(3)] * 2):
+        W = np.vstack(rows)
+        P = tasks.pinv(W)
+        np.testing.assert_allclose(P, np.linalg.pinv(W), rtol=0, atol=1e-14 * max(1.0, np.abs(P).max()))
+        np.testing.assert_allclose(W @ P @ W, W, atol=1e-15)
 
 
 def test_obstacle_borders_bracket_the_centre():

@@ -20,8 +20,9 @@ G_OCC_FLOOR = 0.1
 
 
 #: a task Jacobian of two rows is inverted as ``W^T (W W^T)^-1`` while ``det(W W^T) / tr(W W^T)²``, about
-#: 1/cond(W)², is above this (the error then stays below ~1e-12 relative); nearer rank loss (a row of
-#: zeros, as eq 7's first row past D+) by the SVD
+#: 1/cond(W)², is above this (the error then stays below ~1e-12 relative); with a row of zeros (eq 7's
+#: first row past D+, an image side's second row) as the other row's pseudo-inverse; nearer rank loss
+#: otherwise by the SVD
 PINV_CLOSED_FORM_LIMIT = 1e-4
 
 
@@ -40,6 +41,13 @@ def pinv(matrix: np.ndarray, damping: float = 0.0) -> np.ndarray:
         det, trace = a * d - b * c, a + d
         if det > PINV_CLOSED_FORM_LIMIT * trace * trace:
             return matrix.T @ np.array([[d / det, -b / det], [-c / det, a / det]])
+        zero = [not row.any() for row in matrix]
+        if any(zero) and all(z or norm > 0.0 for z, norm in zip(zero, (a, d))):
+            out = np.zeros((matrix.shape[1], 2))   # W+ of rows (0, r) is (0, r^T / |r|²)
+            for k, norm in ((0, a), (1, d)):
+                if not zero[k]:
+                    out[:, k] = matrix[k] / norm
+            return out
     return np.linalg.pinv(matrix)
 
 
@@ -100,7 +108,19 @@ def redundant_task(J: np.ndarray, e1: np.ndarray, beta: float, g: np.ndarray, da
     """``e = J^+ e1 + β (I - J^+ J) g`` (eq 4), the form of eq (5) and (11); ``damping`` > 0 uses the
     damped inverse of :func:`pinv` for ``J^+``."""
     Jp = pinv(J, damping)
-    return Jp @ e1 + beta * (np.eye(J.shape[1]) - Jp @ J) @ g
+    return Jp @ e1 + beta * (_identity(J.shape[1]) - Jp @ J) @ g
+
+
+_IDENTITIES: dict = {}
+
+
+def _identity(n: int) -> np.ndarray:
+    """``np.eye(n)``, made once (read only)."""
+    eye = _IDENTITIES.get(n)
+    if eye is None:
+        eye = _IDENTITIES[n] = np.eye(n)
+        eye.setflags(write=False)
+    return eye
 
 
 def e_oa(J_occ_: np.ndarray, e_occ_: np.ndarray, beta_oa: float, g_s_: np.ndarray,
