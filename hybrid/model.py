@@ -153,9 +153,6 @@ class Transition:
         return self.period is not None
 
 
-_UNSET = object()
-
-
 class Namespace(dict):
     """Values visible to model functions at one instant: a read-only mapping of names to values.
 
@@ -237,6 +234,9 @@ class Namespace(dict):
 
     def __eq__(self, other) -> bool:   # the values of one instant: equal to itself only
         return self is other
+
+    def __ne__(self, other) -> bool:   # dict's would compare the values computed so far
+        return self is not other
 
     def __repr__(self) -> str:
         return f"<Namespace of mode {getattr(self.mode, 'name', None)!r} at t={self.t!r}>"

@@ -961,6 +961,9 @@ initial: {mode: m, state: {x: 0}}
     for other in (copy.copy(fresh), copy.deepcopy(fresh), fresh.copy()):
         assert type(other) is type(fresh) and other.known() == fresh.known() and other["out"] == 4.0
         assert "out" not in fresh.known() and other.t == 0.25
+        assert other != fresh and not other == fresh
+    twin, twin2 = (m.namespace("m", 0.25, np.array([1.5]), {"n": 3}) for _ in range(2))
+    assert twin != twin2 and not twin == twin2
 
 
 def test_numpy_numbers_are_numbers_for_every_argument_and_a_bool_is_not_a_time():
