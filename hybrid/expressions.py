@@ -22,17 +22,6 @@ from typing import Any, Callable
 
 import numpy as np
 
-#: Functions and constants an expression may use.
-FUNCTIONS: dict[str, Any] = {
-    name: getattr(np, name)
-    for name in (
-        "sin", "cos", "tan", "arcsin", "arccos", "arctan", "arctan2", "sinh", "cosh",
-        "tanh", "exp", "log", "log10", "sqrt", "abs", "sign", "floor", "ceil",
-        "hypot", "minimum", "maximum", "where", "dot", "cross", "mod",
-    )
-}
-
-
 _SCALARS = frozenset({float, int, np.float64})
 
 
@@ -46,9 +35,17 @@ def _clip(x, lo, hi):
     return np.clip(x, lo, hi)
 
 
-FUNCTIONS["clip"] = _clip
+#: Functions and constants an expression may use.
+FUNCTIONS: dict[str, Any] = {
+    name: getattr(np, name)
+    for name in (
+        "sin", "cos", "tan", "arcsin", "arccos", "arctan", "arctan2", "sinh", "cosh",
+        "tanh", "exp", "log", "log10", "sqrt", "abs", "sign", "floor", "ceil",
+        "hypot", "minimum", "maximum", "where", "dot", "cross", "mod",
+    )
+}
 FUNCTIONS.update({
-    "asin": np.arcsin, "acos": np.arccos, "atan": np.arctan, "atan2": np.arctan2,
+    "clip": _clip, "asin": np.arcsin, "acos": np.arccos, "atan": np.arctan, "atan2": np.arctan2,
     "min": min, "max": max, "norm": np.linalg.norm, "float": float, "int": int,
     "bool": bool, "array": np.asarray, "solve": np.linalg.solve, "inv": np.linalg.inv, "pinv": np.linalg.pinv,
 })
