@@ -11,14 +11,15 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class Location:
-    """A place in a source file (1-based line and column)."""
+    """A place in a source file (1-based line and column; line 0: the file as a whole, which is written
+    as the file's name alone: there is no line 0 for an editor to jump to)."""
 
     file: str = "<model>"
     line: int = 0
     col: int = 0
 
     def __str__(self) -> str:
-        return f"{self.file}:{self.line}:{self.col}"
+        return f"{self.file}:{self.line}:{self.col}" if self.line > 0 else self.file
 
 
 class HybridError(Exception):

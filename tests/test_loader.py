@@ -247,7 +247,7 @@ def test_nesting_deeper_than_python_reads_is_an_error_not_a_traceback():
     nested = "[" * 2000 + "]" * 2000
     assert errors_of(f"states: [x]\ndescription: {nested}\nmodes: {{a: {{flow: {{x: '1'}}}}}}\n"
                      f"initial: {{mode: a, state: {{x: 0}}}}\n") == [
-        "bad.yaml:0:0: the file nests lists or mappings too deeply to be read (a model needs a few levels)"]
+        "bad.yaml: the file nests lists or mappings too deeply to be read (a model needs a few levels)"]
     for text, message in (("-" * 1000 + "x", "nests too deeply for Python to read; split it into signals"),
                           ("(" * 100_000 + "x" + ")" * 100_000, "too many nested parentheses")):
         (line,) = errors_of(f"states: [x]\nmodes: {{a: {{flow: {{x: '{text}'}}}}}}\n"
@@ -610,3 +610,14 @@ def test_clip_in_an_expression_gives_numpy_clip_for_numbers_and_arrays():
                 assert (math.isnan(got) and math.isnan(expected)) or got == expected, (x, lo, hi, got)
     array = np.array([-1.0, 0.5, 2.0])
     assert np.array_equal(clip({"x": array, "lo": 0.0, "hi": 1.0}), [0.0, 0.5, 1.0])
+
+
+def test_a_file_that_cannot_be_read_is_named_without_a_line_zero(tmp_path):
+    """An error about the file as a whole read 'x.yaml:0:0: ...', a place no editor can jump to: the file's
+    name alone."""
+    missing = tmp_path / "missing.yaml"
+    with pytest.raises(ModelError) as error:
+        load_model(missing)
+    assert str(error.value) == f"{missing}: cannot read the file: No such file or directory"
+    from hybrid.errors import Location
+    assert str(Location("m.yaml", 3, 7)) == "m.yaml:3:7" and str(Location("m.yaml")) == "m.yaml"
