@@ -28,7 +28,8 @@ def exit_code(written, trace=None) -> int:
         return 2
     return RUN_ERROR if trace is not None and trace.status == "error" else 0
 
-SIMULATE_OUTPUTS = {"--json": False, "--csv": False, "--npz": False, "--plot": FIGURE_SUFFIXES}
+#: numpy writes an .npz archive to NAME.npz whatever NAME ends with: the name must say .npz
+SIMULATE_OUTPUTS = {"--json": False, "--csv": False, "--npz": (".npz",), "--plot": FIGURE_SUFFIXES}
 
 
 def _parse_value(text: str):

@@ -73,11 +73,18 @@ def check_outputs(args, options: dict) -> None:
     """:func:`check_output` for each ``--option`` of ``args`` that is set;
     ``options`` maps the option to True when it names a directory, False
     for any file, or the suffixes its file may have."""
+    files: dict = {}   # resolved path -> the option that writes it
     for option, kind in options.items():
         value = getattr(args, option.lstrip("-").replace("-", "_"), None)
         if value:
             check_output(option, value, directory=kind is True,
                          suffixes=None if isinstance(kind, bool) else tuple(kind))
+            if kind is not True:   # two directories may be one; two files may not
+                target = Path(value).resolve()
+                if target in files:
+                    raise OutputError(f"{files[target]} and {option} both write {value}: the second would "
+                                      f"overwrite the first; give each its own file")
+                files[target] = option
 
 
 def write_or_rescue(option: str, path, write: Callable[[Path], None]) -> bool:

@@ -103,6 +103,26 @@ def test_an_output_that_cannot_be_written_is_refused_before_the_run(tmp_path, ca
     assert not ran
 
 
+def test_two_outputs_of_one_file_and_an_npz_not_named_so_are_refused_before_the_run(tmp_path, capsys, monkeypatch):
+    """--csv X --json X wrote the CSV over the JSON (or the reverse) without a word; --npz out.csv wrote
+    out.csv.npz (numpy adds the suffix). Both are usage errors before the run; vnav's outputs likewise."""
+    import hybrid.engine
+    from vnav.cli import main as vnav_main
+    ran = []
+    monkeypatch.setattr(hybrid.engine, "simulate", lambda *a, **k: ran.append(1))
+    same = tmp_path / "run.out"
+    assert main(["simulate", THERMOSTAT, "--t-end", "1", "--json", str(same), "--csv",
+                 str(tmp_path / "." / "run.out")]) == 2
+    assert "--json and --csv both write" in capsys.readouterr().err
+    assert main(["simulate", THERMOSTAT, "--t-end", "1", "--npz", str(tmp_path / "x.csv")]) == 2
+    assert f"--npz {tmp_path / 'x.csv'}: the file name must end with .npz" in capsys.readouterr().err
+    scene = str(MODELS / "scenarios" / "test1.yaml")
+    assert vnav_main(["run", scene, "--strategy", "convex", "--json", str(tmp_path / "a.gif"),
+                      "--animate", str(tmp_path / "a.gif")]) == 2
+    assert "--json and --animate both write" in capsys.readouterr().err
+    assert not ran and not list(tmp_path.iterdir())
+
+
 def test_a_write_that_fails_after_the_run_keeps_the_results_in_a_rescue_file(tmp_path, capsys, monkeypatch):
     import hybrid.trace
     real = hybrid.trace.Trace.to_json
