@@ -119,8 +119,9 @@ def cmd_simulate(args) -> int:
     print(f"events: {len(trace.events)}, final mode {trace.final_mode!r} at t={trace.final_t:.12g}")
     for event in trace.events[: args.show_events]:
         print(f"  t={event.t:.12g}  {event.name}: {event.source} -> {event.target}")
-    if len(trace.events) > args.show_events:
-        print(f"  ... {len(trace.events) - args.show_events} more (use --json for all)")
+    if len(trace.events) > args.show_events > 0:
+        where = f"all in {args.json}" if args.json else "--json for all"
+        print(f"  ... {len(trace.events) - args.show_events} more ({where})")
     print("final state: " + ", ".join(f"{k}={v:.12g}" for k, v in trace.final_state.items()))
     return exit_code(written, trace)
 

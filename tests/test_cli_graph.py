@@ -316,3 +316,19 @@ def test_a_trace_of_another_model_or_not_of_a_run_is_refused_naming_what_is_wron
         assert main(["graph", THERMOSTAT, "--format", "dot", "-o", "-", "--trace", str(path)]) == 2
         assert message in capsys.readouterr().err
     assert main(["graph", THERMOSTAT, "--format", "dot", "-o", "-", "--trace", str(tmp_path / "ok.json")]) == 0
+
+
+def test_the_events_left_unprinted_are_counted_and_point_to_the_json_written(tmp_path, capsys):
+    """--show-events 0 (none) still printed '... N more (use --json for all)', and with --json given pointed
+    to the option rather than to the file written."""
+    total = len(simulate(load_model(THERMOSTAT), 3.0).events)
+    assert total > 2
+    assert main(["simulate", THERMOSTAT, "--t-end", "3", "--show-events", "2"]) == 0
+    assert f"  ... {total - 2} more (--json for all)" in capsys.readouterr().out
+    out = tmp_path / "run.json"
+    assert main(["simulate", THERMOSTAT, "--t-end", "3", "--show-events", "2", "--json", str(out)]) == 0
+    assert f"  ... {total - 2} more (all in {out})" in capsys.readouterr().out
+    assert len(json.loads(out.read_text())["events"]) == total
+    assert main(["simulate", THERMOSTAT, "--t-end", "3", "--show-events", "0"]) == 0
+    printed = capsys.readouterr().out
+    assert "more" not in printed and f"events: {total}," in printed
