@@ -384,17 +384,25 @@ def _graphs(out: Path) -> dict:
     return texts
 
 
+def study_calls(out: Path, scenarios=None) -> list[tuple]:
+    """Every run of :func:`reproduce`: ``(phase, function, calls)`` in the order its phases take them
+    (``function(*args)`` for each ``args`` of ``calls``; the main runs write their files to ``out``)."""
+    from .sweep import run_one
+    return [("main runs", _one, _main_calls(out, scenarios)),
+            ("approach family", _approach_one, _approach_calls()),
+            ("gain study", run_one, _gain_calls()),
+            ("stiff study", run_one, _stiff_calls(scenarios)),
+            *((f"head-on family{f' ({setting(params)})' if params else ''}", _head_on_one,
+               _head_on_calls(params=params, samples=True, drawn=[HEAD_ON_SHOWN]))
+              for params in (None, dict(STIFF_GAINS)))]
+
+
 def queue_study(pool: StudyPool, out: Path, scenarios) -> None:
     """Queue every run of :func:`reproduce` in ``pool``, in the order its phases take them (each phase's
     progress bar then moves as its runs finish, and the parent draws a phase's figures while the workers go on
     with the next phases)."""
-    from .sweep import run_one
-    pool.submit(_one, _main_calls(out, scenarios))
-    pool.submit(_approach_one, _approach_calls())
-    pool.submit(run_one, _gain_calls())
-    pool.submit(run_one, _stiff_calls(scenarios))
-    for params in (None, dict(STIFF_GAINS)):
-        pool.submit(_head_on_one, _head_on_calls(params=params, samples=True, drawn=[HEAD_ON_SHOWN]))
+    for _, function, calls in study_calls(out, scenarios):
+        pool.submit(function, calls)
 
 
 def reproduce(out: Path, docs: Path | None = None, jobs: int | None = None, scenarios=None, progress=True) -> dict:
