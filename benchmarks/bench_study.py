@@ -59,12 +59,12 @@ def main(argv=None) -> int:
             rows = [(name, label, call, future.result())
                     for name, label, call, future in tqdm(futures, desc="runs", unit="run")]
         wall = time.perf_counter() - start
-    print(f"{'phase':52s} {'runs':>5s} {'cpu [s]':>9s} {'longest [s]':>12s}")
+    print(f"{'phase':56s} {'runs':>5s} {'cpu [s]':>9s} {'longest [s]':>12s}")
     for name in dict.fromkeys(row[0] for row in rows):
         times = [row[3] for row in rows if row[0] == name]
-        print(f"{name:52s} {len(times):5d} {sum(times):9.1f} {max(times):12.1f}")
+        print(f"{name:56s} {len(times):5d} {sum(times):9.1f} {max(times):12.1f}")
     total = sum(row[3] for row in rows)
-    print(f"{'all':52s} {len(rows):5d} {total:9.1f} {max(row[3] for row in rows):12.1f}")
+    print(f"{'all':56s} {len(rows):5d} {total:9.1f} {max(row[3] for row in rows):12.1f}")
     print(f"wall {wall:.1f} s with {jobs} workers (processor time / wall: {total / wall:.2f})")
     print("longest runs:")
     for name, label, call, seconds in sorted(rows, key=lambda row: -row[3])[:args.top]:
