@@ -941,9 +941,9 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
     for name, value in (("zeno_window", zeno_window), ("guard_tol", guard_tol), ("simultaneous_tol", simultaneous_tol)):
         if not is_number(value) or not 0 <= value < math.inf:
             raise SimulationError(f"{name} must be a finite number >= 0, got {value!r}")
-    if dt_out is not None and (not is_number(dt_out) or not 0 < dt_out < math.inf):
-        raise SimulationError(f"dt_out must be a finite number > 0 (or None: the solver's steps), got {dt_out!r}")
     if dt_out is not None:
+        if not is_number(dt_out) or not 0 < dt_out < math.inf:
+            raise SimulationError(f"dt_out must be a finite number > 0 (or None: the solver's steps), got {dt_out!r}")
         try:
             check_grid(t_end - t0, dt_out, "dt_out")
         except ValueError as exc:
