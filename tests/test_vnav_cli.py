@@ -3,6 +3,7 @@
 import json
 import math
 
+import numpy as np
 import pytest
 
 from PIL import Image
@@ -315,3 +316,70 @@ def test_a_setting_out_of_its_range_is_a_usage_error(setting, message, capsys):
         except SystemExit as exc:
             code = exc.code
         assert code == 2 and message in capsys.readouterr().err, argv
+
+
+def test_the_path_is_one_line_per_stretch_under_one_controller_joined_and_coloured_as_each_piece():
+    import matplotlib
+    matplotlib.use("Agg")
+    from matplotlib.colors import to_hex
+    from vnav.metrics import active_controller
+    import matplotlib.pyplot as plt
+    from vnav.plots import COLORS, RunSamples, _path_by_controller
+    from vnav.runner import run
+    _, trace = run(MODELS / "scenarios" / "test1.yaml", "convex", t_end=25.0)
+    samples = RunSamples.of(trace)
+    fig, ax = plt.subplots()
+    active = _path_by_controller(ax, samples, origin=(1.0, -2.0))
+    assert active == [active_controller(m, *mu) for m, mu in zip(samples.modes, samples.mus)]
+    changes = sum(a != b for a, b in zip(active, active[1:]))
+    assert changes >= 3 and len(ax.get_lines()) == changes + 1
+    # every pair of neighbouring samples is drawn once, in order, in the colour of the controller at its start
+    drawn = [(tuple(a), tuple(b), to_hex(line.get_color()))
+             for line in ax.get_lines() for a, b in zip(line.get_xydata(), line.get_xydata()[1:])]
+    xy = samples.states[:, :2] - (1.0, -2.0)
+    assert drawn == [(tuple(xy[k]), tuple(xy[k + 1]), to_hex(COLORS[active[k]])) for k in range(len(xy) - 1)]
+    plt.close(fig)
+
+
+def test_the_compare_figure_shows_both_strategies_on_one_span_of_time_and_one_scale_of_values():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from vnav.plots import RunSamples, figure_compare
+    from vnav.runner import run
+    runs = {}
+    for strategy, t_end in (("convex", 6.0), ("dynamical", 14.0)):
+        scenario, trace = run(MODELS / "scenarios" / "test1.yaml", strategy, t_end=t_end)
+        runs[strategy] = RunSamples.of(trace)
+    fig = figure_compare(scenario, runs)
+    timed = [ax for ax in fig.axes if ax.get_xlabel() == "t [s]"]
+    assert len(timed) == 2 and timed[0].get_xlim() == timed[1].get_xlim()
+    assert timed[0].get_ylim() == timed[1].get_ylim()
+    lo, hi = timed[0].get_xlim()
+    assert lo <= 0.0 and hi >= 14.0
+    # each panel's curves fit the common scale, and it is no wider than the two runs' own data need
+    values = np.concatenate([np.ravel(line.get_ydata()) for ax in timed for line in ax.get_lines()
+                             if len(line.get_xdata()) > 2])
+    low, high = timed[0].get_ylim()
+    assert low <= values.min() and values.max() <= high
+    span = values.max() - values.min()
+    assert values.min() - low < 0.1 * span and high - values.max() < 0.1 * span
+    # the dynamical panel shades the time under occlusion and collision avoidance in their colours
+    from matplotlib.colors import to_hex
+    from vnav.plots import COLORS
+    dyn = runs["dynamical"]
+    spans = []
+    for patch in timed[1].patches:
+        x = timed[1].transData.inverted().transform(patch.get_verts())[:, 0]
+        spans.append(((x.min(), x.max()), to_hex(patch.get_facecolor()[:3])))
+    mid = (dyn.grid[:-1] + dyn.grid[1:]) / 2
+    for k, t in enumerate(mid):
+        covering = [c for (a, b), c in spans if a < t < b]
+        mode = dyn.modes[k]
+        assert covering == ([to_hex(COLORS[mode])] if mode in ("oa", "ca") else []), (t, mode, covering)
+    assert {dyn.modes[k] for k in range(len(mid))} >= {"oa", "ca"}
+    # a time window is kept as given
+    fig2 = figure_compare(scenario, runs, time_window=(1, 5))
+    assert all(ax.get_xlim() == (1.0, 5.0) for ax in fig2.axes if ax.get_xlabel() == "t [s]")
+    plt.close(fig)
+    plt.close(fig2)

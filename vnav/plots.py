@@ -136,9 +136,18 @@ def _path_by_controller(ax, samples: RunSamples, origin=(0.0, 0.0), lw=1.6) -> l
     """The path of M (less ``origin``), each piece in the colour of the controller in force; the controllers."""
     active = [active_controller(m, *mu) for m, mu in zip(samples.modes, samples.mus)]
     xy = samples.states[:, :2] - np.asarray(origin, dtype=float)
-    for k in range(len(xy) - 1):
-        ax.plot(xy[k:k + 2, 0], xy[k:k + 2, 1], color=COLORS.get(active[k], "k"), lw=lw)
+    # one line per stretch (a line per sample made a 140 s run 2800 lines: seconds to draw, a megabyte of SVG)
+    for start, stop, controller in _stretches(active):
+        ax.plot(xy[start:stop + 1, 0], xy[start:stop + 1, 1], color=COLORS.get(controller, "k"), lw=lw)
     return active
+
+
+def _stretches(active: list) -> list[tuple[int, int, str]]:
+    """``(start, stop, controller)`` for each stretch of samples under one controller; ``stop`` is the first
+    sample of the next stretch (or the last sample), so that drawn pieces join."""
+    changes = [k for k in range(1, len(active)) if active[k] != active[k - 1]]
+    return [(start, stop, active[start]) for start, stop in zip([0] + changes, changes + [len(active) - 1])
+            if stop > start]
 
 
 def plot_trajectory(ax, scenario, run, title=None):
@@ -201,7 +210,8 @@ def figure_run(scenario, run, strategy, path=None, time_window=None):
 
 
 def figure_compare(scenario, runs, path=None, note: str = "", time_window=None):
-    """Both strategies on one scenario: trajectories side by side, and v.
+    """Both strategies on one scenario: trajectories side by side, and below each its controls (with μ_occ,
+    μ_coll for convex combination) on time axes of one span and one scale of values.
 
     ``runs`` maps a strategy to its trace or :class:`RunSamples`; ``note`` is added to each title
     (the gains, when they are not the models' own); ``time_window`` as for :func:`figure_run`.
@@ -221,9 +231,23 @@ def figure_compare(scenario, runs, path=None, note: str = "", time_window=None):
         if strategy == "convex":
             ax.plot(grid, mus[:, 0], color="tab:orange", ls="--", lw=0.8, label="μ_occ")
             ax.plot(grid, mus[:, 1], color="tab:red", ls="--", lw=0.8, label="μ_coll")
+        else:   # the controller in force, as the path above is coloured (visual servoing left blank)
+            shaded = set()
+            for start, stop, controller in _stretches(list(samples.modes)):
+                if controller in ("oa", "ca"):
+                    ax.axvspan(grid[start], grid[stop], color=COLORS[controller], alpha=0.12, lw=0,
+                               label=None if controller in shaded else f"{controller} in force")
+                    shaded.add(controller)
         _mark_switches(ax, samples)
         _time_axis(ax, window)
         ax.legend(fontsize=7)
+    # the strategies side by side on one scale: the same span of time (the longer run's) and of values
+    timed = axes[1]
+    xs, ys = [ax.get_xlim() for ax in timed], [ax.get_ylim() for ax in timed]
+    for ax in timed:
+        ax.set_ylim(min(lo for lo, _ in ys), max(hi for _, hi in ys))
+        if window is None:
+            ax.set_xlim(min(lo for lo, _ in xs), max(hi for _, hi in xs))
     return _finish(fig, path)
 
 
