@@ -639,7 +639,13 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
         lines += [""] + head_on_section(head_on, figure=f"{figures}/head_on_compare.png")
     if head_on_stiff:
         lines += [""] + head_on_section(head_on_stiff, STIFF_GAINS, f"{figures}/head_on_stiff_compare.png")
-    lines += ["", "## Figures", ""]
+    lines += ["", "## Figures", "",
+              "Each comparison draws the path of M coloured by the controller in force (*blend*: convex combination "
+              "with more than one controller weighted) and, below it, v, ω and ϖ (with μ_occ and μ_coll for convex "
+              "combination) on one span of time and one scale of values for both strategies; the shaded bands are "
+              "dynamical sequencing's occlusion avoidance (green) and collision avoidance (red), the dotted lines "
+              "the switches of the control law. Below each comparison, each run alone (risk weights or the active "
+              "controller, v, and ω, ϖ in deg/s).", ""]
     for name in scenarios:
         lines += [f"### {name}", "", f"![{name}: both strategies]({figures}/{name}_compare.png)", ""]
         for st in STRATEGIES:
