@@ -168,12 +168,17 @@ class _Run:
             if tr.period is not None:
                 value = params[tr.period] if isinstance(tr.period, str) else tr.period
                 self.periods[tr.name] = period = float(value)
-                # ticks closer than the spacing of floats near the end of the run cannot be told apart there
-                spacing = np.spacing(max(1.0, abs(self.t), abs(self.t_end)))
+                # ticks closer than the spacing of floats near the end of the run cannot be told apart there,
+                # nor near the offset the ticks offset + k*period are counted from
+                offset = 0.0 if tr.offset is None else abs(tr.offset)
+                spacing = np.spacing(max(1.0, abs(self.t), abs(self.t_end), offset))
                 if period != period or period == math.inf or 0 < period < TICK_SPACINGS * spacing:
-                    raise SimulationError(f"transition {tr.name!r}: a period of {period!r} s cannot be kept up to "
-                                          f"t={self.t_end!r}, where floats are {spacing:.2g} s apart: give a "
-                                          f"period of at least {TICK_SPACINGS * spacing:.2g} s (<= 0 disables it)")
+                    near = (f"from its offset {tr.offset!r}" if offset > max(abs(self.t), abs(self.t_end))
+                            else f"up to t={self.t_end!r}")
+                    raise SimulationError(f"transition {tr.name!r}: a period of {period!r} s cannot be kept {near}, "
+                                          f"where floats are {spacing:.2g} s apart: give a period of at least "
+                                          f"{TICK_SPACINGS * spacing:.2g} s (<= 0 disables it)"
+                                          + (" or an offset nearer the run" if near.startswith("from") else ""))
 
     # -- evaluation ----------------------------------------------------------
     def ns(self, t, x, mode=None, d=None):

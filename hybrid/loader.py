@@ -79,6 +79,13 @@ class _Reader:
             return None
         return value
 
+    def description(self, container: dict, what: str) -> None:
+        """``description`` is free text, or absent: anything else is most likely fields indented under it."""
+        value = container.get("description")
+        if value is not None and not isinstance(value, str):
+            self.error(self.where(container, "description"), f"{what}: 'description' is free text, got "
+                                                             f"{kind_of(value)} (fields indented under it?)")
+
     def unknown_keys(self, mapping: dict, allowed: set, what: str) -> None:
         for key in mapping:
             if key not in allowed:
@@ -176,6 +183,7 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
         raise ModelError("a model must be a YAML mapping with 'states', 'modes' and 'initial'",
                          Location(source, 1, 1))
     r.unknown_keys(data, TOP_KEYS, "the model")
+    r.description(data, "the model")
 
     states = data.get("states")
     states_ok = isinstance(states, list) and all(isinstance(s, str) and s.isidentifier() for s in states)
@@ -246,6 +254,7 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
             r.error(raw_modes.where(name), f"mode '{name}' must be a mapping with 'flow'")
             continue
         r.unknown_keys(body, MODE_KEYS, f"mode '{name}'")
+        r.description(body, f"mode '{name}'")
         flow: Any = {}
         raw_flow = body.get("flow", {})
         if isinstance(raw_flow, str) and is_reference(raw_flow):
@@ -276,9 +285,12 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
         modes.append(Mode(str(name), flow, invariant, outputs, terminal, location=where))
 
     transitions = []
-    raw_transitions = data.get("transitions", []) or []
+    raw_transitions = data.get("transitions")
+    if raw_transitions is None:   # absent, or 'transitions:' with nothing after it
+        raw_transitions = []
     if not isinstance(raw_transitions, list):
-        r.error(r.where(data, "transitions"), "field 'transitions' must be a list of mappings")
+        r.error(r.where(data, "transitions"), f"field 'transitions' must be a list of mappings, got "
+                                              f"{kind_of(raw_transitions)}")
         raw_transitions = []
     for index, body in enumerate(raw_transitions):
         where = raw_transitions.where(index)
@@ -286,6 +298,7 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
             r.error(where, "each transition must be a mapping with 'from', 'to' and a 'guard', 'when' or 'every'")
             continue
         r.unknown_keys(body, TRANSITION_KEYS, f"transition {index + 1}")
+        r.description(body, f"transition {index + 1}")
         for key in ("from", "to"):
             if key not in body:
                 r.error(where, f"transition {index + 1}: missing field '{key}' (a mode name)")
@@ -299,7 +312,7 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
                                             f"direction: rising for x reaching 1; a condition belongs in 'when'")
         when = r.function(body, "when", f"transition '{name}' when") if "when" in body else None
         direction = body.get("direction", "either")
-        if direction not in DIRECTIONS:
+        if not isinstance(direction, str) or direction not in DIRECTIONS:
             r.error(r.where(body, "direction"), f"transition '{name}': direction must be rising, falling or "
                                                 f"either, got {direction!r}")
             direction = "either"

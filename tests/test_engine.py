@@ -2,6 +2,7 @@
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -851,6 +852,27 @@ initial: {mode: a, state: {x: 0}}
         simulate(m, 1e7 + 1e-6, t0=1e7)
     trace = simulate(m, 1e-8 + 1e-12, zeno_window=0.0)   # near t = 0 the same period is fine: 100 ticks
     assert trace.final_discrete["n"] == 100 and trace.events[-1].t == pytest.approx(1e-8, rel=1e-12)
+
+
+def test_a_clock_counted_from_an_offset_too_far_for_its_period_is_refused_and_a_far_one_that_fits_keeps_time():
+    """Ticks offset + k*period from offset -1e308 overflowed the count k (an OverflowError out of simulate):
+    where floats near the offset are farther apart than the period allows, the period is an error naming the
+    offset; from offset -1e6 the ticks of 0.5 s still fall on the grid to the floats' resolution there."""
+    text = """
+states: [x]
+discrete: {n: 0}
+modes: {a: {flow: {x: "1"}}}
+transitions:
+  - {name: tick, from: a, to: a, every: 0.5, offset: OFFSET, reset: {n: "n + 1"}}
+initial: {mode: a, state: {x: 0}}
+"""
+    for offset, spacing in (("-1.0e+308", "2e+292"), ("-1.0e+17", "16")):
+        with pytest.raises(SimulationError, match=rf"transition 'tick': a period of 0.5 s cannot be kept from its "
+                                                  rf"offset {re.escape(repr(float(offset)))}, where floats are {re.escape(spacing)} s apart"):
+            simulate(model(text.replace("OFFSET", offset)), 2.0)
+    trace = simulate(model(text.replace("OFFSET", "-1.0e+6")), 2.0)
+    ticks = [e.t for e in trace.events]
+    assert len(ticks) == 5 and ticks == pytest.approx([0.0, 0.5, 1.0, 1.5, 2.0], abs=np.spacing(1e6))
 
 
 @pytest.mark.parametrize("example, t_end", [("bouncing_ball.yaml", 3.0), ("thermostat.yaml", 30.0)])

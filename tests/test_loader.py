@@ -621,3 +621,44 @@ def test_a_file_that_cannot_be_read_is_named_without_a_line_zero(tmp_path):
     assert str(error.value) == f"{missing}: cannot read the file: No such file or directory"
     from hybrid.errors import Location
     assert str(Location("m.yaml", 3, 7)) == "m.yaml:3:7" and str(Location("m.yaml")) == "m.yaml"
+
+
+SMALL = """\
+states: [x]
+modes:
+  a:
+    flow: {x: "1"}
+transitions:
+  - {name: go, from: a, to: a, guard: "x - 1", direction: rising}
+initial: {mode: a}
+"""
+
+
+@pytest.mark.parametrize("old, new, message", [
+    ("transitions:\n  - {name: go, from: a, to: a, guard: \"x - 1\", direction: rising}\n", f"transitions: {value}\n",
+     f"bad.yaml:5:14: field 'transitions' must be a list of mappings, got {kind}")
+    for value, kind in (("0", "int"), ("''", "text"), ("false", "bool"), ("{}", "a mapping"), ("-0.0", "float"))
+] + [
+    ("direction: rising", f"direction: {value}", f"bad.yaml:6:59: transition 'go': direction must be rising, falling "
+                                                 f"or either, got {shown}")
+    for value, shown in (("[rising]", "['rising']"), ("{up: 1}", "{'up': 1}"), ("1", "1"))
+] + [
+    ("states: [x]\n", "states: [x]\ndescription: {modes: 1}\n",
+     "bad.yaml:2:14: the model: 'description' is free text, got a mapping (fields indented under it?)"),
+    ("    flow: {x: \"1\"}\n", "    flow: {x: \"1\"}\n    description: [1, 2]\n",
+     "bad.yaml:5:18: mode 'a': 'description' is free text, got a list (fields indented under it?)"),
+    ("direction: rising}", "direction: rising, description: 3}",
+     "bad.yaml:6:80: transition 1: 'description' is free text, got int (fields indented under it?)"),
+])
+def test_a_field_of_the_wrong_kind_is_an_error_at_its_place_not_taken_as_empty_or_a_crash(old, new, message):
+    """`transitions: 0`, `''`, `false` or `{}` were read as no transitions; a direction that is a list or a
+    mapping raised TypeError (unhashable) out of load_model; a description that is not text was ignored."""
+    assert old in SMALL
+    assert message in errors_of(SMALL.replace(old, new))
+
+
+def test_transitions_with_nothing_after_them_are_none_and_a_text_description_is_free():
+    model = load_model("ok.yaml", text=SMALL.replace(
+        "transitions:\n  - {name: go, from: a, to: a, guard: \"x - 1\", direction: rising}\n",
+        "transitions:\ndescription: a clock\n"))
+    assert model.transitions == [] and simulate(model, 1.0).status == "completed"

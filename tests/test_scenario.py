@@ -88,6 +88,22 @@ def test_negative_sonar_noise_is_located():
     assert any(l.startswith("s.yaml:9:") and "'noise_m' is a standard deviation" in l for l in lines), lines
 
 
+@pytest.mark.parametrize("seed", ["1.5", "-1", ".inf"])
+def test_a_seed_that_no_generator_takes_is_located_not_cut_to_a_whole_number_or_left_to_the_run(seed):
+    """A seed of 1.5 was cut to 1 without a word, and -1 loaded and ended the run in an error at t = 0."""
+    lines = errors(GOOD + f"sensing: {{collision: sonar, noise_m: 0.01, seed: {seed}}}\n")
+    assert len(lines) == 1 and lines[0].startswith("s.yaml:9:50: sensing: 'seed' "), lines
+    assert "whole number >= 0" in lines[0] or "must be a number" in lines[0]
+    assert load_scenario("s.yaml", text=GOOD + "sensing: {collision: sonar, noise_m: 0.01, seed: 7}\n").seed == 7
+
+
+def test_a_description_is_free_text_and_fields_indented_under_it_are_an_error():
+    assert load_scenario("s.yaml", text=GOOD + "description: a room\n").description == "a room"
+    assert load_scenario("s.yaml", text=GOOD).description == ""
+    lines = errors(GOOD + "description:\n  t_end: 50\n")
+    assert lines == ["s.yaml:10:3: 'description' is free text, got a mapping (fields indented under it?)"]
+
+
 def test_the_example_of_docs_scenarios_md_loads_and_runs():
     """The documented example stays a valid scenario (and the sonar section in it works)."""
     import re

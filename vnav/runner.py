@@ -12,7 +12,7 @@ import numpy as np
 from hybrid import ModelWarning, load_model, simulate
 from hybrid.model import is_number
 
-from .scenario import SCENARIO_PARAMS, Scenario, load_scenario
+from .scenario import SCENARIO_PARAMS, SEED_RULE, Scenario, is_seed, load_scenario
 from .system import DEFAULT_GAINS, NON_NEGATIVE_GAINS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -109,7 +109,7 @@ def check_params(params, model, path) -> None:
 #: model parameters of the run's settings that take only some numbers: (what they must be, the test)
 SETTINGS = {
     "sonar": ("a flag, 1 (the sonar ring) or 0 (exact distances)", lambda v: v in (0, 1)),
-    "seed": ("the noise's seed, a whole number >= 0", lambda v: math.isfinite(v) and v >= 0 and v == int(v)),
+    "seed": (SEED_RULE, is_seed),
     "sonar_noise": ("a standard deviation, >= 0 m", lambda v: v >= 0),
     "sonar_period": ("a period, >= 0 s (0: the noise drawn once)", lambda v: v >= 0),
     "T_sample": ("the hold period, >= 0 s (0: continuous control)", lambda v: v >= 0),

@@ -281,17 +281,32 @@ def load_scenario(path: str | Path, text: str | None = None) -> Scenario:
     if noise < 0:
         f.errors.append((f.where(sensing, "noise_m"), f"sensing: 'noise_m' is a standard deviation and must be "
                                                       f">= 0, got {noise!r}"))
-    seed = int(f.number(sensing, "seed", "sensing", 0))
+    seed = f.number(sensing, "seed", "sensing", 0)
+    if not is_seed(seed):
+        f.errors.append((f.where(sensing, "seed"), f"sensing: 'seed' is {SEED_RULE}, got {seed:g}"))
+    seed = int(seed) if is_seed(seed) else 0
     t_end = f.number(data, "t_end", "scenario", 120.0, positive=True)
     name = f.name(data, Path(source).stem, "the scenario")
+    description = data.get("description")
+    if description is not None and not isinstance(description, str):
+        f.errors.append((f.where(data, "description"), f"'description' is free text, got {kind_of(description)} "
+                                                       f"(fields indented under it?)"))
     if f.errors:
         raise ModelError(diagnostics=f.errors)
 
     scenario = Scenario(name, x0, landmark, goal_distance, tuple(obstacles),
                         geometry, camera, envelopes, gains, mode, noise, seed, t_end,
-                        str(data.get("description", "")), source)
+                        description or "", source)
     _check_geometry(scenario, data, f)
     return scenario
+
+
+#: what the seed of the sonar noise must be (numpy's generators take no other), in the scenario and in --set
+SEED_RULE = "the noise's seed, a whole number >= 0"
+
+
+def is_seed(value: float) -> bool:
+    return math.isfinite(value) and value >= 0 and value == int(value)
 
 
 def _degrees_pm180(angle: float) -> float:
