@@ -4,12 +4,12 @@
 """
 
 from .engine import simulate
-from .errors import HybridError, Location, ModelError, SimulationError
+from .errors import HybridError, Interrupted, Location, ModelError, SimulationError
 from .loader import build_automaton, load_model
 from .model import Automaton, Mode, ModelWarning, Namespace, Transition, as_function
 from .trace import Event, Segment, Trace
 
-__all__ = ["Automaton", "Event", "HybridError", "Location", "Mode", "ModelError", "ModelWarning", "Namespace",
+__all__ = ["Automaton", "Event", "HybridError", "Interrupted", "Location", "Mode", "ModelError", "ModelWarning", "Namespace",
            "Segment", "SimulationError", "Trace", "Transition", "as_function", "build_automaton", "load_model",
            "simulate"]
 __version__ = "0.1.0"

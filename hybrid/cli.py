@@ -13,19 +13,24 @@ import math
 import sys
 import warnings
 
-from .errors import ModelError, SimulationError
+from .errors import Interrupted, ModelError, SimulationError
 from .model import ModelWarning, is_number
 from .outputs import FIGURE_SUFFIXES, OutputError, check_outputs, write_or_rescue
 
 #: exit code of a run that stopped with status 'error'
 RUN_ERROR = 3
+#: the exit code of a run stopped by Ctrl-C (its outputs written), as a shell gives a process SIGINT ended
+INTERRUPTED = 130
 
 
 def exit_code(written, trace=None) -> int:
     """A command's exit code once its run is over: 2 if one of its outputs had to be rescued (``written``:
-    one bool per output), else 3 if ``trace`` stopped with status 'error', else 0."""
+    one bool per output), else 130 if ``trace`` was interrupted (Ctrl-C), 3 if it stopped with status 'error',
+    else 0."""
     if not all(written):
         return 2
+    if trace is not None and trace.status == "interrupted":
+        return INTERRUPTED
     return RUN_ERROR if trace is not None and trace.status == "error" else 0
 
 #: numpy writes an .npz archive to NAME.npz whatever NAME ends with: the name must say .npz
@@ -109,9 +114,12 @@ def cmd_simulate(args) -> int:
     model = _load(args.model, args.allow_module)
     params, initial = split_assignments(model, args.set or [])
     check_outputs(args, SIMULATE_OUTPUTS)
-    trace = simulate(model, args.t_end, params=params, initial=initial, method=args.method, rtol=args.rtol,
-                     atol=args.atol, max_step=args.max_step, dt_out=args.dt_out, progress=args.progress,
-                     guard_samples=args.guard_samples)
+    try:
+        trace = simulate(model, args.t_end, params=params, initial=initial, method=args.method, rtol=args.rtol,
+                         atol=args.atol, max_step=args.max_step, dt_out=args.dt_out, progress=args.progress,
+                         guard_samples=args.guard_samples)
+    except Interrupted as stopped:   # Ctrl-C: the outputs of the run up to it are written all the same
+        trace = stopped.trace
     writers = {"--json": trace.to_json, "--csv": trace.to_csv, "--npz": trace.to_npz, "--plot": trace.plot}
     written = [write_or_rescue(option, getattr(args, option[2:]), write)
                for option, write in writers.items() if getattr(args, option[2:])]

@@ -36,7 +36,9 @@ short:
   resolution of t or at a rate that puts the accumulation point within
   ``ACCUMULATION_AHEAD`` and ``zeno_window``), ``chain`` (``max_chain`` events at one instant),
   ``max_events``, ``invariant_violated``, ``solver_failed``, ``error`` (an
-  exception in a model function, named in ``Trace.message``).
+  exception in a model function, named in ``Trace.message``); Ctrl-C raises
+  :class:`~hybrid.errors.Interrupted`, a KeyboardInterrupt that carries the
+  trace up to it (status ``interrupted``).
 """
 
 from __future__ import annotations
@@ -50,7 +52,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from .errors import SimulationError
+from .errors import Interrupted, SimulationError
 from .model import Automaton, Transition, cast_like, is_number, solver_option_problem
 from .trace import Event, Segment, Trace, check_grid
 
@@ -760,7 +762,7 @@ class _Run:
         self.trace.add_segment(Segment(self.mode, t, x, dict(self.d), sol.sol))
 
     def run(self) -> Trace:
-        bar = None
+        bar, interrupt = None, None
         if self.progress:
             from tqdm.auto import tqdm
             bar = tqdm(total=self.t_end - self.t, unit="s", desc=self.model.name, leave=False)
@@ -776,6 +778,8 @@ class _Run:
                     self.stop("completed", f"reached t_end={self.t_end!r} in mode {self.mode!r}")
         except UserFunctionError as exc:
             self.stop("error", f"at t={self.t!r} in mode {self.mode!r}: {exc}")
+        except KeyboardInterrupt as exc:   # the message once the trace is complete, below
+            interrupt = exc
         finally:
             if bar is not None:
                 bar.close()
@@ -783,6 +787,10 @@ class _Run:
         if not self.trace.segments or self.trace.final_t < self.t or (events and events[-1].t >= self.trace.final_t):
             # the run ended with an instant (event, stop) after the last segment: add a point for it
             self.trace.add_segment(Segment(self.mode, np.array([self.t]), self.x[None, :].copy(), dict(self.d)))
+        if interrupt is not None:
+            self.stop("interrupted", f"interrupted (Ctrl-C) in mode {self.mode!r}; the trace holds the run up to "
+                                     f"t={self.trace.final_t!r}")
+            raise Interrupted(self.trace) from interrupt
         return self.trace
 
 
@@ -905,6 +913,13 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
     Returns
     -------
     Trace
+
+    Raises
+    ------
+    SimulationError
+        Arguments no run can take (checked before it starts).
+    Interrupted
+        Ctrl-C during the run: a KeyboardInterrupt whose ``trace`` holds the run up to it.
 
     Examples
     --------

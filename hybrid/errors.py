@@ -54,3 +54,13 @@ class ModelError(HybridError):
 
 class SimulationError(HybridError):
     """A run that cannot start (bad arguments to ``simulate``)."""
+
+
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C during :func:`hybrid.simulate`: a KeyboardInterrupt (a script stops as it would), carrying the
+    run up to the interrupt as ``trace`` (status ``interrupted``): the segments and events completed before
+    it; the segment under way is lost (the solver keeps no partial solution)."""
+
+    def __init__(self, trace):
+        super().__init__(f"simulation interrupted: {trace.message}")
+        self.trace = trace

@@ -124,7 +124,8 @@ class Trace:
     status : str
         ``completed`` (reached ``t_end``), ``terminal`` (entered a terminal
         mode), ``zeno``, ``chain`` (endless instantaneous chain),
-        ``max_events``, ``invariant_violated``, ``solver_failed`` or ``error``.
+        ``max_events``, ``invariant_violated``, ``solver_failed``, ``error`` or
+        ``interrupted`` (Ctrl-C: the trace of :class:`~hybrid.errors.Interrupted`).
     message : str
         Why the run stopped, in words.
     """

@@ -24,3 +24,10 @@ def counted_signal(ns):
 def truth_guard(ns):
     """A guard written as a condition (x > 1 instead of x - 1)."""
     return ns["x"] > 1
+
+
+def interrupted_flow(ns):
+    """x' = 1 until t = 2.5, where a Ctrl-C arrives (a KeyboardInterrupt raised inside the solver's step)."""
+    if ns["t"] > 2.5:
+        raise KeyboardInterrupt
+    return [1.0]

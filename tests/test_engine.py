@@ -3,6 +3,7 @@
 import json
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -1010,3 +1011,44 @@ initial: {mode: m, state: {x: 0}}
             simulate(m, bad)
     with pytest.raises(SimulationError, match="guard_samples must be a whole number"):
         simulate(m, 1.0, guard_samples=np.bool_(True))
+
+
+INTERRUPTED_MODEL = """
+states: [x]
+discrete: {n: 0}
+modes: {a: {flow: "helpers_models:interrupted_flow"}}
+transitions:
+  - {name: tick, from: a, to: a, every: 1.0, reset: {n: "n + 1"}}
+initial: {mode: a, state: {x: 0}}
+"""
+
+
+def test_ctrl_c_stops_a_script_as_a_keyboard_interrupt_that_carries_the_run_up_to_it():
+    """A KeyboardInterrupt inside the solver's step (t > 2.5) left the caller with nothing; it is now
+    Interrupted (a KeyboardInterrupt) whose trace holds the segments and ticks completed before it."""
+    from hybrid import Interrupted
+    m = model(INTERRUPTED_MODEL, allow_modules=["helpers_models"])
+    with pytest.raises(KeyboardInterrupt) as info:
+        simulate(m, 10.0)
+    assert isinstance(info.value, Interrupted)
+    trace = info.value.trace
+    assert trace.status == "interrupted" and trace.final_t == 2.0, (trace.status, trace.final_t)
+    assert [e.t for e in trace.events] == [1.0, 2.0] and trace.final_discrete["n"] == 2
+    assert trace.at(1.5)[0] == pytest.approx(1.5, abs=1e-12) and trace.final_state["x"] == pytest.approx(2.0)
+    assert "interrupted (Ctrl-C) in mode 'a'; the trace holds the run up to t=2.0" == trace.message
+
+
+def test_hybrid_simulate_writes_the_outputs_of_an_interrupted_run_and_exits_130(tmp_path, monkeypatch, capsys):
+    from hybrid.cli import main
+    monkeypatch.syspath_prepend(str(Path(__file__).parent))
+    path = tmp_path / "ctrl_c.yaml"
+    path.write_text(INTERRUPTED_MODEL)
+    out = tmp_path / "run.json"
+    code = main(["--allow-module", "helpers_models", "simulate", str(path), "--t-end", "10", "--json", str(out),
+                 "--csv", str(tmp_path / "run.csv")])
+    assert code == 130
+    run = json.loads(out.read_text())
+    assert run["status"] == "interrupted" and [e["t"] for e in run["events"]] == [1.0, 2.0]
+    rows = (tmp_path / "run.csv").read_text().splitlines()
+    assert float(rows[-1].split(",")[0]) == 2.0
+    assert "status: interrupted — interrupted (Ctrl-C)" in capsys.readouterr().out
