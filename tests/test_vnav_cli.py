@@ -383,3 +383,35 @@ def test_the_compare_figure_shows_both_strategies_on_one_span_of_time_and_one_sc
     assert all(ax.get_xlim() == (1.0, 5.0) for ax in fig2.axes if ax.get_xlabel() == "t [s]")
     plt.close(fig)
     plt.close(fig2)
+
+
+def test_vnav_run_stopped_by_ctrl_c_writes_the_metrics_and_figures_of_the_run_up_to_it(tmp_path, monkeypatch, capsys):
+    """Ctrl-C in `vnav run` printed a traceback and wrote nothing; it now writes the metrics (status
+    interrupted, not a success) and the figures of the run up to it, and exits with 130. The interrupt is
+    raised at t = 6 s by a flow wrapped as a Ctrl-C would arrive there."""
+    import hybrid.engine
+    import vnav.runner
+    real = vnav.runner.simulate
+
+    def interrupted_at_six(model, t_end, **kw):
+        flow = hybrid.engine._Run.flow
+
+        def flow_until_six(self, t, x):
+            if t > 6.0:
+                raise KeyboardInterrupt
+            return flow(self, t, x)
+        monkeypatch.setattr(hybrid.engine._Run, "flow", flow_until_six)
+        return real(model, t_end, **kw)
+    monkeypatch.setattr(vnav.runner, "simulate", interrupted_at_six)
+    out = tmp_path / "m.json"
+    code = main(["run", str(MODELS / "scenarios" / "test1.yaml"), "--strategy", "dynamical", "--json", str(out),
+                 "--plots", str(tmp_path / "figs")])
+    assert code == 130
+    metrics = json.loads(out.read_text())
+    assert metrics["status"] == "interrupted" and metrics["success"] is False
+    # the run up to the last completed segment: the occlusion avoidance of 0-3.8 s; the segment from its end
+    # (visual servoing, until collision avoidance at 11.5 s) was under way at t = 6 s
+    assert [s["name"] for s in metrics["switches"]] == ["occ", "occ_end_D0"]
+    assert metrics["t_final_s"] == metrics["switches"][-1]["t"] and 3.0 < metrics["t_final_s"] < 6.0
+    assert (tmp_path / "figs" / "test1_dynamical.png").exists()
+    assert "interrupted" in capsys.readouterr().out

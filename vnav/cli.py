@@ -8,6 +8,7 @@ import sys
 import warnings
 from pathlib import Path
 
+from hybrid import Interrupted
 from hybrid.cli import RUN_ERROR, exit_code, run_command, whole_number
 from hybrid.outputs import check_outputs, json_text, write_or_rescue
 
@@ -92,8 +93,11 @@ def cmd_run(args) -> int:
     params = per_strategy[args.strategy]
     check_outputs(args, {"--json": False, "--events": False, "--plots": True, "--animate": (".gif",)})
     _check_window(args)
-    scenario, trace = run(scenario, args.strategy, sampled=args.sampled, t_end=args.t_end, params=params,
-                          progress=args.progress, **solver)
+    try:
+        scenario, trace = run(scenario, args.strategy, sampled=args.sampled, t_end=args.t_end, params=params,
+                              progress=args.progress, **solver)
+    except Interrupted as stopped:   # Ctrl-C: the metrics and figures of the run up to it (status interrupted)
+        trace = stopped.trace   # (``scenario`` is already the Scenario the run was given)
     metrics = _recorded(run_metrics(scenario, trace, args.strategy), params, solver)
     print(_summary(metrics))
     for s in metrics["switches"]:
