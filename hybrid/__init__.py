@@ -9,7 +9,7 @@ from .loader import build_automaton, load_model
 from .model import Automaton, Mode, ModelWarning, Namespace, Transition, as_function
 from .trace import Event, Segment, Trace
 
-__all__ = ["Automaton", "Event", "HybridError", "Interrupted", "Location", "Mode", "ModelError", "ModelWarning", "Namespace",
-           "Segment", "SimulationError", "Trace", "Transition", "as_function", "build_automaton", "load_model",
-           "simulate"]
+__all__ = ["Automaton", "Event", "HybridError", "Interrupted", "Location", "Mode", "ModelError", "ModelWarning",
+           "Namespace", "Segment", "SimulationError", "Trace", "Transition", "as_function", "build_automaton",
+           "load_model", "simulate"]
 __version__ = "0.1.0"

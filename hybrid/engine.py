@@ -175,12 +175,13 @@ class _Run:
                 offset = 0.0 if tr.offset is None else abs(tr.offset)
                 spacing = np.spacing(max(1.0, abs(self.t), abs(self.t_end), offset))
                 if period != period or period == math.inf or 0 < period < TICK_SPACINGS * spacing:
-                    near = (f"from its offset {tr.offset!r}" if offset > max(abs(self.t), abs(self.t_end))
-                            else f"up to t={self.t_end!r}")
-                    raise SimulationError(f"transition {tr.name!r}: a period of {period!r} s cannot be kept {near}, "
-                                          f"where floats are {spacing:.2g} s apart: give a period of at least "
-                                          f"{TICK_SPACINGS * spacing:.2g} s (<= 0 disables it)"
-                                          + (" or an offset nearer the run" if near.startswith("from") else ""))
+                    far = offset > max(abs(self.t), abs(self.t_end))   # the offset, not the run, limits it
+                    raise SimulationError(
+                        f"transition {tr.name!r}: a period of {period!r} s cannot be kept "
+                        + (f"from its offset {tr.offset!r}" if far else f"up to t={self.t_end!r}")
+                        + f", where floats are {spacing:.2g} s apart: give a period of at least "
+                          f"{TICK_SPACINGS * spacing:.2g} s (<= 0 disables it)"
+                        + (" or an offset nearer the run" if far else ""))
 
     # -- evaluation ----------------------------------------------------------
     def ns(self, t, x, mode=None, d=None):
