@@ -16,7 +16,7 @@ from typing import Any
 from .errors import Location, ModelError
 from .expressions import ExpressionError, compile_expression, is_reference, resolve_callable, trusted_modules
 from .model import DIRECTIONS, Automaton, Mode, Transition, is_number, solver_option_problem
-from .yamlsource import LocatedDict, LocatedList, as_name, kind_of, load_yaml
+from .yamlsource import LocatedDict, LocatedList, as_name, description_problem, kind_of, load_yaml
 
 TOP_KEYS = {"name", "description", "states", "params", "discrete", "signals", "modes", "transitions",
             "initial", "options"}
@@ -80,11 +80,9 @@ class _Reader:
         return value
 
     def description(self, container: dict, what: str) -> None:
-        """``description`` is free text, or absent: anything else is most likely fields indented under it."""
-        value = container.get("description")
-        if value is not None and not isinstance(value, str):
-            self.error(self.where(container, "description"), f"{what}: 'description' is free text, got "
-                                                             f"{kind_of(value)} (fields indented under it?)")
+        problem = description_problem(container.get("description"))
+        if problem:
+            self.error(self.where(container, "description"), f"{what}: {problem}")
 
     def unknown_keys(self, mapping: dict, allowed: set, what: str) -> None:
         for key in mapping:

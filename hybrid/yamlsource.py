@@ -71,6 +71,14 @@ def as_name(value) -> str | None:
     return str(value)
 
 
+def description_problem(value) -> str | None:
+    """What is wrong with a ``description`` field's value (free text, or absent), None if nothing: a mapping
+    or a list there is most likely fields indented under it by mistake."""
+    if value is None or isinstance(value, str):
+        return None
+    return f"'description' is free text, got {kind_of(value)} (fields indented under it?)"
+
+
 _BOOL = re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$")
 #: YAML 1.2 (core schema) floats: a dot or an exponent (1.5, .5, 1., 1e-3, 2E5, -1e+2), or .inf, .nan
 _FLOAT = re.compile(r"""^(?:[-+]?(?:[0-9]+\.[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from hybrid.errors import Location, ModelError
-from hybrid.yamlsource import LocatedDict, LocatedList, as_name, kind_of, load_yaml
+from hybrid.yamlsource import LocatedDict, LocatedList, as_name, description_problem, kind_of, load_yaml
 
 from .camera import Camera, Landmark, project, visible
 from .robot import Geometry, camera_pose
@@ -287,10 +287,9 @@ def load_scenario(path: str | Path, text: str | None = None) -> Scenario:
     seed = int(seed) if is_seed(seed) else 0
     t_end = f.number(data, "t_end", "scenario", 120.0, positive=True)
     name = f.name(data, Path(source).stem, "the scenario")
-    description = data.get("description")
-    if description is not None and not isinstance(description, str):
-        f.errors.append((f.where(data, "description"), f"'description' is free text, got {kind_of(description)} "
-                                                       f"(fields indented under it?)"))
+    description, problem = data.get("description"), description_problem(data.get("description"))
+    if problem:
+        f.errors.append((f.where(data, "description"), problem))
     if f.errors:
         raise ModelError(diagnostics=f.errors)
 
