@@ -415,3 +415,12 @@ def test_vnav_run_stopped_by_ctrl_c_writes_the_metrics_and_figures_of_the_run_up
     assert metrics["t_final_s"] == metrics["switches"][-1]["t"] and 3.0 < metrics["t_final_s"] < 6.0
     assert (tmp_path / "figs" / "test1_dynamical.png").exists()
     assert "interrupted" in capsys.readouterr().out
+
+
+def test_a_hold_period_the_engine_cannot_keep_is_a_usage_error_not_a_traceback(capsys):
+    """`vnav run --sampled 1e-300` raised SimulationError out of main (a traceback): the engine's reason,
+    exit 2."""
+    code = main(["run", str(MODELS / "scenarios" / "test1.yaml"), "--t-end", "1", "--sampled", "1e-300"])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert err.startswith("vnav: error: transition 'sample_vs': a period of 1e-300 s cannot be kept up to t=1.0")

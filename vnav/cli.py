@@ -8,7 +8,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from hybrid import Interrupted
+from hybrid import Interrupted, SimulationError
 from hybrid.cli import RUN_ERROR, exit_code, run_command, whole_number
 from hybrid.outputs import check_outputs, json_text, write_or_rescue
 
@@ -401,7 +401,9 @@ def main(argv=None) -> int:
     with warnings.catch_warnings():
         warnings.simplefilter("default")
         warnings.showwarning = _show_warning
-        return run_command(args.run, args, "vnav", usage_errors=(OSError, ValueError))
+        # SimulationError: arguments no run can take that only the engine can tell (--sampled 1e-300: a hold
+        # period the floats near t_end cannot keep)
+        return run_command(args.run, args, "vnav", usage_errors=(OSError, ValueError, SimulationError))
 
 
 if __name__ == "__main__":  # pragma: no cover
