@@ -76,6 +76,9 @@ ON_ZERO = 1e-300
 #: a clock's period must span at least this many floats near the end of the run (its ticks, offset + k*period,
 #: are rounded to floats; finer, they collapse onto each other)
 TICK_SPACINGS = 100
+#: solver steps a run's max_step may force (its span over max_step): each step's dense output is kept, so
+#: a max_step mistyped by a few orders would fill the memory, or never end, before anything said no
+MAX_STEPS = 10_000_000
 #: namespaces kept by _Run.ns for the points evaluated again (a step's end after DOP853's dense output)
 KEPT_NAMESPACES = 8
 
@@ -954,6 +957,12 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
         problem = None if value is None or key == "guard_samples" else solver_option_problem(key, value)
         if problem:
             raise SimulationError(f"{'argument' if given.get(key) is not None else 'model option'} {key} {problem}")
+    if options["max_step"] < math.inf and (t_end - t0) / options["max_step"] > MAX_STEPS:
+        where = "argument" if max_step is not None else "model option"
+        raise SimulationError(f"{where} max_step={options['max_step']:g} s over {t_end - t0:g} s takes at least "
+                              f"{(t_end - t0) / options['max_step']:.3g} solver steps, more than {MAX_STEPS:,} (each "
+                              f"is kept for the dense output); give a max_step of at least "
+                              f"{(t_end - t0) / MAX_STEPS:.3g} s")
     from_model = options.pop("guard_samples", GUARD_SAMPLES)   # not an option of solve_ivp
     samples = from_model if guard_samples is None else guard_samples
     _check_whole("guard_samples", samples, 0)

@@ -782,6 +782,27 @@ def test_the_limits_and_tolerances_given_to_simulate_are_checked():
     assert set(np.round([0.25, 0.5, 0.75], 12)) <= set(np.round(grid, 12))
 
 
+def test_a_max_step_that_forces_more_steps_than_the_memory_holds_is_refused_before_the_run():
+    """max_step=1e-300 over 1e-9 s ran for ever, its steps' dense output growing (found by a fuzz of the
+    CLI); a max_step whose span / max_step exceeds MAX_STEPS is an error naming it and the smallest that
+    works, from the arguments or from the model's options; at that smallest one the run goes."""
+    from hybrid.engine import MAX_STEPS
+    ball = MODELS / "examples/bouncing_ball.yaml"
+    with pytest.raises(SimulationError, match=r"argument max_step=1e-300 s over 1e-09 s takes at least 1e\+291 "
+                                              r"solver steps, more than 10,000,000 .* at least 1e-16 s"):
+        simulate(ball, 1e-9, max_step=1e-300)
+    m = model("""
+states: [x]
+modes: {a: {flow: {x: "1"}}}
+initial: {mode: a, state: {x: 0}}
+options: {max_step: 1.0e-9}
+""")
+    with pytest.raises(SimulationError, match=r"model option max_step=1e-09 s over 1 s takes at least 1e\+09"):
+        simulate(m, 1.0)
+    trace = simulate(m, 1e-9 * MAX_STEPS / 1000)   # 10 000 steps of 1e-9 s
+    assert trace.status == "completed" and trace.final_state["x"] == pytest.approx(1e-5, rel=1e-9)
+
+
 def test_the_csv_of_a_run_has_a_column_for_each_element_of_a_vector_discrete_variable(tmp_path):
     """A vector discrete variable (vnav's kappa) was left out of the CSV; it has one column per element."""
     m = model("""
