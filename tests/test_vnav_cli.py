@@ -385,24 +385,23 @@ def test_the_compare_figure_shows_both_strategies_on_one_span_of_time_and_one_sc
     plt.close(fig2)
 
 
+def _ctrl_c_at(monkeypatch, t_stop: float, model_name: str) -> None:
+    """Runs of the model ``model_name`` get a KeyboardInterrupt from their flow once the solver passes
+    ``t_stop``, as a Ctrl-C arriving then would (the others run as usual)."""
+    import hybrid.engine
+    flow = hybrid.engine._Run.flow
+
+    def interrupted_flow(self, t, x):
+        if t > t_stop and self.model.name == model_name:
+            raise KeyboardInterrupt
+        return flow(self, t, x)
+    monkeypatch.setattr(hybrid.engine._Run, "flow", interrupted_flow)
+
+
 def test_vnav_run_stopped_by_ctrl_c_writes_the_metrics_and_figures_of_the_run_up_to_it(tmp_path, monkeypatch, capsys):
     """Ctrl-C in `vnav run` printed a traceback and wrote nothing; it now writes the metrics (status
-    interrupted, not a success) and the figures of the run up to it, and exits with 130. The interrupt is
-    raised at t = 6 s by a flow wrapped as a Ctrl-C would arrive there."""
-    import hybrid.engine
-    import vnav.runner
-    real = vnav.runner.simulate
-
-    def interrupted_at_six(model, t_end, **kw):
-        flow = hybrid.engine._Run.flow
-
-        def flow_until_six(self, t, x):
-            if t > 6.0:
-                raise KeyboardInterrupt
-            return flow(self, t, x)
-        monkeypatch.setattr(hybrid.engine._Run, "flow", flow_until_six)
-        return real(model, t_end, **kw)
-    monkeypatch.setattr(vnav.runner, "simulate", interrupted_at_six)
+    interrupted, not a success) and the figures of the run up to it, and exits with 130."""
+    _ctrl_c_at(monkeypatch, 6.0, "vnav_dynamical")
     out = tmp_path / "m.json"
     code = main(["run", str(MODELS / "scenarios" / "test1.yaml"), "--strategy", "dynamical", "--json", str(out),
                  "--plots", str(tmp_path / "figs")])
@@ -415,6 +414,20 @@ def test_vnav_run_stopped_by_ctrl_c_writes_the_metrics_and_figures_of_the_run_up
     assert metrics["t_final_s"] == metrics["switches"][-1]["t"] and 3.0 < metrics["t_final_s"] < 6.0
     assert (tmp_path / "figs" / "test1_dynamical.png").exists()
     assert "interrupted" in capsys.readouterr().out
+
+
+def test_vnav_compare_stopped_by_ctrl_c_keeps_the_runs_made_and_the_one_under_way(tmp_path, monkeypatch):
+    """Ctrl-C during the second strategy of `vnav compare` lost the first's finished run: the table holds
+    it and the interrupted one, the figure both, and the exit code is 130."""
+    _ctrl_c_at(monkeypatch, 6.0, "vnav_dynamical")
+    out = tmp_path / "c.json"
+    code = main(["compare", str(MODELS / "scenarios" / "test1.yaml"), "--t-end", "8", "--json", str(out),
+                 "--plots", str(tmp_path)])
+    assert code == 130
+    convex, dynamical = json.loads(out.read_text())
+    assert (convex["strategy"], convex["status"], convex["t_final_s"]) == ("convex", "timeout", 8.0)
+    assert (dynamical["strategy"], dynamical["status"]) == ("dynamical", "interrupted")
+    assert dynamical["t_final_s"] < 6.0 and (tmp_path / "test1_compare.png").exists()
 
 
 def test_a_hold_period_the_engine_cannot_keep_is_a_usage_error_not_a_traceback(capsys):

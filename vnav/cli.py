@@ -132,11 +132,17 @@ def cmd_compare(args) -> int:
     per_strategy, solver = _overrides(args)
     check_outputs(args, {"--json": False, "--plots": True})
     _check_window(args)
+    interrupted = None
     for strategy, applied in per_strategy.items():
-        _, trace = run(scenario, strategy, sampled=args.sampled, t_end=args.t_end, params=applied, **solver)
+        try:
+            _, trace = run(scenario, strategy, sampled=args.sampled, t_end=args.t_end, params=applied, **solver)
+        except Interrupted as stopped:   # Ctrl-C: the runs so far, this one up to it; the others not made
+            trace = interrupted = stopped.trace
         runs[strategy] = trace
         table.append(_recorded(run_metrics(scenario, trace, strategy), applied, solver))
         print(_summary(table[-1]))
+        if interrupted is not None:
+            break
     written = [_write_json("--json", args.json, table)] if args.json else []
     if args.plots:
         out = Path(args.plots)
@@ -146,7 +152,7 @@ def cmd_compare(args) -> int:
             figure_compare(scenario, runs, out / f"{scenario.name}_compare.png", time_window=args.time_window)
             print(f"figure: {out / f'{scenario.name}_compare.png'}")
         written.append(_figures(write))
-    return exit_code(written)
+    return exit_code(written, interrupted)
 
 
 def cmd_reproduce(args) -> int:
