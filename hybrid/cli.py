@@ -152,12 +152,16 @@ def _read_run(path, model) -> dict:
         raise OutputError(f"--trace {path}: not a run {written} (no 'events' list)")
     transitions = {tr.name for tr in model.transitions}
     for index, event in enumerate(run["events"]):
-        if not isinstance(event, dict) or event.get("name") not in transitions:
+        if not isinstance(event, dict) or not isinstance(event.get("name"), str) or event["name"] not in transitions:
             name = event.get("name") if isinstance(event, dict) else event
             raise OutputError(f"--trace {path}: event {index} is {name!r}, not a transition of model "
                               f"{model.name!r}; give a run of this model, {written}")
-    for index, stay in enumerate(run.get("timeline", [])):
-        if not isinstance(stay, dict) or stay.get("mode") not in model.modes:
+    timeline = run.get("timeline", [])
+    if not isinstance(timeline, list):
+        raise OutputError(f"--trace {path}: 'timeline' is not a list of stays in modes; give a run of model "
+                          f"{model.name!r}, {written}")
+    for index, stay in enumerate(timeline):
+        if not isinstance(stay, dict) or not isinstance(stay.get("mode"), str) or stay["mode"] not in model.modes:
             raise OutputError(f"--trace {path}: timeline entry {index} is not a stay in a mode of model "
                               f"{model.name!r}; give a run of this model, {written}")
     times = run.get("time_in_modes", {})

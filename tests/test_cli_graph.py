@@ -308,9 +308,15 @@ def test_a_trace_of_another_model_or_not_of_a_run_is_refused_naming_what_is_wron
         "time": (json.dumps({**good, "time_in_modes": {"on": "1 s"}}), "'time_in_modes' is not a number"),
         "mode": (json.dumps({**good, "timeline": [{"mode": "nowhere", "t0": 0, "t1": 1}]}),
                  "timeline entry 0 is not a stay in a mode of model 'thermostat'"),
+        # a name, a mode or a timeline of the wrong kind raised TypeError (unhashable, not iterable)
+        "name list": (json.dumps({**good, "events": [{**good["events"][0], "name": ["switch_off"]}]}),
+                      "event 0 is ['switch_off'], not a transition of model 'thermostat'"),
+        "mode dict": (json.dumps({**good, "timeline": [{"mode": {"on": 1}, "t0": 0, "t1": 1}]}),
+                      "timeline entry 0 is not a stay in a mode of model 'thermostat'"),
+        "timeline": (json.dumps({**good, "timeline": 0.5}), "'timeline' is not a list of stays in modes"),
     }
     for name, (text, message) in cases.items():
-        path = tmp_path / ("ball.json" if text is None else f"{name}.json")
+        path = tmp_path / ("ball.json" if text is None else f"{name.replace(' ', '_')}.json")
         if text is not None:
             path.write_text(text)
         assert main(["graph", THERMOSTAT, "--format", "dot", "-o", "-", "--trace", str(path)]) == 2
