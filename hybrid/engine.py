@@ -808,8 +808,10 @@ def _initial_values(model: Automaton, initial: Mapping | None):
     state = dict(model.initial_state)
     discrete = dict(model.discrete)
     for key, value in (initial or {}).items():
+        if key in ("state", "discrete") and not isinstance(value, Mapping):
+            raise SimulationError(f"initial {key!r} must map names to values, got {value!r}")
         if key == "mode":
-            if value not in model.modes:
+            if not isinstance(value, str) or value not in model.modes:
                 raise SimulationError(f"initial mode {value!r} is not a mode; choose one of {sorted(model.modes)}")
             mode = value
         elif key == "state":

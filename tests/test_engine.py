@@ -302,6 +302,12 @@ initial: {mode: a, state: {x: 0}}
     ({"params": {"a": True}}, "parameter 'a' must be a number, got True"),
     ({"initial": {"x": [1, 2]}}, "initial value of state 'x' must be a number, got [1, 2]"),
     ({"initial": {"count": 1.5}}, "initial value of discrete variable 'count': integer variable 'count' cannot take 1.5"),
+    # a mode that is a list or a mapping raised TypeError (unhashable); 'state' or 'discrete' given as
+    # anything but a mapping AttributeError
+    ({"initial": {"mode": ["on"]}}, "initial mode ['on'] is not a mode; choose one of ['done', 'off', 'on']"),
+    ({"initial": {"mode": {"on": 1}}}, "initial mode {'on': 1} is not a mode; choose one of ['done', 'off', 'on']"),
+    ({"initial": {"state": 20.0}}, "initial 'state' must map names to values, got 20.0"),
+    ({"initial": {"discrete": [1]}}, "initial 'discrete' must map names to values, got [1]"),
 ])
 def test_parameters_and_initial_values_of_the_wrong_kind_are_refused_before_the_run(kwargs, message):
     model = load_model(MODELS / "examples" / "thermostat.yaml")
