@@ -61,3 +61,17 @@ def test_occlusion_avoidance_alone_pushes_the_occluder_out_keeping_the_landmark(
     assert np.min(d_bord[len(d_bord) // 2:]) < 0.5 + 1e-6
     assert np.all(along(trace, lambda s: s.in_view))
     assert not np.any(trace.evaluate("occluded"))
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"strategy": "foo"}, "unknown strategy 'foo'; choose one of ['ca', 'convex', 'dynamical', 'dynamical2', 'oa', 'vs']"),
+    ({"strategy": ["convex"]}, "unknown strategy ['convex']; choose one of"),   # was TypeError: unhashable
+    ({"params": [1]}, "params: a mapping of parameter names to values, got [1]"),   # was TypeError
+    ({"params": {"lamda_ca": 1.0}}, "'lamda_ca' (did you mean 'lambda_ca'?): not a parameter of vnav_convex.yaml"),
+    ({"sampled": "0.1"}, "sampled: the hold period must be a number of seconds >= 0"),
+])
+def test_run_names_what_is_wrong_with_its_arguments_before_the_run(kwargs, message):
+    args = {"strategy": "convex", **kwargs}
+    with pytest.raises(ValueError) as info:
+        run(ROOT / "models" / "scenarios" / "test1.yaml", args.pop("strategy"), t_end=0.5, **args)
+    assert str(info.value).startswith(message)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import difflib
 import math
 import warnings
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -89,7 +90,7 @@ def load(path):
 def strategy_model(strategy: str) -> Path:
     """The YAML model of a strategy (convex, dynamical, dynamical2) or of one controller alone."""
     table = {**STRATEGIES, **CONTROLLERS}
-    if strategy not in table:
+    if not isinstance(strategy, str) or strategy not in table:
         raise ValueError(f"unknown strategy {strategy!r}; choose one of {sorted(table)}")
     return table[strategy]
 
@@ -98,6 +99,8 @@ def check_params(params, model, path) -> None:
     """ValueError naming every key of ``params`` that is not a parameter of ``model`` (loaded from
     ``path``), with the nearest parameter name when there is one, or whose value is out of its range
     (:func:`check_values`)."""
+    if params is not None and not isinstance(params, Mapping):
+        raise ValueError(f"params: a mapping of parameter names to values, got {params!r}")
     unknown = sorted(set(params or {}) - set(model.params))
     if unknown:
         hints = [f"{name!r}" + (f" (did you mean {close[0]!r}?)" if (close := difflib.get_close_matches(
