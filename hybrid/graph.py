@@ -111,7 +111,8 @@ def to_dot(automaton: Automaton, run=None, resets: bool = True) -> str:
 #: (``defaultMode`` lexes as ``default`` + ``Mode``), case-insensitive; and those it takes as keywords
 #: when a space follows (``state --> b`` opens a state declaration)
 MERMAID_PREFIX_WORDS = ("default", "click", "href")
-MERMAID_WORDS = ("state", "note", "class", "classdef", "style", "scale", "statediagram", "direction", "hide")
+MERMAID_WORDS = ("state", "note", "class", "classdef", "style", "scale", "statediagram", "direction", "hide",
+                 "end")
 
 
 def mermaid_ids(names) -> dict:
@@ -134,9 +135,14 @@ def mermaid_ids(names) -> dict:
     return {name: ids[name] for name in names}
 
 
+#: characters a Mermaid label cannot hold as they are (a quote ends a state's label, ``#`` starts an entity
+#: code, ``:`` and ``;`` end a statement, ``<`` ``>`` are read as markup), written as entity codes
+_MERMAID_ESCAPES = str.maketrans({"#": "#35;", ";": "#59;", '"': "#quot;", "<": "#lt;", ">": "#gt;",
+                                  ":": "#58;", "\n": " "})
+
+
 def _mermaid_text(text: str) -> str:
-    text = text.replace(";", "#59;").replace("<", "#lt;").replace(">", "#gt;").replace(":", "#58;")
-    return text.replace("\n", " ")
+    return text.translate(_MERMAID_ESCAPES)
 
 
 def to_mermaid(automaton: Automaton, run=None, resets: bool = True) -> str:
@@ -144,11 +150,15 @@ def to_mermaid(automaton: Automaton, run=None, resets: bool = True) -> str:
     visits, times, firings = run_statistics(run)
     ids = mermaid_ids(automaton.modes)
     lines = ["stateDiagram-v2", f"    [*] --> {ids[automaton.initial_mode]}"]
+    edges = list(_edges(automaton, firings, resets))
+    linked = {automaton.initial_mode} | {mode for source, target, _ in edges for mode in (source, target)}
     for name, ident in ids.items():
         label = _node_label(name, automaton, visits, times)
         if label != name or ident != name:
             lines.append(f"    state \"{_mermaid_text(label)}\" as {ident}")
-    for source, target, label in _edges(automaton, firings, resets):
+        elif name not in linked:   # a mode no transition reaches or leaves is shown all the same
+            lines.append(f"    {ident}")
+    for source, target, label in edges:
         lines.append(f"    {ids[source]} --> {ids[target]} : {_mermaid_text(label)}")
     for name, mode in automaton.modes.items():
         if mode.terminal:

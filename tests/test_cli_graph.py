@@ -338,3 +338,26 @@ def test_the_events_left_unprinted_are_counted_and_point_to_the_json_written(tmp
     assert main(["simulate", THERMOSTAT, "--t-end", "3", "--show-events", "0"]) == 0
     printed = capsys.readouterr().out
     assert "more" not in printed and f"events: {total}," in printed
+
+
+def test_mermaid_shows_every_mode_and_escapes_what_would_end_a_label():
+    """A quote in a mode's name ended its Mermaid label early (``state "a"b" as mode_1``), a '#' could be
+    read as the start of an entity code, a mode no transition touches was left out of the diagram, and
+    ``end`` (a keyword of the lexer) was used as an id."""
+    model = load_model("odd.yaml", text=r'''
+states: [x]
+modes:
+  "a\"b": {flow: {x: "1"}}
+  "alone": {flow: {x: "0"}}
+  "end": {flow: {x: "0"}}
+transitions:
+  - {name: "go #1", from: "a\"b", to: "end", guard: "x - 1", direction: rising}
+initial: {mode: "a\"b", state: {x: 0}}
+''')
+    lines = to_mermaid(model).splitlines()
+    declared = dict(re.fullmatch(r'    state "([^"]*)" as (\w+)', line).groups() for line in lines
+                    if line.startswith("    state "))
+    assert declared == {"a#quot;b": "mode_0", "end": "mode_2"}
+    assert "    alone" in lines                              # declared by its id alone
+    assert "    mode_0 --> mode_2 : go #35;1 [x - 1 ↑]" in lines
+    assert lines[1] == "    [*] --> mode_0"
