@@ -1,0 +1,73 @@
+"""What the study's figures cost: the time to draw and write each kind, and the size of what is written.
+
+Run:  python benchmarks/bench_figures.py [--scenario models/scenarios/test2.yaml] [--repeat 3]
+
+Runs the scenario once with each strategy, then draws from those runs, ``--repeat`` times each, a run's
+figure (``vnav.plots.figure_run``, convex combination) as PNG and as SVG, and the comparison of both
+strategies (``figure_compare``) as PNG, and prints the best time of each, the file's size and the number
+of lines on the trajectory axes (the path is drawn as one line per stretch under one controller).  The
+best of several draws is the figure to compare between two versions of the code on a shared machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from vnav.plots import RunSamples, figure_compare, figure_run  # noqa: E402
+from vnav.runner import run  # noqa: E402
+
+
+def best_time(draw, repeat: int) -> tuple[float, object]:
+    """The shortest of ``repeat`` calls of ``draw()`` (s), and what the last one returned."""
+    times, result = [], None
+    for _ in range(repeat):
+        start = time.perf_counter()
+        result = draw()
+        times.append(time.perf_counter() - start)
+    return min(times), result
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--scenario", default=str(ROOT / "models" / "scenarios" / "test2.yaml"))
+    parser.add_argument("--repeat", type=int, default=3)
+    args = parser.parse_args(argv)
+    if args.repeat < 1:
+        parser.error(f"--repeat: at least 1, got {args.repeat}")
+    warnings.simplefilter("ignore")
+    runs = {}
+    for strategy in ("convex", "dynamical"):
+        scenario, trace = run(args.scenario, strategy)
+        runs[strategy] = RunSamples.of(trace)
+    print(f"{scenario.name}: convex {len(runs['convex'].grid)} samples, dynamical "
+          f"{len(runs['dynamical'].grid)} (t_final {runs['convex'].grid[-1]:.1f} / {runs['dynamical'].grid[-1]:.1f} s)")
+    print(f"{'figure':28s} {'best [s]':>9s} {'size [kB]':>10s} {'path lines':>11s}")
+    with tempfile.TemporaryDirectory() as folder:
+        cases = [("run (convex), png", lambda p: figure_run(scenario, runs["convex"], "convex", p), "png"),
+                 ("run (convex), svg", lambda p: figure_run(scenario, runs["convex"], "convex", p), "svg"),
+                 ("compare, png", lambda p: figure_compare(scenario, runs, p), "png")]
+        for label, draw, ext in cases:
+            path = Path(folder) / f"figure.{ext}"
+            seconds, _ = best_time(lambda: draw(path), args.repeat)
+            figure = draw(None)   # not written: its axes, to count the lines of the path
+            lines = len(figure.axes[0].get_lines())
+            plt.close(figure)
+            print(f"{label:28s} {seconds:9.2f} {path.stat().st_size / 1000:10.0f} {lines:11d}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
