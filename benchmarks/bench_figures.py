@@ -21,7 +21,6 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -31,7 +30,8 @@ from vnav.runner import run  # noqa: E402
 
 
 def best_time(draw, repeat: int) -> tuple[float, object]:
-    """The shortest of ``repeat`` calls of ``draw()`` (s), and what the last one returned."""
+    """The shortest of ``repeat`` calls of ``draw()`` (s), and what the last one returned (the figure, which
+    keeps its axes once written and closed)."""
     times, result = [], None
     for _ in range(repeat):
         start = time.perf_counter()
@@ -61,10 +61,8 @@ def main(argv=None) -> int:
                  ("compare, png", lambda p: figure_compare(scenario, runs, p), "png")]
         for label, draw, ext in cases:
             path = Path(folder) / f"figure.{ext}"
-            seconds, _ = best_time(lambda: draw(path), args.repeat)
-            figure = draw(None)   # not written: its axes, to count the lines of the path
+            seconds, figure = best_time(lambda: draw(path), args.repeat)
             lines = len(figure.axes[0].get_lines())
-            plt.close(figure)
             print(f"{label:28s} {seconds:9.2f} {path.stat().st_size / 1000:10.0f} {lines:11d}")
     return 0
 

@@ -959,12 +959,12 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
         problem = None if value is None or key == "guard_samples" else solver_option_problem(key, value)
         if problem:
             raise SimulationError(f"{'argument' if given.get(key) is not None else 'model option'} {key} {problem}")
-    if options["max_step"] < math.inf and (t_end - t0) / options["max_step"] > MAX_STEPS:
+    fewest_steps = (t_end - t0) / options["max_step"]
+    if fewest_steps > MAX_STEPS:
         where = "argument" if max_step is not None else "model option"
         raise SimulationError(f"{where} max_step={options['max_step']:g} s over {t_end - t0:g} s takes at least "
-                              f"{(t_end - t0) / options['max_step']:.3g} solver steps, more than {MAX_STEPS:,} (each "
-                              f"is kept for the dense output); give a max_step of at least "
-                              f"{(t_end - t0) / MAX_STEPS:.3g} s")
+                              f"{fewest_steps:.3g} solver steps, more than {MAX_STEPS:,} (each is kept for the "
+                              f"dense output); give a max_step of at least {(t_end - t0) / MAX_STEPS:.3g} s")
     from_model = options.pop("guard_samples", GUARD_SAMPLES)   # not an option of solve_ivp
     samples = from_model if guard_samples is None else guard_samples
     _check_whole("guard_samples", samples, 0)
