@@ -35,6 +35,46 @@ def _clip(x, lo, hi):
     return np.clip(x, lo, hi)
 
 
+def _solve(a, b):
+    """``np.linalg.solve(a, b)``; a system of 3 equations in floats is solved in Python floats by Gaussian
+    elimination with partial pivoting, LAPACK's algorithm, without the cost numpy's dispatch adds on so small a
+    matrix (a controller's ``solve(J, e)`` runs at every point the solver evaluates: 4.6 against 10.3 µs)."""
+    if (type(a) is np.ndarray and type(b) is np.ndarray and a.shape == (3, 3) and b.shape == (3,)
+            and a.dtype == np.float64 and b.dtype == np.float64):
+        return np.array(_solve3(a.tolist(), b.tolist()))
+    return np.linalg.solve(a, b)
+
+
+def _solve3(a, b) -> tuple:
+    """``a^-1 b`` for 3×3 ``a`` (rows): rows swapped to put the first of the largest ``|a_i0|``, then of
+    ``|a_i1|``, on the diagonal; LinAlgError for a singular matrix, as numpy's."""
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a
+    b0, b1, b2 = b
+    m0, m1, m2 = abs(a00), abs(a10), abs(a20)
+    if m1 > m0 and m1 >= m2:
+        a00, a01, a02, b0, a10, a11, a12, b1 = a10, a11, a12, b1, a00, a01, a02, b0
+    elif m2 > m0 and m2 > m1:
+        a00, a01, a02, b0, a20, a21, a22, b2 = a20, a21, a22, b2, a00, a01, a02, b0
+    if a00 == 0.0:
+        raise np.linalg.LinAlgError("Singular matrix")
+    scale = 1.0 / a00
+    f = a10 * scale
+    a11, a12, b1 = a11 - f * a01, a12 - f * a02, b1 - f * b0
+    f = a20 * scale
+    a21, a22, b2 = a21 - f * a01, a22 - f * a02, b2 - f * b0
+    if abs(a21) > abs(a11):
+        a11, a12, b1, a21, a22, b2 = a21, a22, b2, a11, a12, b1
+    if a11 == 0.0:
+        raise np.linalg.LinAlgError("Singular matrix")
+    f = a21 * (1.0 / a11)
+    a22, b2 = a22 - f * a12, b2 - f * b1
+    if a22 == 0.0:
+        raise np.linalg.LinAlgError("Singular matrix")
+    z = b2 / a22
+    y = (b1 - a12 * z) / a11
+    return (b0 - a01 * y - a02 * z) / a00, y, z
+
+
 #: Functions and constants an expression may use.
 FUNCTIONS: dict[str, Any] = {
     name: getattr(np, name)
@@ -47,7 +87,7 @@ FUNCTIONS: dict[str, Any] = {
 FUNCTIONS.update({
     "clip": _clip, "asin": np.arcsin, "acos": np.arccos, "atan": np.arctan, "atan2": np.arctan2,
     "min": min, "max": max, "norm": np.linalg.norm, "float": float, "int": int,
-    "bool": bool, "array": np.asarray, "solve": np.linalg.solve, "inv": np.linalg.inv, "pinv": np.linalg.pinv,
+    "bool": bool, "array": np.asarray, "solve": _solve, "inv": np.linalg.inv, "pinv": np.linalg.pinv,
 })
 CONSTANTS: dict[str, Any] = {"pi": np.pi, "e": np.e, "inf": np.inf, "True": True, "False": False}
 
@@ -116,6 +156,9 @@ class Expression:
     #: its value is a truth value (a comparison, ``and``/``or``/``not`` of them, True/False, ``bool(...)``):
     #: a condition, which a guard or an invariant cannot be (true and false are 1 and 0, both on one side)
     truth: bool = field(default=False, compare=False)
+    #: the checked syntax tree (``a ** b`` already turned into ``_pow(a, b)``), from which
+    #: :mod:`hybrid.compiled` builds a model's functions
+    tree: Any = field(default=None, repr=False, compare=False)
 
     def __call__(self, ns) -> Any:
         return eval(self.code, _GLOBALS, ns)  # noqa: S307 - code checked by compile_expression
@@ -218,7 +261,7 @@ def _compile(source: str, location) -> Expression:
     truth = _is_truth(tree.body)
     tree = ast.fix_missing_locations(_PowerToCall().visit(tree))
     code = compile(tree, "<expression>", "eval")
-    return Expression(source=source, names=frozenset(names), code=code, location=location, truth=truth)
+    return Expression(source=source, names=frozenset(names), code=code, location=location, truth=truth, tree=tree)
 
 
 def trusted_modules(extra=()) -> set[str]:

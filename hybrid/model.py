@@ -369,6 +369,8 @@ class Automaton:
     #: where each name is declared, by ``(kind, name)`` (kind: state, parameter, discrete variable, signal)
     name_locations: dict = field(default_factory=dict, repr=False, compare=False)
     warnings: list = field(default_factory=list, init=False)
+    #: the compiled programs made so far (hybrid.compiled), by what they evaluate
+    programs: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         self.states = tuple(self.states)
@@ -557,6 +559,26 @@ class Automaton:
         if missing:
             found.append(f"{self.initial_location or top}: no initial value for states {missing}; they start at 0")
         return found
+
+    def program(self, key, mode: str, targets):
+        """The :class:`~hybrid.compiled.Program` of ``targets`` (model functions) in ``mode``, made once and kept
+        under ``key``; ``targets`` None: the mode's flow, one target per state.  None when they cannot be
+        compiled (a flow written as one Python function of the whole vector), so that the caller evaluates
+        them the interpreted way."""
+        if key in self.programs:
+            return self.programs[key]
+        from .compiled import Program
+        if targets is None:
+            flow = self.modes[mode].flow
+            targets = [flow.get(state) for state in self.states] if isinstance(flow, Mapping) else None
+        program = None
+        if targets is not None:
+            try:
+                program = Program(self, self.modes[mode], targets)
+            except Exception:   # noqa: BLE001 - what cannot be compiled is evaluated the interpreted way
+                program = None
+        self.programs[key] = program
+        return program
 
     def namespace(self, mode: str, t: float, x, discrete: Mapping, params: Mapping | None = None) -> Namespace:
         return Namespace(self, self.modes[mode], t, x, discrete, params)

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import tasks
+from . import kernels, tasks
 from .camera import Camera, features, interaction_matrix, project
 from .robot import Geometry, camera_pose, jacobian
 from .sensors import (Occlusion, Proximity, occlusion_candidates, path_errors, proximity_exact, select_occlusion,
@@ -70,6 +70,10 @@ class Context:
     noise: np.ndarray | None   # one row of 16 per firing of the ring (discrete sonar_k)
     eps_bord: float   # normalized: an obstacle this near the image side is leaving it
     sonar_margin: float  # m: hysteresis of the tracked sonar
+    #: the same numbers as tuples of floats, for the scalar kernels (vnav.kernels)
+    points_rows: tuple = ()
+    L_star_pinv_rows: tuple = ()
+    s_star_values: tuple = ()
 
     @classmethod
     def from_params(cls, p) -> "Context":
@@ -92,10 +96,13 @@ class Context:
         if p["sonar"] and p["sonar_noise"] > 0:
             rng = np.random.default_rng(int(p["seed"]))
             noise = rng.normal(0.0, p["sonar_noise"], size=(4096, 16))
-        return cls(geometry, camera, points, s_star, z_star, np.linalg.pinv(L_star), obstacles,
+        L_star_pinv = np.linalg.pinv(L_star)
+        return cls(geometry, camera, points, s_star, z_star, L_star_pinv, obstacles,
                    float(np.min(points[:, 2])), (p["D_minus"] / f, p["D_0"] / f, p["D_plus"] / f),
                    (p["d_minus"], p["d_0"], p["d_plus"]), {k: float(p[k]) for k in DEFAULT_GAINS},
-                   bool(p["sonar"]), noise, p["eps_bord_px"] / f, float(p["sonar_margin_m"]))
+                   bool(p["sonar"]), noise, p["eps_bord_px"] / f, float(p["sonar_margin_m"]),
+                   tuple(map(tuple, points.tolist())), tuple(map(tuple, L_star_pinv.tolist())),
+                   tuple(s_star.tolist()))
 
 
 class Snapshot:
@@ -137,18 +144,40 @@ class Snapshot:
 
     # -- robot and camera -----------------------------------------------------
     @lazy
-    def J_r(self):
+    def _values(self):
+        """The state as Python floats (the kernels' arguments)."""
+        x, y, theta, pan = self.state.tolist()
+        return x, y, theta, pan
+
+    @lazy
+    def J_r_rows(self):
         g = self.ctx.geometry
-        return jacobian(self.state[3], g.Dx, g.Cx, g.Cy)   # eq (1)
+        return kernels.jacobian(self._values[3], g.Dx, g.Cx, g.Cy)   # eq (1)
+
+    @lazy
+    def J_r(self):
+        return np.array(self.J_r_rows)
+
+    @lazy
+    def _pose(self):
+        g = self.ctx.geometry
+        return kernels.camera_pose(*self._values, g.Dx, g.Cx, g.Cy)
 
     @lazy
     def camera_pose(self):
-        return camera_pose(self.state, self.ctx.geometry)
+        cx, cy, phi = self._pose
+        return np.array([cx, cy]), phi
+
+    @lazy
+    def image_values(self):
+        """``X``, ``Y``, ``z`` of the landmark points as lists of floats."""
+        cx, cy, phi = self._pose
+        return kernels.project(self.ctx.points_rows, cx, cy, phi, self.ctx.geometry.camera_height)
 
     @lazy
     def image(self):
-        position, phi = self.camera_pose
-        return project(self.ctx.landmark_points, position, phi, self.ctx.geometry.camera_height)
+        X, Y, z = self.image_values
+        return np.array(X), np.array(Y), np.array(z)
 
     @lazy
     def s(self):
@@ -162,13 +191,14 @@ class Snapshot:
     @lazy
     def feature_error_px(self) -> float:
         """Largest distance between a landmark point and its desired position (px)."""
-        diff = (self.s - self.ctx.s_star).reshape(-1, 2)
-        return float(np.max(np.hypot(diff[:, 0], diff[:, 1])) * self.ctx.camera.focal_px)
+        X, Y, _ = self.image_values
+        return kernels.feature_error(X, Y, self.ctx.s_star_values) * self.ctx.camera.focal_px
 
     @lazy
     def in_view(self) -> bool:
-        X, Y, z = self.image
-        return bool(np.all(z > 1e-6) and np.all(np.abs(Y) <= self.ctx.camera.y_max))
+        X, Y, z = self.image_values
+        y_max = self.ctx.camera.y_max
+        return all(zi > 1e-6 for zi in z) and all(abs(Yi) <= y_max for Yi in Y)
 
     # -- occlusion ------------------------------------------------------------------
     @lazy
@@ -273,11 +303,13 @@ class Snapshot:
     # -- task functions ---------------------------------------------------------------
     @lazy
     def J_vs(self):
-        return tasks.J_vs(self.ctx.L_star_pinv, self.L, self.J_r)
+        """``L(s*)^+ L(s) J_r`` (eq 13; :func:`vnav.tasks.J_vs`, here in scalar arithmetic)."""
+        return np.array(kernels.J_vs(self.ctx.L_star_pinv_rows, *self.image_values, self.J_r_rows))  # eq (1), (2)
 
     @lazy
     def e_vs(self):
-        return tasks.e_vs(self.s, self.ctx.s_star, self.ctx.L_star_pinv)          # eq (3)
+        X, Y, _ = self.image_values
+        return np.array(kernels.e_vs(self.ctx.L_star_pinv_rows, X, Y, self.ctx.s_star_values))   # eq (3)
 
     @lazy
     def e_occ(self):

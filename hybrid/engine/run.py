@@ -49,12 +49,12 @@ from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
-from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from .errors import Interrupted, SimulationError
-from .model import Automaton, Transition, cast_like, is_number, solver_option_problem
-from .trace import Event, Segment, Trace, check_grid
+from ..errors import Interrupted, SimulationError
+from ..model import Automaton, Transition, cast_like, is_number, solver_option_problem
+from ..trace import Event, Segment, Trace, check_grid
+from .stepper import integrate
 
 DEFAULTS = {"method": "DOP853", "rtol": 1e-10, "atol": 1e-12, "max_step": math.inf, "first_step": None}
 #: two events closer than this many units in the last place of t are at the resolution of the solver: if the
@@ -207,7 +207,33 @@ class _Run:
         self._kept_ns[key] = (d, ns)
         return ns
 
+    def _point(self, t, y):
+        """A function giving the namespace at ``(t, y)``, made on its first call (a program asks for it once per
+        Python function it reads, often not at all)."""
+        made = []
+
+        def namespace():
+            if not made:
+                made.append(self.ns(t, y))
+            return made[0]
+        return namespace
+
     def flow(self, t, y):
+        """The derivative at ``(t, y)`` in the current mode: by the mode's compiled program, or the interpreted
+        way (:meth:`flow_interpreted`) where the program raises or gives a value that is not a finite number,
+        so that errors are reported as the interpreted way reports them."""
+        program = self.model.program(("flow", self.mode), self.mode, None)
+        if program is not None:
+            t = float(t)
+            try:
+                values = [float(v) for v in program(t, y.tolist(), self.params, self.d, self._point(t, y))]
+            except Exception:   # noqa: BLE001 - the interpreted way says what it was
+                values = None
+            if values is not None and all(map(math.isfinite, values)):
+                return np.array(values)
+        return self.flow_interpreted(t, y)
+
+    def flow_interpreted(self, t, y):
         mode = self.model.modes[self.mode]
         ns = self.ns(t, y)
         if isinstance(mode.flow, Mapping):
@@ -225,6 +251,58 @@ class _Run:
             bad = [s for s, v in zip(self.model.states, out) if not np.isfinite(v)]
             raise UserFunctionError(f"mode {mode.name!r} flow", FloatingPointError(f"non-finite derivative of {bad}"), t)
         return out
+
+    def watched_values(self, guards, invariant: bool):
+        """A function ``values(t, y)``: the values of ``guards`` (then of the mode's invariant when
+        ``invariant``) at a point, each a float whose sign the solver watches, by the mode's compiled program
+        (evaluated once per point, however many event functions ask), or the interpreted way where it fails."""
+        mode = self.model.modes[self.mode]
+        key = ("watched", self.mode, tuple(tr.name for tr in guards), invariant)
+        targets = [tr.guard for tr in guards] + ([mode.invariant] if invariant else [])
+        program = self.model.program(key, self.mode, targets)
+        memo: dict = {}   # {(t, y's bytes): values} of the last point, or of the points of one step (prime)
+
+        def interpreted(t, y):
+            ns = self.ns(t, y)
+            values = [self.guard(tr, ns) for tr in guards]
+            return values + ([self.invariant(mode, ns)] if invariant else [])
+
+        def values(t, y):
+            t = float(t)
+            key = (t, y.tobytes())
+            found = memo.get(key)
+            if found is not None:
+                return found
+            if program is not None:
+                try:
+                    found = program(t, y.tolist(), self.params, self.d, self._point(t, y))
+                    if any(type(v) is bool or isinstance(v, np.bool_) for v in found):
+                        found = None   # a truth value: the interpreted way says why it is no guard
+                    else:
+                        found = [float(v) for v in found]
+                        if any(v != v for v in found):
+                            found = None
+                except Exception:   # noqa: BLE001 - the interpreted way says what it was
+                    found = None
+            if found is None:
+                found = interpreted(t, y)
+            memo.clear()
+            memo[key] = found
+            return found
+
+        def prime(ts, states):
+            """Evaluate at the points ``ts`` (states one row each) in one call, where the program allows it:
+            the event functions asked at those points then find their values."""
+            rows = None if program is None else program.at_points(ts, states, self.params, self.d)
+            if rows is None:
+                return
+            memo.clear()
+            for t, y, found in zip(ts.tolist(), states, rows):
+                if not any(v != v for v in found):   # nan: the interpreted way reports it
+                    memo[(t, y.tobytes())] = found
+
+        values.prime = prime
+        return values
 
     def guard(self, tr: Transition, ns) -> float:
         return _signed(tr.guard, ns, f"transition {tr.name!r} guard", "guard")
@@ -474,6 +552,7 @@ class _Run:
         # the solver's event functions: one per guard, two for an 'either' guard (its rising and its falling
         # view), then the invariant; owner[i] is the index in guards of events[i] (len(guards): the invariant)
         events, neutral, owner = [], [], []
+        values = self.watched_values(guards, mode.invariant is not None)
         for index, tr in enumerate(guards):
             g0 = self.guard(tr, ns0)
             # within guard_tol of zero counts as zero (re-arming), except for a guard strictly on its
@@ -483,7 +562,7 @@ class _Run:
                            and tr.name not in rooted)
             neutral.append(abs(g0) <= self.guard_tol and not approaching)
             for direction in (1, -1) if tr.direction == 0 else (tr.direction,):
-                events.append(self._event_function(tr, direction, t_start, neutral[-1]))
+                events.append(self._event_function(values, index, direction, t_start, neutral[-1]))
                 owner.append(index)
         if mode.invariant is not None:
             held = self.invariant(mode, ns0)
@@ -492,8 +571,8 @@ class _Run:
                                                        f"t={t_start!r}, where the run entered the mode, and no "
                                                        f"transition was enabled")
 
-            def invariant(t, y):
-                value = self.invariant(mode, self.ns(t, y))
+            def invariant(t, y, at=len(guards)):
+                value = values(t, y)[at]
                 return value if value != 0.0 else ON_ZERO   # zero still holds the invariant
             invariant.terminal, invariant.direction = True, -1
             events.append(invariant)
@@ -501,7 +580,7 @@ class _Run:
 
         while True:
             try:
-                found = self._integrate(guards, events, neutral, owner, t_start, x_start, t_stop)
+                found = self._integrate(guards, events, neutral, owner, t_start, x_start, t_stop, values)
                 break
             except UserFunctionError as exc:
                 # a function failed at a point the solver reached inside this segment (a stage past the domain
@@ -546,24 +625,22 @@ class _Run:
             raise exc
         return t_start + 0.5 * (t_fail - t_start)
 
-    def _integrate(self, guards, events, neutral, owner, t_start: float, x_start, t_stop: float):
+    def _integrate(self, guards, events, neutral, owner, t_start: float, x_start, t_stop: float, values=None):
         """solve_ivp from ``t_start`` to ``t_stop`` and the checks inside its steps: ``(sol, first, t_s, x_minus,
         triggered)`` (``t_s`` None: no event before ``t_stop``; ``triggered`` the guards crossing at ``t_s``, best
         first, empty for the invariant), or None when the solver failed (the run is stopped)."""
         opts = {k: v for k, v in self.options.items() if v is not None}
         if "first_step" in opts:   # solve_ivp refuses a first step longer than the span (a tick's segment)
             opts["first_step"] = min(opts["first_step"], t_stop - t_start)
-        sol = solve_ivp(self.flow, (t_start, t_stop), x_start, events=events or None, dense_output=True, **opts)
+        sol = integrate(self.flow, t_start, x_start, t_stop, events, opts)
         if sol.status == -1:
             self.record(sol)
             self.stop("solver_failed", f"the solver failed in mode {self.mode!r} at t={sol.t[-1]!r}: {sol.message}")
             return None
         first, t_s, x_minus = None, None, None
         if sol.status == 1:
-            hit = [i for i, te in enumerate(sol.t_events) if len(te)]
-            found = min(hit, key=lambda i: sol.t_events[i][0])
-            first, t_s = owner[found], float(sol.t_events[found][0])
-            x_minus = np.asarray(sol.y_events[found][0], dtype=float)
+            found, t_s, x_minus = sol.event
+            first = owner[found]
         if sol.status == 1 and first < len(guards):
             moved = self._past_jump(guards[first], sol.sol, t_s)
             if moved != t_s:   # the segment then ends where the event is
@@ -578,7 +655,8 @@ class _Run:
         t_seen = t_s if earlier is None else earlier[1]
         neutral_events = [index < len(guards) and neutral[index] for index in owner]   # the invariant: never
         inside = self._crossing_inside_steps(events, neutral_events, sol, t_start,
-                                             float(sol.t[-1]) if t_seen is None else t_seen)
+                                             float(sol.t[-1]) if t_seen is None else t_seen,
+                                             getattr(values, "prime", None))
         if inside is not None and (t_seen is None or inside[1] < t_seen - self.simultaneous_tol * max(1.0, abs(t_seen))):
             earlier = (owner[inside[0]], inside[1])
         if earlier is not None:
@@ -651,12 +729,13 @@ class _Run:
             return None
         t1 = float(sol.t[1])
         samples = np.linspace(t_start, t1, 17)[1:]
+        states = sol.step_states(0, samples)   # all in the first step, in one call of its interpolant
         best = None
         for index, (tr, is_neutral) in enumerate(zip(guards, neutral)):
             if not is_neutral:
                 continue
             tol = self.guard_tol
-            values = [self.guard(tr, self.ns(ti, sol.sol(ti))) for ti in samples]
+            values = [self.guard(tr, self.ns(ti, xi)) for ti, xi in zip(samples.tolist(), states)]
             if tr.direction == 0:
                 outside = [k for k, g in enumerate(values) if abs(g) > tol]
             else:
@@ -679,7 +758,7 @@ class _Run:
         """The zero of ``f(t)`` between ``a`` and ``b`` (a bracket: a sign change or a zero at an end)."""
         return float(brentq(f, a, b, xtol=1e-15, rtol=4 * np.finfo(float).eps))
 
-    def _crossing_inside_steps(self, events, neutral, sol, t_start: float, t_limit: float):
+    def _crossing_inside_steps(self, events, neutral, sol, t_start: float, t_limit: float, prime=None):
         """The first crossing, in its direction, of one of the segment's event functions (the watched
         guards, then the invariant) between two points ``guard_samples`` apart inside the solver's steps up
         to ``t_limit``: ``(index of the event function, instant)`` or None.
@@ -694,14 +773,18 @@ class _Run:
         ends = [float(t) for t in sol.t if t < t_limit] + [t_limit]
         armed = [not n for n in neutral]   # a re-armed guard counts once it is further than guard_tol from zero
         at_end: dict = {}                  # each event function's value at the end of the step before
-        for a, b in zip(ends[:-1], ends[1:]):
+        for step, (a, b) in enumerate(zip(ends[:-1], ends[1:])):
             if not b > a:
                 continue
             points = np.linspace(a, b, self.guard_samples + 2)
+            inner = points[1:].tolist()
+            states = sol.step_states(step, points)   # the step's points in one call of its interpolant
+            if prime is not None:
+                prime(points, states)   # and the guards there in one call, where they allow it
             best = None
             for index, event in enumerate(events):
-                start = at_end[index] if index in at_end else event(a, sol.sol(a))
-                values = [start] + [event(float(t), sol.sol(float(t))) for t in points[1:]]
+                start = at_end[index] if index in at_end else event(a, states[0])
+                values = [start] + [event(t, x) for t, x in zip(inner, states[1:])]
                 at_end[index] = values[-1]
                 for k in range(len(points) - 1):
                     g0, g1 = values[k], values[k + 1]
@@ -720,8 +803,8 @@ class _Run:
                 return best
         return None
 
-    def _event_function(self, tr: Transition, direction: int, t_start: float, neutral: bool):
-        """``tr``'s guard as the solver sees it, watched in ``direction`` (+1 rising, -1 falling; an 'either'
+    def _event_function(self, values, index: int, direction: int, t_start: float, neutral: bool):
+        """Guard ``index`` of ``values`` (:meth:`watched_values`) as the solver sees it, watched in ``direction`` (+1 rising, -1 falling; an 'either'
         guard has one of each).
 
         Zero counts as the firing side: the function is never exactly zero, an exact zero of the guard is
@@ -736,7 +819,7 @@ class _Run:
         def event(t, y):
             if neutral and t == t_start:
                 return on_zero
-            value = self.guard(tr, self.ns(t, y))
+            value = values(t, y)[index]
             return value if value != 0.0 else on_zero
         event.terminal, event.direction = True, direction
         return event
@@ -937,7 +1020,7 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
     True
     """
     if isinstance(model, (str, Path)):
-        from .loader import load_model
+        from ..loader import load_model
         model = load_model(model, allow_modules=allow_modules)
     if not isinstance(model, Automaton):
         raise SimulationError(f"model must be an Automaton or a path, got {type(model).__name__}")

@@ -1,0 +1,266 @@
+"""How fast the engine and a vnav mission are, as ratios measured in one run.
+
+Run:  python benchmarks/bench_speed.py [--repeat 3] [--reproduce] [--skip-missions]
+
+Prints, in one run of this machine (absolute times move with the load of a shared machine; the ratios
+measured side by side do not move much):
+
+1. a pure-scipy calibrator: a hand-written ``solve_ivp`` restart loop over 200 switches of a two-mode
+   thermostat, and ``hybrid.simulate`` on the same model, method and tolerances (RK45 1e-6, DOP853 1e-10)
+   at the engine's default event settings (guards also checked at 10 points inside each step): wall
+   time, events per second and the engine's ratio to the loop (the best of ``--repeat`` runs of each);
+2. the paper's three tests with both strategies, continuous and with the 100 ms hold: wall time, flow
+   evaluations, solver steps, events, and the time of the run's metrics;
+3. ``vnav run test1 --strategy dynamical --json`` as a process: its wall time, the share of its imports
+   (``python -c 'import vnav.cli'``), of the mission and of the metrics;
+4. the test-1 mission integrated by a fixed-step RK4 loop with switching checked at the end of each step
+   (the MATLAB-style baseline), at 1 ms and at 100 ms: wall time and the largest error of its switching
+   instants against ours;
+5. with ``--reproduce``, the wall time of ``vnav reproduce`` (several minutes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from hybrid import load_model, simulate  # noqa: E402
+
+#: the two-mode thermostat both sides run: on x' = -a x + heat until x = high, off x' = -a x until x = low
+A, HEAT, HIGH, LOW, X0, SWITCHES = 1.0, 30.0, 22.0, 18.0, 20.0, 200
+THERMOSTAT = f"""
+name: thermostat2
+states: [x]
+params: {{a: {A}, heat: {HEAT}, high: {HIGH}, low: {LOW}}}
+discrete: {{count: 0}}
+modes:
+  on: {{flow: {{x: "-a*x + heat"}}}}
+  off: {{flow: {{x: "-a*x"}}}}
+  done: {{flow: {{x: "0"}}, terminal: true}}
+transitions:
+  - {{name: switch_off, from: on, to: off, guard: "x - high", direction: rising, reset: {{count: "count + 1"}},
+     when: "count < {SWITCHES}"}}
+  - {{name: switch_on, from: off, to: on, guard: "x - low", direction: falling, reset: {{count: "count + 1"}},
+     when: "count < {SWITCHES}"}}
+  - {{name: stop, from: on, to: done, when: "count >= {SWITCHES}"}}
+initial: {{mode: on, state: {{x: {X0}}}}}
+"""
+T_END = 1e3
+
+
+def hand_loop(method: str, rtol: float, atol: float) -> list[float]:
+    """The thermostat by hand: one solve_ivp call per stay, its guard a terminal event, restarted from
+    the event's state (what a user writes without a framework)."""
+    flows = {"on": lambda t, y: [-A * y[0] + HEAT], "off": lambda t, y: [-A * y[0]]}
+
+    def off_guard(t, y):
+        return y[0] - HIGH
+
+    def on_guard(t, y):
+        return y[0] - LOW
+
+    off_guard.terminal, off_guard.direction = True, 1
+    on_guard.terminal, on_guard.direction = True, -1
+    guards = {"on": off_guard, "off": on_guard}
+    t, x, mode, times = 0.0, [X0], "on", []
+    while len(times) < SWITCHES:
+        sol = solve_ivp(flows[mode], (t, T_END), x, method=method, rtol=rtol, atol=atol, events=guards[mode],
+                        dense_output=True)
+        t, x = float(sol.t_events[0][0]), list(sol.y_events[0][0])
+        times.append(t)
+        mode = "off" if mode == "on" else "on"
+    return times
+
+
+def best_of(repeat: int, function):
+    """(result, smallest wall time of ``repeat`` calls)."""
+    best, result = math.inf, None
+    for _ in range(repeat):
+        start = time.perf_counter()
+        result = function()
+        best = min(best, time.perf_counter() - start)
+    return result, best
+
+
+def calibrator(repeat: int) -> None:
+    model = load_model("thermostat2.yaml", text=THERMOSTAT)
+    print(f"1. thermostat, {SWITCHES} switches (best of {repeat})")
+    print(f"   {'method':16s} {'hand loop [s]':>14s} {'engine [s]':>11s} {'ratio':>6s} {'events/s':>9s} "
+          f"{'max |dt_s|':>11s}")
+    for method, rtol, atol in (("RK45", 1e-6, 1e-9), ("DOP853", 1e-10, 1e-12)):
+        hand, t_hand = best_of(repeat, lambda: hand_loop(method, rtol, atol))
+        trace, t_engine = best_of(repeat, lambda: simulate(model, T_END, method=method, rtol=rtol, atol=atol))
+        ours = [e.t for e in trace.events if e.name.startswith("switch")]
+        error = float(np.max(np.abs(np.array(ours[:SWITCHES]) - np.array(hand)))) if len(ours) >= SWITCHES else math.nan
+        print(f"   {method + f' {rtol:g}':16s} {t_hand:14.3f} {t_engine:11.3f} {t_engine / t_hand:6.2f} "
+              f"{SWITCHES / t_engine:9.0f} {error:11.2e}")
+
+
+class Counting:
+    """Counts the flow evaluations and solver steps of one run (wraps the engine's entry points)."""
+
+    def __init__(self):
+        import scipy.integrate._ivp.base as base
+        self.base, self.flows, self.steps = base, 0, 0
+        self._step = base.OdeSolver.step
+        self._fun = base.OdeSolver.__init__
+
+    def __enter__(self):
+        counter = self
+        step, init = self._step, self._fun
+
+        def counted_step(solver):
+            counter.steps += 1
+            return step(solver)
+
+        def counted_init(solver, fun, *args, **kwargs):
+            def counted(t, y):
+                counter.flows += 1
+                return fun(t, y)
+            return init(solver, counted, *args, **kwargs)
+
+        self.base.OdeSolver.step, self.base.OdeSolver.__init__ = counted_step, counted_init
+        return self
+
+    def __exit__(self, *exc):
+        self.base.OdeSolver.step, self.base.OdeSolver.__init__ = self._step, self._fun
+
+
+def missions(repeat: int) -> None:
+    from vnav.metrics import run_metrics
+    from vnav.runner import run
+    print(f"\n2. missions (best of {repeat}; flows and steps counted in a separate run)")
+    print(f"   {'scenario':8s} {'strategy':10s} {'control':10s} {'wall [s]':>9s} {'flows':>7s} {'steps':>6s} "
+          f"{'events':>6s} {'metrics [s]':>11s} {'status':>10s}")
+    for name in ("test1", "test2", "test3"):
+        path = ROOT / "models" / "scenarios" / f"{name}.yaml"
+        for strategy in ("convex", "dynamical"):
+            for sampled in (None, 0.1):
+                (scenario, trace), wall = best_of(repeat, lambda: run(path, strategy, sampled=sampled))
+                with Counting() as counts:
+                    run(path, strategy, sampled=sampled)
+                _, t_metrics = best_of(1, lambda: run_metrics(scenario, trace, strategy))
+                control = "continuous" if sampled is None else "100 ms"
+                print(f"   {name:8s} {strategy:10s} {control:10s} {wall:9.3f} {counts.flows:7d} {counts.steps:6d} "
+                      f"{len(trace.events):6d} {t_metrics:11.3f} {trace.status:>10s}")
+
+
+def process(repeat: int) -> None:
+    scenario = ROOT / "models" / "scenarios" / "test1.yaml"
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp, "m.json")
+        command = [sys.executable, "-m", "vnav.cli", "run", str(scenario), "--strategy", "dynamical", "--json",
+                   str(out)]
+        _, wall = best_of(repeat, lambda: subprocess.run(command, cwd=ROOT, check=True, capture_output=True))
+        _, imports = best_of(repeat, lambda: subprocess.run([sys.executable, "-c", "import vnav.cli"], cwd=ROOT,
+                                                            check=True))
+        _, bare = best_of(repeat, lambda: subprocess.run([sys.executable, "-c", "pass"], cwd=ROOT, check=True))
+    from vnav.metrics import run_metrics
+    from vnav.runner import run
+    (ran, trace), mission = best_of(repeat, lambda: run(scenario, "dynamical"))
+    _, metrics = best_of(repeat, lambda: run_metrics(ran, trace, "dynamical"))
+    print(f"\n3. `vnav run test1 --strategy dynamical --json` as a process (best of {repeat})")
+    print(f"   process {wall:.3f} s: interpreter {bare:.3f} s, imports {imports - bare:.3f} s, mission {mission:.3f} s, "
+          f"metrics {metrics:.3f} s ({100 * metrics / (mission + metrics):.0f} % of the run), the rest "
+          f"{wall - imports - mission - metrics:.3f} s")
+
+
+def rk4_mission(dt: float):
+    """test1 by dynamical sequencing with a fixed-step RK4 loop: a guard fires at the end of the first step
+    past its zero (no root finding), ticks on the step grid; the model's own functions throughout."""
+    from hybrid.engine import _Run
+    from vnav.runner import initial_values, load, scenario_params, strategy_model
+    from vnav.scenario import load_scenario
+    scenario = load_scenario(ROOT / "models" / "scenarios" / "test1.yaml")
+    model = load(strategy_model("dynamical"))
+    params = dict(model.params)
+    params.update({k: v for k, v in scenario_params(scenario).items() if k in params})
+    params["T_sample"] = 0.0
+    start = initial_values(scenario)
+    x0 = np.array([start[s] for s in model.states])
+    run = _Run(model, scenario.t_end, params, {}, t0=0.0, mode=model.initial_mode, x0=x0,
+               discrete=dict(model.discrete), dt_out=None, max_events=10**6, zeno_events=50, zeno_window=0.0,
+               max_chain=100, guard_tol=1e-9, simultaneous_tol=1e-9, progress=False)
+    run.settle()
+    t, x, times = 0.0, run.x.copy(), []
+    while t < scenario.t_end and not model.modes[run.mode].terminal:
+        guards = [tr for tr in model.outgoing(run.mode) if tr.guard is not None and run.enabled(tr, run.ns(t, x))]
+        before = {tr.name: run.guard(tr, run.ns(t, x)) for tr in guards}
+        k1 = run.flow(t, x)
+        k2 = run.flow(t + dt / 2, x + dt / 2 * k1)
+        k3 = run.flow(t + dt / 2, x + dt / 2 * k2)
+        k4 = run.flow(t + dt, x + dt * k3)
+        x, t = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4), t + dt
+        for tr in sorted(guards, key=lambda tr: (-tr.priority, tr.order)):
+            g0, g = before[tr.name], run.guard(tr, run.ns(t, x))
+            if (tr.direction >= 0 and g0 < 0 <= g) or (tr.direction <= 0 and g0 > 0 >= g):
+                run.t, run.x = t, x
+                run.fire(tr, t, x.copy(), "guard")
+                x = run.x.copy()
+                if tr.source != tr.target:
+                    times.append((t, tr.source, tr.target))
+                run.t = t
+                run.settle()
+                x = run.x.copy()
+                break
+    return times
+
+
+def fixed_step(repeat: int) -> None:
+    from vnav.runner import run
+    (_, trace), wall = best_of(repeat, lambda: run(ROOT / "models" / "scenarios" / "test1.yaml", "dynamical"))
+    ours = [(e.t, e.source, e.target) for e in trace.events if e.source != e.target]
+    print("\n4. test1, dynamical: the engine against a fixed-step RK4 loop (switches checked at step ends)")
+    print(f"   {'integrator':22s} {'wall [s]':>9s} {'switches':>8s} {'max |t_s - ours| [s]':>21s} {'speed-up':>9s}")
+    print(f"   {'hybrid.simulate':22s} {wall:9.3f} {len(ours):8d} {'-':>21s} {'-':>9s}")
+    for dt in (1e-3, 1e-1):
+        times, t_rk4 = best_of(1, lambda: rk4_mission(dt))
+        same = [a[1:] for a in times] == [b[1:] for b in ours]
+        error = (f"{max(abs(a[0] - b[0]) for a, b in zip(times, ours)):.3e}" if same
+                 else f"other sequence ({len(times)})")
+        print(f"   {f'RK4 dt = {dt * 1000:g} ms':22s} {t_rk4:9.3f} {len(times):8d} {error:>21s} {t_rk4 / wall:8.1f}x")
+
+
+def reproduce() -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "vnav.cli", "reproduce", "--out", tmp, "--quiet"], cwd=ROOT,
+                       check=True, capture_output=True)
+        wall = time.perf_counter() - start
+        runs = len(json.loads(Path(tmp, "summary.json").read_text())) if Path(tmp, "summary.json").exists() else "?"
+    print(f"\n5. vnav reproduce: {wall:.1f} s of wall time ({runs} entries in summary.json)")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--repeat", type=int, default=3, help="runs of each timing, the best kept (default 3)")
+    parser.add_argument("--reproduce", action="store_true", help="also time vnav reproduce (minutes)")
+    parser.add_argument("--skip-missions", action="store_true", help="the calibrator and the process only")
+    args = parser.parse_args(argv)
+    warnings.simplefilter("ignore")
+    calibrator(args.repeat)
+    if not args.skip_missions:
+        missions(args.repeat)
+    process(args.repeat)
+    if not args.skip_missions:
+        fixed_step(args.repeat)
+    if args.reproduce:
+        reproduce()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,284 @@
+"""A model's expressions fused into one Python function per use, built from their checked syntax trees.
+
+The interpreted way (:class:`~hybrid.model.Namespace`) builds a mapping of every name at each point the
+solver visits and evaluates each expression with ``eval`` against it, each signal through a lookup that
+misses.  A :class:`Program` evaluates a list of model functions at one point in a single call of a function
+made once per mode: its states, parameters and discrete variables are local variables read from plain
+arguments, each expression signal or mode output it needs is computed once, in the order they depend on each
+other, and the targets are returned as a tuple::
+
+    def _program(t, _x, _P, _D, _N):
+        x = _x[0]
+        high = _P['high']
+        too_hot = x - high          # a signal, once for every target that reads it
+        return (too_hot, x - 18.0)
+
+Two things stay with the namespace, which ``_N()`` gives for the point (the engine keeps the last few, so a
+Python function's value is shared by the flow and the guards there): the signals and outputs written as
+Python functions (``module:function``), which take a namespace, and a derived name an expression reads only
+on one branch (``u if T_sample > 0 else qdot``, ``a or b``), which is computed only when that branch is taken,
+as it was.  Targets that are Python functions are called with the namespace.
+
+The function is made from the syntax trees :func:`~hybrid.expressions.compile_expression` has checked
+against its allow-list — names, numbers, arithmetic, comparisons and calls to the allowed functions — and
+from a fixed frame of assignments and subscripts, never from text; it runs with no builtins, as the
+expressions do.  A program computes with Python floats where the namespace held numpy's, so the engine
+evaluates a point again the interpreted way whenever a program raises or gives a value that is not a finite
+number, and reports what that gives: errors and their messages are those of the interpreted path.
+"""
+
+from __future__ import annotations
+
+import ast
+from collections.abc import Mapping
+
+import numpy as np
+
+from .expressions import _GLOBALS, Expression
+
+
+def _reads(node: ast.AST, conditional: bool, found: dict) -> None:
+    """Record in ``found`` each name ``node`` reads: True when it is read on every evaluation, False when only
+    on a branch (an ``if``/``else`` arm, an ``and``/``or`` operand after the first)."""
+    if isinstance(node, ast.Name):
+        found[node.id] = found.get(node.id, False) or not conditional
+        return
+    if isinstance(node, ast.IfExp):
+        _reads(node.test, conditional, found)
+        _reads(node.body, True, found)
+        _reads(node.orelse, True, found)
+        return
+    if isinstance(node, ast.BoolOp):
+        _reads(node.values[0], conditional, found)
+        for value in node.values[1:]:
+            _reads(value, True, found)
+        return
+    for child in ast.iter_child_nodes(node):
+        _reads(child, conditional, found)
+
+
+#: the functions that act on each element of an array as they act on a number: a program made of these
+#: alone can be evaluated at many points in one call, its states given as arrays
+ELEMENTWISE = frozenset({
+    "sin", "cos", "tan", "arcsin", "arccos", "arctan", "arctan2", "sinh", "cosh", "tanh", "exp", "log", "log10",
+    "sqrt", "abs", "sign", "floor", "ceil", "hypot", "minimum", "maximum", "where", "mod", "asin", "acos", "atan",
+    "atan2", "_pow"})
+_ELEMENTWISE_NODES = (ast.BinOp, ast.UnaryOp, ast.Name, ast.Load, ast.Constant, ast.Call, ast.Add, ast.Sub,
+                      ast.Mult, ast.Div, ast.FloorDiv, ast.Mod, ast.Pow, ast.USub, ast.UAdd)
+
+
+def elementwise(tree: ast.AST) -> bool:
+    """Does ``tree`` compute each point of arrays as it computes one number (arithmetic, names, numbers and
+    the functions of :data:`ELEMENTWISE`)?  Not a comparison, a branch, a subscript or a reduction (``norm``
+    of arrays of points is not the norm at each point)."""
+    for node in ast.walk(tree):
+        if not isinstance(node, _ELEMENTWISE_NODES):
+            return False
+        if isinstance(node, ast.Call) and not (isinstance(node.func, ast.Name) and node.func.id in ELEMENTWISE
+                                               and not node.keywords):
+            return False
+    return True
+
+
+class _Lazy(ast.NodeTransformer):
+    """Derived names read on a branch only: an expression's becomes a call of its function ``_L_name()``, a
+    Python function's ``_N()['name']`` (the namespace computes it)."""
+
+    def __init__(self, functions, from_namespace):
+        self.functions, self.from_namespace = functions, from_namespace
+
+    def visit_Name(self, node):
+        if node.id in self.functions:
+            return ast.copy_location(ast.Call(ast.Name(f"_L_{node.id}", ast.Load()), [], []), node)
+        if node.id in self.from_namespace:
+            return ast.copy_location(_item(_namespace_call(), ast.Constant(node.id)), node)
+        return node
+
+
+def _derived_reads(expressions, derived) -> tuple[set, set]:
+    """The derived names (signals, outputs) that ``expressions`` read on every evaluation, directly or through
+    others read so, and all those they may read."""
+    always, needed = set(), set()
+    pending = [(f, True) for f in expressions]
+    while pending:
+        function, every_time = pending.pop()
+        found: dict = {}
+        _reads(function.tree.body, False, found)
+        for name, each in found.items():
+            if name not in derived:
+                continue
+            now_always = every_time and each
+            if (name in always) or (name in needed and not now_always):
+                continue
+            needed.add(name)
+            if now_always:
+                always.add(name)
+            if isinstance(derived[name], Expression):
+                pending.append((derived[name], now_always))
+    return always, needed
+
+
+def _in_order(always, derived, lazy) -> list:
+    """``always`` ordered so that each comes after the names computed up front that it reads, directly or in
+    the functions of the branch names it calls (they run where it is computed)."""
+    order, placed = [], set()
+
+    def reads(name, trail):
+        function = derived[name]
+        if not isinstance(function, Expression):
+            return set()
+        found = set()
+        for other in function.names & set(derived):
+            if other in always:
+                found.add(other)
+            elif other in lazy and other not in trail:
+                found |= reads(other, trail | {other})
+        return found
+
+    def place(name, trail=frozenset()):
+        if name in placed or name in trail:
+            return
+        for other in sorted(reads(name, frozenset({name}))):
+            place(other, trail | {name})
+        placed.add(name)
+        order.append(name)
+
+    for name in sorted(always):
+        place(name)
+    return order
+
+
+def _namespace_call() -> ast.expr:
+    return ast.Call(ast.Name("_N", ast.Load()), [], [])
+
+
+def _arguments(names) -> ast.arguments:
+    return ast.arguments(posonlyargs=[], args=[ast.arg(a) for a in names], kwonlyargs=[], kw_defaults=[],
+                         defaults=[])
+
+
+def _body(function: Expression) -> ast.expr:
+    import copy
+    return copy.deepcopy(function.tree.body)
+
+
+class Program:
+    """Model functions of one mode evaluated together at one point: ``program(t, x, params, discrete, ns)``
+    returns a tuple with one value per target (``ns()`` gives the point's namespace when a Python function
+    needs it).
+
+    Parameters
+    ----------
+    automaton : Automaton
+    mode : Mode or None
+        Its outputs are visible to the targets (None: signals only).
+    targets : sequence of callables
+        Expressions, or Python functions ``f(ns)``; None gives 0.0 (a state without a flow).
+    """
+
+    def __init__(self, automaton, mode, targets):
+        self.targets = list(targets)
+        states = {name: i for i, name in enumerate(automaton.states)}
+        derived = dict(automaton.signals)
+        if mode is not None:
+            derived.update(mode.outputs)
+        expressions = [f for f in self.targets if isinstance(f, Expression)]
+        always, needed = _derived_reads(expressions, derived)
+        lazy = needed - always
+        order = _in_order(always, derived, lazy)
+        inlined = [*expressions, *(derived[n] for n in needed if isinstance(derived[n], Expression))]
+        base = set().union(*(f.names for f in inlined)) - set(derived) if inlined else set()
+        lines = []
+        for name in sorted(base):
+            if name in states:
+                lines.append(_assign(name, _item("_x", ast.Constant(states[name]))))
+            elif name in automaton.params:
+                lines.append(_assign(name, _item("_P", ast.Constant(name))))
+            elif name in automaton.discrete:
+                lines.append(_assign(name, _item("_D", ast.Constant(name))))
+            # else t, or a constant (pi, e, inf) the globals have
+        rename = _Lazy({n for n in lazy if isinstance(derived[n], Expression)},
+                       {n for n in lazy if not isinstance(derived[n], Expression)})
+        for name in sorted(lazy):   # a branch's derived names: functions called where the branch is taken
+            if isinstance(derived[name], Expression):
+                body = [ast.Return(rename.visit(_body(derived[name])))]
+                lines.append(ast.FunctionDef(f"_L_{name}", _arguments(()), body, [], None))
+        for name in order:
+            function = derived[name]
+            if isinstance(function, Expression):
+                value = rename.visit(_body(function))
+            else:
+                value = _item(_namespace_call(), ast.Constant(name))
+            lines.append(_assign(name, value))
+        glb = dict(_GLOBALS)
+        results = []
+        for k, target in enumerate(self.targets):
+            if target is None:
+                results.append(ast.Constant(0.0))
+            elif isinstance(target, Expression):
+                results.append(rename.visit(_body(target)))
+            else:
+                glb[f"_T{k}"] = target
+                results.append(ast.Call(ast.Name(f"_T{k}", ast.Load()), [_namespace_call()], []))
+        lines.append(ast.Return(ast.Tuple(results, ast.Load())))
+        tree = ast.Module([ast.FunctionDef("_program", _arguments(("t", "_x", "_P", "_D", "_N")), lines, [], None)],
+                          [])
+        self.tree = ast.fix_missing_locations(tree)
+        code = compile(self.tree, "<model program>", "exec")
+        exec(code, glb)  # noqa: S102 - the expressions' checked trees in a fixed frame, no builtins
+        self.function = glb["_program"]
+        #: the parameters and discrete variables it reads, which must be numbers for an evaluation at many
+        #: points (a list would be broadcast against the points)
+        self.scalars = tuple(sorted(n for n in base if n in automaton.params or n in automaton.discrete))
+        #: it can be evaluated at many points at once (:meth:`at_points`)
+        self.vectorizable = (not lazy and all(isinstance(f, Expression) for f in self.targets)
+                             and all(elementwise(f.tree.body) for f in inlined))
+
+    @property
+    def source(self) -> str:
+        """The function as Python text (for reading it: the program is compiled from its tree, not this)."""
+        return ast.unparse(self.tree)
+
+    def __call__(self, t, x, params: Mapping, discrete: Mapping, ns):
+        return self.function(t, x, params, discrete, ns)
+
+    def at_points(self, t, states, params: Mapping, discrete: Mapping):
+        """The targets at many points in one call: ``t`` an array of instants, ``states`` an array of shape
+        (len(t), number of states); a list per point of its values, or None when the program is not
+        :attr:`vectorizable`, reads a parameter or discrete variable that is not a number, or gives a value
+        that is not one number per point (the caller then evaluates the points one by one)."""
+        if not self.vectorizable:
+            return None
+        for name in self.scalars:
+            value = params[name] if name in params else discrete[name]
+            if not isinstance(value, (int, float)):
+                return None
+        n = len(t)
+        try:
+            with np.errstate(all="ignore"):
+                columns = self.function(np.asarray(t, dtype=float), np.asarray(states, dtype=float).T, params,
+                                        discrete, None)
+            rows = []
+            for value in columns:
+                value = np.asarray(value)
+                if value.dtype.kind not in "fiu" or value.shape not in ((), (n,)):
+                    return None
+                rows.append(np.broadcast_to(value.astype(float), (n,)).tolist())
+        except Exception:   # noqa: BLE001 - evaluated one by one, where the error is reported as it should be
+            return None
+        return [list(values) for values in zip(*rows)]
+
+
+def _item(value, key):
+    if isinstance(value, str):
+        value = ast.Name(value, ast.Load())
+    return ast.Subscript(value, key, ast.Load())
+
+
+def _assign(name: str, value: ast.expr) -> ast.stmt:
+    return ast.Assign([ast.Name(name, ast.Store())], value)
+
+
+def compilable(function) -> bool:
+    """Can a program evaluate this model function (an expression, a Python function or nothing)?"""
+    return function is None or isinstance(function, Expression) or callable(function)

@@ -1,0 +1,136 @@
+"""One segment of a run: scipy's solvers stepped by hand, with terminal event functions.
+
+:func:`integrate` does what :func:`scipy.integrate.solve_ivp` does with dense output and terminal
+events — the same solver classes, the same sign test at step ends (``find_active_events``), the same
+Brent root on the step's interpolant (``xtol = rtol = 4 eps``) — without its per-call set-up, and it
+keeps what the checks inside the steps need: each step's own interpolant, so that a step's sample
+points are evaluated in one call (:meth:`Segment.states`), not one search of the whole solution each.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, OdeSolution, Radau
+from scipy.optimize import brentq
+
+METHODS = {"RK23": RK23, "RK45": RK45, "DOP853": DOP853, "Radau": Radau, "BDF": BDF, "LSODA": LSODA}
+#: the tolerances solve_ivp gives brentq for an event's root
+ROOT_TOL = 4 * np.finfo(float).eps
+
+
+@dataclass
+class Segment:
+    """What :func:`integrate` returns, with the fields of solve_ivp's result that the engine reads.
+
+    Attributes
+    ----------
+    t : ndarray
+        The step ends, from ``t0`` to the last point (an event's root when one ended it).
+    y : ndarray, shape (n, len(t))
+    status : int
+        0 reached ``t_stop``, 1 a terminal event, -1 the solver failed.
+    message : str
+    event : (int, float, ndarray) or None
+        The event function that ended the segment, its root and the state there.
+    interpolants : list
+        One dense output per step, ``interpolants[k]`` between ``t[k]`` and ``t[k + 1]``.
+    """
+
+    t: np.ndarray
+    y: np.ndarray
+    status: int
+    message: str
+    event: tuple | None
+    interpolants: list = field(repr=False)
+    alt_segment: bool = False
+
+    def __post_init__(self):
+        self._steps = self.t.copy()   # the step ends, which the engine's cuts of t leave as they were
+        self._sol = None
+
+    @property
+    def sol(self) -> OdeSolution:
+        """The dense output over all the steps taken (scipy's :class:`OdeSolution`), made on first use."""
+        if self._sol is None:
+            self._sol = OdeSolution(self._steps, self.interpolants, alt_segment=self.alt_segment)
+        return self._sol
+
+    def step_states(self, k: int, points) -> np.ndarray:
+        """The states at the instants ``points`` of step ``k`` (from ``t[k]``), shape (len(points), n), in one
+        call of that step's interpolant."""
+        k = min(k, len(self.interpolants) - 1)
+        return np.asarray(self.interpolants[k](np.asarray(points, dtype=float)), dtype=float).T
+
+
+def solver_class(method):
+    """The OdeSolver class of a method name (or the class itself)."""
+    return METHODS[method] if isinstance(method, str) else method
+
+
+def integrate(fun, t0: float, y0, t_stop: float, events, options: dict) -> Segment:
+    """Integrate ``y' = fun(t, y)`` from ``t0`` to ``t_stop``, ending at the first root of a terminal event.
+
+    Parameters
+    ----------
+    fun : callable ``fun(t, y)``
+    events : list of callables ``event(t, y)``, each with ``direction`` (+1, -1, 0)
+        All terminal: the segment ends at the earliest root in the first step where one changes sign.
+    options : dict
+        ``method`` and the solver's own options (rtol, atol, max_step, first_step).
+
+    Returns
+    -------
+    Segment
+    """
+    options = dict(options)
+    method = solver_class(options.pop("method", "RK45"))
+    solver = method(fun, t0, y0, t_stop, vectorized=False, **options)
+    ts, ys, interpolants = [t0], [solver.y.copy()], []
+    direction = np.array([getattr(e, "direction", 0) for e in events], dtype=float)
+    g = [event(t0, solver.y) for event in events]
+    status, message, ended = None, "", None
+    while status is None:
+        message = solver.step()
+        if solver.status == "finished":
+            status = 0
+        elif solver.status == "failed":
+            status = -1
+            break
+        t_old, t, y = solver.t_old, solver.t, solver.y
+        dense = solver.dense_output()
+        interpolants.append(dense)
+        if events:
+            g_new = [event(t, y) for event in events]
+            active = _active(g, g_new, direction)
+            if active:
+                roots = [float(brentq(lambda tt, ev=events[i]: ev(tt, dense(tt)), t_old, t, xtol=ROOT_TOL,
+                                      rtol=ROOT_TOL)) for i in active]
+                first = int(np.argsort(roots)[0]) if t > t_old else int(np.argsort(-np.asarray(roots))[0])
+                t = roots[first]
+                y = dense(t)
+                ended = (active[first], t, np.asarray(y, dtype=float))
+                status = 1
+            g = g_new
+        if len(ts) > 1 and ts[-1] == t:   # a root on the step's start: the step adds no point
+            interpolants.pop()
+        else:
+            ts.append(t)
+            ys.append(y)
+    messages = {0: "The solver successfully reached the end of the integration interval.",
+                1: "A termination event occurred."}
+    return Segment(np.array(ts), np.vstack(ys).T, status, messages.get(status, message), ended, interpolants,
+                   alt_segment=method in (BDF, LSODA))
+
+
+def _active(g, g_new, direction) -> list:
+    """Indices of the event functions that change sign between ``g`` and ``g_new`` in their direction
+    (solve_ivp's ``find_active_events``: a value reaching zero counts)."""
+    found = []
+    for i, (a, b) in enumerate(zip(g, g_new)):
+        up, down = a <= 0 <= b, a >= 0 >= b
+        d = direction[i]
+        if (up and d > 0) or (down and d < 0) or ((up or down) and d == 0):
+            found.append(i)
+    return found
