@@ -18,7 +18,6 @@ from collections.abc import ItemsView, KeysView, Mapping, ValuesView
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-import networkx as nx
 import numpy as np
 
 from .errors import Location, ModelError
@@ -166,11 +165,14 @@ class Namespace(dict):
     and output, computed or not, and it cannot be changed.
     """
 
-    __slots__ = ("automaton", "mode", "t", "x", "discrete", "param_source", "_pending")
+    __slots__ = ("automaton", "mode", "t", "x", "discrete", "param_source", "cache", "_pending")
 
     def __init__(self, automaton: "Automaton", mode: "Mode", t: float, x, discrete: Mapping,
-                 params: Mapping | None = None):
+                 params: Mapping | None = None, cache: dict | None = None):
         self.automaton = automaton
+        #: a dict shared by the namespaces of one run (and of its trace), where a model function keeps what it
+        #: derives from the parameters, which stay fixed through a run (a fresh one for a namespace alone)
+        self.cache = {} if cache is None else cache
         self.mode = mode
         self.t = float(t)
         self.x = x
@@ -244,7 +246,7 @@ class Namespace(dict):
     def __copy__(self) -> "Namespace":
         """The same instant, with the values computed so far (each computes the others on its own)."""
         other = Namespace.__new__(Namespace)
-        for slot in ("automaton", "mode", "t", "x", "discrete", "param_source"):
+        for slot in ("automaton", "mode", "t", "x", "discrete", "param_source", "cache"):
             setattr(other, slot, getattr(self, slot))
         other._pending = set()
         dict.update(other, self.known())
@@ -268,6 +270,25 @@ class Namespace(dict):
         raise TypeError("a Namespace is read-only: model functions return values, they do not assign names")
 
     __setitem__ = __delitem__ = update = pop = popitem = setdefault = clear = __ior__ = _read_only
+
+
+def _cycles(edges) -> list:
+    """The simple cycles of the directed graph of ``edges`` (networkx's, imported only when there is an edge)."""
+    if not edges:
+        return []
+    import networkx as nx
+    return list(nx.simple_cycles(nx.DiGraph(edges)))
+
+
+def _reachable(following: dict, start) -> set:
+    """``start`` and every node reachable from it along ``following`` ({node: its successors})."""
+    seen, stack = {start}, [start]
+    while stack:
+        for other in following.get(stack.pop(), ()):
+            if other not in seen:
+                seen.add(other)
+                stack.append(other)
+    return seen
 
 
 def _coerce_discrete(name: str, value: Any):
@@ -386,7 +407,6 @@ class Automaton:
         self.warnings = self.check()
         for message in self.warnings:
             warnings.warn(message, ModelWarning, stacklevel=3)
-        self.graph = self._build_graph()
         self._outgoing = {name: [tr for tr in self.transitions if tr.source == name] for name in self.modes}
 
     # -- structure -------------------------------------------------------
@@ -406,7 +426,17 @@ class Automaton:
                     grew = True
         return steady
 
-    def _build_graph(self) -> nx.MultiDiGraph:
+    @property
+    def graph(self):
+        """The mode graph, a :class:`networkx.MultiDiGraph` (made on first use: networkx is imported only by the
+        code that asks for it)."""
+        graph = self.__dict__.get("_graph")
+        if graph is None:
+            graph = self.__dict__["_graph"] = self._build_graph()
+        return graph
+
+    def _build_graph(self):
+        import networkx as nx
         graph = nx.MultiDiGraph(name=self.name)
         for mode in self.modes.values():
             graph.add_node(mode.name, mode=mode)
@@ -460,10 +490,10 @@ class Automaton:
                 errors.append((self._loc(None, fn), f"signal {name!r} reads undefined name {missing!r}"))
         # a signal that reads itself, directly or through others, has no value (found at the first evaluation
         # otherwise, as an error of the run)
-        reads = nx.DiGraph((name, other) for name, fn in self.signals.items() for other in names_read(fn)
-                           if other in self.signals)
+        edges = [(name, other) for name, fn in self.signals.items() for other in names_read(fn)
+                 if other in self.signals]
         loops = []
-        for cycle in nx.simple_cycles(reads):   # in the order of reading, from its first name in sorted order
+        for cycle in _cycles(edges):   # in the order of reading, from its first name in sorted order
             start = cycle.index(min(cycle))
             loops.append(cycle[start:] + cycle[:start] + [cycle[start]])
         for loop in sorted(loops):
@@ -542,15 +572,14 @@ class Automaton:
         if errors:
             raise ModelError(diagnostics=errors)
         found = []
-        graph = nx.DiGraph()
-        graph.add_nodes_from(self.modes)
+        following: dict = {name: set() for name in self.modes}
         for tr in self.transitions:
             if self.modes[tr.source].terminal:   # the run ends on entering it: nothing leaves it
                 found.append(f"{self._loc(tr)}: transition {tr.name!r} leaves the terminal mode {tr.source!r}, "
                              f"where the run ends: it never fires")
             else:
-                graph.add_edge(tr.source, tr.target)
-        reachable = nx.descendants(graph, self.initial_mode) | {self.initial_mode}
+                following[tr.source].add(tr.target)
+        reachable = _reachable(following, self.initial_mode)
         for mode in self.modes.values():
             if mode.name not in reachable:
                 found.append(f"{self._loc(mode)}: mode {mode.name!r} is unreachable from the initial mode "
@@ -580,5 +609,6 @@ class Automaton:
         self.programs[key] = program
         return program
 
-    def namespace(self, mode: str, t: float, x, discrete: Mapping, params: Mapping | None = None) -> Namespace:
-        return Namespace(self, self.modes[mode], t, x, discrete, params)
+    def namespace(self, mode: str, t: float, x, discrete: Mapping, params: Mapping | None = None,
+                  cache: dict | None = None) -> Namespace:
+        return Namespace(self, self.modes[mode], t, x, discrete, params, cache)

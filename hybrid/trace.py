@@ -139,6 +139,9 @@ class Trace:
         self.status = "running"
         self.message = ""
         self._cache: dict = {}
+        #: the run's cache of what model functions derive from the parameters (``Namespace.cache``), for the
+        #: namespaces made from the trace after the run (:meth:`namespace`)
+        self.cache: dict = {}
 
     # -- building ----------------------------------------------------------
     def add_segment(self, segment: Segment) -> None:
@@ -226,6 +229,10 @@ class Trace:
         # the last segment starting at or before t (segments start in time order)
         return self.segments[max(0, bisect.bisect_right(self._cache["t0"], t) - 1)]
 
+    def namespace(self, mode: str, t: float, x, discrete) -> "Namespace":
+        """The namespace of the run's model at a point of the trace (its parameters and its run's cache)."""
+        return self.automaton.namespace(mode, float(t), x, discrete, self.params, self.cache)
+
     def at(self, t: float) -> np.ndarray:
         """The state at any ``t`` of the run, from the dense output."""
         return self.segment_at(t).at(t)
@@ -291,11 +298,11 @@ class Trace:
         if t is None:
             for seg in self.segments:
                 for ti, xi in zip(seg.t, seg.x):
-                    values.append(fn(model.namespace(seg.mode, ti, xi, seg.discrete, self.params)))
+                    values.append(fn(self.namespace(seg.mode, ti, xi, seg.discrete)))
         else:
             times = np.atleast_1d(np.asarray(t, dtype=float))
             for ti, seg, xi in zip(times, *self.states_at(times)):
-                values.append(fn(model.namespace(seg.mode, ti, xi, seg.discrete, self.params)))
+                values.append(fn(self.namespace(seg.mode, ti, xi, seg.discrete)))
         return np.array(values)
 
     def resample(self, dt: float) -> tuple[np.ndarray, np.ndarray]:

@@ -91,8 +91,13 @@ def _location(file: str, mark) -> Location:
     return Location(file, mark.line + 1, mark.column + 1)
 
 
-def _make_loader(file: str):
-    class Loader(yaml.SafeLoader):
+#: libyaml's parser where PyYAML has it (about 5 times faster on a model file); the construction, and so every
+#: check of a value, is the same Python code on both
+_FAST_BASE = getattr(yaml, "CSafeLoader", None)
+
+
+def _make_loader(file: str, base=yaml.SafeLoader):
+    class Loader(base):
         pass
 
     # YAML 1.2 booleans: only true/false.  YAML 1.1 would read the mode names
@@ -193,6 +198,14 @@ def load_yaml(source: str | Path, text: str | None = None) -> Any:
             where = Location(name, raw.count(b"\n", 0, exc.start) + 1, exc.start - line_start + 1)
             raise ModelError(f"the file is not UTF-8 text (byte 0x{raw[exc.start]:02x} here); save it as UTF-8",
                              where) from None
+    if _FAST_BASE is not None:
+        try:
+            data = yaml.load(text, Loader=_make_loader(name, _FAST_BASE))  # noqa: S506 - a safe loader subclass
+        except Exception:   # noqa: BLE001 - read again by the Python parser, whose messages the errors quote
+            pass
+        else:
+            _check_expansion(data, name)
+            return data
     try:
         data = yaml.load(text, Loader=_make_loader(name))  # noqa: S506 - the loader is a SafeLoader subclass
     except RecursionError:

@@ -10,6 +10,7 @@ they are written with Python floats over tuples; :mod:`vnav.robot`, :mod:`vnav.c
 from __future__ import annotations
 
 import math
+from operator import mul
 
 
 def camera_pose(x: float, y: float, theta: float, pan: float, Dx: float, Cx: float, Cy: float):
@@ -44,18 +45,24 @@ def project(points, cx: float, cy: float, phi: float, camera_height: float):
     return X, Y, Z
 
 
-def J_vs(L_star_pinv_rows, X, Y, Z, J_r) -> list:
+def pairs(L_star_pinv_rows) -> tuple:
+    """The rows of ``L(s*)^+`` as pairs ``(m_X, m_Y)``, one per point: the form :func:`J_vs` reads."""
+    return tuple(tuple(zip(row[0::2], row[1::2])) for row in L_star_pinv_rows)
+
+
+def J_vs(L_star_pinv_pairs, X, Y, Z, J_r) -> list:
     """``L(s*)^+ L(s) J_r`` (the matrix of eq 13), associated as ``(L(s*)^+ L(s)) J_r``, with the rows of
-    ``L(s, z)`` for each point ``(0, X/z, XY)`` and ``(-1/z, Y/z, 1 + Y²)`` (eq 2, 8) never built."""
+    ``L(s, z)`` for each point ``(0, X/z, XY)`` and ``(-1/z, Y/z, 1 + Y²)`` (eq 2, 8) never built.
+    ``L_star_pinv_pairs``: :func:`pairs` of the rows of ``L(s*)^+``."""
     (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = J_r
+    columns = [(-1.0 / zi, Xi / zi, Yi / zi, Xi * Yi, 1.0 + Yi * Yi) for Xi, Yi, zi in zip(X, Y, Z)]   # eq (2)
     out = []
-    for m in L_star_pinv_rows:
+    for row in L_star_pinv_pairs:
         l0 = l1 = l2 = 0.0     # the row of L(s*)^+ L(s)
-        for k, (Xi, Yi, zi) in enumerate(zip(X, Y, Z)):
-            mx, my = m[2 * k], m[2 * k + 1]
-            l0 -= my / zi
-            l1 += mx * (Xi / zi) + my * (Yi / zi)
-            l2 += mx * (Xi * Yi) + my * (1.0 + Yi * Yi)
+        for (mx, my), (inv, xz, yz, xy, yy) in zip(row, columns):
+            l0 += my * inv
+            l1 += mx * xz + my * yz
+            l2 += mx * xy + my * yy
         out.append((l0 * a0 + l1 * b0 + l2 * c0, l0 * a1 + l1 * b1 + l2 * c1, l0 * a2 + l1 * b2 + l2 * c2))
     return out
 
@@ -66,14 +73,7 @@ def e_vs(L_star_pinv_rows, X, Y, s_star) -> tuple:
     for k, (Xi, Yi) in enumerate(zip(X, Y)):
         diff.append(Xi - s_star[2 * k])
         diff.append(Yi - s_star[2 * k + 1])
-    return tuple(_dot(m, diff) for m in L_star_pinv_rows)
-
-
-def _dot(a, b) -> float:
-    total = 0.0
-    for ai, bi in zip(a, b):
-        total += ai * bi
-    return total
+    return tuple(sum(map(mul, row, diff)) for row in L_star_pinv_rows)
 
 
 def feature_error(X, Y, s_star) -> float:

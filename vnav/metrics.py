@@ -59,7 +59,7 @@ def _boundaries(trace):
 
 
 def _qdot(trace, segment, t: float, x) -> np.ndarray:
-    ns = trace.automaton.namespace(segment.mode, t, x, segment.discrete, trace.params)
+    ns = trace.namespace(segment.mode, t, x, segment.discrete)
     return np.asarray(ns["qdot"], dtype=float)
 
 
@@ -116,7 +116,7 @@ def sample_grid(trace, dt, quantities: dict):
     segments, states = trace.states_at(grid)
     values = {name: [] for name in quantities}
     for t, seg, x in zip(grid, segments, states):
-        ns = model.namespace(seg.mode, float(t), x, seg.discrete, trace.params)
+        ns = trace.namespace(seg.mode, float(t), x, seg.discrete)
         for name, function in quantities.items():
             values[name].append(function(ns))
     return grid, states, [seg.mode for seg in segments], values
@@ -220,8 +220,7 @@ def run_metrics(scenario, trace, strategy: str, dt: float = 0.01) -> dict:
     clearance, occluded = np.array(values["clearance"]), values["occluded"]
     delta, alpha = np.array(values["path"], dtype=float).T
     final_seg = trace.segments[-1]
-    ns_final = trace.automaton.namespace(final_seg.mode, final_seg.t1, final_seg.x[-1], final_seg.discrete,
-                                         trace.params)
+    ns_final = trace.namespace(final_seg.mode, final_seg.t1, final_seg.x[-1], final_seg.discrete)
     final_error = float(ns_final["feature_error_px"])
     collision = bool(np.min(clearance) <= 0.0 or trace.final_mode == "collided")
     occlusion = bool(np.any(np.array(occluded) > 0))

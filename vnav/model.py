@@ -24,30 +24,16 @@ import numpy as np
 
 from .system import Context, Snapshot
 
-_CONTEXTS: dict = {}
-_BY_SOURCE: dict = {}
+#: where the run's Context is kept in ``Namespace.cache``
+CONTEXT_KEY = "vnav.context"
 
 
 def context(ns) -> Context:
-    """The run's constants, built once per parameter set.
-
-    Looked up first by the identity of the parameter mapping the namespace was
-    built from (one object per run: a dict lookup instead of hashing every
-    parameter at each evaluation point), then by the parameter values.
-    """
-    source = ns.param_source
-    hit = _BY_SOURCE.get(id(source))
-    if hit is not None and hit[0] is source:
-        return hit[1]
-    key = tuple((k, id(v) if isinstance(v, (list, np.ndarray)) else v) for k, v in sorted(ns.params.items()))
-    ctx = _CONTEXTS.get(key)
+    """The run's constants, built once per run from its parameters and kept in the run's cache
+    (``ns.cache``, which the namespaces of one run and of its trace share)."""
+    ctx = ns.cache.get(CONTEXT_KEY)
     if ctx is None:
-        if len(_CONTEXTS) > 32:
-            _CONTEXTS.clear()
-        ctx = _CONTEXTS[key] = Context.from_params(ns)
-    if len(_BY_SOURCE) > 32:
-        _BY_SOURCE.clear()
-    _BY_SOURCE[id(source)] = (source, ctx)   # holding ``source`` keeps its id from being reused
+        ctx = ns.cache[CONTEXT_KEY] = Context.from_params(ns)
     return ctx
 
 

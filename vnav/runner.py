@@ -81,10 +81,28 @@ def initial_values(scenario: Scenario) -> dict:
     return {"x": x, "y": y, "theta": theta, "pan": pan, "l": 0.0}
 
 
+#: models loaded in this process, by file and the file's modification time and size: a command loads its model
+#: several times (to check --set names, then to run), a sweep once per run; the automaton is not changed by a
+#: run (its compiled programs are made once and kept in it)
+_LOADED: dict = {}
+
+
 def load(path):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ModelWarning)
-        return load_model(path)
+    """The automaton of a model file, loaded once per process while the file is unchanged."""
+    path = Path(path)
+    try:
+        stat = path.stat()
+        key = (str(path.resolve()), stat.st_mtime_ns, stat.st_size)
+    except OSError:
+        key = None
+    model = _LOADED.get(key) if key is not None else None
+    if model is None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ModelWarning)
+            model = load_model(path)
+        if key is not None:
+            _LOADED[key] = model
+    return model
 
 
 def strategy_model(strategy: str) -> Path:

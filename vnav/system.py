@@ -73,6 +73,7 @@ class Context:
     #: the same numbers as tuples of floats, for the scalar kernels (vnav.kernels)
     points_rows: tuple = ()
     L_star_pinv_rows: tuple = ()
+    L_star_pinv_pairs: tuple = ()
     s_star_values: tuple = ()
 
     @classmethod
@@ -102,7 +103,7 @@ class Context:
                    (p["d_minus"], p["d_0"], p["d_plus"]), {k: float(p[k]) for k in DEFAULT_GAINS},
                    bool(p["sonar"]), noise, p["eps_bord_px"] / f, float(p["sonar_margin_m"]),
                    tuple(map(tuple, points.tolist())), tuple(map(tuple, L_star_pinv.tolist())),
-                   tuple(s_star.tolist()))
+                   kernels.pairs(L_star_pinv.tolist()), tuple(s_star.tolist()))
 
 
 class Snapshot:
@@ -124,7 +125,7 @@ class Snapshot:
                  tracked: int | None = None, coll_tracked: int | None = None, sonar_n: int | None = None,
                  sonar_k: int = 0):
         self.ctx, self.t = ctx, t
-        self.state = np.asarray(state, dtype=float)[:4]
+        self._state = state
         self.l_offset, self._side = l_offset, side
         self.tracked = tracked
         self.coll_tracked = coll_tracked
@@ -140,13 +141,18 @@ class Snapshot:
         if unknown:
             raise TypeError(f"Snapshot.but: unknown field(s) {sorted(unknown)}; choose from {sorted(fields)}")
         fields.update(changes)
-        return Snapshot(self.ctx, self.t, self.state, **fields)
+        return Snapshot(self.ctx, self.t, self._state, **fields)
 
     # -- robot and camera -----------------------------------------------------
     @lazy
+    def state(self) -> np.ndarray:
+        """``(x, y, θ, ϑ)`` as an array."""
+        return np.array(self._values)
+
+    @lazy
     def _values(self):
         """The state as Python floats (the kernels' arguments)."""
-        x, y, theta, pan = self.state.tolist()
+        x, y, theta, pan = (float(v) for v in self._state[:4])
         return x, y, theta, pan
 
     @lazy
@@ -304,7 +310,7 @@ class Snapshot:
     @lazy
     def J_vs(self):
         """``L(s*)^+ L(s) J_r`` (eq 13; :func:`vnav.tasks.J_vs`, here in scalar arithmetic)."""
-        return np.array(kernels.J_vs(self.ctx.L_star_pinv_rows, *self.image_values, self.J_r_rows))  # eq (1), (2)
+        return np.array(kernels.J_vs(self.ctx.L_star_pinv_pairs, *self.image_values, self.J_r_rows))  # eq (1), (2)
 
     @lazy
     def e_vs(self):

@@ -201,7 +201,7 @@ class _Run:
         kept = self._kept_ns.get(key)
         if kept is not None and kept[0] is d:   # holding d keeps its id from being reused
             return kept[1]
-        ns = self.model.namespace(mode, t, x.copy(), d, self.params)   # its own x: it may be used again
+        ns = self.model.namespace(mode, t, x.copy(), d, self.params, self.trace.cache)   # its own x: it may be used again
         if len(self._kept_ns) >= KEPT_NAMESPACES:
             del self._kept_ns[next(iter(self._kept_ns))]
         self._kept_ns[key] = (d, ns)
