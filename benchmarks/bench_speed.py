@@ -95,18 +95,42 @@ def best_of(repeat: int, function):
     return result, best
 
 
+class Table:
+    """A titled table, printed as text as its rows come and kept for Markdown (``--update``)."""
+
+    tables: list = []
+
+    def __init__(self, title: str, columns):
+        self.title, self.columns, self.rows = title, list(columns), []
+        self.widths = [max(len(c), 9) for c in self.columns]
+        Table.tables.append(self)
+        print(f"\n{title}")
+        print("   " + " ".join(c.rjust(w) for c, w in zip(self.columns, self.widths)))
+
+    def add(self, *cells) -> None:
+        cells = [str(c) for c in cells]
+        self.rows.append(cells)
+        print("   " + " ".join(c.rjust(w) for c, w in zip(cells, self.widths)), flush=True)
+
+    def markdown(self) -> str:
+        lines = [f"**{self.title}**", "", "| " + " | ".join(self.columns) + " |",
+                 "|" + "|".join("---:" if i else "---" for i in range(len(self.columns))) + "|"]
+        lines += ["| " + " | ".join(row) + " |" for row in self.rows]
+        return "\n".join(lines) + "\n"
+
+
 def calibrator(repeat: int) -> None:
     model = load_model("thermostat2.yaml", text=THERMOSTAT)
-    print(f"1. thermostat, {SWITCHES} switches (best of {repeat})")
-    print(f"   {'method':16s} {'hand loop [s]':>14s} {'engine [s]':>11s} {'ratio':>6s} {'events/s':>9s} "
-          f"{'max |dt_s|':>11s}")
+    table = Table(f"1. Two-mode thermostat, {SWITCHES} switches: hybrid.simulate against a hand-written solve_ivp "
+                  f"loop (best of {repeat})", ["method", "hand loop [s]", "engine [s]", "ratio", "events/s",
+                                               "max abs(t_s - hand) [s]"])
     for method, rtol, atol in (("RK45", 1e-6, 1e-9), ("DOP853", 1e-10, 1e-12)):
         hand, t_hand = best_of(repeat, lambda: hand_loop(method, rtol, atol))
         trace, t_engine = best_of(repeat, lambda: simulate(model, T_END, method=method, rtol=rtol, atol=atol))
         ours = [e.t for e in trace.events if e.name.startswith("switch")]
         error = float(np.max(np.abs(np.array(ours[:SWITCHES]) - np.array(hand)))) if len(ours) >= SWITCHES else math.nan
-        print(f"   {method + f' {rtol:g}':16s} {t_hand:14.3f} {t_engine:11.3f} {t_engine / t_hand:6.2f} "
-              f"{SWITCHES / t_engine:9.0f} {error:11.2e}")
+        table.add(f"{method} {rtol:g}", f"{t_hand:.3f}", f"{t_engine:.3f}", f"{t_engine / t_hand:.2f}",
+                  f"{SWITCHES / t_engine:.0f}", f"{error:.2e}")
 
 
 class Counting:
@@ -142,9 +166,9 @@ class Counting:
 def missions(repeat: int) -> None:
     from vnav.metrics import run_metrics
     from vnav.runner import run
-    print(f"\n2. missions (best of {repeat}; flows and steps counted in a separate run)")
-    print(f"   {'scenario':8s} {'strategy':10s} {'control':10s} {'wall [s]':>9s} {'flows':>7s} {'steps':>6s} "
-          f"{'events':>6s} {'metrics [s]':>11s} {'status':>10s}")
+    table = Table(f"2. The paper's tests (best of {repeat}; flows and steps counted in another run)",
+                  ["scenario", "strategy", "control", "wall [s]", "flows", "steps", "events", "metrics [s]",
+                   "status"])
     for name in ("test1", "test2", "test3"):
         path = ROOT / "models" / "scenarios" / f"{name}.yaml"
         for strategy in ("convex", "dynamical"):
@@ -154,8 +178,8 @@ def missions(repeat: int) -> None:
                     run(path, strategy, sampled=sampled)
                 _, t_metrics = best_of(1, lambda: run_metrics(scenario, trace, strategy))
                 control = "continuous" if sampled is None else "100 ms"
-                print(f"   {name:8s} {strategy:10s} {control:10s} {wall:9.3f} {counts.flows:7d} {counts.steps:6d} "
-                      f"{len(trace.events):6d} {t_metrics:11.3f} {trace.status:>10s}")
+                table.add(name, strategy, control, f"{wall:.3f}", counts.flows, counts.steps, len(trace.events),
+                          f"{t_metrics:.3f}", trace.status)
 
 
 def process(repeat: int) -> None:
@@ -172,10 +196,11 @@ def process(repeat: int) -> None:
     from vnav.runner import run
     (ran, trace), mission = best_of(repeat, lambda: run(scenario, "dynamical"))
     _, metrics = best_of(repeat, lambda: run_metrics(ran, trace, "dynamical"))
-    print(f"\n3. `vnav run test1 --strategy dynamical --json` as a process (best of {repeat})")
-    print(f"   process {wall:.3f} s: interpreter {bare:.3f} s, imports {imports - bare:.3f} s, mission {mission:.3f} s, "
-          f"metrics {metrics:.3f} s ({100 * metrics / (mission + metrics):.0f} % of the run), the rest "
-          f"{wall - imports - mission - metrics:.3f} s")
+    table = Table(f"3. `vnav run test1 --strategy dynamical --json` as a process (best of {repeat})",
+                  ["process [s]", "interpreter [s]", "imports [s]", "mission [s]", "metrics [s]",
+                   "metrics share of the run", "the rest [s]"])
+    table.add(f"{wall:.3f}", f"{bare:.3f}", f"{imports - bare:.3f}", f"{mission:.3f}", f"{metrics:.3f}",
+              f"{100 * metrics / (mission + metrics):.0f} %", f"{wall - imports - mission - metrics:.3f}")
 
 
 def rk4_mission(dt: float):
@@ -195,7 +220,7 @@ def rk4_mission(dt: float):
                discrete=dict(model.discrete), dt_out=None, max_events=10**6, zeno_events=50, zeno_window=0.0,
                max_chain=100, guard_tol=1e-9, simultaneous_tol=1e-9, progress=False)
     run.settle()
-    t, x, times = 0.0, run.x.copy(), []
+    t, x = 0.0, run.x.copy()
     while t < scenario.t_end and not model.modes[run.mode].terminal:
         guards = [tr for tr in model.outgoing(run.mode) if tr.guard is not None and run.enabled(tr, run.ns(t, x))]
         before = {tr.name: run.guard(tr, run.ns(t, x)) for tr in guards}
@@ -209,29 +234,37 @@ def rk4_mission(dt: float):
             if (tr.direction >= 0 and g0 < 0 <= g) or (tr.direction <= 0 and g0 > 0 >= g):
                 run.t, run.x = t, x
                 run.fire(tr, t, x.copy(), "guard")
-                x = run.x.copy()
-                if tr.source != tr.target:
-                    times.append((t, tr.source, tr.target))
                 run.t = t
                 run.settle()
                 x = run.x.copy()
                 break
-    return times
+    return [(e.t, e.source, e.target) for e in run.trace.events if e.source != e.target]
+
+
+#: the reference the switching instants are measured against: DOP853 far tighter than the runs' RK45 at 1e-7
+REFERENCE = {"method": "DOP853", "rtol": 1e-11, "atol": 1e-13}
 
 
 def fixed_step(repeat: int) -> None:
     from vnav.runner import run
-    (_, trace), wall = best_of(repeat, lambda: run(ROOT / "models" / "scenarios" / "test1.yaml", "dynamical"))
+    path = ROOT / "models" / "scenarios" / "test1.yaml"
+    (_, trace), wall = best_of(repeat, lambda: run(path, "dynamical"))
     ours = [(e.t, e.source, e.target) for e in trace.events if e.source != e.target]
-    print("\n4. test1, dynamical: the engine against a fixed-step RK4 loop (switches checked at step ends)")
-    print(f"   {'integrator':22s} {'wall [s]':>9s} {'switches':>8s} {'max |t_s - ours| [s]':>21s} {'speed-up':>9s}")
-    print(f"   {'hybrid.simulate':22s} {wall:9.3f} {len(ours):8d} {'-':>21s} {'-':>9s}")
+    _, reference_trace = run(path, "dynamical", **REFERENCE)
+    reference = [(e.t, e.source, e.target) for e in reference_trace.events if e.source != e.target]
+
+    def error(times) -> str:
+        if [a[1:] for a in times] != [b[1:] for b in reference]:
+            return f"other sequence ({len(times)} switches)"
+        return f"{max(abs(a[0] - b[0]) for a, b in zip(times, reference)):.2e}"
+
+    table = Table("4. test1 by dynamical sequencing: the engine against a fixed-step RK4 loop that checks the guards "
+                  "at its step ends; switching instants against DOP853 at rtol 1e-11",
+                  ["integrator", "wall [s]", "switches", "max abs(t_s - reference) [s]", "engine speed-up"])
+    table.add("hybrid.simulate", f"{wall:.3f}", len(ours), error(ours), "-")
     for dt in (1e-3, 1e-1):
         times, t_rk4 = best_of(1, lambda: rk4_mission(dt))
-        same = [a[1:] for a in times] == [b[1:] for b in ours]
-        error = (f"{max(abs(a[0] - b[0]) for a, b in zip(times, ours)):.3e}" if same
-                 else f"other sequence ({len(times)})")
-        print(f"   {f'RK4 dt = {dt * 1000:g} ms':22s} {t_rk4:9.3f} {len(times):8d} {error:>21s} {t_rk4 / wall:8.1f}x")
+        table.add(f"RK4 dt = {dt * 1000:g} ms", f"{t_rk4:.3f}", len(times), error(times), f"{t_rk4 / wall:.1f}x")
 
 
 def reproduce() -> None:
@@ -241,7 +274,8 @@ def reproduce() -> None:
                        check=True, capture_output=True)
         wall = time.perf_counter() - start
         runs = len(json.loads(Path(tmp, "summary.json").read_text())) if Path(tmp, "summary.json").exists() else "?"
-    print(f"\n5. vnav reproduce: {wall:.1f} s of wall time ({runs} entries in summary.json)")
+    table = Table("5. `vnav reproduce`", ["wall [s]", "runs in summary.json"])
+    table.add(f"{wall:.1f}", runs)
 
 
 def main(argv=None) -> int:
@@ -249,6 +283,10 @@ def main(argv=None) -> int:
     parser.add_argument("--repeat", type=int, default=3, help="runs of each timing, the best kept (default 3)")
     parser.add_argument("--reproduce", action="store_true", help="also time vnav reproduce (minutes)")
     parser.add_argument("--skip-missions", action="store_true", help="the calibrator and the process only")
+    parser.add_argument("--update", type=Path, default=None, metavar="FILE",
+                        help="write the tables into FILE between '<!-- bench_speed:SECTION -->' and "
+                             "'<!-- /bench_speed:SECTION -->'")
+    parser.add_argument("--section", default="after", help="the section --update writes (default after)")
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
     calibrator(args.repeat)
@@ -259,7 +297,31 @@ def main(argv=None) -> int:
         fixed_step(args.repeat)
     if args.reproduce:
         reproduce()
+    if args.update is not None:
+        update(args.update, args.section, argv)
     return 0
+
+
+def update(path: Path, section: str, argv) -> None:
+    """Put the tables of this run into ``path`` between the markers of ``section``, with the command and the
+    commit measured."""
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
+                                check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        commit = "?"
+    command = "python benchmarks/bench_speed.py " + " ".join(a for a in (argv or sys.argv[1:])
+                                                               if not str(a).startswith("--update") and a != str(path))
+    body = (f"Measured on commit {commit} with `{command.strip()}`:\n\n"
+            + "\n".join(table.markdown() for table in Table.tables))
+    start, end = f"<!-- bench_speed:{section} -->", f"<!-- /bench_speed:{section} -->"
+    text = path.read_text(encoding="utf-8")
+    if start not in text or end not in text:
+        raise SystemExit(f"{path}: no '{start}' ... '{end}' markers to write between")
+    head, rest = text.split(start, 1)
+    _, tail = rest.split(end, 1)
+    path.write_text(f"{head}{start}\n{body}{end}{tail}", encoding="utf-8")
+    print(f"\nwrote the tables into {path} ({section})")
 
 
 if __name__ == "__main__":

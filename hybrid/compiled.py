@@ -232,6 +232,7 @@ class Program:
         self.scalars = tuple(sorted(n for n in base if n in automaton.params or n in automaton.discrete))
         #: it can be evaluated at many points at once (:meth:`at_points`)
         self.vectorizable = (not lazy and all(isinstance(f, Expression) for f in self.targets)
+                             and all(isinstance(derived[n], Expression) for n in order)
                              and all(elementwise(f.tree.body) for f in inlined))
 
     @property

@@ -1,0 +1,61 @@
+"""What the vnav runs' solver settings cost and what they decide: wall time, steps and switching instants.
+
+Run:  python benchmarks/bench_solver.py
+
+For test 1 with dynamical sequencing and tests 2 and 3 with convex combination (the runs whose switching
+instants move most), prints for each solver setting the wall time, the solver steps and the largest
+difference of its switching instants from those of the runs' own settings (``vnav.runner.SOLVER``: RK45 at
+rtol 1e-7 with steps of at most 50 ms), all computed in this run.  A setting that takes fewer steps is only a
+speed-up if it keeps the instants the study reports; the table shows which do.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+import warnings
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from vnav.runner import run  # noqa: E402
+
+RUNS = (("test1", "dynamical"), ("test2", "convex"), ("test3", "convex"))
+SETTINGS = {
+    "RK45 1e-7, max_step 0.2 s": {"max_step": 0.2},
+    "RK45 1e-7, no max_step": {"max_step": math.inf},
+    "RK45 1e-9, no max_step": {"max_step": math.inf, "rtol": 1e-9, "atol": 1e-11},
+    "DOP853 1e-9, no max_step": {"method": "DOP853", "max_step": math.inf, "rtol": 1e-9, "atol": 1e-11},
+    "DOP853 1e-11, no max_step": {"method": "DOP853", "max_step": math.inf, "rtol": 1e-11, "atol": 1e-13},
+}
+
+
+def switches(trace):
+    return [(e.t, e.name) for e in trace.events]
+
+
+def main() -> int:
+    warnings.simplefilter("ignore")
+    print(f"{'run':16s} {'setting':28s} {'wall [s]':>9s} {'steps':>6s} {'max |t_s - default| [s]':>24s}")
+    for name, strategy in RUNS:
+        path = ROOT / "models" / "scenarios" / f"{name}.yaml"
+        start = time.perf_counter()
+        _, default = run(path, strategy)
+        wall = time.perf_counter() - start
+        steps = sum(len(s.t) for s in default.segments)
+        print(f"{name + ' ' + strategy:16s} {'default (vnav.runner.SOLVER)':28s} {wall:9.2f} {steps:6d} {'-':>24s}")
+        for label, options in SETTINGS.items():
+            start = time.perf_counter()
+            _, trace = run(path, strategy, **options)
+            wall = time.perf_counter() - start
+            a, b = switches(trace), switches(default)
+            same = [n for _, n in a] == [n for _, n in b]
+            shift = f"{max(abs(x[0] - y[0]) for x, y in zip(a, b)):.2e}" if same else "other switches"
+            print(f"{'':16s} {label:28s} {wall:9.2f} {sum(len(s.t) for s in trace.segments):6d} {shift:>24s}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
