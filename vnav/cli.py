@@ -86,7 +86,6 @@ def _recorded(metrics: dict, params: dict, solver: dict) -> dict:
 
 def cmd_run(args) -> int:
     from .metrics import run_metrics
-    from .plots import RunSamples, animate, figure_run
     from .runner import run
     scenario = _scenario(args)
     per_strategy, solver = _overrides(args)
@@ -106,6 +105,8 @@ def cmd_run(args) -> int:
     written = [_write_json("--json", args.json, metrics)] if args.json else []
     if args.events:
         written.append(write_or_rescue("--events", args.events, trace.to_json))
+    if args.plots or args.animate:
+        from .plots import RunSamples, animate, figure_run   # matplotlib: about a second, only when drawing
     if args.plots:
         out = Path(args.plots)
         out.mkdir(parents=True, exist_ok=True)
@@ -294,9 +295,9 @@ def _window_option(parser: argparse.ArgumentParser) -> None:
 
 def _check_window(args) -> None:
     """A usage error (exit 2) before the run for a window that cannot be right."""
-    from .plots import check_window
     if args.time_window is None:
         return
+    from .plots import check_window
     if not args.plots:
         args.parser.error("--time-window shapes the figures of --plots: give --plots DIR too")
     try:
