@@ -290,18 +290,15 @@ class _Run:
             memo[key] = found
             return found
 
-        def prime(ts, states):
-            """Evaluate at the points ``ts`` (states one row each) in one call, where the program allows it:
-            the event functions asked at those points then find their values."""
+        def at_points(ts, states):
+            """The values at the points ``ts`` (states one row each) in one call, a list per point, where the
+            program allows it; None otherwise, or where one is nan (the interpreted way then reports it)."""
             rows = None if program is None else program.at_points(ts, states, self.params, self.d)
-            if rows is None:
-                return
-            memo.clear()
-            for t, y, found in zip(ts.tolist(), states, rows):
-                if not any(v != v for v in found):   # nan: the interpreted way reports it
-                    memo[(t, y.tobytes())] = found
+            if rows is None or any(v != v for row in rows for v in row):
+                return None
+            return rows
 
-        values.prime = prime
+        values.at_points = at_points
         return values
 
     def guard(self, tr: Transition, ns) -> float:
@@ -575,6 +572,7 @@ class _Run:
                 value = values(t, y)[at]
                 return value if value != 0.0 else ON_ZERO   # zero still holds the invariant
             invariant.terminal, invariant.direction = True, -1
+            invariant.slot, invariant.on_zero, invariant.neutral, invariant.t_start = len(guards), ON_ZERO, False, t_start
             events.append(invariant)
             owner.append(len(guards))
 
@@ -654,10 +652,11 @@ class _Run:
             earlier = None
         t_seen = t_s if earlier is None else earlier[1]
         neutral_events = [index < len(guards) and neutral[index] for index in owner]   # the invariant: never
+        cutoff = math.inf if t_seen is None else t_seen - self.simultaneous_tol * max(1.0, abs(t_seen))
         inside = self._crossing_inside_steps(events, neutral_events, sol, t_start,
                                              float(sol.t[-1]) if t_seen is None else t_seen,
-                                             getattr(values, "prime", None))
-        if inside is not None and (t_seen is None or inside[1] < t_seen - self.simultaneous_tol * max(1.0, abs(t_seen))):
+                                             getattr(values, "at_points", None), cutoff)
+        if inside is not None and inside[1] < cutoff:
             earlier = (owner[inside[0]], inside[1])
         if earlier is not None:
             first, t_s = earlier
@@ -758,7 +757,8 @@ class _Run:
         """The zero of ``f(t)`` between ``a`` and ``b`` (a bracket: a sign change or a zero at an end)."""
         return float(brentq(f, a, b, xtol=1e-15, rtol=4 * np.finfo(float).eps))
 
-    def _crossing_inside_steps(self, events, neutral, sol, t_start: float, t_limit: float, prime=None):
+    def _crossing_inside_steps(self, events, neutral, sol, t_start: float, t_limit: float, at_points=None,
+                               cutoff: float = math.inf):
         """The first crossing, in its direction, of one of the segment's event functions (the watched
         guards, then the invariant) between two points ``guard_samples`` apart inside the solver's steps up
         to ``t_limit``: ``(index of the event function, instant)`` or None.
@@ -767,7 +767,10 @@ class _Run:
         crosses zero twice within one step (it varies faster than the flow, which sets the step) is not
         seen there, nor an invariant that dips below zero and comes back; here each step is checked at
         ``guard_samples`` points between its ends.  A re-armed guard (on zero at ``t_start``) counts only
-        once it has left zero."""
+        once it has left zero.  A crossing in a bracket that starts at ``cutoff`` or later (the solver's own
+        root, within ``simultaneous_tol``, which the caller keeps) is given the bracket's start, not
+        searched.  ``at_points(points, states)``: the guards' values at a step's points in one call, or
+        None (then each event function is asked point by point)."""
         if self.guard_samples <= 0 or not events:
             return None
         ends = [float(t) for t in sol.t if t < t_limit] + [t_limit]
@@ -776,15 +779,19 @@ class _Run:
         for step, (a, b) in enumerate(zip(ends[:-1], ends[1:])):
             if not b > a:
                 continue
-            points = np.linspace(a, b, self.guard_samples + 2)
-            inner = points[1:].tolist()
+            points = _sample_points(a, b, self.guard_samples + 2)
+            times = points.tolist()
             states = sol.step_states(step, points)   # the step's points in one call of its interpolant
-            if prime is not None:
-                prime(points, states)   # and the guards there in one call, where they allow it
+            # and the guards there in one call, where they allow it: each event function's values as it gives them
+            rows = at_points(points, states) if at_points is not None else None
             best = None
             for index, event in enumerate(events):
-                start = at_end[index] if index in at_end else event(a, states[0])
-                values = [start] + [event(t, x) for t, x in zip(inner, states[1:])]
+                if rows is not None:
+                    seen = [_as_seen(event, t, row[event.slot]) for t, row in zip(times, rows)]
+                    values = [at_end.get(index, seen[0])] + seen[1:]
+                else:
+                    start = at_end[index] if index in at_end else event(a, states[0])
+                    values = [start] + [event(t, x) for t, x in zip(times[1:], states[1:])]
                 at_end[index] = values[-1]
                 for k in range(len(points) - 1):
                     g0, g1 = values[k], values[k + 1]
@@ -794,8 +801,9 @@ class _Run:
                     up = (g0 < 0 <= g1) or (g0 <= 0 < g1)
                     down = (g0 > 0 >= g1) or (g0 >= 0 > g1)
                     if up if event.direction > 0 else down if event.direction < 0 else (up or down):
-                        root = self._root(lambda tt, ev=event: ev(tt, sol.sol(tt)), float(points[k]),
-                                          float(points[k + 1]))
+                        # a bracket from cutoff on holds a root the caller leaves to the solver's: not sought
+                        root = times[k] if times[k] >= cutoff else self._root(
+                            lambda tt, ev=event: ev(tt, sol.sol(tt)), times[k], times[k + 1])
                         if best is None or root < best[1]:
                             best = (index, root)
                         break
@@ -822,6 +830,7 @@ class _Run:
             value = values(t, y)[index]
             return value if value != 0.0 else on_zero
         event.terminal, event.direction = True, direction
+        event.slot, event.on_zero, event.neutral, event.t_start = index, on_zero, neutral, t_start
         return event
 
     def _crosses(self, tr: Transition, dense, t_s: float, t_start: float) -> bool:
@@ -879,6 +888,22 @@ class _Run:
                                      f"t={self.trace.final_t!r}")
             raise Interrupted(self.trace) from interrupt
         return self.trace
+
+
+def _sample_points(a: float, b: float, n: int) -> np.ndarray:
+    """``np.linspace(a, b, n)`` (the same numbers: ``a + k (b - a) / (n - 1)``, then ``b`` itself) without its
+    cost in Python, at every step the checks inside the steps look into."""
+    points = np.arange(n) * ((b - a) / (n - 1)) + a
+    points[-1] = b
+    return points
+
+
+def _as_seen(event, t: float, value: float) -> float:
+    """``value`` of the guard (or invariant) behind ``event`` as the event function gives it at ``t``: a
+    re-armed guard is on its firing side at the segment's start, and zero counts as the firing side."""
+    if event.neutral and t == event.t_start:
+        return event.on_zero
+    return value if value != 0.0 else event.on_zero
 
 
 def _check_whole(name: str, value, minimum: int) -> None:
