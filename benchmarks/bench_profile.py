@@ -6,7 +6,7 @@ Profiles (cProfile) dynamical sequencing on the scenario three ways — exact se
 without noise, the sonar ring with 1 cm noise (a firing every 40 ms: many self-loop events) — and
 prints, for each, the wall time without the profiler, the wall time of its metrics (``run_metrics``: the
 model evaluated on a 10 ms grid) against the run's, the number of events, and the share of the
-profiled time spent in solve_ivp, in the engine's check of guards carried across zero by a reset
+profiled time spent in the solver (``hybrid.engine.stepper.integrate``), in the engine's check of guards carried across zero by a reset
 (``_jumped``) and in the vnav geometry of proximity and occlusion (called from both, so the shares
 overlap).  Shares are ratios measured in the same run, so they mean something on a shared machine
 where absolute times do not.
@@ -46,7 +46,7 @@ def main(argv=None) -> int:
     cases = {"exact": base, "sonar": dataclasses.replace(base, sensing="sonar", sonar_noise=0.0),
              "sonar, 1 cm noise": dataclasses.replace(base, sensing="sonar", sonar_noise=0.01)}
     print(f"{base.name}, dynamical sequencing, {args.t_end:g} s simulated")
-    print(f"{'sensing':20s} {'wall [s]':>9s} {'metrics':>8s} {'events':>7s} {'solve_ivp':>10s} {'_jumped':>8s} "
+    print(f"{'sensing':20s} {'wall [s]':>9s} {'metrics':>8s} {'events':>7s} {'integrate':>10s} {'_jumped':>8s} "
           f"{'sensors':>8s}")
     for name, scenario in cases.items():
         start = time.perf_counter()
@@ -61,7 +61,7 @@ def main(argv=None) -> int:
         profile.disable()
         stats = pstats.Stats(profile)
         total = cumulative(stats, "simulate", "engine")
-        shares = [cumulative(stats, "solve_ivp") / total, cumulative(stats, "_jumped", "engine") / total,
+        shares = [cumulative(stats, "integrate", "stepper") / total, cumulative(stats, "_jumped", "engine") / total,
                   sum(cumulative(stats, f, "sensors") for f in ("proximity_exact", "sonar_proximity",
                                                                   "occlusion_candidates")) / total]
         print(f"{name:20s} {wall:9.2f} {metrics:7.2f}x {len(trace.events):7d} "
