@@ -33,7 +33,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
-from hybrid import load_model, simulate  # noqa: E402
+from hybrid import EventOptions, Options, load_model, simulate  # noqa: E402
 from hybrid.engine import _Run  # noqa: E402
 from test_engine import fast_guard_case, model as yaml_model  # noqa: E402
 from test_examples import bounce_times, thermostat_switch_times  # noqa: E402
@@ -41,10 +41,9 @@ from test_examples import bounce_times, thermostat_switch_times  # noqa: E402
 
 def rk4_events(model, t_end, dt, names, n_events):
     """Fixed-step RK4; an event fires at the end of the first step past zero."""
-    run = _Run(model, t_end, dict(model.params), {}, t0=0.0, mode=model.initial_mode,
-               x0=np.array([model.initial_state.get(s, 0.0) for s in model.states]), discrete=dict(model.discrete),
-               dt_out=None, max_events=10**6, zeno_events=50, zeno_window=0.0, max_chain=100, guard_tol=1e-9,
-               simultaneous_tol=1e-9, progress=False)
+    run = _Run(model, t_end, dict(model.params), Options(events=EventOptions(max_events=10**6, zeno_window=0.0)),
+               t0=0.0, mode=model.initial_mode,
+               x0=np.array([model.initial_state.get(s, 0.0) for s in model.states]), discrete=dict(model.discrete))
     t, x = 0.0, run.x.copy()
     times = []
     guards = lambda: [tr for tr in model.outgoing(run.mode) if tr.guard is not None and tr.name in names

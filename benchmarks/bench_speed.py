@@ -207,6 +207,10 @@ def rk4_mission(dt: float):
     """test1 by dynamical sequencing with a fixed-step RK4 loop: a guard fires at the end of the first step
     past its zero (no root finding), ticks on the step grid; the model's own functions throughout."""
     from hybrid.engine import _Run
+    try:
+        from hybrid import EventOptions, Options
+    except ImportError:   # 06050be
+        EventOptions = Options = None
     from vnav.runner import initial_values, load, scenario_params, strategy_model
     from vnav.scenario import load_scenario
     scenario = load_scenario(ROOT / "models" / "scenarios" / "test1.yaml")
@@ -216,9 +220,13 @@ def rk4_mission(dt: float):
     params["T_sample"] = 0.0
     start = initial_values(scenario)
     x0 = np.array([start[s] for s in model.states])
-    run = _Run(model, scenario.t_end, params, {}, t0=0.0, mode=model.initial_mode, x0=x0,
-               discrete=dict(model.discrete), dt_out=None, max_events=10**6, zeno_events=50, zeno_window=0.0,
-               max_chain=100, guard_tol=1e-9, simultaneous_tol=1e-9, progress=False)
+    try:
+        run = _Run(model, scenario.t_end, params, Options(events=EventOptions(max_events=10**6, zeno_window=0.0)),
+                   t0=0.0, mode=model.initial_mode, x0=x0, discrete=dict(model.discrete))
+    except TypeError:   # the engine before its settings were dataclasses (06050be): the same run
+        run = _Run(model, scenario.t_end, params, {}, t0=0.0, mode=model.initial_mode, x0=x0,
+                   discrete=dict(model.discrete), dt_out=None, max_events=10**6, zeno_events=50, zeno_window=0.0,
+                   max_chain=100, guard_tol=1e-9, simultaneous_tol=1e-9, progress=False)
     run.settle()
     t, x = 0.0, run.x.copy()
     while t < scenario.t_end and not model.modes[run.mode].terminal:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from hybrid import load_model, simulate
+from hybrid import Options, load_model, simulate
 from hybrid.compiled import Program
 from hybrid.engine.stepper import integrate
 
@@ -63,9 +63,8 @@ def test_a_program_gives_the_value_of_the_interpreted_expression(automaton, text
 def test_a_flow_program_gives_the_interpreted_derivative(automaton):
     program = automaton.program(("flow", "m"), "m", None)
     from hybrid.engine.run import _Run
-    run = _Run(automaton, 1.0, dict(automaton.params), {}, t0=0.0, mode="m", x0=np.array([0.3, -0.7]),
-               discrete=dict(automaton.discrete), dt_out=None, max_events=10, zeno_events=50, zeno_window=1e-6,
-               max_chain=10, guard_tol=1e-9, simultaneous_tol=1e-9, progress=False)
+    run = _Run(automaton, 1.0, dict(automaton.params), Options(), t0=0.0, mode="m", x0=np.array([0.3, -0.7]),
+               discrete=dict(automaton.discrete))
     for x in ([0.3, -0.7], [-1.2, 0.4], [2.0, 2.0]):
         y = np.array(x)
         compiled = run.flow(0.5, y)

@@ -44,7 +44,6 @@ short:
 from __future__ import annotations
 
 import math
-from collections import deque
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -54,22 +53,12 @@ from scipy.optimize import brentq
 from ..errors import Interrupted, SimulationError
 from ..model import Automaton, Transition, cast_like, is_number, solver_option_problem
 from ..trace import Event, Segment, Trace, check_grid
+from .options import GUARD_SAMPLES, SOLVER_DEFAULTS, EventOptions, Options, SolverOptions
 from .stepper import integrate
+from .zeno import ACCUMULATION_AHEAD, SHRINKING_GAPS, UNRESOLVED_ULPS, EventHistory  # noqa: F401 - public names
 
-DEFAULTS = {"method": "DOP853", "rtol": 1e-10, "atol": 1e-12, "max_step": math.inf, "first_step": None}
-#: two events closer than this many units in the last place of t are at the resolution of the solver: if the
-#: gaps between the events before them were shrinking too, the events accumulate (Zeno), whatever zeno_window
-#: says (fast accumulations, a bouncing ball with e = 0.1, reach the resolution of t with few events in the
-#: window, and the next crossing is then lost)
-UNRESOLVED_ULPS, SHRINKING_GAPS = 1000, 5
-#: ... or if, at the slowest ratio of those shrinking gaps, the events still to come add up to less than this
-#: (s) and than zeno_window: the accumulation point is reached for the solver (BDF and LSODA lose the next
-#: crossing of a bouncing ball long before the resolution of t)
-ACCUMULATION_AHEAD = 1e-6
-#: points inside each solver step at which every guard (and the invariant) is checked as well as at the step's
-#: ends (simulate's guard_samples): a guard that crosses zero twice within one step is found when the two
-#: crossings are further apart than the step over GUARD_SAMPLES + 1 (docs/framework.md)
-GUARD_SAMPLES = 10
+#: the solver's defaults (hybrid.engine.options.SOLVER_DEFAULTS), under their old name
+DEFAULTS = SOLVER_DEFAULTS
 #: the value an event function gives for a guard exactly on zero, on its firing side (an invariant: on its
 #: holding side); the solver sees a crossing only between the two sides, never 0 -> 0 (docs/framework.md)
 ON_ZERO = 1e-300
@@ -138,24 +127,19 @@ def _signed(function, ns, where: str, what: str) -> float:
 class _Run:
     """State of one simulation; each concern is a small method."""
 
-    def __init__(self, automaton: Automaton, t_end: float, params: dict, options: dict, *, t0: float,
-                 mode: str, x0, discrete: dict, dt_out, max_events, zeno_events, zeno_window, max_chain,
-                 guard_tol, simultaneous_tol, progress, guard_samples=0):
+    def __init__(self, automaton: Automaton, t_end: float, params: dict, options: Options, *, t0: float,
+                 mode: str, x0, discrete: dict):
         self.model = automaton
         self.t_end = float(t_end)
         self.params = params
-        self.options = options
+        self.options = options.solver.for_solver()
         self.t, self.mode, self.x, self.d = float(t0), mode, np.asarray(x0, dtype=float), discrete
-        self.dt_out = dt_out
-        self.max_events, self.max_chain = max_events, max_chain
-        self.zeno_window = zeno_window
-        self.recent = deque(maxlen=max(2, zeno_events))
-        self.gaps: deque = deque(maxlen=SHRINKING_GAPS + 1)   # between the last events at distinct instants
-        self.guard_tol, self.simultaneous_tol = guard_tol, simultaneous_tol
-        self.guard_samples = int(guard_samples)   # points inside each solver step where every guard is checked
+        self.dt_out = options.dt_out
+        events = options.events
+        self.history = EventHistory(events.max_events, events.zeno_events, events.zeno_window, events.max_chain)
+        self.guard_tol, self.simultaneous_tol = events.guard_tol, events.simultaneous_tol
+        self.guard_samples = events.guard_samples   # points inside each solver step where every guard is checked
         self.trace = Trace(automaton, params)
-        self.same_instant = 0
-        self.chain_modes: list[str] = []
         self.clock_fired: dict[str, float] = {}
         self.watched: set[str] = set()  # guards watched by the solver in the mode's last segment
         # guards at a root at the instant rooted_t (they fired, were skipped, or were urgent there): on zero
@@ -166,7 +150,7 @@ class _Run:
         self.landed: set[str] = set()
         # the guards that crossed beside the one in landed that a tick outranked at rooted_t: skipped when it fires
         self.companions: dict[str, list] = {}
-        self.progress = progress
+        self.progress = options.progress
         self._kept_ns: dict = {}   # the last namespaces ns() made: {key: (discrete values, namespace)}
         self.periods = {}
         for tr in automaton.transitions:
@@ -453,46 +437,8 @@ class _Run:
                     self.landed.add(other.name)
         if tr.is_clock:
             self.clock_fired[tr.name] = t
-        events = self.trace.events
-        if len(events) > 1 and events[-2].t == t:
-            self.same_instant += 1
-            self.chain_modes.append(f"{tr.name} ({tr.source} -> {tr.target})")
-        else:
-            self.same_instant = 0
-            self.chain_modes = [f"{tr.name} ({tr.source} -> {tr.target})"]
-        if self.same_instant >= self.max_chain:
-            cycle = " ; ".join(dict.fromkeys(self.chain_modes[-8:]))
-            return self.stop("chain", f"more than {self.max_chain} transitions fired at t={t!r} without time "
-                                      f"passing; the chain repeats: {cycle}")
-        if self.same_instant == 0:
-            if self.recent:
-                self.gaps.append(t - self.recent[-1])
-            self.recent.append(t)
-            if (len(self.recent) == self.recent.maxlen and self.recent[-1] - self.recent[0] < self.zeno_window):
-                return self.stop("zeno", f"{self.recent.maxlen} events within {self.recent[-1] - self.recent[0]:.3g} s "
-                                         f"(zeno_window={self.zeno_window:g}); stopped at t={t!r}, near the "
-                                         f"accumulation point")
-            gaps = list(self.gaps)
-            if len(gaps) == self.gaps.maxlen and all(later < earlier for earlier, later in zip(gaps, gaps[1:])):
-                if gaps[-1] < UNRESOLVED_ULPS * np.spacing(max(1.0, abs(t))):
-                    return self.stop("zeno", f"events {gaps[-1]:.2g} s apart, finer than the solver resolves "
-                                             f"({UNRESOLVED_ULPS} units in the last place of t), after gaps "
-                                             f"shrinking from {gaps[0]:.2g} s; stopped at t={t!r}, near the "
-                                             f"accumulation point")
-                # the gaps shrink at least geometrically: where the next ones, at the slowest ratio seen, add up to
-                # less than ACCUMULATION_AHEAD (and zeno_window), the events accumulate that close ahead; a method
-                # that resolves the state less finely than DOP853 (BDF, LSODA) loses the next crossing long
-                # before the gaps reach the resolution of t
-                ratio = max(later / earlier for earlier, later in zip(gaps, gaps[1:]))
-                ahead = gaps[-1] * ratio / (1.0 - ratio)
-                if ahead < min(self.zeno_window, ACCUMULATION_AHEAD):
-                    return self.stop("zeno", f"events at gaps shrinking from {gaps[0]:.2g} to {gaps[-1]:.2g} s, each "
-                                             f"at most {ratio:.2g} times the one before: at that rate they "
-                                             f"accumulate within {ahead:.2g} s; stopped at t={t!r}, near the "
-                                             f"accumulation point")
-        if len(events) >= self.max_events:
-            return self.stop("max_events", f"reached max_events={self.max_events} at t={t!r}")
-        return True
+        stop = self.history.fired(t, tr.name, tr.source, tr.target)
+        return True if stop is None else self.stop(*stop)
 
     def stop(self, status: str, message: str) -> bool:
         self.trace.status, self.trace.message = status, message
@@ -906,9 +852,23 @@ def _as_seen(event, t: float, value: float) -> float:
     return value if value != 0.0 else event.on_zero
 
 
-def _check_whole(name: str, value, minimum: int) -> None:
-    if not is_number(value) or not math.isfinite(value) or value < minimum or value != int(value):
-        raise SimulationError(f"{name} must be a whole number >= {minimum}, got {value!r}")
+def _keyword_options(model: Automaton, span: float, solver: dict, guard_samples, events: dict, dt_out,
+                     progress) -> Options:
+    """The :class:`Options` of simulate's keywords: the solver's over the model's ``options`` and the defaults,
+    ``guard_samples`` over the model's and :data:`GUARD_SAMPLES`."""
+    resolved = SolverOptions.resolve(model.options, solver)
+    _check_steps(resolved, span, resolved.origins.get("max_step", "model option"))
+    samples = model.options.get("guard_samples", GUARD_SAMPLES) if guard_samples is None else guard_samples
+    return Options(resolved, EventOptions(guard_samples=samples, **events), dt_out, progress)
+
+
+def _check_steps(solver: SolverOptions, span: float, where: str) -> None:
+    """Refuse a max_step that forces more than MAX_STEPS steps over ``span`` seconds."""
+    fewest_steps = span / solver.max_step
+    if fewest_steps > MAX_STEPS:
+        raise SimulationError(f"{where} max_step={solver.max_step:g} s over {span:g} s takes at least "
+                              f"{fewest_steps:.3g} solver steps, more than {MAX_STEPS:,} (each is kept for the "
+                              f"dense output); give a max_step of at least {span / MAX_STEPS:.3g} s")
 
 
 def _initial_values(model: Automaton, initial: Mapping | None):
@@ -995,7 +955,7 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
              max_step: float | None = None, first_step: float | None = None, dt_out: float | None = None,
              max_events: int = 100_000, zeno_events: int = 50, zeno_window: float = 1e-6, max_chain: int = 100,
              guard_tol: float = 1e-9, simultaneous_tol: float = 1e-9, guard_samples: int | None = None,
-             progress: bool = False, allow_modules=()) -> Trace:
+             progress: bool = False, allow_modules=(), options: Options | None = None) -> Trace:
     """Simulate a hybrid automaton from ``t0`` to ``t_end``.
 
     Parameters
@@ -1023,6 +983,9 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
         model's ``options`` and then ``GUARD_SAMPLES``; 0 checks step ends only.
     progress : bool
         Show a tqdm progress bar over simulated time.
+    options : Options, optional
+        All the settings above at once (:class:`hybrid.engine.Options`); the keywords of the solver, the
+        events, ``dt_out`` and ``progress`` are then not read.
 
     Returns
     -------
@@ -1059,38 +1022,20 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
         if key not in model.params:
             raise SimulationError(f"unknown parameter {key!r}; parameters are {sorted(model.params)}")
         merged[key] = _param_value(model.params[key], value, key)
-    given = {"method": method, "rtol": rtol, "atol": atol, "max_step": max_step, "first_step": first_step}
-    options = dict(DEFAULTS)
-    options.update(model.options)
-    options.update({key: value for key, value in given.items() if value is not None})
-    for key, value in options.items():
-        problem = None if value is None or key == "guard_samples" else solver_option_problem(key, value)
-        if problem:
-            raise SimulationError(f"{'argument' if given.get(key) is not None else 'model option'} {key} {problem}")
-    fewest_steps = (t_end - t0) / options["max_step"]
-    if fewest_steps > MAX_STEPS:
-        where = "argument" if max_step is not None else "model option"
-        raise SimulationError(f"{where} max_step={options['max_step']:g} s over {t_end - t0:g} s takes at least "
-                              f"{fewest_steps:.3g} solver steps, more than {MAX_STEPS:,} (each is kept for the "
-                              f"dense output); give a max_step of at least {(t_end - t0) / MAX_STEPS:.3g} s")
-    from_model = options.pop("guard_samples", GUARD_SAMPLES)   # not an option of solve_ivp
-    samples = from_model if guard_samples is None else guard_samples
-    _check_whole("guard_samples", samples, 0)
-    for name, value in (("max_events", max_events), ("zeno_events", zeno_events), ("max_chain", max_chain)):
-        _check_whole(name, value, 1)
-    for name, value in (("zeno_window", zeno_window), ("guard_tol", guard_tol), ("simultaneous_tol", simultaneous_tol)):
-        if not is_number(value) or not 0 <= value < math.inf:
-            raise SimulationError(f"{name} must be a finite number >= 0, got {value!r}")
-    if dt_out is not None:
-        if not is_number(dt_out) or not 0 < dt_out < math.inf:
-            raise SimulationError(f"dt_out must be a finite number > 0 (or None: the solver's steps), got {dt_out!r}")
+    if options is None:
+        options = _keyword_options(model, t_end - t0, dict(method=method, rtol=rtol, atol=atol, max_step=max_step,
+                                                           first_step=first_step), guard_samples, dict(
+            max_events=max_events, zeno_events=zeno_events, zeno_window=zeno_window, max_chain=max_chain,
+            guard_tol=guard_tol, simultaneous_tol=simultaneous_tol), dt_out, progress)
+    elif not isinstance(options, Options):
+        raise SimulationError(f"options must be a hybrid.engine.Options, got {type(options).__name__}")
+    else:
+        _check_steps(options.solver, t_end - t0, "option")
+    if options.dt_out is not None:
         try:
-            check_grid(t_end - t0, dt_out, "dt_out")
+            check_grid(t_end - t0, options.dt_out, "dt_out")
         except ValueError as exc:
             raise SimulationError(str(exc)) from None
     mode, x0, discrete = _initial_values(model, initial)
-    run = _Run(model, t_end, merged, options, t0=t0, mode=mode, x0=x0, discrete=discrete, dt_out=dt_out,
-               max_events=max_events, zeno_events=zeno_events, zeno_window=zeno_window, max_chain=max_chain,
-               guard_tol=guard_tol, simultaneous_tol=simultaneous_tol, progress=progress,
-               guard_samples=int(samples))
+    run = _Run(model, t_end, merged, options, t0=t0, mode=mode, x0=x0, discrete=discrete)
     return run.run()
