@@ -84,12 +84,14 @@ class _Lazy(ast.NodeTransformer):
     """Derived names read on a branch only: an expression's becomes a call of its function ``_L_name()``, a
     Python function's ``_N()['name']`` (the namespace computes it)."""
 
-    def __init__(self, functions, from_namespace):
-        self.functions, self.from_namespace = functions, from_namespace
+    def __init__(self, functions, from_namespace, by_point=()):
+        self.functions, self.from_namespace, self.by_point = functions, from_namespace, by_point
 
     def visit_Name(self, node):
         if node.id in self.functions:
             return ast.copy_location(ast.Call(ast.Name(f"_L_{node.id}", ast.Load()), [], []), node)
+        if node.id in self.from_namespace and node.id in self.by_point:
+            return ast.copy_location(_point_call(f"_C_{node.id}"), node)
         if node.id in self.from_namespace:
             return ast.copy_location(_item(_namespace_call(), ast.Constant(node.id)), node)
         return node
@@ -148,6 +150,20 @@ def _in_order(always, derived, lazy) -> list:
     return order
 
 
+def _by_point(function) -> bool:
+    """Is ``function`` a Python model function that takes a :class:`Point` (:func:`takes_points`)?"""
+    return not isinstance(function, Expression) and getattr(_point_function(function), "takes_points", False)
+
+
+def _point_function(function):
+    """The Python function itself behind a ``module:function`` reference."""
+    return getattr(function, "function", function)
+
+
+def _point_call(name: str) -> ast.expr:
+    return ast.Call(ast.Name(name, ast.Load()), [ast.Call(ast.Name("_Pt", ast.Load()), [], [])], [])
+
+
 def _namespace_call() -> ast.expr:
     return ast.Call(ast.Name("_N", ast.Load()), [], [])
 
@@ -160,6 +176,55 @@ def _arguments(names) -> ast.arguments:
 def _body(function: Expression) -> ast.expr:
     import copy
     return copy.deepcopy(function.tree.body)
+
+
+def takes_points(function):
+    """Mark a Python model function as one that may be called with a :class:`Point` instead of a namespace:
+    it reads only states, parameters, discrete variables and ``t`` by name (``v["x"]``, ``"name" in v``),
+    the run's cache (``v.cache``) and, on a point, its ``memo``; what it derives from other signals it
+    computes itself.  A program then calls it with the point, and no namespace is made there.
+
+    >>> @takes_points
+    ... def speed(v):
+    ...     return abs(v["v"])
+    >>> speed.takes_points
+    True
+    """
+    function.takes_points = True
+    return function
+
+
+class Point:
+    """One point of a run for the Python functions marked :func:`takes_points`: ``t``, the states (a list in
+    the model's order), the parameters and discrete variables, the run's cache, and ``memo``, a dict of what
+    functions derived at this point (a snapshot the flow and the guards at one point share)."""
+
+    __slots__ = ("t", "x", "params", "discrete", "cache", "memo", "_index")
+
+    def __init__(self, t: float, x, params: Mapping, discrete: Mapping, cache: dict, index: Mapping):
+        self.t, self.x, self.params, self.discrete, self.cache = t, x, params, discrete, cache
+        self.memo: dict = {}
+        self._index = index   # state name -> position in x
+
+    def __getitem__(self, name):
+        i = self._index.get(name)
+        if i is not None:
+            return self.x[i]
+        if name == "t":
+            return self.t
+        if name in self.discrete:
+            return self.discrete[name]
+        return self.params[name]   # KeyError for any other name: the program is then evaluated the other way
+
+    def __contains__(self, name) -> bool:
+        return name in self._index or name == "t" or name in self.discrete or name in self.params
+
+    def state(self, name: str) -> float:
+        """The value of state ``name`` (KeyError for a name that is no state)."""
+        return self.x[self._index[name]]
+
+    def get(self, name, default=None):
+        return self[name] if name in self else default
 
 
 class Program:
@@ -197,8 +262,13 @@ class Program:
             elif name in automaton.discrete:
                 lines.append(_assign(name, _item("_D", ast.Constant(name))))
             # else t, or a constant (pi, e, inf) the globals have
+        glb = dict(_GLOBALS)
+        for name in needed:
+            if _by_point(derived[name]):
+                glb[f"_C_{name}"] = _point_function(derived[name])
         rename = _Lazy({n for n in lazy if isinstance(derived[n], Expression)},
-                       {n for n in lazy if not isinstance(derived[n], Expression)})
+                       {n for n in lazy if not isinstance(derived[n], Expression)},
+                       {n for n in needed if _by_point(derived[n])})
         for name in sorted(lazy):   # a branch's derived names: functions called where the branch is taken
             if isinstance(derived[name], Expression):
                 body = [ast.Return(rename.visit(_body(derived[name])))]
@@ -207,21 +277,25 @@ class Program:
             function = derived[name]
             if isinstance(function, Expression):
                 value = rename.visit(_body(function))
+            elif _by_point(function):
+                value = _point_call(f"_C_{name}")
             else:
                 value = _item(_namespace_call(), ast.Constant(name))
             lines.append(_assign(name, value))
-        glb = dict(_GLOBALS)
         results = []
         for k, target in enumerate(self.targets):
             if target is None:
                 results.append(ast.Constant(0.0))
             elif isinstance(target, Expression):
                 results.append(rename.visit(_body(target)))
+            elif _by_point(target):
+                glb[f"_T{k}"] = _point_function(target)
+                results.append(_point_call(f"_T{k}"))
             else:
                 glb[f"_T{k}"] = target
                 results.append(ast.Call(ast.Name(f"_T{k}", ast.Load()), [_namespace_call()], []))
         lines.append(ast.Return(ast.Tuple(results, ast.Load())))
-        tree = ast.Module([ast.FunctionDef("_program", _arguments(("t", "_x", "_P", "_D", "_N")), lines, [], None)],
+        tree = ast.Module([ast.FunctionDef("_program", _arguments(("t", "_x", "_P", "_D", "_N", "_Pt")), lines, [], None)],
                           [])
         self.tree = ast.fix_missing_locations(tree)
         code = compile(self.tree, "<model program>", "exec")
@@ -240,8 +314,10 @@ class Program:
         """The function as Python text (for reading it: the program is compiled from its tree, not this)."""
         return ast.unparse(self.tree)
 
-    def __call__(self, t, x, params: Mapping, discrete: Mapping, ns):
-        return self.function(t, x, params, discrete, ns)
+    def __call__(self, t, x, params: Mapping, discrete: Mapping, ns, point=None):
+        """The targets' values at ``t``, states ``x`` (a list), with ``ns()`` giving the point's namespace and
+        ``point()`` its :class:`Point` when a Python function needs one."""
+        return self.function(t, x, params, discrete, ns, point)
 
     def at_points(self, t, states, params: Mapping, discrete: Mapping):
         """The targets at many points in one call: ``t`` an array of instants, ``states`` an array of shape
@@ -258,7 +334,7 @@ class Program:
         try:
             with np.errstate(all="ignore"):
                 columns = self.function(np.asarray(t, dtype=float), np.asarray(states, dtype=float).T, params,
-                                        discrete, None)
+                                        discrete, None, None)
             rows = []
             for value in columns:
                 value = np.asarray(value)

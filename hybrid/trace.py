@@ -229,7 +229,7 @@ class Trace:
         # the last segment starting at or before t (segments start in time order)
         return self.segments[max(0, bisect.bisect_right(self._cache["t0"], t) - 1)]
 
-    def namespace(self, mode: str, t: float, x, discrete) -> "Namespace":
+    def namespace(self, mode: str, t: float, x, discrete):
         """The namespace of the run's model at a point of the trace (its parameters and its run's cache)."""
         return self.automaton.namespace(mode, float(t), x, discrete, self.params, self.cache)
 

@@ -31,3 +31,19 @@ def interrupted_flow(ns):
     if ns["t"] > 2.5:
         raise KeyboardInterrupt
     return [1.0]
+
+
+def point_signal(v):
+    """x + t, counted at each point it is computed at (COUNTS), through the point's memo when it has one."""
+    memo = getattr(v, "memo", None)
+    if memo is not None and "s" in memo:
+        return memo["s"]
+    key = ("point", v["t"], v["x"])
+    COUNTS[key] = COUNTS.get(key, 0) + 1
+    value = v["x"] + v["t"]
+    if memo is not None:
+        memo["s"] = value
+    return value
+
+
+point_signal.takes_points = True

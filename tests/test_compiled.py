@@ -153,3 +153,32 @@ def test_a_steps_states_in_one_call_are_those_of_the_dense_output_point_by_point
         states = ours.step_states(k, points)
         for p, row in zip(points[1:], states[1:]):   # inside and at the end of step k: its own interpolant
             assert np.array_equal(row, ours.sol(p))
+
+
+def test_a_python_function_that_takes_points_is_called_without_a_namespace_and_shares_the_point():
+    import helpers_models
+    helpers_models.COUNTS.clear()
+    m = load_model("p.yaml", text="""
+states: [x]
+params: {k: 2.0}
+signals: {s: "helpers_models:point_signal"}
+modes:
+  a: {flow: {x: "k - s"}}
+  b: {flow: {x: "0"}, terminal: true}
+transitions:
+  - {name: up, from: a, to: b, guard: "s - 1.5", direction: rising}
+initial: {mode: a, state: {x: 0}}
+""", allow_modules=["helpers_models"])
+    made = []
+    program = m.program(("flow", "a"), "a", None)
+    from hybrid.compiled import Point
+    point = Point(0.5, [0.25], m.params, m.discrete, {}, {"x": 0})
+    (dx,) = program(0.5, [0.25], m.params, m.discrete, lambda: made.append(1), lambda: point)
+    assert not made and dx == 2.0 - (0.25 + 0.5)
+    # x' = 2 - (x + t) from 0: x = 3 - t - 3 exp(-t), so s = x + t = 3 - 3 exp(-t) reaches 1.5 at t = ln 2
+    trace = simulate(m, 5.0, max_step=0.1, method="RK45", guard_samples=0)
+    assert trace.events[0].name == "up" and abs(trace.events[0].t - math.log(2.0)) < 1e-9
+    # the flow and the guard at the end of each step share one point: its value computed once there, but for
+    # the instants the engine checks again the interpreted way, with a namespace (around the event)
+    points, computed = len(helpers_models.COUNTS), sum(helpers_models.COUNTS.values())
+    assert points > 100 and computed - points <= 2

@@ -112,7 +112,6 @@ def sample_grid(trace, dt, quantities: dict):
         raise ValueError(f"dt: the grid step must be a number of seconds > 0, got {dt!r}")
     check_grid(trace.final_t - trace.segments[0].t0, dt, "dt")
     grid = np.append(np.arange(trace.segments[0].t0, trace.final_t, dt), trace.final_t)
-    model = trace.automaton
     segments, states = trace.states_at(grid)
     values = {name: [] for name in quantities}
     for t, seg, x in zip(grid, segments, states):

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
+from hybrid.compiled import Point, takes_points
 
 from .system import Context, Snapshot
 
@@ -37,22 +37,49 @@ def context(ns) -> Context:
     return ctx
 
 
+SNAPSHOT_KEY = "vnav.snap"
+
+
+def _snap(v) -> Snapshot:
+    """The snapshot at ``v``'s point: the signal ``snap`` of a namespace (computed once there), or made once
+    in a compiled program's :class:`~hybrid.compiled.Point` (its ``memo``, shared by the flow and the guards
+    evaluated at that point)."""
+    if type(v) is Point:
+        snap = v.memo.get(SNAPSHOT_KEY)
+        if snap is None:
+            snap = v.memo[SNAPSHOT_KEY] = _snapshot_of(context(v), v.t, v.state, v.discrete)
+        return snap
+    return v["snap"]
+
+
+@takes_points
 def snapshot(ns) -> Snapshot:
-    ctx = context(ns)
-    l_offset = ns["l"] - ctx.gains["v_r"] * ns["t"] - ns["c_l"]
-    tracked = int(ns["occ_track"]) if "occ_track" in ns else None
-    coll = int(ns["coll_track"]) if "coll_track" in ns else -1
-    sensor = int(ns["sonar_n"]) if "sonar_n" in ns else -1
-    return Snapshot(ctx, ns["t"], (ns["x"], ns["y"], ns["theta"], ns["pan"]), l_offset, ns["side"],
+    """The signal ``snap``: every quantity of the paper at this point (:class:`~vnav.system.Snapshot`)."""
+    if type(ns) is Point:
+        return _snap(ns)
+    discrete = {name: ns[name] for name in ("c_l", "side", "occ_track", "coll_track", "sonar_n", "sonar_k")
+                if name in ns}
+    return _snapshot_of(context(ns), ns["t"], lambda name: ns[name], discrete)
+
+
+def _snapshot_of(ctx, t: float, state, discrete) -> Snapshot:
+    """The snapshot at ``t`` with states ``state(name)`` and the discrete choices in ``discrete``."""
+    l_offset = state("l") - ctx.gains["v_r"] * t - discrete["c_l"]
+    tracked = int(discrete["occ_track"]) if "occ_track" in discrete else None
+    coll = int(discrete["coll_track"]) if "coll_track" in discrete else -1
+    sensor = int(discrete["sonar_n"]) if "sonar_n" in discrete else -1
+    return Snapshot(ctx, t, (state("x"), state("y"), state("theta"), state("pan")), l_offset, discrete["side"],
                     None if tracked is None or tracked < -2 else tracked, coll if coll >= 0 else None,
-                    sensor if sensor >= 0 else None, int(ns["sonar_k"]) if "sonar_k" in ns else 0)
+                    sensor if sensor >= 0 else None, int(discrete["sonar_k"]) if "sonar_k" in discrete else 0)
 
 
+@takes_points
 def occ_best(ns):
     """Index of the nearest danger to the features (Remark 1)."""
-    return int(ns["snap"].nearest_to_track.source)
+    return int(_snap(ns).nearest_to_track.source)
 
 
+@takes_points
 def occ_switch(ns):
     """Positive when the avoided danger must be re-selected (Remark 1, with hysteresis).
 
@@ -68,7 +95,7 @@ def occ_switch(ns):
     (:attr:`vnav.system.Snapshot.nearest_to_track`), so one that has left is
     tracked again only once it is ``retarget_px`` nearer than the side.
     """
-    snap = ns["snap"]
+    snap = _snap(ns)
     if snap.tracked_lost:
         return float(ns["retarget_px"])
     focal = snap.ctx.camera.focal_px
@@ -78,21 +105,24 @@ def occ_switch(ns):
     return value
 
 
+@takes_points
 def occluded(ns):
     """1 when an obstacle in the image overlaps the landmark, else 0."""
-    return 1.0 if ns["snap"].occluded else 0.0
+    return 1.0 if _snap(ns).occluded else 0.0
 
 
 def _px(value, ns):
-    return float(value) * ns["snap"].ctx.camera.focal_px
+    return float(value) * _snap(ns).ctx.camera.focal_px
 
 
 # -- scalar signals used by guards ----------------------------------------------------
+@takes_points
 def d_occ_px(ns):
     """``d_occ`` in pixels (section 2.4.1)."""
-    return _px(ns["snap"].occlusion.d_occ, ns)
+    return _px(_snap(ns).occlusion.d_occ, ns)
 
 
+@takes_points
 def d_bord_px(ns):
     """``d_bord`` in pixels for an obstacle.
 
@@ -100,25 +130,27 @@ def d_bord_px(ns):
     image, so the leaving condition ``d_bord = 0`` cannot hold: the signal
     is then the image width (the task function itself uses ``d_bord = 0``).
     """
-    o = ns["snap"].occlusion
+    o = _snap(ns).occlusion
     if o.source < 0:
         return float(ns["width_px"])
     return _px(o.d_bord, ns)
 
 
+@takes_points
 def occluder(ns):
     """Index of the obstacle behind ``d_occ`` (-1, -2: an image side)."""
-    return float(ns["snap"].occlusion.source)
+    return float(_snap(ns).occlusion.source)
 
 
 def _metres(value) -> float:
     return float(value) if math.isfinite(value) else 1e3
 
 
+@takes_points
 def d_coll(ns):
     """Distance from the body to the surface of the obstacle collision avoidance acts on (m):
     the tracked one during an avoidance, else the nearest; 1e3 when none is sensed."""
-    return _metres(ns["snap"].proximity.d_coll)
+    return _metres(_snap(ns).proximity.d_coll)
 
 
 def _nearer_by(tracked, near, margin: float) -> float:
@@ -127,17 +159,20 @@ def _nearer_by(tracked, near, margin: float) -> float:
     return _metres(tracked.d_coll) - _metres(near.d_coll) - margin
 
 
+@takes_points
 def clearance(ns):
     """Distance from the body to the nearest obstacle surface (m) from the geometry, also when
     the robot senses with its sonars: 0 is contact."""
-    return _metres(ns["snap"].true_clearance)
+    return _metres(_snap(ns).true_clearance)
 
 
+@takes_points
 def nearest_obstacle(ns):
     """Index of the nearest obstacle (-1: none sensed)."""
-    return float(ns["snap"].nearest_proximity.index)
+    return float(_snap(ns).nearest_proximity.index)
 
 
+@takes_points
 def coll_switch(ns):
     """Positive once another obstacle is nearer than the tracked one by ``retarget_m``.
 
@@ -148,7 +183,7 @@ def coll_switch(ns):
     reset picks the nearest obstacle, a new ε and ``c_l`` (and, for dynamical
     sequencing, a new κ).  Negative when nothing is tracked.
     """
-    snap = ns["snap"]
+    snap = _snap(ns)
     if snap.coll_tracked is None or snap.ctx.sonar:     # the sonar ring: sonar_switch instead
         return -float(ns["retarget_m"])
     near, tracked = snap.nearest_proximity, snap.proximity
@@ -157,51 +192,62 @@ def coll_switch(ns):
     return _nearer_by(tracked, near, float(ns["retarget_m"]))
 
 
+@takes_points
 def feature_error_px(ns):
-    return ns["snap"].feature_error_px
+    return _snap(ns).feature_error_px
 
 
+@takes_points
 def delta(ns):
-    return float(ns["snap"].path[0])
+    return float(_snap(ns).path[0])
 
 
+@takes_points
 def alpha(ns):
-    return float(ns["snap"].path[1])
+    return float(_snap(ns).path[1])
 
 
 # -- controllers (section 3.1.1) and task values ------------------------------------------
+@takes_points
 def qdot_vs(ns):
-    return ns["snap"].qdot_vs
+    return _snap(ns).qdot_vs
 
 
+@takes_points
 def qdot_oa(ns):
-    return ns["snap"].qdot_oa
+    return _snap(ns).qdot_oa
 
 
+@takes_points
 def qdot_ca(ns):
-    return ns["snap"].qdot_ca
+    return _snap(ns).qdot_ca
 
 
+@takes_points
 def e_vs(ns):
-    return ns["snap"].e_vs
+    return _snap(ns).e_vs
 
 
+@takes_points
 def e_oa(ns):
-    return ns["snap"].e_oa
+    return _snap(ns).e_oa
 
 
+@takes_points
 def e_ca(ns):
-    return ns["snap"].e_ca
+    return _snap(ns).e_ca
 
 
+@takes_points
 def J_vs(ns):
-    return ns["snap"].J_vs
+    return _snap(ns).J_vs
 
 
 # -- entering collision avoidance --------------------------------------------------------------
+@takes_points
 def side_now(ns):
     """ε chosen at the onset of an avoidance: keep the obstacle on the side it is on."""
-    return 1.0 if ns["snap"].nearest_proximity.theta_det < 0 else -1.0
+    return 1.0 if _snap(ns).nearest_proximity.theta_det < 0 else -1.0
 
 
 def _l_offset_entry(ctx) -> float:
@@ -211,27 +257,31 @@ def _l_offset_entry(ctx) -> float:
     return -ctx.gains["v_r"] / ctx.gains["lambda_ca"]
 
 
+@takes_points
 def c_l_now(ns):
     """``c_l`` such that ``l - v_r t - c_l`` starts at ``-v_r / λ_ca``."""
-    snap = ns["snap"]
+    snap = _snap(ns)
     return ns["l"] - snap.ctx.gains["v_r"] * ns["t"] - _l_offset_entry(snap.ctx)
 
 
+@takes_points
 def e_ca_entry(ns):
     """``e_ca`` as it will be right after entering collision avoidance of the nearest obstacle
     (new ε and ``c_l``): at an entry and at a change of the tracked obstacle."""
-    snap = ns["snap"]
+    snap = _snap(ns)
     nearest = snap.nearest_proximity.index
     return snap.but(l_offset=_l_offset_entry(snap.ctx), side=side_now(ns),
                     coll_tracked=nearest if nearest >= 0 else None).e_ca
 
 
+@takes_points
 def sonar_best(ns):
     """The sensor with the smallest reading (-1 with exact geometry)."""
-    snap = ns["snap"]
+    snap = _snap(ns)
     return snap.nearest_proximity.sensor if snap.ctx.sonar else -1
 
 
+@takes_points
 def sonar_switch(ns):
     """Positive once another sensor reads less than the tracked one by ``sonar_margin_m``.
 
@@ -242,29 +292,32 @@ def sonar_switch(ns):
     here the sensor is tracked, the change is an event with hysteresis, and
     dynamical sequencing recomputes κ there.  Negative with exact geometry.
     """
-    snap = ns["snap"]
+    snap = _snap(ns)
     margin = snap.ctx.sonar_margin
     if not snap.ctx.sonar or snap.sonar_n is None:
         return -margin
     return _nearer_by(snap.proximity, snap.nearest_proximity, margin)
 
 
+@takes_points
 def e_ca_sonar(ns):
     """``e_ca`` once the sensor with the smallest reading is tracked (for κ at ``sonar_switch``)."""
-    snap = ns["snap"]
+    snap = _snap(ns)
     return snap.but(sonar_n=snap.nearest_proximity.sensor).e_ca
 
 
+@takes_points
 def sonar_tick(ns) -> int:
     """Number of the ring's firing at this tick (``t / sonar_period``).  Counting from time, not
     from events, makes a second firing at the same instant (a mode entered on a tick) a no-op."""
     return int(round(ns["t"] / ns["sonar_period"]))
 
 
+@takes_points
 def sonar_fired(ns):
     """The sensor to track once the ring has fired at this tick (reset of ``sonar_fire``): new
     noise, and the same sensor unless another then reads less by ``sonar_margin_m``."""
-    after = ns["snap"].but(sonar_k=sonar_tick(ns))
+    after = _snap(ns).but(sonar_k=sonar_tick(ns))
     if after.sonar_n is None or not after.ctx.sonar:
         return -1 if after.sonar_n is None else after.sonar_n
     if _nearer_by(after.proximity, after.nearest_proximity, after.ctx.sonar_margin) > 0:
@@ -273,14 +326,16 @@ def sonar_fired(ns):
 
 
 def _retargeted(ns) -> Snapshot:
-    snap = ns["snap"]
+    snap = _snap(ns)
     return snap.but(tracked=snap.nearest_to_track.source)
 
 
+@takes_points
 def e_oa_retarget(ns):
     """``e_oa`` once the nearest danger is tracked instead (for κ at a re-selection)."""
     return _retargeted(ns).e_oa
 
 
+@takes_points
 def e_ca_retarget(ns):
     return _retargeted(ns).e_ca

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import kernels, tasks
-from .camera import Camera, features, interaction_matrix, project
-from .robot import Geometry, camera_pose, jacobian
+from .camera import Camera, features, interaction_matrix
+from .robot import Geometry
 from .sensors import (Occlusion, Proximity, occlusion_candidates, path_errors, proximity_exact, select_occlusion,
                       sonar_proximity, sonar_ring)
 

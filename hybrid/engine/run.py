@@ -45,15 +45,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from pathlib import Path
 
 import numpy as np
-from scipy.optimize import brentq
 
 from ..errors import Interrupted, SimulationError
-from ..model import Automaton, Transition, cast_like, is_number, solver_option_problem
-from ..trace import Event, Segment, Trace, check_grid
-from .options import GUARD_SAMPLES, SOLVER_DEFAULTS, EventOptions, Options, SolverOptions
+from ..model import Automaton, Transition, cast_like
+from ..trace import Event, Segment, Trace
+from . import search
+from .evaluate import KEPT_NAMESPACES, Evaluation, UserFunctionError, _call  # noqa: F401 - public names
+from .options import SOLVER_DEFAULTS, Options
 from .stepper import integrate
 from .zeno import ACCUMULATION_AHEAD, SHRINKING_GAPS, UNRESOLVED_ULPS, EventHistory  # noqa: F401 - public names
 
@@ -68,64 +68,15 @@ TICK_SPACINGS = 100
 #: solver steps a run's max_step may force (its span over max_step): each step's dense output is kept, so
 #: a max_step mistyped by a few orders would fill the memory, or never end, before anything said no
 MAX_STEPS = 10_000_000
-#: namespaces kept by _Run.ns for the points evaluated again (a step's end after DOP853's dense output)
-KEPT_NAMESPACES = 8
 
 
 def _rank(tr: Transition) -> tuple:
-    """The order in which transitions due at one instant win: higher ``priority`` first, then declared first."""
-    return -tr.priority, tr.order
+    """The order in which transitions due at one instant win (:func:`search.rank`)."""
+    return search.rank(tr.priority, tr.order)
 
 
-class UserFunctionError(Exception):
-    """An exception raised inside a model function, with where it happened and the instant of the evaluation
-    (``t``: often a trial point of the solver's step, after the last accepted state)."""
-
-    def __init__(self, where: str, error: Exception, t: float | None = None):
-        self.where, self.error, self.t = where, error, t
-        at = "" if t is None else f" (evaluated at t={t:.10g})"
-        super().__init__(f"{where}: {type(error).__name__}: {error}{at}")
-
-
-def _vector(value) -> np.ndarray:
-    return np.asarray(value, dtype=float).reshape(-1)
-
-
-def _call(function, ns, where: str, convert=None):
-    """``function(ns)``, then ``convert`` of its value; any error of either is a :class:`UserFunctionError`
-    naming ``where`` (a flow that returns an integer too large for a float, or a vector for a scalar, must
-    end the run with a status, not a traceback)."""
-    try:
-        value = function(ns)
-        return value if convert is None else convert(value)
-    except UserFunctionError:
-        raise
-    except Exception as exc:  # a user's function may raise anything
-        raise UserFunctionError(where, exc, getattr(ns, "t", None)) from exc
-
-
-def _sign_value(value) -> float:
-    """A guard's or an invariant's value as a float; a truth value (a Python function's condition, x > 1) is
-    an error: true and false are 1 and 0, on one side of zero, and the solver sees no crossing between them."""
-    if isinstance(value, (bool, np.bool_)):
-        raise TypeError(f"gave {bool(value)}, a truth value; it must be a number whose sign the solver watches "
-                        f"(x - 1, not x > 1)")
-    return float(value)
-
-
-def _signed(function, ns, where: str, what: str) -> float:
-    """A guard's or an invariant's value, whose sign the solver watches: nan has no sign, so the solver would
-    see no crossing there and lose the event (or the violation); it is an error."""
-    value = _call(function, ns, where, _sign_value)
-    if value != value:
-        raise UserFunctionError(where, FloatingPointError(
-            f"the {what} is nan: it must be a number wherever the solver evaluates it, in every state the "
-            f"mode can reach within a step (±inf is allowed: it has a side)"), ns.t)
-    return value
-
-
-class _Run:
-    """State of one simulation; each concern is a small method."""
+class _Run(Evaluation):
+    """State of one simulation; each concern is a small method (evaluating the model: :class:`Evaluation`)."""
 
     def __init__(self, automaton: Automaton, t_end: float, params: dict, options: Options, *, t0: float,
                  mode: str, x0, discrete: dict):
@@ -152,6 +103,8 @@ class _Run:
         self.companions: dict[str, list] = {}
         self.progress = options.progress
         self._kept_ns: dict = {}   # the last namespaces ns() made: {key: (discrete values, namespace)}
+        self._kept_points: dict = {}   # the same for the points of compiled programs (hybrid.compiled.Point)
+        self._state_index = {name: i for i, name in enumerate(automaton.states)}
         self.periods = {}
         for tr in automaton.transitions:
             if tr.period is not None:
@@ -169,130 +122,6 @@ class _Run:
                         + f", where floats are {spacing:.2g} s apart: give a period of at least "
                           f"{TICK_SPACINGS * spacing:.2g} s (<= 0 disables it)"
                         + (" or an offset nearer the run" if far else ""))
-
-    # -- evaluation ----------------------------------------------------------
-    def ns(self, t, x, mode=None, d=None):
-        """The namespace at ``(t, x)`` in ``mode`` with discrete values ``d`` (the current ones by default).
-
-        The last few are kept: the solver evaluates the flow at the end of each step and then every guard
-        there (DOP853 evaluates the flow at three more points for its dense output in between), and the
-        root checks evaluate several guards at one point, so these share one namespace, and each signal is
-        computed once per point (the namespace caches what it computes)."""
-        mode = mode or self.mode
-        d = self.d if d is None else d
-        x = np.asarray(x, dtype=float)
-        key = (mode, float(t), x.tobytes(), id(d))
-        kept = self._kept_ns.get(key)
-        if kept is not None and kept[0] is d:   # holding d keeps its id from being reused
-            return kept[1]
-        ns = self.model.namespace(mode, t, x.copy(), d, self.params, self.trace.cache)   # its own x: it may be used again
-        if len(self._kept_ns) >= KEPT_NAMESPACES:
-            del self._kept_ns[next(iter(self._kept_ns))]
-        self._kept_ns[key] = (d, ns)
-        return ns
-
-    def _point(self, t, y):
-        """A function giving the namespace at ``(t, y)``, made on its first call (a program asks for it once per
-        Python function it reads, often not at all)."""
-        made = []
-
-        def namespace():
-            if not made:
-                made.append(self.ns(t, y))
-            return made[0]
-        return namespace
-
-    def flow(self, t, y):
-        """The derivative at ``(t, y)`` in the current mode: by the mode's compiled program, or the interpreted
-        way (:meth:`flow_interpreted`) where the program raises or gives a value that is not a finite number,
-        so that errors are reported as the interpreted way reports them."""
-        program = self.model.program(("flow", self.mode), self.mode, None)
-        if program is not None:
-            t = float(t)
-            try:
-                values = [float(v) for v in program(t, y.tolist(), self.params, self.d, self._point(t, y))]
-            except Exception:   # noqa: BLE001 - the interpreted way says what it was
-                values = None
-            if values is not None and all(map(math.isfinite, values)):
-                return np.array(values)
-        return self.flow_interpreted(t, y)
-
-    def flow_interpreted(self, t, y):
-        mode = self.model.modes[self.mode]
-        ns = self.ns(t, y)
-        if isinstance(mode.flow, Mapping):
-            out = np.zeros(len(self.model.states))
-            for i, state in enumerate(self.model.states):
-                fn = mode.flow.get(state)
-                if fn is not None:
-                    out[i] = _call(fn, ns, f"mode {mode.name!r} flow of {state!r}", float)
-        else:
-            out = _call(mode.flow, ns, f"mode {mode.name!r} flow", _vector)
-            if out.shape != (len(self.model.states),):
-                raise UserFunctionError(f"mode {mode.name!r} flow",
-                                        ValueError(f"returned {out.size} values for {len(self.model.states)} states"), t)
-        if not np.isfinite(out).all():   # the method: np.all dispatches through Python at every evaluation
-            bad = [s for s, v in zip(self.model.states, out) if not np.isfinite(v)]
-            raise UserFunctionError(f"mode {mode.name!r} flow", FloatingPointError(f"non-finite derivative of {bad}"), t)
-        return out
-
-    def watched_values(self, guards, invariant: bool):
-        """A function ``values(t, y)``: the values of ``guards`` (then of the mode's invariant when
-        ``invariant``) at a point, each a float whose sign the solver watches, by the mode's compiled program
-        (evaluated once per point, however many event functions ask), or the interpreted way where it fails."""
-        mode = self.model.modes[self.mode]
-        key = ("watched", self.mode, tuple(tr.name for tr in guards), invariant)
-        targets = [tr.guard for tr in guards] + ([mode.invariant] if invariant else [])
-        program = self.model.program(key, self.mode, targets)
-        memo: dict = {}   # {(t, y's bytes): values} of the last point, or of the points of one step (prime)
-
-        def interpreted(t, y):
-            ns = self.ns(t, y)
-            values = [self.guard(tr, ns) for tr in guards]
-            return values + ([self.invariant(mode, ns)] if invariant else [])
-
-        def values(t, y):
-            t = float(t)
-            key = (t, y.tobytes())
-            found = memo.get(key)
-            if found is not None:
-                return found
-            if program is not None:
-                try:
-                    found = program(t, y.tolist(), self.params, self.d, self._point(t, y))
-                    if any(type(v) is bool or isinstance(v, np.bool_) for v in found):
-                        found = None   # a truth value: the interpreted way says why it is no guard
-                    else:
-                        found = [float(v) for v in found]
-                        if any(v != v for v in found):
-                            found = None
-                except Exception:   # noqa: BLE001 - the interpreted way says what it was
-                    found = None
-            if found is None:
-                found = interpreted(t, y)
-            memo.clear()
-            memo[key] = found
-            return found
-
-        def at_points(ts, states):
-            """The values at the points ``ts`` (states one row each) in one call, a list per point, where the
-            program allows it; None otherwise, or where one is nan (the interpreted way then reports it)."""
-            rows = None if program is None else program.at_points(ts, states, self.params, self.d)
-            if rows is None or any(v != v for row in rows for v in row):
-                return None
-            return rows
-
-        values.at_points = at_points
-        return values
-
-    def guard(self, tr: Transition, ns) -> float:
-        return _signed(tr.guard, ns, f"transition {tr.name!r} guard", "guard")
-
-    def invariant(self, mode, ns) -> float:
-        return _signed(mode.invariant, ns, f"mode {mode.name!r} invariant", "invariant")
-
-    def enabled(self, tr: Transition, ns) -> bool:
-        return tr.when is None or _call(tr.when, ns, f"transition {tr.name!r} when", bool)
 
     # -- clocks ----------------------------------------------------------------
     def _offset(self, tr: Transition) -> float:
@@ -348,10 +177,7 @@ class _Run:
 
     def _side(self, tr: Transition, g: float) -> int:
         """+1 strictly inside ``tr``'s firing region, -1 strictly outside, 0 within ``guard_tol``."""
-        if abs(g) <= self.guard_tol:
-            return 0
-        inside = g > 0 if tr.direction >= 0 else g < 0
-        return 1 if inside else -1
+        return search.side(g, tr.direction, self.guard_tol)
 
     def _jumped(self, tr: Transition, before, after) -> tuple[set[str], dict]:
         """Watched guards of a self-loop's mode that the reset carried from strictly outside their firing
@@ -646,21 +472,9 @@ class _Run:
         def side(t):
             return self._side(tr, self.guard(tr, self.ns(t, dense(t))))
 
-        if tr.direction == 0 or side(t_root) >= 0:
+        if tr.direction == 0:
             return t_root
-        hi = t_root + self.simultaneous_tol * max(1.0, abs(t_root))
-        if side(hi) < 0:
-            return t_root
-        lo = t_root
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            if mid <= lo or mid >= hi:
-                break
-            if side(mid) < 0:
-                lo = mid
-            else:
-                hi = mid
-        return hi
+        return search.past_jump(side, t_root, self.simultaneous_tol * max(1.0, abs(t_root)))
 
     def _first_step_crossing(self, guards, neutral, sol, t_start):
         """A crossing of a re-armed guard hidden inside the first solver step.
@@ -681,27 +495,13 @@ class _Run:
                 continue
             tol = self.guard_tol
             values = [self.guard(tr, self.ns(ti, xi)) for ti, xi in zip(samples.tolist(), states)]
-            if tr.direction == 0:
-                outside = [k for k, g in enumerate(values) if abs(g) > tol]
-            else:
-                outside = [k for k, g in enumerate(values) if (g < -tol if tr.direction > 0 else g > tol)]
-            if not outside:
-                continue
-            k0 = outside[0]
-            ref = values[k0]
-            for k in range(k0 + 1, len(values)):
-                if (values[k] >= 0 > ref) or (values[k] <= 0 < ref):
-                    root = self._root(lambda tt, tr=tr: self.guard(tr, self.ns(tt, sol.sol(tt))), samples[k - 1],
-                                      samples[k])
-                    if best is None or root < best[1]:
-                        best = (index, root)
-                    break
+            k = search.return_after_leaving(values, tr.direction, tol)
+            if k is not None:
+                root = search.root(lambda tt, tr=tr: self.guard(tr, self.ns(tt, sol.sol(tt))), samples[k - 1],
+                                   samples[k])
+                if best is None or root < best[1]:
+                    best = (index, root)
         return best
-
-    @staticmethod
-    def _root(f, a: float, b: float) -> float:
-        """The zero of ``f(t)`` between ``a`` and ``b`` (a bracket: a sign change or a zero at an end)."""
-        return float(brentq(f, a, b, xtol=1e-15, rtol=4 * np.finfo(float).eps))
 
     def _crossing_inside_steps(self, events, neutral, sol, t_start: float, t_limit: float, at_points=None,
                                cutoff: float = math.inf):
@@ -725,7 +525,7 @@ class _Run:
         for step, (a, b) in enumerate(zip(ends[:-1], ends[1:])):
             if not b > a:
                 continue
-            points = _sample_points(a, b, self.guard_samples + 2)
+            points = search.sample_points(a, b, self.guard_samples + 2)
             times = points.tolist()
             states = sol.step_states(step, points)   # the step's points in one call of its interpolant
             # and the guards there in one call, where they allow it: each event function's values as it gives them
@@ -733,26 +533,19 @@ class _Run:
             best = None
             for index, event in enumerate(events):
                 if rows is not None:
-                    seen = [_as_seen(event, t, row[event.slot]) for t, row in zip(times, rows)]
+                    seen = [search.as_seen(event, t, row[event.slot]) for t, row in zip(times, rows)]
                     values = [at_end.get(index, seen[0])] + seen[1:]
                 else:
                     start = at_end[index] if index in at_end else event(a, states[0])
                     values = [start] + [event(t, x) for t, x in zip(times[1:], states[1:])]
                 at_end[index] = values[-1]
-                for k in range(len(points) - 1):
-                    g0, g1 = values[k], values[k + 1]
-                    if not armed[index]:
-                        armed[index] = abs(g1) > self.guard_tol
-                        continue
-                    up = (g0 < 0 <= g1) or (g0 <= 0 < g1)
-                    down = (g0 > 0 >= g1) or (g0 >= 0 > g1)
-                    if up if event.direction > 0 else down if event.direction < 0 else (up or down):
-                        # a bracket from cutoff on holds a root the caller leaves to the solver's: not sought
-                        root = times[k] if times[k] >= cutoff else self._root(
-                            lambda tt, ev=event: ev(tt, sol.sol(tt)), times[k], times[k + 1])
-                        if best is None or root < best[1]:
-                            best = (index, root)
-                        break
+                k, armed[index] = search.first_crossing(values, event.direction, armed[index], self.guard_tol)
+                if k is not None:
+                    # a bracket from cutoff on holds a root the caller leaves to the solver's: not sought
+                    root = times[k] if times[k] >= cutoff else search.root(
+                        lambda tt, ev=event: ev(tt, sol.sol(tt)), times[k], times[k + 1])
+                    if best is None or root < best[1]:
+                        best = (index, root)
             if best is not None:
                 return best
         return None
@@ -787,11 +580,7 @@ class _Run:
         if a == t_start and abs(ga) <= self.guard_tol:
             return False  # re-armed guards do not trigger at the start instant
         gb = self.guard(tr, self.ns(b, dense(b)))
-        if tr.direction > 0:
-            return ga <= 0.0 <= gb and gb > ga
-        if tr.direction < 0:
-            return ga >= 0.0 >= gb and gb < ga
-        return (ga <= 0.0 <= gb or ga >= 0.0 >= gb) and ga != gb
+        return search.crossed(ga, gb, tr.direction)
 
     def record(self, sol) -> None:
         t, x = np.asarray(sol.t, dtype=float), np.asarray(sol.y, dtype=float).T
@@ -835,207 +624,3 @@ class _Run:
             raise Interrupted(self.trace) from interrupt
         return self.trace
 
-
-def _sample_points(a: float, b: float, n: int) -> np.ndarray:
-    """``np.linspace(a, b, n)`` (the same numbers: ``a + k (b - a) / (n - 1)``, then ``b`` itself) without its
-    cost in Python, at every step the checks inside the steps look into."""
-    points = np.arange(n) * ((b - a) / (n - 1)) + a
-    points[-1] = b
-    return points
-
-
-def _as_seen(event, t: float, value: float) -> float:
-    """``value`` of the guard (or invariant) behind ``event`` as the event function gives it at ``t``: a
-    re-armed guard is on its firing side at the segment's start, and zero counts as the firing side."""
-    if event.neutral and t == event.t_start:
-        return event.on_zero
-    return value if value != 0.0 else event.on_zero
-
-
-def _keyword_options(model: Automaton, span: float, solver: dict, guard_samples, events: dict, dt_out,
-                     progress) -> Options:
-    """The :class:`Options` of simulate's keywords: the solver's over the model's ``options`` and the defaults,
-    ``guard_samples`` over the model's and :data:`GUARD_SAMPLES`."""
-    resolved = SolverOptions.resolve(model.options, solver)
-    _check_steps(resolved, span, resolved.origins.get("max_step", "model option"))
-    samples = model.options.get("guard_samples", GUARD_SAMPLES) if guard_samples is None else guard_samples
-    return Options(resolved, EventOptions(guard_samples=samples, **events), dt_out, progress)
-
-
-def _check_steps(solver: SolverOptions, span: float, where: str) -> None:
-    """Refuse a max_step that forces more than MAX_STEPS steps over ``span`` seconds."""
-    fewest_steps = span / solver.max_step
-    if fewest_steps > MAX_STEPS:
-        raise SimulationError(f"{where} max_step={solver.max_step:g} s over {span:g} s takes at least "
-                              f"{fewest_steps:.3g} solver steps, more than {MAX_STEPS:,} (each is kept for the "
-                              f"dense output); give a max_step of at least {span / MAX_STEPS:.3g} s")
-
-
-def _initial_values(model: Automaton, initial: Mapping | None):
-    mode = model.initial_mode
-    state = dict(model.initial_state)
-    discrete = dict(model.discrete)
-    for key, value in (initial or {}).items():
-        if key in ("state", "discrete") and not isinstance(value, Mapping):
-            raise SimulationError(f"initial {key!r} must map names to values, got {value!r}")
-        if key == "mode":
-            if not isinstance(value, str) or value not in model.modes:
-                raise SimulationError(f"initial mode {value!r} is not a mode; choose one of {sorted(model.modes)}")
-            mode = value
-        elif key == "state":
-            for name, v in value.items():
-                if name not in model.states:
-                    raise SimulationError(f"initial state {name!r} is not a state; states are {list(model.states)}")
-                state[name] = _initial_number(name, v)
-        elif key == "discrete":
-            for name, v in value.items():
-                if name not in model.discrete:
-                    raise SimulationError(f"initial discrete {name!r} is not declared; discrete variables are "
-                                          f"{list(model.discrete)}")
-                discrete[name] = _initial_discrete(model, name, v)
-        elif key in model.states:
-            state[key] = _initial_number(key, value)
-        elif key in model.discrete:
-            discrete[key] = _initial_discrete(model, key, value)
-        else:
-            raise SimulationError(f"initial value for {key!r}, which is neither 'mode', a state nor a discrete "
-                                  f"variable")
-    x0 = np.array([state.get(name, 0.0) for name in model.states], dtype=float)
-    return mode, x0, discrete
-
-
-def _initial_number(name: str, value) -> float:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
-        raise SimulationError(f"initial value of state {name!r} must be a number, got {value!r}")
-    try:
-        number = float(value)
-    except OverflowError:   # an int too large for a float is a number, not finite
-        raise SimulationError(f"initial value of state {name!r} must be a finite number, got {value!r}") from None
-    if not math.isfinite(number):
-        raise SimulationError(f"initial value of state {name!r} must be a finite number, got {value!r}")
-    return number
-
-
-def _initial_discrete(model, name: str, value):
-    try:
-        return cast_like(model.discrete[name], value, name)
-    except (TypeError, ValueError, OverflowError) as exc:
-        raise SimulationError(f"initial value of discrete variable {name!r}: {exc}") from None
-
-
-def _param_value(template, value, name: str):
-    """``value`` for parameter ``name`` in the kind of its declared value (number, bool or vector)."""
-    if isinstance(template, bool):
-        if not isinstance(value, (bool, np.bool_)):
-            raise SimulationError(f"parameter {name!r} is a bool (true/false), got {value!r}")
-        return bool(value)
-    if isinstance(template, (int, float)):
-        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
-            raise SimulationError(f"parameter {name!r} must be a number, got {value!r}")
-        try:
-            number = float(value)
-        except OverflowError:
-            raise SimulationError(f"parameter {name!r} is too large for a float") from None
-        if number != number:
-            raise SimulationError(f"parameter {name!r} cannot be nan (no comparison holds for it); inf is allowed")
-        return number
-    try:
-        vector = np.asarray(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError, OverflowError):
-        raise SimulationError(f"parameter {name!r} must be a list of numbers, got {value!r}") from None
-    if len(template) and len(vector) != len(template):   # a list declared empty is one to be given, any length
-        raise SimulationError(f"parameter {name!r} is a list of {len(template)} numbers, got {len(vector)}")
-    if np.isnan(vector).any():
-        raise SimulationError(f"parameter {name!r} cannot hold nan; inf is allowed")
-    return list(vector)
-
-
-def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Mapping | None = None,
-             t0: float = 0.0, method: str | None = None, rtol: float | None = None, atol: float | None = None,
-             max_step: float | None = None, first_step: float | None = None, dt_out: float | None = None,
-             max_events: int = 100_000, zeno_events: int = 50, zeno_window: float = 1e-6, max_chain: int = 100,
-             guard_tol: float = 1e-9, simultaneous_tol: float = 1e-9, guard_samples: int | None = None,
-             progress: bool = False, allow_modules=(), options: Options | None = None) -> Trace:
-    """Simulate a hybrid automaton from ``t0`` to ``t_end``.
-
-    Parameters
-    ----------
-    model : Automaton or path
-        A model, or the path of a YAML model to load.
-    t_end : float
-        End time (s).
-    params : dict, optional
-        Parameter values overriding the model's.
-    initial : dict, optional
-        ``{"mode": ..., "state": {...}, "discrete": {...}}``, or flat
-        ``{name: value}`` for states and discrete variables.
-    method, rtol, atol, max_step, first_step
-        Passed to :func:`scipy.integrate.solve_ivp`; defaults come from the
-        model's ``options`` and then ``DOP853``, ``1e-10``, ``1e-12``.
-    dt_out : float, optional
-        Record samples on a uniform grid (plus event instants) instead of the
-        solver's steps.
-    max_events, zeno_events, zeno_window, max_chain, guard_tol, simultaneous_tol
-        Limits and tolerances of the event semantics (``docs/framework.md``).
-    guard_samples : int, optional
-        Points inside each solver step at which every guard is also checked, so that a guard crossing zero
-        twice within one step is not lost (the solver itself compares signs at step ends only); default the
-        model's ``options`` and then ``GUARD_SAMPLES``; 0 checks step ends only.
-    progress : bool
-        Show a tqdm progress bar over simulated time.
-    options : Options, optional
-        All the settings above at once (:class:`hybrid.engine.Options`); the keywords of the solver, the
-        events, ``dt_out`` and ``progress`` are then not read.
-
-    Returns
-    -------
-    Trace
-
-    Raises
-    ------
-    SimulationError
-        Arguments no run can take (checked before it starts).
-    Interrupted
-        Ctrl-C during the run: a KeyboardInterrupt whose ``trace`` holds the run up to it.
-
-    Examples
-    --------
-    >>> from hybrid import load_model
-    >>> m = load_model("m.yaml", text="states: [x]\\nmodes: {a: {flow: {x: '-x'}}}\\n"
-    ...                "initial: {mode: a, state: {x: 1}}")
-    >>> tr = simulate(m, 1.0)
-    >>> round(float(tr.final_state["x"]), 9) == round(float(np.exp(-1.0)), 9)
-    True
-    """
-    if isinstance(model, (str, Path)):
-        from ..loader import load_model
-        model = load_model(model, allow_modules=allow_modules)
-    if not isinstance(model, Automaton):
-        raise SimulationError(f"model must be an Automaton or a path, got {type(model).__name__}")
-    if not (is_number(t0) and math.isfinite(t0)):
-        # nan passed every comparison's 'else': the run 'completed' at t = nan with no event
-        raise SimulationError(f"t0 must be a finite number of seconds, got {t0!r}")
-    if not (is_number(t_end) and math.isfinite(t_end)) or t_end < t0:
-        raise SimulationError(f"t_end must be a finite number >= t0={t0}, got {t_end!r}")
-    merged = dict(model.params)
-    for key, value in (params or {}).items():
-        if key not in model.params:
-            raise SimulationError(f"unknown parameter {key!r}; parameters are {sorted(model.params)}")
-        merged[key] = _param_value(model.params[key], value, key)
-    if options is None:
-        options = _keyword_options(model, t_end - t0, dict(method=method, rtol=rtol, atol=atol, max_step=max_step,
-                                                           first_step=first_step), guard_samples, dict(
-            max_events=max_events, zeno_events=zeno_events, zeno_window=zeno_window, max_chain=max_chain,
-            guard_tol=guard_tol, simultaneous_tol=simultaneous_tol), dt_out, progress)
-    elif not isinstance(options, Options):
-        raise SimulationError(f"options must be a hybrid.engine.Options, got {type(options).__name__}")
-    else:
-        _check_steps(options.solver, t_end - t0, "option")
-    if options.dt_out is not None:
-        try:
-            check_grid(t_end - t0, options.dt_out, "dt_out")
-        except ValueError as exc:
-            raise SimulationError(str(exc)) from None
-    mode, x0, discrete = _initial_values(model, initial)
-    run = _Run(model, t_end, merged, options, t0=t0, mode=mode, x0=x0, discrete=discrete)
-    return run.run()

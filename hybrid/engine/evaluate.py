@@ -1,0 +1,220 @@
+"""How the run evaluates the model at a point: namespaces, compiled programs and their points, the flow,
+the guards and the invariant.
+
+:class:`Evaluation` is the part of a run (:class:`~hybrid.engine.run._Run`) that evaluates: the flow and the
+watched guards by the mode's compiled programs (:mod:`hybrid.compiled`), the rest, and any point where a
+program fails, the interpreted way with a namespace, whose errors name the function that failed
+(:class:`UserFunctionError`).  The last few namespaces and points are kept, so that the flow and the guards
+evaluated at one point share what was computed there.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+
+from ..compiled import Point
+from ..model import Transition
+
+#: namespaces (and points) kept for the points evaluated again (a step's end after DOP853's dense output)
+KEPT_NAMESPACES = 8
+
+
+class UserFunctionError(Exception):
+    """An exception raised inside a model function, with where it happened and the instant of the evaluation
+    (``t``: often a trial point of the solver's step, after the last accepted state)."""
+
+    def __init__(self, where: str, error: Exception, t: float | None = None):
+        self.where, self.error, self.t = where, error, t
+        at = "" if t is None else f" (evaluated at t={t:.10g})"
+        super().__init__(f"{where}: {type(error).__name__}: {error}{at}")
+
+
+def _vector(value) -> np.ndarray:
+    return np.asarray(value, dtype=float).reshape(-1)
+
+
+def _call(function, ns, where: str, convert=None):
+    """``function(ns)``, then ``convert`` of its value; any error of either is a :class:`UserFunctionError`
+    naming ``where`` (a flow that returns an integer too large for a float, or a vector for a scalar, must
+    end the run with a status, not a traceback)."""
+    try:
+        value = function(ns)
+        return value if convert is None else convert(value)
+    except UserFunctionError:
+        raise
+    except Exception as exc:  # a user's function may raise anything
+        raise UserFunctionError(where, exc, getattr(ns, "t", None)) from exc
+
+
+def _sign_value(value) -> float:
+    """A guard's or an invariant's value as a float; a truth value (a Python function's condition, x > 1) is
+    an error: true and false are 1 and 0, on one side of zero, and the solver sees no crossing between them."""
+    if isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"gave {bool(value)}, a truth value; it must be a number whose sign the solver watches "
+                        f"(x - 1, not x > 1)")
+    return float(value)
+
+
+def _signed(function, ns, where: str, what: str) -> float:
+    """A guard's or an invariant's value, whose sign the solver watches: nan has no sign, so the solver would
+    see no crossing there and lose the event (or the violation); it is an error."""
+    value = _call(function, ns, where, _sign_value)
+    if value != value:
+        raise UserFunctionError(where, FloatingPointError(
+            f"the {what} is nan: it must be a number wherever the solver evaluates it, in every state the "
+            f"mode can reach within a step (±inf is allowed: it has a side)"), ns.t)
+    return value
+
+
+class Evaluation:
+    """The evaluation of the model at points of a run; the run sets ``model``, ``params``, ``mode``, ``d``,
+    ``trace`` (for its cache), ``_kept_ns``, ``_kept_points`` and ``_state_index``."""
+
+    # -- evaluation ----------------------------------------------------------
+    def ns(self, t, x, mode=None, d=None):
+        """The namespace at ``(t, x)`` in ``mode`` with discrete values ``d`` (the current ones by default).
+
+        The last few are kept: the solver evaluates the flow at the end of each step and then every guard
+        there (DOP853 evaluates the flow at three more points for its dense output in between), and the
+        root checks evaluate several guards at one point, so these share one namespace, and each signal is
+        computed once per point (the namespace caches what it computes)."""
+        mode = mode or self.mode
+        d = self.d if d is None else d
+        x = np.asarray(x, dtype=float)
+        key = (mode, float(t), x.tobytes(), id(d))
+        kept = self._kept_ns.get(key)
+        if kept is not None and kept[0] is d:   # holding d keeps its id from being reused
+            return kept[1]
+        ns = self.model.namespace(mode, t, x.copy(), d, self.params, self.trace.cache)   # its own x: it may be used again
+        if len(self._kept_ns) >= KEPT_NAMESPACES:
+            del self._kept_ns[next(iter(self._kept_ns))]
+        self._kept_ns[key] = (d, ns)
+        return ns
+
+    def _point(self, t, y):
+        """A function giving the namespace at ``(t, y)``, made on its first call (a program asks for it once per
+        Python function it reads, often not at all)."""
+        made = []
+
+        def namespace():
+            if not made:
+                made.append(self.ns(t, y))
+            return made[0]
+        return namespace
+
+    def _compiled_point(self, t: float, y, x: list):
+        """A function giving the :class:`~hybrid.compiled.Point` at ``(t, y)`` (``x``: y as floats) for the
+        Python functions that take one, made on first use and kept like the namespaces, so that the flow and
+        the guards evaluated at one point share what the functions derived there."""
+        made = []
+
+        def point():
+            if not made:
+                key = (self.mode, t, y.tobytes(), id(self.d))
+                kept = self._kept_points.get(key)
+                if kept is None or kept[0] is not self.d:
+                    kept = (self.d, Point(t, x, self.params, self.d, self.trace.cache, self._state_index))
+                    if len(self._kept_points) >= KEPT_NAMESPACES:
+                        del self._kept_points[next(iter(self._kept_points))]
+                    self._kept_points[key] = kept
+                made.append(kept[1])
+            return made[0]
+        return point
+
+    def flow(self, t, y):
+        """The derivative at ``(t, y)`` in the current mode: by the mode's compiled program, or the interpreted
+        way (:meth:`flow_interpreted`) where the program raises or gives a value that is not a finite number,
+        so that errors are reported as the interpreted way reports them."""
+        program = self.model.program(("flow", self.mode), self.mode, None)
+        if program is not None:
+            t = float(t)
+            try:
+                x = y.tolist()
+                values = [float(v) for v in program(t, x, self.params, self.d, self._point(t, y),
+                                                    self._compiled_point(t, y, x))]
+            except Exception:   # noqa: BLE001 - the interpreted way says what it was
+                values = None
+            if values is not None and all(map(math.isfinite, values)):
+                return np.array(values)
+        return self.flow_interpreted(t, y)
+
+    def flow_interpreted(self, t, y):
+        mode = self.model.modes[self.mode]
+        ns = self.ns(t, y)
+        if isinstance(mode.flow, Mapping):
+            out = np.zeros(len(self.model.states))
+            for i, state in enumerate(self.model.states):
+                fn = mode.flow.get(state)
+                if fn is not None:
+                    out[i] = _call(fn, ns, f"mode {mode.name!r} flow of {state!r}", float)
+        else:
+            out = _call(mode.flow, ns, f"mode {mode.name!r} flow", _vector)
+            if out.shape != (len(self.model.states),):
+                raise UserFunctionError(f"mode {mode.name!r} flow",
+                                        ValueError(f"returned {out.size} values for {len(self.model.states)} states"), t)
+        if not np.isfinite(out).all():   # the method: np.all dispatches through Python at every evaluation
+            bad = [s for s, v in zip(self.model.states, out) if not np.isfinite(v)]
+            raise UserFunctionError(f"mode {mode.name!r} flow", FloatingPointError(f"non-finite derivative of {bad}"), t)
+        return out
+
+    def watched_values(self, guards, invariant: bool):
+        """A function ``values(t, y)``: the values of ``guards`` (then of the mode's invariant when
+        ``invariant``) at a point, each a float whose sign the solver watches, by the mode's compiled program
+        (evaluated once per point, however many event functions ask), or the interpreted way where it fails."""
+        mode = self.model.modes[self.mode]
+        key = ("watched", self.mode, tuple(tr.name for tr in guards), invariant)
+        targets = [tr.guard for tr in guards] + ([mode.invariant] if invariant else [])
+        program = self.model.program(key, self.mode, targets)
+        memo: dict = {}   # {(t, y's bytes): values} of the last point, or of the points of one step (prime)
+
+        def interpreted(t, y):
+            ns = self.ns(t, y)
+            values = [self.guard(tr, ns) for tr in guards]
+            return values + ([self.invariant(mode, ns)] if invariant else [])
+
+        def values(t, y):
+            t = float(t)
+            key = (t, y.tobytes())
+            found = memo.get(key)
+            if found is not None:
+                return found
+            if program is not None:
+                try:
+                    x = y.tolist()
+                    found = program(t, x, self.params, self.d, self._point(t, y), self._compiled_point(t, y, x))
+                    if any(type(v) is bool or isinstance(v, np.bool_) for v in found):
+                        found = None   # a truth value: the interpreted way says why it is no guard
+                    else:
+                        found = [float(v) for v in found]
+                        if any(v != v for v in found):
+                            found = None
+                except Exception:   # noqa: BLE001 - the interpreted way says what it was
+                    found = None
+            if found is None:
+                found = interpreted(t, y)
+            memo.clear()
+            memo[key] = found
+            return found
+
+        def at_points(ts, states):
+            """The values at the points ``ts`` (states one row each) in one call, a list per point, where the
+            program allows it; None otherwise, or where one is nan (the interpreted way then reports it)."""
+            rows = None if program is None else program.at_points(ts, states, self.params, self.d)
+            if rows is None or any(v != v for row in rows for v in row):
+                return None
+            return rows
+
+        values.at_points = at_points
+        return values
+
+    def guard(self, tr: Transition, ns) -> float:
+        return _signed(tr.guard, ns, f"transition {tr.name!r} guard", "guard")
+
+    def invariant(self, mode, ns) -> float:
+        return _signed(mode.invariant, ns, f"mode {mode.name!r} invariant", "invariant")
+
+    def enabled(self, tr: Transition, ns) -> bool:
+        return tr.when is None or _call(tr.when, ns, f"transition {tr.name!r} when", bool)
