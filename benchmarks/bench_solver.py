@@ -5,7 +5,8 @@ Run:  python benchmarks/bench_solver.py
 For test 1 with dynamical sequencing and tests 2 and 3 with convex combination (the runs whose switching
 instants move most), prints for each solver setting the wall time, the solver steps and the largest
 difference of its switching instants from those of the runs' own settings (``vnav.runner.SOLVER``: RK45 at
-rtol 1e-7 with steps of at most 50 ms), all computed in this run.  A setting that takes fewer steps is only a
+rtol 1e-7 with steps of at most 50 ms) and from converged ones (DOP853 at rtol 1e-11, where tighter
+settings no longer move them), all computed in this run.  A setting that takes fewer steps is only a
 speed-up if it keeps the instants the study reports; the table shows which do.
 """
 
@@ -29,31 +30,37 @@ SETTINGS = {
     "RK45 1e-9, no max_step": {"max_step": math.inf, "rtol": 1e-9, "atol": 1e-11},
     "DOP853 1e-9, no max_step": {"method": "DOP853", "max_step": math.inf, "rtol": 1e-9, "atol": 1e-11},
     "DOP853 1e-11, no max_step": {"method": "DOP853", "max_step": math.inf, "rtol": 1e-11, "atol": 1e-13},
+    "RK45 1e-9, max_step 0.05 s": {"rtol": 1e-9, "atol": 1e-11},
 }
 
 
-def switches(trace):
-    return [(e.t, e.name) for e in trace.events]
+def shift(trace, other) -> str:
+    """The largest difference of the event instants of two runs with the same events."""
+    a, b = [(e.t, e.name) for e in trace.events], [(e.t, e.name) for e in other.events]
+    if [n for _, n in a] != [n for _, n in b]:
+        return "other events"
+    return f"{max(abs(x[0] - y[0]) for x, y in zip(a, b)):.2e}"
 
 
 def main() -> int:
     warnings.simplefilter("ignore")
-    print(f"{'run':16s} {'setting':28s} {'wall [s]':>9s} {'steps':>6s} {'max |t_s - default| [s]':>24s}")
+    print(f"{'run':16s} {'setting':28s} {'wall [s]':>9s} {'steps':>6s} {'max |t_s - default| [s]':>24s} "
+          f"{'max |t_s - converged| [s]':>26s}")
     for name, strategy in RUNS:
         path = ROOT / "models" / "scenarios" / f"{name}.yaml"
         start = time.perf_counter()
         _, default = run(path, strategy)
         wall = time.perf_counter() - start
         steps = sum(len(s.t) for s in default.segments)
-        print(f"{name + ' ' + strategy:16s} {'default (vnav.runner.SOLVER)':28s} {wall:9.2f} {steps:6d} {'-':>24s}")
+        _, converged = run(path, strategy, **SETTINGS["DOP853 1e-11, no max_step"])
+        print(f"{name + ' ' + strategy:16s} {'default (vnav.runner.SOLVER)':28s} {wall:9.2f} {steps:6d} {'-':>24s} "
+              f"{shift(default, converged):>26s}")
         for label, options in SETTINGS.items():
             start = time.perf_counter()
             _, trace = run(path, strategy, **options)
             wall = time.perf_counter() - start
-            a, b = switches(trace), switches(default)
-            same = [n for _, n in a] == [n for _, n in b]
-            shift = f"{max(abs(x[0] - y[0]) for x, y in zip(a, b)):.2e}" if same else "other switches"
-            print(f"{'':16s} {label:28s} {wall:9.2f} {sum(len(s.t) for s in trace.segments):6d} {shift:>24s}")
+            print(f"{'':16s} {label:28s} {wall:9.2f} {sum(len(s.t) for s in trace.segments):6d} "
+                  f"{shift(trace, default):>24s} {shift(trace, converged):>26s}")
     return 0
 
 

@@ -305,6 +305,61 @@ class Trace:
                 values.append(fn(self.namespace(seg.mode, ti, xi, seg.discrete)))
         return np.array(values)
 
+    def sample(self, quantities, times) -> tuple[list, np.ndarray, list]:
+        """Several quantities at each of ``times``, in one pass: ``(segments, states, values)``, with the segment
+        and the state at each instant (:meth:`states_at`) and ``values[i]`` the list of quantity ``i``'s values.
+
+        A quantity is a name (a signal, an output of the mode in force, a state, a parameter, a discrete
+        variable or ``t``) or a model function ``f(ns)``.  They are evaluated together by one compiled program
+        per mode (:mod:`hybrid.compiled`; a function marked ``takes_points`` gets the point, no namespace is
+        made), and the interpreted way, with a namespace, at an instant where the program fails, so that the
+        values and the errors are those of :meth:`evaluate`.
+        """
+        from .compiled import Point, compilable
+        from .expressions import compile_expression
+        segments, states = self.states_at(times)
+        model, quantities = self.automaton, list(quantities)
+        index = {name: i for i, name in enumerate(model.states)}
+        names = tuple(q if isinstance(q, str) else f"<{id(q)}>" for q in quantities)
+        programs: dict = {}
+
+        def program(mode_name: str):
+            if mode_name not in programs:
+                mode = model.modes[mode_name]
+                derived = {**model.signals, **mode.outputs}
+                targets = [q if callable(q) else derived.get(q) or compile_expression(q) for q in quantities]
+                programs[mode_name] = (model.program(("sample", mode_name, names), mode_name, targets)
+                                       if all(compilable(f) for f in targets) else None)
+            return programs[mode_name]
+
+        interpreted = [q if callable(q) else (lambda ns, name=q: ns[name]) for q in quantities]
+        columns: list = [[] for _ in quantities]
+        for ti, seg, xi in zip(np.asarray(times, dtype=float).reshape(-1).tolist(), segments, states):
+            found, run = None, program(seg.mode)
+            if run is not None:
+                x = xi.tolist()
+                made: dict = {}
+
+                def namespace(seg=seg, ti=ti, xi=xi):
+                    if "ns" not in made:
+                        made["ns"] = self.namespace(seg.mode, ti, xi, seg.discrete)
+                    return made["ns"]
+
+                def point(seg=seg, ti=ti, x=x):
+                    if "point" not in made:
+                        made["point"] = Point(ti, x, self.params, seg.discrete, self.cache, index)
+                    return made["point"]
+                try:
+                    found = run(ti, x, self.params, seg.discrete, namespace, point)
+                except Exception:   # noqa: BLE001 - the interpreted way gives the value or the error
+                    found = None
+            if found is None:
+                ns = self.namespace(seg.mode, ti, xi, seg.discrete)
+                found = [f(ns) for f in interpreted]
+            for column, value in zip(columns, found):
+                column.append(value)
+        return segments, states, columns
+
     def resample(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """States on a uniform grid of step ``dt`` from the dense output."""
         if not is_number(dt) or not 0 < dt < math.inf:

@@ -182,3 +182,15 @@ initial: {mode: a, state: {x: 0}}
     # the instants the engine checks again the interpreted way, with a namespace (around the event)
     points, computed = len(helpers_models.COUNTS), sum(helpers_models.COUNTS.values())
     assert points > 100 and computed - points <= 2
+
+
+def test_trace_sample_gives_what_evaluate_gives_for_names_and_functions(automaton):
+    trace = simulate(automaton, 2.0, max_step=0.1)
+    times = np.linspace(0.0, 2.0, 41)
+    quantities = ["s1", "s2", "o1", "o2", "x", "a", "n", "t", lambda ns: ns["s1"] * ns["x"]]
+    segments, states, columns = trace.sample(quantities, times)
+    assert len(segments) == len(times) and states.shape == (len(times), 2)
+    for quantity, column in zip(quantities, columns):
+        assert np.allclose(np.asarray(column, dtype=float), trace.evaluate(quantity, times), rtol=1e-15, atol=0)
+    with pytest.raises(KeyError):   # a name the model lacks: the interpreted way's error
+        trace.sample(["nothing"], times[:2])

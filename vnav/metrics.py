@@ -121,6 +121,40 @@ def sample_grid(trace, dt, quantities: dict):
     return grid, states, [seg.mode for seg in segments], values
 
 
+def _grid(trace, dt):
+    if not (is_number(dt) and math.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt: the grid step must be a number of seconds > 0, got {dt!r}")
+    check_grid(trace.final_t - trace.segments[0].t0, dt, "dt")
+    return np.append(np.arange(trace.segments[0].t0, trace.final_t, dt), trace.final_t)
+
+
+def _grid_values(trace, dt, wanted):
+    """What the metrics and the figures read on the uniform grid, in one pass of ``Trace.sample`` (compiled,
+    with the robot's snapshot made once per instant): ``wanted`` among q̇ (``qdot``), (μ_occ, μ_coll)
+    (``mu``, nan without them), ``clearance``, ``occluded`` and (δ, α) (``path``)."""
+    from . import model as functions
+    grid = _grid(trace, dt)
+    has_mu = "mu_occ" in trace.automaton.signals and "mu_coll" in trace.automaton.signals
+    parts = {"qdot": ["qdot"], "mu": ["mu_occ", "mu_coll"] if has_mu else [], "clearance": ["clearance"],
+             "occluded": ["occluded"], "path": [functions.delta, functions.alpha]}
+    quantities = [q for name in wanted for q in parts[name]]
+    segments, states, columns = trace.sample(quantities, grid)
+    values, k = {}, 0
+    for name in wanted:
+        got = columns[k:k + len(parts[name])]
+        k += len(parts[name])
+        if name == "qdot":
+            values[name] = [np.asarray(v, dtype=float) for v in got[0]]
+        elif name == "mu":
+            values[name] = (list(zip(map(float, got[0]), map(float, got[1]))) if has_mu
+                            else [(math.nan, math.nan)] * len(grid))
+        elif name == "path":
+            values[name] = list(zip(got[0], got[1]))
+        else:
+            values[name] = [float(v) for v in got[0]]
+    return grid, states, [seg.mode for seg in segments], values
+
+
 def _control(ns):
     return np.asarray(ns["qdot"], dtype=float)
 
@@ -131,7 +165,7 @@ def _weights(ns):
 
 def _uniform(trace, dt=0.01):
     """Samples of t, state, q̇, mode and (μ_occ, μ_coll) on a uniform grid."""
-    grid, states, modes, values = sample_grid(trace, dt, {"qdot": _control, "mu": _weights})
+    grid, states, modes, values = _grid_values(trace, dt, ("qdot", "mu"))
     return grid, states, np.array(values["qdot"]), modes, np.array(values["mu"])
 
 
@@ -211,10 +245,7 @@ def on_envelope(delta, alpha, active, tolerance: float = XI0_TOLERANCE_M, alpha_
 def run_metrics(scenario, trace, strategy: str, dt: float = 0.01) -> dict:
     """The metrics of one run (see ``docs/results.md`` for their meaning)."""
     # one pass over the grid; its last point is the end of the run
-    grid, states, modes, values = sample_grid(trace, dt, {
-        "qdot": _control, "mu": _weights, "clearance": lambda ns: float(ns["clearance"]),
-        "occluded": lambda ns: float(ns["occluded"]), "path": lambda ns: ns["snap"].path[:2],
-    })
+    grid, states, modes, values = _grid_values(trace, dt, ("qdot", "mu", "clearance", "occluded", "path"))
     controls, mus = np.array(values["qdot"]), np.array(values["mu"])
     clearance, occluded = np.array(values["clearance"]), values["occluded"]
     delta, alpha = np.array(values["path"], dtype=float).T
