@@ -30,6 +30,7 @@ number, and reports what that gives: errors and their messages are those of the 
 from __future__ import annotations
 
 import ast
+import copy
 from collections.abc import Mapping
 
 import numpy as np
@@ -150,6 +151,49 @@ def _in_order(always, derived, lazy) -> list:
     return order
 
 
+def _loads(automaton, base) -> list:
+    """The assignments that read the states, parameters and discrete variables in ``base`` from the program's
+    arguments (``t`` is one; a constant such as ``pi`` is in the globals)."""
+    states = {name: i for i, name in enumerate(automaton.states)}
+    lines = []
+    for name in sorted(base):
+        if name in states:
+            lines.append(_assign(name, _item("_x", ast.Constant(states[name]))))
+        elif name in automaton.params:
+            lines.append(_assign(name, _item("_P", ast.Constant(name))))
+        elif name in automaton.discrete:
+            lines.append(_assign(name, _item("_D", ast.Constant(name))))
+    return lines
+
+
+def _derived_lines(derived, lazy, order, rename) -> list:
+    """A function per derived name read on a branch only (called where the branch is taken; its value kept for
+    the other places that read it), then an assignment per derived name read on every evaluation, in
+    ``order``."""
+    lines = []
+    branch_names = [name for name in sorted(lazy) if isinstance(derived[name], Expression)]
+    if branch_names:   # their values once computed, for the other places that read them: _M = {}
+        lines.append(_assign("_M", ast.Dict([], [])))
+    for name in branch_names:
+        # if 'name' not in _M: _M['name'] = <expression>
+        # return _M['name']
+        kept = ast.Subscript(ast.Name("_M", ast.Load()), ast.Constant(name), ast.Store())
+        body = [ast.If(ast.Compare(ast.Constant(name), [ast.NotIn()], [ast.Name("_M", ast.Load())]),
+                       [ast.Assign([kept], rename.visit(_body(derived[name])))], []),
+                ast.Return(_item("_M", ast.Constant(name)))]
+        lines.append(ast.FunctionDef(f"_L_{name}", _arguments(()), body, [], None))
+    for name in order:
+        function = derived[name]
+        if isinstance(function, Expression):
+            value = rename.visit(_body(function))
+        elif _by_point(function):
+            value = _point_call(f"_C_{name}")
+        else:
+            value = _item(_namespace_call(), ast.Constant(name))
+        lines.append(_assign(name, value))
+    return lines
+
+
 def _by_point(function) -> bool:
     """Is ``function`` a Python model function that takes a :class:`Point` (:func:`takes_points`)?"""
     return not isinstance(function, Expression) and getattr(_point_function(function), "takes_points", False)
@@ -174,7 +218,7 @@ def _arguments(names) -> ast.arguments:
 
 
 def _body(function: Expression) -> ast.expr:
-    import copy
+    """A copy of an expression's checked tree, to be rewritten into a program."""
     return copy.deepcopy(function.tree.body)
 
 
@@ -243,7 +287,6 @@ class Program:
 
     def __init__(self, automaton, mode, targets):
         self.targets = list(targets)
-        states = {name: i for i, name in enumerate(automaton.states)}
         derived = dict(automaton.signals)
         if mode is not None:
             derived.update(mode.outputs)
@@ -253,15 +296,6 @@ class Program:
         order = _in_order(always, derived, lazy)
         inlined = [*expressions, *(derived[n] for n in needed if isinstance(derived[n], Expression))]
         base = set().union(*(f.names for f in inlined)) - set(derived) if inlined else set()
-        lines = []
-        for name in sorted(base):
-            if name in states:
-                lines.append(_assign(name, _item("_x", ast.Constant(states[name]))))
-            elif name in automaton.params:
-                lines.append(_assign(name, _item("_P", ast.Constant(name))))
-            elif name in automaton.discrete:
-                lines.append(_assign(name, _item("_D", ast.Constant(name))))
-            # else t, or a constant (pi, e, inf) the globals have
         glb = dict(_GLOBALS)
         for name in needed:
             if _by_point(derived[name]):
@@ -269,19 +303,24 @@ class Program:
         rename = _Lazy({n for n in lazy if isinstance(derived[n], Expression)},
                        {n for n in lazy if not isinstance(derived[n], Expression)},
                        {n for n in needed if _by_point(derived[n])})
-        for name in sorted(lazy):   # a branch's derived names: functions called where the branch is taken
-            if isinstance(derived[name], Expression):
-                body = [ast.Return(rename.visit(_body(derived[name])))]
-                lines.append(ast.FunctionDef(f"_L_{name}", _arguments(()), body, [], None))
-        for name in order:
-            function = derived[name]
-            if isinstance(function, Expression):
-                value = rename.visit(_body(function))
-            elif _by_point(function):
-                value = _point_call(f"_C_{name}")
-            else:
-                value = _item(_namespace_call(), ast.Constant(name))
-            lines.append(_assign(name, value))
+        lines = (_loads(automaton, base) + _derived_lines(derived, lazy, order, rename)
+                 + [ast.Return(ast.Tuple(self._results(rename, glb), ast.Load()))])
+        arguments = _arguments(("t", "_x", "_P", "_D", "_N", "_Pt"))
+        self.tree = ast.fix_missing_locations(ast.Module([ast.FunctionDef("_program", arguments, lines, [], None)],
+                                                         []))
+        code = compile(self.tree, "<model program>", "exec")
+        exec(code, glb)  # noqa: S102 - the expressions' checked trees in a fixed frame, no builtins
+        self.function = glb["_program"]
+        #: the parameters and discrete variables it reads, which must be numbers for an evaluation at many
+        #: points (a list would be broadcast against the points)
+        self.scalars = tuple(sorted(n for n in base if n in automaton.params or n in automaton.discrete))
+        #: it can be evaluated at many points at once (:meth:`at_points`)
+        self.vectorizable = (not lazy and all(isinstance(f, Expression) for f in self.targets)
+                             and all(isinstance(derived[n], Expression) for n in order)
+                             and all(elementwise(f.tree.body) for f in inlined))
+
+    def _results(self, rename, glb) -> list:
+        """The expression of each target's value; the Python functions among them put in ``glb``."""
         results = []
         for k, target in enumerate(self.targets):
             if target is None:
@@ -294,20 +333,7 @@ class Program:
             else:
                 glb[f"_T{k}"] = target
                 results.append(ast.Call(ast.Name(f"_T{k}", ast.Load()), [_namespace_call()], []))
-        lines.append(ast.Return(ast.Tuple(results, ast.Load())))
-        tree = ast.Module([ast.FunctionDef("_program", _arguments(("t", "_x", "_P", "_D", "_N", "_Pt")), lines, [], None)],
-                          [])
-        self.tree = ast.fix_missing_locations(tree)
-        code = compile(self.tree, "<model program>", "exec")
-        exec(code, glb)  # noqa: S102 - the expressions' checked trees in a fixed frame, no builtins
-        self.function = glb["_program"]
-        #: the parameters and discrete variables it reads, which must be numbers for an evaluation at many
-        #: points (a list would be broadcast against the points)
-        self.scalars = tuple(sorted(n for n in base if n in automaton.params or n in automaton.discrete))
-        #: it can be evaluated at many points at once (:meth:`at_points`)
-        self.vectorizable = (not lazy and all(isinstance(f, Expression) for f in self.targets)
-                             and all(isinstance(derived[n], Expression) for n in order)
-                             and all(elementwise(f.tree.body) for f in inlined))
+        return results
 
     @property
     def source(self) -> str:

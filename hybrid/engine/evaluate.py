@@ -94,7 +94,7 @@ class Evaluation:
         self._kept_ns[key] = (d, ns)
         return ns
 
-    def _point(self, t, y):
+    def _namespace_maker(self, t, y):
         """A function giving the namespace at ``(t, y)``, made on its first call (a program asks for it once per
         Python function it reads, often not at all)."""
         made = []
@@ -105,7 +105,7 @@ class Evaluation:
             return made[0]
         return namespace
 
-    def _compiled_point(self, t: float, y, x: list):
+    def _point_maker(self, t: float, y, x: list):
         """A function giving the :class:`~hybrid.compiled.Point` at ``(t, y)`` (``x``: y as floats) for the
         Python functions that take one, made on first use and kept like the namespaces, so that the flow and
         the guards evaluated at one point share what the functions derived there."""
@@ -133,8 +133,8 @@ class Evaluation:
             t = float(t)
             try:
                 x = y.tolist()
-                values = [float(v) for v in program(t, x, self.params, self.d, self._point(t, y),
-                                                    self._compiled_point(t, y, x))]
+                values = [float(v) for v in program(t, x, self.params, self.d, self._namespace_maker(t, y),
+                                                    self._point_maker(t, y, x))]
             except Exception:   # noqa: BLE001 - the interpreted way says what it was
                 values = None
             if values is not None and all(map(math.isfinite, values)):
@@ -184,7 +184,7 @@ class Evaluation:
             if program is not None:
                 try:
                     x = y.tolist()
-                    found = program(t, x, self.params, self.d, self._point(t, y), self._compiled_point(t, y, x))
+                    found = program(t, x, self.params, self.d, self._namespace_maker(t, y), self._point_maker(t, y, x))
                     if any(type(v) is bool or isinstance(v, np.bool_) for v in found):
                         found = None   # a truth value: the interpreted way says why it is no guard
                     else:

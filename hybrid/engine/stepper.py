@@ -4,7 +4,7 @@
 events — the same solver classes, the same sign test at step ends (``find_active_events``), the same
 Brent root on the step's interpolant (``xtol = rtol = 4 eps``) — without its per-call set-up, and it
 keeps what the checks inside the steps need: each step's own interpolant, so that a step's sample
-points are evaluated in one call (:meth:`Segment.states`), not one search of the whole solution each.
+points are evaluated in one call (:meth:`Integration.step_states`), not one search of the whole solution each.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ ROOT_TOL = 4 * np.finfo(float).eps
 
 
 @dataclass
-class Segment:
+class Integration:
     """What :func:`integrate` returns, with the fields of solve_ivp's result that the engine reads.
 
     Attributes
@@ -69,7 +69,7 @@ def solver_class(method):
     return METHODS[method] if isinstance(method, str) else method
 
 
-def integrate(fun, t0: float, y0, t_stop: float, events, options: dict) -> Segment:
+def integrate(fun, t0: float, y0, t_stop: float, events, options: dict) -> Integration:
     """Integrate ``y' = fun(t, y)`` from ``t0`` to ``t_stop``, ending at the first root of a terminal event.
 
     Parameters
@@ -82,7 +82,7 @@ def integrate(fun, t0: float, y0, t_stop: float, events, options: dict) -> Segme
 
     Returns
     -------
-    Segment
+    Integration
     """
     options = dict(options)
     method = solver_class(options.pop("method", "RK45"))
@@ -120,7 +120,7 @@ def integrate(fun, t0: float, y0, t_stop: float, events, options: dict) -> Segme
             ys.append(y)
     messages = {0: "The solver successfully reached the end of the integration interval.",
                 1: "A termination event occurred."}
-    return Segment(np.array(ts), np.vstack(ys).T, status, messages.get(status, message), ended, interpolants,
+    return Integration(np.array(ts), np.vstack(ys).T, status, messages.get(status, message), ended, interpolants,
                    alt_segment=method in (BDF, LSODA))
 
 
