@@ -222,6 +222,24 @@ def _body(function: Expression) -> ast.expr:
     return copy.deepcopy(function.tree.body)
 
 
+def once(make):
+    """A function giving ``make()``, called on its first call only (a program asks for the point's namespace
+    or :class:`Point` once per Python function it reads, often not at all).
+
+    >>> calls = []
+    >>> value = once(lambda: calls.append(1) or len(calls))
+    >>> value(), value(), calls
+    (1, 1, [1])
+    """
+    made = []
+
+    def value():
+        if not made:
+            made.append(make())
+        return made[0]
+    return value
+
+
 def takes_points(function):
     """Mark a Python model function as one that may be called with a :class:`Point` instead of a namespace:
     it reads only states, parameters, discrete variables and ``t`` by name (``v["x"]``, ``"name" in v``),

@@ -315,21 +315,22 @@ class Trace:
         made), and the interpreted way, with a namespace, at an instant where the program fails, so that the
         values and the errors are those of :meth:`evaluate`.
         """
-        from .compiled import Point, compilable
+        from .compiled import Point, Program, compilable, once
         from .expressions import compile_expression
         segments, states = self.states_at(times)
         model, quantities = self.automaton, list(quantities)
         index = {name: i for i, name in enumerate(model.states)}
-        names = tuple(q if isinstance(q, str) else f"<{id(q)}>" for q in quantities)
-        programs: dict = {}
+        programs: dict = {}   # for this call only: the quantities may be functions made for it
 
         def program(mode_name: str):
             if mode_name not in programs:
                 mode = model.modes[mode_name]
                 derived = {**model.signals, **mode.outputs}
                 targets = [q if callable(q) else derived.get(q) or compile_expression(q) for q in quantities]
-                programs[mode_name] = (model.program(("sample", mode_name, names), mode_name, targets)
-                                       if all(compilable(f) for f in targets) else None)
+                try:
+                    programs[mode_name] = Program(model, mode, targets) if all(map(compilable, targets)) else None
+                except Exception:   # noqa: BLE001 - what cannot be compiled is evaluated the interpreted way
+                    programs[mode_name] = None
             return programs[mode_name]
 
         interpreted = [q if callable(q) else (lambda ns, name=q: ns[name]) for q in quantities]
@@ -338,17 +339,8 @@ class Trace:
             found, run = None, program(seg.mode)
             if run is not None:
                 x = xi.tolist()
-                made: dict = {}
-
-                def namespace(seg=seg, ti=ti, xi=xi):
-                    if "ns" not in made:
-                        made["ns"] = self.namespace(seg.mode, ti, xi, seg.discrete)
-                    return made["ns"]
-
-                def point(seg=seg, ti=ti, x=x):
-                    if "point" not in made:
-                        made["point"] = Point(ti, x, self.params, seg.discrete, self.cache, index)
-                    return made["point"]
+                namespace = once(lambda: self.namespace(seg.mode, ti, xi, seg.discrete))
+                point = once(lambda: Point(ti, x, self.params, seg.discrete, self.cache, index))
                 try:
                     found = run(ti, x, self.params, seg.discrete, namespace, point)
                 except Exception:   # noqa: BLE001 - the interpreted way gives the value or the error

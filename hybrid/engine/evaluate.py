@@ -15,7 +15,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from ..compiled import Point
+from ..compiled import Point, once
 from ..model import Transition
 
 #: namespaces (and points) kept for the points evaluated again (a step's end after DOP853's dense output)
@@ -69,6 +69,19 @@ def _signed(function, ns, where: str, what: str) -> float:
     return value
 
 
+def _kept(store: dict, key, d, make):
+    """``store[key]``'s value, else ``make()`` kept there (the oldest dropped beyond KEPT_NAMESPACES); ``d``,
+    the discrete values whose ``id`` is in ``key``, is held with it so that the id is not reused."""
+    kept = store.get(key)
+    if kept is not None and kept[0] is d:
+        return kept[1]
+    value = make()
+    if len(store) >= KEPT_NAMESPACES:
+        del store[next(iter(store))]
+    store[key] = (d, value)
+    return value
+
+
 class Evaluation:
     """The evaluation of the model at points of a run; the run sets ``model``, ``params``, ``mode``, ``d``,
     ``trace`` (for its cache), ``_kept_ns``, ``_kept_points`` and ``_state_index``."""
@@ -84,45 +97,19 @@ class Evaluation:
         mode = mode or self.mode
         d = self.d if d is None else d
         x = np.asarray(x, dtype=float)
-        key = (mode, float(t), x.tobytes(), id(d))
-        kept = self._kept_ns.get(key)
-        if kept is not None and kept[0] is d:   # holding d keeps its id from being reused
-            return kept[1]
-        ns = self.model.namespace(mode, t, x.copy(), d, self.params, self.trace.cache)   # its own x: it may be used again
-        if len(self._kept_ns) >= KEPT_NAMESPACES:
-            del self._kept_ns[next(iter(self._kept_ns))]
-        self._kept_ns[key] = (d, ns)
-        return ns
+        return _kept(self._kept_ns, (mode, float(t), x.tobytes(), id(d)), d,
+                     lambda: self.model.namespace(mode, t, x.copy(), d, self.params, self.trace.cache))   # its own x
 
-    def _namespace_maker(self, t, y):
-        """A function giving the namespace at ``(t, y)``, made on its first call (a program asks for it once per
-        Python function it reads, often not at all)."""
-        made = []
-
-        def namespace():
-            if not made:
-                made.append(self.ns(t, y))
-            return made[0]
-        return namespace
-
-    def _point_maker(self, t: float, y, x: list):
-        """A function giving the :class:`~hybrid.compiled.Point` at ``(t, y)`` (``x``: y as floats) for the
-        Python functions that take one, made on first use and kept like the namespaces, so that the flow and
-        the guards evaluated at one point share what the functions derived there."""
-        made = []
+    def _run_program(self, program, t: float, y):
+        """``program``'s values at ``(t, y)``, giving it the point's namespace and
+        :class:`~hybrid.compiled.Point` (each made on the program's first request, and kept like the
+        namespaces, so that the flow and the guards at one point share what was computed there)."""
+        x = y.tolist()
 
         def point():
-            if not made:
-                key = (self.mode, t, y.tobytes(), id(self.d))
-                kept = self._kept_points.get(key)
-                if kept is None or kept[0] is not self.d:
-                    kept = (self.d, Point(t, x, self.params, self.d, self.trace.cache, self._state_index))
-                    if len(self._kept_points) >= KEPT_NAMESPACES:
-                        del self._kept_points[next(iter(self._kept_points))]
-                    self._kept_points[key] = kept
-                made.append(kept[1])
-            return made[0]
-        return point
+            return _kept(self._kept_points, (self.mode, t, y.tobytes(), id(self.d)), self.d,
+                         lambda: Point(t, x, self.params, self.d, self.trace.cache, self._state_index))
+        return program(t, x, self.params, self.d, once(lambda: self.ns(t, y)), once(point))
 
     def flow(self, t, y):
         """The derivative at ``(t, y)`` in the current mode: by the mode's compiled program, or the interpreted
@@ -132,9 +119,7 @@ class Evaluation:
         if program is not None:
             t = float(t)
             try:
-                x = y.tolist()
-                values = [float(v) for v in program(t, x, self.params, self.d, self._namespace_maker(t, y),
-                                                    self._point_maker(t, y, x))]
+                values = [float(v) for v in self._run_program(program, t, y)]
             except Exception:   # noqa: BLE001 - the interpreted way says what it was
                 values = None
             if values is not None and all(map(math.isfinite, values)):
@@ -168,7 +153,7 @@ class Evaluation:
         key = ("watched", self.mode, tuple(tr.name for tr in guards), invariant)
         targets = [tr.guard for tr in guards] + ([mode.invariant] if invariant else [])
         program = self.model.program(key, self.mode, targets)
-        memo: dict = {}   # {(t, y's bytes): values} of the last point, or of the points of one step (prime)
+        memo: dict = {}   # {(t, y's bytes): values} of the last point (the event functions ask in turn)
 
         def interpreted(t, y):
             ns = self.ns(t, y)
@@ -183,8 +168,7 @@ class Evaluation:
                 return found
             if program is not None:
                 try:
-                    x = y.tolist()
-                    found = program(t, x, self.params, self.d, self._namespace_maker(t, y), self._point_maker(t, y, x))
+                    found = self._run_program(program, t, y)
                     if any(type(v) is bool or isinstance(v, np.bool_) for v in found):
                         found = None   # a truth value: the interpreted way says why it is no guard
                     else:
