@@ -1,8 +1,9 @@
 """The ``hybrid`` command: check, simulate and draw models.
 
-Exit codes: 0 ok, 1 model error (``FILE:LINE:COL: message`` lines on
-stderr), 2 usage error, 3 the run stopped with status ``error`` (a model
-function failed; the outputs asked for are written all the same).
+Exit codes: 0 ok (the run ended as the model made it end: ``completed``, a terminal mode, ``zeno``), 1 model
+error (``FILE:LINE:COL: message`` lines on stderr), 2 usage error, 3 the engine could not finish the run (a
+status of :data:`FAULTS`: a model function failed, the solver failed, a limit was hit; the outputs asked for
+are written all the same), 4 (vnav) a mission that did not succeed, 130 Ctrl-C.
 """
 
 from __future__ import annotations
@@ -13,25 +14,32 @@ import math
 import sys
 import warnings
 
+from .engine.options import MAX_STEPS
 from .errors import Interrupted, ModelError, SimulationError
 from .model import ModelWarning, is_number
 from .outputs import FIGURE_SUFFIXES, OutputError, check_outputs, write_or_rescue
 
-#: exit code of a run that stopped with status 'error'
+#: exit code of a run the engine could not finish (a status of FAULTS)
 RUN_ERROR = 3
+#: the statuses of a run the engine stopped short of what the model says: a failure or a limit, not an outcome
+FAULTS = frozenset({"error", "solver_failed", "step_limit", "chain", "max_events", "invariant_violated"})
+#: exit code of ``vnav run`` / ``vnav compare`` when a mission did not succeed (collision, timeout, Remark-1 stop)
+MISSION_FAILED = 4
 #: the exit code of a run stopped by Ctrl-C (its outputs written), as a shell gives a process SIGINT ended
 INTERRUPTED = 130
 
 
-def exit_code(written, trace=None) -> int:
+def exit_code(written, trace=None, failed: bool = False) -> int:
     """A command's exit code once its run is over: 2 if one of its outputs had to be rescued (``written``:
-    one bool per output), else 130 if ``trace`` was interrupted (Ctrl-C), 3 if it stopped with status 'error',
-    else 0."""
+    one bool per output), else 130 if ``trace`` was interrupted (Ctrl-C), 3 if it stopped with a status of
+    :data:`FAULTS`, 4 if ``failed`` (a mission that did not succeed), else 0."""
     if not all(written):
         return 2
     if trace is not None and trace.status == "interrupted":
         return INTERRUPTED
-    return RUN_ERROR if trace is not None and trace.status == "error" else 0
+    if trace is not None and trace.status in FAULTS:
+        return RUN_ERROR
+    return MISSION_FAILED if failed else 0
 
 #: numpy writes an .npz archive to NAME.npz whatever NAME ends with: the name must say .npz
 SIMULATE_OUTPUTS = {"--json": False, "--csv": False, "--npz": (".npz",), "--plot": FIGURE_SUFFIXES}
@@ -117,7 +125,7 @@ def cmd_simulate(args) -> int:
     try:
         trace = simulate(model, args.t_end, params=params, initial=initial, method=args.method, rtol=args.rtol,
                          atol=args.atol, max_step=args.max_step, dt_out=args.dt_out, progress=args.progress,
-                         guard_samples=args.guard_samples)
+                         guard_samples=args.guard_samples, max_steps=args.max_steps, max_events=args.max_events)
     except Interrupted as stopped:   # Ctrl-C: the outputs of the run up to it are written all the same
         trace = stopped.trace
     writers = {"--json": trace.to_json, "--csv": trace.to_csv, "--npz": trace.to_npz, "--plot": trace.plot}
@@ -211,9 +219,17 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--npz", metavar="OUT", help="write the samples as NumPy NPZ")
     sim.add_argument("--plot", metavar="OUT", help="plot the states with mode bands (PNG, SVG, PDF)")
     sim.add_argument("--method", help="solve_ivp method (default DOP853)")
-    sim.add_argument("--rtol", type=float)
-    sim.add_argument("--atol", type=float)
-    sim.add_argument("--max-step", type=float)
+    sim.add_argument("--rtol", type=float, help="relative tolerance of the solver (default: the model's options, "
+                                                 "else 1e-10)")
+    sim.add_argument("--atol", type=float, help="absolute tolerance (default: the model's options, else 1e-12)")
+    sim.add_argument("--max-step", type=float, help="the longest solver step, s (default: the model's options, "
+                                                    "else none)")
+    sim.add_argument("--max-steps", type=whole_number(1, "--max-steps expects a whole number of steps"),
+                     default=MAX_STEPS, metavar="N", help=f"solver steps the run may take in all; past them it "
+                                                          f"stops with status step_limit, outputs written "
+                                                          f"(default {MAX_STEPS:,})")
+    sim.add_argument("--max-events", type=whole_number(1, "--max-events expects a whole number of events"),
+                     default=100_000, metavar="N", help="events the run may take (default 100,000)")
     sim.add_argument("--guard-samples", type=whole_number(0, "expects a whole number"), metavar="N",
                      help="points inside each solver step where every guard is checked too (default 10; 0: step "
                           "ends only)")

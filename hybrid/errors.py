@@ -9,6 +9,27 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 
+#: longest quoted value in a message: a 2.7 MB list quoted whole would bury the message that names it
+SHOWN_CHARS = 80
+#: longest message line: past it the middle is left out (a backstop for text that quotes user input)
+MESSAGE_CHARS = 1000
+
+
+def elide(value, limit: int = SHOWN_CHARS) -> str:
+    """``repr(value)`` for a message, its end left out past ``limit`` characters (with how much was left)."""
+    text = repr(value)
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit - 20]}... ({len(text):,} characters)"
+
+
+def _bounded(message: str) -> str:
+    if len(message) <= MESSAGE_CHARS:
+        return message
+    half = MESSAGE_CHARS // 2
+    return f"{message[:half]} ... [{len(message) - 2 * half:,} characters left out] ... {message[-half:]}"
+
+
 @dataclass(frozen=True)
 class Location:
     """A place in a source file (1-based line and column; line 0: the file as a whole, which is written
@@ -41,9 +62,9 @@ class ModelError(HybridError):
 
     def __init__(self, message: str | None = None, location: Location | None = None,
                  diagnostics: list[tuple[Location, str]] | None = None):
-        diags = list(diagnostics or [])
+        diags = [(loc, _bounded(str(msg))) for loc, msg in diagnostics or []]
         if message is not None:
-            diags.insert(0, (location or Location(), message))
+            diags.insert(0, (location or Location(), _bounded(message)))
         self.diagnostics = diags
         super().__init__("\n".join(f"{loc}: {msg}" for loc, msg in diags))
 
@@ -59,7 +80,7 @@ class SimulationError(HybridError):
 class Interrupted(KeyboardInterrupt):
     """Ctrl-C during :func:`hybrid.simulate`: a KeyboardInterrupt (a script stops as it would), carrying the
     run up to the interrupt as ``trace`` (status ``interrupted``): the segments and events completed before
-    it; the segment under way is lost (the solver keeps no partial solution)."""
+    it, the segment under way up to its last completed solver step."""
 
     def __init__(self, trace):
         super().__init__(f"simulation interrupted: {trace.message}")

@@ -26,6 +26,7 @@ from pathlib import Path
 import networkx as nx
 
 from .model import Automaton, Transition
+from .outputs import atomic_path, write_text
 
 ARROWS = {1: "↑", -1: "↓", 0: "↕"}
 
@@ -178,7 +179,11 @@ def to_graphml(automaton: Automaton, path, run=None) -> None:
         graph.add_edge(source, target, key=key, name=tr.name, label=transition_label(tr),
                        guard=_source(tr.guard) if tr.guard is not None else "",
                        priority=int(tr.priority), firings=int(firings.get(key, 0)))
-    nx.write_graphml(graph, path)
+    if hasattr(path, "write"):   # a stream
+        nx.write_graphml(graph, path)
+        return
+    with atomic_path(path) as temporary:
+        nx.write_graphml(graph, temporary)
 
 
 def render(automaton: Automaton, path, fmt: str | None = None, run=None, resets: bool = True) -> str:
@@ -192,8 +197,9 @@ def render(automaton: Automaton, path, fmt: str | None = None, run=None, resets:
         raise ValueError(f"render writes svg or png, not {fmt!r}")
     dot = shutil.which("dot")
     if dot:
-        subprocess.run([dot, f"-T{fmt}", "-o", str(path)], input=to_dot(automaton, run, resets).encode(),
-                       check=True, capture_output=True)
+        with atomic_path(path) as temporary:
+            subprocess.run([dot, f"-T{fmt}", "-o", str(temporary)], input=to_dot(automaton, run, resets).encode(),
+                           check=True, capture_output=True)
         return "graphviz"
     # without Graphviz the layout is a circle: drop the resets from crowded graphs to keep labels legible
     _render_matplotlib(automaton, path, fmt, run, resets and automaton.graph.number_of_edges() <= 8)
@@ -234,7 +240,8 @@ def _render_matplotlib(automaton, path, fmt, run, resets):
     ax.set_axis_off()
     ax.set_title(automaton.name)
     fig.tight_layout()
-    fig.savefig(path, format=fmt, dpi=150)
+    with atomic_path(path) as temporary:
+        fig.savefig(temporary, format=fmt, dpi=150)
     plt.close(fig)
 
 
@@ -248,7 +255,7 @@ def export(automaton: Automaton, path, fmt: str, run=None) -> str:
         if stream:
             path.write(text.encode("utf-8"))
         else:
-            Path(path).write_text(text, encoding="utf-8")
+            write_text(path, text)
     elif fmt == "graphml":
         to_graphml(automaton, path, run)
     elif fmt in ("svg", "png"):

@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import difflib
 import math
+import sys
 import warnings
 from pathlib import Path
 from typing import Any
 
-from .errors import Location, ModelError
+from .errors import Location, ModelError, elide
 from .expressions import ExpressionError, compile_expression, is_reference, resolve_callable, trusted_modules
 from .model import DIRECTIONS, Automaton, Mode, Transition, is_number, solver_option_problem
 from .yamlsource import LocatedDict, LocatedList, as_name, description_problem, kind_of, load_yaml
@@ -35,6 +36,9 @@ class _Unreadable:
 
     def __call__(self, ns):  # pragma: no cover - a model with one is never built
         raise ModelError("this expression did not compile")
+
+
+_FLOAT_MAX = sys.float_info.max
 
 
 class _Reader:
@@ -111,7 +115,7 @@ class _Reader:
         if value is None:
             return None
         if not is_number(value):
-            self.error(self.where(container, key), f"{what} must be a number, got {value!r}")
+            self.error(self.where(container, key), f"{what} must be a number, got {elide(value)}")
             return None
         try:
             number = float(value)
@@ -119,7 +123,7 @@ class _Reader:
             number = math.inf
         if number != number or (math.isinf(number) and not infinite):
             self.error(self.where(container, key), f"{what} must be a {'number' if infinite else 'finite number'}, "
-                                                   f"got {value!r}")
+                                                   f"got {elide(value)}")
             return None
         return number
 
@@ -130,9 +134,14 @@ class _Reader:
             isinstance(value, list) and all(is_number(v) for v in value))
         if not ok:
             self.error(self.where(container, key), f"{what} '{key}' must be a number, a bool or a list of numbers, "
-                                                   f"got {value!r}")
+                                                   f"got {elide(value)}")
             return 0.0
-        if any(v != v for v in (value if isinstance(value, list) else [value])):
+        items = value if isinstance(value, list) else [value]
+        if any(isinstance(v, int) and not isinstance(v, bool) and abs(v) > _FLOAT_MAX for v in items):
+            self.error(self.where(container, key), f"{what} '{key}': an integer past the range of floats "
+                                                   f"(+-{_FLOAT_MAX:.3g}); write .inf for an unbounded value")
+            return 0.0
+        if any(v != v for v in items):
             self.error(self.where(container, key), f"{what} '{key}' cannot be .nan (no comparison holds for it); "
                                                    f".inf is allowed")
             return 0.0

@@ -20,7 +20,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .errors import Location, ModelError
+from .errors import Location, ModelError, elide
 from .expressions import CONSTANTS, FUNCTIONS, compile_expression
 
 DIRECTIONS = {"rising": 1, "falling": -1, "either": 0}
@@ -43,23 +43,23 @@ def solver_option_problem(key: str, value, classes: bool = True) -> str | None:
     OdeSolver class (from Python; a model file names one)."""
     if key == "method":
         if isinstance(value, str) or not classes:
-            return None if value in SOLVER_METHODS else f"must be one of {', '.join(SOLVER_METHODS)}, got {value!r}"
-        return None if isinstance(value, type) else f"must be a method name or an OdeSolver class, got {value!r}"
+            return None if value in SOLVER_METHODS else f"must be one of {', '.join(SOLVER_METHODS)}, got {elide(value)}"
+        return None if isinstance(value, type) else f"must be a method name or an OdeSolver class, got {elide(value)}"
     if key == "atol" and isinstance(value, (list, tuple, np.ndarray)):   # one per state
         values = np.asarray(value, dtype=float) if all(
             is_number(v) for v in np.ravel(value)) else None
         ok = values is not None and values.ndim == 1 and np.all(np.isfinite(values)) and np.all(values > 0)
-        return None if ok else f"must be a number > 0 or one per state, got {value!r}"
+        return None if ok else f"must be a number > 0 or one per state, got {elide(value)}"
     if not is_number(value):
-        return f"must be a number, got {value!r}"
+        return f"must be a number, got {elide(value)}"
     if key == "atol" and value == 0:   # solve_ivp takes it, then divides by the error scale of a state at zero
         return ("must be > 0: with 0 the error of a state that is zero is divided by zero (solve_ivp's first "
                 "step is then nan)")
     infinite_ok = key == "max_step"
     if not value > 0 or (value == float("inf") and not infinite_ok):
-        return f"must be a {'number' if infinite_ok else 'finite number'} > 0, got {value!r}"
+        return f"must be a {'number' if infinite_ok else 'finite number'} > 0, got {elide(value)}"
     if key == "rtol" and value < RTOL_FLOOR:
-        return f"must be at least {RTOL_FLOOR:.3g} (solve_ivp would raise it to that), got {value!r}"
+        return f"must be at least {RTOL_FLOOR:.3g} (solve_ivp would raise it to that), got {elide(value)}"
     return None
 
 
@@ -320,7 +320,7 @@ def cast_like(template: Any, value: Any, name: str):
             raise ValueError(f"vector {name!r} cannot take nan (element {int(np.flatnonzero(np.isnan(array))[0])})")
         return array
     if np.ndim(value) != 0:
-        raise ValueError(f"variable {name!r} holds one number, got a list of {np.size(value)}: {value!r}")
+        raise ValueError(f"variable {name!r} holds one number, got a list of {np.size(value)}: {elide(value)}")
     if isinstance(value, np.ndarray):
         value = value.item()
     if isinstance(template, bool):
@@ -328,14 +328,14 @@ def cast_like(template: Any, value: Any, name: str):
             return bool(value)
         if isinstance(value, (int, float, np.integer, np.floating)) and value in (0, 1):
             return value == 1
-        raise ValueError(f"boolean variable {name!r} takes true, false, 0 or 1, got {value!r}")
+        raise ValueError(f"boolean variable {name!r} takes true, false, 0 or 1, got {elide(value)}")
     if isinstance(template, int):
         if isinstance(value, (int, np.integer)):
             number = int(value)
         else:
             number = float(value)
             if not np.isfinite(number) or number != round(number):
-                raise ValueError(f"integer variable {name!r} cannot take {value!r}")
+                raise ValueError(f"integer variable {name!r} cannot take {elide(value)}")
             number = int(round(number))
         # an integer grows without bound in Python (c*c at every event would soon take all the memory)
         if not -2 ** 63 <= number < 2 ** 63:

@@ -10,10 +10,12 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import sys
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Iterator
 
 
 def json_text(data, indent: int = 2) -> str:
@@ -33,12 +35,67 @@ def json_text(data, indent: int = 2) -> str:
     return json.dumps(plain(data), indent=indent, allow_nan=False) + "\n"
 
 
+@contextmanager
+def atomic_path(path) -> Iterator[Path]:
+    """A temporary name beside ``path`` (same folder, same suffix, so writers that read the format from the
+    suffix still do) to write to; renamed onto ``path`` when the block ends normally, removed otherwise.  A
+    reader sees the old file or the whole new one, never an empty or half-written one, and an interrupted
+    write leaves the old file in place."""
+    path = Path(path)
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".part{path.suffix}",
+                                         dir=path.parent if str(path.parent) else ".")
+    os.close(handle)
+    temporary = Path(temporary)
+    try:
+        yield temporary
+        if temporary.exists():
+            os.chmod(temporary, 0o666 & ~_UMASK)   # mkstemp makes it 0600; a plain write would not
+        os.replace(temporary, path)
+    except BaseException:
+        temporary.unlink(missing_ok=True)
+        raise
+
+
+def _read_umask() -> int:
+    mask = os.umask(0)   # the only way to read it is to set it: done once, at import
+    os.umask(mask)
+    return mask
+
+
+_UMASK = _read_umask()
+
+
+def write_text(path, text: str) -> None:
+    """``text`` into ``path`` atomically (:func:`atomic_path`)."""
+    with atomic_path(path) as temporary:
+        temporary.write_text(text, encoding="utf-8")
+
+
 class OutputError(OSError):
     """An output path that cannot be written, named by its option."""
 
 
 #: what a figure file may end with (the formats matplotlib writes without extra software)
 FIGURE_SUFFIXES = (".png", ".svg", ".pdf", ".eps", ".ps", ".jpg", ".jpeg", ".tif", ".tiff", ".webp")
+
+
+#: what a name may hold to become part of a file name in an output folder: letters, digits and ``_ . + -``
+#: (no separator, no leading dot: neither ``/elsewhere`` nor ``..`` leave the folder, nor does a hidden file appear)
+FILE_NAME_RULE = "letters, digits and _ . + - only, not starting with a dot"
+_FILE_NAME = re.compile(r"[A-Za-z0-9_+\-][A-Za-z0-9_.+\-]*")
+
+
+def is_file_name(name) -> bool:
+    """Whether ``name`` may be used as (part of) a file name in an output folder (:data:`FILE_NAME_RULE`)."""
+    return isinstance(name, str) and len(name) <= 128 and _FILE_NAME.fullmatch(name) is not None
+
+
+def in_folder(folder, name: str) -> Path:
+    """``folder / name``, refused (ValueError) unless ``name`` is a plain file name (:func:`is_file_name`): a
+    file name made from a scenario's or a model's name never leaves the folder the user gave."""
+    if not is_file_name(name):
+        raise ValueError(f"{name!r} cannot name a file in {folder}: use {FILE_NAME_RULE}")
+    return Path(folder) / name
 
 
 def check_output(option: str, path, *, directory: bool = False, suffixes=None) -> None:
@@ -93,7 +150,8 @@ def write_or_rescue(option: str, path, write: Callable[[Path], None]) -> bool:
     path = Path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        write(path)
+        with atomic_path(path) as temporary:
+            write(temporary)
         return True
     except OSError as exc:
         handle, rescue = tempfile.mkstemp(prefix=f"{path.stem}-", suffix=path.suffix)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import matplotlib.pyplot as plt
 
+from .outputs import atomic_path
+
 
 def mode_colors(names):
     cmap = plt.get_cmap("tab10")
@@ -43,6 +45,7 @@ def plot_trace(trace, path=None, states=None, ax=None):
     axes[0].set_title(f"{trace.automaton.name} ({trace.status}, {len(trace.events)} events)")
     fig.tight_layout()
     if path is not None:
-        fig.savefig(path, dpi=150)
+        with atomic_path(path) as temporary:
+            fig.savefig(temporary, dpi=150)
         plt.close(fig)
     return fig

@@ -13,7 +13,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .model import Automaton, is_number
-from .outputs import json_text
+from .outputs import atomic_path, json_text, write_text
 
 
 def _plain(value: Any):
@@ -378,7 +378,7 @@ class Trace:
         }
 
     def to_json(self, path: str | Path) -> None:
-        Path(path).write_text(json_text(self.to_dict()))
+        write_text(path, json_text(self.to_dict()))
 
     def to_csv(self, path: str | Path) -> None:
         """One row per sample: t, mode, states, discrete variables (a vector one column per element,
@@ -389,7 +389,7 @@ class Trace:
                 columns += [(f"{name}[{i}]", name, i) for i in range(len(value))]
             else:
                 columns.append((name, name, None))
-        with open(path, "w", newline="") as handle:
+        with atomic_path(path) as temporary, open(temporary, "w", newline="") as handle:
             writer = csv.writer(handle)
             writer.writerow(["t", "mode", *self.state_names, *(header for header, _, _ in columns)])
             for seg in self.segments:
@@ -402,6 +402,11 @@ class Trace:
         discrete variable (a row per sample, a vector's elements in columns; ``discrete_names`` lists them),
         and the events' instants, names, sources and targets.  No array needs pickle to load."""
         mode_names = list(self.automaton.modes)
+        path = str(path) if str(path).endswith(".npz") else f"{path}.npz"   # where numpy would write it
+        with atomic_path(path) as temporary:
+            self._savez(temporary, mode_names)
+
+    def _savez(self, path, mode_names) -> None:
         discrete = {f"discrete_{name}": self.discrete(name) for name in self.automaton.discrete}
         np.savez(path, t=self.t, x=self.x, state_names=np.array(self.state_names),
                  discrete_names=np.array(list(self.automaton.discrete), dtype=str), **discrete,

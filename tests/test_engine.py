@@ -1052,17 +1052,19 @@ initial: {mode: a, state: {x: 0}}
 
 def test_ctrl_c_stops_a_script_as_a_keyboard_interrupt_that_carries_the_run_up_to_it():
     """A KeyboardInterrupt inside the solver's step (t > 2.5) left the caller with nothing; it is now
-    Interrupted (a KeyboardInterrupt) whose trace holds the segments and ticks completed before it."""
+    Interrupted (a KeyboardInterrupt) whose trace holds the segments and ticks completed before it, and the
+    segment under way up to its last completed step (past the tick at 2, before 2.5)."""
     from hybrid import Interrupted
     m = model(INTERRUPTED_MODEL, allow_modules=["helpers_models"])
     with pytest.raises(KeyboardInterrupt) as info:
         simulate(m, 10.0)
     assert isinstance(info.value, Interrupted)
     trace = info.value.trace
-    assert trace.status == "interrupted" and trace.final_t == 2.0, (trace.status, trace.final_t)
+    assert trace.status == "interrupted" and 2.0 < trace.final_t <= 2.5, (trace.status, trace.final_t)
     assert [e.t for e in trace.events] == [1.0, 2.0] and trace.final_discrete["n"] == 2
-    assert trace.at(1.5)[0] == pytest.approx(1.5, abs=1e-12) and trace.final_state["x"] == pytest.approx(2.0)
-    assert "interrupted (Ctrl-C) in mode 'a'; the trace holds the run up to t=2.0" == trace.message
+    assert trace.at(1.5)[0] == pytest.approx(1.5, abs=1e-12)
+    assert trace.final_state["x"] == pytest.approx(trace.final_t, abs=1e-12)   # x' = 1 from x(0) = 0
+    assert f"interrupted (Ctrl-C) in mode 'a'; the trace holds the run up to t={trace.final_t!r}" == trace.message
 
 
 def test_hybrid_simulate_writes_the_outputs_of_an_interrupted_run_and_exits_130(tmp_path, monkeypatch, capsys):
@@ -1077,5 +1079,5 @@ def test_hybrid_simulate_writes_the_outputs_of_an_interrupted_run_and_exits_130(
     run = json.loads(out.read_text())
     assert run["status"] == "interrupted" and [e["t"] for e in run["events"]] == [1.0, 2.0]
     rows = (tmp_path / "run.csv").read_text().splitlines()
-    assert float(rows[-1].split(",")[0]) == 2.0
+    assert float(rows[-1].split(",")[0]) == run["final"]["t"] and 2.0 < run["final"]["t"] <= 2.5
     assert "status: interrupted — interrupted (Ctrl-C)" in capsys.readouterr().out

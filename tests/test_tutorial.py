@@ -108,7 +108,7 @@ def test_part_2_commands_run_and_the_room_gives_what_the_page_says(scratch, caps
     assert names[0] == "occ" and m["switches"][0]["t"] == 0.0 and "coll_vs" in names and "coll_end" in names
     # the room as written: the two warnings of the page
     code, out, err = run_cli(compare[:3] + ["--t-end", "0.5"], capsys)
-    assert code == 0 and err == quoted_after("the run still goes ahead")
+    assert code == 4 and err == quoted_after("the run still goes ahead")
     # O3 moved as the page says: no warning, both arrive at the quoted times
     moved = blocks("yaml")[1].replace("{name: O3, x: 4.4, y: 0.9,", "{name: O3, x: 4.2, y: 1.6,")
     assert moved != blocks("yaml")[1]

@@ -17,7 +17,7 @@ def test_run_writes_metrics_figures_and_animation(tmp_path):
     code = main(["run", str(MODELS / "scenarios" / "test2.yaml"), "--strategy", "dynamical", "--t-end", "6",
                  "--json", str(out), "--plots", str(tmp_path / "figs"), "--animate", str(tmp_path / "a.gif"),
                  "--events", str(tmp_path / "events.json")])
-    assert code == 0
+    assert code == 4   # the mission did not succeed: it timed out
     m = json.loads(out.read_text())
     assert m["status"] == "timeout" and m["t_final_s"] == 6.0
     assert (tmp_path / "figs" / "test2_dynamical.png").read_bytes()[:4] == b"\x89PNG"
@@ -52,7 +52,7 @@ def test_sweep_runs_the_grid_in_order(tmp_path):
 def test_compare_runs_both_strategies(tmp_path):
     out = tmp_path / "both.json"
     assert main(["compare", str(MODELS / "scenarios" / "test1.yaml"), "--t-end", "5", "--json", str(out),
-                 "--plots", str(tmp_path)]) == 0
+                 "--plots", str(tmp_path)]) == 4  # a short run: timeout, exit 4
     table = json.loads(out.read_text())
     assert [m["strategy"] for m in table] == ["convex", "dynamical"]
     assert all(m["t_final_s"] == 5.0 for m in table)
@@ -62,7 +62,7 @@ def test_compare_runs_both_strategies(tmp_path):
 def test_run_with_the_sonar_ring_fires_it_every_40_ms(tmp_path):
     out, events = tmp_path / "m.json", tmp_path / "events.json"
     assert main(["run", str(MODELS / "scenarios" / "test1.yaml"), "--sonar", "0.01", "--t-end", "2",
-                 "--json", str(out), "--events", str(events)]) == 0
+                 "--json", str(out), "--events", str(events)]) == 4  # a short run: timeout, exit 4
     m = json.loads(out.read_text())
     assert m["sensing"] == "sonar" and m["sonar_noise_m"] == 0.01 and m["sonar_margin_m"] == pytest.approx(0.03)
     fired = [e["t"] for e in json.loads(events.read_text())["events"] if e["name"].startswith("sonar_fire")]
@@ -154,7 +154,7 @@ def test_run_set_and_solver_options_reach_the_run_and_are_recorded(tmp_path):
     scenario = str(MODELS.parent / "tests" / "scenarios" / "free.yaml")
     out = tmp_path / "m.json"
     assert main(["run", scenario, "--strategy", "vs", "--t-end", "10", "--set", "lambda_vs=0.3", "--rtol", "1e-9",
-                 "--json", str(out)]) == 0
+                 "--json", str(out)]) == 4  # a short run: timeout, exit 4
     m = json.loads(out.read_text())
     assert m["set"] == {"lambda_vs": 0.3} and m["solver"] == {"rtol": 1e-9}
     scene, trace = run(scenario, "vs", t_end=10.0, params={"lambda_vs": 0.3}, rtol=1e-9)
@@ -183,7 +183,7 @@ def test_compare_applies_a_parameter_of_one_strategy_to_that_strategy_only(tmp_p
     convex combination with it and dynamical sequencing as it is, and each row says what it was given."""
     out = tmp_path / "c.json"
     assert main(["compare", str(MODELS / "scenarios" / "test1.yaml"), "--t-end", "2", "--set", "leave_ramp_s=3",
-                 "--json", str(out)]) == 0
+                 "--json", str(out)]) == 4  # a short run: timeout, exit 4
     convex, dynamical = json.loads(out.read_text())
     assert (convex["strategy"], convex["set"]) == ("convex", {"leave_ramp_s": 3.0})
     assert (dynamical["strategy"], dynamical["set"]) == ("dynamical", {})
@@ -221,9 +221,9 @@ def test_a_time_window_limits_the_time_plots_and_keeps_the_whole_trajectory(tmp_
 
 def test_vnav_run_and_compare_take_a_time_window_for_their_figures(tmp_path, capsys):
     scenario = str(MODELS / "scenarios" / "test1.yaml")
-    assert main(["run", scenario, "--t-end", "6", "--plots", str(tmp_path), "--time-window", "1", "5"]) == 0
+    assert main(["run", scenario, "--t-end", "6", "--plots", str(tmp_path), "--time-window", "1", "5"]) == 4  # timeout
     assert (tmp_path / "test1_dynamical.png").exists() and (tmp_path / "test1_dynamical.svg").exists()
-    assert main(["compare", scenario, "--t-end", "4", "--plots", str(tmp_path), "--time-window", "0", "3"]) == 0
+    assert main(["compare", scenario, "--t-end", "4", "--plots", str(tmp_path), "--time-window", "0", "3"]) == 4
     assert (tmp_path / "test1_compare.png").exists()
     # after the run's end: the metrics are kept, no figure, exit 2
     out = tmp_path / "late"
@@ -408,10 +408,11 @@ def test_vnav_run_stopped_by_ctrl_c_writes_the_metrics_and_figures_of_the_run_up
     assert code == 130
     metrics = json.loads(out.read_text())
     assert metrics["status"] == "interrupted" and metrics["success"] is False
-    # the run up to the last completed segment: the occlusion avoidance of 0-3.8 s; the segment from its end
-    # (visual servoing, until collision avoidance at 11.5 s) was under way at t = 6 s
+    # the run up to the last completed solver step: the occlusion avoidance of 0-3.8 s, then the visual
+    # servoing under way at t = 6 s (until collision avoidance at 11.5 s) up to its last step before 6 s
     assert [s["name"] for s in metrics["switches"]] == ["occ", "occ_end_D0"]
-    assert metrics["t_final_s"] == metrics["switches"][-1]["t"] and 3.0 < metrics["t_final_s"] < 6.0
+    assert metrics["switches"][-1]["t"] < metrics["t_final_s"] <= 6.0
+    assert 6.0 - metrics["t_final_s"] <= 0.05 + 1e-9   # within a step (vnav's max_step) of the interrupt
     assert (tmp_path / "figs" / "test1_dynamical.png").exists()
     assert "interrupted" in capsys.readouterr().out
 

@@ -9,8 +9,8 @@ import warnings
 from pathlib import Path
 
 from hybrid import Interrupted, SimulationError
-from hybrid.cli import RUN_ERROR, exit_code, run_command, whole_number
-from hybrid.outputs import check_outputs, json_text, write_or_rescue
+from hybrid.cli import FAULTS, RUN_ERROR, exit_code, run_command, whole_number
+from hybrid.outputs import check_outputs, in_folder, json_text, write_or_rescue
 
 from .runner import MODELS, SOLVER, STRATEGIES, CONTROLLERS
 from .study import SCENARIOS
@@ -18,16 +18,21 @@ from .sweep import MAX_RUNS, default_jobs
 
 
 def _write_json(option, path, data) -> bool:
-    return write_or_rescue(option, path, lambda p: p.write_text(json_text(data)))
+    return write_or_rescue(option, path, lambda p: p.write_text(json_text(data), encoding="utf-8"))
 
 
 def _summary(m: dict) -> str:
     rms = m["rms_delta_ca_m"]
     sensing = "" if m["sensing"] != "sonar" else f" sonar={m['sonar_noise_m']:g}m"
     return (f"{m['scenario']:8s} {m['strategy']:10s} sampled={m['sampled_s']:<4g}{sensing} {m['status']:22s} "
-            f"success={m['success']!s:5s} t={m['t_final_s']:6.1f}s clearance={m['min_clearance_m']:.3f}m "
+            f"success={m['success']!s:5s} t={m['t_final_s']:6.1f}s clearance={_metres(m['min_clearance_m'])} "
             f"error={m['final_feature_error_px']:.2f}px max_jump={m['max_control_jump']:.2e} "
             f"rms_delta={'-' if rms is None else f'{rms:.3f}'}m manoeuvres={m['manoeuvres']}")
+
+
+def _metres(value) -> str:
+    """A distance of the summary lines; ``-`` where there is none (no obstacle in the room)."""
+    return "-" if value is None else f"{value:.3f}m"
 
 
 def _check_times(args) -> None:
@@ -114,14 +119,14 @@ def cmd_run(args) -> int:
 
         def write():
             for ext in ("png", "svg"):
-                figure_run(scenario, samples, args.strategy, out / f"{scenario.name}_{args.strategy}.{ext}",
+                figure_run(scenario, samples, args.strategy, in_folder(out, f"{scenario.name}_{args.strategy}.{ext}"),
                            time_window=args.time_window)
             print(f"figures in {out}/")
         written.append(_figures(write))
     if args.animate:
         animate(scenario, trace, args.animate)
         print(f"animation: {args.animate}")
-    return exit_code(written, trace)
+    return exit_code(written, trace, failed=not metrics["success"])
 
 
 def cmd_compare(args) -> int:
@@ -150,10 +155,13 @@ def cmd_compare(args) -> int:
         out.mkdir(parents=True, exist_ok=True)
 
         def write():
-            figure_compare(scenario, runs, out / f"{scenario.name}_compare.png", time_window=args.time_window)
-            print(f"figure: {out / f'{scenario.name}_compare.png'}")
+            path = in_folder(out, f"{scenario.name}_compare.png")
+            figure_compare(scenario, runs, path, time_window=args.time_window)
+            print(f"figure: {path}")
         written.append(_figures(write))
-    return exit_code(written, interrupted)
+    faults = [runs[row["strategy"]] for row in table if runs[row["strategy"]].status in FAULTS]
+    return exit_code(written, interrupted or (faults[0] if faults else None),
+                     failed=not all(row["success"] for row in table))
 
 
 def cmd_reproduce(args) -> int:
@@ -273,7 +281,7 @@ def cmd_sweep(args) -> int:
             print(f"error: {row['scenario']} {row['strategy']} {setting}: {row['message']}", file=sys.stderr)
             continue
         print(f"{row['scenario']:8s} {row['strategy']:10s} {setting:30s} {row['status']:22s} "
-              f"success={row['success']!s:5s} t={row['t_final_s']:6.1f}s clearance={row['min_clearance_m']:.3f}")
+              f"success={row['success']!s:5s} t={row['t_final_s']:6.1f}s clearance={_metres(row['min_clearance_m'])}")
     if len(rows) > 1:
         for line in _sweep_summary(rows):
             print(line)

@@ -252,7 +252,7 @@ def run_metrics(scenario, trace, strategy: str, dt: float = 0.01) -> dict:
     final_seg = trace.segments[-1]
     ns_final = trace.namespace(final_seg.mode, final_seg.t1, final_seg.x[-1], final_seg.discrete)
     final_error = float(ns_final["feature_error_px"])
-    collision = bool(np.min(clearance) <= 0.0 or trace.final_mode == "collided")
+    collision = bool((scenario.obstacles and np.min(clearance) <= 0.0) or trace.final_mode == "collided")
     occlusion = bool(np.any(np.array(occluded) > 0))
     if trace.final_mode in TERMINALS:
         status = TERMINALS[trace.final_mode]
@@ -287,7 +287,8 @@ def run_metrics(scenario, trace, strategy: str, dt: float = 0.01) -> dict:
         "message": trace.message,
         "collision": collision,
         "occlusion": occlusion,
-        "min_clearance_m": float(np.min(clearance)),
+        # null in a room without obstacles: there is no distance to report (the model's 1e3 is a stand-in)
+        "min_clearance_m": float(np.min(clearance)) if scenario.obstacles else None,
         "final_feature_error_px": final_error,
         "t_final_s": float(trace.final_t),
         "switches": jumps,
@@ -332,6 +333,7 @@ def agreement(reference: dict, other: dict) -> dict:
         "max_switch_dt_s": (max((abs(a["t"] - b["t"]) for a, b in zip(ref_sw, oth_sw)), default=0.0)
                             if same_switches else None),
         "t_final_dt_s": abs(reference["t_final_s"] - other["t_final_s"]),
-        "min_clearance_dm": abs(reference["min_clearance_m"] - other["min_clearance_m"]),
+        "min_clearance_dm": (None if reference["min_clearance_m"] is None or other["min_clearance_m"] is None
+                             else abs(reference["min_clearance_m"] - other["min_clearance_m"])),
         "path_length_dm": abs(reference["path_length_m"] - other["path_length_m"]),
     }

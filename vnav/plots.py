@@ -10,6 +10,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Circle, Polygon
 
+from hybrid.outputs import atomic_path
+
 from .metrics import XI0_ALPHA_RAD, XI0_TOLERANCE_M, _uniform, active_controller, is_switch
 
 COLORS = {"vs": "#1f77b4", "oa": "#2ca02c", "ca": "#d62728", "blend": "#9467bd", "start": "0.5",
@@ -89,7 +91,8 @@ def _time_axis(ax, window):
 def _finish(fig, path):
     fig.tight_layout()
     if path:
-        fig.savefig(path, dpi=130)
+        with atomic_path(path) as temporary:
+            fig.savefig(temporary, dpi=130)
         plt.close(fig)
     return fig
 
@@ -330,6 +333,7 @@ def animate(scenario, trace, path, fps=15, speedup=4.0):
         return [line, title, *patches]
 
     anim = FuncAnimation(fig, update, frames=len(grid), blit=False)
-    anim.save(path, writer=PillowWriter(fps=fps))
+    with atomic_path(path) as temporary:
+        anim.save(temporary, writer=PillowWriter(fps=fps))
     plt.close(fig)
     return Path(path)

@@ -9,6 +9,8 @@ from __future__ import annotations
 import platform
 from pathlib import Path
 
+from hybrid.outputs import write_text
+
 from .study import (ALONG_XI0, APPROACH_CLEARANCES, APPROACH_T_END, GAIN_STUDY, HEAD_ON_SHOWN, HEAD_ON_T_END,
                     ON_XI0, STIFF_GAINS, STRATEGIES, VARIANTS, setting)
 
@@ -664,4 +666,4 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
     for st, text in graphs.items():
         lines += [f"### {st} (`models/vnav_{st}.yaml`, [SVG]({figures}/graph_{st}.svg))", "", "```mermaid",
                   text.rstrip(), "```", ""]
-    (docs / "results.md").write_text("\n".join(lines) + "\n")
+    write_text(docs / "results.md", "\n".join(lines) + "\n")

@@ -13,7 +13,8 @@ import numpy as np
 from hybrid import ModelWarning, load_model, simulate
 from hybrid.model import is_number
 
-from .scenario import SCENARIO_PARAMS, SEED_RULE, Scenario, is_seed, load_scenario
+from .scenario import SCENARIO_PARAMS, SEED_RULE, SETTINGS as SCENARIO_SETTINGS, Scenario, is_seed, load_scenario, \
+    with_settings
 from .system import DEFAULT_GAINS, NON_NEGATIVE_GAINS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -124,7 +125,25 @@ def check_params(params, model, path) -> None:
         hints = [f"{name!r}" + (f" (did you mean {close[0]!r}?)" if (close := difflib.get_close_matches(
             name, list(model.params), n=1)) else "") for name in unknown]
         raise ValueError(f"{', '.join(hints)}: not a parameter of {Path(path).name}")
+    derived = sorted(set(params or {}) & DERIVED)
+    if derived:
+        raise ValueError(f"{', '.join(map(repr, derived))}: made from the scenario ({DERIVED_FROM}); change the "
+                         f"scenario file instead")
     check_values(params)
+
+
+#: model parameters computed from a scenario's sections, which a value alone cannot replace consistently
+DERIVED = {"landmark", "s_star", "z_star", "obstacles"}
+DERIVED_FROM = "its landmark, goal and obstacles sections"
+
+
+def split_settings(scenario: Scenario, params: dict | None) -> tuple[Scenario, dict]:
+    """``params`` split into the scenario's own settings (geometry, camera, envelopes), applied to
+    ``scenario`` and checked as its file is (:func:`vnav.scenario.with_settings`), and the other model
+    parameters."""
+    params = dict(params or {})
+    own = {name: params.pop(name) for name in list(params) if name in SCENARIO_SETTINGS}
+    return with_settings(scenario, own), params
 
 
 #: model parameters of the run's settings that take only some numbers: (what they must be, the test)
@@ -180,12 +199,13 @@ def run(scenario: Scenario | str | Path, strategy: str = "dynamical", *, sampled
         scenario = load_scenario(scenario)
     path = strategy_model(strategy) if model_path is None else model_path
     model = load(path)
+    check_params(params, model, path)
+    scenario, params = split_settings(scenario, params)
     merged = scenario_params(scenario)
     merged["T_sample"] = float(sampled or 0.0)
     if scenario.sensing == "sonar" and "sonar_margin_m" in model.params:
         merged["sonar_margin_m"] = sonar_margin(scenario.sonar_noise, model.params["sonar_margin_m"])
-    check_params(params, model, path)
-    merged.update(params or {})
+    merged.update(params)
     merged = {k: v for k, v in merged.items() if k in model.params}
     solver = dict(SOLVER)
     solver.update(ZENO)

@@ -16,11 +16,14 @@ from pathlib import Path
 
 import numpy as np
 
-from hybrid.errors import Location, ModelError
+from hybrid.errors import Location, ModelError, elide
+from hybrid.outputs import FILE_NAME_RULE, is_file_name
 from hybrid.yamlsource import LocatedDict, LocatedList, as_name, description_problem, kind_of, load_yaml
 
 from .camera import Camera, Landmark, project, visible
 from .robot import Geometry, camera_pose
+from hybrid.model import is_number
+
 from .system import DEFAULT_GAINS, NON_NEGATIVE_GAINS
 
 #: model parameters besides the gains that a scenario may set (``gains:``)
@@ -157,12 +160,21 @@ class _Fields:
                 return 0.0
             return float(default)
         value = mapping[key]
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            self.errors.append((self.where(mapping, key), f"{what}: '{key}' must be a number, got {value!r}"))
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(_float(value)):
+            self.errors.append((self.where(mapping, key), f"{what}: '{key}' must be a number, got "
+                                                          f"{elide(value)}"))
             return float(default or 0.0)
         if positive and value <= 0:
             self.errors.append((self.where(mapping, key), f"{what}: '{key}' must be positive, got {value!r}"))
         return float(value)
+
+
+def _float(value) -> float:
+    """A YAML number as a float, an integer past the floats' range as inf (float() raises for it)."""
+    try:
+        return float(value)
+    except OverflowError:
+        return math.inf if value > 0 else -math.inf
 
 
 def load_scenario(path: str | Path, text: str | None = None) -> Scenario:
@@ -199,20 +211,11 @@ def load_scenario(path: str | Path, text: str | None = None) -> Scenario:
     base = Geometry()
     geometry = Geometry(**{k: f.number(geo, k, "robot.geometry", getattr(base, k)) for k in
                            ("Dx", "Cx", "Cy", "camera_height", "body_radius")})
-    if geometry.Dx == 0:
-        f.errors.append((f.where(geo, "Dx"), "robot.geometry: Dx must not be 0 (J_r is singular, det J_r = Dx)"))
-    if geometry.body_radius < 0:
-        f.errors.append((f.where(geo, "body_radius"), f"robot.geometry: 'body_radius' must be >= 0 (0: a point "
-                                                      f"robot), got {geometry.body_radius:g}"))
-    if geometry.camera_height <= 0:
-        f.errors.append((f.where(geo, "camera_height"), f"robot.geometry: 'camera_height' is the camera's height "
-                                                        f"above the floor and must be positive, got "
-                                                        f"{geometry.camera_height:g}"))
 
     cam = f.section(data, "camera", required=False)
     f.unknown(cam, {"focal_px", "width_px"}, "camera")
-    camera = Camera(f.number(cam, "focal_px", "camera", Camera.focal_px, positive=True),
-                    f.number(cam, "width_px", "camera", Camera.width_px, positive=True))
+    camera = Camera(f.number(cam, "focal_px", "camera", Camera.focal_px),
+                    f.number(cam, "width_px", "camera", Camera.width_px))
 
     lm = f.section(data, "landmark")
     f.unknown(lm, {"x", "y", "height", "size", "facing_deg"}, "landmark")
@@ -234,14 +237,11 @@ def load_scenario(path: str | Path, text: str | None = None) -> Scenario:
     f.unknown(image, {"D_minus", "D_0", "D_plus"}, "envelopes.image_px")
     f.unknown(dist, {"d_minus", "d_0", "d_plus"}, "envelopes.distance_m")
     d = Envelopes()
-    envelopes = Envelopes(*(f.number(image, k, "envelopes.image_px", getattr(d, k), positive=True)
-                            for k in ("D_minus", "D_0", "D_plus")),
-                          *(f.number(dist, k, "envelopes.distance_m", getattr(d, k), positive=True)
-                            for k in ("d_minus", "d_0", "d_plus")))
-    if not envelopes.D_minus < envelopes.D_0 < envelopes.D_plus:
-        f.errors.append((f.where(env, "image_px"), "envelopes.image_px: need D_minus < D_0 < D_plus"))
-    if not envelopes.d_minus < envelopes.d_0 < envelopes.d_plus:
-        f.errors.append((f.where(env, "distance_m"), "envelopes.distance_m: need d_minus < d_0 < d_plus"))
+    envelopes = Envelopes(*(f.number(image, k, "envelopes.image_px", getattr(d, k)) for k in ("D_minus", "D_0", "D_plus")),
+                          *(f.number(dist, k, "envelopes.distance_m", getattr(d, k)) for k in ("d_minus", "d_0", "d_plus")))
+    sections = {"robot.geometry": geo, "camera": cam, "envelopes.image_px": image, "envelopes.distance_m": dist}
+    for section, key, message in setting_problems(geometry, camera, envelopes):
+        f.errors.append((f.where(sections[section], key), f"{section}: {message}"))
 
     obstacles = []
     raw = data.get("obstacles", []) or []
@@ -287,6 +287,9 @@ def load_scenario(path: str | Path, text: str | None = None) -> Scenario:
     seed = int(seed) if is_seed(seed) else 0
     t_end = f.number(data, "t_end", "scenario", 120.0, positive=True)
     name = f.name(data, Path(source).stem, "the scenario")
+    if "name" in data and not is_file_name(name):   # figures are named after it
+        f.errors.append((f.where(data, "name"), f"the scenario: 'name' {elide(name)} names its figure files; use "
+                                                f"{FILE_NAME_RULE}"))
     description, problem = data.get("description"), description_problem(data.get("description"))
     if problem:
         f.errors.append((f.where(data, "description"), problem))
@@ -298,6 +301,75 @@ def load_scenario(path: str | Path, text: str | None = None) -> Scenario:
                         description or "", source)
     _check_geometry(scenario, data, f)
     return scenario
+
+
+#: the settings of a scenario's robot, camera and envelopes that ``--set NAME=VALUE`` may change (a model
+#: parameter of the same name): their section, the dataclass field, and the rule each value must keep
+SETTINGS = {
+    "Dx": ("robot.geometry", "geometry"), "Cx": ("robot.geometry", "geometry"), "Cy": ("robot.geometry", "geometry"),
+    "camera_height": ("robot.geometry", "geometry"), "body_radius": ("robot.geometry", "geometry"),
+    "focal_px": ("camera", "camera"), "width_px": ("camera", "camera"),
+    **{k: ("envelopes.image_px", "envelopes") for k in ("D_minus", "D_0", "D_plus")},
+    **{k: ("envelopes.distance_m", "envelopes") for k in ("d_minus", "d_0", "d_plus")},
+}
+#: (name, test, what it must be): a value failing its test makes the camera or the robot meaningless
+#: (a focal length of 1e-300 px sees every point at the image centre and reports the goal reached at t = 0)
+RULES = (
+    ("Dx", lambda v: v != 0, "Dx must not be 0 (J_r is singular, det J_r = Dx)"),
+    ("body_radius", lambda v: v >= 0, "'body_radius' must be >= 0 (0: a point robot)"),
+    ("camera_height", lambda v: v > 0, "'camera_height' is the camera's height above the floor and must be positive"),
+    ("focal_px", lambda v: v >= 1, "'focal_px' is the focal length in pixels: at least 1 (a real camera's is "
+                                   "hundreds)"),
+    ("width_px", lambda v: v >= 2, "'width_px' is the image width in pixels: at least 2"),
+    *((k, lambda v: v > 0, f"'{k}' must be positive") for k in ("D_minus", "D_0", "D_plus", "d_minus", "d_0", "d_plus")),
+)
+
+
+def setting_problems(geometry: Geometry, camera: Camera, envelopes: Envelopes) -> list[tuple[str, str, str]]:
+    """``(section, field, message)`` for each value of the robot, the camera and the envelopes that breaks
+    :data:`RULES` or an order the envelopes need: the one check a scenario file and ``--set`` both go
+    through."""
+    parts = {"geometry": geometry, "camera": camera, "envelopes": envelopes}
+    problems = []
+    for name, test, rule in RULES:
+        section, part = SETTINGS[name]
+        value = getattr(parts[part], name)
+        if not test(value):
+            problems.append((section, name, f"{rule}, got {value:g}"))
+    e = envelopes
+    if not e.D_minus < e.D_0 < e.D_plus:
+        problems.append(("envelopes.image_px", "D_0", "need D_minus < D_0 < D_plus"))
+    elif e.D_plus >= camera.width_px / 2:
+        problems.append(("envelopes.image_px", "D_plus", f"D_plus ({e.D_plus:g} px) must be less than half the "
+                                                         f"image width ({camera.width_px / 2:g} px): no feature "
+                                                         f"could ever be out of the occlusion envelope"))
+    if not e.d_minus < e.d_0 < e.d_plus:
+        problems.append(("envelopes.distance_m", "d_0", "need d_minus < d_0 < d_plus"))
+    return problems
+
+
+def with_settings(scenario: Scenario, values: dict, origin: str = "--set") -> Scenario:
+    """``scenario`` with some of its :data:`SETTINGS` changed (``{"body_radius": 0.3}``), checked as the file's
+    values are: by :func:`setting_problems` and the start's checks (in view, outside every obstacle).  A
+    ValueError names ``origin`` and the value otherwise."""
+    if not values:
+        return scenario
+    changes: dict = {}
+    for name, value in values.items():
+        if not is_number(value) or not math.isfinite(value):
+            raise ValueError(f"{origin} {name}: must be a finite number, got {elide(value)}")
+        part = SETTINGS[name][1]
+        changes[part] = _replace(changes.get(part, getattr(scenario, part)), **{name: float(value)})
+    changed = _replace(scenario, **changes)
+    shown = " ".join(f"{n}={v:g}" for n, v in values.items())
+    problems = setting_problems(changed.geometry, changed.camera, changed.envelopes)
+    if problems:
+        raise ValueError("; ".join(f"{origin} {shown}: {section}: {message}" for section, _, message in problems))
+    try:
+        _check_geometry(changed, LocatedDict(), _Fields(scenario.source))
+    except ModelError as exc:
+        raise ValueError("; ".join(f"{origin} {shown}: {message}" for _, message in exc.diagnostics)) from None
+    return changed
 
 
 #: what the seed of the sonar noise must be (numpy's generators take no other), in the scenario and in --set

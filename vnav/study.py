@@ -13,7 +13,7 @@ from concurrent.futures import ProcessPoolExecutor
 from contextlib import nullcontext
 from pathlib import Path
 
-from hybrid.outputs import json_text
+from hybrid.outputs import json_text, write_text
 
 from .metrics import XI0_ALPHA_RAD, XI0_TOLERANCE_M
 from .runner import MODELS
@@ -47,7 +47,7 @@ def _one(scenario_name, strategy, variant, out):
     metrics = run_metrics(scenario, trace, strategy)
     metrics["wall_s"] = time.perf_counter() - start
     tag = f"{scenario_name}_{strategy}_{variant}"
-    Path(out, f"{tag}.json").write_text(json_text(metrics))
+    write_text(Path(out, f"{tag}.json"), json_text(metrics))
     trace.to_json(Path(out, f"{tag}_events.json"))
     samples = None
     if variant == "continuous":
@@ -428,27 +428,27 @@ def reproduce(out: Path, docs: Path | None = None, jobs: int | None = None, scen
                     if src.exists():
                         shutil.copy(src, figures_dir / src.name)
         graphs = _graphs(figures_dir)
-        (out / "summary.json").write_text(json_text(results))
+        write_text(out / "summary.json", json_text(results))
         approach_samples: dict = {}
         approach = approach_family(samples=approach_samples, progress=progress, pool=pool)
-        (out / "approach.json").write_text(json_text(approach))
+        write_text(out / "approach.json", json_text(approach))
         from .plots import figure_approach
         shape = approach_scenario(0.0)
         figure_approach(approach, approach_samples, shape.envelopes, shape.obstacles[0].radius,
                         shape.geometry.body_radius, figures_dir / "approach.png")
         gains = gain_study(progress=progress, pool=pool)
-        (out / "gains.json").write_text(json_text(gains))
+        write_text(out / "gains.json", json_text(gains))
         stiff_samples: dict = {}
         stiff = stiff_study(scenarios=scenarios, progress=progress, samples=stiff_samples, pool=pool)
-        (out / "stiff.json").write_text(json_text(stiff))
+        write_text(out / "stiff.json", json_text(stiff))
         _stiff_figures(figures_dir, scenarios, stiff_samples)
         head_on_samples: dict = {}
         head_on = head_on_family(progress=progress, samples=head_on_samples, drawn=[HEAD_ON_SHOWN], pool=pool)
-        (out / "head_on.json").write_text(json_text(head_on))
+        write_text(out / "head_on.json", json_text(head_on))
         head_on_stiff_samples: dict = {}
         head_on_stiff = head_on_family(progress=progress, params=dict(STIFF_GAINS), samples=head_on_stiff_samples,
                                        drawn=[HEAD_ON_SHOWN], pool=pool)
-        (out / "head_on_stiff.json").write_text(json_text(head_on_stiff))
+        write_text(out / "head_on_stiff.json", json_text(head_on_stiff))
     _head_on_figure(figures_dir / "head_on_compare.png", head_on_samples)
     _head_on_figure(figures_dir / "head_on_stiff_compare.png", head_on_stiff_samples, STIFF_GAINS)
     if docs:

@@ -16,6 +16,8 @@ import warnings
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
+from hybrid.outputs import atomic_path, write_text
+
 COLUMNS = ("success", "status", "t_final_s", "min_clearance_m", "final_feature_error_px", "max_control_jump",
            "max_acceleration_jump",
            "rms_delta_ca_m", "rms_delta_ca_only_m", "peak_delta_ca_m", "delta_half_return_s", "back_on_xi0_s",
@@ -79,7 +81,7 @@ def check(scenarios, strategies, values: dict) -> dict:
     strategy or parameter name is a ValueError (a scenario's names its file, line and field), as is a sweep
     of more than MAX_RUNS runs.  Returns each scenario's name by its path."""
     from .runner import check_params, check_values, load, scenario_params, strategy_model
-    from .scenario import Scenario, load_scenario
+    from .scenario import SETTINGS as SCENARIO_SETTINGS, Scenario, load_scenario, with_settings
     for what, given in (("scenario", scenarios), ("strategy", strategies),
                         *((f"value of {name!r}", options) for name, options in values.items())):
         if len(given) == 0:   # the product would be empty: no run, an empty table and no word
@@ -90,10 +92,16 @@ def check(scenarios, strategies, values: dict) -> dict:
                          f"strategies x {' x '.join(f'{len(v)} {n}' for n, v in values.items())}), more than "
                          f"{MAX_RUNS:,}; sweep fewer values")
     names = {}
+    settings = {name: options for name, options in values.items() if name in SCENARIO_SETTINGS}
     for path in scenarios:
         scene = path if isinstance(path, Scenario) else load_scenario(path)
         scenario_params(scene)   # its gains are the models' (a ValueError naming the file otherwise)
         names[_key(path)] = scene.name
+        for combination in grid(settings):   # the scenario's own checks, for each geometry the sweep makes
+            try:
+                with_settings(scene, combination)
+            except ValueError as exc:
+                raise ValueError(f"{scene.source}: {exc}") from None
     for name, options in values.items():   # each value, before any run
         for value in options:
             check_values({name: value})
@@ -240,9 +248,9 @@ def write_csv(rows: list[dict], path) -> None:
     """The rows as CSV; the columns are every key of any row, in order of appearance (a failed run's row
     has a ``message``), empty where a row has none."""
     if not rows:
-        Path(path).write_text("")
+        write_text(path, "")
         return
-    with open(path, "w", newline="") as handle:
+    with atomic_path(path) as temporary, open(temporary, "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(dict.fromkeys(k for row in rows for k in row)))
         writer.writeheader()
         writer.writerows(rows)

@@ -10,6 +10,6 @@ a stop; :mod:`~hybrid.engine.options` holds the settings, which check themselves
 
 from .driver import simulate  # noqa: F401
 from .evaluate import UserFunctionError  # noqa: F401
-from .options import GUARD_SAMPLES, EventOptions, Options, SolverOptions  # noqa: F401
+from .options import GUARD_SAMPLES, MAX_STEPS, EventOptions, Options, SolverOptions  # noqa: F401
 from .run import *  # noqa: F401,F403
 from .run import _Run  # noqa: F401

@@ -11,7 +11,7 @@ import numpy as np
 from ..errors import SimulationError
 from ..model import Automaton, cast_like, is_number
 from ..trace import Trace, check_grid
-from .options import GUARD_SAMPLES, EventOptions, Options, SolverOptions
+from .options import GUARD_SAMPLES, MAX_STEPS, EventOptions, Options, SolverOptions
 from .run import MAX_STEPS, _Run
 
 
@@ -116,7 +116,7 @@ def _param_value(template, value, name: str):
 def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Mapping | None = None,
              t0: float = 0.0, method: str | None = None, rtol: float | None = None, atol: float | None = None,
              max_step: float | None = None, first_step: float | None = None, dt_out: float | None = None,
-             max_events: int = 100_000, zeno_events: int = 50, zeno_window: float = 1e-6, max_chain: int = 100,
+             max_events: int = 100_000, max_steps: int = MAX_STEPS, zeno_events: int = 50, zeno_window: float = 1e-6, max_chain: int = 100,
              guard_tol: float = 1e-9, simultaneous_tol: float = 1e-9, guard_samples: int | None = None,
              progress: bool = False, allow_modules=(), options: Options | None = None) -> Trace:
     """Simulate a hybrid automaton from ``t0`` to ``t_end``.
@@ -140,6 +140,8 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
         solver's steps.
     max_events, zeno_events, zeno_window, max_chain, guard_tol, simultaneous_tol
         Limits and tolerances of the event semantics (``docs/framework.md``).
+    max_steps : int
+        Solver steps the whole run may take; past them it ends with status ``step_limit`` (the trace kept).
     guard_samples : int, optional
         Points inside each solver step at which every guard is also checked, so that a guard crossing zero
         twice within one step is not lost (the solver itself compares signs at step ends only); default the
@@ -188,7 +190,7 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
     if options is None:
         options = _keyword_options(model, t_end - t0, dict(method=method, rtol=rtol, atol=atol, max_step=max_step,
                                                            first_step=first_step), guard_samples, dict(
-            max_events=max_events, zeno_events=zeno_events, zeno_window=zeno_window, max_chain=max_chain,
+            max_events=max_events, max_steps=max_steps, zeno_events=zeno_events, zeno_window=zeno_window, max_chain=max_chain,
             guard_tol=guard_tol, simultaneous_tol=simultaneous_tol), dt_out, progress)
     elif not isinstance(options, Options):
         raise SimulationError(f"options must be a hybrid.engine.Options, got {type(options).__name__}")

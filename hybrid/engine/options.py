@@ -28,6 +28,9 @@ SOLVER_DEFAULTS = {"method": "DOP853", "rtol": 1e-10, "atol": 1e-12, "max_step":
 #: ends: a guard that crosses zero twice within one step is found when the two crossings are further apart
 #: than the step over GUARD_SAMPLES + 1 (docs/framework.md)
 GUARD_SAMPLES = 10
+#: solver steps a run may take by default: a vnav mission takes about 3 000, and each step keeps its interpolant
+#: (a few hundred bytes), so a million is well under a gigabyte
+MAX_STEPS = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -74,9 +77,13 @@ def _whole(name: str, value, minimum: int) -> None:
 
 @dataclass(frozen=True)
 class EventOptions:
-    """Limits and tolerances of the event semantics (``docs/framework.md``)."""
+    """Limits and tolerances of the event semantics (``docs/framework.md``), and the run's limit on solver
+    steps: ``max_steps`` steps in all end the run with status ``step_limit``, the trace kept (a stiff flow
+    under an explicit method, or an oscillator to t_end = 1e300, would otherwise run with no end, its memory
+    growing)."""
 
     max_events: int = 100_000
+    max_steps: int = MAX_STEPS
     zeno_events: int = 50
     zeno_window: float = 1e-6
     max_chain: int = 100
@@ -86,7 +93,7 @@ class EventOptions:
 
     def __post_init__(self):
         _whole("guard_samples", self.guard_samples, 0)
-        for name in ("max_events", "zeno_events", "max_chain"):
+        for name in ("max_events", "max_steps", "zeno_events", "max_chain"):
             _whole(name, getattr(self, name), 1)
         for name in ("zeno_window", "guard_tol", "simultaneous_tol"):
             value = getattr(self, name)

@@ -54,7 +54,7 @@ from ..trace import Event, Segment, Trace
 from . import search
 from .evaluate import KEPT_NAMESPACES, Evaluation, UserFunctionError, _call  # noqa: F401 - public names
 from .options import SOLVER_DEFAULTS, Options
-from .stepper import integrate
+from .stepper import INTERRUPTED, STEP_LIMIT, integrate
 from .zeno import ACCUMULATION_AHEAD, SHRINKING_GAPS, UNRESOLVED_ULPS, EventHistory  # noqa: F401 - public names
 
 #: the solver's defaults (hybrid.engine.options.SOLVER_DEFAULTS), under their old name
@@ -84,6 +84,7 @@ class _Run(Evaluation):
         self.t_end = float(t_end)
         self.params = params
         self.options = options.solver.for_solver()
+        self.max_steps = self.steps_left = options.events.max_steps
         self.t, self.mode, self.x, self.d = float(t0), mode, np.asarray(x0, dtype=float), discrete
         self.dt_out = options.dt_out
         events = options.events
@@ -402,10 +403,22 @@ class _Run(Evaluation):
         opts = {k: v for k, v in self.options.items() if v is not None}
         if "first_step" in opts:   # solve_ivp refuses a first step longer than the span (a tick's segment)
             opts["first_step"] = min(opts["first_step"], t_stop - t_start)
-        sol = integrate(self.flow, t_start, x_start, t_stop, events, opts)
-        if sol.status == -1:
-            self.record(sol)
-            self.stop("solver_failed", f"the solver failed in mode {self.mode!r} at t={sol.t[-1]!r}: {sol.message}")
+        sol = integrate(self.flow, t_start, x_start, t_stop, events, opts, max_steps=self.steps_left)
+        self.steps_left -= len(sol.interpolants)
+        if sol.status in (-1, STEP_LIMIT, INTERRUPTED):   # what the solver did is kept, then the run ends
+            if len(sol.t) > 1:
+                self.record(sol)
+                self.t, self.x = float(sol.t[-1]), np.asarray(sol.y[:, -1], dtype=float)
+            if sol.status == INTERRUPTED:
+                raise KeyboardInterrupt
+            if sol.status == STEP_LIMIT:
+                self.stop("step_limit", f"the solver took max_steps={self.max_steps} steps in all, at t={self.t!r} "
+                                        f"in mode {self.mode!r}; raise max_steps for a longer run, or try "
+                                        f"method='Radau' or 'LSODA' if the flow is stiff (an explicit method "
+                                        f"takes tiny steps on it)")
+            else:
+                self.stop("solver_failed", f"the solver failed in mode {self.mode!r} at t={sol.t[-1]!r}: "
+                                           f"{sol.message}")
             return None
         first, t_s, x_minus = None, None, None
         if sol.status == 1:

@@ -18,6 +18,8 @@ from scipy.optimize import brentq
 METHODS = {"RK23": RK23, "RK45": RK45, "DOP853": DOP853, "Radau": Radau, "BDF": BDF, "LSODA": LSODA}
 #: the tolerances solve_ivp gives brentq for an event's root
 ROOT_TOL = 4 * np.finfo(float).eps
+#: Integration.status of a segment that took the most steps it was allowed, and of one Ctrl-C stopped
+STEP_LIMIT, INTERRUPTED = 2, 3
 
 
 @dataclass
@@ -30,7 +32,8 @@ class Integration:
         The step ends, from ``t0`` to the last point (an event's root when one ended it).
     y : ndarray, shape (n, len(t))
     status : int
-        0 reached ``t_stop``, 1 a terminal event, -1 the solver failed.
+        0 reached ``t_stop``, 1 a terminal event, -1 the solver failed, :data:`STEP_LIMIT` ``max_steps`` steps
+        taken, :data:`INTERRUPTED` a KeyboardInterrupt (Ctrl-C) came: the steps completed before it are kept.
     message : str
     event : (int, float, ndarray) or None
         The event function that ended the segment, its root and the state there.
@@ -69,7 +72,7 @@ def solver_class(method):
     return METHODS[method] if isinstance(method, str) else method
 
 
-def integrate(fun, t0: float, y0, t_stop: float, events, options: dict) -> Integration:
+def integrate(fun, t0: float, y0, t_stop: float, events, options: dict, max_steps: int | None = None) -> Integration:
     """Integrate ``y' = fun(t, y)`` from ``t0`` to ``t_stop``, ending at the first root of a terminal event.
 
     Parameters
@@ -79,6 +82,11 @@ def integrate(fun, t0: float, y0, t_stop: float, events, options: dict) -> Integ
         All terminal: the segment ends at the earliest root in the first step where one changes sign.
     options : dict
         ``method`` and the solver's own options (rtol, atol, max_step, first_step).
+    max_steps : int, optional
+        Steps the segment may take: past them it ends where it is, with status :data:`STEP_LIMIT`.
+
+    A KeyboardInterrupt during a step ends the segment at the last completed step (status
+    :data:`INTERRUPTED`): a long segment keeps its progress, and the caller decides what to do.
 
     Returns
     -------
@@ -91,37 +99,50 @@ def integrate(fun, t0: float, y0, t_stop: float, events, options: dict) -> Integ
     direction = np.array([getattr(e, "direction", 0) for e in events], dtype=float)
     g = [event(t0, solver.y) for event in events]
     status, message, ended = None, "", None
-    while status is None:
-        message = solver.step()
-        if solver.status == "finished":
-            status = 0
-        elif solver.status == "failed":
-            status = -1
-            break
-        t_old, t, y = solver.t_old, solver.t, solver.y
-        dense = solver.dense_output()
-        interpolants.append(dense)
-        if events:
-            g_new = [event(t, y) for event in events]
-            active = _active(g, g_new, direction)
-            if active:
-                roots = [float(brentq(lambda tt, ev=events[i]: ev(tt, dense(tt)), t_old, t, xtol=ROOT_TOL,
-                                      rtol=ROOT_TOL)) for i in active]
-                first = int(np.argsort(roots)[0]) if t > t_old else int(np.argsort(-np.asarray(roots))[0])
-                t = roots[first]
-                y = dense(t)
-                ended = (active[first], t, np.asarray(y, dtype=float))
-                status = 1
-            g = g_new
-        if len(ts) > 1 and ts[-1] == t:   # a root on the step's start: the step adds no point
-            interpolants.pop()
-        else:
-            ts.append(t)
-            ys.append(y)
+    try:
+        while status is None:
+            if max_steps is not None and len(interpolants) >= max_steps:
+                status, message = STEP_LIMIT, f"took max_steps={max_steps} steps"
+                break
+            message = solver.step()
+            if solver.status == "failed":
+                status = -1
+                break
+            t, y, dense, g, ended = _take_step(solver, events, direction, g)
+            status = 1 if ended is not None else (0 if solver.status == "finished" else None)
+            interpolants.append(dense)
+            if len(ts) > 1 and ts[-1] == t:   # a root on the step's start: the step adds no point
+                interpolants.pop()
+            else:
+                ts.append(t)
+                ys.append(y)
+    except KeyboardInterrupt:   # the steps taken so far are kept (the one under way is not)
+        status, message, ended = INTERRUPTED, "interrupted (Ctrl-C)", None
+        kept = min(len(ts), len(ys))   # the lists as they were after the last whole step
+        del ts[kept:], ys[kept:], interpolants[kept - 1:]
     messages = {0: "The solver successfully reached the end of the integration interval.",
                 1: "A termination event occurred."}
     return Integration(np.array(ts), np.vstack(ys).T, status, messages.get(status, message), ended, interpolants,
                    alt_segment=method in (BDF, LSODA))
+
+
+def _take_step(solver, events, direction, g):
+    """After ``solver.step()``: the step's end (an event's root when one ends it), its interpolant, the event
+    functions' values there and ``(event, root, state)`` of the event that ended it (None if none)."""
+    t_old, t, y = solver.t_old, solver.t, solver.y
+    dense = solver.dense_output()
+    if not events:
+        return t, y, dense, g, None
+    g_new = [event(t, y) for event in events]
+    active = _active(g, g_new, direction)
+    if not active:
+        return t, y, dense, g_new, None
+    roots = [float(brentq(lambda tt, ev=events[i]: ev(tt, dense(tt)), t_old, t, xtol=ROOT_TOL, rtol=ROOT_TOL))
+             for i in active]
+    first = int(np.argsort(roots)[0]) if t > t_old else int(np.argsort(-np.asarray(roots))[0])
+    t = roots[first]
+    y = dense(t)
+    return t, y, dense, g_new, (active[first], t, np.asarray(y, dtype=float))
 
 
 def _active(g, g_new, direction) -> list:

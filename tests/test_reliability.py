@@ -1,0 +1,208 @@
+"""Hostile and impatient input: nothing escapes the output folder, nothing half-written, nothing unbounded,
+no traceback, and exit codes that say what happened (issue "Reliability")."""
+
+import json
+import os
+import signal
+import threading
+
+import numpy as np
+import pytest
+
+from hybrid import Interrupted, ModelError, load_model, simulate
+from hybrid.errors import MESSAGE_CHARS, elide
+from hybrid.outputs import atomic_path, in_folder, is_file_name, write_or_rescue, write_text
+from conftest import MODELS
+
+TEST1 = MODELS / "scenarios" / "test1.yaml"
+OSCILLATOR = "states: [x, v]\nmodes: {a: {flow: {x: v, v: -x}}}\ninitial: {mode: a, state: {x: 1, v: 0}}\n"
+
+
+# -- files: atomic, and never outside the folder given ------------------------------------------------------------
+
+def test_an_atomic_write_that_fails_leaves_the_old_file_and_no_temporary(tmp_path):
+    target = tmp_path / "out.json"
+    target.write_text("old")
+    with pytest.raises(RuntimeError):
+        with atomic_path(target) as temporary:
+            temporary.write_text("half of the new")
+            raise RuntimeError("disk full, or Ctrl-C")
+    assert target.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["out.json"]
+    write_text(target, "new")
+    assert target.read_text() == "new" and sorted(p.name for p in tmp_path.iterdir()) == ["out.json"]
+
+
+def test_an_atomic_write_gives_the_permissions_of_a_plain_one(tmp_path):
+    (tmp_path / "plain").write_text("x")
+    write_text(tmp_path / "atomic", "x")
+    assert (tmp_path / "atomic").stat().st_mode == (tmp_path / "plain").stat().st_mode
+
+
+def test_a_writer_interrupted_half_way_leaves_the_previous_output(tmp_path):
+    target = tmp_path / "m.json"
+    target.write_text('{"complete": true}')
+
+    def half(path):
+        path.write_text('{"compl')
+        raise KeyboardInterrupt
+    with pytest.raises(KeyboardInterrupt):
+        write_or_rescue("--json", target, half)
+    assert json.loads(target.read_text()) == {"complete": True}
+
+
+@pytest.mark.parametrize("name", ["/elsewhere/escape", "../up", "a/b", ".hidden", "", "x" * 200, "a\nb"])
+def test_a_name_that_would_leave_the_output_folder_is_refused(tmp_path, name):
+    assert not is_file_name(name)
+    with pytest.raises(ValueError, match="cannot name a file"):
+        in_folder(tmp_path, f"{name}")
+
+
+def test_a_scenario_named_like_a_path_is_located_at_its_name(tmp_path, capsys):
+    from vnav.cli import main
+    bad = tmp_path / "s.yaml"
+    bad.write_text(TEST1.read_text().replace("name: test1", "name: '/elsewhere/escape'"))
+    assert main(["run", str(bad), "--plots", str(tmp_path / "figs"), "--t-end", "0.5"]) == 1
+    err = capsys.readouterr().err
+    assert f"{bad}:1:7: the scenario: 'name' '/elsewhere/escape' names its figure files" in err
+    assert not (tmp_path / "figs").exists()
+
+
+# -- numbers past the floats, long values, degenerate geometry -----------------------------------------------------
+
+BIG = "1" + "0" * 400
+
+
+def test_an_integer_past_the_floats_is_located_in_a_scenario_and_in_a_model(tmp_path):
+    from vnav.scenario import load_scenario
+    with pytest.raises(ModelError, match=r"s\.yaml:\d+:\d+: scenario: 't_end' must be a number, got 1000"):
+        load_scenario("s.yaml", TEST1.read_text().replace("t_end: 200", f"t_end: {BIG}"))
+    text = f"states: [x]\nparams: {{k: [1, {BIG}]}}\nmodes: {{a: {{flow: {{x: -x}}}}}}\ninitial: {{mode: a, state: {{x: 1}}}}\n"
+    with pytest.raises(ModelError, match=r"m\.yaml:2:\d+: parameter 'k': an integer past the range of floats"):
+        load_model("m.yaml", text=text)
+
+
+def test_a_long_value_is_elided_in_the_message():
+    text = ("states: [x]\nparams: {k: [" + ", ".join(["'a'"] * 100_000) + "]}\n"
+            "modes: {a: {flow: {x: -x}}}\ninitial: {mode: a, state: {x: 1}}\n")
+    with pytest.raises(ModelError) as info:
+        load_model("m.yaml", text=text)
+    assert all(len(line) <= MESSAGE_CHARS + 100 for line in info.value.lines)
+    assert "characters)" in str(info.value)
+    assert elide("x" * 10) == "'xxxxxxxxxx'" and elide(list(range(1000))).endswith("(4,890 characters)")
+
+
+@pytest.mark.parametrize("setting, message", [
+    ("focal_px=0", "'focal_px' is the focal length in pixels: at least 1"),
+    ("focal_px=1e-300", "'focal_px' is the focal length in pixels: at least 1"),
+    ("body_radius=-5", "'body_radius' must be >= 0"),
+    ("d_plus=-1", "'d_plus' must be positive"),
+    ("d_minus=0.6", "need d_minus < d_0 < d_plus"),
+    ("Dx=0", "Dx must not be 0"),
+    ("D_plus=400", "must be less than half the image width"),
+    ("body_radius=2", "starts inside or touching obstacle 'O1'"),
+    ("obstacles=1", "'obstacles': made from the scenario"),
+])
+def test_set_goes_through_the_scenarios_checks(setting, message, capsys):
+    assert exit_of(["run", str(TEST1), "--t-end", "0.5", "--set", setting]) == 2
+    assert message in capsys.readouterr().err
+
+
+def exit_of(argv) -> int:
+    """The exit code of ``vnav ARGV``, returned or raised by argparse (SystemExit)."""
+    from vnav.cli import main
+    try:
+        return main(argv)
+    except SystemExit as stop:
+        return stop.code
+
+
+def test_set_of_a_scenario_setting_is_checked_in_the_api_and_in_a_sweep():
+    from vnav.runner import run
+    from vnav.sweep import check
+    with pytest.raises(ValueError, match="'camera_height' is the camera's height above the floor"):
+        run(TEST1, "dynamical", t_end=0.1, params={"camera_height": -1})
+    with pytest.raises(ValueError, match=r"test1\.yaml: --set d_minus=0\.6: envelopes\.distance_m"):
+        check([TEST1], ["dynamical"], {"d_minus": [0.1, 0.6]})
+
+
+def test_a_camera_that_sees_nothing_is_refused_at_load():
+    from vnav.scenario import load_scenario
+    with pytest.raises(ModelError, match="camera: 'focal_px' is the focal length in pixels: at least 1"):
+        load_scenario("s.yaml", TEST1.read_text() + "camera: {focal_px: 1e-300}\n")
+
+
+def test_a_set_geometry_reaches_the_metrics():
+    """--set body_radius moves the clearance the metrics report by the change of radius."""
+    from vnav.metrics import run_metrics
+    from vnav.runner import run
+    clearances = []
+    for radius in (0.25, 0.2):
+        scenario, trace = run(TEST1, "dynamical", t_end=1.0, params={"body_radius": radius})
+        assert scenario.geometry.body_radius == radius
+        clearances.append(run_metrics(scenario, trace, "dynamical")["min_clearance_m"])
+    assert clearances[1] - clearances[0] == pytest.approx(0.05, abs=2e-3)
+
+
+def test_a_room_without_obstacles_has_no_clearance_not_a_stand_in(tmp_path):
+    from vnav.metrics import run_metrics
+    from vnav.runner import run
+    text = TEST1.read_text().split("obstacles:")[0] + "envelopes:" + TEST1.read_text().split("envelopes:")[1]
+    (tmp_path / "empty.yaml").write_text(text)
+    scenario, trace = run(tmp_path / "empty.yaml", "dynamical", t_end=1.0)
+    metrics = run_metrics(scenario, trace, "dynamical")
+    assert metrics["min_clearance_m"] is None and metrics["collision"] is False
+
+
+# -- bounded runs: steps, and Ctrl-C keeps the segment under way ---------------------------------------------------
+
+def test_a_run_with_no_end_stops_at_max_steps_with_its_trace():
+    m = load_model("osc.yaml", text=OSCILLATOR)
+    trace = simulate(m, 1e300, max_steps=500)
+    assert trace.status == "step_limit" and "max_steps=500" in trace.message
+    assert len(trace.t) == 501 and trace.final_t > 10
+    # the kept trace is the oscillator's: x = cos t
+    assert trace.final_state["x"] == pytest.approx(np.cos(trace.final_t), abs=1e-6)
+
+
+def test_a_stiff_flow_under_an_explicit_method_stops_at_max_steps_and_says_what_to_try():
+    m = load_model("stiff.yaml", text="states: [x]\nmodes: {a: {flow: {x: '-1e9*(x - cos(t))'}}}\n"
+                                      "initial: {mode: a, state: {x: 1}}\n")
+    trace = simulate(m, 10.0, max_steps=300)
+    assert trace.status == "step_limit" and "Radau" in trace.message and trace.final_t < 10.0
+    assert simulate(m, 10.0, method="Radau", max_steps=300).status == "completed"
+
+
+def test_max_steps_is_checked():
+    from hybrid import SimulationError
+    m = load_model("osc.yaml", text=OSCILLATOR)
+    with pytest.raises(SimulationError, match="max_steps must be a whole number >= 1"):
+        simulate(m, 1.0, max_steps=0)
+
+
+def test_ctrl_c_in_a_long_single_segment_keeps_it_up_to_the_last_step():
+    """A one-mode run is one segment: Ctrl-C after half a second kept only t = 0; now it keeps every step."""
+    m = load_model("osc.yaml", text=OSCILLATOR)
+    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    with pytest.raises(Interrupted) as info:
+        simulate(m, 1e300)
+    timer.cancel()
+    trace = info.value.trace
+    assert trace.status == "interrupted" and len(trace.t) > 10 and trace.final_t > 1.0
+    assert np.allclose(trace.x[:, 0], np.cos(trace.t), atol=1e-6)
+
+
+def test_hybrid_simulate_exits_3_for_a_fault_and_0_for_an_outcome(tmp_path):
+    from hybrid.cli import main
+    path = tmp_path / "osc.yaml"
+    path.write_text(OSCILLATOR)
+    assert main(["simulate", str(path), "--t-end", "1e300", "--max-steps", "50", "--json", str(tmp_path / "r.json")]) == 3
+    assert json.loads((tmp_path / "r.json").read_text())["status"] == "step_limit"
+    assert main(["simulate", str(path), "--t-end", "1"]) == 0
+
+
+def test_vnav_run_exits_4_for_a_mission_that_did_not_succeed(tmp_path):
+    from vnav.cli import main
+    out = tmp_path / "m.json"
+    assert main(["run", str(TEST1), "--t-end", "1", "--json", str(out)]) == 4
+    assert json.loads(out.read_text())["status"] == "timeout"
