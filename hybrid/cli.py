@@ -11,8 +11,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import signal
 import sys
 import warnings
+from contextlib import contextmanager
 
 from .engine.options import MAX_STEPS
 from .errors import Interrupted, ModelError, SimulationError
@@ -249,6 +251,23 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+@contextmanager
+def terminate_as_interrupt():
+    """SIGTERM (a batch scheduler's or ``kill``'s stop) taken as Ctrl-C while the block runs: the command
+    writes what it has and exits 130, instead of dying with nothing written."""
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+    try:
+        previous = signal.signal(signal.SIGTERM, handler)
+    except ValueError:   # not the main thread: leave the signal alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def run_command(command, args, prog: str, usage_errors=(SimulationError, OSError)) -> int:
     """Run a subcommand with the exit codes of both CLIs: 0 ok, 1 model error, 2 usage error (3, a run that
     stopped with status 'error', is the subcommand's own return value)."""
@@ -264,6 +283,9 @@ def run_command(command, args, prog: str, usage_errors=(SimulationError, OSError
     except usage_errors as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:   # Ctrl-C outside a run (loading, the metrics, writing): no traceback
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return INTERRUPTED
 
 
 def main(argv=None) -> int:
@@ -271,7 +293,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     if args.command == "simulate" and args.t_end < 0:
         parser.error("--t-end must be >= 0")
-    return run_command(args.run, args, "hybrid")
+    with terminate_as_interrupt():
+        return run_command(args.run, args, "hybrid")
 
 
 if __name__ == "__main__":  # pragma: no cover

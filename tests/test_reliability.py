@@ -206,3 +206,114 @@ def test_vnav_run_exits_4_for_a_mission_that_did_not_succeed(tmp_path):
     out = tmp_path / "m.json"
     assert main(["run", str(TEST1), "--t-end", "1", "--json", str(out)]) == 4
     assert json.loads(out.read_text())["status"] == "timeout"
+
+
+# -- sweeps: rows streamed, SIGKILL loses only the runs under way, --resume completes the same table --------------
+
+SWEEP = [str(MODELS.parent / "tests" / "scenarios" / "free.yaml"), "--strategy", "vs", "--set",
+         "lambda_vs=0.1:1.1:0.01", "--t-end", "0.5", "--jobs", "2", "--quiet"]
+
+
+def _sweep_process(csv_path, *extra):
+    import subprocess
+    import sys
+    return subprocess.Popen([sys.executable, "-m", "vnav.cli", "sweep", *SWEEP, "--csv", str(csv_path), *extra],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+
+
+def _children(pid: int) -> list[int]:
+    try:
+        return [int(c) for c in open(f"/proc/{pid}/task/{pid}/children").read().split()]
+    except OSError:   # not Linux: the orphan check is skipped
+        return []
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return "State:\tZ" not in open(f"/proc/{pid}/status").read()
+    except OSError:
+        return False
+
+
+def test_a_sweep_killed_at_a_random_point_and_resumed_gives_the_uninterrupted_table(tmp_path):
+    import random
+    import time
+    whole = tmp_path / "whole.csv"
+    assert _sweep_process(whole).wait(timeout=120) == 0
+    expected = whole.read_text()
+    assert len(expected.splitlines()) == 101
+    point = random.randint(1, 90)   # rows written when the sweep is killed
+    cut = tmp_path / "cut.csv"
+    process = _sweep_process(cut)
+    workers, deadline = [], time.monotonic() + 120
+    while process.poll() is None and time.monotonic() < deadline:
+        workers = _children(process.pid) or workers
+        if cut.exists() and len(cut.read_text().splitlines()) > point:
+            break
+        time.sleep(0.005)
+    process.kill()
+    process.wait()
+    kept = cut.read_text()
+    assert kept.splitlines()[0] == expected.splitlines()[0], point   # a header, then whole rows
+    # no worker outlives its parent by more than a second or so
+    deadline = time.monotonic() + 5
+    while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(_alive(w) for w in workers), (point, workers)
+    resumed = _sweep_process(cut, "--resume")
+    assert resumed.wait(timeout=120) == 0, resumed.stderr.read().decode()
+    assert cut.read_text() == expected, point
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]   # no temporary left
+
+
+def test_a_resume_of_another_sweeps_table_is_refused_naming_the_row(tmp_path, capsys):
+    from vnav.cli import main
+    out = tmp_path / "t.csv"
+    base = [str(MODELS.parent / "tests" / "scenarios" / "free.yaml"), "--strategy", "vs", "--t-end", "0.3",
+            "--jobs", "1", "--quiet", "--csv", str(out)]
+    assert main(["sweep", *base, "--set", "lambda_vs=0.1,0.2"]) == 0
+    assert main(["sweep", *base, "--set", "lambda_vs=0.3,0.2", "--resume"]) == 2
+    assert "holds a row of another sweep (run 0" in capsys.readouterr().err
+    assert exit_of(["sweep", *base[:-2], "--set", "lambda_vs=0.1", "--resume"]) == 2
+
+
+def test_a_row_cut_short_by_a_kill_is_dropped_when_read_back(tmp_path):
+    from vnav.rowlog import RowLog, read_rows
+    log = RowLog(tmp_path / "t.csv", ["a", "b"])
+    log.add(0, {"a": 1.5, "b": "x"})
+    log.add(1, {"a": 2.0, "b": None})
+    log.close()
+    text = (tmp_path / "t.csv").read_text()
+    (tmp_path / "t.csv").write_text(text + "2,3.2")   # a kill while the third row was written
+    assert read_rows(tmp_path / "t.csv") == [{"run": 0, "a": 1.5, "b": "x"}, {"run": 1, "a": 2.0, "b": None}]
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_a_sweep_stopped_by_a_signal_exits_130_promptly_with_its_rows_in_grid_order(tmp_path, signum):
+    import time
+    out = tmp_path / "t.csv"
+    process = _sweep_process(out)
+    deadline = time.monotonic() + 120
+    while not (out.exists() and len(out.read_text().splitlines()) > 5) and time.monotonic() < deadline:
+        time.sleep(0.005)
+    sent = time.monotonic()
+    process.send_signal(signum)
+    assert process.wait(timeout=10) == 130
+    assert time.monotonic() - sent < 2.0
+    err = process.stderr.read().decode()
+    assert "Traceback" not in err and "--resume makes the others" in err
+    runs = [int(line.split(",")[0]) for line in out.read_text().splitlines()[1:]]
+    assert runs == sorted(runs) and len(runs) >= 5
+
+
+def test_ctrl_c_during_the_metrics_keeps_the_runs_events_and_exits_130(tmp_path, monkeypatch, capsys):
+    import vnav.metrics
+    from vnav.cli import main
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(vnav.metrics, "run_metrics", interrupted)
+    events = tmp_path / "e.json"
+    assert main(["run", str(TEST1), "--t-end", "1", "--json", str(tmp_path / "m.json"), "--events", str(events)]) == 130
+    assert json.loads(events.read_text())["final"]["t"] == 1.0 and not (tmp_path / "m.json").exists()
+    assert "interrupted while computing the metrics" in capsys.readouterr().err

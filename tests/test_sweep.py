@@ -141,7 +141,8 @@ def test_a_sweep_with_the_sonar_ring_over_seeds_repeats_a_seed_exactly_and_varie
                  "--t-end", "15", "--quiet", "--jobs", "2", "--csv", str(out)]) == 0
     first, other, again = list(csv.DictReader(out.open()))
     assert "test1 dynamical: 0 of 3 succeed (timeout 3)" in capsys.readouterr().out
-    assert first == {**again} and first["sensing"] == "sonar" and float(first["sonar_noise_m"]) == 0.01
+    assert [first.pop("run"), other["run"], again.pop("run")] == ["0", "1", "2"]   # the grid's order
+    assert first == again and first["sensing"] == "sonar" and float(first["sonar_noise_m"]) == 0.01
     assert float(first["sonar_margin_m"]) == 0.03   # 3 sigma (vnav.runner.sonar_margin)
     assert first["min_clearance_m"] != other["min_clearance_m"]
 

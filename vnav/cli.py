@@ -9,7 +9,7 @@ import warnings
 from pathlib import Path
 
 from hybrid import Interrupted, SimulationError
-from hybrid.cli import FAULTS, RUN_ERROR, exit_code, run_command, whole_number
+from hybrid.cli import FAULTS, RUN_ERROR, exit_code, run_command, terminate_as_interrupt, whole_number
 from hybrid.outputs import check_outputs, in_folder, json_text, write_or_rescue
 
 from .runner import MODELS, SOLVER, STRATEGIES, CONTROLLERS
@@ -102,14 +102,21 @@ def cmd_run(args) -> int:
                               progress=args.progress, **solver)
     except Interrupted as stopped:   # Ctrl-C: the metrics and figures of the run up to it (status interrupted)
         trace = stopped.trace   # (``scenario`` is already the Scenario the run was given)
-    metrics = _recorded(run_metrics(scenario, trace, args.strategy), params, solver)
+    # the engine's record first: it needs no metrics, and a Ctrl-C during them then still leaves it
+    written = [write_or_rescue("--events", args.events, trace.to_json)] if args.events else []
+    try:
+        metrics = _recorded(run_metrics(scenario, trace, args.strategy), params, solver)
+    except KeyboardInterrupt:
+        kept = f"; the run's events are in {args.events}" if args.events else ""
+        print(f"vnav run: interrupted while computing the metrics (run {trace.status} at t={trace.final_t:g} s)"
+              f"{kept}", file=sys.stderr)
+        return 130
     print(_summary(metrics))
     for s in metrics["switches"]:
         jump = f"  jump {s['jump']:.2e}" if "jump" in s else ""
         print(f"  t={s['t']:10.6f}  {s['name']:18s} {s['from']} -> {s['to']}{jump}")
-    written = [_write_json("--json", args.json, metrics)] if args.json else []
-    if args.events:
-        written.append(write_or_rescue("--events", args.events, trace.to_json))
+    if args.json:
+        written.append(_write_json("--json", args.json, metrics))
     if args.plots or args.animate:
         from .plots import RunSamples, animate, figure_run   # matplotlib: about a second, only when drawing
     if args.plots:
@@ -261,16 +268,18 @@ def _sweep_summary(rows: list[dict]) -> list[str]:
 
 
 def cmd_sweep(args) -> int:
-    from .sweep import SweepInterrupted, sweep, write_csv
+    from .sweep import SweepInterrupted, sweep
     values = dict(args.set or [])
     _check_times(args)
     check_outputs(args, {"--csv": False, "--json": False})
+    if args.resume and not args.csv:
+        args.parser.error("--resume continues the table of --csv OUT: give it")
     scenarios = args.scenarios
     if args.sonar is not None:   # each scenario with the sonar ring (seeds: --set seed=0,1,...)
         scenarios = [_scenario(argparse.Namespace(scenario=path, sonar=args.sonar)) for path in args.scenarios]
     try:
         rows = sweep(scenarios, args.strategy, values, sampled=args.sampled, t_end=args.t_end,
-                     jobs=args.jobs, dask=args.dask, progress=not args.quiet)
+                     jobs=args.jobs, dask=args.dask, progress=not args.quiet, out=args.csv, resume=args.resume)
         interrupted = None
     except SweepInterrupted as stop:
         rows, interrupted = stop.rows, stop
@@ -285,11 +294,12 @@ def cmd_sweep(args) -> int:
     if len(rows) > 1:
         for line in _sweep_summary(rows):
             print(line)
-    written = [write_or_rescue("--csv", args.csv, lambda p: write_csv(rows, p))] if args.csv else []
+    written = []   # the --csv table is the sweep's own: each row streamed to it, the whole written at the end
     if args.json:
         written.append(_write_json("--json", args.json, rows))
     if interrupted is not None:
-        print(f"vnav sweep: {interrupted}; their rows are written", file=sys.stderr)
+        resume = f"; vnav sweep ... --csv {args.csv} --resume makes the others" if args.csv else ""
+        print(f"vnav sweep: {interrupted}; their rows are written{resume}", file=sys.stderr)
         return 130
     code = exit_code(written)
     # a run that raised or that the engine stopped on an error fails the sweep, once every row is written
@@ -384,10 +394,13 @@ def build_parser() -> argparse.ArgumentParser:
                          "with --set seed=0,1,2")
     sw.add_argument("--jobs", type=worker_count, default=None, help=JOBS_HELP % default_jobs())
     sw.add_argument("--dask", metavar="ADDRESS", help="run on a Dask scheduler instead (pip install -e '.[dask]')")
-    sw.add_argument("--csv", metavar="OUT")
+    sw.add_argument("--csv", metavar="OUT", help="the table: one row per run, appended as each run finishes, "
+                                                 "in grid order once the sweep ends")
+    sw.add_argument("--resume", action="store_true", help="continue the sweep whose rows --csv OUT holds (an "
+                                                          "interrupted one): only the runs not in it are made")
     sw.add_argument("--json", metavar="OUT")
     sw.add_argument("--quiet", action="store_true")
-    sw.set_defaults(run=cmd_sweep)
+    sw.set_defaults(run=cmd_sweep, parser=sw)
 
     rep = sub.add_parser("reproduce", help="the paper's study end to end")
     rep.add_argument("--out", default="out/study", help="figures and JSON (default out/study)")
@@ -413,7 +426,7 @@ def _show_warning(message, category, filename, lineno, file=None, line=None, _de
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), terminate_as_interrupt():
         warnings.simplefilter("default")
         warnings.showwarning = _show_warning
         # SimulationError: arguments no run can take that only the engine can tell (--sampled 1e-300: a hold

@@ -12,11 +12,15 @@ import itertools
 import math
 import os
 import signal
+import threading
+import time
 import warnings
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 from hybrid.outputs import atomic_path, write_text
+
+from .rowlog import RUN, RowLog, read_rows, same_inputs
 
 COLUMNS = ("success", "status", "t_final_s", "min_clearance_m", "final_feature_error_px", "max_control_jump",
            "max_acceleration_jump",
@@ -142,12 +146,15 @@ def sweep_tasks(scenarios, strategies, values: dict) -> list[tuple]:
 
 
 def sweep(scenarios, strategies, values: dict, *, sampled=None, t_end=None, jobs: int | None = None, dask: str | None = None,
-          progress: bool = True, desc: str = "sweep", function=None) -> list[dict]:
+          progress: bool = True, desc: str = "sweep", function=None, out=None, resume: bool = False) -> list[dict]:
     """Run the product of scenarios, strategies and parameter values.
 
     Everything is checked before the first run (:func:`check`).  A run that raises gives a row with
     status ``error`` and the exception in ``message``; the other runs go on.  Ctrl-C stops the sweep
-    with :class:`SweepInterrupted`, which carries the rows of the runs that had finished.
+    with :class:`SweepInterrupted`, which carries the rows of the runs that had finished.  With ``out``
+    (a CSV file) each row is appended to it as its run finishes (:class:`vnav.rowlog.RowLog`), and the file
+    holds the whole table in grid order when the sweep ends or is interrupted; ``resume`` keeps the rows
+    ``out`` already holds and makes only the other runs.
 
     Parameters
     ----------
@@ -162,13 +169,27 @@ def sweep(scenarios, strategies, values: dict, *, sampled=None, t_end=None, jobs
     function : callable, optional
         What runs one task, ``function(scenario, strategy, params, sampled, t_end)`` (default
         :func:`run_one`; the worker processes must be able to import it).
+    out : path, optional
+        The CSV file the rows stream to.
+    resume : bool
+        Continue the sweep whose rows ``out`` holds (a row that is not this sweep's is a ValueError).
     """
     function = function or run_one
     names = check(scenarios, strategies, values)
     tasks = sweep_tasks(scenarios, strategies, values)
     rows: list = [None] * len(tasks)
+    log = None
+    if out is not None:
+        kept = read_rows(out) if resume and Path(out).exists() else []
+        for row in kept:
+            index = _resumed_index(row, tasks, names, sampled, out)
+            rows[index] = rows[index] or {k: v for k, v in row.items() if k != RUN}
+        log = RowLog(out, table_columns(values), kept=[{RUN: i, **row} for i, row in enumerate(rows) if row])
+    elif resume:
+        raise ValueError("resume needs out: the file whose rows the sweep continues")
     from tqdm import tqdm
-    bar = tqdm(total=len(tasks), desc=desc, unit="run", disable=not progress)
+    done = sum(row is not None for row in rows)
+    bar = tqdm(total=len(tasks), initial=done, desc=desc, unit="run", disable=not progress)
 
     def finished(index: int, result) -> None:
         """Store a task's result once: ``result()`` gives its row or raises what the run raised."""
@@ -179,18 +200,41 @@ def sweep(scenarios, strategies, values: dict, *, sampled=None, t_end=None, jobs
         except Exception as error:   # a failed run is a row; KeyboardInterrupt stops the sweep
             scenario, strategy, params = tasks[index]
             rows[index] = failed_row(names[_key(scenario)], strategy, params, sampled, error)
+        if log is not None:
+            log.add(index, rows[index])
         bar.update(1)
 
+    todo = [(i, task) for i, task in enumerate(tasks) if rows[i] is None]
     try:
         if dask:
-            _on_dask(dask, function, tasks, sampled, t_end, finished)
+            _on_dask(dask, function, todo, sampled, t_end, finished)
         else:
-            _on_processes(jobs, function, tasks, sampled, t_end, finished)
+            _on_processes(jobs, function, todo, sampled, t_end, finished)
     except KeyboardInterrupt:
         raise SweepInterrupted([r for r in rows if r is not None], len(tasks)) from None
     finally:
         bar.close()
+        if log is not None:   # the table in grid order, of the runs that finished
+            log.finish({i: row for i, row in enumerate(rows) if row is not None})
     return rows
+
+
+def table_columns(values: dict) -> list[str]:
+    """The columns of a sweep's table: the run's inputs, its metrics, its sensing and a failure's message."""
+    return ["scenario", "strategy", "sampled_s", *values, *COLUMNS, "sensing", "sonar_noise_m", "sonar_margin_m",
+            "message"]
+
+
+def _resumed_index(row: dict, tasks, names: dict, sampled, out) -> int:
+    """The index in ``tasks`` of a row read back from ``out``, checked to be that run's."""
+    index = row[RUN]
+    if 0 <= index < len(tasks):
+        scenario, strategy, params = tasks[index]
+        if same_inputs(row, names[_key(scenario)], strategy, params, sampled):
+            return index
+    shown = ", ".join(f"{k}={row.get(k)}" for k in ("scenario", "strategy", "sampled_s"))
+    raise ValueError(f"--resume: {out} holds a row of another sweep (run {index}: {shown}); give the sweep's "
+                     f"own arguments, or drop --resume to start the table afresh")
 
 
 def _keep_finished(index: dict, finished) -> None:
@@ -203,14 +247,27 @@ def _keep_finished(index: dict, finished) -> None:
                 pass
 
 
-def _ignore_sigint() -> None:
-    """Worker initializer: Ctrl-C is the main process's to handle (it stops the workers itself)."""
+def worker_setup(parent: int) -> None:
+    """Worker initializer: Ctrl-C is the main process's to handle (it stops the workers itself), and a
+    worker whose parent is gone (killed with SIGKILL, which it cannot handle) ends itself within a second
+    instead of running on as an orphan."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+    threading.Thread(target=watch, daemon=True, name="parent-watch").start()
 
 
 def _on_processes(jobs: int | None, function, tasks, sampled, t_end, finished) -> None:
-    with ProcessPoolExecutor(max_workers=jobs or default_jobs(), initializer=_ignore_sigint) as pool:
-        index = {pool.submit(function, s, st, p, sampled, t_end): i for i, (s, st, p) in enumerate(tasks)}
+    """Run ``tasks`` (``(index, (scenario, strategy, params))``) in local worker processes."""
+    if not tasks:
+        return
+    with ProcessPoolExecutor(max_workers=jobs or default_jobs(), initializer=worker_setup,
+                             initargs=(os.getpid(),)) as pool:
+        index = {pool.submit(function, s, st, p, sampled, t_end): i for i, (s, st, p) in tasks}
         try:
             for future in as_completed(index):
                 finished(index[future], future.result)
@@ -232,7 +289,7 @@ def _on_dask(address: str, function, tasks, sampled, t_end, finished) -> None:
         raise ValueError("--dask needs Dask: pip install -e \".[dask]\"") from None
     client = Client(address)
     try:
-        index = {client.submit(function, s, st, p, sampled, t_end, pure=False): i for i, (s, st, p) in enumerate(tasks)}
+        index = {client.submit(function, s, st, p, sampled, t_end, pure=False): i for i, (s, st, p) in tasks}
         try:
             for future in dask_completed(list(index)):
                 finished(index[future], future.result)
