@@ -317,3 +317,38 @@ def test_ctrl_c_during_the_metrics_keeps_the_runs_events_and_exits_130(tmp_path,
     assert main(["run", str(TEST1), "--t-end", "1", "--json", str(tmp_path / "m.json"), "--events", str(events)]) == 130
     assert json.loads(events.read_text())["final"]["t"] == 1.0 and not (tmp_path / "m.json").exists()
     assert "interrupted while computing the metrics" in capsys.readouterr().err
+
+
+def test_a_study_pool_keeps_each_finished_run_and_resumes_from_them(tmp_path):
+    from vnav.study import StudyPool, finished_runs
+    with StudyPool(1, store=tmp_path / "runs") as pool:
+        first = list(pool.results(os.getpid, [(), ()]))   # one call, asked twice, made once
+    assert pool.submitted == 1 and finished_runs(tmp_path) == 1 and first[0] == first[1] != os.getpid()
+    with StudyPool(1, store=tmp_path / "runs", resume=True) as pool:
+        again = list(pool.results(os.getpid, [()]))
+    assert pool.submitted == 0 and again == first[:1]   # read back, not made: the old worker's pid
+    with StudyPool(1, store=tmp_path / "runs") as pool:   # without resume the old runs are dropped
+        assert pool.submitted == 0 and finished_runs(tmp_path) == 0
+        assert list(pool.results(os.getpid, [()])) != first[:1]
+
+
+def test_vnav_reproduce_stopped_by_ctrl_c_exits_promptly_and_says_how_to_resume(tmp_path):
+    import subprocess
+    import sys
+    import time
+    from vnav.study import finished_runs
+    process = subprocess.Popen([sys.executable, "-m", "vnav.cli", "reproduce", "--out", str(tmp_path), "--quiet",
+                                "--jobs", "2"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    while finished_runs(tmp_path) < 1 and time.monotonic() < deadline and process.poll() is None:
+        time.sleep(0.05)
+    sent = time.monotonic()
+    process.send_signal(signal.SIGINT)
+    assert process.wait(timeout=30) == 130
+    assert time.monotonic() - sent < 3.0
+    err = process.stderr.read().decode()
+    assert "Traceback" not in err and f"vnav reproduce --out {tmp_path} --resume" in err, err
+    kept = finished_runs(tmp_path)
+    time.sleep(1.0)   # no worker goes on writing once the command has exited
+    assert finished_runs(tmp_path) == kept >= 1
+    assert not list(tmp_path.glob("**/.*part*"))

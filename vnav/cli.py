@@ -12,7 +12,7 @@ from hybrid import Interrupted, SimulationError
 from hybrid.cli import FAULTS, RUN_ERROR, exit_code, run_command, terminate_as_interrupt, whole_number
 from hybrid.outputs import check_outputs, in_folder, json_text, write_or_rescue
 
-from .runner import MODELS, SOLVER, STRATEGIES, CONTROLLERS
+from .runner import SOLVER, STRATEGIES, CONTROLLERS
 from .study import SCENARIOS
 from .sweep import MAX_RUNS, default_jobs
 
@@ -174,8 +174,14 @@ def cmd_compare(args) -> int:
 def cmd_reproduce(args) -> int:
     from .study import reproduce
     check_outputs(args, {"--out": True, "--docs": True})
-    reproduce(Path(args.out), docs=Path(args.docs) if args.docs else None, jobs=args.jobs,
-              scenarios=args.scenarios, progress=not args.quiet)
+    try:
+        reproduce(Path(args.out), docs=Path(args.docs) if args.docs else None, jobs=args.jobs,
+                  scenarios=args.scenarios, progress=not args.quiet, resume=args.resume)
+    except KeyboardInterrupt:
+        from .study import finished_runs
+        print(f"vnav reproduce: interrupted; {finished_runs(Path(args.out))} finished runs are kept in "
+              f"{args.out}; vnav reproduce --out {args.out} --resume goes on from them", file=sys.stderr)
+        return 130
     return 0
 
 
@@ -409,6 +415,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--scenarios", nargs="*", default=None, choices=SCENARIOS,
                      help="subset of test1 test2 test3")
     rep.add_argument("--quiet", action="store_true")
+    rep.add_argument("--resume", action="store_true", help="reuse the runs an interrupted study of the same "
+                                                           "--out finished (kept in OUT/runs)")
     rep.set_defaults(run=cmd_reproduce)
     return parser
 

@@ -6,6 +6,7 @@ The claims table and the text of ``results.md`` are written by :mod:`vnav.report
 from __future__ import annotations
 
 import dataclasses
+import os
 import pickle
 import time
 import warnings
@@ -13,11 +14,11 @@ from concurrent.futures import ProcessPoolExecutor
 from contextlib import nullcontext
 from pathlib import Path
 
-from hybrid.outputs import json_text, write_text
+from hybrid.outputs import atomic_path, json_text, write_text
 
 from .metrics import XI0_ALPHA_RAD, XI0_TOLERANCE_M
 from .runner import MODELS
-from .sweep import default_jobs
+from .sweep import default_jobs, worker_setup
 
 #: how the ξ0 tolerances read in the tables and the text (from the metric's own constants)
 ON_XI0 = f"{100 * XI0_TOLERANCE_M:g} cm"
@@ -108,8 +109,17 @@ class StudyPool:
     :meth:`results`, which queues what is not queued yet: a phase gets the same results either way.
     """
 
-    def __init__(self, jobs: int | None = None):
-        self.executor = ProcessPoolExecutor(max_workers=jobs or default_jobs())
+    def __init__(self, jobs: int | None = None, store: Path | None = None, resume: bool = False):
+        #: where each finished run's result is kept (``store/<key digest>.pickle``), so that an interrupted
+        #: study resumes from them (``resume``); None keeps nothing
+        self.store, self.resume = store, resume
+        if store is not None:
+            if not resume and store.exists():   # an earlier study's runs must not stand for this one's
+                import shutil
+                shutil.rmtree(store)
+            store.mkdir(parents=True, exist_ok=True)
+        self.executor = ProcessPoolExecutor(max_workers=jobs or default_jobs(), initializer=worker_setup,
+                                            initargs=(os.getpid(),))
         self.futures: dict = {}
         #: runs handed to the workers so far (a run asked for twice is made once)
         self.submitted = 0
@@ -117,20 +127,48 @@ class StudyPool:
     def __enter__(self) -> "StudyPool":
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.executor.shutdown(wait=True, cancel_futures=True)
+    def __exit__(self, kind, *exc) -> None:
+        if kind is None:
+            self.executor.shutdown(wait=True, cancel_futures=True)
+            return
+        # Ctrl-C or an error: stop the runs under way now (waiting for them took 74 s, and they went on writing
+        # files after the interrupt); before Python 3.14 the executor has no public way to
+        workers = list((getattr(self.executor, "_processes", None) or {}).values())
+        self.executor.shutdown(wait=False, cancel_futures=True)
+        for process in workers:
+            process.terminate()
+        for process in workers:
+            process.join(timeout=2)
 
     @staticmethod
     def _key(function, args) -> tuple:
         return function.__module__, function.__qualname__, pickle.dumps(args)
 
+    def _kept(self, key) -> Path | None:
+        if self.store is None:
+            return None
+        import hashlib
+        return self.store / f"{hashlib.sha256(repr(key).encode()).hexdigest()[:40]}.pickle"
+
     def submit(self, function, calls) -> None:
-        """Queue ``function(*args)`` for each ``args`` of ``calls``."""
+        """Queue ``function(*args)`` for each ``args`` of ``calls`` (with ``resume``, a run kept in the store
+        is read back instead)."""
+        from concurrent.futures import Future
         for args in calls:
             key = self._key(function, args)
-            if key not in self.futures:
-                self.futures[key] = self.executor.submit(function, *args)
-                self.submitted += 1
+            if key in self.futures:
+                continue
+            kept = self._kept(key)
+            if self.resume and kept is not None and kept.exists():
+                future = Future()
+                with open(kept, "rb") as handle:   # written by this class, in the user's own --out folder
+                    future.set_result(pickle.load(handle))
+                self.futures[key] = future
+                continue
+            self.futures[key] = future = self.executor.submit(function, *args)
+            self.submitted += 1
+            if kept is not None:
+                future.add_done_callback(lambda done, path=kept: _keep_result(done, path))
 
     def results(self, function, calls, errors: bool = False):
         """``function(*args)`` for each ``args`` of ``calls``, in order; with ``errors`` an exception a run
@@ -146,6 +184,23 @@ class StudyPool:
                 yield future.result()
         for key in keys:
             self.futures.pop(key, None)
+
+
+def _keep_result(future, path: Path) -> None:
+    """Write a finished run's result to ``path`` (atomically: a study killed meanwhile leaves no half file)."""
+    if future.cancelled() or future.exception() is not None:
+        return
+    with atomic_path(path) as temporary, open(temporary, "wb") as handle:
+        pickle.dump(future.result(), handle)
+
+
+def finished_runs(out: Path) -> int:
+    """How many runs of a study in ``out`` are kept for ``--resume``."""
+    return len(list((out / RUNS_STORE).glob("*.pickle"))) if (out / RUNS_STORE).is_dir() else 0
+
+
+#: the folder of ``--out`` where the study keeps each finished run for ``--resume``
+RUNS_STORE = "runs"
 
 
 def _pool_map(function, calls, *, jobs: int | None, desc: str, progress: bool, pool: StudyPool | None = None,
@@ -405,15 +460,18 @@ def queue_study(pool: StudyPool, out: Path, scenarios) -> None:
         pool.submit(function, calls)
 
 
-def reproduce(out: Path, docs: Path | None = None, jobs: int | None = None, scenarios=None, progress=True) -> dict:
-    """Run the study; write JSON and figures to ``out`` (and ``results.md`` to ``docs``)."""
+def reproduce(out: Path, docs: Path | None = None, jobs: int | None = None, scenarios=None, progress=True,
+              resume: bool = False) -> dict:
+    """Run the study; write JSON and figures to ``out`` (and ``results.md`` to ``docs``).  Each finished run
+    is kept in ``out/runs``; ``resume`` reads the runs kept there by an interrupted study instead of making
+    them again."""
     start = time.perf_counter()
     scenarios = list(scenarios or SCENARIOS)
     unknown = [name for name in scenarios if name not in SCENARIOS]
     if unknown:   # before any run: a worker would find out only once the study is under way
         raise ValueError(f"scenarios: the study's tests are {', '.join(SCENARIOS)}, got {', '.join(unknown)}")
     out.mkdir(parents=True, exist_ok=True)
-    with StudyPool(jobs) as pool:
+    with StudyPool(jobs, store=out / RUNS_STORE, resume=resume) as pool:
         queue_study(pool, out, scenarios)
         samples: dict = {}
         results = run_all(out, scenarios=scenarios, progress=progress, samples=samples, pool=pool)
