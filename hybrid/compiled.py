@@ -35,7 +35,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .expressions import _GLOBALS, Expression
+from .expressions import _GLOBALS, Expression, model_function
 
 
 def _reads(node: ast.AST, conditional: bool, found: dict) -> None:
@@ -253,7 +253,7 @@ def takes_points(function):
     True
     """
     function.takes_points = True
-    return function
+    return model_function(function)
 
 
 class Point:

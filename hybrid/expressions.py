@@ -283,14 +283,38 @@ def trusted_modules(extra=()) -> set[str]:
     return allowed
 
 
+def model_function(function):
+    """Register a Python function as one a model may reference (``module:function`` in YAML).
+
+    A trusted module is not trusted whole: only the functions its author marks so can be named from a
+    file, so that a model cannot call the rest of the package (``vnav.cli:main`` ran the command line with
+    an argv made of the model's names, and its SystemExit ended the run).  :func:`hybrid.compiled.takes_points`
+    registers the functions it marks too.
+
+    >>> @model_function
+    ... def speed(ns):
+    ...     return abs(ns["v"])
+    >>> is_model_function(speed)
+    True
+    """
+    function.model_function = True
+    return function
+
+
+def is_model_function(function) -> bool:
+    """Whether ``function`` was registered with :func:`model_function` (its own attribute, so that an object
+    answering every attribute, a mock, is not taken for one)."""
+    return getattr(function, "__dict__", {}).get("model_function") is True
+
+
 def resolve_callable(text: str, allowed: set[str], location=None) -> CallableRef:
-    """Import ``module:function`` if its module is trusted.
+    """Import ``module:function`` if its module is trusted and the function is registered as a model function
+    (:func:`model_function`).
 
     Raises
     ------
     ExpressionError
-        When the module is not trusted, cannot be imported, or has no such
-        callable.
+        When the module is not trusted, cannot be imported, has no such callable, or does not register it.
     """
     match = _REFERENCE.match(text)
     if match is None:
@@ -307,5 +331,8 @@ def resolve_callable(text: str, allowed: set[str], location=None) -> CallableRef
     function = getattr(module, function_name, None)
     if function is None or not callable(function):
         raise ExpressionError(f"module {module_name!r} has no callable {function_name!r}")
+    if not is_model_function(function):
+        raise ExpressionError(f"{module_name}:{function_name} is not a model function: a model may call only the "
+                              f"functions their module registers with @hybrid.model_function")
     names = frozenset(getattr(function, "reads", ()))
     return CallableRef(source=text.strip(), function=function, names=names, location=location)

@@ -109,6 +109,15 @@ class _Reader:
             self.error(where, f"{what}: {exc}")
             return _Unreadable()
 
+    def identifier(self, container, key) -> None:
+        """An error unless ``key`` names a value expressions can read: a Python identifier, not starting with
+        ``_`` (names out of users' reach), and not a keyword (``--csv=out.csv`` was a signal's name)."""
+        import keyword
+        if not (isinstance(key, str) and key.isidentifier()) or key.startswith("_") or keyword.iskeyword(key):
+            self.error(self.where_key(container, key),
+                       f"{elide(key)} is not a valid name (letters, digits, '_', not starting with '_', not a "
+                       f"Python keyword)")
+
     def number(self, container, key, what: str, default=None, infinite=False):
         """A number; never nan, and ±inf (``.inf`` in YAML) only where ``infinite`` allows it."""
         value = container.get(key, default)
@@ -215,14 +224,13 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
     for kind, raw in (("parameter", raw_params), ("discrete variable", raw_discrete)):
         for key in raw:
             names_at[kind, key] = r.where_key(raw, key)
-            if not (isinstance(key, str) and key.isidentifier()) or key.startswith("_"):
-                r.error(r.where_key(raw, key),
-                        f"{key!r} is not a valid name (letters, digits, '_', not starting with '_')")
+            r.identifier(raw, key)
 
     signals = {}
     raw_signals = r.mapping(data, "signals", "derived quantities, name: expression") or {}
     for key in raw_signals:
         names_at["signal", key] = r.where_key(raw_signals, key)
+        r.identifier(raw_signals, key)
         fn = r.function(raw_signals, key, f"signal '{key}'")
         if fn is not None:
             signals[key] = fn
@@ -282,6 +290,7 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
         outputs = {}
         raw_outputs = r.mapping(body, "outputs", "output name: expression") or {}
         for out in raw_outputs:
+            r.identifier(raw_outputs, out)
             fn = r.function(raw_outputs, out, f"mode '{name}' output '{out}'")
             if fn is not None:
                 outputs[out] = fn

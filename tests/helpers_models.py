@@ -1,12 +1,16 @@
 """Python callables referenced by test models (module 'helpers_models')."""
 
+from hybrid import model_function
 
+
+@model_function
 def exploding_flow(ns):
     if ns["t"] > 0.5:
         raise RuntimeError("sensor unplugged")
     return [1.0]
 
 
+@model_function
 def doubling_reset(ns):
     return {"x": 2 * ns["x"], "n": ns["n"] + 1}
 
@@ -15,17 +19,20 @@ def doubling_reset(ns):
 COUNTS: dict = {}
 
 
+@model_function
 def counted_signal(ns):
     key = (ns["t"], ns["x"])
     COUNTS[key] = COUNTS.get(key, 0) + 1
     return ns["x"] - 0.5
 
 
+@model_function
 def truth_guard(ns):
     """A guard written as a condition (x > 1 instead of x - 1)."""
     return ns["x"] > 1
 
 
+@model_function
 def interrupted_flow(ns):
     """x' = 1 until t = 2.5, where a Ctrl-C arrives (a KeyboardInterrupt raised inside the solver's step)."""
     if ns["t"] > 2.5:
@@ -33,6 +40,7 @@ def interrupted_flow(ns):
     return [1.0]
 
 
+@model_function
 def point_signal(v):
     """x + t, counted at each point it is computed at (COUNTS), through the point's memo when it has one."""
     memo = getattr(v, "memo", None)

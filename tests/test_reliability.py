@@ -352,3 +352,33 @@ def test_vnav_reproduce_stopped_by_ctrl_c_exits_promptly_and_says_how_to_resume(
     time.sleep(1.0)   # no worker goes on writing once the command has exited
     assert finished_runs(tmp_path) == kept >= 1
     assert not list(tmp_path.glob("**/.*part*"))
+
+
+# -- the trust boundary: registered model functions only, names that are identifiers ------------------------------
+
+def _model(flow: str, extra: str = "") -> str:
+    return (f"states: [x]\n{extra}modes:\n  a:\n    flow: {flow}\ninitial: {{mode: a, state: {{x: 1}}}}\n")
+
+
+def test_a_function_of_a_trusted_package_that_is_not_a_model_function_is_refused():
+    """``flow: 'vnav.cli:main'`` ran vnav's command line from a model, and its SystemExit ended the run."""
+    with pytest.raises(ModelError, match=r"m\.yaml:4:11: mode 'a' flow: vnav\.cli:main is not a model function"):
+        load_model("m.yaml", text=_model("'vnav.cli:main'"))
+    with pytest.raises(ModelError, match="os:system"):
+        load_model("m.yaml", text=_model("'os:system'"), allow_modules=["os"])
+    load_model("m.yaml", text=_model("{x: -x}", "signals: {s: 'vnav.model:clearance'}\n"))   # registered
+
+
+def test_a_mock_that_answers_every_attribute_is_not_a_model_function():
+    from unittest.mock import MagicMock
+    from hybrid.expressions import is_model_function
+    assert not is_model_function(MagicMock()) and not is_model_function(print)
+
+
+@pytest.mark.parametrize("name", ["'--csv=out.csv'", "'a b'", "class", "_hidden", "'1x'"])
+def test_signal_and_output_names_are_identifiers(name):
+    with pytest.raises(ModelError, match="is not a valid name"):
+        load_model("m.yaml", text=_model("{x: -x}", f"signals: {{{name}: x}}\n"))
+    text = "states: [x]\nmodes:\n  a:\n    flow: {x: -x}\n    outputs: {" + name + ": x}\ninitial: {mode: a, state: {x: 1}}\n"
+    with pytest.raises(ModelError, match="is not a valid name"):
+        load_model("m.yaml", text=text)
