@@ -75,6 +75,18 @@ def _solve3(a, b) -> tuple:
     return (b0 - a01 * y - a02 * z) / a00, y, z
 
 
+def _array(values):
+    """``array([...])`` of an expression: numpy's array, in floats where numpy would keep Python objects (an
+    integer past 64 bits, ``array(10**20)``, whose powers would then be exact integers of any size)."""
+    result = np.asarray(values)
+    if result.dtype == object:
+        try:
+            return result.astype(float)
+        except (TypeError, ValueError, OverflowError) as exc:
+            raise ValueError(f"array() holds numbers only: {exc}") from None
+    return result
+
+
 #: Functions and constants an expression may use.
 FUNCTIONS: dict[str, Any] = {
     name: getattr(np, name)
@@ -87,7 +99,7 @@ FUNCTIONS: dict[str, Any] = {
 FUNCTIONS.update({
     "clip": _clip, "asin": np.arcsin, "acos": np.arccos, "atan": np.arctan, "atan2": np.arctan2,
     "min": min, "max": max, "norm": np.linalg.norm, "float": float, "int": int,
-    "bool": bool, "array": np.asarray, "solve": _solve, "inv": np.linalg.inv, "pinv": np.linalg.pinv,
+    "bool": bool, "array": _array, "solve": _solve, "inv": np.linalg.inv, "pinv": np.linalg.pinv,
 })
 CONSTANTS: dict[str, Any] = {"pi": np.pi, "e": np.e, "inf": np.inf, "True": True, "False": False}
 
@@ -98,6 +110,9 @@ MAX_INT_POWER_BITS = 4096
 
 
 def _pow(base, exponent):
+    if getattr(base, "dtype", None) == object or getattr(exponent, "dtype", None) == object:
+        # numpy arrays of Python ints (made by a function, not array()) power exactly, without bound: floats
+        base, exponent = np.asarray(base, dtype=float), np.asarray(exponent, dtype=float)
     if (type(base) is int and type(exponent) is int and exponent > 0
             and base.bit_length() * exponent > MAX_INT_POWER_BITS):
         try:
@@ -227,7 +242,18 @@ def _quoted(text, limit: int = 100) -> str:
     return repr(text) if len(text) <= limit else repr(text[:limit]) + f"... ({len(text):,} characters)"
 
 
+#: the longest expression text, in characters, and the most syntax-tree nodes one may have: past them loading
+#: took minutes and gigabytes (a 2-million-element list: 41 s, 2 GB); the longest in this project's models is
+#: under 500 characters.  Module attributes: a user with larger expressions sets them before loading.
+MAX_EXPRESSION_CHARS = 20_000
+MAX_EXPRESSION_NODES = 5_000
+
+
 def _compile(source: str, location) -> Expression:
+    if len(source) > MAX_EXPRESSION_CHARS:
+        raise ExpressionError(f"the expression is {len(source):,} characters long, more than "
+                              f"MAX_EXPRESSION_CHARS = {MAX_EXPRESSION_CHARS:,} (hybrid.expressions): "
+                              f"{_quoted(source, 60)}")
     try:
         tree = ast.parse(source, mode="eval")
     except SyntaxError as exc:
@@ -235,7 +261,10 @@ def _compile(source: str, location) -> Expression:
         place = f"at column {exc.offset}" if exc.offset and exc.offset <= len(source) else "at its end"
         raise ExpressionError(f"invalid expression {_quoted(source)}: {exc.msg} {place}") from None
     names: set[str] = set()
-    for node in ast.walk(tree):
+    for count, node in enumerate(ast.walk(tree)):
+        if count >= MAX_EXPRESSION_NODES:
+            raise ExpressionError(f"the expression has more than MAX_EXPRESSION_NODES = {MAX_EXPRESSION_NODES:,} "
+                                  f"terms and operators (hybrid.expressions): {_quoted(source, 60)}")
         if not isinstance(node, _ALLOWED_NODES):
             what = type(node).__name__
             hint = " (attribute access is not allowed)" if isinstance(node, ast.Attribute) else ""

@@ -140,15 +140,17 @@ def _make_loader(file: str, base=yaml.SafeLoader):
     return Loader
 
 
-#: values a file may hold once its aliases are expanded: YAML lets an alias repeat a piece written once, and
-#: nine lines of aliases of aliases stand for a billion values, which any use of them (a message quoting one,
-#: a walk over them) would spend hours and all the memory on; a model written out holds a few thousand
-MAX_EXPANDED_VALUES = 1_000_000
+#: the cost of a file once its aliases are expanded, in values plus characters of text: YAML lets an alias
+#: repeat a piece written once, and nine lines of aliases of aliases stand for a billion values, which any use
+#: of them (a message quoting one, a walk over them) would spend hours and all the memory on; an alias of a long
+#: text costs its length at each use (40 aliases of one 100k-character expression took 74 s to check).  A model
+#: written out costs a few tens of thousands.  A module attribute, which a user may raise before loading.
+MAX_EXPANDED_VALUES = 2_000_000
 
 
 def expanded_size(data) -> int:
-    """How many values ``data`` holds with every alias written out (each shared piece counted once per use),
-    computed once per distinct piece, so in time linear in the file."""
+    """What ``data`` costs with every alias written out (each shared piece counted once per use): one per
+    value, plus the length of each text, computed once per distinct piece, so in time linear in the file."""
     sizes: dict[int, int] = {}
     stack = [(data, False)]
     while stack:
@@ -157,7 +159,8 @@ def expanded_size(data) -> int:
             continue
         children = list(item.values()) if isinstance(item, dict) else list(item) if isinstance(item, list) else []
         if children_done or not children:
-            sizes[id(item)] = 1 + sum(sizes[id(child)] for child in children)
+            own = 1 + (len(item) if isinstance(item, str) else 0)
+            sizes[id(item)] = own + sum(sizes[id(child)] for child in children)
         else:
             stack.append((item, True))
             stack.extend((child, False) for child in children if id(child) not in sizes)
@@ -172,8 +175,9 @@ def _check_expansion(data, name: str) -> None:
     if isinstance(data, LocatedDict):   # the largest field, at its place
         size, key = max(((expanded_size(value), key) for key, value in data.items()), key=lambda pair: pair[0])
         where, field = data.value_locations[key], f"field {key!r}"
-    raise ModelError(f"{field} stands, through YAML aliases, for {size:,} values, more than "
-                     f"{MAX_EXPANDED_VALUES:,}: write it out, or alias only pieces that are used a few times", where)
+    raise ModelError(f"{field} stands, through YAML aliases, for {size:,} values and characters, more than "
+                     f"MAX_EXPANDED_VALUES = {MAX_EXPANDED_VALUES:,} (hybrid.yamlsource): write it out, or alias "
+                     f"only pieces that are used a few times", where)
 
 
 def load_yaml(source: str | Path, text: str | None = None) -> Any:

@@ -228,12 +228,16 @@ def test_a_file_whose_aliases_stand_for_a_billion_values_is_refused_at_once():
     text = ("states: [x]\ndescription: {" + ", ".join(lines) + "}\nname: *a8\n"
             "modes: {a: {flow: {x: '1'}}}\ninitial: {mode: a, state: {x: 0}}\n")
     (line,) = errors_of(text)
-    size = 1 + sum((10 ** k - 1) // 9 for k in range(2, 11))   # the mapping, and a_i: 1 + 10 size(a_(i-1))
+    costs = [1 + 10 * 2]   # a0: the list and ten texts of one character (a value and its character each)
+    for _ in range(8):
+        costs.append(1 + 10 * costs[-1])   # a_i: the list and ten copies of a_(i-1)
+    size = 1 + sum(costs)   # the mapping
     assert line.startswith(f"bad.yaml:2:14: field 'description' stands, through YAML aliases, for {size:,} "
-                           f"values, more than 1,000,000")
+                           f"values and characters, more than MAX_EXPANDED_VALUES = 2,000,000")
     # the count is the one of the values written out: an independent count on a small case
     from hybrid.yamlsource import expanded_size
     assert expanded_size([[1, 2], [1, 2]]) == 7
+    assert expanded_size(["abc", ["abc"]]) == 1 + 4 + (1 + 4)   # a text costs its length at each use
     shared = [1, 2]
     assert expanded_size({"a": shared, "b": [shared, shared]}) == 1 + 3 + (1 + 3 + 3)
     # the models' own anchors are far below the limit
@@ -249,7 +253,8 @@ def test_nesting_deeper_than_python_reads_is_an_error_not_a_traceback():
                      f"initial: {{mode: a, state: {{x: 0}}}}\n") == [
         "bad.yaml: the file nests lists or mappings too deeply to be read (a model needs a few levels)"]
     for text, message in (("-" * 1000 + "x", "nests too deeply for Python to read; split it into signals"),
-                          ("(" * 100_000 + "x" + ")" * 100_000, "too many nested parentheses")):
+                          ("(" * 5_000 + "x" + ")" * 5_000, "too many nested parentheses"),
+                          ("(" * 100_000 + "x" + ")" * 100_000, "more than MAX_EXPRESSION_CHARS = 20,000")):
         (line,) = errors_of(f"states: [x]\nmodes: {{a: {{flow: {{x: '{text}'}}}}}}\n"
                             f"initial: {{mode: a, state: {{x: 0}}}}\n")
         assert line.startswith("bad.yaml:2:23: mode 'a' flow of 'x': ") and message in line
@@ -583,7 +588,8 @@ def test_a_name_that_is_reserved_taken_twice_or_invalid_is_an_error_where_it_is_
     assert errors_of("states: [x]\ndiscrete: {n: 0}\nsignals:\n  cos: 'x'\n" + BODY + "initial: {mode: a}\n") == [
         "bad.yaml:4:3: signal may not be called 'cos': expressions call the function cos(); rename it"]
     assert errors_of("states: [x]\nparams: {k: 1.0, _k: 2.0}\n" + BODY + "initial: {mode: a}\n") == [
-        "bad.yaml:2:18: '_k' is not a valid name (letters, digits, '_', not starting with '_')"]
+        "bad.yaml:2:18: '_k' is not a valid name (letters, digits, '_', not starting with '_', not a Python "
+        "keyword)"]
 
 
 def test_a_name_that_is_not_text_is_an_error():

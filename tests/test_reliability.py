@@ -382,3 +382,41 @@ def test_signal_and_output_names_are_identifiers(name):
     text = "states: [x]\nmodes:\n  a:\n    flow: {x: -x}\n    outputs: {" + name + ": x}\ninitial: {mode: a, state: {x: 1}}\n"
     with pytest.raises(ModelError, match="is not a valid name"):
         load_model("m.yaml", text=text)
+
+
+# -- bounded resources: powers of any type, expression sizes, aliases of long texts --------------------------------
+
+def test_an_integer_power_of_an_array_of_python_integers_overflows_at_once_instead_of_growing():
+    """``array(int(1e20))`` was an array of Python integers, and its power an exact integer growing without end."""
+    import time
+    from hybrid.expressions import _array
+    assert _array(int(1e20)).dtype == float and _array([1, 2]).dtype.kind == "i"
+    m = load_model("m.yaml", text=_model("{x: 'float(array(int(1e20)) ** (10**9)) * 0'}"))
+    start = time.perf_counter()
+    trace = simulate(m, 1.0)
+    assert trace.status == "error" and "non-finite" in trace.message   # inf * 0, at once
+    assert time.perf_counter() - start < 5
+
+
+def test_an_expression_too_long_or_too_large_is_refused_naming_the_limit():
+    import time
+    big = "[" + ", ".join(["1"] * 200_000) + "][0]"
+    start = time.perf_counter()
+    with pytest.raises(ModelError, match="MAX_EXPRESSION_CHARS = 20,000"):
+        load_model("m.yaml", text=_model(f"{{x: '{big}'}}"))
+    assert time.perf_counter() - start < 5
+    many = "max(" + ", ".join(["x"] * 3000) + ")"   # 9k characters, more than 5,000 nodes
+    with pytest.raises(ModelError, match="MAX_EXPRESSION_NODES = 5,000"):
+        load_model("m.yaml", text=_model(f"{{x: '{many}'}}"))
+
+
+def test_aliases_of_a_long_expression_cost_its_length_at_each_use():
+    import time
+    long = " + ".join(["x"] * 1000)   # 4k characters, allowed alone
+    uses = ", ".join(f"s{i}: *e" for i in range(600))
+    text = (f"states: [x]\ndescription: {{e: &e '{long}'}}\nsignals: {{{uses}}}\n"
+            f"modes: {{a: {{flow: {{x: -x}}}}}}\ninitial: {{mode: a, state: {{x: 1}}}}\n")
+    start = time.perf_counter()
+    with pytest.raises(ModelError, match="field 'signals' stands, through YAML aliases"):
+        load_model("m.yaml", text=text)
+    assert time.perf_counter() - start < 5
