@@ -13,6 +13,8 @@ from dataclasses import dataclass
 SHOWN_CHARS = 80
 #: longest message line: past it the middle is left out (a backstop for text that quotes user input)
 MESSAGE_CHARS = 1000
+#: problems of a model or scenario shown one by one; past them a line counts the others
+SHOWN_PROBLEMS = 50
 
 
 def elide(value, limit: int = SHOWN_CHARS) -> str:
@@ -66,11 +68,17 @@ class ModelError(HybridError):
         if message is not None:
             diags.insert(0, (location or Location(), _bounded(message)))
         self.diagnostics = diags
-        super().__init__("\n".join(f"{loc}: {msg}" for loc, msg in diags))
+        super().__init__("\n".join(self.lines))
 
     @property
     def lines(self) -> list[str]:
-        return [f"{loc}: {msg}" for loc, msg in self.diagnostics]
+        """One ``LOCATION: message`` line per problem, the first :data:`SHOWN_PROBLEMS` of them and a line
+        that counts the others (a file of 600 bad signals is not 600 lines of the same words)."""
+        shown = [f"{loc}: {msg}" for loc, msg in self.diagnostics[:SHOWN_PROBLEMS]]
+        if len(self.diagnostics) > SHOWN_PROBLEMS:
+            left = self.diagnostics[SHOWN_PROBLEMS:]
+            shown.append(f"{left[0][0].file}: ... and {len(left):,} more problems ({len(self.diagnostics):,} in all)")
+        return shown
 
 
 class SimulationError(HybridError):

@@ -420,3 +420,31 @@ def test_aliases_of_a_long_expression_cost_its_length_at_each_use():
     with pytest.raises(ModelError, match="field 'signals' stands, through YAML aliases"):
         load_model("m.yaml", text=text)
     assert time.perf_counter() - start < 5
+
+
+# -- floods: a repeated warning or error is counted, not repeated --------------------------------------------------
+
+def test_a_thousand_close_obstacles_give_a_few_warnings_and_a_count():
+    import warnings as w
+    from vnav.scenario import SHOWN_WARNINGS, ScenarioWarning, load_scenario
+    n = 200
+    obstacles = "".join(f"  - {{x: {3 + 0.005 * i}, y: {3 + 0.01 * (i % 7)}, radius: 0.001, height: 0.1}}\n"
+                        for i in range(n))
+    text = TEST1.read_text().split("obstacles:")[0] + "obstacles:\n" + obstacles + "t_end: 10\n"
+    with w.catch_warnings(record=True) as caught:
+        w.simplefilter("always")
+        load_scenario("s.yaml", text)
+    close = [str(c.message) for c in caught if issubclass(c.category, ScenarioWarning)]
+    pairs = n * (n - 1) // 2   # every pair is closer than 2 d+
+    assert len(close) == SHOWN_WARNINGS + 1
+    assert close[-1] == f"... and {pairs - SHOWN_WARNINGS:,} more pairs of obstacles closer than 2 d+ ({pairs:,} in all)"
+
+
+def test_a_model_with_hundreds_of_errors_shows_fifty_and_counts_the_rest():
+    from hybrid.errors import SHOWN_PROBLEMS
+    signals = ", ".join(f"s{i}: 'y{i}'" for i in range(300))   # each reads an undefined name
+    with pytest.raises(ModelError) as info:
+        load_model("m.yaml", text=_model("{x: -x}", f"signals: {{{signals}}}\n"))
+    lines = info.value.lines
+    assert len(lines) == SHOWN_PROBLEMS + 1 and lines[-1] == "m.yaml: ... and 250 more problems (300 in all)"
+    assert len(info.value.diagnostics) == 300   # all of them kept for code that reads them

@@ -386,6 +386,19 @@ def _degrees_pm180(angle: float) -> float:
     return d - 360.0 if d > 180.0 else d
 
 
+#: warnings of one kind a scenario gives one by one; past them, one more says how many were left out (1000
+#: close obstacles printed 499,500 lines, 86 MB)
+SHOWN_WARNINGS = 5
+
+
+def _warn_some(messages: list[str], what: str) -> None:
+    for message in messages[:SHOWN_WARNINGS]:
+        warnings.warn(message, ScenarioWarning, stacklevel=4)
+    if len(messages) > SHOWN_WARNINGS:
+        warnings.warn(f"... and {len(messages) - SHOWN_WARNINGS:,} more {what} ({len(messages):,} in all)",
+                      ScenarioWarning, stacklevel=4)
+
+
 def _check_geometry(s: Scenario, data, f: _Fields) -> None:
     errors = []
     raw = data.get("obstacles", []) or []
@@ -396,22 +409,25 @@ def _check_geometry(s: Scenario, data, f: _Fields) -> None:
         if gap <= 0:
             errors.append((start_where, f"robot.start: the robot (body radius {s.geometry.body_radius} m) starts "
                                         f"inside or touching obstacle {ob.name!r} (gap {gap:.3f} m); move it out"))
+    close = []
     for i, a in enumerate(s.obstacles):
         for j in range(i + 1, len(s.obstacles)):
             b = s.obstacles[j]
             gap = math.hypot(a.x - b.x, a.y - b.y) - a.radius - b.radius
             if gap < 2 * s.envelopes.d_plus:
                 where = raw.where(j) if isinstance(raw, LocatedList) else f.where(data)
-                warnings.warn(f"{where}: obstacles {a.name!r} and {b.name!r} are {gap:.2f} m apart, less than "
-                              f"2 d+ = {2 * s.envelopes.d_plus:.2f} m: the collision detection may consider "
-                              f"both at once (section 2.5.1)", ScenarioWarning, stacklevel=3)
+                close.append(f"{where}: obstacles {a.name!r} and {b.name!r} are {gap:.2f} m apart, less than "
+                             f"2 d+ = {2 * s.envelopes.d_plus:.2f} m: the collision detection may consider "
+                             f"both at once (section 2.5.1)")
+    _warn_some(close, "pairs of obstacles closer than 2 d+")
+    near_goal = []
     for i, ob in enumerate(s.obstacles):
         gap = s.goal_clearance(ob)
         if gap < s.envelopes.d_plus:
             where = raw.where(i) if isinstance(raw, LocatedList) else f.where(data)
-            warnings.warn(f"{where}: obstacle {ob.name!r} is {gap:.2f} m from the robot at the goal, inside d+ = "
-                          f"{s.envelopes.d_plus} m: collision avoidance would stay active at the end",
-                          ScenarioWarning, stacklevel=3)
+            near_goal.append(f"{where}: obstacle {ob.name!r} is {gap:.2f} m from the robot at the goal, inside "
+                             f"d+ = {s.envelopes.d_plus} m: collision avoidance would stay active at the end")
+    _warn_some(near_goal, "obstacles inside d+ at the goal")
     position, phi = camera_pose(np.array(s.start), s.geometry)
     X, Y, z = project(s.landmark.points(), position, phi, s.geometry.camera_height)
     if not np.all(visible(X, Y, z, s.camera)):
