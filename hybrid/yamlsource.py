@@ -114,20 +114,28 @@ def _make_loader(file: str, base=yaml.SafeLoader):
 
     def construct_mapping(loader, node, deep=False):
         result = LocatedDict(location=_location(file, node.start_mark))
-        loader.flatten_mapping(node)
-        for key_node, value_node in node.value:
+        explicit = sum(1 for key_node, _ in node.value if key_node.tag != _MERGE)
+        loader.flatten_mapping(node)   # the pairs of '<<: *anchor' first, then the mapping's own
+        merged = len(node.value) - explicit
+        from_merge = set()   # keys that came from a '<<' merge: the mapping's own key of that name wins
+        for index, (key_node, value_node) in enumerate(node.value):
             key = loader.construct_object(key_node, deep=True)
             try:
                 hash(key)
             except TypeError:
                 raise ModelError("a mapping key must be a plain value", _location(file, key_node.start_mark)) from None
-            if key in result:
+            if key in result and key not in from_merge:
                 raise ModelError(f"duplicate key {key!r} (first at line {result.key_locations[key].line})",
                                  _location(file, key_node.start_mark))
+            from_merge.discard(key)
+            if index < merged:
+                from_merge.add(key)
             result[key] = loader.construct_object(value_node, deep=True)
             result.key_locations[key] = _location(file, key_node.start_mark)
             result.value_locations[key] = _location(file, value_node.start_mark)
         return result
+
+    _MERGE = "tag:yaml.org,2002:merge"
 
     def construct_sequence(loader, node, deep=False):
         result = LocatedList(loader.construct_object(child, deep=True) for child in node.value)

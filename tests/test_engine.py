@@ -794,8 +794,9 @@ def test_a_max_step_that_forces_more_steps_than_the_memory_holds_is_refused_befo
     works, from the arguments or from the model's options; at that smallest one the run goes."""
     from hybrid.engine import MAX_STEPS
     ball = MODELS / "examples/bouncing_ball.yaml"
-    with pytest.raises(SimulationError, match=r"argument max_step=1e-300 s over 1e-09 s takes at least 1e\+291 "
-                                              r"solver steps, more than 10,000,000 .* at least 1e-16 s"):
+    with pytest.raises(SimulationError, match=r"argument max_step=1e-300 s over a run of t_end - t0 = 1e-09 s takes "
+                                              r"at least 1e\+291 solver steps, more than max_steps=1,000,000; give "
+                                              r"a max_step of at least 1e-15 s"):
         simulate(ball, 1e-9, max_step=1e-300)
     m = model("""
 states: [x]
@@ -803,10 +804,11 @@ modes: {a: {flow: {x: "1"}}}
 initial: {mode: a, state: {x: 0}}
 options: {max_step: 1.0e-9}
 """)
-    with pytest.raises(SimulationError, match=r"model option max_step=1e-09 s over 1 s takes at least 1e\+09"):
+    with pytest.raises(SimulationError, match=r"model option max_step=1e-09 s over a run of t_end - t0 = 1 s takes "
+                                              r"at least 1e\+09"):
         simulate(m, 1.0)
-    trace = simulate(m, 1e-9 * MAX_STEPS / 1000)   # 10 000 steps of 1e-9 s
-    assert trace.status == "completed" and trace.final_state["x"] == pytest.approx(1e-5, rel=1e-9)
+    trace = simulate(m, 1e-9 * MAX_STEPS / 1000)   # a thousandth of the steps allowed, of 1e-9 s
+    assert trace.status == "completed" and trace.final_state["x"] == pytest.approx(1e-12 * MAX_STEPS, rel=1e-9)
 
 
 def test_the_csv_of_a_run_has_a_column_for_each_element_of_a_vector_discrete_variable(tmp_path):

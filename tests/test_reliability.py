@@ -448,3 +448,31 @@ def test_a_model_with_hundreds_of_errors_shows_fifty_and_counts_the_rest():
     lines = info.value.lines
     assert len(lines) == SHOWN_PROBLEMS + 1 and lines[-1] == "m.yaml: ... and 250 more problems (300 in all)"
     assert len(info.value.diagnostics) == 300   # all of them kept for code that reads them
+
+
+# -- minor: merge keys, nested lists, a far t_end ------------------------------------------------------------------
+
+def test_a_merge_key_is_overridden_by_the_mappings_own_key_and_a_true_duplicate_is_still_refused():
+    text = ("states: [x]\nparams:\n  <<: {k: 1, j: 2}\n  k: 3\n"
+            "modes: {a: {flow: {x: -k*x}}}\ninitial: {mode: a, state: {x: 1}}\n")
+    assert load_model("m.yaml", text=text).params == {"k": 3.0, "j": 2.0}   # YAML: the mapping's own key wins
+    with pytest.raises(ModelError, match=r"m\.yaml:3:16: duplicate key 'k' \(first at line 3\)"):
+        load_model("m.yaml", text="states: [x]\nmodes: {a: {flow: {x: -x}}}\nparams: {k: 1, k: 2}\n"
+                                  "initial: {mode: a, state: {x: 1}}\n")
+
+
+def test_a_nested_list_for_a_list_parameter_is_refused():
+    from hybrid import SimulationError
+    m = load_model("m.yaml", text=_model("{x: -x}", "params: {E: [1, 2]}\n"))
+    with pytest.raises(SimulationError, match="'E' is a flat list of numbers, got a nested list"):
+        simulate(m, 1.0, params={"E": [[1], [2]]})
+
+
+def test_a_scenarios_far_t_end_is_located_at_its_field_and_the_engines_message_names_t_end():
+    from hybrid import SimulationError
+    from vnav.scenario import load_scenario
+    with pytest.raises(ModelError, match=r"s\.yaml:\d+:8: scenario: 't_end' is 1e\+300 s, more than 36,000 s"):
+        load_scenario("s.yaml", TEST1.read_text().replace("t_end: 200", "t_end: 1e300"))
+    m = load_model("osc.yaml", text=OSCILLATOR)
+    with pytest.raises(SimulationError, match=r"a shorter run \(t_end at most 1e\+06 s after t0\)"):
+        simulate(m, 1e300, max_step=1.0)

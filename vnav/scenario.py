@@ -286,6 +286,9 @@ def load_scenario(path: str | Path, text: str | None = None) -> Scenario:
         f.errors.append((f.where(sensing, "seed"), f"sensing: 'seed' is {SEED_RULE}, got {seed:g}"))
     seed = int(seed) if is_seed(seed) else 0
     t_end = f.number(data, "t_end", "scenario", 120.0, positive=True)
+    if t_end > MAX_T_END:
+        f.errors.append((f.where(data, "t_end"), f"scenario: 't_end' is {t_end:g} s, more than {MAX_T_END:,} s (ten "
+                                                 f"hours; the paper's missions take 100-200 s): give a shorter one"))
     name = f.name(data, Path(source).stem, "the scenario")
     if "name" in data and not is_file_name(name):   # figures are named after it
         f.errors.append((f.where(data, "name"), f"the scenario: 'name' {elide(name)} names its figure files; use "
@@ -370,6 +373,11 @@ def with_settings(scenario: Scenario, values: dict, origin: str = "--set") -> Sc
     except ModelError as exc:
         raise ValueError("; ".join(f"{origin} {shown}: {message}" for _, message in exc.diagnostics)) from None
     return changed
+
+
+#: the longest mission a scenario may ask for, s: vnav's solver steps of at most 50 ms (vnav.runner.SOLVER) would
+#: take more than the engine's million steps (hybrid.engine.MAX_STEPS) past 50 000 s
+MAX_T_END = 36_000
 
 
 #: what the seed of the sonar noise must be (numpy's generators take no other), in the scenario and in --set

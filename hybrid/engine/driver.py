@@ -8,11 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import SimulationError
+from ..errors import SimulationError, elide
 from ..model import Automaton, cast_like, is_number
 from ..trace import Trace, check_grid
 from .options import GUARD_SAMPLES, MAX_STEPS, EventOptions, Options, SolverOptions
-from .run import MAX_STEPS, _Run
+from .run import _Run
 
 
 def _keyword_options(model: Automaton, span: float, solver: dict, guard_samples, events: dict, dt_out,
@@ -20,18 +20,22 @@ def _keyword_options(model: Automaton, span: float, solver: dict, guard_samples,
     """The :class:`Options` of simulate's keywords: the solver's over the model's ``options`` and the defaults,
     ``guard_samples`` over the model's and :data:`GUARD_SAMPLES`."""
     resolved = SolverOptions.resolve(model.options, solver)
-    _check_steps(resolved, span, resolved.origins.get("max_step", "model option"))
     samples = model.options.get("guard_samples", GUARD_SAMPLES) if guard_samples is None else guard_samples
-    return Options(resolved, EventOptions(guard_samples=samples, **events), dt_out, progress)
+    options = Options(resolved, EventOptions(guard_samples=samples, **events), dt_out, progress)
+    _check_steps(options, span, resolved.origins.get("max_step", "model option"))
+    return options
 
 
-def _check_steps(solver: SolverOptions, span: float, where: str) -> None:
-    """Refuse a max_step that forces more than MAX_STEPS steps over ``span`` seconds."""
+def _check_steps(options: Options, span: float, where: str) -> None:
+    """Refuse, before the run, a max_step that forces more than the run's ``max_steps`` steps over ``span``
+    seconds (each step's dense output is kept: max_step=1e-300 over 1e-9 s ran for ever, its memory growing)."""
+    solver, limit = options.solver, options.events.max_steps
     fewest_steps = span / solver.max_step
-    if fewest_steps > MAX_STEPS:
-        raise SimulationError(f"{where} max_step={solver.max_step:g} s over {span:g} s takes at least "
-                              f"{fewest_steps:.3g} solver steps, more than {MAX_STEPS:,} (each is kept for the "
-                              f"dense output); give a max_step of at least {span / MAX_STEPS:.3g} s")
+    if fewest_steps > limit:
+        raise SimulationError(f"{where} max_step={solver.max_step:g} s over a run of t_end - t0 = {span:g} s takes "
+                              f"at least {fewest_steps:.3g} solver steps, more than max_steps={limit:,}; give a "
+                              f"max_step of at least {span / limit:.3g} s, a shorter run (t_end at most "
+                              f"{limit * solver.max_step:.3g} s after t0), or a larger max_steps")
 
 
 def _initial_values(model: Automaton, initial: Mapping | None):
@@ -103,9 +107,12 @@ def _param_value(template, value, name: str):
             raise SimulationError(f"parameter {name!r} cannot be nan (no comparison holds for it); inf is allowed")
         return number
     try:
-        vector = np.asarray(value, dtype=float).reshape(-1)
+        vector = np.asarray(value, dtype=float)
     except (TypeError, ValueError, OverflowError):
-        raise SimulationError(f"parameter {name!r} must be a list of numbers, got {value!r}") from None
+        raise SimulationError(f"parameter {name!r} must be a list of numbers, got {elide(value)}") from None
+    if vector.ndim > 1:   # [[1], [2]] is a list of lists, which reshape(-1) took for [1, 2]
+        raise SimulationError(f"parameter {name!r} is a flat list of numbers, got a nested list {elide(value)}")
+    vector = vector.reshape(-1)
     if len(template) and len(vector) != len(template):   # a list declared empty is one to be given, any length
         raise SimulationError(f"parameter {name!r} is a list of {len(template)} numbers, got {len(vector)}")
     if np.isnan(vector).any():
@@ -195,7 +202,7 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
     elif not isinstance(options, Options):
         raise SimulationError(f"options must be a hybrid.engine.Options, got {type(options).__name__}")
     else:
-        _check_steps(options.solver, t_end - t0, "option")
+        _check_steps(options, t_end - t0, "option")
     if options.dt_out is not None:
         try:
             check_grid(t_end - t0, options.dt_out, "dt_out")

@@ -65,9 +65,6 @@ ON_ZERO = 1e-300
 #: a clock's period must span at least this many floats near the end of the run (its ticks, offset + k*period,
 #: are rounded to floats; finer, they collapse onto each other)
 TICK_SPACINGS = 100
-#: solver steps a run's max_step may force (its span over max_step): each step's dense output is kept, so
-#: a max_step mistyped by a few orders would fill the memory, or never end, before anything said no
-MAX_STEPS = 10_000_000
 
 
 def _rank(tr: Transition) -> tuple:
