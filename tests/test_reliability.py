@@ -476,3 +476,40 @@ def test_a_scenarios_far_t_end_is_located_at_its_field_and_the_engines_message_n
     m = load_model("osc.yaml", text=OSCILLATOR)
     with pytest.raises(SimulationError, match=r"a shorter run \(t_end at most 1e\+06 s after t0\)"):
         simulate(m, 1e300, max_step=1.0)
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_hybrid_simulate_stopped_by_a_signal_at_a_random_point_writes_the_run_up_to_it(tmp_path, signum):
+    import random
+    import subprocess
+    import sys
+    import time
+    (tmp_path / "osc.yaml").write_text(OSCILLATOR)
+    out = tmp_path / "run.json"
+    process = subprocess.Popen([sys.executable, "-m", "hybrid.cli", "simulate", str(tmp_path / "osc.yaml"),
+                                "--t-end", "1e300", "--json", str(out), "--csv",
+                                str(tmp_path / "run.csv")], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    time.sleep(1.5 + random.random())   # past the start-up, somewhere in the run
+    process.send_signal(signum)
+    assert process.wait(timeout=10) == 130, process.stderr.read().decode()
+    run = json.loads(out.read_text())
+    assert run["status"] == "interrupted" and run["final"]["t"] > 1.0 and run["samples"] > 10
+    x = run["final"]["state"]["x"]
+    assert x == pytest.approx(np.cos(run["final"]["t"]), abs=1e-6)   # the run kept is the oscillator's
+    rows = (tmp_path / "run.csv").read_text().splitlines()
+    assert len(rows) == run["samples"] + 1 and "Traceback" not in process.stderr.read().decode()
+
+
+def test_vnav_run_stopped_by_sigterm_writes_the_metrics_of_the_run_up_to_it(tmp_path):
+    import random
+    import subprocess
+    import sys
+    import time
+    out = tmp_path / "m.json"
+    process = subprocess.Popen([sys.executable, "-m", "vnav.cli", "run", str(TEST1), "--json", str(out)],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    time.sleep(2.0 + random.random())
+    process.send_signal(signal.SIGTERM)
+    assert process.wait(timeout=20) == 130
+    metrics = json.loads(out.read_text())
+    assert metrics["status"] == "interrupted" and metrics["success"] is False and metrics["t_final_s"] > 0
