@@ -49,7 +49,7 @@ def test_settings_are_frozen_and_the_keywords_say_where_a_bad_value_came_from():
         simulate(model, 1.0, rtol=-1.0)
     with pytest.raises(SimulationError, match="argument max_step=1e-300 s over a run of t_end - t0 = 1 s"):
         simulate(model, 1.0, max_step=1e-300)
-    with pytest.raises(SimulationError, match="option max_step=1e-300 s over 1 s"):
+    with pytest.raises(SimulationError, match="option max_step=1e-300 s over a run of t_end - t0 = 1 s"):
         simulate(model, 1.0, options=Options(SolverOptions(max_step=1e-300)))
     with pytest.raises(SimulationError, match="options must be a hybrid.engine.Options"):
         simulate(model, 1.0, options={"rtol": 1e-6})
