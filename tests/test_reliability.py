@@ -513,3 +513,38 @@ def test_vnav_run_stopped_by_sigterm_writes_the_metrics_of_the_run_up_to_it(tmp_
     assert process.wait(timeout=20) == 130
     metrics = json.loads(out.read_text())
     assert metrics["status"] == "interrupted" and metrics["success"] is False and metrics["t_final_s"] > 0
+
+
+def test_a_clock_that_would_tick_past_max_events_is_refused_before_the_run():
+    """``every: 1e-6`` over 3 s took 137 s and 751 MB before max_events stopped it."""
+    import time
+    from hybrid import SimulationError
+    text = ("states: [x]\ndiscrete: {n: 0}\nmodes: {a: {flow: {x: '1'}}}\n"
+            "transitions: [{name: tick, from: a, to: a, every: 1.0e-6, reset: {n: n + 1}}]\n"
+            "initial: {mode: a, state: {x: 0}}\n")
+    m = load_model("m.yaml", text=text)
+    start = time.perf_counter()
+    with pytest.raises(SimulationError, match=r"'tick': every 1e-06 s over a run of 3 s ticks 3,000,000 times"):
+        simulate(m, 3.0)
+    assert time.perf_counter() - start < 1.0
+    assert simulate(m, 1e-3).final_discrete["n"] in (999, 1000)   # a run within the limit ticks as before
+
+
+def test_the_limits_table_is_the_codes():
+    """docs/framework.md quotes each limit: the numbers there are the ones the code holds."""
+    import importlib
+    import re
+    text = (MODELS.parent / "docs" / "framework.md").read_text()
+    rows = re.findall(r"^\| `([\w.]+)` \| (\d+) \|", text, flags=re.M)
+    assert len(rows) >= 10
+    for dotted, value in rows:
+        parts = dotted.split(".")
+        for split in range(len(parts) - 1, 0, -1):   # the longest importable prefix, then attributes
+            try:
+                target = importlib.import_module(".".join(parts[:split]))
+                break
+            except ImportError:
+                continue
+        for attribute in parts[split:]:   # a dataclass's field: its default, a class attribute
+            target = getattr(target, attribute)
+        assert target == int(value), (dotted, target, value)

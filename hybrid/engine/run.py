@@ -120,6 +120,13 @@ class _Run(Evaluation):
                         + f", where floats are {spacing:.2g} s apart: give a period of at least "
                           f"{TICK_SPACINGS * spacing:.2g} s (<= 0 disables it)"
                         + (" or an offset nearer the run" if far else ""))
+                ticks = (self.t_end - self.t) / period if period > 0 else 0.0
+                if ticks > options.events.max_events:   # found at once, not after minutes of ticks and memory
+                    raise SimulationError(
+                        f"transition {tr.name!r}: every {period:g} s over a run of {self.t_end - self.t:g} s ticks "
+                        f"{ticks:,.0f} times while its mode lasts, more than max_events="
+                        f"{options.events.max_events:,} (each event is kept in the trace): give a longer period, a "
+                        f"shorter run or a larger max_events")
 
     # -- clocks ----------------------------------------------------------------
     def _offset(self, tr: Transition) -> float:
