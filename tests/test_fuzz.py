@@ -110,9 +110,19 @@ def structured_mutants(draw, files):
     return path.name, yaml.safe_dump(data, allow_unicode=True)
 
 
-def _located(error: ModelError, name: str) -> None:
-    for line in error.lines:
-        assert line.startswith(name), line   # FILE:LINE:COL: ..., or FILE: ... for the file as a whole
+def _load(load, name: str, *args, **kwargs):
+    """``load(name, *args, **kwargs)``, or None when it refuses the input with lines located in ``name``;
+    never a Python tag run (warnings are the inputs' own and are let pass)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            return load(name, *args, **kwargs)
+        except ModelError as error:
+            for line in error.lines:
+                assert line.startswith(name), line   # FILE:LINE:COL: ..., or FILE: ... for the whole file
+            return None
+        finally:
+            assert not MARKER.exists(), "a Python tag ran"
 
 
 FUZZ = settings(max_examples=EXAMPLES, deadline=3000, derandomize=os.environ.get("FUZZ_SEED") is None, database=None,
@@ -123,59 +133,44 @@ FUZZ = settings(max_examples=EXAMPLES, deadline=3000, derandomize=os.environ.get
 @given(st.one_of(mutants(MODEL_FILES), structured_mutants(MODEL_FILES)))
 def test_a_mutated_model_loads_and_runs_or_is_refused_with_a_located_error(mutant):
     name, text = mutant
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        try:
-            model = load_model(name, text=text, allow_modules=["helpers_models"])
-        except ModelError as error:
-            _located(error, name)
-            return
-        finally:
-            assert not MARKER.exists(), "a Python tag ran"
-        try:
+    model = _load(load_model, name, text=text, allow_modules=["helpers_models"])
+    if model is None:
+        return
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
             trace = simulate(model, 1.0, max_steps=2000, max_events=200)
-        except SimulationError:
-            return
+    except SimulationError:
+        return
     assert trace.status in ("completed", "terminal", "zeno", "chain", "max_events", "step_limit", "error",
                             "solver_failed", "invariant_violated"), trace.status
 
 
 @FUZZ
 @given(st.one_of(mutants(SCENARIO_FILES), structured_mutants(SCENARIO_FILES)))
-def test_a_mutated_scenario_loads_or_is_refused_with_a_located_error(mutant):
+def test_a_mutated_scenario_loads_and_runs_or_is_refused_with_a_located_error(mutant):
+    from vnav.metrics import run_metrics
+    from vnav.runner import run
     from vnav.scenario import load_scenario
     name, text = mutant
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        try:
-            scenario = load_scenario(name, text)
-        except ModelError as error:
-            _located(error, name)
-            return
-        finally:
-            assert not MARKER.exists(), "a Python tag ran"
-        from vnav.metrics import run_metrics
-        from vnav.runner import run
-        try:
+    scenario = _load(load_scenario, name, text)
+    if scenario is None:
+        return
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
             scenario, trace = run(scenario, "dynamical", t_end=0.3)
-        except ValueError as error:   # a gain or setting no run can take: named, as the CLI says it
-            assert "'" in str(error), error
-            return
-        metrics = run_metrics(scenario, trace, "dynamical")
-        assert metrics["status"] in ("timeout", "arrived", "collision", "occlusion_unavoidable", "error", "zeno",
-                                     "step_limit", "solver_failed", "chain", "max_events", "invariant_violated"), \
-            metrics["status"]
+    except ValueError as error:   # a gain or setting no run can take: named, as the CLI says it
+        assert "'" in str(error), error
+        return
+    metrics = run_metrics(scenario, trace, "dynamical")
+    assert metrics["status"] in ("timeout", "arrived", "collision", "occlusion_unavoidable", "error", "zeno",
+                                 "step_limit", "solver_failed", "chain", "max_events", "invariant_violated"), \
+        metrics["status"]
 
 
 @FUZZ
 @given(st.one_of(mutants(VNAV_MODELS), structured_mutants(VNAV_MODELS)))
 def test_a_mutated_vnav_model_loads_or_is_refused_with_a_located_error(mutant):
     name, text = mutant
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        try:
-            load_model(name, text=text)
-        except ModelError as error:
-            _located(error, name)
-        finally:
-            assert not MARKER.exists(), "a Python tag ran"
+    _load(load_model, name, text=text)

@@ -548,3 +548,13 @@ def test_the_limits_table_is_the_codes():
         for attribute in parts[split:]:   # a dataclass's field: its default, a class attribute
             target = getattr(target, attribute)
         assert target == int(value), (dotted, target, value)
+
+
+def test_a_new_sweep_replaces_an_old_table_at_its_start_not_at_its_end(tmp_path):
+    """An old out.csv stood, with nothing to say it was stale, until the new sweep ended (or for good)."""
+    from vnav.rowlog import RUN, RowLog, read_rows
+    out = tmp_path / "t.csv"
+    out.write_text("run,scenario\n0,an old sweep\n")
+    log = RowLog(out, ["scenario"])
+    assert read_rows(out) == [] and out.read_text().splitlines() == [f"{RUN},scenario"]
+    log.close()

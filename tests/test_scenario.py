@@ -122,8 +122,8 @@ def test_the_example_of_docs_scenarios_md_loads_and_runs():
 def test_gains_are_checked_at_load_naming_the_field():
     lines = errors(GOOD + "gains: {lamda_ca: 2.0, tau_ca: -3, beta_ca: -0.1, damping_oa: 0}\n")
     assert any(l.startswith("s.yaml:9:9: unknown field 'lamda_ca' in gains; did you mean 'lambda_ca'?") for l in lines)
-    assert any(l.startswith("s.yaml:9:" ) and "'tau_ca' must be positive, got -3" in l for l in lines), lines
-    assert any("'beta_ca' must be >= 0, got -0.1" in l for l in lines), lines
+    assert any(l.startswith("s.yaml:9:" ) and "'tau_ca': the gain must be > 0, got -3.0" in l for l in lines), lines
+    assert any("'beta_ca': the gain must be >= 0, got -0.1" in l for l in lines), lines
     assert not any("damping_oa" in l for l in lines)           # 0 is allowed: no damping
     s = load_scenario("s.yaml", text=GOOD + "gains: {lambda_ca: 2.0, beta_ca: 0}\n")
     assert s.gains == {"lambda_ca": 2.0, "beta_ca": 0.0}

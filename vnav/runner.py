@@ -15,7 +15,7 @@ from hybrid.model import is_number
 
 from .scenario import SCENARIO_PARAMS, SEED_RULE, SETTINGS as SCENARIO_SETTINGS, Scenario, is_seed, load_scenario, \
     with_settings
-from .system import DEFAULT_GAINS, NON_NEGATIVE_GAINS
+from .system import DEFAULT_GAINS, gain_problem
 
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = ROOT / "models"
@@ -164,11 +164,10 @@ def check_values(params) -> None:
     for name, value in (params or {}).items():
         if not is_number(value):
             continue
-        if value != value or (name in DEFAULT_GAINS and math.isinf(value)):
-            raise ValueError(f"{name!r}: must be a finite number, got {value!r}")
-        if name in DEFAULT_GAINS and (value < 0 if name in NON_NEGATIVE_GAINS else value <= 0):
-            raise ValueError(f"{name!r}: the gain must be {'>= 0' if name in NON_NEGATIVE_GAINS else '> 0'}, "
-                             f"got {value!r}")
+        problem = gain_problem(name, value) if name in DEFAULT_GAINS else (
+            f"must be a finite number, got {value!r}" if value != value else None)
+        if problem:
+            raise ValueError(f"{name!r}: {problem}")
         if name in SETTINGS:
             rule, allowed = SETTINGS[name]
             if not allowed(value):

@@ -24,7 +24,7 @@ from .camera import Camera, Landmark, project, visible
 from .robot import Geometry, camera_pose
 from hybrid.model import is_number
 
-from .system import DEFAULT_GAINS, NON_NEGATIVE_GAINS
+from .system import DEFAULT_GAINS, gain_problem
 
 #: model parameters besides the gains that a scenario may set (``gains:``)
 SCENARIO_PARAMS = {"goal_px", "eps_bord_px"}
@@ -268,10 +268,13 @@ def load_scenario(path: str | Path, text: str | None = None) -> Scenario:
     raw_gains = f.section(data, "gains", required=False)
     f.unknown(raw_gains, set(DEFAULT_GAINS) | SCENARIO_PARAMS, "gains")
     for key in raw_gains:
-        if key in DEFAULT_GAINS or key in SCENARIO_PARAMS:
-            gains[key] = f.number(raw_gains, key, "gains", positive=key not in NON_NEGATIVE_GAINS)
-            if key in NON_NEGATIVE_GAINS and gains[key] < 0:
-                f.errors.append((f.where(raw_gains, key), f"gains: '{key}' must be >= 0, got {gains[key]:g}"))
+        if key in SCENARIO_PARAMS:
+            gains[key] = f.number(raw_gains, key, "gains", positive=True)
+        elif key in DEFAULT_GAINS:   # the rule of --set and of run(params=...) too
+            gains[key] = f.number(raw_gains, key, "gains")
+            problem = gain_problem(key, gains[key]) if key in raw_gains and is_number(raw_gains[key]) else None
+            if problem:
+                f.errors.append((f.where(raw_gains, key), f"gains: '{key}': {problem}"))
     sensing = f.section(data, "sensing", required=False)
     f.unknown(sensing, {"collision", "noise_m", "seed"}, "sensing")
     mode = sensing.get("collision", "exact")

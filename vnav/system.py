@@ -53,6 +53,17 @@ DEFAULT_GAINS = {
 NON_NEGATIVE_GAINS = {"beta_oa", "beta_ca", "damping_oa"}
 
 
+def gain_problem(name: str, value: float) -> str | None:
+    """What is wrong with ``value`` for the gain ``name`` (None if nothing): the one rule a scenario's
+    ``gains``, ``--set`` and :func:`vnav.runner.run`'s ``params`` all go through.  A gain is finite and > 0
+    (λ, τ, k, v_r), or >= 0 for the secondary-task gains and the damping (:data:`NON_NEGATIVE_GAINS`)."""
+    if value != value or value in (float("inf"), float("-inf")):
+        return f"must be a finite number, got {value!r}"
+    if value < 0 if name in NON_NEGATIVE_GAINS else value <= 0:
+        return f"the gain must be {'>= 0' if name in NON_NEGATIVE_GAINS else '> 0'}, got {value!r}"
+    return None
+
+
 @dataclass(frozen=True)
 class Context:
     geometry: Geometry
