@@ -75,8 +75,8 @@ def measure(label, function):
 
 
 def main():
-    ball = load_model(ROOT / "models/examples/bouncing_ball.yaml")
-    thermostat = load_model(ROOT / "models/examples/thermostat.yaml")
+    ball = load_model(ROOT / "hybrid/examples/bouncing_ball.yaml")
+    thermostat = load_model(ROOT / "hybrid/examples/thermostat.yaml")
     cases = [
         ("bouncing ball, 10 bounces", ball, 3.8, {"bounce"}, bounce_times(1.0, 9.81, 0.8, 10)),
         ("thermostat, 20 switches", thermostat, 8.5, {"switch_on", "switch_off"},

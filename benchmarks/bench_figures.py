@@ -1,6 +1,6 @@
 """What the study's figures cost: the time to draw and write each kind, and the size of what is written.
 
-Run:  python benchmarks/bench_figures.py [--scenario models/scenarios/test2.yaml] [--repeat 3]
+Run:  python benchmarks/bench_figures.py [--scenario vnav/models/scenarios/test2.yaml] [--repeat 3]
 
 Runs the scenario once with each strategy, then draws from those runs, ``--repeat`` times each, a run's
 figure (``vnav.plots.figure_run``, convex combination) as PNG and as SVG, and the comparison of both
@@ -42,7 +42,7 @@ def best_time(draw, repeat: int) -> tuple[float, object]:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--scenario", default=str(ROOT / "models" / "scenarios" / "test2.yaml"))
+    parser.add_argument("--scenario", default=str(ROOT / "vnav" / "models" / "scenarios" / "test2.yaml"))
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args(argv)
     if args.repeat < 1:

@@ -2,7 +2,7 @@
 
 Run:  python benchmarks/bench_memory.py [--t-end 1000]
 
-For a sampled-data controller over many ticks (``models/examples/sampled_p_control.yaml``, one segment per
+For a sampled-data controller over many ticks (``hybrid/examples/sampled_p_control.yaml``, one segment per
 0.1 s tick), the bouncing ball up to its Zeno stop, and vnav's test 1 (dynamical sequencing, continuous;
 convex combination under the 100 ms hold), it prints the events, segments and solver steps of the run, the
 memory the trace holds once the run is over and the peak during it (``tracemalloc``: every allocation made by
@@ -54,9 +54,9 @@ def main(argv=None) -> int:
     parser.add_argument("--t-end", type=float, default=1000.0, help="simulated time of the sampled controller (s)")
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
-    sampled = load_model(ROOT / "models" / "examples" / "sampled_p_control.yaml")
-    ball = load_model(ROOT / "models" / "examples" / "bouncing_ball.yaml")
-    test1 = str(ROOT / "models" / "scenarios" / "test1.yaml")
+    sampled = load_model(ROOT / "hybrid" / "examples" / "sampled_p_control.yaml")
+    ball = load_model(ROOT / "hybrid" / "examples" / "bouncing_ball.yaml")
+    test1 = str(ROOT / "vnav" / "models" / "scenarios" / "test1.yaml")
     cases = {
         f"sampled_p_control, {args.t_end:g} s": lambda: simulate(sampled, args.t_end, max_events=10**7),
         "bouncing_ball (to its Zeno stop)": lambda: simulate(ball, 10.0),

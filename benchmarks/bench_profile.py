@@ -1,6 +1,6 @@
 """Where the time of a vnav run goes: integration, guards, resets, the model's functions.
 
-Run:  python benchmarks/bench_profile.py [--t-end 30] [--scenario models/scenarios/test1.yaml]
+Run:  python benchmarks/bench_profile.py [--t-end 30] [--scenario vnav/models/scenarios/test1.yaml]
 
 Profiles (cProfile) dynamical sequencing on the scenario three ways — exact sensing, the sonar ring
 without noise, the sonar ring with 1 cm noise (a firing every 40 ms: many self-loop events) — and
@@ -38,7 +38,7 @@ def cumulative(stats: pstats.Stats, function: str, module: str = "") -> float:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--scenario", default=str(ROOT / "models" / "scenarios" / "test1.yaml"))
+    parser.add_argument("--scenario", default=str(ROOT / "vnav" / "models" / "scenarios" / "test1.yaml"))
     parser.add_argument("--t-end", type=float, default=30.0)
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")

@@ -47,7 +47,7 @@ def main() -> int:
     print(f"{'run':16s} {'setting':28s} {'wall [s]':>9s} {'steps':>6s} {'max |t_s - default| [s]':>24s} "
           f"{'max |t_s - converged| [s]':>26s}")
     for name, strategy in RUNS:
-        path = ROOT / "models" / "scenarios" / f"{name}.yaml"
+        path = ROOT / "vnav" / "models" / "scenarios" / f"{name}.yaml"
         start = time.perf_counter()
         _, default = run(path, strategy)
         wall = time.perf_counter() - start

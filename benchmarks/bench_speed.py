@@ -170,7 +170,7 @@ def missions(repeat: int) -> None:
                   ["scenario", "strategy", "control", "wall [s]", "flows", "steps", "events", "metrics [s]",
                    "status"])
     for name in ("test1", "test2", "test3"):
-        path = ROOT / "models" / "scenarios" / f"{name}.yaml"
+        path = ROOT / "vnav" / "models" / "scenarios" / f"{name}.yaml"
         for strategy in ("convex", "dynamical"):
             for sampled in (None, 0.1):
                 (scenario, trace), wall = best_of(repeat, lambda: run(path, strategy, sampled=sampled))
@@ -183,7 +183,7 @@ def missions(repeat: int) -> None:
 
 
 def process(repeat: int) -> None:
-    scenario = ROOT / "models" / "scenarios" / "test1.yaml"
+    scenario = ROOT / "vnav" / "models" / "scenarios" / "test1.yaml"
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp, "m.json")
         command = [sys.executable, "-m", "vnav.cli", "run", str(scenario), "--strategy", "dynamical", "--json",
@@ -213,7 +213,7 @@ def rk4_mission(dt: float):
         EventOptions = Options = None
     from vnav.runner import initial_values, load, scenario_params, strategy_model
     from vnav.scenario import load_scenario
-    scenario = load_scenario(ROOT / "models" / "scenarios" / "test1.yaml")
+    scenario = load_scenario(ROOT / "vnav" / "models" / "scenarios" / "test1.yaml")
     model = load(strategy_model("dynamical"))
     params = dict(model.params)
     params.update({k: v for k, v in scenario_params(scenario).items() if k in params})
@@ -255,7 +255,7 @@ REFERENCE = {"method": "DOP853", "rtol": 1e-11, "atol": 1e-13}
 
 def fixed_step(repeat: int) -> None:
     from vnav.runner import run
-    path = ROOT / "models" / "scenarios" / "test1.yaml"
+    path = ROOT / "vnav" / "models" / "scenarios" / "test1.yaml"
     (_, trace), wall = best_of(repeat, lambda: run(path, "dynamical"))
     ours = [(e.t, e.source, e.target) for e in trace.events if e.source != e.target]
     _, reference_trace = run(path, "dynamical", **REFERENCE)

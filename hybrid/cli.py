@@ -99,6 +99,17 @@ def _count(n: int, noun: str) -> str:
     return f"{n} {noun}{'' if n == 1 else 's'}"
 
 
+def cmd_examples(args) -> int:
+    """The example models that come with hybrid, by name, with their description's first sentence."""
+    from .loader import examples
+    from .yamlsource import load_yaml
+    for name, path in examples().items():
+        about = " ".join(str(load_yaml(path).get("description") or "").split()).split(". ")[0].rstrip(".")
+        print(f"{name:22s} {about}")
+    print("(hybrid simulate NAME --t-end T runs one; any model file works the same)")
+    return 0
+
+
 def cmd_check(args) -> int:
     model = _load(args.model, args.allow_module)
     print(f"{args.model}: ok — {_count(len(model.modes), 'mode')}, {_count(len(model.transitions), 'transition')}, "
@@ -206,6 +217,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--allow-module", action="append", default=[], metavar="MODULE",
                         help="trust MODULE for 'module:function' references in models (repeatable)")
     sub = parser.add_subparsers(dest="command", required=True)
+
+    sub.add_parser("examples", help="list the built-in example models").set_defaults(run=cmd_examples)
 
     check = sub.add_parser("check", help="load and check a model")
     check.add_argument("model")

@@ -163,7 +163,8 @@ def load_model(path: str | Path, *, text: str | None = None, allow_modules=()) -
     Parameters
     ----------
     path : str or Path
-        The model file (or only its name, when ``text`` is given).
+        The model file (or only its name, when ``text`` is given), or the name of one of hybrid's examples
+        (``"thermostat"``: :func:`examples`) when no such file exists.
     text : str, optional
         The YAML text, if it is not to be read from ``path``.
     allow_modules : iterable of str
@@ -187,9 +188,54 @@ def load_model(path: str | Path, *, text: str | None = None, allow_modules=()) -
     >>> m.states
     ('x',)
     """
+    if text is None:
+        path = builtin_path(path, model_folders(), "model")
     source = str(path)
     data = load_yaml(source, text)
     return build_automaton(data, source, allow_modules=allow_modules)
+
+
+#: hybrid's example models, package data (``hybrid examples`` lists them)
+EXAMPLES = Path(__file__).resolve().parent / "examples"
+
+
+def model_folders() -> list[Path]:
+    """Where models named without a path are found: hybrid's examples, then the folders installed packages
+    register under the entry-point group ``hybrid.models`` (vnav registers its automata)."""
+    folders = [EXAMPLES]
+    try:
+        from importlib.metadata import entry_points
+        for point in entry_points(group="hybrid.models"):
+            folders.append(Path(point.load()))
+    except Exception:  # pragma: no cover - broken metadata must not stop a load
+        pass
+    return folders
+
+
+def examples() -> dict[str, Path]:
+    """The models that can be named without a path (``hybrid examples`` lists them), by name: hybrid's
+    examples and those of the packages in :func:`model_folders`."""
+    found: dict[str, Path] = {}
+    for folder in model_folders():
+        for path in sorted(Path(folder).rglob("*.yaml")):
+            if "scenarios" not in path.relative_to(folder).parts:   # a scenario is not a model
+                found.setdefault(path.stem, path)
+    return found
+
+
+def builtin_path(path, folders, what: str) -> Path:
+    """``path`` itself when it names a file (or looks like a path), else the built-in ``NAME.yaml`` of that
+    name in ``folders`` (one folder, or several searched in order); a missing one is a FileNotFoundError that
+    lists the built-in names."""
+    path = Path(path)
+    if path.exists() or path.suffix or len(path.parts) > 1:
+        return path
+    folders = [folders] if isinstance(folders, Path) else list(folders)
+    known = examples() if what == "model" else {p.stem: p for folder in folders for p in sorted(folder.glob("*.yaml"))}
+    if path.name in known:
+        return known[path.name]
+    raise FileNotFoundError(f"{path}: no such file, nor a built-in {what} of that name (built-in: "
+                            f"{', '.join(known)})")
 
 
 def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:

@@ -42,7 +42,7 @@ NUMBERS = ("lambda_ca", "k_coll", "v_r", "beta_ca", "sampled_s", "t_final_s", "p
 def run_rows(axes: dict, jobs=None, progress: bool = True) -> list[dict]:
     """The sweep rows of the map: test 1 and 3 with both strategies, test 2 with convex combination."""
     from vnav.sweep import sweep
-    scenes = ROOT / "models" / "scenarios"
+    scenes = ROOT / "vnav" / "models" / "scenarios"
     both = sweep([scenes / "test1.yaml", scenes / "test3.yaml"], ["convex", "dynamical"], axes, jobs=jobs,
                  progress=progress, desc="tests 1 and 3")
     test2 = sweep([scenes / "test2.yaml"], ["convex"], axes, jobs=jobs, progress=progress, desc="test 2")

@@ -1,6 +1,6 @@
 """A low obstacle across the straight way to the landmark: how each strategy gets past it.
 
-``models/scenarios/approach.yaml`` with its obstacle at x = 3.5 m, given radius and centre y (the straight
+``vnav/models/scenarios/approach.yaml`` with its obstacle at x = 3.5 m, given radius and centre y (the straight
 way is y = 0, so y below radius + body radius means head-on); both strategies, to ``--t-end``. One row per
 run: outcome, arrival time, clearance, how far the base turned (``heading_range_deg`` above 360: it went
 round the obstacle) and the path length.

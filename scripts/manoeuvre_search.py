@@ -2,7 +2,7 @@
 
 The paper reports that near its first obstacle convex combination reverses the
 linear velocity (a local minimum) while dynamical sequencing does not.  This
-script draws random variants of ``models/scenarios/test2.yaml`` (position,
+script draws random variants of ``vnav/models/scenarios/test2.yaml`` (position,
 radius and height of O1 and O2, start heading and pan), runs convex
 combination on the first ``--t-end`` seconds (the part near the obstacles) and
 counts reversals of v after ``--skip`` seconds (a reversal at the very start is
@@ -18,7 +18,7 @@ variant and a summary; ``--csv FILE`` keeps the rows.
 the straight way to the landmark, at 0.30-0.55 m from the body's path (inside
 xi_0, outside xi_-), so that near it the collision and occlusion risks come
 together while mu_coll stays below 1 (the situation section 4 describes for
-test 2), and a low O2 off the path.  ``models/scenarios/test2.yaml`` is the
+test 2), and a low O2 off the path.  ``vnav/models/scenarios/test2.yaml`` is the
 variant of ``--family graze --samples 30 --seed 5 --t-end 40`` with two
 reversals:
 
@@ -59,9 +59,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @functools.lru_cache(maxsize=None)
 def stored_scenario(name: str):
-    """A scenario of models/scenarios, read once per process (draws and runs reuse it)."""
+    """A scenario of vnav/models/scenarios, read once per process (draws and runs reuse it)."""
     from vnav.scenario import load_scenario
-    return load_scenario(ROOT / "models" / "scenarios" / f"{name}.yaml")
+    return load_scenario(ROOT / "vnav" / "models" / "scenarios" / f"{name}.yaml")
 
 
 def draw(rng) -> dict:

@@ -31,7 +31,7 @@ def main(argv=None) -> int:
     from vnav.sweep import default_jobs
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenarios", nargs="+", default=["test1", "test2", "test3"],
-                        help="names in models/scenarios or scenario files")
+                        help="names in vnav/models/scenarios or scenario files")
     parser.add_argument("--strategy", nargs="+", default=list(STRATEGIES), choices=["convex", "dynamical", "dynamical2"])
     parser.add_argument("--sampled", type=float, metavar="T", help="zero-order hold period (s)")
     parser.add_argument("--t-end", type=float, help="end time (default: each scenario's)")
@@ -41,7 +41,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     files = []
     for name in args.scenarios:
-        path = Path(name) if name.endswith((".yaml", ".yml")) else ROOT / "models" / "scenarios" / f"{name}.yaml"
+        path = Path(name) if name.endswith((".yaml", ".yml")) else ROOT / "vnav" / "models" / "scenarios" / f"{name}.yaml"
         if not path.is_file():
             parser.error(f"--scenarios: no scenario {name!r} (looked for {path})")
         files.append(path)

@@ -3,7 +3,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-MODELS = ROOT / "models"
+MODELS = ROOT / "vnav" / "models"
+EXAMPLES = ROOT / "hybrid" / "examples"
 
 
 def tick_and_crossing(guard: str, period: float) -> str:

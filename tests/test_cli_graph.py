@@ -13,15 +13,15 @@ import pytest
 from hybrid import load_model, simulate
 from hybrid.cli import main
 from hybrid.graph import export, to_dot, to_mermaid
-from conftest import MODELS
+from conftest import EXAMPLES, MODELS
 
-THERMOSTAT = str(MODELS / "examples/thermostat.yaml")
+THERMOSTAT = str(EXAMPLES / "thermostat.yaml")
 
 
 def test_check_ok_and_typo_exit_codes(tmp_path, capsys):
     assert main(["check", THERMOSTAT]) == 0
     bad = tmp_path / "bad.yaml"
-    bad.write_text((MODELS / "examples/thermostat.yaml").read_text().replace("direction: rising", "direction: up"))
+    bad.write_text((EXAMPLES / "thermostat.yaml").read_text().replace("direction: rising", "direction: up"))
     assert main(["check", str(bad)]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert err and err[0].startswith(f"{bad}:23:16: transition 'switch_off': direction must be rising")
@@ -36,7 +36,7 @@ def test_usage_error_exit_code_2():
 
 def test_simulate_json_has_guide_fields(tmp_path):
     out = tmp_path / "run.json"
-    assert main(["simulate", str(MODELS / "examples/bouncing_ball.yaml"), "--t-end", "2", "--set", "e=0.5",
+    assert main(["simulate", str(EXAMPLES / "bouncing_ball.yaml"), "--t-end", "2", "--set", "e=0.5",
                  "--set", "h=2.0", "--json", str(out), "--csv", str(tmp_path / "r.csv"),
                  "--plot", str(tmp_path / "r.png")]) == 0
     data = json.loads(out.read_text())
@@ -299,7 +299,7 @@ def test_a_trace_of_another_model_or_not_of_a_run_is_refused_naming_what_is_wron
     """The run's events, timeline and times were taken as they came: a bouncing ball's run annotated the
     thermostat with nothing, a time given as text raised ValueError from a format, 100 000 nested lists
     RecursionError from json."""
-    simulate(MODELS / "examples/bouncing_ball.yaml", 2.0).to_json(tmp_path / "ball.json")
+    simulate(EXAMPLES / "bouncing_ball.yaml", 2.0).to_json(tmp_path / "ball.json")
     simulate(THERMOSTAT, 3.0).to_json(tmp_path / "ok.json")
     good = json.loads((tmp_path / "ok.json").read_text())
     cases = {

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from hybrid import SimulationError, load_model, simulate
-from conftest import MODELS, tick_and_crossing
+from conftest import EXAMPLES, MODELS, tick_and_crossing
 
 
 def model(text, **kw):
@@ -242,7 +242,7 @@ initial: {mode: a, state: {x: 1}}
 
 
 def test_dense_output_and_uniform_grid():
-    trace = simulate(MODELS / "examples/thermostat.yaml", 2.0, dt_out=0.01)
+    trace = simulate(EXAMPLES / "thermostat.yaml", 2.0, dt_out=0.01)
     t = 0.1  # first stay 'on': x = 30 - 10 exp(-t)
     assert abs(trace.at(t)[0] - (30 - 10 * math.exp(-t))) < 1e-9
     inner = trace.t[(trace.t > 0.01) & (trace.t < 0.2)]
@@ -251,14 +251,14 @@ def test_dense_output_and_uniform_grid():
 
 
 def test_params_override_and_unknown_param():
-    fast = simulate(MODELS / "examples/bouncing_ball.yaml", 0.5, params={"g": 19.62})
+    fast = simulate(EXAMPLES / "bouncing_ball.yaml", 0.5, params={"g": 19.62})
     assert abs(fast.events[0].t - math.sqrt(2 / 19.62)) < 1e-10
     with pytest.raises(SimulationError, match="unknown parameter 'gravity'"):
-        simulate(MODELS / "examples/bouncing_ball.yaml", 1.0, params={"gravity": 1})
+        simulate(EXAMPLES / "bouncing_ball.yaml", 1.0, params={"gravity": 1})
 
 
 def test_exports_round_trip(tmp_path):
-    trace = simulate(MODELS / "examples/thermostat.yaml", 1.0)
+    trace = simulate(EXAMPLES / "thermostat.yaml", 1.0)
     trace.to_json(tmp_path / "run.json")
     trace.to_csv(tmp_path / "run.csv")
     trace.to_npz(tmp_path / "run.npz")
@@ -274,7 +274,7 @@ def test_exports_round_trip(tmp_path):
 
 
 def test_plot_writes_png(tmp_path):
-    trace = simulate(MODELS / "examples/thermostat.yaml", 2.0)
+    trace = simulate(EXAMPLES / "thermostat.yaml", 2.0)
     trace.plot(tmp_path / "p.png")
     assert (tmp_path / "p.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -310,7 +310,7 @@ initial: {mode: a, state: {x: 0}}
     ({"initial": {"discrete": [1]}}, "initial 'discrete' must map names to values, got [1]"),
 ])
 def test_parameters_and_initial_values_of_the_wrong_kind_are_refused_before_the_run(kwargs, message):
-    model = load_model(MODELS / "examples" / "thermostat.yaml")
+    model = load_model(EXAMPLES / "thermostat.yaml")
     with pytest.raises(SimulationError) as info:
         simulate(model, t_end=1.0, **kwargs)
     assert str(info.value) == message
@@ -763,7 +763,7 @@ initial: {mode: a, state: {x: 0}}
 
 
 def test_the_state_of_a_trace_is_asked_for_only_within_the_run():
-    trace = simulate(load_model(MODELS / "examples/bouncing_ball.yaml"), 1.0)
+    trace = simulate(load_model(EXAMPLES / "bouncing_ball.yaml"), 1.0)
     assert trace.at(0.3)[0] == pytest.approx(1.0 - 9.81 * 0.3 ** 2 / 2, rel=1e-9)   # free fall before the bounce
     for t in (-0.1, 1.5, math.nan):   # nan was answered with a state of nans
         with pytest.raises(ValueError, match="outside the run"):
@@ -773,7 +773,7 @@ def test_the_state_of_a_trace_is_asked_for_only_within_the_run():
 def test_the_limits_and_tolerances_given_to_simulate_are_checked():
     """dt_out = -1 gave a grid of its own, nan a raw ValueError of numpy; each limit or tolerance out of its
     range is a SimulationError naming it and what it must be."""
-    thermostat = MODELS / "examples/thermostat.yaml"
+    thermostat = EXAMPLES / "thermostat.yaml"
     for kw, message in [({"dt_out": -1.0}, "dt_out must be a finite number > 0"),
                         ({"dt_out": math.nan}, "dt_out must be a finite number > 0"),
                         ({"max_events": 0}, "max_events must be a whole number >= 1"),
@@ -793,7 +793,7 @@ def test_a_max_step_that_forces_more_steps_than_the_memory_holds_is_refused_befo
     CLI); a max_step whose span / max_step exceeds MAX_STEPS is an error naming it and the smallest that
     works, from the arguments or from the model's options; at that smallest one the run goes."""
     from hybrid.engine import MAX_STEPS
-    ball = MODELS / "examples/bouncing_ball.yaml"
+    ball = EXAMPLES / "bouncing_ball.yaml"
     with pytest.raises(SimulationError, match=r"argument max_step=1e-300 s over a run of t_end - t0 = 1e-09 s takes "
                                               r"at least 1e\+291 solver steps, more than max_steps=1,000,000; give "
                                               r"a max_step of at least 1e-15 s"):
@@ -855,7 +855,7 @@ initial: {mode: a, state: {x: 0}}
 def test_resample_and_evaluate_name_what_is_wrong_with_their_argument():
     """resample(0) raised ZeroDivisionError, resample(-1) gave no samples, resample(nan) numpy's ValueError;
     evaluate('nope') a bare KeyError."""
-    trace = simulate(MODELS / "examples/thermostat.yaml", 2.0)
+    trace = simulate(EXAMPLES / "thermostat.yaml", 2.0)
     grid, states = trace.resample(0.5)
     assert grid.tolist() == [0.0, 0.5, 1.0, 1.5, 2.0] and states.shape == (5, 1)
     for dt in (0, -1.0, math.nan, math.inf):
@@ -910,7 +910,7 @@ def test_states_at_many_instants_are_those_of_each_instant_in_turn(example, t_en
     """``Trace.states_at`` calls each segment's dense output once on its instants (the metrics' grid, resample,
     evaluate): the segments and states of ``segment_at`` and ``at``, event instants included (right-continuous),
     in any order."""
-    trace = simulate(MODELS / "examples" / example, t_end)
+    trace = simulate(EXAMPLES / example, t_end)
     assert len(trace.events) >= 3
     times = np.concatenate([np.linspace(0.0, trace.final_t, 397), [e.t for e in trace.events]])
     times = np.random.default_rng(0).permutation(times)
@@ -930,7 +930,7 @@ def test_states_at_many_instants_are_those_of_each_instant_in_turn(example, t_en
 def test_a_start_time_that_is_not_a_finite_number_is_refused(t0):
     """simulate(t0=nan) 'completed' at t = nan with no event (every comparison with nan is false)."""
     with pytest.raises(SimulationError, match="t0 must be a finite number of seconds, got"):
-        simulate(MODELS / "examples" / "bouncing_ball.yaml", 3.0, t0=t0)
+        simulate(EXAMPLES / "bouncing_ball.yaml", 3.0, t0=t0)
 
 
 def test_allow_modules_given_as_one_name_is_that_module_not_its_letters():
@@ -944,7 +944,7 @@ def test_allow_modules_given_as_one_name_is_that_module_not_its_letters():
 def test_trace_queries_name_what_is_wrong_with_their_argument():
     """at('1') raised "'<=' not supported between float and str", at(True) gave the state at t = 1,
     state('nope') "tuple.index(x): x not in tuple", discrete('nope') a bare KeyError."""
-    trace = simulate(MODELS / "examples/thermostat.yaml", 3.0)
+    trace = simulate(EXAMPLES / "thermostat.yaml", 3.0)
     for bad in ("1", True, None):
         with pytest.raises(TypeError, match="t must be a number of seconds"):
             trace.at(bad)
@@ -961,7 +961,7 @@ def test_a_grid_of_more_samples_than_the_memory_holds_is_refused_before_it_is_ma
     """dt_out=1e-9 over 1 s (a billion samples, 70 bytes each) filled the memory: dt_out=1e-7 already took
     0.7 GB and 5.5 s.  A grid of more than MAX_GRID_SAMPLES is an error naming the step that would do."""
     import hybrid.trace
-    ball = MODELS / "examples" / "bouncing_ball.yaml"
+    ball = EXAMPLES / "bouncing_ball.yaml"
     with pytest.raises(SimulationError, match=r"dt_out=1e-09 s over 1 s makes 1e\+09 samples, more than "
                                               r"10,000,000; give a step of at least 1e-07 s"):
         simulate(ball, 1.0, dt_out=1e-9)

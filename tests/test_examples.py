@@ -7,7 +7,7 @@ import pytest
 import numpy as np
 
 from hybrid import load_model, simulate
-from conftest import MODELS, tick_and_crossing
+from conftest import EXAMPLES, MODELS, tick_and_crossing
 
 
 def bounce_times(h0, g, e, n):
@@ -21,7 +21,7 @@ def bounce_times(h0, g, e, n):
 
 
 def test_first_ten_bounces_match_closed_form():
-    model = load_model(MODELS / "examples/bouncing_ball.yaml")
+    model = load_model(EXAMPLES / "bouncing_ball.yaml")
     trace = simulate(model, 3.8)
     exact = bounce_times(1.0, 9.81, 0.8, 10)
     got = [e.t for e in trace.events[:10]]
@@ -36,7 +36,7 @@ def test_first_ten_bounces_match_closed_form():
 def test_bouncing_ball_stops_as_zeno_near_accumulation_time():
     g, e, h0 = 9.81, 0.8, 1.0
     t_inf = math.sqrt(2 * h0 / g) * (1 + 2 * e / (1 - e))
-    trace = simulate(MODELS / "examples/bouncing_ball.yaml", 100.0)
+    trace = simulate(EXAMPLES / "bouncing_ball.yaml", 100.0)
     assert trace.status == "zeno"
     assert abs(trace.final_t - t_inf) < 1e-5
     assert trace.final_t < t_inf + 1e-9
@@ -51,7 +51,7 @@ def test_a_ball_of_any_restitution_stops_as_zeno_on_the_floor_and_never_falls_th
     # and the run 'completed' at t_end
     g, h0 = 9.81, 1.0
     t_inf = math.sqrt(2 * h0 / g) * (1 + 2 * e / (1 - e))
-    trace = simulate(MODELS / "examples/bouncing_ball.yaml", 30.0, params={"e": e})
+    trace = simulate(EXAMPLES / "bouncing_ball.yaml", 30.0, params={"e": e})
     assert trace.status == "zeno", trace.message
     assert t_inf - 1e-6 < trace.final_t <= t_inf + 1e-12
     assert np.min(trace.x[:, 0]) >= -1e-9           # h never below the floor
@@ -93,7 +93,7 @@ def test_under_every_method_the_ball_stops_as_zeno_and_never_falls_through(metho
     # that rate the bounces to come add up to less than zeno_window: the run stops there as zeno
     g, h0, e = 9.81, 1.0, 0.8
     t_inf = math.sqrt(2 * h0 / g) * (1 + 2 * e / (1 - e))
-    trace = simulate(MODELS / "examples/bouncing_ball.yaml", 10.0, method=method)
+    trace = simulate(EXAMPLES / "bouncing_ball.yaml", 10.0, method=method)
     assert trace.status == "zeno", trace.message
     assert np.min(trace.x[:, 0]) >= -1e-9 and trace.final_t <= t_inf + 1e-9
     # how near the closed form the stop is depends on how finely the method resolves the bounces
@@ -132,7 +132,7 @@ def thermostat_switch_times(x0, a, heat, high, low, n):
 
 
 def test_first_twenty_thermostat_switches_match_closed_form():
-    trace = simulate(MODELS / "examples/thermostat.yaml", 20.0)
+    trace = simulate(EXAMPLES / "thermostat.yaml", 20.0)
     switches = [e for e in trace.events if e.name in ("switch_on", "switch_off")][:20]
     exact = thermostat_switch_times(20.0, 1.0, 30.0, 22.0, 18.0, 20)
     assert len(switches) == 20
@@ -141,14 +141,14 @@ def test_first_twenty_thermostat_switches_match_closed_form():
 
 
 def test_thermostat_counter_ends_in_terminal_mode():
-    trace = simulate(MODELS / "examples/thermostat.yaml", 1000.0)
+    trace = simulate(EXAMPLES / "thermostat.yaml", 1000.0)
     assert trace.status == "terminal" and trace.final_mode == "done"
     assert trace.final_discrete["count"] == 100
     assert trace.events[-1].name == "stop"
 
 
 def test_thermostat_ticks_only_in_on_mode_at_exact_half_seconds():
-    trace = simulate(MODELS / "examples/thermostat.yaml", 10.0)
+    trace = simulate(EXAMPLES / "thermostat.yaml", 10.0)
     ticks = [e for e in trace.events if e.name == "tick"]
     assert ticks
     for e in ticks:
@@ -158,7 +158,7 @@ def test_thermostat_ticks_only_in_on_mode_at_exact_half_seconds():
 
 
 def test_sampled_controller_clock_exact_and_recurrence():
-    model = load_model(MODELS / "examples/sampled_p_control.yaml")
+    model = load_model(EXAMPLES / "sampled_p_control.yaml")
     a, b, kp, r, T = 0.5, 2.0, 1.5, 1.0, 0.1
     trace = simulate(model, 2.0)
     samples = [e for e in trace.events if e.name == "sample"]
@@ -172,7 +172,7 @@ def test_sampled_controller_clock_exact_and_recurrence():
 
 
 def test_simultaneous_guards_resolved_by_priority_and_recorded():
-    trace = simulate(MODELS / "examples/priorities.yaml", 3.0)
+    trace = simulate(EXAMPLES / "priorities.yaml", 3.0)
     assert trace.status == "terminal"
     (event,) = trace.events
     assert event.name == "escalate" and abs(event.t - 1.0) < 1e-9
@@ -180,7 +180,7 @@ def test_simultaneous_guards_resolved_by_priority_and_recorded():
 
 
 def test_equal_priority_goes_to_declaration_order():
-    text = (MODELS / "examples/priorities.yaml").read_text().replace("priority: 2", "priority: 0")
+    text = (EXAMPLES / "priorities.yaml").read_text().replace("priority: 2", "priority: 0")
     model = load_model("priorities.yaml", text=text)
     (event,) = simulate(model, 3.0).events
     assert event.name == "alarm" and event.skipped == ["log", "escalate"]

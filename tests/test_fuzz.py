@@ -21,9 +21,9 @@ hypothesis = pytest.importorskip("hypothesis")
 from hypothesis import HealthCheck, given, settings, strategies as st   # noqa: E402
 
 from hybrid import ModelError, SimulationError, load_model, simulate   # noqa: E402
-from conftest import MODELS   # noqa: E402
+from conftest import EXAMPLES, MODELS   # noqa: E402
 
-EXAMPLES = int(os.environ.get("FUZZ_EXAMPLES", "300"))
+MUTANTS = int(os.environ.get("FUZZ_EXAMPLES", "300"))
 #: where a Python tag of a mutant would write if YAML ran it
 MARKER = Path(os.environ.get("TMPDIR", "/tmp")) / f"hybrid-fuzz-pwned-{os.getpid()}"
 TOKENS = [":", "-", "[", "]", "{", "}", ",", "&a", "*a", "<<: *a", "!", "!!python/object/apply:os.system",
@@ -32,7 +32,7 @@ TOKENS = [":", "-", "[", "]", "{", "}", ",", "&a", "*a", "<<: *a", "!", "!!pytho
           "x" * 300, "**", "1/0", "__import__('os')", "lambda: 0", "a.b", "vnav.cli:main", "os:system",
           "helpers_models:exploding_flow", "every: 1e-9", "priority: 1e30", "terminal: maybe", "\u00e9", "\x00"]
 
-MODEL_FILES = sorted((MODELS / "examples").glob("*.yaml")) + [MODELS / "controllers" / "vs.yaml"]
+MODEL_FILES = sorted(EXAMPLES.glob("*.yaml")) + [MODELS / "controllers" / "vs.yaml"]
 SCENARIO_FILES = sorted((MODELS / "scenarios").glob("*.yaml"))
 VNAV_MODELS = sorted(MODELS.glob("vnav_*.yaml")) + sorted((MODELS / "controllers").glob("*.yaml"))
 
@@ -125,7 +125,7 @@ def _load(load, name: str, *args, **kwargs):
             assert not MARKER.exists(), "a Python tag ran"
 
 
-FUZZ = settings(max_examples=EXAMPLES, deadline=3000, derandomize=os.environ.get("FUZZ_SEED") is None, database=None,
+FUZZ = settings(max_examples=MUTANTS, deadline=3000, derandomize=os.environ.get("FUZZ_SEED") is None, database=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 

@@ -83,11 +83,11 @@ def test_a_run_builds_its_context_once_and_its_trace_reuses_it(monkeypatch):
     original = vnav.system.Context.from_params.__func__
     monkeypatch.setattr(vnav.system.Context, "from_params",
                         classmethod(lambda cls, p: built.append(1) or original(cls, p)))
-    scenario, trace = run("models/scenarios/test2.yaml", "dynamical", t_end=5.0)
+    scenario, trace = run("vnav/models/scenarios/test2.yaml", "dynamical", t_end=5.0)
     assert len(built) == 1
     run_metrics(scenario, trace, "dynamical")   # thousands of namespaces made from the trace
     assert len(built) == 1
-    scenario, other = run("models/scenarios/test2.yaml", "dynamical", t_end=5.0, params={"lambda_vs": 0.1})
+    scenario, other = run("vnav/models/scenarios/test2.yaml", "dynamical", t_end=5.0, params={"lambda_vs": 0.1})
     assert len(built) == 2 and other.cache is not trace.cache
 
 
@@ -119,7 +119,7 @@ def test_the_c_parser_gives_the_located_data_of_the_python_parser():
         else:
             assert a == b and type(a) is type(b)
 
-    files = glob.glob("models/**/*.yaml", recursive=True) + glob.glob("tests/**/*.yaml", recursive=True)
+    files = glob.glob("vnav/models/**/*.yaml", recursive=True) + glob.glob("tests/**/*.yaml", recursive=True)
     assert len(files) > 10
     for name in files:
         with open(name, encoding="utf-8") as f:

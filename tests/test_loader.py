@@ -10,7 +10,7 @@ import pytest
 
 from hybrid import ModelError, ModelWarning, SimulationError, load_model, simulate
 from hybrid.yamlsource import load_yaml
-from conftest import MODELS
+from conftest import EXAMPLES, MODELS
 
 GUIDE_FORM = textwrap.dedent("""\
     name: thermostat
@@ -459,7 +459,7 @@ def test_numbers_of_a_model_that_are_nan_or_infinite_are_errors_at_their_place()
 
 
 def test_an_initial_state_given_to_simulate_must_be_a_finite_number():
-    model = load_model(MODELS / "examples/bouncing_ball.yaml")
+    model = load_model(EXAMPLES / "bouncing_ball.yaml")
     for bad in (math.nan, math.inf, 10 ** 400):
         with pytest.raises(SimulationError, match="initial value of state 'h' must be a finite number"):
             simulate(model, 1.0, initial={"h": bad})
@@ -482,7 +482,7 @@ def test_solver_options_are_checked_where_they_are_given():
         "bad.yaml:5:17: option 'rtol' must be at least 2.22e-14 (solve_ivp would raise it to that), got 1e-15"]
     model = load_model("ball.yaml", text=head + "options: {method: LSODA, rtol: 3.0e-14, atol: 1.0e-20}\n")
     assert model.options["method"] == "LSODA"
-    ball = load_model(MODELS / "examples/bouncing_ball.yaml")
+    ball = load_model(EXAMPLES / "bouncing_ball.yaml")
     for kw, message in [({"method": "Euler"}, "argument method must be one of RK45"),
                         ({"rtol": -1.0}, "argument rtol must be a finite number > 0"),
                         ({"max_step": 0.0}, "argument max_step must be a number > 0"),
@@ -563,7 +563,7 @@ def test_an_atol_of_zero_is_refused_with_the_reason():
         "bad.yaml:5:17: option 'atol' must be > 0: with 0 the error of a state that is zero is divided by zero "
         "(solve_ivp's first step is then nan)"]
     with pytest.raises(SimulationError, match="argument atol must be > 0"):
-        simulate(load_model(MODELS / "examples/bouncing_ball.yaml"), 1.0, atol=0.0)
+        simulate(load_model(EXAMPLES / "bouncing_ball.yaml"), 1.0, atol=0.0)
 
 
 BODY = "modes:\n  a: {flow: {x: '1'}}\n"

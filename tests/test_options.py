@@ -10,7 +10,7 @@ from hybrid import EventOptions, Options, SimulationError, SolverOptions, load_m
 from hybrid.engine.zeno import EventHistory
 from test_examples import bounce_times
 
-BALL = "models/examples/bouncing_ball.yaml"
+BALL = "hybrid/examples/bouncing_ball.yaml"
 
 
 def test_options_give_the_run_the_keywords_give():

@@ -16,8 +16,7 @@ def python_blocks():
 
 @pytest.fixture
 def in_a_scratch_copy(tmp_path, monkeypatch):
-    (tmp_path / "models").symlink_to(ROOT / "models")
-    monkeypatch.chdir(tmp_path)
+    monkeypatch.chdir(tmp_path)   # the examples name built-in models and scenarios: no file of the checkout needed
     return tmp_path
 
 

@@ -12,7 +12,7 @@ import pytest
 from hybrid import Interrupted, ModelError, load_model, simulate
 from hybrid.errors import MESSAGE_CHARS, elide
 from hybrid.outputs import atomic_path, in_folder, is_file_name, write_or_rescue, write_text
-from conftest import MODELS
+from conftest import MODELS, ROOT
 
 TEST1 = MODELS / "scenarios" / "test1.yaml"
 OSCILLATOR = "states: [x, v]\nmodes: {a: {flow: {x: v, v: -x}}}\ninitial: {mode: a, state: {x: 1, v: 0}}\n"
@@ -210,7 +210,7 @@ def test_vnav_run_exits_4_for_a_mission_that_did_not_succeed(tmp_path):
 
 # -- sweeps: rows streamed, SIGKILL loses only the runs under way, --resume completes the same table --------------
 
-SWEEP = [str(MODELS.parent / "tests" / "scenarios" / "free.yaml"), "--strategy", "vs", "--set",
+SWEEP = [str(ROOT / "tests" / "scenarios" / "free.yaml"), "--strategy", "vs", "--set",
          "lambda_vs=0.1:1.1:0.01", "--t-end", "0.5", "--jobs", "2", "--quiet"]
 
 
@@ -269,7 +269,7 @@ def test_a_sweep_killed_at_a_random_point_and_resumed_gives_the_uninterrupted_ta
 def test_a_resume_of_another_sweeps_table_is_refused_naming_the_row(tmp_path, capsys):
     from vnav.cli import main
     out = tmp_path / "t.csv"
-    base = [str(MODELS.parent / "tests" / "scenarios" / "free.yaml"), "--strategy", "vs", "--t-end", "0.3",
+    base = [str(ROOT / "tests" / "scenarios" / "free.yaml"), "--strategy", "vs", "--t-end", "0.3",
             "--jobs", "1", "--quiet", "--csv", str(out)]
     assert main(["sweep", *base, "--set", "lambda_vs=0.1,0.2"]) == 0
     assert main(["sweep", *base, "--set", "lambda_vs=0.3,0.2", "--resume"]) == 2
@@ -506,9 +506,12 @@ def test_vnav_run_stopped_by_sigterm_writes_the_metrics_of_the_run_up_to_it(tmp_
     import sys
     import time
     out = tmp_path / "m.json"
-    process = subprocess.Popen([sys.executable, "-m", "vnav.cli", "run", str(TEST1), "--json", str(out)],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    time.sleep(2.0 + random.random())
+    process = subprocess.Popen([sys.executable, "-m", "vnav.cli", "run", str(TEST1), "--json", str(out),
+                                "--progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    seen = b""
+    while b"vnav_dynamical" not in seen:   # the progress bar: the run is under way
+        seen += process.stderr.read1(1024)
+    time.sleep(0.2 + random.random())
     process.send_signal(signal.SIGTERM)
     assert process.wait(timeout=20) == 130
     metrics = json.loads(out.read_text())
@@ -534,7 +537,7 @@ def test_the_limits_table_is_the_codes():
     """docs/framework.md quotes each limit: the numbers there are the ones the code holds."""
     import importlib
     import re
-    text = (MODELS.parent / "docs" / "framework.md").read_text()
+    text = (ROOT / "docs" / "framework.md").read_text()
     rows = re.findall(r"^\| `([\w.]+)` \| (\d+) \|", text, flags=re.M)
     assert len(rows) >= 10
     for dotted, value in rows:

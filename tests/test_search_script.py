@@ -25,7 +25,7 @@ def search():
 
 def test_test1_like_obstacles_sit_beside_the_path_and_apart(search):
     from vnav.scenario import Obstacle, load_scenario
-    test1 = load_scenario(ROOT / "models" / "scenarios" / "test1.yaml")
+    test1 = load_scenario(ROOT / "vnav" / "models" / "scenarios" / "test1.yaml")
     rng = np.random.default_rng(0)
     xs, ys = search.TEST1_PATH.T
     for _ in range(50):

@@ -97,7 +97,7 @@ def test_ctrl_c_from_the_terminal_exits_130_quietly_and_writes_what_had_finished
     import subprocess
     import sys
     out = tmp_path / "sweep.csv"
-    command = [sys.executable, "-m", "vnav.cli", "sweep", str(ROOT / "models" / "scenarios" / "test1.yaml"),
+    command = [sys.executable, "-m", "vnav.cli", "sweep", str(ROOT / "vnav" / "models" / "scenarios" / "test1.yaml"),
                "--strategy", "dynamical", "--set", "lambda_ca=0.6,1,2", "--t-end", "40", "--jobs", "1",
                "--csv", str(out)]
     # Ctrl-C reaches the whole foreground process group: the sweep and its worker processes
@@ -137,7 +137,7 @@ def test_a_sweep_with_the_sonar_ring_over_seeds_repeats_a_seed_exactly_and_varie
     """`vnav sweep --sonar 0.01 --set seed=0,1,0`: the noise draws follow the seed (the same seed gives the
     same row, to the last digit; another seed another run), and the rows say they used the ring."""
     out = tmp_path / "seeds.csv"
-    assert main(["sweep", str(ROOT / "models" / "scenarios" / "test1.yaml"), "--sonar", "0.01", "--set", "seed=0,1,0",
+    assert main(["sweep", str(ROOT / "vnav" / "models" / "scenarios" / "test1.yaml"), "--sonar", "0.01", "--set", "seed=0,1,0",
                  "--t-end", "15", "--quiet", "--jobs", "2", "--csv", str(out)]) == 0
     first, other, again = list(csv.DictReader(out.open()))
     assert "test1 dynamical: 0 of 3 succeed (timeout 3)" in capsys.readouterr().out

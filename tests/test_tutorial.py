@@ -42,8 +42,9 @@ def run_cli(argv, capsys):
 
 @pytest.fixture
 def scratch(tmp_path, monkeypatch):
-    """An empty folder with the repository's models/ and scripts/ beside, as in a checkout."""
-    for name in ("models", "scripts"):
+    """An empty folder with the repository's scripts/ beside, as in a checkout (models and scenarios are named:
+    they come with the packages)."""
+    for name in ("scripts",):
         (tmp_path / name).symlink_to(ROOT / name)
     monkeypatch.chdir(tmp_path)
     (tmp_path / "tank.yaml").write_text(blocks("yaml")[0])

@@ -9,7 +9,7 @@ import pytest
 from PIL import Image
 
 from vnav.cli import main
-from conftest import MODELS
+from conftest import MODELS, ROOT
 
 
 def test_run_writes_metrics_figures_and_animation(tmp_path):
@@ -39,7 +39,7 @@ def test_bad_scenario_exits_1_with_location(tmp_path, capsys):
 def test_sweep_runs_the_grid_in_order(tmp_path):
     import csv
     out = tmp_path / "sweep.csv"
-    scenario = str(MODELS.parent / "tests" / "scenarios" / "free.yaml")
+    scenario = str(ROOT / "tests" / "scenarios" / "free.yaml")
     assert main(["sweep", scenario, "--strategy", "vs", "--set", "lambda_vs=0.1,0.3", "--t-end", "10",
                  "--jobs", "2", "--csv", str(out), "--quiet"]) == 0
     rows = list(csv.DictReader(out.open()))
@@ -87,7 +87,7 @@ def test_a_vnav_model_simulated_without_a_scenario_says_where_its_world_comes_fr
     from hybrid import load_model, simulate
     trace = simulate(load_model(MODELS / "vnav_convex.yaml"), t_end=1.0)
     assert trace.status == "error" and "world parameters are not set" in trace.message
-    assert "vnav run models/scenarios/test1.yaml" in trace.message
+    assert "vnav run vnav/models/scenarios/test1.yaml" in trace.message
 
 
 def test_a_mistyped_parameter_is_an_error_with_the_nearest_name_not_silently_ignored(capsys):
@@ -151,7 +151,7 @@ def test_run_set_and_solver_options_reach_the_run_and_are_recorded(tmp_path):
     parameter and solver option, and the JSON says what was changed."""
     from vnav.metrics import run_metrics
     from vnav.runner import run
-    scenario = str(MODELS.parent / "tests" / "scenarios" / "free.yaml")
+    scenario = str(ROOT / "tests" / "scenarios" / "free.yaml")
     out = tmp_path / "m.json"
     assert main(["run", scenario, "--strategy", "vs", "--t-end", "10", "--set", "lambda_vs=0.3", "--rtol", "1e-9",
                  "--json", str(out)]) == 4  # a short run: timeout, exit 4

@@ -73,5 +73,5 @@ def test_occlusion_avoidance_alone_pushes_the_occluder_out_keeping_the_landmark(
 def test_run_names_what_is_wrong_with_its_arguments_before_the_run(kwargs, message):
     args = {"strategy": "convex", **kwargs}
     with pytest.raises(ValueError) as info:
-        run(ROOT / "models" / "scenarios" / "test1.yaml", args.pop("strategy"), t_end=0.5, **args)
+        run(ROOT / "vnav" / "models" / "scenarios" / "test1.yaml", args.pop("strategy"), t_end=0.5, **args)
     assert str(info.value).startswith(message)

@@ -171,6 +171,18 @@ def cmd_compare(args) -> int:
                      failed=not all(row["success"] for row in table))
 
 
+def cmd_scenarios(args) -> int:
+    """The built-in scenarios: name, file, and the first sentence of the description."""
+    from .scenario import builtin_scenarios, load_scenario
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for name, path in builtin_scenarios().items():
+            about = " ".join(load_scenario(path).description.split()).split(". ")[0].rstrip(".")
+            print(f"{name:10s} {about}")
+    print("(vnav run NAME runs one; vnav run FILE.yaml runs a scenario of your own, docs/scenarios.md)")
+    return 0
+
+
 def cmd_reproduce(args) -> int:
     from .study import reproduce
     check_outputs(args, {"--out": True, "--docs": True})
@@ -360,7 +372,8 @@ def build_parser() -> argparse.ArgumentParser:
     strategies = sorted({**STRATEGIES, **CONTROLLERS})
 
     run = sub.add_parser("run", help="run one strategy on a scenario")
-    run.add_argument("scenario", help="scenario file, e.g. models/scenarios/test1.yaml")
+    run.add_argument("scenario", help="a built-in scenario (test1, test2, test3, approach: vnav scenarios) or a "
+                                     "scenario file")
     run.add_argument("--strategy", default="dynamical", choices=strategies)
     run.add_argument("--sampled", type=float, metavar="T", help="zero-order hold period (s), e.g. 0.1")
     run.add_argument("--t-end", type=float, help="end time (default: the scenario's)")
@@ -376,7 +389,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.set_defaults(run=cmd_run)
 
     compare = sub.add_parser("compare", help="both strategies on one scenario")
-    compare.add_argument("scenario")
+    compare.add_argument("scenario", help="a built-in scenario (vnav scenarios) or a scenario file")
     compare.add_argument("--sampled", type=float, metavar="T")
     compare.add_argument("--t-end", type=float, help="end time (default: the scenario's)")
     compare.add_argument("--sonar", type=float, nargs="?", const=0.0, metavar="NOISE_M",
@@ -388,7 +401,7 @@ def build_parser() -> argparse.ArgumentParser:
     compare.set_defaults(run=cmd_compare)
 
     sw = sub.add_parser("sweep", help="runs over a grid of parameter values, to a table of metrics")
-    sw.add_argument("scenarios", nargs="+", help="scenario files")
+    sw.add_argument("scenarios", nargs="+", help="built-in scenarios (vnav scenarios) or scenario files")
     sw.add_argument("--strategy", nargs="+", default=["dynamical"], choices=strategies)
     sw.add_argument("--set", action="append", type=_values, metavar="NAME=V1,V2,...",
                     help="a model parameter and its values, numbers or ranges START:STOP[:STEP] (seed=0:10 is "
@@ -407,6 +420,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--json", metavar="OUT")
     sw.add_argument("--quiet", action="store_true")
     sw.set_defaults(run=cmd_sweep, parser=sw)
+
+    sub.add_parser("scenarios", help="list the built-in scenarios").set_defaults(run=cmd_scenarios)
 
     rep = sub.add_parser("reproduce", help="the paper's study end to end")
     rep.add_argument("--out", default="out/study", help="figures and JSON (default out/study)")

@@ -492,7 +492,7 @@ def stiff_section(stiff, figures: str | None = None) -> list[str]:
     ``figures``)."""
     lines = ["## The tests with stiffer collision avoidance", "",
              f"test1-3 with {STIFF_SETTING} (our gains otherwise), the same for both strategies; `vnav sweep "
-             f"models/scenarios/test1.yaml models/scenarios/test2.yaml models/scenarios/test3.yaml --strategy "
+             f"vnav/models/scenarios/test1.yaml vnav/models/scenarios/test2.yaml vnav/models/scenarios/test3.yaml --strategy "
              f"convex dynamical {_set_options(STIFF_GAINS)}` (and with "
              f"`--sampled 0.1`) gives the same rows. *q̇_ca alone*: RMS of δ while it acts alone (convex: μ_coll "
              "= 1), – when it never does.", "",
@@ -542,7 +542,7 @@ def gain_section(gains) -> list[str]:
     lines = ["## ξ0 tracking against the gains of collision avoidance", "",
              f"test1 and `approach.yaml` (as written: the straight way 0.1 m from the obstacle) with λ_ca and k "
              f"(eq 10, 15, 32) varied, the same for both strategies; runs end at {APPROACH_T_END:g} s. Columns as "
-             f"in the previous table; `vnav sweep models/scenarios/test1.yaml models/scenarios/approach.yaml "
+             f"in the previous table; `vnav sweep vnav/models/scenarios/test1.yaml vnav/models/scenarios/approach.yaml "
              f"--strategy convex dynamical {_set_options(GAIN_STUDY)} "
              f"--t-end {APPROACH_T_END:g}` gives the "
              f"same rows.", "",
@@ -562,7 +562,7 @@ def head_on_section(head_on, params: dict | None = None, figure: str | None = No
     see = "\"The head-on family at the stiff gains\"" if params else "\"The floor after LEAVE starts at d1\""
     command = "python scripts/head_on.py" + (" " + _set_options(params) if params else "")
     lines = ["## Past a low obstacle across the way" + (f", with {replaced}" if replaced else ""), "",
-             f"`models/scenarios/approach.yaml` with its low obstacle at x = 3.5 m, of the given radius and centred "
+             f"`vnav/models/scenarios/approach.yaml` with its low obstacle at x = 3.5 m, of the given radius and centred "
              f"y off the straight way (so across it); runs end at {HEAD_ON_T_END:g} s"
              + (f"; {replaced} for both strategies (our gains otherwise)" if replaced else "")
              + f". `{command}` gives the same rows; docs/theory.md ({see}) explains what each strategy does "
@@ -586,7 +586,7 @@ def head_on_section(head_on, params: dict | None = None, figure: str | None = No
 def approach_section(approach, figures: str) -> list[str]:
     """The approach family's table and figure for results.md."""
     lines = ["## ξ0 tracking against the approach", "",
-             f"`models/scenarios/approach.yaml` with its obstacle moved sideways: the straight way to the landmark "
+             f"`vnav/models/scenarios/approach.yaml` with its obstacle moved sideways: the straight way to the landmark "
              f"passes at the given clearance from the obstacle's surface (0: the body would graze it). Each run "
              f"ends at {APPROACH_T_END:g} s, after the avoidance. *back on ξ0*: from the deepest point to "
              f"abs(δ) ≤ {ON_XI0} within the avoidance (– : the avoidance ended first); *time on ξ0*: abs(δ) ≤ "
@@ -664,6 +664,6 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
             lines.append("")
     lines += ["## Mode graphs", ""]
     for st, text in graphs.items():
-        lines += [f"### {st} (`models/vnav_{st}.yaml`, [SVG]({figures}/graph_{st}.svg))", "", "```mermaid",
+        lines += [f"### {st} (`vnav/models/vnav_{st}.yaml`, [SVG]({figures}/graph_{st}.svg))", "", "```mermaid",
                   text.rstrip(), "```", ""]
     write_text(docs / "results.md", "\n".join(lines) + "\n")

@@ -17,8 +17,8 @@ from .scenario import SCENARIO_PARAMS, SEED_RULE, SETTINGS as SCENARIO_SETTINGS,
     with_settings
 from .system import DEFAULT_GAINS, gain_problem
 
-ROOT = Path(__file__).resolve().parents[1]
-MODELS = ROOT / "models"
+#: the package's models and the paper's scenarios: package data, found wherever vnav is installed
+MODELS = Path(__file__).resolve().parent / "models"
 STRATEGIES = {
     "convex": MODELS / "vnav_convex.yaml",
     "dynamical": MODELS / "vnav_dynamical.yaml",

@@ -1,4 +1,4 @@
-"""Scenario files: the world a run takes place in (``models/scenarios/*.yaml``).
+"""Scenario files: the world a run takes place in (``vnav/models/scenarios/*.yaml``).
 
 A scenario gives the robot's start, its geometry, the camera, the landmark,
 the goal (desired camera pose), the obstacles, the envelopes and optional
@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from hybrid.errors import Location, ModelError, elide
+from hybrid.loader import builtin_path
 from hybrid.outputs import FILE_NAME_RULE, is_file_name
 from hybrid.yamlsource import LocatedDict, LocatedList, as_name, description_problem, kind_of, load_yaml
 
@@ -177,8 +178,18 @@ def _float(value) -> float:
         return math.inf if value > 0 else -math.inf
 
 
+#: the paper's scenarios and the study's, package data: ``vnav run test1`` names one (``vnav scenarios``)
+SCENARIOS_DIR = Path(__file__).resolve().parent / "models" / "scenarios"
+
+
+def builtin_scenarios() -> dict[str, Path]:
+    """The scenarios that come with vnav, by name."""
+    return {path.stem: path for path in sorted(SCENARIOS_DIR.glob("*.yaml"))}
+
+
 def load_scenario(path: str | Path, text: str | None = None) -> Scenario:
-    """Load and check a scenario file.
+    """Load and check a scenario file, or a built-in scenario named without a path or suffix (``"test1"``,
+    :func:`builtin_scenarios`) when no such file exists.
 
     Raises
     ------
@@ -192,6 +203,8 @@ def load_scenario(path: str | Path, text: str | None = None) -> Scenario:
     ScenarioWarning
         When two obstacles are closer than ``2 d+`` (section 2.5.1).
     """
+    if text is None:
+        path = builtin_path(path, SCENARIOS_DIR, "scenario")
     source = str(path)
     data = load_yaml(source, text)
     f = _Fields(source)

@@ -57,7 +57,7 @@ def _one(scenario_name, strategy, variant, out):
     return tag, metrics, samples
 
 
-#: the approach family: models/scenarios/approach.yaml with its obstacle moved sideways so that the
+#: the approach family: vnav/models/scenarios/approach.yaml with its obstacle moved sideways so that the
 #: straight way to the landmark passes at these distances (m) from its surface; runs end at APPROACH_T_END,
 #: after the avoidance
 APPROACH_CLEARANCES = tuple(round(0.05 * i, 2) for i in range(10))

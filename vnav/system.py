@@ -98,7 +98,7 @@ class Context:
             raise ValueError(
                 f"the world parameters are not set (landmark: {np.size(p['landmark'])} values, s_star: "
                 f"{s_star.size}, z_star: {z_star.size}; need 3 per corner, 2 per corner, 1 per corner): the vnav "
-                f"models take them from a scenario file, so run 'vnav run models/scenarios/test1.yaml --strategy "
+                f"models take them from a scenario file, so run 'vnav run vnav/models/scenarios/test1.yaml --strategy "
                 f"...' (or vnav.runner.run) rather than 'hybrid simulate' on the model alone")
         X, Y = s_star[0::2], s_star[1::2]
         L_star = interaction_matrix(X, Y, z_star)

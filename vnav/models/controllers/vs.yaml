@@ -1,7 +1,7 @@
-name: vnav_ca
+name: vnav_vs
 description: >
-  The ca controller alone (eq 15) as a one-mode automaton, for checking it
-  in isolation.  Run with: vnav run SCENARIO --strategy ca
+  The vs controller alone (eq 13) as a one-mode automaton, for checking it
+  in isolation.  Run with: vnav run SCENARIO --strategy vs
 states: [x, y, theta, pan, l]
 params:
   # robot geometry (m): Dx from ViSP's Pioneer pan head; see docs/theory.md
@@ -13,7 +13,7 @@ params:
   # camera: focal length and image width in pixels (60 deg field of view)
   focal_px: 554.3
   width_px: 640.0
-  # world, filled from a scenario file by vnav (models/scenarios/*.yaml)
+  # world, filled from a scenario file by vnav (vnav/models/scenarios/*.yaml)
   landmark: []      # 4 corners (x, y, height), flattened
   s_star: []        # desired features (X1, Y1, ... X4, Y4), normalized
   z_star: []        # their depths at the goal
@@ -64,41 +64,41 @@ signals:
   occ_best: "vnav.model:occ_best"       # nearest danger to the features (Remark 1)
   occ_switch: "vnav.model:occ_switch"   # > 0: another danger is nearer by retarget_px
   occluded: "vnav.model:occluded"
-  qdot_ca: "vnav.model:qdot_ca"
+  qdot_vs: "vnav.model:qdot_vs"
 modes:
-  ca:
-    outputs: {qdot: "qdot_ca", qa: "u if T_sample > 0 else qdot"}
+  vs:
+    outputs: {qdot: "qdot_vs", qa: "u if T_sample > 0 else qdot"}
     flow: {x: "qa[0]*cos(theta)", y: "qa[0]*sin(theta)", theta: "qa[1]", pan: "qa[2]", l: "qa[0]"}
 transitions:
   - name: retarget         # Remark 1 with hysteresis: follow the nearest danger
-    from: ca
-    to: ca
+    from: vs
+    to: vs
     guard: occ_switch
     direction: rising
     reset: {occ_track: occ_best}
   - name: track_start
-    from: ca
-    to: ca
+    from: vs
+    to: vs
     when: "occ_track < -2"
     reset: {occ_track: occ_best, sonar_n: sonar_best}
   - name: sonar_retrack    # another sonar reads less by sonar_margin_m
-    from: ca
-    to: ca
+    from: vs
+    to: vs
     guard: sonar_switch
     direction: rising
     when: "sonar_n >= 0"
     reset: {sonar_n: sonar_best}
   - name: sonar_fire       # the ring fires again: new noise, and perhaps another sensor
-    from: ca
-    to: ca
+    from: vs
+    to: vs
     every: sonar_period
     reset: {sonar_k: sonar_tick, sonar_n: sonar_fired}
   - name: sample
-    from: ca
-    to: ca
+    from: vs
+    to: vs
     every: T_sample
     offset: 0.0
     reset: {u: qdot}
 initial:
-  mode: ca
+  mode: vs
   state: {x: 0.0, y: 0.0, theta: 0.0, pan: 0.0, l: 0.0}

@@ -1,10 +1,10 @@
-name: vnav_dynamical
+name: vnav_dynamical_order2
 description: >
-  Dynamical sequencing, section 3.2.3: one mode per controller, eq (31).
-  At each switch a reset computes t_s and kappa by eq (27) from the previous
-  controller's value at t_s- (J_oa = J_ca = I, as in the controllers), and
-  each mode follows eq (26)/(32), so q_dot is continuous by construction.
-states: [x, y, theta, pan, l]
+  Dynamical sequencing with the second-order switching dynamics of eq (25),
+  e_ddot + k1 e_dot + k2 e = 0 with k1 = lambda + tau and k2 = lambda tau:
+  the states w1..w3 carry e_dot* and are set at each switch to the value
+  that keeps q_dot continuous.  Equivalent to eq (26) (tests/test_sequencing.py).
+states: [x, y, theta, pan, l, w1, w2, w3]
 params:
   # robot geometry (m): Dx from ViSP's Pioneer pan head; see docs/theory.md
   Dx: 0.103
@@ -15,7 +15,7 @@ params:
   # camera: focal length and image width in pixels (60 deg field of view)
   focal_px: 554.3
   width_px: 640.0
-  # world, filled from a scenario file by vnav (models/scenarios/*.yaml)
+  # world, filled from a scenario file by vnav (vnav/models/scenarios/*.yaml)
   landmark: []      # 4 corners (x, y, height), flattened
   s_star: []        # desired features (X1, Y1, ... X4, Y4), normalized
   z_star: []        # their depths at the goal
@@ -100,14 +100,14 @@ modes:
     outputs: {qdot: "array([0.0, 0.0, 0.0])"}
     flow: {}
   vs:                 # eq (28), (32)
-    outputs: {qdot: "solve(J_vs, -lambda_vs * e_vs + kappa * exp(-tau_vs * (t - t_s)))", qa: "u if T_sample > 0 else qdot"}
-    flow: {x: "qa[0]*cos(theta)", y: "qa[0]*sin(theta)", theta: "qa[1]", pan: "qa[2]", l: "qa[0]"}
+    outputs: {qdot: "solve(J_vs, [w1, w2, w3])", qa: "u if T_sample > 0 else qdot"}
+    flow: {x: "qa[0]*cos(theta)", y: "qa[0]*sin(theta)", theta: "qa[1]", pan: "qa[2]", l: "qa[0]", w1: "-(lambda_vs + tau_vs) * w1 - lambda_vs * tau_vs * e_vs[0]", w2: "-(lambda_vs + tau_vs) * w2 - lambda_vs * tau_vs * e_vs[1]", w3: "-(lambda_vs + tau_vs) * w3 - lambda_vs * tau_vs * e_vs[2]"}
   oa:                 # eq (29), (32), J_oa = I
-    outputs: {qdot: "-lambda_oa * e_oa + kappa * exp(-tau_oa * (t - t_s))", qa: "u if T_sample > 0 else qdot"}
-    flow: {x: "qa[0]*cos(theta)", y: "qa[0]*sin(theta)", theta: "qa[1]", pan: "qa[2]", l: "qa[0]"}
+    outputs: {qdot: "array([w1, w2, w3])", qa: "u if T_sample > 0 else qdot"}
+    flow: {x: "qa[0]*cos(theta)", y: "qa[0]*sin(theta)", theta: "qa[1]", pan: "qa[2]", l: "qa[0]", w1: "-(lambda_oa + tau_oa) * w1 - lambda_oa * tau_oa * e_oa[0]", w2: "-(lambda_oa + tau_oa) * w2 - lambda_oa * tau_oa * e_oa[1]", w3: "-(lambda_oa + tau_oa) * w3 - lambda_oa * tau_oa * e_oa[2]"}
   ca:                 # eq (30), (32), J_ca = I
-    outputs: {qdot: "-lambda_ca * e_ca + kappa * exp(-tau_ca * (t - t_s))", qa: "u if T_sample > 0 else qdot"}
-    flow: {x: "qa[0]*cos(theta)", y: "qa[0]*sin(theta)", theta: "qa[1]", pan: "qa[2]", l: "qa[0]"}
+    outputs: {qdot: "array([w1, w2, w3])", qa: "u if T_sample > 0 else qdot"}
+    flow: {x: "qa[0]*cos(theta)", y: "qa[0]*sin(theta)", theta: "qa[1]", pan: "qa[2]", l: "qa[0]", w1: "-(lambda_ca + tau_ca) * w1 - lambda_ca * tau_ca * e_ca[0]", w2: "-(lambda_ca + tau_ca) * w2 - lambda_ca * tau_ca * e_ca[1]", w3: "-(lambda_ca + tau_ca) * w3 - lambda_ca * tau_ca * e_ca[2]"}
   arrived:
     flow: {}
     outputs: {qdot: "[0.0, 0.0, 0.0]"}
@@ -132,19 +132,19 @@ transitions:
     to: oa
     guard: occ_switch
     direction: rising
-    reset: {occ_track: occ_best, t_s: t, kappa: "qdot + lambda_oa * e_oa_retarget"}
+    reset: {occ_track: occ_best, t_s: t, w1: "qdot[0]", w2: "qdot[1]", w3: "qdot[2]"}
   - name: retarget_ca
     from: ca
     to: ca
     guard: occ_switch
     direction: rising
-    reset: {occ_track: occ_best, t_s: t, kappa: "qdot + lambda_ca * e_ca_retarget"}
+    reset: {occ_track: occ_best, t_s: t, w1: "qdot[0]", w2: "qdot[1]", w3: "qdot[2]"}
   - name: coll_retarget        # another obstacle became nearer by retarget_m: a new avoidance, of it
     from: ca                   # (epsilon and l as at an entry), with the kappa that keeps q_dot continuous
     to: ca
     guard: coll_switch
     direction: rising
-    reset: {coll_track: nearest_obstacle, coll_obstacle: nearest_obstacle, side: side_now, c_l: c_l_now, pan_armed: "False", t_s: t, kappa: "qdot + lambda_ca * e_ca_entry"}
+    reset: {coll_track: nearest_obstacle, coll_obstacle: nearest_obstacle, side: side_now, c_l: c_l_now, pan_armed: "False", t_s: t, w1: "qdot[0]", w2: "qdot[1]", w3: "qdot[2]"}
   - name: sonar_vs             # another sonar reads less by sonar_margin_m: theta_det changes here
     from: vs
     to: vs
@@ -165,7 +165,7 @@ transitions:
     guard: sonar_switch
     direction: rising
     when: "sonar_n >= 0"
-    reset: {sonar_n: sonar_best, t_s: t, kappa: "qdot + lambda_ca * e_ca_sonar"}
+    reset: {sonar_n: sonar_best, t_s: t, w1: "qdot[0]", w2: "qdot[1]", w3: "qdot[2]"}
   - name: sonar_fire_vs        # the ring fires again: new noise, and perhaps another sensor
     from: vs
     to: vs
@@ -185,7 +185,7 @@ transitions:
     from: start
     to: vs
     when: "True"
-    reset: {occ_track: occ_best, sonar_n: sonar_best, t_s: t, kappa: "J_vs @ qdot + lambda_vs * e_vs"}
+    reset: {occ_track: occ_best, sonar_n: sonar_best, t_s: t, w1: "(J_vs @ qdot)[0]", w2: "(J_vs @ qdot)[1]", w3: "(J_vs @ qdot)[2]"}
   - name: occ                  # OCC: d_occ <= D-
     from: vs
     to: oa
@@ -193,19 +193,19 @@ transitions:
     direction: falling
     when: "not END_OCCLU"
     priority: 1
-    reset: {OCC: "True", t_s: t, kappa: "qdot + lambda_oa * e_oa"}
+    reset: {OCC: "True", t_s: t, w1: "qdot[0]", w2: "qdot[1]", w3: "qdot[2]"}
   - name: occ_end_bord         # the occluder left the image: END_OCCLU
     from: oa
     to: vs
     guard: "d_bord_px - eps_bord_px"
     direction: falling
-    reset: {OCC: "False", END_OCCLU: "True", t_s: t, kappa: "J_vs @ qdot + lambda_vs * e_vs"}
+    reset: {OCC: "False", END_OCCLU: "True", t_s: t, w1: "(J_vs @ qdot)[0]", w2: "(J_vs @ qdot)[1]", w3: "(J_vs @ qdot)[2]"}
   - name: occ_end_D0           # or the features left the critical zone
     from: oa
     to: vs
     guard: "d_occ_px - D_0"
     direction: rising
-    reset: {OCC: "False", END_OCCLU: "True", t_s: t, kappa: "J_vs @ qdot + lambda_vs * e_vs"}
+    reset: {OCC: "False", END_OCCLU: "True", t_s: t, w1: "(J_vs @ qdot)[0]", w2: "(J_vs @ qdot)[1]", w3: "(J_vs @ qdot)[2]"}
   - name: end_occlu_clear
     from: vs
     to: vs
@@ -220,7 +220,7 @@ transitions:
     direction: falling
     when: "not END_COLL"
     priority: 2
-    reset: {COLL: "True", coll_obstacle: nearest_obstacle, coll_track: nearest_obstacle, t_s: t, side: side_now, c_l: c_l_now, pan_armed: "False", kappa: "qdot + lambda_ca * e_ca_entry"}
+    reset: {COLL: "True", coll_obstacle: nearest_obstacle, coll_track: nearest_obstacle, t_s: t, side: side_now, c_l: c_l_now, pan_armed: "False", w1: "qdot[0]", w2: "qdot[1]", w3: "qdot[2]"}
   - name: coll_oa
     from: oa
     to: ca
@@ -228,7 +228,7 @@ transitions:
     direction: falling
     when: "not END_COLL"
     priority: 2
-    reset: {COLL: "True", OCC: "False", coll_obstacle: nearest_obstacle, coll_track: nearest_obstacle, t_s: t, side: side_now, c_l: c_l_now, pan_armed: "False", kappa: "qdot + lambda_ca * e_ca_entry"}
+    reset: {COLL: "True", OCC: "False", coll_obstacle: nearest_obstacle, coll_track: nearest_obstacle, t_s: t, side: side_now, c_l: c_l_now, pan_armed: "False", w1: "qdot[0]", w2: "qdot[1]", w3: "qdot[2]"}
   - name: arm_coll_end         # the pan is on the avoidance side: its return to 0 will end ca
     from: ca
     to: ca
@@ -242,7 +242,7 @@ transitions:
     guard: "side * pan"        # from the side the avoidance turned it to
     direction: rising
     when: "pan_armed"          # not at entry when the pan starts on the other side
-    reset: &end_coll {COLL: "False", END_COLL: "True", coll_track: -1, t_s: t, kappa: "J_vs @ qdot + lambda_vs * e_vs"}
+    reset: &end_coll {COLL: "False", END_COLL: "True", coll_track: -1, t_s: t, w1: "(J_vs @ qdot)[0]", w2: "(J_vs @ qdot)[1]", w3: "(J_vs @ qdot)[2]"}
   - name: coll_end_turn        # or aligned again a full turn later (θ = ϑ as directions: pan = 2π on the other side)
     from: ca                   # the pan never reached the avoidance side: the base went round the obstacle
     to: vs
@@ -339,4 +339,4 @@ transitions:
     priority: 11
 initial:
   mode: start
-  state: {x: 0.0, y: 0.0, theta: 0.0, pan: 0.0, l: 0.0}
+  state: {x: 0.0, y: 0.0, theta: 0.0, pan: 0.0, l: 0.0, w1: 0.0, w2: 0.0, w3: 0.0}   # e_dot* = 0: at rest

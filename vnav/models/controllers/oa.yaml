@@ -13,7 +13,7 @@ params:
   # camera: focal length and image width in pixels (60 deg field of view)
   focal_px: 554.3
   width_px: 640.0
-  # world, filled from a scenario file by vnav (models/scenarios/*.yaml)
+  # world, filled from a scenario file by vnav (vnav/models/scenarios/*.yaml)
   landmark: []      # 4 corners (x, y, height), flattened
   s_star: []        # desired features (X1, Y1, ... X4, Y4), normalized
   z_star: []        # their depths at the goal
