@@ -17,13 +17,16 @@ from typing import Any
 from .errors import Location, ModelError, elide
 from .expressions import ExpressionError, compile_expression, is_reference, resolve_callable, trusted_modules
 from .model import DIRECTIONS, Automaton, Mode, Transition, is_number, solver_option_problem
+from .extends import resolve_extends
 from .yamlsource import LocatedDict, LocatedList, as_name, description_problem, kind_of, load_yaml
 
 TOP_KEYS = {"name", "description", "states", "params", "discrete", "signals", "modes", "transitions",
             "initial", "options"}
-MODE_KEYS = {"flow", "invariant", "outputs", "terminal", "description"}
+MODE_KEYS = {"flow", "invariant", "outputs", "terminal", "description", "tags"}
 TRANSITION_KEYS = {"name", "from", "to", "guard", "direction", "when", "reset", "priority", "every", "offset",
-                   "description"}
+                   "description", "tags"}
+#: ``from: "*"``: every mode that is not terminal
+EVERY_MODE = "*"
 INITIAL_KEYS = {"mode", "state", "discrete"}
 OPTION_KEYS = {"method", "rtol", "atol", "max_step", "first_step", "guard_samples"}
 
@@ -109,6 +112,37 @@ class _Reader:
             self.error(where, f"{what}: {exc}")
             return _Unreadable()
 
+    def tags(self, body, what: str) -> frozenset:
+        """A ``tags:`` field: a list of names (or one name)."""
+        raw = body.get("tags", [])
+        raw = [raw] if isinstance(raw, str) else raw
+        if not isinstance(raw, list) or not all(isinstance(tag, str) and tag.strip() for tag in raw):
+            self.error(self.where(body, "tags"), f"{what}: 'tags' is a list of names, e.g. tags: [switch], got "
+                                                 f"{elide(body.get('tags'))}")
+            return frozenset()
+        return frozenset(tag.strip() for tag in raw)
+
+    def sources(self, body, name: str, modes) -> list[str]:
+        """The source modes of a transition: ``from: MODE``, ``from: [MODE, ...]`` or ``from: "*"`` (every mode
+        that is not terminal, in declaration order).  With several, the name must hold ``{from}``, replaced by
+        each source, so that each transition has a name of its own (``collide_{from}``)."""
+        raw = body.get("from")
+        if raw == EVERY_MODE:
+            sources = [mode.name for mode in modes if not mode.terminal]
+        elif isinstance(raw, list):
+            sources = [str(item) for item in raw]
+            if not sources or len(set(sources)) != len(sources):
+                self.error(self.where(body, "from"), f"transition '{name}': 'from' lists no mode or one twice: "
+                                                     f"{elide(raw)}")
+        else:
+            sources = [str(raw)]
+        placeholder = "{from}" in name
+        if len(sources) > 1 and not placeholder:
+            self.error(self.where(body, "name"), f"transition '{name}' leaves {len(sources)} modes: its name must "
+                                                 f"hold {{from}}, each source's name in its place (e.g. "
+                                                 f"'{name}_{{from}}'), so that each of its transitions has its own")
+        return sources
+
     def identifier(self, container, key) -> None:
         """An error unless ``key`` names a value expressions can read: a Python identifier, not starting with
         ``_`` (names out of users' reach), and not a keyword (``--csv=out.csv`` was a signal's name)."""
@@ -191,7 +225,7 @@ def load_model(path: str | Path, *, text: str | None = None, allow_modules=()) -
     if text is None:
         path = builtin_path(path, model_folders(), "model")
     source = str(path)
-    data = load_yaml(source, text)
+    data = resolve_extends(load_yaml(source, text), source)
     return build_automaton(data, source, allow_modules=allow_modules)
 
 
@@ -344,7 +378,8 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
         if not isinstance(terminal, bool):
             r.error(r.where(body, "terminal"), f"mode '{name}': 'terminal' must be true or false")
             terminal = False
-        modes.append(Mode(str(name), flow, invariant, outputs, terminal, location=where))
+        modes.append(Mode(str(name), flow, invariant, outputs, terminal, location=where,
+                          tags=r.tags(body, f"mode '{name}'")))
 
     transitions = []
     raw_transitions = data.get("transitions")
@@ -364,7 +399,10 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
         for key in ("from", "to"):
             if key not in body:
                 r.error(where, f"transition {index + 1}: missing field '{key}' (a mode name)")
-        name = r.name(body, f"{body.get('from')}->{body.get('to')}#{index + 1}", f"transition {index + 1}")
+        name = r.name(body, f"{{from}}->{body.get('to')}#{index + 1}", f"transition {index + 1}")
+        sources = r.sources(body, name, modes)
+        if len(sources) == 1:   # one transition: its messages name it as the trace will
+            name = name.replace("{from}", sources[0])
         guard = r.function(body, "guard", f"transition '{name}' guard") if "guard" in body else None
         if getattr(guard, "truth", False):
             r.error(r.where(body, "guard"), f"transition '{name}': guard {guard.source!r} is a condition (true or "
@@ -399,11 +437,14 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
         else:
             period = r.number(body, "every", f"transition '{name}': 'every' (seconds or a parameter name)")
         offset = r.number(body, "offset", f"transition '{name}': 'offset'")
-        transitions.append(Transition(name, str(body.get("from")), str(body.get("to")), guard,
-                                      DIRECTIONS[direction], when, reset, priority, period, offset,
-                                      order=index, location=where,
-                                      field_locations={key: r.where(body, key) for key in ("from", "to", "every")
-                                                       if key in body}))
+        tags = r.tags(body, f"transition '{name}'")
+        for mode_from in sources:   # one transition per source mode, named after it when there are several
+            target = str(body.get("to")).replace("{from}", mode_from)   # to: "{from}", a self-loop of each
+            transitions.append(Transition(name.replace("{from}", mode_from), mode_from, target, guard,
+                                          DIRECTIONS[direction], when, reset, priority, period, offset,
+                                          order=index, location=where, tags=tags,
+                                          field_locations={key: r.where(body, key) for key in
+                                                           ("from", "to", "every") if key in body}))
 
     initial = (r.mapping(data, "initial", "{mode: ..., state: {...}}", required=True)
                or LocatedDict(location=r.where(data, "initial")))

@@ -96,6 +96,8 @@ class Mode:
         resets of transitions leaving it (evaluated at ``t_s-``).
     terminal : bool
         The run ends on entering this mode.
+    tags : frozenset of str
+        Labels code asks about instead of matching names (``"avoidance" in mode.tags``).
     """
 
     name: str
@@ -104,6 +106,7 @@ class Mode:
     outputs: dict = field(default_factory=dict)
     terminal: bool = False
     location: Location | None = field(default=None, compare=False, repr=False)
+    tags: frozenset = frozenset()
 
 
 @dataclass(frozen=True)
@@ -130,6 +133,9 @@ class Transition:
         parameter; a period <= 0 disables the time event for that run.
     order : int
         Declaration order.
+    tags : frozenset of str
+        Labels the trace's events carry (``Event.tags``), so that code asks "which events switched the control
+        law" (``"switch" in event.tags``) instead of matching names.
     """
 
     name: str
@@ -146,6 +152,7 @@ class Transition:
     location: Location | None = field(default=None, compare=False, repr=False)
     #: where each field's value is written (``from``, ``to``, ``every``), for errors that concern one
     field_locations: dict = field(default_factory=dict, compare=False, repr=False)
+    tags: frozenset = frozenset()
 
     @property
     def is_clock(self) -> bool:

@@ -49,11 +49,13 @@ class Event:
     discrete_before: dict
     discrete_after: dict
     skipped: list = field(default_factory=list)
+    #: the tags of the transition that fired (``tags:`` in YAML)
+    tags: frozenset = frozenset()
 
     def to_dict(self) -> dict:
         return {
             "t": float(self.t), "source": self.source, "target": self.target, "name": self.name,
-            "kind": self.kind,
+            "kind": self.kind, "tags": sorted(self.tags),
             "state_before": {k: _plain(v) for k, v in self.state_before.items()},
             "state_after": {k: _plain(v) for k, v in self.state_after.items()},
             "discrete_before": {k: _plain(v) for k, v in self.discrete_before.items()},

@@ -9,12 +9,10 @@ import numpy as np
 from hybrid.model import is_number
 from hybrid.trace import check_grid
 
-#: events of the convex model that change which controllers are mixed (eq 18-19)
-CONVEX_FLAG_EVENTS = {"occlu_on", "occlu_leave_bord", "occlu_leave_D0", "occlu_again", "occlu_end", "coll_zone",
-                      "coll_zone_leaving",
-                      "avoid_on", "leave", "avoid_again", "leave_end", "leave_done", "retarget"}
-#: self-loops of either model that change the obstacle or sonar the law acts on
-RETARGET_EVENTS = ("retarget", "coll_retarget", "sonar_retrack", "sonar_vs", "sonar_oa", "sonar_ca")
+#: the tag of the transitions that change the control law (``tags: [switch]`` in the models): a change of
+#: controller, of the mix of eq (17)-(19), or of the obstacle or sonar the law acts on; not a sample, a firing
+#: of the sonar ring or bookkeeping of a flag
+SWITCH_TAG = "switch"
 TERMINALS = {"arrived": "arrived", "occlusion_stop": "occlusion_unavoidable", "collided": "collision"}
 #: speed (m/s) below which the sign of v does not count for manoeuvres
 MANOEUVRE_SPEED = 0.01
@@ -42,10 +40,11 @@ def count_manoeuvres(v) -> int:
 
 
 def is_switch(event) -> bool:
-    """An event that changes the control law (not a sample or bookkeeping)."""
-    if event.source != event.target:
-        return event.source != "start"
-    return event.name in CONVEX_FLAG_EVENTS or event.name.startswith(RETARGET_EVENTS)
+    """An event that changes the control law: its transition is tagged :data:`SWITCH_TAG`; in a model of one's
+    own that tags none of its transitions, a change of mode (not from ``start``)."""
+    if event.tags:
+        return SWITCH_TAG in event.tags
+    return event.source != event.target and event.source != "start"
 
 
 def _boundaries(trace):

@@ -253,7 +253,8 @@ class _Run(Evaluation):
         self.trace.events.append(Event(
             t=t, source=tr.source, target=tr.target, name=tr.name, kind=kind,
             state_before=dict(zip(names, map(float, x_minus))), state_after=dict(zip(names, map(float, x_plus))),
-            discrete_before=dict(self.d), discrete_after=dict(d_plus), skipped=[s.name for s in skipped]))
+            discrete_before=dict(self.d), discrete_after=dict(d_plus), skipped=[s.name for s in skipped],
+            tags=tr.tags))
         self.t, self.x, self.d, self.mode = t, x_plus, d_plus, tr.target
         if tr.target != tr.source:
             self.watched, self.landed = set(), set()

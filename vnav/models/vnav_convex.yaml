@@ -134,6 +134,7 @@ transitions:
     priority: 5
     reset: {occ_track: occ_best, sonar_n: sonar_best}
   - name: sonar_retrack       # another sonar reads less by sonar_margin_m: theta_det changes here
+    tags: [switch]
     from: navigate
     to: navigate
     guard: sonar_switch
@@ -146,12 +147,14 @@ transitions:
     every: sonar_period
     reset: {sonar_k: sonar_tick, sonar_n: sonar_fired}
   - name: retarget            # another danger became nearer by retarget_px
+    tags: [switch]
     from: navigate
     to: navigate
     guard: occ_switch
     direction: rising
     reset: {occ_track: occ_best}
   - name: occlu_on            # mu_occ reaches 1 when the features cross Xi-
+    tags: [switch]
     from: navigate
     to: navigate
     guard: "d_occ_px - D_minus"
@@ -159,6 +162,7 @@ transitions:
     when: "not OCCLU"
     reset: {OCCLU: "True"}
   - name: occlu_leave_bord    # the occluder leaves the image (d_bord = 0)
+    tags: [switch]
     from: navigate
     to: navigate
     guard: "d_bord_px - eps_bord_px"
@@ -166,6 +170,7 @@ transitions:
     when: "OCCLU and not LEAVE_OCC"
     reset: {LEAVE_OCC: "True", D1: "min(d_occ_px, D_0)"}
   - name: occlu_leave_D0      # or the features leave the critical zone (d_occ = D0)
+    tags: [switch]
     from: navigate
     to: navigate
     guard: "d_occ_px - D_0"
@@ -173,6 +178,7 @@ transitions:
     when: "OCCLU and not LEAVE_OCC"
     reset: {LEAVE_OCC: "True", D1: "D_0"}
   - name: occlu_again         # danger again while leaving: mu_occ back to 1
+    tags: [switch]
     from: navigate
     to: navigate
     guard: "d_occ_px - min(D1, D_minus)"
@@ -180,6 +186,7 @@ transitions:
     when: "LEAVE_OCC"
     reset: {LEAVE_OCC: "False"}
   - name: occlu_end           # mu_occ vanishes on Xi+
+    tags: [switch]
     from: navigate
     to: navigate
     guard: "d_occ_px - D_plus"
@@ -187,6 +194,7 @@ transitions:
     when: "LEAVE_OCC"
     reset: {OCCLU: "False", LEAVE_OCC: "False"}
   - name: coll_zone           # xi_0 entered: mu_coll starts rising; fix epsilon and l
+    tags: [switch]
     from: navigate
     to: navigate
     guard: "d_coll - d_0"
@@ -201,6 +209,7 @@ transitions:
     when: "not AVOID and coll_track >= 0"
     reset: {coll_track: -1}
   - name: coll_retarget       # another obstacle became nearer by retarget_m: a new avoidance, of it
+    tags: [switch]
     from: navigate            # (epsilon and l chosen as at an entry into xi_0)
     to: navigate
     guard: coll_switch
@@ -208,6 +217,7 @@ transitions:
     when: "coll_track >= 0"
     reset: {coll_track: nearest_obstacle, side: side_now, c_l: c_l_now, pan_armed: "False"}
   - name: avoid_on            # mu_coll reaches 1 on xi-
+    tags: [switch]
     from: navigate
     to: navigate
     guard: "d_coll - d_minus"
@@ -222,6 +232,7 @@ transitions:
     when: "side != 0 and not pan_armed"
     reset: {pan_armed: "True"}
   - name: leave               # camera and base aligned again: the obstacle is overcome
+    tags: [switch]
     from: navigate
     to: navigate
     guard: "side * pan"       # pan returns to 0 from the side the avoidance turned it to
@@ -236,6 +247,7 @@ transitions:
     when: "AVOID and not LEAVE"
     reset: *leave   # the same reset as leave
   - name: coll_zone_leaving   # back below d_back while leaving: q_ca gets weight again (mu_coll_back > 0), so
+    tags: [switch]
     from: navigate            # its abscissa reference restarts here as at coll_zone (else l - v_r t has run
     to: navigate              # on while q_ca had no weight and it asks for a sprint).  When LEAVE is set
     guard: "d_coll - d_back"  # inside xi_0 the guard is 0 there (d_back = d1 = d_coll) and re-armed: it fires
@@ -243,6 +255,7 @@ transitions:
     when: "AVOID and LEAVE"
     reset: {c_l: c_l_now}
   - name: avoid_again
+    tags: [switch]
     from: navigate
     to: navigate
     guard: "d_coll - min(d1, d_minus)"
@@ -250,6 +263,7 @@ transitions:
     when: "LEAVE"
     reset: {LEAVE: "False"}
   - name: leave_end           # mu_coll vanishes on xi+
+    tags: [switch]
     from: navigate
     to: navigate
     guard: "d_coll - d_plus"
@@ -263,18 +277,21 @@ transitions:
     offset: 0.0
     reset: {u: qdot}
   - name: collide_navigate
+    tags: [switch]
     from: navigate
     to: collided
     guard: clearance
     direction: falling
     priority: 12
   - name: lost_navigate
+    tags: [switch]
     from: navigate
     to: occlusion_stop
     guard: "d_occ_px - lost_px"
     direction: falling
     priority: 11
   - name: arrive_navigate
+    tags: [switch]
     from: navigate
     to: arrived
     guard: "feature_error_px - goal_px"

@@ -122,63 +122,52 @@ modes:
     terminal: true
 transitions:
   - name: retarget_vs         # Remark 1 with hysteresis: follow the nearest danger
+    tags: [switch]
     from: vs
     to: vs
     guard: occ_switch
     direction: rising
     reset: {occ_track: occ_best}
   - name: retarget_oa         # the task changes: a new kappa keeps q_dot continuous
+    tags: [switch]
     from: oa
     to: oa
     guard: occ_switch
     direction: rising
     reset: {occ_track: occ_best, t_s: t, kappa: "qdot + lambda_oa * e_oa_retarget"}
   - name: retarget_ca
+    tags: [switch]
     from: ca
     to: ca
     guard: occ_switch
     direction: rising
     reset: {occ_track: occ_best, t_s: t, kappa: "qdot + lambda_ca * e_ca_retarget"}
   - name: coll_retarget        # another obstacle became nearer by retarget_m: a new avoidance, of it
+    tags: [switch]
     from: ca                   # (epsilon and l as at an entry), with the kappa that keeps q_dot continuous
     to: ca
     guard: coll_switch
     direction: rising
     reset: {coll_track: nearest_obstacle, coll_obstacle: nearest_obstacle, side: side_now, c_l: c_l_now, pan_armed: "False", t_s: t, kappa: "qdot + lambda_ca * e_ca_entry"}
-  - name: sonar_vs             # another sonar reads less by sonar_margin_m: theta_det changes here
-    from: vs
-    to: vs
-    guard: sonar_switch
-    direction: rising
-    when: "sonar_n >= 0"
-    reset: {sonar_n: sonar_best}
-  - name: sonar_oa
-    from: oa
-    to: oa
+  - name: sonar_{from}             # another sonar reads less by sonar_margin_m: theta_det changes here
+    from: [vs, oa]
+    tags: [switch]
+    to: "{from}"
     guard: sonar_switch
     direction: rising
     when: "sonar_n >= 0"
     reset: {sonar_n: sonar_best}
   - name: sonar_ca             # alpha jumps by 2 pi / 16: a new kappa keeps q_dot continuous
+    tags: [switch]
     from: ca
     to: ca
     guard: sonar_switch
     direction: rising
     when: "sonar_n >= 0"
     reset: {sonar_n: sonar_best, t_s: t, kappa: "qdot + lambda_ca * e_ca_sonar"}
-  - name: sonar_fire_vs        # the ring fires again: new noise, and perhaps another sensor
-    from: vs
-    to: vs
-    every: sonar_period
-    reset: {sonar_k: sonar_tick, sonar_n: sonar_fired}
-  - name: sonar_fire_oa
-    from: oa
-    to: oa
-    every: sonar_period
-    reset: {sonar_k: sonar_tick, sonar_n: sonar_fired}
-  - name: sonar_fire_ca        # new readings are a jump of the measured e_ca, not a switch: no new kappa
-    from: ca
-    to: ca
+  - name: sonar_fire_{from}        # the ring fires again: new noise, and perhaps another sensor
+    from: [vs, oa, ca]
+    to: "{from}"
     every: sonar_period
     reset: {sonar_k: sonar_tick, sonar_n: sonar_fired}
   - name: begin       # from rest: kappa makes q_dot(0) = 0
@@ -187,6 +176,7 @@ transitions:
     when: "True"
     reset: {occ_track: occ_best, sonar_n: sonar_best, t_s: t, kappa: "J_vs @ qdot + lambda_vs * e_vs"}
   - name: occ                  # OCC: d_occ <= D-
+    tags: [switch]
     from: vs
     to: oa
     guard: "d_occ_px - D_minus"
@@ -195,12 +185,14 @@ transitions:
     priority: 1
     reset: {OCC: "True", t_s: t, kappa: "qdot + lambda_oa * e_oa"}
   - name: occ_end_bord         # the occluder left the image: END_OCCLU
+    tags: [switch]
     from: oa
     to: vs
     guard: "d_bord_px - eps_bord_px"
     direction: falling
     reset: {OCC: "False", END_OCCLU: "True", t_s: t, kappa: "J_vs @ qdot + lambda_vs * e_vs"}
   - name: occ_end_D0           # or the features left the critical zone
+    tags: [switch]
     from: oa
     to: vs
     guard: "d_occ_px - D_0"
@@ -214,6 +206,7 @@ transitions:
     when: "END_OCCLU"
     reset: {END_OCCLU: "False"}
   - name: coll_vs              # COLL: d_coll <= d-, has priority over OCC
+    tags: [switch]
     from: vs
     to: ca
     guard: "d_coll - d_minus"
@@ -222,6 +215,7 @@ transitions:
     priority: 2
     reset: {COLL: "True", coll_obstacle: nearest_obstacle, coll_track: nearest_obstacle, t_s: t, side: side_now, c_l: c_l_now, pan_armed: "False", kappa: "qdot + lambda_ca * e_ca_entry"}
   - name: coll_oa
+    tags: [switch]
     from: oa
     to: ca
     guard: "d_coll - d_minus"
@@ -237,6 +231,7 @@ transitions:
     when: "not pan_armed"
     reset: {pan_armed: "True"}
   - name: coll_end             # camera and base aligned again (pan back to 0): END_COLL
+    tags: [switch]
     from: ca
     to: vs
     guard: "side * pan"        # from the side the avoidance turned it to
@@ -244,99 +239,53 @@ transitions:
     when: "pan_armed"          # not at entry when the pan starts on the other side
     reset: &end_coll {COLL: "False", END_COLL: "True", coll_track: -1, t_s: t, kappa: "J_vs @ qdot + lambda_vs * e_vs"}
   - name: coll_end_turn        # or aligned again a full turn later (θ = ϑ as directions: pan = 2π on the other side)
+    tags: [switch]
     from: ca                   # the pan never reached the avoidance side: the base went round the obstacle
     to: vs
     guard: "side * pan - 2 * pi"
     direction: rising
     reset: *end_coll   # the same reset as coll_end
-  - name: end_coll_clear_vs
-    from: vs
-    to: vs
+  - name: end_coll_clear_{from}
+    from: [vs, oa]
+    to: "{from}"
     guard: "d_coll - d_plus"
     direction: rising
     when: "END_COLL"
     reset: {END_COLL: "False"}
-  - name: end_coll_other_vs   # another obstacle is now the nearest: END_COLL was about the last one
-    from: vs
-    to: vs
+  - name: end_coll_other_{from}   # another obstacle is now the nearest: END_COLL was about the last one
+    from: [vs, oa]
+    to: "{from}"
     guard: "abs(nearest_obstacle - coll_obstacle) - 0.5"
     direction: rising
     when: "END_COLL"
     reset: {END_COLL: "False"}
-  - name: end_coll_clear_oa
-    from: oa
-    to: oa
-    guard: "d_coll - d_plus"
-    direction: rising
-    when: "END_COLL"
-    reset: {END_COLL: "False"}
-  - name: end_coll_other_oa   # another obstacle is now the nearest: END_COLL was about the last one
-    from: oa
-    to: oa
-    guard: "abs(nearest_obstacle - coll_obstacle) - 0.5"
-    direction: rising
-    when: "END_COLL"
-    reset: {END_COLL: "False"}
-  - name: sample_vs
-    from: vs
-    to: vs
+  - name: sample_{from}
+    from: [vs, oa, ca]
+    to: "{from}"
     every: T_sample
     offset: 0.0
     reset: {u: qdot}
-  - name: sample_oa
-    from: oa
-    to: oa
-    every: T_sample
-    offset: 0.0
-    reset: {u: qdot}
-  - name: sample_ca
-    from: ca
-    to: ca
-    every: T_sample
-    offset: 0.0
-    reset: {u: qdot}
-  - name: collide_vs
-    from: vs
+  - name: collide_{from}
+    from: [vs, oa, ca]
+    tags: [switch]
     to: collided
     guard: clearance
     direction: falling
     priority: 12
-  - name: lost_vs
-    from: vs
+  - name: lost_{from}
+    from: [vs, oa, ca]
+    tags: [switch]
     to: occlusion_stop
     guard: "d_occ_px - lost_px"
     direction: falling
     priority: 11
   - name: arrive_vs
+    tags: [switch]
     from: vs
     to: arrived
     guard: "feature_error_px - goal_px"
     direction: falling
     priority: 10
-  - name: collide_oa
-    from: oa
-    to: collided
-    guard: clearance
-    direction: falling
-    priority: 12
-  - name: lost_oa
-    from: oa
-    to: occlusion_stop
-    guard: "d_occ_px - lost_px"
-    direction: falling
-    priority: 11
-  - name: collide_ca
-    from: ca
-    to: collided
-    guard: clearance
-    direction: falling
-    priority: 12
-  - name: lost_ca
-    from: ca
-    to: occlusion_stop
-    guard: "d_occ_px - lost_px"
-    direction: falling
-    priority: 11
 initial:
   mode: start
   state: {x: 0.0, y: 0.0, theta: 0.0, pan: 0.0, l: 0.0}

@@ -71,6 +71,7 @@ modes:
     flow: {x: "qa[0]*cos(theta)", y: "qa[0]*sin(theta)", theta: "qa[1]", pan: "qa[2]", l: "qa[0]"}
 transitions:
   - name: retarget         # Remark 1 with hysteresis: follow the nearest danger
+    tags: [switch]
     from: vs
     to: vs
     guard: occ_switch
@@ -82,6 +83,7 @@ transitions:
     when: "occ_track < -2"
     reset: {occ_track: occ_best, sonar_n: sonar_best}
   - name: sonar_retrack    # another sonar reads less by sonar_margin_m
+    tags: [switch]
     from: vs
     to: vs
     guard: sonar_switch
