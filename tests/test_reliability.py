@@ -179,14 +179,19 @@ def test_max_steps_is_checked():
         simulate(m, 1.0, max_steps=0)
 
 
-def test_ctrl_c_in_a_long_single_segment_keeps_it_up_to_the_last_step():
+def test_ctrl_c_in_a_long_single_segment_keeps_it_up_to_the_last_step(monkeypatch):
     """A one-mode run is one segment: Ctrl-C after half a second kept only t = 0; now it keeps every step."""
     m = load_model("osc.yaml", text=OSCILLATOR)
+    # Ctrl-C raises KeyboardInterrupt here whatever this process inherited (a background job ignores SIGINT)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
     timer.start()
-    with pytest.raises(Interrupted) as info:
-        simulate(m, 1e300)
-    timer.cancel()
+    try:
+        with pytest.raises(Interrupted) as info:
+            simulate(m, 1e300, max_steps=2_000_000)
+    finally:
+        timer.cancel()
+        signal.signal(signal.SIGINT, previous)
     trace = info.value.trace
     assert trace.status == "interrupted" and len(trace.t) > 10 and trace.final_t > 1.0
     assert np.allclose(trace.x[:, 0], np.cos(trace.t), atol=1e-6)
@@ -214,11 +219,17 @@ SWEEP = [str(ROOT / "tests" / "scenarios" / "free.yaml"), "--strategy", "vs", "-
          "lambda_vs=0.1:1.1:0.01", "--t-end", "0.5", "--jobs", "2", "--quiet"]
 
 
+def _default_signals() -> None:
+    """In a child: SIGINT as a terminal gives it (a background job's children inherit it ignored, and Python
+    then installs no KeyboardInterrupt for it)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _sweep_process(csv_path, *extra):
     import subprocess
     import sys
     return subprocess.Popen([sys.executable, "-m", "vnav.cli", "sweep", *SWEEP, "--csv", str(csv_path), *extra],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, preexec_fn=_default_signals)
 
 
 def _children(pid: int) -> list[int]:
@@ -338,7 +349,8 @@ def test_vnav_reproduce_stopped_by_ctrl_c_exits_promptly_and_says_how_to_resume(
     import time
     from vnav.study import finished_runs
     process = subprocess.Popen([sys.executable, "-m", "vnav.cli", "reproduce", "--out", str(tmp_path), "--quiet",
-                                "--jobs", "2"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+                                "--jobs", "2"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                               preexec_fn=_default_signals)
     deadline = time.monotonic() + 120
     while finished_runs(tmp_path) < 1 and time.monotonic() < deadline and process.poll() is None:
         time.sleep(0.05)
@@ -488,7 +500,8 @@ def test_hybrid_simulate_stopped_by_a_signal_at_a_random_point_writes_the_run_up
     out = tmp_path / "run.json"
     process = subprocess.Popen([sys.executable, "-m", "hybrid.cli", "simulate", str(tmp_path / "osc.yaml"),
                                 "--t-end", "1e300", "--json", str(out), "--csv",
-                                str(tmp_path / "run.csv")], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                                str(tmp_path / "run.csv")], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               preexec_fn=_default_signals)
     time.sleep(1.5 + random.random())   # past the start-up, somewhere in the run
     process.send_signal(signum)
     assert process.wait(timeout=10) == 130, process.stderr.read().decode()
@@ -507,7 +520,8 @@ def test_vnav_run_stopped_by_sigterm_writes_the_metrics_of_the_run_up_to_it(tmp_
     import time
     out = tmp_path / "m.json"
     process = subprocess.Popen([sys.executable, "-m", "vnav.cli", "run", str(TEST1), "--json", str(out),
-                                "--progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                                "--progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               preexec_fn=_default_signals)
     seen = b""
     while b"vnav_dynamical" not in seen:   # the progress bar: the run is under way
         seen += process.stderr.read1(1024)
