@@ -177,16 +177,7 @@ def sweep(scenarios, strategies, values: dict, *, sampled=None, t_end=None, jobs
     function = function or run_one
     names = check(scenarios, strategies, values)
     tasks = sweep_tasks(scenarios, strategies, values)
-    rows: list = [None] * len(tasks)
-    log = None
-    if out is not None:
-        kept = read_rows(out) if resume and Path(out).exists() else []
-        for row in kept:
-            index = _resumed_index(row, tasks, names, sampled, out)
-            rows[index] = rows[index] or {k: v for k, v in row.items() if k != RUN}
-        log = RowLog(out, table_columns(values), kept=[{RUN: i, **row} for i, row in enumerate(rows) if row])
-    elif resume:
-        raise ValueError("resume needs out: the file whose rows the sweep continues")
+    rows, log = _table(out, resume, tasks, names, sampled, values)
     from tqdm import tqdm
     done = sum(row is not None for row in rows)
     bar = tqdm(total=len(tasks), initial=done, desc=desc, unit="run", disable=not progress)
@@ -217,6 +208,20 @@ def sweep(scenarios, strategies, values: dict, *, sampled=None, t_end=None, jobs
         if log is not None:   # the table in grid order, of the runs that finished
             log.finish({i: row for i, row in enumerate(rows) if row is not None})
     return rows
+
+
+def _table(out, resume: bool, tasks, names: dict, sampled, values: dict):
+    """The rows a sweep starts from (None for each run to make) and the log they stream to (None without
+    ``out``): with ``resume``, the rows ``out`` holds, each checked to be the run its index says."""
+    rows: list = [None] * len(tasks)
+    if out is None:
+        if resume:
+            raise ValueError("resume needs out: the file whose rows the sweep continues")
+        return rows, None
+    for row in read_rows(out) if resume and Path(out).exists() else []:
+        index = _resumed_index(row, tasks, names, sampled, out)
+        rows[index] = rows[index] or {k: v for k, v in row.items() if k != RUN}
+    return rows, RowLog(out, table_columns(values), kept=[{RUN: i, **row} for i, row in enumerate(rows) if row])
 
 
 def table_columns(values: dict) -> list[str]:
