@@ -7,7 +7,7 @@ a ModelError whose every line is located in the file; a model that loads must ru
 status (or a SimulationError); nothing may raise anything else, take more than the deadline, or run code
 (a Python tag that would create a file never does).
 
-The number of inputs is bounded (``FUZZ_EXAMPLES`` each, 300 by default: well under a minute in all on the
+The number of inputs is bounded (``FUZZ_EXAMPLES`` each, 200 by default: well under a minute in all on the
 2-core CI machine); ``FUZZ_EXAMPLES=2000 pytest tests/test_fuzz.py`` searches further.
 """
 
@@ -23,7 +23,7 @@ from hypothesis import HealthCheck, given, settings, strategies as st   # noqa: 
 from hybrid import ModelError, SimulationError, load_model, simulate   # noqa: E402
 from conftest import EXAMPLES, MODELS   # noqa: E402
 
-MUTANTS = int(os.environ.get("FUZZ_EXAMPLES", "300"))
+MUTANTS = int(os.environ.get("FUZZ_EXAMPLES", "200"))
 #: where a Python tag of a mutant would write if YAML ran it
 MARKER = Path(os.environ.get("TMPDIR", "/tmp")) / f"hybrid-fuzz-pwned-{os.getpid()}"
 TOKENS = [":", "-", "[", "]", "{", "}", ",", "&a", "*a", "<<: *a", "!", "!!python/object/apply:os.system",

@@ -509,13 +509,13 @@ def reproduce(out: Path, docs: Path | None = None, jobs: int | None = None, scen
         write_text(out / "head_on_stiff.json", json_text(head_on_stiff))
     _head_on_figure(figures_dir / "head_on_compare.png", head_on_samples)
     _head_on_figure(figures_dir / "head_on_stiff_compare.png", head_on_stiff_samples, STIFF_GAINS)
-    if docs:
-        from .report import write_results
-        write_results(results, docs, "figures", graphs, scenarios, time.perf_counter() - start, approach, gains,
-                      stiff, head_on, head_on_stiff)
+    from .report import write_results
+    # results.md beside its figures: in OUT (the figures are there), or in DOCS (docs/figures/)
+    write_results(results, docs or out, "figures" if docs else ".", graphs, scenarios, time.perf_counter() - start,
+                  approach, gains, stiff, head_on, head_on_stiff)
     for tag in sorted(results):
         m = results[tag]
         print(f"{tag:32s} {m['status']:22s} success={m['success']!s:5s} t={m['t_final_s']:6.1f}s "
               f"clearance={m['min_clearance_m']:.3f} max_jump={m['max_control_jump']:.2e}")
-    print(f"study written to {out}" + (f" and {docs / 'results.md'}" if docs else ""))
+    print(f"study written to {out}, the report in {(docs or out) / 'results.md'}")
     return results
