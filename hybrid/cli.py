@@ -212,6 +212,10 @@ def cmd_graph(args) -> int:
     return 0
 
 
+#: the model argument of the commands
+MODEL_HELP = "a model file, or a built-in model's name (hybrid examples lists them)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="hybrid", description="Hybrid automata with event-driven integration.")
     parser.add_argument("--allow-module", action="append", default=[], metavar="MODULE",
@@ -221,11 +225,11 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_parser("examples", help="list the built-in example models").set_defaults(run=cmd_examples)
 
     check = sub.add_parser("check", help="load and check a model")
-    check.add_argument("model")
+    check.add_argument("model", help=MODEL_HELP)
     check.set_defaults(run=cmd_check)
 
     sim = sub.add_parser("simulate", help="simulate a model")
-    sim.add_argument("model")
+    sim.add_argument("model", help=MODEL_HELP)
     sim.add_argument("--t-end", type=float, required=True, help="end time (s)")
     sim.add_argument("--set", action="append", type=parse_assignment, metavar="NAME=VALUE",
                      help="set a parameter, an initial value or the initial mode (mode=NAME) (repeatable)")
@@ -255,8 +259,10 @@ def build_parser() -> argparse.ArgumentParser:
     sim.set_defaults(run=cmd_simulate)
 
     graph = sub.add_parser("graph", help="export the mode graph")
-    graph.add_argument("model")
-    graph.add_argument("--format", required=True, choices=["dot", "mermaid", "graphml", "svg", "png"])
+    graph.add_argument("model", help=MODEL_HELP)
+    graph.add_argument("--format", required=True, choices=["dot", "mermaid", "graphml", "svg", "png"],
+                       help="the file's format: text (dot, mermaid, graphml) or a picture (svg, png: Graphviz's "
+                            "dot where it is installed, matplotlib otherwise)")
     graph.add_argument("-o", "--output", required=True, help="the file to write, or - for standard output "
                                                                "(dot, mermaid, graphml)")
     graph.add_argument("--trace", metavar="RUN.json", help="annotate with a run written by 'simulate --json'")

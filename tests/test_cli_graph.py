@@ -361,3 +361,13 @@ initial: {mode: "a\"b", state: {x: 0}}
     assert "    alone" in lines                              # declared by its id alone
     assert "    mode_0 --> mode_2 : go #35;1 [x - 1 ↑]" in lines
     assert lines[1] == "    [*] --> mode_0"
+
+
+@pytest.mark.parametrize("command", ["check", "simulate", "graph", "examples"])
+def test_every_option_of_every_hybrid_command_says_what_it_does(command):
+    """`hybrid simulate --help` left --rtol, --atol and --max-step undescribed."""
+    from hybrid.cli import build_parser
+    (sub,) = [a for a in build_parser()._actions if a.dest == "command"]
+    for action in sub.choices[command]._actions:
+        if action.dest not in ("help", "run"):
+            assert action.help, (command, action.option_strings or action.dest)

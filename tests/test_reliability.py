@@ -398,6 +398,7 @@ def test_signal_and_output_names_are_identifiers(name):
 
 # -- bounded resources: powers of any type, expression sizes, aliases of long texts --------------------------------
 
+@pytest.mark.filterwarnings("ignore:overflow encountered in power:RuntimeWarning")   # the overflow is the point
 def test_an_integer_power_of_an_array_of_python_integers_overflows_at_once_instead_of_growing():
     """``array(int(1e20))`` was an array of Python integers, and its power an exact integer growing without end."""
     import time

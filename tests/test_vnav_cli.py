@@ -438,3 +438,17 @@ def test_a_hold_period_the_engine_cannot_keep_is_a_usage_error_not_a_traceback(c
     assert code == 2
     err = capsys.readouterr().err
     assert err.startswith("vnav: error: transition 'sample_vs': a period of 1e-300 s cannot be kept up to t=1.0")
+
+
+@pytest.mark.parametrize("command", ["run", "compare", "sweep", "reproduce", "scenarios"])
+def test_every_option_of_every_command_says_what_it_does(command):
+    """`vnav compare --help` left --sampled, --json and --plots undescribed, the strategies unexplained."""
+    from vnav.cli import build_parser
+    parser = build_parser()
+    (sub,) = [a for a in parser._actions if a.dest == "command"]
+    for action in sub.choices[command]._actions:
+        if action.dest not in ("help", "parser", "run"):
+            assert action.help, (command, action.option_strings or action.dest)
+    if command in ("run", "sweep"):
+        text = sub.choices[command].format_help()
+        assert "dynamical2" in text and "eq (25)" in text and "default dynamical" in text

@@ -366,16 +366,28 @@ def _change_options(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(parser=parser)
 
 
+#: what each --strategy is (the paper's section and equation)
+STRATEGY_HELP = ("convex: convex combination, eq (17)-(19); dynamical: dynamical sequencing, eq (26)-(31); "
+                 "dynamical2: dynamical sequencing with the second-order switching dynamics of eq (25); "
+                 "vs, oa, ca: one controller alone, eq (13), (14), (15)")
+#: what a command's exit code says (hybrid.cli)
+EXIT_HELP = ("exit codes: 0 every mission succeeded, 1 a scenario or model file with errors, 2 a usage error, "
+             "3 the engine could not finish a run, 4 a mission did not succeed, 130 interrupted")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="vnav", description="Vision-based navigation with sequenced controllers.")
+    parser = argparse.ArgumentParser(prog="vnav", description="Vision-based navigation with sequenced controllers.",
+                                     epilog=EXIT_HELP)
     sub = parser.add_subparsers(dest="command", required=True)
     strategies = sorted({**STRATEGIES, **CONTROLLERS})
 
-    run = sub.add_parser("run", help="run one strategy on a scenario")
+    run = sub.add_parser("run", help="run one strategy on a scenario", epilog=EXIT_HELP)
     run.add_argument("scenario", help="a built-in scenario (test1, test2, test3, approach: vnav scenarios) or a "
                                      "scenario file")
-    run.add_argument("--strategy", default="dynamical", choices=strategies)
-    run.add_argument("--sampled", type=float, metavar="T", help="zero-order hold period (s), e.g. 0.1")
+    run.add_argument("--strategy", default="dynamical", choices=strategies,
+                     help=f"the sequencing (default dynamical). {STRATEGY_HELP}")
+    run.add_argument("--sampled", type=float, metavar="T", help="zero-order hold period (s), e.g. 0.1 (default: "
+                                                                "continuous control)")
     run.add_argument("--t-end", type=float, help="end time (default: the scenario's)")
     run.add_argument("--sonar", type=float, nargs="?", const=0.0, metavar="NOISE_M",
                      help="sense obstacles with the 16-sonar ring (optional noise, m) instead of the scenario's sensing")
@@ -384,30 +396,33 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--plots", metavar="DIR", help="write figures (PNG and SVG)")
     run.add_argument("--animate", metavar="OUT.gif", help="write an animation")
     _window_option(run)
-    run.add_argument("--progress", action="store_true")
+    run.add_argument("--progress", action="store_true", help="a progress bar over simulated time")
     _change_options(run)
     run.set_defaults(run=cmd_run)
 
-    compare = sub.add_parser("compare", help="both strategies on one scenario")
+    compare = sub.add_parser("compare", help="both strategies on one scenario", epilog=EXIT_HELP)
     compare.add_argument("scenario", help="a built-in scenario (vnav scenarios) or a scenario file")
-    compare.add_argument("--sampled", type=float, metavar="T")
+    compare.add_argument("--sampled", type=float, metavar="T", help="zero-order hold period (s), e.g. 0.1 "
+                                                                    "(default: continuous control)")
     compare.add_argument("--t-end", type=float, help="end time (default: the scenario's)")
     compare.add_argument("--sonar", type=float, nargs="?", const=0.0, metavar="NOISE_M",
                          help="sense obstacles with the 16-sonar ring (optional noise, m)")
-    compare.add_argument("--json", metavar="OUT")
-    compare.add_argument("--plots", metavar="DIR", default=None)
+    compare.add_argument("--json", metavar="OUT", help="write both runs' metrics JSON (a list)")
+    compare.add_argument("--plots", metavar="DIR", default=None, help="write the comparison figure (PNG)")
     _window_option(compare)
     _change_options(compare)
     compare.set_defaults(run=cmd_compare)
 
     sw = sub.add_parser("sweep", help="runs over a grid of parameter values, to a table of metrics")
     sw.add_argument("scenarios", nargs="+", help="built-in scenarios (vnav scenarios) or scenario files")
-    sw.add_argument("--strategy", nargs="+", default=["dynamical"], choices=strategies)
+    sw.add_argument("--strategy", nargs="+", default=["dynamical"], choices=strategies,
+                    help=f"one or more (default dynamical). {STRATEGY_HELP}")
     sw.add_argument("--set", action="append", type=_values, metavar="NAME=V1,V2,...",
                     help="a model parameter and its values, numbers or ranges START:STOP[:STEP] (seed=0:10 is "
                          "0,1,...,9; repeatable: the grid is their product)")
-    sw.add_argument("--sampled", type=float, metavar="T")
-    sw.add_argument("--t-end", type=float)
+    sw.add_argument("--sampled", type=float, metavar="T", help="zero-order hold period (s) of every run "
+                                                               "(default: continuous control)")
+    sw.add_argument("--t-end", type=float, help="end time of every run, s (default: each scenario's)")
     sw.add_argument("--sonar", type=float, nargs="?", const=0.0, metavar="NOISE_M",
                     help="sense obstacles with the 16-sonar ring (optional noise, m); vary the noise draws "
                          "with --set seed=0,1,2")
@@ -417,19 +432,20 @@ def build_parser() -> argparse.ArgumentParser:
                                                  "in grid order once the sweep ends")
     sw.add_argument("--resume", action="store_true", help="continue the sweep whose rows --csv OUT holds (an "
                                                           "interrupted one): only the runs not in it are made")
-    sw.add_argument("--json", metavar="OUT")
-    sw.add_argument("--quiet", action="store_true")
+    sw.add_argument("--json", metavar="OUT", help="the table as JSON (a list of rows), written at the end")
+    sw.add_argument("--quiet", action="store_true", help="no progress bar")
     sw.set_defaults(run=cmd_sweep, parser=sw)
 
     sub.add_parser("scenarios", help="list the built-in scenarios").set_defaults(run=cmd_scenarios)
 
     rep = sub.add_parser("reproduce", help="the paper's study end to end")
-    rep.add_argument("--out", default="out/study", help="figures and JSON (default out/study)")
-    rep.add_argument("--docs", default=None, help="also write results.md and its figures here (e.g. docs)")
+    rep.add_argument("--out", default="out/study", help="figures, JSON and results.md (default out/study)")
+    rep.add_argument("--docs", default=None, help="write results.md and its figures here instead (maintainers: "
+                                                  "--docs docs regenerates the committed report)")
     rep.add_argument("--jobs", type=worker_count, default=None, help=JOBS_HELP % default_jobs())
     rep.add_argument("--scenarios", nargs="*", default=None, choices=SCENARIOS,
                      help="subset of test1 test2 test3")
-    rep.add_argument("--quiet", action="store_true")
+    rep.add_argument("--quiet", action="store_true", help="no progress bars")
     rep.add_argument("--resume", action="store_true", help="reuse the runs an interrupted study of the same "
                                                            "--out finished (kept in OUT/runs)")
     rep.set_defaults(run=cmd_reproduce)
