@@ -576,3 +576,16 @@ def test_a_new_sweep_replaces_an_old_table_at_its_start_not_at_its_end(tmp_path)
     log = RowLog(out, ["scenario"])
     assert read_rows(out) == [] and out.read_text().splitlines() == [f"{RUN},scenario"]
     log.close()
+
+
+def test_an_obstacle_hiding_the_landmark_at_the_start_is_located_naming_the_corners():
+    """A 0.2 m crate hiding the lowest corner at the start: both strategies stopped at t = 0 with no word."""
+    from vnav.scenario import load_scenario
+    text = TEST1.read_text().replace("{name: O1, x: 2.0, y: 0.55, radius: 0.3, height: 0.1}",
+                                     "{name: crate, x: 3.0, y: 0.0, radius: 0.2, height: 0.2}")
+    with pytest.raises(ModelError) as info:
+        load_scenario("s.yaml", text)
+    (line,) = [line for line in info.value.lines if "crate" in line]
+    assert line.startswith("s.yaml:12:5: obstacle 'crate' (0.2 m tall) stands between the camera and the landmark")
+    assert "hides corner" in line and "allow_hidden_start" in line
+    load_scenario("s.yaml", text + "allow_hidden_start: true\n")   # asked for: it loads

@@ -42,7 +42,9 @@ def test_robot_inside_obstacle_is_located():
 
 def test_obstacles_closer_than_two_d_plus_warn_naming_both():
     with pytest.warns(ScenarioWarning, match=r"s.yaml:8:5: obstacles 'A' and 'B' are 0.\d+ m apart"):
-        load_scenario("s.yaml", text=GOOD.replace("x: 4.0, y: -1.0", "x: 2.5, y: 0.3"))
+        # B moved near A, lowered below the landmark's lowest corner so that it hides none of it
+        load_scenario("s.yaml", text=GOOD.replace("x: 4.0, y: -1.0, radius: 0.3, height: 0.2",
+                                                  "x: 2.5, y: 0.3, radius: 0.3, height: 0.1"))
 
 
 def test_landmark_out_of_view_is_an_error():

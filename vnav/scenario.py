@@ -110,7 +110,7 @@ def _replace(obj, **changes):
 
 
 _SECTIONS = {"name", "description", "robot", "camera", "landmark", "goal", "obstacles", "envelopes", "gains",
-             "sensing", "t_end"}
+             "sensing", "t_end", "allow_hidden_start"}
 
 
 class _Fields:
@@ -302,6 +302,8 @@ def load_scenario(path: str | Path, text: str | None = None) -> Scenario:
         f.errors.append((f.where(sensing, "seed"), f"sensing: 'seed' is {SEED_RULE}, got {seed:g}"))
     seed = int(seed) if is_seed(seed) else 0
     t_end = f.number(data, "t_end", "scenario", 120.0, positive=True)
+    if not isinstance(data.get("allow_hidden_start", False), bool):
+        f.errors.append((f.where(data, "allow_hidden_start"), "the scenario: 'allow_hidden_start' is true or false"))
     if t_end > MAX_T_END:
         f.errors.append((f.where(data, "t_end"), f"scenario: 't_end' is {t_end:g} s, more than {MAX_T_END:,} s (ten "
                                                  f"hours; the paper's missions take 100-200 s): give a shorter one"))
@@ -423,6 +425,33 @@ def _warn_some(messages: list[str], what: str) -> None:
                       ScenarioWarning, stacklevel=4)
 
 
+def _hidden_at_start(s: Scenario, raw, f: _Fields, position, phi, X, Y, z) -> list:
+    """An error at each obstacle that hides part of the landmark from the camera at the start, naming the
+    corners behind it: the run would stop at t = 0 on Remark 1 (``occlusion_unavoidable``) with nothing to
+    say which obstacle hid what.  ``allow_hidden_start: true`` in the scenario runs it all the same."""
+    from .sensors import obstacle_borders, occlusion_candidates
+    if not np.all(visible(X, Y, z, s.camera)):   # out of view: said by its own error
+        return []
+    points = s.landmark.points()
+    lowest = float(np.min(points[:, 2]))
+    obstacles = [(ob.x, ob.y, ob.radius, ob.height) for ob in s.obstacles]
+    errors = []
+    for c in occlusion_candidates(Y, z, obstacles, position, phi, s.camera.y_max, lowest):
+        if not c.occluded:
+            continue
+        ob = s.obstacles[c.source]
+        y_lo, y_hi = obstacle_borders((ob.x, ob.y), ob.radius, position, phi)[:2]
+        corners = [i + 1 for i in range(len(Y)) if y_lo <= Y[i] <= y_hi and points[i, 2] <= ob.height]
+        where = raw.where(c.source) if isinstance(raw, LocatedList) else f.where({})
+        hidden = (f"corner{'s' if len(corners) > 1 else ''} {', '.join(map(str, corners))}" if corners
+                  else "part")
+        errors.append((where, f"obstacle {ob.name!r} ({ob.height:g} m tall) stands between the camera and the "
+                              f"landmark at the start and hides {hidden} of it (lowest corner at {lowest:g} m): "
+                              f"the run would stop at once (Remark 1); move the obstacle, the robot or the pan, "
+                              f"or lower the obstacle below {lowest:g} m (allow_hidden_start: true runs it anyway)"))
+    return errors
+
+
 def _check_geometry(s: Scenario, data, f: _Fields) -> None:
     errors = []
     raw = data.get("obstacles", []) or []
@@ -459,6 +488,8 @@ def _check_geometry(s: Scenario, data, f: _Fields) -> None:
                                                   f"{np.round(Y * s.camera.focal_px).tolist()} px, image half-width "
                                                   f"{s.camera.width_px / 2:g} px); turn the camera (robot.start.pan_deg)"
                                                   f" or move the robot"))
+    if not data.get("allow_hidden_start", False):
+        errors += _hidden_at_start(s, raw, f, position, phi, X, Y, z)
     to_camera = position - np.array([s.landmark.x, s.landmark.y])
     front = float(s.landmark.normal @ to_camera)
     if front <= 0:

@@ -7,3 +7,4 @@ goal: {distance: 2.0}
 obstacles:
   - {name: wall, x: 3.0, y: 0.05, radius: 0.3, height: 2.0}
 t_end: 20
+allow_hidden_start: true   # what the test is about: the stop it makes
