@@ -589,3 +589,14 @@ def test_an_obstacle_hiding_the_landmark_at_the_start_is_located_naming_the_corn
     assert line.startswith("s.yaml:12:5: obstacle 'crate' (0.2 m tall) stands between the camera and the landmark")
     assert "hides corner" in line and "allow_hidden_start" in line
     load_scenario("s.yaml", text + "allow_hidden_start: true\n")   # asked for: it loads
+
+
+def test_a_run_through_an_obstacle_says_collision_in_its_status_as_in_its_flag():
+    """`vnav run ... --strategy vs` printed 'timeout ... clearance=-0.231m' while its JSON said collision: true."""
+    from vnav.metrics import run_metrics
+    from vnav.runner import run
+    scenario, trace = run("test1", "vs", t_end=30)
+    metrics = run_metrics(scenario, trace, "vs")
+    assert metrics["min_clearance_m"] < 0 and metrics["collision"] is True
+    assert metrics["status"] == "collision" and metrics["engine_status"] == "completed"
+    assert exit_of(["run", "test1", "--strategy", "vs", "--t-end", "30"]) == 4

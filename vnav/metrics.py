@@ -255,6 +255,8 @@ def run_metrics(scenario, trace, strategy: str, dt: float = 0.01) -> dict:
     occlusion = bool(np.any(np.array(occluded) > 0))
     if trace.final_mode in TERMINALS:
         status = TERMINALS[trace.final_mode]
+    elif collision and trace.status in ("completed", "interrupted"):   # a controller alone has no 'collided'
+        status = "collision"   # mode: the body went through an obstacle and the run went on
     elif trace.status == "completed":
         status = "timeout"
     else:

@@ -75,8 +75,11 @@ METRICS_HELP = [
     "",
     "- `success`: arrived (every landmark point within `goal_px` of its goal), no collision, no occlusion, "
     "final feature error under 1 px. `status`: `arrived`, `occlusion_unavoidable` (Remark 1: the robot stopped), "
-    "`collision`, `timeout`, or the engine's error status.",
-    "- `min_clearance_m`: smallest distance from the body to an obstacle surface (0 is contact).",
+    "`collision` (the `collided` mode, or a controller alone whose body went through an obstacle), `timeout`, "
+    "`interrupted`, or the engine's fault status (`engine_status` is the engine's own: `terminal` for the first "
+    "three, `completed` for a timeout).",
+    "- `min_clearance_m`: smallest distance from the body to an obstacle surface (0 is contact; null in a room "
+    "without obstacles).",
     "- `max_control_jump`: largest |q̇(t_s+) - q̇(t_s-)| over the switches of the control law, evaluated at "
     "the event instants themselves (not on the grid); `switches` lists each one, `switch_count` counts them.",
     "- `rms_delta_ca_m`: RMS of δ (signed distance to ξ0, eq 9) while q̇_ca has any weight (dynamical: mode "
