@@ -27,11 +27,11 @@ def resolve_extends(data, source: str, depth: int = 0, seen: tuple = ()):
     if not isinstance(parent_name, str) or not parent_name.strip():
         raise ModelError(f"'extends' names the model this one changes (a file, or a built-in name), got "
                          f"{parent_name!r}", where)
-    from .loader import builtin_path, model_folders
+    from .loader import builtin_path, examples
     base = Path(source).parent
     candidate = base / parent_name if not Path(parent_name).is_absolute() else Path(parent_name)
     try:
-        path = candidate if candidate.exists() else builtin_path(parent_name, model_folders(), "model")
+        path = candidate if candidate.exists() else builtin_path(parent_name, examples, "model")
         if not Path(path).exists():
             raise FileNotFoundError(f"{parent_name}: no such file beside {Path(source).name}")
     except FileNotFoundError as exc:

@@ -223,7 +223,7 @@ def load_model(path: str | Path, *, text: str | None = None, allow_modules=()) -
     ('x',)
     """
     if text is None:
-        path = builtin_path(path, model_folders(), "model")
+        path = builtin_path(path, examples, "model")
     source = str(path)
     data = resolve_extends(load_yaml(source, text), source)
     return build_automaton(data, source, allow_modules=allow_modules)
@@ -257,15 +257,14 @@ def examples() -> dict[str, Path]:
     return found
 
 
-def builtin_path(path, folders, what: str) -> Path:
-    """``path`` itself when it names a file (or looks like a path), else the built-in ``NAME.yaml`` of that
-    name in ``folders`` (one folder, or several searched in order); a missing one is a FileNotFoundError that
-    lists the built-in names."""
+def builtin_path(path, known, what: str) -> Path:
+    """``path`` itself when it names a file (or looks like a path), else the built-in file of that name in
+    ``known`` (a dict of name -> path, or a callable that makes it, called only then); a missing one is a
+    FileNotFoundError that lists the built-in names."""
     path = Path(path)
     if path.exists() or path.suffix or len(path.parts) > 1:
         return path
-    folders = [folders] if isinstance(folders, Path) else list(folders)
-    known = examples() if what == "model" else {p.stem: p for folder in folders for p in sorted(folder.glob("*.yaml"))}
+    known = known() if callable(known) else known
     if path.name in known:
         return known[path.name]
     raise FileNotFoundError(f"{path}: no such file, nor a built-in {what} of that name (built-in: "

@@ -204,7 +204,7 @@ def load_scenario(path: str | Path, text: str | None = None) -> Scenario:
         When two obstacles are closer than ``2 d+`` (section 2.5.1).
     """
     if text is None:
-        path = builtin_path(path, SCENARIOS_DIR, "scenario")
+        path = builtin_path(path, builtin_scenarios, "scenario")
     source = str(path)
     data = load_yaml(source, text)
     f = _Fields(source)
