@@ -600,3 +600,18 @@ def test_a_run_through_an_obstacle_says_collision_in_its_status_as_in_its_flag()
     assert metrics["min_clearance_m"] < 0 and metrics["collision"] is True
     assert metrics["status"] == "collision" and metrics["engine_status"] == "completed"
     assert exit_of(["run", "test1", "--strategy", "vs", "--t-end", "30"]) == 4
+
+
+def test_the_figure_of_a_run_that_ended_at_t0_says_so():
+    """A stop at t = 0 drew empty time axes from -0.04 to 0.04 s."""
+    import matplotlib
+    matplotlib.use("Agg")
+    from vnav.plots import RunSamples, figure_run
+    from vnav.runner import run
+    scenario, trace = run(ROOT / "tests" / "scenarios" / "hidden.yaml", "dynamical")
+    assert trace.final_t == 0.0 and trace.final_mode == "occlusion_stop"
+    fig = figure_run(scenario, RunSamples.of(trace), "dynamical")
+    for ax in fig.axes[1:]:
+        assert [t.get_text() for t in ax.texts] == ["the run ended at t = 0 s\n(final mode: occlusion_stop)"]
+        assert ax.get_xlim() == (-1.0, 1.0)
+    __import__("matplotlib.pyplot").pyplot.close(fig)

@@ -209,7 +209,19 @@ def figure_run(scenario, run, strategy, path=None, time_window=None):
     for ax in (ax_mu, ax_v, ax_w):
         _mark_switches(ax, samples)
         _time_axis(ax, window)
+        _say_if_instant(ax, whole)
     return _finish(fig, path)
+
+
+def _say_if_instant(ax, samples) -> None:
+    """A run that ended where it began (a stop at t = 0) has no time to plot: say so on the axes instead of
+    leaving them empty from -0.04 to 0.04 s."""
+    t0, t1 = float(samples.grid[0]), float(samples.grid[-1])
+    if t1 > t0:
+        return
+    ax.set_xlim(t0 - 1.0, t0 + 1.0)
+    ax.text(0.5, 0.5, f"the run ended at t = {t1:g} s\n(final mode: {samples.modes[-1]})", transform=ax.transAxes,
+            ha="center", va="center", fontsize=9, color="0.3")
 
 
 def figure_compare(scenario, runs, path=None, note: str = "", time_window=None):
