@@ -615,3 +615,36 @@ def test_the_figure_of_a_run_that_ended_at_t0_says_so():
         assert [t.get_text() for t in ax.texts] == ["the run ended at t = 0 s\n(final mode: occlusion_stop)"]
         assert ax.get_xlim() == (-1.0, 1.0)
     __import__("matplotlib.pyplot").pyplot.close(fig)
+
+
+# -- geometry by name: --set O1.x=..., landmark.y=... ------------------------------------------------------------
+
+def test_an_obstacle_and_the_landmark_are_set_by_name_and_checked_as_the_file_is():
+    from vnav.runner import run
+    from vnav.scenario import load_scenario, with_settings
+    base = load_scenario("test1")
+    moved = with_settings(base, {"O1.x": 2.5, "O2.radius": 0.2, "landmark.y": 0.1})
+    assert [(o.name, o.x, o.radius) for o in moved.obstacles] == [("O1", 2.5, 0.3), ("O2", 3.7, 0.2)]
+    assert moved.landmark.y == 0.1 and base.obstacles[0].x == 2.0
+    scenario, trace = run("test1", "dynamical", t_end=0.5, params={"O1.x": 2.5})
+    assert scenario.obstacles[0].x == 2.5 and trace.params["obstacles"][0] == 2.5   # the model sees the move
+    for values, message in (({"O9.x": 1.0}, "has no obstacle 'O9' (its obstacles: O1, O2"),
+                            ({"O1.z": 1.0}, "an obstacle's fields are x, y, radius, height"),
+                            ({"O1.radius": -1.0}, "'radius' must be positive"),
+                            ({"O1.x": 0.0, "O1.y": 0.0}, "starts inside or touching obstacle 'O1'")):
+        with pytest.raises(ValueError, match=message.replace("(", r"\(")):
+            with_settings(base, values)
+
+
+def test_a_sweep_over_an_obstacles_place_and_a_compare_with_it(tmp_path, capsys):
+    import csv
+    out = tmp_path / "t.csv"
+    assert exit_of(["sweep", "test1", "--set", "O1.y=0.55,0.8", "--t-end", "1", "--jobs", "1", "--quiet",
+                    "--csv", str(out)]) == 0
+    rows = list(csv.DictReader(out.open()))
+    assert [float(r["O1.y"]) for r in rows] == [0.55, 0.8]
+    assert float(rows[1]["min_clearance_m"]) > float(rows[0]["min_clearance_m"])   # farther from the path
+    assert exit_of(["compare", "test1", "--t-end", "1", "--set", "O1.y=0.8", "--json", str(tmp_path / "c.json")]) == 4
+    assert all(row["set"] == {"O1.y": 0.8} for row in json.loads((tmp_path / "c.json").read_text()))
+    assert exit_of(["sweep", "test1", "--set", "O7.y=1,2", "--t-end", "1", "--quiet"]) == 2
+    assert "has no obstacle 'O7'" in capsys.readouterr().err

@@ -56,10 +56,12 @@ def _scenario(args):
 
 
 def _applying(strategy: str, params: dict) -> dict:
-    """The values of ``params`` that name parameters of ``strategy``'s model."""
+    """The values of ``params`` that name parameters of ``strategy``'s model, or the scenario's geometry
+    (``O1.x``: the same room for both strategies)."""
     from .runner import load, strategy_model
+    from .scenario import is_geometry_setting
     known = load(strategy_model(strategy)).params
-    return {name: value for name, value in params.items() if name in known}
+    return {name: value for name, value in params.items() if name in known or is_geometry_setting(name)}
 
 
 def _overrides(args) -> tuple[dict, dict]:
@@ -357,8 +359,8 @@ def _figures(write) -> bool:
 def _change_options(parser: argparse.ArgumentParser) -> None:
     """``--set`` and the solver options of ``vnav run`` and ``vnav compare``."""
     parser.add_argument("--set", action="append", type=assignment, metavar="NAME=VALUE",
-                        help="a model parameter (a gain, a distance) for this run, e.g. --set lambda_ca=2 "
-                             "(repeatable)")
+                        help="a model parameter (a gain, a distance) for this run, e.g. --set lambda_ca=2, or an "
+                             "obstacle's or the landmark's field, e.g. --set O1.x=2.5 (repeatable)")
     solver = parser.add_argument_group(f"solver ({SOLVER['method']}; vnav.runner.SOLVER)")
     solver.add_argument("--rtol", type=float, help=f"relative tolerance of solve_ivp (default {SOLVER['rtol']:g})")
     solver.add_argument("--atol", type=float, help=f"absolute tolerance (default {SOLVER['atol']:g})")
@@ -418,8 +420,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--strategy", nargs="+", default=["dynamical"], choices=strategies,
                     help=f"one or more (default dynamical). {STRATEGY_HELP}")
     sw.add_argument("--set", action="append", type=_values, metavar="NAME=V1,V2,...",
-                    help="a model parameter and its values, numbers or ranges START:STOP[:STEP] (seed=0:10 is "
-                         "0,1,...,9; repeatable: the grid is their product)")
+                    help="a model parameter, or an obstacle's or the landmark's field (O1.x, landmark.y), and its "
+                         "values, numbers or ranges START:STOP[:STEP] (seed=0:10 is 0,1,...,9; repeatable: the grid "
+                         "is their product)")
     sw.add_argument("--sampled", type=float, metavar="T", help="zero-order hold period (s) of every run "
                                                                "(default: continuous control)")
     sw.add_argument("--t-end", type=float, help="end time of every run, s (default: each scenario's)")

@@ -14,7 +14,7 @@ from hybrid import ModelWarning, load_model, simulate
 from hybrid.model import is_number
 
 from .scenario import SCENARIO_PARAMS, SEED_RULE, SETTINGS as SCENARIO_SETTINGS, Scenario, is_seed, load_scenario, \
-    with_settings
+    is_geometry_setting, with_settings
 from .system import DEFAULT_GAINS, gain_problem
 
 #: the package's models and the paper's scenarios: package data, found wherever vnav is installed
@@ -120,7 +120,8 @@ def check_params(params, model, path) -> None:
     (:func:`check_values`)."""
     if params is not None and not isinstance(params, Mapping):
         raise ValueError(f"params: a mapping of parameter names to values, got {params!r}")
-    unknown = sorted(set(params or {}) - set(model.params))
+    # OWNER.FIELD names the scenario's geometry (O1.x): checked against the scenario when it is applied
+    unknown = sorted(name for name in set(params or {}) - set(model.params) if not is_geometry_setting(name))
     if unknown:
         hints = [f"{name!r}" + (f" (did you mean {close[0]!r}?)" if (close := difflib.get_close_matches(
             name, list(model.params), n=1)) else "") for name in unknown]
@@ -142,7 +143,7 @@ def split_settings(scenario: Scenario, params: dict | None) -> tuple[Scenario, d
     ``scenario`` and checked as its file is (:func:`vnav.scenario.with_settings`), and the other model
     parameters."""
     params = dict(params or {})
-    own = {name: params.pop(name) for name in list(params) if name in SCENARIO_SETTINGS}
+    own = {name: params.pop(name) for name in list(params) if name in SCENARIO_SETTINGS or is_geometry_setting(name)}
     return with_settings(scenario, own), params
 
 

@@ -369,9 +369,42 @@ def setting_problems(geometry: Geometry, camera: Camera, envelopes: Envelopes) -
     return problems
 
 
+#: the fields of a scenario's geometry that ``--set OWNER.FIELD=VALUE`` may change: an obstacle's (by its
+#: name) and the landmark's; those that must be positive
+GEOMETRY_FIELDS = {"obstacle": ("x", "y", "radius", "height"), "landmark": ("x", "y", "height", "size")}
+POSITIVE_FIELDS = {"radius", "height", "size"}
+
+
+def is_geometry_setting(name: str) -> bool:
+    """Whether ``name`` is of the form ``OWNER.FIELD`` (``O1.x``, ``landmark.y``): a setting of the scenario's
+    geometry, checked against the scenario itself (:func:`with_settings`)."""
+    return isinstance(name, str) and name.count(".") == 1
+
+
+def _with_geometry(scenario: Scenario, name: str, value: float, origin: str) -> Scenario:
+    owner, field_name = name.split(".")
+    if owner == "landmark":
+        if field_name not in GEOMETRY_FIELDS["landmark"]:
+            raise ValueError(f"{origin} {name}: the landmark's fields are {', '.join(GEOMETRY_FIELDS['landmark'])}")
+        part = {"landmark": _replace(scenario.landmark, **{field_name: value})}
+    else:
+        names = [ob.name for ob in scenario.obstacles]
+        if owner not in names:
+            raise ValueError(f"{origin} {name}: {scenario.source} has no obstacle {owner!r} (its obstacles: "
+                             f"{', '.join(names) or 'none'}; or landmark.FIELD)")
+        if field_name not in GEOMETRY_FIELDS["obstacle"]:
+            raise ValueError(f"{origin} {name}: an obstacle's fields are {', '.join(GEOMETRY_FIELDS['obstacle'])}")
+        part = {"obstacles": tuple(_replace(ob, **{field_name: value}) if ob.name == owner else ob
+                                   for ob in scenario.obstacles)}
+    if field_name in POSITIVE_FIELDS and not value > 0:
+        raise ValueError(f"{origin} {name}: '{field_name}' must be positive, got {value:g}")
+    return _replace(scenario, **part)
+
+
 def with_settings(scenario: Scenario, values: dict, origin: str = "--set") -> Scenario:
-    """``scenario`` with some of its :data:`SETTINGS` changed (``{"body_radius": 0.3}``), checked as the file's
-    values are: by :func:`setting_problems` and the start's checks (in view, outside every obstacle).  A
+    """``scenario`` with some of its :data:`SETTINGS` changed (``{"body_radius": 0.3}``), or of its geometry
+    (``{"O1.x": 2.5, "landmark.y": 0.2}``: :func:`is_geometry_setting`), checked as the file's values are: by
+    :func:`setting_problems` and the start's checks (in view, outside every obstacle, not hidden).  A
     ValueError names ``origin`` and the value otherwise."""
     if not values:
         return scenario
@@ -379,9 +412,14 @@ def with_settings(scenario: Scenario, values: dict, origin: str = "--set") -> Sc
     for name, value in values.items():
         if not is_number(value) or not math.isfinite(value):
             raise ValueError(f"{origin} {name}: must be a finite number, got {elide(value)}")
+        if is_geometry_setting(name):
+            continue
         part = SETTINGS[name][1]
         changes[part] = _replace(changes.get(part, getattr(scenario, part)), **{name: float(value)})
     changed = _replace(scenario, **changes)
+    for name, value in values.items():
+        if is_geometry_setting(name):
+            changed = _with_geometry(changed, name, float(value), origin)
     shown = " ".join(f"{n}={v:g}" for n, v in values.items())
     problems = setting_problems(changed.geometry, changed.camera, changed.envelopes)
     if problems:
