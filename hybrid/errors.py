@@ -18,7 +18,10 @@ SHOWN_PROBLEMS = 50
 
 
 def elide(value, limit: int = SHOWN_CHARS) -> str:
-    """``repr(value)`` for a message, its end left out past ``limit`` characters (with how much was left)."""
+    """``repr(value)`` for a message, cut past ``limit`` characters with how long it was: a text is cut to
+    its first ``limit`` characters (and quoted), anything else its repr."""
+    if isinstance(value, str):
+        return repr(value) if len(value) <= limit else f"{value[:limit]!r}... ({len(value):,} characters)"
     text = repr(value)
     if len(text) <= limit:
         return text

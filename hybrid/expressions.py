@@ -22,6 +22,8 @@ from typing import Any, Callable
 
 import numpy as np
 
+from .errors import elide
+
 _SCALARS = frozenset({float, int, np.float64})
 
 
@@ -237,9 +239,8 @@ def compile_expression(text: Any, location=None) -> Expression:
 
 
 def _quoted(text, limit: int = 100) -> str:
-    """``repr`` of ``text`` for a message, cut to about ``limit`` characters."""
-    text = str(text)
-    return repr(text) if len(text) <= limit else repr(text[:limit]) + f"... ({len(text):,} characters)"
+    """``text`` quoted for a message, cut past ``limit`` characters (:func:`hybrid.errors.elide`)."""
+    return elide(str(text), limit)
 
 
 #: the longest expression text, in characters, and the most syntax-tree nodes one may have: past them loading
