@@ -13,8 +13,8 @@ import numpy as np
 from hybrid import ModelWarning, load_model, simulate
 from hybrid.model import is_number
 
-from .scenario import SCENARIO_PARAMS, SEED_RULE, SETTINGS as SCENARIO_SETTINGS, Scenario, is_seed, load_scenario, \
-    is_geometry_setting, with_settings
+from .scenario import SCENARIO_PARAMS, SEED_RULE, Scenario, is_geometry_setting, is_scenario_setting, is_seed, \
+    load_scenario, with_settings
 from .system import DEFAULT_GAINS, gain_problem
 
 #: the package's models and the paper's scenarios: package data, found wherever vnav is installed
@@ -143,7 +143,7 @@ def split_settings(scenario: Scenario, params: dict | None) -> tuple[Scenario, d
     ``scenario`` and checked as its file is (:func:`vnav.scenario.with_settings`), and the other model
     parameters."""
     params = dict(params or {})
-    own = {name: params.pop(name) for name in list(params) if name in SCENARIO_SETTINGS or is_geometry_setting(name)}
+    own = {name: params.pop(name) for name in list(params) if is_scenario_setting(name)}
     return with_settings(scenario, own), params
 
 

@@ -381,6 +381,12 @@ def is_geometry_setting(name: str) -> bool:
     return isinstance(name, str) and name.count(".") == 1
 
 
+def is_scenario_setting(name: str) -> bool:
+    """Whether ``--set NAME=...`` changes the scenario itself (its robot, camera, envelopes or geometry: what
+    :func:`with_settings` takes) rather than a parameter of the model alone."""
+    return name in SETTINGS or is_geometry_setting(name)
+
+
 def _with_geometry(scenario: Scenario, name: str, value: float, origin: str) -> Scenario:
     owner, field_name = name.split(".")
     if owner == "landmark":

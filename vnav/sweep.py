@@ -85,7 +85,7 @@ def check(scenarios, strategies, values: dict) -> dict:
     strategy or parameter name is a ValueError (a scenario's names its file, line and field), as is a sweep
     of more than MAX_RUNS runs.  Returns each scenario's name by its path."""
     from .runner import check_params, check_values, load, scenario_params, strategy_model
-    from .scenario import SETTINGS as SCENARIO_SETTINGS, Scenario, is_geometry_setting, load_scenario, with_settings
+    from .scenario import Scenario, is_scenario_setting, load_scenario, with_settings
     for what, given in (("scenario", scenarios), ("strategy", strategies),
                         *((f"value of {name!r}", options) for name, options in values.items())):
         if len(given) == 0:   # the product would be empty: no run, an empty table and no word
@@ -96,8 +96,7 @@ def check(scenarios, strategies, values: dict) -> dict:
                          f"strategies x {' x '.join(f'{len(v)} {n}' for n, v in values.items())}), more than "
                          f"{MAX_RUNS:,}; sweep fewer values")
     names = {}
-    settings = {name: options for name, options in values.items()
-                if name in SCENARIO_SETTINGS or is_geometry_setting(name)}
+    settings = {name: options for name, options in values.items() if is_scenario_setting(name)}
     for path in scenarios:
         scene = path if isinstance(path, Scenario) else load_scenario(path)
         scenario_params(scene)   # its gains are the models' (a ValueError naming the file otherwise)
