@@ -99,12 +99,18 @@ def _count(n: int, noun: str) -> str:
     return f"{n} {noun}{'' if n == 1 else 's'}"
 
 
+def first_sentence(text) -> str:
+    """The first sentence of a description, on one line (the listings of ``hybrid examples`` and
+    ``vnav scenarios``)."""
+    return " ".join(str(text or "").split()).split(". ")[0].rstrip(".")
+
+
 def cmd_examples(args) -> int:
     """The example models that come with hybrid, by name, with their description's first sentence."""
     from .loader import examples
     from .yamlsource import load_yaml
     for name, path in examples().items():
-        about = " ".join(str(load_yaml(path).get("description") or "").split()).split(". ")[0].rstrip(".")
+        about = first_sentence(load_yaml(path).get("description"))
         print(f"{name:22s} {about}")
     print("(hybrid simulate NAME --t-end T runs one; any model file works the same)")
     return 0

@@ -9,7 +9,8 @@ import warnings
 from pathlib import Path
 
 from hybrid import Interrupted, SimulationError
-from hybrid.cli import FAULTS, RUN_ERROR, exit_code, run_command, terminate_as_interrupt, whole_number
+from hybrid.cli import FAULTS, RUN_ERROR, exit_code, first_sentence, run_command, terminate_as_interrupt, \
+    whole_number
 from hybrid.outputs import check_outputs, in_folder, json_text, write_or_rescue
 
 from .runner import SOLVER, STRATEGIES, CONTROLLERS
@@ -179,7 +180,7 @@ def cmd_scenarios(args) -> int:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for name, path in builtin_scenarios().items():
-            about = " ".join(load_scenario(path).description.split()).split(". ")[0].rstrip(".")
+            about = first_sentence(load_scenario(path).description)
             print(f"{name:10s} {about}")
     print("(vnav run NAME runs one; vnav run FILE.yaml runs a scenario of your own, docs/scenarios.md)")
     return 0
