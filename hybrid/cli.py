@@ -144,7 +144,7 @@ def cmd_simulate(args) -> int:
     try:
         trace = simulate(model, args.t_end, params=params, initial=initial, method=args.method, rtol=args.rtol,
                          atol=args.atol, max_step=args.max_step, dt_out=args.dt_out, progress=args.progress,
-                         guard_samples=args.guard_samples, max_steps=args.max_steps, max_events=args.max_events)
+                         guard_samples=args.guard_samples, guard_spacing=args.guard_spacing, max_steps=args.max_steps, max_events=args.max_events)
     except Interrupted as stopped:   # Ctrl-C: the outputs of the run up to it are written all the same
         trace = stopped.trace
     writers = {"--json": trace.to_json, "--csv": trace.to_csv, "--npz": trace.to_npz, "--plot": trace.plot}
@@ -258,6 +258,9 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--guard-samples", type=whole_number(0, "expects a whole number"), metavar="N",
                      help="points inside each solver step where every guard is checked too (default 10; 0: step "
                           "ends only)")
+    sim.add_argument("--guard-spacing", type=float, metavar="S",
+                     help="the longest time between two of those checks, s: long steps get more points (default: "
+                          "the model's options, else no bound)")
     sim.add_argument("--dt-out", type=float, help="record samples on a uniform grid of this step")
     sim.add_argument("--show-events", type=whole_number(0, "--show-events expects a whole number of events"),
                      default=20, metavar="N", help="events printed (default 20; 0: none)")

@@ -28,7 +28,7 @@ TRANSITION_KEYS = {"name", "from", "to", "guard", "direction", "when", "reset", 
 #: ``from: "*"``: every mode that is not terminal
 EVERY_MODE = "*"
 INITIAL_KEYS = {"mode", "state", "discrete"}
-OPTION_KEYS = {"method", "rtol", "atol", "max_step", "first_step", "guard_samples"}
+OPTION_KEYS = {"method", "rtol", "atol", "max_step", "first_step", "guard_samples", "guard_spacing"}
 
 
 class _Unreadable:
@@ -330,9 +330,14 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
                             f"option 'guard_samples' must be a whole number >= 0, got {value:g}")
                     continue
                 value = int(value)
+            elif key == "guard_spacing" and not value > 0:
+                r.error(r.where(raw_options, key),
+                        f"option 'guard_spacing' must be a number of seconds > 0 (.inf: no bound), got {value:g}")
+                continue
         else:
             continue
-        problem = None if key == "guard_samples" else solver_option_problem(key, value, classes=False)
+        problem = (None if key in ("guard_samples", "guard_spacing")
+                   else solver_option_problem(key, value, classes=False))
         if problem:
             r.error(r.where(raw_options, key), f"option '{key}' {problem}")
             continue

@@ -8,6 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import hybrid
+
 from hybrid import SimulationError, load_model, simulate
 from conftest import EXAMPLES, MODELS, tick_and_crossing
 
@@ -574,6 +576,45 @@ def test_a_guard_crossing_twice_within_one_solver_step_is_found(method):
                 wrong[samples] += 1
     assert wrong[None] == 0
     assert wrong[0] >= 2   # lost with the step ends alone (DOP853 4, RK45 9, LSODA 2 of these 40)
+
+
+@pytest.mark.parametrize("method", ["DOP853", "RK45"])
+def test_guard_spacing_finds_the_crossings_of_long_steps_without_a_bound_on_the_step(method):
+    # the same 40 draws with no max_step: under x' = 1 the steps grow to seconds and the step ends alone lose
+    # crossings; guard_spacing=0.036 s (the spacing of the test above) checks every 0.036 s of each step and
+    # finds the first crossing of every draw, with the solver's own steps
+    rng = np.random.default_rng(2)
+    cases = [fast_guard_case(rng) for _ in range(40)]
+    wrong = {}
+    for samples, spacing in ((0, None), (0, 0.036)):
+        wrong[spacing] = 0
+        for text, expected in cases:
+            trace = simulate(model(text), 10.0, method=method, guard_samples=samples, guard_spacing=spacing)
+            if not trace.events or abs(trace.events[0].t - expected) > 1e-9:
+                wrong[spacing] += 1
+    assert wrong[0.036] == 0
+    assert wrong[None] >= 2
+
+
+def test_guard_spacing_is_checked_in_arguments_models_and_against_the_run():
+    m = model("""
+states: [x]
+modes: {a: {flow: {x: "1"}}}
+initial: {mode: a, state: {x: 0}}
+""")
+    for bad in (0, -1.0, math.nan, "0.1"):
+        with pytest.raises(SimulationError, match="guard_spacing must be a number of seconds > 0"):
+            simulate(m, 1.0, guard_spacing=bad)
+    with pytest.raises(SimulationError, match=r"guard_spacing=1e-09 s over a run of t_end - t0 = 10 s checks "
+                                              r"the guards at 1e\+10 points"):
+        simulate(m, 10.0, guard_spacing=1e-9)
+    with pytest.raises(hybrid.ModelError, match=r"option 'guard_spacing' must be a number of seconds > 0"):
+        model("""
+states: [x]
+options: {guard_spacing: 0}
+modes: {a: {flow: {x: "1"}}}
+initial: {mode: a, state: {x: 0}}
+""")
 
 
 def test_guard_samples_must_be_a_whole_number():

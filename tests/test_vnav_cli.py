@@ -9,6 +9,7 @@ import pytest
 from PIL import Image
 
 from vnav.cli import main
+from vnav.runner import run as vnav_run
 from conftest import MODELS, ROOT
 
 
@@ -401,6 +402,8 @@ def _ctrl_c_at(monkeypatch, t_stop: float, model_name: str) -> None:
 def test_vnav_run_stopped_by_ctrl_c_writes_the_metrics_and_figures_of_the_run_up_to_it(tmp_path, monkeypatch, capsys):
     """Ctrl-C in `vnav run` printed a traceback and wrote nothing; it now writes the metrics (status
     interrupted, not a success) and the figures of the run up to it, and exits with 130."""
+    _, whole = vnav_run("test1", "dynamical")
+    ends = np.concatenate([segment.t for segment in whole.segments])
     _ctrl_c_at(monkeypatch, 6.0, "vnav_dynamical")
     out = tmp_path / "m.json"
     code = main(["run", str(MODELS / "scenarios" / "test1.yaml"), "--strategy", "dynamical", "--json", str(out),
@@ -412,7 +415,8 @@ def test_vnav_run_stopped_by_ctrl_c_writes_the_metrics_and_figures_of_the_run_up
     # servoing under way at t = 6 s (until collision avoidance at 11.5 s) up to its last step before 6 s
     assert [s["name"] for s in metrics["switches"]] == ["occ", "occ_end_D0"]
     assert metrics["switches"][-1]["t"] < metrics["t_final_s"] <= 6.0
-    assert 6.0 - metrics["t_final_s"] <= 0.05 + 1e-9   # within a step (vnav's max_step) of the interrupt
+    # the end of the last step the same run, uninterrupted, completes before 6 s
+    assert metrics["t_final_s"] == pytest.approx(float(np.max(ends[ends < 6.0])), abs=1e-9)
     assert (tmp_path / "figs" / "test1_dynamical.png").exists()
     assert "interrupted" in capsys.readouterr().out
 

@@ -26,18 +26,20 @@ STRATEGIES = {
 }
 CONTROLLERS = {name: MODELS / "controllers" / f"{name}.yaml" for name in ("vs", "oa", "ca")}
 
-#: solver settings of the vnav runs (the defaults of hybrid are tighter than the
-#: perception geometry needs)
-SOLVER = {"method": "RK45", "rtol": 1e-7, "atol": 1e-9, "max_step": 0.05}
+#: solver settings of the vnav runs: DOP853 at rtol 1e-9 with no bound on the step puts every switching instant
+#: of the paper's tests within 1e-5 s of the converged ones (DOP853 at 1e-11) in about 200 steps a mission;
+#: RK45 at 1e-7 with 50 ms steps, the settings before, took 2800 steps and was 2 ms off in test 2
+#: (docs/performance.md, "The solver settings")
+SOLVER = {"method": "DOP853", "rtol": 1e-9, "atol": 1e-11, "max_step": math.inf}
 #: chattering between controllers is Zeno behaviour at the scale of the robot:
 #: 50 events within 10 ms stop the run
 ZENO = {"zeno_events": 50, "zeno_window": 0.01}
-#: guards checked at the solver's step ends only (hybrid's default also checks 10 points inside each step): with
-#: SOLVER's 50 ms steps the scan found no crossing the step ends miss in the three tests (exact, sonar with
-#: noise, 100 ms hold, both strategies: metrics identical to the last digit) and took 238 s for those 14 runs
-#: and their metrics instead of 57 s (docs/framework.md, "Guards faster than the flow"); run(..., guard_samples=10)
-#: turns it on
+#: the guards are checked at the solver's step ends and at most GUARD_SPACING s apart inside its steps (which
+#: grow to 15 s in the visual-servoing tail): an excursion of a guard longer than 0.2 s (5 cm of travel at
+#: v_r) is found whatever the steps; the points per step alone (hybrid's default 10) would leave 1.4 s
+#: between checks there (docs/framework.md, "Guards faster than the flow")
 GUARD_SAMPLES = 0
+GUARD_SPACING = 0.2
 #: the sonar ring fires every 40 ms (16 sensors in turn); with noise each firing draws new readings
 SONAR_PERIOD = 0.04
 #: hysteresis of the tracked sonar with noise of std sigma: at least SONAR_MARGIN_SIGMAS * sigma, so that two
@@ -209,7 +211,7 @@ def run(scenario: Scenario | str | Path, strategy: str = "dynamical", *, sampled
     merged = {k: v for k, v in merged.items() if k in model.params}
     solver = dict(SOLVER)
     solver.update(ZENO)
-    solver["guard_samples"] = GUARD_SAMPLES
+    solver["guard_samples"], solver["guard_spacing"] = GUARD_SAMPLES, GUARD_SPACING
     solver.update(options)
     trace = simulate(model, scenario.t_end if t_end is None else t_end, params=merged, initial=initial_values(scenario),
                      progress=progress, **solver)

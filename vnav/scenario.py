@@ -437,8 +437,8 @@ def with_settings(scenario: Scenario, values: dict, origin: str = "--set") -> Sc
     return changed
 
 
-#: the longest mission a scenario may ask for, s: vnav's solver steps of at most 50 ms (vnav.runner.SOLVER) would
-#: take more than the engine's million steps (hybrid.engine.MAX_STEPS) past 50 000 s
+#: the longest mission a scenario may ask for, s: ten hours, 180 000 checks of the guards at vnav's spacing of
+#: 0.2 s (vnav.runner.GUARD_SPACING), and no one's robot runs longer on one battery
 MAX_T_END = 36_000
 
 

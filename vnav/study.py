@@ -216,11 +216,12 @@ def _pool_map(function, calls, *, jobs: int | None, desc: str, progress: bool, p
 
 
 #: solver settings of the tolerance check, against the last: looser than the study's, the study's own
-#: (vnav.runner.SOLVER: RK45, rtol 1e-7, atol 1e-9, steps up to 50 ms), tighter
+#: (vnav.runner.SOLVER: DOP853, rtol 1e-9, atol 1e-11), tighter (the converged instants: 1e-11 no longer moves
+#: them, docs/performance.md)
 TOLERANCES = {
-    "looser": {"rtol": 1e-6, "atol": 1e-8},
+    "looser": {"rtol": 1e-7, "atol": 1e-9},
     "study": {},
-    "tighter": {"rtol": 1e-9, "atol": 1e-11, "max_step": 0.02},
+    "tighter": {"rtol": 1e-11, "atol": 1e-13},
 }
 
 

@@ -11,17 +11,23 @@ import numpy as np
 from ..errors import SimulationError, elide
 from ..model import Automaton, cast_like, is_number
 from ..trace import Trace, check_grid
-from .options import GUARD_SAMPLES, MAX_STEPS, EventOptions, Options, SolverOptions
+from .options import GUARD_SAMPLES, GUARD_SPACING, MAX_STEPS, EventOptions, Options, SolverOptions
 from .run import _Run
 
 
-def _keyword_options(model: Automaton, span: float, solver: dict, guard_samples, events: dict, dt_out,
+#: guard checks a run may make per step of its max_steps, at most, through guard_spacing
+GUARD_POINTS_PER_STEP = 10
+
+
+def _keyword_options(model: Automaton, span: float, solver: dict, scan: dict, events: dict, dt_out,
                      progress) -> Options:
     """The :class:`Options` of simulate's keywords: the solver's over the model's ``options`` and the defaults,
-    ``guard_samples`` over the model's and :data:`GUARD_SAMPLES`."""
+    ``guard_samples`` and ``guard_spacing`` (``scan``) over the model's and :data:`GUARD_SAMPLES`,
+    :data:`GUARD_SPACING`."""
     resolved = SolverOptions.resolve(model.options, solver)
-    samples = model.options.get("guard_samples", GUARD_SAMPLES) if guard_samples is None else guard_samples
-    options = Options(resolved, EventOptions(guard_samples=samples, **events), dt_out, progress)
+    defaults = {"guard_samples": GUARD_SAMPLES, "guard_spacing": GUARD_SPACING}
+    scan = {key: model.options.get(key, defaults[key]) if value is None else value for key, value in scan.items()}
+    options = Options(resolved, EventOptions(**scan, **events), dt_out, progress)
     _check_steps(options, span, resolved.origins.get("max_step", "model option"))
     return options
 
@@ -36,6 +42,12 @@ def _check_steps(options: Options, span: float, where: str) -> None:
                               f"at least {fewest_steps:.3g} solver steps, more than max_steps={limit:,}; give a "
                               f"max_step of at least {span / limit:.3g} s, a shorter run (t_end at most "
                               f"{limit * solver.max_step:.3g} s after t0), or a larger max_steps")
+    spacing = options.events.guard_spacing
+    if span / spacing > GUARD_POINTS_PER_STEP * limit:   # each point is evaluated, and a long step's are held at once
+        raise SimulationError(f"guard_spacing={spacing:g} s over a run of t_end - t0 = {span:g} s checks the guards "
+                              f"at {span / spacing:.3g} points, more than {GUARD_POINTS_PER_STEP} per step of "
+                              f"max_steps={limit:,}; give a guard_spacing of at least "
+                              f"{span / (GUARD_POINTS_PER_STEP * limit):.3g} s or a shorter run")
 
 
 def _initial_values(model: Automaton, initial: Mapping | None):
@@ -125,7 +137,7 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
              max_step: float | None = None, first_step: float | None = None, dt_out: float | None = None,
              max_events: int = 100_000, max_steps: int = MAX_STEPS, zeno_events: int = 50, zeno_window: float = 1e-6, max_chain: int = 100,
              guard_tol: float = 1e-9, simultaneous_tol: float = 1e-9, guard_samples: int | None = None,
-             progress: bool = False, allow_modules=(), options: Options | None = None) -> Trace:
+             guard_spacing: float | None = None, progress: bool = False, allow_modules=(), options: Options | None = None) -> Trace:
     """Simulate a hybrid automaton from ``t0`` to ``t_end``.
 
     Parameters
@@ -153,6 +165,11 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
         Points inside each solver step at which every guard is also checked, so that a guard crossing zero
         twice within one step is not lost (the solver itself compares signs at step ends only); default the
         model's ``options`` and then ``GUARD_SAMPLES``; 0 checks step ends only.
+    guard_spacing : float, optional
+        The longest time (s) between two of those checks: a step longer than ``guard_spacing`` times
+        ``guard_samples + 1`` gets more points, so that what the guards do is seen at this resolution whatever
+        steps the solver takes (cheaper than a ``max_step``, which makes the solver evaluate the flow more
+        often); default the model's ``options``, then none (``inf``).
     progress : bool
         Show a tqdm progress bar over simulated time.
     options : Options, optional
@@ -196,7 +213,8 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
         merged[key] = _param_value(model.params[key], value, key)
     if options is None:
         options = _keyword_options(model, t_end - t0, dict(method=method, rtol=rtol, atol=atol, max_step=max_step,
-                                                           first_step=first_step), guard_samples, dict(
+                                                           first_step=first_step), dict(
+            guard_samples=guard_samples, guard_spacing=guard_spacing), dict(
             max_events=max_events, max_steps=max_steps, zeno_events=zeno_events, zeno_window=zeno_window, max_chain=max_chain,
             guard_tol=guard_tol, simultaneous_tol=simultaneous_tol), dt_out, progress)
     elif not isinstance(options, Options):

@@ -194,6 +194,28 @@ class Evaluation:
         values.at_points = at_points
         return values
 
+    def guards_at(self, guards, t: float, x, d) -> list[float]:
+        """The values of ``guards`` (transitions of the current mode) at ``(t, x)`` with discrete values ``d``, in
+        one call of the mode's compiled program (a Python function's work at the point done once for all), or
+        the interpreted way where it fails, which reports the error."""
+        t, x = float(t), np.asarray(x, dtype=float)
+        key = ("watched", self.mode, tuple(tr.name for tr in guards), False)
+        program = self.model.program(key, self.mode, [tr.guard for tr in guards])
+        if program is not None:
+            y = x.tolist()
+            try:
+                point = once(lambda: _kept(self._kept_points, (self.mode, t, x.tobytes(), id(d)), d, lambda: Point(
+                    t, y, self.params, d, self.trace.cache, self._state_index)))   # shared with the root's
+                found = program(t, y, self.params, d, once(lambda: self.ns(t, x, d=d)), point)
+                if not any(type(v) is bool or isinstance(v, np.bool_) for v in found):
+                    found = [float(v) for v in found]
+                    if all(v == v for v in found):
+                        return found
+            except Exception:   # noqa: BLE001 - the interpreted way says what it was
+                pass
+        ns = self.ns(t, x, d=d)
+        return [self.guard(tr, ns) for tr in guards]
+
     def guard(self, tr: Transition, ns) -> float:
         return _signed(tr.guard, ns, f"transition {tr.name!r} guard", "guard")
 

@@ -28,6 +28,9 @@ SOLVER_DEFAULTS = {"method": "DOP853", "rtol": 1e-10, "atol": 1e-12, "max_step":
 #: ends: a guard that crosses zero twice within one step is found when the two crossings are further apart
 #: than the step over GUARD_SAMPLES + 1 (docs/framework.md)
 GUARD_SAMPLES = 10
+#: the longest time between two of those checks (s): a long step gets as many more points as it needs, so that
+#: an excursion of a guard longer than this is found whatever the solver's steps (inf: GUARD_SAMPLES alone)
+GUARD_SPACING = math.inf
 #: solver steps a run may take by default: a vnav mission takes about 3 000, and each step keeps its interpolant
 #: (a few hundred bytes), so a million is well under a gigabyte
 MAX_STEPS = 1_000_000
@@ -90,9 +93,14 @@ class EventOptions:
     guard_tol: float = 1e-9
     simultaneous_tol: float = 1e-9
     guard_samples: int = GUARD_SAMPLES
+    guard_spacing: float = GUARD_SPACING
 
     def __post_init__(self):
         _whole("guard_samples", self.guard_samples, 0)
+        if not is_number(self.guard_spacing) or not self.guard_spacing > 0:
+            raise SimulationError(f"guard_spacing must be a number of seconds > 0 (inf: no bound), got "
+                                  f"{self.guard_spacing!r}")
+        object.__setattr__(self, "guard_spacing", float(self.guard_spacing))
         for name in ("max_events", "max_steps", "zeno_events", "max_chain"):
             _whole(name, getattr(self, name), 1)
         for name in ("zeno_window", "guard_tol", "simultaneous_tol"):

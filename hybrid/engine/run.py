@@ -88,6 +88,7 @@ class _Run(Evaluation):
         self.history = EventHistory(events.max_events, events.zeno_events, events.zeno_window, events.max_chain)
         self.guard_tol, self.simultaneous_tol = events.guard_tol, events.simultaneous_tol
         self.guard_samples = events.guard_samples   # points inside each solver step where every guard is checked
+        self.guard_spacing = events.guard_spacing   # and the longest time between two of them
         self.trace = Trace(automaton, params)
         self.clock_fired: dict[str, float] = {}
         self.watched: set[str] = set()  # guards watched by the solver in the mode's last segment
@@ -200,12 +201,14 @@ class _Run(Evaluation):
         crossed, landed = set(), {}
         if not self.watched:
             return crossed, landed
-        for other in self.model.outgoing(tr.source):
-            if other.name == tr.name or other.name not in self.watched or other.guard is None:
-                continue
-            if not (self.enabled(other, before) and self.enabled(other, after)):
-                continue
-            g0, g1 = self.guard(other, before), self.guard(other, after)
+        others = [other for other in self.model.outgoing(tr.source)
+                  if other.name != tr.name and other.name in self.watched and other.guard is not None
+                  and self.enabled(other, before) and self.enabled(other, after)]
+        if not others:
+            return crossed, landed
+        values = zip(self.guards_at(others, before.t, before.x, before.discrete),
+                     self.guards_at(others, after.t, after.x, after.discrete))
+        for other, (g0, g1) in zip(others, values):
             if other.direction == 0:
                 if abs(g0) > self.guard_tol and abs(g1) > self.guard_tol and (g0 > 0) != (g1 > 0):
                     crossed.add(other.name)
@@ -524,8 +527,8 @@ class _Run(Evaluation):
     def _crossing_inside_steps(self, events, neutral, sol, t_start: float, t_limit: float, at_points=None,
                                cutoff: float = math.inf):
         """The first crossing, in its direction, of one of the segment's event functions (the watched
-        guards, then the invariant) between two points ``guard_samples`` apart inside the solver's steps up
-        to ``t_limit``: ``(index of the event function, instant)`` or None.
+        guards, then the invariant) between two points ``guard_samples`` apart inside the solver's steps (and
+        at most ``guard_spacing`` apart) up to ``t_limit``: ``(index of the event function, instant)`` or None.
 
         The solver compares each event function's signs at the ends of its steps only, so a guard that
         crosses zero twice within one step (it varies faster than the flow, which sets the step) is not
@@ -535,7 +538,7 @@ class _Run(Evaluation):
         root, within ``simultaneous_tol``, which the caller keeps) is given the bracket's start, not
         searched.  ``at_points(points, states)``: the guards' values at a step's points in one call, or
         None (then each event function is asked point by point)."""
-        if self.guard_samples <= 0 or not events:
+        if (self.guard_samples <= 0 and self.guard_spacing == math.inf) or not events:
             return None
         ends = [float(t) for t in sol.t if t < t_limit] + [t_limit]
         armed = [not n for n in neutral]   # a re-armed guard counts once it is further than guard_tol from zero
@@ -543,7 +546,11 @@ class _Run(Evaluation):
         for step, (a, b) in enumerate(zip(ends[:-1], ends[1:])):
             if not b > a:
                 continue
-            points = search.sample_points(a, b, self.guard_samples + 2)
+            count = search.points_in_step(b - a, self.guard_samples, self.guard_spacing)
+            if count == 2:   # a step within guard_spacing and no guard_samples: its ends are the solver's to check
+                at_end.clear()
+                continue
+            points = search.sample_points(a, b, count)
             times = points.tolist()
             states = sol.step_states(step, points)   # the step's points in one call of its interpolant
             # and the guards there in one call, where they allow it: each event function's values as it gives them
@@ -556,6 +563,8 @@ class _Run(Evaluation):
                 else:
                     start = at_end[index] if index in at_end else event(a, states[0])
                     values = [start] + [event(t, x) for t, x in zip(times[1:], states[1:])]
+                if index not in at_end and a > t_start:   # after steps left to the solver: armed if off zero now
+                    armed[index] = armed[index] or abs(values[0]) > self.guard_tol
                 at_end[index] = values[-1]
                 k, armed[index] = search.first_crossing(values, event.direction, armed[index], self.guard_tol)
                 if k is not None:

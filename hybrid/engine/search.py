@@ -8,6 +8,8 @@ only once it has left ``guard_tol`` of zero.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.optimize import brentq
 
@@ -138,6 +140,17 @@ def past_jump(side_at, t_root: float, width: float) -> float:
         else:
             hi = mid
     return hi
+
+
+def points_in_step(h: float, samples: int, spacing: float) -> int:
+    """How many points a step of ``h`` seconds is checked at, its ends included: ``samples`` inside it, or as
+    many as keep two of them at most ``spacing`` apart if that takes more.
+
+    >>> points_in_step(1.0, 0, math.inf), points_in_step(1.0, 4, math.inf), points_in_step(1.0, 0, 0.3)
+    (2, 6, 5)
+    """
+    inside = samples if spacing == math.inf else max(samples, math.ceil(h / spacing) - 1)
+    return inside + 2
 
 
 def sample_points(a: float, b: float, n: int) -> np.ndarray:
