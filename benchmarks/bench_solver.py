@@ -4,9 +4,10 @@ Run:  python benchmarks/bench_solver.py
 
 For test 1 with dynamical sequencing and tests 2 and 3 with convex combination (the runs whose switching
 instants move most), prints for each solver setting the wall time, the solver steps and the largest
-difference of its switching instants from those of the runs' own settings (``vnav.runner.SOLVER``: RK45 at
-rtol 1e-7 with steps of at most 50 ms) and from converged ones (DOP853 at rtol 1e-11, where tighter
-settings no longer move them), all computed in this run.  A setting that takes fewer steps is only a
+difference of its switching instants from those of the runs' own settings (``vnav.runner.SOLVER``: DOP853 at
+rtol 1e-9 with no bound on the step, the guards checked every 0.2 s) and from converged ones (DOP853 at rtol
+1e-11 with steps of at most 50 ms and the guards every 5 ms, where tighter settings no longer move them), all
+computed in this run.  A setting that takes fewer steps is only a
 speed-up if it keeps the instants the study reports; the table shows which do.
 """
 
@@ -25,13 +26,15 @@ from vnav.runner import run  # noqa: E402
 
 RUNS = (("test1", "dynamical"), ("test2", "convex"), ("test3", "convex"))
 SETTINGS = {
-    "RK45 1e-7, max_step 0.2 s": {"max_step": 0.2},
-    "RK45 1e-7, no max_step": {"max_step": math.inf},
-    "RK45 1e-9, no max_step": {"max_step": math.inf, "rtol": 1e-9, "atol": 1e-11},
-    "DOP853 1e-9, no max_step": {"method": "DOP853", "max_step": math.inf, "rtol": 1e-9, "atol": 1e-11},
-    "DOP853 1e-11, no max_step": {"method": "DOP853", "max_step": math.inf, "rtol": 1e-11, "atol": 1e-13},
-    "RK45 1e-9, max_step 0.05 s": {"rtol": 1e-9, "atol": 1e-11},
+    "RK45 1e-7, 50 ms (before)": {"method": "RK45", "rtol": 1e-7, "atol": 1e-9, "max_step": 0.05,
+                                  "guard_spacing": math.inf},
+    "RK45 1e-9, no max_step": {"method": "RK45", "rtol": 1e-9, "atol": 1e-11},
+    "DOP853 1e-9, guards 1 s": {"guard_spacing": 1.0},
+    "DOP853 1e-9, step ends only": {"guard_spacing": math.inf},
+    "DOP853 1e-11, no max_step": {"rtol": 1e-11, "atol": 1e-13},
 }
+#: the converged instants: DOP853 at rtol 1e-11 with 50 ms steps and the guards every 5 ms
+CONVERGED = {"rtol": 1e-11, "atol": 1e-13, "max_step": 0.05, "guard_spacing": 0.005}
 
 
 def shift(trace, other) -> str:
@@ -52,7 +55,7 @@ def main() -> int:
         _, default = run(path, strategy)
         wall = time.perf_counter() - start
         steps = sum(len(s.t) for s in default.segments)
-        _, converged = run(path, strategy, **SETTINGS["DOP853 1e-11, no max_step"])
+        _, converged = run(path, strategy, **CONVERGED)
         print(f"{name + ' ' + strategy:16s} {'default (vnav.runner.SOLVER)':28s} {wall:9.2f} {steps:6d} {'-':>24s} "
               f"{shift(default, converged):>26s}")
         for label, options in SETTINGS.items():

@@ -1,8 +1,8 @@
 """Do the study's numbers depend on the solver's tolerances?  Each run again, looser and tighter.
 
 Runs each scenario with each strategy at the three solver settings of ``vnav.study.TOLERANCES`` —
-looser than the study's (rtol 1e-6, atol 1e-8), the study's own (``vnav.runner.SOLVER``: RK45,
-rtol 1e-7, atol 1e-9, steps up to 50 ms) and tighter (rtol 1e-9, atol 1e-11, steps up to 20 ms) —
+looser than the study's (rtol 1e-7, atol 1e-9), the study's own (``vnav.runner.SOLVER``: DOP853,
+rtol 1e-9, atol 1e-11, no bound on the step) and tighter (rtol 1e-11, atol 1e-13) —
 and prints, against the tighter run, whether the outcome, the sequence of switches and the number
 of manoeuvres are the same, and the largest difference of the switching instants, of the arrival
 time, of the minimum clearance and of the path length (``vnav.metrics.agreement``):

@@ -24,3 +24,15 @@ initial: {{mode: a, state: {{x: 0}}}}
 @pytest.fixture
 def models_dir():
     return MODELS
+
+
+def untimed_csv(text: str) -> str:
+    """A sweep's CSV table without its wall-time column (vnav.sweep.TIMING), which differs from run to run."""
+    import csv
+    import io
+    from vnav.sweep import TIMING
+    rows = list(csv.reader(io.StringIO(text)))
+    if not rows or TIMING not in rows[0]:
+        return text
+    k = rows[0].index(TIMING)
+    return "\n".join(",".join(row[:k] + row[k + 1:]) for row in rows)

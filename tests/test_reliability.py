@@ -12,7 +12,7 @@ import pytest
 from hybrid import Interrupted, ModelError, load_model, simulate
 from hybrid.errors import MESSAGE_CHARS, elide
 from hybrid.outputs import atomic_path, in_folder, is_file_name, write_or_rescue, write_text
-from conftest import MODELS, ROOT
+from conftest import MODELS, ROOT, untimed_csv
 
 TEST1 = MODELS / "scenarios" / "test1.yaml"
 OSCILLATOR = "states: [x, v]\nmodes: {a: {flow: {x: v, v: -x}}}\ninitial: {mode: a, state: {x: 1, v: 0}}\n"
@@ -273,7 +273,7 @@ def test_a_sweep_killed_at_a_random_point_and_resumed_gives_the_uninterrupted_ta
     assert not any(_alive(w) for w in workers), (point, workers)
     resumed = _sweep_process(cut, "--resume")
     assert resumed.wait(timeout=120) == 0, resumed.stderr.read().decode()
-    assert cut.read_text() == expected, point
+    assert untimed_csv(cut.read_text()) == untimed_csv(expected), point
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]   # no temporary left
 
 

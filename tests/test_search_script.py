@@ -205,10 +205,10 @@ def test_the_findings_map_refuses_a_figure_name_it_cannot_write_before_running(f
 
 
 def test_the_study_s_switching_instants_do_not_depend_on_the_solver_tolerance(tmp_path):
-    """scripts/tolerance_check.py on test 1 (40 s): at the study's tolerances (rtol 1e-7) and looser (1e-6)
-    the outcome, the switches and the manoeuvres are those of a run at rtol 1e-9, and every switching
-    instant is within 1e-7 s (dynamical sequencing; measured 1.3e-9) or 1e-4 s (convex combination, whose
-    blends cross the envelopes of eqs 18-19 at a shallow angle; measured 4.3e-6) of the tighter run's."""
+    """scripts/tolerance_check.py on test 1 (40 s): at the study's tolerances (DOP853, rtol 1e-9) and looser
+    (1e-7) the outcome, the switches and the manoeuvres are those of a run at rtol 1e-11, and every switching
+    instant is within 1e-7 s (dynamical sequencing) or 1e-4 s (convex combination, whose blends cross the
+    envelopes of eqs 18-19 at a shallow angle) of the tighter run's."""
     module = script("tolerance_check")
     out = tmp_path / "tol.json"
     assert module.main(["--scenarios", "test1", "--t-end", "40", "--jobs", "2", "--quiet", "--json", str(out)]) == 0

@@ -7,7 +7,7 @@ import pytest
 
 import vnav.sweep
 from vnav.cli import main
-from vnav.sweep import SweepInterrupted, sweep
+from vnav.sweep import SweepInterrupted, sweep, untimed
 from conftest import ROOT
 
 FREE = str(ROOT / "tests" / "scenarios" / "free.yaml")
@@ -86,7 +86,8 @@ def test_the_dask_backend_gives_the_rows_of_local_processes():
                                   dashboard_address=None) as cluster:
         remote = sweep([FREE], ["vs"], values, t_end=3, dask=cluster.scheduler_address, progress=False,
                        function=broken_at_03)
-    assert remote[0] == local[0]
+    assert untimed(remote)[0] == untimed(local)[0]   # how long each took is the one field that may differ
+    assert remote[0]["wall_s"] > 0 and local[0]["wall_s"] > 0
     assert remote[1]["status"] == "error" and remote[1]["message"] == "RuntimeError: the model function failed"
     assert math.isclose(local[1]["t_final_s"], 3.0)
 
@@ -122,7 +123,7 @@ def test_the_rows_do_not_depend_on_the_number_of_worker_processes():
     values = {"lambda_vs": GAINS}
     one = sweep([FREE], ["vs", "dynamical"], values, t_end=3, jobs=1, progress=False)
     default = sweep([FREE], ["vs", "dynamical"], values, t_end=3, progress=False)   # every processor
-    assert one == default and [r["lambda_vs"] for r in one] == GAINS * 2
+    assert untimed(one) == untimed(default) and [r["lambda_vs"] for r in one] == GAINS * 2
 
 
 @pytest.mark.parametrize("jobs", ["0", "-2", "two"])
@@ -142,6 +143,7 @@ def test_a_sweep_with_the_sonar_ring_over_seeds_repeats_a_seed_exactly_and_varie
     first, other, again = list(csv.DictReader(out.open()))
     assert "test1 dynamical: 0 of 3 succeed (timeout 3)" in capsys.readouterr().out
     assert [first.pop("run"), other["run"], again.pop("run")] == ["0", "1", "2"]   # the grid's order
+    first.pop("wall_s"), again.pop("wall_s")   # how long each took: the one field that may differ
     assert first == again and first["sensing"] == "sonar" and float(first["sonar_noise_m"]) == 0.01
     assert float(first["sonar_margin_m"]) == 0.03   # 3 sigma (vnav.runner.sonar_margin)
     assert first["min_clearance_m"] != other["min_clearance_m"]

@@ -453,6 +453,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--resume", action="store_true", help="reuse the runs an interrupted study of the same "
                                                            "--out finished (kept in OUT/runs)")
     rep.set_defaults(run=cmd_reproduce)
+    from .cli_rooms import add_parsers
+    add_parsers(sub, worker_count, JOBS_HELP % default_jobs())
     return parser
 
 
@@ -468,7 +470,9 @@ def _show_warning(message, category, filename, lineno, file=None, line=None, _de
 
 
 def main(argv=None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
+    args.argv = argv   # as typed, for the command a report quotes
     with warnings.catch_warnings(), terminate_as_interrupt():
         warnings.simplefilter("default")
         warnings.showwarning = _show_warning

@@ -27,7 +27,16 @@ COLUMNS = ("success", "status", "t_final_s", "min_clearance_m", "final_feature_e
            "rms_delta_ca_m", "rms_delta_ca_only_m", "peak_delta_ca_m", "delta_half_return_s", "back_on_xi0_s",
            "time_on_xi0_s", "manoeuvres", "switch_count",
            "min_linear_velocity", "max_speed", "peak_pan_rate", "max_abs_pan_deg", "heading_range_deg",
-           "path_length_m")
+           "path_length_m", "peak_linear_acceleration", "peak_angular_acceleration", "time_in_oa_s",
+           "time_in_ca_s", "time_in_blend_s")
+#: what a run's row holds besides COLUMNS: its wall time, s (measured where it ran; it differs from one machine,
+#: and one run, to the next, so comparisons of tables leave it out)
+TIMING = "wall_s"
+
+
+def untimed(rows: list[dict]) -> list[dict]:
+    """The rows without their wall time: what two runs of one sweep, anywhere, give alike."""
+    return [{k: v for k, v in row.items() if k != TIMING} for row in rows]
 
 
 def default_jobs() -> int:
@@ -52,10 +61,13 @@ def run_one(scenario, strategy: str, params: dict, sampled=None, t_end=None, sam
     warnings.simplefilter("ignore")
     from .metrics import run_metrics
     from .runner import run
+    start = time.perf_counter()
     scene, trace = run(scenario, strategy, params=params, sampled=sampled, t_end=t_end)
     metrics = run_metrics(scene, trace, strategy)
+    metrics.update({f"time_in_{name}_s": value for name, value in metrics["time_in_controller_s"].items()})
     row = {"scenario": scene.name, "strategy": strategy, "sampled_s": sampled or 0.0, **params}
     row.update({k: metrics[k] for k in COLUMNS})
+    row[TIMING] = time.perf_counter() - start
     if metrics["sensing"] == "sonar":   # the ring instead of exact distances: say so, with its noise
         row.update(sensing="sonar", sonar_noise_m=metrics["sonar_noise_m"], sonar_margin_m=metrics["sonar_margin_m"])
     if metrics["status"] == "error":   # the engine stopped the run: a flow, guard or reset failed
@@ -227,7 +239,7 @@ def _table(out, resume: bool, tasks, names: dict, sampled, values: dict):
 def table_columns(values: dict) -> list[str]:
     """The columns of a sweep's table: the run's inputs, its metrics, its sensing and a failure's message."""
     return ["scenario", "strategy", "sampled_s", *values, *COLUMNS, "sensing", "sonar_noise_m", "sonar_margin_m",
-            "message"]
+            TIMING, "message"]
 
 
 def _resumed_index(row: dict, tasks, names: dict, sampled, out) -> int:

@@ -1,0 +1,153 @@
+"""Random rooms (vnav.rooms) and the study over them (vnav.roomstudy, vnav study --rooms)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from vnav.camera import project, visible
+from vnav.cli import main
+from vnav.robot import camera_pose
+from vnav.rooms import Knobs, generate
+from vnav.roomstudy import classify, mcnemar, summarise, wilson
+from vnav.scenario import load_scenario
+from vnav.sensors import occlusion_candidates
+
+
+def rooms(count=25, seed=7, knobs=Knobs()):
+    return [load_scenario(f"{name}.yaml", text=text) for name, text in generate(count, seed, knobs)]
+
+
+def test_every_room_meets_the_papers_assumptions():
+    """Checked here from the geometry, not by the loader the generator uses: obstacles more than 2 d+ apart,
+    the start and the goal pose outside every ξ+, the landmark in view and hidden by nothing at the start,
+    obstacles within lateral_m of the straight way, heights as the knobs say."""
+    knobs = Knobs()
+    for scene in rooms():
+        d_plus, body = scene.envelopes.d_plus, scene.geometry.body_radius
+        obs = scene.obstacles
+        assert len(obs) == knobs.obstacles
+        for i, a in enumerate(obs):
+            for b in obs[i + 1:]:
+                assert math.hypot(a.x - b.x, a.y - b.y) - a.radius - b.radius > 2 * d_plus
+            assert math.hypot(a.x - scene.start[0], a.y - scene.start[1]) - a.radius - body > d_plus
+            assert scene.goal_clearance(a) >= d_plus
+            assert knobs.radius_m[0] - 1e-3 <= a.radius <= knobs.radius_m[1] + 1e-3
+            assert a.height == knobs.low_height_m or knobs.tall_height_m[0] - 1e-3 <= a.height <= knobs.tall_height_m[1]
+            # within lateral_m of the line from the start (the origin) towards the landmark
+            bearing = math.atan2(scene.landmark.y, scene.landmark.x)
+            assert abs(-a.x * math.sin(bearing) + a.y * math.cos(bearing)) <= knobs.lateral_m + 2e-3
+        position, phi = camera_pose(np.array(scene.start), scene.geometry)
+        X, Y, z = project(scene.landmark.points(), position, phi, scene.geometry.camera_height)
+        assert np.all(visible(X, Y, z, scene.camera))
+        lowest = float(np.min(scene.landmark.points()[:, 2]))
+        candidates = occlusion_candidates(Y, z, [(o.x, o.y, o.radius, o.height) for o in obs], position, phi,
+                                          scene.camera.y_max, lowest)
+        assert not any(c.occluded for c in candidates)
+
+
+def test_the_default_rooms_put_obstacles_in_the_way_of_both_kinds():
+    scenes = rooms(40, seed=1)
+    lowest = 0.4 - 0.25
+    tall = [o.height >= lowest for s in scenes for o in s.obstacles]
+    assert 0.2 < np.mean(tall) < 0.8   # knobs.tall = 0.5: tall and low ones, in a few per room
+    assert any(sum(o.height >= lowest for o in s.obstacles) == 0 for s in scenes)
+    assert any(sum(o.height >= lowest for o in s.obstacles) >= 2 for s in scenes)
+
+
+def test_a_room_depends_on_its_seed_and_index_only():
+    few, more = generate(3, seed=11), generate(6, seed=11)
+    assert few == more[:3]
+    assert generate(3, seed=12) != few
+    assert len({text for _, text in more}) == 6
+
+
+def test_a_rooms_file_reads_back_to_what_was_checked():
+    name, text = generate(1, seed=2)[0]
+    scene = load_scenario(f"{name}.yaml", text=text)
+    again = load_scenario(f"{name}.yaml", text=text)
+    assert scene == again and scene.name == name and "seed 2" in scene.description
+
+
+def test_knobs_no_room_can_have_are_refused_with_each_reason():
+    knobs = Knobs(radius_m=(0.5, 0.1), tall=2.0, low_height_m=0.3, distance_m=(2.0, 3.0), obstacles=-1)
+    problems = " | ".join(knobs.problems())
+    for part in ("radius_m: a range", "tall: a share", "low_height_m: a low obstacle is under the landmark's lowest "
+                 "corner, 0.15 m", "distance_m: the landmark must be more than 3 m away", "obstacles: a whole"):
+        assert part in problems
+    with pytest.raises(ValueError, match="radius_m"):
+        generate(1, knobs=knobs)
+
+
+def test_knobs_that_leave_no_place_say_why_after_the_draws():
+    with pytest.raises(ValueError, match=r"no valid room in \d+ draws \(room 0 of seed 0\): no place 2 d\+"):
+        generate(1, knobs=Knobs(obstacles=12, distance_m=(4.0, 5.0)))
+
+
+def test_vnav_rooms_writes_scenario_files_and_names_bad_options(tmp_path, capsys):
+    assert main(["rooms", "2", "--out", str(tmp_path), "--seed", "4", "--obstacles", "2"]) == 0
+    files = sorted(tmp_path.glob("*.yaml"))
+    assert [f.name for f in files] == ["room_4_0000.yaml", "room_4_0001.yaml"]
+    assert len(load_scenario(files[0]).obstacles) == 2
+    with pytest.raises(SystemExit) as stop:
+        main(["rooms", "2", "--out", str(tmp_path), "--radius", "0.5", "0.1"])
+    assert stop.value.code == 2
+    assert "--radius: a range 0 < low <= high, got 0.5 0.1" in capsys.readouterr().err
+
+
+def test_wilson_interval_is_the_closed_form():
+    for k, n in ((0, 10), (7, 10), (98, 100), (1000, 1000)):
+        z, p = 1.959963984540054, k / n
+        centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+        half = z / (1 + z * z / n) * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+        low, high = wilson(k, n)
+        assert low == pytest.approx(centre - half, abs=1e-12) and high == pytest.approx(centre + half, abs=1e-12)
+
+
+def test_mcnemar_is_the_exact_binomial_tail():
+    for b, c in ((0, 5), (3, 9), (10, 10)):
+        n = b + c
+        tail = sum(math.comb(n, i) for i in range(0, min(b, c) + 1)) / 2 ** n
+        assert mcnemar(b, c) == pytest.approx(min(1.0, 2 * tail), rel=1e-12)
+    assert mcnemar(0, 0) == 1.0
+
+
+def _row(room, strategy, success, status="arrived", **extra):
+    return {"scenario": room, "strategy": strategy, "success": success, "status": status, **extra}
+
+
+def test_a_remark_1_stop_is_avoidable_where_the_other_strategy_arrived():
+    ok, stop = _row("r", "dynamical", True), _row("r", "convex", False, "occlusion_unavoidable")
+    assert classify(stop, ok).endswith("avoidable (the other strategy arrived)")
+    assert classify(stop, _row("r", "dynamical", False, "collision")).endswith("not shown avoidable")
+    assert classify(_row("r", "convex", False, "collision"), ok) == "collision"
+    assert classify(ok, stop) == "arrived"
+
+
+def test_the_summary_pairs_rooms_and_counts_outcomes():
+    rows = [_row("a", "convex", True), _row("a", "dynamical", True),
+            _row("b", "convex", False, "occlusion_unavoidable"), _row("b", "dynamical", True),
+            _row("c", "convex", False, "timeout"), _row("c", "dynamical", False, "collision")]
+    summary = summarise(rows, {"a": 0, "b": 1, "c": 1})
+    convex, dynamical = summary["strategies"]["convex"], summary["strategies"]["dynamical"]
+    assert (convex["arrived"], convex["runs"], dynamical["arrived"]) == (1, 3, 2)
+    assert summary["paired"] == {"rooms": 3, "both": 1, "neither": 1, "only_convex": 0, "only_dynamical": 1,
+                                 "mcnemar_p": 1.0}
+    assert convex["outcomes"]["Remark-1 stop, avoidable (the other strategy arrived)"] == 1
+    assert convex["by_tall_obstacles"][1] == {"runs": 2, "arrived": 0, "interval": wilson(0, 2)}
+
+
+def test_vnav_study_runs_both_strategies_in_each_room_and_resumes(tmp_path):
+    """Two short rooms (20 s: most runs time out), continuous control: a row per room and strategy, the
+    report's tables; run again with --resume, nothing is made again and the tables are the same."""
+    args = ["study", "--rooms", "2", "--control", "continuous", "--out", str(tmp_path), "--jobs", "1", "--quiet",
+            "--room-t-end", "20", "--obstacles", "1"]
+    assert main(args) == 0
+    table = (tmp_path / "runs_continuous.csv").read_text()
+    assert len(table.strip().splitlines()) == 1 + 4
+    report = (tmp_path / "rooms.md").read_text()
+    assert "| continuous | convex | 2 |" in report and "McNemar" in report
+    assert (tmp_path / "figures" / "rooms_clutter.png").exists()
+    assert main(args + ["--resume"]) == 0
+    again = (tmp_path / "runs_continuous.csv").read_text()
+    assert again == table   # the rows read back, none made again: even their wall times are the ones written

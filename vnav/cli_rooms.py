@@ -1,0 +1,126 @@
+"""``vnav rooms`` (draw random rooms to scenario files) and ``vnav study --rooms N`` (both strategies over
+them, to statistics): their options and commands."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .rooms import Knobs
+
+#: the knob options: option -> (Knobs field, nargs, help)
+KNOB_OPTIONS = {
+    "--obstacles": ("obstacles", None, "cylinders per room"),
+    "--radius": ("radius_m", 2, "their radii, m (LOW HIGH)"),
+    "--tall": ("tall", None, "share of tall obstacles, which can hide the landmark (0-1)"),
+    "--low-height": ("low_height_m", None, "height of a low obstacle, m (under the landmark's lowest corner)"),
+    "--tall-height": ("tall_height_m", 2, "heights of a tall one, m (LOW HIGH, above the landmark's top)"),
+    "--lateral": ("lateral_m", None, "obstacle centres at most this far from the straight way to the goal, m"),
+    "--distance": ("distance_m", 2, "the landmark's distance from the start, m (LOW HIGH)"),
+    "--bearing": ("bearing_deg", None, "the landmark's bearing from the start heading, at most, deg"),
+    "--pan": ("pan_deg", None, "the initial pan off the landmark's direction, at most, deg"),
+    "--room-t-end": ("t_end", None, "end time of each room's runs, s"),
+}
+
+
+METAVARS = {"obstacles": "N", "tall": "SHARE", "low_height_m": "M", "lateral_m": "M", "bearing_deg": "DEG",
+            "pan_deg": "DEG", "t_end": "S"}
+
+
+def add_knobs(parser: argparse.ArgumentParser) -> None:
+    group = parser.add_argument_group("room knobs (vnav.rooms.Knobs)")
+    defaults = Knobs()
+    for option, (field, nargs, text) in KNOB_OPTIONS.items():
+        default = getattr(defaults, field)
+        shown = " ".join(map(str, default)) if isinstance(default, tuple) else default
+        group.add_argument(option, dest=f"knob_{field}", type=int if field == "obstacles" else float, nargs=nargs,
+                           metavar=("LOW", "HIGH") if nargs else METAVARS.get(field, "X"),
+                           help=f"{text} (default {shown})")
+    parser.add_argument("--seed", type=int, default=0, help="the rooms' seed: room i depends on it and i only "
+                                                            "(default 0)")
+
+
+def knobs_of(args) -> Knobs:
+    """The knobs the options give; a usage error naming each knob no room can have."""
+    changes = {}
+    for _, (field, nargs, _) in KNOB_OPTIONS.items():
+        value = getattr(args, f"knob_{field}")
+        if value is not None:
+            changes[field] = tuple(value) if nargs else value
+    knobs = Knobs(**changes)
+    options = {field: option for option, (field, _, _) in KNOB_OPTIONS.items()}
+    problems = [f"{options[line.split(':')[0]]}{line[line.index(':'):]}" for line in knobs.problems()]
+    if problems:   # each named by its option, not by the field of Knobs
+        args.parser.error("; ".join(problems))
+    return knobs
+
+
+def cmd_rooms(args) -> int:
+    from .rooms import generate, write_rooms
+    knobs = knobs_of(args)
+    if args.count < 0:
+        args.parser.error(f"COUNT: a whole number of rooms >= 0, got {args.count}")
+    paths = write_rooms(generate(args.count, args.seed, knobs), args.out)
+    print(f"{len(paths)} rooms in {args.out}/ (seed {args.seed}): vnav run {paths[0] if paths else 'ROOM.yaml'}, "
+          f"or vnav study --rooms {args.count} --seed {args.seed} for both strategies over them")
+    return 0
+
+
+def cmd_study(args) -> int:
+    from hybrid.outputs import json_text, write_text
+    from .roomreport import figure_clutter, report
+    from .roomstudy import CONTROLS, run_study
+    from .sweep import SweepInterrupted
+    knobs = knobs_of(args)
+    if args.rooms < 1:
+        args.parser.error(f"--rooms: a whole number of rooms >= 1, got {args.rooms}")
+    controls = args.control or list(CONTROLS)
+    try:
+        study = run_study(args.rooms, args.out, seed=args.seed, knobs=knobs, controls=controls, jobs=args.jobs,
+                          dask=args.dask, resume=args.resume, progress=not args.quiet)
+    except SweepInterrupted as stop:
+        print(f"vnav study: {stop}; their rows are written, vnav study ... --resume makes the others",
+              file=sys.stderr)
+        return 130
+    command = "vnav " + " ".join(args.argv)
+    study["command"] = command
+    folder = Path(args.docs or args.out)
+    (folder / "figures").mkdir(parents=True, exist_ok=True)
+    figure_clutter(study, folder / "figures" / "rooms_clutter.png")
+    figures = {"Share of rooms reached against the number of tall obstacles (95 % intervals)":
+               "figures/rooms_clutter.png"}
+    write_text(Path(args.out) / "rooms.json", json_text(study))
+    write_text(folder / "rooms.md", report(study, command, figures))
+    for control, summary in study["controls"].items():
+        for strategy, s in summary["strategies"].items():
+            low, high = s["interval"]
+            print(f"{control:10s} {strategy:10s} arrived {s['arrived']}/{s['runs']} ({100 * s['rate']:.1f} %, "
+                  f"95 % interval {100 * low:.1f}-{100 * high:.1f} %)")
+    print(f"report: {folder / 'rooms.md'}; rows: {args.out}/runs_<control>.csv")
+    return 0
+
+
+def add_parsers(sub, jobs_type, jobs_help: str) -> None:
+    rooms = sub.add_parser("rooms", help="draw random rooms under the paper's assumptions, to scenario files")
+    rooms.add_argument("count", type=int, help="how many rooms")
+    rooms.add_argument("--out", default="rooms", help="the folder of the scenario files (default rooms)")
+    add_knobs(rooms)
+    rooms.set_defaults(run=cmd_rooms, parser=rooms)
+
+    study = sub.add_parser("study", help="both strategies over random rooms: success rates, paired outcomes, "
+                                         "every failure classified")
+    study.add_argument("--rooms", type=int, required=True, metavar="N", help="how many rooms to draw and run")
+    study.add_argument("--control", nargs="+", choices=("continuous", "100ms"), default=None,
+                       help="continuous control, the paper's 100 ms hold, or both (default both)")
+    study.add_argument("--out", default="out/rooms", help="rooms, row tables, rooms.json, rooms.md (default "
+                                                          "out/rooms)")
+    study.add_argument("--docs", default=None, help="write rooms.md and its figure here instead (--docs docs: "
+                                                    "the committed report)")
+    study.add_argument("--jobs", type=jobs_type, default=None, help=jobs_help)
+    study.add_argument("--dask", metavar="ADDRESS", help="run on a Dask scheduler instead (pip install -e '.[dask]')")
+    study.add_argument("--resume", action="store_true", help="continue an interrupted study of the same --out: "
+                                                             "only the runs its tables lack are made")
+    study.add_argument("--quiet", action="store_true", help="no progress bars")
+    add_knobs(study)
+    study.set_defaults(run=cmd_study, parser=study)

@@ -1,0 +1,131 @@
+"""The report of a rooms study (:mod:`vnav.roomstudy`): Markdown tables and figures, every number read from the
+study's summary, none typed."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from .roomstudy import STRATEGIES, SUMMARISED
+
+
+def _rate(s: dict) -> str:
+    low, high = s["interval"]
+    if not s["runs"]:
+        return "- | -"
+    return f"{100 * s['rate']:.1f} % | {100 * low:.1f}–{100 * high:.1f} %"
+
+
+def _count(outcomes: dict, prefix: str) -> int:
+    return sum(n for name, n in outcomes.items() if name.startswith(prefix))
+
+
+def _number(value) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "-"
+    return f"{value:.3g}"
+
+
+def _each(study: dict):
+    """``(control, strategy, that strategy's summary)`` in the report's order."""
+    for control, summary in study["controls"].items():
+        for strategy in STRATEGIES:
+            yield control, strategy, summary["strategies"][strategy]
+
+
+def success_table(study: dict) -> list[str]:
+    lines = ["| control | strategy | rooms | arrived | rate | 95 % interval | collisions | Remark-1 stops | "
+             "timeouts | other |", "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for control, strategy, s in _each(study):
+        o = s["outcomes"]
+        named = _count(o, "collision") + _count(o, "Remark-1") + _count(o, "timeout")
+        lines.append(f"| {control} | {strategy} | {s['runs']} | {s['arrived']} | {_rate(s)} | "
+                     f"{_count(o, 'collision')} | {_count(o, 'Remark-1')} | {_count(o, 'timeout')} | "
+                     f"{s['runs'] - s['arrived'] - named} |")
+    return lines
+
+
+def paired_table(study: dict) -> list[str]:
+    lines = ["| control | rooms | both arrive | only convex | only dynamical | neither | McNemar p |",
+             "|---|---:|---:|---:|---:|---:|---:|"]
+    for control, summary in study["controls"].items():
+        p = summary["paired"]
+        lines.append(f"| {control} | {p['rooms']} | {p['both']} | {p['only_convex']} | {p['only_dynamical']} | "
+                     f"{p['neither']} | {p['mcnemar_p']:.3g} |")
+    return lines
+
+
+def outcome_table(study: dict) -> list[str]:
+    lines = ["| control | strategy | outcome | runs |", "|---|---|---|---:|"]
+    for control, strategy, s in _each(study):
+        lines += [f"| {control} | {strategy} | {outcome} | {n} |" for outcome, n in s["outcomes"].items()]
+    return lines
+
+
+def difficulty_table(study: dict) -> list[str]:
+    lines = ["| control | strategy | runs that used occlusion avoidance | used collision avoidance | turned the base "
+             "round (heading range > 180°) |", "|---|---|---:|---:|---:|"]
+    for control, strategy, s in _each(study):
+        lines.append(f"| {control} | {strategy} | {100 * s['needed_oa']:.0f} % | {100 * s['needed_ca']:.0f} % | "
+                     f"{100 * s['turned_round']:.0f} % |")
+    return lines
+
+
+def metrics_table(study: dict) -> list[str]:
+    controls = list(study["controls"])
+    head = " | ".join(f"{c} {s}" for c in controls for s in STRATEGIES)
+    lines = [f"| metric (median, 10th–90th percentile) | {head} |", "|---|" + "---|" * (2 * len(controls))]
+    for key, label in SUMMARISED.items():
+        cells = []
+        for control in controls:
+            for strategy in STRATEGIES:
+                m = study["controls"][control]["strategies"][strategy]["metrics"][key]
+                cells.append("-" if m is None else f"{_number(m['median'])} ({_number(m['p10'])}–{_number(m['p90'])})")
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def figure_clutter(study: dict, path) -> Path:
+    """Success rate (with its 95 % interval) against the number of tall obstacles, per strategy and control."""
+    import matplotlib.pyplot as plt
+    from .plots import _finish
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    for control, summary in study["controls"].items():
+        for k, strategy in enumerate(STRATEGIES):
+            groups = summary["strategies"][strategy]["by_tall_obstacles"]
+            xs = [int(t) + (k - 0.5) * 0.1 + (0.03 if control != "continuous" else 0) for t in groups]
+            rates = [g["arrived"] / g["runs"] if g["runs"] else math.nan for g in groups.values()]
+            low = [r - g["interval"][0] for r, g in zip(rates, groups.values())]
+            high = [g["interval"][1] - r for r, g in zip(rates, groups.values())]
+            ax.errorbar(xs, rates, yerr=[low, high], marker="o" if strategy == "convex" else "s", capsize=3,
+                        ls="-" if control == "continuous" else "--", label=f"{strategy}, {control}")
+    ax.set_xlabel("tall obstacles in the room (they can hide the landmark)")
+    ax.set_ylabel("share of rooms reached")
+    ax.set_ylim(0, 1.05)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    return _finish(fig, path)
+
+
+def report(study: dict, command: str, figures: dict) -> str:
+    """The study as Markdown; ``figures`` maps a caption to a figure's path relative to the report."""
+    knobs = ", ".join(f"`{k}={v}`" for k, v in study["knobs"].items())
+    lines = ["# Random rooms", "",
+             f"Made by `{command}`: {study['count']} rooms drawn with seed {study['seed']} "
+             f"(`vnav rooms`; knobs {knobs}), each run with both strategies and the models' gains.", "",
+             "## Success", "", *success_table(study), "",
+             "The interval is Wilson's score interval. A run succeeds when it arrives (every feature within "
+             "`goal_px` of its goal) with no collision and the landmark never hidden.", "",
+             "## The same rooms, both strategies", "", *paired_table(study), "",
+             "McNemar's exact test on the rooms only one strategy reaches: a small p says the strategies differ "
+             "in which rooms they get through, not by chance.", "",
+             "## Every failure", "", *outcome_table(study), "",
+             "A Remark-1 stop (`occlusion_unavoidable`) in a room the other strategy reached is avoidable: "
+             "the stop is the controller's, not the room's. Where neither strategy gets through, nothing here "
+             "proves the occlusion unavoidable.", "",
+             "## How hard the rooms are", "", *difficulty_table(study), "",
+             "## Metrics", "", *metrics_table(study), "",
+             "Time to goal and path length over the runs that arrived, the others over every run.", ""]
+    for caption, path in figures.items():
+        lines += [f"![{caption}]({path})", "", f"*{caption}*", ""]
+    return "\n".join(lines)

@@ -1,0 +1,144 @@
+"""Both strategies over random rooms (``vnav study --rooms N``): success rates with confidence intervals,
+outcomes paired by room, every failure classified, and the figures and report that show them.
+
+The rooms are :mod:`vnav.rooms`'; the runs go through :func:`vnav.sweep.sweep` (all local cores, or a Dask
+cluster), one table per control (continuous, the paper's 100 ms hold), each row streamed to
+``OUT/runs_<control>.csv`` as its run ends, so an interrupted study ``--resume``s with no run lost or made
+twice.  Everything the report says is computed here from those tables.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from .rooms import Knobs, generate, write_rooms
+
+STRATEGIES = ("convex", "dynamical")
+#: the controls of the study: name -> hold period (None: continuous control)
+CONTROLS = {"continuous": None, "100ms": 0.1}
+#: outcome of a run that did not arrive, by its status (``classify`` refines Remark-1 stops)
+FAILURES = {"collision": "collision", "occlusion_unavoidable": "Remark-1 stop", "timeout": "timeout",
+            "error": "engine error", "zeno": "chattering (Zeno)"}
+#: metrics summarised over the runs (median and the 10th-90th percentiles)
+SUMMARISED = {"t_final_s": "time to goal (s)", "path_length_m": "path length (m)",
+              "min_clearance_m": "minimum clearance (m)", "peak_linear_acceleration": "peak dv/dt (m/s²)",
+              "peak_angular_acceleration": "peak dω/dt (rad/s²)", "max_control_jump": "largest jump of q̇",
+              "manoeuvres": "reversals of v", "heading_range_deg": "range of the heading (deg)"}
+
+
+def wilson(successes: int, runs: int) -> tuple[float, float]:
+    """The 95 % Wilson score interval of a success rate (scipy's ``binomtest``), (nan, nan) for no runs."""
+    if runs == 0:
+        return math.nan, math.nan
+    from scipy.stats import binomtest
+    interval = binomtest(successes, runs).proportion_ci(0.95, method="wilson")
+    return float(interval.low), float(interval.high)
+
+
+def mcnemar(only_a: int, only_b: int) -> float:
+    """Exact two-sided McNemar p-value of paired outcomes: are the rooms only one strategy gets through
+    equally likely to be either's?  1.0 when no room separates them."""
+    if only_a + only_b == 0:
+        return 1.0
+    from scipy.stats import binomtest
+    return float(binomtest(only_a, only_a + only_b, 0.5).pvalue)
+
+
+def classify(row: dict, other: dict | None) -> str:
+    """What a run's outcome was: ``arrived``, or why it did not.  A Remark-1 stop in a room the other
+    strategy got through is *avoidable* (a weakness of this controller, not of the room); one where both
+    stopped or failed is *not shown avoidable* — no proof that it is unavoidable, which would take a search
+    over every path that keeps the landmark in view."""
+    if row["success"]:
+        return "arrived"
+    what = FAILURES.get(row["status"], row["status"])
+    if row["status"] == "occlusion_unavoidable":
+        avoided = other is not None and other["success"]
+        return f"{what}, avoidable (the other strategy arrived)" if avoided else f"{what}, not shown avoidable"
+    if row["status"] == "arrived":   # arrived, but through an obstacle or with the landmark hidden on the way
+        return "arrived with a collision or an occlusion"
+    return what
+
+
+def _by_room(rows) -> dict:
+    """``{(scenario, strategy): row}``."""
+    return {(row["scenario"], row["strategy"]): row for row in rows}
+
+
+def summarise(rows: list[dict], rooms: dict) -> dict:
+    """The study's numbers for one control: per strategy the success rate and its interval, the outcomes,
+    the share of runs that needed each avoidance, the metrics' distributions and success by clutter; the
+    outcomes paired by room; ``rooms`` maps each room's name to its number of tall obstacles."""
+    table = _by_room(rows)
+    names = sorted(rooms)
+    result = {"rooms": len(names), "strategies": {}, "paired": {}}
+    for strategy in STRATEGIES:
+        runs = [table[(name, strategy)] for name in names if (name, strategy) in table]
+        other = "dynamical" if strategy == "convex" else "convex"
+        wins = sum(bool(r["success"]) for r in runs)
+        low, high = wilson(wins, len(runs))
+        outcomes = Counter(classify(r, table.get((r["scenario"], other))) for r in runs)
+        arrived = [r for r in runs if r["success"]]
+        metrics = {}
+        for key in SUMMARISED:
+            values = np.array([r[key] for r in (arrived if key in ("t_final_s", "path_length_m") else runs)
+                               if r.get(key) is not None], dtype=float)
+            metrics[key] = (None if not len(values) else
+                            dict(zip(("p10", "median", "p90"), map(float, np.percentile(values, [10, 50, 90])))))
+        by_clutter = {}
+        for tall in sorted(set(rooms.values())):
+            group = [r for r in runs if rooms[r["scenario"]] == tall]
+            k = sum(bool(r["success"]) for r in group)
+            by_clutter[tall] = {"runs": len(group), "arrived": k, "interval": wilson(k, len(group))}
+        result["strategies"][strategy] = {
+            "runs": len(runs), "arrived": wins, "rate": wins / len(runs) if runs else math.nan,
+            "interval": (low, high), "outcomes": dict(outcomes.most_common()),
+            "needed_oa": _share(runs, lambda r: (r.get("time_in_oa_s") or 0) + (r.get("time_in_blend_s") or 0) > 0),
+            "needed_ca": _share(runs, lambda r: (r.get("time_in_ca_s") or 0) > 0),
+            "turned_round": _share(runs, lambda r: (r.get("heading_range_deg") or 0) > 180),
+            "metrics": metrics, "by_tall_obstacles": by_clutter,
+            "wall_s": float(sum(r.get("wall_s") or 0.0 for r in runs))}
+    pairs = [(table[(n, "convex")]["success"], table[(n, "dynamical")]["success"]) for n in names
+             if (n, "convex") in table and (n, "dynamical") in table]
+    both, neither = sum(a and b for a, b in pairs), sum(not a and not b for a, b in pairs)
+    only_convex, only_dynamical = sum(a and not b for a, b in pairs), sum(b and not a for a, b in pairs)
+    result["paired"] = {"rooms": len(pairs), "both": both, "neither": neither, "only_convex": only_convex,
+                        "only_dynamical": only_dynamical, "mcnemar_p": mcnemar(only_convex, only_dynamical)}
+    return result
+
+
+def _share(runs, test) -> float:
+    return sum(1 for r in runs if test(r)) / len(runs) if runs else math.nan
+
+
+def room_clutter(paths) -> dict:
+    """Each room's number of tall obstacles (those that can hide the landmark), by its name."""
+    from .scenario import load_scenario
+    clutter = {}
+    for path in paths:
+        scene = load_scenario(path)
+        lowest = float(np.min(scene.landmark.points()[:, 2]))
+        clutter[scene.name] = sum(1 for ob in scene.obstacles if ob.height >= lowest)
+    return clutter
+
+
+def run_study(count: int, out, *, seed: int = 0, knobs: Knobs = Knobs(), controls=tuple(CONTROLS),
+              jobs: int | None = None, dask: str | None = None, resume: bool = False, progress: bool = True) -> dict:
+    """Draw ``count`` rooms into ``out/rooms``, run both strategies in each under each of ``controls``
+    (rows streamed to ``out/runs_<control>.csv``) and return the summaries, by control."""
+    from .sweep import sweep
+    out = Path(out)
+    paths = write_rooms(generate(count, seed, knobs), out / "rooms")
+    clutter = room_clutter(paths)
+    summaries = {}
+    for control in controls:
+        rows = sweep([str(p) for p in paths], list(STRATEGIES), {}, sampled=CONTROLS[control], jobs=jobs,
+                     dask=dask, progress=progress, desc=f"rooms, {control}", out=out / f"runs_{control}.csv",
+                     resume=resume)
+        summaries[control] = summarise(rows, clutter)
+    return {"count": count, "seed": seed, "knobs": {k: list(v) if isinstance(v, tuple) else v
+                                                    for k, v in vars(knobs).items()}, "controls": summaries}
