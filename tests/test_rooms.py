@@ -44,6 +44,8 @@ def test_every_room_meets_the_papers_assumptions():
         candidates = occlusion_candidates(Y, z, [(o.x, o.y, o.radius, o.height) for o in obs], position, phi,
                                           scene.camera.y_max, lowest)
         assert not any(c.occluded for c in candidates)
+        # no tall obstacle within 1 px of the features in the image (Remark 1 stops at 0.5 px)
+        assert all(c.d_occ * scene.camera.focal_px > 1.0 for c in candidates if c.source >= 0)
 
 
 def test_the_default_rooms_put_obstacles_in_the_way_of_both_kinds():

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from .roomstudy import STRATEGIES, SUMMARISED
+from .roomstudy import STATUS_FACTS, STRATEGIES, SUMMARISED
 
 
 def _rate(s: dict) -> str:
@@ -59,6 +59,16 @@ def outcome_table(study: dict) -> list[str]:
     lines = ["| control | strategy | outcome | runs |", "|---|---|---|---:|"]
     for control, strategy, s in _each(study):
         lines += [f"| {control} | {strategy} | {outcome} | {n} |" for outcome, n in s["outcomes"].items()]
+    return lines
+
+
+def status_table(study: dict) -> list[str]:
+    lines = ["| control | strategy | status | runs | ended at (s) | top speed (m/s) | nearest obstacle (m) | "
+             "time in ca (s) | time in oa (s) |", "|---|---|---|---:|---:|---:|---:|---:|---:|"]
+    for control, strategy, s in _each(study):
+        for status, g in s["by_status"].items():
+            facts = " | ".join(_number(g[key]) for key in STATUS_FACTS)
+            lines.append(f"| {control} | {strategy} | {status} | {g['runs']} | {facts} |")
     return lines
 
 
@@ -123,6 +133,7 @@ def report(study: dict, command: str, figures: dict) -> str:
              "A Remark-1 stop (`occlusion_unavoidable`) in a room the other strategy reached is avoidable: "
              "the stop is the controller's, not the room's. Where neither strategy gets through, nothing here "
              "proves the occlusion unavoidable.", "",
+             "The runs of each outcome, by their medians:", "", *status_table(study), "",
              "## How hard the rooms are", "", *difficulty_table(study), "",
              "## Metrics", "", *metrics_table(study), "",
              "Time to goal and path length over the runs that arrived, the others over every run.", ""]

@@ -7,7 +7,7 @@ whose centres lie within ``lateral_m`` of the line from the start to the goal, e
 landmark and stop the base) with probability ``tall`` or low (it only stops the base).  A draw is kept when
 the scenario loader accepts it with no warning and it meets the assumptions of section 2.5.1 and 4:
 obstacles more than 2 d+ apart, the start outside every ξ+, the goal pose outside every ξ+, the landmark
-entirely in view and hidden by nothing at the start.  Each room is written as ordinary scenario YAML, so it
+entirely in view and hidden by nothing at the start, not even within START_OCCLUSION_PX of it.  Each room is written as ordinary scenario YAML, so it
 reruns, plots and sweeps alone (``vnav run rooms/room_0_0007.yaml``).
 """
 
@@ -29,6 +29,10 @@ from .scenario import Envelopes
 #: the landmark and goal of every room: the paper's square target seen head-on from 2 m (section 4)
 LANDMARK = {"height": 0.4, "size": 0.5}
 GOAL_DISTANCE = 2.0
+#: the nearest a tall obstacle may be to the features in the image at the start (px): twice the models'
+#: lost_px, below which Remark 1 stops the robot, so that no run stops before it has moved (in a first study
+#: without this rule 3 rooms of 100 stopped at t = 0, an obstacle's border 0.01-0.46 px from the features)
+START_OCCLUSION_PX = 1.0
 #: draws tried for one room before the knobs are said to leave no room
 ATTEMPTS = 2000
 
@@ -166,7 +170,24 @@ def _rejection(text: str, source: str):
     for ob in scenario.obstacles:
         if math.hypot(x - ob.x, y - ob.y) - ob.radius - body <= d_plus:
             return "the start inside an obstacle's ξ+"
+    if _nearest_occluder_px(scenario) <= START_OCCLUSION_PX:
+        return f"an obstacle within {START_OCCLUSION_PX:g} px of the features at the start"
     return None
+
+
+def _nearest_occluder_px(scenario) -> float:
+    """``d_occ`` (px) of the tall obstacle nearest to the features in the image at the start (inf: none in the
+    image)."""
+    from .camera import project
+    from .robot import camera_pose
+    from .sensors import occlusion_candidates
+    position, phi = camera_pose(np.array(scenario.start), scenario.geometry)
+    _, Y, z = project(scenario.landmark.points(), position, phi, scenario.geometry.camera_height)
+    lowest = float(np.min(scenario.landmark.points()[:, 2]))
+    obstacles = [(ob.x, ob.y, ob.radius, ob.height) for ob in scenario.obstacles]
+    found = [c.d_occ for c in occlusion_candidates(Y, z, obstacles, position, phi, scenario.camera.y_max, lowest)
+             if c.source >= 0]
+    return min(found, default=math.inf) * scenario.camera.focal_px
 
 
 def generate(count: int, seed: int = 0, knobs: Knobs = Knobs()) -> list[tuple[str, str]]:

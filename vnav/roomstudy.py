@@ -30,6 +30,11 @@ SUMMARISED = {"t_final_s": "time to goal (s)", "path_length_m": "path length (m)
               "manoeuvres": "reversals of v", "heading_range_deg": "range of the heading (deg)"}
 
 
+#: what the report shows of the runs of one outcome (their medians): when it ended, how fast the robot went,
+#: how near it came to an obstacle
+STATUS_FACTS = ("t_final_s", "max_speed", "min_clearance_m", "time_in_ca_s", "time_in_oa_s")
+
+
 def wilson(successes: int, runs: int) -> tuple[float, float]:
     """The 95 % Wilson score interval of a success rate (scipy's ``binomtest``), (nan, nan) for no runs."""
     if runs == 0:
@@ -94,13 +99,17 @@ def summarise(rows: list[dict], rooms: dict) -> dict:
             group = [r for r in runs if rooms[r["scenario"]] == tall]
             k = sum(bool(r["success"]) for r in group)
             by_clutter[tall] = {"runs": len(group), "arrived": k, "interval": wilson(k, len(group))}
+        by_status = {}
+        for status in sorted({r["status"] for r in runs}):
+            group = [r for r in runs if r["status"] == status]
+            by_status[status] = {"runs": len(group), **{key: _median(group, key) for key in STATUS_FACTS}}
         result["strategies"][strategy] = {
             "runs": len(runs), "arrived": wins, "rate": wins / len(runs) if runs else math.nan,
             "interval": (low, high), "outcomes": dict(outcomes.most_common()),
             "needed_oa": _share(runs, lambda r: (r.get("time_in_oa_s") or 0) + (r.get("time_in_blend_s") or 0) > 0),
             "needed_ca": _share(runs, lambda r: (r.get("time_in_ca_s") or 0) > 0),
             "turned_round": _share(runs, lambda r: (r.get("heading_range_deg") or 0) > 180),
-            "metrics": metrics, "by_tall_obstacles": by_clutter,
+            "metrics": metrics, "by_tall_obstacles": by_clutter, "by_status": by_status,
             "wall_s": float(sum(r.get("wall_s") or 0.0 for r in runs))}
     pairs = [(table[(n, "convex")]["success"], table[(n, "dynamical")]["success"]) for n in names
              if (n, "convex") in table and (n, "dynamical") in table]
@@ -109,6 +118,11 @@ def summarise(rows: list[dict], rooms: dict) -> dict:
     result["paired"] = {"rooms": len(pairs), "both": both, "neither": neither, "only_convex": only_convex,
                         "only_dynamical": only_dynamical, "mcnemar_p": mcnemar(only_convex, only_dynamical)}
     return result
+
+
+def _median(rows, key):
+    values = [r[key] for r in rows if r.get(key) is not None]
+    return float(np.median(values)) if values else None
 
 
 def _share(runs, test) -> float:
