@@ -139,6 +139,17 @@ def test_the_summary_pairs_rooms_and_counts_outcomes():
     assert convex["by_tall_obstacles"][1] == {"runs": 2, "arrived": 0, "interval": wilson(0, 2)}
 
 
+def test_the_failures_drawn_are_one_room_of_each_kind_first_the_collisions():
+    from vnav.roomreport import representative_failures
+    rows = [_row("r2", "dynamical", False, "collision"), _row("r1", "dynamical", False, "collision"),
+            _row("r1", "convex", False, "occlusion_unavoidable"), _row("r3", "convex", False, "occlusion_unavoidable"),
+            _row("r4", "dynamical", False, "timeout"), _row("r5", "convex", True)]
+    assert representative_failures(rows) == [("r1", "dynamical", "collision"),
+                                             ("r3", "convex", "occlusion_unavoidable"),
+                                             ("r4", "dynamical", "timeout")]
+    assert representative_failures([_row("r5", "convex", True)]) == []
+
+
 def test_vnav_study_runs_both_strategies_in_each_room_and_resumes(tmp_path):
     """Two short rooms (20 s: most runs time out), continuous control: a row per room and strategy, the
     report's tables; run again with --resume, nothing is made again and the tables are the same."""
@@ -149,7 +160,11 @@ def test_vnav_study_runs_both_strategies_in_each_room_and_resumes(tmp_path):
     assert len(table.strip().splitlines()) == 1 + 4
     report = (tmp_path / "rooms.md").read_text()
     assert "| continuous | convex | 2 |" in report and "McNemar" in report
+    # the command that makes it again, not where it was written
+    assert "`vnav study --rooms 2 --seed 0 --control continuous --obstacles 1 --room-t-end 20`" in report
     assert (tmp_path / "figures" / "rooms_clutter.png").exists()
+    drawn = sorted(p.name for p in (tmp_path / "figures").glob("*_compare.png"))   # a failing room, redrawn
+    assert drawn and all(f"figures/{name}" in report for name in drawn)
     assert main(args + ["--resume"]) == 0
     again = (tmp_path / "runs_continuous.csv").read_text()
     assert again == table   # the rows read back, none made again: even their wall times are the ones written

@@ -470,9 +470,7 @@ def _show_warning(message, category, filename, lineno, file=None, line=None, _de
 
 
 def main(argv=None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
-    args.argv = argv   # as typed, for the command a report quotes
     with warnings.catch_warnings(), terminate_as_interrupt():
         warnings.simplefilter("default")
         warnings.showwarning = _show_warning

@@ -67,9 +67,22 @@ def cmd_rooms(args) -> int:
     return 0
 
 
+def study_command(rooms: int, seed: int, controls, knobs: Knobs) -> str:
+    """The command that makes this study again, wherever its files go: the rooms, the seed, the controls and
+    the knobs that are not the defaults (not --out, --docs, --jobs: they change where, not what)."""
+    defaults = Knobs()
+    parts = [f"vnav study --rooms {rooms}", f"--seed {seed}", "--control " + " ".join(controls)]
+    for option, (field, nargs, _) in KNOB_OPTIONS.items():
+        value = getattr(knobs, field)
+        if value != getattr(defaults, field):
+            parts.append(f"{option} {' '.join(f'{v:g}' for v in value) if nargs else f'{value:g}'}")
+    return " ".join(parts)
+
+
 def cmd_study(args) -> int:
     from hybrid.outputs import json_text, write_text
-    from .roomreport import figure_clutter, report
+    from .roomreport import failure_figures, figure_clutter, report
+    from .rowlog import read_rows
     from .roomstudy import CONTROLS, run_study
     from .sweep import SweepInterrupted
     knobs = knobs_of(args)
@@ -83,13 +96,16 @@ def cmd_study(args) -> int:
         print(f"vnav study: {stop}; their rows are written, vnav study ... --resume makes the others",
               file=sys.stderr)
         return 130
-    command = "vnav " + " ".join(args.argv)
+    command = study_command(args.rooms, args.seed, controls, knobs)
     study["command"] = command
     folder = Path(args.docs or args.out)
     (folder / "figures").mkdir(parents=True, exist_ok=True)
     figure_clutter(study, folder / "figures" / "rooms_clutter.png")
     figures = {"Share of rooms reached against the number of tall obstacles (95 % intervals)":
                "figures/rooms_clutter.png"}
+    first = controls[0]   # failures drawn from the first control's runs
+    figures.update(failure_figures(read_rows(Path(args.out) / f"runs_{first}.csv"), Path(args.out) / "rooms",
+                                   folder, CONTROLS[first]))
     write_text(Path(args.out) / "rooms.json", json_text(study))
     write_text(folder / "rooms.md", report(study, command, figures))
     for control, summary in study["controls"].items():

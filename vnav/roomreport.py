@@ -117,6 +117,42 @@ def figure_clutter(study: dict, path) -> Path:
     return _finish(fig, path)
 
 
+#: the failures a report draws (at most one room each), in this order: which outcome, of which strategy
+SHOWN_FAILURES = (("collision", "dynamical"), ("collision", "convex"), ("occlusion_unavoidable", "convex"),
+                  ("occlusion_unavoidable", "dynamical"), ("timeout", "convex"), ("timeout", "dynamical"))
+
+
+def representative_failures(rows: list[dict], limit: int = 3) -> list[tuple[str, str, str]]:
+    """Up to ``limit`` rooms to draw, ``(room, strategy, status)``: the first room (in the rooms' order) of
+    each kind of failure of :data:`SHOWN_FAILURES`, each room once."""
+    chosen, rooms = [], set()
+    for status, strategy in SHOWN_FAILURES:
+        for row in sorted(rows, key=lambda r: r["scenario"]):
+            if row["strategy"] == strategy and row["status"] == status and row["scenario"] not in rooms:
+                chosen.append((row["scenario"], strategy, status))
+                rooms.add(row["scenario"])
+                break
+        if len(chosen) == limit:
+            break
+    return chosen
+
+
+def failure_figures(rows: list[dict], rooms_folder, folder, sampled=None) -> dict:
+    """Both strategies in each of :func:`representative_failures`' rooms, a comparison figure each (the runs
+    made again here, as the study made them); ``{caption: path relative to folder}``."""
+    from .plots import figure_compare
+    from .runner import run
+    from .scenario import load_scenario
+    figures = {}
+    for room, strategy, status in representative_failures(rows):
+        scene = load_scenario(Path(rooms_folder) / f"{room}.yaml")
+        traces = {name: run(scene, name, sampled=sampled)[1] for name in STRATEGIES}
+        name = f"figures/{room}_compare.png"
+        figure_compare(scene, traces, Path(folder) / name)
+        figures[f"{room}: {strategy} ends in {status}; both strategies in the same room"] = name
+    return figures
+
+
 def report(study: dict, command: str, figures: dict) -> str:
     """The study as Markdown; ``figures`` maps a caption to a figure's path relative to the report."""
     knobs = ", ".join(f"`{k}={v}`" for k, v in study["knobs"].items())
