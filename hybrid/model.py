@@ -433,6 +433,23 @@ class Automaton:
                     grew = True
         return steady
 
+    def expression_names(self) -> frozenset:
+        """Every name the model's functions read, as far as they say: the free names of its expressions and
+        what its Python functions declare (``reads = (...)``); a Python function that declares nothing adds
+        nothing, so a parameter missing here may still be read by one."""
+        functions = list(self.signals.values())
+        for mode in self.modes.values():
+            functions += list(mode.flow.values()) if isinstance(mode.flow, Mapping) else [mode.flow]
+            functions += [mode.invariant, *mode.outputs.values()]
+        for tr in self.transitions:
+            functions += [tr.guard, tr.when]
+            functions += list(tr.reset.values()) if isinstance(tr.reset, Mapping) else [tr.reset]
+        found = {tr.period for tr in self.transitions if isinstance(tr.period, str)}
+        for function in functions:
+            if function is not None:
+                found |= names_read(function)
+        return frozenset(found)
+
     @property
     def graph(self):
         """The mode graph, a :class:`networkx.MultiDiGraph` (made on first use: networkx is imported only by the

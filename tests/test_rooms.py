@@ -12,6 +12,7 @@ from vnav.rooms import Knobs, generate
 from vnav.roomstudy import classify, mcnemar, summarise, wilson
 from vnav.scenario import load_scenario
 from vnav.sensors import occlusion_candidates
+from conftest import ROOT
 
 
 def rooms(count=25, seed=7, knobs=Knobs()):
@@ -168,3 +169,36 @@ def test_vnav_study_runs_both_strategies_in_each_room_and_resumes(tmp_path):
     assert main(args + ["--resume"]) == 0
     again = (tmp_path / "runs_continuous.csv").read_text()
     assert again == table   # the rows read back, none made again: even their wall times are the ones written
+
+
+def test_vnav_model_reads_lists_every_parameter_its_code_subscripts():
+    """vnav.model.READS, with the models' expressions, is what a run depends on: every parameter name the
+    code of vnav.model and vnav.system reads by subscript is in it, and the τ of eq (26) are not."""
+    import re
+    from vnav.model import READS
+    from vnav.runner import load, strategy_model
+    params = set(load(strategy_model("dynamical")).params)
+    source = "".join((ROOT / "vnav" / name).read_text() for name in ("model.py", "system.py"))
+    subscripted = set(re.findall(r"""\[["']([A-Za-z_]\w*)["']\]""", source)) & params
+    assert subscripted - {"tau_vs", "tau_oa", "tau_ca"} <= READS
+    assert not READS & {"tau_vs", "tau_oa", "tau_ca"}
+    assert READS <= params
+
+
+def test_a_sweep_of_a_parameter_nothing_reads_warns_and_its_runs_are_alike(capsys):
+    """`vnav sweep ... --strategy convex dynamical --set tau_ca=2,3` gave identical convex rows with no word:
+    convex combination declares tau_ca and never reads it.  Now a warning says so before the runs, and the
+    rows show it is true; dynamical sequencing, which reads it, gets no warning."""
+    free = str(ROOT / "tests" / "scenarios" / "free.yaml")
+    assert main(["sweep", free, "--strategy", "convex", "dynamical", "--set", "tau_ca=2,6", "--t-end", "3",
+                 "--quiet", "--jobs", "1"]) == 0
+    err = capsys.readouterr().err
+    assert "--set tau_ca: vnav_convex declares it but nothing of the convex strategy reads it" in err
+    assert "dynamical strategy" not in err
+    assert main(["sweep", free, "--strategy", "convex", "--set", "lambda_vs=0.05,0.2", "--t-end", "3", "--quiet",
+                 "--jobs", "1"]) == 0
+    assert "reads it" not in capsys.readouterr().err
+    from vnav.sweep import SweepWarning, sweep, untimed
+    with pytest.warns(SweepWarning, match="tau_ca"):
+        a, b = untimed(sweep([free], ["convex"], {"tau_ca": [2.0, 6.0]}, t_end=3, jobs=1, progress=False))
+    assert a.pop("tau_ca") != b.pop("tau_ca") and a == b   # what the warning said: the same run twice

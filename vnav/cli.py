@@ -463,7 +463,8 @@ def _show_warning(message, category, filename, lineno, file=None, line=None, _de
     in the YAML); any other warning as Python shows it."""
     from hybrid import ModelWarning
     from .scenario import ScenarioWarning
-    if issubclass(category, (ScenarioWarning, ModelWarning)):
+    from .sweep import SweepWarning
+    if issubclass(category, (ScenarioWarning, ModelWarning, SweepWarning)):
         print(f"warning: {message}", file=sys.stderr if file is None else file)
     else:
         _default(message, category, filename, lineno, file, line)

@@ -24,6 +24,16 @@ from hybrid.compiled import Point, takes_points
 
 from .system import Context, Snapshot
 
+#: the parameters the functions of this module read, through the run's Context (vnav.system) or by name: with
+#: the names the models' expressions read (hybrid.Automaton.expression_names) they are what a run depends on,
+#: so that a sweep of any other parameter, which changes no run, is said to do nothing (tests/test_rooms.py
+#: checks this list against the code's own subscripts)
+READS = frozenset({
+    "Dx", "Cx", "Cy", "camera_height", "body_radius", "focal_px", "width_px", "landmark", "s_star", "z_star",
+    "obstacles", "D_minus", "D_0", "D_plus", "d_minus", "d_0", "d_plus", "lambda_vs", "lambda_oa", "lambda_ca",
+    "beta_oa", "beta_ca", "k_coll", "v_r", "damping_oa", "sonar", "sonar_noise", "seed", "eps_bord_px",
+    "sonar_margin_m", "retarget_px", "retarget_m", "sonar_period"})
+
 #: where the run's Context is kept in ``Namespace.cache``
 CONTEXT_KEY = "vnav.context"
 

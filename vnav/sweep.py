@@ -122,6 +122,7 @@ def check(scenarios, strategies, values: dict) -> dict:
         for value in options:
             check_values({name: value})
     models = {strategy: load(strategy_model(strategy)) for strategy in strategies}
+    _warn_unread(values, models)
     for strategy, model in models.items():
         try:
             check_params(values, model, strategy_model(strategy))
@@ -133,6 +134,24 @@ def check(scenarios, strategies, values: dict) -> dict:
                     if others else "")
             raise ValueError(f"{exc}{hint}") from None
     return names
+
+
+class SweepWarning(UserWarning):
+    """A sweep that will not do what it seems to: a parameter that changes none of a strategy's runs."""
+
+
+def _warn_unread(values: dict, models: dict) -> None:
+    """Warn, before any run, of each swept parameter of a strategy's model that nothing of that strategy reads
+    (neither an expression of its model nor a function of vnav.model): its values give identical runs (convex
+    combination declares the τ of eq 26, which only dynamical sequencing reads)."""
+    from .model import READS
+    for strategy, model in models.items():
+        unread = sorted(name for name, options in values.items() if name in model.params and len(options) > 1
+                        and name not in READS and name not in model.expression_names())
+        for name in unread:
+            warnings.warn(f"--set {name}: {model.name} declares it but nothing of the {strategy} strategy reads "
+                          f"it: its {len(values[name])} values give the same {strategy} runs", SweepWarning,
+                          stacklevel=3)
 
 
 def _key(scenario) -> str:

@@ -48,6 +48,8 @@ DEFAULT_GAINS = {
     "beta_oa": 0.02, "beta_ca": 0.006, "k_coll": 0.4, "v_r": 0.25,
     "damping_oa": 0.0,
 }
+#: the switching dynamics' rates of eq (26): the dynamical models' expressions read them, no function here does
+SWITCHING_RATES = frozenset({"tau_vs", "tau_oa", "tau_ca"})
 #: gains that may be 0 (no secondary task, no damping); every other gain must be positive (λ, τ > 0, eq 26;
 #: k > 0, eq 10; v_r > 0, so that v never vanishes on ξ0)
 NON_NEGATIVE_GAINS = {"beta_oa", "beta_ca", "damping_oa"}
@@ -111,7 +113,7 @@ class Context:
         L_star_pinv = np.linalg.pinv(L_star)
         return cls(geometry, camera, points, s_star, z_star, L_star_pinv, obstacles,
                    float(np.min(points[:, 2])), (p["D_minus"] / f, p["D_0"] / f, p["D_plus"] / f),
-                   (p["d_minus"], p["d_0"], p["d_plus"]), {k: float(p[k]) for k in DEFAULT_GAINS},
+                   (p["d_minus"], p["d_0"], p["d_plus"]), {k: float(p[k]) for k in DEFAULT_GAINS if k not in SWITCHING_RATES},
                    bool(p["sonar"]), noise, p["eps_bord_px"] / f, float(p["sonar_margin_m"]),
                    tuple(map(tuple, points.tolist())), tuple(map(tuple, L_star_pinv.tolist())),
                    kernels.pairs(L_star_pinv.tolist()), tuple(s_star.tolist()))
