@@ -174,7 +174,7 @@ def plot_trajectory(ax, scenario, run, title=None):
 
 
 def figure_run(scenario, run, strategy, path=None, time_window=None):
-    """Trajectory, risks / active controller, v, and ω, ϖ (deg/s) of one run (a trace or :class:`RunSamples`).
+    """Trajectory, risks / active controller, v, and ω, ϖ (rad/s, as the comparison figure and the metrics) of one run (a trace or :class:`RunSamples`).
 
     ``time_window``: ``(t0, t1)`` in s, the part of the run the time plots show (the trajectory is always
     the whole run); the whole run when omitted."""
@@ -202,9 +202,9 @@ def figure_run(scenario, run, strategy, path=None, time_window=None):
     ax_v.plot(grid, controls[:, 0], color="k")
     ax_v.set_ylabel("v [m/s]")
     ax_w = fig.add_subplot(2, 2, 4)
-    ax_w.plot(grid, np.degrees(controls[:, 1]), label="ω")
-    ax_w.plot(grid, np.degrees(controls[:, 2]), label="ϖ (pan)")
-    ax_w.set_ylabel("[deg/s]")
+    ax_w.plot(grid, controls[:, 1], label="ω")
+    ax_w.plot(grid, controls[:, 2], label="ϖ (pan)")
+    ax_w.set_ylabel("[rad/s]")
     ax_w.legend(fontsize=7)
     for ax in (ax_mu, ax_v, ax_w):
         _mark_switches(ax, samples)

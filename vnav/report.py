@@ -651,7 +651,7 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
               "combination) on one span of time and one scale of values for both strategies; the shaded bands are "
               "dynamical sequencing's occlusion avoidance (green) and collision avoidance (red), the dotted lines "
               "the switches of the control law. Below each comparison, each run alone (risk weights or the active "
-              "controller, v, and ω, ϖ in deg/s).", ""]
+              "controller, v, and ω, ϖ in rad/s, as in the comparisons).", ""]
     for name in scenarios:
         lines += [f"### {name}", "", f"![{name}: both strategies]({figures}/{name}_compare.png)", ""]
         for st in STRATEGIES:
