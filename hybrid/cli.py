@@ -141,13 +141,19 @@ def cmd_simulate(args) -> int:
     model = _load(args.model, args.allow_module)
     params, initial = split_assignments(model, args.set or [])
     check_outputs(args, SIMULATE_OUTPUTS)
+    signals = [name for name in (args.signals or "").split(",") if name]
+    if signals and not args.csv:
+        args.parser.error("--signals adds columns to --csv OUT: give it")
+    if model.unknown_signals(signals):
+        args.parser.error(f"--signals: {model.unknown_signals(signals)}")
     try:
         trace = simulate(model, args.t_end, params=params, initial=initial, method=args.method, rtol=args.rtol,
                          atol=args.atol, max_step=args.max_step, dt_out=args.dt_out, progress=args.progress,
                          guard_samples=args.guard_samples, guard_spacing=args.guard_spacing, max_steps=args.max_steps, max_events=args.max_events)
     except Interrupted as stopped:   # Ctrl-C: the outputs of the run up to it are written all the same
         trace = stopped.trace
-    writers = {"--json": trace.to_json, "--csv": trace.to_csv, "--npz": trace.to_npz, "--plot": trace.plot}
+    writers = {"--json": trace.to_json, "--csv": lambda path: trace.to_csv(path, signals), "--npz": trace.to_npz,
+               "--plot": trace.plot}
     written = [write_or_rescue(option, getattr(args, option[2:]), write)
                for option, write in writers.items() if getattr(args, option[2:])]
     print(f"status: {trace.status} — {trace.message}")
@@ -241,6 +247,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="set a parameter, an initial value or the initial mode (mode=NAME) (repeatable)")
     sim.add_argument("--json", metavar="OUT", help="write status, events and final values as JSON")
     sim.add_argument("--csv", metavar="OUT", help="write the samples as CSV")
+    sim.add_argument("--signals", metavar="NAME,...", help="signals or mode outputs to add to --csv, computed at "
+                                                          "each sample (a vector one column per element)")
     sim.add_argument("--npz", metavar="OUT", help="write the samples as NumPy NPZ")
     sim.add_argument("--plot", metavar="OUT", help="plot the states with mode bands (PNG, SVG, PDF)")
     sim.add_argument("--method", help="solve_ivp method (default DOP853)")
@@ -265,7 +273,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--show-events", type=whole_number(0, "--show-events expects a whole number of events"),
                      default=20, metavar="N", help="events printed (default 20; 0: none)")
     sim.add_argument("--progress", action="store_true", help="show a progress bar")
-    sim.set_defaults(run=cmd_simulate)
+    sim.set_defaults(run=cmd_simulate, parser=sim)
 
     graph = sub.add_parser("graph", help="export the mode graph")
     graph.add_argument("model", help=MODEL_HELP)

@@ -433,6 +433,15 @@ class Automaton:
                     grew = True
         return steady
 
+    def unknown_signals(self, names) -> str | None:
+        """What is wrong with ``names`` as signals or mode outputs to record (None: each is one)."""
+        known = set(self.signals).union(*(m.outputs for m in self.modes.values()))
+        unknown = [name for name in names if name not in known]
+        if not unknown:
+            return None
+        return (f"no signal or mode output named {', '.join(map(repr, unknown))}; the model has "
+                f"{', '.join(sorted(known)) or 'none'}")
+
     def expression_names(self) -> frozenset:
         """Every name the model's functions read, as far as they say: the free names of its expressions and
         what its Python functions declare (``reads = (...)``); a Python function that declares nothing adds

@@ -382,22 +382,55 @@ class Trace:
     def to_json(self, path: str | Path) -> None:
         write_text(path, json_text(self.to_dict()))
 
-    def to_csv(self, path: str | Path) -> None:
+    def to_csv(self, path: str | Path, signals=()) -> None:
         """One row per sample: t, mode, states, discrete variables (a vector one column per element,
-        ``kappa[0]``, ``kappa[1]``, ...)."""
+        ``kappa[0]``, ``kappa[1]``, ...), then each of ``signals`` (names of signals or of mode outputs) as the
+        model computes it at that sample, a vector one column per element; empty where a mode has no such
+        output."""
         columns = []   # (header, name, index or None)
         for name, value in self.automaton.discrete.items():
             if isinstance(value, np.ndarray):
                 columns += [(f"{name}[{i}]", name, i) for i in range(len(value))]
             else:
                 columns.append((name, name, None))
+        values = self._signal_values(signals)
+        widths = {name: max((len(v) for v in values[name] if isinstance(v, list)), default=0) for name in signals}
+        headers = [h for name in signals for h in ([f"{name}[{i}]" for i in range(widths[name])] or [name])]
         with atomic_path(path) as temporary, open(temporary, "w", newline="") as handle:
             writer = csv.writer(handle)
-            writer.writerow(["t", "mode", *self.state_names, *(header for header, _, _ in columns)])
+            writer.writerow(["t", "mode", *self.state_names, *(header for header, _, _ in columns), *headers])
+            k = 0
             for seg in self.segments:
                 extra = [_plain(seg.discrete[name] if i is None else seg.discrete[name][i]) for _, name, i in columns]
                 for ti, xi in zip(seg.t, seg.x):
-                    writer.writerow([repr(float(ti)), seg.mode, *(repr(float(v)) for v in xi), *extra])
+                    cells = []
+                    for name in signals:
+                        value = values[name][k]
+                        if widths[name]:
+                            cells += [repr(v) for v in value] if isinstance(value, list) else [""] * widths[name]
+                        else:
+                            cells.append("" if value is None else repr(value))
+                    writer.writerow([repr(float(ti)), seg.mode, *(repr(float(v)) for v in xi), *extra, *cells])
+                    k += 1
+
+    def _signal_values(self, signals) -> dict:
+        """``{name: [value at each stored sample]}``: a float, a list of floats for a vector, None where the
+        sample's mode has no such output."""
+        problem = self.automaton.unknown_signals(signals)
+        if problem:
+            raise ValueError(problem)
+        values = {name: [] for name in signals}
+        for seg in self.segments:
+            outputs = self.automaton.modes[seg.mode].outputs
+            for ti, xi in zip(seg.t, seg.x):
+                ns = self.namespace(seg.mode, float(ti), xi, seg.discrete)
+                for name in signals:
+                    if name not in self.automaton.signals and name not in outputs:
+                        values[name].append(None)
+                        continue
+                    value = np.asarray(ns[name], dtype=float)
+                    values[name].append([float(v) for v in value.reshape(-1)] if value.ndim else float(value))
+        return values
 
     def to_npz(self, path: str | Path) -> None:
         """Arrays of the samples (``t``, ``x``, ``mode_index`` into ``mode_names``), one ``discrete_<name>`` per

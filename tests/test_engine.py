@@ -870,6 +870,39 @@ initial: {mode: a, state: {x: 0}}
     assert float(last[0]) == pytest.approx(1.2) and [float(c) for c in last[3:5]] == [4.0, -8.0] and last[5] == "2"
 
 
+def test_the_csv_of_a_run_holds_the_signals_and_outputs_asked_for_at_each_sample(tmp_path, capsys):
+    """The trace CSV held states and discrete variables only: `--signals` (to_csv(signals=)) adds signals and
+    mode outputs, each computed at each sample (here closed forms of x), a vector one column per element,
+    empty in a mode without the output; an unknown name is a usage error before the run."""
+    from hybrid.cli import main
+    text = """
+states: [x]
+signals: {sq: "x * x"}
+modes:
+  a: {flow: {x: "1"}, outputs: {u: "[x, 2 * x]"}}
+  b: {flow: {x: "-1"}}
+transitions:
+  - {name: go, from: a, to: b, guard: "x - 1", direction: rising}
+initial: {mode: a, state: {x: 0}}
+"""
+    (tmp_path / "m.yaml").write_text(text)
+    out = tmp_path / "run.csv"
+    assert main(["simulate", str(tmp_path / "m.yaml"), "--t-end", "1.5", "--csv", str(out), "--signals", "sq,u"]) == 0
+    rows = [line.split(",") for line in out.read_text().splitlines()]
+    assert rows[0] == ["t", "mode", "x", "sq", "u[0]", "u[1]"]
+    for row in rows[1:]:
+        x = float(row[2])
+        assert float(row[3]) == pytest.approx(x * x, rel=1e-12, abs=1e-15)
+        if row[1] == "a":
+            assert [float(row[4]), float(row[5])] == pytest.approx([x, 2 * x])
+        else:
+            assert row[4:] == ["", ""]
+    assert {row[1] for row in rows[1:]} == {"a", "b"}
+    with pytest.raises(SystemExit):
+        main(["simulate", str(tmp_path / "m.yaml"), "--t-end", "1", "--csv", str(out), "--signals", "sq,v"])
+    assert "--signals: no signal or mode output named 'v'; the model has sq, u" in capsys.readouterr().err
+
+
 def test_the_npz_of_a_run_holds_every_discrete_variable_at_every_sample(tmp_path):
     """The NPZ file had the states and events but no discrete variable (vnav's flags and kappa)."""
     m = model("""
