@@ -13,7 +13,7 @@ from vnav.runner import run as vnav_run
 from conftest import MODELS, ROOT
 
 
-def test_run_writes_metrics_figures_and_animation(tmp_path):
+def test_run_writes_metrics_figures_and_animation(tmp_path, capsys):
     out = tmp_path / "m.json"
     code = main(["run", str(MODELS / "scenarios" / "test2.yaml"), "--strategy", "dynamical", "--t-end", "6",
                  "--json", str(out), "--plots", str(tmp_path / "figs"), "--animate", str(tmp_path / "a.gif"),
@@ -25,6 +25,8 @@ def test_run_writes_metrics_figures_and_animation(tmp_path):
     assert (tmp_path / "figs" / "test2_dynamical.svg").exists()
     gif = Image.open(tmp_path / "a.gif")
     assert gif.n_frames >= 20
+    err = capsys.readouterr().err   # a bar over the frames: drawing them is the slow part of --animate
+    assert "animation a.gif: 100%" in err and f"{gif.n_frames}/{gif.n_frames}" in err
     events = json.loads((tmp_path / "events.json").read_text())
     assert events["events"][0]["name"] == "begin" and events["final"]["mode"] in ("vs", "oa", "ca")
 

@@ -315,9 +315,11 @@ def figure_approach(rows, samples: dict, envelopes, radius: float, body: float, 
     return _finish(fig, path)
 
 
-def animate(scenario, trace, path, fps=15, speedup=4.0):
-    """A GIF of the run: the robot, its camera cone and its path."""
+def animate(scenario, trace, path, fps=15, speedup=4.0, progress: bool = True):
+    """A GIF of the run: the robot, its camera cone and its path (a frame every ``speedup / fps`` s of the run;
+    ``progress``: a bar over the frames, which take a tenth of a second or more each to draw)."""
     from matplotlib.animation import FuncAnimation, PillowWriter
+    from tqdm import tqdm
 
     dt = speedup / fps
     grid, states, controls, modes, mus = _uniform(trace, dt)
@@ -345,7 +347,8 @@ def animate(scenario, trace, path, fps=15, speedup=4.0):
         return [line, title, *patches]
 
     anim = FuncAnimation(fig, update, frames=len(grid), blit=False)
-    with atomic_path(path) as temporary:
-        anim.save(temporary, writer=PillowWriter(fps=fps))
+    with atomic_path(path) as temporary, tqdm(total=len(grid), desc=f"animation {Path(path).name}", unit="frame",
+                                              disable=not progress) as bar:
+        anim.save(temporary, writer=PillowWriter(fps=fps), progress_callback=lambda i, n: bar.update(1))
     plt.close(fig)
     return Path(path)
