@@ -21,12 +21,29 @@ def test_a_shared_pool_gives_each_phase_its_results_in_order_and_makes_a_queued_
         assert isinstance(first, ValueError) and second == 5.0
 
 
+def test_a_study_has_one_bar_over_all_its_runs_that_names_the_phase(capsys):
+    """`vnav reproduce` drew six bars, one per phase, with nothing to say how far the whole study was: now one
+    bar counts every run queued, whatever its phase, and says which phase of how many it is taking."""
+    with StudyPool(2, progress=True, phases=["roots", "squares"]) as pool:
+        pool.submit(math.sqrt, [(4.0,), (9.0,)])
+        pool.submit(math.pow, [(2.0, 2.0)])
+        assert pool.bar.total == 3
+        assert list(study._pool_map(math.sqrt, [(4.0,), (9.0,)], jobs=None, desc="roots", progress=True,
+                                    pool=pool)) == [2.0, 3.0]
+        assert "phase 1 of 2, roots" in pool.bar.desc
+        assert list(study._pool_map(math.pow, [(2.0, 2.0)], jobs=None, desc="squares", progress=True,
+                                    pool=pool)) == [4.0]
+        assert pool.bar.desc.startswith("study (phase 2 of 2, squares)") and pool.bar.n == 3
+    err = capsys.readouterr().err
+    assert "3/3" in err and "roots" not in err.split("study")[0]   # one bar, no bar per phase
+
+
 class _Recorder(StudyPool):
     """A pool that runs nothing: it keeps what is queued and what each phase asks for (the phases get no
     results, so they return at once)."""
 
     def __init__(self):
-        self.futures, self.submitted, self.asked = {}, 0, []
+        self.futures, self.submitted, self.asked, self.bar = {}, 0, [], None
 
     def submit(self, function, calls):
         for args in calls:

@@ -109,7 +109,8 @@ class StudyPool:
     :meth:`results`, which queues what is not queued yet: a phase gets the same results either way.
     """
 
-    def __init__(self, jobs: int | None = None, store: Path | None = None, resume: bool = False):
+    def __init__(self, jobs: int | None = None, store: Path | None = None, resume: bool = False,
+                 progress: bool = False, phases=()):
         #: where each finished run's result is kept (``store/<key digest>.pickle``), so that an interrupted
         #: study resumes from them (``resume``); None keeps nothing
         self.store, self.resume = store, resume
@@ -123,11 +124,26 @@ class StudyPool:
         self.futures: dict = {}
         #: runs handed to the workers so far (a run asked for twice is made once)
         self.submitted = 0
+        #: one bar over every run queued, whatever its phase (``phases``: their names in order, for "phase 2
+        #: of 6" in the bar); None without ``progress``
+        self.phases = list(phases)
+        self.bar = None
+        if progress:
+            from tqdm import tqdm
+            self.bar = tqdm(total=0, desc="study", unit="run")
+
+    def phase(self, name: str) -> None:
+        """Say in the bar which phase the study is taking results for."""
+        if self.bar is not None:
+            where = f"phase {self.phases.index(name) + 1} of {len(self.phases)}, " if name in self.phases else ""
+            self.bar.set_description(f"study ({where}{name})")
 
     def __enter__(self) -> "StudyPool":
         return self
 
     def __exit__(self, kind, *exc) -> None:
+        if self.bar is not None:
+            self.bar.close()
         if kind is None:
             self.executor.shutdown(wait=True, cancel_futures=True)
             return
@@ -159,14 +175,21 @@ class StudyPool:
             if key in self.futures:
                 continue
             kept = self._kept(key)
+            if self.bar is not None:
+                self.bar.total += 1
+                self.bar.refresh()
             if self.resume and kept is not None and kept.exists():
                 future = Future()
                 with open(kept, "rb") as handle:   # written by this class, in the user's own --out folder
                     future.set_result(pickle.load(handle))
                 self.futures[key] = future
+                if self.bar is not None:
+                    self.bar.update(1)
                 continue
             self.futures[key] = future = self.executor.submit(function, *args)
             self.submitted += 1
+            if self.bar is not None:
+                future.add_done_callback(lambda done: self.bar.update(1))
             if kept is not None:
                 future.add_done_callback(lambda done, path=kept: _keep_result(done, path))
 
@@ -208,8 +231,10 @@ def _pool_map(function, calls, *, jobs: int | None, desc: str, progress: bool, p
     """``function(*args)`` for each ``args`` of ``calls`` in ``pool`` (in ``jobs`` worker processes of its own
     when None), results in order, with a progress bar."""
     from tqdm import tqdm
+    if pool is not None and pool.bar is not None:   # the study's one bar says which phase this is
+        pool.phase(desc)
     with (nullcontext(pool) if pool is not None else StudyPool(jobs)) as workers, \
-            tqdm(total=len(calls), desc=desc, unit="run", disable=not progress) as bar:
+            tqdm(total=len(calls), desc=desc, unit="run", disable=not progress or pool is not None) as bar:
         for result in workers.results(function, calls, errors=errors):
             bar.update(1)
             yield result
@@ -394,7 +419,7 @@ def run_all(out: Path, jobs: int | None = None, scenarios=None, progress=True, s
     ``pool`` when given."""
     out.mkdir(parents=True, exist_ok=True)
     results = {}
-    for tag, metrics, run_samples in _pool_map(_one, _main_calls(out, scenarios), jobs=jobs, desc="runs",
+    for tag, metrics, run_samples in _pool_map(_one, _main_calls(out, scenarios), jobs=jobs, desc="main runs",
                                                progress=progress, pool=pool):
         results[tag] = metrics
         if samples is not None and run_samples is not None:
@@ -472,7 +497,8 @@ def reproduce(out: Path, docs: Path | None = None, jobs: int | None = None, scen
     if unknown:   # before any run: a worker would find out only once the study is under way
         raise ValueError(f"scenarios: the study's tests are {', '.join(SCENARIOS)}, got {', '.join(unknown)}")
     out.mkdir(parents=True, exist_ok=True)
-    with StudyPool(jobs, store=out / RUNS_STORE, resume=resume) as pool:
+    phases = [name for name, _, _ in study_calls(out, scenarios)]
+    with StudyPool(jobs, store=out / RUNS_STORE, resume=resume, progress=progress, phases=phases) as pool:
         queue_study(pool, out, scenarios)
         samples: dict = {}
         results = run_all(out, scenarios=scenarios, progress=progress, samples=samples, pool=pool)
