@@ -175,3 +175,26 @@ def test_a_sweep_of_no_run_is_refused(monkeypatch, capsys):
                                                 ([FREE], ["vs"], {"tau_vs": []}, "value of 'tau_vs'")):
         with pytest.raises(ValueError, match=f"the sweep has no {what}: give at least one"):
             sweep(scenarios, strategies, values, progress=False)
+
+
+def test_a_sweep_writes_its_table_as_parquet_with_the_rows_of_its_csv(tmp_path):
+    pq = pytest.importorskip("pyarrow.parquet")
+    from vnav.rowlog import read_rows
+    csv_out, parquet_out = tmp_path / "t.csv", tmp_path / "t.parquet"
+    assert main(["sweep", FREE, "--strategy", "vs", "--set", "lambda_vs=0.1,0.3", "--t-end", "3", "--quiet",
+                 "--jobs", "1", "--csv", str(csv_out), "--parquet", str(parquet_out)]) == 0
+    table = pq.read_table(parquet_out).to_pylist()
+    rows = read_rows(csv_out)
+    assert len(table) == len(rows) == 2
+    for got, expected in zip(table, rows):
+        expected.pop("run")
+        assert {k: got[k] for k in expected} == expected   # every column, to the last digit
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def test_parquet_without_pyarrow_is_refused_before_any_run(monkeypatch):
+    import vnav.sweep as module
+    monkeypatch.setattr(module, "parquet_problem", lambda: "Parquet tables need pyarrow")
+    monkeypatch.setattr(module, "check", lambda *a: (_ for _ in ()).throw(AssertionError("went on")))
+    with pytest.raises(ValueError, match="parquet=t.parquet: Parquet tables need pyarrow"):
+        sweep([FREE], ["vs"], {}, parquet="t.parquet", progress=False)

@@ -292,7 +292,7 @@ def cmd_sweep(args) -> int:
     from .sweep import SweepInterrupted, sweep
     values = dict(args.set or [])
     _check_times(args)
-    check_outputs(args, {"--csv": False, "--json": False})
+    check_outputs(args, {"--csv": False, "--json": False, "--parquet": (".parquet",)})
     if args.resume and not args.csv:
         args.parser.error("--resume continues the table of --csv OUT: give it")
     scenarios = args.scenarios
@@ -300,7 +300,8 @@ def cmd_sweep(args) -> int:
         scenarios = [_scenario(argparse.Namespace(scenario=path, sonar=args.sonar)) for path in args.scenarios]
     try:
         rows = sweep(scenarios, args.strategy, values, sampled=args.sampled, t_end=args.t_end,
-                     jobs=args.jobs, dask=args.dask, progress=not args.quiet, out=args.csv, resume=args.resume)
+                     jobs=args.jobs, dask=args.dask, progress=not args.quiet, out=args.csv, resume=args.resume,
+                     parquet=args.parquet)
         interrupted = None
     except SweepInterrupted as stop:
         rows, interrupted = stop.rows, stop
@@ -437,6 +438,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--resume", action="store_true", help="continue the sweep whose rows --csv OUT holds (an "
                                                           "interrupted one): only the runs not in it are made")
     sw.add_argument("--json", metavar="OUT", help="the table as JSON (a list of rows), written at the end")
+    sw.add_argument("--parquet", metavar="OUT", help="the table as Parquet, written at the end (needs pyarrow: "
+                                                     "pip install 'hybrid-vnav[parquet]')")
     sw.add_argument("--quiet", action="store_true", help="no progress bar")
     sw.set_defaults(run=cmd_sweep, parser=sw)
 

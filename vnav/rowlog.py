@@ -122,3 +122,23 @@ def _same(a, b) -> bool:
         return float(a) == float(b) or (math.isnan(float(a)) and math.isnan(float(b)))
     except (TypeError, ValueError):
         return a == b
+
+
+def parquet_problem() -> str | None:
+    """Why a Parquet table cannot be written here (None: it can): pyarrow is an optional dependency."""
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        return "Parquet tables need pyarrow: pip install 'hybrid-vnav[parquet]' (or pip install pyarrow)"
+    return None
+
+
+def write_parquet(rows: list[dict], path, columns) -> None:
+    """The rows as a Parquet table with ``columns`` first (then any other key a row has), whole or absent
+    (:func:`hybrid.outputs.atomic_path`); a column's type is inferred from its values, None a null."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+    names = list(dict.fromkeys([*columns, *(key for row in rows for key in row)]))
+    table = pa.table({name: [row.get(name) for row in rows] for name in names})
+    with atomic_path(path) as temporary:
+        pq.write_table(table, temporary)

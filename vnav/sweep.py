@@ -20,7 +20,7 @@ from pathlib import Path
 
 from hybrid.outputs import atomic_path, write_text
 
-from .rowlog import RUN, RowLog, read_rows, same_inputs
+from .rowlog import RUN, RowLog, parquet_problem, read_rows, same_inputs, write_parquet
 
 COLUMNS = ("success", "status", "t_final_s", "min_clearance_m", "final_feature_error_px", "max_control_jump",
            "max_acceleration_jump",
@@ -177,7 +177,8 @@ def sweep_tasks(scenarios, strategies, values: dict) -> list[tuple]:
 
 
 def sweep(scenarios, strategies, values: dict, *, sampled=None, t_end=None, jobs: int | None = None, dask: str | None = None,
-          progress: bool = True, desc: str = "sweep", function=None, out=None, resume: bool = False) -> list[dict]:
+          progress: bool = True, desc: str = "sweep", function=None, out=None, resume: bool = False,
+          parquet=None) -> list[dict]:
     """Run the product of scenarios, strategies and parameter values.
 
     Everything is checked before the first run (:func:`check`).  A run that raises gives a row with
@@ -204,8 +205,13 @@ def sweep(scenarios, strategies, values: dict, *, sampled=None, t_end=None, jobs
         The CSV file the rows stream to.
     resume : bool
         Continue the sweep whose rows ``out`` holds (a row that is not this sweep's is a ValueError).
+    parquet : path, optional
+        The table as Parquet too, written when the sweep ends or is interrupted (needs pyarrow, checked
+        before the first run).
     """
     function = function or run_one
+    if parquet is not None and parquet_problem():
+        raise ValueError(f"parquet={parquet}: {parquet_problem()}")
     names = check(scenarios, strategies, values)
     tasks = sweep_tasks(scenarios, strategies, values)
     rows, log = _table(out, resume, tasks, names, sampled, values)
@@ -238,6 +244,8 @@ def sweep(scenarios, strategies, values: dict, *, sampled=None, t_end=None, jobs
         bar.close()
         if log is not None:   # the table in grid order, of the runs that finished
             log.finish({i: row for i, row in enumerate(rows) if row is not None})
+        if parquet is not None:
+            write_parquet([row for row in rows if row is not None], parquet, table_columns(values))
     return rows
 
 
