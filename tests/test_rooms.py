@@ -202,3 +202,18 @@ def test_a_sweep_of_a_parameter_nothing_reads_warns_and_its_runs_are_alike(capsy
     with pytest.warns(SweepWarning, match="tau_ca"):
         a, b = untimed(sweep([free], ["convex"], {"tau_ca": [2.0, 6.0]}, t_end=3, jobs=1, progress=False))
     assert a.pop("tau_ca") != b.pop("tau_ca") and a == b   # what the warning said: the same run twice
+
+
+def test_the_room_failures_script_runs_the_failures_again_with_each_change(tmp_path, capsys):
+    import importlib.util
+    assert main(["study", "--rooms", "1", "--control", "continuous", "--out", str(tmp_path), "--jobs", "1",
+                 "--quiet", "--room-t-end", "5", "--obstacles", "1"]) == 0
+    spec = importlib.util.spec_from_file_location("room_failures", ROOT / "scripts" / "room_failures.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    capsys.readouterr()
+    assert module.main([str(tmp_path), "--strategy", "dynamical", "--status", "timeout", "--rooms", "1",
+                        "--set", "lambda_vs=0.2", "--t-end", "5"]) == 0
+    out = capsys.readouterr().out
+    assert "1 runs of dynamical ended in timeout" in out
+    assert "as in the study: timeout at 5.0 s" in out and "lambda_vs=0.2: " in out
