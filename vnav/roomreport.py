@@ -109,6 +109,9 @@ def figure_clutter(study: dict, path) -> Path:
             high = [g["interval"][1] - r for r, g in zip(rates, groups.values())]
             ax.errorbar(xs, rates, yerr=[low, high], marker="o" if strategy == "convex" else "s", capsize=3,
                         ls="-" if control == "continuous" else "--", label=f"{strategy}, {control}")
+    counts = sorted({int(t) for summary in study["controls"].values() for s in summary["strategies"].values()
+                     for t in s["by_tall_obstacles"]})
+    ax.set_xticks(counts)
     ax.set_xlabel("tall obstacles in the room (they can hide the landmark)")
     ax.set_ylabel("share of rooms reached")
     ax.set_ylim(0, 1.05)
