@@ -46,6 +46,7 @@ def atomic_path(path) -> Iterator[Path]:
                                          dir=path.parent if str(path.parent) else ".")
     os.close(handle)
     temporary = Path(temporary)
+    WRITING.add(temporary)
     try:
         yield temporary
         if temporary.exists():
@@ -54,6 +55,20 @@ def atomic_path(path) -> Iterator[Path]:
     except BaseException:
         temporary.unlink(missing_ok=True)
         raise
+    finally:
+        WRITING.discard(temporary)
+
+
+#: the temporaries :func:`atomic_path` is writing now, in this process
+WRITING: set = set()
+
+
+def remove_temporaries() -> None:
+    """Remove every temporary :func:`atomic_path` is writing now: what a process stopped by a signal it does
+    not unwind from (a study's worker, terminated with SIGTERM) calls before it exits, so that no half file
+    is left beside the finished ones."""
+    for temporary in list(WRITING):
+        temporary.unlink(missing_ok=True)
 
 
 def _read_umask() -> int:

@@ -520,17 +520,63 @@ def test_vnav_run_stopped_by_sigterm_writes_the_metrics_of_the_run_up_to_it(tmp_
     import sys
     import time
     out = tmp_path / "m.json"
+    # the 100 ms hold: a mission of about two seconds here (continuous control took 0.6 s, and the signal then
+    # came during the metrics: see the test below)
     process = subprocess.Popen([sys.executable, "-m", "vnav.cli", "run", str(TEST1), "--json", str(out),
-                                "--progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                "--sampled", "0.1", "--progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                preexec_fn=_default_signals)
     seen = b""
     while b"vnav_dynamical" not in seen:   # the progress bar: the run is under way
         seen += process.stderr.read1(1024)
-    time.sleep(0.2 + random.random())
+    time.sleep(0.1 + 0.5 * random.random())
     process.send_signal(signal.SIGTERM)
     assert process.wait(timeout=20) == 130
     metrics = json.loads(out.read_text())
     assert metrics["status"] == "interrupted" and metrics["success"] is False and metrics["t_final_s"] > 0
+
+
+def test_a_worker_stopped_with_sigterm_while_writing_leaves_no_half_file(tmp_path):
+    """A study's Ctrl-C terminates its workers; one that was writing a figure left its temporary beside the
+    finished files (SIGTERM killed it before atomic_path could remove it).  Now the worker removes what it is
+    writing and ends at once."""
+    import subprocess
+    import sys
+    code = ("import os, sys, time\nfrom pathlib import Path\nfrom vnav.sweep import worker_setup\n"
+            "from hybrid.outputs import atomic_path\nworker_setup(os.getppid())\n"
+            "with atomic_path(Path(sys.argv[1])) as tmp:\n    tmp.write_text('half')\n"
+            "    print('writing', flush=True)\n    time.sleep(60)\n")
+    process = subprocess.Popen([sys.executable, "-c", code, str(tmp_path / "figure.png")], stdout=subprocess.PIPE,
+                               preexec_fn=_default_signals)
+    assert process.stdout.readline() == b"writing\n"
+    assert [p.name.startswith(".figure.") for p in tmp_path.iterdir()] == [True]   # the temporary, being written
+    process.send_signal(signal.SIGTERM)
+    assert process.wait(timeout=10) == 128 + signal.SIGTERM
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_interrupt_after_the_run_still_writes_its_metrics(tmp_path, monkeypatch, capsys):
+    """Ctrl-C or SIGTERM once the mission was over, while its metrics were computed, lost them (the JSON was
+    not written).  The metrics are finished all the same and written, the exit code is 130; a second
+    interrupt stops without them."""
+    import vnav.metrics
+    from vnav.cli import main
+    real, calls = vnav.metrics.run_metrics, []
+
+    def interrupted_once(*args):
+        calls.append(1)
+        if len(calls) == 1:
+            raise KeyboardInterrupt
+        return real(*args)
+    monkeypatch.setattr(vnav.metrics, "run_metrics", interrupted_once)
+    out = tmp_path / "m.json"
+    assert main(["run", str(TEST1), "--t-end", "3", "--json", str(out), "--plots", str(tmp_path / "f")]) == 130
+    metrics = json.loads(out.read_text())
+    assert metrics["status"] == "timeout" and metrics["t_final_s"] == 3.0 and len(calls) == 2
+    assert "finishing its metrics" in capsys.readouterr().err and not (tmp_path / "f").exists()
+    monkeypatch.setattr(vnav.metrics, "run_metrics", lambda *a: (_ for _ in ()).throw(KeyboardInterrupt))
+    out.unlink()
+    assert main(["run", str(TEST1), "--t-end", "3", "--json", str(out)]) == 130
+    assert not out.exists() and "interrupted while computing the metrics" in capsys.readouterr().err
 
 
 def test_a_clock_that_would_tick_past_max_events_is_refused_before_the_run():

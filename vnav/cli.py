@@ -107,19 +107,28 @@ def cmd_run(args) -> int:
         trace = stopped.trace   # (``scenario`` is already the Scenario the run was given)
     # the engine's record first: it needs no metrics, and a Ctrl-C during them then still leaves it
     written = [write_or_rescue("--events", args.events, trace.to_json)] if args.events else []
+    late = False   # Ctrl-C (or SIGTERM) once the run was over: its metrics are finished all the same
     try:
         metrics = _recorded(run_metrics(scenario, trace, args.strategy), params, solver)
     except KeyboardInterrupt:
-        kept = f"; the run's events are in {args.events}" if args.events else ""
-        print(f"vnav run: interrupted while computing the metrics (run {trace.status} at t={trace.final_t:g} s)"
-              f"{kept}", file=sys.stderr)
-        return 130
+        print("vnav run: interrupted after the run: finishing its metrics, a second or two (interrupt again to "
+              "stop without them)", file=sys.stderr)
+        try:
+            metrics = _recorded(run_metrics(scenario, trace, args.strategy), params, solver)
+        except KeyboardInterrupt:
+            kept = f"; the run's events are in {args.events}" if args.events else ""
+            print(f"vnav run: interrupted while computing the metrics (run {trace.status} at "
+                  f"t={trace.final_t:g} s){kept}", file=sys.stderr)
+            return 130
+        late = True
     print(_summary(metrics))
     for s in metrics["switches"]:
         jump = f"  jump {s['jump']:.2e}" if "jump" in s else ""
         print(f"  t={s['t']:10.6f}  {s['name']:18s} {s['from']} -> {s['to']}{jump}")
     if args.json:
         written.append(_write_json("--json", args.json, metrics))
+    if late:   # the metrics are written; the figures are what the interrupt asked to skip
+        return 130
     if args.plots or args.animate:
         from .plots import RunSamples, animate, figure_run   # matplotlib: about a second, only when drawing
     if args.plots:

@@ -291,12 +291,20 @@ def _keep_finished(index: dict, finished) -> None:
                 pass
 
 
+def _terminated(signum, frame) -> None:
+    """A worker's SIGTERM (its parent stopping it, :class:`vnav.study.StudyPool` on Ctrl-C): the file it is
+    writing is removed, then the process ends at once, running nothing more."""
+    from hybrid.outputs import remove_temporaries
+    remove_temporaries()
+    os._exit(128 + signal.SIGTERM)
+
+
 def worker_setup(parent: int) -> None:
-    """Worker initializer: Ctrl-C is the main process's to handle (it stops the workers itself), and a
-    worker whose parent is gone (killed with SIGKILL, which it cannot handle) ends itself within a second
+    """Worker initializer: Ctrl-C is the main process's to handle (it stops the workers itself, and SIGTERM
+    removes the file a worker is writing before it ends: :func:`_terminated`), and a worker whose parent is gone (killed with SIGKILL, which it cannot handle) ends itself within a second
     instead of running on as an orphan."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, _terminated)
 
     def watch() -> None:
         while os.getppid() == parent:
