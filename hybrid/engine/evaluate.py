@@ -69,6 +69,15 @@ def _signed(function, ns, where: str, what: str) -> float:
     return value
 
 
+def _signs(values):
+    """A program's guard values as floats, or None where the interpreted way must say what is wrong: a truth
+    value (no sign to watch) or nan."""
+    if any(type(v) is bool or isinstance(v, np.bool_) for v in values):
+        return None
+    found = [float(v) for v in values]
+    return None if any(v != v for v in found) else found
+
+
 def _kept(store: dict, key, d, make):
     """``store[key]``'s value, else ``make()`` kept there (the oldest dropped beyond KEPT_NAMESPACES); ``d``,
     the discrete values whose ``id`` is in ``key``, is held with it so that the id is not reused."""
@@ -100,16 +109,18 @@ class Evaluation:
         return _kept(self._kept_ns, (mode, float(t), x.tobytes(), id(d)), d,
                      lambda: self.model.namespace(mode, t, x.copy(), d, self.params, self.trace.cache))   # its own x
 
-    def _run_program(self, program, t: float, y):
-        """``program``'s values at ``(t, y)``, giving it the point's namespace and
-        :class:`~hybrid.compiled.Point` (each made on the program's first request, and kept like the
-        namespaces, so that the flow and the guards at one point share what was computed there)."""
+    def _run_program(self, program, t: float, y, d=None):
+        """``program``'s values at ``(t, y)`` (discrete values ``d``, the current ones by default), giving it
+        the point's namespace and :class:`~hybrid.compiled.Point` (each made on the program's first request,
+        and kept like the namespaces, so that the flow and the guards at one point share what was computed
+        there)."""
+        d = self.d if d is None else d
         x = y.tolist()
 
         def point():
-            return _kept(self._kept_points, (self.mode, t, y.tobytes(), id(self.d)), self.d,
-                         lambda: Point(t, x, self.params, self.d, self.trace.cache, self._state_index))
-        return program(t, x, self.params, self.d, once(lambda: self.ns(t, y)), once(point))
+            return _kept(self._kept_points, (self.mode, t, y.tobytes(), id(d)), d,
+                         lambda: Point(t, x, self.params, d, self.trace.cache, self._state_index))
+        return program(t, x, self.params, d, once(lambda: self.ns(t, y, d=d)), once(point))
 
     def flow(self, t, y):
         """The derivative at ``(t, y)`` in the current mode: by the mode's compiled program, or the interpreted
@@ -168,13 +179,7 @@ class Evaluation:
                 return found
             if program is not None:
                 try:
-                    found = self._run_program(program, t, y)
-                    if any(type(v) is bool or isinstance(v, np.bool_) for v in found):
-                        found = None   # a truth value: the interpreted way says why it is no guard
-                    else:
-                        found = [float(v) for v in found]
-                        if any(v != v for v in found):
-                            found = None
+                    found = _signs(self._run_program(program, t, y))
                 except Exception:   # noqa: BLE001 - the interpreted way says what it was
                     found = None
             if found is None:
@@ -202,17 +207,12 @@ class Evaluation:
         key = ("watched", self.mode, tuple(tr.name for tr in guards), False)
         program = self.model.program(key, self.mode, [tr.guard for tr in guards])
         if program is not None:
-            y = x.tolist()
             try:
-                point = once(lambda: _kept(self._kept_points, (self.mode, t, x.tobytes(), id(d)), d, lambda: Point(
-                    t, y, self.params, d, self.trace.cache, self._state_index)))   # shared with the root's
-                found = program(t, y, self.params, d, once(lambda: self.ns(t, x, d=d)), point)
-                if not any(type(v) is bool or isinstance(v, np.bool_) for v in found):
-                    found = [float(v) for v in found]
-                    if all(v == v for v in found):
-                        return found
+                found = _signs(self._run_program(program, t, x, d))   # the point shared with the root's
             except Exception:   # noqa: BLE001 - the interpreted way says what it was
-                pass
+                found = None
+            if found is not None:
+                return found
         ns = self.ns(t, x, d=d)
         return [self.guard(tr, ns) for tr in guards]
 
