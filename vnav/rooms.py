@@ -156,8 +156,7 @@ def _rejection(text: str, source: str):
         try:
             scenario = load_scenario(source, text=text)
         except ScenarioWarning as warning:
-            text = str(warning)
-            return "obstacles closer than 2 d+" if "2 d+" in text else "an obstacle inside d+ at the goal"
+            return "obstacles closer than 2 d+" if "2 d+" in str(warning) else "an obstacle inside d+ at the goal"
         except ModelError as error:
             message = str(error)
             if "hides" in message:
