@@ -31,8 +31,8 @@ GUARD_SAMPLES = 10
 #: the longest time between two of those checks (s): a long step gets as many more points as it needs, so that
 #: an excursion of a guard longer than this is found whatever the solver's steps (inf: GUARD_SAMPLES alone)
 GUARD_SPACING = math.inf
-#: solver steps a run may take by default: a vnav mission takes about 3 000, and each step keeps its interpolant
-#: (a few hundred bytes), so a million is well under a gigabyte
+#: solver steps a run may take by default: a vnav mission takes about 200 (2600 under its 100 ms hold), and
+#: each step keeps its interpolant (1 to 8 kB, docs/framework.md "Memory"), so a million is a few GB at most
 MAX_STEPS = 1_000_000
 
 
