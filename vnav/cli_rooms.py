@@ -82,7 +82,6 @@ def study_command(rooms: int, seed: int, controls, knobs: Knobs) -> str:
 def cmd_study(args) -> int:
     from hybrid.outputs import json_text, write_text
     from .roomreport import failure_figures, figure_clutter, report
-    from .rowlog import read_rows
     from .roomstudy import CONTROLS, run_study
     from .sweep import SweepInterrupted
     knobs = knobs_of(args)
@@ -90,7 +89,7 @@ def cmd_study(args) -> int:
         args.parser.error(f"--rooms: a whole number of rooms >= 1, got {args.rooms}")
     controls = args.control or list(CONTROLS)
     try:
-        study = run_study(args.rooms, args.out, seed=args.seed, knobs=knobs, controls=controls, jobs=args.jobs,
+        study, tables = run_study(args.rooms, args.out, seed=args.seed, knobs=knobs, controls=controls, jobs=args.jobs,
                           dask=args.dask, resume=args.resume, progress=not args.quiet)
     except SweepInterrupted as stop:
         print(f"vnav study: {stop}; their rows are written, vnav study ... --resume makes the others",
@@ -104,8 +103,7 @@ def cmd_study(args) -> int:
     figures = {"Share of rooms reached against the number of tall obstacles (95 % intervals)":
                "figures/rooms_clutter.png"}
     first = controls[0]   # failures drawn from the first control's runs
-    figures.update(failure_figures(read_rows(Path(args.out) / f"runs_{first}.csv"), Path(args.out) / "rooms",
-                                   folder, CONTROLS[first]))
+    figures.update(failure_figures(tables[first], Path(args.out) / "rooms", folder, CONTROLS[first]))
     write_text(Path(args.out) / "rooms.json", json_text(study))
     write_text(folder / "rooms.md", report(study, command, figures))
     for control, summary in study["controls"].items():

@@ -141,20 +141,22 @@ def room_clutter(paths) -> dict:
 
 
 def run_study(count: int, out, *, seed: int = 0, knobs: Knobs = Knobs(), controls=tuple(CONTROLS),
-              jobs: int | None = None, dask: str | None = None, resume: bool = False, progress: bool = True) -> dict:
+              jobs: int | None = None, dask: str | None = None, resume: bool = False,
+              progress: bool = True) -> tuple[dict, dict]:
     """Draw ``count`` rooms into ``out/rooms``, run both strategies in each under each of ``controls``
     (rows streamed to ``out/runs_<control>.csv``, and the table as ``runs_<control>.parquet`` too where pyarrow
-    is installed) and return the summaries, by control."""
+    is installed): the summaries by control, and each control's rows (for the figures of its failures)."""
     from .rowlog import parquet_problem
     from .sweep import sweep
     out = Path(out)
     paths = write_rooms(generate(count, seed, knobs), out / "rooms")
     clutter = room_clutter(paths)
-    summaries = {}
+    summaries, tables = {}, {}
     for control in controls:
         rows = sweep([str(p) for p in paths], list(STRATEGIES), {}, sampled=CONTROLS[control], jobs=jobs,
                      dask=dask, progress=progress, desc=f"rooms, {control}", out=out / f"runs_{control}.csv",
                      resume=resume, parquet=None if parquet_problem() else out / f"runs_{control}.parquet")
-        summaries[control] = summarise(rows, clutter)
-    return {"count": count, "seed": seed, "knobs": {k: list(v) if isinstance(v, tuple) else v
-                                                    for k, v in vars(knobs).items()}, "controls": summaries}
+        summaries[control], tables[control] = summarise(rows, clutter), rows
+    study = {"count": count, "seed": seed, "knobs": {k: list(v) if isinstance(v, tuple) else v
+                                                     for k, v in vars(knobs).items()}, "controls": summaries}
+    return study, tables
