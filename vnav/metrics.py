@@ -2,12 +2,9 @@
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
-from hybrid.model import is_number
-from hybrid.trace import check_grid
 
 #: the tag of the transitions that change the control law (``tags: [switch]`` in the models): a change of
 #: controller, of the mix of eq (17)-(19), or of the obstacle or sonar the law acts on; not a sample, a firing
@@ -105,67 +102,16 @@ def switch_jumps(trace) -> list[dict]:
     return rows
 
 
-def sample_grid(trace, dt, quantities: dict):
-    """States, modes and ``{name: values}`` of ``f(ns)`` on a uniform grid (dense output)."""
-    if not (is_number(dt) and math.isfinite(dt) and dt > 0):
-        raise ValueError(f"dt: the grid step must be a number of seconds > 0, got {dt!r}")
-    check_grid(trace.final_t - trace.segments[0].t0, dt, "dt")
-    grid = np.append(np.arange(trace.segments[0].t0, trace.final_t, dt), trace.final_t)
-    segments, states = trace.states_at(grid)
-    values = {name: [] for name in quantities}
-    for t, seg, x in zip(grid, segments, states):
-        ns = trace.namespace(seg.mode, float(t), x, seg.discrete)
-        for name, function in quantities.items():
-            values[name].append(function(ns))
-    return grid, states, [seg.mode for seg in segments], values
-
-
-def _grid(trace, dt):
-    if not (is_number(dt) and math.isfinite(dt) and dt > 0):
-        raise ValueError(f"dt: the grid step must be a number of seconds > 0, got {dt!r}")
-    check_grid(trace.final_t - trace.segments[0].t0, dt, "dt")
-    return np.append(np.arange(trace.segments[0].t0, trace.final_t, dt), trace.final_t)
-
-
-def _grid_values(trace, dt, wanted):
-    """What the metrics and the figures read on the uniform grid, in one pass of ``Trace.sample`` (compiled,
-    with the robot's snapshot made once per instant): ``wanted`` among q̇ (``qdot``), (μ_occ, μ_coll)
-    (``mu``, nan without them), ``clearance``, ``occluded`` and (δ, α) (``path``)."""
-    from . import model as functions
-    grid = _grid(trace, dt)
-    has_mu = "mu_occ" in trace.automaton.signals and "mu_coll" in trace.automaton.signals
-    parts = {"qdot": ["qdot"], "mu": ["mu_occ", "mu_coll"] if has_mu else [], "clearance": ["clearance"],
-             "occluded": ["occluded"], "path": [functions.delta, functions.alpha]}
-    quantities = [q for name in wanted for q in parts[name]]
-    segments, states, columns = trace.sample(quantities, grid)
-    values, k = {}, 0
-    for name in wanted:
-        got = columns[k:k + len(parts[name])]
-        k += len(parts[name])
-        if name == "qdot":
-            values[name] = [np.asarray(v, dtype=float) for v in got[0]]
-        elif name == "mu":
-            values[name] = (list(zip(map(float, got[0]), map(float, got[1]))) if has_mu
-                            else [(math.nan, math.nan)] * len(grid))
-        elif name == "path":
-            values[name] = list(zip(got[0], got[1]))
-        else:
-            values[name] = [float(v) for v in got[0]]
-    return grid, states, [seg.mode for seg in segments], values
-
-
-def _control(ns):
-    return np.asarray(ns["qdot"], dtype=float)
-
-
-def _weights(ns):
-    return (float(ns["mu_occ"]), float(ns["mu_coll"])) if "mu_occ" in ns else (math.nan, math.nan)
+def _grid_values(trace, dt, wanted, vectorized: bool = True):
+    """What the metrics and the figures read on the uniform grid (:func:`vnav.grid.grid_values`)."""
+    from .grid import grid_values
+    return grid_values(trace, dt, wanted, vectorized)
 
 
 def _uniform(trace, dt=0.01):
     """Samples of t, state, q̇, mode and (μ_occ, μ_coll) on a uniform grid."""
     grid, states, modes, values = _grid_values(trace, dt, ("qdot", "mu"))
-    return grid, states, np.array(values["qdot"]), modes, np.array(values["mu"])
+    return grid, states, values["qdot"], modes, values["mu"]
 
 
 def _rms(values):
@@ -241,13 +187,16 @@ def on_envelope(delta, alpha, active, tolerance: float = XI0_TOLERANCE_M, alpha_
     return np.asarray(active, dtype=bool) & (delta <= tolerance) & (alpha <= alpha_tolerance)
 
 
-def run_metrics(scenario, trace, strategy: str, dt: float = 0.01) -> dict:
-    """The metrics of one run (see ``docs/results.md`` for their meaning)."""
+def run_metrics(scenario, trace, strategy: str, dt: float = 0.01, vectorized: bool = True) -> dict:
+    """The metrics of one run (see ``docs/results.md`` for their meaning); ``vectorized=False`` evaluates the
+    model point by point on the grid (:func:`vnav.grid.grid_values`), the reference the fast pass is tested
+    against."""
     # one pass over the grid; its last point is the end of the run
-    grid, states, modes, values = _grid_values(trace, dt, ("qdot", "mu", "clearance", "occluded", "path"))
-    controls, mus = np.array(values["qdot"]), np.array(values["mu"])
-    clearance, occluded = np.array(values["clearance"]), values["occluded"]
-    delta, alpha = np.array(values["path"], dtype=float).T
+    grid, states, modes, values = _grid_values(trace, dt, ("qdot", "mu", "clearance", "occluded", "path"),
+                                               vectorized)
+    controls, mus = values["qdot"], values["mu"]
+    clearance, occluded = values["clearance"], values["occluded"]
+    delta, alpha = values["path"].T
     final_seg = trace.segments[-1]
     ns_final = trace.namespace(final_seg.mode, final_seg.t1, final_seg.x[-1], final_seg.discrete)
     final_error = float(ns_final["feature_error_px"])

@@ -1,0 +1,100 @@
+"""vnav.batch and vnav.grid: the metrics' pass over arrays gives what the snapshot gives point by point."""
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from vnav import batch, grid
+from vnav.metrics import run_metrics
+from vnav.runner import run
+from vnav.scenario import load_scenario
+from vnav.system import Snapshot
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "vnav" / "models" / "scenarios"
+
+
+def _scenario(name, sensing="exact", noise=0.0):
+    scenario = load_scenario(SCENARIOS / f"{name}.yaml")
+    return dataclasses.replace(scenario, sensing=sensing, sonar_noise=noise) if sensing != "exact" else scenario
+
+
+def _states_near(trace, rng, n=300):
+    """States around the run's path (the pan and heading spread so that obstacles enter and leave the image)."""
+    times = rng.uniform(trace.segments[0].t0, trace.final_t, n)
+    states = trace.states_at(times)[1][:, :4].copy()
+    states[:, :2] += rng.normal(0.0, 0.3, (n, 2))
+    states[:, 2:] += rng.normal(0.0, 0.6, (n, 2))
+    return states
+
+
+@pytest.mark.parametrize("name,sensing,noise", [("test1", "exact", 0.0), ("test3", "exact", 0.0),
+                                                ("test1", "sonar", 0.0), ("test3", "sonar", 0.02)])
+def test_the_array_geometry_is_the_snapshots_at_every_state(name, sensing, noise):
+    scenario, trace = run(_scenario(name, sensing, noise), "convex", t_end=30.0)
+    ctx = grid._context(trace)
+    rng = np.random.default_rng(7)
+    states = _states_near(trace, rng)
+    n_obstacles = len(ctx.obstacles)
+    cases = [{"side": 0.0, "occ_track": -3, "coll_track": -1, "sonar_n": -1, "sonar_k": 0},
+             {"side": 1.0, "occ_track": -1, "coll_track": 0, "sonar_n": 3, "sonar_k": 5},
+             {"side": -1.0, "occ_track": n_obstacles - 1, "coll_track": n_obstacles - 1, "sonar_n": 9,
+              "sonar_k": 11}]
+    hidden = obstacle_danger = 0
+    for discrete in cases:
+        tracked = discrete["occ_track"] if discrete["occ_track"] >= -2 else None
+        d_occ, occluded = batch.occlusion_distances(ctx, states, tracked)
+        delta, alpha = batch.path_errors(ctx, states, discrete)
+        d_coll, clearance = batch.d_coll(ctx, states, discrete), batch.clearance(ctx, states)
+        for i, state in enumerate(states):
+            snap = Snapshot(ctx, 0.0, tuple(state), 0.0, discrete["side"], tracked,
+                            discrete["coll_track"] if discrete["coll_track"] >= 0 else None,
+                            discrete["sonar_n"] if discrete["sonar_n"] >= 0 else None, discrete["sonar_k"])
+            assert d_occ[i] == pytest.approx(snap.occlusion.d_occ, rel=1e-12, abs=1e-13)
+            assert occluded[i] == snap.occluded
+            expected = snap.path
+            assert (delta[i], alpha[i]) == pytest.approx(expected[:2], rel=1e-12, abs=1e-13)
+            near = snap.proximity.d_coll
+            assert d_coll[i] == pytest.approx(near if math.isfinite(near) else 1e3, rel=1e-12, abs=1e-13)
+            assert clearance[i] == pytest.approx(snap.true_clearance, rel=1e-12, abs=1e-13)
+            hidden += bool(occluded[i])
+            obstacle_danger += snap.occlusion.source >= 0
+    if name == "test3":   # test 1's obstacles are low: only test 3's can hide the landmark
+        assert obstacle_danger > 0 and hidden > 0   # dangers that are obstacles, some across the landmark
+
+
+@pytest.mark.parametrize("strategy,sampled", [("convex", None), ("dynamical", None), ("convex", 0.1)])
+def test_the_grid_over_arrays_is_the_grid_point_by_point(strategy, sampled):
+    scenario, trace = run(_scenario("test1"), strategy, sampled=sampled, t_end=40.0)
+    wanted = ("qdot", "mu", "clearance", "occluded", "path")
+    g, states, modes, fast = grid.grid_values(trace, 0.01, wanted)
+    g2, states2, modes2, slow = grid.grid_values(trace, 0.01, wanted, vectorized=False)
+    assert np.array_equal(g, g2) and np.array_equal(states, states2) and modes == modes2
+    for name in wanted:
+        assert np.array_equal(np.isnan(fast[name]), np.isnan(slow[name])), name
+        tolerance = 1e-5 if name == "qdot" and not sampled else 1e-12   # q̇: the state's rate
+        assert np.allclose(fast[name], slow[name], rtol=0, atol=tolerance, equal_nan=True), name
+    if strategy == "convex":
+        assert np.nanmax(fast["mu"]) > 0    # the blend weights were exercised
+
+
+def test_the_metrics_over_arrays_are_the_point_by_point_metrics():
+    scenario, trace = run(_scenario("test2"), "convex", t_end=60.0)
+    fast, slow = run_metrics(scenario, trace, "convex"), run_metrics(scenario, trace, "convex", vectorized=False)
+    assert fast.keys() == slow.keys()
+    for key, value in slow.items():
+        if isinstance(value, float):
+            assert fast[key] == pytest.approx(value, rel=1e-5, abs=1e-9), key
+        else:
+            assert fast[key] == value, key
+
+
+def test_a_held_control_is_not_taken_for_the_states_rate():
+    """Under a zero-order hold the state moves with the held u, not with the law's q̇: the check at each
+    segment sends it point by point."""
+    scenario, trace = run(_scenario("test1"), "dynamical", sampled=0.1, t_end=5.0)
+    _, _, _, fast = grid.grid_values(trace, 0.01, ("qdot",))
+    _, _, (law,) = trace.sample(["qdot"], grid.uniform_grid(trace, 0.01))
+    assert np.array_equal(fast["qdot"], np.array([np.asarray(v, float) for v in law]))

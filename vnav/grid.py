@@ -1,0 +1,161 @@
+"""A run on the metrics' uniform grid: q̇, the blend weights, the clearance, the occlusion flag and the path
+errors at every 10 ms, segment by segment over arrays.
+
+Evaluated point by point (:meth:`hybrid.Trace.sample`) this pass cost more than the mission: about 100 µs per
+instant for the robot's snapshot, at 14,000 instants.  Over arrays it costs a few milliseconds:
+
+- q̇ under continuous control is the rate of the state, read from the dense output
+  (:func:`hybrid.arrays.rates`): the flow is ``(v cos θ, v sin θ, ω, ϖ)`` (eq 1's base), so
+  ``v = ẋ cos θ + ẏ sin θ``.  Each segment's value is checked against the model's ``qdot`` at one of its
+  instants; a segment where they differ (a held control, a model whose flow is not q̇) is evaluated point
+  by point.
+- the clearance, the occlusion flag, ``d_occ``, ``d_coll`` and the path errors of eq (9) come from
+  :mod:`vnav.batch`, the blend weights of eq (18)-(19) from the model's own expressions evaluated over arrays
+  (:func:`hybrid.arrays.evaluate`) with those distances.
+
+Whatever cannot be done so is done point by point, with the same values.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from hybrid import arrays
+from hybrid.expressions import CallableRef
+from hybrid.model import is_number
+from hybrid.trace import check_grid
+
+from . import batch
+from . import model as functions
+from .system import Context
+
+#: largest difference (relative to 1 + |q̇|) between q̇ from the state's rate and the model's, at the instant
+#: of each segment where they are compared, for the rates to stand for q̇ there (DOP853 at vnav's tolerances
+#: agrees to about 1e-9)
+QDOT_CHECK = 1e-6
+
+#: what each wanted quantity is, evaluated point by point: names of signals and outputs, or model functions
+PARTS = {"qdot": ["qdot"], "mu": ["mu_occ", "mu_coll"], "clearance": ["clearance"], "occluded": ["occluded"],
+         "path": [functions.delta, functions.alpha]}
+
+
+def uniform_grid(trace, dt):
+    """Instants every ``dt`` from the start of the run, and its end."""
+    if not (is_number(dt) and math.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt: the grid step must be a number of seconds > 0, got {dt!r}")
+    check_grid(trace.final_t - trace.segments[0].t0, dt, "dt")
+    return np.append(np.arange(trace.segments[0].t0, trace.final_t, dt), trace.final_t)
+
+
+def _context(trace) -> Context:
+    ctx = trace.cache.get(functions.CONTEXT_KEY)
+    if ctx is None:
+        ctx = trace.cache[functions.CONTEXT_KEY] = Context.from_params(trace.params)
+    return ctx
+
+
+def _array_signals(trace, ctx, segment, x) -> dict:
+    """The model's signals that are vnav functions with an array form here, as functions that make it."""
+    discrete = segment.discrete
+    tracked = int(discrete["occ_track"]) if "occ_track" in discrete else None
+    tracked = None if tracked is None or tracked < -2 else tracked
+    forms = {
+        functions.clearance: lambda: batch.clearance(ctx, x),
+        functions.d_coll: lambda: batch.d_coll(ctx, x, discrete),
+        functions.d_occ_px: lambda: batch.occlusion_distances(ctx, x, tracked)[0] * ctx.camera.focal_px,
+        functions.occluded: lambda: batch.occlusion_distances(ctx, x, tracked)[1].astype(float),
+    }
+    given = {}
+    for name, signal in trace.automaton.signals.items():
+        if isinstance(signal, CallableRef) and signal.function in forms:
+            given[name] = forms[signal.function]
+    return given
+
+
+def _block(trace, ctx, segment, t, x, wanted, has_mu) -> dict:
+    """What of ``wanted`` this segment gives over arrays (each missing one is evaluated point by point)."""
+    out = {}
+    given = _array_signals(trace, ctx, segment, x)
+    names = {"clearance": ["clearance"], "occluded": ["occluded"], "mu": ["mu_occ", "mu_coll"] if has_mu else []}
+    for name in wanted:
+        if name == "qdot":
+            if not trace.params.get("T_sample"):
+                rate = arrays.rates(segment, t)
+                theta = x[:, 2]
+                out[name] = np.column_stack([rate[:, 0] * np.cos(theta) + rate[:, 1] * np.sin(theta),
+                                             rate[:, 2], rate[:, 3]])
+        elif name == "path":
+            if "side" in segment.discrete:
+                out[name] = np.column_stack(batch.path_errors(ctx, x, segment.discrete))
+        elif name == "mu" and not has_mu:
+            out[name] = np.full((len(t), 2), math.nan)
+        else:
+            try:
+                got = arrays.evaluate(trace, segment, names[name], t, x, given)
+            except arrays.NotVectorized:
+                continue
+            out[name] = np.column_stack([got[n] for n in names[name]])
+    return out
+
+
+def _checked(trace, blocks, qdots):
+    """The segments whose q̇ from the state's rate agrees with the model's ``qdot`` at the middle of their
+    instants (one point-wise evaluation per segment)."""
+    keys = [k for k in qdots if np.isfinite(qdots[k]).all()]
+    if not keys:
+        return set()
+    middles = [len(blocks[k][1]) // 2 for k in keys]
+    _, _, (model_qdot,) = trace.sample(["qdot"], [blocks[k][2][m] for k, m in zip(keys, middles)])
+    good = set()
+    for k, m, reference in zip(keys, middles, model_qdot):
+        reference = np.asarray(reference, dtype=float)
+        if np.all(np.abs(qdots[k][m] - reference) <= QDOT_CHECK * (1.0 + np.abs(reference))):
+            good.add(k)
+    return good
+
+
+def _pointwise(trace, grid, index, name, has_mu):
+    """Quantity ``name`` at ``grid[index]``, point by point."""
+    if name == "mu" and not has_mu:
+        return np.full((len(index), 2), math.nan)
+    _, _, columns = trace.sample(PARTS[name], grid[index])
+    if name == "qdot":
+        return np.array([np.asarray(v, dtype=float) for v in columns[0]]).reshape(len(index), 3)
+    return np.column_stack([np.asarray(c, dtype=float) for c in columns])
+
+
+def grid_values(trace, dt, wanted, vectorized: bool = True):
+    """``(grid, states, modes, values)`` on the uniform grid of step ``dt``: ``values[name]`` for ``name`` in
+    ``wanted`` among ``qdot`` (n × 3), ``mu`` ((μ_occ, μ_coll), nan without them), ``clearance``, ``occluded``
+    (1 or 0) and ``path`` ((δ, α)); ``vectorized=False`` evaluates everything point by point (the reference
+    the tests compare with)."""
+    grid = uniform_grid(trace, dt)
+    found = trace.states_at(grid)
+    segments, states = found
+    has_mu = "mu_occ" in trace.automaton.signals and "mu_coll" in trace.automaton.signals
+    values = {name: np.full((len(grid), 3 if name == "qdot" else len(PARTS[name])), math.nan) for name in wanted}
+    todo = {name: [] for name in wanted}
+    if vectorized:
+        ctx = _context(trace)
+        blocks = list(arrays.blocks(trace, grid, found))
+        done = [_block(trace, ctx, seg, t, x, wanted, has_mu) for seg, _, t, x in blocks]
+        good = _checked(trace, blocks, {k: d["qdot"] for k, d in enumerate(done) if "qdot" in d}) \
+            if "qdot" in wanted else set()
+        for k, ((_, index, _, _), got) in enumerate(zip(blocks, done)):
+            for name in wanted:
+                if name in got and (name != "qdot" or k in good):
+                    values[name][index] = got[name]
+                else:
+                    todo[name].append(index)
+    else:
+        todo = {name: [np.arange(len(grid))] for name in wanted}
+    for name, pieces in todo.items():
+        if pieces:
+            index = np.concatenate(pieces)
+            values[name][index] = _pointwise(trace, grid, index, name, has_mu)
+    for name in ("clearance", "occluded"):
+        if name in values:
+            values[name] = values[name][:, 0]
+    return grid, states, [seg.mode for seg in segments], values
