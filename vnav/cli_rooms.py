@@ -115,6 +115,43 @@ def cmd_study(args) -> int:
     return 0
 
 
+def cmd_tune(args) -> int:
+    from hybrid.outputs import json_text, write_text
+    from .sweep import SweepInterrupted
+    from .tune import parse_space, report, tune
+    knobs = knobs_of(args)
+    try:
+        space = parse_space(args.space) if args.space else None
+    except ValueError as exc:
+        args.parser.error(str(exc))
+    sampled = {"continuous": None, "100ms": 0.1}[args.control]
+    try:
+        result = tune(args.rooms, args.test_rooms, args.out, space=space, samples=args.samples, seed=args.seed,
+                      knobs=knobs, strategies=args.strategy, sampled=sampled, objective=args.objective,
+                      jobs=args.jobs, dask=args.dask, resume=args.resume, progress=not args.quiet)
+    except SweepInterrupted as stop:
+        print(f"vnav tune: {stop}; their rows are written, vnav tune ... --resume makes the others", file=sys.stderr)
+        return 130
+    except ValueError as exc:
+        args.parser.error(str(exc))
+    command = " ".join(["vnav tune", f"--rooms {args.rooms}", f"--test-rooms {args.test_rooms}",
+                        f"--samples {args.samples}", f"--seed {args.seed}", f"--control {args.control}",
+                        f"--objective {args.objective}", "--strategy " + " ".join(args.strategy),
+                        *(["--space " + " ".join(args.space)] if args.space else [])])
+    result["command"] = command
+    folder = Path(args.docs or args.out)
+    folder.mkdir(parents=True, exist_ok=True)
+    write_text(Path(args.out) / "tune.json", json_text(result))
+    write_text(folder / "tuning.md", report(result, command))
+    for k, measured in enumerate(result["test"]):
+        low, high = measured["interval"]
+        name = "defaults" if k == len(result["test"]) - 1 else "chosen  "
+        print(f"{name} arrived {measured['arrived']}/{measured['runs']} test runs ({100 * measured['rate']:.1f} %, "
+              f"95 % interval {100 * low:.1f}-{100 * high:.1f} %)")
+    print(f"report: {folder / 'tuning.md'}; rows: {args.out}/train.csv, {args.out}/test.csv")
+    return 0
+
+
 def add_parsers(sub, jobs_type, jobs_help: str) -> None:
     rooms = sub.add_parser("rooms", help="draw random rooms under the paper's assumptions, to scenario files")
     rooms.add_argument("count", type=int, help="how many rooms")
@@ -138,3 +175,31 @@ def add_parsers(sub, jobs_type, jobs_help: str) -> None:
     study.add_argument("--quiet", action="store_true", help="no progress bars")
     add_knobs(study)
     study.set_defaults(run=cmd_study, parser=study)
+
+    from .tune import DEFAULT_SPACE, OBJECTIVES
+    tune = sub.add_parser("tune", help="search the gains over random rooms; measure the best on rooms it did not "
+                                       "see")
+    tune.add_argument("--rooms", type=int, default=40, metavar="N", help="training rooms (default 40)")
+    tune.add_argument("--test-rooms", type=int, default=100, metavar="M",
+                      help="rooms the search never sees, where the chosen gains and the defaults are measured "
+                           "(default 100)")
+    tune.add_argument("--samples", type=int, default=16, help="settings tried, the defaults among them (default 16)")
+    tune.add_argument("--space", nargs="+", metavar="NAME=LOW:HIGH",
+                      help="the ranges searched (default " + " ".join(f"{n}={lo:g}:{hi:g}"
+                                                                       for n, (lo, hi) in DEFAULT_SPACE.items()) + ")")
+    tune.add_argument("--objective", choices=sorted(OBJECTIVES), default="acceleration",
+                      help="after the success rate: " + "; ".join(f"{k}: {v[1]}" for k, v in OBJECTIVES.items())
+                           + " (default acceleration)")
+    tune.add_argument("--strategy", nargs="+", choices=("convex", "dynamical"), default=["convex", "dynamical"],
+                      help="the strategies the same gains must serve (default both)")
+    tune.add_argument("--control", choices=("continuous", "100ms"), default="continuous",
+                      help="continuous control or the paper's 100 ms hold (default continuous)")
+    tune.add_argument("--out", default="out/tune", help="rooms, train.csv, test.csv, tune.json, tuning.md "
+                                                        "(default out/tune)")
+    tune.add_argument("--docs", default=None, help="write tuning.md here instead (--docs docs: the committed one)")
+    tune.add_argument("--jobs", type=jobs_type, default=None, help=jobs_help)
+    tune.add_argument("--dask", metavar="ADDRESS", help="run on a Dask scheduler instead (pip install -e '.[dask]')")
+    tune.add_argument("--resume", action="store_true", help="continue an interrupted search of the same --out")
+    tune.add_argument("--quiet", action="store_true", help="no progress bars")
+    add_knobs(tune)
+    tune.set_defaults(run=cmd_tune, parser=tune)

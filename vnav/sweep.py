@@ -48,10 +48,31 @@ def default_jobs() -> int:
         return os.cpu_count() or 1
 
 
-def grid(values: dict) -> list[dict]:
-    """Every combination of ``{name: [v1, v2, ...]}``."""
+def grid(values) -> list[dict]:
+    """Every combination of ``{name: [v1, v2, ...]}``; a list of settings ``[{name: value, ...}, ...]`` (the
+    points of a sampled search, :mod:`vnav.tune`) as it is."""
+    if isinstance(values, list):
+        return [dict(point) for point in values]
     names = list(values)
     return [dict(zip(names, combo)) for combo in itertools.product(*(values[n] for n in names))]
+
+
+def columns(values) -> dict:
+    """``{name: [its values]}`` of a grid, or of a list of settings (each name's values in the settings'
+    order, every setting naming the same parameters)."""
+    if not isinstance(values, list):
+        return values
+    names = list(dict.fromkeys(name for point in values for name in point))
+    for i, point in enumerate(values):
+        if set(point) != set(names):
+            raise ValueError(f"setting {i} names {sorted(point)}, the first {sorted(names)}: every setting of a "
+                             f"sweep sets the same parameters")
+    return {name: [point[name] for point in values] for name in names}
+
+
+def count(values) -> int:
+    """Runs per scenario and strategy: the size of the grid, or the number of settings."""
+    return len(values) if isinstance(values, list) else math.prod(len(options) for options in values.values())
 
 
 def run_one(scenario, strategy: str, params: dict, sampled=None, t_end=None, samples: bool = False):
@@ -92,28 +113,35 @@ class SweepInterrupted(Exception):
 MAX_RUNS = 100_000
 
 
-def check(scenarios, strategies, values: dict) -> dict:
+def check(scenarios, strategies, values) -> dict:
     """Load every scenario and every strategy's model before anything runs: the first bad file,
     strategy or parameter name is a ValueError (a scenario's names its file, line and field), as is a sweep
-    of more than MAX_RUNS runs.  Returns each scenario's name by its path."""
+    of more than MAX_RUNS runs.  Returns each scenario's name by its path.  ``values``: a grid
+    ``{name: [values]}`` or a list of settings (:func:`grid`)."""
     from .runner import check_params, check_values, load, scenario_params, strategy_model
     from .scenario import Scenario, is_scenario_setting, load_scenario, with_settings
+    points = values if isinstance(values, list) else None
+    values = columns(values)
     for what, given in (("scenario", scenarios), ("strategy", strategies),
-                        *((f"value of {name!r}", options) for name, options in values.items())):
+                        *((f"value of {name!r}", options) for name, options in values.items()),
+                        *((("setting", points),) if points is not None else ())):
         if len(given) == 0:   # the product would be empty: no run, an empty table and no word
             raise ValueError(f"the sweep has no {what}: give at least one")
-    runs = len(scenarios) * len(strategies) * math.prod(len(options) for options in values.values())
+    runs = len(scenarios) * len(strategies) * count(points if points is not None else values)
     if runs > MAX_RUNS:
+        per = (f"{len(points)} settings" if points is not None
+               else " x ".join(f"{len(v)} {n}" for n, v in values.items()))
         raise ValueError(f"the sweep would make {runs:,} runs ({len(scenarios)} scenarios x {len(strategies)} "
-                         f"strategies x {' x '.join(f'{len(v)} {n}' for n, v in values.items())}), more than "
-                         f"{MAX_RUNS:,}; sweep fewer values")
+                         f"strategies x {per}), more than {MAX_RUNS:,}; sweep fewer values")
     names = {}
-    settings = {name: options for name, options in values.items() if is_scenario_setting(name)}
+    geometry = [name for name in values if is_scenario_setting(name)]
+    combinations = (grid({name: values[name] for name in geometry}) if points is None
+                    else [{name: point[name] for name in geometry} for point in points])
     for path in scenarios:
         scene = path if isinstance(path, Scenario) else load_scenario(path)
         scenario_params(scene)   # its gains are the models' (a ValueError naming the file otherwise)
         names[_key(path)] = scene.name
-        for combination in grid(settings):   # the scenario's own checks, for each geometry the sweep makes
+        for combination in combinations:   # the scenario's own checks, for each geometry the sweep makes
             try:
                 with_settings(scene, combination)
             except ValueError as exc:
@@ -168,7 +196,7 @@ def failed_row(name: str, strategy: str, params: dict, sampled, error: BaseExcep
     return row
 
 
-def sweep_tasks(scenarios, strategies, values: dict) -> list[tuple]:
+def sweep_tasks(scenarios, strategies, values) -> list[tuple]:
     """``(scenario, strategy, params)`` of each run of a sweep, in the order of its rows (a scenario file as
     its path's text)."""
     from .scenario import Scenario
@@ -176,7 +204,7 @@ def sweep_tasks(scenarios, strategies, values: dict) -> list[tuple]:
             for p in grid(values)]
 
 
-def sweep(scenarios, strategies, values: dict, *, sampled=None, t_end=None, jobs: int | None = None, dask: str | None = None,
+def sweep(scenarios, strategies, values, *, sampled=None, t_end=None, jobs: int | None = None, dask: str | None = None,
           progress: bool = True, desc: str = "sweep", function=None, out=None, resume: bool = False,
           parquet=None) -> list[dict]:
     """Run the product of scenarios, strategies and parameter values.
@@ -192,8 +220,9 @@ def sweep(scenarios, strategies, values: dict, *, sampled=None, t_end=None, jobs
     ----------
     scenarios : list of scenario files, or of :class:`~vnav.scenario.Scenario` (e.g. one with its sensing
         replaced: ``vnav sweep --sonar``)
-    values : dict of name -> list
-        Model parameters to vary (any parameter of the vnav models).
+    values : dict of name -> list, or list of dicts
+        Model parameters to vary (any parameter of the vnav models): their grid, or the settings to run
+        (each a dict of the same names).
     jobs : int, optional
         Local worker processes (default :func:`default_jobs`).
     dask : str, optional
@@ -249,7 +278,7 @@ def sweep(scenarios, strategies, values: dict, *, sampled=None, t_end=None, jobs
     return rows
 
 
-def _table(out, resume: bool, tasks, names: dict, sampled, values: dict):
+def _table(out, resume: bool, tasks, names: dict, sampled, values):
     """The rows a sweep starts from (None for each run to make) and the log they stream to (None without
     ``out``): with ``resume``, the rows ``out`` holds, each checked to be the run its index says."""
     rows: list = [None] * len(tasks)
@@ -263,9 +292,9 @@ def _table(out, resume: bool, tasks, names: dict, sampled, values: dict):
     return rows, RowLog(out, table_columns(values), kept=[{RUN: i, **row} for i, row in enumerate(rows) if row])
 
 
-def table_columns(values: dict) -> list[str]:
+def table_columns(values) -> list[str]:
     """The columns of a sweep's table: the run's inputs, its metrics, its sensing and a failure's message."""
-    return ["scenario", "strategy", "sampled_s", *values, *COLUMNS, "sensing", "sonar_noise_m", "sonar_margin_m",
+    return ["scenario", "strategy", "sampled_s", *columns(values), *COLUMNS, "sensing", "sonar_noise_m", "sonar_margin_m",
             TIMING, "message"]
 
 
