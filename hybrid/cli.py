@@ -219,8 +219,15 @@ def cmd_graph(args) -> int:
         export(model, sys.stdout.buffer, args.format, run)
         sys.stdout.buffer.flush()
         return 0
-    used = export(model, args.output, args.format, run)
-    print(f"wrote {args.output} ({used})")
+    if args.renderer != "layered" and args.format not in ("svg", "png"):
+        raise OutputError(f"--renderer {args.renderer}: a renderer draws pictures (svg, png), not {args.format}")
+    try:
+        used = export(model, args.output, args.format, run, renderer=args.renderer)
+    except ValueError as exc:
+        if "renderer graphviz" not in str(exc):
+            raise
+        raise OutputError(f"--renderer graphviz: {str(exc).split(': ', 1)[1]}") from None
+    print(f"wrote {args.output} ({used} picture)" if args.format in ("svg", "png") else f"wrote {args.output} ({used})")
     return 0
 
 
@@ -278,11 +285,14 @@ def build_parser() -> argparse.ArgumentParser:
     graph = sub.add_parser("graph", help="export the mode graph")
     graph.add_argument("model", help=MODEL_HELP)
     graph.add_argument("--format", required=True, choices=["dot", "mermaid", "graphml", "svg", "png"],
-                       help="the file's format: text (dot, mermaid, graphml) or a picture (svg, png: Graphviz's "
-                            "dot where it is installed, matplotlib otherwise)")
+                       help="the file's format: text (dot, mermaid, graphml) or a picture (svg, png)")
     graph.add_argument("-o", "--output", required=True, help="the file to write, or - for standard output "
                                                                "(dot, mermaid, graphml)")
     graph.add_argument("--trace", metavar="RUN.json", help="annotate with a run written by 'simulate --json'")
+    graph.add_argument("--renderer", choices=["layered", "graphviz"], default="layered",
+                       help="how a picture is drawn: layered (the default; matplotlib alone: modes in columns, "
+                            "edges named, a table of each transition's guard, condition and reset) or graphviz "
+                            "(every label on its edge; needs Graphviz's dot program installed)")
     graph.set_defaults(run=cmd_graph)
     return parser
 

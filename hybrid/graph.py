@@ -1,4 +1,4 @@
-"""Mode graphs: export to DOT, Mermaid, GraphML, SVG and PNG.
+"""Mode graphs: export to DOT, Mermaid, GraphML, SVG and PNG (pictures: :mod:`hybrid.picture`, or Graphviz).
 
 The graph is ``automaton.graph`` (a :class:`networkx.MultiDiGraph`); these
 functions only format it.  Each edge is labelled with the transition's name,
@@ -186,68 +186,41 @@ def to_graphml(automaton: Automaton, path, run=None) -> None:
         nx.write_graphml(graph, temporary)
 
 
-def render(automaton: Automaton, path, fmt: str | None = None, run=None, resets: bool = True) -> str:
-    """Write an SVG or PNG picture; returns the renderer used.
+#: the pictures :func:`render` draws: ``layered`` (:mod:`hybrid.picture`, matplotlib alone: modes in columns,
+#: edges named, a table of what each transition does) or ``graphviz`` (Graphviz's ``dot`` on :func:`to_dot`,
+#: every label on its edge; the ``dot`` program must be installed)
+RENDERERS = ("layered", "graphviz")
 
-    Uses Graphviz's ``dot`` where it is installed, matplotlib otherwise.
-    """
+
+def render(automaton: Automaton, path, fmt: str | None = None, run=None, resets: bool = True,
+           renderer: str = "layered") -> str:
+    """Write an SVG or PNG picture; returns the renderer used (:data:`RENDERERS`).  The layered picture needs
+    nothing but matplotlib, so a model gives the same picture on every machine."""
     path = Path(path)
     fmt = (fmt or path.suffix.lstrip(".")).lower()
     if fmt not in ("svg", "png"):
         raise ValueError(f"render writes svg or png, not {fmt!r}")
-    dot = shutil.which("dot")
-    if dot:
+    if renderer not in RENDERERS:
+        raise ValueError(f"renderer {renderer!r}: choose {' or '.join(RENDERERS)}")
+    if renderer == "graphviz":
+        dot = shutil.which("dot")
+        if not dot:
+            raise ValueError("renderer graphviz: Graphviz's 'dot' program is not on PATH (install Graphviz, e.g. "
+                             "apt install graphviz or brew install graphviz), or draw the layered picture, "
+                             "which needs nothing but matplotlib")
         with atomic_path(path) as temporary:
             subprocess.run([dot, f"-T{fmt}", "-o", str(temporary)], input=to_dot(automaton, run, resets).encode(),
                            check=True, capture_output=True)
         return "graphviz"
-    # without Graphviz the layout is a circle: drop the resets from crowded graphs to keep labels legible
-    _render_matplotlib(automaton, path, fmt, run, resets and automaton.graph.number_of_edges() <= 8)
-    return "matplotlib"
+    from .picture import draw
+    draw(automaton, path, fmt, run)
+    return "layered"
 
 
-def _render_matplotlib(automaton, path, fmt, run, resets):
-    import matplotlib.pyplot as plt
-    from matplotlib.patches import FancyArrowPatch
-
-    visits, times, firings = run_statistics(run)
-    graph = automaton.graph
-    positions = nx.circular_layout(graph) if len(graph) > 2 else {n: (i, 0) for i, n in enumerate(graph)}
-    fig, ax = plt.subplots(figsize=(3 + 2.2 * len(graph), 2.5 + 1.8 * len(graph)))
-    pair_count: Counter = Counter()
-    for source, target, key, data in graph.edges(keys=True, data=True):
-        label = transition_label(data["transition"], resets) + (f" ×{firings[key]}" if key in firings else "")
-        pair = (source, target)
-        bend = 0.25 + 0.18 * pair_count[pair]
-        pair_count[pair] += 1
-        (x0, y0), (x1, y1) = positions[source], positions[target]
-        if source == target:
-            ax.annotate("", xy=(x0 + 0.05, y0 + 0.08), xytext=(x0 - 0.05, y0 + 0.08),
-                        arrowprops=dict(arrowstyle="->", connectionstyle=f"arc3,rad=-{2.5 + bend}", lw=1))
-            ax.text(x0, y0 + 0.32 + 0.12 * pair_count[pair], label, ha="center", fontsize=7, wrap=True)
-            continue
-        ax.add_patch(FancyArrowPatch((x0, y0), (x1, y1), connectionstyle=f"arc3,rad={bend}", arrowstyle="-|>",
-                                     mutation_scale=12, lw=1, shrinkA=28, shrinkB=28))
-        mx, my = (x0 + x1) / 2 + bend * (y1 - y0) / 2, (y0 + y1) / 2 - bend * (x1 - x0) / 2
-        ax.text(mx, my, label, ha="center", va="center", fontsize=7,
-                bbox=dict(boxstyle="round", fc="white", ec="none", alpha=0.85))
-    for name, (x, y) in positions.items():
-        style = dict(boxstyle="round,pad=0.5", fc="#e8f0fe" if name == automaton.initial_mode else "white",
-                     ec="black", lw=2 if automaton.modes[name].terminal else 1)
-        ax.text(x, y, _node_label(name, automaton, visits, times), ha="center", va="center", fontsize=9, bbox=style)
-    ax.set_xlim(-1.6, 1.6 + (len(graph) <= 2) * (len(graph) - 1))
-    ax.set_ylim(-1.5, 1.6)
-    ax.set_axis_off()
-    ax.set_title(automaton.name)
-    fig.tight_layout()
-    with atomic_path(path) as temporary:
-        fig.savefig(temporary, format=fmt, dpi=150)
-    plt.close(fig)
-
-
-def export(automaton: Automaton, path, fmt: str, run=None) -> str:
+def export(automaton: Automaton, path, fmt: str, run=None, renderer: str = "layered") -> str:
     """Write the mode graph in ``fmt`` (dot, mermaid, graphml, svg, png) to the file ``path``, or to a binary
-    stream (``sys.stdout.buffer``; not for the images); returns the format, or the renderer of an image."""
+    stream (``sys.stdout.buffer``; not for the images); returns the format, or the renderer of an image
+    (``renderer``: :data:`RENDERERS`)."""
     fmt = fmt.lower()
     stream = hasattr(path, "write")
     if fmt in ("dot", "mermaid"):
@@ -261,7 +234,7 @@ def export(automaton: Automaton, path, fmt: str, run=None) -> str:
     elif fmt in ("svg", "png"):
         if stream:
             raise ValueError(f"{fmt} is an image: it is written to a file, not to a stream")
-        return render(automaton, path, fmt, run)
+        return render(automaton, path, fmt, run, renderer=renderer)
     else:
         raise ValueError(f"unknown format {fmt!r}; choose dot, mermaid, graphml, svg or png")
     return fmt
