@@ -68,17 +68,26 @@ _ELEMENTWISE_NODES = (ast.BinOp, ast.UnaryOp, ast.Name, ast.Load, ast.Constant, 
                       ast.Mult, ast.Div, ast.FloorDiv, ast.Mod, ast.Pow, ast.USub, ast.UAdd)
 
 
-def elementwise(tree: ast.AST) -> bool:
+def elementwise(tree: ast.AST, constants=frozenset()) -> bool:
     """Does ``tree`` compute each point of arrays as it computes one number (arithmetic, names, numbers and
     the functions of :data:`ELEMENTWISE`)?  Not a comparison, a branch, a subscript or a reduction (``norm``
-    of arrays of points is not the norm at each point)."""
-    for node in ast.walk(tree):
-        if not isinstance(node, _ELEMENTWISE_NODES):
-            return False
-        if isinstance(node, ast.Call) and not (isinstance(node.func, ast.Name) and node.func.id in ELEMENTWISE
-                                               and not node.keywords):
-            return False
-    return True
+    of arrays of points is not the norm at each point) — except in a part whose every variable is one of
+    ``constants`` (parameters and discrete variables, the same at every point of a segment:
+    ``min(D1, D_minus)``), which is one number whatever it does."""
+    if constants and _variables(tree) <= constants:
+        return True
+    if not isinstance(tree, _ELEMENTWISE_NODES):
+        return False
+    if isinstance(tree, ast.Call) and not (isinstance(tree.func, ast.Name) and tree.func.id in ELEMENTWISE
+                                           and not tree.keywords):
+        return False
+    return all(elementwise(child, constants) for child in ast.iter_child_nodes(tree))
+
+
+def _variables(tree: ast.AST) -> set:
+    """The names ``tree`` reads as values (not the functions it calls)."""
+    called = {id(node.func) for node in ast.walk(tree) if isinstance(node, ast.Call)}
+    return {node.id for node in ast.walk(tree) if isinstance(node, ast.Name) and id(node) not in called}
 
 
 class _Lazy(ast.NodeTransformer):
@@ -289,6 +298,42 @@ class Point:
         return self[name] if name in self else default
 
 
+class Points(Point):
+    """Many points of one segment at once, for the Python functions that have an array form
+    (:func:`over_arrays`): ``t`` an array, each state an array (``v["x"]``, :meth:`state`), the parameters and
+    discrete variables as at one point, and ``states``, the array of shape (points, states)."""
+
+    __slots__ = ("states",)
+
+    def __init__(self, t, states, params: Mapping, discrete: Mapping, cache: dict, index: Mapping):
+        states = np.asarray(states, dtype=float)
+        super().__init__(np.asarray(t, dtype=float), list(states.T), params, discrete, cache, index)
+        self.states = states
+
+
+def over_arrays(array_form):
+    """Give a Python model function marked :func:`takes_points` an array form: ``array_form(points)`` takes a
+    :class:`Points` and returns one number per point (an array), the values the function gives at each of
+    them.  A segment's guards that read only expressions and such functions are then evaluated at all the
+    points of a solver step in one call (:meth:`Program.at_points`).
+
+    >>> @takes_points
+    ... def speed(v):
+    ...     return abs(v["v"])
+    >>> speed = over_arrays(lambda v: np.abs(v["v"]))(speed)
+    >>> speed.over_arrays(Points([0.0, 1.0], [[2.0], [-3.0]], {}, {}, {}, {"v": 0})).tolist()
+    [2.0, 3.0]
+    """
+    def attach(function):
+        function.over_arrays = array_form
+        return function
+    return attach
+
+
+def _has_array_form(function) -> bool:
+    return _by_point(function) and callable(getattr(_point_function(function), "over_arrays", None))
+
+
 class Program:
     """Model functions of one mode evaluated together at one point: ``program(t, x, params, discrete, ns)``
     returns a tuple with one value per target (``ns()`` gives the point's namespace when a Python function
@@ -329,13 +374,25 @@ class Program:
         code = compile(self.tree, "<model program>", "exec")
         exec(code, glb)  # noqa: S102 - the expressions' checked trees in a fixed frame, no builtins
         self.function = glb["_program"]
+        # the same code over arrays of points: each Python function replaced by its array form, if it has one
+        arrays = {name: getattr(value, "over_arrays", None) for name, value in glb.items()
+                  if name.startswith(("_C_", "_T")) and callable(value)}
+        self._array_function = None
+        if all(arrays.values()):
+            glb_arrays = {**glb, **arrays}
+            exec(code, glb_arrays)  # noqa: S102 - as above
+            self._array_function = glb_arrays["_program"]
         #: the parameters and discrete variables it reads, which must be numbers for an evaluation at many
         #: points (a list would be broadcast against the points)
         self.scalars = tuple(sorted(n for n in base if n in automaton.params or n in automaton.discrete))
+        constants = (frozenset(automaton.params) | frozenset(automaton.discrete)) - set(derived) - {"t"} \
+            - set(automaton.states)
         #: it can be evaluated at many points at once (:meth:`at_points`)
-        self.vectorizable = (not lazy and all(isinstance(f, Expression) for f in self.targets)
-                             and all(isinstance(derived[n], Expression) for n in order)
-                             and all(elementwise(f.tree.body) for f in inlined))
+        self.vectorizable = (not lazy and self._array_function is not None
+                             and all(isinstance(f, Expression) or _has_array_form(f) for f in self.targets)
+                             and all(isinstance(derived[n], Expression) or _has_array_form(derived[n])
+                                     for n in order)
+                             and all(elementwise(f.tree.body, constants) for f in inlined))
 
     def _results(self, rename, glb) -> list:
         """The expression of each target's value; the Python functions among them put in ``glb``."""
@@ -363,11 +420,13 @@ class Program:
         ``point()`` its :class:`Point` when a Python function needs one."""
         return self.function(t, x, params, discrete, ns, point)
 
-    def at_points(self, t, states, params: Mapping, discrete: Mapping):
+    def at_points(self, t, states, params: Mapping, discrete: Mapping, cache: dict | None = None,
+                  index: Mapping | None = None):
         """The targets at many points in one call: ``t`` an array of instants, ``states`` an array of shape
         (len(t), number of states); a list per point of its values, or None when the program is not
         :attr:`vectorizable`, reads a parameter or discrete variable that is not a number, or gives a value
-        that is not one number per point (the caller then evaluates the points one by one)."""
+        that is not one number per point (the caller then evaluates the points one by one).  The Python
+        functions among them are called with a :class:`Points` (the run's ``cache``, the states' ``index``)."""
         if not self.vectorizable:
             return None
         for name in self.scalars:
@@ -376,9 +435,11 @@ class Program:
                 return None
         n = len(t)
         try:
+            points = once(lambda: Points(t, states, params, discrete, {} if cache is None else cache,
+                                         index or {}))
             with np.errstate(all="ignore"):
-                columns = self.function(np.asarray(t, dtype=float), np.asarray(states, dtype=float).T, params,
-                                        discrete, None, None)
+                columns = self._array_function(np.asarray(t, dtype=float), np.asarray(states, dtype=float).T,
+                                               params, discrete, None, points)
             rows = []
             for value in columns:
                 value = np.asarray(value)

@@ -55,3 +55,18 @@ def point_signal(v):
 
 
 point_signal.takes_points = True
+
+
+def _x_plus_t_over_arrays(points):
+    """x + t at many points at once (the array form of array_signal)."""
+    return points["x"] + points.t
+
+
+@model_function
+def array_signal(v):
+    """x + t, at one point or, through its array form, at many."""
+    return v["x"] + v["t"]
+
+
+array_signal.takes_points = True
+array_signal.over_arrays = _x_plus_t_over_arrays

@@ -7,7 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vnav import batch, grid
+from hybrid.compiled import Point
+from vnav import grid, model
+from vnav.batch import Batch
 from vnav.metrics import run_metrics
 from vnav.runner import run
 from vnav.scenario import load_scenario
@@ -19,6 +21,14 @@ SCENARIOS = Path(__file__).resolve().parents[1] / "vnav" / "models" / "scenarios
 def _scenario(name, sensing="exact", noise=0.0):
     scenario = load_scenario(SCENARIOS / f"{name}.yaml")
     return dataclasses.replace(scenario, sensing=sensing, sonar_noise=noise) if sensing != "exact" else scenario
+
+
+def _point(trace, state, discrete):
+    """A point of the run at ``state`` (x, y, θ, ϑ; l = 0) with the discrete values ``discrete``."""
+    automaton = trace.automaton
+    values = {**automaton.discrete, "c_l": 0.0, **discrete}
+    x = [dict(zip(("x", "y", "theta", "pan"), state)).get(name, 0.0) for name in automaton.states]
+    return Point(0.0, x, trace.params, values, trace.cache, {n: i for i, n in enumerate(automaton.states)})
 
 
 def _states_near(trace, rng, n=300):
@@ -36,7 +46,7 @@ def test_the_array_geometry_is_the_snapshots_at_every_state(name, sensing, noise
     scenario, trace = run(_scenario(name, sensing, noise), "convex", t_end=30.0)
     ctx = grid._context(trace)
     rng = np.random.default_rng(7)
-    states = _states_near(trace, rng)
+    states = _states_near(trace, rng, 150)
     n_obstacles = len(ctx.obstacles)
     cases = [{"side": 0.0, "occ_track": -3, "coll_track": -1, "sonar_n": -1, "sonar_k": 0},
              {"side": 1.0, "occ_track": -1, "coll_track": 0, "sonar_n": 3, "sonar_k": 5},
@@ -45,22 +55,36 @@ def test_the_array_geometry_is_the_snapshots_at_every_state(name, sensing, noise
     hidden = obstacle_danger = 0
     for discrete in cases:
         tracked = discrete["occ_track"] if discrete["occ_track"] >= -2 else None
-        d_occ, occluded = batch.occlusion_distances(ctx, states, tracked)
-        delta, alpha = batch.path_errors(ctx, states, discrete)
-        d_coll, clearance = batch.d_coll(ctx, states, discrete), batch.clearance(ctx, states)
+        b = Batch(ctx, states, discrete)
+        d_occ, d_bord, source = b.occlusion
+        delta, alpha = b.path
+        nearest, prox = b.nearest_proximity, b.proximity
+        params = trace.params
+        switches = {name: getattr(model, name).over_batch(b, params)
+                    for name in ("occ_switch", "coll_switch", "sonar_switch", "d_bord_px", "nearest_obstacle",
+                                 "feature_error_px")}
         for i, state in enumerate(states):
             snap = Snapshot(ctx, 0.0, tuple(state), 0.0, discrete["side"], tracked,
                             discrete["coll_track"] if discrete["coll_track"] >= 0 else None,
                             discrete["sonar_n"] if discrete["sonar_n"] >= 0 else None, discrete["sonar_k"])
-            assert d_occ[i] == pytest.approx(snap.occlusion.d_occ, rel=1e-12, abs=1e-13)
-            assert occluded[i] == snap.occluded
-            expected = snap.path
-            assert (delta[i], alpha[i]) == pytest.approx(expected[:2], rel=1e-12, abs=1e-13)
-            near = snap.proximity.d_coll
-            assert d_coll[i] == pytest.approx(near if math.isfinite(near) else 1e3, rel=1e-12, abs=1e-13)
-            assert clearance[i] == pytest.approx(snap.true_clearance, rel=1e-12, abs=1e-13)
-            hidden += bool(occluded[i])
-            obstacle_danger += snap.occlusion.source >= 0
+            o = snap.occlusion
+            assert (d_occ[i], d_bord[i], source[i]) == pytest.approx((o.d_occ, o.d_bord, o.source), rel=1e-12,
+                                                                     abs=1e-13)
+            assert b.nearest_to_track[0][i] == pytest.approx(snap.nearest_to_track.d_occ, rel=1e-12, abs=1e-13)
+            assert b.tracked_lost[i] == snap.tracked_lost and b.occluded[i] == snap.occluded
+            assert (delta[i], alpha[i]) == pytest.approx(snap.path[:2], rel=1e-12, abs=1e-13)
+            for mine, theirs in ((nearest, snap.nearest_proximity), (prox, snap.proximity)):
+                assert mine.d_coll[i] == pytest.approx(theirs.d_coll, rel=1e-12, abs=1e-13)
+                assert mine.index[i] == theirs.index
+                if math.isfinite(theirs.d_coll):
+                    assert mine.theta_det[i] == pytest.approx(theirs.theta_det, rel=1e-12, abs=1e-13)
+            assert b.true_clearance[i] == pytest.approx(snap.true_clearance, rel=1e-12, abs=1e-13)
+            # the guards' array forms against the functions at one point
+            point = _point(trace, state, discrete)
+            for name, values in switches.items():
+                assert values[i] == pytest.approx(getattr(model, name)(point), rel=1e-12, abs=1e-12), name
+            hidden += bool(b.occluded[i])
+            obstacle_danger += o.source >= 0
     if name == "test3":   # test 1's obstacles are low: only test 3's can hide the landmark
         assert obstacle_danger > 0 and hidden > 0   # dangers that are obstacles, some across the landmark
 

@@ -94,8 +94,14 @@ def test_at_points_gives_the_values_point_by_point_and_refuses_what_is_not_eleme
     rows = program.at_points(t, states, automaton.params, automaton.discrete)
     for ti, xi, row in zip(t, states, rows):
         assert row == list(program(float(ti), xi.tolist(), automaton.params, automaton.discrete, None))
-    for text in ("x if x > 0 else y", "norm(array([x, y]))", "v[0] * x", "ps * x", "min(x, y)"):
+    for text in ("x if x > 0 else y", "norm(array([x, y]))", "v[x > 0] * x", "ps * x", "min(x, y)"):
         assert not Program(automaton, automaton.modes["m"], [compile_expression(text)]).vectorizable, text
+    # a part that reads parameters and discrete variables only is one number at every point, whatever it does
+    constant = Program(automaton, automaton.modes["m"], [compile_expression("x * min(a, b) + (1.0 if on else k)")])
+    assert constant.vectorizable
+    rows = constant.at_points(t, states, automaton.params, automaton.discrete)
+    for ti, xi, row in zip(t, states, rows):
+        assert row == list(constant(float(ti), xi.tolist(), automaton.params, automaton.discrete, None))
     # a parameter that is a list would be broadcast against the points: evaluated one by one instead
     with_list = load_model("l.yaml", text="states: [x]\nparams: {w: [1.0, 2.0, 3.0]}\nmodes: {m: {flow: {x: '1'}}}\n"
                                           "initial: {mode: m}")
@@ -194,3 +200,20 @@ def test_trace_sample_gives_what_evaluate_gives_for_names_and_functions(automato
         assert np.allclose(np.asarray(column, dtype=float), trace.evaluate(quantity, times), rtol=1e-15, atol=0)
     with pytest.raises(KeyError):   # a name the model lacks: the interpreted way's error
         trace.sample(["nothing"], times[:2])
+
+
+def test_a_python_function_with_an_array_form_is_evaluated_at_all_points_in_one_call():
+    text = MODEL.replace('ps: "helpers_models:counted_signal"',
+                         'ps: "helpers_models:counted_signal"\n  ar: "helpers_models:array_signal"\n'
+                         '  pt: "helpers_models:point_signal"')
+    automaton = load_model("t.yaml", text=text, allow_modules=["helpers_models"])
+    from hybrid.expressions import compile_expression
+    program = Program(automaton, automaton.modes["m"], [compile_expression("ar * a - x"), automaton.signals["ar"]])
+    assert program.vectorizable
+    t = np.linspace(0.0, 1.0, 9)
+    states = np.column_stack([np.sin(t), np.cos(3 * t)])
+    rows = program.at_points(t, states, automaton.params, automaton.discrete, {}, {"x": 0, "y": 1})
+    for ti, xi, row in zip(t, states, rows):
+        assert row == pytest.approx([(xi[0] + ti) * 1.5 - xi[0], xi[0] + ti], rel=1e-15)
+    # a function of one point only (no array form): point by point
+    assert not Program(automaton, automaton.modes["m"], [compile_expression("pt * a")]).vectorizable

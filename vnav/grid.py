@@ -23,6 +23,7 @@ import math
 import numpy as np
 
 from hybrid import arrays
+from hybrid.compiled import once
 from hybrid.expressions import CallableRef
 from hybrid.model import is_number
 from hybrid.trace import check_grid
@@ -56,39 +57,34 @@ def _context(trace) -> Context:
     return ctx
 
 
-def _array_signals(trace, ctx, segment, x) -> dict:
-    """The model's signals that are vnav functions with an array form here, as functions that make it."""
-    discrete = segment.discrete
-    tracked = int(discrete["occ_track"]) if "occ_track" in discrete else None
-    tracked = None if tracked is None or tracked < -2 else tracked
-    forms = {
-        functions.clearance: lambda: batch.clearance(ctx, x),
-        functions.d_coll: lambda: batch.d_coll(ctx, x, discrete),
-        functions.d_occ_px: lambda: batch.occlusion_distances(ctx, x, tracked)[0] * ctx.camera.focal_px,
-        functions.occluded: lambda: batch.occlusion_distances(ctx, x, tracked)[1].astype(float),
-    }
+def _array_signals(trace, shared) -> dict:
+    """The model's signals that are vnav functions with an array form (:func:`vnav.model.array_form`), as
+    functions that make their values over the segment's states from ``shared()``, its one Batch."""
     given = {}
     for name, signal in trace.automaton.signals.items():
-        if isinstance(signal, CallableRef) and signal.function in forms:
-            given[name] = forms[signal.function]
+        form = getattr(getattr(signal, "function", None), "over_batch", None)
+        if isinstance(signal, CallableRef) and form is not None:
+            given[name] = (lambda form=form: form(shared(), trace.params))
     return given
 
 
 def _block(trace, ctx, segment, t, x, wanted, has_mu) -> dict:
     """What of ``wanted`` this segment gives over arrays (each missing one is evaluated point by point)."""
     out = {}
-    given = _array_signals(trace, ctx, segment, x)
+    columns = [trace.automaton.state_index(name) for name in ("x", "y", "theta", "pan")]
+    shared = once(lambda: batch.Batch(ctx, x[:, columns], segment.discrete))
+    given = _array_signals(trace, shared)
     names = {"clearance": ["clearance"], "occluded": ["occluded"], "mu": ["mu_occ", "mu_coll"] if has_mu else []}
     for name in wanted:
         if name == "qdot":
             if not trace.params.get("T_sample"):
                 rate = arrays.rates(segment, t)
-                theta = x[:, 2]
-                out[name] = np.column_stack([rate[:, 0] * np.cos(theta) + rate[:, 1] * np.sin(theta),
-                                             rate[:, 2], rate[:, 3]])
+                theta = x[:, columns[2]]
+                v = rate[:, columns[0]] * np.cos(theta) + rate[:, columns[1]] * np.sin(theta)
+                out[name] = np.column_stack([v, rate[:, columns[2]], rate[:, columns[3]]])
         elif name == "path":
             if "side" in segment.discrete:
-                out[name] = np.column_stack(batch.path_errors(ctx, x, segment.discrete))
+                out[name] = np.column_stack(shared().path)
         elif name == "mu" and not has_mu:
             out[name] = np.full((len(t), 2), math.nan)
         else:

@@ -20,8 +20,11 @@ from __future__ import annotations
 
 import math
 
-from hybrid.compiled import Point, takes_points
+import numpy as np
 
+from hybrid.compiled import Point, Points, takes_points
+
+from .batch import Batch, metres
 from .system import Context, Snapshot
 
 #: the parameters the functions of this module read, through the run's Context (vnav.system) or by name: with
@@ -48,6 +51,28 @@ def context(ns) -> Context:
 
 
 SNAPSHOT_KEY = "vnav.snap"
+BATCH_KEY = "vnav.batch"
+
+
+def _batch(points: Points) -> Batch:
+    """The sensing over many points of a segment (:class:`vnav.batch.Batch`), made once for all the guards
+    evaluated there (kept in the points' ``memo``)."""
+    found = points.memo.get(BATCH_KEY)
+    if found is None:
+        states = np.column_stack([points.state(name) for name in ("x", "y", "theta", "pan")])
+        found = points.memo[BATCH_KEY] = Batch(context(points), states, points.discrete)
+    return found
+
+
+def array_form(form):
+    """Give a function of this module its values over many states of one segment: ``form(batch, params)``,
+    from a :class:`vnav.batch.Batch`.  ``over_batch`` is that form (the metrics' grid calls it), and
+    ``over_arrays`` the framework's (:func:`hybrid.compiled.over_arrays`: the guards inside a solver step)."""
+    def attach(function):
+        function.over_batch = form
+        function.over_arrays = lambda points: form(_batch(points), points.params)
+        return function
+    return attach
 
 
 def _snap(v) -> Snapshot:
@@ -89,6 +114,17 @@ def occ_best(ns):
     return int(_snap(ns).nearest_to_track.source)
 
 
+def _occ_switch(b, p):
+    focal = b.ctx.camera.focal_px
+    d_occ, d_bord, _ = b.occlusion
+    value = (d_occ - b.nearest_to_track[0]) * focal - p["retarget_px"]
+    if b.tracked is not None and b.tracked >= 0:
+        leaving = (0.5 * b.ctx.eps_bord - d_bord) * focal
+        value = np.where(leaving > value, leaving, value)   # max(value, leaving), as Python chooses
+    return np.where(b.tracked_lost, float(p["retarget_px"]), value)
+
+
+@array_form(_occ_switch)
 @takes_points
 def occ_switch(ns):
     """Positive when the avoided danger must be re-selected (Remark 1, with hysteresis).
@@ -115,6 +151,7 @@ def occ_switch(ns):
     return value
 
 
+@array_form(lambda b, p: b.occluded.astype(float))
 @takes_points
 def occluded(ns):
     """1 when an obstacle in the image overlaps the landmark, else 0."""
@@ -126,12 +163,14 @@ def _px(value, ns):
 
 
 # -- scalar signals used by guards ----------------------------------------------------
+@array_form(lambda b, p: b.occlusion[0] * b.ctx.camera.focal_px)
 @takes_points
 def d_occ_px(ns):
     """``d_occ`` in pixels (section 2.4.1)."""
     return _px(_snap(ns).occlusion.d_occ, ns)
 
 
+@array_form(lambda b, p: np.where(b.occlusion[2] < 0, float(p["width_px"]), b.occlusion[1] * b.ctx.camera.focal_px))
 @takes_points
 def d_bord_px(ns):
     """``d_bord`` in pixels for an obstacle.
@@ -156,6 +195,7 @@ def _metres(value) -> float:
     return float(value) if math.isfinite(value) else 1e3
 
 
+@array_form(lambda b, p: metres(b.proximity.d_coll))
 @takes_points
 def d_coll(ns):
     """Distance from the body to the surface of the obstacle collision avoidance acts on (m):
@@ -169,6 +209,7 @@ def _nearer_by(tracked, near, margin: float) -> float:
     return _metres(tracked.d_coll) - _metres(near.d_coll) - margin
 
 
+@array_form(lambda b, p: metres(b.true_clearance))
 @takes_points
 def clearance(ns):
     """Distance from the body to the nearest obstacle surface (m) from the geometry, also when
@@ -176,12 +217,22 @@ def clearance(ns):
     return _metres(_snap(ns).true_clearance)
 
 
+@array_form(lambda b, p: b.nearest_proximity.index.astype(float))
 @takes_points
 def nearest_obstacle(ns):
     """Index of the nearest obstacle (-1: none sensed)."""
     return float(_snap(ns).nearest_proximity.index)
 
 
+def _coll_switch(b, p):
+    margin = float(p["retarget_m"])
+    if b.coll_tracked is None or b.ctx.sonar:
+        return np.full(b.n, -margin)
+    near, tracked = b.nearest_proximity, b.proximity
+    return np.where(near.index == tracked.index, -margin, metres(tracked.d_coll) - metres(near.d_coll) - margin)
+
+
+@array_form(_coll_switch)
 @takes_points
 def coll_switch(ns):
     """Positive once another obstacle is nearer than the tracked one by ``retarget_m``.
@@ -202,16 +253,19 @@ def coll_switch(ns):
     return _nearer_by(tracked, near, float(ns["retarget_m"]))
 
 
+@array_form(lambda b, p: b.feature_error_px)
 @takes_points
 def feature_error_px(ns):
     return _snap(ns).feature_error_px
 
 
+@array_form(lambda b, p: b.path[0])
 @takes_points
 def delta(ns):
     return float(_snap(ns).path[0])
 
 
+@array_form(lambda b, p: b.path[1])
 @takes_points
 def alpha(ns):
     return float(_snap(ns).path[1])
@@ -291,6 +345,14 @@ def sonar_best(ns):
     return snap.nearest_proximity.sensor if snap.ctx.sonar else -1
 
 
+def _sonar_switch(b, p):
+    margin = b.ctx.sonar_margin
+    if not b.ctx.sonar or b.sonar_n is None:
+        return np.full(b.n, -margin)
+    return metres(b.proximity.d_coll) - metres(b.nearest_proximity.d_coll) - margin
+
+
+@array_form(_sonar_switch)
 @takes_points
 def sonar_switch(ns):
     """Positive once another sensor reads less than the tracked one by ``sonar_margin_m``.

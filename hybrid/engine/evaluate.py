@@ -191,7 +191,8 @@ class Evaluation:
         def at_points(ts, states):
             """The values at the points ``ts`` (states one row each) in one call, a list per point, where the
             program allows it; None otherwise, or where one is nan (the interpreted way then reports it)."""
-            rows = None if program is None else program.at_points(ts, states, self.params, self.d)
+            rows = (None if program is None
+                    else program.at_points(ts, states, self.params, self.d, self.trace.cache, self._state_index))
             if rows is None or any(v != v for row in rows for v in row):
                 return None
             return rows
