@@ -252,7 +252,8 @@ def examples() -> dict[str, Path]:
     found: dict[str, Path] = {}
     for folder in model_folders():
         for path in sorted(Path(folder).rglob("*.yaml")):
-            if "scenarios" not in path.relative_to(folder).parts:   # a scenario is not a model
+            # a scenario is not a model, nor is a part that models extend (no modes of its own)
+            if not {"scenarios", "parts"} & set(path.relative_to(folder).parts):
                 found.setdefault(path.stem, path)
     return found
 

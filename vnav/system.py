@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -41,13 +42,22 @@ class lazy:
         return value
 
 
-#: the gains of the vnav models, the same in every model file (a test keeps them equal) and for every test
-DEFAULT_GAINS = {
-    "lambda_vs": 0.05, "lambda_oa": 0.6, "lambda_ca": 0.6,
-    "tau_vs": 1.5, "tau_oa": 2.0, "tau_ca": 3.0,
-    "beta_oa": 0.02, "beta_ca": 0.006, "k_coll": 0.4, "v_r": 0.25,
-    "damping_oa": 0.0,
-}
+#: the names of the gains (eq 5, 10, 11, 13-15, 26, and v_r); their values are the models' defaults
+GAIN_NAMES = ("lambda_vs", "lambda_oa", "lambda_ca", "tau_vs", "tau_oa", "tau_ca", "beta_oa", "beta_ca", "k_coll",
+              "v_r", "damping_oa")
+#: where every vnav model's parameters and their defaults are written (each model extends it)
+BASE_MODEL = Path(__file__).resolve().parent / "models" / "parts" / "vnav_base.yaml"
+
+
+def _default_gains() -> dict:
+    """The gains as the models' base file sets them: the one place they are written."""
+    import yaml
+    params = yaml.load(BASE_MODEL.read_text(encoding="utf-8"), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+    return {name: float(params["params"][name]) for name in GAIN_NAMES}
+
+
+#: the gains of the vnav models, the same for both strategies and every test (section 4)
+DEFAULT_GAINS = _default_gains()
 #: the switching dynamics' rates of eq (26): the dynamical models' expressions read them, no function here does
 SWITCHING_RATES = frozenset({"tau_vs", "tau_oa", "tau_ca"})
 #: gains that may be 0 (no secondary task, no damping); every other gain must be positive (λ, τ > 0, eq 26;
