@@ -217,3 +217,38 @@ def test_the_room_failures_script_runs_the_failures_again_with_each_change(tmp_p
     out = capsys.readouterr().out
     assert "1 runs of dynamical ended in timeout" in out
     assert "as in the study: timeout at 5.0 s" in out and "lambda_vs=0.2: " in out
+
+
+def test_a_remark_1_stop_says_what_the_features_met_and_the_controller_then(tmp_path):
+    """Room 4 of seed 0: convex combination stops on Remark 1 within seconds, a tall obstacle's silhouette
+    reaching lost_px of the features (the guard's instant: d_occ = lost_px there)."""
+    from vnav import model as functions
+    from vnav.metrics import run_metrics, stop_cause
+    from vnav.rooms import generate, write_rooms
+    from vnav.runner import run
+    path = write_rooms(generate(5, 0), tmp_path)[4]
+    scenario, trace = run(path, "convex", t_end=20.0)
+    assert trace.final_mode == "occlusion_stop"
+    danger, controller = stop_cause(trace)
+    seg = [s for s in trace.segments if s.mode != "occlusion_stop"][-1]
+    ns = trace.namespace(seg.mode, seg.t1, seg.x[-1], seg.discrete)
+    assert danger == "obstacle" and functions.occluder(ns) >= 0
+    assert abs(functions.d_occ_px(ns) - trace.params["lost_px"]) < 1e-6
+    metrics = run_metrics(scenario, trace, "convex")
+    assert (metrics["stop_danger"], metrics["stop_controller"]) == (danger, controller)
+    assert controller in ("vs", "oa", "ca", "blend")
+    arrived = run(path, "convex", t_end=1.0)[1]
+    assert stop_cause(arrived) == (None, None)
+
+
+def test_the_report_counts_the_stops_by_danger_and_controller():
+    from vnav.roomreport import stop_table
+    rows = [_row("a", "convex", False, "occlusion_unavoidable", stop_danger="obstacle", stop_controller="oa"),
+            _row("b", "convex", False, "occlusion_unavoidable", stop_danger="obstacle", stop_controller="oa"),
+            _row("c", "convex", False, "occlusion_unavoidable", stop_danger="image side", stop_controller="ca"),
+            _row("a", "dynamical", True), _row("b", "dynamical", True), _row("c", "dynamical", True)]
+    study = {"controls": {"continuous": summarise(rows, {"a": 1, "b": 1, "c": 0})}}
+    table = stop_table(study)
+    assert "| continuous | convex | obstacle | oa | 2 |" in table
+    assert "| continuous | convex | image side | ca | 1 |" in table
+    assert not any("dynamical" in line for line in table)

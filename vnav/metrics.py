@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 
 import numpy as np
 
@@ -187,6 +188,23 @@ def on_envelope(delta, alpha, active, tolerance: float = XI0_TOLERANCE_M, alpha_
     return np.asarray(active, dtype=bool) & (delta <= tolerance) & (alpha <= alpha_tolerance)
 
 
+def stop_cause(trace) -> tuple[str | None, str | None]:
+    """For a run that stopped on Remark 1: what the features came within ``lost_px`` of (``obstacle``: a tall
+    obstacle's silhouette; ``image side``: the edge of the image) and the controller in force then
+    (:func:`active_controller`); (None, None) for any other end."""
+    if trace.final_mode != "occlusion_stop":
+        return None, None
+    before = [seg for seg in trace.segments if seg.mode != "occlusion_stop" and len(seg.t)]
+    if not before:
+        return None, None
+    seg = before[-1]
+    ns = trace.namespace(seg.mode, seg.t1, seg.x[-1], seg.discrete)
+    from . import model as functions
+    danger = "obstacle" if functions.occluder(ns) >= 0 else "image side"
+    mu = (float(ns["mu_occ"]), float(ns["mu_coll"])) if "mu_occ" in ns else (math.nan, math.nan)
+    return danger, active_controller(seg.mode, *mu)
+
+
 def run_metrics(scenario, trace, strategy: str, dt: float = 0.01, vectorized: bool = True) -> dict:
     """The metrics of one run (see ``docs/results.md`` for their meaning); ``vectorized=False`` evaluates the
     model point by point on the grid (:func:`vnav.grid.grid_values`), the reference the fast pass is tested
@@ -211,6 +229,7 @@ def run_metrics(scenario, trace, strategy: str, dt: float = 0.01, vectorized: bo
     else:
         status = trace.status
     jumps = switch_jumps(trace)
+    danger, controller = stop_cause(trace)
     measured = [j["jump"] for j in jumps if "jump" in j]
     accel_jumps = [j["accel_jump"] for j in jumps if "accel_jump" in j]
     v = controls[:, 0]
@@ -266,6 +285,8 @@ def run_metrics(scenario, trace, strategy: str, dt: float = 0.01, vectorized: bo
         "min_linear_velocity": float(np.min(v)),
         "time_in_controller_s": time_in,
         "events": len(trace.events),
+        "stop_danger": danger,
+        "stop_controller": controller,
         "parameters": PARAMETERS.get("dynamical" if strategy.startswith("dynamical") else strategy, {}),
     }
 

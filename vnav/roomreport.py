@@ -62,6 +62,16 @@ def outcome_table(study: dict) -> list[str]:
     return lines
 
 
+def stop_table(study: dict) -> list[str]:
+    """The Remark-1 stops by what the features came within ``lost_px`` of and the controller in force."""
+    lines = ["| control | strategy | the features met | controller in force | stops |", "|---|---|---|---|---:|"]
+    for control, strategy, s in _each(study):
+        for key, n in s.get("stops", {}).items():
+            danger, controller = key.split(", in ")
+            lines.append(f"| {control} | {strategy} | {danger} | {controller} | {n} |")
+    return lines
+
+
 def status_table(study: dict) -> list[str]:
     lines = ["| control | strategy | status | runs | ended at (s) | top speed (m/s) | nearest obstacle (m) | "
              "time in ca (s) | time in oa (s) |", "|---|---|---|---:|---:|---:|---:|---:|---:|"]
@@ -172,6 +182,9 @@ def report(study: dict, command: str, figures: dict) -> str:
              "A Remark-1 stop (`occlusion_unavoidable`) in a room the other strategy reached is avoidable: "
              "the stop is the controller's, not the room's. Where neither strategy gets through, nothing here "
              "proves the occlusion unavoidable.", "",
+             "What each Remark-1 stop met — a tall obstacle's silhouette or the image side — and the controller "
+             "in force then (`blend`: convex combination with both weights between 0 and 1):", "",
+             *stop_table(study), "",
              "The runs of each outcome, by their medians:", "", *status_table(study), "",
              "## How hard the rooms are", "", *difficulty_table(study), "",
              "## Metrics", "", *metrics_table(study), "",

@@ -110,6 +110,8 @@ def summarise(rows: list[dict], rooms: dict) -> dict:
             "needed_ca": _share(runs, lambda r: (r.get("time_in_ca_s") or 0) > 0),
             "turned_round": _share(runs, lambda r: (r.get("heading_range_deg") or 0) > 180),
             "metrics": metrics, "by_tall_obstacles": by_clutter, "by_status": by_status,
+            "stops": dict(Counter(f"{r.get('stop_danger') or 'unknown'}, in {r.get('stop_controller') or 'unknown'}"
+                                  for r in runs if r["status"] == "occlusion_unavoidable").most_common()),
             "wall_s": float(sum(r.get("wall_s") or 0.0 for r in runs))}
     pairs = [(table[(n, "convex")]["success"], table[(n, "dynamical")]["success"]) for n in names
              if (n, "convex") in table and (n, "dynamical") in table]

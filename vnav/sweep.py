@@ -28,7 +28,7 @@ COLUMNS = ("success", "status", "t_final_s", "min_clearance_m", "final_feature_e
            "time_on_xi0_s", "manoeuvres", "switch_count",
            "min_linear_velocity", "max_speed", "peak_pan_rate", "max_abs_pan_deg", "heading_range_deg",
            "path_length_m", "peak_linear_acceleration", "peak_angular_acceleration", "time_in_oa_s",
-           "time_in_ca_s", "time_in_blend_s")
+           "time_in_ca_s", "time_in_blend_s", "stop_danger", "stop_controller")
 #: what a run's row holds besides COLUMNS: its wall time, s (measured where it ran; it differs from one machine,
 #: and one run, to the next, so comparisons of tables leave it out)
 TIMING = "wall_s"
