@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hybrid import ModelWarning, load_model, simulate
+from hybrid import ModelWarning, load_model
 from hybrid.model import is_number
 
 from .scenario import SCENARIO_PARAMS, SEED_RULE, Scenario, is_geometry_setting, is_scenario_setting, is_seed, \
@@ -213,6 +213,7 @@ def run(scenario: Scenario | str | Path, strategy: str = "dynamical", *, sampled
     solver.update(ZENO)
     solver["guard_samples"], solver["guard_spacing"] = GUARD_SAMPLES, GUARD_SPACING
     solver.update(options)
+    from hybrid import simulate   # the engine (and scipy) when a run is made, not when the module is
     trace = simulate(model, scenario.t_end if t_end is None else t_end, params=merged, initial=initial_values(scenario),
                      progress=progress, **solver)
     return scenario, trace

@@ -8,8 +8,19 @@ a stop; :mod:`~hybrid.engine.options` holds the settings, which check themselves
 ``docs/framework.md``.
 """
 
-from .driver import simulate  # noqa: F401
-from .evaluate import UserFunctionError  # noqa: F401
 from .options import GUARD_SAMPLES, MAX_STEPS, EventOptions, Options, SolverOptions  # noqa: F401
-from .run import *  # noqa: F401,F403
-from .run import _Run  # noqa: F401
+
+#: where each name of the package comes from; imported on first use (PEP 562), since the run needs scipy (half
+#: a second to import) and the settings above, which the command lines' help reads, do not
+_LAZY = {"simulate": "driver", "UserFunctionError": "evaluate"}
+
+
+def __getattr__(name):
+    import importlib
+    module = importlib.import_module(f".{_LAZY.get(name, 'run')}", __name__)
+    try:
+        value = getattr(module, name)
+    except AttributeError:
+        raise AttributeError(f"module 'hybrid.engine' has no attribute {name!r}") from None
+    globals()[name] = value
+    return value
