@@ -11,6 +11,8 @@ the states and of ``t``.  Everything here either gives the value :meth:`~hybrid.
 
 from __future__ import annotations
 
+import ast
+import copy
 from typing import Iterator, Mapping
 
 import numpy as np
@@ -89,8 +91,78 @@ def _refuse(name):
     return refuse
 
 
+def _solve(a, b):
+    """``solve`` of a stack of systems (a matrix and a vector per instant), else the expressions' own."""
+    if np.ndim(a) == 3:
+        return np.linalg.solve(a, np.broadcast_to(b, a.shape[:2])[..., None])[..., 0]
+    return _GLOBALS["solve"](a, b)
+
+
+def _if(test, body, orelse):
+    """``body if test else orelse`` element by element (both branches computed: a branch that fails makes the
+    expression one to evaluate point by point)."""
+    return np.where(test, body, orelse) if np.ndim(test) else (body if test else orelse)
+
+
+def _and(*values):
+    """Python's ``a and b``, element by element: the first falsy operand, else the last."""
+    result = values[-1]
+    for value in reversed(values[:-1]):
+        result = np.where(value, result, value) if np.ndim(value) else (result if value else value)
+    return result
+
+
+def _or(*values):
+    """Python's ``a or b``, element by element: the first truthy operand, else the last."""
+    result = values[-1]
+    for value in reversed(values[:-1]):
+        result = np.where(value, value, result) if np.ndim(value) else (value if value else result)
+    return result
+
+
+class _Elementwise(ast.NodeTransformer):
+    """An expression's checked tree with its branches and conditions made elementwise: ``a if c else b``,
+    ``and``, ``or``, ``not`` and chained comparisons ``a < b < c`` become calls that choose per element."""
+
+    def visit_IfExp(self, node):
+        self.generic_visit(node)
+        return ast.copy_location(ast.Call(ast.Name("_if", ast.Load()), [node.test, node.body, node.orelse], []), node)
+
+    def visit_BoolOp(self, node):
+        self.generic_visit(node)
+        name = "_and" if isinstance(node.op, ast.And) else "_or"
+        return ast.copy_location(ast.Call(ast.Name(name, ast.Load()), node.values, []), node)
+
+    def visit_UnaryOp(self, node):
+        self.generic_visit(node)
+        if isinstance(node.op, ast.Not):
+            return ast.copy_location(ast.Call(ast.Name("_not", ast.Load()), [node.operand], []), node)
+        return node
+
+    def visit_Compare(self, node):
+        self.generic_visit(node)
+        if len(node.ops) == 1:
+            return node
+        operands = [node.left, *node.comparators]
+        pairs = [ast.Compare(a, [op], [b]) for a, op, b in zip(operands, node.ops, operands[1:])]
+        return ast.copy_location(ast.Call(ast.Name("_and", ast.Load()), pairs, []), node)
+
+
+_CODES: dict = {}   # id(expression) -> (expression, its code over arrays)
+
+
+def _code(expression: Expression):
+    """The code of ``expression`` over arrays, made once from its checked tree (never from text)."""
+    kept = _CODES.get(id(expression))
+    if kept is None or kept[0] is not expression:
+        tree = ast.fix_missing_locations(_Elementwise().visit(copy.deepcopy(expression.tree)))
+        kept = _CODES[id(expression)] = (expression, compile(tree, "<expression over arrays>", "eval"))
+    return kept[1]
+
+
 _ARRAY_GLOBALS = {**_GLOBALS, "min": _elementwise(min, np.less), "max": _elementwise(max, np.greater),
-                  "clip": np.clip, **{name: _refuse(name) for name in ("float", "int", "bool")}}
+                  "clip": np.clip, "solve": _solve, "_if": _if, "_and": _and, "_or": _or, "_not": np.logical_not,
+                  **{name: _refuse(name) for name in ("float", "int", "bool")}}
 
 
 class _Columns(dict):
@@ -113,7 +185,9 @@ class _Columns(dict):
     def __missing__(self, name):
         if name in self._given:   # a caller's array, or a function of no arguments that makes it on first use
             value = self._given.pop(name)
-            value = np.asarray(value() if callable(value) else value, dtype=float).reshape(self._n, -1)
+            value = np.asarray(value() if callable(value) else value, dtype=float)
+            if value.ndim == 1:   # a number per instant: a column
+                value = value.reshape(self._n, 1)
             dict.__setitem__(self, name, value)
             return value
         function = self.mode.outputs.get(name)
@@ -136,7 +210,8 @@ class _Columns(dict):
 
 def evaluate_in(columns: _Columns, expression: Expression):
     try:
-        return eval(expression.code, _ARRAY_GLOBALS, columns)  # noqa: S307 - code checked by compile_expression
+        with np.errstate(all="ignore"):   # a branch not taken may divide by zero where it is not taken
+            return eval(_code(expression), _ARRAY_GLOBALS, columns)  # noqa: S307 - from the checked tree
     except NotVectorized:
         raise
     except (ValueError, TypeError) as exc:   # a condition on an array ('truth value ... ambiguous'), ...

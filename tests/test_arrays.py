@@ -17,7 +17,8 @@ signals:
   pick: "min(w, 0.5, 0.75) if count > 2 else max(w, 0.25)"
   blend: "pick * exp(-a * t) + (1 - pick) * hypot(x, t)"
   flat: "2.5 if count > 3 else -1.0"
-  by_state: "1.0 if x > 20 else 0.0"
+  by_state: "1.0 if x > 20 else (0.5 if not x > 19 < 30 and count >= 0 or t < 1 else 0.0)"
+  cast: "float(x) * 2"
   fn: "helpers_models:counted_signal"
   made: "fn * 2"
 modes:
@@ -60,7 +61,7 @@ def test_a_segment_too_short_to_difference_has_no_rate(trace):
     assert np.isnan(arrays.rates(short, np.array([0.0]))).all()
 
 
-@pytest.mark.parametrize("names", [["w", "pick", "blend"], ["flat"]])
+@pytest.mark.parametrize("names", [["w", "pick", "blend"], ["flat"], ["by_state"]])
 def test_expressions_over_arrays_equal_the_point_by_point_values(trace, names):
     grid = np.linspace(0.0, trace.final_t, 400)
     _, _, columns = trace.sample(names, grid)
@@ -74,8 +75,8 @@ def test_expressions_over_arrays_equal_the_point_by_point_values(trace, names):
 
 def test_what_needs_one_point_at_a_time_says_so(trace):
     segment, _, t, x = next(iter(arrays.blocks(trace, np.linspace(0.0, 1.0, 50))))
-    with pytest.raises(arrays.NotVectorized, match="ambiguous"):
-        arrays.evaluate(trace, segment, ["by_state"], t, x)
+    with pytest.raises(arrays.NotVectorized, match="float"):
+        arrays.evaluate(trace, segment, ["cast"], t, x)
     with pytest.raises(arrays.NotVectorized, match="model function"):
         arrays.evaluate(trace, segment, ["made"], t, x)
 

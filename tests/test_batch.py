@@ -48,14 +48,17 @@ def test_the_array_geometry_is_the_snapshots_at_every_state(name, sensing, noise
     rng = np.random.default_rng(7)
     states = _states_near(trace, rng, 150)
     n_obstacles = len(ctx.obstacles)
-    cases = [{"side": 0.0, "occ_track": -3, "coll_track": -1, "sonar_n": -1, "sonar_k": 0},
-             {"side": 1.0, "occ_track": -1, "coll_track": 0, "sonar_n": 3, "sonar_k": 5},
+    cases = [{"side": 0.0, "occ_track": -3, "coll_track": -1, "sonar_n": -1, "sonar_k": 0, "c_l": 0.0},
+             {"side": 1.0, "occ_track": -1, "coll_track": 0, "sonar_n": 3, "sonar_k": 5, "c_l": 0.3},
              {"side": -1.0, "occ_track": n_obstacles - 1, "coll_track": n_obstacles - 1, "sonar_n": 9,
-              "sonar_k": 11}]
-    hidden = obstacle_danger = 0
+              "sonar_k": 11, "c_l": -0.2}]
+    t, l = rng.uniform(0.0, 30.0, len(states)), rng.uniform(0.0, 8.0, len(states))
+    hidden = obstacle_danger = in_view = 0
     for discrete in cases:
         tracked = discrete["occ_track"] if discrete["occ_track"] >= -2 else None
-        b = Batch(ctx, states, discrete)
+        b = Batch(ctx, states, discrete, t, l)
+        controllers = {name: getattr(b, name) for name in ("J_vs", "e_vs", "e_oa", "e_ca", "qdot_vs", "qdot_oa",
+                                                            "qdot_ca")}
         d_occ, d_bord, source = b.occlusion
         delta, alpha = b.path
         nearest, prox = b.nearest_proximity, b.proximity
@@ -64,7 +67,8 @@ def test_the_array_geometry_is_the_snapshots_at_every_state(name, sensing, noise
                     for name in ("occ_switch", "coll_switch", "sonar_switch", "d_bord_px", "nearest_obstacle",
                                  "feature_error_px")}
         for i, state in enumerate(states):
-            snap = Snapshot(ctx, 0.0, tuple(state), 0.0, discrete["side"], tracked,
+            l_offset = l[i] - ctx.gains["v_r"] * t[i] - discrete["c_l"]
+            snap = Snapshot(ctx, t[i], tuple(state), l_offset, discrete["side"], tracked,
                             discrete["coll_track"] if discrete["coll_track"] >= 0 else None,
                             discrete["sonar_n"] if discrete["sonar_n"] >= 0 else None, discrete["sonar_k"])
             o = snap.occlusion
@@ -83,8 +87,15 @@ def test_the_array_geometry_is_the_snapshots_at_every_state(name, sensing, noise
             point = _point(trace, state, discrete)
             for name, values in switches.items():
                 assert values[i] == pytest.approx(getattr(model, name)(point), rel=1e-12, abs=1e-12), name
+            # eq (1)-(15), the pseudo-inverses by SVD here, where the controllers act: the landmark in view (away
+            # from it the Jacobians reach 1e13 and the results are rounding of their cancellation)
+            for name, values in controllers.items() if snap.in_view else ():
+                expected = np.asarray(getattr(snap, name))
+                assert np.allclose(values[i], expected, rtol=1e-9, atol=1e-12 * (1 + np.abs(expected).max())), name
+            in_view += snap.in_view
             hidden += bool(b.occluded[i])
             obstacle_danger += o.source >= 0
+    assert in_view > 20
     if name == "test3":   # test 1's obstacles are low: only test 3's can hide the landmark
         assert obstacle_danger > 0 and hidden > 0   # dangers that are obstacles, some across the landmark
 
@@ -115,10 +126,15 @@ def test_the_metrics_over_arrays_are_the_point_by_point_metrics():
             assert fast[key] == value, key
 
 
-def test_a_held_control_is_not_taken_for_the_states_rate():
-    """Under a zero-order hold the state moves with the held u, not with the law's q̇: the check at each
-    segment sends it point by point."""
-    scenario, trace = run(_scenario("test1"), "dynamical", sampled=0.1, t_end=5.0)
-    _, _, _, fast = grid.grid_values(trace, 0.01, ("qdot",))
+@pytest.mark.parametrize("strategy", ["convex", "dynamical"])
+def test_a_held_control_is_the_law_not_the_states_rate(strategy):
+    """Under a zero-order hold the state moves with the held u, not with the law's q̇: the grid's q̇ is the
+    law, the model's expression evaluated over arrays (the controllers of vnav.batch), segments that differ
+    only in u taken together."""
+    scenario, trace = run(_scenario("test3"), strategy, sampled=0.1, t_end=30.0)
+    _, states, _, fast = grid.grid_values(trace, 0.01, ("qdot",))
     _, _, (law,) = trace.sample(["qdot"], grid.uniform_grid(trace, 0.01))
-    assert np.array_equal(fast["qdot"], np.array([np.asarray(v, float) for v in law]))
+    law = np.array([np.asarray(v, float) for v in law])
+    assert np.allclose(fast["qdot"], law, rtol=1e-11, atol=1e-13)
+    modes = {seg.mode for seg in trace.segments}
+    assert strategy == "convex" or {"vs", "oa"} <= modes   # the controllers of more than one mode exercised

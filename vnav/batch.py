@@ -41,10 +41,12 @@ class Proximities:
 class Batch:
     """The states ``states`` (one row each: x, y, θ, ϑ) of one segment with discrete values ``discrete``."""
 
-    def __init__(self, ctx, states, discrete):
+    def __init__(self, ctx, states, discrete, t=None, l=None):
         self.ctx, self.discrete = ctx, discrete
         self.states = np.asarray(states, dtype=float)[:, :4]
         self.n = len(self.states)
+        #: ``t`` and the abscissa ``l``, which e_coll reads (eq 10); only the controllers need them
+        self.t, self.l = t, l
         track = int(discrete["occ_track"]) if "occ_track" in discrete else None
         self.tracked = None if track is None or track < -2 else track
         coll = int(discrete.get("coll_track", -1))
@@ -96,8 +98,13 @@ class Batch:
         landmark_range = np.hypot(z, Y * z).min(axis=1)
         cos_phi, sin_phi = np.cos(phi), np.sin(phi)
         limit = 0.5 * math.pi - 1e-6
+        rows = np.arange(n)
+        z_min, z_max = z[rows, Y.argmin(axis=1)], z[rows, Y.argmax(axis=1)]
         sources, d_occ, d_bord = [-1, -2], [ys_min + y_max, y_max - ys_max], [np.zeros(n), np.zeros(n)]
         present, hides = [np.ones(n, bool), np.ones(n, bool)], np.zeros(n, bool)
+        # (Y_s, z_s, Y_occ, z_occ, eps_occ, eps_bord) of each candidate, for eq (7)-(8)
+        terms = [(ys_min, z_min, np.full(n, -y_max), np.full(n, np.inf), np.ones(n), np.zeros(n)),
+                 (ys_max, z_max, np.full(n, y_max), np.full(n, np.inf), -np.ones(n), np.zeros(n))]
         for index, (ox, oy, radius, height) in enumerate(ctx.obstacles):
             if height < ctx.occluder_height:
                 continue
@@ -109,7 +116,9 @@ class Batch:
                 beta, half = np.arctan2(y_c, z_c), np.arcsin(np.where(outside, radius / rho, 0.0))
             lo, hi = beta - half, beta + half
             valid = outside & ~((hi <= -limit) | (lo >= limit))
-            y_lo, y_hi = np.tan(np.maximum(lo, -limit)), np.tan(np.minimum(hi, limit))
+            lo, hi = np.maximum(lo, -limit), np.minimum(hi, limit)
+            y_lo, y_hi = np.tan(lo), np.tan(hi)
+            tangent = np.sqrt(np.maximum(rho * rho - radius * radius, 0.0))
             valid &= (rho - radius < landmark_range) & (y_hi > -y_max) & (y_lo < y_max)
             right, left = y_hi <= ys_min, y_lo >= ys_max
             lower = 0.5 * (y_lo + y_hi) < 0.5 * (ys_min + ys_max)   # of an overlap: leaves by the right side
@@ -118,6 +127,12 @@ class Batch:
             d_bord.append(np.where(right | (~left & lower), y_hi + y_max, y_max - y_lo))
             present.append(valid)
             hides |= valid & ~right & ~left
+            by_right = right | (~left & lower)   # the branches that leave by the right side
+            terms.append((np.where(by_right, ys_min, ys_max), np.where(by_right, z_min, z_max),
+                          np.where(by_right, y_hi, y_lo),
+                          np.where(by_right, tangent * np.cos(hi), tangent * np.cos(lo)),
+                          np.where(by_right, 1.0, -1.0), np.where(by_right, 1.0, -1.0)))
+        self._terms = np.array(terms)   # candidate x quantity x state
         return sources, np.array(d_occ), np.array(d_bord), np.array(present), hides
 
     def _pick(self, rows):
@@ -131,15 +146,20 @@ class Batch:
         return np.where(allowed, d_occ, np.inf).argmin(axis=0)   # the first of equal ones, as min() of a list
 
     @lazy
-    def occlusion(self):
-        """The danger avoided: the tracked candidate where it is one, else the nearest
-        (:attr:`vnav.system.Snapshot.occlusion`)."""
+    def occlusion_rows(self):
+        """The candidate of the danger avoided at each state: the tracked one where it is a candidate, else
+        the nearest (:attr:`vnav.system.Snapshot.occlusion`)."""
         sources, _, _, present, _ = self.candidates
         rows = self._nearest_row(present)
         if self.tracked is not None and self.tracked in sources:
             row = sources.index(self.tracked)
             rows = np.where(present[row], row, rows)
-        return self._pick(rows)
+        return rows
+
+    @lazy
+    def occlusion(self):
+        """``(d_occ, d_bord, source)`` of the danger avoided."""
+        return self._pick(self.occlusion_rows)
 
     @lazy
     def nearest_to_track(self):
@@ -236,10 +256,127 @@ class Batch:
     @lazy
     def path(self):
         """``(δ, α)`` of eq (9) (:attr:`vnav.system.Snapshot.path`; 0 where nothing is sensed)."""
-        prox, side = self.proximity, self.discrete.get("side", 0.0)
-        side = (np.full(self.n, float(np.sign(side))) if side
-                else np.where(self.nearest_proximity.theta_det < 0, 1.0, -1.0))
+        prox, side = self.proximity, self._side
         finite = np.isfinite(prox.d_coll)
         alpha = np.where(finite, wrap(-prox.theta_det - side * 0.5 * math.pi), 0.0)
         delta = np.where(finite, side * (np.where(finite, prox.d_coll, 0.0) - self.ctx.d[1]), 0.0)
         return delta, alpha
+
+    # -- the controllers of section 3.1.1 (eq 1-15) -------------------------------------------------
+    @lazy
+    def J_r(self):
+        """Eq (1), a 3 x 3 matrix per state."""
+        g, pan = self.ctx.geometry, self.states[:, 3]
+        s, c = np.sin(pan), np.cos(pan)
+        zero, one = np.zeros(self.n), np.ones(self.n)
+        return np.stack([np.stack([-s, g.Dx * c + g.Cx, np.full(self.n, g.Cx)], -1),
+                         np.stack([c, g.Dx * s - g.Cy, np.full(self.n, -g.Cy)], -1),
+                         np.stack([zero, -one, -one], -1)], 1)
+
+    @lazy
+    def L(self):
+        """Eq (2): the rows ``(0, X/z, XY)`` and ``(-1/z, Y/z, 1 + Y²)`` of each point, a 2P x 3 matrix per state."""
+        X, Y, z = self.image
+        rows_X = np.stack([np.zeros_like(X), X / z, X * Y], -1)
+        rows_Y = np.stack([-1.0 / z, Y / z, 1.0 + Y * Y], -1)
+        return np.stack([rows_X, rows_Y], 2).reshape(self.n, -1, 3)
+
+    @lazy
+    def _s_error(self):
+        X, Y, _ = self.image
+        return np.stack([X, Y], -1).reshape(self.n, -1) - np.asarray(self.ctx.s_star, dtype=float)
+
+    @lazy
+    def J_vs(self):
+        """``L(s*)^+ L(s) J_r`` (eq 13)."""
+        return np.einsum("ij,njk,nkl->nil", self.ctx.L_star_pinv, self.L, self.J_r)
+
+    @lazy
+    def e_vs(self):
+        """Eq (3)."""
+        return self._s_error @ np.asarray(self.ctx.L_star_pinv).T
+
+    def _row_jacobian(self, Y, z):
+        """``(-1/z, Y/z, 1 + Y²) J_r`` (eq 8), zero for a fixed image side (z = inf)."""
+        fixed = np.isinf(z)
+        safe = np.where(fixed, 1.0, z)
+        row = np.stack([-1.0 / safe, Y / safe, 1.0 + Y * Y], -1)
+        return np.where(fixed[:, None], 0.0, np.einsum("nj,njk->nk", row, self.J_r))
+
+    @lazy
+    def _occ_terms(self):
+        """``(d_occ, d_bord, ε_occ, ε_bord, ∂Y_s/∂q, ∂Y_occ/∂q)`` of the danger avoided."""
+        d_occ, d_bord, _ = self.occlusion
+        terms = self._terms[self.occlusion_rows, :, np.arange(self.n)]   # state x quantity
+        Y_s, z_s, Y_occ, z_occ, eps_occ, eps_bord = terms.T
+        return d_occ, d_bord, eps_occ, eps_bord, self._row_jacobian(Y_s, z_s), self._row_jacobian(Y_occ, z_occ)
+
+    @lazy
+    def e_oa(self):
+        """``J_occ^+ e_occ + β_oa (I - J_occ^+ J_occ) g_s`` (eq 5-7)."""
+        from .tasks import D_OCC_FLOOR
+        D_plus = self.ctx.D[2]
+        d_occ, d_bord, eps_occ, eps_bord, dYs, dYocc = self._occ_terms
+        far = d_occ >= D_plus
+        tan = np.tan(0.5 * math.pi - 0.5 * math.pi * np.maximum(d_occ, D_OCC_FLOOR * D_plus) / D_plus)
+        e_occ = np.stack([np.where(far, 0.0, tan), d_bord], -1)                                   # eq (6)
+        row1 = np.where(far[:, None], 0.0, (-(1.0 / D_plus) * 0.5 * math.pi * eps_occ * (1.0 + tan * tan))[:, None]
+                        * (dYs - dYocc))
+        J_occ = np.stack([row1, eps_bord[:, None] * dYocc], 1)                                    # eq (7)
+        g_s = np.einsum("nj,njk,nkl->nl", self._s_error, self.L, self.J_r)
+        return _redundant(J_occ, e_occ, self.ctx.gains["beta_oa"], g_s, self.ctx.gains["damping_oa"])
+
+    @lazy
+    def e_ca(self):
+        """``J_coll^+ e_coll + β_ca (I - J_coll^+ J_coll) g_occ`` (eq 9-12)."""
+        from .tasks import G_OCC_FLOOR
+        if self.t is None or self.l is None:
+            raise ValueError("e_ca reads t and l (eq 10): make the Batch with them")
+        k, prox = self.ctx.gains["k_coll"], self.proximity
+        delta, alpha = self.path
+        finite = np.isfinite(prox.d_coll)
+        side = self._side
+        R = -side * (prox.radius + self.ctx.d[1])
+        chi = np.where(finite, (1.0 / R) / (1.0 - delta / R), 0.0)                               # eq (9)
+        l_offset = self.l - self.ctx.gains["v_r"] * self.t - self.discrete["c_l"]
+        e_coll = np.stack([l_offset, delta + k * alpha], -1)                                      # eq (10)
+        J_coll = np.stack([np.stack([np.ones(self.n), np.zeros(self.n), np.zeros(self.n)], -1),
+                           np.stack([np.sin(alpha) - k * chi * np.cos(alpha), np.full(self.n, k),
+                                     np.zeros(self.n)], -1)], 1)                                  # eq (12)
+        d_occ, _, eps_occ, _, dYs, dYocc = self._occ_terms
+        d = np.maximum(d_occ, G_OCC_FLOOR * self.ctx.D[2])
+        g_occ = (-eps_occ / (d * d))[:, None] * (dYs - dYocc)
+        return _redundant(J_coll, e_coll, self.ctx.gains["beta_ca"], g_occ)                     # eq (11)
+
+    @lazy
+    def _side(self):
+        side = self.discrete.get("side", 0.0)
+        return (np.full(self.n, float(np.sign(side))) if side
+                else np.where(self.nearest_proximity.theta_det < 0, 1.0, -1.0))
+
+    @lazy
+    def qdot_vs(self):
+        """Eq (13)."""
+        return np.linalg.solve(self.J_vs, (-self.ctx.gains["lambda_vs"] * self.e_vs)[..., None])[..., 0]
+
+    @lazy
+    def qdot_oa(self):
+        """Eq (14)."""
+        return -self.ctx.gains["lambda_oa"] * self.e_oa
+
+    @lazy
+    def qdot_ca(self):
+        """Eq (15)."""
+        return -self.ctx.gains["lambda_ca"] * self.e_ca
+
+
+def _redundant(J, e1, beta, g, damping: float = 0.0):
+    """``J^+ e1 + β (I - J^+ J) g`` (eq 4) for a stack of 2 x 3 Jacobians (:func:`vnav.tasks.redundant_task`:
+    the damped inverse ``J^T (J J^T + ρ² I)^-1`` for ``damping`` ρ > 0)."""
+    if damping > 0.0:
+        JJt = J @ np.swapaxes(J, 1, 2) + damping * damping * np.eye(J.shape[1])
+        Jp = np.swapaxes(J, 1, 2) @ np.linalg.inv(JJt)
+    else:
+        Jp = np.linalg.pinv(J)
+    projector = np.eye(J.shape[2]) - Jp @ J
+    return np.einsum("nij,nj->ni", Jp, e1) + beta * np.einsum("nij,nj->ni", projector, g)

@@ -71,8 +71,8 @@ def _array_signals(trace, shared) -> dict:
 def _block(trace, ctx, segment, t, x, wanted, has_mu) -> dict:
     """What of ``wanted`` this segment gives over arrays (each missing one is evaluated point by point)."""
     out = {}
-    columns = [trace.automaton.state_index(name) for name in ("x", "y", "theta", "pan")]
-    shared = once(lambda: batch.Batch(ctx, x[:, columns], segment.discrete))
+    columns = [trace.automaton.state_index(name) for name in ("x", "y", "theta", "pan", "l")]
+    shared = once(lambda: batch.Batch(ctx, x[:, columns[:4]], segment.discrete, t, x[:, columns[4]]))
     given = _array_signals(trace, shared)
     names = {"clearance": ["clearance"], "occluded": ["occluded"], "mu": ["mu_occ", "mu_coll"] if has_mu else []}
     for name in wanted:
@@ -82,6 +82,13 @@ def _block(trace, ctx, segment, t, x, wanted, has_mu) -> dict:
                 theta = x[:, columns[2]]
                 v = rate[:, columns[0]] * np.cos(theta) + rate[:, columns[1]] * np.sin(theta)
                 out[name] = np.column_stack([v, rate[:, columns[2]], rate[:, columns[3]]])
+            else:   # a held control: the law itself, the model's own expression over arrays
+                try:
+                    law = arrays.evaluate(trace, segment, ["qdot"], t, x, given)["qdot"]
+                except (arrays.NotVectorized, np.linalg.LinAlgError):
+                    continue
+                if law.shape == (len(t), 3) and np.isfinite(law).all():
+                    out[name] = law
         elif name == "path":
             if "side" in segment.discrete:
                 out[name] = np.column_stack(shared().path)
@@ -93,6 +100,31 @@ def _block(trace, ctx, segment, t, x, wanted, has_mu) -> dict:
             except arrays.NotVectorized:
                 continue
             out[name] = np.column_stack([got[n] for n in names[name]])
+    return out
+
+
+#: the discrete variables none of the grid's quantities read: the held control ``u`` (only the flow reads it,
+#: through ``qa``), which a hold changes at every sample, so that the samples of one stay in a mode are taken
+#: together (tests/test_batch.py holds the result to the point-by-point one)
+UNREAD = frozenset({"u"})
+
+
+def _same_choices(a: dict, b: dict) -> bool:
+    if a.keys() != b.keys():
+        return False
+    return all(k in UNREAD or np.array_equal(np.asarray(a[k]), np.asarray(b[k])) for k in a)
+
+
+def _merged(blocks) -> list:
+    """Consecutive blocks in one mode whose discrete values differ only in what no quantity reads, as one."""
+    out = []
+    for block in sorted(blocks, key=lambda b: b[1][0]):
+        last = out[-1] if out else None
+        if last is not None and last[0].mode == block[0].mode and _same_choices(last[0].discrete, block[0].discrete):
+            out[-1] = (last[0], np.concatenate([last[1], block[1]]), np.concatenate([last[2], block[2]]),
+                       np.concatenate([last[3], block[3]]))
+        else:
+            out.append(block)
     return out
 
 
@@ -136,9 +168,15 @@ def grid_values(trace, dt, wanted, vectorized: bool = True):
     if vectorized:
         ctx = _context(trace)
         blocks = list(arrays.blocks(trace, grid, found))
+        if trace.params.get("T_sample"):   # a segment per sample: the samples of one stay in a mode together
+            blocks = _merged(blocks)
         done = [_block(trace, ctx, seg, t, x, wanted, has_mu) for seg, _, t, x in blocks]
-        good = _checked(trace, blocks, {k: d["qdot"] for k, d in enumerate(done) if "qdot" in d}) \
-            if "qdot" in wanted else set()
+        # q̇ from the state's rate is checked against the model's at one instant of each segment; the law
+        # evaluated over arrays is the model's own
+        rated = {k: d["qdot"] for k, d in enumerate(done) if "qdot" in d} if not trace.params.get("T_sample") else {}
+        good = _checked(trace, blocks, rated) if "qdot" in wanted else set()
+        if trace.params.get("T_sample"):
+            good = {k for k, d in enumerate(done) if "qdot" in d}
         for k, ((_, index, _, _), got) in enumerate(zip(blocks, done)):
             for name in wanted:
                 if name in got and (name != "qdot" or k in good):

@@ -60,7 +60,7 @@ def _batch(points: Points) -> Batch:
     found = points.memo.get(BATCH_KEY)
     if found is None:
         states = np.column_stack([points.state(name) for name in ("x", "y", "theta", "pan")])
-        found = points.memo[BATCH_KEY] = Batch(context(points), states, points.discrete)
+        found = points.memo[BATCH_KEY] = Batch(context(points), states, points.discrete, points.t, points.state("l"))
     return found
 
 
@@ -272,36 +272,43 @@ def alpha(ns):
 
 
 # -- controllers (section 3.1.1) and task values ------------------------------------------
+@array_form(lambda b, p: b.qdot_vs)
 @takes_points
 def qdot_vs(ns):
     return _snap(ns).qdot_vs
 
 
+@array_form(lambda b, p: b.qdot_oa)
 @takes_points
 def qdot_oa(ns):
     return _snap(ns).qdot_oa
 
 
+@array_form(lambda b, p: b.qdot_ca)
 @takes_points
 def qdot_ca(ns):
     return _snap(ns).qdot_ca
 
 
+@array_form(lambda b, p: b.e_vs)
 @takes_points
 def e_vs(ns):
     return _snap(ns).e_vs
 
 
+@array_form(lambda b, p: b.e_oa)
 @takes_points
 def e_oa(ns):
     return _snap(ns).e_oa
 
 
+@array_form(lambda b, p: b.e_ca)
 @takes_points
 def e_ca(ns):
     return _snap(ns).e_ca
 
 
+@array_form(lambda b, p: b.J_vs)
 @takes_points
 def J_vs(ns):
     return _snap(ns).J_vs
