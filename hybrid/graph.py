@@ -35,17 +35,24 @@ def _source(fn) -> str:
     return getattr(fn, "source", None) or getattr(fn, "__name__", "f")
 
 
-def transition_label(tr: Transition, resets: bool = True) -> str:
-    """One-line description of a transition."""
-    parts = [tr.name]
+def conditions(tr: Transition, guard: str = "[{} {}]", priority: str = "prio {}") -> list[str]:
+    """When a transition fires, in words: its period, its guard (``guard`` formats the guard's text and the
+    arrow of its direction), its ``when`` and its priority."""
+    parts = []
     if tr.is_clock:
         parts.append(f"every {tr.period} s" if isinstance(tr.period, str) else f"every {tr.period:g} s")
     if tr.guard is not None:
-        parts.append(f"[{_source(tr.guard)} {ARROWS[tr.direction]}]")
+        parts.append(guard.format(_source(tr.guard), ARROWS[tr.direction]))
     if tr.when is not None:
         parts.append(f"when {_source(tr.when)}")
     if tr.priority:
-        parts.append(f"prio {tr.priority}")
+        parts.append(priority.format(tr.priority))
+    return parts
+
+
+def transition_label(tr: Transition, resets: bool = True) -> str:
+    """One-line description of a transition."""
+    parts = [tr.name, *conditions(tr)]
     if resets and tr.reset:
         if isinstance(tr.reset, Mapping):
             parts.append("/ " + ", ".join(f"{k} := {_source(v)}" for k, v in tr.reset.items()))

@@ -68,17 +68,8 @@ def positions(automaton: Automaton) -> dict:
 
 
 def _fires(tr) -> str:
-    from .graph import ARROWS, _source
-    parts = []
-    if tr.is_clock:
-        parts.append(f"every {tr.period} s" if isinstance(tr.period, str) else f"every {tr.period:g} s")
-    if tr.guard is not None:
-        parts.append(f"{_source(tr.guard)} = 0 {ARROWS[tr.direction]}")
-    if tr.when is not None:
-        parts.append(f"when {_source(tr.when)}")
-    if tr.priority:
-        parts.append(f"priority {tr.priority}")
-    return "; ".join(parts) or "at once"
+    from .graph import conditions
+    return "; ".join(conditions(tr, "{} = 0 {}", "priority {}")) or "at once"
 
 
 def _reset(tr) -> str:

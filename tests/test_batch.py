@@ -100,16 +100,28 @@ def test_the_array_geometry_is_the_snapshots_at_every_state(name, sensing, noise
         assert obstacle_danger > 0 and hidden > 0   # dangers that are obstacles, some across the landmark
 
 
-@pytest.mark.parametrize("strategy,sampled", [("convex", None), ("dynamical", None), ("convex", 0.1)])
-def test_the_grid_over_arrays_is_the_grid_point_by_point(strategy, sampled):
+@pytest.mark.parametrize("strategy,sampled,law", [("convex", None, True), ("dynamical", None, True),
+                                                   ("convex", 0.1, True), ("convex", None, False)])
+def test_the_grid_over_arrays_is_the_grid_point_by_point(strategy, sampled, law, monkeypatch):
+    """q̇ is the law over arrays; where that cannot be (``law`` False: refused here), under continuous
+    control the state's rate, which is off the law by ~1e-5 at most next to a kink."""
     scenario, trace = run(_scenario("test1"), strategy, sampled=sampled, t_end=40.0)
     wanted = ("qdot", "mu", "clearance", "occluded", "path")
+    if not law:
+        from hybrid import arrays
+        evaluate = arrays.evaluate
+
+        def no_law(trace, segment, names, *args, **kwargs):
+            if names == ["qdot"]:
+                raise arrays.NotVectorized("refused by the test")
+            return evaluate(trace, segment, names, *args, **kwargs)
+        monkeypatch.setattr(arrays, "evaluate", no_law)
     g, states, modes, fast = grid.grid_values(trace, 0.01, wanted)
     g2, states2, modes2, slow = grid.grid_values(trace, 0.01, wanted, vectorized=False)
     assert np.array_equal(g, g2) and np.array_equal(states, states2) and modes == modes2
     for name in wanted:
         assert np.array_equal(np.isnan(fast[name]), np.isnan(slow[name])), name
-        tolerance = 1e-5 if name == "qdot" and not sampled else 1e-12   # q̇: the state's rate
+        tolerance = 1e-5 if name == "qdot" and not law else 1e-12
         assert np.allclose(fast[name], slow[name], rtol=0, atol=tolerance, equal_nan=True), name
     if strategy == "convex":
         assert np.nanmax(fast["mu"]) > 0    # the blend weights were exercised

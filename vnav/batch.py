@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from .sensors import SONAR_AXES, SONAR_COUNT, wrap
-from .system import lazy
+from .system import ControlLaws, lazy
 
 #: the stand-in for "no obstacle" of :func:`vnav.model.d_coll` and :func:`vnav.model.clearance` (m)
 NO_OBSTACLE_M = 1e3
@@ -38,7 +38,7 @@ class Proximities:
         self.d_coll, self.theta_det, self.radius, self.index, self.sensor = d_coll, theta_det, radius, index, sensor
 
 
-class Batch:
+class Batch(ControlLaws):
     """The states ``states`` (one row each: x, y, θ, ϑ) of one segment with discrete values ``discrete``."""
 
     def __init__(self, ctx, states, discrete, t=None, l=None):
@@ -359,15 +359,6 @@ class Batch:
         """Eq (13)."""
         return np.linalg.solve(self.J_vs, (-self.ctx.gains["lambda_vs"] * self.e_vs)[..., None])[..., 0]
 
-    @lazy
-    def qdot_oa(self):
-        """Eq (14)."""
-        return -self.ctx.gains["lambda_oa"] * self.e_oa
-
-    @lazy
-    def qdot_ca(self):
-        """Eq (15)."""
-        return -self.ctx.gains["lambda_ca"] * self.e_ca
 
 
 def _redundant(J, e1, beta, g, damping: float = 0.0):

@@ -4,11 +4,13 @@ errors at every 10 ms, segment by segment over arrays.
 Evaluated point by point (:meth:`hybrid.Trace.sample`) this pass cost more than the mission: about 100 µs per
 instant for the robot's snapshot, at 14,000 instants.  Over arrays it costs a few milliseconds:
 
-- q̇ under continuous control is the rate of the state, read from the dense output
-  (:func:`hybrid.arrays.rates`): the flow is ``(v cos θ, v sin θ, ω, ϖ)`` (eq 1's base), so
-  ``v = ẋ cos θ + ẏ sin θ``.  Each segment's value is checked against the model's ``qdot`` at one of its
-  instants; a segment where they differ (a held control, a model whose flow is not q̇) is evaluated point
-  by point.
+- q̇ is the model's own ``qdot`` expression evaluated over arrays (:func:`hybrid.arrays.evaluate`: its
+  branches and conditions made elementwise) with the controllers of eq (1)-(15) from :mod:`vnav.batch`.
+  Where that cannot be done (a model function with no array form), under continuous control q̇ is the rate
+  of the state, read from the dense output (:func:`hybrid.arrays.rates`): the flow is
+  ``(v cos θ, v sin θ, ω, ϖ)`` (eq 1's base), so ``v = ẋ cos θ + ẏ sin θ``, checked against the model's
+  ``qdot`` at one instant of each segment (it is off by up to ~1e-4 next to a kink of the law inside a
+  solver step); a segment where they differ is evaluated point by point.
 - the clearance, the occlusion flag, ``d_occ``, ``d_coll`` and the path errors of eq (9) come from
   :mod:`vnav.batch`, the blend weights of eq (18)-(19) from the model's own expressions evaluated over arrays
   (:func:`hybrid.arrays.evaluate`) with those distances.
@@ -40,6 +42,10 @@ QDOT_CHECK = 1e-6
 #: what each wanted quantity is, evaluated point by point: names of signals and outputs, or model functions
 PARTS = {"qdot": ["qdot"], "mu": ["mu_occ", "mu_coll"], "clearance": ["clearance"], "occluded": ["occluded"],
          "path": [functions.delta, functions.alpha]}
+
+
+#: a segment's q̇ from the state's rate, before it is checked against the law
+RATED = "qdot from the rate"
 
 
 def uniform_grid(trace, dt):
@@ -77,18 +83,17 @@ def _block(trace, ctx, segment, t, x, wanted, has_mu) -> dict:
     names = {"clearance": ["clearance"], "occluded": ["occluded"], "mu": ["mu_occ", "mu_coll"] if has_mu else []}
     for name in wanted:
         if name == "qdot":
-            if not trace.params.get("T_sample"):
+            try:   # the law itself: the model's own expression over arrays
+                law = arrays.evaluate(trace, segment, ["qdot"], t, x, given)["qdot"]
+            except (arrays.NotVectorized, np.linalg.LinAlgError):
+                law = None
+            if law is not None and law.shape == (len(t), 3) and np.isfinite(law).all():
+                out[name] = law
+            elif not trace.params.get("T_sample"):   # else, under continuous control, the state's rate (checked)
                 rate = arrays.rates(segment, t)
                 theta = x[:, columns[2]]
                 v = rate[:, columns[0]] * np.cos(theta) + rate[:, columns[1]] * np.sin(theta)
-                out[name] = np.column_stack([v, rate[:, columns[2]], rate[:, columns[3]]])
-            else:   # a held control: the law itself, the model's own expression over arrays
-                try:
-                    law = arrays.evaluate(trace, segment, ["qdot"], t, x, given)["qdot"]
-                except (arrays.NotVectorized, np.linalg.LinAlgError):
-                    continue
-                if law.shape == (len(t), 3) and np.isfinite(law).all():
-                    out[name] = law
+                out[RATED] = np.column_stack([v, rate[:, columns[2]], rate[:, columns[3]]])
         elif name == "path":
             if "side" in segment.discrete:
                 out[name] = np.column_stack(shared().path)
@@ -171,15 +176,12 @@ def grid_values(trace, dt, wanted, vectorized: bool = True):
         if trace.params.get("T_sample"):   # a segment per sample: the samples of one stay in a mode together
             blocks = _merged(blocks)
         done = [_block(trace, ctx, seg, t, x, wanted, has_mu) for seg, _, t, x in blocks]
-        # q̇ from the state's rate is checked against the model's at one instant of each segment; the law
-        # evaluated over arrays is the model's own
-        rated = {k: d["qdot"] for k, d in enumerate(done) if "qdot" in d} if not trace.params.get("T_sample") else {}
-        good = _checked(trace, blocks, rated) if "qdot" in wanted else set()
-        if trace.params.get("T_sample"):
-            good = {k for k, d in enumerate(done) if "qdot" in d}
+        # q̇ from the state's rate stands for the law only where it agrees with the model's at one instant
+        for k in _checked(trace, blocks, {k: d[RATED] for k, d in enumerate(done) if RATED in d}):
+            done[k]["qdot"] = done[k][RATED]
         for k, ((_, index, _, _), got) in enumerate(zip(blocks, done)):
             for name in wanted:
-                if name in got and (name != "qdot" or k in good):
+                if name in got:
                     values[name][index] = got[name]
                 else:
                     todo[name].append(index)

@@ -129,7 +129,22 @@ class Context:
                    kernels.pairs(L_star_pinv.tolist()), tuple(s_star.tolist()))
 
 
-class Snapshot:
+class ControlLaws:
+    """Eq (14) and (15) from the task vectors, the same at one state (:class:`Snapshot`) and over many
+    (:class:`vnav.batch.Batch`)."""
+
+    @lazy
+    def qdot_oa(self):
+        """``q̇_oa = -γ_oa e_oa`` (eq 14)."""
+        return -self.ctx.gains["lambda_oa"] * self.e_oa
+
+    @lazy
+    def qdot_ca(self):
+        """``q̇_ca = -γ_ca e_ca`` (eq 15)."""
+        return -self.ctx.gains["lambda_ca"] * self.e_ca
+
+
+class Snapshot(ControlLaws):
     """The robot at state ``(x, y, θ, ϑ)`` with curvilinear abscissa offset.
 
     Parameters
@@ -383,13 +398,3 @@ class Snapshot:
     def qdot_vs(self):
         """``q̇_vs = (L(s*)^+ L(s) J_r)^-1 (-γ_vs) e_vs`` (eq 13)."""
         return np.linalg.solve(self.J_vs, -self.ctx.gains["lambda_vs"] * self.e_vs)
-
-    @lazy
-    def qdot_oa(self):
-        """``q̇_oa = -γ_oa e_oa`` (eq 14)."""
-        return -self.ctx.gains["lambda_oa"] * self.e_oa
-
-    @lazy
-    def qdot_ca(self):
-        """``q̇_ca = -γ_ca e_ca`` (eq 15)."""
-        return -self.ctx.gains["lambda_ca"] * self.e_ca

@@ -565,8 +565,14 @@ class _Run(Evaluation):
                     values = [start] + [event(t, x) for t, x in zip(times[1:], states[1:])]
                 if index not in at_end and a > t_start:   # after steps left to the solver: armed if off zero now
                     armed[index] = armed[index] or abs(values[0]) > self.guard_tol
-                at_end[index] = values[-1]
+                was_armed = armed[index]
                 k, armed[index] = search.first_crossing(values, event.direction, armed[index], self.guard_tol)
+                if k is not None and rows is not None:
+                    # the values over arrays only point at the crossing: the root search evaluates point by point,
+                    # whose values may differ in the last bits, so the crossing is found again with those
+                    values = [event(t, x) for t, x in zip(times, states)]
+                    k, armed[index] = search.first_crossing(values, event.direction, was_armed, self.guard_tol)
+                at_end[index] = values[-1]
                 if k is not None:
                     # a bracket from cutoff on holds a root the caller leaves to the solver's: not sought
                     root = times[k] if times[k] >= cutoff else search.root(
