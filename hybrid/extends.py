@@ -36,6 +36,9 @@ def resolve_extends(data, source: str, depth: int = 0, seen: tuple = ()):
             raise FileNotFoundError(f"{parent_name}: no such file beside {Path(source).name}")
     except FileNotFoundError as exc:
         raise ModelError(f"'extends': {exc}", where) from None
+    except OSError as exc:   # a name no file system takes (too long, a NUL): no such model either
+        raise ModelError(f"'extends': {parent_name[:80]!r}{'...' if len(parent_name) > 80 else ''} names no "
+                         f"file ({exc.strerror}); give the parent model's file, beside this one", where) from None
     key = str(Path(path).resolve())
     if key in seen:
         raise ModelError(f"'extends' makes a cycle: {' -> '.join(map(str, (*seen, key)))}", where)

@@ -130,3 +130,12 @@ def test_the_order2_automaton_is_a_short_child_of_the_dynamical_one():
     assert order2.states == (*first.states, "w1", "w2", "w3")
     assert [t.name for t in order2.transitions] == [t.name for t in first.transitions]
     assert all("kappa" not in t.reset for t in order2.transitions if isinstance(t.reset, dict))
+
+
+def test_an_extends_no_file_system_can_name_is_a_located_error(tmp_path):
+    """A name too long for a path raised OSError out of the loader (found by the fuzz test of the vnav
+    models, whose `extends` line a mutation lengthened)."""
+    from hybrid import load_model
+    from hybrid.errors import ModelError
+    with pytest.raises(ModelError, match=r"m\.yaml:2:10: 'extends': .*names no file"):
+        load_model(str(tmp_path / "m.yaml"), text="name: m\nextends: " + "x" * 5000 + ".yaml\nmodes: {}\n")
