@@ -252,8 +252,7 @@ def examples() -> dict[str, Path]:
     found: dict[str, Path] = {}
     for folder in model_folders():
         for path in sorted(Path(folder).rglob("*.yaml")):
-            # a scenario is not a model, nor is a part that models extend (no modes of its own)
-            if not {"scenarios", "parts"} & set(path.relative_to(folder).parts):
+            if not {"scenarios", "parts"} & set(path.relative_to(folder).parts):   # no scenario, no part
                 found.setdefault(path.stem, path)
     return found
 

@@ -132,14 +132,50 @@ def _free_place(taken, text, start, end, bend):
     return at(0.5)
 
 
+def _modes(ax, automaton, where, loops, visits, times) -> list:
+    """Draw each mode's box and its list of self-loops; the boxes they take (data units, about inches)."""
+    from .graph import _node_label
+    taken = []
+    for name, (x, y) in where.items():
+        mode = automaton.modes[name]
+        style = dict(boxstyle="round,pad=0.45", fc="#e8f0fe" if name == automaton.initial_mode else "white",
+                     ec="black", lw=2.2 if mode.terminal else 1.0)
+        label = _node_label(name, automaton, visits, times)
+        ax.text(x, y, label, ha="center", va="center", fontsize=10, bbox=style, zorder=3)
+        taken.append(_box(x, y, label, 10, pad=0.12))
+        if loops[name]:   # above a mode in the upper half, below one in the lower: away from the middle
+            text = "\n".join(textwrap.wrap("↻ " + ", ".join(loops[name]), LOOP_WIDTH))
+            up = y > 0
+            ty = y + (0.32 if up else -0.32)
+            ax.text(x, ty, text, ha="center", va="bottom" if up else "top", fontsize=7, color="#444444", zorder=3)
+            height = _box(0, 0, text, 7)[3] * 2
+            taken.append(_box(x, ty + (height / 2 if up else -height / 2), text, 7))
+    return taken
+
+
+def _edges(ax, where, pairs, taken) -> None:
+    """Draw an arrow per ordered pair of modes, its transitions' names where nothing is drawn yet."""
+    from matplotlib.patches import FancyArrowPatch
+    for (source, target), names in pairs.items():
+        bend = 0.22 if (target, source) in pairs else 0.08
+        (x0, y0), (x1, y1) = where[source], where[target]
+        ax.add_patch(FancyArrowPatch((x0, y0), (x1, y1), connectionstyle=f"arc3,rad={bend}", arrowstyle="-|>",
+                                     mutation_scale=13, lw=1.0, color="#333333", shrinkA=22, shrinkB=22,
+                                     zorder=1))
+        text = "\n".join(names)
+        lx, ly = _free_place(taken, text, (x0, y0), (x1, y1), bend)
+        taken.append(_box(lx, ly, text, 7, pad=0.04))
+        ax.text(lx, ly, text, ha="center", va="center", fontsize=7, zorder=2,
+                bbox=dict(boxstyle="round,pad=0.2", fc="white", ec="#bbbbbb", lw=0.5, alpha=0.95))
+
+
 def draw(automaton: Automaton, path, fmt: str, run=None) -> None:
     """Write the picture (svg or png) to ``path``."""
     import matplotlib
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
-    from matplotlib.patches import FancyArrowPatch
 
-    from .graph import _node_label, run_statistics
+    from .graph import run_statistics
     visits, times, firings = run_statistics(run)
     where = positions(automaton)
     loops, pairs = defaultdict(list), defaultdict(list)
@@ -157,32 +193,7 @@ def draw(automaton: Automaton, path, fmt: str, run=None) -> None:
              f"{automaton.graph.number_of_edges()} transitions (the table says when each fires)", fontsize=11,
              ha="center", va="center")
     ax = fig.add_axes([0.0, 1 - (0.5 + graph_height) / total, 1.0, graph_height / total])
-    taken = []   # boxes (x0, y0, x1, y1) already drawn, in data units (about inches)
-    for name, (x, y) in where.items():
-        mode = automaton.modes[name]
-        style = dict(boxstyle="round,pad=0.45", fc="#e8f0fe" if name == automaton.initial_mode else "white",
-                     ec="black", lw=2.2 if mode.terminal else 1.0)
-        label = _node_label(name, automaton, visits, times)
-        ax.text(x, y, label, ha="center", va="center", fontsize=10, bbox=style, zorder=3)
-        taken.append(_box(x, y, label, 10, pad=0.12))
-        if loops[name]:   # above a mode in the upper half, below one in the lower: away from the middle
-            text = "\n".join(textwrap.wrap("↻ " + ", ".join(loops[name]), LOOP_WIDTH))
-            up = y > 0
-            ty = y + (0.32 if up else -0.32)
-            ax.text(x, ty, text, ha="center", va="bottom" if up else "top", fontsize=7, color="#444444", zorder=3)
-            height = _box(0, 0, text, 7)[3] * 2
-            taken.append(_box(x, ty + (height / 2 if up else -height / 2), text, 7))
-    for (source, target), names in pairs.items():
-        bend = 0.22 if (target, source) in pairs else 0.08
-        (x0, y0), (x1, y1) = where[source], where[target]
-        ax.add_patch(FancyArrowPatch((x0, y0), (x1, y1), connectionstyle=f"arc3,rad={bend}", arrowstyle="-|>",
-                                     mutation_scale=13, lw=1.0, color="#333333", shrinkA=22, shrinkB=22,
-                                     zorder=1))
-        text = "\n".join(names)
-        lx, ly = _free_place(taken, text, (x0, y0), (x1, y1), bend)
-        taken.append(_box(lx, ly, text, 7, pad=0.04))
-        ax.text(lx, ly, text, ha="center", va="center", fontsize=7, zorder=2,
-                bbox=dict(boxstyle="round,pad=0.2", fc="white", ec="#bbbbbb", lw=0.5, alpha=0.95))
+    _edges(ax, where, pairs, _modes(ax, automaton, where, loops, visits, times))
     ax.set_xlim(min(xs) - width / 2 + (max(xs) - min(xs)) / 2, max(xs) + width / 2 - (max(xs) - min(xs)) / 2)
     ax.set_ylim(min(ys) - 1.1, max(ys) + 1.1)
     ax.set_axis_off()
