@@ -77,8 +77,9 @@ def _array_signals(trace, shared) -> dict:
 def _block(trace, ctx, segment, t, x, wanted, has_mu) -> dict:
     """What of ``wanted`` this segment gives over arrays (each missing one is evaluated point by point)."""
     out = {}
-    columns = [trace.automaton.state_index(name) for name in ("x", "y", "theta", "pan", "l")]
-    shared = once(lambda: batch.Batch(ctx, x[:, columns[:4]], segment.discrete, t, x[:, columns[4]]))
+    columns = [trace.automaton.state_index(name) for name in ("x", "y", "theta", "pan")]
+    l = x[:, trace.automaton.state_index("l")] if "l" in trace.automaton.states else None   # e_coll reads it
+    shared = once(lambda: batch.Batch(ctx, x[:, columns], segment.discrete, t, l))
     given = _array_signals(trace, shared)
     names = {"clearance": ["clearance"], "occluded": ["occluded"], "mu": ["mu_occ", "mu_coll"] if has_mu else []}
     for name in wanted:
