@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import ast
 import copy
+import weakref
 from typing import Iterator, Mapping
 
 import numpy as np
@@ -148,16 +149,17 @@ class _Elementwise(ast.NodeTransformer):
         return ast.copy_location(ast.Call(ast.Name("_and", ast.Load()), pairs, []), node)
 
 
-_CODES: dict = {}   # id(expression) -> (expression, its code over arrays)
+#: each expression's code over arrays, kept while the expression lives (a model loaded again makes new ones)
+_CODES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _code(expression: Expression):
     """The code of ``expression`` over arrays, made once from its checked tree (never from text)."""
-    kept = _CODES.get(id(expression))
-    if kept is None or kept[0] is not expression:
+    code = _CODES.get(expression)
+    if code is None:
         tree = ast.fix_missing_locations(_Elementwise().visit(copy.deepcopy(expression.tree)))
-        kept = _CODES[id(expression)] = (expression, compile(tree, "<expression over arrays>", "eval"))
-    return kept[1]
+        code = _CODES[expression] = compile(tree, "<expression over arrays>", "eval")
+    return code
 
 
 _ARRAY_GLOBALS = {**_GLOBALS, "min": _elementwise(min, np.less), "max": _elementwise(max, np.greater),
