@@ -150,3 +150,13 @@ def test_a_held_control_is_the_law_not_the_states_rate(strategy):
     assert np.allclose(fast["qdot"], law, rtol=1e-11, atol=1e-13)
     modes = {seg.mode for seg in trace.segments}
     assert strategy == "convex" or {"vs", "oa"} <= modes   # the controllers of more than one mode exercised
+
+
+def test_the_controller_in_force_over_arrays_is_the_one_at_each_sample():
+    import itertools
+    from vnav.metrics import active_controller, active_controllers
+    grid_mu = [0.0, 1e-9, 0.5, 1.0 - 1e-9, 1.0, math.nan]
+    mus = list(itertools.product(grid_mu, grid_mu))
+    modes = ["navigate"] * len(mus) + ["vs", "oa", "ca", "arrived", "collided"]
+    mus += [(math.nan, math.nan)] * 5
+    assert list(active_controllers(modes, mus)) == [active_controller(m, *mu) for m, mu in zip(modes, mus)]

@@ -289,7 +289,7 @@ class Batch(ControlLaws):
     @lazy
     def J_vs(self):
         """``L(s*)^+ L(s) J_r`` (eq 13)."""
-        return np.einsum("ij,njk,nkl->nil", self.ctx.L_star_pinv, self.L, self.J_r)
+        return (np.asarray(self.ctx.L_star_pinv) @ self.L) @ self.J_r   # associated as the kernels do
 
     @lazy
     def e_vs(self):
@@ -323,7 +323,7 @@ class Batch(ControlLaws):
         row1 = np.where(far[:, None], 0.0, (-(1.0 / D_plus) * 0.5 * math.pi * eps_occ * (1.0 + tan * tan))[:, None]
                         * (dYs - dYocc))
         J_occ = np.stack([row1, eps_bord[:, None] * dYocc], 1)                                    # eq (7)
-        g_s = np.einsum("nj,njk,nkl->nl", self._s_error, self.L, self.J_r)
+        g_s = ((self._s_error[:, None, :] @ self.L) @ self.J_r)[:, 0, :]
         return _redundant(J_occ, e_occ, self.ctx.gains["beta_oa"], g_s, self.ctx.gains["damping_oa"])
 
     @lazy

@@ -134,6 +134,16 @@ def active_controller(mode: str, mu_occ: float, mu_coll: float) -> str:
     return "blend"
 
 
+def active_controllers(modes, mus) -> np.ndarray:
+    """:func:`active_controller` at every sample (``modes`` a list, ``mus`` rows of (μ_occ, μ_coll))."""
+    modes = np.asarray(modes, dtype=object)
+    mus = np.asarray(mus, dtype=float).reshape(len(modes), 2)
+    mu_occ, mu_coll = mus[:, 0], mus[:, 1]
+    blended = np.select([mu_coll >= 1, (mu_coll <= 0) & (mu_occ <= 0), (mu_coll <= 0) & (mu_occ >= 1)],
+                        ["ca", "vs", "oa"], "blend").astype(object)
+    return np.where(modes == "navigate", blended, modes)
+
+
 def _deepest_avoidance(delta, active):
     """``|δ|`` from the largest ``|δ|`` of the avoidance that holds it to that avoidance's end
     (``active`` marks the samples where ``q̇_ca`` acts; an avoidance is a run of active samples)."""
@@ -235,10 +245,10 @@ def run_metrics(scenario, trace, strategy: str, dt: float = 0.01, vectorized: bo
     v = controls[:, 0]
     reversals = count_manoeuvres(v)
     accel = np.diff(controls[:-1], axis=0) / dt if len(controls) > 2 else np.zeros((1, 3))
-    active = [active_controller(m, *mu) for m, mu in zip(modes, mus)]
-    time_in = {name: float(dt * sum(1 for a in active if a == name)) for name in ("vs", "oa", "ca", "blend")}
-    in_ca = np.array([a == "ca" or (a == "blend" and mu[1] > 0) for a, mu in zip(active, mus)])
-    only_ca = np.array([a == "ca" for a in active])
+    active = active_controllers(modes, mus)
+    time_in = {name: float(dt * np.count_nonzero(active == name)) for name in ("vs", "oa", "ca", "blend")}
+    in_ca = (active == "ca") | ((active == "blend") & (mus[:, 1] > 0))
+    only_ca = active == "ca"
     rms_delta = _rms(delta[in_ca])
     rms_delta_only = _rms(delta[only_ca])
     peak_delta = float(np.max(np.abs(delta[in_ca]))) if in_ca.any() else None
