@@ -377,8 +377,8 @@ class Program:
         # the same code over arrays of points: each Python function replaced by its array form, if it has one
         arrays = {name: getattr(value, "over_arrays", None) for name, value in glb.items()
                   if name.startswith(("_C_", "_T")) and callable(value)}
-        self._array_function = None
-        if all(arrays.values()):
+        self._array_function = self.function if not arrays else None   # no Python function: the same code
+        if arrays and all(arrays.values()):
             glb_arrays = {**glb, **arrays}
             exec(code, glb_arrays)  # noqa: S102 - as above
             self._array_function = glb_arrays["_program"]

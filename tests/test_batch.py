@@ -44,7 +44,7 @@ def _states_near(trace, rng, n=300):
                                                 ("test1", "sonar", 0.0), ("test3", "sonar", 0.02)])
 def test_the_array_geometry_is_the_snapshots_at_every_state(name, sensing, noise):
     scenario, trace = run(_scenario(name, sensing, noise), "convex", t_end=30.0)
-    ctx = grid._context(trace)
+    ctx = model.context(trace, trace.params)
     rng = np.random.default_rng(7)
     states = _states_near(trace, rng, 150)
     n_obstacles = len(ctx.obstacles)

@@ -32,7 +32,6 @@ from hybrid.trace import check_grid
 
 from . import batch
 from . import model as functions
-from .system import Context
 
 #: largest difference (relative to 1 + |q̇|) between q̇ from the state's rate and the model's, at the instant
 #: of each segment where they are compared, for the rates to stand for q̇ there (DOP853 at vnav's tolerances
@@ -56,13 +55,6 @@ def uniform_grid(trace, dt):
     return np.append(np.arange(trace.segments[0].t0, trace.final_t, dt), trace.final_t)
 
 
-def _context(trace) -> Context:
-    ctx = trace.cache.get(functions.CONTEXT_KEY)
-    if ctx is None:
-        ctx = trace.cache[functions.CONTEXT_KEY] = Context.from_params(trace.params)
-    return ctx
-
-
 def _array_signals(trace, shared) -> dict:
     """The model's signals that are vnav functions with an array form (:func:`vnav.model.array_form`), as
     functions that make their values over the segment's states from ``shared()``, its one Batch."""
@@ -81,7 +73,6 @@ def _block(trace, ctx, segment, t, x, wanted, has_mu) -> dict:
     l = x[:, trace.automaton.state_index("l")] if "l" in trace.automaton.states else None   # e_coll reads it
     shared = once(lambda: batch.Batch(ctx, x[:, columns], segment.discrete, t, l))
     given = _array_signals(trace, shared)
-    names = {"clearance": ["clearance"], "occluded": ["occluded"], "mu": ["mu_occ", "mu_coll"] if has_mu else []}
     for name in wanted:
         if name == "qdot":
             try:   # the law itself: the model's own expression over arrays
@@ -102,10 +93,10 @@ def _block(trace, ctx, segment, t, x, wanted, has_mu) -> dict:
             out[name] = np.full((len(t), 2), math.nan)
         else:
             try:
-                got = arrays.evaluate(trace, segment, names[name], t, x, given)
+                got = arrays.evaluate(trace, segment, PARTS[name], t, x, given)
             except arrays.NotVectorized:
                 continue
-            out[name] = np.column_stack([got[n] for n in names[name]])
+            out[name] = np.column_stack([got[n] for n in PARTS[name]])
     return out
 
 
@@ -172,7 +163,7 @@ def grid_values(trace, dt, wanted, vectorized: bool = True):
     values = {name: np.full((len(grid), 3 if name == "qdot" else len(PARTS[name])), math.nan) for name in wanted}
     todo = {name: [] for name in wanted}
     if vectorized:
-        ctx = _context(trace)
+        ctx = functions.context(trace, trace.params)
         blocks = list(arrays.blocks(trace, grid, found))
         if trace.params.get("T_sample"):   # a segment per sample: the samples of one stay in a mode together
             blocks = _merged(blocks)

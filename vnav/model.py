@@ -41,12 +41,12 @@ READS = frozenset({
 CONTEXT_KEY = "vnav.context"
 
 
-def context(ns) -> Context:
-    """The run's constants, built once per run from its parameters and kept in the run's cache
-    (``ns.cache``, which the namespaces of one run and of its trace share)."""
+def context(ns, params=None) -> Context:
+    """The run's constants, built once per run from its parameters (``ns`` itself, or ``params``: a trace's)
+    and kept in the run's cache (``ns.cache``, which the namespaces of one run and of its trace share)."""
     ctx = ns.cache.get(CONTEXT_KEY)
     if ctx is None:
-        ctx = ns.cache[CONTEXT_KEY] = Context.from_params(ns)
+        ctx = ns.cache[CONTEXT_KEY] = Context.from_params(ns if params is None else params)
     return ctx
 
 
