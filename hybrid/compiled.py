@@ -374,6 +374,8 @@ class Program:
         code = compile(self.tree, "<model program>", "exec")
         exec(code, glb)  # noqa: S102 - the expressions' checked trees in a fixed frame, no builtins
         self.function = glb["_program"]
+        #: it reads neither the point's namespace nor its Point: the caller need not offer them
+        self.pure = not any(isinstance(node, ast.Name) and node.id in ("_N", "_Pt") for node in ast.walk(self.tree))
         # the same code over arrays of points: each Python function replaced by its array form, if it has one
         arrays = {name: getattr(value, "over_arrays", None) for name, value in glb.items()
                   if name.startswith(("_C_", "_T")) and callable(value)}
@@ -427,6 +429,12 @@ class Program:
         :attr:`vectorizable`, reads a parameter or discrete variable that is not a number, or gives a value
         that is not one number per point (the caller then evaluates the points one by one).  The Python
         functions among them are called with a :class:`Points` (the run's ``cache``, the states' ``index``)."""
+        columns = self.columns_at(t, states, params, discrete, cache, index)
+        return None if columns is None else [list(values) for values in zip(*columns)]
+
+    def columns_at(self, t, states, params: Mapping, discrete: Mapping, cache: dict | None = None,
+                   index: Mapping | None = None):
+        """:meth:`at_points` a list per target (its values at the points in turn) instead of per point."""
         if not self.vectorizable:
             return None
         for name in self.scalars:
@@ -440,15 +448,15 @@ class Program:
             with np.errstate(all="ignore"):
                 columns = self._array_function(np.asarray(t, dtype=float), np.asarray(states, dtype=float).T,
                                                params, discrete, None, points)
-            rows = []
+            found = []
             for value in columns:
                 value = np.asarray(value)
                 if value.dtype.kind not in "fiu" or value.shape not in ((), (n,)):
                     return None
-                rows.append(np.broadcast_to(value.astype(float), (n,)).tolist())
+                found.append(value.astype(float).tolist() if value.shape else [float(value)] * n)
         except Exception:   # noqa: BLE001 - evaluated one by one, where the error is reported as it should be
             return None
-        return [list(values) for values in zip(*rows)]
+        return found
 
 
 def _item(value, key):

@@ -72,10 +72,15 @@ def _signed(function, ns, where: str, what: str) -> float:
 def _signs(values):
     """A program's guard values as floats, or None where the interpreted way must say what is wrong: a truth
     value (no sign to watch) or nan."""
-    if any(type(v) is bool or isinstance(v, np.bool_) for v in values):
-        return None
-    found = [float(v) for v in values]
-    return None if any(v != v for v in found) else found
+    found = []
+    for v in values:
+        if type(v) is bool or isinstance(v, np.bool_):
+            return None
+        v = float(v)
+        if v != v:
+            return None
+        found.append(v)
+    return found
 
 
 def _kept(store: dict, key, d, make):
@@ -116,6 +121,8 @@ class Evaluation:
         there)."""
         d = self.d if d is None else d
         x = y.tolist()
+        if program.pure:
+            return program.function(t, x, self.params, d, None, None)
 
         def point():
             return _kept(self._kept_points, (self.mode, t, y.tobytes(), id(d)), d,
@@ -188,16 +195,17 @@ class Evaluation:
             memo[key] = found
             return found
 
-        def at_points(ts, states):
-            """The values at the points ``ts`` (states one row each) in one call, a list per point, where the
-            program allows it; None otherwise, or where one is nan (the interpreted way then reports it)."""
-            rows = (None if program is None
-                    else program.at_points(ts, states, self.params, self.d, self.trace.cache, self._state_index))
-            if rows is None or any(v != v for row in rows for v in row):
+        def columns_at(ts, states):
+            """The values at the points ``ts`` (states one row each) in one call, a list per guard (then the
+            invariant), where the program allows it; None otherwise, or where one is nan (the interpreted way
+            then reports it)."""
+            columns = (None if program is None else
+                       program.columns_at(ts, states, self.params, self.d, self.trace.cache, self._state_index))
+            if columns is None or any(v != v for column in columns for v in column):
                 return None
-            return rows
+            return columns
 
-        values.at_points = at_points
+        values.columns_at = columns_at
         return values
 
     def guards_at(self, guards, t: float, x, d) -> list[float]:

@@ -375,7 +375,7 @@ class _Run(Evaluation):
             if tick is not None:
                 # the segment ends on the tick, which fires first; the best of the guards that cross with it
                 # follows at that instant if it is still on its firing side (urgent()), the others are skipped
-                x_tick = np.asarray(sol.sol(t_tick), dtype=float)
+                x_tick = sol.at(t_tick)
                 sol.t[-1], sol.y[:, -1] = t_tick, x_tick
                 self.record(sol)
                 self.t, self.x = t_tick, x_tick
@@ -404,7 +404,7 @@ class _Run(Evaluation):
             raise exc
         return t_start + 0.5 * (t_fail - t_start)
 
-    def _integrate(self, guards, events, neutral, owner, t_start: float, x_start, t_stop: float, values=None):
+    def _integrate(self, guards, events, neutral, owner, t_start: float, x_start, t_stop: float, values):
         """solve_ivp from ``t_start`` to ``t_stop`` and the checks inside its steps: ``(sol, first, t_s, x_minus,
         triggered)`` (``t_s`` None: no event before ``t_stop``; ``triggered`` the guards crossing at ``t_s``, best
         first, empty for the invariant), or None when the solver failed (the run is stopped)."""
@@ -433,14 +433,14 @@ class _Run(Evaluation):
             found, t_s, x_minus = sol.event
             first = owner[found]
         if sol.status == 1 and first < len(guards):
-            moved = self._past_jump(guards[first], sol.sol, t_s)
+            moved = self._past_jump(guards[first], lambda t, i=first: values(t, sol.at(t))[i], t_s)
             if moved != t_s:   # the segment then ends where the event is
-                t_s, x_minus = moved, np.asarray(sol.sol(moved), dtype=float)
+                t_s, x_minus = moved, sol.at(moved)
                 sol.t = np.append(sol.t[:-1], t_s)
                 sol.y = np.column_stack([sol.y[:, :-1], x_minus])
         # crossings the solver's sign checks at its step ends cannot see: first in the first step, then inside
         # every step up to the first event found so far (not again the solver's own root on a finer bracket)
-        earlier = self._first_step_crossing(guards, neutral, sol, t_start)
+        earlier = self._first_step_crossing(guards, neutral, sol, t_start, values)
         if earlier is not None and t_s is not None and earlier[1] >= t_s:
             earlier = None
         t_seen = t_s if earlier is None else earlier[1]
@@ -448,18 +448,19 @@ class _Run(Evaluation):
         cutoff = math.inf if t_seen is None else t_seen - self.simultaneous_tol * max(1.0, abs(t_seen))
         inside = self._crossing_inside_steps(events, neutral_events, sol, t_start,
                                              float(sol.t[-1]) if t_seen is None else t_seen,
-                                             getattr(values, "at_points", None), cutoff)
+                                             getattr(values, "columns_at", None), cutoff)
         if inside is not None and inside[1] < cutoff:
             earlier = (owner[inside[0]], inside[1])
         if earlier is not None:
             first, t_s = earlier
-            x_minus = np.asarray(sol.sol(t_s), dtype=float)
+            x_minus = sol.at(t_s)
             keep = sol.t < t_s
             sol.t = np.append(sol.t[keep], t_s)
             sol.y = np.column_stack([sol.y[:, keep], x_minus])
         triggered = []
         if t_s is not None:
-            triggered = [tr for tr in guards if self._crosses(tr, sol.sol, t_s, t_start)]
+            triggered = [tr for i, tr in enumerate(guards)
+                         if self._crosses(tr, lambda t, i=i: values(t, sol.at(t))[i], t_s, t_start)]
             if first < len(guards) and guards[first] not in triggered:
                 triggered.append(guards[first])
             triggered.sort(key=_rank)
@@ -478,7 +479,7 @@ class _Run(Evaluation):
         best = min(due, key=_rank)
         return best if _rank(best) < _rank(triggered[0]) else None
 
-    def _past_jump(self, tr: Transition, dense, t_root: float) -> float:
+    def _past_jump(self, tr: Transition, guard, t_root: float) -> float:
         """The first instant at or after ``t_root`` where ``tr``'s guard is on its firing side.
 
         For a continuous guard the root finder's point already is (within
@@ -491,13 +492,13 @@ class _Run(Evaluation):
         as located.
         """
         def side(t):
-            return self._side(tr, self.guard(tr, self.ns(t, dense(t))))
+            return self._side(tr, guard(t))
 
         if tr.direction == 0:
             return t_root
         return search.past_jump(side, t_root, self.simultaneous_tol * max(1.0, abs(t_root)))
 
-    def _first_step_crossing(self, guards, neutral, sol, t_start):
+    def _first_step_crossing(self, guards, neutral, sol, t_start, values):
         """A crossing of a re-armed guard hidden inside the first solver step.
 
         A guard that starts on zero is given a value on its firing side at
@@ -515,16 +516,15 @@ class _Run(Evaluation):
             if not is_neutral:
                 continue
             tol = self.guard_tol
-            values = [self.guard(tr, self.ns(ti, xi)) for ti, xi in zip(samples.tolist(), states)]
-            k = search.return_after_leaving(values, tr.direction, tol)
+            seen = [values(ti, xi)[index] for ti, xi in zip(samples.tolist(), states)]
+            k = search.return_after_leaving(seen, tr.direction, tol)
             if k is not None:
-                root = search.root(lambda tt, tr=tr: self.guard(tr, self.ns(tt, sol.sol(tt))), samples[k - 1],
-                                   samples[k])
+                root = search.root(lambda tt, i=index: values(tt, sol.at(tt))[i], samples[k - 1], samples[k])
                 if best is None or root < best[1]:
                     best = (index, root)
         return best
 
-    def _crossing_inside_steps(self, events, neutral, sol, t_start: float, t_limit: float, at_points=None,
+    def _crossing_inside_steps(self, events, neutral, sol, t_start: float, t_limit: float, columns_at=None,
                                cutoff: float = math.inf):
         """The first crossing, in its direction, of one of the segment's event functions (the watched
         guards, then the invariant) between two points ``guard_samples`` apart inside the solver's steps (and
@@ -536,8 +536,8 @@ class _Run(Evaluation):
         ``guard_samples`` points between its ends.  A re-armed guard (on zero at ``t_start``) counts only
         once it has left zero.  A crossing in a bracket that starts at ``cutoff`` or later (the solver's own
         root, within ``simultaneous_tol``, which the caller keeps) is given the bracket's start, not
-        searched.  ``at_points(points, states)``: the guards' values at a step's points in one call, or
-        None (then each event function is asked point by point)."""
+        searched.  ``columns_at(points, states)``: the guards' values at a step's points in one call, a list
+        per guard, or None (then each event function is asked point by point)."""
         if (self.guard_samples <= 0 and self.guard_spacing == math.inf) or not events:
             return None
         ends = [float(t) for t in sol.t if t < t_limit] + [t_limit]
@@ -554,12 +554,13 @@ class _Run(Evaluation):
             times = points.tolist()
             states = sol.step_states(step, points)   # the step's points in one call of its interpolant
             # and the guards there in one call, where they allow it: each event function's values as it gives them
-            rows = at_points(points, states) if at_points is not None else None
+            columns = columns_at(points, states) if columns_at is not None else None
             best = None
             for index, event in enumerate(events):
-                if rows is not None:
-                    seen = [search.as_seen(event, t, row[event.slot]) for t, row in zip(times, rows)]
-                    values = [at_end.get(index, seen[0])] + seen[1:]
+                if columns is not None:
+                    values = search.seen_values(event, times, columns[event.slot])
+                    if index in at_end:
+                        values[0] = at_end[index]
                 else:
                     start = at_end[index] if index in at_end else event(a, states[0])
                     values = [start] + [event(t, x) for t, x in zip(times[1:], states[1:])]
@@ -567,21 +568,33 @@ class _Run(Evaluation):
                     armed[index] = armed[index] or abs(values[0]) > self.guard_tol
                 was_armed = armed[index]
                 k, armed[index] = search.first_crossing(values, event.direction, armed[index], self.guard_tol)
-                if k is not None and rows is not None:
+                if k is not None and columns is not None:
                     # the values over arrays only point at the crossing: the root search evaluates point by point,
                     # whose values may differ in the last bits, so the crossing is found again with those
                     values = [event(t, x) for t, x in zip(times, states)]
                     k, armed[index] = search.first_crossing(values, event.direction, was_armed, self.guard_tol)
                 at_end[index] = values[-1]
                 if k is not None:
-                    # a bracket from cutoff on holds a root the caller leaves to the solver's: not sought
-                    root = times[k] if times[k] >= cutoff else search.root(
-                        lambda tt, ev=event: ev(tt, sol.sol(tt)), times[k], times[k + 1])
+                    root = self._root_before(event, sol, times[k], times[k + 1], values[k], cutoff)
                     if best is None or root < best[1]:
                         best = (index, root)
             if best is not None:
                 return best
         return None
+
+    @staticmethod
+    def _root_before(event, sol, a: float, b: float, value_a: float, cutoff: float) -> float:
+        """The root of ``event`` in the bracket ``[a, b]`` found by the checks inside the steps, where it is
+        earlier than ``cutoff``; ``cutoff`` (or ``a`` when it is later) where it is not: from ``cutoff`` on the
+        caller keeps the solver's own root, so a root there is not sought (the bracket that ends on the
+        solver's root would otherwise be searched a second time at every event)."""
+        if a >= cutoff:
+            return a
+        if b > cutoff:
+            if not search.changes_sign(value_a, event(cutoff, sol.at(cutoff)), event.direction):
+                return cutoff
+            b = cutoff
+        return search.root(lambda tt: event(tt, sol.at(tt)), a, b)
 
     def _event_function(self, values, index: int, direction: int, t_start: float, neutral: bool):
         """Guard ``index`` of ``values`` (:meth:`watched_values`) as the solver sees it, watched in ``direction`` (+1 rising, -1 falling; an 'either'
@@ -605,14 +618,14 @@ class _Run(Evaluation):
         event.slot, event.on_zero, event.neutral, event.t_start = index, on_zero, neutral, t_start
         return event
 
-    def _crosses(self, tr: Transition, dense, t_s: float, t_start: float) -> bool:
+    def _crosses(self, tr: Transition, guard, t_s: float, t_start: float) -> bool:
         """Does ``tr``'s guard cross zero, in its direction, within tolerance of ``t_s``?"""
         tau = self.simultaneous_tol * max(1.0, abs(t_s))
         a, b = max(t_start, t_s - tau), t_s + tau
-        ga = self.guard(tr, self.ns(a, dense(a)))
+        ga = guard(a)
         if a == t_start and abs(ga) <= self.guard_tol:
             return False  # re-armed guards do not trigger at the start instant
-        gb = self.guard(tr, self.ns(b, dense(b)))
+        gb = guard(b)
         return search.crossed(ga, gb, tr.direction)
 
     def record(self, sol) -> None:

@@ -165,9 +165,12 @@ def sample_points(a: float, b: float, n: int) -> np.ndarray:
     return points
 
 
-def as_seen(event, t: float, value: float) -> float:
-    """``value`` of the guard (or invariant) behind ``event`` as the event function gives it at ``t``: a
-    re-armed guard is on its firing side at the segment's start, and zero counts as the firing side."""
-    if event.neutral and t == event.t_start:
-        return event.on_zero
-    return value if value != 0.0 else event.on_zero
+def seen_values(event, times, values) -> list:
+    """The guard's (or invariant's) ``values`` at ``times`` (increasing) as the event function behind ``event``
+    gives them, as a new list: a re-armed guard is on its firing side at the segment's start, and zero counts
+    as the firing side."""
+    on_zero = event.on_zero
+    seen = [v if v != 0.0 else on_zero for v in values]
+    if event.neutral and times[0] == event.t_start:
+        seen[0] = on_zero
+    return seen

@@ -15,6 +15,8 @@ import numpy as np
 from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, OdeSolution, Radau
 from scipy.optimize import brentq
 
+from .dense import Steps, at_instant, at_instants
+
 METHODS = {"RK23": RK23, "RK45": RK45, "DOP853": DOP853, "Radau": Radau, "BDF": BDF, "LSODA": LSODA}
 #: the tolerances solve_ivp gives brentq for an event's root
 ROOT_TOL = 4 * np.finfo(float).eps
@@ -52,6 +54,7 @@ class Integration:
     def __post_init__(self):
         self._steps = self.t.copy()   # the step ends, which the engine's cuts of t leave as they were
         self._sol = None
+        self._at = Steps(self._steps, self.interpolants, self.alt_segment)
 
     @property
     def sol(self) -> OdeSolution:
@@ -60,11 +63,15 @@ class Integration:
             self._sol = OdeSolution(self._steps, self.interpolants, alt_segment=self.alt_segment)
         return self._sol
 
+    def at(self, t: float) -> np.ndarray:
+        """The state at the instant ``t``, bit for bit as :attr:`sol` gives it, in fewer operations."""
+        return self._at(t)
+
     def step_states(self, k: int, points) -> np.ndarray:
         """The states at the instants ``points`` of step ``k`` (from ``t[k]``), shape (len(points), n), in one
         call of that step's interpolant."""
         k = min(k, len(self.interpolants) - 1)
-        return np.asarray(self.interpolants[k](np.asarray(points, dtype=float)), dtype=float).T
+        return at_instants(self.interpolants[k], np.asarray(points, dtype=float))
 
 
 def solver_class(method):
@@ -137,11 +144,12 @@ def _take_step(solver, events, direction, g):
     active = _active(g, g_new, direction)
     if not active:
         return t, y, dense, g_new, None
-    roots = [float(brentq(lambda tt, ev=events[i]: ev(tt, dense(tt)), t_old, t, xtol=ROOT_TOL, rtol=ROOT_TOL))
+    at = at_instant(dense)
+    roots = [float(brentq(lambda tt, ev=events[i]: ev(tt, at(tt)), t_old, t, xtol=ROOT_TOL, rtol=ROOT_TOL))
              for i in active]
     first = int(np.argsort(roots)[0]) if t > t_old else int(np.argsort(-np.asarray(roots))[0])
     t = roots[first]
-    y = dense(t)
+    y = at(t)
     return t, y, dense, g_new, (active[first], t, np.asarray(y, dtype=float))
 
 

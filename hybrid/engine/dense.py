@@ -1,0 +1,99 @@
+"""A solver step's dense output at one instant, without scipy's per-call array set-up.
+
+The root searches and the guard checks ask a step's interpolant for one instant at a time, a dozen times
+per event. scipy's :class:`~scipy.integrate._ivp.base.DenseOutput` builds several small arrays per call
+(``np.tile``, ``np.cumprod``, ``np.zeros_like``), which costs more than the polynomial itself; here the
+same polynomial is evaluated with the same floating-point operations in the same order, so the values
+are bit for bit scipy's (``tests/test_engine_dense.py`` checks it). An interpolant of another kind is
+called as it is.
+"""
+
+from __future__ import annotations
+
+from bisect import bisect_left, bisect_right
+
+import numpy as np
+from scipy.integrate._ivp.rk import Dop853DenseOutput, RkDenseOutput
+
+#: up to this many states DOP853's polynomial is evaluated with Python floats, beyond it by scipy
+#: (numpy's in-place operations on a longer vector cost less than the Python loop over its components)
+SCALAR_STATES = 4
+
+
+def at_instant(interpolant):
+    """``f(t) -> ndarray``: ``interpolant`` at the instant ``t`` (a float), bit for bit as ``interpolant(t)``."""
+    kind = type(interpolant)
+    if kind is RkDenseOutput:
+        return _rk(interpolant)
+    if kind is Dop853DenseOutput and len(interpolant.y_old) <= SCALAR_STATES:
+        return _dop853(interpolant)
+    return interpolant
+
+
+def at_instants(interpolant, points) -> np.ndarray:
+    """``interpolant`` at the instants ``points`` (an array), shape (len(points), states), bit for bit as
+    ``interpolant(points).T``."""
+    if type(interpolant) is not RkDenseOutput:
+        return np.asarray(interpolant(points), dtype=float).T
+    x = (points - interpolant.t_old) / interpolant.h
+    powers = np.empty((interpolant.order + 1, len(x)))
+    powers[0] = x
+    for k in range(1, interpolant.order + 1):   # the rows np.cumprod would give, one product each
+        np.multiply(powers[k - 1], x, out=powers[k])
+    y = interpolant.h * interpolant.Q.dot(powers)
+    y += interpolant.y_old[:, None]
+    return y.T
+
+
+def _rk(dense):
+    # RkDenseOutput: y = y_old + h Q [x, x^2, ..., x^(order+1)], x = (t - t_old) / h; the powers by
+    # successive products, as np.cumprod forms them
+    t_old, h, q, y_old, order = dense.t_old, dense.h, dense.Q, dense.y_old, dense.order
+
+    def at(t):
+        x = (t - t_old) / h
+        powers = [x]
+        for _ in range(order):
+            powers.append(powers[-1] * x)
+        y = h * q.dot(powers)
+        y += y_old
+        return y
+    return at
+
+
+def _dop853(dense):
+    # Dop853DenseOutput: from the last row of F on, add the row and multiply by x and (1 - x) in turn
+    t_old, h, y_old = dense.t_old, dense.h, dense.y_old
+    columns = dense.F[::-1].T.tolist()
+
+    def at(t):
+        x = (t - t_old) / h
+        factors = (x, 1 - x)
+        out = []
+        for column in columns:
+            y = 0.0
+            for i, f in enumerate(column):
+                y = (y + f) * factors[i & 1]
+            out.append(y)
+        return np.array(out) + y_old
+    return at
+
+
+class Steps:
+    """The dense output over consecutive steps at one instant: the step holding ``t`` chosen as
+    :class:`scipy.integrate.OdeSolution` chooses it (the lower one at a shared end, the upper one for BDF and
+    LSODA, whose interpolants look back), then that step's :func:`at_instant` form."""
+
+    def __init__(self, ends, interpolants, alt_segment: bool = False):
+        self.ends = [float(t) for t in ends]
+        self.forms = [None] * len(interpolants)
+        self.interpolants = interpolants
+        self.find = bisect_right if alt_segment else bisect_left
+
+    def __call__(self, t) -> np.ndarray:
+        t = float(t)
+        k = min(max(self.find(self.ends, t) - 1, 0), len(self.interpolants) - 1)
+        form = self.forms[k]
+        if form is None:
+            form = self.forms[k] = at_instant(self.interpolants[k])
+        return form(t)
