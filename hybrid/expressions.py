@@ -37,7 +37,7 @@ def _clip(x, lo, hi):
     return np.clip(x, lo, hi)
 
 
-def _solve(a, b):
+def solve(a, b):
     """``np.linalg.solve(a, b)``; a system of 3 equations in floats is solved in Python floats by Gaussian
     elimination with partial pivoting, LAPACK's algorithm, without the cost numpy's dispatch adds on so small a
     matrix (a controller's ``solve(J, e)`` runs at every point the solver evaluates: 4.6 against 10.3 µs)."""
@@ -101,7 +101,7 @@ FUNCTIONS: dict[str, Any] = {
 FUNCTIONS.update({
     "clip": _clip, "asin": np.arcsin, "acos": np.arccos, "atan": np.arctan, "atan2": np.arctan2,
     "min": min, "max": max, "norm": np.linalg.norm, "float": float, "int": int,
-    "bool": bool, "array": _array, "solve": _solve, "inv": np.linalg.inv, "pinv": np.linalg.pinv,
+    "bool": bool, "array": _array, "solve": solve, "inv": np.linalg.inv, "pinv": np.linalg.pinv,
 })
 CONSTANTS: dict[str, Any] = {"pi": np.pi, "e": np.e, "inf": np.inf, "True": True, "False": False}
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from hybrid.expressions import _solve
+from hybrid.expressions import solve
 from vnav import kernels, tasks
 from vnav.camera import Landmark, features, interaction_matrix, project
 from vnav.robot import Geometry, camera_pose, jacobian
@@ -64,15 +64,15 @@ def test_the_3x3_solve_agrees_with_lapack_to_the_condition_number_and_refuses_a_
     rng = np.random.default_rng(3)
     for _ in range(2000):
         a, b = rng.normal(size=(3, 3)), rng.normal(size=3)
-        x, expected = _solve(a, b), np.linalg.solve(a, b)
+        x, expected = solve(a, b), np.linalg.solve(a, b)
         assert np.max(np.abs(x - expected)) <= 1e-14 * np.linalg.cond(a) * np.max(np.abs(expected))
         assert np.allclose(a @ x, b, rtol=0, atol=1e-12 * np.linalg.cond(a))
     for singular in (np.zeros((3, 3)), np.array([[1.0, 2, 3], [2, 4, 6], [1, 0, 1]])):
         with pytest.raises(np.linalg.LinAlgError, match="Singular matrix"):
-            _solve(singular, np.ones(3))
+            solve(singular, np.ones(3))
     # other shapes and types: numpy's own
-    assert np.allclose(_solve(np.eye(4) * 2, np.ones(4)), 0.5)
-    assert np.allclose(_solve(np.eye(3, dtype=int) * 2, np.ones(3)), 0.5)
+    assert np.allclose(solve(np.eye(4) * 2, np.ones(4)), 0.5)
+    assert np.allclose(solve(np.eye(3, dtype=int) * 2, np.ones(3)), 0.5)
 
 
 def test_a_run_builds_its_context_once_and_its_trace_reuses_it(monkeypatch):

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from vnav.sensors import SONAR_COUNT, proximity_exact, proximity_sonar, sonar_proximity, sonar_ring
+from vnav.sensors import SONAR_COUNT, proximity_exact, proximity_sonar, sonar_proximity, sonar_ring, sonar_sensor
 
 BODY = 0.25
 
@@ -149,3 +149,23 @@ def test_a_sensor_inside_an_obstacle_reads_zero_and_a_ring_without_obstacles_rea
     assert readings[0] == 0.0 and which[0] == 0
     readings, which = sonar_ring(0.0, 0.0, 0.0, [], BODY, max_range=2.5)
     assert np.all(readings == 2.5) and np.all(which == -1)
+
+
+def test_one_sensor_in_floats_reads_what_the_whole_ring_reads():
+    """vnav.sensors.sonar_sensor (the tracked sensor, in Python floats) against the ring in numpy, over random
+    poses among obstacles: on the axis, across a cone's edge, out of range, inside a disc, with noise."""
+    rng = np.random.default_rng(11)
+    obstacles = [(1.2, 0.3, 0.4, 1.0), (-0.6, 1.1, 0.3, 0.1), (0.4, -1.4, 0.5, 1.0), (3.9, 0.0, 0.3, 1.0)]
+    kinds = set()
+    for trial in range(400):
+        x, y, theta = rng.uniform(-1.0, 1.5), rng.uniform(-1.5, 1.5), rng.uniform(-4.0, 4.0)
+        noise = None if trial % 2 else rng.normal(0.0, 0.05, SONAR_COUNT)
+        readings, which = sonar_ring(x, y, theta, obstacles, BODY, noise=noise)
+        for n in range(SONAR_COUNT):
+            ring, alone = sonar_proximity(readings, which, obstacles, BODY, n), sonar_sensor(
+                x, y, theta, obstacles, BODY, n, noise)
+            assert (alone.sensor, alone.index, alone.radius) == (ring.sensor, ring.index, ring.radius)
+            assert alone.theta_det == ring.theta_det
+            assert alone.d_coll == pytest.approx(ring.d_coll, rel=1e-13, abs=1e-13) or ring.d_coll == alone.d_coll
+            kinds.add("none" if ring.index < 0 else "contact" if ring.d_coll == 0.0 else "echo")
+    assert kinds == {"none", "contact", "echo"}

@@ -240,10 +240,47 @@ def sonar_proximity(readings, which, obstacles, body_radius, sensor: int | None 
         n = int(echoes[np.argmin(readings[echoes])]) if len(echoes) else 0
     else:
         n = int(sensor)
-    if which[n] < 0:
+    return _sensor_proximity(n, readings[n], which[n], obstacles, body_radius)
+
+
+def sonar_sensor(x, y, theta, obstacles, body_radius, sensor: int, noise=None, max_range=3.0,
+                 half_cone=math.radians(12.5)) -> Proximity:
+    """:func:`sonar_proximity` of ``sensor``'s reading, its ring firing with ``noise`` (16 values, as for
+    :func:`sonar_ring`): the same geometry for one sensor in Python floats (the flow reads the tracked
+    sensor at every point the solver evaluates, and numpy's dispatch on so few numbers costs 15 times more)."""
+    n = int(sensor)
+    axis = theta + float(SONAR_AXES[n])
+    sx, sy = x + body_radius * math.cos(axis), y + body_radius * math.sin(axis)
+    best, nearest = math.inf, -1
+    for index, (ox, oy, radius, _height) in enumerate(obstacles):
+        dx, dy = ox - sx, oy - sy
+        rho = math.hypot(dx, dy)
+        if rho <= radius:
+            reading = 0.0
+        else:
+            off = abs((math.atan2(dy, dx) - axis + math.pi) % (2 * math.pi) - math.pi)   # wrap(), then |.|
+            if off <= half_cone:
+                reading = rho - radius
+            elif off - math.asin(radius / rho) <= half_cone:   # the disc across the cone's edge
+                perp = rho * math.sin(off - half_cone)
+                reading = rho * math.cos(off - half_cone) - math.sqrt(max(0.0, radius * radius - perp * perp))
+            else:
+                reading = math.inf
+        if reading < best:   # of equal readings, the first obstacle's
+            best, nearest = reading, index
+    if not best < max_range:
+        return _sensor_proximity(n, float(max_range), -1, obstacles, body_radius)
+    if noise is not None:   # on an echo only, as in the ring
+        best = max(0.0, best + float(noise[n]))
+    return _sensor_proximity(n, best, nearest, obstacles, body_radius)
+
+
+def _sensor_proximity(n: int, reading, obstacle, obstacles, body_radius) -> Proximity:
+    """The Proximity of sensor ``n`` reading ``reading`` off obstacle ``obstacle`` (-1: none in range)."""
+    if obstacle < 0:
         return Proximity(math.inf, 0.0, n, -1, 1.0)
     det = float(wrap(2 * n * math.pi / SONAR_COUNT))
-    return Proximity(float(readings[n]), det, n, int(which[n]), float(obstacles[which[n]][2]) + body_radius)
+    return Proximity(float(reading), det, n, int(obstacle), float(obstacles[obstacle][2]) + body_radius)
 
 
 def path_errors(prox: Proximity, d0: float, side: float):

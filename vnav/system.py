@@ -17,11 +17,14 @@ from pathlib import Path
 
 import numpy as np
 
+from hybrid.expressions import solve
+
 from . import kernels, tasks
 from .camera import Camera, features, interaction_matrix
 from .robot import Geometry
 from .sensors import (Occlusion, Proximity, occlusion_candidates, path_errors, proximity_exact, select_occlusion,
-                      sonar_proximity, sonar_ring)
+                      sonar_proximity, sonar_ring, sonar_sensor)
+
 
 class lazy:
     """A property computed on first use and kept in the instance, like :func:`functools.cached_property`
@@ -296,6 +299,11 @@ class Snapshot(ControlLaws):
         return sonar_ring(x, y, theta, self.ctx.obstacles, self.ctx.geometry.body_radius, noise=noise)
 
     def _sonar(self, sensor: int | None) -> Proximity:
+        if sensor is not None and "sonar_readings" not in self.__dict__:
+            # the tracked sensor alone (what the flow reads), unless the whole ring is already known here
+            x, y, theta = self.state[:3]
+            noise = None if self.ctx.noise is None else self.ctx.noise[self.sonar_k % len(self.ctx.noise)]
+            return sonar_sensor(x, y, theta, self.ctx.obstacles, self.ctx.geometry.body_radius, sensor, noise)
         readings, which = self.sonar_readings
         return sonar_proximity(readings, which, self.ctx.obstacles, self.ctx.geometry.body_radius, sensor)
 
@@ -397,4 +405,4 @@ class Snapshot(ControlLaws):
     @lazy
     def qdot_vs(self):
         """``q̇_vs = (L(s*)^+ L(s) J_r)^-1 (-γ_vs) e_vs`` (eq 13)."""
-        return np.linalg.solve(self.J_vs, -self.ctx.gains["lambda_vs"] * self.e_vs)
+        return solve(self.J_vs, -self.ctx.gains["lambda_vs"] * self.e_vs)   # LAPACK's elimination, in floats

@@ -83,6 +83,12 @@ def _signs(values):
     return found
 
 
+def _truths(values) -> list[bool]:
+    """A program's conditions as truth values (an error for what has none, an array of several values: the
+    interpreted way then says so)."""
+    return [bool(v) for v in values]
+
+
 def _kept(store: dict, key, d, make):
     """``store[key]``'s value, else ``make()`` kept there (the oldest dropped beyond KEPT_NAMESPACES); ``d``,
     the discrete values whose ``id`` is in ``key``, is held with it so that the id is not reused."""
@@ -175,7 +181,7 @@ class Evaluation:
 
         def interpreted(t, y):
             ns = self.ns(t, y)
-            values = [self.guard(tr, ns) for tr in guards]
+            values = [self._guard_interpreted(tr, ns) for tr in guards]
             return values + ([self.invariant(mode, ns)] if invariant else [])
 
         def values(t, y):
@@ -208,6 +214,63 @@ class Evaluation:
         values.columns_at = columns_at
         return values
 
+    def _program_at(self, program, ns):
+        """``program``'s values at the point of namespace ``ns``, which the Python functions that need a namespace
+        are given (those that take a :class:`~hybrid.compiled.Point` get the point's, shared like the flow's)."""
+        t, d = ns.t, ns.discrete
+        x = ns.x.tolist() if isinstance(ns.x, np.ndarray) else [float(v) for v in ns.x]
+        if program.pure:
+            return program.function(t, x, self.params, d, None, None)
+
+        def point():
+            return _kept(self._kept_points, (ns.mode.name, t, np.asarray(ns.x, dtype=float).tobytes(), id(d)), d,
+                         lambda: Point(t, x, self.params, d, self.trace.cache, self._state_index))
+        return program.function(t, x, self.params, d, lambda: ns, once(point))
+
+    def _of_mode(self, kind: str, ns, convert):
+        """``{id(transition): value}`` of the ``kind`` (``"when"`` or ``"guard"``) of every transition out of
+        ``ns``'s mode that has one, at ``ns``, in one call of a compiled program (kept for the last namespace
+        asked); None where it cannot be made or fails there (the caller then evaluates the interpreted way,
+        which reports the error of the transition it asks for, not another's)."""
+        kept = self._at_namespace.get((kind, id(ns)))
+        if kept is not None and kept[0] is ns:
+            return kept[1]
+        found = None
+        if ns.mode is not None:
+            transitions, program = self._mode_program(kind, ns.mode.name)
+            if program is not None:
+                try:
+                    values = convert(self._program_at(program, ns))
+                except Exception:   # noqa: BLE001 - the interpreted way says what it was
+                    values = None
+                if values is not None:
+                    found = dict(zip(transitions, values))
+        if len(self._at_namespace) >= 2 * KEPT_NAMESPACES:
+            del self._at_namespace[next(iter(self._at_namespace))]
+        self._at_namespace[(kind, id(ns))] = (ns, found)   # ns held with it, so that its id is not reused
+        return found
+
+    def _mode_program(self, kind: str, mode: str) -> tuple:
+        """``(ids of the transitions out of mode with a kind, their program)``, made once."""
+        key = (kind, mode)
+        made = self._mode_programs.get(key)
+        if made is None:
+            transitions = [tr for tr in self.model.outgoing(mode) if getattr(tr, kind) is not None]
+            program = self.model.program(key, mode, [getattr(tr, kind) for tr in transitions])
+            made = self._mode_programs[key] = ([id(tr) for tr in transitions], program)
+        return made
+
+    def reset_values(self, tr: Transition, ns) -> dict:
+        """The values ``tr``'s reset (a mapping of expressions) assigns, at ``ns``: by one compiled program, or the
+        interpreted way where it fails, which names the assignment that failed."""
+        program = self.model.program(("reset", id(tr)), tr.source, list(tr.reset.values()))
+        if program is not None:
+            try:
+                return dict(zip(tr.reset, self._program_at(program, ns)))
+            except Exception:   # noqa: BLE001 - the interpreted way says what it was
+                pass
+        return {name: _call(fn, ns, f"transition {tr.name!r} reset of {name!r}") for name, fn in tr.reset.items()}
+
     def guards_at(self, guards, t: float, x, d) -> list[float]:
         """The values of ``guards`` (transitions of the current mode) at ``(t, x)`` with discrete values ``d``, in
         one call of the mode's compiled program (a Python function's work at the point done once for all), or
@@ -223,13 +286,26 @@ class Evaluation:
             if found is not None:
                 return found
         ns = self.ns(t, x, d=d)
-        return [self.guard(tr, ns) for tr in guards]
+        return [self._guard_interpreted(tr, ns) for tr in guards]
 
     def guard(self, tr: Transition, ns) -> float:
+        """``tr``'s guard at ``ns``, from the values of all the guards of its mode at that point (one compiled
+        program), or the interpreted way."""
+        found = self._of_mode("guard", ns, _signs)
+        value = None if found is None else found.get(id(tr))
+        return self._guard_interpreted(tr, ns) if value is None else value
+
+    def _guard_interpreted(self, tr: Transition, ns) -> float:
         return _signed(tr.guard, ns, f"transition {tr.name!r} guard", "guard")
 
     def invariant(self, mode, ns) -> float:
         return _signed(mode.invariant, ns, f"mode {mode.name!r} invariant", "invariant")
 
     def enabled(self, tr: Transition, ns) -> bool:
-        return tr.when is None or _call(tr.when, ns, f"transition {tr.name!r} when", bool)
+        """Does ``tr``'s ``when`` hold at ``ns`` (from the conditions of all the transitions of its mode at that
+        point, one compiled program, or the interpreted way)?"""
+        if tr.when is None:
+            return True
+        found = self._of_mode("when", ns, _truths)
+        value = None if found is None else found.get(id(tr))
+        return _call(tr.when, ns, f"transition {tr.name!r} when", bool) if value is None else value

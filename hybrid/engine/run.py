@@ -103,6 +103,8 @@ class _Run(Evaluation):
         self.progress = options.progress
         self._kept_ns: dict = {}   # the last namespaces ns() made: {key: (discrete values, namespace)}
         self._kept_points: dict = {}   # the same for the points of compiled programs (hybrid.compiled.Point)
+        self._at_namespace: dict = {}  # {(kind, id): (namespace, values)}: what a mode's programs gave at the last ones
+        self._mode_programs: dict = {}  # {(kind, mode): (transitions, program)}
         self._state_index = {name: i for i, name in enumerate(automaton.states)}
         self.periods = {}
         for tr in automaton.transitions:
@@ -159,7 +161,7 @@ class _Run(Evaluation):
     def apply_reset(self, tr: Transition, t: float, x_minus: np.ndarray):
         ns = self.ns(t, x_minus, mode=tr.source)
         if isinstance(tr.reset, Mapping):
-            values = {name: _call(fn, ns, f"transition {tr.name!r} reset of {name!r}") for name, fn in tr.reset.items()}
+            values = self.reset_values(tr, ns)
         else:
             values = _call(tr.reset, ns, f"transition {tr.name!r} reset")
             if not isinstance(values, Mapping):
