@@ -52,6 +52,7 @@ from ..errors import Interrupted, SimulationError
 from ..model import Automaton, Transition, cast_like
 from ..trace import Event, Segment, Trace
 from . import search
+from .crossings import Crossings, _rank
 from .evaluate import KEPT_NAMESPACES, Evaluation, UserFunctionError, _call  # noqa: F401 - public names
 from .options import SOLVER_DEFAULTS, Options
 from .stepper import INTERRUPTED, STEP_LIMIT, integrate
@@ -59,20 +60,12 @@ from .zeno import ACCUMULATION_AHEAD, SHRINKING_GAPS, UNRESOLVED_ULPS, EventHist
 
 #: the solver's defaults (hybrid.engine.options.SOLVER_DEFAULTS), under their old name
 DEFAULTS = SOLVER_DEFAULTS
-#: the value an event function gives for a guard exactly on zero, on its firing side (an invariant: on its
-#: holding side); the solver sees a crossing only between the two sides, never 0 -> 0 (docs/framework.md)
-ON_ZERO = 1e-300
 #: a clock's period must span at least this many floats near the end of the run (its ticks, offset + k*period,
 #: are rounded to floats; finer, they collapse onto each other)
 TICK_SPACINGS = 100
 
 
-def _rank(tr: Transition) -> tuple:
-    """The order in which transitions due at one instant win (:func:`search.rank`)."""
-    return search.rank(tr.priority, tr.order)
-
-
-class _Run(Evaluation):
+class _Run(Crossings, Evaluation):
     """State of one simulation; each concern is a small method (evaluating the model: :class:`Evaluation`)."""
 
     def __init__(self, automaton: Automaton, t_end: float, params: dict, options: Options, *, t0: float,
@@ -329,34 +322,15 @@ class _Run(Evaluation):
         self.watched = {tr.name for tr in guards}
         t_stop = min(self.t_end, t_tick)
 
-        # the solver's event functions: one per guard, two for an 'either' guard (its rising and its falling
-        # view), then the invariant; owner[i] is the index in guards of events[i] (len(guards): the invariant)
-        events, neutral, owner = [], [], []
         values = self.watched_values(guards, mode.invariant is not None)
-        for index, tr in enumerate(guards):
-            g0 = self.guard(tr, ns0)
-            # within guard_tol of zero counts as zero (re-arming), except for a guard strictly on its
-            # non-firing side that was watched before and is no root residual: it is approaching zero
-            # (another event ended the segment just before its crossing, or its own reset moved it)
-            approaching = (tr.direction != 0 and g0 * tr.direction < 0 and tr.name in watched_before
-                           and tr.name not in rooted)
-            neutral.append(abs(g0) <= self.guard_tol and not approaching)
-            for direction in (1, -1) if tr.direction == 0 else (tr.direction,):
-                events.append(self._event_function(values, index, direction, t_start, neutral[-1]))
-                owner.append(index)
+        events, neutral, owner = self._watch(guards, ns0, values, t_start, watched_before, rooted)
         if mode.invariant is not None:
             held = self.invariant(mode, ns0)
             if held < -self.guard_tol:   # entered (or started) outside it: the solver would only see it rise
                 return self.stop("invariant_violated", f"the invariant of mode {self.mode!r} is {held!r} < 0 at "
                                                        f"t={t_start!r}, where the run entered the mode, and no "
                                                        f"transition was enabled")
-
-            def invariant(t, y, at=len(guards)):
-                value = values(t, y)[at]
-                return value if value != 0.0 else ON_ZERO   # zero still holds the invariant
-            invariant.terminal, invariant.direction = True, -1
-            invariant.slot, invariant.on_zero, invariant.neutral, invariant.t_start = len(guards), ON_ZERO, False, t_start
-            events.append(invariant)
+            events.append(self._invariant_function(values, len(guards), t_start))
             owner.append(len(guards))
 
         while True:
@@ -369,8 +343,28 @@ class _Run(Evaluation):
                 # crosses before it still fires, by integrating again to halfway there; at the resolution of t
                 # the run ends with the error, its trace up to that point
                 t_stop = self._short_of(exc, t_start)
-        if found is None:
-            return False
+        return found is not None and self._end(found, clocks, t_start, t_stop, t_tick)
+
+    def _watch(self, guards, ns0, values, t_start: float, watched_before, rooted) -> tuple[list, list, list]:
+        """The solver's event functions of ``guards``: one per guard, two for an 'either' guard (its rising and
+        its falling view); ``(events, neutral, owner)``, ``neutral[k]`` whether guard k is re-armed on zero,
+        ``owner[i]`` the index in guards of ``events[i]``."""
+        events, neutral, owner = [], [], []
+        for index, tr in enumerate(guards):
+            g0 = self.guard(tr, ns0)
+            # within guard_tol of zero counts as zero (re-arming), except for a guard strictly on its
+            # non-firing side that was watched before and is no root residual: it is approaching zero
+            # (another event ended the segment just before its crossing, or its own reset moved it)
+            approaching = (tr.direction != 0 and g0 * tr.direction < 0 and tr.name in watched_before
+                           and tr.name not in rooted)
+            neutral.append(abs(g0) <= self.guard_tol and not approaching)
+            for direction in (1, -1) if tr.direction == 0 else (tr.direction,):
+                events.append(self._event_function(values, index, direction, t_start, neutral[-1]))
+                owner.append(index)
+        return events, neutral, owner
+
+    def _end(self, found, clocks, t_start: float, t_stop: float, t_tick: float) -> bool:
+        """Record the segment :meth:`_integrate` found and fire what ends it; False to stop."""
         sol, first, t_s, x_minus, triggered = found
         if triggered:
             tick = self._outranking_tick(clocks, triggered, t_start, t_s, t_stop, t_tick)
@@ -467,168 +461,6 @@ class _Run(Evaluation):
                 triggered.append(guards[first])
             triggered.sort(key=_rank)
         return sol, first, t_s, x_minus, triggered
-
-    def _outranking_tick(self, clocks, triggered, t_start: float, t_s: float, t_stop: float, t_tick: float):
-        """A clock due on the tick that ends the segment, when the guards in ``triggered`` (best first) cross
-        within ``simultaneous_tol`` of it and the clock outranks them all (higher ``priority``, or the same and
-        declared first); None otherwise.  Without this a guard crossing on a tick always fired first, whatever
-        the priorities said."""
-        if not triggered or t_stop != t_tick or t_tick - t_s > self.simultaneous_tol * max(1.0, abs(t_tick)):
-            return None
-        due = [c for c in clocks if self.next_tick(c, t_start) == t_tick]
-        if not due:
-            return None
-        best = min(due, key=_rank)
-        return best if _rank(best) < _rank(triggered[0]) else None
-
-    def _past_jump(self, tr: Transition, guard, t_root: float) -> float:
-        """The first instant at or after ``t_root`` where ``tr``'s guard is on its firing side.
-
-        For a continuous guard the root finder's point already is (within
-        ``guard_tol`` of zero).  A guard that jumps (a model function with a
-        discontinuity, such as a sensor whose reading appears) may be located
-        just before its jump; the reset would then see the value before it,
-        change nothing, and the same crossing would be found again at once.
-        Here the instant is moved past the jump by bisection, within
-        ``simultaneous_tol``; a guard still on the far side there is left
-        as located.
-        """
-        def side(t):
-            return self._side(tr, guard(t))
-
-        if tr.direction == 0:
-            return t_root
-        return search.past_jump(side, t_root, self.simultaneous_tol * max(1.0, abs(t_root)))
-
-    def _first_step_crossing(self, guards, neutral, sol, t_start, values):
-        """A crossing of a re-armed guard hidden inside the first solver step.
-
-        A guard that starts on zero is given a value on its firing side at
-        ``t_start`` (see :meth:`_event_function`), so the solver only sees a
-        crossing once the guard has been on the other side at a step end.
-        When the whole excursion fits in the first step, look inside it.
-        """
-        if not any(neutral) or len(sol.t) < 2:
-            return None
-        t1 = float(sol.t[1])
-        samples = np.linspace(t_start, t1, 17)[1:]
-        states = sol.step_states(0, samples)   # all in the first step, in one call of its interpolant
-        best = None
-        for index, (tr, is_neutral) in enumerate(zip(guards, neutral)):
-            if not is_neutral:
-                continue
-            tol = self.guard_tol
-            seen = [values(ti, xi)[index] for ti, xi in zip(samples.tolist(), states)]
-            k = search.return_after_leaving(seen, tr.direction, tol)
-            if k is not None:
-                root = search.root(lambda tt, i=index: values(tt, sol.at(tt))[i], samples[k - 1], samples[k])
-                if best is None or root < best[1]:
-                    best = (index, root)
-        return best
-
-    def _crossing_inside_steps(self, events, neutral, sol, t_start: float, t_limit: float, columns_at=None,
-                               cutoff: float = math.inf):
-        """The first crossing, in its direction, of one of the segment's event functions (the watched
-        guards, then the invariant) between two points ``guard_samples`` apart inside the solver's steps (and
-        at most ``guard_spacing`` apart) up to ``t_limit``: ``(index of the event function, instant)`` or None.
-
-        The solver compares each event function's signs at the ends of its steps only, so a guard that
-        crosses zero twice within one step (it varies faster than the flow, which sets the step) is not
-        seen there, nor an invariant that dips below zero and comes back; here each step is checked at
-        ``guard_samples`` points between its ends.  A re-armed guard (on zero at ``t_start``) counts only
-        once it has left zero.  A crossing in a bracket that starts at ``cutoff`` or later (the solver's own
-        root, within ``simultaneous_tol``, which the caller keeps) is given the bracket's start, not
-        searched.  ``columns_at(points, states)``: the guards' values at a step's points in one call, a list
-        per guard, or None (then each event function is asked point by point)."""
-        if (self.guard_samples <= 0 and self.guard_spacing == math.inf) or not events:
-            return None
-        ends = [float(t) for t in sol.t if t < t_limit] + [t_limit]
-        armed = [not n for n in neutral]   # a re-armed guard counts once it is further than guard_tol from zero
-        at_end: dict = {}                  # each event function's value at the end of the step before
-        for step, (a, b) in enumerate(zip(ends[:-1], ends[1:])):
-            if not b > a:
-                continue
-            count = search.points_in_step(b - a, self.guard_samples, self.guard_spacing)
-            if count == 2:   # a step within guard_spacing and no guard_samples: its ends are the solver's to check
-                at_end.clear()
-                continue
-            points = search.sample_points(a, b, count)
-            times = points.tolist()
-            states = sol.step_states(step, points)   # the step's points in one call of its interpolant
-            # and the guards there in one call, where they allow it: each event function's values as it gives them
-            columns = columns_at(points, states) if columns_at is not None else None
-            best = None
-            for index, event in enumerate(events):
-                if columns is not None:
-                    values = search.seen_values(event, times, columns[event.slot])
-                    if index in at_end:
-                        values[0] = at_end[index]
-                else:
-                    start = at_end[index] if index in at_end else event(a, states[0])
-                    values = [start] + [event(t, x) for t, x in zip(times[1:], states[1:])]
-                if index not in at_end and a > t_start:   # after steps left to the solver: armed if off zero now
-                    armed[index] = armed[index] or abs(values[0]) > self.guard_tol
-                was_armed = armed[index]
-                k, armed[index] = search.first_crossing(values, event.direction, armed[index], self.guard_tol)
-                if k is not None and columns is not None:
-                    # the values over arrays only point at the crossing: the root search evaluates point by point,
-                    # whose values may differ in the last bits, so the crossing is found again with those
-                    values = [event(t, x) for t, x in zip(times, states)]
-                    k, armed[index] = search.first_crossing(values, event.direction, was_armed, self.guard_tol)
-                at_end[index] = values[-1]
-                if k is not None:
-                    root = self._root_before(event, sol, times[k], times[k + 1], values[k], cutoff)
-                    if best is None or root < best[1]:
-                        best = (index, root)
-            if best is not None:
-                return best
-        return None
-
-    @staticmethod
-    def _root_before(event, sol, a: float, b: float, value_a: float, cutoff: float) -> float:
-        """The root of ``event`` in the bracket ``[a, b]`` found by the checks inside the steps, where it is
-        earlier than ``cutoff``; ``cutoff`` (or ``a`` when it is later) where it is not: from ``cutoff`` on the
-        caller keeps the solver's own root, so a root there is not sought (the bracket that ends on the
-        solver's root would otherwise be searched a second time at every event)."""
-        if a >= cutoff:
-            return a
-        if b > cutoff:
-            if not search.changes_sign(value_a, event(cutoff, sol.at(cutoff)), event.direction):
-                return cutoff
-            b = cutoff
-        return search.root(lambda tt: event(tt, sol.at(tt)), a, b)
-
-    def _event_function(self, values, index: int, direction: int, t_start: float, neutral: bool):
-        """Guard ``index`` of ``values`` (:meth:`watched_values`) as the solver sees it, watched in ``direction`` (+1 rising, -1 falling; an 'either'
-        guard has one of each).
-
-        Zero counts as the firing side: the function is never exactly zero, an exact zero of the guard is
-        given a tiny value on that side.  A guard that reaches zero from the other side and stays there (a
-        saturation, a clipped signal, a frozen state) fires on arriving, at the first instant it is zero; one
-        that sits on zero fires at no instant of it (without this the solver, which counts 0 -> 0 between its
-        steps as a crossing, fired it at every step), nor on leaving zero.  A guard on zero at the start
-        (re-armed) is on its firing side there too, so it fires only after really crossing back.
-        """
-        on_zero = direction * ON_ZERO
-
-        def event(t, y):
-            if neutral and t == t_start:
-                return on_zero
-            value = values(t, y)[index]
-            return value if value != 0.0 else on_zero
-        event.terminal, event.direction = True, direction
-        event.slot, event.on_zero, event.neutral, event.t_start = index, on_zero, neutral, t_start
-        return event
-
-    def _crosses(self, tr: Transition, guard, t_s: float, t_start: float) -> bool:
-        """Does ``tr``'s guard cross zero, in its direction, within tolerance of ``t_s``?"""
-        tau = self.simultaneous_tol * max(1.0, abs(t_s))
-        a, b = max(t_start, t_s - tau), t_s + tau
-        ga = guard(a)
-        if a == t_start and abs(ga) <= self.guard_tol:
-            return False  # re-armed guards do not trigger at the start instant
-        gb = guard(b)
-        return search.crossed(ga, gb, tr.direction)
 
     def record(self, sol) -> None:
         t, x = np.asarray(sol.t, dtype=float), np.asarray(sol.y, dtype=float).T
