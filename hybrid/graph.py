@@ -27,6 +27,7 @@ import networkx as nx
 
 from .model import Automaton, Transition
 from .outputs import atomic_path, write_text
+from .tasks import ENTRY_NOTE, enters_task
 
 ARROWS = {1: "↑", -1: "↓", 0: "↕"}
 
@@ -50,14 +51,16 @@ def conditions(tr: Transition, guard: str = "[{} {}]", priority: str = "prio {}"
     return parts
 
 
-def transition_label(tr: Transition, resets: bool = True) -> str:
-    """One-line description of a transition."""
+def transition_label(tr: Transition, resets: bool = True, task_entry: bool = False) -> str:
+    """One-line description of a transition (``task_entry``: it sets its target's task, said after the reset)."""
     parts = [tr.name, *conditions(tr)]
-    if resets and tr.reset:
+    if resets and (tr.reset or task_entry):
+        done = []
         if isinstance(tr.reset, Mapping):
-            parts.append("/ " + ", ".join(f"{k} := {_source(v)}" for k, v in tr.reset.items()))
-        else:
-            parts.append(f"/ {_source(tr.reset)}")
+            done += [f"{k} := {_source(v)}" for k, v in tr.reset.items()]
+        elif tr.reset:
+            done.append(_source(tr.reset))
+        parts.append("/ " + ", ".join(done + ([ENTRY_NOTE] if task_entry else [])))
     return " ".join(parts)
 
 
@@ -76,7 +79,7 @@ def run_statistics(run) -> tuple[dict, dict, Counter]:
 def _edges(automaton: Automaton, firings, resets: bool):
     """``(source, target, label)`` of every transition, with its firing count."""
     for source, target, key, data in automaton.graph.edges(keys=True, data=True):
-        label = transition_label(data["transition"], resets)
+        label = transition_label(data["transition"], resets, enters_task(automaton, data["transition"]))
         if key in firings:
             label += f" ×{firings[key]}"
         yield source, target, label

@@ -17,14 +17,15 @@ from typing import Any
 from .errors import Location, ModelError, elide
 from .expressions import ExpressionError, compile_expression, is_reference, resolve_callable, trusted_modules
 from .model import DIRECTIONS, Automaton, Mode, Transition, is_number, solver_option_problem
+from . import tasks
 from .extends import resolve_extends
 from .yamlsource import LocatedDict, LocatedList, as_name, description_problem, kind_of, load_yaml
 
 TOP_KEYS = {"name", "description", "states", "params", "discrete", "signals", "modes", "transitions",
-            "initial", "options"}
-MODE_KEYS = {"flow", "invariant", "outputs", "terminal", "description", "tags"}
+            "initial", "options", "control"}
+MODE_KEYS = {"flow", "invariant", "outputs", "terminal", "description", "tags", "task"}
 TRANSITION_KEYS = {"name", "from", "to", "guard", "direction", "when", "reset", "priority", "every", "offset",
-                   "description", "tags"}
+                   "description", "tags", "retask"}
 #: ``from: "*"``: every mode that is not terminal
 EVERY_MODE = "*"
 INITIAL_KEYS = {"mode", "state", "discrete"}
@@ -271,6 +272,23 @@ def builtin_path(path, known, what: str) -> Path:
                             f"{', '.join(known)})")
 
 
+def _add_task_laws(r, body, mode: str, task, control, outputs: dict, flow) -> None:
+    """Put the control law and the flows a mode's task gives it (hybrid.tasks.laws) among its outputs and
+    flows; an error where the mode writes one of them itself."""
+    made, flows = tasks.laws(task, control, r.where(body, "task"))
+    for name, fn in made.items():
+        if name in outputs:
+            r.error(r.where(body, "task"), f"mode '{mode}': its task defines output '{name}' (the control), which "
+                                           f"'outputs' also writes; remove it from 'outputs'")
+        outputs[name] = fn
+    for state, fn in flows.items():
+        if not isinstance(flow, dict) or state in flow:
+            r.error(r.where(body, "task"), f"mode '{mode}': its task defines the flow of '{state}', which 'flow' "
+                                           f"also writes; remove it from 'flow'")
+            continue
+        flow[state] = fn
+
+
 def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
     """Turn located YAML data into an :class:`Automaton` (see :func:`load_model`)."""
     r = _Reader(source, allow_modules)
@@ -305,6 +323,7 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
             names_at[kind, key] = r.where_key(raw, key)
             r.identifier(raw, key)
 
+    control = tasks.read_control(r, data)
     signals = {}
     raw_signals = r.mapping(data, "signals", "derived quantities, name: expression") or {}
     for key in raw_signals:
@@ -382,8 +401,12 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
         if not isinstance(terminal, bool):
             r.error(r.where(body, "terminal"), f"mode '{name}': 'terminal' must be true or false")
             terminal = False
+        task = tasks.read_task(r, body, str(name), control, states) if "task" in body else None
+        if task is not None:
+            _add_task_laws(r, body, str(name), task, control, outputs, flow)
         modes.append(Mode(str(name), flow, invariant, outputs, terminal, location=where,
-                          tags=r.tags(body, f"mode '{name}'")))
+                          tags=r.tags(body, f"mode '{name}'"), task=task))
+    tasks.declare(r, data, control, discrete, {mode.name: mode.task for mode in modes if mode.task is not None})
 
     transitions = []
     raw_transitions = data.get("transitions")
@@ -442,14 +465,21 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
             period = r.number(body, "every", f"transition '{name}': 'every' (seconds or a parameter name)")
         offset = r.number(body, "offset", f"transition '{name}': 'offset'")
         tags = r.tags(body, f"transition '{name}'")
+        retask = body.get("retask", False)
+        if not isinstance(retask, bool):
+            r.error(r.where(body, "retask"), f"transition '{name}': 'retask' must be true or false (true: the "
+                                             f"task of its target changes here, kappa is set again)")
+            retask = False
         for mode_from in sources:   # one transition per source mode, named after it when there are several
             target = str(body.get("to")).replace("{from}", mode_from)   # to: "{from}", a self-loop of each
             transitions.append(Transition(name.replace("{from}", mode_from), mode_from, target, guard,
                                           DIRECTIONS[direction], when, reset, priority, period, offset,
-                                          order=index, location=where, tags=tags,
+                                          order=index, location=where, tags=tags, retask=retask,
                                           field_locations={key: r.where(body, key) for key in
                                                            ("from", "to", "every") if key in body}))
 
+    if control is not None:
+        tasks.check_switches(r, {mode.name: mode for mode in modes}, transitions, control)
     initial = (r.mapping(data, "initial", "{mode: ..., state: {...}}", required=True)
                or LocatedDict(location=r.where(data, "initial")))
     if isinstance(initial, LocatedDict):
@@ -483,7 +513,7 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
                                   transitions=transitions, initial_mode=initial_mode, initial_state=initial_state,
                                   params=params, discrete=discrete, signals=signals, source=source, options=options,
                                   initial_location=initial.where() if isinstance(initial, LocatedDict) else None,
-                                  name_locations=names_at)
+                                  name_locations=names_at, control=control)
     except ModelError as exc:
         # the checks of the whole model (names, modes, references) with what could be read: every problem at once
         fixed = [(where_initial if loc.line == 0 and "initial" in msg else

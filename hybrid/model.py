@@ -98,6 +98,9 @@ class Mode:
         The run ends on entering this mode.
     tags : frozenset of str
         Labels code asks about instead of matching names (``"avoidance" in mode.tags``).
+    task : hybrid.tasks.Task or None
+        Its task (``docs/yaml-reference.md``, "Smooth switching"): the engine sets κ or ``ė*`` at every switch
+        into the mode.
     """
 
     name: str
@@ -107,6 +110,8 @@ class Mode:
     terminal: bool = False
     location: Location | None = field(default=None, compare=False, repr=False)
     tags: frozenset = frozenset()
+    #: its task (hybrid.tasks.Task): the engine keeps the control continuous at every switch into the mode
+    task: Any = None
 
 
 @dataclass(frozen=True)
@@ -136,6 +141,9 @@ class Transition:
     tags : frozenset of str
         Labels the trace's events carry (``Event.tags``), so that code asks "which events switched the control
         law" (``"switch" in event.tags``) instead of matching names.
+    retask : bool
+        The task of its target changes here although the mode does not (a self-loop with a new target,
+        side or sensor): the engine sets κ again as at an entry.
     """
 
     name: str
@@ -153,6 +161,7 @@ class Transition:
     #: where each field's value is written (``from``, ``to``, ``every``), for errors that concern one
     field_locations: dict = field(default_factory=dict, compare=False, repr=False)
     tags: frozenset = frozenset()
+    retask: bool = False
 
     @property
     def is_clock(self) -> bool:
@@ -396,6 +405,8 @@ class Automaton:
     initial_location: Location | None = field(default=None, repr=False, compare=False)
     #: where each name is declared, by ``(kind, name)`` (kind: state, parameter, discrete variable, signal)
     name_locations: dict = field(default_factory=dict, repr=False, compare=False)
+    #: the output its task modes define and keep continuous (hybrid.tasks.Control), or None
+    control: Any = None
     warnings: list = field(default_factory=list, init=False)
     #: the compiled programs made so far (hybrid.compiled), by what they evaluate
     programs: dict = field(default_factory=dict, init=False, repr=False, compare=False)

@@ -24,6 +24,7 @@ import networkx as nx
 
 from .model import Automaton
 from .outputs import atomic_path
+from .tasks import ENTRY_NOTE, enters_task
 
 #: widths (characters) of the legend's columns and of a self-loop list
 NAME_WIDTH, MODES_WIDTH, FIRES_WIDTH, RESET_WIDTH, LOOP_WIDTH = 22, 26, 58, 58, 30
@@ -87,7 +88,10 @@ def legend_rows(automaton: Automaton, firings=None) -> list[tuple[str, str, str,
     for source, target, key, data in automaton.graph.edges(keys=True, data=True):
         tr = data["transition"]
         name = tr.name + (f" ×{firings[key]}" if firings and key in firings else "")
-        rows.append((name, f"{source} → {target}", _fires(tr), _reset(tr)))
+        reset = _reset(tr)
+        if enters_task(automaton, tr):
+            reset = f"{reset}; {ENTRY_NOTE}" if reset else ENTRY_NOTE
+        rows.append((name, f"{source} → {target}", _fires(tr), reset))
     order = {tr.name: i for i, tr in enumerate(automaton.transitions)}
     return sorted(rows, key=lambda row: order.get(row[0].split(" ×")[0], len(order)))
 

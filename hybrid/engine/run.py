@@ -48,6 +48,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from .. import tasks
 from ..errors import Interrupted, SimulationError
 from ..model import Automaton, Transition, cast_like
 from ..trace import Event, Segment, Trace
@@ -176,6 +177,30 @@ class _Run(Crossings, Evaluation):
             raise UserFunctionError(f"transition {tr.name!r} reset", FloatingPointError("non-finite state"))
         return x_plus, d_plus
 
+    def control_at(self, ns, where: str) -> np.ndarray:
+        """The control (the output the model's tasks define) at ``ns``: q̇(t_s-) of a switch."""
+        return _call(lambda n: np.asarray(n[self.model.control.output], dtype=float).reshape(-1), ns,
+                     f"{where}: the control {self.model.control.output!r} before the switch")
+
+    def enter_task(self, mode: str, t: float, q_minus: np.ndarray, x_plus: np.ndarray, d_plus: dict):
+        """The state and discrete values after a switch into task mode ``mode`` at ``t``: ``t_s`` and κ (eq 27),
+        or ``ė*`` (eq 25), set from ``q_minus`` and the task after the reset (:func:`hybrid.tasks.entry_values`)."""
+        ns = self.ns(t, x_plus, mode=mode, d=d_plus)
+        where = f"mode {mode!r} task"
+        values = _call(lambda n: tasks.entry_values(self.model.modes[mode].task, q_minus, n, t), ns, where)
+        x_plus, d_plus = x_plus.copy(), dict(d_plus)
+        for name, value in values.items():
+            try:
+                if name in self.model.states:
+                    x_plus[self.model.state_index(name)] = float(value)
+                else:
+                    d_plus[name] = cast_like(self.model.discrete[name], value, name)
+            except (TypeError, ValueError, OverflowError) as exc:
+                raise UserFunctionError(where, exc) from exc
+        if not np.all(np.isfinite(x_plus)):
+            raise UserFunctionError(where, FloatingPointError("non-finite state after the switch"))
+        return x_plus, d_plus
+
     def _side(self, tr: Transition, g: float) -> int:
         """+1 strictly inside ``tr``'s firing region, -1 strictly outside, 0 within ``guard_tol``."""
         return search.side(g, tr.direction, self.guard_tol)
@@ -234,6 +259,9 @@ class _Run(Crossings, Evaluation):
         """Fire ``tr`` at ``t``; False when the run must stop."""
         self.t, self.x = t, x_minus   # where the run is if the reset fails
         x_plus, d_plus = self.apply_reset(tr, t, x_minus)
+        if self.model.modes[tr.target].task is not None and (tr.target != tr.source or tr.retask):
+            q_minus = self.control_at(self.ns(t, x_minus, mode=tr.source), f"transition {tr.name!r}")
+            x_plus, d_plus = self.enter_task(tr.target, t, q_minus, x_plus, d_plus)
         jumped, landed, moved_off = set(), {}, False
         if tr.target == tr.source:   # the values at t_s- and after the reset, shared by both checks
             before = self.ns(t, x_minus, mode=tr.source)
@@ -478,6 +506,9 @@ class _Run(Crossings, Evaluation):
             from tqdm.auto import tqdm
             bar = tqdm(total=self.t_end - self.t, unit="s", desc=self.model.name, leave=False)
         try:
+            if self.model.modes[self.mode].task is not None:   # started in a task mode: from rest, q̇(t0-) = 0
+                self.x, self.d = self.enter_task(self.mode, self.t, np.zeros(self.model.control.size), self.x,
+                                                 self.d)
             if self.settle():
                 while self.t < self.t_end:
                     t_before = self.t

@@ -1,10 +1,11 @@
 name: vnav_dynamical
 description: >
   Dynamical sequencing, section 3.2.3: one mode per controller, eq (31).
-  At each switch a reset computes t_s and kappa by eq (27) from the previous
-  controller's value at t_s- (J_oa = J_ca = I, as in the controllers), and
-  each mode follows eq (26)/(32), so q_dot is continuous by construction.
+  Each controller is a task (e, J, lambda, tau); at each switch into it the
+  engine sets t_s and kappa by eq (27) from the control at t_s- (J_oa = J_ca = I),
+  and each mode follows eq (26)/(32), so q_dot is continuous by construction.
 extends: parts/vnav_base.yaml   # the states and the parameters with their defaults
+control: {output: qdot, size: 3}   # q_dot = (v, omega, varpi), which the tasks keep continuous
 discrete:
   OCC: false          # occlusion risk, d_occ <= D-
   COLL: false         # collision risk, d_coll <= d-
@@ -12,8 +13,6 @@ discrete:
   END_COLL: false     # Remark 4: no return to collision avoidance until d_coll > d+
   pan_armed: false    # the pan has been on the avoidance side since entering ca (coll_end may fire)
   coll_obstacle: -1   # the obstacle avoided last (END_COLL applies to it only)
-  t_s: 0.0            # last switching instant
-  kappa: [0.0, 0.0, 0.0]   # eq (27)
   side: 0.0           # epsilon of the avoidance motion
   c_l: 0.0            # l - v_r t - c_l is the first component of e_coll (eq 10)
   u: [0.0, 0.0, 0.0]  # control held by the zero-order hold
@@ -43,23 +42,22 @@ signals:
   J_vs: "vnav.model:J_vs"
   side_now: "vnav.model:side_now"
   c_l_now: "vnav.model:c_l_now"
-  e_ca_entry: "vnav.model:e_ca_entry"
-  e_ca_sonar: "vnav.model:e_ca_sonar"
-  e_oa_retarget: "vnav.model:e_oa_retarget"
-  e_ca_retarget: "vnav.model:e_ca_retarget"
 modes:
   start:              # the robot at rest before the mission
     outputs: {qdot: "array([0.0, 0.0, 0.0])"}
     flow: {}
-  vs:                 # eq (28), (32)
-    outputs: {qdot: "solve(J_vs, -lambda_vs * e_vs + kappa * exp(-tau_vs * (t - t_s)))", qa: "u if T_sample > 0 else qdot"}
-    flow: {x: "qa[0]*cos(theta)", y: "qa[0]*sin(theta)", theta: "qa[1]", pan: "qa[2]", l: "qa[0]"}
+  vs:                 # eq (28), (32): qdot = solve(J_vs, -lambda_vs e_vs + kappa exp(-tau_vs (t - t_s)))
+    task: {e: e_vs, J: J_vs, lambda: lambda_vs, tau: tau_vs}
+    outputs: &held {qa: "u if T_sample > 0 else qdot"}   # the zero-order hold, when there is one
+    flow: &base {x: "qa[0]*cos(theta)", y: "qa[0]*sin(theta)", theta: "qa[1]", pan: "qa[2]", l: "qa[0]"}
   oa:                 # eq (29), (32), J_oa = I
-    outputs: {qdot: "-lambda_oa * e_oa + kappa * exp(-tau_oa * (t - t_s))", qa: "u if T_sample > 0 else qdot"}
-    flow: {x: "qa[0]*cos(theta)", y: "qa[0]*sin(theta)", theta: "qa[1]", pan: "qa[2]", l: "qa[0]"}
+    task: {e: e_oa, lambda: lambda_oa, tau: tau_oa}
+    outputs: *held
+    flow: *base
   ca:                 # eq (30), (32), J_ca = I
-    outputs: {qdot: "-lambda_ca * e_ca + kappa * exp(-tau_ca * (t - t_s))", qa: "u if T_sample > 0 else qdot"}
-    flow: {x: "qa[0]*cos(theta)", y: "qa[0]*sin(theta)", theta: "qa[1]", pan: "qa[2]", l: "qa[0]"}
+    task: {e: e_ca, lambda: lambda_ca, tau: tau_ca}
+    outputs: *held
+    flow: *base
   arrived:
     flow: {}
     outputs: {qdot: "[0.0, 0.0, 0.0]"}
@@ -80,27 +78,22 @@ transitions:
     guard: occ_switch
     direction: rising
     reset: {occ_track: occ_best}
-  - name: retarget_oa         # the task changes: a new kappa keeps q_dot continuous
+  - name: retarget_{from}      # the task changes: a new kappa keeps q_dot continuous
     tags: [switch]
-    from: oa
-    to: oa
+    from: [oa, ca]
+    to: "{from}"
     guard: occ_switch
     direction: rising
-    reset: {occ_track: occ_best, t_s: t, kappa: "qdot + lambda_oa * e_oa_retarget"}
-  - name: retarget_ca
-    tags: [switch]
-    from: ca
-    to: ca
-    guard: occ_switch
-    direction: rising
-    reset: {occ_track: occ_best, t_s: t, kappa: "qdot + lambda_ca * e_ca_retarget"}
+    reset: {occ_track: occ_best}
+    retask: true
   - name: coll_retarget        # another obstacle became nearer by retarget_m: a new avoidance, of it
     tags: [switch]
     from: ca                   # (epsilon and l as at an entry), with the kappa that keeps q_dot continuous
     to: ca
     guard: coll_switch
     direction: rising
-    reset: {coll_track: nearest_obstacle, coll_obstacle: nearest_obstacle, side: side_now, c_l: c_l_now, pan_armed: "False", t_s: t, kappa: "qdot + lambda_ca * e_ca_entry"}
+    reset: {coll_track: nearest_obstacle, coll_obstacle: nearest_obstacle, side: side_now, c_l: c_l_now, pan_armed: "False"}
+    retask: true
   - name: sonar_{from}             # another sonar reads less by sonar_margin_m: theta_det changes here
     from: [vs, oa]
     tags: [switch]
@@ -116,7 +109,8 @@ transitions:
     guard: sonar_switch
     direction: rising
     when: "sonar_n >= 0"
-    reset: {sonar_n: sonar_best, t_s: t, kappa: "qdot + lambda_ca * e_ca_sonar"}
+    reset: {sonar_n: sonar_best}
+    retask: true
   - name: sonar_fire_{from}        # the ring fires again: new noise, and perhaps another sensor
     from: [vs, oa, ca]
     to: "{from}"
@@ -126,7 +120,7 @@ transitions:
     from: start
     to: vs
     when: "True"
-    reset: {occ_track: occ_best, sonar_n: sonar_best, t_s: t, kappa: "J_vs @ qdot + lambda_vs * e_vs"}
+    reset: {occ_track: occ_best, sonar_n: sonar_best}
   - name: occ                  # OCC: d_occ <= D-
     tags: [switch]
     from: vs
@@ -135,21 +129,21 @@ transitions:
     direction: falling
     when: "not END_OCCLU"
     priority: 1
-    reset: {OCC: "True", t_s: t, kappa: "qdot + lambda_oa * e_oa"}
+    reset: {OCC: "True"}
   - name: occ_end_bord         # the occluder left the image: END_OCCLU
     tags: [switch]
     from: oa
     to: vs
     guard: "d_bord_px - eps_bord_px"
     direction: falling
-    reset: {OCC: "False", END_OCCLU: "True", t_s: t, kappa: "J_vs @ qdot + lambda_vs * e_vs"}
+    reset: &end_occ {OCC: "False", END_OCCLU: "True"}
   - name: occ_end_D0           # or the features left the critical zone
     tags: [switch]
     from: oa
     to: vs
     guard: "d_occ_px - D_0"
     direction: rising
-    reset: {OCC: "False", END_OCCLU: "True", t_s: t, kappa: "J_vs @ qdot + lambda_vs * e_vs"}
+    reset: *end_occ
   - name: end_occlu_clear
     from: vs
     to: vs
@@ -157,24 +151,15 @@ transitions:
     direction: rising
     when: "END_OCCLU"
     reset: {END_OCCLU: "False"}
-  - name: coll_vs              # COLL: d_coll <= d-, has priority over OCC
+  - name: coll_{from}          # COLL: d_coll <= d-, has priority over OCC
     tags: [switch]
-    from: vs
+    from: [vs, oa]
     to: ca
     guard: "d_coll - d_minus"
     direction: falling
     when: "not END_COLL"
     priority: 2
-    reset: {COLL: "True", coll_obstacle: nearest_obstacle, coll_track: nearest_obstacle, t_s: t, side: side_now, c_l: c_l_now, pan_armed: "False", kappa: "qdot + lambda_ca * e_ca_entry"}
-  - name: coll_oa
-    tags: [switch]
-    from: oa
-    to: ca
-    guard: "d_coll - d_minus"
-    direction: falling
-    when: "not END_COLL"
-    priority: 2
-    reset: {COLL: "True", OCC: "False", coll_obstacle: nearest_obstacle, coll_track: nearest_obstacle, t_s: t, side: side_now, c_l: c_l_now, pan_armed: "False", kappa: "qdot + lambda_ca * e_ca_entry"}
+    reset: {COLL: "True", OCC: "False", coll_obstacle: nearest_obstacle, coll_track: nearest_obstacle, side: side_now, c_l: c_l_now, pan_armed: "False"}
   - name: arm_coll_end         # the pan is on the avoidance side: its return to 0 will end ca
     from: ca
     to: ca
@@ -189,7 +174,7 @@ transitions:
     guard: "side * pan"        # from the side the avoidance turned it to
     direction: rising
     when: "pan_armed"          # not at entry when the pan starts on the other side
-    reset: &end_coll {COLL: "False", END_COLL: "True", coll_track: -1, t_s: t, kappa: "J_vs @ qdot + lambda_vs * e_vs"}
+    reset: &end_coll {COLL: "False", END_COLL: "True", coll_track: -1}
   - name: coll_end_turn        # or aligned again a full turn later (θ = ϑ as directions: pan = 2π on the other side)
     tags: [switch]
     from: ca                   # the pan never reached the avoidance side: the base went round the obstacle
