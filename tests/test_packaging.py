@@ -37,8 +37,9 @@ def test_vnav_scenarios_and_hybrid_examples_list_them(capsys):
     assert names == sorted(builtin_scenarios())
     assert hybrid_main(["examples"]) == 0
     listed = [line.split()[0] for line in capsys.readouterr().out.splitlines()[:-1]]
-    assert listed[:4] == sorted(p.stem for p in EXAMPLES.glob("*.yaml"))   # hybrid's own, then vnav's automata
-    assert {"vnav_dynamical", "vnav_convex", "vs"} <= set(listed[4:]) and "test1" not in listed
+    ours = sorted(p.stem for p in EXAMPLES.glob("*.yaml"))
+    assert listed[:len(ours)] == ours   # hybrid's own, then vnav's automata
+    assert {"vnav_dynamical", "vnav_convex", "vs"} <= set(listed[len(ours):]) and "test1" not in listed
 
 
 def test_the_wheel_holds_every_model_scenario_and_example(tmp_path):
