@@ -64,9 +64,15 @@ def test_the_switch_tags_of_the_vnav_models_are_the_rule_the_metrics_used():
 
 
 def test_the_dynamical_automata_write_each_shared_transition_once():
-    text = (MODELS / "vnav_dynamical.yaml").read_text()
-    for family in ("sample", "collide", "lost", "sonar_fire"):
-        assert text.count(f"name: {family}_") == 1, family
+    """No two entries of the file are copies of each other for other sources: whatever differs between
+    entries besides their name and sources (guard, target, reset, ...) differs in every pair."""
+    import yaml
+    entries = yaml.safe_load((MODELS / "vnav_dynamical.yaml").read_text())["transitions"]
+    bodies = [{k: v for k, v in e.items() if k not in ("name", "from")} for e in entries]
+    for i, a in enumerate(bodies):
+        assert all(a != b for b in bodies[i + 1:]), entries[i]["name"]
+    families = {e["name"].split("{")[0] for e in entries if isinstance(e.get("from"), list)}
+    assert {"sample_", "collide_", "lost_", "sonar_fire_", "retarget_", "sonar_"} <= families
 
 
 # -- extends ----------------------------------------------------------------------------------------------------------

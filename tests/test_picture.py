@@ -37,7 +37,7 @@ def test_the_legend_has_a_row_per_transition_with_its_guard_and_reset():
     occ = next(r for r in rows if r[0] == "occ")
     assert occ[1] == "vs → oa" and "d_occ_px - D_minus = 0 ↓" in occ[2] and "when not END_OCCLU" in occ[2]
     assert occ[3] == "OCC := True; task entry (eq 27)"   # kappa and t_s set by the engine (hybrid.tasks)
-    assert next(r for r in rows if r[0] == "retarget_vs")[3] == "occ_track := occ_best"   # vs's task unchanged
+    assert next(r for r in rows if r[0] == "end_occlu_clear")[3] == "END_OCCLU := False"   # no task changed
 
 
 def test_a_label_is_moved_along_its_arc_off_what_is_drawn():

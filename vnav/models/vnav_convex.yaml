@@ -6,7 +6,7 @@ description: >
   are discrete variables flipped by guards at their exact crossing
   instants, and D1, d1 are captured by the resets when the leaving
   conditions hold (docs/theory.md).
-extends: parts/vnav_base.yaml   # the states and the parameters with their defaults
+extends: parts/vnav_sequencing.yaml   # states, parameters, sensing signals, terminal modes
 params:
   leave_ramp_s: 2.0 # after LEAVE, mu_coll also falls linearly to 0 within this time (.inf: eq (19) alone)
 discrete:
@@ -17,35 +17,10 @@ discrete:
   LEAVE: false       # theta = pan reached while avoiding (camera and base aligned)
   d1: 0.0            # d_coll (m) when LEAVE was set
   t_leave: 0.0       # when LEAVE was set
-  side: 0.0          # epsilon of the avoidance motion, chosen when xi_0 is entered
-  pan_armed: false   # the pan has been on the avoidance side since xi_0 was entered (LEAVE may fire)
-  c_l: 0.0           # l - v_r t - c_l is the first component of e_coll (eq 10)
-  u: [0.0, 0.0, 0.0] # control held by the zero-order hold
-  coll_track: -1     # obstacle collision avoidance follows: index, -1 none (the nearest)
-  sonar_n: -1        # sonar d_coll and theta_det come from (-1: exact geometry)
-  sonar_k: 0         # the firing of the sonar ring in effect (t / sonar_period; which noise row)
-  occ_track: -3      # danger avoided: obstacle index, -1/-2 image side, -3 not chosen yet
 signals:
-  snap: "vnav.model:snapshot"           # every quantity of the paper at this state
-  d_occ_px: "vnav.model:d_occ_px"
-  d_bord_px: "vnav.model:d_bord_px"
-  d_coll: "vnav.model:d_coll"
-  feature_error_px: "vnav.model:feature_error_px"
-  clearance: "vnav.model:clearance"    # to the nearest obstacle, from the body (the sonars): 0 is contact
-  coll_switch: "vnav.model:coll_switch" # > 0: another obstacle is nearer than the tracked one by retarget_m
-  sonar_best: "vnav.model:sonar_best"   # the sensor with the smallest reading
-  sonar_switch: "vnav.model:sonar_switch" # > 0: another sensor reads less than the tracked one by sonar_margin_m
-  sonar_fired: "vnav.model:sonar_fired"   # the sensor tracked after the firing at this tick
-  sonar_tick: "vnav.model:sonar_tick"     # number of the firing at this tick
-  occ_best: "vnav.model:occ_best"       # nearest danger to the features (Remark 1)
-  occ_switch: "vnav.model:occ_switch"   # > 0: another danger is nearer by retarget_px
-  nearest_obstacle: "vnav.model:nearest_obstacle"
-  occluded: "vnav.model:occluded"
   qdot_vs: "vnav.model:qdot_vs"            # eq (13)
   qdot_oa: "vnav.model:qdot_oa"            # eq (14)
   qdot_ca: "vnav.model:qdot_ca"            # eq (15)
-  side_now: "vnav.model:side_now"
-  c_l_now: "vnav.model:c_l_now"
   # eq (18), with the third line corrected (docs/theory.md): after the leaving
   # condition mu_occ falls from 1 at d_occ = D1 to 0 at D+
   mu_occ: "(1.0 if not LEAVE_OCC else clip((D_plus - d_occ_px) / (D_plus - D1), 0.0, 1.0)) if OCCLU else clip((D_0 - d_occ_px) / (D_0 - D_minus), 0.0, 1.0)"
@@ -67,18 +42,6 @@ modes:
       qdot: "qdot_free if mu_coll <= 0 else (qdot_ca if mu_coll >= 1 else (1 - mu_coll) * qdot_free + mu_coll * qdot_ca)"
       qa: "u if T_sample > 0 else qdot"
     flow: {x: "qa[0]*cos(theta)", y: "qa[0]*sin(theta)", theta: "qa[1]", pan: "qa[2]", l: "qa[0]"}
-  arrived:
-    flow: {}
-    outputs: {qdot: "[0.0, 0.0, 0.0]"}
-    terminal: true
-  occlusion_stop:      # Remark 1: the occlusion cannot be avoided, the robot stops
-    flow: {}
-    outputs: {qdot: "[0.0, 0.0, 0.0]"}
-    terminal: true
-  collided:
-    flow: {}
-    outputs: {qdot: "[0.0, 0.0, 0.0]"}
-    terminal: true
 transitions:
   - name: track_start         # choose the danger to avoid (Remark 1)
     from: navigate
