@@ -24,11 +24,38 @@ def test_run_writes_metrics_figures_and_animation(tmp_path, capsys):
     assert (tmp_path / "figs" / "test2_dynamical.png").read_bytes()[:4] == b"\x89PNG"
     assert (tmp_path / "figs" / "test2_dynamical.svg").exists()
     gif = Image.open(tmp_path / "a.gif")
-    assert gif.n_frames >= 20
+    assert gif.n_frames == math.ceil(6 / (4 / 15)) + 1   # a frame every speedup / fps = 4 / 15 s, the end too
+    assert gif.info["duration"] == 70   # 1 / 15 s to the hundredth of a second, the GIF's unit
     err = capsys.readouterr().err   # a bar over the frames: drawing them is the slow part of --animate
     assert "animation a.gif: 100%" in err and f"{gif.n_frames}/{gif.n_frames}" in err
     events = json.loads((tmp_path / "events.json").read_text())
     assert events["events"][0]["name"] == "begin" and events["final"]["mode"] in ("vs", "oa", "ca")
+
+
+def test_the_animation_takes_its_frame_rate_and_speed_up_and_draws_each_controller_in_its_colour(tmp_path):
+    from vnav.plots import COLORS
+    gif_path = tmp_path / "a.gif"
+    assert main(["run", "test1", "--strategy", "dynamical", "--t-end", "60", "--animate", str(gif_path),
+                 "--fps", "5", "--speedup", "10", "--json", str(tmp_path / "m.json")]) == 4
+    gif = Image.open(gif_path)
+    assert gif.n_frames == 60 * 5 / 10 + 1 and gif.info["duration"] == 200
+    seen = set()
+    for k in range(gif.n_frames):   # the camera's cone is tinted with the colour of the controller in force
+        gif.seek(k)
+        pixels = np.asarray(gif.convert("RGB")).reshape(-1, 3).astype(int)
+        for name in ("vs", "ca"):
+            tint = 0.25 * np.array([int(COLORS[name][i:i + 2], 16) for i in (1, 3, 5)]) + 0.75 * 255
+            if (np.abs(pixels - tint).max(axis=1) <= 12).sum() > 100:
+                seen.add(name)
+    switches = json.loads((tmp_path / "m.json").read_text())["switches"]
+    assert "ca" in {s["to"] for s in switches} and seen == {"vs", "ca"}
+
+
+def test_a_frame_rate_that_is_no_positive_number_is_a_usage_error(capsys):
+    for bad in ("0", "-2", "nan", "x"):
+        with pytest.raises(SystemExit) as stop:
+            main(["run", "test1", "--animate", "a.gif", "--fps", bad])
+        assert stop.value.code == 2 and "--fps must be a number > 0" in capsys.readouterr().err
 
 
 def test_bad_scenario_exits_1_with_location(tmp_path, capsys):

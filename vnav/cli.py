@@ -143,7 +143,7 @@ def cmd_run(args) -> int:
             print(f"figures in {out}/")
         written.append(_figures(write))
     if args.animate:
-        animate(scenario, trace, args.animate)
+        animate(scenario, trace, args.animate, fps=args.fps, speedup=args.speedup)
         print(f"animation: {args.animate}")
     return exit_code(written, trace, failed=not metrics["success"])
 
@@ -379,6 +379,23 @@ def _change_options(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(parser=parser)
 
 
+#: the animation's frame rate (frames per second of the GIF) and speed-up (seconds of the run per second of it)
+ANIMATION_FPS, ANIMATION_SPEEDUP = 15.0, 4.0
+
+
+def _positive(option: str):
+    """An argparse type: a finite number > 0, else a usage error naming ``option``."""
+    def read(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        if not (math.isfinite(value) and value > 0):
+            raise argparse.ArgumentTypeError(f"{option} must be a number > 0, got {text!r}")
+        return value
+    return read
+
+
 #: what each --strategy is (the paper's section and equation)
 STRATEGY_HELP = ("convex: convex combination, eq (17)-(19); dynamical: dynamical sequencing, eq (26)-(31); "
                  "dynamical2: dynamical sequencing with the second-order switching dynamics of eq (25); "
@@ -407,7 +424,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--json", metavar="OUT", help="write the metrics JSON")
     run.add_argument("--events", metavar="OUT", help="write the engine's run JSON (event log, final state)")
     run.add_argument("--plots", metavar="DIR", help="write figures (PNG and SVG)")
-    run.add_argument("--animate", metavar="OUT.gif", help="write an animation")
+    run.add_argument("--animate", metavar="OUT.gif", help="write an animation (GIF)")
+    run.add_argument("--fps", type=_positive("--fps"), default=ANIMATION_FPS, metavar="N",
+                     help=f"frames per second of the animation (default {ANIMATION_FPS:g}; a GIF holds each "
+                          f"frame a whole number of hundredths of a second)")
+    run.add_argument("--speedup", type=_positive("--speedup"), default=ANIMATION_SPEEDUP, metavar="X",
+                     help=f"seconds of the run per second of the animation (default {ANIMATION_SPEEDUP:g}: a 140 s "
+                          f"mission lasts {140 / ANIMATION_SPEEDUP:g} s)")
     _window_option(run)
     run.add_argument("--progress", action="store_true", help="a progress bar over simulated time")
     _change_options(run)

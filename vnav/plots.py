@@ -315,15 +315,43 @@ def figure_approach(rows, samples: dict, envelopes, radius: float, body: float, 
     return _finish(fig, path)
 
 
-def animate(scenario, trace, path, fps=15, speedup=4.0, progress: bool = True):
-    """A GIF of the run: the robot, its camera cone and its path (a frame every ``speedup / fps`` s of the run;
-    ``progress``: a bar over the frames, which take a tenth of a second or more each to draw)."""
-    from matplotlib.animation import FuncAnimation, PillowWriter
+#: the colours a GIF frame is reduced to (one palette for every frame, made from the first and the last)
+GIF_COLORS = 64
+
+
+def _gif_palette(frames, colors):
+    """One palette for every frame of a GIF: from ``frames`` and swatches of ``colors``, solid and at the cone's
+    alpha over white, so that a controller's colour that the sample frames do not show keeps its own."""
+    from matplotlib.colors import to_rgb
+    from PIL import Image
+    swatches = []
+    for color in colors:
+        rgb = np.array(to_rgb(color))
+        swatches += [rgb, 0.25 * rgb + 0.75]
+    strip = np.repeat(np.repeat((np.array(swatches) * 255).round().astype(np.uint8)[None], 8, axis=0), 8, axis=1)
+    width = max(frame.width for frame in frames)
+    sheet = Image.new("RGB", (max(width, strip.shape[1]), sum(f.height for f in frames) + strip.shape[0]), "white")
+    top = 0
+    for frame in frames:
+        sheet.paste(frame, (0, top))
+        top += frame.height
+    sheet.paste(Image.fromarray(strip), (0, top))
+    return sheet.quantize(colors=GIF_COLORS, dither=Image.Dither.NONE)
+
+
+def animate(scenario, trace, path, fps: float, speedup: float, progress: bool = True, dpi=80):
+    """A GIF of the run: the robot, its camera cone and its path, ``fps`` frames per second of the GIF, each
+    ``speedup / fps`` s of the run after the last (``progress``: a bar over the frames).
+
+    The room is drawn once; each frame redraws only the robot, the path and the title over it (matplotlib's
+    blitting) and is reduced to one palette shared by all frames, then Pillow writes them in one pass:
+    drawing the whole figure and quantizing each frame anew took a tenth of a second per frame."""
+    from matplotlib.lines import Line2D
+    from PIL import Image
     from tqdm import tqdm
 
-    dt = speedup / fps
-    grid, states, controls, modes, mus = _uniform(trace, dt)
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    grid, states, controls, modes, mus = _uniform(trace, speedup / fps)
+    fig, ax = plt.subplots(figsize=(7, 4.5), dpi=dpi)
     draw_world(ax, scenario)
     xs, ys = states[:, 0], states[:, 1]
     pad = 0.8
@@ -331,24 +359,44 @@ def animate(scenario, trace, path, fps=15, speedup=4.0, progress: bool = True):
     ax.set_ylim(min(ys.min(), min((o.y - o.radius for o in scenario.obstacles), default=0)) - pad,
                 max(ys.max(), max((o.y + o.radius for o in scenario.obstacles), default=0)) + pad)
     ax.set_aspect("equal")
-    line, = ax.plot([], [], color="tab:blue")
-    patches = []
-    title = ax.set_title("")
+    r, g = scenario.geometry.body_radius, scenario.geometry
+    half, reach = math.atan(scenario.camera.y_max), 0.6
+    path_line = ax.plot([], [], color="tab:blue", animated=True)[0]
+    body = ax.add_patch(Circle((0.0, 0.0), r, fill=False, lw=0.8, animated=True))
+    heading = ax.add_line(Line2D([], [], lw=0.8, animated=True))
+    cone = ax.add_patch(Polygon([(0, 0)] * 3, closed=True, alpha=0.25, animated=True))
+    title = ax.set_title(" ", animated=True)
+    fig.canvas.draw()
+    background = fig.canvas.copy_from_bbox(fig.bbox)
 
-    def update(k):
-        for p in patches:
-            p.remove()
-        patches.clear()
-        line.set_data(xs[: k + 1], ys[: k + 1])
-        before = set(ax.patches) | set(ax.lines)
-        draw_robot(ax, *states[k, :4], scenario, color=COLORS.get(active_controller(modes[k], *mus[k]), "k"))
-        patches.extend(p for p in [*ax.patches, *ax.lines] if p not in before)   # the body, wedge and heading tick
-        title.set_text(f"{scenario.name}  t = {grid[k]:5.1f} s  [{active_controller(modes[k], *mus[k])}]")
-        return [line, title, *patches]
+    def frame(k) -> np.ndarray:
+        x, y, theta, pan = states[k, :4]
+        controller = active_controller(modes[k], *mus[k])
+        color = COLORS.get(controller, "k")
+        path_line.set_data(xs[: k + 1], ys[: k + 1])
+        body.set_center((x, y))
+        heading.set_data([x, x + r * math.cos(theta)], [y, y + r * math.sin(theta)])   # the base's heading θ
+        px, py, phi = x + g.Dx * math.cos(theta), y + g.Dx * math.sin(theta), theta + pan   # the camera's wedge
+        cone.set_xy([(px, py), (px + reach * math.cos(phi - half), py + reach * math.sin(phi - half)),
+                     (px + reach * math.cos(phi + half), py + reach * math.sin(phi + half))])
+        for artist in (body, heading, cone):
+            artist.set_color(color)
+        cone.set_alpha(0.25)
+        title.set_text(f"{scenario.name}  t = {grid[k]:5.1f} s  [{controller}]")
+        fig.canvas.restore_region(background)
+        for artist in (path_line, cone, body, heading, title):
+            ax.draw_artist(artist)
+        return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
 
-    anim = FuncAnimation(fig, update, frames=len(grid), blit=False)
-    with atomic_path(path) as temporary, tqdm(total=len(grid), desc=f"animation {Path(path).name}", unit="frame",
-                                              disable=not progress) as bar:
-        anim.save(temporary, writer=PillowWriter(fps=fps), progress_callback=lambda i, n: bar.update(1))
+    count = len(grid)
+    palette = _gif_palette([Image.fromarray(frame(k)) for k in (0, count - 1)], [*COLORS.values(), "tab:blue"])
+    frames = []
+    with tqdm(total=count, desc=f"animation {Path(path).name}", unit="frame", disable=not progress) as bar:
+        for k in range(count):
+            frames.append(Image.fromarray(frame(k)).quantize(palette=palette, dither=Image.Dither.NONE))
+            bar.update(1)
     plt.close(fig)
+    with atomic_path(path) as temporary:
+        frames[0].save(temporary, format="GIF", save_all=True, append_images=frames[1:],
+                       duration=10 * max(1, round(100 / fps)), loop=0)   # GIF times are hundredths of a second
     return Path(path)

@@ -114,6 +114,12 @@ def _fmt(value, digits=3):
     return str(value)
 
 
+def _fixed(value: float, digits: int = 3) -> str:
+    """``value`` to ``digits`` decimals, a value that rounds to zero written 0 (not -0.000)."""
+    text = f"{value:.{digits}f}"
+    return text[1:] if text.startswith("-") and float(text) == 0 else text
+
+
 def _lookup(results: dict):
     """``get(test, strategy, variant="continuous")``: a run's metrics, or None when it did not run."""
     def get(s, st, mode="continuous"):
@@ -231,7 +237,7 @@ def claims(results: dict, scenarios, approach=None, gains=None, stiff=None,
     if c2 and d2:
         rows.append(("test 2: convex combination manoeuvres (reversals of v), dynamical sequencing does not",
                      f"reversals: convex {c2['manoeuvres']}, dynamical {d2['manoeuvres']}; lowest v convex "
-                     f"{c2['min_linear_velocity']:.3f}, dynamical {d2['min_linear_velocity']:.3f} m/s; arrival convex "
+                     f"{_fixed(c2['min_linear_velocity'])}, dynamical {_fixed(d2['min_linear_velocity'])} m/s; arrival convex "
                      f"{c2['t_final_s']:.1f} s, dynamical {d2['t_final_s']:.1f} s; pan turned up to convex "
                      f"{c2['max_abs_pan_deg']:.0f}°, dynamical {d2['max_abs_pan_deg']:.0f}°",
                      "holds" if c2["manoeuvres"] > 0 and d2["manoeuvres"] == 0 else "does not hold"))
@@ -396,7 +402,7 @@ def discussion(results: dict, scenarios, approach=None, gains=None, stiff=None, 
         reached = any(w["to"] == "ca" for w in d2["switches"])
         out.append(
             f"- **Test 2 manoeuvres: the claim holds, on a geometry chosen for it.** Convex combination reverses v "
-            f"{c2['manoeuvres']} times (lowest v {c2['min_linear_velocity']:.3f} m/s) near O1 while μ_coll stays "
+            f"{c2['manoeuvres']} times (lowest v {_fixed(c2['min_linear_velocity'])} m/s) near O1 while μ_coll stays "
             f"below 1, and arrives at {c2['t_final_s']:.1f} s; dynamical sequencing does not reverse and arrives at "
             f"{d2['t_final_s']:.1f} s. test2.yaml was found by a search over a tall obstacle grazed inside ξ0 "
             f"(docs/theory.md gives the commands, how rare the manoeuvre is in that family and how robust it is "
@@ -633,7 +639,7 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
         lines.append(f"| {m['scenario']} | {m['strategy']} | {control} | {m['status']} | {_fmt(m['success'])} | "
                      f"{m['t_final_s']:.1f} | {m['min_clearance_m']:.3f} | {m['final_feature_error_px']:.2f} | "
                      f"{_fmt(m['max_control_jump'])} | {_fmt(m['rms_delta_ca_m'])} | {_fmt(m['rms_delta_ca_only_m'])} | "
-                     f"{_fmt(m['peak_delta_ca_m'])} | {m['manoeuvres']} | {m['min_linear_velocity']:.3f} | "
+                     f"{_fmt(m['peak_delta_ca_m'])} | {m['manoeuvres']} | {_fixed(m['min_linear_velocity'])} | "
                      f"{m['max_speed']:.2f} | {m['max_abs_pan_deg']:.0f} | {m['path_length_m']:.2f} |")
     if approach:
         lines += [""] + approach_section(approach, figures)
