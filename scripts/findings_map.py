@@ -5,7 +5,7 @@ every test (continuous control), it runs test 1 and test 3 with both strategies 
 combination, and says of the setting:
 
 - *ξ0*: dynamical sequencing is back on ξ0 sooner after its deepest point and on ξ0 longer than convex
-  combination, in test 1 and in test 3 (the paper's account of its test 1; ``vnav.report.xi0_comparison``);
+  combination, in test 1 and in test 3 (the paper's account of its test 1; ``vnav.claims.xi0_comparison``);
 - *reversals*: how many times convex combination reverses v in test 2 (the paper's test-2 manoeuvre);
 - *fails*: the runs that do not succeed.
 
@@ -64,7 +64,7 @@ def read_rows(path) -> list[dict]:
 def findings(rows: list[dict], axes=tuple(AXES)) -> dict:
     """``{setting: {"xi0": bool, "reversals": int | None, "fails": [...]}}``, a setting being the tuple of
     the values of ``axes`` in a row."""
-    from vnav.report import xi0_comparison
+    from vnav.claims import xi0_comparison
     by: dict = {}
     for row in rows:
         by.setdefault(tuple(row[a] for a in axes), {})[(row["scenario"], row["strategy"])] = row

@@ -158,7 +158,7 @@ def test_with_stiffer_collision_avoidance_dynamical_sequencing_is_back_on_xi0_so
 
 
 def test_the_stiff_row_of_the_claims_table_follows_the_numbers():
-    from vnav.report import claims
+    from vnav.claims import claims
     def row(scenario, strategy, back, on, manoeuvres=0, success=True, sampled=0.0):
         return {"scenario": scenario, "strategy": strategy, "sampled_s": sampled, "success": success,
                 "status": "arrived" if success else "occlusion_unavoidable", "peak_delta_ca_m": 0.2,
@@ -166,7 +166,7 @@ def test_the_stiff_row_of_the_claims_table_follows_the_numbers():
     good = [row("test1", "convex", 9.0, 0.0), row("test1", "dynamical", 3.0, 3.0),
             row("test2", "convex", 2.0, 0.0), row("test2", "dynamical", 1.0, 0.5)]
     def verdict(stiff):
-        (v,) = [v for c, _, v in claims({}, [], None, None, stiff) if c.startswith("with stiffer collision")]
+        (v,) = [c.verdict for c in claims({}, [], None, None, stiff) if c.claim.startswith("with stiffer collision")]
         return v
     assert verdict(good) == "holds; but test 2's manoeuvre is gone"
     assert verdict([*good[:2], row("test2", "convex", 2.0, 0.0, 2), *good[3:]]) == "holds"
@@ -177,7 +177,7 @@ def test_the_stiff_row_of_the_claims_table_follows_the_numbers():
 
 def test_the_xi0_rows_of_the_claims_table_follow_the_numbers():
     """The verdicts of the two ξ0 rows come from the approach and gain rows given, not from text."""
-    from vnav.report import claims
+    from vnav.claims import claims
     def run_row(strategy, peak, back, on, clearance=0.1):
         return {"clearance_m": clearance, "strategy": strategy, "avoided": peak is not None, "peak_delta_ca_m": peak,
                 "back_on_xi0_s": back, "time_on_xi0_s": on}
@@ -185,12 +185,13 @@ def test_the_xi0_rows_of_the_claims_table_follow_the_numbers():
     def gain_row(strategy, back):
         return {"scenario": "test1", "lambda_ca": 2.0, "k_coll": 0.2, "strategy": strategy, "peak_delta_ca_m": 0.3,
                 "back_on_xi0_s": back, "time_on_xi0_s": 1.0, "min_clearance_m": 0.2}
-    rows = {c: (n, v) for c, n, v in claims({}, [], approach, [gain_row("convex", 10.0), gain_row("dynamical", 3.0)])}
+    rows = {c.claim: (c.numbers, c.verdict)
+            for c in claims({}, [], approach, [gain_row("convex", 10.0), gain_row("dynamical", 3.0)])}
     (closely,) = [k for k in rows if k.startswith("dynamical sequencing follows ξ0")]
     (rapidly,) = [k for k in rows if k.startswith("dynamical sequencing brings the robot back")]
     assert rows[closely][1] == "does not hold" and "dynamical 0/1" in rows[closely][0]
     assert rows[rapidly][1] == "holds with stiffer path following only" and "1 of 1" in rows[rapidly][0]
-    rows = {c: v for c, _, v in claims({}, [], approach, [gain_row("convex", 3.0), gain_row("dynamical", 10.0)])}
+    rows = {c.claim: c.verdict for c in claims({}, [], approach, [gain_row("convex", 3.0), gain_row("dynamical", 10.0)])}
     assert rows[rapidly] == "does not hold"
 
 
@@ -216,22 +217,24 @@ def test_the_test2_paragraph_reports_the_turn_and_the_pan_travel():
 def test_the_local_minima_row_follows_the_head_on_numbers():
     """Section 4.2 (i) / Remark 4 against the head-on family: holds when dynamical sequencing gets past every
     obstacle and convex combination fails more often or turns round more often; not otherwise."""
-    from vnav.report import _head_on_claim, head_on_section
+    from vnav.claims import head_on_claim
+    from vnav.report import head_on_section
     def row(radius, strategy, status="arrived", turned=100.0, manoeuvres=0):
         return {"radius_m": radius, "y_m": 0.1, "strategy": strategy, "status": status, "t_final_s": 150.0,
                 "min_clearance_m": 0.1, "heading_range_deg": turned, "path_length_m": 5.0 + turned / 100,
                 "manoeuvres": manoeuvres, "peak_delta_ca_m": 0.2, "back_on_xi0_s": None, "time_on_xi0_s": 0.0}
     dyn = [row(0.4, "dynamical"), row(0.6, "dynamical")]
     def verdict(convex, dynamical=dyn):
-        return _head_on_claim(convex + dynamical)
-    claim, numbers, v = verdict([row(0.4, "convex"), row(0.6, "convex", turned=480.0)])
+        return head_on_claim(convex + dynamical)
+    found = verdict([row(0.4, "convex"), row(0.6, "convex", turned=480.0)])
+    numbers, v = found.numbers, found.verdict
     assert v == "holds" and "turned through more than 360° convex 1/2, dynamical 0/2" in numbers
     assert "path convex 6.0-9.8 m, dynamical 6.0-6.0 m" in numbers
-    assert verdict([row(0.4, "convex", "timeout"), row(0.6, "convex")])[2] == "holds"
-    assert verdict([row(0.4, "convex"), row(0.6, "convex")])[2] == "does not hold"
+    assert verdict([row(0.4, "convex", "timeout"), row(0.6, "convex")]).verdict == "holds"
+    assert verdict([row(0.4, "convex"), row(0.6, "convex")]).verdict == "does not hold"
     assert verdict([row(0.4, "convex", turned=480.0), row(0.6, "convex")],
-                   [row(0.4, "dynamical", "timeout"), row(0.6, "dynamical")])[2] == "does not hold"
-    assert "v reversed convex 1/2, dynamical 0/2" in verdict([row(0.4, "convex", manoeuvres=2), row(0.6, "convex")])[1]
+                   [row(0.4, "dynamical", "timeout"), row(0.6, "dynamical")]).verdict == "does not hold"
+    assert "v reversed convex 1/2, dynamical 0/2" in verdict([row(0.4, "convex", manoeuvres=2), row(0.6, "convex")]).numbers
     table = head_on_section([row(0.4, "convex", turned=480.0), row(0.4, "dynamical")])
     assert ("| 0.4 | 0.1 | arrived / arrived | 150.0 / 150.0 | 0.100 / 0.100 | 480 / 100 | 9.8 / 6.0 | 0 / 0 | – / – "
             "| 0.00 / 0.00 |") in table
@@ -241,7 +244,8 @@ def test_the_stiff_head_on_row_follows_the_numbers():
     """The head-on family with STIFF_GAINS: the row holds when dynamical sequencing arrives every time, is back
     on ξ0 sooner and on ξ0 longer at every obstacle both avoid, and convex combination arrives no more often;
     it says so when convex combination does not reverse v; the table names the gains and the command."""
-    from vnav.report import _head_on_stiff_claim, head_on_section
+    from vnav.claims import head_on_stiff_claim
+    from vnav.report import head_on_section
     from vnav.study import STIFF_GAINS
     def row(y, strategy, back, on, status="arrived", manoeuvres=0):
         return {"radius_m": 0.6, "y_m": y, "strategy": strategy, "status": status, "t_final_s": 120.0,
@@ -250,17 +254,18 @@ def test_the_stiff_head_on_row_follows_the_numbers():
                 "time_on_xi0_s": on}
     good = [row(0.1, "convex", 15.0, 0.8), row(0.1, "dynamical", 3.1, 6.4),
             row(0.4, "convex", None, 0.0, "timeout"), row(0.4, "dynamical", 3.0, 4.4)]
-    claim, numbers, verdict = _head_on_stiff_claim(good)
+    found = head_on_stiff_claim(good)
+    numbers, verdict = found.numbers, found.verdict
     assert verdict == "holds; but convex combination does not reverse v"
     assert "arrived convex 1/2, dynamical 2/2" in numbers and "sooner after the deepest point in 2 and on ξ0 longer in 2" in numbers
     assert "back on ξ0 convex 15.0-15.0 s (never: 1), dynamical 3.0-3.1 s (never: 0)" in numbers
     assert "on ξ0 convex 0.0-0.8 s, dynamical 4.4-6.4 s" in numbers
-    assert _head_on_stiff_claim([*good[:3], row(0.4, "dynamical", 3.0, 4.4), row(0.7, "convex", 9.0, 0.0, manoeuvres=2),
-                                 row(0.7, "dynamical", 3.0, 2.0)])[2] == "holds"
-    assert _head_on_stiff_claim([*good[:3], row(0.4, "dynamical", 3.0, 4.4, "timeout")])[2] == "does not hold"
-    assert _head_on_stiff_claim([*good[:3], row(0.4, "dynamical", None, 4.4)])[2] == "does not hold"
-    assert _head_on_stiff_claim([row(0.1, "convex", 2.0, 0.8), row(0.1, "dynamical", 3.1, 6.4)])[2] == "does not hold"
-    assert _head_on_stiff_claim([row(0.1, "convex", 9.0, 7.0), row(0.1, "dynamical", 3.1, 6.4)])[2] == "does not hold"
+    assert head_on_stiff_claim([*good[:3], row(0.4, "dynamical", 3.0, 4.4), row(0.7, "convex", 9.0, 0.0, manoeuvres=2),
+                                 row(0.7, "dynamical", 3.0, 2.0)]).verdict == "holds"
+    assert head_on_stiff_claim([*good[:3], row(0.4, "dynamical", 3.0, 4.4, "timeout")]).verdict == "does not hold"
+    assert head_on_stiff_claim([*good[:3], row(0.4, "dynamical", None, 4.4)]).verdict == "does not hold"
+    assert head_on_stiff_claim([row(0.1, "convex", 2.0, 0.8), row(0.1, "dynamical", 3.1, 6.4)]).verdict == "does not hold"
+    assert head_on_stiff_claim([row(0.1, "convex", 9.0, 7.0), row(0.1, "dynamical", 3.1, 6.4)]).verdict == "does not hold"
     table = "\n".join(head_on_section(good, STIFF_GAINS, "figures/h.png"))
     assert "![radius 0.8 m, y 0.1 m, lambda_ca=2, k_coll=0.2, beta_ca=0.06](figures/h.png)" in table
     assert "![" not in "\n".join(head_on_section(good))
@@ -284,3 +289,37 @@ def test_with_stiffer_collision_avoidance_dynamical_sequencing_follows_xi0_past_
     assert c["back_on_xi0_s"] is None or c["back_on_xi0_s"] > d["back_on_xi0_s"] + 5.0
     assert d["time_on_xi0_s"] > 3.0 and d["time_on_xi0_s"] > 3 * c["time_on_xi0_s"]
     assert d["peak_delta_ca_m"] > c["peak_delta_ca_m"]
+
+
+def test_the_readme_table_of_claims_is_written_between_its_markers_a_line_per_claim(tmp_path):
+    from vnav.claims import STIFF_SETTING, Claim
+    from vnav.report import README_CLAIMS, claims_table, update_readme
+    rows = [Claim("a", "the first", "the first, at length", "section 4", "the models' gains", "3 of 3", "long", "holds"),
+            Claim("b", "the second", "the second, at length", "Table 2", STIFF_SETTING, "1 of 2", "long",
+                  "does not hold")]
+    table = claims_table(rows)
+    assert len(table) == 2 + len(rows) and all(line.count("|") == 5 for line in table)
+    assert table[2] == "| the first | section 4 | 3 of 3 | holds |"
+    assert table[3] == f"| the second ({STIFF_SETTING}) | Table 2 | 1 of 2 | does not hold |"
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# x\n\nbefore\n{README_CLAIMS[0]}\nold table\n{README_CLAIMS[1]}\nafter\n")
+    assert update_readme(readme, rows)
+    text = readme.read_text()
+    assert "old table" not in text and "\n".join(table) in text and text.endswith("after\n") and "before" in text
+    assert update_readme(readme, rows) and readme.read_text() == text   # again: the same file
+    plain = tmp_path / "other.md"
+    plain.write_text("no markers\n")
+    assert not update_readme(plain, rows) and plain.read_text() == "no markers\n"
+    assert not update_readme(tmp_path / "missing.md", rows)
+
+
+def test_every_claim_is_data_with_a_short_line_for_the_readme():
+    """Claims are records: a key each, a one-line measurement, a verdict, and as JSON what claims.json holds."""
+    import json
+    from vnav.claims import claims
+    from vnav.study import SCENARIOS
+    found = claims({}, list(SCENARIOS))
+    assert [c.key for c in found][:2] == ["convex_succeeds", "dynamical_succeeds"]
+    assert len({c.key for c in found}) == len(found)
+    assert all(len(c.ours) <= 90 and len(c.headline) <= 60 and c.verdict for c in found)
+    assert json.loads(json.dumps([c.as_dict() for c in found]))[0]["key"] == "convex_succeeds"

@@ -11,63 +11,10 @@ from pathlib import Path
 
 from hybrid.outputs import write_text
 
+from .claims import (MODELS_GAINS, STIFF_SETTING, approach_summary, claims, fixed, fmt, gain_pairs, head_on_pairs, lookup, sooner_settings,
+                     span, stiff_findings, stiff_pairs, strategy_pairs, xi0_comparison)
 from .study import (ALONG_XI0, APPROACH_CLEARANCES, APPROACH_T_END, GAIN_STUDY, HEAD_ON_SHOWN, HEAD_ON_T_END,
-                    ON_XI0, STIFF_GAINS, STRATEGIES, VARIANTS, setting)
-
-
-def _stiff_pairs(stiff):
-    """{scenario: (convex row, dynamical row)} of the continuous runs of :func:`stiff_study`."""
-    by = {(r["scenario"], r["strategy"]): r for r in stiff if not r["sampled_s"]}
-    return {s: (by[(s, "convex")], by[(s, "dynamical")]) for s in dict.fromkeys(r["scenario"] for r in stiff)
-            if (s, "convex") in by and (s, "dynamical") in by}
-
-
-def _stiff_findings(stiff) -> dict:
-    """What the stiff study says about the claims: every run's success, the ξ0 tracking of each test where
-    both strategies avoid, and the test-2 reversals."""
-    pairs = _stiff_pairs(stiff)
-    c2, d2 = pairs.get("test2", (None, None))
-    return {"failed": [f"{r['scenario']}/{r['strategy']}/{'sampled' if r['sampled_s'] else 'continuous'}: "
-                       f"{r['status']}" for r in stiff if not r["success"]],
-            **xi0_comparison(pairs), "test2": (c2["manoeuvres"], d2["manoeuvres"]) if c2 and d2 else None}
-
-
-def xi0_comparison(pairs) -> dict:
-    """For ``{key: (convex row, dynamical row)}``: the pairs where both avoid, whether dynamical sequencing is
-    back on ξ0 sooner after its deepest point (convex never back counts as later) and on ξ0 longer in each,
-    and whether both hold in every one."""
-    avoided = {s: (c, d) for s, (c, d) in pairs.items() if c["peak_delta_ca_m"] is not None
-               and d["peak_delta_ca_m"] is not None}
-    back_sooner = {s: d["back_on_xi0_s"] is not None and (c["back_on_xi0_s"] is None
-                                                          or d["back_on_xi0_s"] < c["back_on_xi0_s"])
-                   for s, (c, d) in avoided.items()}
-    follows = {s: d["time_on_xi0_s"] > c["time_on_xi0_s"] for s, (c, d) in avoided.items()}
-    return {"avoided": avoided, "back_sooner": back_sooner, "follows": follows,
-            "xi0_holds": bool(avoided) and all(back_sooner.values()) and all(follows.values())}
-
-
-#: the stiff gain set as the text writes it (lambda_ca=2, k_coll=0.2, beta_ca=0.06)
-STIFF_SETTING = setting(STIFF_GAINS)
-
-
-def _per_strategy(rows, test) -> dict:
-    """{strategy: how many of its rows pass ``test``}."""
-    return {st: sum(bool(test(r)) for r in rows if r["strategy"] == st) for st in STRATEGIES}
-
-
-def _gain_pairs(gains):
-    """(scenario, λ_ca, k, convex row, dynamical row) for each gain setting."""
-    key = lambda r: (r["scenario"], r["lambda_ca"], r["k_coll"])
-    by = {(key(r), r["strategy"]): r for r in gains}
-    return [(*k, by[(k, "convex")], by[(k, "dynamical")]) for k in dict.fromkeys(key(r) for r in gains)
-            if (k, "convex") in by and (k, "dynamical") in by]
-
-
-def _sooner(gains):
-    """The gain settings (scenario, λ_ca, k, convex row, dynamical row) where dynamical sequencing is back on
-    ξ0 sooner after its deepest point than convex combination."""
-    return [(s, lam, k, c, d) for s, lam, k, c, d in _gain_pairs(gains) if d["back_on_xi0_s"] is not None
-            and (c["back_on_xi0_s"] is None or d["back_on_xi0_s"] < c["back_on_xi0_s"])]
+                    ON_XI0, STIFF_GAINS, STRATEGIES, setting)
 
 
 METRICS_HELP = [
@@ -104,227 +51,9 @@ METRICS_HELP = [
 ]
 
 
-def _fmt(value, digits=3):
-    if value is None:
-        return "–"
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    if isinstance(value, float):
-        return f"{value:.{digits}g}" if abs(value) < 1e-2 and value != 0 else f"{value:.{digits}f}"
-    return str(value)
-
-
-def _fixed(value: float, digits: int = 3) -> str:
-    """``value`` to ``digits`` decimals, a value that rounds to zero written 0 (not -0.000)."""
-    text = f"{value:.{digits}f}"
-    return text[1:] if text.startswith("-") and float(text) == 0 else text
-
-
-def _lookup(results: dict):
-    """``get(test, strategy, variant="continuous")``: a run's metrics, or None when it did not run."""
-    def get(s, st, mode="continuous"):
-        return results.get(f"{s}_{st}_{mode}")
-    return get
-
-
-def _strategy_pairs(get, scenarios) -> list:
-    """(scenario, convex metrics, dynamical metrics) of the continuous runs, where both ran."""
-    runs = [(s, get(s, "convex"), get(s, "dynamical")) for s in scenarios]
-    return [(s, c, d) for s, c, d in runs if c and d]
-
-
-def _approach_summary(approach) -> dict:
-    """Per strategy over the approach family: runs that avoided, that got back on ξ0, time on ξ0, peak |δ|."""
-    out = {}
-    for st in STRATEGIES:
-        mine = [r for r in approach if r["strategy"] == st and r["avoided"]]
-        out[st] = {"avoided": len(mine), "back": sum(r["back_on_xi0_s"] is not None for r in mine),
-                   "on_s": sum(r["time_on_xi0_s"] for r in mine)}
-    both = [(c, d) for c in approach for d in approach if c["strategy"] == "convex" and d["strategy"] == "dynamical"
-            and c["clearance_m"] == d["clearance_m"] and c["avoided"] and d["avoided"]]
-    out["pairs"] = len(both)
-    out["dynamical_deeper"] = sum(d["peak_delta_ca_m"] > c["peak_delta_ca_m"] for c, d in both)
-    return out
-
-
-def _approach_claim(summary) -> str:
-    c, d = summary["convex"], summary["dynamical"]
-    return (f"; approach family ({len(APPROACH_CLEARANCES)} offsets): back on ξ0 (abs(δ) ≤ {ON_XI0}) before the "
-            f"avoidance ends convex {c['back']}/{c['avoided']}, dynamical {d['back']}/{d['avoided']}; time on ξ0 "
-            f"(abs(δ) ≤ {ON_XI0}, abs(α) ≤ {ALONG_XI0}) convex {c['on_s']:.1f} s, dynamical {d['on_s']:.1f} s; dynamical "
-            f"deeper in {summary['dynamical_deeper']}/{summary['pairs']} offsets both avoid")
-
-
-def _approach_favours_dynamical(summary) -> bool:
-    c, d = summary["convex"], summary["dynamical"]
-    return d["on_s"] > c["on_s"] and summary["dynamical_deeper"] < summary["pairs"]
-
-
-def claims(results: dict, scenarios, approach=None, gains=None, stiff=None,
-           head_on=None, head_on_stiff=None) -> list[tuple[str, str, str]]:
-    """Each claim of section 4 / Table 2 with our numbers and a verdict (``approach``, ``gains``, ``stiff``,
-    ``head_on``, ``head_on_stiff``: the rows of :func:`approach_family`, :func:`gain_study`,
-    :func:`stiff_study` and :func:`head_on_family` with our gains and with :data:`STIFF_GAINS`, when they
-    ran)."""
-    get = _lookup(results)
-    rows = []
-    for st in STRATEGIES:
-        ok = [(s, m, get(s, st, m)) for s in scenarios for m in ("continuous", "sampled")]
-        good = [f"{s}/{m}" for s, m, r in ok if r and r["success"]]
-        bad = [f"{s}/{m}: {r['status']}" for s, m, r in ok if r and not r["success"]]
-        verdict = "holds" if not bad else "does not hold"
-        rows.append((f"{st}: the mission succeeds on every test, no collision, no occlusion",
-                     f"succeeded: {', '.join(good) or 'none'}; failed: {', '.join(bad) or 'none'}", verdict))
-    sonar = [(s, st, get(s, st, "sonar")) for s in scenarios for st in STRATEGIES if get(s, st, "sonar")]
-    if sonar:
-        bad = [f"{s}/{st}: {r['status']}" for s, st, r in sonar if not r["success"]]
-        rows.append(("the rough d_coll and α of the 16-sonar ring suffice for the avoidance (section 2.5.1; "
-                     f"noise {_fmt(VARIANTS['sonar']['sonar_noise'])} m, one draw of it: the scenarios' seed; "
-                     "docs/theory.md, \"Over ten draws of the noise\", runs ten)",
-                     "; ".join(f"{s}/{st}: {r['status']}, min clearance {r['min_clearance_m']:.3f} m"
-                               for s, st, r in sonar), "holds" if not bad else "does not hold"))
-    for st in STRATEGIES:
-        jumps = [(s, get(s, st)["max_control_jump"]) for s in scenarios if get(s, st)]
-        worst = max((j for _, j in jumps), default=0.0)
-        rows.append((f"{st}: the control is continuous through every switch (continuous runs)",
-                     ", ".join(f"{s}: {_fmt(j)}" for s, j in jumps),
-                     "holds" if worst < 1e-6 else ("holds up to O(1e-2)" if worst < 2e-2 else "does not hold")))
-    pairs = _strategy_pairs(get, scenarios)
-    summary = _approach_summary(approach) if approach else None
-    only = [(s, c["rms_delta_ca_only_m"], d["rms_delta_ca_only_m"]) for s, c, d in pairs
-            if c["rms_delta_ca_only_m"] is not None and d["rms_delta_ca_only_m"] is not None]
-    rows.append(("dynamical sequencing follows ξ0 more closely (δ = signed distance to ξ0, m)",
-                 "; ".join(f"{s}: RMS while q̇_ca acts alone convex {_fmt(c['rms_delta_ca_only_m'])}, dynamical "
-                           f"{_fmt(d['rms_delta_ca_only_m'])}; RMS while q̇_ca has any weight convex "
-                           f"{_fmt(c['rms_delta_ca_m'])}, dynamical {_fmt(d['rms_delta_ca_m'])}; peak abs(δ) convex "
-                           f"{_fmt(c['peak_delta_ca_m'])}, dynamical {_fmt(d['peak_delta_ca_m'])}; from that peak back "
-                           f"to half convex {_fmt(c['delta_half_return_s'])} s, dynamical "
-                           f"{_fmt(d['delta_half_return_s'])} s"
-                           for s, c, d in pairs)
-                 + (_approach_claim(summary) if summary else ""),
-                 "holds" if only and all(d < c for _, c, d in only)
-                 and (not summary or _approach_favours_dynamical(summary))
-                 else "does not hold"))
-    if gains:
-        pairs_g = _gain_pairs(gains)
-        sooner = _sooner(gains)
-        deeper = sum(d["peak_delta_ca_m"] > c["peak_delta_ca_m"] for *_, c, d in pairs_g
-                     if c["peak_delta_ca_m"] is not None and d["peak_delta_ca_m"] is not None)
-        rows.append(("dynamical sequencing brings the robot back towards ξ0 more rapidly (test 1), against the "
-                     "gains of q̇_ca",
-                     f"back on ξ0 (abs(δ) ≤ {ON_XI0}) sooner after the deepest point with dynamical sequencing in "
-                     f"{len(sooner)} of {len(pairs_g)} (scenario, λ_ca, k) settings ("
-                     + (", ".join(f"{s} λ_ca={lam:g} k={k:g}" for s, lam, k, _, _ in sooner) or "none")
-                     + f"); dynamical deeper in {deeper} of {len(pairs_g)}",
-                     "holds with stiffer path following only" if sooner else "does not hold"))
-    if stiff:
-        f = _stiff_findings(stiff)
-        numbers = "; ".join(
-            f"{s}: back on ξ0 after the deepest point convex {_fmt(c['back_on_xi0_s'])} s, dynamical "
-            f"{_fmt(d['back_on_xi0_s'])} s; on ξ0 convex {c['time_on_xi0_s']:.2f} s, dynamical "
-            f"{d['time_on_xi0_s']:.2f} s; peak abs(δ) convex {_fmt(c['peak_delta_ca_m'])}, dynamical "
-            f"{_fmt(d['peak_delta_ca_m'])}" for s, (c, d) in f["avoided"].items())
-        numbers += (f"; runs that fail (of {len(stiff)}): {', '.join(f['failed']) or 'none'}"
-                    + (f"; test-2 reversals convex {f['test2'][0]}, dynamical {f['test2'][1]}" if f["test2"] else ""))
-        if f["xi0_holds"] and not f["failed"]:
-            verdict = "holds" + ("; but test 2's manoeuvre is gone" if f["test2"] and f["test2"][0] == 0 else "")
-        else:
-            verdict = "does not hold"
-        rows.append((f"with stiffer collision avoidance ({STIFF_SETTING}, every test, both strategies): "
-                     "dynamical sequencing is brought back to ξ0 more rapidly and follows it (on ξ0 longer)",
-                     numbers, verdict))
-    c2, d2 = get("test2", "convex"), get("test2", "dynamical")
-    if c2 and d2:
-        rows.append(("test 2: convex combination manoeuvres (reversals of v), dynamical sequencing does not",
-                     f"reversals: convex {c2['manoeuvres']}, dynamical {d2['manoeuvres']}; lowest v convex "
-                     f"{_fixed(c2['min_linear_velocity'])}, dynamical {_fixed(d2['min_linear_velocity'])} m/s; arrival convex "
-                     f"{c2['t_final_s']:.1f} s, dynamical {d2['t_final_s']:.1f} s; pan turned up to convex "
-                     f"{c2['max_abs_pan_deg']:.0f}°, dynamical {d2['max_abs_pan_deg']:.0f}°",
-                     "holds" if c2["manoeuvres"] > 0 and d2["manoeuvres"] == 0 else "does not hold"))
-    if head_on:
-        rows.append(_head_on_claim(head_on, c2, d2))
-    if head_on_stiff:
-        rows.append(_head_on_stiff_claim(head_on_stiff))
-    rows.append(("dynamical sequencing needs fewer parameters (section 4.2)",
-                 "convex 14 (3 gains, 3 flags, 2 switching functions, 6 distances); dynamical 9 (2 gains, "
-                 "4 flags, 3 distances)", "holds (by construction)"))
-    rows.append(("sudden variations of the acceleration may occur with dynamical sequencing (Table 2: continuity "
-                 "at first order only)",
-                 "; ".join(f"{s}: largest jump of q̈ at a switch convex {_fmt(c['max_acceleration_jump'])}, dynamical "
-                           f"{_fmt(d['max_acceleration_jump'])}; peak dv/dt convex "
-                           f"{_fmt(c['peak_linear_acceleration'])}, dynamical {_fmt(d['peak_linear_acceleration'])} "
-                           f"m/s², peak dω/dt convex {_fmt(c['peak_angular_acceleration'])}, dynamical "
-                           f"{_fmt(d['peak_angular_acceleration'])} rad/s²" for s, c, d in pairs),
-                 "holds (it occurs where controllers switch)"
-                 if any((d["max_acceleration_jump"] or 0.0) > 0.1 for _, _, d in pairs) else "does not hold"))
-    return rows
-
-
-def _head_on_claim(head_on, c2=None, d2=None) -> tuple[str, str, str]:
-    """Section 4.2 (i) and Remark 4 against the head-on family (and test 2, when given): convex combination,
-    where opposite controllers act together, is held near an obstacle; dynamical sequencing much less."""
-    n = _per_strategy(head_on, lambda r: True)["convex"]
-    arrived = _per_strategy(head_on, lambda r: r["status"] == "arrived")
-    turned = _per_strategy(head_on, lambda r: r["heading_range_deg"] > 360)
-    reversed_ = _per_strategy(head_on, lambda r: r["manoeuvres"] > 0)
-    path = {st: _span([r["path_length_m"] for r in head_on if r["strategy"] == st], "m") for st in STRATEGIES}
-    numbers = (f"head-on family ({n} obstacles across the way): arrived convex {arrived['convex']}/{n}, dynamical "
-               f"{arrived['dynamical']}/{n}; base turned through more than 360° convex {turned['convex']}/{n}, "
-               f"dynamical {turned['dynamical']}/{n}; v reversed convex {reversed_['convex']}/{n}, dynamical "
-               f"{reversed_['dynamical']}/{n}; path convex {path['convex']}, dynamical {path['dynamical']}")
-    if c2 and d2:
-        numbers += f"; test 2: reversals convex {c2['manoeuvres']}, dynamical {d2['manoeuvres']}"
-    holds = arrived["dynamical"] == n and (arrived["convex"] < arrived["dynamical"]
-                                          or turned["convex"] > turned["dynamical"])
-    return ("convex combination is prone to local minima where opposite controllers act together; dynamical "
-            "sequencing much less (section 4.2 (i), Remark 4)", numbers, "holds" if holds else "does not hold")
-
-
-def _head_on_pairs(head_on) -> dict:
-    """{(radius, y): (convex row, dynamical row)} of a head-on family, in run order."""
-    by = {(r["radius_m"], r["y_m"], r["strategy"]): r for r in head_on}
-    return {g: (by[(*g, "convex")], by[(*g, "dynamical")]) for g in dict.fromkeys(
-        (r["radius_m"], r["y_m"]) for r in head_on) if (*g, "convex") in by and (*g, "dynamical") in by}
-
-
-def _span(values, unit: str, digits: int = 1) -> str:
-    """``min-max unit`` of the numbers among ``values`` (``–`` when there are none)."""
-    got = [v for v in values if v is not None]
-    return f"{min(got):.{digits}f}-{max(got):.{digits}f} {unit}" if got else "–"
-
-
-def _head_on_stiff_claim(head_on_stiff) -> tuple[str, str, str]:
-    """The ξ0 claims and section 4.2 (i) against the head-on family run with :data:`STIFF_GAINS`: the setting
-    of the paper's test 2 (a collision risk straight ahead), where it says dynamical sequencing follows ξ0."""
-    pairs = _head_on_pairs(head_on_stiff)
-    f = xi0_comparison(pairs)
-    n = len(pairs)
-    arrived = _per_strategy(head_on_stiff, lambda r: r["status"] == "arrived")
-    reversed_ = _per_strategy(head_on_stiff, lambda r: r["manoeuvres"] > 0)
-    rows = {st: [pair[i] for pair in f["avoided"].values()] for i, st in enumerate(STRATEGIES)}
-    back = {st: [r["back_on_xi0_s"] for r in rows[st]] for st in STRATEGIES}
-    numbers = (f"head-on family ({n} obstacles across the way): arrived convex {arrived['convex']}/{n}, dynamical "
-               f"{arrived['dynamical']}/{n}; of the {len(f['avoided'])} where both avoid, dynamical back on ξ0 "
-               f"sooner after the deepest point in {sum(f['back_sooner'].values())} and on ξ0 longer in "
-               f"{sum(f['follows'].values())}; back on ξ0 convex {_span(back['convex'], 's')} "
-               f"(never: {sum(b is None for b in back['convex'])}), dynamical {_span(back['dynamical'], 's')} "
-               f"(never: {sum(b is None for b in back['dynamical'])}); on ξ0 convex "
-               f"{_span([r['time_on_xi0_s'] for r in rows['convex']], 's')}, dynamical "
-               f"{_span([r['time_on_xi0_s'] for r in rows['dynamical']], 's')}; peak abs(δ) convex "
-               f"{_span([r['peak_delta_ca_m'] for r in rows['convex']], 'm', 3)}, dynamical "
-               f"{_span([r['peak_delta_ca_m'] for r in rows['dynamical']], 'm', 3)}; v reversed convex "
-               f"{reversed_['convex']}/{n}, dynamical {reversed_['dynamical']}/{n}")
-    holds = f["xi0_holds"] and arrived["dynamical"] == n and arrived["convex"] <= arrived["dynamical"]
-    verdict = ("holds" + ("; but convex combination does not reverse v" if holds and reversed_["convex"] == 0 else "")
-               if holds else "does not hold")
-    return (f"with stiffer collision avoidance ({STIFF_SETTING}), past a low obstacle across the way (a "
-            "collision risk straight ahead, as at test 2's first obstacle): dynamical sequencing is brought back to "
-            "ξ0 more rapidly and follows it, and gets past where convex combination may not", numbers, verdict)
-
-
 def discussion(results: dict, scenarios, approach=None, gains=None, stiff=None, head_on_stiff=None) -> list[str]:
     """Paragraphs that explain each disagreement, with the numbers of this study."""
-    get = _lookup(results)
+    get = lookup(results)
     out = ["- **Leaving an obstacle with convex combination relies on one deviation from eq (19).** After "
            "`LEAVE` the decrease of μ_coll is also bounded by a 2 s ramp in time (`leave_ramp_s`, "
            "docs/theory.md): with eq (19) alone μ_coll stays at 1 on ξ0 and the robot circles the obstacle "
@@ -368,7 +97,7 @@ def discussion(results: dict, scenarios, approach=None, gains=None, stiff=None, 
               "the jump on whenever their weight is not 0. The dynamical automaton recomputes κ at the same events "
               "and stays continuous (largest jump "
             + f"{max(get(s, 'dynamical')['max_control_jump'] for s in scenarios if get(s, 'dynamical')):.1e}).")
-    pairs = _strategy_pairs(get, scenarios)
+    pairs = strategy_pairs(get, scenarios)
     worse = [(s, c, d) for s, c, d in pairs if c["rms_delta_ca_only_m"] is not None
              and d["rms_delta_ca_only_m"] is not None and d["rms_delta_ca_only_m"] >= c["rms_delta_ca_only_m"]]
     if worse:
@@ -402,7 +131,7 @@ def discussion(results: dict, scenarios, approach=None, gains=None, stiff=None, 
         reached = any(w["to"] == "ca" for w in d2["switches"])
         out.append(
             f"- **Test 2 manoeuvres: the claim holds, on a geometry chosen for it.** Convex combination reverses v "
-            f"{c2['manoeuvres']} times (lowest v {_fixed(c2['min_linear_velocity'])} m/s) near O1 while μ_coll stays "
+            f"{c2['manoeuvres']} times (lowest v {fixed(c2['min_linear_velocity'])} m/s) near O1 while μ_coll stays "
             f"below 1, and arrives at {c2['t_final_s']:.1f} s; dynamical sequencing does not reverse and arrives at "
             f"{d2['t_final_s']:.1f} s. test2.yaml was found by a search over a tall obstacle grazed inside ξ0 "
             f"(docs/theory.md gives the commands, how rare the manoeuvre is in that family and how robust it is "
@@ -420,7 +149,7 @@ def discussion(results: dict, scenarios, approach=None, gains=None, stiff=None, 
         out.append(
             "- **Acceleration at switches.** Dynamical sequencing is continuous only at first order: at a switch "
             "κ e^{-τ(t-t_s)} starts with the slope -τκ while the previous law stops, so q̈ jumps (largest jump "
-            + "; ".join(f"{s}: {_fmt(d['max_acceleration_jump'])} dynamical against {_fmt(c['max_acceleration_jump'])} "
+            + "; ".join(f"{s}: {fmt(d['max_acceleration_jump'])} dynamical against {fmt(c['max_acceleration_jump'])} "
                         f"convex" for s, c, d in pairs)
             + "), as Table 2 warns, and its peaks of dv/dt are larger where convex combination has no jump ("
             + "; ".join(f"{s}: {d['peak_linear_acceleration']:.2f} vs {c['peak_linear_acceleration']:.2f} m/s²"
@@ -431,8 +160,8 @@ def discussion(results: dict, scenarios, approach=None, gains=None, stiff=None, 
 
 
 def _stiff_paragraph(stiff, get=None, head_on_stiff=None) -> str:
-    f = _stiff_findings(stiff)
-    pairs = _stiff_pairs(stiff)
+    f = stiff_findings(stiff)
+    pairs = stiff_pairs(stiff)
     text = (f"- **One gain set for each claim.** With stiffer collision avoidance ({STIFF_SETTING}; the same for "
             f"both strategies and every test; section \"The tests with stiffer collision avoidance\" below) "
             + (f"every run succeeds ({len(stiff)} of {len(stiff)}, continuous and under the 100 ms hold)"
@@ -440,7 +169,7 @@ def _stiff_paragraph(stiff, get=None, head_on_stiff=None) -> str:
             + " and dynamical sequencing "
             + ("is" if f["xi0_holds"] else "is not everywhere")
             + " brought back to ξ0 more rapidly and follows it longer ("
-            + "; ".join(f"{s}: back after {_fmt(d['back_on_xi0_s'])} s against {_fmt(c['back_on_xi0_s'])} s, on ξ0 "
+            + "; ".join(f"{s}: back after {fmt(d['back_on_xi0_s'])} s against {fmt(c['back_on_xi0_s'])} s, on ξ0 "
                         f"{d['time_on_xi0_s']:.1f} s against {c['time_on_xi0_s']:.1f} s"
                         for s, (c, d) in f["avoided"].items())
             + "), the paper's account of its test 1.")
@@ -473,7 +202,7 @@ def _stiff_paragraph(stiff, get=None, head_on_stiff=None) -> str:
         else:
             text += f" Test 2's manoeuvre stays (reversals: convex {c2['manoeuvres']}, dynamical {d2['manoeuvres']})."
     if head_on_stiff:
-        pairs = _head_on_pairs(head_on_stiff)
+        pairs = head_on_pairs(head_on_stiff)
         h = xi0_comparison(pairs)
         stuck = [f"radius {g[0]:g} m, y {g[1]:g} m: {c['status']} at {c['t_final_s']:.0f} s, the base turned through "
                  f"{c['heading_range_deg']:.0f}°" for g, (c, _) in pairs.items() if c["status"] != "arrived"]
@@ -482,8 +211,8 @@ def _stiff_paragraph(stiff, get=None, head_on_stiff=None) -> str:
                  f"collision risk straight ahead, the setting in which the paper's test 2 has dynamical sequencing "
                  f"follow the envelope) dynamical sequencing is back on ξ0 sooner at {sum(h['back_sooner'].values())}"
                  f" and on ξ0 longer at {sum(h['follows'].values())} of the {len(h['avoided'])} obstacles both avoid "
-                 f"(on ξ0 {_span([d['time_on_xi0_s'] for _, d in h['avoided'].values()], 's')} against "
-                 f"{_span([c['time_on_xi0_s'] for c, _ in h['avoided'].values()], 's')})"
+                 f"(on ξ0 {span([d['time_on_xi0_s'] for _, d in h['avoided'].values()], 's')} against "
+                 f"{span([c['time_on_xi0_s'] for c, _ in h['avoided'].values()], 's')})"
                  + (f", and convex combination does not get past {len(stuck)} ({'; '.join(stuck)})" if stuck else "")
                  + ("; no run reverses v, so test 2's back-and-forth is not there either." if not reversing
                     else f"; {reversing} runs reverse v."))
@@ -511,8 +240,8 @@ def stiff_section(stiff, figures: str | None = None) -> list[str]:
     for r in stiff:
         lines.append(f"| {r['scenario']} | {r['strategy']} | {'sampled 0.1 s' if r['sampled_s'] else 'continuous'} | "
                      f"{r['status']} | {r['t_final_s']:.1f} | {r['min_clearance_m']:.3f} | {r['manoeuvres']} | "
-                     f"{_fmt(r['peak_delta_ca_m'])} | {_fmt(r['back_on_xi0_s'])} | {r['time_on_xi0_s']:.2f} | "
-                     f"{_fmt(r['rms_delta_ca_only_m'])} | {_fmt(r['max_control_jump'])} | {r['switch_count']} |")
+                     f"{fmt(r['peak_delta_ca_m'])} | {fmt(r['back_on_xi0_s'])} | {r['time_on_xi0_s']:.2f} | "
+                     f"{fmt(r['rms_delta_ca_only_m'])} | {fmt(r['max_control_jump'])} | {r['switch_count']} |")
     lines.append("")
     if figures:
         for name in dict.fromkeys(r["scenario"] for r in stiff):
@@ -521,7 +250,7 @@ def stiff_section(stiff, figures: str | None = None) -> list[str]:
 
 
 def _approach_paragraph(approach) -> str:
-    summary = _approach_summary(approach)
+    summary = approach_summary(approach)
     c, d = summary["convex"], summary["dynamical"]
     return (f" The approach family (one low obstacle, the straight way moved from contact to "
             f"{max(APPROACH_CLEARANCES):g} m off its surface; table and figure below) shows the same at every "
@@ -533,7 +262,7 @@ def _approach_paragraph(approach) -> str:
 
 
 def _gain_paragraph(gains) -> str:
-    sooner = _sooner(gains)
+    sooner = sooner_settings(gains)
     if not sooner:
         return (" Stiffer path following (the gain study below) does not change this: dynamical sequencing is "
                 "never back on ξ0 sooner than convex combination.")
@@ -557,9 +286,9 @@ def gain_section(gains) -> list[str]:
              f"same rows.", "",
              "| scenario | λ_ca | k | peak abs(δ) convex / dynamical [m] | back on ξ0 convex / dynamical [s] | "
              "time on ξ0 convex / dynamical [s] | min clearance convex / dynamical [m] |", "|---|---|---|---|---|---|---|"]
-    for s, lam, k, c, d in _gain_pairs(gains):
-        lines.append(f"| {s} | {lam:g} | {k:g} | {_fmt(c['peak_delta_ca_m'])} / {_fmt(d['peak_delta_ca_m'])} | "
-                     f"{_fmt(c['back_on_xi0_s'])} / {_fmt(d['back_on_xi0_s'])} | {c['time_on_xi0_s']:.2f} / "
+    for s, lam, k, c, d in gain_pairs(gains):
+        lines.append(f"| {s} | {lam:g} | {k:g} | {fmt(c['peak_delta_ca_m'])} / {fmt(d['peak_delta_ca_m'])} | "
+                     f"{fmt(c['back_on_xi0_s'])} / {fmt(d['back_on_xi0_s'])} | {c['time_on_xi0_s']:.2f} / "
                      f"{d['time_on_xi0_s']:.2f} | {c['min_clearance_m']:.3f} / {d['min_clearance_m']:.3f} |")
     return lines + [""]
 
@@ -579,12 +308,12 @@ def head_on_section(head_on, params: dict | None = None, figure: str | None = No
              f"*on ξ0*: as in the approach table (– : never back).", "",
              "| radius [m] | y [m] | status convex / dynamical | t [s] | min clearance [m] | turned [°] | "
              "path [m] | manoeuvres | back on ξ0 [s] | on ξ0 [s] |", "|---|---|---|---|---|---|---|---|---|---|"]
-    for (radius, y), (c, d) in _head_on_pairs(head_on).items():
+    for (radius, y), (c, d) in head_on_pairs(head_on).items():
         lines.append(f"| {radius:g} | {y:g} | {c['status']} / {d['status']} | {c['t_final_s']:.1f} / "
                      f"{d['t_final_s']:.1f} | {c['min_clearance_m']:.3f} / {d['min_clearance_m']:.3f} | "
                      f"{c['heading_range_deg']:.0f} / {d['heading_range_deg']:.0f} | {c['path_length_m']:.1f} / "
                      f"{d['path_length_m']:.1f} | {c['manoeuvres']} / {d['manoeuvres']} | "
-                     f"{_fmt(c['back_on_xi0_s'])} / {_fmt(d['back_on_xi0_s'])} | "
+                     f"{fmt(c['back_on_xi0_s'])} / {fmt(d['back_on_xi0_s'])} | "
                      f"{c['time_on_xi0_s']:.2f} / {d['time_on_xi0_s']:.2f} |")
     if figure:
         radius, y = HEAD_ON_SHOWN
@@ -604,11 +333,39 @@ def approach_section(approach, figures: str) -> list[str]:
              "| clearance [m] | strategy | avoided | q̇_ca alone | min clearance [m] | peak abs(δ) [m] | "
              "RMS δ [m] | back on ξ0 [s] | time on ξ0 [s] |", "|---|---|---|---|---|---|---|---|---|"]
     for r in approach:
-        lines.append(f"| {r['clearance_m']:.2f} | {r['strategy']} | {_fmt(r['avoided'])} | "
-                     f"{_fmt(r['reached_xi_minus'])} | {r['min_clearance_m']:.3f} | {_fmt(r['peak_delta_ca_m'])} | "
-                     f"{_fmt(r['rms_delta_ca_m'])} | {_fmt(r['back_on_xi0_s'])} | {r['time_on_xi0_s']:.2f} |")
+        lines.append(f"| {r['clearance_m']:.2f} | {r['strategy']} | {fmt(r['avoided'])} | "
+                     f"{fmt(r['reached_xi_minus'])} | {r['min_clearance_m']:.3f} | {fmt(r['peak_delta_ca_m'])} | "
+                     f"{fmt(r['rms_delta_ca_m'])} | {fmt(r['back_on_xi0_s'])} | {r['time_on_xi0_s']:.2f} |")
     lines += ["", f"![ξ0 tracking against the approach]({figures}/approach.png)", ""]
     return lines
+
+
+#: the lines of the README between which `vnav reproduce --docs` writes the table of claims
+README_CLAIMS = ("<!-- claims: written by `vnav reproduce --docs docs` from the study's runs -->", "<!-- /claims -->")
+
+
+def claims_table(rows, results_link: str = "docs/results.md") -> list[str]:
+    """The README's table of claims: one line each, the paper's statement, ours, the verdict."""
+    lines = [f"| claim ([all numbers]({results_link})) | paper | ours | verdict |", "|---|---|---|---|"]
+    for c in rows:
+        gains = "" if c.gains in (MODELS_GAINS, "–") else f" ({c.gains})"
+        lines.append(f"| {c.headline}{gains} | {c.source} | {c.ours} | {c.verdict} |")
+    return lines
+
+
+def update_readme(readme: Path, rows) -> bool:
+    """Write the table of claims into ``readme`` between :data:`README_CLAIMS`; False when the markers are not
+    both there (then nothing is written)."""
+    if not readme.exists():
+        return False
+    text = readme.read_text(encoding="utf-8")
+    begin, end = README_CLAIMS
+    if begin not in text or end not in text or text.index(begin) > text.index(end):
+        return False
+    head, rest = text.split(begin, 1)
+    _, tail = rest.split(end, 1)
+    write_text(readme, head + begin + "\n" + "\n".join(claims_table(rows)) + "\n" + end + tail)
+    return True
 
 
 def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenarios, wall: float, approach=None,
@@ -620,9 +377,11 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
              f"Machine: {platform.machine()}, Python {platform.python_version()}; the study took {wall:.0f} s "
              "of wall time.", "",
              "## Claims of section 4 and Table 2, checked", "",
-             "| claim | our numbers | verdict |", "|---|---|---|"]
-    for claim, numbers, verdict in claims(results, scenarios, approach, gains, stiff, head_on, head_on_stiff):
-        lines.append(f"| {claim} | {numbers} | {verdict} |")
+             "Each row is computed from the runs below (`vnav.claims`; `claims.json` beside this report holds the "
+             "same rows as data).", "",
+             "| claim | paper | gains | our numbers | verdict |", "|---|---|---|---|---|"]
+    for c in claims(results, scenarios, approach, gains, stiff, head_on, head_on_stiff):
+        lines.append(f"| {c.claim} | {c.source} | {c.gains} | {c.numbers} | {c.verdict} |")
     lines += (["", "## Where our numbers disagree, and why", ""]
               + discussion(results, scenarios, approach, gains, stiff, head_on_stiff))
     lines += ["", "## What the metrics mean", ""] + METRICS_HELP
@@ -635,11 +394,11 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
         m = results[tag]
         control = "sampled 0.1 s" if m["sampled_s"] else "continuous"
         if m.get("sensing") == "sonar":
-            control += f", sonar (noise {_fmt(m['sonar_noise_m'])} m, hysteresis {_fmt(m['sonar_margin_m'])} m)"
-        lines.append(f"| {m['scenario']} | {m['strategy']} | {control} | {m['status']} | {_fmt(m['success'])} | "
+            control += f", sonar (noise {fmt(m['sonar_noise_m'])} m, hysteresis {fmt(m['sonar_margin_m'])} m)"
+        lines.append(f"| {m['scenario']} | {m['strategy']} | {control} | {m['status']} | {fmt(m['success'])} | "
                      f"{m['t_final_s']:.1f} | {m['min_clearance_m']:.3f} | {m['final_feature_error_px']:.2f} | "
-                     f"{_fmt(m['max_control_jump'])} | {_fmt(m['rms_delta_ca_m'])} | {_fmt(m['rms_delta_ca_only_m'])} | "
-                     f"{_fmt(m['peak_delta_ca_m'])} | {m['manoeuvres']} | {_fixed(m['min_linear_velocity'])} | "
+                     f"{fmt(m['max_control_jump'])} | {fmt(m['rms_delta_ca_m'])} | {fmt(m['rms_delta_ca_only_m'])} | "
+                     f"{fmt(m['peak_delta_ca_m'])} | {m['manoeuvres']} | {fixed(m['min_linear_velocity'])} | "
                      f"{m['max_speed']:.2f} | {m['max_abs_pan_deg']:.0f} | {m['path_length_m']:.2f} |")
     if approach:
         lines += [""] + approach_section(approach, figures)
@@ -670,7 +429,7 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
                 continue
             lines += [f"### {name}, {st}", "", "| t [s] | transition | from | to | jump of q̇ |", "|---|---|---|---|---|"]
             for s in m["switches"]:
-                lines.append(f"| {s['t']:.6f} | {s['name']} | {s['from']} | {s['to']} | {_fmt(s.get('jump'))} |")
+                lines.append(f"| {s['t']:.6f} | {s['name']} | {s['from']} | {s['to']} | {fmt(s.get('jump'))} |")
             lines.append("")
     lines += ["## Mode graphs", ""]
     for st, text in graphs.items():

@@ -536,10 +536,15 @@ def reproduce(out: Path, docs: Path | None = None, jobs: int | None = None, scen
         write_text(out / "head_on_stiff.json", json_text(head_on_stiff))
     _head_on_figure(figures_dir / "head_on_compare.png", head_on_samples)
     _head_on_figure(figures_dir / "head_on_stiff_compare.png", head_on_stiff_samples, STIFF_GAINS)
-    from .report import write_results
+    from .claims import claims
+    from .report import update_readme, write_results
     # results.md beside its figures: in OUT (the figures are there), or in DOCS (docs/figures/)
     write_results(results, docs or out, "figures" if docs else ".", graphs, scenarios, time.perf_counter() - start,
                   approach, gains, stiff, head_on, head_on_stiff)
+    checked = claims(results, scenarios, approach, gains, stiff, head_on, head_on_stiff)
+    write_text(out / "claims.json", json_text([c.as_dict() for c in checked]))
+    if docs and update_readme(Path(docs).resolve().parent / "README.md", checked):   # the README beside docs/
+        print(f"the table of claims in {Path(docs).resolve().parent / 'README.md'}")
     for tag in sorted(results):
         m = results[tag]
         print(f"{tag:32s} {m['status']:22s} success={m['success']!s:5s} t={m['t_final_s']:6.1f}s "
