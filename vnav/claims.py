@@ -309,7 +309,8 @@ def head_on_claim(head_on, c2=None, d2=None) -> Claim:
                                          or turned["convex"] > turned["dynamical"])
     return Claim("local_minima", "convex prone to local minima, dynamical less", "convex combination is prone to local minima where opposite controllers act "
                  "together; dynamical sequencing much less", "section 4.2 (i), Remark 4", MODELS_GAINS,
-                 f"head-on family: arrived convex {arrived['convex']}/{n}, dynamical {arrived['dynamical']}/{n}",
+                 f"head-on: arrived {arrived['convex']}/{n} and {arrived['dynamical']}/{n}, turned past 360° "
+                 f"{turned['convex']}/{n} and {turned['dynamical']}/{n} (convex, dynamical)",
                  numbers, "holds" if held else "does not hold")
 
 
