@@ -161,21 +161,27 @@ class _Run(Crossings, Evaluation):
             if not isinstance(values, Mapping):
                 raise UserFunctionError(f"transition {tr.name!r} reset",
                                         TypeError("a reset function must return a dict of new values"))
-        x_plus, d_plus = x_minus.copy(), dict(self.d)
-        for name, value in values.items():
+        for name in values:
             if name not in self.model.states and name not in self.model.discrete:
                 raise UserFunctionError(f"transition {tr.name!r} reset",
                                         KeyError(f"{name!r} is neither a state nor a discrete variable"))
+        return self._assigned(values, x_minus, dict(self.d), f"transition {tr.name!r} reset")
+
+    def _assigned(self, values: Mapping, x, d: dict, where: str):
+        """``(x, d)`` with ``values`` assigned (each given its variable's type, ``cast_like``), as new objects;
+        an error names ``where`` and the variable, or the state that is not finite."""
+        x, d = x.copy(), dict(d)
+        for name, value in values.items():
             try:
                 if name in self.model.states:
-                    x_plus[self.model.state_index(name)] = float(value)
+                    x[self.model.state_index(name)] = float(value)
                 else:
-                    d_plus[name] = cast_like(self.model.discrete[name], value, name)
+                    d[name] = cast_like(self.model.discrete[name], value, name)
             except (TypeError, ValueError, OverflowError) as exc:
-                raise UserFunctionError(f"transition {tr.name!r} reset of {name!r}", exc) from exc
-        if not np.all(np.isfinite(x_plus)):
-            raise UserFunctionError(f"transition {tr.name!r} reset", FloatingPointError("non-finite state"))
-        return x_plus, d_plus
+                raise UserFunctionError(f"{where} of {name!r}", exc) from exc
+        if not np.all(np.isfinite(x)):
+            raise UserFunctionError(where, FloatingPointError("non-finite state"))
+        return x, d
 
     def control_at(self, ns, where: str) -> np.ndarray:
         """The control (the output the model's tasks define) at ``ns``: q̇(t_s-) of a switch."""
@@ -188,18 +194,7 @@ class _Run(Crossings, Evaluation):
         ns = self.ns(t, x_plus, mode=mode, d=d_plus)
         where = f"mode {mode!r} task"
         values = _call(lambda n: tasks.entry_values(self.model.modes[mode].task, q_minus, n, t), ns, where)
-        x_plus, d_plus = x_plus.copy(), dict(d_plus)
-        for name, value in values.items():
-            try:
-                if name in self.model.states:
-                    x_plus[self.model.state_index(name)] = float(value)
-                else:
-                    d_plus[name] = cast_like(self.model.discrete[name], value, name)
-            except (TypeError, ValueError, OverflowError) as exc:
-                raise UserFunctionError(where, exc) from exc
-        if not np.all(np.isfinite(x_plus)):
-            raise UserFunctionError(where, FloatingPointError("non-finite state after the switch"))
-        return x_plus, d_plus
+        return self._assigned(values, x_plus, d_plus, where)
 
     def _side(self, tr: Transition, g: float) -> int:
         """+1 strictly inside ``tr``'s firing region, -1 strictly outside, 0 within ``guard_tol``."""
