@@ -379,9 +379,11 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
              "## Claims of section 4 and Table 2, checked", "",
              "Each row is computed from the runs below (`vnav.claims`; `claims.json` beside this report holds the "
              "same rows as data).", "",
-             "| claim | paper | gains | our numbers | verdict |", "|---|---|---|---|---|"]
-    for c in claims(results, scenarios, approach, gains, stiff, head_on, head_on_stiff):
-        lines.append(f"| {c.claim} | {c.source} | {c.gains} | {c.numbers} | {c.verdict} |")
+             "| | claim | paper | gains | ours | verdict |", "|---|---|---|---|---|---|"]
+    checked = claims(results, scenarios, approach, gains, stiff, head_on, head_on_stiff)
+    for k, c in enumerate(checked, 1):
+        lines.append(f"| {k} | {c.claim} | {c.source} | {c.gains} | {c.ours} | {c.verdict} |")
+    lines += ["", "The numbers behind each row:", ""] + [f"{k}. {c.numbers}" for k, c in enumerate(checked, 1)]
     lines += (["", "## Where our numbers disagree, and why", ""]
               + discussion(results, scenarios, approach, gains, stiff, head_on_stiff))
     lines += ["", "## What the metrics mean", ""] + METRICS_HELP
