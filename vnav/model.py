@@ -24,7 +24,7 @@ import numpy as np
 
 from hybrid.compiled import Point, Points, takes_points
 
-from .batch import Batch, metres
+from .batch import NO_OBSTACLE_M, Batch, metres
 from .system import Context, Snapshot
 
 #: the parameters the functions of this module read, through the run's Context (vnav.system) or by name: with
@@ -192,14 +192,15 @@ def occluder(ns):
 
 
 def _metres(value) -> float:
-    return float(value) if math.isfinite(value) else 1e3
+    """A distance (m) with inf (nothing sensed) as :data:`vnav.batch.NO_OBSTACLE_M`, which a guard can compare."""
+    return float(value) if math.isfinite(value) else NO_OBSTACLE_M
 
 
 @array_form(lambda b, p: metres(b.proximity.d_coll))
 @takes_points
 def d_coll(ns):
     """Distance from the body to the surface of the obstacle collision avoidance acts on (m):
-    the tracked one during an avoidance, else the nearest; 1e3 when none is sensed."""
+    the tracked one during an avoidance, else the nearest; NO_OBSTACLE_M (1 km) when none is sensed."""
     return _metres(_snap(ns).proximity.d_coll)
 
 

@@ -17,6 +17,9 @@ signals:
   e_oa: "vnav.model:e_oa"               # eq (5)
   e_ca: "vnav.model:e_ca"               # eq (11)
   J_vs: "vnav.model:J_vs"
+  # 0.5 or more once the nearest obstacle is another than the one avoided last (indices differ by 1 or more),
+  # -0.5 while it is that one: the event is the nearest obstacle changing
+  other_nearest: "abs(nearest_obstacle - coll_obstacle) - 0.5"
 modes:
   start:              # the robot at rest before the mission
     outputs: {qdot: "array([0.0, 0.0, 0.0])"}
@@ -77,7 +80,7 @@ transitions:   # "retask": the task changes within the mode (a new danger, obsta
   - {name: "end_coll_clear_{from}", from: [vs, oa], to: "{from}", guard: "d_coll - d_plus", direction: rising,
      when: "END_COLL", reset: {END_COLL: "False"}}
   - {name: "end_coll_other_{from}", from: [vs, oa], to: "{from}", direction: rising, when: "END_COLL",
-     guard: "abs(nearest_obstacle - coll_obstacle) - 0.5", reset: {END_COLL: "False"}}   # END_COLL was about
+     guard: other_nearest, reset: {END_COLL: "False"}}   # END_COLL was about the obstacle avoided last
   - {name: "sample_{from}", from: [vs, oa, ca], to: "{from}", every: T_sample, offset: 0.0, reset: {u: qdot}}
   - {name: "collide_{from}", tags: [switch], from: [vs, oa, ca], to: collided, guard: clearance,
      direction: falling, priority: 12}
