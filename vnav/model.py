@@ -337,16 +337,6 @@ def c_l_now(ns):
 
 
 @takes_points
-def e_ca_entry(ns):
-    """``e_ca`` as it will be right after entering collision avoidance of the nearest obstacle
-    (new ε and ``c_l``): at an entry and at a change of the tracked obstacle."""
-    snap = _snap(ns)
-    nearest = snap.nearest_proximity.index
-    return snap.but(l_offset=_l_offset_entry(snap.ctx), side=side_now(ns),
-                    coll_tracked=nearest if nearest >= 0 else None).e_ca
-
-
-@takes_points
 def sonar_best(ns):
     """The sensor with the smallest reading (-1 with exact geometry)."""
     snap = _snap(ns)
@@ -380,13 +370,6 @@ def sonar_switch(ns):
 
 
 @takes_points
-def e_ca_sonar(ns):
-    """``e_ca`` once the sensor with the smallest reading is tracked (for κ at ``sonar_switch``)."""
-    snap = _snap(ns)
-    return snap.but(sonar_n=snap.nearest_proximity.sensor).e_ca
-
-
-@takes_points
 def sonar_tick(ns) -> int:
     """Number of the ring's firing at this tick (``t / sonar_period``).  Counting from time, not
     from events, makes a second firing at the same instant (a mode entered on a tick) a no-op."""
@@ -403,19 +386,3 @@ def sonar_fired(ns):
     if _nearer_by(after.proximity, after.nearest_proximity, after.ctx.sonar_margin) > 0:
         return after.nearest_proximity.sensor
     return after.sonar_n
-
-
-def _retargeted(ns) -> Snapshot:
-    snap = _snap(ns)
-    return snap.but(tracked=snap.nearest_to_track.source)
-
-
-@takes_points
-def e_oa_retarget(ns):
-    """``e_oa`` once the nearest danger is tracked instead (for κ at a re-selection)."""
-    return _retargeted(ns).e_oa
-
-
-@takes_points
-def e_ca_retarget(ns):
-    return _retargeted(ns).e_ca
