@@ -289,6 +289,170 @@ def _add_task_laws(r, body, mode: str, task, control, outputs: dict, flow) -> No
         flow[state] = fn
 
 
+def _read_modes(r, raw_modes, control, states) -> list:
+    """The modes of ``raw_modes`` (name: body), each checked; errors located through the reader ``r``."""
+    modes = []
+    for name, body in raw_modes.items():
+        where = raw_modes.where_key(name)
+        if body is None:
+            body = LocatedDict(location=where)
+        if not isinstance(body, dict):
+            r.error(raw_modes.where(name), f"mode '{name}' must be a mapping with 'flow'")
+            continue
+        r.unknown_keys(body, MODE_KEYS, f"mode '{name}'")
+        r.description(body, f"mode '{name}'")
+        flow: Any = {}
+        raw_flow = body.get("flow", {})
+        if isinstance(raw_flow, str) and is_reference(raw_flow):
+            flow = r.function(body, "flow", f"mode '{name}' flow")
+        elif isinstance(raw_flow, dict):
+            for state in raw_flow:
+                fn = r.function(raw_flow, state, f"mode '{name}' flow of '{state}'")
+                if fn is not None:
+                    flow[state] = fn
+        else:
+            r.error(r.where(body, "flow"), f"mode '{name}': 'flow' must map each state to an expression, "
+                                           f"or be a 'module:function' reference")
+        invariant = r.function(body, "invariant", f"mode '{name}' invariant") if "invariant" in body else None
+        if getattr(invariant, "truth", False):
+            r.error(r.where(body, "invariant"), f"mode '{name}': invariant {invariant.source!r} is a condition "
+                                                f"(true or false, 1 or 0: both hold); an invariant is a quantity "
+                                                f"that must stay >= 0, e.g. '2 - x' for x <= 2")
+        outputs = {}
+        raw_outputs = r.mapping(body, "outputs", "output name: expression") or {}
+        for out in raw_outputs:
+            r.identifier(raw_outputs, out)
+            fn = r.function(raw_outputs, out, f"mode '{name}' output '{out}'")
+            if fn is not None:
+                outputs[out] = fn
+        terminal = body.get("terminal", False)
+        if not isinstance(terminal, bool):
+            r.error(r.where(body, "terminal"), f"mode '{name}': 'terminal' must be true or false")
+            terminal = False
+        task = tasks.read_task(r, body, str(name), control, states) if "task" in body else None
+        if task is not None:
+            _add_task_laws(r, body, str(name), task, control, outputs, flow)
+        modes.append(Mode(str(name), flow, invariant, outputs, terminal, location=where,
+                          tags=r.tags(body, f"mode '{name}'"), task=task))
+    return modes
+
+
+def _read_transitions(r, data, modes) -> list:
+    """The transitions of the model's ``transitions`` list, each checked; one per source mode of an entry."""
+    transitions = []
+    raw_transitions = data.get("transitions")
+    if raw_transitions is None:   # absent, or 'transitions:' with nothing after it
+        raw_transitions = []
+    if not isinstance(raw_transitions, list):
+        r.error(r.where(data, "transitions"), f"field 'transitions' must be a list of mappings, got "
+                                              f"{kind_of(raw_transitions)}")
+        raw_transitions = []
+    for index, body in enumerate(raw_transitions):
+        transitions += _read_entry(r, index, body, raw_transitions.where(index), modes)
+    return transitions
+
+
+
+
+def _read_entry(r, index: int, body, where, modes) -> list:
+    """The transitions of entry ``index`` of the list (one per source mode), checked."""
+    transitions = []
+    if not isinstance(body, dict):
+        r.error(where, "each transition must be a mapping with 'from', 'to' and a 'guard', 'when' or 'every'")
+        return []
+    r.unknown_keys(body, TRANSITION_KEYS, f"transition {index + 1}")
+    r.description(body, f"transition {index + 1}")
+    for key in ("from", "to"):
+        if key not in body:
+            r.error(where, f"transition {index + 1}: missing field '{key}' (a mode name)")
+    name = r.name(body, f"{{from}}->{body.get('to')}#{index + 1}", f"transition {index + 1}")
+    sources = r.sources(body, name, modes)
+    if len(sources) == 1:   # one transition: its messages name it as the trace will
+        name = name.replace("{from}", sources[0])
+    guard = r.function(body, "guard", f"transition '{name}' guard") if "guard" in body else None
+    if getattr(guard, "truth", False):
+        r.error(r.where(body, "guard"), f"transition '{name}': guard {guard.source!r} is a condition (true or "
+                                        f"false, 1 or 0: it jumps onto zero, never through it, so its "
+                                        f"instant is not located and a rising one never fires); a guard is "
+                                        f"a quantity whose zero crossing is the event, e.g. 'x - 1' with "
+                                        f"direction: rising for x reaching 1; a condition belongs in 'when'")
+    when = r.function(body, "when", f"transition '{name}' when") if "when" in body else None
+    direction = body.get("direction", "either")
+    if not isinstance(direction, str) or direction not in DIRECTIONS:
+        r.error(r.where(body, "direction"), f"transition '{name}': direction must be rising, falling or "
+                                            f"either, got {direction!r}")
+        direction = "either"
+    reset: Any = {}
+    raw_reset = body.get("reset", {})
+    if isinstance(raw_reset, str) and is_reference(raw_reset):
+        reset = r.function(body, "reset", f"transition '{name}' reset")
+    elif isinstance(raw_reset, dict):
+        for target in raw_reset:
+            fn = r.function(raw_reset, target, f"transition '{name}' reset of '{target}'")
+            if fn is not None:
+                reset[target] = fn
+    else:
+        r.error(r.where(body, "reset"), f"transition '{name}': 'reset' must map names to expressions or be "
+                                        f"a 'module:function' reference")
+    priority = body.get("priority", 0)
+    if isinstance(priority, bool) or not isinstance(priority, int):
+        r.error(r.where(body, "priority"), f"transition '{name}': priority must be an integer")
+        priority = 0
+    if isinstance(body.get("every"), str) and str(body["every"]).isidentifier():
+        period = str(body["every"])
+    else:
+        period = r.number(body, "every", f"transition '{name}': 'every' (seconds or a parameter name)")
+    offset = r.number(body, "offset", f"transition '{name}': 'offset'")
+    tags = r.tags(body, f"transition '{name}'")
+    retask = body.get("retask", False)
+    if not isinstance(retask, bool):
+        r.error(r.where(body, "retask"), f"transition '{name}': 'retask' must be true or false (true: the "
+                                         f"task of its target changes here, kappa is set again)")
+        retask = False
+    for mode_from in sources:   # one transition per source mode, named after it when there are several
+        target = str(body.get("to")).replace("{from}", mode_from)   # to: "{from}", a self-loop of each
+        transitions.append(Transition(name.replace("{from}", mode_from), mode_from, target, guard,
+                                      DIRECTIONS[direction], when, reset, priority, period, offset,
+                                      order=index, location=where, tags=tags, retask=retask,
+                                      field_locations={key: r.where(body, key) for key in
+                                                       ("from", "to", "every") if key in body}))
+
+    return transitions
+
+
+def _read_options(r, data) -> dict:
+    """The model's solver options, each checked where it is written."""
+    options = {}
+    raw_options = r.mapping(data, "options", "solver options") or {}
+    r.unknown_keys(raw_options, OPTION_KEYS, "options")
+    for key in raw_options:
+        if key == "method":
+            value = raw_options[key]
+        elif key in OPTION_KEYS:
+            value = r.number(raw_options, key, f"option '{key}'", infinite=True)
+            if value is None:
+                continue
+            if key == "guard_samples":
+                if value < 0 or math.isinf(value) or value != int(value):
+                    r.error(r.where(raw_options, key),
+                            f"option 'guard_samples' must be a whole number >= 0, got {value:g}")
+                    continue
+                value = int(value)
+            elif key == "guard_spacing" and not value > 0:
+                r.error(r.where(raw_options, key),
+                        f"option 'guard_spacing' must be a number of seconds > 0 (.inf: no bound), got {value:g}")
+                continue
+        else:
+            continue
+        problem = (None if key in ("guard_samples", "guard_spacing")
+                   else solver_option_problem(key, value, classes=False))
+        if problem:
+            r.error(r.where(raw_options, key), f"option '{key}' {problem}")
+            continue
+        options[key] = value
+    return options
+
+
 def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
     """Turn located YAML data into an :class:`Automaton` (see :func:`load_model`)."""
     r = _Reader(source, allow_modules)
@@ -333,151 +497,13 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
         if fn is not None:
             signals[key] = fn
 
-    options = {}
-    raw_options = r.mapping(data, "options", "solver options") or {}
-    r.unknown_keys(raw_options, OPTION_KEYS, "options")
-    for key in raw_options:
-        if key == "method":
-            value = raw_options[key]
-        elif key in OPTION_KEYS:
-            value = r.number(raw_options, key, f"option '{key}'", infinite=True)
-            if value is None:
-                continue
-            if key == "guard_samples":
-                if value < 0 or math.isinf(value) or value != int(value):
-                    r.error(r.where(raw_options, key),
-                            f"option 'guard_samples' must be a whole number >= 0, got {value:g}")
-                    continue
-                value = int(value)
-            elif key == "guard_spacing" and not value > 0:
-                r.error(r.where(raw_options, key),
-                        f"option 'guard_spacing' must be a number of seconds > 0 (.inf: no bound), got {value:g}")
-                continue
-        else:
-            continue
-        problem = (None if key in ("guard_samples", "guard_spacing")
-                   else solver_option_problem(key, value, classes=False))
-        if problem:
-            r.error(r.where(raw_options, key), f"option '{key}' {problem}")
-            continue
-        options[key] = value
+    options = _read_options(r, data)
 
-    modes = []
     raw_modes = r.mapping(data, "modes", "mode name: {flow: ...}", required=True) or {}
-    for name, body in raw_modes.items():
-        where = raw_modes.where_key(name)
-        if body is None:
-            body = LocatedDict(location=where)
-        if not isinstance(body, dict):
-            r.error(raw_modes.where(name), f"mode '{name}' must be a mapping with 'flow'")
-            continue
-        r.unknown_keys(body, MODE_KEYS, f"mode '{name}'")
-        r.description(body, f"mode '{name}'")
-        flow: Any = {}
-        raw_flow = body.get("flow", {})
-        if isinstance(raw_flow, str) and is_reference(raw_flow):
-            flow = r.function(body, "flow", f"mode '{name}' flow")
-        elif isinstance(raw_flow, dict):
-            for state in raw_flow:
-                fn = r.function(raw_flow, state, f"mode '{name}' flow of '{state}'")
-                if fn is not None:
-                    flow[state] = fn
-        else:
-            r.error(r.where(body, "flow"), f"mode '{name}': 'flow' must map each state to an expression, "
-                                           f"or be a 'module:function' reference")
-        invariant = r.function(body, "invariant", f"mode '{name}' invariant") if "invariant" in body else None
-        if getattr(invariant, "truth", False):
-            r.error(r.where(body, "invariant"), f"mode '{name}': invariant {invariant.source!r} is a condition "
-                                                f"(true or false, 1 or 0: both hold); an invariant is a quantity "
-                                                f"that must stay >= 0, e.g. '2 - x' for x <= 2")
-        outputs = {}
-        raw_outputs = r.mapping(body, "outputs", "output name: expression") or {}
-        for out in raw_outputs:
-            r.identifier(raw_outputs, out)
-            fn = r.function(raw_outputs, out, f"mode '{name}' output '{out}'")
-            if fn is not None:
-                outputs[out] = fn
-        terminal = body.get("terminal", False)
-        if not isinstance(terminal, bool):
-            r.error(r.where(body, "terminal"), f"mode '{name}': 'terminal' must be true or false")
-            terminal = False
-        task = tasks.read_task(r, body, str(name), control, states) if "task" in body else None
-        if task is not None:
-            _add_task_laws(r, body, str(name), task, control, outputs, flow)
-        modes.append(Mode(str(name), flow, invariant, outputs, terminal, location=where,
-                          tags=r.tags(body, f"mode '{name}'"), task=task))
+    modes = _read_modes(r, raw_modes, control, states)
     tasks.declare(r, data, control, discrete, {mode.name: mode.task for mode in modes if mode.task is not None})
 
-    transitions = []
-    raw_transitions = data.get("transitions")
-    if raw_transitions is None:   # absent, or 'transitions:' with nothing after it
-        raw_transitions = []
-    if not isinstance(raw_transitions, list):
-        r.error(r.where(data, "transitions"), f"field 'transitions' must be a list of mappings, got "
-                                              f"{kind_of(raw_transitions)}")
-        raw_transitions = []
-    for index, body in enumerate(raw_transitions):
-        where = raw_transitions.where(index)
-        if not isinstance(body, dict):
-            r.error(where, "each transition must be a mapping with 'from', 'to' and a 'guard', 'when' or 'every'")
-            continue
-        r.unknown_keys(body, TRANSITION_KEYS, f"transition {index + 1}")
-        r.description(body, f"transition {index + 1}")
-        for key in ("from", "to"):
-            if key not in body:
-                r.error(where, f"transition {index + 1}: missing field '{key}' (a mode name)")
-        name = r.name(body, f"{{from}}->{body.get('to')}#{index + 1}", f"transition {index + 1}")
-        sources = r.sources(body, name, modes)
-        if len(sources) == 1:   # one transition: its messages name it as the trace will
-            name = name.replace("{from}", sources[0])
-        guard = r.function(body, "guard", f"transition '{name}' guard") if "guard" in body else None
-        if getattr(guard, "truth", False):
-            r.error(r.where(body, "guard"), f"transition '{name}': guard {guard.source!r} is a condition (true or "
-                                            f"false, 1 or 0: it jumps onto zero, never through it, so its "
-                                            f"instant is not located and a rising one never fires); a guard is "
-                                            f"a quantity whose zero crossing is the event, e.g. 'x - 1' with "
-                                            f"direction: rising for x reaching 1; a condition belongs in 'when'")
-        when = r.function(body, "when", f"transition '{name}' when") if "when" in body else None
-        direction = body.get("direction", "either")
-        if not isinstance(direction, str) or direction not in DIRECTIONS:
-            r.error(r.where(body, "direction"), f"transition '{name}': direction must be rising, falling or "
-                                                f"either, got {direction!r}")
-            direction = "either"
-        reset: Any = {}
-        raw_reset = body.get("reset", {})
-        if isinstance(raw_reset, str) and is_reference(raw_reset):
-            reset = r.function(body, "reset", f"transition '{name}' reset")
-        elif isinstance(raw_reset, dict):
-            for target in raw_reset:
-                fn = r.function(raw_reset, target, f"transition '{name}' reset of '{target}'")
-                if fn is not None:
-                    reset[target] = fn
-        else:
-            r.error(r.where(body, "reset"), f"transition '{name}': 'reset' must map names to expressions or be "
-                                            f"a 'module:function' reference")
-        priority = body.get("priority", 0)
-        if isinstance(priority, bool) or not isinstance(priority, int):
-            r.error(r.where(body, "priority"), f"transition '{name}': priority must be an integer")
-            priority = 0
-        if isinstance(body.get("every"), str) and str(body["every"]).isidentifier():
-            period = str(body["every"])
-        else:
-            period = r.number(body, "every", f"transition '{name}': 'every' (seconds or a parameter name)")
-        offset = r.number(body, "offset", f"transition '{name}': 'offset'")
-        tags = r.tags(body, f"transition '{name}'")
-        retask = body.get("retask", False)
-        if not isinstance(retask, bool):
-            r.error(r.where(body, "retask"), f"transition '{name}': 'retask' must be true or false (true: the "
-                                             f"task of its target changes here, kappa is set again)")
-            retask = False
-        for mode_from in sources:   # one transition per source mode, named after it when there are several
-            target = str(body.get("to")).replace("{from}", mode_from)   # to: "{from}", a self-loop of each
-            transitions.append(Transition(name.replace("{from}", mode_from), mode_from, target, guard,
-                                          DIRECTIONS[direction], when, reset, priority, period, offset,
-                                          order=index, location=where, tags=tags, retask=retask,
-                                          field_locations={key: r.where(body, key) for key in
-                                                           ("from", "to", "every") if key in body}))
-
+    transitions = _read_transitions(r, data, modes)
     if control is not None:
         tasks.check_switches(r, {mode.name: mode for mode in modes}, transitions, control)
     initial = (r.mapping(data, "initial", "{mode: ..., state: {...}}", required=True)

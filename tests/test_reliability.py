@@ -501,9 +501,12 @@ def test_hybrid_simulate_stopped_by_a_signal_at_a_random_point_writes_the_run_up
     out = tmp_path / "run.json"
     process = subprocess.Popen([sys.executable, "-m", "hybrid.cli", "simulate", str(tmp_path / "osc.yaml"),
                                 "--t-end", "1e300", "--json", str(out), "--csv",
-                                str(tmp_path / "run.csv")], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               preexec_fn=_default_signals)
-    time.sleep(1.5 + random.random())   # past the start-up, somewhere in the run
+                                str(tmp_path / "run.csv"), "--progress"], stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, preexec_fn=_default_signals)
+    seen = b""
+    while b"osc" not in seen:   # the progress bar: past the start-up (slow on a loaded machine), the run under way
+        seen += process.stderr.read1(1024)
+    time.sleep(1.0 + random.random())   # somewhere in the run
     process.send_signal(signum)
     assert process.wait(timeout=10) == 130, process.stderr.read().decode()
     run = json.loads(out.read_text())
@@ -511,7 +514,7 @@ def test_hybrid_simulate_stopped_by_a_signal_at_a_random_point_writes_the_run_up
     x = run["final"]["state"]["x"]
     assert x == pytest.approx(np.cos(run["final"]["t"]), abs=1e-6)   # the run kept is the oscillator's
     rows = (tmp_path / "run.csv").read_text().splitlines()
-    assert len(rows) == run["samples"] + 1 and "Traceback" not in process.stderr.read().decode()
+    assert len(rows) == run["samples"] + 1 and "Traceback" not in (seen + process.stderr.read()).decode()
 
 
 def test_vnav_run_stopped_by_sigterm_writes_the_metrics_of_the_run_up_to_it(tmp_path):
