@@ -120,20 +120,22 @@ class Evaluation:
         return _kept(self._kept_ns, (mode, float(t), x.tobytes(), id(d)), d,
                      lambda: self.model.namespace(mode, t, x.copy(), d, self.params, self.trace.cache))   # its own x
 
-    def _run_program(self, program, t: float, y, d=None):
+    def _run_program(self, program, t: float, y, d=None, ns=None):
         """``program``'s values at ``(t, y)`` (discrete values ``d``, the current ones by default), giving it
-        the point's namespace and :class:`~hybrid.compiled.Point` (each made on the program's first request,
-        and kept like the namespaces, so that the flow and the guards at one point share what was computed
-        there)."""
+        the point's namespace (``ns`` when the caller has it) and :class:`~hybrid.compiled.Point` (each made on
+        the program's first request, and kept like the namespaces, so that the flow and the guards at one
+        point share what was computed there)."""
         d = self.d if d is None else d
         x = y.tolist()
         if program.pure:
             return program.function(t, x, self.params, d, None, None)
+        mode = self.mode if ns is None else ns.mode.name
 
         def point():
-            return _kept(self._kept_points, (self.mode, t, y.tobytes(), id(d)), d,
+            return _kept(self._kept_points, (mode, t, y.tobytes(), id(d)), d,
                          lambda: Point(t, x, self.params, d, self.trace.cache, self._state_index))
-        return program(t, x, self.params, d, once(lambda: self.ns(t, y, d=d)), once(point))
+        namespace = once(lambda: self.ns(t, y, d=d)) if ns is None else (lambda: ns)
+        return program(t, x, self.params, d, namespace, once(point))
 
     def flow(self, t, y):
         """The derivative at ``(t, y)`` in the current mode: by the mode's compiled program, or the interpreted
@@ -215,17 +217,8 @@ class Evaluation:
         return values
 
     def _program_at(self, program, ns):
-        """``program``'s values at the point of namespace ``ns``, which the Python functions that need a namespace
-        are given (those that take a :class:`~hybrid.compiled.Point` get the point's, shared like the flow's)."""
-        t, d = ns.t, ns.discrete
-        x = ns.x.tolist() if isinstance(ns.x, np.ndarray) else [float(v) for v in ns.x]
-        if program.pure:
-            return program.function(t, x, self.params, d, None, None)
-
-        def point():
-            return _kept(self._kept_points, (ns.mode.name, t, np.asarray(ns.x, dtype=float).tobytes(), id(d)), d,
-                         lambda: Point(t, x, self.params, d, self.trace.cache, self._state_index))
-        return program.function(t, x, self.params, d, lambda: ns, once(point))
+        """``program``'s values at the point of namespace ``ns`` (:meth:`_run_program` given that namespace)."""
+        return self._run_program(program, ns.t, np.asarray(ns.x, dtype=float), ns.discrete, ns)
 
     def _of_mode(self, kind: str, ns, convert):
         """``{id(transition): value}`` of the ``kind`` (``"when"`` or ``"guard"``) of every transition out of
