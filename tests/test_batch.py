@@ -48,14 +48,15 @@ def test_the_array_geometry_is_the_snapshots_at_every_state(name, sensing, noise
     rng = np.random.default_rng(7)
     states = _states_near(trace, rng, 150)
     n_obstacles = len(ctx.obstacles)
-    cases = [{"side": 0.0, "occ_track": -3, "coll_track": -1, "sonar_n": -1, "sonar_k": 0, "c_l": 0.0},
-             {"side": 1.0, "occ_track": -1, "coll_track": 0, "sonar_n": 3, "sonar_k": 5, "c_l": 0.3},
-             {"side": -1.0, "occ_track": n_obstacles - 1, "coll_track": n_obstacles - 1, "sonar_n": 9,
-              "sonar_k": 11, "c_l": -0.2}]
+    cases = [{"side": 0.0, "occ_chosen": False, "occ_track": -1, "coll_track": -1, "sonar_n": -1, "sonar_k": 0,
+              "c_l": 0.0},
+             {"side": 1.0, "occ_chosen": True, "occ_track": -1, "coll_track": 0, "sonar_n": 3, "sonar_k": 5, "c_l": 0.3},
+             {"side": -1.0, "occ_chosen": True, "occ_track": n_obstacles - 1, "coll_track": n_obstacles - 1,
+              "sonar_n": 9, "sonar_k": 11, "c_l": -0.2}]
     t, l = rng.uniform(0.0, 30.0, len(states)), rng.uniform(0.0, 8.0, len(states))
     hidden = obstacle_danger = in_view = 0
     for discrete in cases:
-        tracked = discrete["occ_track"] if discrete["occ_track"] >= -2 else None
+        tracked = discrete["occ_track"] if discrete["occ_chosen"] else None
         b = Batch(ctx, states, discrete, t, l)
         controllers = {name: getattr(b, name) for name in ("J_vs", "e_vs", "e_oa", "e_ca", "qdot_vs", "qdot_oa",
                                                             "qdot_ca")}

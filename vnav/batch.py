@@ -19,6 +19,14 @@ import numpy as np
 from .sensors import SONAR_AXES, SONAR_COUNT, wrap
 from .system import ControlLaws, lazy
 
+def occ_tracked(discrete) -> int | None:
+    """The danger occlusion avoidance follows (Remark 1: an obstacle index, -1/-2 an image side), or None before
+    one is chosen (``occ_chosen`` false) and in a model without ``occ_track``."""
+    if "occ_track" not in discrete or not discrete.get("occ_chosen", True):
+        return None
+    return int(discrete["occ_track"])
+
+
 #: the stand-in for "no obstacle" of :func:`vnav.model.d_coll` and :func:`vnav.model.clearance` (m)
 NO_OBSTACLE_M = 1e3
 
@@ -47,8 +55,7 @@ class Batch(ControlLaws):
         self.n = len(self.states)
         #: ``t`` and the abscissa ``l``, which e_coll reads (eq 10); only the controllers need them
         self.t, self.l = t, l
-        track = int(discrete["occ_track"]) if "occ_track" in discrete else None
-        self.tracked = None if track is None or track < -2 else track
+        self.tracked = occ_tracked(discrete)
         coll = int(discrete.get("coll_track", -1))
         self.coll_tracked = coll if coll >= 0 else None
         sensor = int(discrete.get("sonar_n", -1))

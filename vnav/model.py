@@ -24,7 +24,7 @@ import numpy as np
 
 from hybrid.compiled import Point, Points, takes_points
 
-from .batch import NO_OBSTACLE_M, Batch, metres
+from .batch import NO_OBSTACLE_M, Batch, metres, occ_tracked
 from .system import Context, Snapshot
 
 #: the parameters the functions of this module read, through the run's Context (vnav.system) or by name: with
@@ -92,19 +92,19 @@ def snapshot(ns) -> Snapshot:
     """The signal ``snap``: every quantity of the paper at this point (:class:`~vnav.system.Snapshot`)."""
     if type(ns) is Point:
         return _snap(ns)
-    discrete = {name: ns[name] for name in ("c_l", "side", "occ_track", "coll_track", "sonar_n", "sonar_k")
-                if name in ns}
+    discrete = {name: ns[name] for name in ("c_l", "side", "occ_chosen", "occ_track", "coll_track", "sonar_n",
+                                            "sonar_k") if name in ns}
     return _snapshot_of(context(ns), ns["t"], lambda name: ns[name], discrete)
 
 
 def _snapshot_of(ctx, t: float, state, discrete) -> Snapshot:
     """The snapshot at ``t`` with states ``state(name)`` and the discrete choices in ``discrete``."""
     l_offset = state("l") - ctx.gains["v_r"] * t - discrete["c_l"]
-    tracked = int(discrete["occ_track"]) if "occ_track" in discrete else None
+    tracked = occ_tracked(discrete)
     coll = int(discrete["coll_track"]) if "coll_track" in discrete else -1
     sensor = int(discrete["sonar_n"]) if "sonar_n" in discrete else -1
     return Snapshot(ctx, t, (state("x"), state("y"), state("theta"), state("pan")), l_offset, discrete["side"],
-                    None if tracked is None or tracked < -2 else tracked, coll if coll >= 0 else None,
+                    tracked, coll if coll >= 0 else None,
                     sensor if sensor >= 0 else None, int(discrete["sonar_k"]) if "sonar_k" in discrete else 0)
 
 

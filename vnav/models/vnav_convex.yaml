@@ -46,9 +46,9 @@ transitions:
   - name: track_start         # choose the danger to avoid (Remark 1)
     from: navigate
     to: navigate
-    when: "occ_track < -2"
+    when: "not occ_chosen"
     priority: 5
-    reset: {occ_track: occ_best, sonar_n: sonar_best}
+    reset: {occ_chosen: "True", occ_track: occ_best, sonar_n: sonar_best}
   - name: sonar_retrack       # another sonar reads less by sonar_margin_m: theta_det changes here
     tags: [switch]
     from: navigate

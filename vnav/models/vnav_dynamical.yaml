@@ -52,7 +52,8 @@ transitions:   # "retask": the task changes within the mode (a new danger, obsta
      guard: sonar_switch, direction: rising, when: "sonar_n >= 0", reset: {sonar_n: sonar_best}}   # less: theta_det
   - {name: "sonar_fire_{from}", from: [vs, oa, ca], to: "{from}", every: sonar_period,   # the ring fires again:
      reset: {sonar_k: sonar_tick, sonar_n: sonar_fired}}                                 # new noise, new sensor?
-  - {name: begin, from: start, to: vs, when: "True", reset: {occ_track: occ_best, sonar_n: sonar_best}}   # from rest
+  - {name: begin, from: start, to: vs, when: "True", reset: {occ_chosen: "True", occ_track: occ_best,
+                                                                      sonar_n: sonar_best}}   # from rest
   - {name: occ, tags: [switch], from: vs, to: oa, guard: "d_occ_px - D_minus", direction: falling,   # OCC: d_occ <= D-
      when: "not END_OCCLU", priority: 1, reset: {OCC: "True"}}
   - {name: occ_end_bord, tags: [switch], from: oa, to: vs, guard: "d_bord_px - eps_bord_px", direction: falling,

@@ -3,7 +3,7 @@ description: >
   The vs controller alone (eq 13) as a one-mode automaton, for checking it
   in isolation.  Run with: vnav run SCENARIO --strategy vs
 extends: ../parts/vnav_base.yaml   # the states and the parameters with their defaults
-discrete: {c_l: 0.0, side: 0.0, u: [0.0, 0.0, 0.0], occ_track: -3, sonar_n: -1, sonar_k: 0}
+discrete: {c_l: 0.0, side: 0.0, u: [0.0, 0.0, 0.0], occ_chosen: false, occ_track: -1, sonar_n: -1, sonar_k: 0}
 signals:
   snap: "vnav.model:snapshot"           # every quantity of the paper at this state
   d_occ_px: "vnav.model:d_occ_px"
@@ -34,8 +34,8 @@ transitions:
   - name: track_start
     from: vs
     to: vs
-    when: "occ_track < -2"
-    reset: {occ_track: occ_best, sonar_n: sonar_best}
+    when: "not occ_chosen"
+    reset: {occ_chosen: "True", occ_track: occ_best, sonar_n: sonar_best}
   - name: sonar_retrack    # another sonar reads less by sonar_margin_m
     tags: [switch]
     from: vs

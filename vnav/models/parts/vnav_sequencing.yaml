@@ -10,7 +10,8 @@ discrete:
   coll_track: -1     # obstacle collision avoidance follows: index, -1 none (the nearest)
   sonar_n: -1        # sonar d_coll and theta_det come from (-1: exact geometry)
   sonar_k: 0         # the firing of the sonar ring in effect (t / sonar_period; which noise row)
-  occ_track: -3      # danger avoided: obstacle index, -1/-2 image side, -3 not chosen yet
+  occ_chosen: false  # the danger to avoid has been chosen (Remark 1): occ_track holds it
+  occ_track: -1      # danger avoided once chosen: obstacle index, or -1/-2 an image side
 signals:
   snap: "vnav.model:snapshot"              # every quantity of the paper at this state
   d_occ_px: "vnav.model:d_occ_px"
