@@ -46,15 +46,17 @@ def _status(where: Path) -> list[str]:
 
 
 def _timed(command: str, cwd: Path, venv: Path | None = None) -> tuple[float, str]:
-    """Wall time of ``command`` in ``bash`` (inside ``venv`` when given) and its output's last line."""
+    """Wall time of ``command`` in ``bash`` (inside ``venv`` when given) and the last line of its standard output
+    that says how many tests passed (else its last line)."""
     script = (f". {venv}/bin/activate && " if venv else "") + command
     start = time.perf_counter()
     done = subprocess.run(["bash", "-c", script], cwd=cwd, capture_output=True, text=True)
     wall = time.perf_counter() - start
     if done.returncode != 0:
         raise SystemExit(f"`{command}` failed (exit {done.returncode}):\n{done.stdout[-2000:]}{done.stderr[-2000:]}")
-    lines = (done.stdout + done.stderr).strip().splitlines()
-    return wall, lines[-1] if lines else ""
+    lines = done.stdout.strip().splitlines()
+    passed = [line for line in lines if re.search(r"\d+ passed", line)]
+    return wall, (passed or lines or [""])[-1]
 
 
 def _minutes(seconds: float) -> str:
