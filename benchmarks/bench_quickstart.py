@@ -116,7 +116,7 @@ def update(readme: Path, text: str) -> None:
         raise SystemExit(f"{readme}: the markers {begin!r} and {end!r} are not both there")
     head, rest = body.split(begin, 1)
     _, tail = rest.split(end, 1)
-    wrapped = "\n".join(_wrap(text, 110))
+    wrapped = "\n".join(_wrap(text, 118))
     readme.write_text(head + begin + "\n" + wrapped + "\n" + end + tail, encoding="utf-8")
 
 
