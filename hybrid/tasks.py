@@ -180,10 +180,8 @@ def entry_values(task: Task, q_minus: np.ndarray, ns, t: float) -> dict:
 def check_switches(r, modes: dict, transitions, control: Control | None) -> None:
     """Every switch into a task mode comes from a mode that has the control (its value at ``t_s-`` sets κ)."""
     for tr in transitions:
-        target, source = modes.get(tr.target), modes.get(tr.source)
-        if target is None or source is None or target.task is None:
-            continue
-        if (tr.source != tr.target or tr.retask) and control.output not in source.outputs:
+        source = modes.get(tr.source)
+        if source is not None and _enters(modes, tr) and control.output not in source.outputs:
             r.error(tr.location, f"transition '{tr.name}' enters task mode '{tr.target}' from mode '{tr.source}', "
                                  f"which has no output '{control.output}': the control in force before the switch "
                                  f"sets kappa (eq 27); give '{tr.source}' that output (zeros for a robot at rest)")
@@ -191,7 +189,11 @@ def check_switches(r, modes: dict, transitions, control: Control | None) -> None
 
 def enters_task(automaton, tr) -> bool:
     """Does ``tr`` set its target's task (κ and ``t_s``, or ``ė*``) when it fires?"""
-    target = automaton.modes.get(tr.target)
+    return _enters(automaton.modes, tr)
+
+
+def _enters(modes: dict, tr) -> bool:
+    target = modes.get(tr.target)
     return target is not None and target.task is not None and (tr.source != tr.target or tr.retask)
 
 

@@ -254,7 +254,7 @@ class _Run(Crossings, Evaluation):
         """Fire ``tr`` at ``t``; False when the run must stop."""
         self.t, self.x = t, x_minus   # where the run is if the reset fails
         x_plus, d_plus = self.apply_reset(tr, t, x_minus)
-        if self.model.modes[tr.target].task is not None and (tr.target != tr.source or tr.retask):
+        if tasks.enters_task(self.model, tr):
             q_minus = self.control_at(self.ns(t, x_minus, mode=tr.source), f"transition {tr.name!r}")
             x_plus, d_plus = self.enter_task(tr.target, t, q_minus, x_plus, d_plus)
         jumped, landed, moved_off = set(), {}, False
