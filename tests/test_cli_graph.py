@@ -163,6 +163,7 @@ def test_the_figure_suffixes_accepted_are_ones_matplotlib_writes():
     assert {s.lstrip(".") for s in FIGURE_SUFFIXES} <= set(FigureCanvasBase.get_supported_filetypes())
 
 
+@pytest.mark.filterwarnings("ignore:invalid value encountered in log:RuntimeWarning")   # log(-1), the error wanted
 def test_a_run_that_stops_with_an_error_exits_3_and_still_writes_its_outputs(tmp_path, capsys):
     model = tmp_path / "bad.yaml"
     model.write_text("states: [x]\nmodes: {a: {flow: {x: \"log(x - 2)\"}}}\ninitial: {mode: a, state: {x: 1}}\n")
