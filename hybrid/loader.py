@@ -113,6 +113,23 @@ class _Reader:
             self.error(where, f"{what}: {exc}")
             return _Unreadable()
 
+    def functions(self, container, key, what: str, wrong: str):
+        """``container[key]`` (absent: empty) as a mode's flow or a transition's reset is written: one
+        ``module:function`` reference, or a mapping of names to model functions (``{name: function}``, each
+        one that reads named ``what of 'name'``); ``wrong`` is the error for anything else."""
+        raw = container.get(key, {})
+        if isinstance(raw, str) and is_reference(raw):
+            return self.function(container, key, what)
+        found = {}
+        if isinstance(raw, dict):
+            for name in raw:
+                fn = self.function(raw, name, f"{what} of '{name}'")
+                if fn is not None:
+                    found[name] = fn
+        else:
+            self.error(self.where(container, key), wrong)
+        return found
+
     def tags(self, body, what: str) -> frozenset:
         """A ``tags:`` field: a list of names (or one name)."""
         raw = body.get("tags", [])
@@ -301,18 +318,8 @@ def _read_modes(r, raw_modes, control, states) -> list:
             continue
         r.unknown_keys(body, MODE_KEYS, f"mode '{name}'")
         r.description(body, f"mode '{name}'")
-        flow: Any = {}
-        raw_flow = body.get("flow", {})
-        if isinstance(raw_flow, str) and is_reference(raw_flow):
-            flow = r.function(body, "flow", f"mode '{name}' flow")
-        elif isinstance(raw_flow, dict):
-            for state in raw_flow:
-                fn = r.function(raw_flow, state, f"mode '{name}' flow of '{state}'")
-                if fn is not None:
-                    flow[state] = fn
-        else:
-            r.error(r.where(body, "flow"), f"mode '{name}': 'flow' must map each state to an expression, "
-                                           f"or be a 'module:function' reference")
+        flow = r.functions(body, "flow", f"mode '{name}' flow", f"mode '{name}': 'flow' must map each state to "
+                                                                 f"an expression, or be a 'module:function' reference")
         invariant = r.function(body, "invariant", f"mode '{name}' invariant") if "invariant" in body else None
         if getattr(invariant, "truth", False):
             r.error(r.where(body, "invariant"), f"mode '{name}': invariant {invariant.source!r} is a condition "
@@ -382,18 +389,9 @@ def _read_entry(r, index: int, body, where, modes) -> list:
         r.error(r.where(body, "direction"), f"transition '{name}': direction must be rising, falling or "
                                             f"either, got {direction!r}")
         direction = "either"
-    reset: Any = {}
-    raw_reset = body.get("reset", {})
-    if isinstance(raw_reset, str) and is_reference(raw_reset):
-        reset = r.function(body, "reset", f"transition '{name}' reset")
-    elif isinstance(raw_reset, dict):
-        for target in raw_reset:
-            fn = r.function(raw_reset, target, f"transition '{name}' reset of '{target}'")
-            if fn is not None:
-                reset[target] = fn
-    else:
-        r.error(r.where(body, "reset"), f"transition '{name}': 'reset' must map names to expressions or be "
-                                        f"a 'module:function' reference")
+    reset = r.functions(body, "reset", f"transition '{name}' reset", f"transition '{name}': 'reset' must map names "
+                                                                      f"to expressions or be a 'module:function' "
+                                                                      f"reference")
     priority = body.get("priority", 0)
     if isinstance(priority, bool) or not isinstance(priority, int):
         r.error(r.where(body, "priority"), f"transition '{name}': priority must be an integer")
