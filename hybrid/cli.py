@@ -76,7 +76,7 @@ def split_assignments(model, assignments) -> tuple[dict, dict]:
     for name, value in assignments:
         if name in model.params:
             params[name] = value
-        elif name in model.states or name in model.discrete or name == "mode":
+        elif name in model.states or name in model.vectors or name in model.discrete or name == "mode":
             initial[name] = value
         else:
             raise SimulationError(f"--set {name}=...: {name!r} is not a parameter, state, discrete variable or "

@@ -37,6 +37,9 @@ import numpy as np
 
 from .expressions import _GLOBALS, Expression, model_function
 
+#: the function that takes a component of a vector state's value (hybrid.expressions._part)
+PART = "_part"
+
 
 def _reads(node: ast.AST, conditional: bool, found: dict) -> None:
     """Record in ``found`` each name ``node`` reads: True when it is read on every evaluation, False when only
@@ -366,8 +369,9 @@ class Program:
         rename = _Lazy({n for n in lazy if isinstance(derived[n], Expression)},
                        {n for n in lazy if not isinstance(derived[n], Expression)},
                        {n for n in needed if _by_point(derived[n])})
-        lines = (_loads(automaton, base) + _derived_lines(derived, lazy, order, rename)
-                 + [ast.Return(ast.Tuple(self._results(rename, glb), ast.Load()))])
+        shared, results = self._results(rename, glb)
+        lines = (_loads(automaton, base) + _derived_lines(derived, lazy, order, rename) + shared
+                 + [ast.Return(ast.Tuple(results, ast.Load()))])
         arguments = _arguments(("t", "_x", "_P", "_D", "_N", "_Pt"))
         self.tree = ast.fix_missing_locations(ast.Module([ast.FunctionDef("_program", arguments, lines, [], None)],
                                                          []))
@@ -396,12 +400,20 @@ class Program:
                                      for n in order)
                              and all(elementwise(f.tree.body, constants) for f in inlined))
 
-    def _results(self, rename, glb) -> list:
-        """The expression of each target's value; the Python functions among them put in ``glb``."""
-        results = []
+    def _results(self, rename, glb) -> tuple[list, list]:
+        """``(assignments, the expression of each target's value)``; the Python functions among them put in
+        ``glb``.  The components of one vector's value (hybrid.vectors) share one assignment of the vector."""
+        results, shared, vectors = [], [], {}
         for k, target in enumerate(self.targets):
             if target is None:
                 results.append(ast.Constant(0.0))
+            elif isinstance(target, Expression) and _vector_part(target) is not None:
+                call = _vector_part(target)
+                name = vectors.get(id(call.args[0]))
+                if name is None:
+                    name = vectors[id(call.args[0])] = f"_V{len(vectors)}"
+                    shared.append(_assign(name, rename.visit(copy.deepcopy(call.args[0]))))
+                results.append(ast.Call(call.func, [ast.Name(name, ast.Load()), *call.args[1:]], []))
             elif isinstance(target, Expression):
                 results.append(rename.visit(_body(target)))
             elif _by_point(target):
@@ -410,7 +422,7 @@ class Program:
             else:
                 glb[f"_T{k}"] = target
                 results.append(ast.Call(ast.Name(f"_T{k}", ast.Load()), [_namespace_call()], []))
-        return results
+        return shared, results
 
     @property
     def source(self) -> str:
@@ -457,6 +469,15 @@ class Program:
         except Exception:   # noqa: BLE001 - evaluated one by one, where the error is reported as it should be
             return None
         return found
+
+
+def _vector_part(target: Expression):
+    """The call ``_part(vector, i, size, name)`` that is ``target``'s tree when it is a component of a vector's
+    value (hybrid.vectors; the components of one value share the vector's tree), else None."""
+    body = target.tree.body
+    if isinstance(body, ast.Call) and isinstance(body.func, ast.Name) and body.func.id == PART:
+        return body
+    return None
 
 
 def _item(value, key):

@@ -135,7 +135,19 @@ class _PowerToCall(ast.NodeTransformer):
         return node
 
 
-_GLOBALS = {"__builtins__": {}, **FUNCTIONS, **CONSTANTS, "_pow": _pow}
+def _part(value, i: int, size: int, name: str) -> float:
+    """Component ``i`` of ``value``, which must have ``size`` numbers: the value a flow or a reset gives for the
+    vector state ``name`` (:mod:`hybrid.vectors`; the name is out of users' reach)."""
+    if type(value) is np.ndarray and value.shape == (size,):
+        return float(value[i])
+    array = np.asarray(value, dtype=float).reshape(-1)
+    if array.size != size:
+        raise ValueError(f"the vector state {name!r} has {size} components; the value given for it has "
+                         f"{array.size}")
+    return float(array[i])
+
+
+_GLOBALS = {"__builtins__": {}, **FUNCTIONS, **CONSTANTS, "_pow": _pow, "_part": _part}
 
 _ALLOWED_NODES = (
     ast.Expression, ast.BinOp, ast.UnaryOp, ast.BoolOp, ast.Compare, ast.IfExp,

@@ -17,7 +17,7 @@ from typing import Any
 from .errors import Location, ModelError, elide
 from .expressions import ExpressionError, compile_expression, is_reference, resolve_callable, trusted_modules
 from .model import DIRECTIONS, Automaton, Mode, Transition, is_number, solver_option_problem
-from . import tasks
+from . import tasks, vectors
 from .extends import resolve_extends
 from .yamlsource import LocatedDict, LocatedList, as_name, description_problem, kind_of, load_yaml
 
@@ -306,7 +306,7 @@ def _add_task_laws(r, body, mode: str, task, control, outputs: dict, flow) -> No
         flow[state] = fn
 
 
-def _read_modes(r, raw_modes, control, states) -> list:
+def _read_modes(r, raw_modes, control, states, vector_states) -> list:
     """The modes of ``raw_modes`` (name: body), each checked; errors located through the reader ``r``."""
     modes = []
     for name, body in raw_modes.items():
@@ -336,7 +336,7 @@ def _read_modes(r, raw_modes, control, states) -> list:
         if not isinstance(terminal, bool):
             r.error(r.where(body, "terminal"), f"mode '{name}': 'terminal' must be true or false")
             terminal = False
-        task = tasks.read_task(r, body, str(name), control, states) if "task" in body else None
+        task = tasks.read_task(r, body, str(name), control, states, vector_states) if "task" in body else None
         if task is not None:
             _add_task_laws(r, body, str(name), task, control, outputs, flow)
         modes.append(Mode(str(name), flow, invariant, outputs, terminal, location=where,
@@ -451,6 +451,67 @@ def _read_options(r, data) -> dict:
     return options
 
 
+def _vector_value(r, container, key, size: int) -> list | None:
+    """The initial value of vector state ``key``: a list of ``size`` numbers (None, with a located error,
+    otherwise)."""
+    raw = container[key]
+    if not isinstance(raw, list) or len(raw) != size:
+        r.error(r.where(container, key), f"initial state '{key}': the vector state takes a list of {size} numbers, "
+                                         f"e.g. [{', '.join(['0'] * size)}], got {elide(repr(raw), 60)}")
+        return None
+    values = []
+    for i, value in enumerate(raw):
+        try:
+            finite = is_number(value) and math.isfinite(float(value))
+        except OverflowError:
+            finite = False
+        if not finite:
+            r.error(r.where(raw, i), f"initial state '{key}', component {i}: must be a finite number, got "
+                                     f"{elide(value)}")
+            return None
+        values.append(float(value))
+    return values
+
+
+def _read_states(r, data) -> tuple[list, dict, dict]:
+    """``(state names, vector states, where each is declared)`` of the field ``states``: names, or one-entry
+    mappings ``{w: 3}`` for vector states (hybrid.vectors); located errors through ``r``."""
+    raw = data.get("states")
+    if not isinstance(raw, list) or not raw:
+        r.error(r.where(data, "states") if "states" in data else r.where(data),
+                "field 'states' must be a list of names, e.g. 'states: [x, v]' (a vector state: 'states: [x, {w: 3}]')")
+        return [], {}, {}
+    states, vector_states, names_at = [], {}, {}
+    for i, entry in enumerate(raw):
+        where = raw.where(i) if isinstance(raw, LocatedList) else r.where(data, "states")
+        if isinstance(entry, str) and entry.isidentifier():
+            declared = {entry: None}
+        elif (isinstance(entry, dict) and len(entry) == 1 and isinstance(next(iter(entry)), str)
+              and next(iter(entry)).isidentifier()):
+            declared = dict(entry)
+        else:
+            r.error(where, f"field 'states', entry {i + 1}: {elide(repr(entry), 60)} is neither a name nor a vector "
+                           f"state 'name: size' ('states: [x, v]', 'states: [x, {{w: 3}}]')")
+            continue
+        for name, size in declared.items():
+            if size is not None and (isinstance(size, bool) or not isinstance(size, int) or size < 1):
+                r.error(where, f"field 'states': vector state {name!r} must give its number of components, a whole "
+                               f"number >= 1, e.g. '{{{name}: 3}}', got {size!r}")
+                continue
+            parts = [name] if size is None else list(vectors.components(name, size))
+            if size is not None:
+                vector_states[name] = tuple(parts)
+                names_at["vector state", name] = where
+            for part in parts:
+                if part in states:
+                    r.error(where, f"field 'states' names the state {part!r} twice"
+                                   + ("" if size is None else f" (vector state {name!r} names its components "
+                                                               f"{', '.join(parts)})"))
+                states.append(part)
+                names_at["state", part] = where
+    return states, vector_states, names_at
+
+
 def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
     """Turn located YAML data into an :class:`Automaton` (see :func:`load_model`)."""
     r = _Reader(source, allow_modules)
@@ -460,18 +521,9 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
     r.unknown_keys(data, TOP_KEYS, "the model")
     r.description(data, "the model")
 
-    states = data.get("states")
-    states_ok = isinstance(states, list) and all(isinstance(s, str) and s.isidentifier() for s in states)
-    if not states_ok:
-        r.error(r.where(data, "states") if "states" in data else r.where(data),
-                "field 'states' must be a list of names, e.g. 'states: [x, v]'")
-        states = []
-    elif len(set(states)) != len(states):
-        r.error(r.where(data, "states"), "field 'states' names a state twice")
-
     # where each name is declared, for the checks of the whole model (a name taken twice, or reserved)
-    names_at = {("state", name): data["states"].where(i) for i, name in enumerate(states)
-                if isinstance(data.get("states"), LocatedList)}
+    states, vector_states, names_at = _read_states(r, data)
+    states_ok = bool(states)
     params = {}
     raw_params = r.mapping(data, "params", "parameter values") or {}
     for key in raw_params:
@@ -498,7 +550,7 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
     options = _read_options(r, data)
 
     raw_modes = r.mapping(data, "modes", "mode name: {flow: ...}", required=True) or {}
-    modes = _read_modes(r, raw_modes, control, states)
+    modes = _read_modes(r, raw_modes, control, states, vector_states)
     tasks.declare(r, data, control, discrete, {mode.name: mode.task for mode in modes if mode.task is not None})
 
     transitions = _read_transitions(r, data, modes)
@@ -514,7 +566,10 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
     initial_state = {}
     raw_state = r.mapping(initial, "state", "state name: value") or {}
     for key in raw_state:
-        value = r.number(raw_state, key, f"initial state '{key}'")
+        if key in vector_states:
+            value = _vector_value(r, raw_state, key, len(vector_states[key]))
+        else:
+            value = r.number(raw_state, key, f"initial state '{key}'")
         if value is not None:
             initial_state[key] = value
     raw_initial_discrete = r.mapping(initial, "discrete", "discrete name: value") or {}
@@ -537,7 +592,8 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
                                   transitions=transitions, initial_mode=initial_mode, initial_state=initial_state,
                                   params=params, discrete=discrete, signals=signals, source=source, options=options,
                                   initial_location=initial.where() if isinstance(initial, LocatedDict) else None,
-                                  name_locations=names_at, control=control)
+                                  name_locations=names_at, control=control,
+                                  vectors=vector_states)
     except ModelError as exc:
         # the checks of the whole model (names, modes, references) with what could be read: every problem at once
         fixed = [(where_initial if loc.line == 0 and "initial" in msg else

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import ItemsView, KeysView, Mapping, ValuesView
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Callable
 
 import numpy as np
@@ -407,6 +407,9 @@ class Automaton:
     name_locations: dict = field(default_factory=dict, repr=False, compare=False)
     #: the output its task modes define and keep continuous (hybrid.tasks.Control), or None
     control: Any = None
+    #: vector states by name, each the names of its component states (``{"w": ("w_0", "w_1")}``,
+    #: :mod:`hybrid.vectors`): a flow, reset or initial value of the vector is one of each component
+    vectors: dict = field(default_factory=dict)
     warnings: list = field(default_factory=list, init=False)
     #: the compiled programs made so far (hybrid.compiled), by what they evaluate
     programs: dict = field(default_factory=dict, init=False, repr=False, compare=False)
@@ -418,6 +421,7 @@ class Automaton:
         else:
             self.modes = {mode.name: mode for mode in self.modes}
         self.transitions = list(self.transitions)
+        self._vector_problems = self._expand_vectors() if self.vectors else []
         self.params = {k: (float(v) if is_number(v) else v)
                        for k, v in self.params.items()}
         self.discrete = {k: _coerce_discrete(k, v) for k, v in self.discrete.items()}
@@ -426,6 +430,30 @@ class Automaton:
         for message in self.warnings:
             warnings.warn(message, ModelWarning, stacklevel=3)
         self._outgoing = {name: [tr for tr in self.transitions if tr.source == name] for name in self.modes}
+
+    def _expand_vectors(self) -> list:
+        """Each vector's flows, resets and initial value given to its components, and its signal (the vector of
+        them) added; the problems found on the way, for :meth:`check`."""
+        from . import vectors
+        self.vectors = {name: tuple(parts) for name, parts in self.vectors.items()}
+        self.signals = dict(self.signals)
+        self._vector_signals = {name for name in self.vectors if name not in self.signals}
+        for name in self._vector_signals:
+            self.signals[name] = vectors.signal(name, self.vectors[name])
+        self.modes = {name: (replace(mode, flow=vectors.expand(mode.flow, self.vectors))
+                             if isinstance(mode.flow, Mapping) else mode) for name, mode in self.modes.items()}
+        self.transitions = [replace(tr, reset=vectors.expand(tr.reset, self.vectors)) if isinstance(tr.reset, Mapping)
+                            else tr for tr in self.transitions]
+        problems = [f"vector state {name!r}: its components {[p for p in parts if p not in self.states]} are not "
+                    f"among the states {list(self.states)}" for name, parts in self.vectors.items()
+                    if not set(parts) <= set(self.states)]
+        self.initial_state = vectors.expand_values(self.initial_state, self.vectors,
+                                                   lambda name, message: problems.append(f"initial state: {message}"))
+        return problems
+
+    def vector_signal(self, name: str) -> bool:
+        """Is signal ``name`` the vector of a vector state's components (made by the model, not declared)?"""
+        return name in self.__dict__.get("_vector_signals", ())
 
     # -- structure -------------------------------------------------------
     def steady_signals(self) -> set:
@@ -507,8 +535,10 @@ class Automaton:
         if not self.states:
             errors.append((top, "the model declares no continuous states; add 'states: [x, ...]'"))
         seen: dict[str, str] = {}
-        for kind, names in (("state", self.states), ("parameter", self.params), ("discrete variable", self.discrete),
-                            ("signal", self.signals)):
+        errors += [(self.initial_location or top, message) for message in self._vector_problems]
+        declared_signals = [name for name in self.signals if not self.vector_signal(name)]
+        for kind, names in (("state", self.states), ("vector state", self.vectors), ("parameter", self.params),
+                            ("discrete variable", self.discrete), ("signal", declared_signals)):
             for n in names:
                 where = self.name_locations.get((kind, n), top)
                 if n == "t":

@@ -92,7 +92,7 @@ def declare(r, data, control: Control | None, discrete: dict, tasks: dict) -> No
         discrete[name] = value
 
 
-def read_task(r, body, mode: str, control: Control | None, states) -> Task | None:
+def read_task(r, body, mode: str, control: Control | None, states, vectors=None) -> Task | None:
     """Mode ``mode``'s ``task:`` (None without one), checked: located errors through the reader ``r``."""
     raw = r.mapping(body, "task", "{e: ..., J: ..., lambda: ..., tau: ...}")
     if raw is None:
@@ -121,10 +121,12 @@ def read_task(r, body, mode: str, control: Control | None, states) -> Task | Non
                                        f"'states' (second order, eq 25), not {sorted(first | second) or 'neither'}")
         return None
     carried = raw.get("states", [])
+    if isinstance(carried, str) and carried in (vectors or {}):   # a vector state: its components
+        carried = list(vectors[carried])
     if second and not (isinstance(carried, list) and len(carried) == control.size
                        and all(isinstance(s, str) and s in states for s in carried)):
         r.error(r.where(raw, "states"), f"{what}: 'states' must list {control.size} of the model's states (they "
-                                        f"carry e_dot*), got {carried!r}")
+                                        f"carry e_dot*) or name a vector state of as many, got {carried!r}")
         return None
     if None in parts.values():   # an expression that did not compile: its error is reported already
         return None

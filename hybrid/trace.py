@@ -176,7 +176,10 @@ class Trace:
         return self._concat()["modes"]
 
     def state(self, name: str) -> np.ndarray:
-        """The samples of one state."""
+        """The samples of one state (of a vector state: a row per sample, a column per component)."""
+        parts = self.automaton.vectors.get(name)
+        if parts is not None:
+            return self.x[:, [self.state_names.index(part) for part in parts]]
         if name not in self.state_names:
             raise KeyError(f"{name!r} is not a state of model {self.automaton.name!r}; states are "
                            f"{list(self.state_names)}")
@@ -185,7 +188,7 @@ class Trace:
     def __getitem__(self, name: str) -> np.ndarray:
         if name == "t":
             return self.t
-        if name in self.state_names:
+        if name in self.state_names or name in self.automaton.vectors:
             return self.state(name)
         return self.discrete(name)
 

@@ -133,7 +133,7 @@ def test_the_order2_automaton_is_a_short_child_of_the_dynamical_one():
     text = (MODELS / "vnav_dynamical_order2.yaml").read_text()
     assert "extends: vnav_dynamical.yaml" in text and len(text.splitlines()) <= 40
     order2, first = load_model(MODELS / "vnav_dynamical_order2.yaml"), load_model(MODELS / "vnav_dynamical.yaml")
-    assert order2.states == (*first.states, "w1", "w2", "w3")
+    assert order2.states == (*first.states, "w_0", "w_1", "w_2") and order2.vectors == {"w": ("w_0", "w_1", "w_2")}
     assert [t.name for t in order2.transitions] == [t.name for t in first.transitions]
     assert all("kappa" not in t.reset for t in order2.transitions if isinstance(t.reset, dict))
 

@@ -63,6 +63,9 @@ def _initial_values(model: Automaton, initial: Mapping | None):
             mode = value
         elif key == "state":
             for name, v in value.items():
+                if name in model.vectors:
+                    state.update(_initial_vector(model, name, v))
+                    continue
                 if name not in model.states:
                     raise SimulationError(f"initial state {name!r} is not a state; states are {list(model.states)}")
                 state[name] = _initial_number(name, v)
@@ -74,6 +77,8 @@ def _initial_values(model: Automaton, initial: Mapping | None):
                 discrete[name] = _initial_discrete(model, name, v)
         elif key in model.states:
             state[key] = _initial_number(key, value)
+        elif key in model.vectors:
+            state.update(_initial_vector(model, key, value))
         elif key in model.discrete:
             discrete[key] = _initial_discrete(model, key, value)
         else:
@@ -81,6 +86,15 @@ def _initial_values(model: Automaton, initial: Mapping | None):
                                   f"variable")
     x0 = np.array([state.get(name, 0.0) for name in model.states], dtype=float)
     return mode, x0, discrete
+
+
+def _initial_vector(model: Automaton, name: str, value) -> dict:
+    """The initial values of vector state ``name``'s components from ``value``, a sequence of as many numbers."""
+    parts = model.vectors[name]
+    if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__len__") or len(value) != len(parts):
+        raise SimulationError(f"initial value of vector state {name!r} must be a list of {len(parts)} numbers, got "
+                              f"{value!r}")
+    return {part: _initial_number(part, v) for part, v in zip(parts, value)}
 
 
 def _initial_number(name: str, value) -> float:

@@ -48,7 +48,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .. import tasks
+from .. import tasks, vectors
 from ..errors import Interrupted, SimulationError
 from ..model import Automaton, Transition, cast_like
 from ..trace import Event, Segment, Trace
@@ -161,6 +161,11 @@ class _Run(Crossings, Evaluation):
             if not isinstance(values, Mapping):
                 raise UserFunctionError(f"transition {tr.name!r} reset",
                                         TypeError("a reset function must return a dict of new values"))
+        if self.model.vectors and any(name in self.model.vectors for name in values):
+            try:
+                values = vectors.expand_results(values, self.model.vectors)
+            except (TypeError, ValueError) as exc:
+                raise UserFunctionError(f"transition {tr.name!r} reset", exc) from exc
         for name in values:
             if name not in self.model.states and name not in self.model.discrete:
                 raise UserFunctionError(f"transition {tr.name!r} reset",
