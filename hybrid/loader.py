@@ -21,7 +21,7 @@ from . import tasks, vectors
 from .extends import resolve_extends
 from .yamlsource import LocatedDict, LocatedList, as_name, description_problem, kind_of, load_yaml
 
-TOP_KEYS = {"name", "description", "states", "params", "discrete", "signals", "modes", "transitions",
+TOP_KEYS = {"name", "description", "states", "constants", "params", "discrete", "signals", "modes", "transitions",
             "initial", "options", "control"}
 MODE_KEYS = {"flow", "invariant", "outputs", "terminal", "description", "tags", "task"}
 TRANSITION_KEYS = {"name", "from", "to", "guard", "direction", "when", "reset", "priority", "every", "offset",
@@ -451,6 +451,19 @@ def _read_options(r, data) -> dict:
     return options
 
 
+def _discrete_value(r, container, key, constants, values):
+    """A discrete variable's initial value: a literal, or the name of one of the model's ``constants``
+    (``coll_track: NONE``), whose value it takes."""
+    raw = container[key]
+    if isinstance(raw, str) and raw in constants:
+        return values[raw]
+    if isinstance(raw, str) and raw.isidentifier() and constants:
+        r.error(r.where(container, key), f"discrete variable '{key}': {raw!r} is not a constant of the model; "
+                                         f"constants are {', '.join(constants)} (or give a number, a bool or a list)")
+        return 0.0
+    return r.value(container, key, "discrete variable")
+
+
 def _vector_value(r, container, key, size: int) -> list | None:
     """The initial value of vector state ``key``: a list of ``size`` numbers (None, with a located error,
     otherwise)."""
@@ -525,14 +538,20 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
     states, vector_states, names_at = _read_states(r, data)
     states_ok = bool(states)
     params = {}
+    raw_constants = r.mapping(data, "constants", "name: value, fixed for every run") or {}
+    for key in raw_constants:
+        params[key] = r.value(raw_constants, key, "constant")
     raw_params = r.mapping(data, "params", "parameter values") or {}
     for key in raw_params:
+        if key in raw_constants:
+            r.error(r.where_key(raw_params, key), f"parameter {key!r} is declared under 'constants' too; a name is "
+                                                  f"one or the other")
         params[key] = r.value(raw_params, key, "parameter")
     discrete = {}
     raw_discrete = r.mapping(data, "discrete", "discrete variables and their initial values") or {}
     for key in raw_discrete:
-        discrete[key] = r.value(raw_discrete, key, "discrete variable")
-    for kind, raw in (("parameter", raw_params), ("discrete variable", raw_discrete)):
+        discrete[key] = _discrete_value(r, raw_discrete, key, raw_constants, params)
+    for kind, raw in (("constant", raw_constants), ("parameter", raw_params), ("discrete variable", raw_discrete)):
         for key in raw:
             names_at[kind, key] = r.where_key(raw, key)
             r.identifier(raw, key)
@@ -593,7 +612,7 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
                                   params=params, discrete=discrete, signals=signals, source=source, options=options,
                                   initial_location=initial.where() if isinstance(initial, LocatedDict) else None,
                                   name_locations=names_at, control=control,
-                                  vectors=vector_states)
+                                  vectors=vector_states, constants=frozenset(raw_constants))
     except ModelError as exc:
         # the checks of the whole model (names, modes, references) with what could be read: every problem at once
         fixed = [(where_initial if loc.line == 0 and "initial" in msg else

@@ -410,6 +410,8 @@ class Automaton:
     #: vector states by name, each the names of its component states (``{"w": ("w_0", "w_1")}``,
     #: :mod:`hybrid.vectors`): a flow, reset or initial value of the vector is one of each component
     vectors: dict = field(default_factory=dict)
+    #: the parameters that are the model's constants (``constants:``): fixed, a run cannot set them
+    constants: frozenset = frozenset()
     warnings: list = field(default_factory=list, init=False)
     #: the compiled programs made so far (hybrid.compiled), by what they evaluate
     programs: dict = field(default_factory=dict, init=False, repr=False, compare=False)
@@ -421,6 +423,7 @@ class Automaton:
         else:
             self.modes = {mode.name: mode for mode in self.modes}
         self.transitions = list(self.transitions)
+        self.constants = frozenset(self.constants)
         self._vector_problems = self._expand_vectors() if self.vectors else []
         self.params = {k: (float(v) if is_number(v) else v)
                        for k, v in self.params.items()}
@@ -537,7 +540,11 @@ class Automaton:
         seen: dict[str, str] = {}
         errors += [(self.initial_location or top, message) for message in self._vector_problems]
         declared_signals = [name for name in self.signals if not self.vector_signal(name)]
-        for kind, names in (("state", self.states), ("vector state", self.vectors), ("parameter", self.params),
+        errors += [(top, f"constant {name!r} is not among the parameters, which hold the constants' values")
+                   for name in sorted(set(self.constants) - set(self.params))]
+        variable = [name for name in self.params if name not in self.constants]
+        for kind, names in (("state", self.states), ("vector state", self.vectors), ("constant", sorted(self.constants)),
+                            ("parameter", variable),
                             ("discrete variable", self.discrete), ("signal", declared_signals)):
             for n in names:
                 where = self.name_locations.get((kind, n), top)

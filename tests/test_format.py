@@ -2,7 +2,7 @@
 
 import pytest
 
-from hybrid import ModelError, load_model, simulate
+from hybrid import ModelError, SimulationError, load_model, simulate
 from conftest import MODELS
 
 BASE = """
@@ -145,3 +145,49 @@ def test_an_extends_no_file_system_can_name_is_a_located_error(tmp_path):
     from hybrid.errors import ModelError
     with pytest.raises(ModelError, match=r"m\.yaml:2:10: 'extends': .*names no file"):
         load_model(str(tmp_path / "m.yaml"), text="name: m\nextends: " + "x" * 5000 + ".yaml\nmodes: {}\n")
+
+
+CONSTANT = """
+constants: {NONE: -1}
+states: [x]
+params: {k: 2.0}
+discrete: {track: NONE}
+modes:
+  a: {flow: {x: "k * (track == NONE)"}}
+transitions:
+  - {name: pick, from: a, to: a, guard: "x - 1", direction: rising, when: "track == NONE", reset: {track: 3}}
+initial: {mode: a, state: {x: 0.0}}
+"""
+
+
+def test_a_constant_names_a_value_in_expressions_and_initial_values_and_no_run_changes_it():
+    model = load_model("m.yaml", text=CONSTANT)
+    assert model.constants == {"NONE"} and model.discrete["track"] == -1 and type(model.discrete["track"]) is int
+    trace = simulate(model, 2.0)
+    assert [e.name for e in trace.events] == ["pick"] and trace.events[0].t == pytest.approx(0.5, abs=1e-9)
+    assert trace.final_state["x"] == pytest.approx(1.0)   # the flow stops once track is no longer NONE
+    with pytest.raises(SimulationError, match="'NONE' is a constant of the model"):
+        simulate(model, 1.0, params={"NONE": 3})
+
+
+@pytest.mark.parametrize("old, new, line, message", [
+    ("discrete: {track: NONE}", "discrete: {track: NOTHING}", 5, "'NOTHING' is not a constant of the model; "
+                                                                 "constants are NONE"),
+    ("params: {k: 2.0}", "params: {k: 2.0, NONE: 1}", 4, "parameter 'NONE' is declared under 'constants' too"),
+    ("states: [x]", "states: [x, NONE]", 2, "is already declared as a"),
+])
+def test_constant_mistakes_are_located(old, new, line, message):
+    with pytest.raises(ModelError) as caught:
+        load_model("m.yaml", text=CONSTANT.replace(old, new))
+    assert message in str(caught.value) and f"m.yaml:{line}:" in str(caught.value), str(caught.value)
+
+
+def test_the_vnav_models_name_no_index_by_a_number():
+    from vnav.sensors import NONE
+    for name in ("vnav_convex", "vnav_dynamical", "vnav_dynamical_order2"):
+        model = load_model(MODELS / f"{name}.yaml")
+        assert model.constants == {"NONE"} and model.params["NONE"] == NONE
+        assert all(model.discrete[v] == NONE for v in ("coll_track", "sonar_n"))
+    texts = [p.read_text() for p in [*MODELS.glob("*.yaml"), *MODELS.glob("parts/*.yaml")]]
+    for variable in ("coll_track", "sonar_n", "coll_obstacle"):
+        assert not any(f"{variable}: -1" in text or f"{variable} >= 0" in text for text in texts)

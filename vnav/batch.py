@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from .sensors import SONAR_AXES, SONAR_COUNT, wrap
+from .sensors import NONE, SONAR_AXES, SONAR_COUNT, wrap
 from .system import ControlLaws, lazy
 
 def occ_tracked(discrete) -> int | None:
@@ -38,7 +38,7 @@ def metres(d):
 
 class Proximities:
     """Collision data over the states (:class:`vnav.sensors.Proximity` as arrays): ``d_coll`` (inf: nothing
-    sensed), ``theta_det``, ``radius``, ``index`` (the obstacle, -1 none) and ``sensor`` (the sonar, -1 exact)."""
+    sensed), ``theta_det``, ``radius``, ``index`` (the obstacle, NONE if none) and ``sensor`` (the sonar, NONE with exact geometry)."""
 
     __slots__ = ("d_coll", "theta_det", "radius", "index", "sensor")
 
@@ -56,10 +56,10 @@ class Batch(ControlLaws):
         #: ``t`` and the abscissa ``l``, which e_coll reads (eq 10); only the controllers need them
         self.t, self.l = t, l
         self.tracked = occ_tracked(discrete)
-        coll = int(discrete.get("coll_track", -1))
-        self.coll_tracked = coll if coll >= 0 else None
-        sensor = int(discrete.get("sonar_n", -1))
-        self.sonar_n = sensor if sensor >= 0 else None
+        coll = int(discrete.get("coll_track", NONE))
+        self.coll_tracked = coll if coll != NONE else None
+        sensor = int(discrete.get("sonar_n", NONE))
+        self.sonar_n = sensor if sensor != NONE else None
         self.sonar_k = int(discrete.get("sonar_k", 0))
 
     # -- camera and image --------------------------------------------------------------
@@ -195,13 +195,13 @@ class Batch(ControlLaws):
         n, body = self.n, self.ctx.geometry.body_radius
         chosen = [(i, row) for i, row in enumerate(self.ctx.obstacles) if only is None or i == only]
         if not chosen:
-            return Proximities(np.full(n, np.inf), np.zeros(n), np.ones(n), np.full(n, -1), np.full(n, -1))
+            return Proximities(np.full(n, np.inf), np.zeros(n), np.ones(n), np.full(n, NONE), np.full(n, NONE))
         index = np.array([i for i, _ in chosen])
         ox, oy, radius = (np.array([row[k] for _, row in chosen]) for k in range(3))
         distance = np.hypot(ox - x[:, None], oy - y[:, None]) - radius - body
         k = distance.argmin(axis=1)
         det = wrap(np.arctan2(oy[k] - y, ox[k] - x) - theta)
-        return Proximities(distance[np.arange(n), k], det, radius[k] + body, index[k], np.full(n, -1))
+        return Proximities(distance[np.arange(n), k], det, radius[k] + body, index[k], np.full(n, NONE))
 
     @lazy
     def _ring(self):
@@ -210,7 +210,7 @@ class Batch(ControlLaws):
         body = self.ctx.geometry.body_radius
         obs = np.asarray(self.ctx.obstacles, dtype=float).reshape(-1, 4)
         if not len(obs):
-            return np.full((self.n, SONAR_COUNT), 3.0), np.full((self.n, SONAR_COUNT), -1)
+            return np.full((self.n, SONAR_COUNT), 3.0), np.full((self.n, SONAR_COUNT), NONE)
         half_cone, max_range = math.radians(12.5), 3.0
         axis = theta[:, None] + SONAR_AXES
         sx, sy = x[:, None] + body * np.cos(axis), y[:, None] + body * np.sin(axis)
@@ -230,13 +230,13 @@ class Batch(ControlLaws):
         if self.ctx.noise is not None:
             noise = self.ctx.noise[self.sonar_k % len(self.ctx.noise)]
             readings = np.where(echo, np.maximum(0.0, readings + noise), readings)
-        return readings, np.where(echo, nearest, -1)
+        return readings, np.where(echo, nearest, NONE)
 
     def _sonar(self, sensor: int | None) -> Proximities:
         """From the reading of ``sensor`` (None: the smallest echo; :func:`vnav.sensors.sonar_proximity`)."""
         readings, which = self._ring
         rows = np.arange(self.n)
-        k = np.where(which >= 0, readings, np.inf).argmin(axis=1) if sensor is None else np.full(self.n, sensor)
+        k = np.where(which != NONE, readings, np.inf).argmin(axis=1) if sensor is None else np.full(self.n, sensor)
         hit = which[rows, k]
         radius = np.asarray(self.ctx.obstacles, dtype=float).reshape(-1, 4)[:, 2] if self.ctx.obstacles else np.ones(1)
         return Proximities(np.where(hit >= 0, readings[rows, k], np.inf),

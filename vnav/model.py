@@ -25,6 +25,7 @@ import numpy as np
 from hybrid.compiled import Point, Points, takes_points
 
 from .batch import NO_OBSTACLE_M, Batch, metres, occ_tracked
+from .sensors import NONE
 from .system import Context, Snapshot
 
 #: the parameters the functions of this module read, through the run's Context (vnav.system) or by name: with
@@ -101,11 +102,11 @@ def _snapshot_of(ctx, t: float, state, discrete) -> Snapshot:
     """The snapshot at ``t`` with states ``state(name)`` and the discrete choices in ``discrete``."""
     l_offset = state("l") - ctx.gains["v_r"] * t - discrete["c_l"]
     tracked = occ_tracked(discrete)
-    coll = int(discrete["coll_track"]) if "coll_track" in discrete else -1
-    sensor = int(discrete["sonar_n"]) if "sonar_n" in discrete else -1
+    coll = int(discrete["coll_track"]) if "coll_track" in discrete else NONE
+    sensor = int(discrete["sonar_n"]) if "sonar_n" in discrete else NONE
     return Snapshot(ctx, t, (state("x"), state("y"), state("theta"), state("pan")), l_offset, discrete["side"],
-                    tracked, coll if coll >= 0 else None,
-                    sensor if sensor >= 0 else None, int(discrete["sonar_k"]) if "sonar_k" in discrete else 0)
+                    tracked, coll if coll != NONE else None,
+                    sensor if sensor != NONE else None, int(discrete["sonar_k"]) if "sonar_k" in discrete else 0)
 
 
 @takes_points
@@ -221,7 +222,7 @@ def clearance(ns):
 @array_form(lambda b, p: b.nearest_proximity.index.astype(float))
 @takes_points
 def nearest_obstacle(ns):
-    """Index of the nearest obstacle (-1: none sensed)."""
+    """Index of the nearest obstacle (NONE: none sensed)."""
     return float(_snap(ns).nearest_proximity.index)
 
 
@@ -338,9 +339,9 @@ def c_l_now(ns):
 
 @takes_points
 def sonar_best(ns):
-    """The sensor with the smallest reading (-1 with exact geometry)."""
+    """The sensor with the smallest reading (NONE with exact geometry)."""
     snap = _snap(ns)
-    return snap.nearest_proximity.sensor if snap.ctx.sonar else -1
+    return snap.nearest_proximity.sensor if snap.ctx.sonar else NONE
 
 
 def _sonar_switch(b, p):
@@ -382,7 +383,7 @@ def sonar_fired(ns):
     noise, and the same sensor unless another then reads less by ``sonar_margin_m``."""
     after = _snap(ns).but(sonar_k=sonar_tick(ns))
     if after.sonar_n is None or not after.ctx.sonar:
-        return -1 if after.sonar_n is None else after.sonar_n
+        return NONE if after.sonar_n is None else after.sonar_n
     if _nearer_by(after.proximity, after.nearest_proximity, after.ctx.sonar_margin) > 0:
         return after.nearest_proximity.sensor
     return after.sonar_n

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 FIXED = math.inf  # depth given to an image side: it does not move in the image
+#: the index of no obstacle and of no sonar sensor: the vnav models' constant NONE (vnav_base.yaml)
+NONE = -1
 
 
 @dataclass(frozen=True)
@@ -164,7 +166,7 @@ def wrap(angle):
 def proximity_exact(x, y, theta, obstacles, body_radius=0.0, only: int | None = None) -> Proximity:
     """Ground truth: distance from the body to the nearest obstacle surface
     (to obstacle ``only`` when given: the one an avoidance tracks)."""
-    best = Proximity(math.inf, 0.0, 0, -1, 1.0)
+    best = Proximity(math.inf, 0.0, 0, NONE, 1.0)
     for index, (ox, oy, radius, _height) in enumerate(obstacles):
         if only is not None and index != only:
             continue
@@ -251,7 +253,7 @@ def sonar_sensor(x, y, theta, obstacles, body_radius, sensor: int, noise=None, m
     n = int(sensor)
     axis = theta + float(SONAR_AXES[n])
     sx, sy = x + body_radius * math.cos(axis), y + body_radius * math.sin(axis)
-    best, nearest = math.inf, -1
+    best, nearest = math.inf, NONE
     for index, (ox, oy, radius, _height) in enumerate(obstacles):
         dx, dy = ox - sx, oy - sy
         rho = math.hypot(dx, dy)
@@ -269,16 +271,16 @@ def sonar_sensor(x, y, theta, obstacles, body_radius, sensor: int, noise=None, m
         if reading < best:   # of equal readings, the first obstacle's
             best, nearest = reading, index
     if not best < max_range:
-        return _sensor_proximity(n, float(max_range), -1, obstacles, body_radius)
+        return _sensor_proximity(n, float(max_range), NONE, obstacles, body_radius)
     if noise is not None:   # on an echo only, as in the ring
         best = max(0.0, best + float(noise[n]))
     return _sensor_proximity(n, best, nearest, obstacles, body_radius)
 
 
 def _sensor_proximity(n: int, reading, obstacle, obstacles, body_radius) -> Proximity:
-    """The Proximity of sensor ``n`` reading ``reading`` off obstacle ``obstacle`` (-1: none in range)."""
-    if obstacle < 0:
-        return Proximity(math.inf, 0.0, n, -1, 1.0)
+    """The Proximity of sensor ``n`` reading ``reading`` off obstacle ``obstacle`` (NONE: none in range)."""
+    if obstacle == NONE:
+        return Proximity(math.inf, 0.0, n, NONE, 1.0)
     det = float(wrap(2 * n * math.pi / SONAR_COUNT))
     return Proximity(float(reading), det, n, int(obstacle), float(obstacles[obstacle][2]) + body_radius)
 

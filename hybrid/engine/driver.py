@@ -222,8 +222,12 @@ def simulate(model, t_end: float, *, params: Mapping | None = None, initial: Map
         raise SimulationError(f"t_end must be a finite number >= t0={t0}, got {t_end!r}")
     merged = dict(model.params)
     for key, value in (params or {}).items():
+        if key in model.constants:
+            raise SimulationError(f"{key!r} is a constant of the model ('constants:'), which no run changes; "
+                                  f"declare it under 'params' to set it per run")
         if key not in model.params:
-            raise SimulationError(f"unknown parameter {key!r}; parameters are {sorted(model.params)}")
+            raise SimulationError(f"unknown parameter {key!r}; parameters are "
+                                  f"{sorted(set(model.params) - set(model.constants))}")
         merged[key] = _param_value(model.params[key], value, key)
     if options is None:
         options = _keyword_options(model, t_end - t0, dict(method=method, rtol=rtol, atol=atol, max_step=max_step,

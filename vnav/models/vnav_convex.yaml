@@ -55,7 +55,7 @@ transitions:
     to: navigate
     guard: sonar_switch
     direction: rising
-    when: "sonar_n >= 0"
+    when: "sonar_n != NONE"
     reset: {sonar_n: sonar_best}
   - name: sonar_fire          # the ring fires again: new noise, and perhaps another sensor
     from: navigate
@@ -122,15 +122,15 @@ transitions:
     to: navigate
     guard: "d_coll - d_0"
     direction: rising
-    when: "not AVOID and coll_track >= 0"
-    reset: {coll_track: -1}
+    when: "not AVOID and coll_track != NONE"
+    reset: {coll_track: NONE}
   - name: coll_retarget       # another obstacle became nearer by retarget_m: a new avoidance, of it
     tags: [switch]
     from: navigate            # (epsilon and l chosen as at an entry into xi_0)
     to: navigate
     guard: coll_switch
     direction: rising
-    when: "coll_track >= 0"
+    when: "coll_track != NONE"
     reset: {coll_track: nearest_obstacle, side: side_now, c_l: c_l_now, pan_armed: "False"}
   - name: avoid_on            # mu_coll reaches 1 on xi-
     tags: [switch]
@@ -185,7 +185,7 @@ transitions:
     guard: "d_coll - d_plus"
     direction: rising
     when: "LEAVE"
-    reset: {AVOID: "False", LEAVE: "False", coll_track: -1}
+    reset: {AVOID: "False", LEAVE: "False", coll_track: NONE}
   - name: sample              # zero-order hold of the control (section 4: 100 ms)
     from: navigate
     to: navigate

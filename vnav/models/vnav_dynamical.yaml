@@ -11,7 +11,7 @@ discrete:
   COLL: false         # collision risk, d_coll <= d-
   END_OCCLU: false    # Remark 4: no return to occlusion avoidance until d_occ > D+
   END_COLL: false     # Remark 4: no return to collision avoidance until d_coll > d+
-  coll_obstacle: -1   # the obstacle avoided last (END_COLL applies to it only)
+  coll_obstacle: NONE   # the obstacle avoided last (END_COLL applies to it only)
 signals:
   e_vs: "vnav.model:e_vs"               # eq (3)
   e_oa: "vnav.model:e_oa"               # eq (5)
@@ -49,7 +49,7 @@ transitions:   # "retask": the task changes within the mode (a new danger, obsta
             pan_armed: "False"}
     retask: true
   - {name: "sonar_{from}", tags: [switch], from: [vs, oa, ca], to: "{from}", retask: true,   # another sonar reads
-     guard: sonar_switch, direction: rising, when: "sonar_n >= 0", reset: {sonar_n: sonar_best}}   # less: theta_det
+     guard: sonar_switch, direction: rising, when: "sonar_n != NONE", reset: {sonar_n: sonar_best}}   # less: theta_det
   - {name: "sonar_fire_{from}", from: [vs, oa, ca], to: "{from}", every: sonar_period,   # the ring fires again:
      reset: {sonar_k: sonar_tick, sonar_n: sonar_fired}}                                 # new noise, new sensor?
   - {name: begin, from: start, to: vs, when: "True", reset: {occ_chosen: "True", occ_track: occ_best,
@@ -75,7 +75,7 @@ transitions:   # "retask": the task changes within the mode (a new danger, obsta
   - {name: arm_coll_end, from: ca, to: ca, guard: "side * pan + pan_arm", direction: falling,   # the pan is on the
      when: "not pan_armed", reset: {pan_armed: "True"}}          # avoidance side: its return to 0 will end ca
   - {name: coll_end, tags: [switch], from: ca, to: vs, guard: "side * pan", direction: rising,   # camera and base
-     when: "pan_armed", reset: &end_coll {COLL: "False", END_COLL: "True", coll_track: -1}}     # aligned: END_COLL
+     when: "pan_armed", reset: &end_coll {COLL: "False", END_COLL: "True", coll_track: NONE}}     # aligned: END_COLL
   - {name: coll_end_turn, tags: [switch], from: ca, to: vs, guard: "side * pan - 2 * pi", direction: rising,
      reset: *end_coll}   # or a full turn later: the pan never reached the avoidance side, the base went round
   - {name: "end_coll_clear_{from}", from: [vs, oa], to: "{from}", guard: "d_coll - d_plus", direction: rising,

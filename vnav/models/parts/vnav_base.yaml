@@ -2,6 +2,8 @@
 # they are written (each model says `extends: parts/vnav_base.yaml`; vnav.system.DEFAULT_GAINS reads its gains
 # from here).  Not a model by itself: it has no modes.
 states: [x, y, theta, pan, l]
+constants:
+  NONE: -1          # the index of no obstacle and of no sonar sensor (vnav.sensors.NONE)
 params:
   # robot geometry (m): Dx from ViSP's Pioneer pan head; see docs/theory.md
   Dx: 0.103

@@ -7,8 +7,8 @@ discrete:
   pan_armed: false   # the pan has been on the avoidance side since the avoidance began (its end may fire)
   c_l: 0.0           # l - v_r t - c_l is the first component of e_coll (eq 10)
   u: [0.0, 0.0, 0.0] # control held by the zero-order hold
-  coll_track: -1     # obstacle collision avoidance follows: index, -1 none (the nearest)
-  sonar_n: -1        # sonar d_coll and theta_det come from (-1: exact geometry)
+  coll_track: NONE   # the obstacle collision avoidance follows: an index, or NONE (the nearest)
+  sonar_n: NONE      # the sonar sensor d_coll and theta_det come from, or NONE (exact geometry)
   sonar_k: 0         # the firing of the sonar ring in effect (t / sonar_period; which noise row)
   occ_chosen: false  # the danger to avoid has been chosen (Remark 1): occ_track holds it
   occ_track: -1      # danger avoided once chosen: obstacle index, or -1/-2 an image side
