@@ -7,6 +7,8 @@ figure (``vnav.plots.figure_run``, convex combination) as PNG and as SVG, and th
 strategies (``figure_compare``) as PNG, and prints the best time of each, the file's size and the number
 of lines on the trajectory axes (the path is drawn as one line per stretch under one controller).  The
 best of several draws is the figure to compare between two versions of the code on a shared machine.
+Last, the animation of ``vnav run --animate`` at its default frame rate and speed-up, against the time of
+the mission it shows (``vnav.runner.run`` of test 1 with dynamical sequencing, the README's example).
 """
 
 from __future__ import annotations
@@ -25,7 +27,8 @@ matplotlib.use("Agg")
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from vnav.plots import RunSamples, figure_compare, figure_run  # noqa: E402
+from vnav.cli import ANIMATION_FPS, ANIMATION_SPEEDUP  # noqa: E402
+from vnav.plots import RunSamples, animate, figure_compare, figure_run  # noqa: E402
 from vnav.runner import run  # noqa: E402
 
 
@@ -64,7 +67,23 @@ def main(argv=None) -> int:
             seconds, figure = best_time(lambda: draw(path), args.repeat)
             lines = len(figure.axes[0].get_lines())
             print(f"{label:28s} {seconds:9.2f} {path.stat().st_size / 1000:10.0f} {lines:11d}")
+        animation(Path(folder), args.repeat)
     return 0
+
+
+def animation(folder: Path, repeat: int) -> None:
+    """The best time of the README's mission (test 1, dynamical) and of its GIF at the default settings."""
+    from PIL import Image
+    scenario_path = ROOT / "vnav" / "models" / "scenarios" / "test1.yaml"
+    mission, (scenario, trace) = best_time(lambda: run(scenario_path, "dynamical"), repeat)
+    path = folder / "test1.gif"
+    gif, _ = best_time(lambda: animate(scenario, trace, path, ANIMATION_FPS, ANIMATION_SPEEDUP, progress=False),
+                       repeat)
+    with Image.open(path) as image:
+        frames = image.n_frames
+    print(f"animation (fps {ANIMATION_FPS:g}, speed-up {ANIMATION_SPEEDUP:g}): {frames} frames, "
+          f"{path.stat().st_size / 1000:.0f} kB, written in {gif:.2f} s; the mission it shows {mission:.2f} s "
+          f"(GIF / mission {gif / mission:.2f})")
 
 
 if __name__ == "__main__":

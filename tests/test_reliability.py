@@ -337,7 +337,7 @@ def test_a_study_pool_keeps_each_finished_run_and_resumes_from_them(tmp_path):
     assert pool.submitted == 1 and finished_runs(tmp_path) == 1 and first[0] == first[1] != os.getpid()
     with StudyPool(1, store=tmp_path / "runs", resume=True) as pool:
         again = list(pool.results(os.getpid, [()]))
-    assert pool.submitted == 0 and again == first[:1]   # read back, not made: the old worker's pid
+    assert pool.submitted == 0 and pool.reused == 1 and again == first[:1]   # read back, not made: the old pid
     with StudyPool(1, store=tmp_path / "runs") as pool:   # without resume the old runs are dropped
         assert pool.submitted == 0 and finished_runs(tmp_path) == 0
         assert list(pool.results(os.getpid, [()])) != first[:1]

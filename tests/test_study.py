@@ -166,7 +166,7 @@ def test_the_stiff_row_of_the_claims_table_follows_the_numbers():
     good = [row("test1", "convex", 9.0, 0.0), row("test1", "dynamical", 3.0, 3.0),
             row("test2", "convex", 2.0, 0.0), row("test2", "dynamical", 1.0, 0.5)]
     def verdict(stiff):
-        (v,) = [c.verdict for c in claims({}, [], None, None, stiff) if c.claim.startswith("with stiffer collision")]
+        (v,) = [c.verdict for c in claims({}, [], None, None, stiff) if c.key == "xi0_stiff"]
         return v
     assert verdict(good) == "holds; but test 2's manoeuvre is gone"
     assert verdict([*good[:2], row("test2", "convex", 2.0, 0.0, 2), *good[3:]]) == "holds"
@@ -323,3 +323,18 @@ def test_every_claim_is_data_with_a_short_line_for_the_readme():
     assert len({c.key for c in found}) == len(found)
     assert all(len(c.ours) <= 90 and len(c.headline) <= 60 and c.verdict for c in found)
     assert json.loads(json.dumps([c.as_dict() for c in found]))[0]["key"] == "convex_succeeds"
+
+
+def test_the_report_breaks_long_prose_and_keeps_tables_figures_and_code_whole():
+    from vnav.report import PROSE_WIDTH, wrapped
+    words = " ".join(f"word{k}" for k in range(80))
+    table, figure = "| " + " | ".join(["cell"] * 60) + " |", "![a figure](" + "x" * 200 + ".png)"
+    code = ["```mermaid", "graph " + "A-->B " * 40, "```"]
+    out = wrapped([words, f"- {words}", f"12. {words}", table, figure, *code])
+    assert table in out and figure in out and out[-3:] == code
+    prose = out[:out.index(table)]
+    assert all(len(line) <= PROSE_WIDTH for line in prose)
+    assert " ".join(prose).split() == (words + f" - {words} 12. {words}").split()   # the same words, in order
+    starts = [k for k, line in enumerate(prose) if line.startswith(("- ", "12. "))]
+    assert all(line.startswith("  word") for line in prose[starts[0] + 1:starts[1]])       # under "- "
+    assert all(line.startswith("    word") for line in prose[starts[1] + 1:])              # under "12. "

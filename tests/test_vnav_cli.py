@@ -8,7 +8,7 @@ import pytest
 
 from PIL import Image
 
-from vnav.cli import main
+from vnav.cli import ANIMATION_FPS, ANIMATION_SPEEDUP, main
 from vnav.runner import run as vnav_run
 from conftest import MODELS, ROOT
 
@@ -24,8 +24,9 @@ def test_run_writes_metrics_figures_and_animation(tmp_path, capsys):
     assert (tmp_path / "figs" / "test2_dynamical.png").read_bytes()[:4] == b"\x89PNG"
     assert (tmp_path / "figs" / "test2_dynamical.svg").exists()
     gif = Image.open(tmp_path / "a.gif")
-    assert gif.n_frames == math.ceil(6 / (4 / 15)) + 1   # a frame every speedup / fps = 4 / 15 s, the end too
-    assert gif.info["duration"] == 70   # 1 / 15 s to the hundredth of a second, the GIF's unit
+    step = ANIMATION_SPEEDUP / ANIMATION_FPS   # s of the run between two frames
+    assert gif.n_frames == math.ceil(6 / step) + 1   # a frame every step, the end too
+    assert gif.info["duration"] == 10 * round(100 / ANIMATION_FPS)   # to the hundredth of a second, the GIF's unit
     err = capsys.readouterr().err   # a bar over the frames: drawing them is the slow part of --animate
     assert "animation a.gif: 100%" in err and f"{gif.n_frames}/{gif.n_frames}" in err
     events = json.loads((tmp_path / "events.json").read_text())

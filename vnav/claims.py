@@ -189,11 +189,12 @@ def claims(results: dict, scenarios, approach=None, gains=None, stiff=None,
         bad = [f"{s}/{st}: {r['status']}" for s, st, r in sonar if not r["success"]]
         rows.append(Claim(
             "sonar", "the 16-sonar ring suffices", "the rough d_coll and α of the 16-sonar ring suffice for the avoidance (noise "
-            f"{fmt(VARIANTS['sonar']['sonar_noise'])} m, one draw of it: the scenarios' seed; docs/theory.md, "
-            "\"Over ten draws of the noise\", runs ten)", "section 2.5.1", MODELS_GAINS,
+            f"{fmt(VARIANTS['sonar']['sonar_noise'])} m)", "section 2.5.1", MODELS_GAINS,
             f"{len(sonar) - len(bad)} of {len(sonar)} runs arrive, clearance ≥ "
             f"{min(r['min_clearance_m'] for *_, r in sonar):.3f} m",
-            "; ".join(f"{s}/{st}: {r['status']}, min clearance {r['min_clearance_m']:.3f} m" for s, st, r in sonar),
+            "one draw of the noise, the scenarios' seed (docs/theory.md, \"Over ten draws of the noise\", runs "
+            "ten): " + "; ".join(f"{s}/{st}: {r['status']}, min clearance {r['min_clearance_m']:.3f} m"
+                                 for s, st, r in sonar),
             holds(not bad)))
     for st in STRATEGIES:
         jumps = [(s, get(s, st)["max_control_jump"]) for s in scenarios if get(s, st)]
@@ -285,8 +286,8 @@ def _stiff_claim(stiff) -> Claim:
     else:
         verdict = "does not hold"
     avoided = len(f["avoided"])
-    return Claim("xi0_stiff", "dynamical back to ξ0 sooner and on it longer", f"with stiffer collision avoidance ({STIFF_SETTING}, every test, both strategies): "
-                 "dynamical sequencing is brought back to ξ0 more rapidly and follows it (on ξ0 longer)",
+    return Claim("xi0_stiff", "dynamical back to ξ0 sooner and on it longer", "every test, both strategies: dynamical sequencing is brought back to ξ0 more "
+                 "rapidly and follows it (on ξ0 longer)",
                  "section 4.1", STIFF_SETTING, f"back sooner in {sum(f['back_sooner'].values())} and on ξ0 longer "
                  f"in {sum(f['follows'].values())} of {avoided} tests; {len(f['failed'])} runs fail", numbers, verdict)
 
@@ -351,9 +352,8 @@ def head_on_stiff_claim(head_on_stiff) -> Claim:
     held = f["xi0_holds"] and arrived["dynamical"] == n and arrived["convex"] <= arrived["dynamical"]
     verdict = ("holds" + ("; but convex combination does not reverse v" if held and reversed_["convex"] == 0 else "")
                if held else "does not hold")
-    return Claim("head_on_stiff", "past an obstacle ahead: dynamical on ξ0, convex may stall", f"with stiffer collision avoidance ({STIFF_SETTING}), past a low obstacle across "
-                 "the way (a collision risk straight ahead, as at test 2's first obstacle): dynamical sequencing is "
-                 "brought back to ξ0 more rapidly and follows it, and gets past where convex combination may not",
+    return Claim("head_on_stiff", "past an obstacle ahead: dynamical on ξ0, convex may stall", "past a low obstacle straight ahead (test 2's first risk): dynamical sequencing returns to "
+                 "ξ0 sooner, follows it and gets past, where convex combination may not",
                  "section 4.2", STIFF_SETTING, f"dynamical back sooner in {sum(f['back_sooner'].values())} of "
                  f"{len(f['avoided'])}; arrived convex {arrived['convex']}/{n}, dynamical {arrived['dynamical']}/{n}",
                  numbers, verdict)

@@ -380,7 +380,7 @@ def _change_options(parser: argparse.ArgumentParser) -> None:
 
 
 #: the animation's frame rate (frames per second of the GIF) and speed-up (seconds of the run per second of it)
-ANIMATION_FPS, ANIMATION_SPEEDUP = 15.0, 4.0
+ANIMATION_FPS, ANIMATION_SPEEDUP = 10.0, 10.0
 
 
 def _positive(option: str):

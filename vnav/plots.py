@@ -365,14 +365,23 @@ def animate(scenario, trace, path, fps: float, speedup: float, progress: bool = 
     body = ax.add_patch(Circle((0.0, 0.0), r, fill=False, lw=0.8, animated=True))
     heading = ax.add_line(Line2D([], [], lw=0.8, animated=True))
     cone = ax.add_patch(Polygon([(0, 0)] * 3, closed=True, alpha=0.25, animated=True))
-    title = ax.set_title(" ", animated=True)
-    fig.canvas.draw()
-    background = fig.canvas.copy_from_bbox(fig.bbox)
+    clock = ax.text(0.99, 0.98, " ", transform=ax.transAxes, ha="right", va="top", animated=True)
+    backgrounds: dict = {}
 
-    def frame(k) -> np.ndarray:
+    def background(controller: str):
+        """The room with the title naming ``controller``, drawn once per controller (the title changes only
+        at a switch; the clock, drawn at every frame, holds a few glyphs)."""
+        if controller not in backgrounds:
+            ax.set_title(f"{scenario.name}  [{controller}]")
+            fig.canvas.draw()
+            backgrounds[controller] = fig.canvas.copy_from_bbox(fig.bbox)
+        return backgrounds[controller]
+
+    def frame(k) -> Image.Image:
         x, y, theta, pan = states[k, :4]
         controller = active_controller(modes[k], *mus[k])
         color = COLORS.get(controller, "k")
+        fig.canvas.restore_region(background(controller))
         path_line.set_data(xs[: k + 1], ys[: k + 1])
         body.set_center((x, y))
         heading.set_data([x, x + r * math.cos(theta)], [y, y + r * math.sin(theta)])   # the base's heading θ
@@ -382,18 +391,18 @@ def animate(scenario, trace, path, fps: float, speedup: float, progress: bool = 
         for artist in (body, heading, cone):
             artist.set_color(color)
         cone.set_alpha(0.25)
-        title.set_text(f"{scenario.name}  t = {grid[k]:5.1f} s  [{controller}]")
-        fig.canvas.restore_region(background)
-        for artist in (path_line, cone, body, heading, title):
+        clock.set_text(f"t = {grid[k]:5.1f} s")
+        for artist in (path_line, cone, body, heading, clock):
             ax.draw_artist(artist)
-        return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+        width, height = fig.canvas.get_width_height()
+        return Image.frombuffer("RGBA", (width, height), fig.canvas.buffer_rgba(), "raw", "RGBA", 0, 1).convert("RGB")
 
     count = len(grid)
-    palette = _gif_palette([Image.fromarray(frame(k)) for k in (0, count - 1)], [*COLORS.values(), "tab:blue"])
+    palette = _gif_palette([frame(k) for k in (0, count - 1)], [*COLORS.values(), "tab:blue"])
     frames = []
     with tqdm(total=count, desc=f"animation {Path(path).name}", unit="frame", disable=not progress) as bar:
         for k in range(count):
-            frames.append(Image.fromarray(frame(k)).quantize(palette=palette, dither=Image.Dither.NONE))
+            frames.append(frame(k).quantize(palette=palette, dither=Image.Dither.NONE))
             bar.update(1)
     plt.close(fig)
     with atomic_path(path) as temporary:

@@ -122,8 +122,8 @@ class StudyPool:
         self.executor = ProcessPoolExecutor(max_workers=jobs or default_jobs(), initializer=worker_setup,
                                             initargs=(os.getpid(),))
         self.futures: dict = {}
-        #: runs handed to the workers so far (a run asked for twice is made once)
-        self.submitted = 0
+        #: runs handed to the workers so far (a run asked for twice is made once), and runs read back instead
+        self.submitted = self.reused = 0
         #: one bar over every run queued, whatever its phase (``phases``: their names in order, for "phase 2
         #: of 6" in the bar); None without ``progress``
         self.phases = list(phases)
@@ -183,6 +183,7 @@ class StudyPool:
                 with open(kept, "rb") as handle:   # written by this class, in the user's own --out folder
                     future.set_result(pickle.load(handle))
                 self.futures[key] = future
+                self.reused += 1
                 if self.bar is not None:
                     self.bar.update(1)
                 continue
@@ -540,7 +541,7 @@ def reproduce(out: Path, docs: Path | None = None, jobs: int | None = None, scen
     from .report import update_readme, write_results
     # results.md beside its figures: in OUT (the figures are there), or in DOCS (docs/figures/)
     write_results(results, docs or out, "figures" if docs else ".", graphs, scenarios, time.perf_counter() - start,
-                  approach, gains, stiff, head_on, head_on_stiff)
+                  approach, gains, stiff, head_on, head_on_stiff, reused=(pool.reused, pool.submitted + pool.reused))
     checked = claims(results, scenarios, approach, gains, stiff, head_on, head_on_stiff)
     write_text(out / "claims.json", json_text([c.as_dict() for c in checked]))
     if docs and update_readme(Path(docs).resolve().parent / "README.md", checked):   # the README beside docs/
