@@ -320,37 +320,41 @@ GIF_COLORS = 64
 
 
 def _gif_palette(frames, colors):
-    """One palette for every frame of a GIF: from ``frames`` and swatches of ``colors``, solid and at the cone's
-    alpha over white, so that a controller's colour that the sample frames do not show keeps its own."""
+    """One palette for every frame of a GIF: the colours of ``colors``, solid and at the cone's alpha over
+    white, as entries of their own (so that a controller's colour that the sample ``frames`` do not show keeps
+    its own, and a tint is never merged into a neighbour), and the rest chosen from ``frames``."""
     from matplotlib.colors import to_rgb
     from PIL import Image
     swatches = []
     for color in colors:
         rgb = np.array(to_rgb(color))
         swatches += [rgb, 0.25 * rgb + 0.75]
-    strip = np.repeat(np.repeat((np.array(swatches) * 255).round().astype(np.uint8)[None], 8, axis=0), 8, axis=1)
-    width = max(frame.width for frame in frames)
-    sheet = Image.new("RGB", (max(width, strip.shape[1]), sum(f.height for f in frames) + strip.shape[0]), "white")
+    fixed = [int(v) for v in (np.array(swatches) * 255).round().astype(np.uint8).reshape(-1)]
+    sheet = Image.new("RGB", (max(frame.width for frame in frames), sum(f.height for f in frames)), "white")
     top = 0
     for frame in frames:
         sheet.paste(frame, (0, top))
         top += frame.height
-    sheet.paste(Image.fromarray(strip), (0, top))
-    return sheet.quantize(colors=GIF_COLORS, dither=Image.Dither.NONE)
+    chosen = GIF_COLORS - len(swatches)
+    base = sheet.quantize(colors=chosen, dither=Image.Dither.NONE).getpalette()[:3 * chosen]
+    palette = Image.new("P", (1, 1))
+    palette.putpalette(base + [0] * (3 * chosen - len(base)) + fixed)
+    return palette
 
 
 def animate(scenario, trace, path, fps: float, speedup: float, progress: bool = True, dpi=80):
     """A GIF of the run: the robot, its camera cone and its path, ``fps`` frames per second of the GIF, each
     ``speedup / fps`` s of the run after the last (``progress``: a bar over the frames).
 
-    The room is drawn once; each frame redraws only the robot, the path and the title over it (matplotlib's
-    blitting) and is reduced to one palette shared by all frames, then Pillow writes them in one pass:
-    drawing the whole figure and quantizing each frame anew took a tenth of a second per frame."""
-    from matplotlib.lines import Line2D
-    from PIL import Image
+    Matplotlib draws the room once per controller (the title names it); each frame is that picture with the
+    robot, its path and a clock drawn over it by Pillow, in the picture's pixels, then reduced to one palette
+    shared by all frames, and Pillow writes them in one pass.  Redrawing matplotlib artists at every frame
+    (blitting) took 6 ms a frame, drawing the whole figure a tenth of a second."""
+    from matplotlib.colors import to_rgb
+    from PIL import Image, ImageDraw
     from tqdm import tqdm
 
-    grid, states, controls, modes, mus = _uniform(trace, speedup / fps)
+    grid, states, _, modes, mus = _uniform(trace, speedup / fps)
     fig, ax = plt.subplots(figsize=(7, 4.5), dpi=dpi)
     draw_world(ax, scenario)
     xs, ys = states[:, 0], states[:, 1]
@@ -359,53 +363,59 @@ def animate(scenario, trace, path, fps: float, speedup: float, progress: bool = 
     ax.set_ylim(min(ys.min(), min((o.y - o.radius for o in scenario.obstacles), default=0)) - pad,
                 max(ys.max(), max((o.y + o.radius for o in scenario.obstacles), default=0)) + pad)
     ax.set_aspect("equal")
+    controllers = [active_controller(modes[k], *mus[k]) for k in range(len(grid))]
+    title = ax.set_title(" ")
+    fig.canvas.draw()   # the whole figure once; each controller's title is drawn over it alone
+    room = fig.canvas.copy_from_bbox(fig.bbox)
+    backgrounds = {}
+    for controller in dict.fromkeys(controllers):
+        fig.canvas.restore_region(room)
+        title.set_text(f"{scenario.name}  [{controller}]")
+        ax.draw_artist(title)
+        backgrounds[controller] = Image.frombuffer("RGBA", fig.canvas.get_width_height(), fig.canvas.buffer_rgba(),
+                                                   "raw", "RGBA", 0, 1).convert("RGB")
+    height = fig.canvas.get_width_height()[1]
+
+    def pixels(x, y) -> np.ndarray:
+        """Data coordinates to the picture's pixels (matplotlib counts rows from the bottom, Pillow from the top)."""
+        points = ax.transData.transform(np.column_stack([np.atleast_1d(x), np.atleast_1d(y)]))
+        return np.column_stack([points[:, 0], height - points[:, 1]])
+
+    path_px = [tuple(p) for p in pixels(xs, ys)]
+    radius_px = abs(pixels(scenario.geometry.body_radius, 0.0)[0, 0] - pixels(0.0, 0.0)[0, 0])
+    clock_at = (ax.bbox.x1 - 90, height - ax.bbox.y1 + 4)   # inside the axes' top right corner
+    plt.close(fig)
     r, g = scenario.geometry.body_radius, scenario.geometry
     half, reach = math.atan(scenario.camera.y_max), 0.6
-    path_line = ax.plot([], [], color="tab:blue", animated=True)[0]
-    body = ax.add_patch(Circle((0.0, 0.0), r, fill=False, lw=0.8, animated=True))
-    heading = ax.add_line(Line2D([], [], lw=0.8, animated=True))
-    cone = ax.add_patch(Polygon([(0, 0)] * 3, closed=True, alpha=0.25, animated=True))
-    clock = ax.text(0.99, 0.98, " ", transform=ax.transAxes, ha="right", va="top", animated=True)
-    backgrounds: dict = {}
-
-    def background(controller: str):
-        """The room with the title naming ``controller``, drawn once per controller (the title changes only
-        at a switch; the clock, drawn at every frame, holds a few glyphs)."""
-        if controller not in backgrounds:
-            ax.set_title(f"{scenario.name}  [{controller}]")
-            fig.canvas.draw()
-            backgrounds[controller] = fig.canvas.copy_from_bbox(fig.bbox)
-        return backgrounds[controller]
+    rgb = {name: tuple(round(255 * c) for c in to_rgb(color)) for name, color in COLORS.items()}
+    blue = tuple(round(255 * c) for c in to_rgb("tab:blue"))
 
     def frame(k) -> Image.Image:
         x, y, theta, pan = states[k, :4]
-        controller = active_controller(modes[k], *mus[k])
-        color = COLORS.get(controller, "k")
-        fig.canvas.restore_region(background(controller))
-        path_line.set_data(xs[: k + 1], ys[: k + 1])
-        body.set_center((x, y))
-        heading.set_data([x, x + r * math.cos(theta)], [y, y + r * math.sin(theta)])   # the base's heading θ
+        color = rgb.get(controllers[k], (0, 0, 0))
+        image = backgrounds[controllers[k]].copy()
+        draw = ImageDraw.Draw(image, "RGBA")   # RGBA fills blend over the picture: the cone lets the room show
         px, py, phi = x + g.Dx * math.cos(theta), y + g.Dx * math.sin(theta), theta + pan   # the camera's wedge
-        cone.set_xy([(px, py), (px + reach * math.cos(phi - half), py + reach * math.sin(phi - half)),
-                     (px + reach * math.cos(phi + half), py + reach * math.sin(phi + half))])
-        for artist in (body, heading, cone):
-            artist.set_color(color)
-        cone.set_alpha(0.25)
-        clock.set_text(f"t = {grid[k]:5.1f} s")
-        for artist in (path_line, cone, body, heading, clock):
-            ax.draw_artist(artist)
-        width, height = fig.canvas.get_width_height()
-        return Image.frombuffer("RGBA", (width, height), fig.canvas.buffer_rgba(), "raw", "RGBA", 0, 1).convert("RGB")
+        cone = pixels([px, px + reach * math.cos(phi - half), px + reach * math.cos(phi + half)],
+                      [py, py + reach * math.sin(phi - half), py + reach * math.sin(phi + half)])
+        draw.polygon([tuple(p) for p in cone], fill=(*color, 64))
+        if k:
+            draw.line(path_px[: k + 1], fill=blue, width=2)
+        (cx, cy), (hx, hy) = pixels([x, x + r * math.cos(theta)], [y, y + r * math.sin(theta)])   # heading θ
+        draw.ellipse([cx - radius_px, cy - radius_px, cx + radius_px, cy + radius_px], outline=color, width=1)
+        draw.line([(cx, cy), (hx, hy)], fill=color, width=1)
+        draw.text(clock_at, f"t = {grid[k]:5.1f} s", fill=(0, 0, 0))
+        return image
 
     count = len(grid)
-    palette = _gif_palette([frame(k) for k in (0, count - 1)], [*COLORS.values(), "tab:blue"])
+    palette = _gif_palette([frame(0), frame(count - 1)], [*COLORS.values(), "tab:blue"])
     frames = []
     with tqdm(total=count, desc=f"animation {Path(path).name}", unit="frame", disable=not progress) as bar:
         for k in range(count):
             frames.append(frame(k).quantize(palette=palette, dither=Image.Dither.NONE))
             bar.update(1)
-    plt.close(fig)
     with atomic_path(path) as temporary:
         frames[0].save(temporary, format="GIF", save_all=True, append_images=frames[1:],
-                       duration=10 * max(1, round(100 / fps)), loop=0)   # GIF times are hundredths of a second
+                       duration=10 * max(1, round(100 / fps)), loop=0,   # GIF times are hundredths of a second
+                       optimize=False)   # the frames share one palette already: Pillow's pass over it took 40 %
     return Path(path)
