@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from vnav.study import study_calls  # noqa: E402
-from vnav.sweep import default_jobs  # noqa: E402
+from hybrid.sweep import default_jobs  # noqa: E402
 
 
 def timed(function, args) -> float:

@@ -294,6 +294,9 @@ def build_parser() -> argparse.ArgumentParser:
                             "edges named, a table of each transition's guard, condition and reset) or graphviz "
                             "(every label on its edge; needs Graphviz's dot program installed)")
     graph.set_defaults(run=cmd_graph)
+
+    from .cli_sweep import add_parser as add_sweep
+    add_sweep(sub, MODEL_HELP, whole_number(1, "--jobs expects a whole number of processes"))
     return parser
 
 

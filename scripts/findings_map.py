@@ -137,7 +137,8 @@ def numbers(text: str) -> list[float]:
 
 def main(argv=None) -> int:
     from vnav.cli import JOBS_HELP, worker_count
-    from vnav.sweep import default_jobs, write_csv
+    from hybrid.sweep import default_jobs
+    from vnav.sweep import write_csv
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     for name, values in AXES.items():
         parser.add_argument(f"--{name.replace('_', '-')}", type=numbers, default=values,

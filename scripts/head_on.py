@@ -27,7 +27,7 @@ import sys
 
 def main(argv=None) -> int:
     from vnav.cli import JOBS_HELP, assignment, check_parameters, worker_count
-    from vnav.sweep import default_jobs
+    from hybrid.sweep import default_jobs
     from vnav.study import HEAD_ON, HEAD_ON_T_END, STRATEGIES, head_on_family
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--radius", type=float, nargs="+", default=list(HEAD_ON["radius"]))

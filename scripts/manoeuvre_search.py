@@ -214,7 +214,7 @@ def run_variant(variant: dict, strategy: str, t_end: float, skip: float, params:
 
 def main(argv=None) -> int:
     from vnav.cli import JOBS_HELP, assignment, check_parameters, worker_count
-    from vnav.sweep import default_jobs
+    from hybrid.sweep import default_jobs
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--samples", type=int, default=40)
     parser.add_argument("--seed", type=int, default=7)

@@ -22,7 +22,7 @@ sys.path.insert(0, str(ROOT))
 
 def main(argv=None) -> int:
     from vnav.cli import assignment
-    from vnav.rowlog import read_rows
+    from hybrid.rowlog import read_rows
     from vnav.sweep import run_one
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("out", help="the --out folder of a rooms study")

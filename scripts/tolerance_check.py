@@ -28,7 +28,7 @@ def main(argv=None) -> int:
     from hybrid.outputs import check_outputs, write_or_rescue
     from vnav.cli import JOBS_HELP, worker_count
     from vnav.study import STRATEGIES, tolerance_check
-    from vnav.sweep import default_jobs
+    from hybrid.sweep import default_jobs
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenarios", nargs="+", default=["test1", "test2", "test3"],
                         help="names in vnav/models/scenarios or scenario files")

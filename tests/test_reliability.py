@@ -289,7 +289,7 @@ def test_a_resume_of_another_sweeps_table_is_refused_naming_the_row(tmp_path, ca
 
 
 def test_a_row_cut_short_by_a_kill_is_dropped_when_read_back(tmp_path):
-    from vnav.rowlog import RowLog, read_rows
+    from hybrid.rowlog import RowLog, read_rows
     log = RowLog(tmp_path / "t.csv", ["a", "b"])
     log.add(0, {"a": 1.5, "b": "x"})
     log.add(1, {"a": 2.0, "b": None})
@@ -544,7 +544,7 @@ def test_a_worker_stopped_with_sigterm_while_writing_leaves_no_half_file(tmp_pat
     writing and ends at once."""
     import subprocess
     import sys
-    code = ("import os, sys, time\nfrom pathlib import Path\nfrom vnav.sweep import worker_setup\n"
+    code = ("import os, sys, time\nfrom pathlib import Path\nfrom hybrid.sweep import worker_setup\n"
             "from hybrid.outputs import atomic_path\nworker_setup(os.getppid())\n"
             "with atomic_path(Path(sys.argv[1])) as tmp:\n    tmp.write_text('half')\n"
             "    print('writing', flush=True)\n    time.sleep(60)\n")
@@ -619,7 +619,7 @@ def test_the_limits_table_is_the_codes():
 
 def test_a_new_sweep_replaces_an_old_table_at_its_start_not_at_its_end(tmp_path):
     """An old out.csv stood, with nothing to say it was stale, until the new sweep ended (or for good)."""
-    from vnav.rowlog import RUN, RowLog, read_rows
+    from hybrid.rowlog import RUN, RowLog, read_rows
     out = tmp_path / "t.csv"
     out.write_text("run,scenario\n0,an old sweep\n")
     log = RowLog(out, ["scenario"])

@@ -6,7 +6,7 @@ import pytest
 
 from vnav import study
 from vnav.study import HEAD_ON_SHOWN, SCENARIOS, STIFF_GAINS, StudyPool
-from vnav.sweep import grid
+from hybrid.sweep import grid
 
 
 def test_a_shared_pool_gives_each_phase_its_results_in_order_and_makes_a_queued_run_once():

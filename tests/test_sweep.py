@@ -179,7 +179,7 @@ def test_a_sweep_of_no_run_is_refused(monkeypatch, capsys):
 
 def test_a_sweep_writes_its_table_as_parquet_with_the_rows_of_its_csv(tmp_path):
     pq = pytest.importorskip("pyarrow.parquet")
-    from vnav.rowlog import read_rows
+    from hybrid.rowlog import read_rows
     csv_out, parquet_out = tmp_path / "t.csv", tmp_path / "t.parquet"
     assert main(["sweep", FREE, "--strategy", "vs", "--set", "lambda_vs=0.1,0.3", "--t-end", "3", "--quiet",
                  "--jobs", "1", "--csv", str(csv_out), "--parquet", str(parquet_out)]) == 0

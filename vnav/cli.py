@@ -15,7 +15,8 @@ from hybrid.outputs import check_outputs, in_folder, json_text, write_or_rescue
 
 from .runner import SOLVER, STRATEGIES, CONTROLLERS
 from .study import SCENARIOS
-from .sweep import MAX_RUNS, default_jobs
+from hybrid.cli_sweep import add_table_options
+from hybrid.sweep import default_jobs
 
 
 def _write_json(option, path, data) -> bool:
@@ -237,49 +238,14 @@ worker_count = whole_number(1, "--jobs expects a whole number of processes")
 JOBS_HELP = "worker processes (default: every processor this process may use, %d here)"
 
 
-def _span(name: str, part: str) -> list[float]:
-    """``START:STOP[:STEP]`` (STEP 1 by default): START, START + STEP, ... below STOP, each START + k STEP
-    (no accumulated rounding); a usage error naming ``name`` when it is not such a range or holds nothing."""
-    try:
-        bounds = [float(v) for v in part.split(":")]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--set {name}: a range is START:STOP[:STEP] in numbers, "
-                                         f"got {part!r}") from None
-    if len(bounds) not in (2, 3):
-        raise argparse.ArgumentTypeError(f"--set {name}: a range is START:STOP[:STEP], got {part!r}")
-    start, stop, step = (*bounds, 1.0) if len(bounds) == 2 else bounds
-    if not (math.isfinite(start) and math.isfinite(stop) and math.isfinite(step) and step > 0):
-        raise argparse.ArgumentTypeError(f"--set {name}: a range needs finite bounds and a STEP > 0, got {part!r}")
-    count = math.ceil((stop - start) / step - 1e-9)
-    if count < 1:
-        raise argparse.ArgumentTypeError(f"--set {name}: the range {part!r} holds no value (STOP is excluded)")
-    if count > MAX_RUNS:   # counted before the values are made (0:1:1e-9 would be a billion of them)
-        raise argparse.ArgumentTypeError(f"--set {name}: the range {part!r} holds {count:,} values, more runs "
-                                         f"than a sweep makes ({MAX_RUNS:,}); give a larger STEP")
-    return [start + k * step for k in range(count)]
-
-
 def _values(text: str):
-    """``NAME=V1,V2,...`` where each item is a number or a range ``START:STOP[:STEP]`` (``seed=0:40``)."""
-    if "=" not in text:
-        raise argparse.ArgumentTypeError(f"--set expects NAME=V1,V2,..., got {text!r}")
-    name, raw = text.split("=", 1)
-    name = name.strip()
-    values = []
-    for part in (v.strip() for v in raw.split(",")):
-        if not part:
-            continue
-        if ":" in part:
-            values.extend(_span(name, part))
-            continue
-        try:
-            values.append(float(part))
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"--set {name}: values must be numbers or ranges START:STOP[:STEP], "
-                                             f"got {raw!r}") from None
-    if not values:   # the sweep would make no run and write an empty table
-        raise argparse.ArgumentTypeError(f"--set {name}= gives no value; write NAME=V1,V2,... or NAME=START:STOP")
-    return name, values
+    """``NAME=V1,V2,...`` where each item is a number or a range ``START:STOP[:STEP]`` (``seed=0:40``); a usage
+    error otherwise (:func:`hybrid.sweep.parse_values`)."""
+    from hybrid.sweep import parse_values
+    try:
+        return parse_values(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _sweep_summary(rows: list[dict]) -> list[str]:
@@ -463,16 +429,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--sonar", type=float, nargs="?", const=0.0, metavar="NOISE_M",
                     help="sense obstacles with the 16-sonar ring (optional noise, m); vary the noise draws "
                          "with --set seed=0,1,2")
-    sw.add_argument("--jobs", type=worker_count, default=None, help=JOBS_HELP % default_jobs())
-    sw.add_argument("--dask", metavar="ADDRESS", help="run on a Dask scheduler instead (pip install -e '.[dask]')")
-    sw.add_argument("--csv", metavar="OUT", help="the table: one row per run, appended as each run finishes, "
-                                                 "in grid order once the sweep ends")
-    sw.add_argument("--resume", action="store_true", help="continue the sweep whose rows --csv OUT holds (an "
-                                                          "interrupted one): only the runs not in it are made")
+    add_table_options(sw, worker_count)
     sw.add_argument("--json", metavar="OUT", help="the table as JSON (a list of rows), written at the end")
-    sw.add_argument("--parquet", metavar="OUT", help="the table as Parquet, written at the end (needs pyarrow: "
-                                                     "pip install 'hybrid-vnav[parquet]')")
-    sw.add_argument("--quiet", action="store_true", help="no progress bar")
     sw.set_defaults(run=cmd_sweep, parser=sw)
 
     sub.add_parser("scenarios", help="list the built-in scenarios").set_defaults(run=cmd_scenarios)

@@ -156,7 +156,7 @@ def _stretches(active: list) -> list[tuple[int, int, str]]:
 def plot_trajectory(ax, scenario, run, title=None):
     """The path of M coloured by the controller in force (``run``: a trace or :class:`RunSamples`)."""
     samples = _samples(run)
-    grid, states, modes, mus = samples.grid, samples.states, samples.modes, samples.mus
+    grid, states = samples.grid, samples.states
     draw_world(ax, scenario)
     active = _path_by_controller(ax, samples)
     for label in ("vs", "oa", "ca", "blend"):

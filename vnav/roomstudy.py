@@ -148,7 +148,7 @@ def run_study(count: int, out, *, seed: int = 0, knobs: Knobs = Knobs(), control
     """Draw ``count`` rooms into ``out/rooms``, run both strategies in each under each of ``controls``
     (rows streamed to ``out/runs_<control>.csv``, and the table as ``runs_<control>.parquet`` too where pyarrow
     is installed): the summaries by control, and each control's rows (for the figures of its failures)."""
-    from .rowlog import parquet_problem
+    from hybrid.rowlog import parquet_problem
     from .sweep import sweep
     out = Path(out)
     paths = write_rooms(generate(count, seed, knobs), out / "rooms")

@@ -18,7 +18,7 @@ from hybrid.outputs import atomic_path, json_text, write_text
 
 from .metrics import XI0_ALPHA_RAD, XI0_TOLERANCE_M
 from .runner import MODELS
-from .sweep import default_jobs, worker_setup
+from hybrid.sweep import default_jobs, worker_setup
 
 #: how the ξ0 tolerances read in the tables and the text (from the metric's own constants)
 ON_XI0 = f"{100 * XI0_TOLERANCE_M:g} cm"

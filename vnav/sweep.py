@@ -8,19 +8,14 @@ scenario, so a sweep gives the same table wherever it runs.
 from __future__ import annotations
 
 import csv
-import itertools
-import math
-import os
-import signal
-import threading
 import time
 import warnings
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 from hybrid.outputs import atomic_path, write_text
+from hybrid.sweep import MAX_RUNS, SweepInterrupted, columns, count, grid, run_tasks  # noqa: F401 - vnav's too
 
-from .rowlog import RUN, RowLog, parquet_problem, read_rows, same_inputs, write_parquet
+from hybrid.rowlog import RUN, RowLog, parquet_problem, read_rows, same_inputs, write_parquet
 
 COLUMNS = ("success", "status", "t_final_s", "min_clearance_m", "final_feature_error_px", "max_control_jump",
            "max_acceleration_jump",
@@ -37,42 +32,6 @@ TIMING = "wall_s"
 def untimed(rows: list[dict]) -> list[dict]:
     """The rows without their wall time: what two runs of one sweep, anywhere, give alike."""
     return [{k: v for k, v in row.items() if k != TIMING} for row in rows]
-
-
-def default_jobs() -> int:
-    """Worker processes when none are asked for: the processors this process may run on (its CPU
-    affinity, which containers and batch schedulers set), else the machine's count."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:   # no affinity on macOS and Windows
-        return os.cpu_count() or 1
-
-
-def grid(values) -> list[dict]:
-    """Every combination of ``{name: [v1, v2, ...]}``; a list of settings ``[{name: value, ...}, ...]`` (the
-    points of a sampled search, :mod:`vnav.tune`) as it is."""
-    if isinstance(values, list):
-        return [dict(point) for point in values]
-    names = list(values)
-    return [dict(zip(names, combo)) for combo in itertools.product(*(values[n] for n in names))]
-
-
-def columns(values) -> dict:
-    """``{name: [its values]}`` of a grid, or of a list of settings (each name's values in the settings'
-    order, every setting naming the same parameters)."""
-    if not isinstance(values, list):
-        return values
-    names = list(dict.fromkeys(name for point in values for name in point))
-    for i, point in enumerate(values):
-        if set(point) != set(names):
-            raise ValueError(f"setting {i} names {sorted(point)}, the first {sorted(names)}: every setting of a "
-                             f"sweep sets the same parameters")
-    return {name: [point[name] for point in values] for name in names}
-
-
-def count(values) -> int:
-    """Runs per scenario and strategy: the size of the grid, or the number of settings."""
-    return len(values) if isinstance(values, list) else math.prod(len(options) for options in values.values())
 
 
 def run_one(scenario, strategy: str, params: dict, sampled=None, t_end=None, samples: bool = False):
@@ -97,20 +56,6 @@ def run_one(scenario, strategy: str, params: dict, sampled=None, t_end=None, sam
         from .plots import RunSamples
         return row, RunSamples.of(trace)
     return row
-
-
-class SweepInterrupted(Exception):
-    """Ctrl-C during a sweep.  ``rows`` holds the runs that had finished, in the order of the grid (the
-    others are left out); ``total`` is the number of runs asked for."""
-
-    def __init__(self, rows: list[dict], total: int):
-        super().__init__(f"interrupted: {len(rows)} of {total} runs had finished")
-        self.rows, self.total = rows, total
-
-
-#: runs one sweep may make: a run takes seconds, so more is a mistyped range (0:1:1e-9 held a billion values,
-#: and building them took all the memory)
-MAX_RUNS = 100_000
 
 
 def check(scenarios, strategies, values) -> dict:
@@ -212,7 +157,7 @@ def sweep(scenarios, strategies, values, *, sampled=None, t_end=None, jobs: int 
     Everything is checked before the first run (:func:`check`).  A run that raises gives a row with
     status ``error`` and the exception in ``message``; the other runs go on.  Ctrl-C stops the sweep
     with :class:`SweepInterrupted`, which carries the rows of the runs that had finished.  With ``out``
-    (a CSV file) each row is appended to it as its run finishes (:class:`vnav.rowlog.RowLog`), and the file
+    (a CSV file) each row is appended to it as its run finishes (:class:`hybrid.rowlog.RowLog`), and the file
     holds the whole table in grid order when the sweep ends or is interrupted; ``resume`` keeps the rows
     ``out`` already holds and makes only the other runs.
 
@@ -263,10 +208,7 @@ def sweep(scenarios, strategies, values, *, sampled=None, t_end=None, jobs: int 
 
     todo = [(i, task) for i, task in enumerate(tasks) if rows[i] is None]
     try:
-        if dask:
-            _on_dask(dask, function, todo, sampled, t_end, finished)
-        else:
-            _on_processes(jobs, function, todo, sampled, t_end, finished)
+        run_tasks(function, [(i, (*task, sampled, t_end)) for i, task in todo], finished, jobs, dask)
     except KeyboardInterrupt:
         raise SweepInterrupted([r for r in rows if r is not None], len(tasks)) from None
     finally:
@@ -308,78 +250,6 @@ def _resumed_index(row: dict, tasks, names: dict, sampled, out) -> int:
     shown = ", ".join(f"{k}={row.get(k)}" for k in ("scenario", "strategy", "sampled_s"))
     raise ValueError(f"--resume: {out} holds a row of another sweep (run {index}: {shown}); give the sweep's "
                      f"own arguments, or drop --resume to start the table afresh")
-
-
-def _keep_finished(index: dict, finished) -> None:
-    """After Ctrl-C: store the runs that had finished but were not collected yet."""
-    for future, i in index.items():
-        if future.done() and not future.cancelled():
-            try:
-                finished(i, future.result)
-            except KeyboardInterrupt:   # the run Ctrl-C stopped
-                pass
-
-
-def _terminated(signum, frame) -> None:
-    """A worker's SIGTERM (its parent stopping it, :class:`vnav.study.StudyPool` on Ctrl-C): the file it is
-    writing is removed, then the process ends at once, running nothing more."""
-    from hybrid.outputs import remove_temporaries
-    remove_temporaries()
-    os._exit(128 + signal.SIGTERM)
-
-
-def worker_setup(parent: int) -> None:
-    """Worker initializer: Ctrl-C is the main process's to handle (it stops the workers itself, and SIGTERM
-    removes the file a worker is writing before it ends: :func:`_terminated`), and a worker whose parent is gone (killed with SIGKILL, which it cannot handle) ends itself within a second
-    instead of running on as an orphan."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, _terminated)
-
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(0.5)
-        os._exit(1)
-    threading.Thread(target=watch, daemon=True, name="parent-watch").start()
-
-
-def _on_processes(jobs: int | None, function, tasks, sampled, t_end, finished) -> None:
-    """Run ``tasks`` (``(index, (scenario, strategy, params))``) in local worker processes."""
-    if not tasks:
-        return
-    with ProcessPoolExecutor(max_workers=jobs or default_jobs(), initializer=worker_setup,
-                             initargs=(os.getpid(),)) as pool:
-        index = {pool.submit(function, s, st, p, sampled, t_end): i for i, (s, st, p) in tasks}
-        try:
-            for future in as_completed(index):
-                finished(index[future], future.result)
-        except KeyboardInterrupt:
-            # the worker processes, to stop them: before Python 3.14 (terminate_workers) the executor has
-            # no public way to, and shutdown() forgets them
-            workers = list((getattr(pool, "_processes", None) or {}).values())
-            pool.shutdown(wait=False, cancel_futures=True)
-            _keep_finished(index, finished)   # before the workers stop: their runs would read as failed
-            for process in workers:
-                process.terminate()
-            raise
-
-
-def _on_dask(address: str, function, tasks, sampled, t_end, finished) -> None:
-    try:
-        from dask.distributed import Client, as_completed as dask_completed
-    except ImportError:
-        raise ValueError("--dask needs Dask: pip install -e \".[dask]\"") from None
-    client = Client(address)
-    try:
-        index = {client.submit(function, s, st, p, sampled, t_end, pure=False): i for i, (s, st, p) in tasks}
-        try:
-            for future in dask_completed(list(index)):
-                finished(index[future], future.result)
-        except KeyboardInterrupt:
-            client.cancel([f for f in index if not f.done()])
-            _keep_finished(index, finished)
-            raise
-    finally:
-        client.close()
 
 
 def write_csv(rows: list[dict], path) -> None:

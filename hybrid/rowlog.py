@@ -17,12 +17,13 @@ import math
 import re
 from pathlib import Path
 
-from hybrid.outputs import atomic_path
+from .outputs import atomic_path
 
 #: the column of a row's index in the sweep's grid
 RUN = "run"
-#: columns kept as text when a row is read back (the others are numbers, booleans or empty)
-TEXT_COLUMNS = {"scenario", "strategy", "status", "message", "sensing"}
+#: columns kept as text when a row is read back (the others are numbers, booleans or empty): those of the vnav
+#: sweeps and of ``hybrid sweep`` (``final_mode``)
+TEXT_COLUMNS = {"scenario", "strategy", "status", "message", "sensing", "model", "final_mode"}
 _INTEGER = re.compile(r"-?\d+")
 
 
@@ -107,12 +108,17 @@ class RowLog:
 
 
 def same_inputs(row: dict, name: str, strategy: str, params: dict, sampled) -> bool:
-    """Whether a row read back is the run of these inputs (the parameters compared as numbers)."""
+    """Whether a row read back is the vnav run of these inputs (the parameters compared as numbers)."""
     if row.get("scenario") != name or row.get("strategy") != strategy:
         return False
     if not _same(row.get("sampled_s"), sampled or 0.0):
         return False
-    return all(_same(row.get(key), value) for key, value in params.items())
+    return same_values(row, params)
+
+
+def same_values(row: dict, values: dict) -> bool:
+    """Whether a row read back holds ``values`` (compared as numbers, nan equal to nan)."""
+    return all(_same(row.get(key), value) for key, value in values.items())
 
 
 def _same(a, b) -> bool:
