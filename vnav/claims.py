@@ -220,6 +220,8 @@ def claims(results: dict, scenarios, approach=None, gains=None, stiff=None,
             f"{c2['t_final_s']:.1f} s, dynamical {d2['t_final_s']:.1f} s; pan turned up to convex "
             f"{c2['max_abs_pan_deg']:.0f}°, dynamical {d2['max_abs_pan_deg']:.0f}°",
             holds(c2["manoeuvres"] > 0 and d2["manoeuvres"] == 0)))
+    from .accounts import account_claims
+    rows += account_claims(get, Claim, MODELS_GAINS)
     if head_on:
         rows.append(head_on_claim(head_on, c2, d2))
     if head_on_stiff:

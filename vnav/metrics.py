@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 
+from . import episodes
+
 
 #: the tag of the transitions that change the control law (``tags: [switch]`` in the models): a change of
 #: controller, of the mix of eq (17)-(19), or of the obstacle or sonar the law acts on; not a sample, a firing
@@ -297,6 +299,10 @@ def run_metrics(scenario, trace, strategy: str, dt: float = 0.01, vectorized: bo
         "events": len(trace.events),
         "stop_danger": danger,
         "stop_controller": controller,
+        # the episodes of section 4's accounts of its tests (vnav.episodes)
+        "avoidances": episodes.avoidances(scenario, grid, episodes.tracked_obstacle(trace, grid), mus[:, 1],
+                                          on_envelope(delta, alpha, in_ca), dt),
+        "initial_occlusion": episodes.initial_occlusion(scenario, grid, states, modes, mus),
         "parameters": PARAMETERS.get("dynamical" if strategy.startswith("dynamical") else strategy, {}),
     }
 

@@ -348,11 +348,15 @@ README_CLAIMS = ("<!-- claims: written by `vnav reproduce --docs docs` from the 
 
 def claims_table(rows, results_link: str = "docs/results.md") -> list[str]:
     """The README's table of claims: one line each, the paper's statement, ours, the verdict."""
+    from .accounts import KEYS, summary_row
     lines = [f"| claim ([all numbers]({results_link})) | paper | ours | verdict |", "|---|---|---|---|"]
     for c in rows:
+        if c.key in KEYS:   # the accounts of test 1 and 2: one row for all, after the others
+            continue
         gains = "" if c.gains in (MODELS_GAINS, "–") else f" ({c.gains})"
         lines.append(f"| {c.headline}{gains} | {c.source} | {c.ours} | {c.verdict} |")
-    return lines
+    told = summary_row(rows)
+    return lines + ([told] if told else [])
 
 
 def update_readme(readme: Path, rows) -> bool:
