@@ -62,8 +62,8 @@ def account_claims(get, Claim, gains: str) -> list:
         towards = bool(o and o["mu_occ_0"] >= 1 and o["mu_coll_0"] <= 0 and o["alone_nearer_m"] >= TOWARDS_M)
         rows.append(Claim(
             "t1_towards_target", "test 1, convex: q̇_oa alone at first, towards the target",
-            f"test 1, convex: the run starts with q̇_oa alone (μ_occ = 1, μ_coll = 0), which takes the robot "
-            f"towards the target while it avoids the occlusion (at least {TOWARDS_M:g} m nearer)", "section 4.1",
+            f"test 1, convex: q̇_oa acts alone at first (μ_occ = 1, μ_coll = 0) and takes the robot towards the "
+            f"target (at least {TOWARDS_M:g} m nearer)", "section 4.1",
             gains, "no occlusion avoidance at the start" if o is None else
             f"{o['alone_nearer_m']:.3f} m nearer in {o['alone_end_s'] or 0:.1f} s of q̇_oa alone",
             f"100 ms: {_initial(held)}; continuous: {_initial(continuous)}", _verdict(towards)))

@@ -16,6 +16,10 @@ SWITCH_TAG = "switch"
 TERMINALS = {"arrived": "arrived", "occlusion_stop": "occlusion_unavoidable", "collided": "collision"}
 #: speed (m/s) below which the sign of v does not count for manoeuvres
 MANOEUVRE_SPEED = 0.01
+#: the step of the uniform grid the metrics are computed on (s)
+GRID_DT = 0.01
+#: a run succeeds with its final feature error below this (px), among other conditions
+SUCCESS_ERROR_PX = 1.0
 #: |δ| (m) and |α| (rad) within which the robot is on ξ0 and moving along it (eq 9's goal (0, 0))
 XI0_TOLERANCE_M = 0.02
 XI0_ALPHA_RAD = 0.1
@@ -217,7 +221,7 @@ def stop_cause(trace) -> tuple[str | None, str | None]:
     return danger, active_controller(seg.mode, *mu)
 
 
-def run_metrics(scenario, trace, strategy: str, dt: float = 0.01, vectorized: bool = True) -> dict:
+def run_metrics(scenario, trace, strategy: str, dt: float = GRID_DT, vectorized: bool = True) -> dict:
     """The metrics of one run (see ``docs/results.md`` for their meaning); ``vectorized=False`` evaluates the
     model point by point on the grid (:func:`vnav.grid.grid_values`), the reference the fast pass is tested
     against."""
@@ -262,7 +266,7 @@ def run_metrics(scenario, trace, strategy: str, dt: float = 0.01, vectorized: bo
         "sensing": scenario.sensing,
         "sonar_noise_m": scenario.sonar_noise if scenario.sensing == "sonar" else None,
         "sonar_margin_m": trace.params.get("sonar_margin_m") if scenario.sensing == "sonar" else None,
-        "success": bool(status == "arrived" and not collision and not occlusion and final_error < 1.0),
+        "success": bool(status == "arrived" and not collision and not occlusion and final_error < SUCCESS_ERROR_PX),
         "status": status,
         "engine_status": trace.status,
         "message": trace.message,

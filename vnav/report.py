@@ -15,15 +15,18 @@ from hybrid.outputs import write_text
 
 from .claims import (MODELS_GAINS, STIFF_SETTING, approach_summary, claims, fixed, fmt, gain_pairs, head_on_pairs, lookup, sooner_settings,
                      span, stiff_findings, stiff_pairs, strategy_pairs, xi0_comparison)
+from .metrics import GRID_DT, MANOEUVRE_SPEED, PARAMETERS, SUCCESS_ERROR_PX
 from .study import (ALONG_XI0, APPROACH_CLEARANCES, APPROACH_T_END, GAIN_STUDY, HEAD_ON_SHOWN, HEAD_ON_T_END,
-                    ON_XI0, STIFF_GAINS, STRATEGIES, setting)
+                    HEAD_ON_X, MODELS, ON_XI0, STIFF_GAINS, STRATEGIES, VARIANTS, setting)
+from .system import DEFAULT_GAINS
 
 
 METRICS_HELP = [
-    "Each run's JSON (`vnav run --json`) holds these fields; sampled on a 10 ms grid unless said otherwise.",
+    f"Each run's JSON (`vnav run --json`) holds these fields; sampled on a {1000 * GRID_DT:g} ms grid unless said "
+    "otherwise.",
     "",
     "- `success`: arrived (every landmark point within `goal_px` of its goal), no collision, no occlusion, "
-    "final feature error under 1 px. `status`: `arrived`, `occlusion_unavoidable` (Remark 1: the robot stopped), "
+    f"final feature error under {SUCCESS_ERROR_PX:g} px. `status`: `arrived`, `occlusion_unavoidable` (Remark 1: the robot stopped), "
     "`collision` (the `collided` mode, or a controller alone whose body went through an obstacle), `timeout`, "
     "`interrupted`, or the engine's fault status (`engine_status` is the engine's own: `terminal` for the first "
     "three, `completed` for a timeout).",
@@ -42,25 +45,46 @@ METRICS_HELP = [
     "- `max_acceleration_jump`: largest |q̈(t_s+) - q̈(t_s-)| over the switches (one-sided differences of q̇ on "
     "the dense output at each event; continuous control only, none under a zero-order hold); `accel_jump` in "
     "`switches` gives each one.",
-    "- `manoeuvres`: reversals of v between speeds above 1 cm/s; `min_linear_velocity`: the lowest v (0 for a "
+    f"- `manoeuvres`: reversals of v between speeds above {100 * MANOEUVRE_SPEED:g} cm/s; `min_linear_velocity`: the lowest v (0 for a "
     "run that starts or ends at rest, negative when the robot backs up); `peak_angular_velocity`: the largest "
     "|ω|; `peak_pan_rate`: the largest |ϖ|; `max_abs_pan_deg`: the largest |ϑ| (the paper's pan platform has "
     "no travel limit, a real one does); "
     "`heading_range_deg`: max θ - min θ over the run (above 180° the base has turned round).",
     "- `peak_linear_acceleration`, `peak_angular_acceleration`, `peak_pan_acceleration`: largest finite "
-    "differences of q̇ on the grid (a jump of the control shows as jump/10 ms).",
+    f"differences of q̇ on the grid (a jump of the control shows as jump/{1000 * GRID_DT:g} ms).",
     "- `time_in_controller_s`: time with vs, oa or ca alone in force, and blended (convex only).",
 ]
+
+
+def control_name(row) -> str:
+    """How a run's control was applied, in words: ``sampled 0.1 s`` (the hold period) or ``continuous``."""
+    return f"sampled {row['sampled_s']:g} s" if row["sampled_s"] else "continuous"
+
+
+def model_value(strategy: str, name: str):
+    """A parameter's value in ``strategy``'s model file, for the report's prose."""
+    from .runner import load, strategy_model
+    return load(strategy_model(strategy)).params[name]
+
+
+def approach_clearance() -> float:
+    """How far the straight way of ``approach.yaml`` passes from its obstacle's surface (m; from the body)."""
+    from .scenario import load_scenario
+    scenario = load_scenario(MODELS / "scenarios" / "approach.yaml")
+    (ob,) = scenario.obstacles
+    return abs(ob.y) - ob.radius - scenario.geometry.body_radius
 
 
 def discussion(results: dict, scenarios, approach=None, gains=None, stiff=None, head_on_stiff=None) -> list[str]:
     """Paragraphs that explain each disagreement, with the numbers of this study."""
     get = lookup(results)
+    counted = PARAMETERS["convex"]["total"]
     out = ["- **Leaving an obstacle with convex combination relies on one deviation from eq (19).** After "
-           "`LEAVE` the decrease of μ_coll is also bounded by a 2 s ramp in time (`leave_ramp_s`, "
-           "docs/theory.md): with eq (19) alone μ_coll stays at 1 on ξ0 and the robot circles the obstacle "
-           "(pinned by `tests/test_study.py::test_convex_combination_with_eq19_alone_circles_after_leave`). "
-           "It adds a 15th parameter to the 14 of section 4.2."]
+           f"`LEAVE` the decrease of μ_coll is also bounded by a {model_value('convex', 'leave_ramp_s'):g} s ramp "
+           "in time (`leave_ramp_s`, docs/theory.md): with eq (19) alone μ_coll stays at 1 on ξ0 and the robot "
+           "circles the obstacle (pinned by "
+           "`tests/test_study.py::test_convex_combination_with_eq19_alone_circles_after_leave`). "
+           f"It adds a parameter to the {counted} of section 4.2."]
     stuck = [s for s in scenarios if get(s, "convex") and get(s, "convex")["status"] == "timeout"
              and any(w["name"].endswith("leave") or "+leave" in w["name"] for w in get(s, "convex")["switches"])]
     failed = [s for s in scenarios if get(s, "convex") and not get(s, "convex")["success"] and s not in stuck]
@@ -80,12 +104,14 @@ def discussion(results: dict, scenarios, approach=None, gains=None, stiff=None, 
             f"says why that run changed with the event-driven re-selection of the danger.")
     if stuck:
         lengths = ", ".join(f"{s}: {get(s, 'convex')['path_length_m']:.1f} m" for s in stuck)
+        dynamical_lengths = ", ".join(f"{get(s, 'dynamical')['path_length_m']:.1f} m" for s in stuck
+                                      if get(s, "dynamical")) or "no run"
         out.append(
             f"- **Convex combination does not finish {', '.join(stuck)}.** In these runs the base reaches ξ- "
             f"(`AVOID`), so μ_coll = 1 and only q̇_ca acts. When the pan angle returns to zero (`LEAVE`), eq (19) "
             f"makes μ_coll fall from 1 at d1 = d_coll to 0 at d+, but q̇_ca, still weighted by μ_coll ≈ 1, "
             f"holds the robot on ξ0 = d1: the robot keeps circling the obstacle until t_end (path lengths "
-            f"{lengths}, against about 5.5 m for dynamical sequencing). This is the local-minimum drawback the "
+            f"{lengths}, against {dynamical_lengths} for dynamical sequencing). This is the local-minimum drawback the "
             f"paper names for convex combination (section 4.2 (i)); in the paper's own tests μ_coll never reached 1, "
             f"so the leaving logic of eq (19) was not exercised. Dynamical sequencing leaves the obstacle because "
             f"its switch to q̇_vs is a change of controller, not of a weight.")
@@ -112,8 +138,9 @@ def discussion(results: dict, scenarios, approach=None, gains=None, stiff=None, 
               "so the base reaches ξ- already turned along the envelope; dynamical sequencing switches at ξ- "
               "(COLL, eq 31) with the full visual-servoing velocity, and the transient κ e^{-τ_ca (t-t_s)} that "
               "makes the switch continuous keeps that inward motion for about 1/τ_ca. From the deepest point δ "
-              "returns through the sliding variable δ + kα at the rates λ_ca and v_r/k (0.6 1/s each with our "
-              "gains), over several seconds, and collision avoidance ends (pan back to 0) before it has settled, "
+              "returns through the sliding variable δ + kα at the rates λ_ca and v_r/k ("
+            + f"{DEFAULT_GAINS['lambda_ca']:g} and {DEFAULT_GAINS['v_r'] / DEFAULT_GAINS['k_coll']:.3g} 1/s with "
+              "our gains), over several seconds, and collision avoidance ends (pan back to 0) before it has settled, "
               "as the paper itself notes for its first obstacle. With our gains the claim is not supported by our runs."
             + (_approach_paragraph(approach) if approach else "") + (_gain_paragraph(gains) if gains else ""))
     c2, d2 = get("test2", "convex"), get("test2", "dynamical")
@@ -123,7 +150,7 @@ def discussion(results: dict, scenarios, approach=None, gains=None, stiff=None, 
             f"convex {c2['manoeuvres']}, dynamical {d2['manoeuvres']}). In eq (17) v can only change sign if one of the blended "
             f"controllers asks for v < 0; in our runs q̇_vs keeps v > 0 until the goal. The linear velocity of q̇_ca is exactly -λ_ca (l - v_r t - c_l) (the first row of J_coll is (1, 0, 0), "
             f"eq 12; tested), so it turns negative only after the blend has outrun the reference abscissa by "
-            f"v_r/λ_ca = 0.42 m inside ξ0 — and in our runs the blended speed there is close to v_r. q̇_oa asks for "
+            f"v_r/λ_ca = {DEFAULT_GAINS['v_r'] / DEFAULT_GAINS['lambda_ca']:.2f} m inside ξ0 — and in our runs the blended speed there is close to v_r. q̇_oa asks for "
             f"v < 0 only when moving forward brings the occluder towards the features in the image; in our test 2 "
             f"the occlusion risk is over (d_occ > D0) before the base reaches ξ0. A random search over test-2 "
             f"variants (`scripts/manoeuvre_search.py`, results in docs/theory.md) found no reversal near an "
@@ -166,7 +193,8 @@ def _stiff_paragraph(stiff, get=None, head_on_stiff=None) -> str:
     pairs = stiff_pairs(stiff)
     text = (f"- **One gain set for each claim.** With stiffer collision avoidance ({STIFF_SETTING}; the same for "
             f"both strategies and every test; section \"The tests with stiffer collision avoidance\" below) "
-            + (f"every run succeeds ({len(stiff)} of {len(stiff)}, continuous and under the 100 ms hold)"
+            + (f"every run succeeds ({len(stiff)} of {len(stiff)}, continuous and under the "
+               f"{1000 * VARIANTS['sampled']['sampled']:g} ms hold)"
                if not f["failed"] else f"some runs fail ({', '.join(f['failed'])})")
             + " and dynamical sequencing "
             + ("is" if f["xi0_holds"] else "is not everywhere")
@@ -234,13 +262,13 @@ def stiff_section(stiff, figures: str | None = None) -> list[str]:
              f"test1-3 with {STIFF_SETTING} (our gains otherwise), the same for both strategies; `vnav sweep "
              f"vnav/models/scenarios/test1.yaml vnav/models/scenarios/test2.yaml vnav/models/scenarios/test3.yaml --strategy "
              f"convex dynamical {_set_options(STIFF_GAINS)}` (and with "
-             f"`--sampled 0.1`) gives the same rows. *q̇_ca alone*: RMS of δ while it acts alone (convex: μ_coll "
+             f"`--sampled {VARIANTS['sampled']['sampled']:g}`) gives the same rows. *q̇_ca alone*: RMS of δ while it acts alone (convex: μ_coll "
              "= 1), – when it never does.", "",
              "| test | strategy | control | status | t [s] | min clearance [m] | manoeuvres | peak abs(δ) [m] | "
              "back on ξ0 [s] | on ξ0 [s] | q̇_ca alone, RMS δ [m] | max jump | switches |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in stiff:
-        lines.append(f"| {r['scenario']} | {r['strategy']} | {'sampled 0.1 s' if r['sampled_s'] else 'continuous'} | "
+        lines.append(f"| {r['scenario']} | {r['strategy']} | {control_name(r)} | "
                      f"{r['status']} | {r['t_final_s']:.1f} | {r['min_clearance_m']:.3f} | {r['manoeuvres']} | "
                      f"{fmt(r['peak_delta_ca_m'])} | {fmt(r['back_on_xi0_s'])} | {r['time_on_xi0_s']:.2f} | "
                      f"{fmt(r['rms_delta_ca_only_m'])} | {fmt(r['max_control_jump'])} | {r['switch_count']} |")
@@ -280,7 +308,8 @@ def _gain_paragraph(gains) -> str:
 def gain_section(gains) -> list[str]:
     """The gain study's table for results.md."""
     lines = ["## ξ0 tracking against the gains of collision avoidance", "",
-             f"test1 and `approach.yaml` (as written: the straight way 0.1 m from the obstacle) with λ_ca and k "
+             f"test1 and `approach.yaml` (as written: the straight way {approach_clearance():.2g} m from the obstacle) "
+             f"with λ_ca and k "
              f"(eq 10, 15, 32) varied, the same for both strategies; runs end at {APPROACH_T_END:g} s. Columns as "
              f"in the previous table; `vnav sweep vnav/models/scenarios/test1.yaml vnav/models/scenarios/approach.yaml "
              f"--strategy convex dynamical {_set_options(GAIN_STUDY)} "
@@ -302,7 +331,8 @@ def head_on_section(head_on, params: dict | None = None, figure: str | None = No
     see = "\"The head-on family at the stiff gains\"" if params else "\"The floor after LEAVE starts at d1\""
     command = "python scripts/head_on.py" + (" " + _set_options(params) if params else "")
     lines = ["## Past a low obstacle across the way" + (f", with {replaced}" if replaced else ""), "",
-             f"`vnav/models/scenarios/approach.yaml` with its low obstacle at x = 3.5 m, of the given radius and centred "
+             f"`vnav/models/scenarios/approach.yaml` with its low obstacle at x = {HEAD_ON_X:g} m, of the given radius "
+             f"and centred "
              f"y off the straight way (so across it); runs end at {HEAD_ON_T_END:g} s"
              + (f"; {replaced} for both strategies (our gains otherwise)" if replaced else "")
              + f". `{command}` gives the same rows; docs/theory.md ({see}) explains what each strategy does "
@@ -403,7 +433,7 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
               "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for tag in sorted(results):
         m = results[tag]
-        control = "sampled 0.1 s" if m["sampled_s"] else "continuous"
+        control = control_name(m)
         if m.get("sensing") == "sonar":
             control += f", sonar (noise {fmt(m['sonar_noise_m'])} m, hysteresis {fmt(m['sonar_margin_m'])} m)"
         lines.append(f"| {m['scenario']} | {m['strategy']} | {control} | {m['status']} | {fmt(m['success'])} | "

@@ -312,7 +312,11 @@ def approach_scenario(clearance: float):
     return _approach_with(lambda base, ob: {"y": base.start[1] + ob.radius + base.geometry.body_radius + clearance})
 
 
-def head_on_scenario(radius: float, y: float, x: float = 3.5, height: float | None = None):
+#: where the head-on family puts its obstacle along the straight way (m)
+HEAD_ON_X = 3.5
+
+
+def head_on_scenario(radius: float, y: float, x: float = HEAD_ON_X, height: float | None = None):
     """approach.yaml with its low obstacle of ``radius`` centred at (``x``, ``y``): across the straight way
     (y = 0) when ``y`` < radius + body radius (``scripts/head_on.py``, docs/theory.md); ``height`` (m) makes
     it taller (from 0.4 m, the landmark's height, it can hide the landmark)."""
