@@ -103,6 +103,7 @@ def add_table_options(parser, jobs_type) -> None:
     parser.add_argument("--jobs", type=jobs_type, default=None,
                         help=f"worker processes (default: every processor this process may use, {default_jobs()} "
                              f"here)")
-    parser.add_argument("--dask", metavar="ADDRESS", help="run on the Dask scheduler at ADDRESS (tcp://host:8786) "
-                                                          "instead of local processes (pip install -e '.[dask]')")
+    parser.add_argument("--dask", "--scheduler", dest="dask", metavar="ADDRESS",
+                        help="run on the Dask scheduler at ADDRESS (tcp://host:8786) instead of local processes "
+                             "(pip install -e '.[dask]'; docs/framework.md, \"On a cluster\")")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
