@@ -464,67 +464,6 @@ def _discrete_value(r, container, key, constants, values):
     return r.value(container, key, "discrete variable")
 
 
-def _vector_value(r, container, key, size: int) -> list | None:
-    """The initial value of vector state ``key``: a list of ``size`` numbers (None, with a located error,
-    otherwise)."""
-    raw = container[key]
-    if not isinstance(raw, list) or len(raw) != size:
-        r.error(r.where(container, key), f"initial state '{key}': the vector state takes a list of {size} numbers, "
-                                         f"e.g. [{', '.join(['0'] * size)}], got {elide(repr(raw), 60)}")
-        return None
-    values = []
-    for i, value in enumerate(raw):
-        try:
-            finite = is_number(value) and math.isfinite(float(value))
-        except OverflowError:
-            finite = False
-        if not finite:
-            r.error(r.where(raw, i), f"initial state '{key}', component {i}: must be a finite number, got "
-                                     f"{elide(value)}")
-            return None
-        values.append(float(value))
-    return values
-
-
-def _read_states(r, data) -> tuple[list, dict, dict]:
-    """``(state names, vector states, where each is declared)`` of the field ``states``: names, or one-entry
-    mappings ``{w: 3}`` for vector states (hybrid.vectors); located errors through ``r``."""
-    raw = data.get("states")
-    if not isinstance(raw, list) or not raw:
-        r.error(r.where(data, "states") if "states" in data else r.where(data),
-                "field 'states' must be a list of names, e.g. 'states: [x, v]' (a vector state: 'states: [x, {w: 3}]')")
-        return [], {}, {}
-    states, vector_states, names_at = [], {}, {}
-    for i, entry in enumerate(raw):
-        where = raw.where(i) if isinstance(raw, LocatedList) else r.where(data, "states")
-        if isinstance(entry, str) and entry.isidentifier():
-            declared = {entry: None}
-        elif (isinstance(entry, dict) and len(entry) == 1 and isinstance(next(iter(entry)), str)
-              and next(iter(entry)).isidentifier()):
-            declared = dict(entry)
-        else:
-            r.error(where, f"field 'states', entry {i + 1}: {elide(repr(entry), 60)} is neither a name nor a vector "
-                           f"state 'name: size' ('states: [x, v]', 'states: [x, {{w: 3}}]')")
-            continue
-        for name, size in declared.items():
-            if size is not None and (isinstance(size, bool) or not isinstance(size, int) or size < 1):
-                r.error(where, f"field 'states': vector state {name!r} must give its number of components, a whole "
-                               f"number >= 1, e.g. '{{{name}: 3}}', got {size!r}")
-                continue
-            parts = [name] if size is None else list(vectors.components(name, size))
-            if size is not None:
-                vector_states[name] = tuple(parts)
-                names_at["vector state", name] = where
-            for part in parts:
-                if part in states:
-                    r.error(where, f"field 'states' names the state {part!r} twice"
-                                   + ("" if size is None else f" (vector state {name!r} names its components "
-                                                               f"{', '.join(parts)})"))
-                states.append(part)
-                names_at["state", part] = where
-    return states, vector_states, names_at
-
-
 def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
     """Turn located YAML data into an :class:`Automaton` (see :func:`load_model`)."""
     r = _Reader(source, allow_modules)
@@ -535,7 +474,7 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
     r.description(data, "the model")
 
     # where each name is declared, for the checks of the whole model (a name taken twice, or reserved)
-    states, vector_states, names_at = _read_states(r, data)
+    states, vector_states, names_at = vectors.read_states(r, data)
     states_ok = bool(states)
     params = {}
     raw_constants = r.mapping(data, "constants", "name: value, fixed for every run") or {}
@@ -586,7 +525,7 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
     raw_state = r.mapping(initial, "state", "state name: value") or {}
     for key in raw_state:
         if key in vector_states:
-            value = _vector_value(r, raw_state, key, len(vector_states[key]))
+            value = vectors.read_value(r, raw_state, key, len(vector_states[key]))
         else:
             value = r.number(raw_state, key, f"initial state '{key}'")
         if value is not None:

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import ItemsView, KeysView, Mapping, ValuesView
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import numpy as np
@@ -424,7 +424,12 @@ class Automaton:
             self.modes = {mode.name: mode for mode in self.modes}
         self.transitions = list(self.transitions)
         self.constants = frozenset(self.constants)
-        self._vector_problems = self._expand_vectors() if self.vectors else []
+        self._vector_signals: set = set()
+        if self.vectors:
+            from .vectors import expand_automaton
+            self._vector_problems = expand_automaton(self)
+        else:
+            self._vector_problems = []
         self.params = {k: (float(v) if is_number(v) else v)
                        for k, v in self.params.items()}
         self.discrete = {k: _coerce_discrete(k, v) for k, v in self.discrete.items()}
@@ -434,29 +439,9 @@ class Automaton:
             warnings.warn(message, ModelWarning, stacklevel=3)
         self._outgoing = {name: [tr for tr in self.transitions if tr.source == name] for name in self.modes}
 
-    def _expand_vectors(self) -> list:
-        """Each vector's flows, resets and initial value given to its components, and its signal (the vector of
-        them) added; the problems found on the way, for :meth:`check`."""
-        from . import vectors
-        self.vectors = {name: tuple(parts) for name, parts in self.vectors.items()}
-        self.signals = dict(self.signals)
-        self._vector_signals = {name for name in self.vectors if name not in self.signals}
-        for name in self._vector_signals:
-            self.signals[name] = vectors.signal(name, self.vectors[name])
-        self.modes = {name: (replace(mode, flow=vectors.expand(mode.flow, self.vectors))
-                             if isinstance(mode.flow, Mapping) else mode) for name, mode in self.modes.items()}
-        self.transitions = [replace(tr, reset=vectors.expand(tr.reset, self.vectors)) if isinstance(tr.reset, Mapping)
-                            else tr for tr in self.transitions]
-        problems = [f"vector state {name!r}: its components {[p for p in parts if p not in self.states]} are not "
-                    f"among the states {list(self.states)}" for name, parts in self.vectors.items()
-                    if not set(parts) <= set(self.states)]
-        self.initial_state = vectors.expand_values(self.initial_state, self.vectors,
-                                                   lambda name, message: problems.append(f"initial state: {message}"))
-        return problems
-
     def vector_signal(self, name: str) -> bool:
         """Is signal ``name`` the vector of a vector state's components (made by the model, not declared)?"""
-        return name in self.__dict__.get("_vector_signals", ())
+        return name in self._vector_signals
 
     # -- structure -------------------------------------------------------
     def steady_signals(self) -> set:
@@ -543,8 +528,8 @@ class Automaton:
         errors += [(top, f"constant {name!r} is not among the parameters, which hold the constants' values")
                    for name in sorted(set(self.constants) - set(self.params))]
         variable = [name for name in self.params if name not in self.constants]
-        for kind, names in (("state", self.states), ("vector state", self.vectors), ("constant", sorted(self.constants)),
-                            ("parameter", variable),
+        for kind, names in (("state", self.states), ("vector state", self.vectors),
+                            ("constant", sorted(self.constants)), ("parameter", variable),
                             ("discrete variable", self.discrete), ("signal", declared_signals)):
             for n in names:
                 where = self.name_locations.get((kind, n), top)

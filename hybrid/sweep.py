@@ -300,7 +300,7 @@ def sweep_model(source, values: dict, t_end: float, *, signals=(), solver=None, 
     holds and makes only the others; ``parquet`` writes the table as Parquet too (needs pyarrow).  A run that
     raises is a row with status ``error`` and its message; Ctrl-C raises :class:`SweepInterrupted` with the
     rows that had finished."""
-    from .rowlog import RUN, RowLog, parquet_problem, read_rows, same_values
+    from .rowlog import RUN, RowLog, parquet_problem
     if parquet is not None and parquet_problem():
         raise ValueError(f"parquet={parquet}: {parquet_problem()}")
     allow = tuple(allow_modules)
@@ -308,19 +308,10 @@ def sweep_model(source, values: dict, t_end: float, *, signals=(), solver=None, 
     check_model_sweep(model, values, signals)
     points = grid(values)
     table = model_table_columns(model, values, signals)
-    rows: list = [None] * len(points)
-    log = None
-    if out is not None:
-        for row in read_rows(out) if resume and os.path.exists(out) else []:
-            index = row.get(RUN)
-            if not (isinstance(index, int) and 0 <= index < len(points) and row.get("model") == model.name
-                    and same_values(row, points[index])):
-                raise ValueError(f"--resume: {out} holds a row of another sweep (run {index}); give the sweep's "
-                                 f"own arguments, or drop --resume to start the table afresh")
-            rows[index] = {k: v for k, v in row.items() if k != RUN and v is not None}   # an empty cell: none
-        log = RowLog(out, table, kept=[{RUN: i, **row} for i, row in enumerate(rows) if row])
-    elif resume:
+    if resume and out is None:
         raise ValueError("resume needs out: the file whose rows the sweep continues")
+    rows = _resumed(out, model.name, points) if resume else [None] * len(points)
+    log = None if out is None else RowLog(out, table, kept=[{RUN: i, **row} for i, row in enumerate(rows) if row])
     from tqdm import tqdm
     bar = tqdm(total=len(points), initial=sum(r is not None for r in rows), desc=f"sweep {model.name}",
                unit="run", disable=not progress)
@@ -348,4 +339,19 @@ def sweep_model(source, values: dict, t_end: float, *, signals=(), solver=None, 
         if parquet is not None:
             from .rowlog import write_parquet
             write_parquet([row for row in rows if row is not None], parquet, table)
+    return rows
+
+
+def _resumed(out, name: str, points) -> list:
+    """The rows of a model sweep that ``out`` holds, at their index in the grid (None for each run to make),
+    each checked to be the run of that point of this model."""
+    from .rowlog import RUN, read_rows, same_values
+    rows: list = [None] * len(points)
+    for row in read_rows(out) if os.path.exists(out) else []:
+        index = row.get(RUN)
+        if not (isinstance(index, int) and 0 <= index < len(points) and row.get("model") == name
+                and same_values(row, points[index])):
+            raise ValueError(f"--resume: {out} holds a row of another sweep (run {index}); give the sweep's own "
+                             f"arguments, or drop --resume to start the table afresh")
+        rows[index] = {k: v for k, v in row.items() if k != RUN and v is not None}   # an empty cell: none
     return rows

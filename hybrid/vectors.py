@@ -11,10 +11,15 @@ has the wrong number of components.  The engine itself only ever sees scalar sta
 from __future__ import annotations
 
 import ast
+import math
 from collections.abc import Mapping
+from dataclasses import replace
 
 from .compiled import PART
+from .errors import elide
 from .expressions import Expression, _part, compile_expression
+from .model import is_number
+from .yamlsource import LocatedList
 
 
 def components(name: str, size: int) -> tuple:
@@ -98,6 +103,90 @@ def expand_values(values: Mapping, vectors: Mapping, problem) -> dict:
     return found
 
 
+def expand_automaton(automaton) -> list:
+    """Give each vector state's flows, resets and initial value of ``automaton`` (:class:`hybrid.model.Automaton`,
+    as it is being made) to its components, and add its signal (the vector of them) unless the model declares
+    one of that name; the problems found on the way, for its checks."""
+    a = automaton
+    a.vectors = {name: tuple(parts) for name, parts in a.vectors.items()}
+    a.signals = dict(a.signals)
+    a._vector_signals = {name for name in a.vectors if name not in a.signals}
+    for name in a._vector_signals:
+        a.signals[name] = signal(name, a.vectors[name])
+    a.modes = {name: (replace(mode, flow=expand(mode.flow, a.vectors)) if isinstance(mode.flow, Mapping) else mode)
+               for name, mode in a.modes.items()}
+    a.transitions = [replace(tr, reset=expand(tr.reset, a.vectors)) if isinstance(tr.reset, Mapping) else tr
+                     for tr in a.transitions]
+    problems = [f"vector state {name!r}: its components {[p for p in parts if p not in a.states]} are not among "
+                f"the states {list(a.states)}" for name, parts in a.vectors.items() if not set(parts) <= set(a.states)]
+    a.initial_state = expand_values(a.initial_state, a.vectors,
+                                    lambda name, message: problems.append(f"initial state: {message}"))
+    return problems
+
+
 def signal(name: str, states) -> Expression:
     """The signal ``name``: the vector of its ``states``, ``array([w_0, w_1, ...])``."""
     return compile_expression(f"array([{', '.join(states)}])")
+
+
+# -- reading them from a model file (hybrid.loader): located errors through its reader ---------------------
+
+def read_value(r, container, key, size: int) -> list | None:
+    """The initial value of vector state ``key``: a list of ``size`` numbers (None, with a located error,
+    otherwise)."""
+    raw = container[key]
+    if not isinstance(raw, list) or len(raw) != size:
+        r.error(r.where(container, key), f"initial state '{key}': the vector state takes a list of {size} numbers, "
+                                         f"e.g. [{', '.join(['0'] * size)}], got {elide(repr(raw), 60)}")
+        return None
+    values = []
+    for i, value in enumerate(raw):
+        try:
+            finite = is_number(value) and math.isfinite(float(value))
+        except OverflowError:
+            finite = False
+        if not finite:
+            r.error(r.where(raw, i), f"initial state '{key}', component {i}: must be a finite number, got "
+                                     f"{elide(value)}")
+            return None
+        values.append(float(value))
+    return values
+
+
+def read_states(r, data) -> tuple[list, dict, dict]:
+    """``(state names, vector states, where each is declared)`` of the field ``states``: names, or one-entry
+    mappings ``{w: 3}`` for vector states (hybrid.vectors); located errors through ``r``."""
+    raw = data.get("states")
+    if not isinstance(raw, list) or not raw:
+        r.error(r.where(data, "states") if "states" in data else r.where(data),
+                "field 'states' must be a list of names, e.g. 'states: [x, v]' (a vector state: 'states: [x, {w: 3}]')")
+        return [], {}, {}
+    states, vector_states, names_at = [], {}, {}
+    for i, entry in enumerate(raw):
+        where = raw.where(i) if isinstance(raw, LocatedList) else r.where(data, "states")
+        if isinstance(entry, str) and entry.isidentifier():
+            declared = {entry: None}
+        elif (isinstance(entry, dict) and len(entry) == 1 and isinstance(next(iter(entry)), str)
+              and next(iter(entry)).isidentifier()):
+            declared = dict(entry)
+        else:
+            r.error(where, f"field 'states', entry {i + 1}: {elide(repr(entry), 60)} is neither a name nor a vector "
+                           f"state 'name: size' ('states: [x, v]', 'states: [x, {{w: 3}}]')")
+            continue
+        for name, size in declared.items():
+            if size is not None and (isinstance(size, bool) or not isinstance(size, int) or size < 1):
+                r.error(where, f"field 'states': vector state {name!r} must give its number of components, a whole "
+                               f"number >= 1, e.g. '{{{name}: 3}}', got {size!r}")
+                continue
+            parts = [name] if size is None else list(components(name, size))
+            if size is not None:
+                vector_states[name] = tuple(parts)
+                names_at["vector state", name] = where
+            for part in parts:
+                if part in states:
+                    r.error(where, f"field 'states' names the state {part!r} twice"
+                                   + ("" if size is None else f" (vector state {name!r} names its components "
+                                                               f"{', '.join(parts)})"))
+                states.append(part)
+                names_at["state", part] = where
+    return states, vector_states, names_at

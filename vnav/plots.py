@@ -342,69 +342,77 @@ def _gif_palette(frames, colors):
     return palette
 
 
+class _Room:
+    """The room drawn once by matplotlib, as Pillow pictures, one per controller (the title names it), with the
+    map from the room's coordinates to the pictures' pixels (matplotlib counts rows from the bottom, Pillow
+    from the top)."""
+
+    def __init__(self, scenario, states, controllers, dpi):
+        from PIL import Image
+        fig, ax = plt.subplots(figsize=(7, 4.5), dpi=dpi)
+        draw_world(ax, scenario)
+        xs, ys, pad = states[:, 0], states[:, 1], 0.8
+        ax.set_xlim(min(xs.min(), scenario.landmark.x) - pad, max(xs.max(), scenario.landmark.x) + pad)
+        ax.set_ylim(min(ys.min(), min((o.y - o.radius for o in scenario.obstacles), default=0)) - pad,
+                    max(ys.max(), max((o.y + o.radius for o in scenario.obstacles), default=0)) + pad)
+        ax.set_aspect("equal")
+        title = ax.set_title(" ")
+        fig.canvas.draw()   # the whole figure once; each controller's title is drawn over it alone
+        room = fig.canvas.copy_from_bbox(fig.bbox)
+        size = fig.canvas.get_width_height()
+        self.pictures = {}
+        for controller in dict.fromkeys(controllers):
+            fig.canvas.restore_region(room)
+            title.set_text(f"{scenario.name}  [{controller}]")
+            ax.draw_artist(title)
+            self.pictures[controller] = Image.frombuffer("RGBA", size, fig.canvas.buffer_rgba(), "raw", "RGBA", 0,
+                                                         1).convert("RGB")
+        self.height, self.transform = size[1], ax.transData.frozen()
+        self.clock_at = (ax.bbox.x1 - 90, size[1] - ax.bbox.y1 + 4)   # inside the axes' top right corner
+        plt.close(fig)
+
+    def pixels(self, x, y) -> np.ndarray:
+        points = self.transform.transform(np.column_stack([np.atleast_1d(x), np.atleast_1d(y)]))
+        return np.column_stack([points[:, 0], self.height - points[:, 1]])
+
+
 def animate(scenario, trace, path, fps: float, speedup: float, progress: bool = True, dpi=80):
     """A GIF of the run: the robot, its camera cone and its path, ``fps`` frames per second of the GIF, each
     ``speedup / fps`` s of the run after the last (``progress``: a bar over the frames).
 
-    Matplotlib draws the room once per controller (the title names it); each frame is that picture with the
-    robot, its path and a clock drawn over it by Pillow, in the picture's pixels, then reduced to one palette
-    shared by all frames, and Pillow writes them in one pass.  Redrawing matplotlib artists at every frame
-    (blitting) took 6 ms a frame, drawing the whole figure a tenth of a second."""
+    Each frame is the picture of the room (:class:`_Room`) with the robot, its path and a clock drawn over it
+    by Pillow, then reduced to one palette shared by all frames, and Pillow writes them in one pass.  Redrawing
+    matplotlib artists at every frame (blitting) took 6 ms a frame, drawing the whole figure a tenth of a
+    second."""
     from matplotlib.colors import to_rgb
     from PIL import Image, ImageDraw
     from tqdm import tqdm
 
     grid, states, _, modes, mus = _uniform(trace, speedup / fps)
-    fig, ax = plt.subplots(figsize=(7, 4.5), dpi=dpi)
-    draw_world(ax, scenario)
-    xs, ys = states[:, 0], states[:, 1]
-    pad = 0.8
-    ax.set_xlim(min(xs.min(), scenario.landmark.x) - pad, max(xs.max(), scenario.landmark.x) + pad)
-    ax.set_ylim(min(ys.min(), min((o.y - o.radius for o in scenario.obstacles), default=0)) - pad,
-                max(ys.max(), max((o.y + o.radius for o in scenario.obstacles), default=0)) + pad)
-    ax.set_aspect("equal")
     controllers = [active_controller(modes[k], *mus[k]) for k in range(len(grid))]
-    title = ax.set_title(" ")
-    fig.canvas.draw()   # the whole figure once; each controller's title is drawn over it alone
-    room = fig.canvas.copy_from_bbox(fig.bbox)
-    backgrounds = {}
-    for controller in dict.fromkeys(controllers):
-        fig.canvas.restore_region(room)
-        title.set_text(f"{scenario.name}  [{controller}]")
-        ax.draw_artist(title)
-        backgrounds[controller] = Image.frombuffer("RGBA", fig.canvas.get_width_height(), fig.canvas.buffer_rgba(),
-                                                   "raw", "RGBA", 0, 1).convert("RGB")
-    height = fig.canvas.get_width_height()[1]
-
-    def pixels(x, y) -> np.ndarray:
-        """Data coordinates to the picture's pixels (matplotlib counts rows from the bottom, Pillow from the top)."""
-        points = ax.transData.transform(np.column_stack([np.atleast_1d(x), np.atleast_1d(y)]))
-        return np.column_stack([points[:, 0], height - points[:, 1]])
-
-    path_px = [tuple(p) for p in pixels(xs, ys)]
-    radius_px = abs(pixels(scenario.geometry.body_radius, 0.0)[0, 0] - pixels(0.0, 0.0)[0, 0])
-    clock_at = (ax.bbox.x1 - 90, height - ax.bbox.y1 + 4)   # inside the axes' top right corner
-    plt.close(fig)
+    room = _Room(scenario, states, controllers, dpi)
+    path_px = [tuple(p) for p in room.pixels(states[:, 0], states[:, 1])]
     r, g = scenario.geometry.body_radius, scenario.geometry
+    radius_px = abs(room.pixels(r, 0.0)[0, 0] - room.pixels(0.0, 0.0)[0, 0])
     half, reach = math.atan(scenario.camera.y_max), 0.6
-    rgb = {name: tuple(round(255 * c) for c in to_rgb(color)) for name, color in COLORS.items()}
-    blue = tuple(round(255 * c) for c in to_rgb("tab:blue"))
+    rgb = {name: tuple(round(255 * c) for c in to_rgb(color))
+           for name, color in [*COLORS.items(), ("path", "tab:blue")]}
 
     def frame(k) -> Image.Image:
         x, y, theta, pan = states[k, :4]
         color = rgb.get(controllers[k], (0, 0, 0))
-        image = backgrounds[controllers[k]].copy()
+        image = room.pictures[controllers[k]].copy()
         draw = ImageDraw.Draw(image, "RGBA")   # RGBA fills blend over the picture: the cone lets the room show
         px, py, phi = x + g.Dx * math.cos(theta), y + g.Dx * math.sin(theta), theta + pan   # the camera's wedge
-        cone = pixels([px, px + reach * math.cos(phi - half), px + reach * math.cos(phi + half)],
-                      [py, py + reach * math.sin(phi - half), py + reach * math.sin(phi + half)])
+        cone = room.pixels([px, px + reach * math.cos(phi - half), px + reach * math.cos(phi + half)],
+                           [py, py + reach * math.sin(phi - half), py + reach * math.sin(phi + half)])
         draw.polygon([tuple(p) for p in cone], fill=(*color, 64))
         if k:
-            draw.line(path_px[: k + 1], fill=blue, width=2)
-        (cx, cy), (hx, hy) = pixels([x, x + r * math.cos(theta)], [y, y + r * math.sin(theta)])   # heading θ
+            draw.line(path_px[: k + 1], fill=rgb["path"], width=2)
+        (cx, cy), (hx, hy) = room.pixels([x, x + r * math.cos(theta)], [y, y + r * math.sin(theta)])   # heading θ
         draw.ellipse([cx - radius_px, cy - radius_px, cx + radius_px, cy + radius_px], outline=color, width=1)
         draw.line([(cx, cy), (hx, hy)], fill=color, width=1)
-        draw.text(clock_at, f"t = {grid[k]:5.1f} s", fill=(0, 0, 0))
+        draw.text(room.clock_at, f"t = {grid[k]:5.1f} s", fill=(0, 0, 0))
         return image
 
     count = len(grid)

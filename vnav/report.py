@@ -26,7 +26,8 @@ METRICS_HELP = [
     "otherwise.",
     "",
     "- `success`: arrived (every landmark point within `goal_px` of its goal), no collision, no occlusion, "
-    f"final feature error under {SUCCESS_ERROR_PX:g} px. `status`: `arrived`, `occlusion_unavoidable` (Remark 1: the robot stopped), "
+    f"final feature error under {SUCCESS_ERROR_PX:g} px. `status`: `arrived`, `occlusion_unavoidable` (Remark 1: "
+    "the robot stopped), "
     "`collision` (the `collided` mode, or a controller alone whose body went through an obstacle), `timeout`, "
     "`interrupted`, or the engine's fault status (`engine_status` is the engine's own: `terminal` for the first "
     "three, `completed` for a timeout).",
