@@ -27,8 +27,6 @@ def components(name: str, size: int) -> tuple:
     return tuple(f"{name}_{i}" for i in range(size))
 
 
-
-
 def _component_expression(expression: Expression, i: int, size: int, name: str) -> Expression:
     """``expression``'s component ``i`` as an expression made from its checked tree (not from text)."""
     body = ast.Call(ast.Name(PART, ast.Load()), [expression.tree.body, ast.Constant(i), ast.Constant(size),
@@ -39,25 +37,41 @@ def _component_expression(expression: Expression, i: int, size: int, name: str) 
                       tree=tree)
 
 
+class _Shared:
+    """A Python model function whose value at a namespace is computed once for all the components that read
+    it (the last namespace's value kept, with the namespace, so that its id is not reused)."""
+
+    def __init__(self, function):
+        self.function, self._last = function, (None, None)
+
+    def __call__(self, ns):
+        last, value = self._last
+        if last is not ns:
+            value = self.function(ns)
+            self._last = (ns, value)
+        return value
+
+
 class _Component:
     """Component ``i`` of a Python model function's vector value (``module:function`` given for a vector)."""
 
-    def __init__(self, function, i: int, size: int, name: str):
-        self.function, self.i, self.size, self.name = function, i, size, name
+    def __init__(self, function, shared: _Shared, i: int, size: int, name: str):
+        self.shared, self.i, self.size, self.name = shared, i, size, name
         self.source = f"{getattr(function, 'source', function)}[{i}]"
         self.location = getattr(function, "location", None)
         self.reads = tuple(getattr(function, "names", None) or getattr(function, "reads", ()) or ())
 
     def __call__(self, ns):
-        return _part(self.function(ns), self.i, self.size, self.name)
+        return _part(self.shared(ns), self.i, self.size, self.name)
 
 
-def component(function, i: int, size: int, name: str):
-    """Component ``i`` of the vector ``function`` gives (an expression stays an expression, so that a compiled
-    program computes it with the rest)."""
+def components_of(function, size: int, name: str) -> list:
+    """The ``size`` components of the vector ``function`` gives: expressions stay expressions (a compiled
+    program computes the vector once and splits it), a Python function is called once per namespace."""
     if isinstance(function, Expression):
-        return _component_expression(function, i, size, name)
-    return _Component(function, i, size, name)
+        return [_component_expression(function, i, size, name) for i in range(size)]
+    shared = _Shared(function)
+    return [_Component(function, shared, i, size, name) for i in range(size)]
 
 
 def expand(functions: Mapping, vectors: Mapping) -> dict:
@@ -66,9 +80,7 @@ def expand(functions: Mapping, vectors: Mapping) -> dict:
     found = {}
     for name, function in functions.items():
         if name in vectors:
-            size = len(vectors[name])
-            for i, state in enumerate(vectors[name]):
-                found[state] = component(function, i, size, name)
+            found.update(zip(vectors[name], components_of(function, len(vectors[name]), name)))
         else:
             found[name] = function
     return found

@@ -139,3 +139,18 @@ def test_a_python_reset_may_give_a_vector_and_its_length_is_checked():
     assert trace.x[-1] == pytest.approx([10.25, 20.5])
     bad = simulate(make([1.0, 2.0, 3.0]), 0.75)
     assert bad.status == "error" and "'w' has 2 components" in bad.message
+
+
+def test_a_python_vector_flow_is_called_once_per_point_for_all_its_components():
+    from hybrid import Automaton, Mode
+    calls = []
+
+    def flow(ns):
+        calls.append(ns.t)
+        return [-ns["w_1"], ns["w_0"]]
+    model = Automaton("m", ["w_0", "w_1"], [Mode("a", {"w": flow})], [], initial_mode="a",
+                      initial_state={"w": [1.0, 0.0]}, vectors={"w": ("w_0", "w_1")})
+    ns = model.namespace("a", 0.5, [0.3, 0.4], {})
+    assert [model.modes["a"].flow[s](ns) for s in ("w_0", "w_1")] == [-0.4, 0.3] and calls == [0.5]
+    trace = simulate(model, 1.0, options=TIGHT)
+    assert trace.x[-1] == pytest.approx([math.cos(1.0), math.sin(1.0)], abs=1e-8)
