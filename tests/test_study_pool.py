@@ -5,6 +5,7 @@ import math
 import pytest
 
 from vnav import study
+from vnav.reproduce import reproduce
 from vnav.study import HEAD_ON_SHOWN, SCENARIOS, STIFF_GAINS, StudyPool
 from hybrid.sweep import grid
 
@@ -82,5 +83,5 @@ def test_reproduce_refuses_a_test_it_does_not_have_before_any_run(tmp_path, caps
         main(["reproduce", "--scenarios", "test1", "test9", "--out", str(tmp_path)])
     assert usage.value.code == 2 and "invalid choice: 'test9'" in capsys.readouterr().err
     with pytest.raises(ValueError, match="the study's tests are test1, test2, test3, got nope"):
-        study.reproduce(tmp_path, scenarios=["test1", "nope"], progress=False)
+        reproduce(tmp_path, scenarios=["test1", "nope"], progress=False)
     assert not any(tmp_path.iterdir())

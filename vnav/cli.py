@@ -197,7 +197,7 @@ def cmd_scenarios(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
-    from .study import reproduce
+    from .reproduce import reproduce
     check_outputs(args, {"--out": True, "--docs": True})
     try:
         reproduce(Path(args.out), docs=Path(args.docs) if args.docs else None, jobs=args.jobs,

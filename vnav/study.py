@@ -1,6 +1,7 @@
 """The comparative study of section 4: its runs (the tests, the approach family, the gain and stiff studies).
 
-The claims table and the text of ``results.md`` are written by :mod:`vnav.report`.
+The claims are :mod:`vnav.claims`'s, the text of ``results.md`` :mod:`vnav.report`'s, and
+:mod:`vnav.reproduce` puts the whole study together (``vnav reproduce``); this module imports none of them.
 """
 
 from __future__ import annotations
@@ -101,7 +102,7 @@ def setting(params: dict) -> str:
 
 
 class StudyPool:
-    """Worker processes shared by the phases of a study (:func:`reproduce`).
+    """Worker processes shared by the phases of a study (:func:`vnav.reproduce.reproduce`).
 
     With a pool per phase the workers waited at the end of each phase for its slowest run, and stood idle
     while the parent drew the figures between phases.  Here :meth:`submit` queues runs of any phase ahead
@@ -432,46 +433,8 @@ def run_all(out: Path, jobs: int | None = None, scenarios=None, progress=True, s
     return results
 
 
-def _compare_figures(out: Path, scenarios, samples: dict):
-    from .plots import figure_compare
-    from .scenario import load_scenario
-    for name in scenarios:
-        runs = {st: samples[f"{name}_{st}_continuous"] for st in STRATEGIES}
-        figure_compare(load_scenario(MODELS / "scenarios" / f"{name}.yaml"), runs, out / f"{name}_compare.png")
-
-
-def _head_on_figure(path: Path, samples: dict, params: dict | None = None):
-    """Both strategies on the head-on geometry :data:`HEAD_ON_SHOWN` (``samples`` of :func:`head_on_family`)."""
-    from .plots import figure_compare
-    runs = {st: samples[(*HEAD_ON_SHOWN, st)] for st in STRATEGIES}
-    note = f"r {HEAD_ON_SHOWN[0]:g} m, y {HEAD_ON_SHOWN[1]:g} m" + (f"; {setting(params)}" if params else "")
-    figure_compare(head_on_scenario(*HEAD_ON_SHOWN), runs, path, note=note)
-
-
-def _stiff_figures(out: Path, scenarios, samples: dict):
-    """``stiff_<test>_compare.png``: both strategies with :data:`STIFF_GAINS` on each test (continuous runs)."""
-    from .plots import figure_compare
-    from .scenario import load_scenario
-    for name in scenarios:
-        runs = {st: samples[(name, st)] for st in STRATEGIES if (name, st) in samples}
-        if len(runs) == len(STRATEGIES):
-            figure_compare(load_scenario(MODELS / "scenarios" / f"{name}.yaml"), runs,
-                           out / f"stiff_{name}_compare.png", note=setting(STIFF_GAINS))
-
-
-def _graphs(out: Path) -> dict:
-    from hybrid.graph import render, to_mermaid
-    from .runner import load
-    texts = {}
-    for strategy in STRATEGIES:
-        model = load(MODELS / f"vnav_{strategy}.yaml")
-        texts[strategy] = to_mermaid(model)
-        render(model, out / f"graph_{strategy}.svg", "svg")
-    return texts
-
-
 def study_calls(out: Path, scenarios=None) -> list[tuple]:
-    """Every run of :func:`reproduce`: ``(phase, function, calls)`` in the order its phases take them
+    """Every run of :func:`vnav.reproduce.reproduce`: ``(phase, function, calls)`` in the order its phases take them
     (``function(*args)`` for each ``args`` of ``calls``; the main runs write their files to ``out``)."""
     from .sweep import run_one
     return [("main runs", _one, _main_calls(out, scenarios)),
@@ -484,75 +447,8 @@ def study_calls(out: Path, scenarios=None) -> list[tuple]:
 
 
 def queue_study(pool: StudyPool, out: Path, scenarios) -> None:
-    """Queue every run of :func:`reproduce` in ``pool``, in the order its phases take them (each phase's
+    """Queue every run of :func:`vnav.reproduce.reproduce` in ``pool``, in the order its phases take them (each phase's
     progress bar then moves as its runs finish, and the parent draws a phase's figures while the workers go on
     with the next phases)."""
     for _, function, calls in study_calls(out, scenarios):
         pool.submit(function, calls)
-
-
-def reproduce(out: Path, docs: Path | None = None, jobs: int | None = None, scenarios=None, progress=True,
-              resume: bool = False) -> dict:
-    """Run the study; write JSON and figures to ``out`` (and ``results.md`` to ``docs``).  Each finished run
-    is kept in ``out/runs``; ``resume`` reads the runs kept there by an interrupted study instead of making
-    them again."""
-    start = time.perf_counter()
-    scenarios = list(scenarios or SCENARIOS)
-    unknown = [name for name in scenarios if name not in SCENARIOS]
-    if unknown:   # before any run: a worker would find out only once the study is under way
-        raise ValueError(f"scenarios: the study's tests are {', '.join(SCENARIOS)}, got {', '.join(unknown)}")
-    out.mkdir(parents=True, exist_ok=True)
-    phases = [name for name, _, _ in study_calls(out, scenarios)]
-    with StudyPool(jobs, store=out / RUNS_STORE, resume=resume, progress=progress, phases=phases) as pool:
-        queue_study(pool, out, scenarios)
-        samples: dict = {}
-        results = run_all(out, scenarios=scenarios, progress=progress, samples=samples, pool=pool)
-        figures_dir = (docs / "figures") if docs else out
-        figures_dir.mkdir(parents=True, exist_ok=True)
-        _compare_figures(figures_dir, scenarios, samples)
-        if docs:
-            import shutil
-            for name in scenarios:
-                for st in STRATEGIES:
-                    src = out / f"{name}_{st}_continuous.png"
-                    if src.exists():
-                        shutil.copy(src, figures_dir / src.name)
-        graphs = _graphs(figures_dir)
-        write_text(out / "summary.json", json_text(results))
-        approach_samples: dict = {}
-        approach = approach_family(samples=approach_samples, progress=progress, pool=pool)
-        write_text(out / "approach.json", json_text(approach))
-        from .plots import figure_approach
-        shape = approach_scenario(0.0)
-        figure_approach(approach, approach_samples, shape.envelopes, shape.obstacles[0].radius,
-                        shape.geometry.body_radius, figures_dir / "approach.png")
-        gains = gain_study(progress=progress, pool=pool)
-        write_text(out / "gains.json", json_text(gains))
-        stiff_samples: dict = {}
-        stiff = stiff_study(scenarios=scenarios, progress=progress, samples=stiff_samples, pool=pool)
-        write_text(out / "stiff.json", json_text(stiff))
-        _stiff_figures(figures_dir, scenarios, stiff_samples)
-        head_on_samples: dict = {}
-        head_on = head_on_family(progress=progress, samples=head_on_samples, drawn=[HEAD_ON_SHOWN], pool=pool)
-        write_text(out / "head_on.json", json_text(head_on))
-        head_on_stiff_samples: dict = {}
-        head_on_stiff = head_on_family(progress=progress, params=dict(STIFF_GAINS), samples=head_on_stiff_samples,
-                                       drawn=[HEAD_ON_SHOWN], pool=pool)
-        write_text(out / "head_on_stiff.json", json_text(head_on_stiff))
-    _head_on_figure(figures_dir / "head_on_compare.png", head_on_samples)
-    _head_on_figure(figures_dir / "head_on_stiff_compare.png", head_on_stiff_samples, STIFF_GAINS)
-    from .claims import claims
-    from .report import update_readme, write_results
-    # results.md beside its figures: in OUT (the figures are there), or in DOCS (docs/figures/)
-    write_results(results, docs or out, "figures" if docs else ".", graphs, scenarios, time.perf_counter() - start,
-                  approach, gains, stiff, head_on, head_on_stiff, reused=(pool.reused, pool.submitted + pool.reused))
-    checked = claims(results, scenarios, approach, gains, stiff, head_on, head_on_stiff)
-    write_text(out / "claims.json", json_text([c.as_dict() for c in checked]))
-    if docs and update_readme(Path(docs).resolve().parent / "README.md", checked):   # the README beside docs/
-        print(f"the table of claims in {Path(docs).resolve().parent / 'README.md'}")
-    for tag in sorted(results):
-        m = results[tag]
-        print(f"{tag:32s} {m['status']:22s} success={m['success']!s:5s} t={m['t_final_s']:6.1f}s "
-              f"clearance={m['min_clearance_m']:.3f} max_jump={m['max_control_jump']:.2e}")
-    print(f"study written to {out}, the report in {(docs or out) / 'results.md'}")
-    return results
