@@ -44,9 +44,9 @@ def obstacle_borders(centre, radius, position, phi):
 
     Returns None when the cylinder is behind the camera or contains it.
     """
-    d = np.asarray(centre) - np.asarray(position)
-    z_c = d[0] * math.cos(phi) + d[1] * math.sin(phi)
-    y_c = -d[0] * math.sin(phi) + d[1] * math.cos(phi)
+    dx, dy = centre[0] - position[0], centre[1] - position[1]   # in floats: two arrays per obstacle cost more
+    z_c = dx * math.cos(phi) + dy * math.sin(phi)
+    y_c = -dx * math.sin(phi) + dy * math.cos(phi)
     rho = math.hypot(z_c, y_c)
     if rho <= radius * (1 + 1e-9):
         return None

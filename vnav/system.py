@@ -251,8 +251,8 @@ class Snapshot(ControlLaws):
     @lazy
     def occlusion_candidates(self) -> list:
         _, Y, z = self.image
-        position, phi = self.camera_pose
-        return occlusion_candidates(Y, z, self.ctx.obstacles, position, phi, self.ctx.camera.y_max,
+        cx, cy, phi = self._pose   # the camera's position in floats (camera_pose: the same numbers as an array)
+        return occlusion_candidates(Y, z, self.ctx.obstacles, (cx, cy), phi, self.ctx.camera.y_max,
                                     self.ctx.occluder_height)
 
     @lazy
@@ -292,7 +292,7 @@ class Snapshot(ControlLaws):
     @lazy
     def sonar_readings(self):
         """The 16 readings and the obstacle behind each (section 2.5.1)."""
-        x, y, theta = self.state[:3]
+        x, y, theta = self._values[:3]
         noise = None
         if self.ctx.noise is not None:
             noise = self.ctx.noise[self.sonar_k % len(self.ctx.noise)]
@@ -301,7 +301,7 @@ class Snapshot(ControlLaws):
     def _sonar(self, sensor: int | None) -> Proximity:
         if sensor is not None and "sonar_readings" not in self.__dict__:
             # the tracked sensor alone (what the flow reads), unless the whole ring is already known here
-            x, y, theta = self.state[:3]
+            x, y, theta = self._values[:3]
             noise = None if self.ctx.noise is None else self.ctx.noise[self.sonar_k % len(self.ctx.noise)]
             return sonar_sensor(x, y, theta, self.ctx.obstacles, self.ctx.geometry.body_radius, sensor, noise)
         readings, which = self.sonar_readings
@@ -313,7 +313,7 @@ class Snapshot(ControlLaws):
         sensing: contact is a fact of the world, not a sensor reading."""
         if not self.ctx.sonar:
             return self.nearest_proximity.d_coll
-        x, y, theta = self.state[:3]
+        x, y, theta = self._values[:3]
         return proximity_exact(x, y, theta, self.ctx.obstacles, self.ctx.geometry.body_radius).d_coll
 
     @lazy
@@ -322,7 +322,7 @@ class Snapshot(ControlLaws):
         avoidance use."""
         if self.ctx.sonar:
             return self._sonar(None)
-        x, y, theta = self.state[:3]
+        x, y, theta = self._values[:3]
         return proximity_exact(x, y, theta, self.ctx.obstacles, self.ctx.geometry.body_radius)
 
     @lazy
@@ -334,7 +334,7 @@ class Snapshot(ControlLaws):
             return self._sonar(self.sonar_n)
         if self.coll_tracked is None:
             return self.nearest_proximity
-        x, y, theta = self.state[:3]
+        x, y, theta = self._values[:3]
         return proximity_exact(x, y, theta, self.ctx.obstacles, self.ctx.geometry.body_radius,
                                only=self.coll_tracked)
 
