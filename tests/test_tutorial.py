@@ -63,7 +63,7 @@ def tank_instants(h0, q_in, k_out, high, low, t_end):
 
 
 def test_part_1_commands_print_what_the_page_quotes_and_the_closed_form_instants(scratch, capsys):
-    check, simulate, with_set, graph = commands("hybrid")
+    check, simulate, with_set, sweep, graph = commands("hybrid")
     code, out_check, _ = run_cli(check, capsys)
     assert code == 0
     code, out_sim, _ = run_cli(simulate, capsys)
@@ -78,6 +78,15 @@ def test_part_1_commands_print_what_the_page_quotes_and_the_closed_form_instants
     first, second = tank_instants(1.5, 1.0, 0.25, 2.0, 1.0, 10.0)[:2]
     assert f"t={first[1]:.12g}  pump_off" in out and f"t={second[1]:.12g}  pump_on" in out
     assert f"{first[1]:.3f}" == "0.667" and f"{second[1]:.3f}" == "4.667" and "4.667" in TEXT
+    # the sweep: the page's table, and each run's events as many as the closed form gives
+    code, out, _ = run_cli(sweep, capsys)
+    assert code == 0 and out == quoted_after("The second line is a sweep")
+    with open(scratch / "sweep.csv", newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    assert [(float(r["k_out"]), float(r["high"])) for r in rows] == [(0.25, 2), (0.25, 3), (0.5, 2), (0.5, 3)]
+    for r in rows:
+        exact = tank_instants(1.5, 1.0, float(r["k_out"]), float(r["high"]), 1.0, 9.5)
+        assert int(r["events"]) == len(exact) and float(r["final_h"]) > 0
     code, _, _ = run_cli(graph, capsys)
     assert code == 0 and (scratch / "tank.mmd").read_text().strip() == blocks("mermaid")[0].strip()
 
