@@ -326,7 +326,7 @@ def test_every_claim_is_data_with_a_short_line_for_the_readme():
 
 
 def test_the_report_breaks_long_prose_and_keeps_tables_figures_and_code_whole():
-    from vnav.report import PROSE_WIDTH, wrapped
+    from vnav.markdown import PROSE_WIDTH, wrapped
     words = " ".join(f"word{k}" for k in range(80))
     table, figure = "| " + " | ".join(["cell"] * 60) + " |", "![a figure](" + "x" * 200 + ".png)"
     code = ["```mermaid", "graph " + "A-->B " * 40, "```"]

@@ -7,14 +7,13 @@
 from __future__ import annotations
 
 import platform
-import re
-import textwrap
 from pathlib import Path
 
 from hybrid.outputs import write_text
 
 from .claims import (MODELS_GAINS, STIFF_SETTING, approach_summary, claims, fixed, fmt, gain_pairs, head_on_pairs, lookup, sooner_settings,
                      span, stiff_findings, stiff_pairs, strategy_pairs, xi0_comparison)
+from .markdown import wrapped
 from .metrics import GRID_DT, MANOEUVRE_SPEED, PARAMETERS, SUCCESS_ERROR_PX
 from .study import (ALONG_XI0, APPROACH_CLEARANCES, APPROACH_T_END, GAIN_STUDY, HEAD_ON_SHOWN, HEAD_ON_T_END,
                     HEAD_ON_X, MODELS, ON_XI0, STIFF_GAINS, STRATEGIES, VARIANTS, setting)
@@ -479,23 +478,3 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
                   text.rstrip(), "```", ""]
     write_text(docs / "results.md", "\n".join(wrapped(lines)) + "\n")
 
-
-#: the longest line of prose the report writes (tables, headings, figures and code blocks are left whole)
-PROSE_WIDTH = 110
-_LIST_ITEM = re.compile(r"^((?:[-*]|\d+\.) )")
-
-
-def wrapped(lines, width: int = PROSE_WIDTH) -> list[str]:
-    """``lines`` of Markdown with each paragraph or list item longer than ``width`` broken at spaces (a list
-    item's next lines indented under its text), so that the file reads in an editor and diffs line by line."""
-    out, fenced = [], False
-    for line in lines:
-        if line.startswith("```"):
-            fenced = not fenced
-        if fenced or len(line) <= width or line.startswith(("|", "#", "![", "<!--", "```", " ")):
-            out.append(line)
-            continue
-        match = _LIST_ITEM.match(line)
-        indent = " " * len(match.group(1)) if match else ""
-        out += textwrap.wrap(line, width, subsequent_indent=indent, break_long_words=False, break_on_hyphens=False)
-    return out
