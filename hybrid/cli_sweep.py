@@ -10,7 +10,9 @@ from collections import Counter
 SHOWN_ROWS = 20
 
 
-def _values(text: str):
+def values_argument(text: str):
+    """An argparse type for ``--set NAME=V1,V2,...`` of a sweep (:func:`hybrid.sweep.parse_values`; ``hybrid
+    sweep`` and ``vnav sweep``): ``(name, values)``, or a usage error saying what is wrong."""
     from .sweep import parse_values
     try:
         return parse_values(text)
@@ -72,7 +74,7 @@ def add_parser(sub, model_help: str, jobs_type) -> None:
     sweep = sub.add_parser("sweep", help="simulate a model once for each point of a grid of values")
     sweep.add_argument("model", help=model_help)
     sweep.add_argument("--t-end", type=float, required=True, help="end time of every run (s)")
-    sweep.add_argument("--set", action="append", type=_values, required=True, metavar="NAME=V1,V2,...",
+    sweep.add_argument("--set", action="append", type=values_argument, required=True, metavar="NAME=V1,V2,...",
                        help="a parameter, initial state or initial discrete value and its values: numbers or "
                             "ranges START:STOP[:STEP] (x0=0:1:0.25 is 0, 0.25, 0.5, 0.75); repeatable, the runs "
                             "are every combination")

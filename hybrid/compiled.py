@@ -35,10 +35,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .expressions import _GLOBALS, Expression, model_function
-
-#: the function that takes a component of a vector state's value (hybrid.expressions._part)
-PART = "_part"
+from .expressions import _GLOBALS, PART, Expression, model_function
 
 
 def _reads(node: ast.AST, conditional: bool, found: dict) -> None:

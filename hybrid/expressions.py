@@ -147,7 +147,9 @@ def _part(value, i: int, size: int, name: str) -> float:
     return float(array[i])
 
 
-_GLOBALS = {"__builtins__": {}, **FUNCTIONS, **CONSTANTS, "_pow": _pow, "_part": _part}
+#: the name :func:`_part` has in the expressions' globals (hybrid.vectors, hybrid.compiled)
+PART = "_part"
+_GLOBALS = {"__builtins__": {}, **FUNCTIONS, **CONSTANTS, "_pow": _pow, PART: _part}
 
 _ALLOWED_NODES = (
     ast.Expression, ast.BinOp, ast.UnaryOp, ast.BoolOp, ast.Compare, ast.IfExp,

@@ -21,6 +21,14 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 #: runs one sweep may make: a run takes a fraction of a second to seconds, so more is a mistyped range
 #: (0:1:1e-9 held a billion values, and building them took all the memory)
 MAX_RUNS = 100_000
+#: the column of a run's wall time, s, in every sweep's rows (measured where it ran; it differs from one
+#: machine, and one run, to the next, so comparisons of tables leave it out)
+TIMING = "wall_s"
+
+
+def untimed(rows: list[dict]) -> list[dict]:
+    """The rows without their wall time: what two runs of one sweep, anywhere, give alike."""
+    return [{k: v for k, v in row.items() if k != TIMING} for row in rows]
 
 
 def default_jobs() -> int:
@@ -200,8 +208,6 @@ def _on_dask(address: str, function, tasks, finished) -> None:
 #: the columns of a model sweep's row after the model and the swept values; then ``final_<state>`` for each
 #: state, ``final_<signal>`` for each signal asked for, and the run's wall time
 MODEL_COLUMNS = ("status", "t_final_s", "final_mode", "events", "mode_changes")
-#: the wall time of a run, s (measured where it ran: comparisons of tables leave it out)
-TIMING = "wall_s"
 #: the models a worker process has loaded, by (source, trusted modules): each run of a sweep would load it again
 _LOADED: dict = {}
 

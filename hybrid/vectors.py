@@ -15,9 +15,8 @@ import math
 from collections.abc import Mapping
 from dataclasses import replace
 
-from .compiled import PART
 from .errors import elide
-from .expressions import Expression, _part, compile_expression
+from .expressions import PART, Expression, _part, compile_expression
 from .model import is_number
 from .yamlsource import LocatedList
 

@@ -8,13 +8,9 @@ import pytest
 from hybrid import load_model, simulate
 from hybrid.cli import main
 from hybrid.rowlog import read_rows
-from hybrid.sweep import TIMING, grid, sweep_model
+from hybrid.sweep import TIMING, grid, sweep_model, untimed
 
 GRID = {"a": [0.5, 1.0], "x": [19.0, 21.0, 25.0]}
-
-
-def _untimed(rows):
-    return [{k: v for k, v in row.items() if k != TIMING} for row in rows]
 
 
 def test_each_row_is_the_run_simulate_makes_alone_in_grid_order():
@@ -52,7 +48,7 @@ def test_a_resumed_sweep_makes_only_the_runs_its_table_lacks(tmp_path):
     kept = read_rows(out)
     assert [row["run"] for row in kept] == [0, 1]
     resumed = sweep_model("thermostat", GRID, 3.0, out=out, resume=True, jobs=2, progress=False)
-    assert _untimed(resumed) == _untimed(whole)
+    assert untimed(resumed) == untimed(whole)
     assert [row[TIMING] for row in resumed[:2]] == [row[TIMING] for row in kept]   # read back, not made again
     with open(out, newline="") as handle:
         assert [int(row["run"]) for row in csv.DictReader(handle)] == list(range(6))
@@ -86,4 +82,4 @@ def test_the_dask_backend_gives_the_rows_of_local_processes():
     distributed = pytest.importorskip("dask.distributed")
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as c:
         on_dask = sweep_model("thermostat", GRID, 2.0, dask=c.scheduler_address, progress=False)
-    assert _untimed(on_dask) == _untimed(sweep_model("thermostat", GRID, 2.0, jobs=2, progress=False))
+    assert untimed(on_dask) == untimed(sweep_model("thermostat", GRID, 2.0, jobs=2, progress=False))

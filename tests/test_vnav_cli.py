@@ -289,8 +289,8 @@ def test_a_time_window_that_cannot_be_right_is_a_usage_error_before_the_run(args
     ("tau_ca=2,3", [2.0, 3.0]),
 ])
 def test_sweep_values_take_ranges(text, values):
-    from vnav.cli import _values
-    name, got = _values(text)
+    from hybrid.cli_sweep import values_argument
+    name, got = values_argument(text)
     assert name == text.split("=")[0] and got == pytest.approx(values, abs=1e-12) and len(got) == len(values)
 
 

@@ -15,7 +15,7 @@ from hybrid.outputs import check_outputs, in_folder, json_text, write_or_rescue
 
 from .runner import SOLVER, STRATEGIES, CONTROLLERS
 from .study import SCENARIOS
-from hybrid.cli_sweep import add_table_options
+from hybrid.cli_sweep import add_table_options, values_argument
 from hybrid.sweep import default_jobs
 
 
@@ -238,16 +238,6 @@ worker_count = whole_number(1, "--jobs expects a whole number of processes")
 JOBS_HELP = "worker processes (default: every processor this process may use, %d here)"
 
 
-def _values(text: str):
-    """``NAME=V1,V2,...`` where each item is a number or a range ``START:STOP[:STEP]`` (``seed=0:40``); a usage
-    error otherwise (:func:`hybrid.sweep.parse_values`)."""
-    from hybrid.sweep import parse_values
-    try:
-        return parse_values(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
-
-
 def _sweep_summary(rows: list[dict]) -> list[str]:
     """One line per (scenario, strategy) of a sweep: how many of its runs succeed, and how the others end."""
     from collections import Counter
@@ -419,7 +409,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("scenarios", nargs="+", help="built-in scenarios (vnav scenarios) or scenario files")
     sw.add_argument("--strategy", nargs="+", default=["dynamical"], choices=strategies,
                     help=f"one or more (default dynamical). {STRATEGY_HELP}")
-    sw.add_argument("--set", action="append", type=_values, metavar="NAME=V1,V2,...",
+    sw.add_argument("--set", action="append", type=values_argument, metavar="NAME=V1,V2,...",
                     help="a model parameter, or an obstacle's or the landmark's field (O1.x, landmark.y), and its "
                          "values, numbers or ranges START:STOP[:STEP] (seed=0:10 is 0,1,...,9; repeatable: the grid "
                          "is their product)")

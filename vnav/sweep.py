@@ -13,7 +13,8 @@ import warnings
 from pathlib import Path
 
 from hybrid.outputs import atomic_path, write_text
-from hybrid.sweep import MAX_RUNS, SweepInterrupted, columns, count, grid, run_tasks  # noqa: F401 - vnav's too
+from hybrid.sweep import (MAX_RUNS, TIMING, SweepInterrupted, columns, count, grid, run_tasks,  # noqa: F401
+                          untimed)   # vnav's modules and the tests read these from here too
 
 from hybrid.rowlog import RUN, RowLog, parquet_problem, read_rows, same_inputs, write_parquet
 
@@ -24,16 +25,6 @@ COLUMNS = ("success", "status", "t_final_s", "min_clearance_m", "final_feature_e
            "min_linear_velocity", "max_speed", "peak_pan_rate", "max_abs_pan_deg", "heading_range_deg",
            "path_length_m", "peak_linear_acceleration", "peak_angular_acceleration", "time_in_oa_s",
            "time_in_ca_s", "time_in_blend_s", "stop_danger", "stop_controller")
-#: what a run's row holds besides COLUMNS: its wall time, s (measured where it ran; it differs from one machine,
-#: and one run, to the next, so comparisons of tables leave it out)
-TIMING = "wall_s"
-
-
-def untimed(rows: list[dict]) -> list[dict]:
-    """The rows without their wall time: what two runs of one sweep, anywhere, give alike."""
-    return [{k: v for k, v in row.items() if k != TIMING} for row in rows]
-
-
 def run_one(scenario, strategy: str, params: dict, sampled=None, t_end=None, samples: bool = False):
     """One run of the sweep (``scenario``: a file or a Scenario): the parameters and the metrics of
     :func:`vnav.metrics.run_metrics` (and, with ``samples``, the run's :class:`~vnav.plots.RunSamples` for
