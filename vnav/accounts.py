@@ -59,6 +59,7 @@ def account_claims(get, Claim, gains: str) -> list:
     held, continuous = get("test1", "convex", "sampled"), get("test1", "convex")
     if held and continuous:
         o = held["initial_occlusion"]
+        initial = f"100 ms: {_initial(held)}; continuous: {_initial(continuous)}"   # both claims' numbers
         towards = bool(o and o["mu_occ_0"] >= 1 and o["mu_coll_0"] <= 0 and o["alone_nearer_m"] >= TOWARDS_M)
         rows.append(Claim(
             "t1_towards_target", "test 1, convex: q̇_oa alone at first, towards the target",
@@ -66,7 +67,7 @@ def account_claims(get, Claim, gains: str) -> list:
             f"target (at least {TOWARDS_M:g} m nearer)", "section 4.1",
             gains, "no occlusion avoidance at the start" if o is None else
             f"{o['alone_nearer_m']:.3f} m nearer in {o['alone_end_s'] or 0:.1f} s of q̇_oa alone",
-            f"100 ms: {_initial(held)}; continuous: {_initial(continuous)}", _verdict(towards)))
+            initial, _verdict(towards)))
         end = o["end_s"] if o else None
         iterations = None if end is None else round(end / ITERATION_S)
         rows.append(Claim(
@@ -74,7 +75,7 @@ def account_claims(get, Claim, gains: str) -> list:
             f"test 1, convex at the 100 ms hold: μ_occ vanishes after about 30 iterations (counted as "
             f"{ABOUT_30[0]}-{ABOUT_30[1]})", "section 4.1", gains,
             "never" if iterations is None else f"{iterations} iterations",
-            f"100 ms: {_initial(held)}; continuous: {_initial(continuous)}",
+            initial,
             _verdict(iterations is not None and ABOUT_30[0] <= iterations <= ABOUT_30[1])))
         blends = [a["peak_mu_coll"] for a in held["avoidances"]]
         rows.append(Claim(
