@@ -3,7 +3,7 @@
 Run:  python benchmarks/bench_figures.py [--scenario vnav/models/scenarios/test2.yaml] [--repeat 3]
 
 Runs the scenario once with each strategy, then draws from those runs, ``--repeat`` times each, a run's
-figure (``vnav.plots.figure_run``, convex combination) as PNG and as SVG, and the comparison of both
+figure (``vnav.study.plots.figure_run``, convex combination) as PNG and as SVG, and the comparison of both
 strategies (``figure_compare``) as PNG, and prints the best time of each, the file's size and the number
 of lines on the trajectory axes (the path is drawn as one line per stretch under one controller).  The
 best of several draws is the figure to compare between two versions of the code on a shared machine.
@@ -28,7 +28,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from vnav.cli import ANIMATION_FPS, ANIMATION_SPEEDUP  # noqa: E402
-from vnav.plots import RunSamples, animate, figure_compare, figure_run  # noqa: E402
+from vnav.study.plots import RunSamples, animate, figure_compare, figure_run  # noqa: E402
 from vnav.runner import run  # noqa: E402
 
 

@@ -3,7 +3,7 @@ guard spacing (0.2 s) and with the step ends only, their events compared.
 
 Run:  python benchmarks/bench_guard_spacing.py [--rooms 60] [--seed 0] [--jobs 2]
 
-Draws ``--rooms`` rooms (``vnav.rooms.generate``, default knobs), runs both strategies in each, continuous
+Draws ``--rooms`` rooms (``vnav.study.rooms.generate``, default knobs), runs both strategies in each, continuous
 control, once with ``vnav.runner.GUARD_SPACING`` and once with the guards checked at the solver's step ends
 only, and prints how many runs end differently, how many have another sequence of events, and the wall time
 of each setting.  A run whose events differ is one where a guard's excursion fell inside a step.
@@ -34,7 +34,7 @@ def _one(text: str, name: str, strategy: str, spacing: float):
 
 
 def main(argv=None) -> int:
-    from vnav.rooms import generate
+    from vnav.study.rooms import generate
     from vnav.runner import GUARD_SPACING
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rooms", type=int, default=60)

@@ -26,7 +26,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from vnav.metrics import run_metrics  # noqa: E402
+from vnav.study.metrics import run_metrics  # noqa: E402
 from vnav.runner import run  # noqa: E402
 from vnav.scenario import load_scenario  # noqa: E402
 

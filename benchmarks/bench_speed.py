@@ -164,7 +164,7 @@ class Counting:
 
 
 def missions(repeat: int) -> None:
-    from vnav.metrics import run_metrics
+    from vnav.study.metrics import run_metrics
     from vnav.runner import run
     table = Table(f"2. The paper's tests (best of {repeat}; flows and steps counted in another run)",
                   ["scenario", "strategy", "control", "wall [s]", "flows", "steps", "events", "metrics [s]",
@@ -192,7 +192,7 @@ def process(repeat: int) -> None:
         _, imports = best_of(repeat, lambda: subprocess.run([sys.executable, "-c", "import vnav.cli"], cwd=ROOT,
                                                             check=True))
         _, bare = best_of(repeat, lambda: subprocess.run([sys.executable, "-c", "pass"], cwd=ROOT, check=True))
-    from vnav.metrics import run_metrics
+    from vnav.study.metrics import run_metrics
     from vnav.runner import run
     (ran, trace), mission = best_of(repeat, lambda: run(scenario, "dynamical"))
     _, metrics = best_of(repeat, lambda: run_metrics(ran, trace, "dynamical"))

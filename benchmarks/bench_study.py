@@ -2,7 +2,7 @@
 
 Run:  python benchmarks/bench_study.py [--jobs 2] [--phase "main runs"] [--top 10]
 
-Makes every run of the study (``vnav.study.study_calls``: the paper's tests, the approach family, the
+Makes every run of the study (``vnav.study.runs.study_calls``: the paper's tests, the approach family, the
 gain and stiff studies, both head-on families) in a pool of worker processes as ``vnav reproduce`` does,
 without its figures and report, and prints for each phase the number of runs, the processor time of its
 runs (each measured in its worker with ``time.process_time``, so a neighbour on a shared machine changes it
@@ -24,7 +24,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from vnav.study import study_calls  # noqa: E402
+from vnav.study.runs import study_calls  # noqa: E402
 from hybrid.sweep import default_jobs  # noqa: E402
 
 

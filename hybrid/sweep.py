@@ -2,7 +2,7 @@
 
 The machinery here serves every sweep of the project: ``hybrid sweep MODEL --set NAME=VALUES`` (any model:
 :func:`sweep_model`, one row per run with its status, final mode and state) and ``vnav sweep`` (the
-navigation runs, :mod:`vnav.sweep`).  Runs are independent, so a sweep gives the same table wherever it
+navigation runs, :mod:`vnav.study.sweep`).  Runs are independent, so a sweep gives the same table wherever it
 runs; a run that raises is a row with its message; Ctrl-C stops the sweep with :class:`SweepInterrupted`,
 which carries the rows that had finished; with a table file each row is appended as its run finishes
 (:class:`hybrid.rowlog.RowLog`), and ``resume`` makes only the runs the file does not hold.
@@ -42,7 +42,7 @@ def default_jobs() -> int:
 
 def grid(values) -> list[dict]:
     """Every combination of ``{name: [v1, v2, ...]}``; a list of settings ``[{name: value, ...}, ...]`` (the
-    points of a sampled search, :mod:`vnav.tune`) as it is."""
+    points of a sampled search, :mod:`vnav.study.tune`) as it is."""
     if isinstance(values, list):
         return [dict(point) for point in values]
     names = list(values)
@@ -121,7 +121,7 @@ class SweepInterrupted(Exception):
 
 
 def _terminated(signum, frame) -> None:
-    """A worker's SIGTERM (its parent stopping it, :class:`vnav.study.StudyPool` on Ctrl-C): the file it is
+    """A worker's SIGTERM (its parent stopping it, :class:`vnav.study.pool.StudyPool` on Ctrl-C): the file it is
     writing is removed, then the process ends at once, running nothing more."""
     from .outputs import remove_temporaries
     remove_temporaries()

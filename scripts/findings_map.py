@@ -5,7 +5,7 @@ every test (continuous control), it runs test 1 and test 3 with both strategies 
 combination, and says of the setting:
 
 - *ξ0*: dynamical sequencing is back on ξ0 sooner after its deepest point and on ξ0 longer than convex
-  combination, in test 1 and in test 3 (the paper's account of its test 1; ``vnav.claims.xi0_comparison``);
+  combination, in test 1 and in test 3 (the paper's account of its test 1; ``vnav.study.claims.xi0_comparison``);
 - *reversals*: how many times convex combination reverses v in test 2 (the paper's test-2 manoeuvre);
 - *fails*: the runs that do not succeed.
 
@@ -41,7 +41,7 @@ NUMBERS = ("lambda_ca", "k_coll", "v_r", "beta_ca", "sampled_s", "t_final_s", "p
 
 def run_rows(axes: dict, jobs=None, progress: bool = True) -> list[dict]:
     """The sweep rows of the map: test 1 and 3 with both strategies, test 2 with convex combination."""
-    from vnav.sweep import sweep
+    from vnav.study.sweep import sweep
     scenes = ROOT / "vnav" / "models" / "scenarios"
     both = sweep([scenes / "test1.yaml", scenes / "test3.yaml"], ["convex", "dynamical"], axes, jobs=jobs,
                  progress=progress, desc="tests 1 and 3")
@@ -64,7 +64,7 @@ def read_rows(path) -> list[dict]:
 def findings(rows: list[dict], axes=tuple(AXES)) -> dict:
     """``{setting: {"xi0": bool, "reversals": int | None, "fails": [...]}}``, a setting being the tuple of
     the values of ``axes`` in a row."""
-    from vnav.claims import xi0_comparison
+    from vnav.study.claims import xi0_comparison
     by: dict = {}
     for row in rows:
         by.setdefault(tuple(row[a] for a in axes), {})[(row["scenario"], row["strategy"])] = row
@@ -138,7 +138,7 @@ def numbers(text: str) -> list[float]:
 def main(argv=None) -> int:
     from vnav.cli import JOBS_HELP, worker_count
     from hybrid.sweep import default_jobs
-    from vnav.sweep import write_csv
+    from vnav.study.sweep import write_csv
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     for name, values in AXES.items():
         parser.add_argument(f"--{name.replace('_', '-')}", type=numbers, default=values,

@@ -9,7 +9,7 @@ round the obstacle) and the path length.
 
 (these are the defaults: the family `vnav reproduce` runs for docs/results.md; docs/theory.md, "The floor
 after LEAVE starts at d1"); `vnav reproduce` runs it again with the stiffer collision avoidance of
-``vnav.study.STIFF_GAINS``:
+``vnav.study.design.STIFF_GAINS``:
 
     python scripts/head_on.py --set lambda_ca=2 --set k_coll=0.2 --set beta_ca=0.06
 
@@ -28,7 +28,8 @@ import sys
 def main(argv=None) -> int:
     from vnav.cli import JOBS_HELP, assignment, check_parameters, worker_count
     from hybrid.sweep import default_jobs
-    from vnav.study import HEAD_ON, HEAD_ON_T_END, STRATEGIES, head_on_family
+    from vnav.study.design import HEAD_ON, HEAD_ON_T_END, STRATEGIES
+    from vnav.study.runs import head_on_family
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--radius", type=float, nargs="+", default=list(HEAD_ON["radius"]))
     parser.add_argument("--y", type=float, nargs="+", default=list(HEAD_ON["y"]))

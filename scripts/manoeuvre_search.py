@@ -170,7 +170,7 @@ FAMILIES = {"variants": draw, "graze": draw_graze, "near_test2": draw_near_test2
 
 def run_variant(variant: dict, strategy: str, t_end: float, skip: float, params: dict | None = None) -> dict:
     warnings.simplefilter("ignore")
-    from vnav.metrics import count_manoeuvres
+    from vnav.study.metrics import count_manoeuvres
     from vnav.runner import run
     from vnav.scenario import Obstacle
 

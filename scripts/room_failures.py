@@ -23,7 +23,7 @@ sys.path.insert(0, str(ROOT))
 def main(argv=None) -> int:
     from vnav.cli import assignment
     from hybrid.rowlog import read_rows
-    from vnav.sweep import run_one
+    from vnav.study.sweep import run_one
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("out", help="the --out folder of a rooms study")
     parser.add_argument("--strategy", default="dynamical", choices=("convex", "dynamical"))

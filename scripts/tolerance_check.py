@@ -1,11 +1,11 @@
 """Do the study's numbers depend on the solver's tolerances?  Each run again, looser and tighter.
 
-Runs each scenario with each strategy at the three solver settings of ``vnav.study.TOLERANCES`` —
+Runs each scenario with each strategy at the three solver settings of ``vnav.study.design.TOLERANCES`` —
 looser than the study's (rtol 1e-7, atol 1e-9), the study's own (``vnav.runner.SOLVER``: DOP853,
 rtol 1e-9, atol 1e-11, no bound on the step) and tighter (rtol 1e-11, atol 1e-13) —
 and prints, against the tighter run, whether the outcome, the sequence of switches and the number
 of manoeuvres are the same, and the largest difference of the switching instants, of the arrival
-time, of the minimum clearance and of the path length (``vnav.metrics.agreement``):
+time, of the minimum clearance and of the path length (``vnav.study.metrics.agreement``):
 
     python scripts/tolerance_check.py                       # test1-3, both strategies, continuous control
     python scripts/tolerance_check.py --sampled 0.1 --json tol.json
@@ -27,7 +27,8 @@ ROOT = Path(__file__).resolve().parents[1]
 def main(argv=None) -> int:
     from hybrid.outputs import check_outputs, write_or_rescue
     from vnav.cli import JOBS_HELP, worker_count
-    from vnav.study import STRATEGIES, tolerance_check
+    from vnav.study.design import STRATEGIES
+    from vnav.study.runs import tolerance_check
     from hybrid.sweep import default_jobs
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenarios", nargs="+", default=["test1", "test2", "test3"],

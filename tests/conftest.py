@@ -27,10 +27,10 @@ def models_dir():
 
 
 def untimed_csv(text: str) -> str:
-    """A sweep's CSV table without its wall-time column (vnav.sweep.TIMING), which differs from run to run."""
+    """A sweep's CSV table without its wall-time column (vnav.study.sweep.TIMING), which differs from run to run."""
     import csv
     import io
-    from vnav.sweep import TIMING
+    from vnav.study.sweep import TIMING
     rows = list(csv.reader(io.StringIO(text)))
     if not rows or TIMING not in rows[0]:
         return text

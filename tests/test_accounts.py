@@ -1,12 +1,12 @@
-"""Section 4.1's accounts of test 1 and 2, statement by statement (vnav.episodes, vnav.accounts)."""
+"""Section 4.1's accounts of test 1 and 2, statement by statement (vnav.study.episodes, vnav.study.accounts)."""
 
 from types import SimpleNamespace
 
 import numpy as np
 
-from vnav import accounts, episodes
-from vnav.claims import Claim, claims
-from vnav.report import claims_table
+from vnav.study import accounts, episodes
+from vnav.study.claims import Claim, claims
+from vnav.study.report import claims_table
 from vnav.sensors import NONE
 
 

@@ -1,4 +1,4 @@
-"""vnav.batch and vnav.grid: the metrics' pass over arrays gives what the snapshot gives point by point."""
+"""vnav.batch and vnav.study.grid: the metrics' pass over arrays gives what the snapshot gives point by point."""
 
 import dataclasses
 import math
@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 from hybrid.compiled import Point
-from vnav import grid, model
+from vnav import model
+from vnav.study import grid
 from vnav.batch import Batch
-from vnav.metrics import run_metrics
+from vnav.study.metrics import run_metrics
 from vnav.runner import run
 from vnav.scenario import load_scenario
 from vnav.system import Snapshot
@@ -155,7 +156,7 @@ def test_a_held_control_is_the_law_not_the_states_rate(strategy):
 
 def test_the_controller_in_force_over_arrays_is_the_one_at_each_sample():
     import itertools
-    from vnav.metrics import active_controller, active_controllers
+    from vnav.study.metrics import active_controller, active_controllers
     grid_mu = [0.0, 1e-9, 0.5, 1.0 - 1e-9, 1.0, math.nan]
     mus = list(itertools.product(grid_mu, grid_mu))
     modes = ["navigate"] * len(mus) + ["vs", "oa", "ca", "arrived", "collided"]

@@ -4,8 +4,8 @@ theory as an equation table then short sections, and results whose prose lines a
 import re
 
 from conftest import ROOT
-from vnav.markdown import PROSE_WIDTH
-from vnav.report import README_CLAIMS
+from vnav.study.markdown import PROSE_WIDTH
+from vnav.study.report import README_CLAIMS
 
 #: the most words a section of docs/theory.md (between two headings) holds, the equation table apart
 SECTION_WORDS = 400

@@ -51,7 +51,7 @@ def test_shared_transitions_and_tags_are_checked_where_written(entry, message):
 
 
 def test_the_switch_tags_of_the_vnav_models_are_the_rule_the_metrics_used():
-    """Before the tags, vnav.metrics told a switch of the control law by its name; the tags in the models give
+    """Before the tags, vnav.study.metrics told a switch of the control law by its name; the tags in the models give
     exactly those transitions: a change of mode not from start, or a self-loop of the old list."""
     from vnav.runner import CONTROLLERS, STRATEGIES, load
     flags = {"occlu_on", "occlu_leave_bord", "occlu_leave_D0", "occlu_again", "occlu_end", "coll_zone",

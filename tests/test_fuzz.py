@@ -149,7 +149,7 @@ def test_a_mutated_model_loads_and_runs_or_is_refused_with_a_located_error(mutan
 @FUZZ
 @given(st.one_of(mutants(SCENARIO_FILES), structured_mutants(SCENARIO_FILES)))
 def test_a_mutated_scenario_loads_and_runs_or_is_refused_with_a_located_error(mutant):
-    from vnav.metrics import run_metrics
+    from vnav.study.metrics import run_metrics
     from vnav.runner import run
     from vnav.scenario import load_scenario
     name, text = mutant

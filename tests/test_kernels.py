@@ -77,7 +77,7 @@ def test_the_3x3_solve_agrees_with_lapack_to_the_condition_number_and_refuses_a_
 
 def test_a_run_builds_its_context_once_and_its_trace_reuses_it(monkeypatch):
     import vnav.system
-    from vnav.metrics import run_metrics
+    from vnav.study.metrics import run_metrics
     from vnav.runner import run
     built = []
     original = vnav.system.Context.from_params.__func__

@@ -118,7 +118,7 @@ def exit_of(argv) -> int:
 
 def test_set_of_a_scenario_setting_is_checked_in_the_api_and_in_a_sweep():
     from vnav.runner import run
-    from vnav.sweep import check
+    from vnav.study.sweep import check
     with pytest.raises(ValueError, match="'camera_height' is the camera's height above the floor"):
         run(TEST1, "dynamical", t_end=0.1, params={"camera_height": -1})
     with pytest.raises(ValueError, match=r"test1\.yaml: --set d_minus=0\.6: envelopes\.distance_m"):
@@ -133,7 +133,7 @@ def test_a_camera_that_sees_nothing_is_refused_at_load():
 
 def test_a_set_geometry_reaches_the_metrics():
     """--set body_radius moves the clearance the metrics report by the change of radius."""
-    from vnav.metrics import run_metrics
+    from vnav.study.metrics import run_metrics
     from vnav.runner import run
     clearances = []
     for radius in (0.25, 0.2):
@@ -144,7 +144,7 @@ def test_a_set_geometry_reaches_the_metrics():
 
 
 def test_a_room_without_obstacles_has_no_clearance_not_a_stand_in(tmp_path):
-    from vnav.metrics import run_metrics
+    from vnav.study.metrics import run_metrics
     from vnav.runner import run
     text = TEST1.read_text().split("obstacles:")[0] + "envelopes:" + TEST1.read_text().split("envelopes:")[1]
     (tmp_path / "empty.yaml").write_text(text)
@@ -318,12 +318,12 @@ def test_a_sweep_stopped_by_a_signal_exits_130_promptly_with_its_rows_in_grid_or
 
 
 def test_ctrl_c_during_the_metrics_keeps_the_runs_events_and_exits_130(tmp_path, monkeypatch, capsys):
-    import vnav.metrics
+    import vnav.study.metrics
     from vnav.cli import main
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
-    monkeypatch.setattr(vnav.metrics, "run_metrics", interrupted)
+    monkeypatch.setattr(vnav.study.metrics, "run_metrics", interrupted)
     events = tmp_path / "e.json"
     assert main(["run", str(TEST1), "--t-end", "1", "--json", str(tmp_path / "m.json"), "--events", str(events)]) == 130
     assert json.loads(events.read_text())["final"]["t"] == 1.0 and not (tmp_path / "m.json").exists()
@@ -331,7 +331,7 @@ def test_ctrl_c_during_the_metrics_keeps_the_runs_events_and_exits_130(tmp_path,
 
 
 def test_a_study_pool_keeps_each_finished_run_and_resumes_from_them(tmp_path):
-    from vnav.study import StudyPool, finished_runs
+    from vnav.study.pool import StudyPool, finished_runs
     with StudyPool(1, store=tmp_path / "runs") as pool:
         first = list(pool.results(os.getpid, [(), ()]))   # one call, asked twice, made once
     assert pool.submitted == 1 and finished_runs(tmp_path) == 1 and first[0] == first[1] != os.getpid()
@@ -347,7 +347,7 @@ def test_vnav_reproduce_stopped_by_ctrl_c_exits_promptly_and_says_how_to_resume(
     import subprocess
     import sys
     import time
-    from vnav.study import finished_runs
+    from vnav.study.pool import finished_runs
     process = subprocess.Popen([sys.executable, "-m", "vnav.cli", "reproduce", "--out", str(tmp_path), "--quiet",
                                 "--jobs", "2"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                                preexec_fn=_default_signals)
@@ -561,22 +561,22 @@ def test_an_interrupt_after_the_run_still_writes_its_metrics(tmp_path, monkeypat
     """Ctrl-C or SIGTERM once the mission was over, while its metrics were computed, lost them (the JSON was
     not written).  The metrics are finished all the same and written, the exit code is 130; a second
     interrupt stops without them."""
-    import vnav.metrics
+    import vnav.study.metrics
     from vnav.cli import main
-    real, calls = vnav.metrics.run_metrics, []
+    real, calls = vnav.study.metrics.run_metrics, []
 
     def interrupted_once(*args):
         calls.append(1)
         if len(calls) == 1:
             raise KeyboardInterrupt
         return real(*args)
-    monkeypatch.setattr(vnav.metrics, "run_metrics", interrupted_once)
+    monkeypatch.setattr(vnav.study.metrics, "run_metrics", interrupted_once)
     out = tmp_path / "m.json"
     assert main(["run", str(TEST1), "--t-end", "3", "--json", str(out), "--plots", str(tmp_path / "f")]) == 130
     metrics = json.loads(out.read_text())
     assert metrics["status"] == "timeout" and metrics["t_final_s"] == 3.0 and len(calls) == 2
     assert "finishing its metrics" in capsys.readouterr().err and not (tmp_path / "f").exists()
-    monkeypatch.setattr(vnav.metrics, "run_metrics", lambda *a: (_ for _ in ()).throw(KeyboardInterrupt))
+    monkeypatch.setattr(vnav.study.metrics, "run_metrics", lambda *a: (_ for _ in ()).throw(KeyboardInterrupt))
     out.unlink()
     assert main(["run", str(TEST1), "--t-end", "3", "--json", str(out)]) == 130
     assert not out.exists() and "interrupted while computing the metrics" in capsys.readouterr().err
@@ -642,7 +642,7 @@ def test_an_obstacle_hiding_the_landmark_at_the_start_is_located_naming_the_corn
 
 def test_a_run_through_an_obstacle_says_collision_in_its_status_as_in_its_flag():
     """`vnav run ... --strategy vs` printed 'timeout ... clearance=-0.231m' while its JSON said collision: true."""
-    from vnav.metrics import run_metrics
+    from vnav.study.metrics import run_metrics
     from vnav.runner import run
     scenario, trace = run("test1", "vs", t_end=30)
     metrics = run_metrics(scenario, trace, "vs")
@@ -655,7 +655,7 @@ def test_the_figure_of_a_run_that_ended_at_t0_says_so():
     """A stop at t = 0 drew empty time axes from -0.04 to 0.04 s."""
     import matplotlib
     matplotlib.use("Agg")
-    from vnav.plots import RunSamples, figure_run
+    from vnav.study.plots import RunSamples, figure_run
     from vnav.runner import run
     scenario, trace = run(ROOT / "tests" / "scenarios" / "hidden.yaml", "dynamical")
     assert trace.final_t == 0.0 and trace.final_mode == "occlusion_stop"

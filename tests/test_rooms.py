@@ -1,4 +1,4 @@
-"""Random rooms (vnav.rooms) and the study over them (vnav.roomstudy, vnav study --rooms)."""
+"""Random rooms (vnav.study.rooms) and the study over them (vnav.study.roomstudy, vnav study --rooms)."""
 
 import math
 
@@ -8,8 +8,8 @@ import pytest
 from vnav.camera import project, visible
 from vnav.cli import main
 from vnav.robot import camera_pose
-from vnav.rooms import Knobs, generate
-from vnav.roomstudy import classify, mcnemar, summarise, wilson
+from vnav.study.rooms import Knobs, generate
+from vnav.study.roomstudy import classify, mcnemar, summarise, wilson
 from vnav.scenario import load_scenario
 from vnav.sensors import occlusion_candidates
 from conftest import ROOT
@@ -141,7 +141,7 @@ def test_the_summary_pairs_rooms_and_counts_outcomes():
 
 
 def test_the_failures_drawn_are_one_room_of_each_kind_first_the_collisions():
-    from vnav.roomreport import representative_failures
+    from vnav.study.roomreport import representative_failures
     rows = [_row("r2", "dynamical", False, "collision"), _row("r1", "dynamical", False, "collision"),
             _row("r1", "convex", False, "occlusion_unavoidable"), _row("r3", "convex", False, "occlusion_unavoidable"),
             _row("r4", "dynamical", False, "timeout"), _row("r5", "convex", True)]
@@ -198,7 +198,7 @@ def test_a_sweep_of_a_parameter_nothing_reads_warns_and_its_runs_are_alike(capsy
     assert main(["sweep", free, "--strategy", "convex", "--set", "lambda_vs=0.05,0.2", "--t-end", "3", "--quiet",
                  "--jobs", "1"]) == 0
     assert "reads it" not in capsys.readouterr().err
-    from vnav.sweep import SweepWarning, sweep, untimed
+    from vnav.study.sweep import SweepWarning, sweep, untimed
     with pytest.warns(SweepWarning, match="tau_ca"):
         a, b = untimed(sweep([free], ["convex"], {"tau_ca": [2.0, 6.0]}, t_end=3, jobs=1, progress=False))
     assert a.pop("tau_ca") != b.pop("tau_ca") and a == b   # what the warning said: the same run twice
@@ -223,8 +223,8 @@ def test_a_remark_1_stop_says_what_the_features_met_and_the_controller_then(tmp_
     """Room 4 of seed 0: convex combination stops on Remark 1 within seconds, a tall obstacle's silhouette
     reaching lost_px of the features (the guard's instant: d_occ = lost_px there)."""
     from vnav import model as functions
-    from vnav.metrics import run_metrics, stop_cause
-    from vnav.rooms import generate, write_rooms
+    from vnav.study.metrics import run_metrics, stop_cause
+    from vnav.study.rooms import generate, write_rooms
     from vnav.runner import run
     path = write_rooms(generate(5, 0), tmp_path)[4]
     scenario, trace = run(path, "convex", t_end=20.0)
@@ -242,7 +242,7 @@ def test_a_remark_1_stop_says_what_the_features_met_and_the_controller_then(tmp_
 
 
 def test_the_report_counts_the_stops_by_danger_and_controller():
-    from vnav.roomreport import stop_table
+    from vnav.study.roomreport import stop_table
     rows = [_row("a", "convex", False, "occlusion_unavoidable", stop_danger="obstacle", stop_controller="oa"),
             _row("b", "convex", False, "occlusion_unavoidable", stop_danger="obstacle", stop_controller="oa"),
             _row("c", "convex", False, "occlusion_unavoidable", stop_danger="image side", stop_controller="ca"),

@@ -116,7 +116,7 @@ def test_a_run_the_engine_stops_is_reported_with_its_status(search):
 
 def test_head_on_script_puts_the_obstacle_across_the_way_and_reports_each_run(capsys):
     module = script("head_on")
-    from vnav.study import head_on_scenario
+    from vnav.study.design import head_on_scenario
     (ob,) = head_on_scenario(0.6, 0.4).obstacles
     assert (ob.x, ob.y, ob.radius) == (3.5, 0.4, 0.6) and ob.height < 0.4      # low: a danger for the base only
     assert module.main(["--radius", "0.6", "--y", "0.4", "--strategy", "dynamical", "--t-end", "3", "--jobs", "1"]) == 0
@@ -143,7 +143,8 @@ def test_head_on_script_set_changes_the_gains_of_every_run_and_a_mistyped_one_is
     """``--set`` reaches the runs (the stiff set takes the base round the obstacle on another path than our
     gains, as in results.md's two head-on tables), and a name the model lacks is refused before any run."""
     module = script("head_on")
-    from vnav.study import STIFF_GAINS, head_on_family
+    from vnav.study.design import STIFF_GAINS
+    from vnav.study.runs import head_on_family
     args = ["--radius", "0.6", "--y", "0.1", "--strategy", "convex", "--t-end", "12", "--jobs", "1"]
     assert module.main(args + [f"--set={k}={v}" for k, v in STIFF_GAINS.items()]) == 0
     out = capsys.readouterr().out
@@ -190,7 +191,7 @@ def test_the_findings_map_classifies_each_setting_from_its_rows(findings_map, tm
     assert result[(0.6, 0.4, 0.25, 0.006)] == {"xi0": False, "reversals": 2, "fails": ["test2/convex: timeout"]}
     assert result[(1.2, 0.4, 0.25, 0.006)] == {"xi0": False, "reversals": None, "fails": []}
     # the rows survive a CSV round trip, and the figure is drawn from them
-    from vnav.sweep import write_csv
+    from vnav.study.sweep import write_csv
     write_csv(rows, tmp_path / "rows.csv")
     assert findings_map.findings(findings_map.read_rows(tmp_path / "rows.csv")) == result
     assert findings_map.main(["--from-csv", str(tmp_path / "rows.csv"), "--out", str(tmp_path / "map.png")]) == 0

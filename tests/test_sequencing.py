@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from vnav.metrics import run_metrics, switch_jumps
+from vnav.study.metrics import run_metrics, switch_jumps
 from vnav.runner import run
 from conftest import MODELS, ROOT
 
@@ -88,7 +88,7 @@ def test_metrics_have_the_guide_fields(strategy):
 
 
 def test_manoeuvres_count_reversals_between_real_motions():
-    from vnav.metrics import count_manoeuvres
+    from vnav.study.metrics import count_manoeuvres
     t = np.linspace(0, 10, 1001)
     assert count_manoeuvres(0.3 * np.sin(2 * np.pi * t / 4)) == 4        # sign changes at 2, 4, 6, 8 s
     assert count_manoeuvres(np.r_[-0.005, np.full(50, 0.2)]) == 0         # a creep at the start
@@ -262,7 +262,7 @@ def test_entering_xi0_again_while_leaving_restarts_the_abscissa_reference_of_con
 def test_damping_the_inverse_of_J_occ_removes_the_convex_reversal_of_leaving_yaml():
     """Eq (5) near a rank loss of J_occ makes q̇_oa swing and convex combination back up
     (docs/theory.md); the damped inverse (damping_oa, not in the paper) keeps v > 0 there."""
-    from vnav.metrics import count_manoeuvres
+    from vnav.study.metrics import count_manoeuvres
     reversals = {}
     for rho in (0.0, 0.2):
         _, trace = run(SCENARIOS / "leaving.yaml", "convex", t_end=12.0, params={"damping_oa": rho})
@@ -340,7 +340,7 @@ def test_the_sonar_hysteresis_follows_the_noise():
 
 def test_half_return_time_matches_an_exponential_decay():
     """|δ| = 0.4 e^{-t/2} after its peak halves at 2 ln 2 s; a second, smaller avoidance is ignored."""
-    from vnav.metrics import half_return_time
+    from vnav.study.metrics import half_return_time
     dt = 0.001
     t = np.arange(0.0, 6.0, dt)
     delta = np.r_[np.linspace(0.0, 0.4, 500), 0.4 * np.exp(-t / 2.0), np.zeros(100), np.full(50, 0.1)]
@@ -352,7 +352,7 @@ def test_half_return_time_matches_an_exponential_decay():
 def test_back_on_envelope_time_matches_an_exponential_decay_and_needs_the_same_avoidance():
     """|δ| = 0.3 e^{-t/2} is back within 2 cm of ξ0 at 2 ln 15 s; cut the avoidance before that and
     it is never back (None), however close a later avoidance comes."""
-    from vnav.metrics import back_on_envelope_time, on_envelope
+    from vnav.study.metrics import back_on_envelope_time, on_envelope
     dt = 0.001
     t = np.arange(0.0, 8.0, dt)
     decay = 0.3 * np.exp(-t / 2.0)
@@ -405,7 +405,7 @@ def test_after_leave_convex_combination_weights_q_ca_again_only_nearer_than_d1()
     LEAVE the base circled it until t_end; with d1 as the floor it gets past and arrives.  While leaving,
     μ_coll is max(min(eq 19 line 3, time ramp), ramp from 0 at min(d1, d0) to 1 at ξ-), recomputed here
     from d_coll."""
-    from vnav.study import head_on_scenario
+    from vnav.study.design import head_on_scenario
     scenario, trace = run(head_on_scenario(0.6, 0.4), "convex", t_end=200.0)
     m = run_metrics(scenario, trace, "convex")
     assert m["status"] == "arrived" and not m["collision"]

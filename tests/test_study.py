@@ -5,7 +5,7 @@ These are full runs of the paper's tests; each takes a few seconds.
 
 import pytest
 
-from vnav.metrics import run_metrics
+from vnav.study.metrics import run_metrics
 from vnav.runner import run
 from conftest import MODELS
 
@@ -37,7 +37,7 @@ def test_in_test2_convex_combination_reverses_near_a_local_minimum_and_dynamical
     drives the robot forward, then backward, then forward; dynamical sequencing applies one
     controller at a time and never reverses, and it arrives sooner."""
     import numpy as np
-    from vnav.metrics import MANOEUVRE_SPEED, count_manoeuvres
+    from vnav.study.metrics import MANOEUVRE_SPEED, count_manoeuvres
     scenario, convex = run(MODELS / "scenarios" / "test2.yaml", "convex")
     _, dynamical = run(MODELS / "scenarios" / "test2.yaml", "dynamical")
     grid = np.arange(2.0, 80.0, 0.02)
@@ -118,8 +118,8 @@ def test_over_the_approach_family_dynamical_sequencing_leaves_collision_avoidanc
     straight way 0.1 and 0.2 m from the obstacle, dynamical sequencing enters q̇_ca on ξ- and goes deeper
     than convex combination; END_COLL (pan back to 0, θ = ϑ) ends the avoidance while |δ| is still
     several cm, whereas convex combination, weighting q̇_ca until ξ+, gets back on ξ0 and follows it."""
-    from vnav.metrics import XI0_TOLERANCE_M
-    from vnav.study import approach_scenario
+    from vnav.study.metrics import XI0_TOLERANCE_M
+    from vnav.study.design import approach_scenario
     for clearance in (0.1, 0.2):
         got = {}
         for strategy in ("convex", "dynamical"):
@@ -143,7 +143,7 @@ def test_with_stiffer_collision_avoidance_dynamical_sequencing_is_back_on_xi0_so
     (on ξ0 and along it), which convex combination never does — the paper's "more rapidly brought back" and
     "even follows it"; convex combination never applies q̇_ca alone (μ_coll < 1, as in the paper's test 1);
     dynamical sequencing still goes deeper (it starts on ξ-). With our gains it is never back (tests above)."""
-    from vnav.study import STIFF_GAINS
+    from vnav.study.design import STIFF_GAINS
     got = {}
     for strategy in ("convex", "dynamical"):
         scenario, trace = run(MODELS / "scenarios" / "test1.yaml", strategy, t_end=30.0, params=STIFF_GAINS)
@@ -158,7 +158,7 @@ def test_with_stiffer_collision_avoidance_dynamical_sequencing_is_back_on_xi0_so
 
 
 def test_the_stiff_row_of_the_claims_table_follows_the_numbers():
-    from vnav.claims import claims
+    from vnav.study.claims import claims
     def row(scenario, strategy, back, on, manoeuvres=0, success=True, sampled=0.0):
         return {"scenario": scenario, "strategy": strategy, "sampled_s": sampled, "success": success,
                 "status": "arrived" if success else "occlusion_unavoidable", "peak_delta_ca_m": 0.2,
@@ -177,7 +177,7 @@ def test_the_stiff_row_of_the_claims_table_follows_the_numbers():
 
 def test_the_xi0_rows_of_the_claims_table_follow_the_numbers():
     """The verdicts of the two ξ0 rows come from the approach and gain rows given, not from text."""
-    from vnav.claims import claims
+    from vnav.study.claims import claims
     def run_row(strategy, peak, back, on, clearance=0.1):
         return {"clearance_m": clearance, "strategy": strategy, "avoided": peak is not None, "peak_delta_ca_m": peak,
                 "back_on_xi0_s": back, "time_on_xi0_s": on}
@@ -198,7 +198,7 @@ def test_the_xi0_rows_of_the_claims_table_follow_the_numbers():
 def test_the_test2_paragraph_reports_the_turn_and_the_pan_travel():
     """The test-2 paragraph of results.md quotes the heading sweep and pan travel of the rows given, and adds
     the travel-limit sentence only when the pan went past a full turn."""
-    from vnav.report import discussion
+    from vnav.study.report import discussion
     def row(strategy, manoeuvres, heading, pan):
         return {"scenario": "test2", "strategy": strategy, "sampled_s": 0.0, "sensing": "exact", "success": True,
                 "status": "arrived", "switches": [], "manoeuvres": manoeuvres, "min_linear_velocity": -0.03,
@@ -217,8 +217,8 @@ def test_the_test2_paragraph_reports_the_turn_and_the_pan_travel():
 def test_the_local_minima_row_follows_the_head_on_numbers():
     """Section 4.2 (i) / Remark 4 against the head-on family: holds when dynamical sequencing gets past every
     obstacle and convex combination fails more often or turns round more often; not otherwise."""
-    from vnav.claims import head_on_claim
-    from vnav.report import head_on_section
+    from vnav.study.claims import head_on_claim
+    from vnav.study.report import head_on_section
     def row(radius, strategy, status="arrived", turned=100.0, manoeuvres=0):
         return {"radius_m": radius, "y_m": 0.1, "strategy": strategy, "status": status, "t_final_s": 150.0,
                 "min_clearance_m": 0.1, "heading_range_deg": turned, "path_length_m": 5.0 + turned / 100,
@@ -244,9 +244,9 @@ def test_the_stiff_head_on_row_follows_the_numbers():
     """The head-on family with STIFF_GAINS: the row holds when dynamical sequencing arrives every time, is back
     on ξ0 sooner and on ξ0 longer at every obstacle both avoid, and convex combination arrives no more often;
     it says so when convex combination does not reverse v; the table names the gains and the command."""
-    from vnav.claims import head_on_stiff_claim
-    from vnav.report import head_on_section
-    from vnav.study import STIFF_GAINS
+    from vnav.study.claims import head_on_stiff_claim
+    from vnav.study.report import head_on_section
+    from vnav.study.design import STIFF_GAINS
     def row(y, strategy, back, on, status="arrived", manoeuvres=0):
         return {"radius_m": 0.6, "y_m": y, "strategy": strategy, "status": status, "t_final_s": 120.0,
                 "min_clearance_m": 0.2, "heading_range_deg": 150.0, "path_length_m": 6.0, "manoeuvres": manoeuvres,
@@ -279,7 +279,7 @@ def test_with_stiffer_collision_avoidance_dynamical_sequencing_follows_xi0_past_
     sequencing, which switches to q̇_ca on ξ-, is back within 2 cm of ξ0 soon after its deepest point and
     follows it for seconds; convex combination, blending q̇_ca in from ξ0, stays shallower but drifts back
     slowly and is hardly ever on ξ0 and along it. The avoidance is over by 40 s (the rows at 200 s agree)."""
-    from vnav.study import STIFF_GAINS, head_on_scenario
+    from vnav.study.design import STIFF_GAINS, head_on_scenario
     got = {}
     for strategy in ("convex", "dynamical"):
         scenario, trace = run(head_on_scenario(0.6, 0.1), strategy, t_end=40.0, params=STIFF_GAINS)
@@ -292,8 +292,8 @@ def test_with_stiffer_collision_avoidance_dynamical_sequencing_follows_xi0_past_
 
 
 def test_the_readme_table_of_claims_is_written_between_its_markers_a_line_per_claim(tmp_path):
-    from vnav.claims import STIFF_SETTING, Claim
-    from vnav.report import README_CLAIMS, claims_table, update_readme
+    from vnav.study.claims import STIFF_SETTING, Claim
+    from vnav.study.report import README_CLAIMS, claims_table, update_readme
     rows = [Claim("a", "the first", "the first, at length", "section 4", "the models' gains", "3 of 3", "long", "holds"),
             Claim("b", "the second", "the second, at length", "Table 2", STIFF_SETTING, "1 of 2", "long",
                   "does not hold")]
@@ -316,8 +316,8 @@ def test_the_readme_table_of_claims_is_written_between_its_markers_a_line_per_cl
 def test_every_claim_is_data_with_a_short_line_for_the_readme():
     """Claims are records: a key each, a one-line measurement, a verdict, and as JSON what claims.json holds."""
     import json
-    from vnav.claims import claims
-    from vnav.study import SCENARIOS
+    from vnav.study.claims import claims
+    from vnav.study.design import SCENARIOS
     found = claims({}, list(SCENARIOS))
     assert [c.key for c in found][:2] == ["convex_succeeds", "dynamical_succeeds"]
     assert len({c.key for c in found}) == len(found)
@@ -326,7 +326,7 @@ def test_every_claim_is_data_with_a_short_line_for_the_readme():
 
 
 def test_the_report_breaks_long_prose_and_keeps_tables_figures_and_code_whole():
-    from vnav.markdown import PROSE_WIDTH, wrapped
+    from vnav.study.markdown import PROSE_WIDTH, wrapped
     words = " ".join(f"word{k}" for k in range(80))
     table, figure = "| " + " | ".join(["cell"] * 60) + " |", "![a figure](" + "x" * 200 + ".png)"
     code = ["```mermaid", "graph " + "A-->B " * 40, "```"]

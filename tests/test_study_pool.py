@@ -1,12 +1,13 @@
-"""The worker pool a study shares between its phases (vnav.study.StudyPool)."""
+"""The worker pool a study shares between its phases (vnav.study.pool.StudyPool)."""
 
 import math
 
 import pytest
 
-from vnav import study
-from vnav.reproduce import reproduce
-from vnav.study import HEAD_ON_SHOWN, SCENARIOS, STIFF_GAINS, StudyPool
+from vnav.study import runs as study
+from vnav.study.reproduce import reproduce
+from vnav.study.design import HEAD_ON_SHOWN, SCENARIOS, STIFF_GAINS
+from vnav.study.pool import StudyPool
 from hybrid.sweep import grid
 
 

@@ -5,14 +5,14 @@ import math
 
 import pytest
 
-import vnav.sweep
+import vnav.study.sweep
 from vnav.cli import main
-from vnav.sweep import SweepInterrupted, sweep, untimed
+from vnav.study.sweep import SweepInterrupted, sweep, untimed
 from conftest import ROOT
 
 FREE = str(ROOT / "tests" / "scenarios" / "free.yaml")
 GAINS = [0.1, 0.3, 0.5]
-RUN_ONE = vnav.sweep.run_one   # the tests patch vnav.sweep.run_one with the two below
+RUN_ONE = vnav.study.sweep.run_one   # the tests patch vnav.study.sweep.run_one with the two below
 
 
 def broken_at_03(scenario, strategy, params, sampled, t_end):
@@ -30,7 +30,7 @@ def interrupted_at_03(scenario, strategy, params, sampled, t_end):
 
 
 def test_a_run_that_raises_is_a_row_with_its_message_and_the_other_runs_are_kept(tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr(vnav.sweep, "run_one", broken_at_03)
+    monkeypatch.setattr(vnav.study.sweep, "run_one", broken_at_03)
     out = tmp_path / "sweep.csv"
     code = main(["sweep", FREE, "--strategy", "vs", "--set", "lambda_vs=0.1,0.3,0.5", "--t-end", "3",
                  "--jobs", "2", "--csv", str(out), "--quiet"])
@@ -59,7 +59,7 @@ def test_ctrl_c_keeps_the_runs_that_had_finished_in_grid_order():
 
 
 def test_ctrl_c_in_the_cli_writes_the_finished_rows_and_exits_130(tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr(vnav.sweep, "run_one", interrupted_at_03)
+    monkeypatch.setattr(vnav.study.sweep, "run_one", interrupted_at_03)
     out = tmp_path / "sweep.csv"
     code = main(["sweep", FREE, "--strategy", "vs", "--set", "lambda_vs=0.1,0.3,0.5", "--t-end", "3",
                  "--jobs", "1", "--csv", str(out), "--quiet"])
@@ -70,7 +70,7 @@ def test_ctrl_c_in_the_cli_writes_the_finished_rows_and_exits_130(tmp_path, monk
 
 
 def test_a_bad_scenario_among_good_ones_stops_the_sweep_before_any_run(tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr(vnav.sweep, "run_one", lambda *a: (_ for _ in ()).throw(AssertionError("ran")))
+    monkeypatch.setattr(vnav.study.sweep, "run_one", lambda *a: (_ for _ in ()).throw(AssertionError("ran")))
     bad = tmp_path / "bad.yaml"
     bad.write_text(open(FREE).read().replace("distance: 2.0", "distance: far"))
     assert main(["sweep", FREE, str(bad), "--strategy", "vs", "--quiet"]) == 1
@@ -151,7 +151,7 @@ def test_a_sweep_with_the_sonar_ring_over_seeds_repeats_a_seed_exactly_and_varie
 
 def test_a_sweep_of_more_runs_than_max_runs_is_refused_before_its_values_are_made(monkeypatch, capsys):
     """--set lambda_vs=1e-9:1:1e-9 built a billion values (all the memory) before anything said no."""
-    monkeypatch.setattr(vnav.sweep, "run_one", lambda *a: (_ for _ in ()).throw(AssertionError("ran")))
+    monkeypatch.setattr(vnav.study.sweep, "run_one", lambda *a: (_ for _ in ()).throw(AssertionError("ran")))
     with pytest.raises(SystemExit) as usage:
         main(["sweep", FREE, "--strategy", "vs", "--set", "lambda_vs=1e-9:1:1e-9", "--quiet"])
     assert usage.value.code == 2 and "the range '1e-9:1:1e-9' holds 999,999,999 values" in capsys.readouterr().err
@@ -159,7 +159,7 @@ def test_a_sweep_of_more_runs_than_max_runs_is_refused_before_its_values_are_mad
     assert main(["sweep", FREE, "--strategy", "vs", "oa", "--set", "lambda_vs=0:1:0.001",
                  "--set", "tau_vs=1:101", "--quiet"]) == 2
     assert (f"the sweep would make 200,000 runs (1 scenarios x 2 strategies x 1000 lambda_vs x 100 tau_vs), "
-            f"more than {vnav.sweep.MAX_RUNS:,}") in capsys.readouterr().err
+            f"more than {vnav.study.sweep.MAX_RUNS:,}") in capsys.readouterr().err
     with pytest.raises(ValueError, match="would make 200,000 runs"):
         sweep([FREE], ["vs", "oa"], {"lambda_vs": [0.1] * 1000, "tau_vs": [1.0] * 100}, progress=False)
 
@@ -167,7 +167,7 @@ def test_a_sweep_of_more_runs_than_max_runs_is_refused_before_its_values_are_mad
 def test_a_sweep_of_no_run_is_refused(monkeypatch, capsys):
     """--set lambda_vs= (no value) made a sweep of 0 runs that exited 0 and wrote an empty table; sweep() with no
     scenario, strategy or value likewise."""
-    monkeypatch.setattr(vnav.sweep, "run_one", lambda *a: (_ for _ in ()).throw(AssertionError("ran")))
+    monkeypatch.setattr(vnav.study.sweep, "run_one", lambda *a: (_ for _ in ()).throw(AssertionError("ran")))
     with pytest.raises(SystemExit) as usage:
         main(["sweep", FREE, "--strategy", "vs", "--set", "lambda_vs=", "--quiet"])
     assert usage.value.code == 2 and "--set lambda_vs= gives no value" in capsys.readouterr().err
@@ -193,7 +193,7 @@ def test_a_sweep_writes_its_table_as_parquet_with_the_rows_of_its_csv(tmp_path):
 
 
 def test_parquet_without_pyarrow_is_refused_before_any_run(monkeypatch):
-    import vnav.sweep as module
+    import vnav.study.sweep as module
     monkeypatch.setattr(module, "parquet_problem", lambda: "Parquet tables need pyarrow")
     monkeypatch.setattr(module, "check", lambda *a: (_ for _ in ()).throw(AssertionError("went on")))
     with pytest.raises(ValueError, match="parquet=t.parquet: Parquet tables need pyarrow"):

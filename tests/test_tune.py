@@ -9,7 +9,7 @@ import pytest
 from vnav.cli import main
 from vnav.scenario import load_scenario
 from vnav.system import DEFAULT_GAINS
-from vnav.tune import best, parse_space, settings, tune
+from vnav.study.tune import best, parse_space, settings, tune
 
 
 def room_index(scenario) -> int:
@@ -22,7 +22,7 @@ def rule(index: int, strategy: str, params: dict) -> bool:
 
 
 def fake_run(scenario, strategy, params, sampled, t_end):
-    """A stand-in for vnav.sweep.run_one whose outcome is :func:`rule` (the worker processes import this)."""
+    """A stand-in for vnav.study.sweep.run_one whose outcome is :func:`rule` (the worker processes import this)."""
     success = rule(room_index(scenario), strategy, params)
     return {"scenario": load_scenario(scenario).name, "strategy": strategy, "sampled_s": sampled or 0.0, **params,
             "success": success, "status": "arrived" if success else "collision",
@@ -72,8 +72,8 @@ def test_tuning_chooses_by_its_rows_and_measures_on_other_rooms(tmp_path):
 
 
 def test_the_command_writes_its_report_and_refuses_a_bad_space(tmp_path, capsys, monkeypatch):
-    import vnav.sweep
-    monkeypatch.setattr(vnav.sweep, "run_one", fake_run)
+    import vnav.study.sweep
+    monkeypatch.setattr(vnav.study.sweep, "run_one", fake_run)
     code = main(["tune", "--rooms", "2", "--test-rooms", "2", "--samples", "3", "--space", "lambda_ca=0.2:2",
                  "k_coll=0.1:1", "--jobs", "1", "--quiet", "--out", str(tmp_path)])
     assert code == 0

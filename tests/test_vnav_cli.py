@@ -34,7 +34,7 @@ def test_run_writes_metrics_figures_and_animation(tmp_path, capsys):
 
 
 def test_the_animation_takes_its_frame_rate_and_speed_up_and_draws_each_controller_in_its_colour(tmp_path):
-    from vnav.plots import COLORS
+    from vnav.study.plots import COLORS
     gif_path = tmp_path / "a.gif"
     assert main(["run", "test1", "--strategy", "dynamical", "--t-end", "60", "--animate", str(gif_path),
                  "--fps", "5", "--speedup", "10", "--json", str(tmp_path / "m.json")]) == 4
@@ -106,8 +106,8 @@ def test_negative_sonar_noise_is_a_usage_error_naming_the_option(capsys):
 
 
 def test_sweep_refuses_an_unwritable_table_before_running_anything(tmp_path, capsys, monkeypatch):
-    import vnav.sweep
-    monkeypatch.setattr(vnav.sweep, "sweep", lambda *a, **k: (_ for _ in ()).throw(AssertionError("ran")))
+    import vnav.study.sweep
+    monkeypatch.setattr(vnav.study.sweep, "sweep", lambda *a, **k: (_ for _ in ()).throw(AssertionError("ran")))
     blocker = tmp_path / "f"
     blocker.write_text("")
     code = main(["sweep", str(MODELS / "scenarios" / "test1.yaml"), "--csv", str(blocker / "t.csv")])
@@ -158,7 +158,7 @@ def test_run_refuses_a_negative_hold_period_and_a_zero_end_time():
 def test_the_metrics_grid_step_must_be_a_positive_number_of_seconds():
     """dt=0 raised ZeroDivisionError, dt=-1 gave metrics of one sample (a path of length 0), nan a numpy
     error."""
-    from vnav.metrics import run_metrics
+    from vnav.study.metrics import run_metrics
     from vnav.runner import run
     scenario, trace = run(MODELS / "scenarios" / "test2.yaml", "dynamical", t_end=0.5)
     for dt in (0, -1, math.nan, True):
@@ -180,7 +180,7 @@ def test_an_animation_that_is_not_a_gif_is_refused_before_the_run(tmp_path, caps
 def test_run_set_and_solver_options_reach_the_run_and_are_recorded(tmp_path):
     """`vnav run --set lambda_vs=0.3 --rtol 1e-9`: the metrics are those of vnav.runner.run with the same
     parameter and solver option, and the JSON says what was changed."""
-    from vnav.metrics import run_metrics
+    from vnav.study.metrics import run_metrics
     from vnav.runner import run
     scenario = str(ROOT / "tests" / "scenarios" / "free.yaml")
     out = tmp_path / "m.json"
@@ -223,7 +223,7 @@ def test_compare_applies_a_parameter_of_one_strategy_to_that_strategy_only(tmp_p
 def test_a_time_window_limits_the_time_plots_and_keeps_the_whole_trajectory(tmp_path):
     import matplotlib
     matplotlib.use("Agg")
-    from vnav.plots import RunSamples, figure_compare, figure_run
+    from vnav.study.plots import RunSamples, figure_compare, figure_run
     from vnav.runner import run
     scenario, trace = run(MODELS / "scenarios" / "test1.yaml", "dynamical", t_end=12.0)
     whole = RunSamples.of(trace)
@@ -353,9 +353,9 @@ def test_the_path_is_one_line_per_stretch_under_one_controller_joined_and_colour
     import matplotlib
     matplotlib.use("Agg")
     from matplotlib.colors import to_hex
-    from vnav.metrics import active_controller
+    from vnav.study.metrics import active_controller
     import matplotlib.pyplot as plt
-    from vnav.plots import COLORS, RunSamples, _path_by_controller
+    from vnav.study.plots import COLORS, RunSamples, _path_by_controller
     from vnav.runner import run
     _, trace = run(MODELS / "scenarios" / "test1.yaml", "convex", t_end=25.0)
     samples = RunSamples.of(trace)
@@ -376,7 +376,7 @@ def test_the_compare_figure_shows_both_strategies_on_one_span_of_time_and_one_sc
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from vnav.plots import RunSamples, figure_compare
+    from vnav.study.plots import RunSamples, figure_compare
     from vnav.runner import run
     runs = {}
     for strategy, t_end in (("convex", 6.0), ("dynamical", 14.0)):
@@ -397,7 +397,7 @@ def test_the_compare_figure_shows_both_strategies_on_one_span_of_time_and_one_sc
     assert values.min() - low < 0.1 * span and high - values.max() < 0.1 * span
     # the dynamical panel shades the time under occlusion and collision avoidance in their colours
     from matplotlib.colors import to_hex
-    from vnav.plots import COLORS
+    from vnav.study.plots import COLORS
     dyn = runs["dynamical"]
     spans = []
     for patch in timed[1].patches:

@@ -3,7 +3,7 @@
 A snapshot computes each quantity of the paper at one state, in Python floats, which is what the solver's
 flow needs.  Two passes read the sensing at many states of one segment, where the discrete choices are the
 same: the checks of the guards inside a solver step (about ten points a step, :func:`vnav.model`'s guard
-functions through their array forms) and the metrics' 10 ms grid (:mod:`vnav.grid`).  A :class:`Batch`
+functions through their array forms) and the metrics' 10 ms grid (:mod:`vnav.study.grid`).  A :class:`Batch`
 computes what they read — the occlusion candidates and the danger avoided (2.4.1, Remark 1), the distances
 to the obstacles (2.5.1, exact or by the sonar ring), the path errors of eq (9), the feature error — as
 numpy arrays over the states, with the snapshot's formulas and choices (``tests/test_batch.py`` checks them

@@ -14,7 +14,7 @@ from hybrid.cli import FAULTS, RUN_ERROR, exit_code, first_sentence, run_command
 from hybrid.outputs import check_outputs, in_folder, json_text, write_or_rescue
 
 from .runner import SOLVER, STRATEGIES, CONTROLLERS
-from .study import SCENARIOS
+from .study.design import SCENARIOS
 from hybrid.cli_sweep import add_table_options, values_argument
 from hybrid.sweep import default_jobs
 
@@ -94,7 +94,7 @@ def _recorded(metrics: dict, params: dict, solver: dict) -> dict:
 
 
 def cmd_run(args) -> int:
-    from .metrics import run_metrics
+    from .study.metrics import run_metrics
     from .runner import run
     scenario = _scenario(args)
     per_strategy, solver = _overrides(args)
@@ -131,7 +131,7 @@ def cmd_run(args) -> int:
     if late:   # the metrics are written; the figures are what the interrupt asked to skip
         return 130
     if args.plots or args.animate:
-        from .plots import RunSamples, animate, figure_run   # matplotlib: about a second, only when drawing
+        from .study.plots import RunSamples, animate, figure_run   # matplotlib: about a second, only when drawing
     if args.plots:
         out = Path(args.plots)
         out.mkdir(parents=True, exist_ok=True)
@@ -150,8 +150,8 @@ def cmd_run(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from .metrics import run_metrics
-    from .plots import figure_compare
+    from .study.metrics import run_metrics
+    from .study.plots import figure_compare
     from .runner import run
     runs, table = {}, []
     scenario = _scenario(args)
@@ -197,13 +197,13 @@ def cmd_scenarios(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
-    from .reproduce import reproduce
+    from .study.reproduce import reproduce
     check_outputs(args, {"--out": True, "--docs": True})
     try:
         reproduce(Path(args.out), docs=Path(args.docs) if args.docs else None, jobs=args.jobs,
                   scenarios=args.scenarios, progress=not args.quiet, resume=args.resume)
     except KeyboardInterrupt:
-        from .study import finished_runs
+        from .study.pool import finished_runs
         print(f"vnav reproduce: interrupted; {finished_runs(Path(args.out))} finished runs are kept in "
               f"{args.out}; vnav reproduce --out {args.out} --resume goes on from them", file=sys.stderr)
         return 130
@@ -254,7 +254,7 @@ def _sweep_summary(rows: list[dict]) -> list[str]:
 
 
 def cmd_sweep(args) -> int:
-    from .sweep import SweepInterrupted, sweep
+    from .study.sweep import SweepInterrupted, sweep
     values = dict(args.set or [])
     _check_times(args)
     check_outputs(args, {"--csv": False, "--json": False, "--parquet": (".parquet",)})
@@ -302,7 +302,7 @@ def _check_window(args) -> None:
     """A usage error (exit 2) before the run for a window that cannot be right."""
     if args.time_window is None:
         return
-    from .plots import check_window
+    from .study.plots import check_window
     if not args.plots:
         args.parser.error("--time-window shapes the figures of --plots: give --plots DIR too")
     try:
@@ -314,7 +314,7 @@ def _check_window(args) -> None:
 def _figures(write) -> bool:
     """``write()`` the figures; False, with the reason on stderr, when the time window holds nothing of the
     run (known only once it is over, e.g. it arrived before T0): what was written before is kept."""
-    from .plots import EmptyWindow
+    from .study.plots import EmptyWindow
     try:
         write()
     except EmptyWindow as exc:
@@ -446,7 +446,7 @@ def _show_warning(message, category, filename, lineno, file=None, line=None, _de
     in the YAML); any other warning as Python shows it."""
     from hybrid import ModelWarning
     from .scenario import ScenarioWarning
-    from .sweep import SweepWarning
+    from .study.sweep import SweepWarning
     if issubclass(category, (ScenarioWarning, ModelWarning, SweepWarning)):
         print(f"warning: {message}", file=sys.stderr if file is None else file)
     else:

@@ -7,7 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .rooms import Knobs
+from .study.rooms import Knobs
 
 #: the knob options: option -> (Knobs field, nargs, help)
 KNOB_OPTIONS = {
@@ -29,7 +29,7 @@ METAVARS = {"obstacles": "N", "tall": "SHARE", "low_height_m": "M", "lateral_m":
 
 
 def add_knobs(parser: argparse.ArgumentParser) -> None:
-    group = parser.add_argument_group("room knobs (vnav.rooms.Knobs)")
+    group = parser.add_argument_group("room knobs (vnav.study.rooms.Knobs)")
     defaults = Knobs()
     for option, (field, nargs, text) in KNOB_OPTIONS.items():
         default = getattr(defaults, field)
@@ -57,7 +57,7 @@ def knobs_of(args) -> Knobs:
 
 
 def cmd_rooms(args) -> int:
-    from .rooms import generate, write_rooms
+    from .study.rooms import generate, write_rooms
     knobs = knobs_of(args)
     if args.count < 0:
         args.parser.error(f"COUNT: a whole number of rooms >= 0, got {args.count}")
@@ -81,9 +81,9 @@ def study_command(rooms: int, seed: int, controls, knobs: Knobs) -> str:
 
 def cmd_study(args) -> int:
     from hybrid.outputs import json_text, write_text
-    from .roomreport import failure_figures, figure_clutter, report
-    from .roomstudy import CONTROLS, run_study
-    from .sweep import SweepInterrupted
+    from .study.roomreport import failure_figures, figure_clutter, report
+    from .study.roomstudy import CONTROLS, run_study
+    from .study.sweep import SweepInterrupted
     knobs = knobs_of(args)
     if args.rooms < 1:
         args.parser.error(f"--rooms: a whole number of rooms >= 1, got {args.rooms}")
@@ -117,8 +117,8 @@ def cmd_study(args) -> int:
 
 def cmd_tune(args) -> int:
     from hybrid.outputs import json_text, write_text
-    from .sweep import SweepInterrupted
-    from .tune import parse_space, report, tune
+    from .study.sweep import SweepInterrupted
+    from .study.tune import parse_space, report, tune
     knobs = knobs_of(args)
     try:
         space = parse_space(args.space) if args.space else None
@@ -176,7 +176,7 @@ def add_parsers(sub, jobs_type, jobs_help: str) -> None:
     add_knobs(study)
     study.set_defaults(run=cmd_study, parser=study)
 
-    from .tune import DEFAULT_SPACE, OBJECTIVES
+    from .study.tune import DEFAULT_SPACE, OBJECTIVES
     tune = sub.add_parser("tune", help="search the gains over random rooms; measure the best on rooms it did not "
                                        "see")
     tune.add_argument("--rooms", type=int, default=40, metavar="N", help="training rooms (default 40)")

@@ -4,7 +4,7 @@ robot starts with.
 Section 4 recounts test 1 and test 2 episode by episode — the robot first avoids an occlusion while it
 goes towards the target, μ_occ vanishes after about 30 iterations, μ_coll rises at each obstacle without
 reaching 1, dynamical sequencing follows ξ0 round the second obstacle.  These functions measure those
-episodes on the metrics' grid, for the claims of :mod:`vnav.claims`:
+episodes on the metrics' grid, for the claims of :mod:`vnav.study.claims`:
 
 - an *avoidance* is a stretch of the run during which collision avoidance tracks one obstacle (the discrete
   variable ``coll_track``, set when an avoidance starts and cleared when it ends, in both automata);
@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .sensors import NONE
+from ..sensors import NONE
 
 
 def tracked_obstacle(trace, grid) -> np.ndarray:
@@ -39,7 +39,7 @@ def _stretches(mask) -> list[tuple[int, int]]:
 def avoidances(scenario, grid, tracked, mu_coll, on_xi0, dt: float) -> list[dict]:
     """Each avoidance, in order: the obstacle's name, when it starts and ends (s), the highest μ_coll in it
     (None for dynamical sequencing, which has no μ) and the time the robot follows ξ0 in it (``on_xi0``: the
-    samples of :func:`vnav.metrics.on_envelope`)."""
+    samples of :func:`vnav.study.metrics.on_envelope`)."""
     found = []
     change = np.flatnonzero(np.diff(tracked) != 0) + 1
     for first, end in zip(np.r_[0, change], np.r_[change, len(tracked)]):

@@ -270,7 +270,7 @@ def figure_approach(rows, samples: dict, envelopes, radius: float, body: float, 
     """ξ0 tracking against the approach (the approach family of the study).
 
     ``rows``: one per run (``clearance_m``, ``strategy``, ``obstacle_xy`` and the metrics of
-    :func:`vnav.study.approach_family`); ``samples``: :class:`RunSamples` by
+    :func:`vnav.study.runs.approach_family`); ``samples``: :class:`RunSamples` by
     ``(clearance, strategy)``.  Top: the paths of the ``shown`` clearances in
     the obstacle's frame, with ξ-, ξ0, ξ+ where M is on them (radius + ``body`` + d); bottom: peak ``|δ|`` and the time
     on ξ0 against the clearance of the straight way.

@@ -1,7 +1,7 @@
 """Both strategies over random rooms (``vnav study --rooms N``): success rates with confidence intervals,
 outcomes paired by room, every failure classified, and the figures and report that show them.
 
-The rooms are :mod:`vnav.rooms`'; the runs go through :func:`vnav.sweep.sweep` (all local cores, or a Dask
+The rooms are :mod:`vnav.study.rooms`'; the runs go through :func:`vnav.study.sweep.sweep` (all local cores, or a Dask
 cluster), one table per control (continuous, the paper's 100 ms hold), each row streamed to
 ``OUT/runs_<control>.csv`` as its run ends, so an interrupted study ``--resume``s with no run lost or made
 twice.  Everything the report says is computed here from those tables.
@@ -133,7 +133,7 @@ def _share(runs, test) -> float:
 
 def room_clutter(paths) -> dict:
     """Each room's number of tall obstacles (those that can hide the landmark), by its name."""
-    from .scenario import load_scenario
+    from ..scenario import load_scenario
     clutter = {}
     for path in paths:
         scene = load_scenario(path)

@@ -27,11 +27,11 @@ COLUMNS = ("success", "status", "t_final_s", "min_clearance_m", "final_feature_e
            "time_in_ca_s", "time_in_blend_s", "stop_danger", "stop_controller")
 def run_one(scenario, strategy: str, params: dict, sampled=None, t_end=None, samples: bool = False):
     """One run of the sweep (``scenario``: a file or a Scenario): the parameters and the metrics of
-    :func:`vnav.metrics.run_metrics` (and, with ``samples``, the run's :class:`~vnav.plots.RunSamples` for
+    :func:`vnav.study.metrics.run_metrics` (and, with ``samples``, the run's :class:`~vnav.study.plots.RunSamples` for
     figures: ``(row, samples)``)."""
     warnings.simplefilter("ignore")
     from .metrics import run_metrics
-    from .runner import run
+    from ..runner import run
     start = time.perf_counter()
     scene, trace = run(scenario, strategy, params=params, sampled=sampled, t_end=t_end)
     metrics = run_metrics(scene, trace, strategy)
@@ -54,8 +54,8 @@ def check(scenarios, strategies, values) -> dict:
     strategy or parameter name is a ValueError (a scenario's names its file, line and field), as is a sweep
     of more than MAX_RUNS runs.  Returns each scenario's name by its path.  ``values``: a grid
     ``{name: [values]}`` or a list of settings (:func:`grid`)."""
-    from .runner import check_params, check_values, load, scenario_params, strategy_model
-    from .scenario import Scenario, is_scenario_setting, load_scenario, with_settings
+    from ..runner import check_params, check_values, load, scenario_params, strategy_model
+    from ..scenario import Scenario, is_scenario_setting, load_scenario, with_settings
     points = values if isinstance(values, list) else None
     values = columns(values)
     for what, given in (("scenario", scenarios), ("strategy", strategies),
@@ -108,7 +108,7 @@ def _warn_unread(values: dict, models: dict) -> None:
     """Warn, before any run, of each swept parameter of a strategy's model that nothing of that strategy reads
     (neither an expression of its model nor a function of vnav.model): its values give identical runs (convex
     combination declares the τ of eq 26, which only dynamical sequencing reads)."""
-    from .model import READS
+    from ..model import READS
     for strategy, model in models.items():
         unread = sorted(name for name, options in values.items() if name in model.params and len(options) > 1
                         and name not in READS and name not in model.expression_names())
@@ -120,7 +120,7 @@ def _warn_unread(values: dict, models: dict) -> None:
 
 def _key(scenario) -> str:
     """A scenario of the sweep by its file, or by its name when it is given as a Scenario."""
-    from .scenario import Scenario
+    from ..scenario import Scenario
     return f"<{scenario.name}>" if isinstance(scenario, Scenario) else str(scenario)
 
 
@@ -135,7 +135,7 @@ def failed_row(name: str, strategy: str, params: dict, sampled, error: BaseExcep
 def sweep_tasks(scenarios, strategies, values) -> list[tuple]:
     """``(scenario, strategy, params)`` of each run of a sweep, in the order of its rows (a scenario file as
     its path's text)."""
-    from .scenario import Scenario
+    from ..scenario import Scenario
     return [(s if isinstance(s, Scenario) else str(s), st, p) for s in scenarios for st in strategies
             for p in grid(values)]
 

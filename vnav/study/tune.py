@@ -19,7 +19,7 @@ import numpy as np
 
 from .rooms import Knobs, generate, write_rooms
 from .roomstudy import wilson
-from .system import DEFAULT_GAINS
+from ..system import DEFAULT_GAINS
 
 #: the search space when none is given: (low, high) of each gain, around the models' defaults
 DEFAULT_SPACE = {
@@ -103,7 +103,7 @@ def tune(count: int, test: int, out, *, space: dict | None = None, samples: int 
          function=None) -> dict:
     """Search ``samples`` settings of ``space`` on rooms 0..count-1 of ``seed``, then run the best and the
     defaults on rooms count..count+test-1; rows to ``out/train.csv`` and ``out/test.csv``. Returns the result
-    (:func:`report` renders it). ``function`` runs one task, as :func:`vnav.sweep.sweep`'s."""
+    (:func:`report` renders it). ``function`` runs one task, as :func:`vnav.study.sweep.sweep`'s."""
     import warnings
     from .sweep import SweepWarning, sweep
     if objective not in OBJECTIVES:

@@ -1,4 +1,4 @@
-"""The report of a rooms study (:mod:`vnav.roomstudy`): Markdown tables and figures, every number read from the
+"""The report of a rooms study (:mod:`vnav.study.roomstudy`): Markdown tables and figures, every number read from the
 study's summary, none typed."""
 
 from __future__ import annotations
@@ -154,8 +154,8 @@ def failure_figures(rows: list[dict], rooms_folder, folder, sampled=None) -> dic
     """Both strategies in each of :func:`representative_failures`' rooms, a comparison figure each (the runs
     made again here, as the study made them); ``{caption: path relative to folder}``."""
     from .plots import figure_compare
-    from .runner import run
-    from .scenario import load_scenario
+    from ..runner import run
+    from ..scenario import load_scenario
     figures = {}
     for room, strategy, status in representative_failures(rows):
         scene = load_scenario(Path(rooms_folder) / f"{room}.yaml")

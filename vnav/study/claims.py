@@ -2,7 +2,7 @@
 
 A :class:`Claim` holds what the paper says (in our words, with where it says it), the gain set it was measured
 with, our measurement in one line, every number behind it and the verdict, all computed here from the rows of
-:mod:`vnav.study`; :mod:`vnav.report` renders them into ``docs/results.md`` and the README's table of claims,
+:mod:`vnav.study.runs`; :mod:`vnav.study.report` renders them into ``docs/results.md`` and the README's table of claims,
 and ``vnav reproduce`` writes them to ``claims.json``.  No number is typed into prose.
 """
 
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
-from .study import (ALONG_XI0, APPROACH_CLEARANCES, ON_XI0, STIFF_GAINS, STRATEGIES, VARIANTS, setting)
+from .design import ALONG_XI0, APPROACH_CLEARANCES, ON_XI0, STIFF_GAINS, STRATEGIES, VARIANTS, setting
 
 
 def stiff_pairs(stiff):

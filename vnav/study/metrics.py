@@ -110,7 +110,7 @@ def switch_jumps(trace) -> list[dict]:
 
 
 def _grid_values(trace, dt, wanted, vectorized: bool = True):
-    """What the metrics and the figures read on the uniform grid (:func:`vnav.grid.grid_values`)."""
+    """What the metrics and the figures read on the uniform grid (:func:`vnav.study.grid.grid_values`)."""
     from .grid import grid_values
     return grid_values(trace, dt, wanted, vectorized)
 
@@ -215,7 +215,7 @@ def stop_cause(trace) -> tuple[str | None, str | None]:
         return None, None
     seg = before[-1]
     ns = trace.namespace(seg.mode, seg.t1, seg.x[-1], seg.discrete)
-    from . import model as functions
+    from .. import model as functions
     danger = "obstacle" if functions.occluder(ns) >= 0 else "image side"
     mu = (float(ns["mu_occ"]), float(ns["mu_coll"])) if "mu_occ" in ns else (math.nan, math.nan)
     return danger, active_controller(seg.mode, *mu)
@@ -223,7 +223,7 @@ def stop_cause(trace) -> tuple[str | None, str | None]:
 
 def run_metrics(scenario, trace, strategy: str, dt: float = GRID_DT, vectorized: bool = True) -> dict:
     """The metrics of one run (see ``docs/results.md`` for their meaning); ``vectorized=False`` evaluates the
-    model point by point on the grid (:func:`vnav.grid.grid_values`), the reference the fast pass is tested
+    model point by point on the grid (:func:`vnav.study.grid.grid_values`), the reference the fast pass is tested
     against."""
     # one pass over the grid; its last point is the end of the run
     grid, states, modes, values = _grid_values(trace, dt, ("qdot", "mu", "clearance", "occluded", "path"),
@@ -303,7 +303,7 @@ def run_metrics(scenario, trace, strategy: str, dt: float = GRID_DT, vectorized:
         "events": len(trace.events),
         "stop_danger": danger,
         "stop_controller": controller,
-        # the episodes of section 4's accounts of its tests (vnav.episodes)
+        # the episodes of section 4's accounts of its tests (vnav.study.episodes)
         "avoidances": episodes.avoidances(scenario, grid, episodes.tracked_obstacle(trace, grid), mus[:, 1],
                                           on_envelope(delta, alpha, in_ca), dt),
         "initial_occlusion": episodes.initial_occlusion(scenario, grid, states, modes, mus),

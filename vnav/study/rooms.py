@@ -23,8 +23,8 @@ import numpy as np
 
 from hybrid.errors import ModelError
 
-from .robot import Geometry
-from .scenario import Envelopes
+from ..robot import Geometry
+from ..scenario import Envelopes
 
 #: the landmark and goal of every room: the paper's square target seen head-on from 2 m (section 4)
 LANDMARK = {"height": 0.4, "size": 0.5}
@@ -150,7 +150,7 @@ def room_text(name: str, fields_: dict, knobs: Knobs, seed: int, index: int) -> 
 
 def _rejection(text: str, source: str):
     """Why a drawn room breaks the assumptions (a short reason, for counting), or None when it is valid."""
-    from .scenario import ScenarioWarning, load_scenario
+    from ..scenario import ScenarioWarning, load_scenario
     with warnings.catch_warnings():
         warnings.simplefilter("error", ScenarioWarning)
         try:
@@ -177,9 +177,9 @@ def _rejection(text: str, source: str):
 def _nearest_occluder_px(scenario) -> float:
     """``d_occ`` (px) of the tall obstacle nearest to the features in the image at the start (inf: none in the
     image)."""
-    from .camera import project
-    from .robot import camera_pose
-    from .sensors import occlusion_candidates
+    from ..camera import project
+    from ..robot import camera_pose
+    from ..sensors import occlusion_candidates
     position, phi = camera_pose(np.array(scenario.start), scenario.geometry)
     _, Y, z = project(scenario.landmark.points(), position, phi, scenario.geometry.camera_height)
     lowest = float(np.min(scenario.landmark.points()[:, 2]))

@@ -1,6 +1,6 @@
 """The report of the study: the claims table, the discussion and ``results.md``.
 
-:mod:`vnav.study` runs the study; this module turns its rows into the verdicts and text of
+:mod:`vnav.study.runs` runs the study; this module turns its rows into the verdicts and text of
 ``docs/results.md``.  Every number written comes from those rows.
 """
 
@@ -15,9 +15,9 @@ from .claims import (MODELS_GAINS, STIFF_SETTING, approach_summary, claims, fixe
                      span, stiff_findings, stiff_pairs, strategy_pairs, xi0_comparison)
 from .markdown import wrapped
 from .metrics import GRID_DT, MANOEUVRE_SPEED, PARAMETERS, SUCCESS_ERROR_PX
-from .study import (ALONG_XI0, APPROACH_CLEARANCES, APPROACH_T_END, GAIN_STUDY, HEAD_ON_SHOWN, HEAD_ON_T_END,
-                    HEAD_ON_X, MODELS, ON_XI0, STIFF_GAINS, STRATEGIES, VARIANTS, setting)
-from .system import DEFAULT_GAINS
+from .design import ALONG_XI0, APPROACH_CLEARANCES, APPROACH_T_END, GAIN_STUDY, HEAD_ON_SHOWN, HEAD_ON_T_END, HEAD_ON_X, ON_XI0, STIFF_GAINS, STRATEGIES, VARIANTS, setting
+from .runs import MODELS
+from ..system import DEFAULT_GAINS
 
 
 METRICS_HELP = [
@@ -63,13 +63,13 @@ def control_name(row) -> str:
 
 def model_value(strategy: str, name: str):
     """A parameter's value in ``strategy``'s model file, for the report's prose."""
-    from .runner import load, strategy_model
+    from ..runner import load, strategy_model
     return load(strategy_model(strategy)).params[name]
 
 
 def approach_clearance() -> float:
     """How far the straight way of ``approach.yaml`` passes from its obstacle's surface (m; from the body)."""
-    from .scenario import load_scenario
+    from ..scenario import load_scenario
     scenario = load_scenario(MODELS / "scenarios" / "approach.yaml")
     (ob,) = scenario.obstacles
     return abs(ob.y) - ob.radius - scenario.geometry.body_radius
@@ -416,7 +416,7 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
              "of wall time" + (f" ({reused[0]} of its {reused[1]} runs read back from an interrupted study "
                                f"with --resume, not made again)" if reused[0] else "") + ".", "",
              "## Claims of section 4 and Table 2, checked", "",
-             "Each row is computed from the runs below (`vnav.claims`; `claims.json` beside this report holds the "
+             "Each row is computed from the runs below (`vnav.study.claims`; `claims.json` beside this report holds the "
              "same rows as data).", "",
              "| | claim | paper | gains | ours | verdict |", "|---|---|---|---|---|---|"]
     checked = claims(results, scenarios, approach, gains, stiff, head_on, head_on_stiff)

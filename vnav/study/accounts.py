@@ -1,7 +1,7 @@
 """The paper's accounts of its test 1 and test 2 (section 4.1), statement by statement, as claims.
 
 Section 4.1 tells each test as a course of events (Figs 4-6).  Each statement below is checked on the
-episodes of our runs (:mod:`vnav.episodes`): the paper's 100 ms hold where it counts iterations or
+episodes of our runs (:mod:`vnav.study.episodes`): the paper's 100 ms hold where it counts iterations or
 describes the convex-combination run of Fig. 4, the continuous runs otherwise, both given in the numbers.
 The thresholds that turn the paper's words into a verdict are the constants below, stated in each claim.
 """
@@ -12,7 +12,7 @@ from __future__ import annotations
 TOWARDS_M = 0.1
 #: "after about 30 iterations": the iterations of the 100 ms hold counted as about 30
 ABOUT_30 = (20, 40)
-#: "follows ξ0": on ξ0 (|δ| ≤ 2 cm, |α| ≤ 0.1 rad: vnav.metrics.on_envelope) for at least this long (s)
+#: "follows ξ0": on ξ0 (|δ| ≤ 2 cm, |α| ≤ 0.1 rad: vnav.study.metrics.on_envelope) for at least this long (s)
 FOLLOWS_S = 1.0
 #: the hold period of section 4 (s), whose steps are the paper's iterations
 ITERATION_S = 0.1
@@ -54,7 +54,7 @@ def _initial(run) -> str:
 
 def account_claims(get, Claim, gains: str) -> list:
     """The claims of the accounts of test 1 and test 2 that our runs can check (``get``:
-    :func:`vnav.claims.lookup`; ``Claim`` its class; ``gains``: the gain set the runs used)."""
+    :func:`vnav.study.claims.lookup`; ``Claim`` its class; ``gains``: the gain set the runs used)."""
     rows = []
     held, continuous = get("test1", "convex", "sampled"), get("test1", "convex")
     if held and continuous:

@@ -1,5 +1,5 @@
-"""``vnav reproduce``: the whole study — its runs (:mod:`vnav.study`), their figures, ``results.md``
-(:mod:`vnav.report`) and the README's table of claims (:mod:`vnav.claims`).
+"""``vnav reproduce``: the whole study — its runs (:mod:`vnav.study.runs`), their figures, ``results.md``
+(:mod:`vnav.study.report`) and the README's table of claims (:mod:`vnav.study.claims`).
 
 The study's design and runs, its claims and its report each live in their own module, and none imports
 the one that calls it: this module is where they meet.
@@ -13,9 +13,9 @@ from pathlib import Path
 
 from hybrid.outputs import json_text, write_text
 
-from .study import (HEAD_ON_SHOWN, MODELS, RUNS_STORE, SCENARIOS, STIFF_GAINS, STRATEGIES, StudyPool,
-                    approach_family, approach_scenario, gain_study, head_on_family, head_on_scenario, queue_study,
-                    run_all, setting, stiff_study, study_calls)
+from .design import HEAD_ON_SHOWN, SCENARIOS, STIFF_GAINS, STRATEGIES, approach_scenario, head_on_scenario, setting
+from .runs import MODELS, approach_family, gain_study, head_on_family, queue_study, run_all, stiff_study, study_calls
+from .pool import RUNS_STORE, StudyPool
 
 
 def reproduce(out: Path, docs: Path | None = None, jobs: int | None = None, scenarios=None, progress=True,
@@ -103,7 +103,7 @@ def _report(out: Path, docs, results: dict, graphs: dict, scenarios, families: d
 
 def _compare_figures(out: Path, scenarios, samples: dict):
     from .plots import figure_compare
-    from .scenario import load_scenario
+    from ..scenario import load_scenario
     for name in scenarios:
         runs = {st: samples[f"{name}_{st}_continuous"] for st in STRATEGIES}
         figure_compare(load_scenario(MODELS / "scenarios" / f"{name}.yaml"), runs, out / f"{name}_compare.png")
@@ -120,7 +120,7 @@ def _head_on_figure(path: Path, samples: dict, params: dict | None = None):
 def _stiff_figures(out: Path, scenarios, samples: dict):
     """``stiff_<test>_compare.png``: both strategies with :data:`STIFF_GAINS` on each test (continuous runs)."""
     from .plots import figure_compare
-    from .scenario import load_scenario
+    from ..scenario import load_scenario
     for name in scenarios:
         runs = {st: samples[(name, st)] for st in STRATEGIES if (name, st) in samples}
         if len(runs) == len(STRATEGIES):
@@ -130,7 +130,7 @@ def _stiff_figures(out: Path, scenarios, samples: dict):
 
 def _graphs(out: Path) -> dict:
     from hybrid.graph import render, to_mermaid
-    from .runner import load
+    from ..runner import load
     texts = {}
     for strategy in STRATEGIES:
         model = load(MODELS / f"vnav_{strategy}.yaml")

@@ -30,8 +30,8 @@ from hybrid.expressions import CallableRef
 from hybrid.model import is_number
 from hybrid.trace import check_grid
 
-from . import batch
-from . import model as functions
+from .. import batch
+from .. import model as functions
 
 #: largest difference (relative to 1 + |q̇|) between q̇ from the state's rate and the model's, at the instant
 #: of each segment where they are compared, for the rates to stand for q̇ there (DOP853 at vnav's tolerances
