@@ -172,12 +172,12 @@ def missions(repeat: int) -> None:
     for name in ("test1", "test2", "test3"):
         path = ROOT / "vnav" / "models" / "scenarios" / f"{name}.yaml"
         for strategy in ("convex", "dynamical"):
-            for sampled in (None, 0.1):
-                (scenario, trace), wall = best_of(repeat, lambda: run(path, strategy, sampled=sampled))
+            for hold in (None, 0.1):
+                (scenario, trace), wall = best_of(repeat, lambda: run(path, strategy, hold=hold))
                 with Counting() as counts:
-                    run(path, strategy, sampled=sampled)
+                    run(path, strategy, hold=hold)
                 _, t_metrics = best_of(1, lambda: run_metrics(scenario, trace, strategy))
-                control = "continuous" if sampled is None else "100 ms"
+                control = "continuous" if hold is None else "100 ms"
                 table.add(name, strategy, control, f"{wall:.3f}", counts.flows, counts.steps, len(trace.events),
                           f"{t_metrics:.3f}", trace.status)
 
@@ -217,7 +217,7 @@ def rk4_mission(dt: float):
     model = load(strategy_model("dynamical"))
     params = dict(model.params)
     params.update({k: v for k, v in scenario_params(scenario).items() if k in params})
-    params["T_sample"] = 0.0
+    params["hold"] = 0.0
     start = initial_values(scenario)
     x0 = np.array([start[s] for s in model.states])
     try:

@@ -16,7 +16,7 @@ other, and the targets are returned as a tuple::
 Two things stay with the namespace, which ``_N()`` gives for the point (the engine keeps the last few, so a
 Python function's value is shared by the flow and the guards there): the signals and outputs written as
 Python functions (``module:function``), which take a namespace, and a derived name an expression reads only
-on one branch (``u if T_sample > 0 else qdot``, ``a or b``), which is computed only when that branch is taken,
+on one branch (``u if hold > 0 else qdot``, ``a or b``), which is computed only when that branch is taken,
 as it was.  Targets that are Python functions are called with the namespace.
 
 The function is made from the syntax trees :func:`~hybrid.expressions.compile_expression` has checked

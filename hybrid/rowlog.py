@@ -107,15 +107,6 @@ class RowLog:
             writer.writerows(rows)
 
 
-def same_inputs(row: dict, name: str, strategy: str, params: dict, sampled) -> bool:
-    """Whether a row read back is the vnav run of these inputs (the parameters compared as numbers)."""
-    if row.get("scenario") != name or row.get("strategy") != strategy:
-        return False
-    if not _same(row.get("sampled_s"), sampled or 0.0):
-        return False
-    return same_values(row, params)
-
-
 def same_values(row: dict, values: dict) -> bool:
     """Whether a row read back holds ``values`` (compared as numbers, nan equal to nan)."""
     return all(_same(row.get(key), value) for key, value in values.items())

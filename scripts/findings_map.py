@@ -35,7 +35,7 @@ AXES = {"lambda_ca": [0.6, 1.2, 2.0], "k_coll": [0.2, 0.3, 0.4], "v_r": [0.12, 0
         "beta_ca": [0.006, 0.06]}
 OURS = {"lambda_ca": 0.6, "k_coll": 0.4, "v_r": 0.25, "beta_ca": 0.006}
 #: the columns of a row that are numbers (a CSV gives strings back)
-NUMBERS = ("lambda_ca", "k_coll", "v_r", "beta_ca", "sampled_s", "t_final_s", "peak_delta_ca_m", "back_on_xi0_s",
+NUMBERS = ("lambda_ca", "k_coll", "v_r", "beta_ca", "hold_s", "t_final_s", "peak_delta_ca_m", "back_on_xi0_s",
            "time_on_xi0_s", "manoeuvres")
 
 

@@ -8,7 +8,7 @@ of manoeuvres are the same, and the largest difference of the switching instants
 time, of the minimum clearance and of the path length (``vnav.study.metrics.agreement``):
 
     python scripts/tolerance_check.py                       # test1-3, both strategies, continuous control
-    python scripts/tolerance_check.py --sampled 0.1 --json tol.json
+    python scripts/tolerance_check.py --hold 0.1 --json tol.json
 
 Exit status 1 when the study's setting differs from the tighter one in outcome, switches or
 manoeuvres.
@@ -34,7 +34,7 @@ def main(argv=None) -> int:
     parser.add_argument("--scenarios", nargs="+", default=["test1", "test2", "test3"],
                         help="names in vnav/models/scenarios or scenario files")
     parser.add_argument("--strategy", nargs="+", default=list(STRATEGIES), choices=["convex", "dynamical", "dynamical2"])
-    parser.add_argument("--sampled", type=float, metavar="T", help="zero-order hold period (s)")
+    parser.add_argument("--hold", type=float, metavar="T", help="zero-order hold period (s)")
     parser.add_argument("--t-end", type=float, help="end time (default: each scenario's)")
     parser.add_argument("--jobs", type=worker_count, default=None, help=JOBS_HELP % default_jobs())
     parser.add_argument("--json", metavar="OUT", help="write every run's metrics and its agreement")
@@ -46,14 +46,14 @@ def main(argv=None) -> int:
         if not path.is_file():
             parser.error(f"--scenarios: no scenario {name!r} (looked for {path})")
         files.append(path)
-    for option, value in (("--sampled", args.sampled), ("--t-end", args.t_end)):
+    for option, value in (("--hold", args.hold), ("--t-end", args.t_end)):
         if value is not None and not value > 0:
             parser.error(f"{option} must be a positive number of seconds, got {value:g}")
     try:
         check_outputs(args, {"--json": False})
     except ValueError as exc:
         parser.error(str(exc))
-    rows = tolerance_check(files, args.strategy, sampled=args.sampled, t_end=args.t_end, jobs=args.jobs,
+    rows = tolerance_check(files, args.strategy, hold=args.hold, t_end=args.t_end, jobs=args.jobs,
                            progress=not args.quiet)
     print(f"{'scenario':9s} {'strategy':10s} {'setting':8s} {'status':12s} {'same':5s} {'switches':>8s} "
           f"{'max |dt_s| [s]':>14s} {'|dt_final| [s]':>14s} {'|d clear| [m]':>13s} {'|d path| [m]':>12s} "

@@ -66,13 +66,13 @@ def test_each_statement_holds_exactly_when_its_numbers_say_so():
                                                                    results.get((s, st, m)), Claim, "g")}
     start = {"mu_occ_0": 1.0, "mu_coll_0": 0.0, "alone_end_s": 3.0, "alone_nearer_m": 0.5, "end_s": 3.0,
              "nearer_m": 0.5}
-    good = {("test1", "convex", "sampled"): _run([_avoidance("O1", 0.4, 0), _avoidance("O2", 0.7, 0)], start),
+    good = {("test1", "convex", "hold"): _run([_avoidance("O1", 0.4, 0), _avoidance("O2", 0.7, 0)], start),
             ("test1", "convex", "continuous"): _run([], start),
             ("test1", "dynamical", "continuous"): _run([_avoidance("O1", None, 0.2), _avoidance("O2", None, 2.0)]),
             ("test2", "dynamical", "continuous"): _run([_avoidance("O1", None, 1.5)])}
     assert set(verdicts(good).values()) == {"holds"} and len(verdicts(good)) == 5
     worse = dict(good)
-    worse[("test1", "convex", "sampled")] = _run([_avoidance("O1", 1.0, 0)], {**start, "alone_nearer_m": 0.001,
+    worse[("test1", "convex", "hold")] = _run([_avoidance("O1", 1.0, 0)], {**start, "alone_nearer_m": 0.001,
                                                                              "end_s": 8.8})
     worse[("test2", "dynamical", "continuous")] = _run([])
     v = verdicts(worse)

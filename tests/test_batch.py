@@ -102,12 +102,12 @@ def test_the_array_geometry_is_the_snapshots_at_every_state(name, sensing, noise
         assert obstacle_danger > 0 and hidden > 0   # dangers that are obstacles, some across the landmark
 
 
-@pytest.mark.parametrize("strategy,sampled,law", [("convex", None, True), ("dynamical", None, True),
+@pytest.mark.parametrize("strategy,hold,law", [("convex", None, True), ("dynamical", None, True),
                                                    ("convex", 0.1, True), ("convex", None, False)])
-def test_the_grid_over_arrays_is_the_grid_point_by_point(strategy, sampled, law, monkeypatch):
+def test_the_grid_over_arrays_is_the_grid_point_by_point(strategy, hold, law, monkeypatch):
     """q̇ is the law over arrays; where that cannot be (``law`` False: refused here), under continuous
     control the state's rate, which is off the law by ~1e-5 at most next to a kink."""
-    scenario, trace = run(_scenario("test1"), strategy, sampled=sampled, t_end=40.0)
+    scenario, trace = run(_scenario("test1"), strategy, hold=hold, t_end=40.0)
     wanted = ("qdot", "mu", "clearance", "occluded", "path")
     if not law:
         from hybrid import arrays
@@ -145,7 +145,7 @@ def test_a_held_control_is_the_law_not_the_states_rate(strategy):
     """Under a zero-order hold the state moves with the held u, not with the law's q̇: the grid's q̇ is the
     law, the model's expression evaluated over arrays (the controllers of vnav.batch), segments that differ
     only in u taken together."""
-    scenario, trace = run(_scenario("test3"), strategy, sampled=0.1, t_end=30.0)
+    scenario, trace = run(_scenario("test3"), strategy, hold=0.1, t_end=30.0)
     _, states, _, fast = grid.grid_values(trace, 0.01, ("qdot",))
     _, _, (law,) = trace.sample(["qdot"], grid.uniform_grid(trace, 0.01))
     law = np.array([np.asarray(v, float) for v in law])

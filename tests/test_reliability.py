@@ -526,7 +526,7 @@ def test_vnav_run_stopped_by_sigterm_writes_the_metrics_of_the_run_up_to_it(tmp_
     # the 100 ms hold: a mission of about two seconds here (continuous control took 0.6 s, and the signal then
     # came during the metrics: see the test below)
     process = subprocess.Popen([sys.executable, "-m", "vnav.cli", "run", str(TEST1), "--json", str(out),
-                                "--sampled", "0.1", "--progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                "--hold", "0.1", "--progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                preexec_fn=_default_signals)
     seen = b""
     while b"vnav_dynamical" not in seen:   # the progress bar: the run is under way

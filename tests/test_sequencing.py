@@ -33,7 +33,7 @@ def test_second_order_dynamics_eq25_matches_eq26_with_k1_k2():
 
 
 def test_sampled_control_is_held_between_exact_ticks():
-    _, trace = run(SCENARIOS / "free.yaml", "dynamical", sampled=0.1, t_end=3.0)
+    _, trace = run(SCENARIOS / "free.yaml", "dynamical", hold=0.1, t_end=3.0)
     ticks = [e for e in trace.events if e.name == "sample_vs"]
     assert [e.t for e in ticks] == [k * 0.1 for k in range(len(ticks))]
     assert len(ticks) == 31
@@ -59,7 +59,7 @@ def test_unavoidable_occlusion_stops_the_robot_with_a_status():
 def test_the_hold_alone_can_make_an_occlusion_unavoidable_for_convex_combination():
     """hold_stop.yaml: with μ_coll = 1 only q̇_ca acts (Table 1), and under the 100 ms hold
     its pan rate lags the base's turn until the landmark is lost; the continuous run goes on."""
-    scenario, held = run(SCENARIOS / "hold_stop.yaml", "convex", sampled=0.1)
+    scenario, held = run(SCENARIOS / "hold_stop.yaml", "convex", hold=0.1)
     m = run_metrics(scenario, held, "convex")
     assert m["status"] == "occlusion_unavoidable" and not m["collision"]
     assert held.final_mode == "occlusion_stop"
@@ -369,11 +369,11 @@ def test_back_on_envelope_time_matches_an_exponential_decay_and_needs_the_same_a
 
 def test_acceleration_jump_at_a_switch_matches_a_closed_form(tmp_path):
     """q̇ = (t², 0, 0) until t = 1, then (1 + 3 (t - 1), 0, 0): the control is continuous at the switch and
-    its derivative jumps from 2 to 3, so the acceleration jump is 1 (a sampled run reports none)."""
+    its derivative jumps from 2 to 3, so the acceleration jump is 1 (a held run reports none)."""
     from hybrid import load_model, simulate
     path = tmp_path / "ramp.yaml"
     path.write_text(
-        "name: ramp\nstates: [x]\nparams: {T_sample: 0.0}\n"
+        "name: ramp\nstates: [x]\nparams: {hold: 0.0}\n"
         "modes:\n"
         "  a: {flow: {x: '1.0'}, outputs: {qdot: '[t * t, 0.0, 0.0]'}}\n"
         "  b: {flow: {x: '1.0'}, outputs: {qdot: '[1.0 + 3.0 * (t - 1.0), 0.0, 0.0]'}}\n"
@@ -385,7 +385,7 @@ def test_acceleration_jump_at_a_switch_matches_a_closed_form(tmp_path):
     assert row["t"] == pytest.approx(1.0, abs=1e-9)
     assert row["jump"] == pytest.approx(0.0, abs=1e-8)
     assert row["accel_jump"] == pytest.approx(1.0, abs=1e-5)
-    (held,) = switch_jumps(simulate(model, t_end=2.0, params={"T_sample": 0.1}))
+    (held,) = switch_jumps(simulate(model, t_end=2.0, params={"hold": 0.1}))
     assert "accel_jump" not in held and row["jump"] == pytest.approx(held["jump"])
 
 

@@ -10,8 +10,8 @@ from vnav.runner import run
 from conftest import MODELS
 
 
-def metrics(test, strategy, sampled=None):
-    scenario, trace = run(MODELS / "scenarios" / f"{test}.yaml", strategy, sampled=sampled)
+def metrics(test, strategy, hold=None):
+    scenario, trace = run(MODELS / "scenarios" / f"{test}.yaml", strategy, hold=hold)
     return run_metrics(scenario, trace, strategy)
 
 
@@ -159,8 +159,8 @@ def test_with_stiffer_collision_avoidance_dynamical_sequencing_is_back_on_xi0_so
 
 def test_the_stiff_row_of_the_claims_table_follows_the_numbers():
     from vnav.study.claims import claims
-    def row(scenario, strategy, back, on, manoeuvres=0, success=True, sampled=0.0):
-        return {"scenario": scenario, "strategy": strategy, "sampled_s": sampled, "success": success,
+    def row(scenario, strategy, back, on, manoeuvres=0, success=True, hold=0.0):
+        return {"scenario": scenario, "strategy": strategy, "hold_s": hold, "success": success,
                 "status": "arrived" if success else "occlusion_unavoidable", "peak_delta_ca_m": 0.2,
                 "back_on_xi0_s": back, "time_on_xi0_s": on, "manoeuvres": manoeuvres}
     good = [row("test1", "convex", 9.0, 0.0), row("test1", "dynamical", 3.0, 3.0),
@@ -170,7 +170,7 @@ def test_the_stiff_row_of_the_claims_table_follows_the_numbers():
         return v
     assert verdict(good) == "holds; but test 2's manoeuvre is gone"
     assert verdict([*good[:2], row("test2", "convex", 2.0, 0.0, 2), *good[3:]]) == "holds"
-    assert verdict([*good, row("test1", "dynamical", 3.0, 3.0, success=False, sampled=0.1)]) == "does not hold"
+    assert verdict([*good, row("test1", "dynamical", 3.0, 3.0, success=False, hold=0.1)]) == "does not hold"
     assert verdict([row("test1", "convex", 9.0, 4.0), row("test1", "dynamical", 3.0, 3.0)]) == "does not hold"
     assert verdict([row("test1", "convex", 2.0, 0.0), row("test1", "dynamical", 3.0, 3.0)]) == "does not hold"
 
@@ -200,7 +200,7 @@ def test_the_test2_paragraph_reports_the_turn_and_the_pan_travel():
     the travel-limit sentence only when the pan went past a full turn."""
     from vnav.study.report import discussion
     def row(strategy, manoeuvres, heading, pan):
-        return {"scenario": "test2", "strategy": strategy, "sampled_s": 0.0, "sensing": "exact", "success": True,
+        return {"scenario": "test2", "strategy": strategy, "hold_s": 0.0, "sensing": "exact", "success": True,
                 "status": "arrived", "switches": [], "manoeuvres": manoeuvres, "min_linear_velocity": -0.03,
                 "t_final_s": 100.0, "heading_range_deg": heading, "max_abs_pan_deg": pan, "max_control_jump": 0.0,
                 "max_acceleration_jump": None, "rms_delta_ca_only_m": None, "peak_delta_ca_m": None,

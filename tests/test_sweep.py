@@ -15,18 +15,18 @@ GAINS = [0.1, 0.3, 0.5]
 RUN_ONE = vnav.study.sweep.run_one   # the tests patch vnav.study.sweep.run_one with the two below
 
 
-def broken_at_03(scenario, strategy, params, sampled, t_end):
+def broken_at_03(scenario, strategy, params, hold, t_end):
     """run_one, except that the run with lambda_vs = 0.3 raises (the worker processes import this)."""
     if params["lambda_vs"] == 0.3:
         raise RuntimeError("the model function failed")
-    return RUN_ONE(scenario, strategy, params, sampled, t_end)
+    return RUN_ONE(scenario, strategy, params, hold, t_end)
 
 
-def interrupted_at_03(scenario, strategy, params, sampled, t_end):
+def interrupted_at_03(scenario, strategy, params, hold, t_end):
     """run_one, except that Ctrl-C arrives during the run with lambda_vs = 0.3."""
     if params["lambda_vs"] == 0.3:
         raise KeyboardInterrupt
-    return RUN_ONE(scenario, strategy, params, sampled, t_end)
+    return RUN_ONE(scenario, strategy, params, hold, t_end)
 
 
 def test_a_run_that_raises_is_a_row_with_its_message_and_the_other_runs_are_kept(tmp_path, monkeypatch, capsys):

@@ -21,10 +21,10 @@ def rule(index: int, strategy: str, params: dict) -> bool:
     return params["lambda_ca"] > 1.0 or (strategy == "convex" and index % 2 == 0)
 
 
-def fake_run(scenario, strategy, params, sampled, t_end):
+def fake_run(scenario, strategy, params, hold, t_end):
     """A stand-in for vnav.study.sweep.run_one whose outcome is :func:`rule` (the worker processes import this)."""
     success = rule(room_index(scenario), strategy, params)
-    return {"scenario": load_scenario(scenario).name, "strategy": strategy, "sampled_s": sampled or 0.0, **params,
+    return {"scenario": load_scenario(scenario).name, "strategy": strategy, "hold_s": hold or 0.0, **params,
             "success": success, "status": "arrived" if success else "collision",
             "peak_linear_acceleration": params["k_coll"], "t_final_s": 100.0}
 

@@ -137,10 +137,10 @@ def test_a_sweep_over_a_parameter_of_one_strategy_only_says_which_strategy_has_i
 
 
 @pytest.mark.parametrize("command", ["run", "compare", "sweep"])
-@pytest.mark.parametrize("option, value", [("--sampled", "-0.1"), ("--sampled", "nan"), ("--t-end", "0"),
+@pytest.mark.parametrize("option, value", [("--hold", "-0.1"), ("--hold", "nan"), ("--t-end", "0"),
                                            ("--t-end", "-5")])
 def test_hold_periods_and_end_times_that_are_not_positive_are_usage_errors(command, option, value, capsys):
-    # --t-end 0 used to run the scenario's whole t_end, --sampled -0.1 continuous control, --t-end -5 a traceback
+    # --t-end 0 used to run the scenario's whole t_end, --hold -0.1 continuous control, --t-end -5 a traceback
     assert main([command, str(MODELS / "scenarios" / "test2.yaml"), option, value]) == 2
     assert f"{option} must be a positive number of seconds" in capsys.readouterr().err
 
@@ -148,7 +148,7 @@ def test_hold_periods_and_end_times_that_are_not_positive_are_usage_errors(comma
 def test_run_refuses_a_negative_hold_period_and_a_zero_end_time():
     from vnav.runner import run
     with pytest.raises(ValueError, match="hold period"):
-        run(MODELS / "scenarios" / "test2.yaml", "dynamical", sampled=-0.1)
+        run(MODELS / "scenarios" / "test2.yaml", "dynamical", hold=-0.1)
     with pytest.raises(ValueError, match="t_end must be a positive"):
         run(MODELS / "scenarios" / "test2.yaml", "dynamical", t_end=0.0)
     with pytest.raises(ValueError, match="t_end must be a positive"):   # True ran for 1 s
@@ -335,10 +335,10 @@ def test_a_gain_set_out_of_its_range_is_a_usage_error_before_any_run(capsys):
     ("seed=1.5", "'seed': the noise's seed, a whole number >= 0, got 1.5"),
     ("seed=inf", "'seed': the noise's seed, a whole number >= 0, got inf"),
     ("sonar_noise=-0.01", "'sonar_noise': a standard deviation, >= 0 m, got -0.01"),
-    ("T_sample=-0.1", "'T_sample': the hold period, >= 0 s (0: continuous control), got -0.1"),
+    ("hold=-0.1", "'hold': the hold period, >= 0 s (0: continuous control), got -0.1"),
 ])
 def test_a_setting_out_of_its_range_is_a_usage_error(setting, message, capsys):
-    """sonar=2 switched the ring on, seed=1.5 drew the noise of seed 1, T_sample=-0.1 ran with continuous
+    """sonar=2 switched the ring on, seed=1.5 drew the noise of seed 1, hold=-0.1 ran with continuous
     control (a period <= 0 disables a clock): each is refused like a gain, by every command."""
     test1 = str(MODELS / "scenarios" / "test1.yaml")
     for argv in (["run", test1, "--set", setting], ["sweep", test1, "--set", setting, "--quiet", "--jobs", "1"]):
@@ -466,9 +466,9 @@ def test_vnav_compare_stopped_by_ctrl_c_keeps_the_runs_made_and_the_one_under_wa
 
 
 def test_a_hold_period_the_engine_cannot_keep_is_a_usage_error_not_a_traceback(capsys):
-    """`vnav run --sampled 1e-300` raised SimulationError out of main (a traceback): the engine's reason,
+    """`vnav run --hold 1e-300` raised SimulationError out of main (a traceback): the engine's reason,
     exit 2."""
-    code = main(["run", str(MODELS / "scenarios" / "test1.yaml"), "--t-end", "1", "--sampled", "1e-300"])
+    code = main(["run", str(MODELS / "scenarios" / "test1.yaml"), "--t-end", "1", "--hold", "1e-300"])
     assert code == 2
     err = capsys.readouterr().err
     assert err.startswith("vnav: error: transition 'sample_vs': a period of 1e-300 s cannot be kept up to t=1.0")
@@ -476,7 +476,7 @@ def test_a_hold_period_the_engine_cannot_keep_is_a_usage_error_not_a_traceback(c
 
 @pytest.mark.parametrize("command", ["run", "compare", "sweep", "reproduce", "scenarios"])
 def test_every_option_of_every_command_says_what_it_does(command):
-    """`vnav compare --help` left --sampled, --json and --plots undescribed, the strategies unexplained."""
+    """`vnav compare --help` left --hold, --json and --plots undescribed, the strategies unexplained."""
     from vnav.cli import build_parser
     parser = build_parser()
     (sub,) = [a for a in parser._actions if a.dest == "command"]

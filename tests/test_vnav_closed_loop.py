@@ -68,7 +68,7 @@ def test_occlusion_avoidance_alone_pushes_the_occluder_out_keeping_the_landmark(
     ({"strategy": ["convex"]}, "unknown strategy ['convex']; choose one of"),   # was TypeError: unhashable
     ({"params": [1]}, "params: a mapping of parameter names to values, got [1]"),   # was TypeError
     ({"params": {"lamda_ca": 1.0}}, "'lamda_ca' (did you mean 'lambda_ca'?): not a parameter of vnav_convex.yaml"),
-    ({"sampled": "0.1"}, "sampled: the hold period must be a number of seconds >= 0"),
+    ({"hold": "0.1"}, "hold: the hold period must be a number of seconds >= 0"),
 ])
 def test_run_names_what_is_wrong_with_its_arguments_before_the_run(kwargs, message):
     args = {"strategy": "convex", **kwargs}

@@ -26,7 +26,7 @@ def _write_json(option, path, data) -> bool:
 def _summary(m: dict) -> str:
     rms = m["rms_delta_ca_m"]
     sensing = "" if m["sensing"] != "sonar" else f" sonar={m['sonar_noise_m']:g}m"
-    return (f"{m['scenario']:8s} {m['strategy']:10s} sampled={m['sampled_s']:<4g}{sensing} {m['status']:22s} "
+    return (f"{m['scenario']:8s} {m['strategy']:10s} hold={m['hold_s']:<4g}{sensing} {m['status']:22s} "
             f"success={m['success']!s:5s} t={m['t_final_s']:6.1f}s clearance={_metres(m['min_clearance_m'])} "
             f"error={m['final_feature_error_px']:.2f}px max_jump={m['max_control_jump']:.2e} "
             f"rms_delta={'-' if rms is None else f'{rms:.3f}'}m manoeuvres={m['manoeuvres']}")
@@ -38,13 +38,13 @@ def _metres(value) -> str:
 
 
 def _check_times(args) -> None:
-    for option, value in (("--sampled", getattr(args, "sampled", None)), ("--t-end", getattr(args, "t_end", None))):
+    for option, value in (("--hold", getattr(args, "hold", None)), ("--t-end", getattr(args, "t_end", None))):
         if value is not None and not (math.isfinite(value) and value > 0):
             raise ValueError(f"{option} must be a positive number of seconds, got {value:g}")
 
 
 def _scenario(args):
-    """The scenario file, with ``--sonar`` applied; ``--sampled`` and ``--t-end`` checked."""
+    """The scenario file, with ``--sonar`` applied; ``--hold`` and ``--t-end`` checked."""
     _check_times(args)
     import dataclasses
     from .scenario import load_scenario
@@ -102,7 +102,7 @@ def cmd_run(args) -> int:
     check_outputs(args, {"--json": False, "--events": False, "--plots": True, "--animate": (".gif",)})
     _check_window(args)
     try:
-        scenario, trace = run(scenario, args.strategy, sampled=args.sampled, t_end=args.t_end, params=params,
+        scenario, trace = run(scenario, args.strategy, hold=args.hold, t_end=args.t_end, params=params,
                               progress=args.progress, **solver)
     except Interrupted as stopped:   # Ctrl-C: the metrics and figures of the run up to it (status interrupted)
         trace = stopped.trace   # (``scenario`` is already the Scenario the run was given)
@@ -161,7 +161,7 @@ def cmd_compare(args) -> int:
     interrupted = None
     for strategy, applied in per_strategy.items():
         try:
-            _, trace = run(scenario, strategy, sampled=args.sampled, t_end=args.t_end, params=applied, **solver)
+            _, trace = run(scenario, strategy, hold=args.hold, t_end=args.t_end, params=applied, **solver)
         except Interrupted as stopped:   # Ctrl-C: the runs so far, this one up to it; the others not made
             trace = interrupted = stopped.trace
         runs[strategy] = trace
@@ -264,7 +264,7 @@ def cmd_sweep(args) -> int:
     if args.sonar is not None:   # each scenario with the sonar ring (seeds: --set seed=0,1,...)
         scenarios = [_scenario(argparse.Namespace(scenario=path, sonar=args.sonar)) for path in args.scenarios]
     try:
-        rows = sweep(scenarios, args.strategy, values, sampled=args.sampled, t_end=args.t_end,
+        rows = sweep(scenarios, args.strategy, values, hold=args.hold, t_end=args.t_end,
                      jobs=args.jobs, dask=args.dask, progress=not args.quiet, out=args.csv, resume=args.resume,
                      parquet=args.parquet)
         interrupted = None
@@ -372,7 +372,7 @@ def build_parser() -> argparse.ArgumentParser:
                                      "scenario file")
     run.add_argument("--strategy", default="dynamical", choices=strategies,
                      help=f"the sequencing (default dynamical). {STRATEGY_HELP}")
-    run.add_argument("--sampled", type=float, metavar="T", help="zero-order hold period (s), e.g. 0.1 (default: "
+    run.add_argument("--hold", type=float, metavar="T", help="zero-order hold period (s), e.g. 0.1 (default: "
                                                                 "continuous control)")
     run.add_argument("--t-end", type=float, help="end time (default: the scenario's)")
     run.add_argument("--sonar", type=float, nargs="?", const=0.0, metavar="NOISE_M",
@@ -394,7 +394,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     compare = sub.add_parser("compare", help="both strategies on one scenario", epilog=EXIT_HELP)
     compare.add_argument("scenario", help="a built-in scenario (vnav scenarios) or a scenario file")
-    compare.add_argument("--sampled", type=float, metavar="T", help="zero-order hold period (s), e.g. 0.1 "
+    compare.add_argument("--hold", type=float, metavar="T", help="zero-order hold period (s), e.g. 0.1 "
                                                                     "(default: continuous control)")
     compare.add_argument("--t-end", type=float, help="end time (default: the scenario's)")
     compare.add_argument("--sonar", type=float, nargs="?", const=0.0, metavar="NOISE_M",
@@ -413,7 +413,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="a model parameter, or an obstacle's or the landmark's field (O1.x, landmark.y), and its "
                          "values, numbers or ranges START:STOP[:STEP] (seed=0:10 is 0,1,...,9; repeatable: the grid "
                          "is their product)")
-    sw.add_argument("--sampled", type=float, metavar="T", help="zero-order hold period (s) of every run "
+    sw.add_argument("--hold", type=float, metavar="T", help="zero-order hold period (s) of every run "
                                                                "(default: continuous control)")
     sw.add_argument("--t-end", type=float, help="end time of every run, s (default: each scenario's)")
     sw.add_argument("--sonar", type=float, nargs="?", const=0.0, metavar="NOISE_M",
@@ -458,7 +458,7 @@ def main(argv=None) -> int:
     with warnings.catch_warnings(), terminate_as_interrupt():
         warnings.simplefilter("default")
         warnings.showwarning = _show_warning
-        # SimulationError: arguments no run can take that only the engine can tell (--sampled 1e-300: a hold
+        # SimulationError: arguments no run can take that only the engine can tell (--hold 1e-300: a hold
         # period the floats near t_end cannot keep)
         return run_command(args.run, args, "vnav", usage_errors=(OSError, ValueError, SimulationError))
 

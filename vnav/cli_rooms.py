@@ -124,10 +124,10 @@ def cmd_tune(args) -> int:
         space = parse_space(args.space) if args.space else None
     except ValueError as exc:
         args.parser.error(str(exc))
-    sampled = {"continuous": None, "100ms": 0.1}[args.control]
+    hold = {"continuous": None, "100ms": 0.1}[args.control]
     try:
         result = tune(args.rooms, args.test_rooms, args.out, space=space, samples=args.samples, seed=args.seed,
-                      knobs=knobs, strategies=args.strategy, sampled=sampled, objective=args.objective,
+                      knobs=knobs, strategies=args.strategy, hold=hold, objective=args.objective,
                       jobs=args.jobs, dask=args.dask, resume=args.resume, progress=not args.quiet)
     except SweepInterrupted as stop:
         print(f"vnav tune: {stop}; their rows are written, vnav tune ... --resume makes the others", file=sys.stderr)

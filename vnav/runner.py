@@ -155,7 +155,7 @@ SETTINGS = {
     "seed": (SEED_RULE, is_seed),
     "sonar_noise": ("a standard deviation, >= 0 m", lambda v: v >= 0),
     "sonar_period": ("a period, >= 0 s (0: the noise drawn once)", lambda v: v >= 0),
-    "T_sample": ("the hold period, >= 0 s (0: continuous control)", lambda v: v >= 0),
+    "hold": ("the hold period, >= 0 s (0: continuous control)", lambda v: v >= 0),
 }
 
 
@@ -177,14 +177,14 @@ def check_values(params) -> None:
                 raise ValueError(f"{name!r}: {rule}, got {value!r}")
 
 
-def run(scenario: Scenario | str | Path, strategy: str = "dynamical", *, sampled: float | None = None,
+def run(scenario: Scenario | str | Path, strategy: str = "dynamical", *, hold: float | None = None,
         t_end: float | None = None, model_path=None, params: dict | None = None, progress: bool = False,
         **options):
     """Simulate ``strategy`` (convex, dynamical, dynamical2, or vs/oa/ca alone) on a scenario.
 
     Parameters
     ----------
-    sampled : float, optional
+    hold : float, optional
         Sampling period of a zero-order hold on the control (the paper's 0.1 s);
         continuous control when omitted.
 
@@ -192,9 +192,9 @@ def run(scenario: Scenario | str | Path, strategy: str = "dynamical", *, sampled
     -------
     (Scenario, hybrid.Trace)
     """
-    if sampled is not None and not (is_number(sampled) and math.isfinite(sampled) and sampled >= 0):
-        raise ValueError(f"sampled: the hold period must be a number of seconds >= 0 (0 or None: continuous "
-                         f"control), got {sampled!r}")
+    if hold is not None and not (is_number(hold) and math.isfinite(hold) and hold >= 0):
+        raise ValueError(f"hold: the hold period must be a number of seconds >= 0 (0 or None: continuous "
+                         f"control), got {hold!r}")
     if t_end is not None and not (is_number(t_end) and math.isfinite(t_end) and t_end > 0):
         raise ValueError(f"t_end must be a positive number of seconds (None: the scenario's), got {t_end!r}")
     if not isinstance(scenario, Scenario):
@@ -204,7 +204,7 @@ def run(scenario: Scenario | str | Path, strategy: str = "dynamical", *, sampled
     check_params(params, model, path)
     scenario, params = split_settings(scenario, params)
     merged = scenario_params(scenario)
-    merged["T_sample"] = float(sampled or 0.0)
+    merged["hold"] = float(hold or 0.0)
     if scenario.sensing == "sonar" and "sonar_margin_m" in model.params:
         merged["sonar_margin_m"] = sonar_margin(scenario.sonar_noise, model.params["sonar_margin_m"])
     merged.update(params)

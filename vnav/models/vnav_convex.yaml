@@ -40,7 +40,7 @@ modes:
       # eq (17); controllers multiplied by 0 are not evaluated
       qdot_free: "qdot_vs if mu_occ <= 0 else (qdot_oa if mu_occ >= 1 else (1 - mu_occ) * qdot_vs + mu_occ * qdot_oa)"
       qdot: "qdot_free if mu_coll <= 0 else (qdot_ca if mu_coll >= 1 else (1 - mu_coll) * qdot_free + mu_coll * qdot_ca)"
-      qa: "u if T_sample > 0 else qdot"
+      qa: "u if hold > 0 else qdot"
     flow: {x: "qa[0]*cos(theta)", y: "qa[0]*sin(theta)", theta: "qa[1]", pan: "qa[2]", l: "qa[0]"}
 transitions:
   - name: track_start         # choose the danger to avoid (Remark 1)
@@ -189,7 +189,7 @@ transitions:
   - name: sample              # zero-order hold of the control (section 4: 100 ms)
     from: navigate
     to: navigate
-    every: T_sample
+    every: hold
     offset: 0.0
     reset: {u: qdot}
   - name: collide_navigate

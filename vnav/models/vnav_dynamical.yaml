@@ -26,7 +26,7 @@ modes:
     flow: {}
   vs:                 # eq (28), (32): qdot = solve(J_vs, -lambda_vs e_vs + kappa exp(-tau_vs (t - t_s)))
     task: {e: e_vs, J: J_vs, lambda: lambda_vs, tau: tau_vs}
-    outputs: &held {qa: "u if T_sample > 0 else qdot"}   # the zero-order hold, when there is one
+    outputs: &held {qa: "u if hold > 0 else qdot"}   # the zero-order hold, when there is one
     flow: &base {x: "qa[0]*cos(theta)", y: "qa[0]*sin(theta)", theta: "qa[1]", pan: "qa[2]", l: "qa[0]"}
   oa:                 # eq (29), (32), J_oa = I
     task: {e: e_oa, lambda: lambda_oa, tau: tau_oa}
@@ -82,7 +82,7 @@ transitions:   # "retask": the task changes within the mode (a new danger, obsta
      when: "END_COLL", reset: {END_COLL: "False"}}
   - {name: "end_coll_other_{from}", from: [vs, oa], to: "{from}", direction: rising, when: "END_COLL",
      guard: other_nearest, reset: {END_COLL: "False"}}   # END_COLL was about the obstacle avoided last
-  - {name: "sample_{from}", from: [vs, oa, ca], to: "{from}", every: T_sample, offset: 0.0, reset: {u: qdot}}
+  - {name: "sample_{from}", from: [vs, oa, ca], to: "{from}", every: hold, offset: 0.0, reset: {u: qdot}}
   - {name: "collide_{from}", tags: [switch], from: [vs, oa, ca], to: collided, guard: clearance,
      direction: falling, priority: 12}
   - {name: "lost_{from}", tags: [switch], from: [vs, oa, ca], to: occlusion_stop, guard: "d_occ_px - lost_px",

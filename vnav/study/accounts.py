@@ -56,7 +56,7 @@ def account_claims(get, Claim, gains: str) -> list:
     """The claims of the accounts of test 1 and test 2 that our runs can check (``get``:
     :func:`vnav.study.claims.lookup`; ``Claim`` its class; ``gains``: the gain set the runs used)."""
     rows = []
-    held, continuous = get("test1", "convex", "sampled"), get("test1", "convex")
+    held, continuous = get("test1", "convex", "hold"), get("test1", "convex")
     if held and continuous:
         o = held["initial_occlusion"]
         initial = f"100 ms: {_initial(held)}; continuous: {_initial(continuous)}"   # both claims' numbers

@@ -15,7 +15,7 @@ from .design import ALONG_XI0, APPROACH_CLEARANCES, ON_XI0, STIFF_GAINS, STRATEG
 
 def stiff_pairs(stiff):
     """{scenario: (convex row, dynamical row)} of the continuous runs of :func:`stiff_study`."""
-    by = {(r["scenario"], r["strategy"]): r for r in stiff if not r["sampled_s"]}
+    by = {(r["scenario"], r["strategy"]): r for r in stiff if not r["hold_s"]}
     return {s: (by[(s, "convex")], by[(s, "dynamical")]) for s in dict.fromkeys(r["scenario"] for r in stiff)
             if (s, "convex") in by and (s, "dynamical") in by}
 
@@ -25,7 +25,7 @@ def stiff_findings(stiff) -> dict:
     both strategies avoid, and the test-2 reversals."""
     pairs = stiff_pairs(stiff)
     c2, d2 = pairs.get("test2", (None, None))
-    return {"failed": [f"{r['scenario']}/{r['strategy']}/{'sampled' if r['sampled_s'] else 'continuous'}: "
+    return {"failed": [f"{r['scenario']}/{r['strategy']}/{'hold' if r['hold_s'] else 'continuous'}: "
                        f"{r['status']}" for r in stiff if not r["success"]],
             **xi0_comparison(pairs), "test2": (c2["manoeuvres"], d2["manoeuvres"]) if c2 and d2 else None}
 
@@ -177,7 +177,7 @@ def claims(results: dict, scenarios, approach=None, gains=None, stiff=None,
     get = lookup(results)
     rows = []
     for st in STRATEGIES:
-        ok = [(s, m, get(s, st, m)) for s in scenarios for m in ("continuous", "sampled")]
+        ok = [(s, m, get(s, st, m)) for s in scenarios for m in ("continuous", "hold")]
         good = [f"{s}/{m}" for s, m, r in ok if r and r["success"]]
         bad = [f"{s}/{m}: {r['status']}" for s, m, r in ok if r and not r["success"]]
         rows.append(Claim(f"{st}_succeeds", f"{st}: every test succeeds", f"{st}: the mission succeeds on every test, no collision, no occlusion",

@@ -19,9 +19,9 @@ SCENARIOS = ("test1", "test2", "test3")
 STRATEGIES = ("convex", "dynamical")
 #: how each test is run: exact sensing with continuous control, with the paper's 100 ms hold,
 #: and with the 16-sonar ring of section 2.5.1 (noise 1 cm, drawn at each 40 ms firing)
-VARIANTS = {"continuous": {"sampled": None, "sonar_noise": None},
-            "sampled": {"sampled": 0.1, "sonar_noise": None},
-            "sonar": {"sampled": None, "sonar_noise": 0.01}}
+VARIANTS = {"continuous": {"hold": None, "sonar_noise": None},
+            "hold": {"hold": 0.1, "sonar_noise": None},
+            "sonar": {"hold": None, "sonar_noise": 0.01}}
 
 
 #: the approach family: vnav/models/scenarios/approach.yaml with its obstacle moved sideways so that the

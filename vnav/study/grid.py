@@ -81,7 +81,7 @@ def _block(trace, ctx, segment, t, x, wanted, has_mu) -> dict:
                 law = None
             if law is not None and law.shape == (len(t), 3) and np.isfinite(law).all():
                 out[name] = law
-            elif not trace.params.get("T_sample"):   # else, under continuous control, the state's rate (checked)
+            elif not trace.params.get("hold"):   # else, under continuous control, the state's rate (checked)
                 rate = arrays.rates(segment, t)
                 theta = x[:, columns[2]]
                 v = rate[:, columns[0]] * np.cos(theta) + rate[:, columns[1]] * np.sin(theta)
@@ -165,7 +165,7 @@ def grid_values(trace, dt, wanted, vectorized: bool = True):
     if vectorized:
         ctx = functions.context(trace, trace.params)
         blocks = list(arrays.blocks(trace, grid, found))
-        if trace.params.get("T_sample"):   # a segment per sample: the samples of one stay in a mode together
+        if trace.params.get("hold"):   # a segment per sample: the samples of one stay in a mode together
             blocks = _merged(blocks)
         done = [_block(trace, ctx, seg, t, x, wanted, has_mu) for seg, _, t, x in blocks]
         # q̇ from the state's rate stands for the law only where it agrees with the model's at one instant

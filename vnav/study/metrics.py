@@ -102,7 +102,7 @@ def switch_jumps(trace) -> list[dict]:
             before, after = pairs[row["t"]]
             jump = control_at(trace, after, 0) - control_at(trace, before, -1)
             row["jump"] = float(np.linalg.norm(jump))
-            if not trace.params.get("T_sample"):
+            if not trace.params.get("hold"):
                 left, right = _control_rate(trace, before, row["t"], -1), _control_rate(trace, after, row["t"], +1)
                 if left is not None and right is not None:
                     row["accel_jump"] = float(np.linalg.norm(right - left))
@@ -262,7 +262,7 @@ def run_metrics(scenario, trace, strategy: str, dt: float = GRID_DT, vectorized:
     return {
         "scenario": scenario.name,
         "strategy": strategy,
-        "sampled_s": float(trace.params.get("T_sample", 0.0)),
+        "hold_s": float(trace.params.get("hold", 0.0)),
         "sensing": scenario.sensing,
         "sonar_noise_m": scenario.sonar_noise if scenario.sensing == "sonar" else None,
         "sonar_margin_m": trace.params.get("sonar_margin_m") if scenario.sensing == "sonar" else None,

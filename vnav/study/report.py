@@ -57,8 +57,8 @@ METRICS_HELP = [
 
 
 def control_name(row) -> str:
-    """How a run's control was applied, in words: ``sampled 0.1 s`` (the hold period) or ``continuous``."""
-    return f"sampled {row['sampled_s']:g} s" if row["sampled_s"] else "continuous"
+    """How a run's control was applied, in words: ``100 ms hold`` (its hold period) or ``continuous``."""
+    return f"{1000 * row['hold_s']:g} ms hold" if row["hold_s"] else "continuous"
 
 
 def model_value(strategy: str, name: str):
@@ -91,14 +91,14 @@ def discussion(results: dict, scenarios, approach=None, gains=None, stiff=None, 
     if failed:
         out.append("- **Convex combination fails " + ", ".join(f"{s} ({get(s, 'convex')['status']})" for s in failed)
                    + "** — see the event log of the run below.")
-    sampled_failures = [(s, st, get(s, st, "sampled")) for s in scenarios for st in STRATEGIES
-                        if get(s, st, "sampled") and not get(s, st, "sampled")["success"]
+    held_failures = [(s, st, get(s, st, "hold")) for s in scenarios for st in STRATEGIES
+                     if get(s, st, "hold") and not get(s, st, "hold")["success"]
                         and get(s, st) and get(s, st)["success"]]
-    for s, st, m in sampled_failures:
+    for s, st, m in held_failures:
         out.append(
-            f"- **{st.capitalize()} {s} fails with the {1000 * m['sampled_s']:g} ms hold only** ({m['status']} at "
+            f"- **{st.capitalize()} {s} fails with the {1000 * m['hold_s']:g} ms hold only** ({m['status']} at "
             f"t = {m['t_final_s']:.1f} s; the continuous run arrives). Its base turns at up to "
-            f"{m['peak_angular_velocity']:.2f} rad/s ({m['sampled_s'] * m['peak_angular_velocity']:.2f} rad per held "
+            f"{m['peak_angular_velocity']:.2f} rad/s ({m['hold_s'] * m['peak_angular_velocity']:.2f} rad per held "
             f"sample). docs/theory.md (\"A tracked obstacle that leaves\") analyses the convex test-3 case: near O3 "
             f"the held pan rate compensates only part of that turn and the landmark reaches the image side; it also "
             f"says why that run changed with the event-driven re-selection of the danger.")
@@ -194,7 +194,7 @@ def _stiff_paragraph(stiff, get=None, head_on_stiff=None) -> str:
     text = (f"- **One gain set for each claim.** With stiffer collision avoidance ({STIFF_SETTING}; the same for "
             f"both strategies and every test; section \"The tests with stiffer collision avoidance\" below) "
             + (f"every run succeeds ({len(stiff)} of {len(stiff)}, continuous and under the "
-               f"{1000 * VARIANTS['sampled']['sampled']:g} ms hold)"
+               f"{1000 * VARIANTS['hold']['hold']:g} ms hold)"
                if not f["failed"] else f"some runs fail ({', '.join(f['failed'])})")
             + " and dynamical sequencing "
             + ("is" if f["xi0_holds"] else "is not everywhere")
@@ -262,7 +262,7 @@ def stiff_section(stiff, figures: str | None = None) -> list[str]:
              f"test1-3 with {STIFF_SETTING} (our gains otherwise), the same for both strategies; `vnav sweep "
              f"vnav/models/scenarios/test1.yaml vnav/models/scenarios/test2.yaml vnav/models/scenarios/test3.yaml --strategy "
              f"convex dynamical {_set_options(STIFF_GAINS)}` (and with "
-             f"`--sampled {VARIANTS['sampled']['sampled']:g}`) gives the same rows. *q̇_ca alone*: RMS of δ while it acts alone (convex: μ_coll "
+             f"`--hold {VARIANTS['hold']['hold']:g}`) gives the same rows. *q̇_ca alone*: RMS of δ while it acts alone (convex: μ_coll "
              "= 1), – when it never does.", "",
              "| test | strategy | control | status | t [s] | min clearance [m] | manoeuvres | peak abs(δ) [m] | "
              "back on ξ0 [s] | on ξ0 [s] | q̇_ca alone, RMS δ [m] | max jump | switches |",

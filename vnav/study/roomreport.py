@@ -150,7 +150,7 @@ def representative_failures(rows: list[dict], limit: int = 3) -> list[tuple[str,
     return chosen
 
 
-def failure_figures(rows: list[dict], rooms_folder, folder, sampled=None) -> dict:
+def failure_figures(rows: list[dict], rooms_folder, folder, hold=None) -> dict:
     """Both strategies in each of :func:`representative_failures`' rooms, a comparison figure each (the runs
     made again here, as the study made them); ``{caption: path relative to folder}``."""
     from .plots import figure_compare
@@ -159,7 +159,7 @@ def failure_figures(rows: list[dict], rooms_folder, folder, sampled=None) -> dic
     figures = {}
     for room, strategy, status in representative_failures(rows):
         scene = load_scenario(Path(rooms_folder) / f"{room}.yaml")
-        traces = {name: run(scene, name, sampled=sampled)[1] for name in STRATEGIES}
+        traces = {name: run(scene, name, hold=hold)[1] for name in STRATEGIES}
         name = f"figures/{room}_compare.png"
         figure_compare(scene, traces, Path(folder) / name)
         figures[f"{room}: {strategy} ends in {status}; both strategies in the same room"] = name

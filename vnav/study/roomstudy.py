@@ -155,7 +155,7 @@ def run_study(count: int, out, *, seed: int = 0, knobs: Knobs = Knobs(), control
     clutter = room_clutter(paths)
     summaries, tables = {}, {}
     for control in controls:
-        rows = sweep([str(p) for p in paths], list(STRATEGIES), {}, sampled=CONTROLS[control], jobs=jobs,
+        rows = sweep([str(p) for p in paths], list(STRATEGIES), {}, hold=CONTROLS[control], jobs=jobs,
                      dask=dask, progress=progress, desc=f"rooms, {control}", out=out / f"runs_{control}.csv",
                      resume=resume, parquet=None if parquet_problem() else out / f"runs_{control}.parquet")
         summaries[control], tables[control] = summarise(rows, clutter), rows

@@ -31,7 +31,7 @@ def _one(scenario_name, strategy, variant, out):
     scenario = load_scenario(MODELS / "scenarios" / f"{scenario_name}.yaml")
     if how["sonar_noise"] is not None:
         scenario = dataclasses.replace(scenario, sensing="sonar", sonar_noise=how["sonar_noise"])
-    scenario, trace = run(scenario, strategy, sampled=how["sampled"])
+    scenario, trace = run(scenario, strategy, hold=how["hold"])
     metrics = run_metrics(scenario, trace, strategy)
     metrics["wall_s"] = time.perf_counter() - start
     tag = f"{scenario_name}_{strategy}_{variant}"
@@ -62,21 +62,21 @@ def gain_study(jobs: int | None = None, progress: bool = False, pool: StudyPool 
                                                   progress=progress, pool=pool, errors=True))]
 
 
-def _tolerance_one(scenario, strategy, setting_name, sampled, t_end):
+def _tolerance_one(scenario, strategy, setting_name, hold, t_end):
     warnings.simplefilter("ignore")
     from .metrics import run_metrics
     from ..runner import run
-    scene, trace = run(scenario, strategy, sampled=sampled, t_end=t_end, **TOLERANCES[setting_name])
+    scene, trace = run(scenario, strategy, hold=hold, t_end=t_end, **TOLERANCES[setting_name])
     return run_metrics(scene, trace, strategy)
 
 
-def tolerance_check(scenarios, strategies=STRATEGIES, sampled=None, t_end=None, jobs: int | None = None,
+def tolerance_check(scenarios, strategies=STRATEGIES, hold=None, t_end=None, jobs: int | None = None,
                     progress: bool = False) -> list[dict]:
     """Each (scenario file, strategy) at every solver setting of :data:`TOLERANCES`: one row per run with
     its ``metrics`` and their ``agreement`` (:func:`vnav.study.metrics.agreement`) with the run at the last,
     tightest setting."""
     from .metrics import agreement
-    jobs_ = [(str(f), st, name, sampled, t_end) for f in scenarios for st in strategies for name in TOLERANCES]
+    jobs_ = [(str(f), st, name, hold, t_end) for f in scenarios for st in strategies for name in TOLERANCES]
     metrics = list(_pool_map(_tolerance_one, jobs_, jobs=jobs, desc="tolerances", progress=progress))
     runs = {job[:3]: m for job, m in zip(jobs_, metrics)}
     reference = list(TOLERANCES)[-1]
@@ -87,9 +87,9 @@ def tolerance_check(scenarios, strategies=STRATEGIES, sampled=None, t_end=None, 
 
 def _stiff_calls(scenarios=None) -> list[tuple]:
     """The arguments of :func:`vnav.study.sweep.run_one` for each run of :func:`stiff_study`."""
-    return [(str(MODELS / "scenarios" / f"{name}.yaml"), st, dict(STIFF_GAINS), VARIANTS[variant]["sampled"], None,
+    return [(str(MODELS / "scenarios" / f"{name}.yaml"), st, dict(STIFF_GAINS), VARIANTS[variant]["hold"], None,
              variant == "continuous")
-            for variant in ("continuous", "sampled") for name in (scenarios or SCENARIOS) for st in STRATEGIES]
+            for variant in ("continuous", "hold") for name in (scenarios or SCENARIOS) for st in STRATEGIES]
 
 
 def stiff_study(jobs: int | None = None, scenarios=None, progress: bool = False, samples: dict | None = None,

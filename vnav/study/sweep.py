@@ -16,7 +16,7 @@ from hybrid.outputs import atomic_path, write_text
 from hybrid.sweep import (MAX_RUNS, TIMING, SweepInterrupted, columns, count, grid, run_tasks,  # noqa: F401
                           untimed)   # vnav's modules and the tests read these from here too
 
-from hybrid.rowlog import RUN, RowLog, parquet_problem, read_rows, same_inputs, write_parquet
+from hybrid.rowlog import RUN, RowLog, parquet_problem, read_rows, same_values, write_parquet
 
 COLUMNS = ("success", "status", "t_final_s", "min_clearance_m", "final_feature_error_px", "max_control_jump",
            "max_acceleration_jump",
@@ -25,7 +25,7 @@ COLUMNS = ("success", "status", "t_final_s", "min_clearance_m", "final_feature_e
            "min_linear_velocity", "max_speed", "peak_pan_rate", "max_abs_pan_deg", "heading_range_deg",
            "path_length_m", "peak_linear_acceleration", "peak_angular_acceleration", "time_in_oa_s",
            "time_in_ca_s", "time_in_blend_s", "stop_danger", "stop_controller")
-def run_one(scenario, strategy: str, params: dict, sampled=None, t_end=None, samples: bool = False):
+def run_one(scenario, strategy: str, params: dict, hold=None, t_end=None, samples: bool = False):
     """One run of the sweep (``scenario``: a file or a Scenario): the parameters and the metrics of
     :func:`vnav.study.metrics.run_metrics` (and, with ``samples``, the run's :class:`~vnav.study.plots.RunSamples` for
     figures: ``(row, samples)``)."""
@@ -33,10 +33,10 @@ def run_one(scenario, strategy: str, params: dict, sampled=None, t_end=None, sam
     from .metrics import run_metrics
     from ..runner import run
     start = time.perf_counter()
-    scene, trace = run(scenario, strategy, params=params, sampled=sampled, t_end=t_end)
+    scene, trace = run(scenario, strategy, params=params, hold=hold, t_end=t_end)
     metrics = run_metrics(scene, trace, strategy)
     metrics.update({f"time_in_{name}_s": value for name, value in metrics["time_in_controller_s"].items()})
-    row = {"scenario": scene.name, "strategy": strategy, "sampled_s": sampled or 0.0, **params}
+    row = {"scenario": scene.name, "strategy": strategy, "hold_s": hold or 0.0, **params}
     row.update({k: metrics[k] for k in COLUMNS})
     row[TIMING] = time.perf_counter() - start
     if metrics["sensing"] == "sonar":   # the ring instead of exact distances: say so, with its noise
@@ -124,9 +124,9 @@ def _key(scenario) -> str:
     return f"<{scenario.name}>" if isinstance(scenario, Scenario) else str(scenario)
 
 
-def failed_row(name: str, strategy: str, params: dict, sampled, error: BaseException) -> dict:
+def failed_row(name: str, strategy: str, params: dict, hold, error: BaseException) -> dict:
     """The row of a run that raised: status ``error``, the exception in ``message``, no metrics."""
-    row = {"scenario": name, "strategy": strategy, "sampled_s": sampled or 0.0, **params}
+    row = {"scenario": name, "strategy": strategy, "hold_s": hold or 0.0, **params}
     row.update(dict.fromkeys(COLUMNS))
     row.update(success=False, status="error", message=f"{type(error).__name__}: {error}")
     return row
@@ -140,7 +140,7 @@ def sweep_tasks(scenarios, strategies, values) -> list[tuple]:
             for p in grid(values)]
 
 
-def sweep(scenarios, strategies, values, *, sampled=None, t_end=None, jobs: int | None = None, dask: str | None = None,
+def sweep(scenarios, strategies, values, *, hold=None, t_end=None, jobs: int | None = None, dask: str | None = None,
           progress: bool = True, desc: str = "sweep", function=None, out=None, resume: bool = False,
           parquet=None) -> list[dict]:
     """Run the product of scenarios, strategies and parameter values.
@@ -164,7 +164,7 @@ def sweep(scenarios, strategies, values, *, sampled=None, t_end=None, jobs: int 
     dask : str, optional
         Address of a Dask scheduler (``tcp://host:8786``); local processes otherwise.
     function : callable, optional
-        What runs one task, ``function(scenario, strategy, params, sampled, t_end)`` (default
+        What runs one task, ``function(scenario, strategy, params, hold, t_end)`` (default
         :func:`run_one`; the worker processes must be able to import it).
     out : path, optional
         The CSV file the rows stream to.
@@ -179,7 +179,7 @@ def sweep(scenarios, strategies, values, *, sampled=None, t_end=None, jobs: int 
         raise ValueError(f"parquet={parquet}: {parquet_problem()}")
     names = check(scenarios, strategies, values)
     tasks = sweep_tasks(scenarios, strategies, values)
-    rows, log = _table(out, resume, tasks, names, sampled, values)
+    rows, log = _table(out, resume, tasks, names, hold, values)
     from tqdm import tqdm
     done = sum(row is not None for row in rows)
     bar = tqdm(total=len(tasks), initial=done, desc=desc, unit="run", disable=not progress)
@@ -192,14 +192,14 @@ def sweep(scenarios, strategies, values, *, sampled=None, t_end=None, jobs: int 
             rows[index] = result()
         except Exception as error:   # a failed run is a row; KeyboardInterrupt stops the sweep
             scenario, strategy, params = tasks[index]
-            rows[index] = failed_row(names[_key(scenario)], strategy, params, sampled, error)
+            rows[index] = failed_row(names[_key(scenario)], strategy, params, hold, error)
         if log is not None:
             log.add(index, rows[index])
         bar.update(1)
 
     todo = [(i, task) for i, task in enumerate(tasks) if rows[i] is None]
     try:
-        run_tasks(function, [(i, (*task, sampled, t_end)) for i, task in todo], finished, jobs, dask)
+        run_tasks(function, [(i, (*task, hold, t_end)) for i, task in todo], finished, jobs, dask)
     except KeyboardInterrupt:
         raise SweepInterrupted([r for r in rows if r is not None], len(tasks)) from None
     finally:
@@ -211,7 +211,7 @@ def sweep(scenarios, strategies, values, *, sampled=None, t_end=None, jobs: int 
     return rows
 
 
-def _table(out, resume: bool, tasks, names: dict, sampled, values):
+def _table(out, resume: bool, tasks, names: dict, hold, values):
     """The rows a sweep starts from (None for each run to make) and the log they stream to (None without
     ``out``): with ``resume``, the rows ``out`` holds, each checked to be the run its index says."""
     rows: list = [None] * len(tasks)
@@ -220,25 +220,26 @@ def _table(out, resume: bool, tasks, names: dict, sampled, values):
             raise ValueError("resume needs out: the file whose rows the sweep continues")
         return rows, None
     for row in read_rows(out) if resume and Path(out).exists() else []:
-        index = _resumed_index(row, tasks, names, sampled, out)
+        index = _resumed_index(row, tasks, names, hold, out)
         rows[index] = rows[index] or {k: v for k, v in row.items() if k != RUN}
     return rows, RowLog(out, table_columns(values), kept=[{RUN: i, **row} for i, row in enumerate(rows) if row])
 
 
 def table_columns(values) -> list[str]:
     """The columns of a sweep's table: the run's inputs, its metrics, its sensing and a failure's message."""
-    return ["scenario", "strategy", "sampled_s", *columns(values), *COLUMNS, "sensing", "sonar_noise_m", "sonar_margin_m",
+    return ["scenario", "strategy", "hold_s", *columns(values), *COLUMNS, "sensing", "sonar_noise_m", "sonar_margin_m",
             TIMING, "message"]
 
 
-def _resumed_index(row: dict, tasks, names: dict, sampled, out) -> int:
+def _resumed_index(row: dict, tasks, names: dict, hold, out) -> int:
     """The index in ``tasks`` of a row read back from ``out``, checked to be that run's."""
     index = row[RUN]
     if 0 <= index < len(tasks):
         scenario, strategy, params = tasks[index]
-        if same_inputs(row, names[_key(scenario)], strategy, params, sampled):
+        if (row.get("scenario"), row.get("strategy")) == (names[_key(scenario)], strategy) \
+                and same_values(row, {"hold_s": hold or 0.0, **params}):
             return index
-    shown = ", ".join(f"{k}={row.get(k)}" for k in ("scenario", "strategy", "sampled_s"))
+    shown = ", ".join(f"{k}={row.get(k)}" for k in ("scenario", "strategy", "hold_s"))
     raise ValueError(f"--resume: {out} holds a row of another sweep (run {index}: {shown}); give the sweep's "
                      f"own arguments, or drop --resume to start the table afresh")
 

@@ -98,7 +98,7 @@ def _rooms(count: int, test: int, seed: int, knobs: Knobs, out: Path) -> tuple[l
 
 
 def tune(count: int, test: int, out, *, space: dict | None = None, samples: int = 16, seed: int = 0,
-         knobs: Knobs = Knobs(), strategies=("convex", "dynamical"), sampled=None, objective: str = "acceleration",
+         knobs: Knobs = Knobs(), strategies=("convex", "dynamical"), hold=None, objective: str = "acceleration",
          jobs: int | None = None, dask: str | None = None, resume: bool = False, progress: bool = True,
          function=None) -> dict:
     """Search ``samples`` settings of ``space`` on rooms 0..count-1 of ``seed``, then run the best and the
@@ -116,7 +116,7 @@ def tune(count: int, test: int, out, *, space: dict | None = None, samples: int 
     train, held = _rooms(count, test, seed, knobs, out)
     with warnings.catch_warnings():   # the same gains serve both strategies: convex combination reads no τ
         warnings.simplefilter("ignore", SweepWarning)
-        rows = sweep(train, list(strategies), points, sampled=sampled, jobs=jobs, dask=dask, progress=progress,
+        rows = sweep(train, list(strategies), points, hold=hold, jobs=jobs, dask=dask, progress=progress,
                      desc="tune, training rooms", out=out / "train.csv", resume=resume, function=function)
     per = len(train) * len(strategies)
     # the sweep's rows: scenario-major, then strategy, then setting
@@ -128,7 +128,7 @@ def tune(count: int, test: int, out, *, space: dict | None = None, samples: int 
     finalists = [points[chosen], points[0]] if chosen else [points[0]]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SweepWarning)
-        tested = sweep(held, list(strategies), finalists, sampled=sampled, jobs=jobs, dask=dask, progress=progress,
+        tested = sweep(held, list(strategies), finalists, hold=hold, jobs=jobs, dask=dask, progress=progress,
                        desc="tune, test rooms", out=out / "test.csv", resume=resume, function=function)
     measured = []
     for i, point in enumerate(finalists):
@@ -145,7 +145,7 @@ def tune(count: int, test: int, out, *, space: dict | None = None, samples: int 
         measured.append({"setting": point, "runs": len(group), "arrived": wins, "rate": rate,
                          "interval": wilson(wins, len(group)), "objective": second, "strategies": by_strategy})
     return {"rooms": count, "test_rooms": test, "seed": seed, "samples": len(points), "space": space,
-            "strategies": list(strategies), "sampled_s": sampled or 0.0, "objective": objective,
+            "strategies": list(strategies), "hold_s": hold or 0.0, "objective": objective,
             "settings": [{"setting": p, "rate": s[0], "objective": s[1]} for p, s in zip(points, scores)],
             "chosen": chosen, "chosen_is_default": chosen == 0, "test": measured}
 
@@ -163,7 +163,7 @@ def report(result: dict, command: str) -> str:
     """The tuning result as Markdown: what was searched, the best settings on the training rooms, and the
     chosen gains against the defaults on the test rooms."""
     objective = OBJECTIVES[result["objective"]][1]
-    control = f"{1000 * result['sampled_s']:g} ms hold" if result["sampled_s"] else "continuous control"
+    control = f"{1000 * result['hold_s']:g} ms hold" if result["hold_s"] else "continuous control"
     lines = ["# Gain tuning", "", f"Made by `{command}`: {result['samples']} settings (the models' defaults and a "
              f"Latin hypercube over the ranges below, each with τ > λ), each run with "
              f"{' and '.join(result['strategies'])} in {result['rooms']} training rooms (rooms 0–"

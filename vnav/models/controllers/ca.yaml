@@ -21,7 +21,7 @@ signals:
   qdot_ca: "vnav.model:qdot_ca"
 modes:
   ca:
-    outputs: {qdot: "qdot_ca", qa: "u if T_sample > 0 else qdot"}
+    outputs: {qdot: "qdot_ca", qa: "u if hold > 0 else qdot"}
     flow: {x: "qa[0]*cos(theta)", y: "qa[0]*sin(theta)", theta: "qa[1]", pan: "qa[2]", l: "qa[0]"}
 transitions:
   - name: retarget         # Remark 1 with hysteresis: follow the nearest danger
@@ -52,7 +52,7 @@ transitions:
   - name: sample
     from: ca
     to: ca
-    every: T_sample
+    every: hold
     offset: 0.0
     reset: {u: qdot}
 initial:
