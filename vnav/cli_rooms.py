@@ -1,5 +1,6 @@
-"""``vnav rooms`` (draw random rooms to scenario files) and ``vnav study --rooms N`` (both strategies over
-them, to statistics): their options and commands."""
+"""The commands beyond the paper's three runs: ``vnav rooms`` (random rooms to scenario files), ``vnav study
+--rooms N`` (both strategies over them, to statistics), ``vnav tune`` (gains over rooms) and ``vnav gainset``
+(one gain set for every claim of section 4): their options and commands."""
 
 from __future__ import annotations
 
@@ -152,6 +153,35 @@ def cmd_tune(args) -> int:
     return 0
 
 
+def cmd_gainset(args) -> int:
+    from hybrid.outputs import json_text, write_text
+    from .study.gainreport import FIGURE, figure, report
+    from .study.gainset import search
+    from .study.tune import parse_space
+    try:
+        space = parse_space(args.space) if args.space else None
+        result = search(args.samples, Path(args.out), seed=args.seed, space=space, jobs=args.jobs,
+                        resume=args.resume, progress=not args.quiet)
+    except ValueError as exc:
+        args.parser.error(str(exc))
+    except KeyboardInterrupt:
+        print(f"vnav gainset: interrupted; the finished runs are kept in {args.out}/runs, vnav gainset ... --resume "
+              "makes only the others", file=sys.stderr)
+        return 130
+    command = " ".join(["vnav gainset", f"--samples {args.samples}", f"--seed {args.seed}",
+                        *(["--space " + " ".join(args.space)] if args.space else [])])
+    result["command"] = command
+    folder = Path(args.docs or args.out)
+    figures = folder / "figures" if args.docs else folder
+    figures.mkdir(parents=True, exist_ok=True)
+    write_text(Path(args.out) / "gainset.json", json_text(result))
+    figure(result, figures / FIGURE)
+    write_text(folder / "gainset.md", report(result, command, FIGURE if args.docs else None))
+    print(f"{result['samples']} settings, {result['runs']} runs ({result['runs_reused']} read back); report: "
+          f"{folder / 'gainset.md'}")
+    return 0
+
+
 def add_parsers(sub, jobs_type, jobs_help: str) -> None:
     rooms = sub.add_parser("rooms", help="draw random rooms under the paper's assumptions, to scenario files")
     rooms.add_argument("count", type=int, help="how many rooms")
@@ -203,3 +233,22 @@ def add_parsers(sub, jobs_type, jobs_help: str) -> None:
     tune.add_argument("--quiet", action="store_true", help="no progress bars")
     add_knobs(tune)
     tune.set_defaults(run=cmd_tune, parser=tune)
+
+    from .study.gainset import SPACE
+    gainset = sub.add_parser("gainset", help="search one gain set under which every claim of section 4 holds; map "
+                                             "where each claim holds")
+    gainset.add_argument("--samples", type=int, default=150, help="settings judged: the defaults, the stiff set and "
+                                                                  "a Latin hypercube (default 150)")
+    gainset.add_argument("--seed", type=int, default=0, help="seed of the Latin hypercube (default 0)")
+    gainset.add_argument("--space", nargs="+", metavar="NAME=LOW:HIGH",
+                         help="the ranges searched (default " + " ".join(f"{n}={lo:g}:{hi:g}"
+                                                                          for n, (lo, hi) in SPACE.items()) + ")")
+    gainset.add_argument("--out", default="out/gainset", help="the runs kept, gainset.json, gainset.md and its "
+                                                              "map (default out/gainset)")
+    gainset.add_argument("--docs", default=None, help="write gainset.md and its map here instead (--docs docs: "
+                                                      "the committed report)")
+    gainset.add_argument("--jobs", type=jobs_type, default=None, help=jobs_help)
+    gainset.add_argument("--resume", action="store_true", help="continue an interrupted search of the same --out: "
+                                                               "the runs kept there are read back")
+    gainset.add_argument("--quiet", action="store_true", help="no progress bar")
+    gainset.set_defaults(run=cmd_gainset, parser=gainset)

@@ -74,6 +74,20 @@ def judge(results: dict, scenarios=SCENARIOS) -> tuple[dict, dict]:
     return {c.key: c.verdict for c in rows}, {c.key: c.headline for c in rows}
 
 
+def _check_space(space: dict) -> None:
+    """A ValueError, before any run, for a name that is not a gain or a range a gain cannot take."""
+    import difflib
+    from ..system import DEFAULT_GAINS, gain_problem
+    for name, (low, high) in space.items():
+        if name not in DEFAULT_GAINS:
+            near = difflib.get_close_matches(name, DEFAULT_GAINS, n=1)
+            raise ValueError(f"--space {name}: not a gain of the models" + (f" (did you mean {near[0]}?)" if near
+                                                                            else f"; the gains: {', '.join(DEFAULT_GAINS)}"))
+        problem = gain_problem(name, low)   # the low end is the smallest value drawn
+        if problem:
+            raise ValueError(f"--space {name}={low:g}:{high:g}: {problem} at the low end")
+
+
 def search(samples: int, out: Path, *, seed: int = 0, space: dict | None = None, scenarios=SCENARIOS,
            controls=CONTROLS, jobs: int | None = None, resume: bool = False, progress: bool = True) -> dict:
     """Judge ``samples`` settings (:func:`points`); their runs kept in ``out/runs``.  Returns the search:
@@ -85,6 +99,7 @@ def search(samples: int, out: Path, *, seed: int = 0, space: dict | None = None,
     if unknown:
         raise ValueError(f"scenarios: the paper's tests are {', '.join(SCENARIOS)}, got {', '.join(unknown)}")
     space = dict(SPACE if space is None else space)
+    _check_space(space)
     chosen = points(samples, seed, space)
     out = Path(out)
     judged, headlines = [], {}
