@@ -417,7 +417,9 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
                                f"with --resume, not made again)" if reused[0] else "") + ".", "",
              "## Claims of section 4 and Table 2, checked", "",
              "Each row is computed from the runs below (`vnav.study.claims`; `claims.json` beside this report holds the "
-             "same rows as data).", "",
+             "same rows as data).  Whether one gain set, the same for both strategies and every test, makes "
+             "every row the three tests decide hold together is searched by `vnav gainset`; its report, with the "
+             "map of which claims hold where, is `docs/gainset.md`.", "",
              "| | claim | paper | gains | ours | verdict |", "|---|---|---|---|---|---|"]
     checked = claims(results, scenarios, approach, gains, stiff, head_on, head_on_stiff)
     for k, c in enumerate(checked, 1):

@@ -43,7 +43,7 @@ params:
   sonar_noise: 0.0  # std of the sonar noise (m)
   seed: 0.0
   # run
-  hold: 0.0     # zero-order hold period (s); 0 = continuous control
+  hold: 0.0         # zero-order hold period (s); 0 = continuous control
   goal_px: 0.5      # arrival: every landmark point within this of its goal (px)
   lost_px: 0.5      # Remark 1: stop when d_occ falls below this (px)
   eps_bord_px: 1.0  # an occluder has left the image when d_bord falls below this (px)
