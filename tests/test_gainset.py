@@ -10,7 +10,7 @@ import pytest
 from vnav.runner import MODELS, run
 from vnav.study.design import STIFF_GAINS
 from vnav.study.gainreport import report
-from vnav.study.gainset import JUDGED, SPACE, holds, points, search, summary
+from vnav.study.gainset import JUDGED, SPACE, SPREAD, _rank, around, holds, points, search, summary
 from vnav.study.metrics import run_metrics
 from vnav.system import DEFAULT_GAINS
 
@@ -27,9 +27,24 @@ def test_the_settings_are_the_defaults_the_stiff_set_then_points_of_the_space_wi
     assert points(1, seed=3) == chosen[:1] and points(2, seed=3) == chosen[:2]
 
 
+def test_settings_around_the_anchors_stay_in_the_space_keep_tau_above_lambda_and_repeat_with_the_seed():
+    anchors = points(3, seed=0)[1:]
+    near = around(anchors, 40, seed=7, space=SPACE)
+    assert len(near) == 40 and near == around(anchors, 40, seed=7, space=SPACE) != around(anchors, 40, 8, SPACE)
+    for setting in near:
+        assert all(SPACE[n][0] <= v <= SPACE[n][1] for n, v in setting.items())
+        assert all(setting[f"tau_{c}"] > setting[f"lambda_{c}"] for c in ("vs", "oa", "ca"))
+    import numpy as np   # the spread: log-ratios to the anchor of about SPREAD, centred on 0
+    ratios = np.log([s["k_coll"] / anchors[i % 2]["k_coll"] for i, s in enumerate(near)])
+    assert abs(np.mean(ratios)) < 0.2 and 0.5 * SPREAD < np.std(ratios) < 1.5 * SPREAD
+
+
 def test_a_search_judges_each_setting_as_the_runs_made_directly_say_and_resumes_from_its_kept_runs(tmp_path):
-    result = search(2, tmp_path, scenarios=("test2",), controls=("continuous",), jobs=1, progress=False)
-    assert result["runs"] == 4 and result["runs_reused"] == 0
+    result = search(2, tmp_path, refine=1, scenarios=("test2",), controls=("continuous",), jobs=1, progress=False)
+    assert result["runs"] == 6 and result["runs_reused"] == 0
+    assert [s["stage"] for s in result["settings"]] == ["space", "space", "around"]
+    assert len(result["anchors"]) == 2   # both of the first stage, the best first
+    assert result["anchors"][0] == min(result["settings"][:2], key=_rank)["setting"]
     warnings.simplefilter("ignore")
     for setting in result["settings"]:
         direct = {}
@@ -41,9 +56,9 @@ def test_a_search_judges_each_setting_as_the_runs_made_directly_say_and_resumes_
         assert holds(setting["verdicts"]["convex_succeeds"]) == c["success"]
         assert setting["statuses"] == {"test2_convex_continuous": c["status"],
                                        "test2_dynamical_continuous": d["status"]}
-    again = search(2, tmp_path, scenarios=("test2",), controls=("continuous",), jobs=1, progress=False,
+    again = search(2, tmp_path, refine=1, scenarios=("test2",), controls=("continuous",), jobs=1, progress=False,
                    resume=True)
-    assert again["runs_reused"] == 4 and again["settings"] == result["settings"]
+    assert again["runs_reused"] == 6 and again["settings"] == result["settings"]
 
 
 def _result(held_sets):
@@ -84,6 +99,7 @@ def test_the_summary_counts_each_claim_and_each_pair_over_the_settings():
     (["--space", "lambda_cx=0.1:1"], "--space lambda_cx: not a gain of the models (did you mean lambda_ca?)"),
     (["--space", "lambda_ca=0:1"], "--space lambda_ca=0:1: the gain must be > 0, got 0.0 at the low end"),
     (["--space", "lambda_ca=1:0.5"], "write NAME=LOW:HIGH with finite LOW <= HIGH"),
+    (["--refine", "-1"], "--refine: a number of settings >= 0, got -1"),
 ])
 def test_bad_arguments_are_refused_before_any_run(args, message, tmp_path):
     out = tmp_path / "search"

@@ -160,7 +160,7 @@ def cmd_gainset(args) -> int:
     from .study.tune import parse_space
     try:
         space = parse_space(args.space) if args.space else None
-        result = search(args.samples, Path(args.out), seed=args.seed, space=space, jobs=args.jobs,
+        result = search(args.samples, Path(args.out), refine=args.refine, seed=args.seed, space=space, jobs=args.jobs,
                         resume=args.resume, progress=not args.quiet)
     except ValueError as exc:
         args.parser.error(str(exc))
@@ -168,7 +168,7 @@ def cmd_gainset(args) -> int:
         print(f"vnav gainset: interrupted; the finished runs are kept in {args.out}/runs, vnav gainset ... --resume "
               "makes only the others", file=sys.stderr)
         return 130
-    command = " ".join(["vnav gainset", f"--samples {args.samples}", f"--seed {args.seed}",
+    command = " ".join(["vnav gainset", f"--samples {args.samples}", f"--refine {args.refine}", f"--seed {args.seed}",
                         *(["--space " + " ".join(args.space)] if args.space else [])])
     result["command"] = command
     folder = Path(args.docs or args.out)
@@ -177,7 +177,7 @@ def cmd_gainset(args) -> int:
     write_text(Path(args.out) / "gainset.json", json_text(result))
     figure(result, figures / FIGURE)
     write_text(folder / "gainset.md", report(result, command, FIGURE if args.docs else None))
-    print(f"{result['samples']} settings, {result['runs']} runs ({result['runs_reused']} read back); report: "
+    print(f"{result['samples']} + {result['refine']} settings, {result['runs']} runs ({result['runs_reused']} read back); report: "
           f"{folder / 'gainset.md'}")
     return 0
 
@@ -234,12 +234,14 @@ def add_parsers(sub, jobs_type, jobs_help: str) -> None:
     add_knobs(tune)
     tune.set_defaults(run=cmd_tune, parser=tune)
 
-    from .study.gainset import SPACE
+    from .study.gainset import ANCHORS, SPACE
     gainset = sub.add_parser("gainset", help="search one gain set under which every claim of section 4 holds; map "
                                              "where each claim holds")
     gainset.add_argument("--samples", type=int, default=150, help="settings judged: the defaults, the stiff set and "
                                                                   "a Latin hypercube (default 150)")
-    gainset.add_argument("--seed", type=int, default=0, help="seed of the Latin hypercube (default 0)")
+    gainset.add_argument("--refine", type=int, default=60, metavar="N",
+                         help=f"then N settings drawn around the {ANCHORS} best of those (default 60; 0: none)")
+    gainset.add_argument("--seed", type=int, default=0, help="seed of the draws (default 0)")
     gainset.add_argument("--space", nargs="+", metavar="NAME=LOW:HIGH",
                          help="the ranges searched (default " + " ".join(f"{n}={lo:g}:{hi:g}"
                                                                           for n, (lo, hi) in SPACE.items()) + ")")

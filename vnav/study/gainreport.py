@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .design import VARIANTS
-from .gainset import summary
+from .gainset import ANCHORS, SPREAD, summary
 
 #: the map beside the report
 FIGURE = "gainset_map.png"
@@ -37,10 +37,12 @@ def report(result: dict, command: str, figure: str | None = FIGURE) -> str:
     number = [index[id(x)] for x in settings]   # each judged setting's place in the search
     n, k = s["judged"], len(s["claims"])
     lines = ["# One gain set for section 4", "",
-             f"Made by `{command}`: {_count(result['samples'], 'setting')} (the models' defaults, the study's stiff set and a "
-             f"Latin hypercube over the ranges below, each with τ > λ for every controller), the same gains for "
-             f"both strategies and every test, each running {', '.join(result['scenarios'])} with both strategies "
-             f"under {' and '.join(map(_control, result['controls']))}: {_count(result['runs'], 'run')}"
+             f"Made by `{command}`: {_count(result['samples'], 'setting')} (the models' defaults, the study's "
+             f"stiff set and a Latin hypercube over the ranges below, each with τ > λ for every controller)"
+             + (f", then {_count(result['refine'], 'setting')} around the {ANCHORS} best of those (each gain times "
+                f"e^(σ·N(0, 1)), σ = {SPREAD:g}, within the ranges, τ > λ kept)" if result.get("refine") else "")
+             + f"; the same gains for both strategies and every test, each running "
+             f"{', '.join(result['scenarios'])} with both strategies under {' and '.join(map(_control, result['controls']))}: {_count(result['runs'], 'run')}"
              + (f", {s['errors']} settings with a run that raised" if s["errors"] else "") + ".  Each setting is "
              f"judged on the {k} claims of section 4 these runs decide, by the study's own code "
              "(`vnav.study.claims`); the envelopes and the rooms are section 4's.", "",
@@ -62,10 +64,10 @@ def report(result: dict, command: str, figure: str | None = FIGURE) -> str:
     else:
         lines.append(f"No setting gives all {k} claims together: the most any gives is {s['most']}, in "
                      f"{_count(len(s['best']), 'setting')}.")
-    lines += ["", "| setting | claims held | does not hold | gains |", "|---|---:|---|---|"]
+    lines += ["", "| setting | stage | claims held | does not hold | gains |", "|---|---|---:|---|---|"]
     for j in s["best"][:5]:
         missing = [key for key in s["claims"] if key not in s["held"][j]]
-        lines.append(f"| {_name(number[j])} | {len(s['held'][j])} | {', '.join(f'`{m}`' for m in missing) or '–'} | "
+        lines.append(f"| {_name(number[j])} | {settings[j].get('stage', 'space')} | {len(s['held'][j])} | {', '.join(f'`{m}`' for m in missing) or '–'} | "
                      f"{_gains(settings[j]['setting'])} |")
     apart = [(a, b) for i, a in enumerate(s["claims"]) for b in s["claims"][i + 1:]
              if s["per"][a] and s["per"][b] and not s["pairs"][(a, b)]]

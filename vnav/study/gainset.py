@@ -2,8 +2,8 @@
 
 The paper runs its three tests with one set of gains, the same for both strategies.  A setting here is such a
 set: the models' defaults, the stiff set of the study (:data:`vnav.study.design.STIFF_GAINS`) and a Latin
-hypercube over :data:`SPACE` that keeps τ > λ for every controller (eq 26, :func:`vnav.study.tune.settings`).
-Each setting runs the paper's tests with both strategies, continuous and at the 100 ms hold, and is judged on
+hypercube over :data:`SPACE` that keeps τ > λ for every controller (eq 26, :func:`vnav.study.tune.settings`);
+then, when asked, settings drawn around the best of those (:func:`around`).  Each setting runs the paper's tests with both strategies, continuous and at the 100 ms hold, and is judged on
 every claim those runs decide (:data:`JUDGED`, computed by :func:`vnav.study.claims.claims`, the same code
 as the study's).  The claims read from families of runs (the approach, gain and head-on families) are not
 judged per setting.  The envelopes and the scenarios stay those of section 4.
@@ -33,6 +33,10 @@ SPACE = {
 #: the claims a setting is judged on: every one the paper's three tests decide alone
 JUDGED = ("convex_succeeds", "dynamical_succeeds", "convex_continuous", "dynamical_continuous", "xi0_closer",
           "xi0_stiff", "test2_manoeuvre", *ACCOUNT_KEYS, "acceleration_jumps")
+#: the second stage draws around this many of the first stage's best settings, each gain spread by a log-normal
+#: factor of this width
+ANCHORS = 3
+SPREAD = 0.35
 #: the controls each test runs under (the study's variants of those names)
 CONTROLS = ("continuous", "hold")
 
@@ -88,42 +92,82 @@ def _check_space(space: dict) -> None:
             raise ValueError(f"--space {name}={low:g}:{high:g}: {problem} at the low end")
 
 
-def search(samples: int, out: Path, *, seed: int = 0, space: dict | None = None, scenarios=SCENARIOS,
-           controls=CONTROLS, jobs: int | None = None, resume: bool = False, progress: bool = True) -> dict:
-    """Judge ``samples`` settings (:func:`points`); their runs kept in ``out/runs``.  Returns the search:
-    its space, seed and every setting with its verdicts (a setting one of whose runs raised has an
-    ``error`` and no verdicts)."""
+def around(anchors: list[dict], count: int, seed: int, space: dict, spread: float = SPREAD) -> list[dict]:
+    """``count`` settings near ``anchors`` (in turn): each gain of an anchor times e^(spread·N(0, 1)), kept within
+    ``space`` and redrawn until τ > λ for every controller (eq 26)."""
+    import numpy as np
+    from ..system import DEFAULT_GAINS
+    from .tune import _respects_rates
+    rng = np.random.default_rng(seed)
+    drawn = []
+    for k in range(count):
+        anchor = anchors[k % len(anchors)]
+        for _ in range(50):
+            point = {n: float(np.clip(v * np.exp(spread * rng.standard_normal()), *space[n]))
+                     for n, v in anchor.items()}
+            if _respects_rates(point, DEFAULT_GAINS):
+                drawn.append(point)
+                break
+    return drawn
+
+
+def _judge_all(pool: StudyPool, chosen: list[dict], scenarios, controls, headlines: dict) -> list[dict]:
+    """Each setting of ``chosen`` judged on its runs (queued at once: the workers never wait for the judging)."""
+    for setting in chosen:
+        pool.submit(_run, calls(setting, scenarios, controls))
+    judged = []
+    for setting in chosen:
+        todo = calls(setting, scenarios, controls)
+        got = list(pool.results(_run, todo, errors=True))
+        failed = [(c, r) for c, r in zip(todo, got) if isinstance(r, Exception)]
+        if failed:
+            (s, st, c, _), exc = failed[0]
+            judged.append({"setting": setting, "error": f"{s}/{st}/{c}: {type(exc).__name__}: {exc}"})
+            continue
+        results = {f"{s}_{st}_{c}": m for (s, st, c, _), m in zip(todo, got)}
+        verdicts, named = judge(results, scenarios)
+        headlines.update(named)
+        judged.append({"setting": setting, "verdicts": verdicts,
+                       "statuses": {tag: m["status"] for tag, m in results.items()}})
+    return judged
+
+
+def _rank(entry: dict) -> tuple:
+    """Better first: more claims held, then both strategies arriving everywhere."""
+    verdicts = entry.get("verdicts", {})
+    held = sum(holds(v) for v in verdicts.values())
+    arrive = sum(holds(verdicts.get(f"{st}_succeeds", "")) for st in STRATEGIES)
+    return -held, -arrive
+
+
+def search(samples: int, out: Path, *, refine: int = 0, seed: int = 0, space: dict | None = None,
+           scenarios=SCENARIOS, controls=CONTROLS, jobs: int | None = None, resume: bool = False,
+           progress: bool = True) -> dict:
+    """Judge ``samples`` settings (:func:`points`), then ``refine`` more :func:`around` the :data:`ANCHORS` best
+    of those; their runs kept in ``out/runs``.  Returns the search: its space, seed and every setting with its
+    stage (``space`` or ``around``) and verdicts (a setting one of whose runs raised has an ``error`` instead)."""
     if samples < 1:
         raise ValueError(f"--samples: at least 1 setting (the defaults), got {samples}")
+    if refine < 0:
+        raise ValueError(f"--refine: a number of settings >= 0, got {refine}")
     unknown = [name for name in scenarios if name not in SCENARIOS]
     if unknown:
         raise ValueError(f"scenarios: the paper's tests are {', '.join(SCENARIOS)}, got {', '.join(unknown)}")
     space = dict(SPACE if space is None else space)
     _check_space(space)
     chosen = points(samples, seed, space)
-    out = Path(out)
-    judged, headlines = [], {}
-    with StudyPool(jobs, store=out / "runs", resume=resume, progress=progress) as pool:
+    headlines: dict = {}
+    with StudyPool(jobs, store=Path(out) / "runs", resume=resume, progress=progress) as pool:
         if pool.bar is not None:
             pool.bar.set_description("gain sets")
-        for setting in chosen:   # every run queued at once: the workers never wait for the judging
-            pool.submit(_run, calls(setting, scenarios, controls))
-        for setting in chosen:
-            todo = calls(setting, scenarios, controls)
-            got = list(pool.results(_run, todo, errors=True))
-            failed = [(c, r) for c, r in zip(todo, got) if isinstance(r, Exception)]
-            if failed:
-                (s, st, c, _), exc = failed[0]
-                judged.append({"setting": setting, "error": f"{s}/{st}/{c}: {type(exc).__name__}: {exc}"})
-                continue
-            results = {f"{s}_{st}_{c}": m for (s, st, c, _), m in zip(todo, got)}
-            verdicts, named = judge(results, scenarios)
-            headlines.update(named)
-            judged.append({"setting": setting, "verdicts": verdicts,
-                           "statuses": {tag: m["status"] for tag, m in results.items()}})
+        judged = [{"stage": "space", **e} for e in _judge_all(pool, chosen, scenarios, controls, headlines)]
+        anchors = [e["setting"] for e in sorted(judged, key=_rank)[:ANCHORS]]
+        near = around(anchors, refine, seed, space) if refine else []
+        judged += [{"stage": "around", **e} for e in _judge_all(pool, near, scenarios, controls, headlines)]
         reused, made = pool.reused, pool.submitted
-    return {"samples": len(chosen), "seed": seed, "space": space, "scenarios": list(scenarios),
-            "controls": list(controls), "runs": reused + made, "runs_reused": reused, "headlines": headlines, "settings": judged}
+    return {"samples": len(chosen), "refine": len(near), "anchors": anchors if refine else [], "seed": seed,
+            "space": space, "scenarios": list(scenarios), "controls": list(controls), "runs": reused + made,
+            "runs_reused": reused, "headlines": headlines, "settings": judged}
 
 
 def summary(result: dict) -> dict:
