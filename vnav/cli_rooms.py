@@ -237,10 +237,10 @@ def add_parsers(sub, jobs_type, jobs_help: str) -> None:
     from .study.gainset import ANCHORS, SPACE
     gainset = sub.add_parser("gainset", help="search one gain set under which every claim of section 4 holds; map "
                                              "where each claim holds")
-    gainset.add_argument("--samples", type=int, default=150, help="settings judged: the defaults, the stiff set and "
-                                                                  "a Latin hypercube (default 150)")
-    gainset.add_argument("--refine", type=int, default=60, metavar="N",
-                         help=f"then N settings drawn around the {ANCHORS} best of those (default 60; 0: none)")
+    gainset.add_argument("--samples", type=int, default=120, help="settings judged: the defaults, the stiff set and "
+                                                                  "a Latin hypercube (default 120)")
+    gainset.add_argument("--refine", type=int, default=48, metavar="N",
+                         help=f"then N settings drawn around the {ANCHORS} best of those (default 48; 0: none)")
     gainset.add_argument("--seed", type=int, default=0, help="seed of the draws (default 0)")
     gainset.add_argument("--space", nargs="+", metavar="NAME=LOW:HIGH",
                          help="the ranges searched (default " + " ".join(f"{n}={lo:g}:{hi:g}"

@@ -24,11 +24,12 @@ from .pool import StudyPool
 
 #: the ranges searched: the gains of the three controllers (eq 13, 26, 32), the weights of the tracking terms
 #: (β of eq 5, 11), the path following of q̇_ca (k and v_r of eq 10); wider than ``vnav tune``'s in λ_vs (shorter
-#: missions) and β_oa (the account of the initial occlusion avoidance depends on it)
+#: missions) and β_oa: how far the base goes towards the target while q̇_oa acts alone grows as β_oa, about
+#: 0.03 m per unit in test 1 (docs/theory.md, "One gain set"), and the paper's account asks for a clear distance
 SPACE = {
     "lambda_vs": (0.03, 0.5), "lambda_oa": (0.2, 1.5), "lambda_ca": (0.2, 2.0),
     "tau_vs": (0.5, 4.0), "tau_oa": (0.5, 4.0), "tau_ca": (0.5, 10.0),
-    "beta_oa": (0.0, 0.3), "beta_ca": (0.0, 0.1), "k_coll": (0.1, 1.0), "v_r": (0.12, 0.35),
+    "beta_oa": (0.0, 6.0), "beta_ca": (0.0, 0.1), "k_coll": (0.1, 1.0), "v_r": (0.12, 0.35),
 }
 #: the claims a setting is judged on: every one the paper's three tests decide alone
 JUDGED = ("convex_succeeds", "dynamical_succeeds", "convex_continuous", "dynamical_continuous", "xi0_closer",
