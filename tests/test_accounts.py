@@ -94,3 +94,25 @@ def test_the_study_checks_the_accounts_of_its_runs():
     keys = {c.key for c in claims({}, [])}
     assert not keys & set(accounts.KEYS)   # no run, no row
     assert accounts.TOWARDS_M > 0 and accounts.ABOUT_30[0] < 30 < accounts.ABOUT_30[1]
+
+
+def test_while_q_oa_acts_alone_the_base_gains_ground_in_proportion_to_beta_oa_and_whatever_lambda_oa():
+    """docs/theory.md, "One gain set": J_occ (I - J_occ^+ J_occ) = 0, so e_occ decays at exactly λ_oa while
+    q̇_oa acts alone (the phase lasts a fixed multiple of 1/λ_oa) and the base's progress comes from the β_oa
+    term alone: it scales with β_oa and not with λ_oa."""
+    import warnings
+    from vnav.runner import MODELS, run
+    from vnav.study.metrics import GRID_DT, run_metrics
+    warnings.simplefilter("ignore")
+    got = {}
+    for lam in (0.6, 1.2):
+        for beta in (1.0, 3.0):
+            scene, trace = run(MODELS / "scenarios" / "test1.yaml", "convex", t_end=4.0,
+                               params={"lambda_oa": lam, "beta_oa": beta})
+            got[(lam, beta)] = run_metrics(scene, trace, "convex")["initial_occlusion"]
+    for beta in (1.0, 3.0):
+        slow, fast = got[(0.6, beta)], got[(1.2, beta)]
+        assert abs(0.6 * slow["alone_end_s"] - 1.2 * fast["alone_end_s"]) <= 1.2 * 2 * GRID_DT
+        assert abs(slow["alone_nearer_m"] / fast["alone_nearer_m"] - 1) < 0.01
+    for lam in (0.6, 1.2):
+        assert abs(got[(lam, 3.0)]["alone_nearer_m"] / got[(lam, 1.0)]["alone_nearer_m"] - 3) < 0.1
