@@ -84,7 +84,7 @@ def test_the_summary_counts_each_claim_and_each_pair_over_the_settings():
     assert s["most"] == 2 and s["best"] == [0, 2] and s["all_hold"] == []
     assert set(s["never"]) == set(JUDGED) - {a, b, c}
     text = report(result, "vnav gainset --samples 4", figure=None)
-    assert f"`{a}` (2) and `{c}` (1)" in text            # each holds somewhere, never together
+    assert f"`{a}` (2) and `{c}` (1)" in " ".join(text.splitlines())   # each holds somewhere, never together
     for key in JUDGED:   # the report's count of each claim is the summary's
         (row,) = [line for line in text.splitlines() if f"| `{key}` |" in line]
         assert row.split(" | ")[2] == str(s["per"][key])

@@ -233,7 +233,10 @@ def add_parsers(sub, jobs_type, jobs_help: str) -> None:
     tune.add_argument("--quiet", action="store_true", help="no progress bars")
     add_knobs(tune)
     tune.set_defaults(run=cmd_tune, parser=tune)
+    _add_gainset(sub, jobs_type, jobs_help)
 
+
+def _add_gainset(sub, jobs_type, jobs_help: str) -> None:
     from .study.gainset import ANCHORS, SPACE
     gainset = sub.add_parser("gainset", help="search one gain set under which every claim of section 4 holds; map "
                                              "where each claim holds")

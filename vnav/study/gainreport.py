@@ -7,6 +7,7 @@ from pathlib import Path
 
 from .design import VARIANTS
 from .gainset import ANCHORS, SPREAD, summary
+from .markdown import wrapped
 
 #: the map beside the report
 FIGURE = "gainset_map.png"
@@ -43,6 +44,8 @@ def report(result: dict, command: str, figure: str | None = FIGURE) -> str:
                 f"e^(σ·N(0, 1)), σ = {SPREAD:g}, within the ranges, τ > λ kept)" if result.get("refine") else "")
              + f"; the same gains for both strategies and every test, each running "
              f"{', '.join(result['scenarios'])} with both strategies under {' and '.join(map(_control, result['controls']))}: {_count(result['runs'], 'run')}"
+             + (f" ({result['runs_reused']} of them read back from the runs an earlier search kept, with --resume)"
+                if result.get("runs_reused") else "")
              + (f", {s['errors']} settings with a run that raised" if s["errors"] else "") + ".  Each setting is "
              f"judged on the {k} claims of section 4 these runs decide, by the study's own code "
              "(`vnav.study.claims`); the envelopes and the rooms are section 4's.", "",
@@ -63,7 +66,7 @@ def report(result: dict, command: str, figure: str | None = FIGURE) -> str:
                      f"{_gains(settings[first]['setting'])}.")
     else:
         lines.append(f"No setting gives all {k} claims together: the most any gives is {s['most']}, in "
-                     f"{_count(len(s['best']), 'setting')}.")
+                     f"{_count(len(s['best']), 'setting')}" + (" (the first five below)." if len(s["best"]) > 5 else "."))
     lines += ["", "| setting | stage | claims held | does not hold | gains |", "|---|---|---:|---|---|"]
     for j in s["best"][:5]:
         missing = [key for key in s["claims"] if key not in s["held"][j]]
@@ -74,7 +77,7 @@ def report(result: dict, command: str, figure: str | None = FIGURE) -> str:
     lines += ["", "Pairs of claims that each hold somewhere but never in the same setting: "
               + ("; ".join(f"`{a}` ({s['per'][a]}) and `{b}` ({s['per'][b]})" for a, b in apart) or "none") + ".",
               "", "Claims that hold in no setting: " + (", ".join(f"`{key}`" for key in s["never"]) or "none") + "."]
-    return "\n".join(lines) + "\n"
+    return "\n".join(wrapped(lines)) + "\n"
 
 
 def figure(result: dict, path: Path) -> None:
