@@ -11,6 +11,8 @@ from .markdown import wrapped
 
 #: the map beside the report
 FIGURE = "gainset_map.png"
+#: how many of the settings that hold the most claims the report lists
+SHOWN = 5
 
 
 def _gains(setting: dict) -> str:
@@ -66,9 +68,9 @@ def report(result: dict, command: str, figure: str | None = FIGURE) -> str:
                      f"{_gains(settings[first]['setting'])}.")
     else:
         lines.append(f"No setting gives all {k} claims together: the most any gives is {s['most']}, in "
-                     f"{_count(len(s['best']), 'setting')}" + (" (the first five below)." if len(s["best"]) > 5 else "."))
+                     f"{_count(len(s['best']), 'setting')}" + (f" (the first {SHOWN} below)." if len(s["best"]) > SHOWN else "."))
     lines += ["", "| setting | stage | claims held | does not hold | gains |", "|---|---|---:|---|---|"]
-    for j in s["best"][:5]:
+    for j in s["best"][:SHOWN]:
         missing = [key for key in s["claims"] if key not in s["held"][j]]
         lines.append(f"| {_name(number[j])} | {settings[j].get('stage', 'space')} | {len(s['held'][j])} | {', '.join(f'`{m}`' for m in missing) or '–'} | "
                      f"{_gains(settings[j]['setting'])} |")
