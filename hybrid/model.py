@@ -21,7 +21,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .errors import Location, ModelError, elide
-from .expressions import CONSTANTS, FUNCTIONS, compile_expression
+from .expressions import CONSTANTS, compile_expression
 
 DIRECTIONS = {"rising": 1, "falling": -1, "either": 0}
 def is_number(value) -> bool:
@@ -517,143 +517,12 @@ class Automaton:
                 or Location(self.source, 0, 0))
 
     def check(self) -> list[str]:
-        """Raise :class:`ModelError` listing every error; return warnings."""
-        errors: list[tuple[Location, str]] = []
-        top = Location(self.source, 0, 0)
-        if not self.states:
-            errors.append((top, "the model declares no continuous states; add 'states: [x, ...]'"))
-        seen: dict[str, str] = {}
-        errors += [(self.initial_location or top, message) for message in self._vector_problems]
-        declared_signals = [name for name in self.signals if not self.vector_signal(name)]
-        errors += [(top, f"constant {name!r} is not among the parameters, which hold the constants' values")
-                   for name in sorted(set(self.constants) - set(self.params))]
-        variable = [name for name in self.params if name not in self.constants]
-        for kind, names in (("state", self.states), ("vector state", self.vectors),
-                            ("constant", sorted(self.constants)), ("parameter", variable),
-                            ("discrete variable", self.discrete), ("signal", declared_signals)):
-            for n in names:
-                where = self.name_locations.get((kind, n), top)
-                if n == "t":
-                    errors.append((where, f"{kind} may not be called 't' (reserved for time)"))
-                if n in FUNCTIONS:   # it would hide the function from every expression
-                    errors.append((where, f"{kind} may not be called {n!r}: expressions call the function {n}(); "
-                                          f"rename it"))
-                if n in seen:
-                    errors.append((where, f"{kind} {n!r} is already declared as a {seen[n]}; use distinct names"))
-                seen[n] = kind
-        if not self.modes:
-            errors.append((top, "the model has no modes; add 'modes:'"))
-        if self.initial_mode not in self.modes:
-            errors.append((top, f"initial mode {self.initial_mode!r} is not a mode; choose one of "
-                                f"{sorted(self.modes)}"))
-        for n in self.initial_state:
-            if n not in self.states:
-                errors.append((top, f"initial state names {n!r}, which is not a state; states are {list(self.states)}"))
-        # names an expression may read: a constant (pi, e, inf) unless the model declares that name
-        base = {"t", *CONSTANTS, *self.states, *self.params, *self.discrete, *self.signals}
-        for name, fn in self.signals.items():
-            for missing in sorted(names_read(fn) - base):
-                errors.append((self._loc(None, fn), f"signal {name!r} reads undefined name {missing!r}"))
-        # a signal that reads itself, directly or through others, has no value (found at the first evaluation
-        # otherwise, as an error of the run)
-        edges = [(name, other) for name, fn in self.signals.items() for other in names_read(fn)
-                 if other in self.signals]
-        loops = []
-        for cycle in _cycles(edges):   # in the order of reading, from its first name in sorted order
-            start = cycle.index(min(cycle))
-            loops.append(cycle[start:] + cycle[:start] + [cycle[start]])
-        for loop in sorted(loops):
-            errors.append((self._loc(None, self.signals[loop[0]]),
-                           f"signal {loop[0]!r} depends on itself: {' -> '.join(loop)}"))
-        for mode in self.modes.values():
-            visible = base | set(mode.outputs)
-            for out in mode.outputs:
-                if out in base:
-                    errors.append((self._loc(mode), f"output {out!r} of mode {mode.name!r} shadows a "
-                                                    f"declared name; rename it"))
-            functions = list(mode.outputs.items())
-            if isinstance(mode.flow, Mapping):
-                for st in mode.flow:
-                    if st not in self.states:
-                        errors.append((self._loc(mode), f"mode {mode.name!r}: flow of {st!r}, which is not a state; "
-                                                        f"states are {list(self.states)}"))
-                functions += [(f"flow of {st}", fn) for st, fn in mode.flow.items()]
-            elif callable(mode.flow):
-                functions.append(("flow", mode.flow))
-            if mode.invariant is not None:
-                functions.append(("invariant", mode.invariant))
-            for what, fn in functions:
-                for missing in sorted(names_read(fn) - visible):
-                    errors.append((self._loc(mode, fn), f"mode {mode.name!r}: {what} reads undefined name "
-                                                            f"{missing!r}"))
-        steady = self.steady_signals()
-        names = set()
-        for tr in self.transitions:
-            where = self._loc(tr)
-            if tr.name in names:
-                errors.append((where, f"transition name {tr.name!r} is used twice; names must be unique"))
-            names.add(tr.name)
-            for end, mode in (("from", tr.source), ("to", tr.target)):
-                if mode not in self.modes:
-                    errors.append((tr.field_locations.get(end, where),
-                                   f"transition {tr.name!r}: '{end}: {mode}' is not a mode; modes are "
-                                          f"{sorted(self.modes)}"))
-            if tr.guard is None and tr.when is None and tr.period is None:
-                errors.append((where, f"transition {tr.name!r} has neither 'guard', 'when' nor 'every'; "
-                                      f"it could never fire"))
-            where_every = tr.field_locations.get("every", where)
-            if isinstance(tr.period, str):
-                if tr.period not in self.params:
-                    errors.append((where_every, f"transition {tr.name!r}: 'every: {tr.period}' names no parameter; "
-                                                f"give a number of seconds or a parameter name"))
-                elif not is_number(self.params[tr.period]):
-                    errors.append((where_every, f"transition {tr.name!r}: 'every: {tr.period}' names a parameter "
-                                                f"that is not a number ({self.params[tr.period]!r}); a period is a "
-                                                f"number of seconds"))
-            elif tr.period is not None and (not np.isfinite(tr.period) or tr.period <= 0):
-                errors.append((where_every, f"transition {tr.name!r}: 'every' must be a positive number of seconds"))
-            if tr.period is not None and tr.guard is not None:
-                errors.append((where, f"transition {tr.name!r}: a time event ('every') cannot also have a guard"))
-            source_outputs = set(self.modes[tr.source].outputs) if tr.source in self.modes else set()
-            if tr.guard is not None:
-                for missing in sorted(names_read(tr.guard) - base - source_outputs):
-                    errors.append((self._loc(tr, tr.guard), f"transition {tr.name!r}: guard reads undefined name "
-                                                            f"{missing!r}"))
-            if tr.when is not None:
-                for bad in sorted(names_read(tr.when) - set(self.discrete) - set(self.params) - set(CONSTANTS)
-                                  - steady):
-                    errors.append((self._loc(tr, tr.when), f"transition {tr.name!r}: 'when' may read only discrete "
-                                                           f"variables, parameters and signals of those alone, not "
-                                                           f"{bad!r} (it is checked at events only, so it must not "
-                                                           f"change between them)"))
-            if isinstance(tr.reset, Mapping):
-                for target, fn in tr.reset.items():
-                    if target not in self.states and target not in self.discrete:
-                        errors.append((self._loc(tr, fn), f"transition {tr.name!r}: reset of {target!r}, which is "
-                                                          f"neither a state nor a discrete variable"))
-                    for missing in sorted(names_read(fn) - base - source_outputs):
-                        errors.append((self._loc(tr, fn), f"transition {tr.name!r}: reset of {target!r} reads "
-                                                          f"undefined name "
-                                              f"{missing!r}"))
-        if errors:
-            raise ModelError(diagnostics=errors)
-        found = []
-        following: dict = {name: set() for name in self.modes}
-        for tr in self.transitions:
-            if self.modes[tr.source].terminal:   # the run ends on entering it: nothing leaves it
-                found.append(f"{self._loc(tr)}: transition {tr.name!r} leaves the terminal mode {tr.source!r}, "
-                             f"where the run ends: it never fires")
-            else:
-                following[tr.source].add(tr.target)
-        reachable = _reachable(following, self.initial_mode)
-        for mode in self.modes.values():
-            if mode.name not in reachable:
-                found.append(f"{self._loc(mode)}: mode {mode.name!r} is unreachable from the initial mode "
-                             f"{self.initial_mode!r}")
-        missing = [s for s in self.states if s not in self.initial_state]
-        if missing:
-            found.append(f"{self.initial_location or top}: no initial value for states {missing}; they start at 0")
-        return found
+        """Raise :class:`ModelError` listing every error (:func:`hybrid.checks.errors`); return the warnings."""
+        from . import checks
+        found = checks.errors(self)
+        if found:
+            raise ModelError(diagnostics=found)
+        return checks.warnings(self)
 
     def program(self, key, mode: str, targets):
         """The :class:`~hybrid.compiled.Program` of ``targets`` (model functions) in ``mode``, made once and kept
