@@ -1,8 +1,6 @@
 """vnav gainset: one gain set for section 4, searched; each setting judged by the study's claims code."""
 
 import json
-import subprocess
-import sys
 import warnings
 
 import pytest
@@ -101,9 +99,10 @@ def test_the_summary_counts_each_claim_and_each_pair_over_the_settings():
     (["--space", "lambda_ca=1:0.5"], "write NAME=LOW:HIGH with finite LOW <= HIGH"),
     (["--refine", "-1"], "--refine: a number of settings >= 0, got -1"),
 ])
-def test_bad_arguments_are_refused_before_any_run(args, message, tmp_path):
+def test_bad_arguments_are_refused_before_any_run(args, message, tmp_path, capsys):
+    from vnav.cli import main
     out = tmp_path / "search"
-    done = subprocess.run([sys.executable, "-m", "vnav.cli", "gainset", "--out", str(out), "--quiet", *args],
-                          capture_output=True, text=True)
-    assert done.returncode == 2 and message in done.stderr
+    with pytest.raises(SystemExit) as stop:
+        main(["gainset", "--out", str(out), "--quiet", *args])
+    assert stop.value.code == 2 and message in capsys.readouterr().err
     assert not out.exists()

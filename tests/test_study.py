@@ -198,7 +198,7 @@ def test_the_xi0_rows_of_the_claims_table_follow_the_numbers():
 def test_the_test2_paragraph_reports_the_turn_and_the_pan_travel():
     """The test-2 paragraph of results.md quotes the heading sweep and pan travel of the rows given, and adds
     the travel-limit sentence only when the pan went past a full turn."""
-    from vnav.study.report import discussion
+    from vnav.study.discussion import discussion
     def row(strategy, manoeuvres, heading, pan):
         return {"scenario": "test2", "strategy": strategy, "hold_s": 0.0, "sensing": "exact", "success": True,
                 "status": "arrived", "switches": [], "manoeuvres": manoeuvres, "min_linear_velocity": -0.03,

@@ -187,6 +187,128 @@ def builtin_scenarios() -> dict[str, Path]:
     return {path.stem: path for path in sorted(SCENARIOS_DIR.glob("*.yaml"))}
 
 
+def _robot(f, data) -> tuple:
+    """``robot``: the start (x, y, θ, ϑ) and the geometry, with the geometry's section (for its errors)."""
+    robot = f.section(data, "robot")
+    f.unknown(robot, {"start", "geometry"}, "robot")
+    start = f.section(robot, "start") if robot else f.empty(data)
+    f.unknown(start, {"x", "y", "theta_deg", "pan_deg"}, "robot.start")
+    x0 = (f.number(start, "x", "robot.start"), f.number(start, "y", "robot.start"),
+          math.radians(f.number(start, "theta_deg", "robot.start", 0.0)),
+          math.radians(f.number(start, "pan_deg", "robot.start", 0.0)))
+    geo = f.section(robot, "geometry", required=False)
+    f.unknown(geo, {"Dx", "Cx", "Cy", "camera_height", "body_radius"}, "robot.geometry")
+    base = Geometry()
+    geometry = Geometry(**{k: f.number(geo, k, "robot.geometry", getattr(base, k)) for k in
+                           ("Dx", "Cx", "Cy", "camera_height", "body_radius")})
+    return x0, geometry, geo
+
+
+def _landmark(f, data) -> Landmark:
+    """``landmark``: the square target, its lower edge above the floor."""
+    lm = f.section(data, "landmark")
+    f.unknown(lm, {"x", "y", "height", "size", "facing_deg"}, "landmark")
+    landmark = Landmark(f.number(lm, "x", "landmark"), f.number(lm, "y", "landmark"),
+                        f.number(lm, "height", "landmark", 0.4), f.number(lm, "size", "landmark", 0.3, positive=True),
+                        math.radians(f.number(lm, "facing_deg", "landmark", 180.0)))
+    if landmark.height - 0.5 * landmark.size < 0:
+        f.errors.append((f.where(lm, "height"), f"landmark: its lower edge (height - size/2 = "
+                                                f"{landmark.height - 0.5 * landmark.size:g} m) is below the floor; "
+                                                f"'height' is the height of its centre"))
+    return landmark
+
+
+def _envelopes(f, data) -> tuple:
+    """``envelopes``: the image and distance envelopes, with their two sections (for their errors)."""
+    env = f.section(data, "envelopes", required=False)
+    f.unknown(env, {"image_px", "distance_m"}, "envelopes")
+    image = f.section(env, "image_px", required=False)
+    dist = f.section(env, "distance_m", required=False)
+    f.unknown(image, {"D_minus", "D_0", "D_plus"}, "envelopes.image_px")
+    f.unknown(dist, {"d_minus", "d_0", "d_plus"}, "envelopes.distance_m")
+    d = Envelopes()
+    envelopes = Envelopes(*(f.number(image, k, "envelopes.image_px", getattr(d, k)) for k in ("D_minus", "D_0", "D_plus")),
+                          *(f.number(dist, k, "envelopes.distance_m", getattr(d, k)) for k in ("d_minus", "d_0", "d_plus")))
+    return envelopes, image, dist
+
+
+def _obstacles(f, data) -> list:
+    """``obstacles``: a list of cylinders, each with a name of its own."""
+    obstacles = []
+    raw = data.get("obstacles", []) or []
+    if not isinstance(raw, list):
+        f.errors.append((f.where(data, "obstacles"), "section 'obstacles' must be a list"))
+        raw = []
+    named = {}
+    for i, item in enumerate(raw):
+        if not isinstance(item, dict):
+            f.errors.append((raw.where(i), "each obstacle must be a mapping {x, y, radius, height}"))
+            continue
+        f.unknown(item, {"name", "x", "y", "radius", "height"}, f"obstacle {i + 1}")
+        name = f.name(item, f"O{i + 1}", f"obstacle {i + 1}")
+        if name in named:   # messages and figures name obstacles: two of one name could not be told apart
+            f.errors.append((f.where(item, "name"), f"obstacle {i + 1}: name {name!r} is obstacle {named[name]}'s "
+                                                    f"already; give each obstacle its own"))
+        named.setdefault(name, i + 1)
+        obstacles.append(Obstacle(name, f.number(item, "x", f"obstacle {i + 1}"),
+                                  f.number(item, "y", f"obstacle {i + 1}"),
+                                  f.number(item, "radius", f"obstacle {i + 1}", positive=True),
+                                  f.number(item, "height", f"obstacle {i + 1}", positive=True)))
+    return obstacles
+
+
+def _gains(f, data) -> dict:
+    """``gains``: model parameters the scenario sets, each checked by the rule ``--set`` follows too."""
+    gains = {}
+    raw_gains = f.section(data, "gains", required=False)
+    f.unknown(raw_gains, set(DEFAULT_GAINS) | SCENARIO_PARAMS, "gains")
+    for key in raw_gains:
+        if key in SCENARIO_PARAMS:
+            gains[key] = f.number(raw_gains, key, "gains", positive=True)
+        elif key in DEFAULT_GAINS:   # the rule of --set and of run(params=...) too
+            gains[key] = f.number(raw_gains, key, "gains")
+            problem = gain_problem(key, gains[key]) if key in raw_gains and is_number(raw_gains[key]) else None
+            if problem:
+                f.errors.append((f.where(raw_gains, key), f"gains: '{key}': {problem}"))
+    return gains
+
+
+def _sensing(f, data) -> tuple:
+    """``sensing``: the collision sensing (exact or sonar), the sonar noise and its seed."""
+    sensing = f.section(data, "sensing", required=False)
+    f.unknown(sensing, {"collision", "noise_m", "seed"}, "sensing")
+    mode = sensing.get("collision", "exact")
+    if mode not in ("exact", "sonar"):
+        f.errors.append((f.where(sensing, "collision"), f"sensing.collision must be 'exact' or 'sonar', got {mode!r}"))
+    noise = f.number(sensing, "noise_m", "sensing", 0.0)
+    if noise < 0:
+        f.errors.append((f.where(sensing, "noise_m"), f"sensing: 'noise_m' is a standard deviation and must be "
+                                                      f">= 0, got {noise!r}"))
+    seed = f.number(sensing, "seed", "sensing", 0)
+    if not is_seed(seed):
+        f.errors.append((f.where(sensing, "seed"), f"sensing: 'seed' is {SEED_RULE}, got {seed:g}"))
+    seed = int(seed) if is_seed(seed) else 0
+    return mode, noise, seed
+
+
+def _run_fields(f, data, source: str) -> tuple:
+    """``t_end``, ``allow_hidden_start``, ``name`` and ``description``."""
+    t_end = f.number(data, "t_end", "scenario", 120.0, positive=True)
+    if not isinstance(data.get("allow_hidden_start", False), bool):
+        f.errors.append((f.where(data, "allow_hidden_start"), "the scenario: 'allow_hidden_start' is true or false"))
+    if t_end > MAX_T_END:
+        f.errors.append((f.where(data, "t_end"), f"scenario: 't_end' is {t_end:g} s, more than {MAX_T_END:,} s (ten "
+                                                 f"hours; the paper's missions take 100-200 s): give a shorter one"))
+    name = f.name(data, Path(source).stem, "the scenario")
+    if "name" in data and not is_file_name(name):   # figures are named after it
+        f.errors.append((f.where(data, "name"), f"the scenario: 'name' {elide(name)} names its figure files; use "
+                                                f"{FILE_NAME_RULE}"))
+    description, problem = data.get("description"), description_problem(data.get("description"))
+    if problem:
+        f.errors.append((f.where(data, "description"), problem))
+    return t_end, name, description or ""
+
+
 def load_scenario(path: str | Path, text: str | None = None) -> Scenario:
     """Load and check a scenario file, or a built-in scenario named without a path or suffix (``"test1"``,
     :func:`builtin_scenarios`) when no such file exists.
@@ -212,114 +334,29 @@ def load_scenario(path: str | Path, text: str | None = None) -> Scenario:
         raise ModelError("a scenario must be a YAML mapping", Location(source, 1, 1))
     f.unknown(data, _SECTIONS, "the scenario")
 
-    robot = f.section(data, "robot")
-    f.unknown(robot, {"start", "geometry"}, "robot")
-    start = f.section(robot, "start") if robot else f.empty(data)
-    f.unknown(start, {"x", "y", "theta_deg", "pan_deg"}, "robot.start")
-    x0 = (f.number(start, "x", "robot.start"), f.number(start, "y", "robot.start"),
-          math.radians(f.number(start, "theta_deg", "robot.start", 0.0)),
-          math.radians(f.number(start, "pan_deg", "robot.start", 0.0)))
-    geo = f.section(robot, "geometry", required=False)
-    f.unknown(geo, {"Dx", "Cx", "Cy", "camera_height", "body_radius"}, "robot.geometry")
-    base = Geometry()
-    geometry = Geometry(**{k: f.number(geo, k, "robot.geometry", getattr(base, k)) for k in
-                           ("Dx", "Cx", "Cy", "camera_height", "body_radius")})
-
+    x0, geometry, geo = _robot(f, data)
     cam = f.section(data, "camera", required=False)
     f.unknown(cam, {"focal_px", "width_px"}, "camera")
     camera = Camera(f.number(cam, "focal_px", "camera", Camera.focal_px),
                     f.number(cam, "width_px", "camera", Camera.width_px))
-
-    lm = f.section(data, "landmark")
-    f.unknown(lm, {"x", "y", "height", "size", "facing_deg"}, "landmark")
-    landmark = Landmark(f.number(lm, "x", "landmark"), f.number(lm, "y", "landmark"),
-                        f.number(lm, "height", "landmark", 0.4), f.number(lm, "size", "landmark", 0.3, positive=True),
-                        math.radians(f.number(lm, "facing_deg", "landmark", 180.0)))
-    if landmark.height - 0.5 * landmark.size < 0:
-        f.errors.append((f.where(lm, "height"), f"landmark: its lower edge (height - size/2 = "
-                                                f"{landmark.height - 0.5 * landmark.size:g} m) is below the floor; "
-                                                f"'height' is the height of its centre"))
+    landmark = _landmark(f, data)
     goal = f.section(data, "goal")
     f.unknown(goal, {"distance"}, "goal")
     goal_distance = f.number(goal, "distance", "goal", positive=True)
-
-    env = f.section(data, "envelopes", required=False)
-    f.unknown(env, {"image_px", "distance_m"}, "envelopes")
-    image = f.section(env, "image_px", required=False)
-    dist = f.section(env, "distance_m", required=False)
-    f.unknown(image, {"D_minus", "D_0", "D_plus"}, "envelopes.image_px")
-    f.unknown(dist, {"d_minus", "d_0", "d_plus"}, "envelopes.distance_m")
-    d = Envelopes()
-    envelopes = Envelopes(*(f.number(image, k, "envelopes.image_px", getattr(d, k)) for k in ("D_minus", "D_0", "D_plus")),
-                          *(f.number(dist, k, "envelopes.distance_m", getattr(d, k)) for k in ("d_minus", "d_0", "d_plus")))
+    envelopes, image, dist = _envelopes(f, data)
     sections = {"robot.geometry": geo, "camera": cam, "envelopes.image_px": image, "envelopes.distance_m": dist}
     for section, key, message in setting_problems(geometry, camera, envelopes):
         f.errors.append((f.where(sections[section], key), f"{section}: {message}"))
-
-    obstacles = []
-    raw = data.get("obstacles", []) or []
-    if not isinstance(raw, list):
-        f.errors.append((f.where(data, "obstacles"), "section 'obstacles' must be a list"))
-        raw = []
-    named = {}
-    for i, item in enumerate(raw):
-        if not isinstance(item, dict):
-            f.errors.append((raw.where(i), "each obstacle must be a mapping {x, y, radius, height}"))
-            continue
-        f.unknown(item, {"name", "x", "y", "radius", "height"}, f"obstacle {i + 1}")
-        name = f.name(item, f"O{i + 1}", f"obstacle {i + 1}")
-        if name in named:   # messages and figures name obstacles: two of one name could not be told apart
-            f.errors.append((f.where(item, "name"), f"obstacle {i + 1}: name {name!r} is obstacle {named[name]}'s "
-                                                    f"already; give each obstacle its own"))
-        named.setdefault(name, i + 1)
-        obstacles.append(Obstacle(name, f.number(item, "x", f"obstacle {i + 1}"),
-                                  f.number(item, "y", f"obstacle {i + 1}"),
-                                  f.number(item, "radius", f"obstacle {i + 1}", positive=True),
-                                  f.number(item, "height", f"obstacle {i + 1}", positive=True)))
-
-    gains = {}
-    raw_gains = f.section(data, "gains", required=False)
-    f.unknown(raw_gains, set(DEFAULT_GAINS) | SCENARIO_PARAMS, "gains")
-    for key in raw_gains:
-        if key in SCENARIO_PARAMS:
-            gains[key] = f.number(raw_gains, key, "gains", positive=True)
-        elif key in DEFAULT_GAINS:   # the rule of --set and of run(params=...) too
-            gains[key] = f.number(raw_gains, key, "gains")
-            problem = gain_problem(key, gains[key]) if key in raw_gains and is_number(raw_gains[key]) else None
-            if problem:
-                f.errors.append((f.where(raw_gains, key), f"gains: '{key}': {problem}"))
-    sensing = f.section(data, "sensing", required=False)
-    f.unknown(sensing, {"collision", "noise_m", "seed"}, "sensing")
-    mode = sensing.get("collision", "exact")
-    if mode not in ("exact", "sonar"):
-        f.errors.append((f.where(sensing, "collision"), f"sensing.collision must be 'exact' or 'sonar', got {mode!r}"))
-    noise = f.number(sensing, "noise_m", "sensing", 0.0)
-    if noise < 0:
-        f.errors.append((f.where(sensing, "noise_m"), f"sensing: 'noise_m' is a standard deviation and must be "
-                                                      f">= 0, got {noise!r}"))
-    seed = f.number(sensing, "seed", "sensing", 0)
-    if not is_seed(seed):
-        f.errors.append((f.where(sensing, "seed"), f"sensing: 'seed' is {SEED_RULE}, got {seed:g}"))
-    seed = int(seed) if is_seed(seed) else 0
-    t_end = f.number(data, "t_end", "scenario", 120.0, positive=True)
-    if not isinstance(data.get("allow_hidden_start", False), bool):
-        f.errors.append((f.where(data, "allow_hidden_start"), "the scenario: 'allow_hidden_start' is true or false"))
-    if t_end > MAX_T_END:
-        f.errors.append((f.where(data, "t_end"), f"scenario: 't_end' is {t_end:g} s, more than {MAX_T_END:,} s (ten "
-                                                 f"hours; the paper's missions take 100-200 s): give a shorter one"))
-    name = f.name(data, Path(source).stem, "the scenario")
-    if "name" in data and not is_file_name(name):   # figures are named after it
-        f.errors.append((f.where(data, "name"), f"the scenario: 'name' {elide(name)} names its figure files; use "
-                                                f"{FILE_NAME_RULE}"))
-    description, problem = data.get("description"), description_problem(data.get("description"))
-    if problem:
-        f.errors.append((f.where(data, "description"), problem))
+    obstacles = _obstacles(f, data)
+    gains = _gains(f, data)
+    mode, noise, seed = _sensing(f, data)
+    t_end, name, description = _run_fields(f, data, source)
     if f.errors:
         raise ModelError(diagnostics=f.errors)
 
     scenario = Scenario(name, x0, landmark, goal_distance, tuple(obstacles),
                         geometry, camera, envelopes, gains, mode, noise, seed, t_end,
-                        description or "", source)
+                        description, source)
     _check_geometry(scenario, data, f)
     return scenario
 
