@@ -475,7 +475,48 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
 
     # where each name is declared, for the checks of the whole model (a name taken twice, or reserved)
     states, vector_states, names_at = vectors.read_states(r, data)
-    states_ok = bool(states)
+    params, discrete, raw_constants = _read_values(r, data, names_at)
+    control = tasks.read_control(r, data)
+    signals = _read_signals(r, data, names_at)
+    options = _read_options(r, data)
+
+    raw_modes = r.mapping(data, "modes", "mode name: {flow: ...}", required=True) or {}
+    modes = _read_modes(r, raw_modes, control, states, vector_states)
+    tasks.declare(r, data, control, discrete, {mode.name: mode.task for mode in modes if mode.task is not None})
+
+    transitions = _read_transitions(r, data, modes)
+    if control is not None:
+        tasks.check_switches(r, {mode.name: mode for mode in modes}, transitions, control)
+    initial, initial_mode, initial_state = _read_initial(r, data, discrete, vector_states)
+
+    model_name = r.name(data, Path(source).stem, "the model")
+    if r.errors and not (states and raw_modes):
+        raise ModelError(diagnostics=r.errors)   # the checks of the whole model would only repeat these
+    where_initial = initial.where("mode") if isinstance(initial, LocatedDict) else Location(source, 0, 0)
+    try:
+        with warnings.catch_warnings():
+            if r.errors:   # rejected anyway: its warnings are noise
+                warnings.simplefilter("ignore")
+            automaton = Automaton(name=model_name, states=states, modes=modes,
+                                  transitions=transitions, initial_mode=initial_mode, initial_state=initial_state,
+                                  params=params, discrete=discrete, signals=signals, source=source, options=options,
+                                  initial_location=initial.where() if isinstance(initial, LocatedDict) else None,
+                                  name_locations=names_at, control=control,
+                                  vectors=vector_states, constants=frozenset(raw_constants))
+    except ModelError as exc:
+        raise _with_reading_errors(r, exc, where_initial, source) from None
+    except Exception:
+        if r.errors:   # what could be read did not make a model: the reading errors say why
+            raise ModelError(diagnostics=r.errors) from None
+        raise
+    if r.errors:
+        raise ModelError(diagnostics=r.errors)
+    return automaton
+
+
+def _read_values(r: _Reader, data, names_at: dict) -> tuple[dict, dict, dict]:
+    """``constants``, ``params`` and ``discrete``: the parameters (constants among them), the discrete
+    variables' initial values, and the constants as written; each name's place recorded in ``names_at``."""
     params = {}
     raw_constants = r.mapping(data, "constants", "name: value, fixed for every run") or {}
     for key in raw_constants:
@@ -494,8 +535,11 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
         for key in raw:
             names_at[kind, key] = r.where_key(raw, key)
             r.identifier(raw, key)
+    return params, discrete, raw_constants
 
-    control = tasks.read_control(r, data)
+
+def _read_signals(r: _Reader, data, names_at: dict) -> dict:
+    """``signals``: derived quantities, name: expression (or ``module:function``)."""
     signals = {}
     raw_signals = r.mapping(data, "signals", "derived quantities, name: expression") or {}
     for key in raw_signals:
@@ -504,16 +548,12 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
         fn = r.function(raw_signals, key, f"signal '{key}'")
         if fn is not None:
             signals[key] = fn
+    return signals
 
-    options = _read_options(r, data)
 
-    raw_modes = r.mapping(data, "modes", "mode name: {flow: ...}", required=True) or {}
-    modes = _read_modes(r, raw_modes, control, states, vector_states)
-    tasks.declare(r, data, control, discrete, {mode.name: mode.task for mode in modes if mode.task is not None})
-
-    transitions = _read_transitions(r, data, modes)
-    if control is not None:
-        tasks.check_switches(r, {mode.name: mode for mode in modes}, transitions, control)
+def _read_initial(r: _Reader, data, discrete: dict, vector_states: dict) -> tuple:
+    """``initial``: its mapping, the initial mode, the initial states; the initial discrete values it gives
+    replace those of ``discrete``."""
     initial = (r.mapping(data, "initial", "{mode: ..., state: {...}}", required=True)
                or LocatedDict(location=r.where(data, "initial")))
     if isinstance(initial, LocatedDict):
@@ -537,33 +577,15 @@ def build_automaton(data: Any, source: str, allow_modules=()) -> Automaton:
                                                          f"under 'discrete'")
         else:
             discrete[key] = r.value(raw_initial_discrete, key, "discrete variable")
+    return initial, initial_mode, initial_state
 
-    model_name = r.name(data, Path(source).stem, "the model")
-    where_initial = initial.where("mode") if isinstance(initial, LocatedDict) else Location(source, 0, 0)
-    if r.errors and not (states_ok and raw_modes):
-        raise ModelError(diagnostics=r.errors)   # the checks of the whole model would only repeat these
-    try:
-        with warnings.catch_warnings():
-            if r.errors:   # rejected anyway: its warnings are noise
-                warnings.simplefilter("ignore")
-            automaton = Automaton(name=model_name, states=states, modes=modes,
-                                  transitions=transitions, initial_mode=initial_mode, initial_state=initial_state,
-                                  params=params, discrete=discrete, signals=signals, source=source, options=options,
-                                  initial_location=initial.where() if isinstance(initial, LocatedDict) else None,
-                                  name_locations=names_at, control=control,
-                                  vectors=vector_states, constants=frozenset(raw_constants))
-    except ModelError as exc:
-        # the checks of the whole model (names, modes, references) with what could be read: every problem at once
-        fixed = [(where_initial if loc.line == 0 and "initial" in msg else
-                  (loc if loc.line else Location(source, 1, 1)), msg) for loc, msg in exc.diagnostics]
-        # one found where a reading error is (a transition without 'from' has 'from: None') follows from it
-        read = {(loc.line, loc.col) for loc, _ in r.errors}
-        fixed = [(loc, msg) for loc, msg in fixed if (loc.line, loc.col) not in read]
-        raise ModelError(diagnostics=sorted(r.errors + fixed, key=lambda d: (d[0].line, d[0].col))) from None
-    except Exception:
-        if r.errors:   # what could be read did not make a model: the reading errors say why
-            raise ModelError(diagnostics=r.errors) from None
-        raise
-    if r.errors:
-        raise ModelError(diagnostics=r.errors)
-    return automaton
+
+def _with_reading_errors(r: _Reader, exc: ModelError, where_initial: Location, source: str) -> ModelError:
+    """The checks of the whole model (names, modes, references) with what could be read: every problem at
+    once, in the order of the file."""
+    fixed = [(where_initial if loc.line == 0 and "initial" in msg else
+              (loc if loc.line else Location(source, 1, 1)), msg) for loc, msg in exc.diagnostics]
+    # one found where a reading error is (a transition without 'from' has 'from: None') follows from it
+    read = {(loc.line, loc.col) for loc, _ in r.errors}
+    fixed = [(loc, msg) for loc, msg in fixed if (loc.line, loc.col) not in read]
+    return ModelError(diagnostics=sorted(r.errors + fixed, key=lambda d: (d[0].line, d[0].col)))
