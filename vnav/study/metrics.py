@@ -234,31 +234,11 @@ def run_metrics(scenario, trace, strategy: str, dt: float = GRID_DT, vectorized:
     final_seg = trace.segments[-1]
     ns_final = trace.namespace(final_seg.mode, final_seg.t1, final_seg.x[-1], final_seg.discrete)
     final_error = float(ns_final["feature_error_px"])
-    collision = bool((scenario.obstacles and np.min(clearance) <= 0.0) or trace.final_mode == "collided")
+    status, collision = _status(scenario, trace, clearance)
     occlusion = bool(np.any(np.array(occluded) > 0))
-    if trace.final_mode in TERMINALS:
-        status = TERMINALS[trace.final_mode]
-    elif collision and trace.status in ("completed", "interrupted"):   # a controller alone has no 'collided'
-        status = "collision"   # mode: the body went through an obstacle and the run went on
-    elif trace.status == "completed":
-        status = "timeout"
-    else:
-        status = trace.status
-    jumps = switch_jumps(trace)
     danger, controller = stop_cause(trace)
-    measured = [j["jump"] for j in jumps if "jump" in j]
-    accel_jumps = [j["accel_jump"] for j in jumps if "accel_jump" in j]
-    v = controls[:, 0]
-    reversals = count_manoeuvres(v)
-    accel = np.diff(controls[:-1], axis=0) / dt if len(controls) > 2 else np.zeros((1, 3))
     active = active_controllers(modes, mus)
-    time_in = {name: float(dt * np.count_nonzero(active == name)) for name in ("vs", "oa", "ca", "blend")}
     in_ca = (active == "ca") | ((active == "blend") & (mus[:, 1] > 0))
-    only_ca = active == "ca"
-    rms_delta = _rms(delta[in_ca])
-    rms_delta_only = _rms(delta[only_ca])
-    peak_delta = float(np.max(np.abs(delta[in_ca]))) if in_ca.any() else None
-    xy = states[:, :2]
     return {
         "scenario": scenario.name,
         "strategy": strategy,
@@ -276,18 +256,62 @@ def run_metrics(scenario, trace, strategy: str, dt: float = GRID_DT, vectorized:
         "min_clearance_m": float(np.min(clearance)) if scenario.obstacles else None,
         "final_feature_error_px": final_error,
         "t_final_s": float(trace.final_t),
-        "switches": jumps,
-        "switch_count": len(jumps),
-        "max_control_jump": float(max(measured)) if measured else 0.0,
-        "max_acceleration_jump": float(max(accel_jumps)) if accel_jumps else None,
-        "path_length_m": float(np.sum(np.hypot(*np.diff(xy, axis=0).T))),
-        "rms_delta_ca_m": rms_delta,
-        "rms_delta_ca_only_m": rms_delta_only,
-        "peak_delta_ca_m": peak_delta,
-        "delta_half_return_s": half_return_time(delta, in_ca, dt),
-        "back_on_xi0_s": back_on_envelope_time(delta, in_ca, dt),
-        "time_on_xi0_s": float(dt * np.sum(on_envelope(delta, alpha, in_ca))),
-        "manoeuvres": reversals,
+        **_switch_facts(trace),
+        "path_length_m": float(np.sum(np.hypot(*np.diff(states[:, :2], axis=0).T))),
+        **_xi0_facts(delta, alpha, in_ca, active == "ca", dt),
+        **_motion_facts(trace, controls, states, dt),
+        "time_in_controller_s": {name: float(dt * np.count_nonzero(active == name))
+                                 for name in ("vs", "oa", "ca", "blend")},
+        "events": len(trace.events),
+        "stop_danger": danger,
+        "stop_controller": controller,
+        # the episodes of section 4's accounts of its tests (vnav.study.episodes)
+        "avoidances": episodes.avoidances(scenario, grid, episodes.tracked_obstacle(trace, grid), mus[:, 1],
+                                          on_envelope(delta, alpha, in_ca), dt),
+        "initial_occlusion": episodes.initial_occlusion(scenario, grid, states, modes, mus),
+        "parameters": PARAMETERS.get("dynamical" if strategy.startswith("dynamical") else strategy, {}),
+    }
+
+
+def _status(scenario, trace, clearance) -> tuple[str, bool]:
+    """How the run ended, and whether the body touched an obstacle."""
+    collision = bool((scenario.obstacles and np.min(clearance) <= 0.0) or trace.final_mode == "collided")
+    if trace.final_mode in TERMINALS:
+        status = TERMINALS[trace.final_mode]
+    elif collision and trace.status in ("completed", "interrupted"):   # a controller alone has no 'collided'
+        status = "collision"   # mode: the body went through an obstacle and the run went on
+    elif trace.status == "completed":
+        status = "timeout"
+    else:
+        status = trace.status
+    return status, collision
+
+
+def _switch_facts(trace) -> dict:
+    """Every switch with the jumps of q̇ and q̈ across it, and the largest of each."""
+    jumps = switch_jumps(trace)
+    measured = [j["jump"] for j in jumps if "jump" in j]
+    accel_jumps = [j["accel_jump"] for j in jumps if "accel_jump" in j]
+    return {"switches": jumps, "switch_count": len(jumps),
+            "max_control_jump": float(max(measured)) if measured else 0.0,
+            "max_acceleration_jump": float(max(accel_jumps)) if accel_jumps else None}
+
+
+def _xi0_facts(delta, alpha, in_ca, only_ca, dt: float) -> dict:
+    """How the path followed ξ0 while q̇_ca acted (``in_ca``) and while it acted alone (``only_ca``)."""
+    return {"rms_delta_ca_m": _rms(delta[in_ca]), "rms_delta_ca_only_m": _rms(delta[only_ca]),
+            "peak_delta_ca_m": float(np.max(np.abs(delta[in_ca]))) if in_ca.any() else None,
+            "delta_half_return_s": half_return_time(delta, in_ca, dt),
+            "back_on_xi0_s": back_on_envelope_time(delta, in_ca, dt),
+            "time_on_xi0_s": float(dt * np.sum(on_envelope(delta, alpha, in_ca)))}
+
+
+def _motion_facts(trace, controls, states, dt: float) -> dict:
+    """Reversals of v, peak accelerations and velocities, how far the pan and the heading turned."""
+    v = controls[:, 0]
+    accel = np.diff(controls[:-1], axis=0) / dt if len(controls) > 2 else np.zeros((1, 3))
+    return {
+        "manoeuvres": count_manoeuvres(v),
         "peak_linear_acceleration": float(np.max(np.abs(accel[:, 0]))),
         "peak_angular_acceleration": float(np.max(np.abs(accel[:, 1]))),
         "peak_pan_acceleration": float(np.max(np.abs(accel[:, 2]))),
@@ -299,15 +323,6 @@ def run_metrics(scenario, trace, strategy: str, dt: float = GRID_DT, vectorized:
         # above 180 deg the base has gone back on itself (turned round, circled an obstacle)
         "heading_range_deg": float(np.degrees(np.ptp(states[:, trace.automaton.state_index("theta")]))),
         "min_linear_velocity": float(np.min(v)),
-        "time_in_controller_s": time_in,
-        "events": len(trace.events),
-        "stop_danger": danger,
-        "stop_controller": controller,
-        # the episodes of section 4's accounts of its tests (vnav.study.episodes)
-        "avoidances": episodes.avoidances(scenario, grid, episodes.tracked_obstacle(trace, grid), mus[:, 1],
-                                          on_envelope(delta, alpha, in_ca), dt),
-        "initial_occlusion": episodes.initial_occlusion(scenario, grid, states, modes, mus),
-        "parameters": PARAMETERS.get("dynamical" if strategy.startswith("dynamical") else strategy, {}),
     }
 
 
