@@ -32,6 +32,8 @@ def test_settings_around_the_anchors_stay_in_the_space_keep_tau_above_lambda_and
     for setting in near:
         assert all(SPACE[n][0] <= v <= SPACE[n][1] for n, v in setting.items())
         assert all(setting[f"tau_{c}"] > setting[f"lambda_{c}"] for c in ("vs", "oa", "ca"))
+    only = around(anchors, 4, seed=7, space={"beta_oa": (0.0, 6.0)})   # the stiff set's other gains stay
+    assert all(s["lambda_ca"] == anchors[i % 2]["lambda_ca"] and 0 <= s["beta_oa"] <= 6 for i, s in enumerate(only))
     import numpy as np   # the spread: log-ratios to the anchor of about SPREAD, centred on 0
     ratios = np.log([s["k_coll"] / anchors[i % 2]["k_coll"] for i, s in enumerate(near)])
     assert abs(np.mean(ratios)) < 0.2 and 0.5 * SPREAD < np.std(ratios) < 1.5 * SPREAD

@@ -3,8 +3,8 @@
 The paper runs its three tests with one set of gains, the same for both strategies.  A setting here is such a
 set: the models' defaults, the stiff set of the study (:data:`vnav.study.design.STIFF_GAINS`) and a Latin
 hypercube over :data:`SPACE` that keeps τ > λ for every controller (eq 26, :func:`vnav.study.tune.settings`);
-then, when asked, settings drawn around the best of those (:func:`around`).  Each setting runs the paper's tests with both strategies, continuous and at the 100 ms hold, and is judged on
-every claim those runs decide (:data:`JUDGED`, computed by :func:`vnav.study.claims.claims`, the same code
+then, when asked, settings drawn around the best of those (:func:`around`).  Each setting runs the paper's
+tests with both strategies, continuous and at the 100 ms hold, and is judged on every claim those runs decide (:data:`JUDGED`, computed by :func:`vnav.study.claims.claims`, the same code
 as the study's).  The claims read from families of runs (the approach, gain and head-on families) are not
 judged per setting.  The envelopes and the scenarios stay those of section 4.
 
@@ -94,8 +94,8 @@ def _check_space(space: dict) -> None:
 
 
 def around(anchors: list[dict], count: int, seed: int, space: dict, spread: float = SPREAD) -> list[dict]:
-    """``count`` settings near ``anchors`` (in turn): each gain of an anchor times e^(spread·N(0, 1)), kept within
-    ``space`` and redrawn until τ > λ for every controller (eq 26)."""
+    """``count`` settings near ``anchors`` (in turn): each gain of an anchor that ``space`` spans times
+    e^(spread·N(0, 1)), kept within it, and redrawn until τ > λ for every controller (eq 26)."""
     import numpy as np
     from ..system import DEFAULT_GAINS
     from .tune import _respects_rates
@@ -104,7 +104,8 @@ def around(anchors: list[dict], count: int, seed: int, space: dict, spread: floa
     for k in range(count):
         anchor = anchors[k % len(anchors)]
         for _ in range(50):
-            point = {n: float(np.clip(v * np.exp(spread * rng.standard_normal()), *space[n]))
+            # a gain outside the space (the stiff set's, under a --space of other gains) keeps its value
+            point = {n: float(np.clip(v * np.exp(spread * rng.standard_normal()), *space[n])) if n in space else v
                      for n, v in anchor.items()}
             if _respects_rates(point, DEFAULT_GAINS):
                 drawn.append(point)
