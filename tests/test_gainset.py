@@ -83,7 +83,7 @@ def test_the_summary_counts_each_claim_and_each_pair_over_the_settings():
     assert s["pairs"][(a, b)] == 1 and s["pairs"][(a, c)] == 0
     assert s["most"] == 2 and s["best"] == [0, 2] and s["all_hold"] == []
     assert set(s["never"]) == set(JUDGED) - {a, b, c}
-    text = report(result, "vnav gainset --samples 4", figure=None)
+    text = report(result, "vnav gainset --samples 4", map_path=None)
     assert f"`{a}` (2) and `{c}` (1)" in " ".join(text.splitlines())   # each holds somewhere, never together
     for key in JUDGED:   # the report's count of each claim is the summary's
         (row,) = [line for line in text.splitlines() if f"| `{key}` |" in line]
@@ -91,7 +91,7 @@ def test_the_summary_counts_each_claim_and_each_pair_over_the_settings():
     assert f"No setting gives all {len(JUDGED)} claims together: the most any gives is 2, in 2 settings." in text
     every = summary(_result([set(JUDGED), {a}]))
     assert every["all_hold"] == [0] and every["most"] == len(JUDGED)
-    assert "hold together in 1 setting;" in report(_result([set(JUDGED), {a}]), "cmd", figure=None)
+    assert "hold together in 1 setting;" in report(_result([set(JUDGED), {a}]), "cmd", map_path=None)
 
 
 @pytest.mark.parametrize("args, message", [
@@ -100,6 +100,7 @@ def test_the_summary_counts_each_claim_and_each_pair_over_the_settings():
     (["--space", "lambda_ca=0:1"], "--space lambda_ca=0:1: the gain must be > 0, got 0.0 at the low end"),
     (["--space", "lambda_ca=1:0.5"], "write NAME=LOW:HIGH with finite LOW <= HIGH"),
     (["--refine", "-1"], "--refine: a number of settings >= 0, got -1"),
+    (["--docs", "/dev/null/docs"], "--docs /dev/null/docs: cannot make the folder /dev/null/docs/figures"),
 ])
 def test_bad_arguments_are_refused_before_any_run(args, message, tmp_path, capsys):
     from vnav.cli import main

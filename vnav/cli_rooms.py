@@ -156,29 +156,37 @@ def cmd_tune(args) -> int:
 def cmd_gainset(args) -> int:
     from hybrid.outputs import json_text, write_text
     from .study.gainreport import FIGURE, figure, report
-    from .study.gainset import search
+    from .study.gainset import check_arguments, search
     from .study.tune import parse_space
+    folder = Path(args.docs or args.out)
+    figures = folder / "figures" if args.docs else folder
     try:
-        space = parse_space(args.space) if args.space else None
-        result = search(args.samples, Path(args.out), refine=args.refine, seed=args.seed, space=space, jobs=args.jobs,
-                        resume=args.resume, progress=not args.quiet)
+        space = check_arguments(args.samples, args.refine, parse_space(args.space) if args.space else None)
+    except ValueError as exc:
+        args.parser.error(str(exc))
+    for option, where in (("--docs" if args.docs else "--out", figures), ("--out", Path(args.out))):
+        try:   # before the runs: a folder that cannot be made must not cost a search
+            where.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            args.parser.error(f"{option} {args.docs if option == '--docs' else args.out}: cannot make the folder "
+                              f"{where} ({exc.strerror}); give a folder that can be written")
+    try:
+        result = search(args.samples, Path(args.out), refine=args.refine, seed=args.seed, space=space,
+                        jobs=args.jobs, resume=args.resume, progress=not args.quiet)
     except ValueError as exc:
         args.parser.error(str(exc))
     except KeyboardInterrupt:
         print(f"vnav gainset: interrupted; the finished runs are kept in {args.out}/runs, vnav gainset ... --resume "
               "makes only the others", file=sys.stderr)
         return 130
-    command = " ".join(["vnav gainset", f"--samples {args.samples}", f"--refine {args.refine}", f"--seed {args.seed}",
-                        *(["--space " + " ".join(args.space)] if args.space else [])])
-    result["command"] = command
-    folder = Path(args.docs or args.out)
-    figures = folder / "figures" if args.docs else folder
-    figures.mkdir(parents=True, exist_ok=True)
+    result["command"] = " ".join(["vnav gainset", f"--samples {args.samples}", f"--refine {args.refine}",
+                                  f"--seed {args.seed}", *(["--space " + " ".join(args.space)] if args.space else [])])
     write_text(Path(args.out) / "gainset.json", json_text(result))
     figure(result, figures / FIGURE)
-    write_text(folder / "gainset.md", report(result, command, FIGURE if args.docs else None))
-    print(f"{result['samples']} + {result['refine']} settings, {result['runs']} runs ({result['runs_reused']} read back); report: "
-          f"{folder / 'gainset.md'}")
+    link = f"figures/{FIGURE}" if args.docs else FIGURE
+    write_text(folder / "gainset.md", report(result, result["command"], link))
+    print(f"{result['samples']} + {result['refine']} settings, {result['runs']} runs ({result['runs_reused']} read "
+          f"back); report: {folder / 'gainset.md'}")
     return 0
 
 

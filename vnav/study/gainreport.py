@@ -31,9 +31,10 @@ def _name(i: int) -> str:
     return {0: "defaults", 1: "stiff set"}.get(i, f"setting {i}")
 
 
-def report(result: dict, command: str, figure: str | None = FIGURE) -> str:
+def report(result: dict, command: str, map_path: str | None = f"figures/{FIGURE}") -> str:
     """The search as Markdown: what was searched, where each claim holds, the most claims one setting gives,
-    and the pairs of claims no setting gives together."""
+    and the pairs of claims no setting gives together; ``map_path``: the map's path from the report (None:
+    no map)."""
     s = summary(result)
     heads, settings = result["headlines"], s["judged_settings"]
     index = {id(x): i for i, x in enumerate(result["settings"])}
@@ -58,9 +59,9 @@ def report(result: dict, command: str, figure: str | None = FIGURE) -> str:
     for key in s["claims"]:
         at = [x.get("verdicts", {}).get(key, "–") for x in result["settings"][:2]] + ["–"] * (2 - len(result["settings"][:2]))
         lines.append(f"| {heads.get(key, key)} | `{key}` | {s['per'][key]} | {' | '.join(at)} |")
-    if figure:
+    if map_path:
         lines += ["", f"![which claims hold in which setting, and in how many settings each pair holds together]"
-                      f"(figures/{figure})"]
+                      f"({map_path})"]
     lines += ["", "## Together", ""]
     if s["all_hold"]:
         first = s["all_hold"][0]

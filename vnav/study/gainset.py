@@ -79,6 +79,20 @@ def judge(results: dict, scenarios=SCENARIOS) -> tuple[dict, dict]:
     return {c.key: c.verdict for c in rows}, {c.key: c.headline for c in rows}
 
 
+def check_arguments(samples: int, refine: int, space: dict | None, scenarios=SCENARIOS) -> dict:
+    """The space to search (:data:`SPACE` when None), or a ValueError naming the argument that cannot be."""
+    if samples < 1:
+        raise ValueError(f"--samples: at least 1 setting (the defaults), got {samples}")
+    if refine < 0:
+        raise ValueError(f"--refine: a number of settings >= 0, got {refine}")
+    unknown = [name for name in scenarios if name not in SCENARIOS]
+    if unknown:
+        raise ValueError(f"scenarios: the paper's tests are {', '.join(SCENARIOS)}, got {', '.join(unknown)}")
+    space = dict(SPACE if space is None else space)
+    _check_space(space)
+    return space
+
+
 def _check_space(space: dict) -> None:
     """A ValueError, before any run, for a name that is not a gain or a range a gain cannot take."""
     import difflib
@@ -148,15 +162,7 @@ def search(samples: int, out: Path, *, refine: int = 0, seed: int = 0, space: di
     """Judge ``samples`` settings (:func:`points`), then ``refine`` more :func:`around` the :data:`ANCHORS` best
     of those; their runs kept in ``out/runs``.  Returns the search: its space, seed and every setting with its
     stage (``space`` or ``around``) and verdicts (a setting one of whose runs raised has an ``error`` instead)."""
-    if samples < 1:
-        raise ValueError(f"--samples: at least 1 setting (the defaults), got {samples}")
-    if refine < 0:
-        raise ValueError(f"--refine: a number of settings >= 0, got {refine}")
-    unknown = [name for name in scenarios if name not in SCENARIOS]
-    if unknown:
-        raise ValueError(f"scenarios: the paper's tests are {', '.join(SCENARIOS)}, got {', '.join(unknown)}")
-    space = dict(SPACE if space is None else space)
-    _check_space(space)
+    space = check_arguments(samples, refine, space, scenarios)
     chosen = points(samples, seed, space)
     headlines: dict = {}
     with StudyPool(jobs, store=Path(out) / "runs", resume=resume, progress=progress) as pool:
