@@ -107,6 +107,8 @@ def cmd_study(args) -> int:
     figures.update(failure_figures(tables[first], Path(args.out) / "rooms", folder, CONTROLS[first]))
     write_text(Path(args.out) / "rooms.json", json_text(study))
     write_text(folder / "rooms.md", report(study, command, figures))
+    if args.docs:   # beside the report: results.md reads its numbers from it
+        write_text(folder / "rooms.json", json_text(study))
     for control, summary in study["controls"].items():
         for strategy, s in summary["strategies"].items():
             low, high = s["interval"]
@@ -143,6 +145,8 @@ def cmd_tune(args) -> int:
     folder = Path(args.docs or args.out)
     folder.mkdir(parents=True, exist_ok=True)
     write_text(Path(args.out) / "tune.json", json_text(result))
+    if args.docs:   # beside the report: results.md reads its numbers from it
+        write_text(folder / "tune.json", json_text(result))
     write_text(folder / "tuning.md", report(result, command))
     for k, measured in enumerate(result["test"]):
         low, high = measured["interval"]
@@ -155,7 +159,8 @@ def cmd_tune(args) -> int:
 
 def cmd_gainset(args) -> int:
     from hybrid.outputs import json_text, write_text
-    from .study.gainreport import FIGURE, figure, report
+    from .study.beyond import FILES
+    from .study.gainreport import FIGURE, figure, headline, report
     from .study.gainset import check_arguments, search
     from .study.tune import parse_space
     folder = Path(args.docs or args.out)
@@ -185,6 +190,8 @@ def cmd_gainset(args) -> int:
     figure(result, figures / FIGURE)
     link = f"figures/{FIGURE}" if args.docs else FIGURE
     write_text(folder / "gainset.md", report(result, result["command"], link))
+    if args.docs:   # the headline results.md reads (the whole result, 0.3 MB, stays in --out)
+        write_text(folder / FILES["gainset"], json_text(headline(result)))
     print(f"{result['samples']} + {result['refine']} settings, {result['runs']} runs ({result['runs_reused']} read "
           f"back); report: {folder / 'gainset.md'}")
     return 0

@@ -83,6 +83,14 @@ def report(result: dict, command: str, map_path: str | None = f"figures/{FIGURE}
     return "\n".join(wrapped(lines)) + "\n"
 
 
+def headline(result: dict) -> dict:
+    """The search's answer in a few numbers (``gainset_summary.json`` beside the report; results.md reads
+    it): how many settings, claims, the most held together, the settings where all hold, those held nowhere."""
+    s = summary(result)
+    return {"command": result.get("command"), "judged": s["judged"], "claims": len(s["claims"]), "most": s["most"],
+            "all_hold": len(s["all_hold"]), "never": s["never"]}
+
+
 def figure(result: dict, path: Path) -> None:
     """Left: a row per setting (most claims first), a column per claim, filled where it holds; right: in how many
     settings each pair of claims holds together (the diagonal: each claim alone)."""

@@ -14,6 +14,7 @@ from hybrid.outputs import write_text
 from .claims import MODELS_GAINS, STIFF_SETTING, claims, fixed, fmt, gain_pairs, head_on_pairs
 from .design import (ALONG_XI0, APPROACH_T_END, GAIN_STUDY, HEAD_ON_SHOWN, HEAD_ON_T_END, HEAD_ON_X, ON_XI0, STIFF_GAINS,
                      STRATEGIES, VARIANTS, setting)
+from .beyond import section
 from .discussion import discussion
 from .markdown import wrapped
 from .metrics import GRID_DT, MANOEUVRE_SPEED, SUCCESS_ERROR_PX
@@ -221,7 +222,8 @@ def write_results(results: dict, docs: Path, figures: str, graphs: dict, scenari
     lines += ["", "The numbers behind each row:", ""] + [f"{k}. {c.numbers}" for k, c in enumerate(checked, 1)]
     lines += (["", "## Where our numbers disagree, and why", ""]
               + discussion(results, scenarios, approach, gains, stiff, head_on_stiff))
-    lines += ["", "## What the metrics mean", ""] + METRICS_HELP
+    lines += [""] + section(docs)
+    lines += ["## What the metrics mean", ""] + METRICS_HELP
     lines += ["", "## Every run", "",
               "| test | strategy | control | status | success | t [s] | min clearance [m] | final error [px] | "
               "max jump | RMS δ in ca [m] | RMS δ, ca alone [m] | peak abs(δ) [m] | manoeuvres | min v [m/s] | "

@@ -1,0 +1,60 @@
+"""results.md's section on the studies beyond the paper's three rooms: random rooms, tuning, one gain set.
+
+Each of those takes from minutes to half an hour, so ``vnav reproduce`` does not rerun them: their commands,
+given ``--docs docs``, leave their result beside their report (``rooms.json``, ``tune.json``,
+``gainset_summary.json``), and this section reads the headline numbers from there.  Without those files (a
+study written to ``--out`` alone) the section only names the commands.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+#: the result each study leaves in the docs folder beside its report
+FILES = {"rooms": "rooms.json", "tune": "tune.json", "gainset": "gainset_summary.json"}
+
+
+def _read(folder: Path, name: str):
+    path = Path(folder) / FILES[name]
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+def _percent(rate: float, interval) -> str:
+    return f"{100 * rate:.1f} % ({100 * interval[0]:.1f}–{100 * interval[1]:.1f} %)"
+
+
+def section(folder: Path) -> list[str]:
+    """The section's lines, with the numbers of the studies whose results ``folder`` holds."""
+    lines = ["## Beyond the paper's three rooms", ""]
+    rooms, tune, gainset = (_read(folder, name) for name in ("rooms", "tune", "gainset"))
+    if rooms:
+        from .roomreport import success_table
+        lines += [f"**Random rooms** (`{rooms['command']}`; [rooms.md](rooms.md): pairs, every failure "
+                  f"classified, figures): {rooms['count']} rooms drawn under the paper's assumptions, both "
+                  "strategies with the models' gains.", "", *success_table(rooms), ""]
+    else:
+        lines += ["**Random rooms**: `vnav study --rooms N --docs docs` (rooms.md).", ""]
+    if tune:
+        lines += [f"**Tuning** (`{tune['command']}`; [tuning.md](tuning.md)): {tune['samples']} settings searched "
+                  f"on {tune['rooms']} training rooms, the best and the defaults then run in {tune['test_rooms']} "
+                  "rooms the search never saw.", "",
+                  "| gains | runs | arrived | success (95 % interval) |", "|---|---:|---:|---:|"]
+        names = ["chosen", "defaults"] if len(tune["test"]) == 2 else ["defaults"]
+        for name, measured in zip(names, tune["test"]):
+            lines.append(f"| {name} | {measured['runs']} | {measured['arrived']} | "
+                         f"{_percent(measured['rate'], measured['interval'])} |")
+        lines.append("")
+    else:
+        lines += ["**Tuning**: `vnav tune --docs docs` (tuning.md).", ""]
+    if gainset:
+        lines += [f"**One gain set for section 4** (`{gainset['command']}`; [gainset.md](gainset.md), and "
+                  f"docs/theory.md for why): {gainset['judged']} settings, each judged on the {gainset['claims']} "
+                  f"claims the three tests decide. "
+                  + (f"All hold together in {gainset['all_hold']} of them." if gainset["all_hold"] else
+                     f"No setting gives all of them; the most any gives is {gainset['most']}, and "
+                     f"{len(gainset['never'])} hold in none ({', '.join(f'`{k}`' for k in gainset['never'])}).")
+                  + " Every row above names the gain set it was measured with.", ""]
+    else:
+        lines += ["**One gain set for section 4**: `vnav gainset --docs docs` (gainset.md).", ""]
+    return lines
