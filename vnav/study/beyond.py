@@ -54,7 +54,7 @@ def section(folder: Path) -> list[str]:
                   + (f"All hold together in {gainset['all_hold']} of them." if gainset["all_hold"] else
                      f"No setting gives all of them; the most any gives is {gainset['most']}, and "
                      f"{len(gainset['never'])} hold in none ({', '.join(f'`{k}`' for k in gainset['never'])}).")
-                  + " Every row above names the gain set it was measured with.", ""]
+                  + " Each claim of the table at the top names the gain set it was measured with.", ""]
     else:
         lines += ["**One gain set for section 4**: `vnav gainset --docs docs` (gainset.md).", ""]
     return lines
