@@ -175,6 +175,26 @@ def claims(results: dict, scenarios, approach=None, gains=None, stiff=None,
     :func:`stiff_study` and :func:`head_on_family` with our gains and with :data:`STIFF_GAINS`, when they
     ran)."""
     get = lookup(results)
+    pairs = strategy_pairs(get, scenarios)
+    c2, d2 = get("test2", "convex"), get("test2", "dynamical")
+    rows = _success_claims(get, scenarios) + _sonar_claims(get, scenarios) + _continuity_claims(get, scenarios)
+    rows.append(_xi0_claim(pairs, approach_summary(approach) if approach else None))
+    if gains:
+        rows.append(_gain_claim(gains))
+    if stiff:
+        rows.append(_stiff_claim(stiff))
+    rows += _test2_claims(c2, d2)
+    from .accounts import account_claims
+    rows += account_claims(get, Claim, MODELS_GAINS)
+    if head_on:
+        rows.append(head_on_claim(head_on, c2, d2))
+    if head_on_stiff:
+        rows.append(head_on_stiff_claim(head_on_stiff))
+    return rows + _parameter_claims() + _acceleration_claims(pairs)
+
+
+def _success_claims(get, scenarios) -> list[Claim]:
+    """Every test arrives, for each strategy, continuous and at the hold."""
     rows = []
     for st in STRATEGIES:
         ok = [(s, m, get(s, st, m)) for s in scenarios for m in ("continuous", "hold")]
@@ -184,6 +204,12 @@ def claims(results: dict, scenarios, approach=None, gains=None, stiff=None,
                           "section 4", MODELS_GAINS, f"{len(good)} of {len(good) + len(bad)} runs arrive",
                           f"succeeded: {', '.join(good) or 'none'}; failed: {', '.join(bad) or 'none'}",
                           holds(not bad)))
+    return rows
+
+
+def _sonar_claims(get, scenarios) -> list[Claim]:
+    """The 16-sonar ring suffices (section 2.5.1), where the sonar runs ran."""
+    rows = []
     sonar = [(s, st, get(s, st, "sonar")) for s in scenarios for st in STRATEGIES if get(s, st, "sonar")]
     if sonar:
         bad = [f"{s}/{st}: {r['status']}" for s, st, r in sonar if not r["success"]]
@@ -196,6 +222,12 @@ def claims(results: dict, scenarios, approach=None, gains=None, stiff=None,
             "ten): " + "; ".join(f"{s}/{st}: {r['status']}, min clearance {r['min_clearance_m']:.3f} m"
                                  for s, st, r in sonar),
             holds(not bad)))
+    return rows
+
+
+def _continuity_claims(get, scenarios) -> list[Claim]:
+    """q̇ continuous at every switch (Table 2), for each strategy."""
+    rows = []
     for st in STRATEGIES:
         jumps = [(s, get(s, st)["max_control_jump"]) for s in scenarios if get(s, st)]
         worst = max((j for _, j in jumps), default=0.0)
@@ -203,13 +235,12 @@ def claims(results: dict, scenarios, approach=None, gains=None, stiff=None,
                           "runs)", "Table 2", MODELS_GAINS, f"largest jump of q̇ {fmt(worst)}",
                           ", ".join(f"{s}: {fmt(j)}" for s, j in jumps),
                           "holds" if worst < 1e-6 else ("holds up to O(1e-2)" if worst < 2e-2 else "does not hold")))
-    pairs = strategy_pairs(get, scenarios)
-    rows.append(_xi0_claim(pairs, approach_summary(approach) if approach else None))
-    if gains:
-        rows.append(_gain_claim(gains))
-    if stiff:
-        rows.append(_stiff_claim(stiff))
-    c2, d2 = get("test2", "convex"), get("test2", "dynamical")
+    return rows
+
+
+def _test2_claims(c2, d2) -> list[Claim]:
+    """Test 2's manoeuvre (section 4.2), where both of its continuous runs ran."""
+    rows = []
     if c2 and d2:
         rows.append(Claim(
             "test2_manoeuvre", "test 2: convex manoeuvres, dynamical does not", "test 2: convex combination manoeuvres (reversals of v), dynamical sequencing does "
@@ -220,15 +251,21 @@ def claims(results: dict, scenarios, approach=None, gains=None, stiff=None,
             f"{c2['t_final_s']:.1f} s, dynamical {d2['t_final_s']:.1f} s; pan turned up to convex "
             f"{c2['max_abs_pan_deg']:.0f}°, dynamical {d2['max_abs_pan_deg']:.0f}°",
             holds(c2["manoeuvres"] > 0 and d2["manoeuvres"] == 0)))
-    from .accounts import account_claims
-    rows += account_claims(get, Claim, MODELS_GAINS)
-    if head_on:
-        rows.append(head_on_claim(head_on, c2, d2))
-    if head_on_stiff:
-        rows.append(head_on_stiff_claim(head_on_stiff))
+    return rows
+
+
+def _parameter_claims() -> list[Claim]:
+    """Dynamical sequencing needs fewer parameters (section 4.2), by construction."""
+    rows = []
     rows.append(Claim("fewer_parameters", "dynamical needs fewer parameters", "dynamical sequencing needs fewer parameters", "section 4.2", "–",
                       "convex 14, dynamical 9", "convex 14 (3 gains, 3 flags, 2 switching functions, 6 distances); "
                       "dynamical 9 (2 gains, 4 flags, 3 distances)", "holds (by construction)"))
+    return rows
+
+
+def _acceleration_claims(pairs) -> list[Claim]:
+    """q̈ may jump at the switches of dynamical sequencing (Table 2)."""
+    rows = []
     worst = max((d["max_acceleration_jump"] or 0.0 for _, _, d in pairs), default=0.0)
     rows.append(Claim(
         "acceleration_jumps", "dynamical: q̈ may jump at switches", "sudden variations of the acceleration may occur with dynamical sequencing "
