@@ -37,8 +37,7 @@ def report(result: dict, command: str, map_path: str | None = f"figures/{FIGURE}
     no map)."""
     s = summary(result)
     heads, settings = result["headlines"], s["judged_settings"]
-    index = {id(x): i for i, x in enumerate(result["settings"])}
-    number = [index[id(x)] for x in settings]   # each judged setting's place in the search
+    number = s["places"]   # each judged setting's place in the search
     n, k = s["judged"], len(s["claims"])
     lines = ["# One gain set for section 4", "",
              f"Made by `{command}`: {_count(result['samples'], 'setting')} (the models' defaults, the study's "

@@ -180,8 +180,10 @@ def search(samples: int, out: Path, *, refine: int = 0, seed: int = 0, space: di
 
 def summary(result: dict) -> dict:
     """What the search says: per claim the settings where it holds, per pair of claims the settings where both
-    hold, the most claims any setting gives together and those settings."""
-    judged = [s for s in result["settings"] if "verdicts" in s]
+    hold, the most claims any setting gives together and those settings (indices into the judged settings,
+    ``places`` giving each one's index in the search)."""
+    places = [i for i, s in enumerate(result["settings"]) if "verdicts" in s]
+    judged = [result["settings"][i] for i in places]
     keys = [k for k in JUDGED if any(k in s["verdicts"] for s in judged)]
     held = [{k for k, v in s["verdicts"].items() if holds(v)} for s in judged]
     per = {k: sum(k in h for h in held) for k in keys}
@@ -190,4 +192,4 @@ def summary(result: dict) -> dict:
     return {"judged": len(judged), "errors": len(result["settings"]) - len(judged), "claims": keys, "per": per,
             "pairs": pairs, "most": most, "best": [i for i, h in enumerate(held) if len(h) == most],
             "all_hold": [i for i, h in enumerate(held) if set(keys) <= h], "never": [k for k in keys if not per[k]],
-            "held": held, "judged_settings": judged}
+            "held": held, "judged_settings": judged, "places": places}
