@@ -8,6 +8,8 @@ The thresholds that turn the paper's words into a verdict are the constants belo
 
 from __future__ import annotations
 
+from .claims import holds   # claims imports this module only inside claims()
+
 #: "goes towards the target": the base ends the initial occlusion avoidance at least this much nearer (m)
 TOWARDS_M = 0.1
 #: "after about 30 iterations": the iterations of the 100 ms hold counted as about 30
@@ -67,7 +69,7 @@ def account_claims(get, Claim, gains: str) -> list:
             f"target (at least {TOWARDS_M:g} m nearer)", "section 4.1",
             gains, "no occlusion avoidance at the start" if o is None else
             f"{o['alone_nearer_m']:.3f} m nearer in {o['alone_end_s'] or 0:.1f} s of q̇_oa alone",
-            initial, _verdict(towards)))
+            initial, holds(towards)))
         end = o["end_s"] if o else None
         iterations = None if end is None else round(end / ITERATION_S)
         rows.append(Claim(
@@ -76,14 +78,14 @@ def account_claims(get, Claim, gains: str) -> list:
             f"{ABOUT_30[0]}-{ABOUT_30[1]})", "section 4.1", gains,
             "never" if iterations is None else f"{iterations} iterations",
             initial,
-            _verdict(iterations is not None and ABOUT_30[0] <= iterations <= ABOUT_30[1])))
+            holds(iterations is not None and ABOUT_30[0] <= iterations <= ABOUT_30[1])))
         blends = [a["peak_mu_coll"] for a in held["avoidances"]]
         rows.append(Claim(
             "t1_convex_blends", "test 1, convex: both avoidances on blends, μ_coll < 1",
             "test 1, convex: μ_coll rises at each of the two obstacles and falls back to 0 without reaching 1",
             "section 4.1", gains, f"{len(blends)} avoidance(s), peak μ_coll {', '.join(f'{p:.2f}' for p in blends)}",
             f"100 ms: {_avoided(held)}; continuous: {_avoided(continuous)}",
-            _verdict(len(blends) >= 2 and all(p < 1 for p in blends))))
+            holds(len(blends) >= 2 and all(p < 1 for p in blends))))
     for scenario, key, which, words in (
             ("test1", "t1_dynamical_follows", 1, "test 1, dynamical: the robot follows ξ0 when it avoids the "
                                                  "second obstacle"),
@@ -97,9 +99,6 @@ def account_claims(get, Claim, gains: str) -> list:
             key, words.split(": ")[0] + ": follows ξ0" + (" at the 2nd obstacle" if which else ""),
             f"{words} (on ξ0 for at least {FOLLOWS_S:g} s)", "section 4.1", gains,
             f"{len(met)} avoidance(s)" + (f", on ξ0 {met[which]['on_xi0_s']:.1f} s" if len(met) > which else ""),
-            f"continuous: {_avoided(run)}", _verdict(follows)))
+            f"continuous: {_avoided(run)}", holds(follows)))
     return rows
 
-
-def _verdict(condition: bool) -> str:
-    return "holds" if condition else "does not hold"
