@@ -230,7 +230,10 @@ def evaluate(trace, segment, names, t, states, given: Mapping | None = None) -> 
     columns = _Columns(trace, segment, t, np.asarray(states, dtype=float), given or {})
     out = {}
     for name in names:
-        value = np.asarray(columns[name], dtype=float)
+        try:
+            value = np.asarray(columns[name], dtype=float)
+        except ValueError:   # a list of an array and numbers ('[t * t, 0.0]'): its parts differ in shape
+            raise NotVectorized(f"{name!r} is a list whose parts differ in shape over arrays") from None
         if value.ndim == 2 and value.shape[0] == t.size:
             out[name] = value[:, 0].copy() if value.shape[1] == 1 else value.copy()
         elif value.ndim == 0:

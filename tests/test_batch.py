@@ -102,12 +102,19 @@ def test_the_array_geometry_is_the_snapshots_at_every_state(name, sensing, noise
         assert obstacle_danger > 0 and hidden > 0   # dangers that are obstacles, some across the landmark
 
 
-@pytest.mark.parametrize("strategy,hold,law", [("convex", None, True), ("dynamical", None, True),
-                                                   ("convex", 0.1, True), ("convex", None, False)])
-def test_the_grid_over_arrays_is_the_grid_point_by_point(strategy, hold, law, monkeypatch):
+@pytest.mark.parametrize("strategy,hold,law,noise", [("convex", None, True, 0), ("dynamical", None, True, 0),
+                                                        ("convex", 0.1, True, 0), ("convex", None, False, 0),
+                                                        ("convex", None, True, 0.02), ("dynamical", None, True, 0.02)])
+def test_the_grid_over_arrays_is_the_grid_point_by_point(strategy, hold, law, noise, monkeypatch):
     """q̇ is the law over arrays; where that cannot be (``law`` False: refused here), under continuous
-    control the state's rate, which is off the law by ~1e-5 at most next to a kink."""
-    scenario, trace = run(_scenario("test1"), strategy, hold=hold, t_end=40.0)
+    control the state's rate, which is off the law by ~1e-5 at most next to a kink.  With a noisy sonar the
+    ring fires every 40 ms: the segments between firings are taken together, a sensor and a noise row each."""
+    scene = _scenario("test1", "sonar", noise) if noise else _scenario("test1")
+    scenario, trace = run(scene, strategy, hold=hold, t_end=40.0)
+    if noise:   # firings that changed the sensor tracked, inside stays that were taken together
+        merged = grid._merged(arrays_blocks(trace))
+        assert len(merged) < len(trace.segments) / 10
+        assert any(len(np.unique(b[0].discrete["sonar_n"])) > 1 for b in merged if isinstance(b[0], grid._Stay))
     wanted = ("qdot", "mu", "clearance", "occluded", "path")
     if not law:
         from hybrid import arrays
@@ -129,6 +136,11 @@ def test_the_grid_over_arrays_is_the_grid_point_by_point(strategy, hold, law, mo
         assert np.nanmax(fast["mu"]) > 0    # the blend weights were exercised
 
 
+def arrays_blocks(trace):
+    from hybrid import arrays
+    return list(arrays.blocks(trace, grid.uniform_grid(trace, 0.01)))
+
+
 def test_the_metrics_over_arrays_are_the_point_by_point_metrics():
     scenario, trace = run(_scenario("test2"), "convex", t_end=60.0)
     fast, slow = run_metrics(scenario, trace, "convex"), run_metrics(scenario, trace, "convex", vectorized=False)
@@ -136,6 +148,12 @@ def test_the_metrics_over_arrays_are_the_point_by_point_metrics():
     for key, value in slow.items():
         if isinstance(value, float):
             assert fast[key] == pytest.approx(value, rel=1e-5, abs=1e-9), key
+        elif key == "switches":   # the jumps of q̇ and q̈ at each: over arrays, the same to rounding
+            assert [row.keys() for row in fast[key]] == [row.keys() for row in value]
+            for got, row in zip(fast[key], value):
+                assert got == {k: pytest.approx(v, rel=1e-5, abs=1e-9) if isinstance(v, float) else v
+                               for k, v in row.items()}
+            assert any("accel_jump" in row and row["accel_jump"] > 1e-3 for row in value)
         else:
             assert fast[key] == value, key
 

@@ -58,9 +58,16 @@ class Batch(ControlLaws):
         self.tracked = occ_tracked(discrete)
         coll = int(discrete.get("coll_track", NONE))
         self.coll_tracked = coll if coll != NONE else None
-        sensor = int(discrete.get("sonar_n", NONE))
-        self.sonar_n = sensor if sensor != NONE else None
-        self.sonar_k = int(discrete.get("sonar_k", 0))
+        # the sonar's choices may be one per state (the metrics' grid takes the segments between the ring's
+        # firings together, vnav.study.grid): the sensor tracked (NONE: the nearest) and the firing in effect
+        sensor = np.asarray(discrete.get("sonar_n", NONE)).astype(int)
+        if sensor.ndim == 0:
+            self.sonar_n = int(sensor) if sensor != NONE else None
+        else:
+            self.sonar_n = sensor.reshape(-1) if (sensor != NONE).any() else None
+        self.sonar_k = np.asarray(discrete.get("sonar_k", 0)).astype(int)
+        if self.sonar_k.ndim:
+            self.sonar_k = self.sonar_k.reshape(-1)
 
     # -- camera and image --------------------------------------------------------------
     @lazy
@@ -232,11 +239,13 @@ class Batch(ControlLaws):
             readings = np.where(echo, np.maximum(0.0, readings + noise), readings)
         return readings, np.where(echo, nearest, NONE)
 
-    def _sonar(self, sensor: int | None) -> Proximities:
-        """From the reading of ``sensor`` (None: the smallest echo; :func:`vnav.sensors.sonar_proximity`)."""
+    def _sonar(self, sensor) -> Proximities:
+        """From the reading of ``sensor`` (None: the smallest echo; :func:`vnav.sensors.sonar_proximity`), or of a
+        sensor per state (NONE: the smallest echo there)."""
         readings, which = self._ring
         rows = np.arange(self.n)
-        k = np.where(which != NONE, readings, np.inf).argmin(axis=1) if sensor is None else np.full(self.n, sensor)
+        nearest = np.where(which != NONE, readings, np.inf).argmin(axis=1)
+        k = nearest if sensor is None else np.where(np.asarray(sensor) == NONE, nearest, sensor) + np.zeros(self.n, int)
         hit = which[rows, k]
         radius = np.asarray(self.ctx.obstacles, dtype=float).reshape(-1, 4)[:, 2] if self.ctx.obstacles else np.ones(1)
         return Proximities(np.where(hit >= 0, readings[rows, k], np.inf),

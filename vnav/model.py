@@ -348,7 +348,8 @@ def _sonar_switch(b, p):
     margin = b.ctx.sonar_margin
     if not b.ctx.sonar or b.sonar_n is None:
         return np.full(b.n, -margin)
-    return metres(b.proximity.d_coll) - metres(b.nearest_proximity.d_coll) - margin
+    value = metres(b.proximity.d_coll) - metres(b.nearest_proximity.d_coll) - margin
+    return np.where(np.asarray(b.sonar_n) == NONE, -margin, value)   # a sensor per state, some NONE
 
 
 @array_form(_sonar_switch)

@@ -66,20 +66,55 @@ def _array_signals(trace, shared) -> dict:
     return given
 
 
+def _law(trace, segment, t, x, given):
+    """q̇ at the instants ``t`` of ``segment`` (states ``x``): the model's own ``qdot`` over arrays, or None
+    where it cannot be evaluated so."""
+    try:
+        law = arrays.evaluate(trace, segment, ["qdot"], t, x, given)["qdot"]
+    except (arrays.NotVectorized, np.linalg.LinAlgError):
+        return None
+    return law if law.shape == (len(t), 3) and np.isfinite(law).all() else None
+
+
+def _signals_over(trace, context, segment, t, x) -> dict:
+    """The model's array-form signals over the states ``x`` of ``segment``, from one Batch made on first use
+    (with the Context ``context()``)."""
+    def made():
+        columns = [trace.automaton.state_index(name) for name in ("x", "y", "theta", "pan")]
+        l = x[:, trace.automaton.state_index("l")] if "l" in trace.automaton.states else None   # e_coll reads it
+        return batch.Batch(context(), x[:, columns], segment.discrete, t, l)
+    shared = once(made)
+    return _array_signals(trace, shared), shared
+
+
+def laws_at(trace, points) -> list:
+    """q̇ at each ``(segment, t, x)`` of ``points`` (the model's ``qdot`` with that segment's discrete values at
+    the state ``x``): the points of one segment, or of segments that differ only in :data:`PER_INSTANT`, over
+    arrays; None for a point where that cannot be done (evaluate it point by point)."""
+    context = once(lambda: functions.context(trace, trace.params))   # a vnav model's only
+    by_segment = {}
+    for i, (segment, _, _) in enumerate(points):
+        by_segment.setdefault(id(segment), (segment, []))[1].append(i)
+    blocks = [(segment, np.array(index), np.array([points[i][1] for i in index], dtype=float),
+               np.vstack([points[i][2] for i in index]).astype(float)) for segment, index in by_segment.values()]
+    out = [None] * len(points)
+    for segment, index, t, x in _merged(blocks):
+        law = _law(trace, segment, t, x, _signals_over(trace, context, segment, t, x)[0])
+        if law is not None:
+            for k, i in enumerate(index):
+                out[i] = law[k]
+    return out
+
+
 def _block(trace, ctx, segment, t, x, wanted, has_mu) -> dict:
     """What of ``wanted`` this segment gives over arrays (each missing one is evaluated point by point)."""
     out = {}
     columns = [trace.automaton.state_index(name) for name in ("x", "y", "theta", "pan")]
-    l = x[:, trace.automaton.state_index("l")] if "l" in trace.automaton.states else None   # e_coll reads it
-    shared = once(lambda: batch.Batch(ctx, x[:, columns], segment.discrete, t, l))
-    given = _array_signals(trace, shared)
+    given, shared = _signals_over(trace, lambda: ctx, segment, t, x)
     for name in wanted:
         if name == "qdot":
-            try:   # the law itself: the model's own expression over arrays
-                law = arrays.evaluate(trace, segment, ["qdot"], t, x, given)["qdot"]
-            except (arrays.NotVectorized, np.linalg.LinAlgError):
-                law = None
-            if law is not None and law.shape == (len(t), 3) and np.isfinite(law).all():
+            law = _law(trace, segment, t, x, given)
+            if law is not None:
                 out[name] = law
             elif not trace.params.get("hold"):   # else, under continuous control, the state's rate (checked)
                 rate = arrays.rates(segment, t)
@@ -104,24 +139,50 @@ def _block(trace, ctx, segment, t, x, wanted, has_mu) -> dict:
 #: through ``qa``), which a hold changes at every sample, so that the samples of one stay in a mode are taken
 #: together (tests/test_batch.py holds the result to the point-by-point one)
 UNREAD = frozenset({"u"})
+#: discrete variables the grid's quantities may take one per instant: the sonar ring's firing and the sensor
+#: tracked, which change at every firing (every 40 ms with noise: thousands of segments a run, each a Batch
+#: of four instants cost more than the mission); a :class:`vnav.batch.Batch` takes them per state
+PER_INSTANT = frozenset({"sonar_k", "sonar_n"})
 
 
 def _same_choices(a: dict, b: dict) -> bool:
     if a.keys() != b.keys():
         return False
-    return all(k in UNREAD or np.array_equal(np.asarray(a[k]), np.asarray(b[k])) for k in a)
+    return all(k in UNREAD or k in PER_INSTANT or np.array_equal(np.asarray(a[k]), np.asarray(b[k])) for k in a)
+
+
+class _Stay:
+    """Consecutive segments of one mode taken together: the mode, and the discrete values with those of
+    :data:`PER_INSTANT` as a column (one per instant, what expressions over arrays read); no dense output,
+    so that a q̇ is never read from one segment's rates at another's instants."""
+
+    solution = None
+
+    def __init__(self, first, discrete, t):
+        self.mode, self.discrete, self.x = first.mode, discrete, first.x
+        self.t0, self.t1 = float(t[0]), float(t[-1])
 
 
 def _merged(blocks) -> list:
-    """Consecutive blocks in one mode whose discrete values differ only in what no quantity reads, as one."""
-    out = []
+    """Consecutive blocks in one mode whose discrete values differ only in what no quantity reads
+    (:data:`UNREAD`) or in what may be one per instant (:data:`PER_INSTANT`), as one."""
+    groups = []
     for block in sorted(blocks, key=lambda b: b[1][0]):
-        last = out[-1] if out else None
-        if last is not None and last[0].mode == block[0].mode and _same_choices(last[0].discrete, block[0].discrete):
-            out[-1] = (last[0], np.concatenate([last[1], block[1]]), np.concatenate([last[2], block[2]]),
-                       np.concatenate([last[3], block[3]]))
+        if groups and groups[-1][0][0].mode == block[0].mode and _same_choices(groups[-1][0][0].discrete,
+                                                                               block[0].discrete):
+            groups[-1].append(block)
         else:
-            out.append(block)
+            groups.append([block])
+    out = []
+    for group in groups:
+        if len(group) == 1:
+            out.append(group[0])
+            continue
+        index, t, x = (np.concatenate([block[k] for block in group]) for k in (1, 2, 3))
+        discrete = dict(group[0][0].discrete)
+        for name in PER_INSTANT & discrete.keys():
+            discrete[name] = np.concatenate([np.full(len(b[1]), b[0].discrete[name]) for b in group])[:, None]
+        out.append((_Stay(group[0][0], discrete, t), index, t, x))
     return out
 
 
@@ -164,9 +225,7 @@ def grid_values(trace, dt, wanted, vectorized: bool = True):
     todo = {name: [] for name in wanted}
     if vectorized:
         ctx = functions.context(trace, trace.params)
-        blocks = list(arrays.blocks(trace, grid, found))
-        if trace.params.get("hold"):   # a segment per sample: the samples of one stay in a mode together
-            blocks = _merged(blocks)
+        blocks = _merged(arrays.blocks(trace, grid, found))   # a hold's samples, the sonar's firings together
         done = [_block(trace, ctx, seg, t, x, wanted, has_mu) for seg, _, t, x in blocks]
         # q̇ from the state's rate stands for the law only where it agrees with the model's at one instant
         for k in _checked(trace, blocks, {k: d[RATED] for k, d in enumerate(done) if RATED in d}):

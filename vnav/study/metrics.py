@@ -66,46 +66,67 @@ def _qdot(trace, segment, t: float, x) -> np.ndarray:
     return np.asarray(ns["qdot"], dtype=float)
 
 
-def control_at(trace, segment, index):
-    """q̇ at a stored sample of ``segment`` (its ends are the states before and after an event)."""
-    return _qdot(trace, segment, segment.t[index], segment.x[index])
-
-
-def _control_rate(trace, segment, t: float, side: int) -> np.ndarray | None:
-    """One-sided ``dq̇/dt`` at ``t`` within ``segment`` (``side`` +1: from the right, -1: from the left),
-    by a second-order one-sided difference on the dense output; None for a segment of no duration."""
+def _rate_points(segment, t: float, side: int) -> list:
+    """The three points ``(segment, t', x(t'))`` of a one-sided second-order difference of q̇ at ``t`` within
+    ``segment`` (``side`` +1: from the right, -1: from the left) and its step; None for a segment of no
+    duration."""
     length = segment.t1 - segment.t0
     if length <= 0:
         return None
     h = min(1e-3, length / 4)
-    f0, f1, f2 = (_qdot(trace, segment, t + k * side * h, segment.at(t + k * side * h)) for k in range(3))
-    return side * (-3.0 * f0 + 4.0 * f1 - f2) / (2.0 * h)
+    return [(segment, t + k * side * h, segment.at(t + k * side * h)) for k in range(3)], h
 
 
-def switch_jumps(trace) -> list[dict]:
-    """``|q̇(t_s+) - q̇(t_s-)|`` at every switch of the control law, and with continuous control (no
-    zero-order hold) the jump of the acceleration ``|q̈(t_s+) - q̈(t_s-)|`` (dynamical sequencing is
-    continuous at first order only, section 4.2)."""
-    pairs = _boundaries(trace)
+def _switch_rows(trace) -> list[dict]:
+    """A row per switch of the control law; an instantaneous chain (e.g. ca -> vs -> oa) is one switch from the
+    first mode to the last."""
     rows = []
     for event in trace.events:
         if not is_switch(event):
             continue
         if rows and rows[-1]["t"] == event.t:
-            # an instantaneous chain (e.g. ca -> vs -> oa): one switch from the first mode to the last
             rows[-1]["to"] = event.target
             rows[-1]["name"] += "+" + event.name
             continue
         rows.append({"t": float(event.t), "from": event.source, "to": event.target, "name": event.name})
+    return rows
+
+
+def switch_jumps(trace, vectorized: bool = True) -> list[dict]:
+    """``|q̇(t_s+) - q̇(t_s-)|`` at every switch of the control law, and with continuous control (no
+    zero-order hold) the jump of the acceleration ``|q̈(t_s+) - q̈(t_s-)|`` (dynamical sequencing is
+    continuous at first order only, section 4.2), by one-sided differences of q̇ on the dense output.  Every
+    q̇ needed is evaluated in one pass over arrays (:func:`vnav.study.grid.laws_at`; ``vectorized=False``: point
+    by point, the reference)."""
+    pairs = _boundaries(trace)
+    rows = _switch_rows(trace)
+    points, wanted = [], []   # the points at which q̇ is needed, and per row where they are in points
     for row in rows:
-        if row["t"] in pairs and row["to"] not in TERMINALS:
-            before, after = pairs[row["t"]]
-            jump = control_at(trace, after, 0) - control_at(trace, before, -1)
-            row["jump"] = float(np.linalg.norm(jump))
-            if not trace.params.get("hold"):
-                left, right = _control_rate(trace, before, row["t"], -1), _control_rate(trace, after, row["t"], +1)
-                if left is not None and right is not None:
-                    row["accel_jump"] = float(np.linalg.norm(right - left))
+        if row["t"] not in pairs or row["to"] in TERMINALS:
+            wanted.append(None)
+            continue
+        before, after = pairs[row["t"]]
+        ends = [(after, after.t[0], after.x[0]), (before, before.t[-1], before.x[-1])]
+        rates = [None, None]
+        if not trace.params.get("hold"):
+            rates = [_rate_points(before, row["t"], -1), _rate_points(after, row["t"], +1)]
+        start = len(points)
+        points += ends + [p for rate in rates if rate is not None for p in rate[0]]
+        wanted.append((start, rates))
+    from .grid import laws_at
+    laws = laws_at(trace, points) if points and vectorized else [None] * len(points)
+    qdot = [law if law is not None else _qdot(trace, *point) for law, point in zip(laws, points)]
+    for row, where in zip(rows, wanted):
+        if where is None:
+            continue
+        start, rates = where
+        row["jump"] = float(np.linalg.norm(qdot[start] - qdot[start + 1]))
+        if rates[0] is not None and rates[1] is not None:
+            (_, h_left), (_, h_right) = rates
+            f = qdot[start + 2:start + 8]
+            left = -(-3.0 * f[0] + 4.0 * f[1] - f[2]) / (2.0 * h_left)
+            right = (-3.0 * f[3] + 4.0 * f[4] - f[5]) / (2.0 * h_right)
+            row["accel_jump"] = float(np.linalg.norm(right - left))
     return rows
 
 
@@ -256,7 +277,7 @@ def run_metrics(scenario, trace, strategy: str, dt: float = GRID_DT, vectorized:
         "min_clearance_m": float(np.min(clearance)) if scenario.obstacles else None,
         "final_feature_error_px": final_error,
         "t_final_s": float(trace.final_t),
-        **_switch_facts(trace),
+        **_switch_facts(trace, vectorized),
         "path_length_m": float(np.sum(np.hypot(*np.diff(states[:, :2], axis=0).T))),
         **_xi0_facts(delta, alpha, in_ca, active == "ca", dt),
         **_motion_facts(trace, controls, states, dt),
@@ -287,9 +308,9 @@ def _status(scenario, trace, clearance) -> tuple[str, bool]:
     return status, collision
 
 
-def _switch_facts(trace) -> dict:
+def _switch_facts(trace, vectorized: bool = True) -> dict:
     """Every switch with the jumps of q̇ and q̈ across it, and the largest of each."""
-    jumps = switch_jumps(trace)
+    jumps = switch_jumps(trace, vectorized)
     measured = [j["jump"] for j in jumps if "jump" in j]
     accel_jumps = [j["accel_jump"] for j in jumps if "accel_jump" in j]
     return {"switches": jumps, "switch_count": len(jumps),
