@@ -1129,11 +1129,12 @@ initial: {mode: a, state: {x: 0}}
 def test_ctrl_c_stops_a_script_as_a_keyboard_interrupt_that_carries_the_run_up_to_it():
     """A KeyboardInterrupt inside the solver's step (t > 2.5) left the caller with nothing; it is now
     Interrupted (a KeyboardInterrupt) whose trace holds the segments and ticks completed before it, and the
-    segment under way up to its last completed step (past the tick at 2, before 2.5)."""
+    segment under way up to its last completed step (past the tick at 2, before 2.5: steps of 0.1 s at most,
+    so that some complete there)."""
     from hybrid import Interrupted
     m = model(INTERRUPTED_MODEL, allow_modules=["helpers_models"])
     with pytest.raises(KeyboardInterrupt) as info:
-        simulate(m, 10.0)
+        simulate(m, 10.0, max_step=0.1)
     assert isinstance(info.value, Interrupted)
     trace = info.value.trace
     assert trace.status == "interrupted" and 2.0 < trace.final_t <= 2.5, (trace.status, trace.final_t)
@@ -1149,11 +1150,48 @@ def test_hybrid_simulate_writes_the_outputs_of_an_interrupted_run_and_exits_130(
     path = tmp_path / "ctrl_c.yaml"
     path.write_text(INTERRUPTED_MODEL)
     out = tmp_path / "run.json"
-    code = main(["--allow-module", "helpers_models", "simulate", str(path), "--t-end", "10", "--json", str(out),
-                 "--csv", str(tmp_path / "run.csv")])
+    code = main(["--allow-module", "helpers_models", "simulate", str(path), "--t-end", "10", "--max-step", "0.1",
+                 "--json", str(out), "--csv", str(tmp_path / "run.csv")])
     assert code == 130
     run = json.loads(out.read_text())
     assert run["status"] == "interrupted" and [e["t"] for e in run["events"]] == [1.0, 2.0]
     rows = (tmp_path / "run.csv").read_text().splitlines()
     assert float(rows[-1].split(",")[0]) == run["final"]["t"] and 2.0 < run["final"]["t"] <= 2.5
     assert "status: interrupted — interrupted (Ctrl-C)" in capsys.readouterr().out
+
+
+TICKING_MODEL = """
+states: [x]
+discrete: {n: 0}
+params: {halve: 0.0}
+modes: {a: {flow: {x: "-x"}}}
+transitions:
+  - {name: tick, from: a, to: a, every: 0.1, reset: {n: "n + 1", x: "x * 0.5 if halve > 0 else x"}}
+initial: {mode: a, state: {x: 1.0}}
+"""
+
+
+@pytest.mark.parametrize("halve", [False, True])
+def test_after_a_tick_that_moves_no_state_the_solver_goes_on_with_the_step_it_proposed(halve, monkeypatch):
+    """A clock's self-loop that changes only discrete values (a hold's sample, a sensor's firing) ends a segment
+    every period; the next one starts with the step the solver proposed at the end of the last, as one solver
+    going on would, instead of a new initial-step search (a flow evaluation each tick).  A tick that resets
+    the state is a new start: the search again.  Either way x follows its closed form."""
+    from hybrid.engine import run as engine_run
+    starts = []
+    integrate = engine_run.integrate
+
+    def spy(fun, t0, y0, t_stop, events, options, max_steps=None):
+        sol = integrate(fun, t0, y0, t_stop, events, options, max_steps)
+        starts.append((t0, t_stop, options.get("first_step"), sol.h_next))
+        return sol
+    monkeypatch.setattr(engine_run, "integrate", spy)
+    trace = simulate(model(TICKING_MODEL), 2.0, params={"halve": 1.0 if halve else 0.0})
+    assert np.allclose([e.t for e in trace.events], np.arange(1, 21) * 0.1, rtol=0, atol=1e-15)   # 2.0 = t_end too
+    assert trace.final_state["x"] == pytest.approx(math.exp(-2.0) * (0.5 ** 20 if halve else 1.0), rel=1e-8)
+    assert starts[0][2] is None   # the run's first segment: the solver's own search
+    for (_, _, _, proposed), (t0, t_stop, first, _) in zip(starts, starts[1:]):
+        if halve:
+            assert first is None
+        else:
+            assert first == min(proposed, t_stop - t0) and proposed > 0

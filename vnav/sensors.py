@@ -194,11 +194,17 @@ def sonar_ring(x, y, theta, obstacles, body_radius, half_cone=math.radians(12.5)
     added to each echo.  Returns the readings and, for each sensor, the
     obstacle that gave its reading (-1: none in range).
     """
+    return with_noise(ring_echoes(x, y, theta, obstacles, body_radius, half_cone, max_range), noise)
+
+
+def ring_echoes(x, y, theta, obstacles, body_radius, half_cone=math.radians(12.5), max_range=3.0):
+    """The ring's readings without noise, the obstacle behind each (-1: none in range) and where there is an
+    echo: what :func:`sonar_ring` adds its noise to (the geometry of one state, whatever the firing)."""
     axis = theta + SONAR_AXES
     sx, sy = x + body_radius * np.cos(axis), y + body_radius * np.sin(axis)
     obs = np.asarray(obstacles, dtype=float).reshape(-1, 4)
     if not len(obs):
-        return np.full(SONAR_COUNT, float(max_range)), np.full(SONAR_COUNT, -1)
+        return np.full(SONAR_COUNT, float(max_range)), np.full(SONAR_COUNT, -1), np.zeros(SONAR_COUNT, bool)
     radius = obs[:, 2]
     # sensors x obstacles: distance and bearing of each centre from each sensor, off its axis
     dx, dy = obs[:, 0] - sx[:, None], obs[:, 1] - sy[:, None]
@@ -213,9 +219,15 @@ def sonar_ring(x, y, theta, obstacles, body_radius, half_cone=math.radians(12.5)
     nearest = reading.argmin(axis=1)   # of equal readings, the first obstacle's
     best = reading[np.arange(SONAR_COUNT), nearest]
     echo = best < max_range
-    readings = np.where(echo, best, float(max_range))
-    which = np.where(echo, nearest, -1)
-    if noise is not None:   # on echoes only: a sensor with nothing in range keeps reading max_range
+    return np.where(echo, best, float(max_range)), np.where(echo, nearest, -1), echo
+
+
+def with_noise(echoes, noise=None):
+    """``(readings, which)`` of :func:`ring_echoes`'s result with ``noise`` (16 values) on the echoes only: a
+    sensor with nothing in range keeps reading max_range."""
+    readings, which, echo = echoes
+    if noise is not None:
+        readings = readings.copy()
         readings[echo] = np.maximum(0.0, readings[echo] + np.asarray(noise)[echo])
     return readings, which
 

@@ -12,7 +12,7 @@ controllers (eq 13-15).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -22,8 +22,8 @@ from hybrid.expressions import solve
 from . import kernels, tasks
 from .camera import Camera, features, interaction_matrix
 from .robot import Geometry
-from .sensors import (Occlusion, Proximity, occlusion_candidates, path_errors, proximity_exact, select_occlusion,
-                      sonar_proximity, sonar_ring, sonar_sensor)
+from .sensors import (Occlusion, Proximity, occlusion_candidates, path_errors, proximity_exact, ring_echoes,
+                      select_occlusion, sonar_proximity, sonar_sensor, with_noise)
 
 
 class lazy:
@@ -45,6 +45,8 @@ class lazy:
         return value
 
 
+#: states whose sonar echoes a run keeps (Context.echoes)
+KEPT_ECHOES = 4
 #: the names of the gains (eq 5, 10, 11, 13-15, 26, and v_r); their values are the models' defaults
 GAIN_NAMES = ("lambda_vs", "lambda_oa", "lambda_ca", "tau_vs", "tau_oa", "tau_ca", "beta_oa", "beta_ca", "k_coll",
               "v_r", "damping_oa")
@@ -101,6 +103,9 @@ class Context:
     L_star_pinv_rows: tuple = ()
     L_star_pinv_pairs: tuple = ()
     s_star_values: tuple = ()
+    #: the sonar ring's echoes at the last few states, {(x, y, θ): ring_echoes(...)}: this run's, as the
+    #: Context is (made once per run, vnav.model.context)
+    echoes: dict = field(default_factory=dict, compare=False, repr=False)
 
     @classmethod
     def from_params(cls, p) -> "Context":
@@ -291,12 +296,22 @@ class Snapshot(ControlLaws):
     # -- proximity ---------------------------------------------------------------------
     @lazy
     def sonar_readings(self):
-        """The 16 readings and the obstacle behind each (section 2.5.1)."""
+        """The 16 readings and the obstacle behind each (section 2.5.1): the echoes of this state (kept for the
+        last few states: a firing reads the ring before and after its new noise, at one state) with the
+        noise of the firing in effect."""
         x, y, theta = self._values[:3]
         noise = None
         if self.ctx.noise is not None:
             noise = self.ctx.noise[self.sonar_k % len(self.ctx.noise)]
-        return sonar_ring(x, y, theta, self.ctx.obstacles, self.ctx.geometry.body_radius, noise=noise)
+        echoes = self.ctx.echoes.get((x, y, theta))
+        if echoes is None:
+            echoes = ring_echoes(x, y, theta, self.ctx.obstacles, self.ctx.geometry.body_radius)
+            for array in echoes:   # shared by the snapshots of this state: read, never written
+                array.flags.writeable = False
+            if len(self.ctx.echoes) >= KEPT_ECHOES:
+                del self.ctx.echoes[next(iter(self.ctx.echoes))]
+            self.ctx.echoes[(x, y, theta)] = echoes
+        return with_noise(echoes, noise)
 
     def _sonar(self, sensor: int | None) -> Proximity:
         if sensor is not None and "sonar_readings" not in self.__dict__:

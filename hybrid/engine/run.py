@@ -95,6 +95,11 @@ class _Run(Crossings, Evaluation):
         # the guards that crossed beside the one in landed that a tick outranked at rooted_t: skipped when it fires
         self.companions: dict[str, list] = {}
         self.progress = options.progress
+        # the step the solver proposed at the end of a segment that a clock's tick ended: the next segment
+        # starts with it, as one solver going on would, while only clocks' self-loops fire at the tick (their
+        # resets change discrete values, as a hold's sample or a sensor's firing does: no new initial-step
+        # search, which costs a flow evaluation, at every tick); None after any other event
+        self.carried_step: float | None = None
         self._kept_ns: dict = {}   # the last namespaces ns() made: {key: (discrete values, namespace)}
         self._kept_points: dict = {}   # the same for the points of compiled programs (hybrid.compiled.Point)
         self._at_namespace: dict = {}  # {(kind, id): (namespace, values)}: what a mode's programs gave at the last ones
@@ -295,6 +300,8 @@ class _Run(Crossings, Evaluation):
                     self.landed.add(other.name)
         if tr.is_clock:
             self.clock_fired[tr.name] = t
+        if not (tr.is_clock and tr.target == tr.source and np.array_equal(x_plus, x_minus)):
+            self.carried_step = None
         stop = self.history.fired(t, tr.name, tr.source, tr.target)
         return True if stop is None else self.stop(*stop)
 
@@ -418,6 +425,7 @@ class _Run(Crossings, Evaluation):
             self.t, self.x = float(sol.t[-1]), np.asarray(sol.y[:, -1], dtype=float)
             if t_stop == t_tick:
                 self.t = t_tick  # exact tick, not the solver's rounding of it
+                self.carried_step = sol.h_next
         return self.settle()
 
     def _short_of(self, exc: UserFunctionError, t_start: float) -> float:
@@ -433,6 +441,9 @@ class _Run(Crossings, Evaluation):
         triggered)`` (``t_s`` None: no event before ``t_stop``; ``triggered`` the guards crossing at ``t_s``, best
         first, empty for the invariant), or None when the solver failed (the run is stopped)."""
         opts = {k: v for k, v in self.options.items() if v is not None}
+        carried, self.carried_step = self.carried_step, None
+        if "first_step" not in opts and carried is not None and carried > 0 and math.isfinite(carried):
+            opts["first_step"] = carried
         if "first_step" in opts:   # solve_ivp refuses a first step longer than the span (a tick's segment)
             opts["first_step"] = min(opts["first_step"], t_stop - t_start)
         sol = integrate(self.flow, t_start, x_start, t_stop, events, opts, max_steps=self.steps_left)

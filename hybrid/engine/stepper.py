@@ -50,6 +50,8 @@ class Integration:
     event: tuple | None
     interpolants: list = field(repr=False)
     alt_segment: bool = False
+    #: the step the solver proposed after its last one (None for a solver that keeps none, or none taken)
+    h_next: float | None = None
 
     def __post_init__(self):
         self._steps = self.t.copy()   # the step ends, which the engine's cuts of t leave as they were
@@ -129,8 +131,9 @@ def integrate(fun, t0: float, y0, t_stop: float, events, options: dict, max_step
         del ts[kept:], ys[kept:], interpolants[kept - 1:]
     messages = {0: "The solver successfully reached the end of the integration interval.",
                 1: "A termination event occurred."}
+    h_next = getattr(solver, "h_abs", None) if interpolants else None
     return Integration(np.array(ts), np.vstack(ys).T, status, messages.get(status, message), ended, interpolants,
-                   alt_segment=method in (BDF, LSODA))
+                       alt_segment=method in (BDF, LSODA), h_next=None if h_next is None else float(h_next))
 
 
 def _take_step(solver, events, direction, g):
