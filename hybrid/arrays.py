@@ -170,7 +170,7 @@ _ARRAY_GLOBALS = {**_GLOBALS, "min": _elementwise(min, np.less), "max": _element
 class _Columns(dict):
     """The names an expression reads within one segment: parameters, discrete values, states (columns of
     ``states``), ``t`` (an array) and ``given`` arrays; signals and the mode's outputs written as expressions
-    are evaluated over the arrays on first use (the order of lookup of :class:`hybrid.model.Namespace`)."""
+    are evaluated over the arrays on first use (the order of lookup of :class:`hybrid.namespace.Namespace`)."""
 
     def __init__(self, trace, segment, t, states, given: Mapping):
         automaton = trace.automaton

@@ -1,6 +1,6 @@
 """A model's expressions fused into one Python function per use, built from their checked syntax trees.
 
-The interpreted way (:class:`~hybrid.model.Namespace`) builds a mapping of every name at each point the
+The interpreted way (:class:`~hybrid.namespace.Namespace`) builds a mapping of every name at each point the
 solver visits and evaluates each expression with ``eval`` against it, each signal through a lookup that
 misses.  A :class:`Program` evaluates a list of model functions at one point in a single call of a function
 made once per mode: its states, parameters and discrete variables are local variables read from plain

@@ -2,7 +2,7 @@
 
 An expression is parsed once with :mod:`ast`, every node is checked against
 an allow-list, and the result is compiled to a code object that is later
-evaluated with empty builtins against a :class:`~hybrid.model.Namespace`.
+evaluated with empty builtins against a :class:`~hybrid.namespace.Namespace`.
 Attribute access, dunder names, comprehensions, lambdas, imports and calls to
 anything but the math functions below are refused before anything runs.
 
