@@ -247,6 +247,14 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("model", help=MODEL_HELP)
     check.set_defaults(run=cmd_check)
 
+    _simulate_parser(sub)
+    _graph_parser(sub)
+    from .cli_sweep import add_parser as add_sweep
+    add_sweep(sub, MODEL_HELP, whole_number(1, "--jobs expects a whole number of processes"))
+    return parser
+
+
+def _simulate_parser(sub) -> None:
     sim = sub.add_parser("simulate", help="simulate a model")
     sim.add_argument("model", help=MODEL_HELP)
     sim.add_argument("--t-end", type=float, required=True, help="end time (s)")
@@ -282,6 +290,8 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--progress", action="store_true", help="show a progress bar")
     sim.set_defaults(run=cmd_simulate, parser=sim)
 
+
+def _graph_parser(sub) -> None:
     graph = sub.add_parser("graph", help="export the mode graph")
     graph.add_argument("model", help=MODEL_HELP)
     graph.add_argument("--format", required=True, choices=["dot", "mermaid", "graphml", "svg", "png"],
@@ -294,10 +304,6 @@ def build_parser() -> argparse.ArgumentParser:
                             "edges named, a table of each transition's guard, condition and reset) or graphviz "
                             "(every label on its edge; needs Graphviz's dot program installed)")
     graph.set_defaults(run=cmd_graph)
-
-    from .cli_sweep import add_parser as add_sweep
-    add_sweep(sub, MODEL_HELP, whole_number(1, "--jobs expects a whole number of processes"))
-    return parser
 
 
 @contextmanager

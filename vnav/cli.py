@@ -366,7 +366,17 @@ def build_parser() -> argparse.ArgumentParser:
                                      epilog=EXIT_HELP)
     sub = parser.add_subparsers(dest="command", required=True)
     strategies = sorted({**STRATEGIES, **CONTROLLERS})
+    _run_parser(sub, strategies)
+    _compare_parser(sub)
+    _sweep_parser(sub, strategies)
+    sub.add_parser("scenarios", help="list the built-in scenarios").set_defaults(run=cmd_scenarios)
+    _reproduce_parser(sub)
+    from .cli_rooms import add_parsers
+    add_parsers(sub, worker_count, JOBS_HELP % default_jobs())
+    return parser
 
+
+def _run_parser(sub, strategies) -> None:
     run = sub.add_parser("run", help="run one strategy on a scenario", epilog=EXIT_HELP)
     run.add_argument("scenario", help="a built-in scenario (test1, test2, test3, approach: vnav scenarios) or a "
                                      "scenario file")
@@ -392,6 +402,8 @@ def build_parser() -> argparse.ArgumentParser:
     _change_options(run)
     run.set_defaults(run=cmd_run)
 
+
+def _compare_parser(sub) -> None:
     compare = sub.add_parser("compare", help="both strategies on one scenario", epilog=EXIT_HELP)
     compare.add_argument("scenario", help="a built-in scenario (vnav scenarios) or a scenario file")
     compare.add_argument("--hold", type=float, metavar="T", help="zero-order hold period (s), e.g. 0.1 "
@@ -405,6 +417,8 @@ def build_parser() -> argparse.ArgumentParser:
     _change_options(compare)
     compare.set_defaults(run=cmd_compare)
 
+
+def _sweep_parser(sub, strategies) -> None:
     sw = sub.add_parser("sweep", help="runs over a grid of parameter values, to a table of metrics")
     sw.add_argument("scenarios", nargs="+", help="built-in scenarios (vnav scenarios) or scenario files")
     sw.add_argument("--strategy", nargs="+", default=["dynamical"], choices=strategies,
@@ -423,8 +437,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--json", metavar="OUT", help="the table as JSON (a list of rows), written at the end")
     sw.set_defaults(run=cmd_sweep, parser=sw)
 
-    sub.add_parser("scenarios", help="list the built-in scenarios").set_defaults(run=cmd_scenarios)
 
+def _reproduce_parser(sub) -> None:
     rep = sub.add_parser("reproduce", help="the paper's study end to end")
     rep.add_argument("--out", default="out/study", help="figures, JSON and results.md (default out/study)")
     rep.add_argument("--docs", default=None, help="write results.md and its figures here instead (maintainers: "
@@ -436,9 +450,6 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--resume", action="store_true", help="reuse the runs an interrupted study of the same "
                                                            "--out finished (kept in OUT/runs)")
     rep.set_defaults(run=cmd_reproduce)
-    from .cli_rooms import add_parsers
-    add_parsers(sub, worker_count, JOBS_HELP % default_jobs())
-    return parser
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None, _default=warnings.showwarning):
