@@ -49,10 +49,10 @@ from collections.abc import Mapping
 import numpy as np
 
 from .. import tasks, vectors
-from ..errors import Interrupted, SimulationError
+from ..errors import Interrupted
 from ..model import Automaton, Transition, cast_like
 from ..trace import Event, Segment, Trace
-from . import search
+from . import clocks, search
 from .crossings import Crossings, _rank
 from .evaluate import KEPT_NAMESPACES, Evaluation, UserFunctionError, _call  # noqa: F401 - public names
 from .options import SOLVER_DEFAULTS, Options
@@ -61,9 +61,6 @@ from .zeno import ACCUMULATION_AHEAD, SHRINKING_GAPS, UNRESOLVED_ULPS, EventHist
 
 #: the solver's defaults (hybrid.engine.options.SOLVER_DEFAULTS), under their old name
 DEFAULTS = SOLVER_DEFAULTS
-#: a clock's period must span at least this many floats near the end of the run (its ticks, offset + k*period,
-#: are rounded to floats; finer, they collapse onto each other)
-TICK_SPACINGS = 100
 
 
 class _Run(Crossings, Evaluation):
@@ -105,30 +102,7 @@ class _Run(Crossings, Evaluation):
         self._at_namespace: dict = {}  # {(kind, id): (namespace, values)}: what a mode's programs gave at the last ones
         self._mode_programs: dict = {}  # {(kind, mode): (transitions, program)}
         self._state_index = {name: i for i, name in enumerate(automaton.states)}
-        self.periods = {}
-        for tr in automaton.transitions:
-            if tr.period is not None:
-                value = params[tr.period] if isinstance(tr.period, str) else tr.period
-                self.periods[tr.name] = period = float(value)
-                # ticks closer than the spacing of floats near the end of the run cannot be told apart there,
-                # nor near the offset the ticks offset + k*period are counted from
-                offset = 0.0 if tr.offset is None else abs(tr.offset)
-                spacing = np.spacing(max(1.0, abs(self.t), abs(self.t_end), offset))
-                if period != period or period == math.inf or 0 < period < TICK_SPACINGS * spacing:
-                    far = offset > max(abs(self.t), abs(self.t_end))   # the offset, not the run, limits it
-                    raise SimulationError(
-                        f"transition {tr.name!r}: a period of {period!r} s cannot be kept "
-                        + (f"from its offset {tr.offset!r}" if far else f"up to t={self.t_end!r}")
-                        + f", where floats are {spacing:.2g} s apart: give a period of at least "
-                          f"{TICK_SPACINGS * spacing:.2g} s (<= 0 disables it)"
-                        + (" or an offset nearer the run" if far else ""))
-                ticks = (self.t_end - self.t) / period if period > 0 else 0.0
-                if ticks > options.events.max_events:   # found at once, not after minutes of ticks and memory
-                    raise SimulationError(
-                        f"transition {tr.name!r}: every {period:g} s over a run of {self.t_end - self.t:g} s ticks "
-                        f"{ticks:,.0f} times while its mode lasts, more than max_events="
-                        f"{options.events.max_events:,} (each event is kept in the trace): give a longer period, a "
-                        f"shorter run or a larger max_events")
+        self.periods = clocks.periods(automaton, params, self.t, self.t_end, options.events.max_events)
 
     # -- clocks ----------------------------------------------------------------
     def _offset(self, tr: Transition) -> float:
@@ -139,22 +113,12 @@ class _Run(Crossings, Evaluation):
 
     def next_tick(self, tr: Transition, t: float) -> float:
         """First tick of ``tr`` strictly after ``t`` (``offset + k*period``)."""
-        offset, period = self._offset(tr), self.periods[tr.name]
-        k = max(0, math.floor((t - offset) / period) + 1)
-        while k > 0 and offset + (k - 1) * period > t:
-            k -= 1
-        while offset + k * period <= t:
-            k += 1
-        return offset + k * period
+        return clocks.next_tick(self._offset(tr), self.periods[tr.name], t)
 
     def clock_due(self, tr: Transition, t: float) -> bool:
         if self.clock_fired.get(tr.name) == t:
             return False
-        offset, period = self._offset(tr), self.periods[tr.name]
-        if t < offset:
-            return False
-        k = round((t - offset) / period)
-        return offset + k * period == t
+        return clocks.is_tick(self._offset(tr), self.periods[tr.name], t)
 
     # -- firing ---------------------------------------------------------------
     def apply_reset(self, tr: Transition, t: float, x_minus: np.ndarray):
@@ -436,17 +400,23 @@ class _Run(Crossings, Evaluation):
             raise exc
         return t_start + 0.5 * (t_fail - t_start)
 
-    def _integrate(self, guards, events, neutral, owner, t_start: float, x_start, t_stop: float, values):
-        """solve_ivp from ``t_start`` to ``t_stop`` and the checks inside its steps: ``(sol, first, t_s, x_minus,
-        triggered)`` (``t_s`` None: no event before ``t_stop``; ``triggered`` the guards crossing at ``t_s``, best
-        first, empty for the invariant), or None when the solver failed (the run is stopped)."""
+    def _solver_options(self, span: float) -> dict:
+        """The solver's options for a segment of ``span`` seconds: the run's, and the first step the last
+        segment handed on (:attr:`carried_step`) where the run gives none, no longer than the span."""
         opts = {k: v for k, v in self.options.items() if v is not None}
         carried, self.carried_step = self.carried_step, None
         if "first_step" not in opts and carried is not None and carried > 0 and math.isfinite(carried):
             opts["first_step"] = carried
         if "first_step" in opts:   # solve_ivp refuses a first step longer than the span (a tick's segment)
-            opts["first_step"] = min(opts["first_step"], t_stop - t_start)
-        sol = integrate(self.flow, t_start, x_start, t_stop, events, opts, max_steps=self.steps_left)
+            opts["first_step"] = min(opts["first_step"], span)
+        return opts
+
+    def _integrate(self, guards, events, neutral, owner, t_start: float, x_start, t_stop: float, values):
+        """solve_ivp from ``t_start`` to ``t_stop`` and the checks inside its steps: ``(sol, first, t_s, x_minus,
+        triggered)`` (``t_s`` None: no event before ``t_stop``; ``triggered`` the guards crossing at ``t_s``, best
+        first, empty for the invariant), or None when the solver failed (the run is stopped)."""
+        sol = integrate(self.flow, t_start, x_start, t_stop, events, self._solver_options(t_stop - t_start),
+                        max_steps=self.steps_left)
         self.steps_left -= len(sol.interpolants)
         if sol.status in (-1, STEP_LIMIT, INTERRUPTED):   # what the solver did is kept, then the run ends
             if len(sol.t) > 1:
