@@ -177,39 +177,23 @@ class _Run(Crossings, Evaluation):
     def _jumped(self, tr: Transition, before, after) -> tuple[set[str], dict]:
         """Watched guards of a self-loop's mode that the reset carried from strictly outside their firing
         region: (the names of those it carried strictly inside, {name: (transition, the guard's sign before, its
-        value after)} of those it put onto zero or within ``guard_tol`` past it).
-
-        A reset can move a guard without any flow (a discrete variable it reads
-        changed, or a state was reset).  A jump from strictly outside to
-        strictly inside the firing region is a crossing like any other; the
-        guard is then no longer counted as watched, so the urgency rule fires
-        it at this instant.  A jump onto the boundary (a state reset to the
-        threshold itself) is half a crossing: :meth:`fire` completes it when
-        the flow then moves the guard inwards.
-        """
-        crossed, landed = set(), {}
+        value after)} of those it put onto zero or within ``guard_tol`` past it) — :func:`search.reset_jumps`
+        on the guards' values at ``before`` and ``after``.  A jump inside is a crossing like any other: the
+        guard is then no longer watched, and the urgency rule fires it at this instant; a jump onto the boundary
+        (a state reset to the threshold itself) is half a crossing, which :meth:`fire` completes when the flow
+        then moves the guard inwards."""
         if not self.watched:
-            return crossed, landed
+            return set(), {}
         others = [other for other in self.model.outgoing(tr.source)
                   if other.name != tr.name and other.name in self.watched and other.guard is not None
                   and self.enabled(other, before) and self.enabled(other, after)]
         if not others:
-            return crossed, landed
-        values = zip(self.guards_at(others, before.t, before.x, before.discrete),
-                     self.guards_at(others, after.t, after.x, after.discrete))
-        for other, (g0, g1) in zip(others, values):
-            if other.direction == 0:
-                if abs(g0) > self.guard_tol and abs(g1) > self.guard_tol and (g0 > 0) != (g1 > 0):
-                    crossed.add(other.name)
-                elif abs(g0) > self.guard_tol and abs(g1) <= self.guard_tol and g1 * g0 <= 0:
-                    landed[other.name] = (other, math.copysign(1.0, g0), g1)
-            elif self._side(other, g0) < 0:
-                side = self._side(other, g1)
-                if side > 0:
-                    crossed.add(other.name)
-                elif side == 0 and g1 * other.direction >= 0:
-                    landed[other.name] = (other, -float(other.direction), g1)
-        return crossed, landed
+            return set(), {}
+        g0 = self.guards_at(others, before.t, before.x, before.discrete)
+        g1 = self.guards_at(others, after.t, after.x, after.discrete)
+        crossed, landed = search.reset_jumps([other.direction for other in others], g0, g1, self.guard_tol)
+        return ({others[i].name for i in crossed},
+                {others[i].name: (others[i], came_from, g) for i, (came_from, g) in landed.items()})
 
     def _ahead(self, tr: Transition, t: float, x) -> float:
         """``tr``'s guard one short Euler step of the current mode's flow after ``(t, x)``."""

@@ -52,6 +52,31 @@ def crossed(ga: float, gb: float, direction: int) -> bool:
     return (ga <= 0.0 <= gb or ga >= 0.0 >= gb) and ga != gb
 
 
+def reset_jumps(directions, before, after, tol: float) -> tuple[list, dict]:
+    """Guards a reset moved without any flow, from their values ``before`` and ``after`` it (each watched in its
+    ``directions[i]``): ``(crossed, landed)``, the indices of those it carried from strictly outside their firing
+    region to strictly inside, and ``{index: (the side it came from, +1 or -1; its value after)}`` of those it
+    put on zero or within ``tol`` past it (an 'either' guard: onto zero from either side).
+
+    >>> reset_jumps([1, -1, 0, 1], [-1.0, -1.0, 2.0, -1.0], [1.0, -3.0, -1e-12, 1e-12], 1e-9)
+    ([0], {2: (1.0, -1e-12), 3: (-1.0, 1e-12)})
+    """
+    crossed, landed = [], {}
+    for i, (direction, g0, g1) in enumerate(zip(directions, before, after)):
+        if direction == 0:
+            if abs(g0) > tol and abs(g1) > tol and (g0 > 0) != (g1 > 0):
+                crossed.append(i)
+            elif abs(g0) > tol and abs(g1) <= tol and g1 * g0 <= 0:
+                landed[i] = (math.copysign(1.0, g0), g1)
+        elif side(g0, direction, tol) < 0:
+            now = side(g1, direction, tol)
+            if now > 0:
+                crossed.append(i)
+            elif now == 0 and g1 * direction >= 0:
+                landed[i] = (-float(direction), g1)
+    return crossed, landed
+
+
 def changes_sign(g0: float, g1: float, direction: int) -> bool:
     """Does an event function change sign from ``g0`` to ``g1`` in ``direction`` (a zero on either end
     counts, as the solver counts it)?
