@@ -1,6 +1,7 @@
 """Random rooms (vnav.study.rooms) and the study over them (vnav.study.roomstudy, vnav study --rooms)."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -252,3 +253,22 @@ def test_the_report_counts_the_stops_by_danger_and_controller():
     assert "| continuous | convex | obstacle | oa | 2 |" in table
     assert "| continuous | convex | image side | ca | 1 |" in table
     assert not any("dynamical" in line for line in table)
+
+
+@pytest.mark.parametrize("variant", ["sight", "bend"])
+def test_the_method_variants_script_runs_each_room_both_ways_and_counts_every_run(tmp_path, capsys, monkeypatch,
+                                                                                  variant):
+    import importlib
+    assert main(["study", "--rooms", "2", "--control", "continuous", "--out", str(tmp_path), "--jobs", "1",
+                 "--quiet", "--room-t-end", "5", "--obstacles", "1"]) == 0
+    monkeypatch.syspath_prepend(str(ROOT / "scripts"))   # importable by name in its worker processes
+    module = importlib.import_module("method_variants")
+    capsys.readouterr()
+    assert module.main([str(tmp_path), "--variant", variant, "--rooms", "2", "--jobs", "1", "--t-end", "5"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("2 rooms from room_0_0000")
+    counts = {}
+    for line in lines[1:]:   # "convex    the models arrived 1, occlusion_stop 1"
+        strategy, label, ends = re.match(r"(convex|dynamical)\s+(the models|sight|bend)\s+(.*)", line).groups()
+        counts[(strategy, label)] = sum(int(part.split()[-1]) for part in ends.split(", "))
+    assert counts == {(s, l): 2 for s in ("convex", "dynamical") for l in ("the models", variant)}

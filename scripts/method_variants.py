@@ -1,0 +1,119 @@
+"""Would a free choice of the method, made otherwise, remove the failures of random rooms?  The rooms of a
+rooms study run as the models have them and with one variant, side by side.
+
+Run:  python scripts/method_variants.py OUT [--variant sight|bend] [--bend 0.15] [--rooms 100] [--start 0]
+          [--jobs 2] [--t-end T]
+
+``OUT`` is the ``--out`` folder of ``vnav study --rooms N`` (its ``rooms/``).  Each variant replaces one vnav
+function in the worker processes that make its runs (the models and the code stay as they are):
+
+- ``sight``: the avoidance side ε chosen so that the robot passes the obstacle on the side that faces the line
+  from the camera to the landmark, instead of keeping the obstacle on the side it is on
+  (:func:`vnav.model.side_now`; the paper leaves the choice of ε open);
+- ``bend``: ξ0 pushed outwards by ``--bend`` m times the weight of eq (18), ``clip((D0 - d_occ) / (D0 - D-),
+  0, 1)``, while the features near an occluder (the path errors of eq 9, :attr:`vnav.system.Snapshot.path`).
+
+Prints, for each strategy, how the runs ended (continuous control, the models' gains): ``arrived``,
+``occlusion_stop`` (Remark 1), ``collided``, or ``completed`` (still under way at the end: a timeout).
+docs/theory.md ("Remark-1 stops") quotes what it printed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import math
+import sys
+import warnings
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+STRATEGIES = ("convex", "dynamical")
+
+
+def side_from_sight() -> None:
+    """Replace ``vnav.model.side_now``: ε such that the obstacle stays on the far side of the robot from the line
+    of sight (sonar sensing, which cannot tell obstacles apart, keeps the models' rule)."""
+    import numpy as np
+    from hybrid.compiled import takes_points
+    from vnav import model
+
+    @takes_points
+    def side_now(ns):
+        snap = model._snap(ns)
+        prox = snap.nearest_proximity
+        if snap.ctx.sonar or prox.index < 0:
+            return 1.0 if prox.theta_det < 0 else -1.0
+        ox, oy = snap.ctx.obstacles[int(prox.index)][:2]
+        cx, cy, _ = snap._pose
+        lx, ly = np.mean(snap.ctx.landmark_points[:, :2], axis=0)
+        across = (lx - cx) * (oy - cy) - (ly - cy) * (ox - cx)   # < 0: the obstacle right of the line of sight
+        return 1.0 if across < 0 else -1.0
+    model.side_now = side_now
+
+
+def bent_envelope(bend: float) -> None:
+    """Replace ``Snapshot.path``: the path errors of eq (9) about ξ0 at ``d_0 + bend * weight``."""
+    from vnav import system
+    from vnav.sensors import path_errors
+
+    def path(self):
+        prox = self.proximity
+        if not math.isfinite(prox.d_coll):
+            return 0.0, 0.0, 0.0
+        d_minus, d_zero, _ = self.ctx.D
+        weight = min(1.0, max(0.0, (d_zero - self.occlusion.d_occ) / (d_zero - d_minus)))
+        return path_errors(prox, self.ctx.d[1] + bend * weight, self.side)
+    path.__name__ = "path"
+    system.Snapshot.path = system.lazy(path)
+
+
+def ending(path: str, strategy: str, t_end) -> str:
+    """How the run of ``strategy`` on the scenario at ``path`` ended."""
+    warnings.simplefilter("ignore")
+    from vnav.runner import run
+    _, trace = run(path, strategy, t_end=t_end)
+    return trace.final_mode if trace.automaton.modes[trace.final_mode].terminal else trace.status
+
+
+def endings(paths, t_end, jobs: int, initializer=None, initargs=()) -> list[tuple[str, str]]:
+    """``(strategy, ending)`` of each strategy on each room, in worker processes set up by ``initializer``."""
+    tasks = [(str(path), strategy, t_end) for path in paths for strategy in STRATEGIES]
+    with ProcessPoolExecutor(jobs, initializer=initializer, initargs=initargs) as pool:
+        return [(task[1], end) for task, end in zip(tasks, pool.map(ending, *zip(*tasks)))]
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("out", help="the --out folder of a rooms study")
+    parser.add_argument("--variant", choices=("sight", "bend"), default="sight", help="the choice made otherwise "
+                                                                                      "(default sight)")
+    parser.add_argument("--bend", type=float, default=0.15, help="bend: how far ξ0 moves out at most, m "
+                                                                 "(default 0.15)")
+    parser.add_argument("--rooms", type=int, default=100, help="how many rooms (default 100)")
+    parser.add_argument("--start", type=int, default=0, help="the first room, by its place in rooms/ (default 0)")
+    parser.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    parser.add_argument("--t-end", type=float, default=None, help="end time of each run, s (default: the room's)")
+    args = parser.parse_args(argv)
+    paths = sorted((Path(args.out) / "rooms").glob("*.yaml"))[args.start:args.start + args.rooms]
+    if not paths:
+        parser.error(f"{Path(args.out) / 'rooms'}: no rooms there; give the --out folder of `vnav study --rooms N`")
+    variant = (side_from_sight, ()) if args.variant == "sight" else (bent_envelope, (args.bend,))
+    counts = collections.Counter()
+    for label, (initializer, initargs) in (("the models", (None, ())), (args.variant, variant)):
+        for strategy, end in endings(paths, args.t_end, args.jobs, initializer, initargs):
+            counts[(strategy, label, end)] += 1
+    print(f"{len(paths)} rooms from {paths[0].stem}, continuous control, the models' gains"
+          + (f", bend {args.bend:g} m" if args.variant == "bend" else ""))
+    for strategy in STRATEGIES:
+        for label in ("the models", args.variant):
+            ends = {end: n for (s, l, end), n in sorted(counts.items()) if s == strategy and l == label}
+            print(f"{strategy:9s} {label:10s} " + ", ".join(f"{end} {n}" for end, n in ends.items()))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
