@@ -76,9 +76,10 @@ def _law(trace, segment, t, x, given):
     return law if law.shape == (len(t), 3) and np.isfinite(law).all() else None
 
 
-def _signals_over(trace, context, segment, t, x) -> dict:
-    """The model's array-form signals over the states ``x`` of ``segment``, from one Batch made on first use
-    (with the Context ``context()``)."""
+def _signals_over(trace, context, segment, t, x) -> tuple:
+    """``(given, shared)``: the model's array-form signals over the states ``x`` of ``segment`` (what
+    :func:`hybrid.arrays.evaluate` takes as ``given``), and ``shared()``, the one Batch they are computed from,
+    made on first use with the Context ``context()``."""
     def made():
         columns = [trace.automaton.state_index(name) for name in ("x", "y", "theta", "pan")]
         l = x[:, trace.automaton.state_index("l")] if "l" in trace.automaton.states else None   # e_coll reads it

@@ -66,10 +66,10 @@ def _qdot(trace, segment, t: float, x) -> np.ndarray:
     return np.asarray(ns["qdot"], dtype=float)
 
 
-def _rate_points(segment, t: float, side: int) -> list:
-    """The three points ``(segment, t', x(t'))`` of a one-sided second-order difference of q̇ at ``t`` within
-    ``segment`` (``side`` +1: from the right, -1: from the left) and its step; None for a segment of no
-    duration."""
+def _rate_points(segment, t: float, side: int) -> tuple | None:
+    """``(points, h)``: the three points ``(segment, t', x(t'))`` of a one-sided second-order difference of q̇
+    at ``t`` within ``segment`` (``side`` +1: from the right, -1: from the left) and its step ``h``; None for a
+    segment of no duration."""
     length = segment.t1 - segment.t0
     if length <= 0:
         return None
