@@ -1,7 +1,7 @@
 """Would a free choice of the method, made otherwise, remove the failures of random rooms?  The rooms of a
 rooms study run as the models have them and with one variant, side by side.
 
-Run:  python scripts/method_variants.py OUT [--variant sight|bend] [--bend 0.15] [--rooms 100] [--start 0]
+Run:  python scripts/method_variants.py OUT [--variant sight|occluder|bend] [--bend 0.15] [--rooms 100] [--start 0]
           [--jobs 2] [--t-end T]
 
 ``OUT`` is the ``--out`` folder of ``vnav study --rooms N`` (its ``rooms/``).  Each variant replaces one vnav
@@ -10,6 +10,8 @@ function in the worker processes that make its runs (the models and the code sta
 - ``sight``: the avoidance side ε chosen so that the robot passes the obstacle on the side that faces the line
   from the camera to the landmark, instead of keeping the obstacle on the side it is on
   (:func:`vnav.model.side_now`; the paper leaves the choice of ε open);
+- ``occluder``: ε such that the way round the obstacle moves the line of sight away from the nearest other tall
+  obstacle in the image (the models' rule when there is none);
 - ``bend``: ξ0 pushed outwards by ``--bend`` m times the weight of eq (18), ``clip((D0 - d_occ) / (D0 - D-),
   0, 1)``, while the features near an occluder (the path errors of eq 9, :attr:`vnav.system.Snapshot.path`).
 
@@ -55,6 +57,29 @@ def side_from_sight() -> None:
     model.side_now = side_now
 
 
+def side_from_occluder() -> None:
+    """Replace ``vnav.model.side_now``: ε such that the robot's way round the obstacle moves the line of sight
+    away from the nearest other tall obstacle in the image (the one whose silhouette is nearest the features),
+    the models' rule when there is none (or with sonar sensing)."""
+    import numpy as np
+    from hybrid.compiled import takes_points
+    from vnav import model
+
+    @takes_points
+    def side_now(ns):
+        snap = model._snap(ns)
+        prox = snap.nearest_proximity
+        others = [c for c in snap.occlusion_candidates if c.source >= 0 and c.source != prox.index]
+        if snap.ctx.sonar or prox.index < 0 or not others:
+            return 1.0 if prox.theta_det < 0 else -1.0
+        ox, oy = snap.ctx.obstacles[int(min(others, key=lambda c: c.d_occ).source)][:2]
+        cx, cy, _ = snap._pose
+        lx, ly = np.mean(snap.ctx.landmark_points[:, :2], axis=0)
+        across = (lx - cx) * (oy - cy) - (ly - cy) * (ox - cx)   # < 0: the occluder right of the line of sight
+        return 1.0 if across < 0 else -1.0   # +1: the robot goes round by the left, the line of sight follows
+    model.side_now = side_now
+
+
 def bent_envelope(bend: float) -> None:
     """Replace ``Snapshot.path``: the path errors of eq (9) about ξ0 at ``d_0 + bend * weight``."""
     from vnav import system
@@ -89,7 +114,7 @@ def endings(paths, t_end, jobs: int, initializer=None, initargs=()) -> list[tupl
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("out", help="the --out folder of a rooms study")
-    parser.add_argument("--variant", choices=("sight", "bend"), default="sight", help="the choice made otherwise "
+    parser.add_argument("--variant", choices=("sight", "occluder", "bend"), default="sight", help="the choice made otherwise "
                                                                                       "(default sight)")
     parser.add_argument("--bend", type=float, default=0.15, help="bend: how far ξ0 moves out at most, m "
                                                                  "(default 0.15)")
@@ -101,7 +126,8 @@ def main(argv=None) -> int:
     paths = sorted((Path(args.out) / "rooms").glob("*.yaml"))[args.start:args.start + args.rooms]
     if not paths:
         parser.error(f"{Path(args.out) / 'rooms'}: no rooms there; give the --out folder of `vnav study --rooms N`")
-    variant = (side_from_sight, ()) if args.variant == "sight" else (bent_envelope, (args.bend,))
+    variant = {"sight": (side_from_sight, ()), "occluder": (side_from_occluder, ()),
+               "bend": (bent_envelope, (args.bend,))}[args.variant]
     counts = collections.Counter()
     for label, (initializer, initargs) in (("the models", (None, ())), (args.variant, variant)):
         for strategy, end in endings(paths, args.t_end, args.jobs, initializer, initargs):

@@ -255,7 +255,7 @@ def test_the_report_counts_the_stops_by_danger_and_controller():
     assert not any("dynamical" in line for line in table)
 
 
-@pytest.mark.parametrize("variant", ["sight", "bend"])
+@pytest.mark.parametrize("variant", ["sight", "occluder", "bend"])
 def test_the_method_variants_script_runs_each_room_both_ways_and_counts_every_run(tmp_path, capsys, monkeypatch,
                                                                                   variant):
     import importlib
@@ -269,6 +269,6 @@ def test_the_method_variants_script_runs_each_room_both_ways_and_counts_every_ru
     assert lines[0].startswith("2 rooms from room_0_0000")
     counts = {}
     for line in lines[1:]:   # "convex    the models arrived 1, occlusion_stop 1"
-        strategy, label, ends = re.match(r"(convex|dynamical)\s+(the models|sight|bend)\s+(.*)", line).groups()
+        strategy, label, ends = re.match(r"(convex|dynamical)\s+(the models|sight|occluder|bend)\s+(.*)", line).groups()
         counts[(strategy, label)] = sum(int(part.split()[-1]) for part in ends.split(", "))
     assert counts == {(s, l): 2 for s in ("convex", "dynamical") for l in ("the models", variant)}
