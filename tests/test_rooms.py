@@ -20,12 +20,13 @@ def rooms(count=25, seed=7, knobs=Knobs()):
     return [load_scenario(f"{name}.yaml", text=text) for name, text in generate(count, seed, knobs)]
 
 
-def test_every_room_meets_the_papers_assumptions():
+@pytest.mark.parametrize("knobs", [Knobs(), Knobs(clear_px=150.0)], ids=["defaults", "outside every Xi+"])
+def test_every_room_meets_the_papers_assumptions(knobs):
     """Checked here from the geometry, not by the loader the generator uses: obstacles more than 2 d+ apart,
     the start and the goal pose outside every ξ+, the landmark in view and hidden by nothing at the start,
-    obstacles within lateral_m of the straight way, heights as the knobs say."""
-    knobs = Knobs()
-    for scene in rooms():
+    no tall obstacle within clear_px of the features in the image there (1 px by default; D+ = 150 px: outside
+    every Ξ+), obstacles within lateral_m of the straight way, heights as the knobs say."""
+    for scene in rooms(knobs=knobs):
         d_plus, body = scene.envelopes.d_plus, scene.geometry.body_radius
         obs = scene.obstacles
         assert len(obs) == knobs.obstacles
@@ -46,8 +47,23 @@ def test_every_room_meets_the_papers_assumptions():
         candidates = occlusion_candidates(Y, z, [(o.x, o.y, o.radius, o.height) for o in obs], position, phi,
                                           scene.camera.y_max, lowest)
         assert not any(c.occluded for c in candidates)
-        # no tall obstacle within 1 px of the features in the image (Remark 1 stops at 0.5 px)
-        assert all(c.d_occ * scene.camera.focal_px > 1.0 for c in candidates if c.source >= 0)
+        # no tall obstacle within clear_px of the features in the image (Remark 1 stops at 0.5 px)
+        assert all(c.d_occ * scene.camera.focal_px > knobs.clear_px for c in candidates if c.source >= 0)
+
+
+def test_the_rooms_with_a_tall_obstacle_near_the_features_at_the_start_are_those_clear_px_refuses():
+    """The default draws rooms clear_px = D+ refuses (a tall obstacle within D+ of the features); where its room
+    has none, clear_px = D+ keeps the same draw (each room's draws come from its own seeded generator)."""
+    near, loose = [], rooms(30, seed=3)
+    for scene in loose:
+        position, phi = camera_pose(np.array(scene.start), scene.geometry)
+        _, Y, z = project(scene.landmark.points(), position, phi, scene.geometry.camera_height)
+        found = occlusion_candidates(Y, z, [(o.x, o.y, o.radius, o.height) for o in scene.obstacles], position,
+                                     phi, scene.camera.y_max, 0.15)
+        near.append(any(c.source >= 0 and c.d_occ * scene.camera.focal_px <= 150.0 for c in found))
+    assert any(near) and not all(near)
+    for scene, strict, was_near in zip(loose, rooms(30, seed=3, knobs=Knobs(clear_px=150.0)), near):
+        assert (scene.obstacles == strict.obstacles and scene.landmark == strict.landmark) is (not was_near)
 
 
 def test_the_default_rooms_put_obstacles_in_the_way_of_both_kinds():
@@ -74,10 +90,11 @@ def test_a_rooms_file_reads_back_to_what_was_checked():
 
 
 def test_knobs_no_room_can_have_are_refused_with_each_reason():
-    knobs = Knobs(radius_m=(0.5, 0.1), tall=2.0, low_height_m=0.3, distance_m=(2.0, 3.0), obstacles=-1)
+    knobs = Knobs(radius_m=(0.5, 0.1), tall=2.0, low_height_m=0.3, distance_m=(2.0, 3.0), obstacles=-1, clear_px=0.5)
     problems = " | ".join(knobs.problems())
     for part in ("radius_m: a range", "tall: a share", "low_height_m: a low obstacle is under the landmark's lowest "
-                 "corner, 0.15 m", "distance_m: the landmark must be more than 3 m away", "obstacles: a whole"):
+                 "corner, 0.15 m", "distance_m: the landmark must be more than 3 m away", "obstacles: a whole",
+                 "clear_px: from 1 px (twice the 0.5 px at which Remark 1 stops the robot)"):
         assert part in problems
     with pytest.raises(ValueError, match="radius_m"):
         generate(1, knobs=knobs)
@@ -132,13 +149,31 @@ def test_the_summary_pairs_rooms_and_counts_outcomes():
     rows = [_row("a", "convex", True), _row("a", "dynamical", True),
             _row("b", "convex", False, "occlusion_unavoidable"), _row("b", "dynamical", True),
             _row("c", "convex", False, "timeout"), _row("c", "dynamical", False, "collision")]
-    summary = summarise(rows, {"a": 0, "b": 1, "c": 1})
+    summary = summarise(rows, {"a": 0, "b": 1, "c": 1}, {"a": "outside Ξ+", "b": "inside Ξ-", "c": "inside Ξ-"})
     convex, dynamical = summary["strategies"]["convex"], summary["strategies"]["dynamical"]
     assert (convex["arrived"], convex["runs"], dynamical["arrived"]) == (1, 3, 2)
     assert summary["paired"] == {"rooms": 3, "both": 1, "neither": 1, "only_convex": 0, "only_dynamical": 1,
                                  "mcnemar_p": 1.0}
     assert convex["outcomes"]["Remark-1 stop, avoidable (the other strategy arrived)"] == 1
-    assert convex["by_tall_obstacles"][1] == {"runs": 2, "arrived": 0, "interval": wilson(0, 2)}
+    assert convex["by_tall_obstacles"][1] == {"runs": 2, "arrived": 0, "interval": wilson(0, 2),
+                                              "statuses": {"occlusion_unavoidable": 1, "timeout": 1}}
+    assert list(dynamical["by_start"]) == ["inside Ξ-", "outside Ξ+"]   # START_BANDS' order, empty ones left out
+    assert dynamical["by_start"]["inside Ξ-"] == {"runs": 2, "arrived": 1, "interval": wilson(1, 2),
+                                                 "statuses": {"arrived": 1, "collision": 1}}
+    from vnav.study.roomreport import start_table
+    assert "| continuous | convex | inside Ξ- | 2 | 0 | 0.0 % |" in "\n".join(start_table(
+        {"controls": {"continuous": summary}}))
+
+
+def test_the_start_band_is_the_nearest_silhouette_against_the_envelopes():
+    from vnav.scenario import Envelopes
+    from vnav.study.roomstudy import START_BANDS, start_band
+    env = Envelopes()
+    assert [start_band(px) for px in (0.7, env.D_minus, 50.01, env.D_0, 149.0, env.D_plus, 150.5, math.inf)] == \
+        [START_BANDS[0]] * 2 + [START_BANDS[1]] * 2 + [START_BANDS[2]] * 2 + [START_BANDS[3]] * 2
+    test3 = load_scenario(ROOT / "vnav" / "models" / "scenarios" / "test3.yaml")
+    from vnav.study.rooms import nearest_occluder_px
+    assert start_band(nearest_occluder_px(test3)) == "inside Ξ-"   # O1 at 49 px in the first image
 
 
 def test_the_failures_drawn_are_one_room_of_each_kind_first_the_collisions():
@@ -170,6 +205,31 @@ def test_vnav_study_runs_both_strategies_in_each_room_and_resumes(tmp_path):
     assert main(args + ["--resume"]) == 0
     again = (tmp_path / "runs_continuous.csv").read_text()
     assert again == table   # the rows read back, none made again: even their wall times are the ones written
+
+
+def test_vnav_study_set_runs_every_room_with_that_parameter_and_says_so(tmp_path, capsys):
+    """--set tau_ca=10: each row carries the value, each run is the one vnav.runner.run gives with it, and the
+    report and its command name it; a name no model has is a usage error before any run."""
+    import csv
+    from vnav.runner import run
+    from vnav.study.metrics import run_metrics
+    args = ["study", "--rooms", "1", "--control", "continuous", "--out", str(tmp_path), "--jobs", "1", "--quiet",
+            "--room-t-end", "6", "--obstacles", "1"]
+    with pytest.raises(SystemExit):
+        main(args + ["--set", "tau_cb=10"])
+    assert "did you mean 'tau_ca'" in capsys.readouterr().err
+    assert not (tmp_path / "runs_continuous.csv").exists()
+    assert main(args + ["--set", "tau_ca=10"]) == 0
+    rows = {r["strategy"]: r for r in csv.DictReader(open(tmp_path / "runs_continuous.csv"))}
+    assert {r["tau_ca"] for r in rows.values()} == {"10.0"}
+    room = tmp_path / "rooms" / "room_0_0000.yaml"
+    for strategy, row in rows.items():
+        scenario, trace = run(room, strategy, params={"tau_ca": 10.0})
+        assert float(row["min_clearance_m"]) == pytest.approx(
+            run_metrics(scenario, trace, strategy)["min_clearance_m"], rel=1e-9)
+    report = (tmp_path / "rooms.md").read_text()
+    assert "--control continuous --set tau_ca=10 --obstacles 1" in report
+    assert "both strategies and the models' gains but tau_ca = 10." in report
 
 
 def test_vnav_model_reads_lists_every_parameter_its_code_subscripts():

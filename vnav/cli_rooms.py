@@ -21,12 +21,14 @@ KNOB_OPTIONS = {
     "--distance": ("distance_m", 2, "the landmark's distance from the start, m (LOW HIGH)"),
     "--bearing": ("bearing_deg", None, "the landmark's bearing from the start heading, at most, deg"),
     "--pan": ("pan_deg", None, "the initial pan off the landmark's direction, at most, deg"),
+    "--clear": ("clear_px", None, "no tall obstacle this near the features in the image at the start, px (150, "
+                                  "the models' D+: the start outside every envelope of the image too)"),
     "--room-t-end": ("t_end", None, "end time of each room's runs, s"),
 }
 
 
 METAVARS = {"obstacles": "N", "tall": "SHARE", "low_height_m": "M", "lateral_m": "M", "bearing_deg": "DEG",
-            "pan_deg": "DEG", "t_end": "S"}
+            "pan_deg": "DEG", "clear_px": "PX", "t_end": "S"}
 
 
 def add_knobs(parser: argparse.ArgumentParser) -> None:
@@ -68,11 +70,13 @@ def cmd_rooms(args) -> int:
     return 0
 
 
-def study_command(rooms: int, seed: int, controls, knobs: Knobs) -> str:
-    """The command that makes this study again, wherever its files go: the rooms, the seed, the controls and
-    the knobs that are not the defaults (not --out, --docs, --jobs: they change where, not what)."""
+def study_command(rooms: int, seed: int, controls, knobs: Knobs, params: dict | None = None) -> str:
+    """The command that makes this study again, wherever its files go: the rooms, the seed, the controls, the
+    parameters set and the knobs that are not the defaults (not --out, --docs, --jobs: they change where, not
+    what)."""
     defaults = Knobs()
-    parts = [f"vnav study --rooms {rooms}", f"--seed {seed}", "--control " + " ".join(controls)]
+    parts = [f"vnav study --rooms {rooms}", f"--seed {seed}", "--control " + " ".join(controls),
+             *(f"--set {name}={value:g}" for name, value in (params or {}).items())]
     for option, (field, nargs, _) in KNOB_OPTIONS.items():
         value = getattr(knobs, field)
         if value != getattr(defaults, field):
@@ -83,20 +87,23 @@ def study_command(rooms: int, seed: int, controls, knobs: Knobs) -> str:
 def cmd_study(args) -> int:
     from hybrid.outputs import json_text, write_text
     from .study.roomreport import failure_figures, figure_clutter, report
-    from .study.roomstudy import CONTROLS, run_study
+    from .cli import check_parameters
+    from .study.roomstudy import CONTROLS, STRATEGIES, run_study
     from .study.sweep import SweepInterrupted
     knobs = knobs_of(args)
     if args.rooms < 1:
         args.parser.error(f"--rooms: a whole number of rooms >= 1, got {args.rooms}")
     controls = args.control or list(CONTROLS)
+    params = dict(args.set or [])
+    check_parameters(args.parser, params, STRATEGIES)
     try:
         study, tables = run_study(args.rooms, args.out, seed=args.seed, knobs=knobs, controls=controls, jobs=args.jobs,
-                          dask=args.dask, resume=args.resume, progress=not args.quiet)
+                                  dask=args.dask, resume=args.resume, progress=not args.quiet, params=params)
     except SweepInterrupted as stop:
         print(f"vnav study: {stop}; their rows are written, vnav study ... --resume makes the others",
               file=sys.stderr)
         return 130
-    command = study_command(args.rooms, args.seed, controls, knobs)
+    command = study_command(args.rooms, args.seed, controls, knobs, params)
     study["command"] = command
     folder = Path(args.docs or args.out)
     (folder / "figures").mkdir(parents=True, exist_ok=True)
@@ -198,6 +205,7 @@ def cmd_gainset(args) -> int:
 
 
 def add_parsers(sub, jobs_type, jobs_help: str) -> None:
+    from .cli import assignment   # vnav.cli calls this: imported here, once it is whole
     rooms = sub.add_parser("rooms", help="draw random rooms under the paper's assumptions, to scenario files")
     rooms.add_argument("count", type=int, help="how many rooms")
     rooms.add_argument("--out", default="rooms", help="the folder of the scenario files (default rooms)")
@@ -218,6 +226,9 @@ def add_parsers(sub, jobs_type, jobs_help: str) -> None:
     study.add_argument("--resume", action="store_true", help="continue an interrupted study of the same --out: "
                                                              "only the runs its tables lack are made")
     study.add_argument("--quiet", action="store_true", help="no progress bars")
+    study.add_argument("--set", action="append", type=assignment, metavar="NAME=VALUE",
+                       help="a model parameter for every run instead of the models' value, e.g. --set tau_ca=10 "
+                            "(repeatable)")
     add_knobs(study)
     study.set_defaults(run=cmd_study, parser=study)
 

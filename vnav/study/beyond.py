@@ -29,10 +29,10 @@ def section(folder: Path) -> list[str]:
     lines = ["## Beyond the paper's three rooms", ""]
     rooms, tune, gainset = (_read(folder, name) for name in ("rooms", "tune", "gainset"))
     if rooms:
-        from .roomreport import success_table
+        from .roomreport import gains_text, success_table
         lines += [f"**Random rooms** (`{rooms['command']}`; [rooms.md](rooms.md): pairs, every failure "
                   f"classified, figures): {rooms['count']} rooms drawn under the paper's assumptions, both "
-                  "strategies with the models' gains.", "", *success_table(rooms), ""]
+                  f"strategies with {gains_text(rooms)}.", "", *success_table(rooms), ""]
     else:
         lines += ["**Random rooms**: `vnav study --rooms N --docs docs` (rooms.md).", ""]
     if tune:

@@ -105,6 +105,21 @@ def metrics_table(study: dict) -> list[str]:
     return lines
 
 
+def start_table(study: dict) -> list[str]:
+    """Success by where the start lies among the image's envelopes (``by_start``), and how the others ended."""
+    lines = ["| control | strategy | the start | rooms | arrived | rate | 95 % interval | the others |",
+             "|---|---|---|---:|---:|---:|---:|---|"]
+    for control, summary in study["controls"].items():
+        for strategy in STRATEGIES:
+            for band, g in summary["strategies"][strategy].get("by_start", {}).items():
+                low, high = g["interval"]
+                others = ", ".join(f"{status} {n}" for status, n in g["statuses"].items() if status != "arrived")
+                lines.append(f"| {control} | {strategy} | {band} | {g['runs']} | {g['arrived']} | "
+                             f"{100 * g['arrived'] / g['runs']:.1f} % | {100 * low:.1f}–{100 * high:.1f} % | "
+                             f"{others or '-'} |")
+    return lines
+
+
 def figure_clutter(study: dict, path) -> Path:
     """Success rate (with its 95 % interval) against the number of tall obstacles, per strategy and control."""
     import matplotlib.pyplot as plt
@@ -166,12 +181,20 @@ def failure_figures(rows: list[dict], rooms_folder, folder, hold=None) -> dict:
     return figures
 
 
+def gains_text(study: dict) -> str:
+    """The gains of a study's runs in words: the models', but those ``vnav study --set`` gave."""
+    params = study.get("params") or {}
+    if not params:
+        return "the models' gains"
+    return "the models' gains but " + ", ".join(f"{name} = {value:g}" for name, value in params.items())
+
+
 def report(study: dict, command: str, figures: dict) -> str:
     """The study as Markdown; ``figures`` maps a caption to a figure's path relative to the report."""
     knobs = ", ".join(f"`{k}={v}`" for k, v in study["knobs"].items())
     lines = ["# Random rooms", "",
              f"Made by `{command}`: {study['count']} rooms drawn with seed {study['seed']} "
-             f"(`vnav rooms`; knobs {knobs}), each run with both strategies and the models' gains.", "",
+             f"(`vnav rooms`; knobs {knobs}), each run with both strategies and {gains_text(study)}.", "",
              "## Success", "", *success_table(study), "",
              "The interval is Wilson's score interval. A run succeeds when it arrives (every feature within "
              "`goal_px` of its goal) with no collision and the landmark never hidden.", "",
@@ -186,6 +209,11 @@ def report(study: dict, command: str, figures: dict) -> str:
              "in force then (`blend`: convex combination with both weights between 0 and 1):", "",
              *stop_table(study), "",
              "The runs of each outcome, by their medians:", "", *status_table(study), "",
+             "## Where the start is",  "",
+             "The rooms by the nearest tall obstacle's silhouette in the first image, against the image's "
+             "envelopes (D-, D0, D+ of eq 18): within D- occlusion avoidance has its full weight from the first "
+             "instant, as in the paper's test 3; `vnav study --clear 150` draws only rooms outside every Ξ+.",
+             "", *start_table(study), "",
              "## How hard the rooms are", "", *difficulty_table(study), "",
              "## Metrics", "", *metrics_table(study), "",
              "Time to goal and path length over the runs that arrived, the others over every run.", ""]

@@ -7,8 +7,11 @@ whose centres lie within ``lateral_m`` of the line from the start to the goal, e
 landmark and stop the base) with probability ``tall`` or low (it only stops the base).  A draw is kept when
 the scenario loader accepts it with no warning and it meets the assumptions of section 2.5.1 and 4:
 obstacles more than 2 d+ apart, the start outside every ξ+, the goal pose outside every ξ+, the landmark
-entirely in view and hidden by nothing at the start, not even within START_OCCLUSION_PX of it.  Each room is written as ordinary scenario YAML, so it
-reruns, plots and sweeps alone (``vnav run rooms/room_0_0007.yaml``).
+entirely in view and hidden by nothing at the start, and no tall obstacle within ``clear_px`` of the features
+in the image there (by default :data:`START_OCCLUSION_PX`; nearer than D- the run starts in an occlusion
+risk, as the paper's tests 2 and 3 nearly and exactly do, and ``clear_px`` = D+ asks for a start outside every
+Ξ+ of the image, as it is outside every ξ+ of the floor).  Each room is written as ordinary scenario YAML, so
+it reruns, plots and sweeps alone (``vnav run rooms/room_0_0007.yaml``).
 """
 
 from __future__ import annotations
@@ -29,9 +32,9 @@ from ..scenario import Envelopes
 #: the landmark and goal of every room: the paper's square target seen head-on from 2 m (section 4)
 LANDMARK = {"height": 0.4, "size": 0.5}
 GOAL_DISTANCE = 2.0
-#: the nearest a tall obstacle may be to the features in the image at the start (px): twice the models'
-#: lost_px, below which Remark 1 stops the robot, so that no run stops before it has moved (in a first study
-#: without this rule 3 rooms of 100 stopped at t = 0, an obstacle's border 0.01-0.46 px from the features)
+#: the default and least ``clear_px`` (px): twice the models' lost_px, below which Remark 1 stops the robot, so
+#: that no run stops before it has moved (in a first study without any such rule 3 rooms of 100 stopped at
+#: t = 0, an obstacle's border 0.01-0.46 px from the features)
 START_OCCLUSION_PX = 1.0
 #: draws tried for one room before the knobs are said to leave no room
 ATTEMPTS = 2000
@@ -50,6 +53,7 @@ class Knobs:
     distance_m: tuple = (6.0, 9.0)          # landmark from the start
     bearing_deg: float = 15.0               # landmark bearing from the start heading, at most
     pan_deg: float = 15.0                   # initial pan off the landmark's direction, at most
+    clear_px: float = START_OCCLUSION_PX    # tall obstacles farther than this from the features at the start, px
     t_end: float = 300.0                    # s: a mission that has not arrived by then is a timeout
 
     def problems(self) -> list[str]:
@@ -77,6 +81,9 @@ class Knobs:
             value = getattr(self, name)
             if not 0 <= value <= limit:
                 found.append(f"{name}: from 0 to {limit:g}, got {value!r}")
+        if not START_OCCLUSION_PX <= self.clear_px <= 1000:
+            found.append(f"clear_px: from {START_OCCLUSION_PX:g} px (twice the 0.5 px at which Remark 1 stops "
+                         f"the robot) to 1000 px, got {self.clear_px!r}")
         if not 0 < self.t_end <= 36_000:
             found.append(f"t_end: a number of seconds from 0 to 36000, got {self.t_end!r}")
         return found
@@ -148,7 +155,7 @@ def room_text(name: str, fields_: dict, knobs: Knobs, seed: int, index: int) -> 
     return "\n".join(lines) + "\n"
 
 
-def _rejection(text: str, source: str):
+def _rejection(text: str, source: str, clear_px: float = START_OCCLUSION_PX):
     """Why a drawn room breaks the assumptions (a short reason, for counting), or None when it is valid."""
     from ..scenario import ScenarioWarning, load_scenario
     with warnings.catch_warnings():
@@ -169,12 +176,12 @@ def _rejection(text: str, source: str):
     for ob in scenario.obstacles:
         if math.hypot(x - ob.x, y - ob.y) - ob.radius - body <= d_plus:
             return "the start inside an obstacle's ξ+"
-    if _nearest_occluder_px(scenario) <= START_OCCLUSION_PX:
-        return f"an obstacle within {START_OCCLUSION_PX:g} px of the features at the start"
+    if nearest_occluder_px(scenario) <= clear_px:
+        return f"a tall obstacle within {clear_px:g} px of the features at the start"
     return None
 
 
-def _nearest_occluder_px(scenario) -> float:
+def nearest_occluder_px(scenario) -> float:
     """``d_occ`` (px) of the tall obstacle nearest to the features in the image at the start (inf: none in the
     image)."""
     from ..camera import project
@@ -211,7 +218,7 @@ def generate(count: int, seed: int = 0, knobs: Knobs = Knobs()) -> list[tuple[st
                 reasons["no place 2 d+ from the others and d+ from the start and the goal"] += 1
                 continue
             text = room_text(name, drawn, knobs, seed, index)
-            reason = _rejection(text, f"{name}.yaml")
+            reason = _rejection(text, f"{name}.yaml", knobs.clear_px)
             if reason is None:
                 rooms.append((name, text))
                 break

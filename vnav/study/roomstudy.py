@@ -74,10 +74,24 @@ def _by_room(rows) -> dict:
     return {(row["scenario"], row["strategy"]): row for row in rows}
 
 
-def summarise(rows: list[dict], rooms: dict) -> dict:
+def _success_by(runs, group_of, groups) -> dict:
+    """For each of ``groups`` (in that order, those with runs): its runs, how many arrived, Wilson's interval,
+    and its runs' outcomes by status; ``group_of(row)`` names a run's group."""
+    found = {}
+    for name in groups:
+        group = [r for r in runs if group_of(r) == name]
+        if group:
+            k = sum(bool(r["success"]) for r in group)
+            found[name] = {"runs": len(group), "arrived": k, "interval": wilson(k, len(group)),
+                           "statuses": dict(Counter(r["status"] for r in group).most_common())}
+    return found
+
+
+def summarise(rows: list[dict], rooms: dict, starts: dict | None = None) -> dict:
     """The study's numbers for one control: per strategy the success rate and its interval, the outcomes,
-    the share of runs that needed each avoidance, the metrics' distributions and success by clutter; the
-    outcomes paired by room; ``rooms`` maps each room's name to its number of tall obstacles."""
+    the share of runs that needed each avoidance, the metrics' distributions, success by clutter and by where
+    the start lies among the image's envelopes; the outcomes paired by room.  ``rooms`` maps each room's name
+    to its number of tall obstacles, ``starts`` to its :func:`start_band` (None: not summarised)."""
     table = _by_room(rows)
     names = sorted(rooms)
     result = {"rooms": len(names), "strategies": {}, "paired": {}}
@@ -94,11 +108,8 @@ def summarise(rows: list[dict], rooms: dict) -> dict:
                                if r.get(key) is not None], dtype=float)
             metrics[key] = (None if not len(values) else
                             dict(zip(("p10", "median", "p90"), map(float, np.percentile(values, [10, 50, 90])))))
-        by_clutter = {}
-        for tall in sorted(set(rooms.values())):
-            group = [r for r in runs if rooms[r["scenario"]] == tall]
-            k = sum(bool(r["success"]) for r in group)
-            by_clutter[tall] = {"runs": len(group), "arrived": k, "interval": wilson(k, len(group))}
+        by_clutter = _success_by(runs, lambda r: rooms[r["scenario"]], sorted(set(rooms.values())))
+        by_start = {} if starts is None else _success_by(runs, lambda r: starts[r["scenario"]], START_BANDS)
         by_status = {}
         for status in sorted({r["status"] for r in runs}):
             group = [r for r in runs if r["status"] == status]
@@ -109,7 +120,7 @@ def summarise(rows: list[dict], rooms: dict) -> dict:
             "needed_oa": _share(runs, lambda r: (r.get("time_in_oa_s") or 0) + (r.get("time_in_blend_s") or 0) > 0),
             "needed_ca": _share(runs, lambda r: (r.get("time_in_ca_s") or 0) > 0),
             "turned_round": _share(runs, lambda r: (r.get("heading_range_deg") or 0) > 180),
-            "metrics": metrics, "by_tall_obstacles": by_clutter, "by_status": by_status,
+            "metrics": metrics, "by_tall_obstacles": by_clutter, "by_start": by_start, "by_status": by_status,
             "stops": dict(Counter(f"{r.get('stop_danger') or 'unknown'}, in {r.get('stop_controller') or 'unknown'}"
                                   for r in runs if r["status"] == "occlusion_unavoidable").most_common()),
             "wall_s": float(sum(r.get("wall_s") or 0.0 for r in runs))}
@@ -131,6 +142,33 @@ def _share(runs, test) -> float:
     return sum(1 for r in runs if test(r)) / len(runs) if runs else math.nan
 
 
+#: where a room's start lies among the envelopes of the image (eq 6, 18): the nearest tall obstacle's
+#: silhouette in the first image within D-, between D- and D0, between D0 and D+, or farther (or none)
+START_BANDS = ("inside Ξ-", "Ξ- to Ξ0", "Ξ0 to Ξ+", "outside Ξ+")
+
+
+def start_band(d_occ_px: float, envelopes=None) -> str:
+    """The :data:`START_BANDS` name of a start whose nearest tall silhouette is ``d_occ_px`` from the features
+    (``inf``: none in the image), against ``envelopes``' D-, D0, D+ (the rooms': :class:`vnav.scenario.Envelopes`)."""
+    from ..scenario import Envelopes
+    env = envelopes or Envelopes()
+    for limit, band in zip((env.D_minus, env.D_0, env.D_plus), START_BANDS):
+        if d_occ_px <= limit:
+            return band
+    return START_BANDS[-1]
+
+
+def room_starts(paths) -> dict:
+    """Each room's :func:`start_band`, by its name."""
+    from ..scenario import load_scenario
+    from .rooms import nearest_occluder_px
+    starts = {}
+    for path in paths:
+        scene = load_scenario(path)
+        starts[scene.name] = start_band(nearest_occluder_px(scene), scene.envelopes)
+    return starts
+
+
 def room_clutter(paths) -> dict:
     """Each room's number of tall obstacles (those that can hide the landmark), by its name."""
     from ..scenario import load_scenario
@@ -144,21 +182,25 @@ def room_clutter(paths) -> dict:
 
 def run_study(count: int, out, *, seed: int = 0, knobs: Knobs = Knobs(), controls=tuple(CONTROLS),
               jobs: int | None = None, dask: str | None = None, resume: bool = False,
-              progress: bool = True) -> tuple[dict, dict]:
+              progress: bool = True, params: dict | None = None) -> tuple[dict, dict]:
     """Draw ``count`` rooms into ``out/rooms``, run both strategies in each under each of ``controls``
     (rows streamed to ``out/runs_<control>.csv``, and the table as ``runs_<control>.parquet`` too where pyarrow
-    is installed): the summaries by control, and each control's rows (for the figures of its failures)."""
+    is installed), with the models' parameters but ``params`` (``{name: value}``, e.g. a gain): the summaries
+    by control, and each control's rows (for the figures of its failures)."""
     from hybrid.rowlog import parquet_problem
     from .sweep import sweep
     out = Path(out)
     paths = write_rooms(generate(count, seed, knobs), out / "rooms")
-    clutter = room_clutter(paths)
+    clutter, starts = room_clutter(paths), room_starts(paths)
+    params = {name: float(value) for name, value in (params or {}).items()}
+    values = {name: [value] for name, value in params.items()}   # one setting: a column of each row
     summaries, tables = {}, {}
     for control in controls:
-        rows = sweep([str(p) for p in paths], list(STRATEGIES), {}, hold=CONTROLS[control], jobs=jobs,
+        rows = sweep([str(p) for p in paths], list(STRATEGIES), values, hold=CONTROLS[control], jobs=jobs,
                      dask=dask, progress=progress, desc=f"rooms, {control}", out=out / f"runs_{control}.csv",
                      resume=resume, parquet=None if parquet_problem() else out / f"runs_{control}.parquet")
-        summaries[control], tables[control] = summarise(rows, clutter), rows
+        summaries[control], tables[control] = summarise(rows, clutter, starts), rows
     study = {"count": count, "seed": seed, "knobs": {k: list(v) if isinstance(v, tuple) else v
-                                                     for k, v in vars(knobs).items()}, "controls": summaries}
+                                                     for k, v in vars(knobs).items()},
+             "params": params, "controls": summaries}
     return study, tables
