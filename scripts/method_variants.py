@@ -17,7 +17,7 @@ function in the worker processes that make its runs (the models and the code sta
 
 Prints, for each strategy, how the runs ended (continuous control, the models' gains): ``arrived``,
 ``occlusion_stop`` (Remark 1), ``collided``, or ``completed`` (still under way at the end: a timeout).
-docs/theory.md ("Remark-1 stops") quotes what it printed.
+docs/theory.md ("The avoidance side and ξ0 chosen otherwise") quotes what it printed.
 """
 
 from __future__ import annotations
