@@ -36,9 +36,10 @@ sys.path.insert(0, str(ROOT))
 STRATEGIES = ("convex", "dynamical")
 
 
-def side_from_sight() -> None:
-    """Replace ``vnav.model.side_now``: ε such that the obstacle stays on the far side of the robot from the line
-    of sight (sonar sensing, which cannot tell obstacles apart, keeps the models' rule)."""
+def _side_by(pick) -> None:
+    """Replace ``vnav.model.side_now`` by ε from an obstacle ``pick(snapshot)`` names (its index, or None for
+    the models' rule): +1 (round by the left) when that obstacle is right of the line from the camera to the
+    landmark, -1 when it is left.  Sonar sensing, which cannot tell obstacles apart, keeps the models' rule."""
     import numpy as np
     from hybrid.compiled import takes_points
     from vnav import model
@@ -47,9 +48,10 @@ def side_from_sight() -> None:
     def side_now(ns):
         snap = model._snap(ns)
         prox = snap.nearest_proximity
-        if snap.ctx.sonar or prox.index < 0:
+        chosen = None if snap.ctx.sonar or prox.index < 0 else pick(snap)
+        if chosen is None:
             return 1.0 if prox.theta_det < 0 else -1.0
-        ox, oy = snap.ctx.obstacles[int(prox.index)][:2]
+        ox, oy = snap.ctx.obstacles[int(chosen)][:2]
         cx, cy, _ = snap._pose
         lx, ly = np.mean(snap.ctx.landmark_points[:, :2], axis=0)
         across = (lx - cx) * (oy - cy) - (ly - cy) * (ox - cx)   # < 0: the obstacle right of the line of sight
@@ -57,27 +59,26 @@ def side_from_sight() -> None:
     model.side_now = side_now
 
 
-def side_from_occluder() -> None:
-    """Replace ``vnav.model.side_now``: ε such that the robot's way round the obstacle moves the line of sight
-    away from the nearest other tall obstacle in the image (the one whose silhouette is nearest the features),
-    the models' rule when there is none (or with sonar sensing)."""
-    import numpy as np
-    from hybrid.compiled import takes_points
-    from vnav import model
+def _avoided(snap):
+    return snap.nearest_proximity.index
 
-    @takes_points
-    def side_now(ns):
-        snap = model._snap(ns)
-        prox = snap.nearest_proximity
-        others = [c for c in snap.occlusion_candidates if c.source >= 0 and c.source != prox.index]
-        if snap.ctx.sonar or prox.index < 0 or not others:
-            return 1.0 if prox.theta_det < 0 else -1.0
-        ox, oy = snap.ctx.obstacles[int(min(others, key=lambda c: c.d_occ).source)][:2]
-        cx, cy, _ = snap._pose
-        lx, ly = np.mean(snap.ctx.landmark_points[:, :2], axis=0)
-        across = (lx - cx) * (oy - cy) - (ly - cy) * (ox - cx)   # < 0: the occluder right of the line of sight
-        return 1.0 if across < 0 else -1.0   # +1: the robot goes round by the left, the line of sight follows
-    model.side_now = side_now
+
+def _nearest_other_occluder(snap):
+    prox = snap.nearest_proximity
+    others = [c for c in snap.occlusion_candidates if c.source >= 0 and c.source != prox.index]
+    return min(others, key=lambda c: c.d_occ).source if others else None
+
+
+def side_from_sight() -> None:
+    """ε such that the obstacle avoided stays on the far side of the robot from the line of sight."""
+    _side_by(_avoided)
+
+
+def side_from_occluder() -> None:
+    """ε such that the robot's way round the obstacle moves the line of sight away from the nearest other tall
+    obstacle in the image (the one whose silhouette is nearest the features), the models' rule when there is
+    none: the line of sight follows the robot to the side it goes round by."""
+    _side_by(_nearest_other_occluder)
 
 
 def bent_envelope(bend: float) -> None:

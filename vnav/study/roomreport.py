@@ -209,7 +209,7 @@ def report(study: dict, command: str, figures: dict) -> str:
              "in force then (`blend`: convex combination with both weights between 0 and 1):", "",
              *stop_table(study), "",
              "The runs of each outcome, by their medians:", "", *status_table(study), "",
-             "## Where the start is",  "",
+             "## Where the start is", "",
              "The rooms by the nearest tall obstacle's silhouette in the first image, against the image's "
              "envelopes (D-, D0, D+ of eq 18): within D- occlusion avoidance has its full weight from the first "
              "instant, as in the paper's test 3; `vnav study --clear 150` draws only rooms outside every Ξ+.",

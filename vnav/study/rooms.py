@@ -9,8 +9,8 @@ the scenario loader accepts it with no warning and it meets the assumptions of s
 obstacles more than 2 d+ apart, the start outside every ξ+, the goal pose outside every ξ+, the landmark
 entirely in view and hidden by nothing at the start, and no tall obstacle within ``clear_px`` of the features
 in the image there (by default :data:`START_OCCLUSION_PX`; nearer than D- the run starts in an occlusion
-risk, as the paper's tests 2 and 3 nearly and exactly do, and ``clear_px`` = D+ asks for a start outside every
-Ξ+ of the image, as it is outside every ξ+ of the floor).  Each room is written as ordinary scenario YAML, so
+risk, as the paper's test 3 does, and ``clear_px`` = D+ asks for a start outside every Ξ+ of the image, as it
+is outside every ξ+ of the floor).  Each room is written as ordinary scenario YAML, so
 it reruns, plots and sweeps alone (``vnav run rooms/room_0_0007.yaml``).
 """
 

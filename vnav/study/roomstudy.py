@@ -158,26 +158,18 @@ def start_band(d_occ_px: float, envelopes=None) -> str:
     return START_BANDS[-1]
 
 
-def room_starts(paths) -> dict:
-    """Each room's :func:`start_band`, by its name."""
+def room_facts(paths) -> tuple[dict, dict]:
+    """Each room's number of tall obstacles (those that can hide the landmark) and its :func:`start_band`, by
+    its name: ``(clutter, starts)``, each room's file read once."""
     from ..scenario import load_scenario
     from .rooms import nearest_occluder_px
-    starts = {}
-    for path in paths:
-        scene = load_scenario(path)
-        starts[scene.name] = start_band(nearest_occluder_px(scene), scene.envelopes)
-    return starts
-
-
-def room_clutter(paths) -> dict:
-    """Each room's number of tall obstacles (those that can hide the landmark), by its name."""
-    from ..scenario import load_scenario
-    clutter = {}
+    clutter, starts = {}, {}
     for path in paths:
         scene = load_scenario(path)
         lowest = float(np.min(scene.landmark.points()[:, 2]))
         clutter[scene.name] = sum(1 for ob in scene.obstacles if ob.height >= lowest)
-    return clutter
+        starts[scene.name] = start_band(nearest_occluder_px(scene), scene.envelopes)
+    return clutter, starts
 
 
 def run_study(count: int, out, *, seed: int = 0, knobs: Knobs = Knobs(), controls=tuple(CONTROLS),
@@ -191,7 +183,7 @@ def run_study(count: int, out, *, seed: int = 0, knobs: Knobs = Knobs(), control
     from .sweep import sweep
     out = Path(out)
     paths = write_rooms(generate(count, seed, knobs), out / "rooms")
-    clutter, starts = room_clutter(paths), room_starts(paths)
+    clutter, starts = room_facts(paths)
     params = {name: float(value) for name, value in (params or {}).items()}
     values = {name: [value] for name, value in params.items()}   # one setting: a column of each row
     summaries, tables = {}, {}
