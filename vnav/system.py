@@ -300,9 +300,6 @@ class Snapshot(ControlLaws):
         last few states: a firing reads the ring before and after its new noise, at one state) with the
         noise of the firing in effect."""
         x, y, theta = self._values[:3]
-        noise = None
-        if self.ctx.noise is not None:
-            noise = self.ctx.noise[self.sonar_k % len(self.ctx.noise)]
         echoes = self.ctx.echoes.get((x, y, theta))
         if echoes is None:
             echoes = ring_echoes(x, y, theta, self.ctx.obstacles, self.ctx.geometry.body_radius)
@@ -311,14 +308,19 @@ class Snapshot(ControlLaws):
             if len(self.ctx.echoes) >= KEPT_ECHOES:
                 del self.ctx.echoes[next(iter(self.ctx.echoes))]
             self.ctx.echoes[(x, y, theta)] = echoes
-        return with_noise(echoes, noise)
+        return with_noise(echoes, self._noise_row)
+
+    @lazy
+    def _noise_row(self):
+        """The 16 noise values of the firing in effect (row ``sonar_k`` of the run's draws), or None."""
+        return None if self.ctx.noise is None else self.ctx.noise[self.sonar_k % len(self.ctx.noise)]
 
     def _sonar(self, sensor: int | None) -> Proximity:
         if sensor is not None and "sonar_readings" not in self.__dict__:
             # the tracked sensor alone (what the flow reads), unless the whole ring is already known here
             x, y, theta = self._values[:3]
-            noise = None if self.ctx.noise is None else self.ctx.noise[self.sonar_k % len(self.ctx.noise)]
-            return sonar_sensor(x, y, theta, self.ctx.obstacles, self.ctx.geometry.body_radius, sensor, noise)
+            return sonar_sensor(x, y, theta, self.ctx.obstacles, self.ctx.geometry.body_radius, sensor,
+                                self._noise_row)
         readings, which = self.sonar_readings
         return sonar_proximity(readings, which, self.ctx.obstacles, self.ctx.geometry.body_radius, sensor)
 
