@@ -44,17 +44,17 @@ short:
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 
 import numpy as np
 
-from .. import tasks, vectors
+from .. import tasks
 from ..errors import Interrupted
-from ..model import Automaton, Transition, cast_like
+from ..model import Automaton, Transition
 from ..trace import Event, Segment, Trace
 from . import clocks, search
 from .crossings import Crossings, _rank
 from .evaluate import KEPT_NAMESPACES, Evaluation, UserFunctionError, _call  # noqa: F401 - public names
+from .jumps import Jumps
 from .options import SOLVER_DEFAULTS, Options
 from .stepper import INTERRUPTED, STEP_LIMIT, integrate
 from .zeno import ACCUMULATION_AHEAD, SHRINKING_GAPS, UNRESOLVED_ULPS, EventHistory  # noqa: F401 - public names
@@ -63,8 +63,9 @@ from .zeno import ACCUMULATION_AHEAD, SHRINKING_GAPS, UNRESOLVED_ULPS, EventHist
 DEFAULTS = SOLVER_DEFAULTS
 
 
-class _Run(Crossings, Evaluation):
-    """State of one simulation; each concern is a small method (evaluating the model: :class:`Evaluation`)."""
+class _Run(Crossings, Jumps, Evaluation):
+    """State of one simulation; each concern is a small method (evaluating the model: :class:`Evaluation`;
+    what a firing does to the state: :class:`Jumps`; the checks for crossings: :class:`Crossings`)."""
 
     def __init__(self, automaton: Automaton, t_end: float, params: dict, options: Options, *, t0: float,
                  mode: str, x0, discrete: dict):
@@ -121,92 +122,9 @@ class _Run(Crossings, Evaluation):
         return clocks.is_tick(self._offset(tr), self.periods[tr.name], t)
 
     # -- firing ---------------------------------------------------------------
-    def apply_reset(self, tr: Transition, t: float, x_minus: np.ndarray):
-        ns = self.ns(t, x_minus, mode=tr.source)
-        if isinstance(tr.reset, Mapping):
-            values = self.reset_values(tr, ns)
-        else:
-            values = _call(tr.reset, ns, f"transition {tr.name!r} reset")
-            if not isinstance(values, Mapping):
-                raise UserFunctionError(f"transition {tr.name!r} reset",
-                                        TypeError("a reset function must return a dict of new values"))
-        if self.model.vectors and any(name in self.model.vectors for name in values):
-            try:
-                values = vectors.expand_results(values, self.model.vectors)
-            except (TypeError, ValueError) as exc:
-                raise UserFunctionError(f"transition {tr.name!r} reset", exc) from exc
-        for name in values:
-            if name not in self.model.states and name not in self.model.discrete:
-                raise UserFunctionError(f"transition {tr.name!r} reset",
-                                        KeyError(f"{name!r} is neither a state nor a discrete variable"))
-        return self._assigned(values, x_minus, dict(self.d), f"transition {tr.name!r} reset")
-
-    def _assigned(self, values: Mapping, x, d: dict, where: str):
-        """``(x, d)`` with ``values`` assigned (each given its variable's type, ``cast_like``), as new objects;
-        an error names ``where`` and the variable, or the state that is not finite."""
-        x, d = x.copy(), dict(d)
-        for name, value in values.items():
-            try:
-                if name in self.model.states:
-                    x[self.model.state_index(name)] = float(value)
-                else:
-                    d[name] = cast_like(self.model.discrete[name], value, name)
-            except (TypeError, ValueError, OverflowError) as exc:
-                raise UserFunctionError(f"{where} of {name!r}", exc) from exc
-        if not np.all(np.isfinite(x)):
-            raise UserFunctionError(where, FloatingPointError("non-finite state"))
-        return x, d
-
-    def control_at(self, ns, where: str) -> np.ndarray:
-        """The control (the output the model's tasks define) at ``ns``: q̇(t_s-) of a switch."""
-        return _call(lambda n: np.asarray(n[self.model.control.output], dtype=float).reshape(-1), ns,
-                     f"{where}: the control {self.model.control.output!r} before the switch")
-
-    def enter_task(self, mode: str, t: float, q_minus: np.ndarray, x_plus: np.ndarray, d_plus: dict):
-        """The state and discrete values after a switch into task mode ``mode`` at ``t``: ``t_s`` and κ (eq 27),
-        or ``ė*`` (eq 25), set from ``q_minus`` and the task after the reset (:func:`hybrid.tasks.entry_values`)."""
-        ns = self.ns(t, x_plus, mode=mode, d=d_plus)
-        where = f"mode {mode!r} task"
-        values = _call(lambda n: tasks.entry_values(self.model.modes[mode].task, q_minus, n, t), ns, where)
-        return self._assigned(values, x_plus, d_plus, where)
-
     def _side(self, tr: Transition, g: float) -> int:
         """+1 strictly inside ``tr``'s firing region, -1 strictly outside, 0 within ``guard_tol``."""
         return search.side(g, tr.direction, self.guard_tol)
-
-    def _jumped(self, tr: Transition, before, after) -> tuple[set[str], dict]:
-        """Watched guards of a self-loop's mode that the reset carried from strictly outside their firing
-        region: (the names of those it carried strictly inside, {name: (transition, the guard's sign before, its
-        value after)} of those it put onto zero or within ``guard_tol`` past it) — :func:`search.reset_jumps`
-        on the guards' values at ``before`` and ``after``.  A jump inside is a crossing like any other: the
-        guard is then no longer watched, and the urgency rule fires it at this instant; a jump onto the boundary
-        (a state reset to the threshold itself) is half a crossing, which :meth:`fire` completes when the flow
-        then moves the guard inwards."""
-        if not self.watched:
-            return set(), {}
-        others = [other for other in self.model.outgoing(tr.source)
-                  if other.name != tr.name and other.name in self.watched and other.guard is not None
-                  and self.enabled(other, before) and self.enabled(other, after)]
-        if not others:
-            return set(), {}
-        g0 = self.guards_at(others, before.t, before.x, before.discrete)
-        g1 = self.guards_at(others, after.t, after.x, after.discrete)
-        crossed, landed = search.reset_jumps([other.direction for other in others], g0, g1, self.guard_tol)
-        return ({others[i].name for i in crossed},
-                {others[i].name: (others[i], came_from, g) for i, (came_from, g) in landed.items()})
-
-    def _ahead(self, tr: Transition, t: float, x) -> float:
-        """``tr``'s guard one short Euler step of the current mode's flow after ``(t, x)``."""
-        h = 1e-7 * max(1.0, abs(t))
-        return self.guard(tr, self.ns(t + h, x + h * self.flow(t, x)))
-
-    def _moved_off_by_reset(self, tr: Transition, before, after) -> bool:
-        """Did a self-loop's reset move its own guard off its root, strictly to the non-firing side (a
-        threshold raised, as in x - (2 - 0.5**n) with n + 1)?  Its value is then no residual of the root."""
-        if tr.guard is None or tr.direction == 0:
-            return False
-        g0, g1 = self.guard(tr, before), self.guard(tr, after)
-        return g1 * tr.direction < 0 and abs(g1) > 2 * abs(g0)
 
     def fire(self, tr: Transition, t: float, x_minus: np.ndarray, kind: str, skipped=()) -> bool:
         """Fire ``tr`` at ``t``; False when the run must stop."""
