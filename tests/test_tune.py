@@ -75,10 +75,13 @@ def test_the_command_writes_its_report_and_refuses_a_bad_space(tmp_path, capsys,
     import vnav.study.sweep
     monkeypatch.setattr(vnav.study.sweep, "run_one", fake_run)
     code = main(["tune", "--rooms", "2", "--test-rooms", "2", "--samples", "3", "--space", "lambda_ca=0.2:2",
-                 "k_coll=0.1:1", "--jobs", "1", "--quiet", "--out", str(tmp_path)])
+                 "k_coll=0.1:1", "--clear", "120", "--jobs", "1", "--quiet", "--out", str(tmp_path)])
     assert code == 0
     text = (tmp_path / "tuning.md").read_text()
     assert "vnav tune --rooms 2 --test-rooms 2 --samples 3" in text and "## On the test rooms" in text
+    # the command makes the same rooms again: a knob that is not the default is in it
+    made_by = re.search(r"Made by `([^`]*)`", text).group(1)
+    assert made_by.endswith("--clear 120") and "--obstacles" not in made_by
     assert "arrived" in capsys.readouterr().out
     with pytest.raises(SystemExit):
         main(["tune", "--space", "lambda_ca=2:1", "--out", str(tmp_path / "x")])

@@ -74,14 +74,20 @@ def study_command(rooms: int, seed: int, controls, knobs: Knobs, params: dict | 
     """The command that makes this study again, wherever its files go: the rooms, the seed, the controls, the
     parameters set and the knobs that are not the defaults (not --out, --docs, --jobs: they change where, not
     what)."""
-    defaults = Knobs()
     parts = [f"vnav study --rooms {rooms}", f"--seed {seed}", "--control " + " ".join(controls),
-             *(f"--set {name}={value:g}" for name, value in (params or {}).items())]
+             *(f"--set {name}={value:g}" for name, value in (params or {}).items()), *knob_options(knobs)]
+    return " ".join(parts)
+
+
+def knob_options(knobs: Knobs) -> list[str]:
+    """The options that draw rooms with ``knobs``: one per knob that is not the default, as the command line
+    gives it."""
+    defaults, parts = Knobs(), []
     for option, (field, nargs, _) in KNOB_OPTIONS.items():
         value = getattr(knobs, field)
         if value != getattr(defaults, field):
             parts.append(f"{option} {' '.join(f'{v:g}' for v in value) if nargs else f'{value:g}'}")
-    return " ".join(parts)
+    return parts
 
 
 def cmd_study(args) -> int:
@@ -147,7 +153,7 @@ def cmd_tune(args) -> int:
     command = " ".join(["vnav tune", f"--rooms {args.rooms}", f"--test-rooms {args.test_rooms}",
                         f"--samples {args.samples}", f"--seed {args.seed}", f"--control {args.control}",
                         f"--objective {args.objective}", "--strategy " + " ".join(args.strategy),
-                        *(["--space " + " ".join(args.space)] if args.space else [])])
+                        *(["--space " + " ".join(args.space)] if args.space else []), *knob_options(knobs)])
     result["command"] = command
     folder = Path(args.docs or args.out)
     folder.mkdir(parents=True, exist_ok=True)
