@@ -92,7 +92,7 @@ def knob_options(knobs: Knobs) -> list[str]:
 
 def cmd_study(args) -> int:
     from hybrid.outputs import json_text, write_text
-    from .study.roomreport import failure_figures, figure_clutter, report
+    from .study.roomreport import failure_figures, figure_clutter, report, view_figure
     from .cli import check_parameters
     from .study.roomstudy import CONTROLS, STRATEGIES, run_study
     from .study.sweep import SweepInterrupted
@@ -118,6 +118,7 @@ def cmd_study(args) -> int:
                "figures/rooms_clutter.png"}
     first = controls[0]   # failures drawn from the first control's runs
     figures.update(failure_figures(tables[first], Path(args.out) / "rooms", folder, CONTROLS[first]))
+    figures.update(view_figure(study, Path(args.out) / "rooms", folder))
     write_text(Path(args.out) / "rooms.json", json_text(study))
     write_text(folder / "rooms.md", report(study, command, figures))
     if args.docs:   # beside the report: results.md reads its numbers from it

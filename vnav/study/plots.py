@@ -427,3 +427,30 @@ def animate(scenario, trace, path, fps: float, speedup: float, progress: bool = 
                        duration=10 * max(1, round(100 / fps)), loop=0,   # GIF times are hundredths of a second
                        optimize=False)   # the frames share one palette already: Pillow's pass over it took 40 %
     return Path(path)
+
+
+def figure_views(cases, path=None):
+    """One panel per ``(title, scenario, grids, path_states)`` of :mod:`vnav.study.visibility`: the cells out of
+    every ξ- where the landmark is in view from every sampled heading, from some, from none, the world drawn
+    over them, and the motion that keeps it in view where one was found."""
+    from matplotlib.colors import ListedColormap
+    fig, axes = plt.subplots(len(cases), 1, figsize=(9, 3.4 * len(cases)), squeeze=False)
+    colours = ListedColormap(["0.45", "0.82", "#b7d7a8", "#6aa84f"])
+    for ax, (title, scenario, grids, states) in zip(axes[:, 0], cases):
+        xs, ys, free, seen = grids["xs"], grids["ys"], grids["free"], grids["seen"]
+        level = np.where(~free, 0, np.where(seen.all(axis=0), 3, np.where(seen.any(axis=0), 2, 1)))
+        step = xs[1] - xs[0]
+        ax.imshow(level, origin="lower", cmap=colours, vmin=0, vmax=3, interpolation="nearest",
+                  extent=[xs[0] - step / 2, xs[-1] + step / 2, ys[0] - step / 2, ys[-1] + step / 2])
+        draw_world(ax, scenario, envelopes=False)
+        if states:
+            ax.plot([xs[c] for _, _, c in states], [ys[r] for _, r, _ in states], color="tab:blue", lw=1.4,
+                    label="a motion that keeps the landmark in view")
+            ax.legend(fontsize=7, loc="lower left")
+        ax.set_xlim(xs[0], max(xs[-1], scenario.landmark.x + 0.3))
+        ax.set_ylim(ys[0], ys[-1])
+        ax.set_aspect("equal")
+        ax.set_title(title, fontsize=9)
+    fig.text(0.01, 0.005, "dark: within a ξ-; grey: landmark in view from no heading; light green: from some; "
+             "green: from every", fontsize=7)
+    return _finish(fig, path)

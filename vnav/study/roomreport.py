@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from .roomstudy import STATUS_FACTS, STRATEGIES, SUMMARISED
+from .roomstudy import STATUS_FACTS, STRATEGIES, SUMMARISED, VIEW_CLASSES
 
 
 def _rate(s: dict) -> str:
@@ -181,6 +181,36 @@ def failure_figures(rows: list[dict], rooms_folder, folder, hold=None) -> dict:
     return figures
 
 
+def view_figure(study: dict, rooms_folder, folder) -> dict:
+    """The first room of each verdict of the views (:mod:`vnav.study.visibility`) among the Remark-1 stops no
+    strategy got past, drawn in one figure; ``{caption: path relative to folder}`` (empty without such rooms)."""
+    from .plots import figure_views
+    from .visibility import KEPT, LOST, UNDECIDED, goal_centre, kept_path, view_grids
+    from ..scenario import load_scenario
+    views = study.get("views") or {}
+    cases = []
+    for wanted in (KEPT, LOST, UNDECIDED):
+        room = next((name for name in sorted(views) if views[name] == wanted), None)
+        if room is not None:
+            scene = load_scenario(Path(rooms_folder) / f"{room}.yaml")
+            grids = view_grids(scene)
+            cases.append((f"{room}: {wanted}", scene, grids, kept_path(grids, scene.start[:2], goal_centre(scene))))
+    if not cases:
+        return {}
+    name = "figures/rooms_views.png"
+    figure_views(cases, Path(folder) / name)
+    return {"Where the landmark can be kept in view, in rooms where both strategies failed and one stopped on "
+            "Remark 1": name}
+
+
+def view_table(study: dict) -> list[str]:
+    """How many rooms each verdict of the views has."""
+    views = study.get("views") or {}
+    counts = {verdict: sum(1 for v in views.values() if v == verdict) for verdict in VIEW_CLASSES}
+    return ["| the room's verdict | rooms |", "|---|---:|",
+            *(f"| {VIEW_CLASSES[verdict]} | {n} |" for verdict, n in counts.items())]
+
+
 def gains_text(study: dict) -> str:
     """The gains of a study's runs in words: the models', but those ``vnav study --set`` gave."""
     params = study.get("params") or {}
@@ -203,8 +233,14 @@ def report(study: dict, command: str, figures: dict) -> str:
              "in which rooms they get through, not by chance.", "",
              "## Every failure", "", *outcome_table(study), "",
              "A Remark-1 stop (`occlusion_unavoidable`) in a room the other strategy reached is avoidable: "
-             "the stop is the controller's, not the room's. Where neither strategy gets through, nothing here "
-             "proves the occlusion unavoidable.", "",
+             "the stop is the controller's, not the room's. Where neither strategy gets through, the room "
+             "decides (`vnav.study.visibility`): on a grid of 5 cm cells and eight headings of the base, a "
+             "motion that drives along its heading and turns on the spot, staying out of every ξ- with every "
+             "feature in the image and farther than `lost_px` from every silhouette, either reaches the goal "
+             "(a path keeps the landmark in view: the stop is the controller's), or the start and the goal "
+             "are not joined even through the cells in view from some heading (no path does: the occlusion "
+             "is the room's), or neither (not decided). The rooms so judged, over both controls:", "",
+             *view_table(study), "",
              "What each Remark-1 stop met — a tall obstacle's silhouette or the image side — and the controller "
              "in force then (`blend`: convex combination with both weights between 0 and 1):", "",
              *stop_table(study), "",

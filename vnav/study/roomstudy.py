@@ -16,11 +16,16 @@ from pathlib import Path
 import numpy as np
 
 from .rooms import Knobs, generate, write_rooms
+from .visibility import KEPT, LOST, UNDECIDED
 
 STRATEGIES = ("convex", "dynamical")
 #: the controls of the study: name -> hold period (None: continuous control)
 CONTROLS = {"continuous": None, "100ms": 0.1}
 #: outcome of a run that did not arrive, by its status (``classify`` refines Remark-1 stops)
+#: a Remark-1 stop that neither strategy got past, by the room's verdict (vnav.study.visibility)
+VIEW_CLASSES = {KEPT: "avoidable (a path keeps the landmark in view)",
+                LOST: "unavoidable (no path keeps the landmark in view)",
+                UNDECIDED: "not decided (by the grid of views)"}
 FAILURES = {"collision": "collision", "occlusion_unavoidable": "Remark-1 stop", "timeout": "timeout",
             "error": "engine error", "zeno": "chattering (Zeno)"}
 #: metrics summarised over the runs (median and the 10th-90th percentiles)
@@ -53,20 +58,26 @@ def mcnemar(only_a: int, only_b: int) -> float:
     return float(binomtest(only_a, only_a + only_b, 0.5).pvalue)
 
 
-def classify(row: dict, other: dict | None) -> str:
+def classify(row: dict, other: dict | None, view: str | None = None) -> str:
     """What a run's outcome was: ``arrived``, or why it did not.  A Remark-1 stop in a room the other
     strategy got through is *avoidable* (a weakness of this controller, not of the room); one where both
-    stopped or failed is *not shown avoidable* — no proof that it is unavoidable, which would take a search
-    over every path that keeps the landmark in view."""
+    failed is judged by ``view``, the room's :func:`vnav.study.visibility.room_verdict` (could any path have
+    kept the landmark in view, out of every ξ-?), and is *not shown avoidable* without it."""
     if row["success"]:
         return "arrived"
     what = FAILURES.get(row["status"], row["status"])
     if row["status"] == "occlusion_unavoidable":
-        avoided = other is not None and other["success"]
-        return f"{what}, avoidable (the other strategy arrived)" if avoided else f"{what}, not shown avoidable"
+        if other is not None and other["success"]:
+            return f"{what}, avoidable (the other strategy arrived)"
+        return f"{what}, {VIEW_CLASSES.get(view, 'not shown avoidable')}"
     if row["status"] == "arrived":   # arrived, but through an obstacle or with the landmark hidden on the way
         return "arrived with a collision or an occlusion"
     return what
+
+
+def needs_view(row: dict, other: dict | None) -> bool:
+    """Is ``row`` a Remark-1 stop that only the room's geometry can classify (the other strategy failed too)?"""
+    return row["status"] == "occlusion_unavoidable" and not row["success"] and not (other and other["success"])
 
 
 def _by_room(rows) -> dict:
@@ -87,11 +98,12 @@ def _success_by(runs, group_of, groups) -> dict:
     return found
 
 
-def summarise(rows: list[dict], rooms: dict, starts: dict | None = None) -> dict:
+def summarise(rows: list[dict], rooms: dict, starts: dict | None = None, views: dict | None = None) -> dict:
     """The study's numbers for one control: per strategy the success rate and its interval, the outcomes,
     the share of runs that needed each avoidance, the metrics' distributions, success by clutter and by where
     the start lies among the image's envelopes; the outcomes paired by room.  ``rooms`` maps each room's name
-    to its number of tall obstacles, ``starts`` to its :func:`start_band` (None: not summarised)."""
+    to its number of tall obstacles, ``starts`` to its :func:`start_band` (None: not summarised), ``views`` to
+    its :func:`vnav.study.visibility.room_verdict` where one was made."""
     table = _by_room(rows)
     names = sorted(rooms)
     result = {"rooms": len(names), "strategies": {}, "paired": {}}
@@ -100,7 +112,8 @@ def summarise(rows: list[dict], rooms: dict, starts: dict | None = None) -> dict
         other = "dynamical" if strategy == "convex" else "convex"
         wins = sum(bool(r["success"]) for r in runs)
         low, high = wilson(wins, len(runs))
-        outcomes = Counter(classify(r, table.get((r["scenario"], other))) for r in runs)
+        outcomes = Counter(classify(r, table.get((r["scenario"], other)), (views or {}).get(r["scenario"]))
+                           for r in runs)
         arrived = [r for r in runs if r["success"]]
         metrics = {}
         for key in SUMMARISED:
@@ -186,13 +199,29 @@ def run_study(count: int, out, *, seed: int = 0, knobs: Knobs = Knobs(), control
     clutter, starts = room_facts(paths)
     params = {name: float(value) for name, value in (params or {}).items()}
     values = {name: [value] for name, value in params.items()}   # one setting: a column of each row
-    summaries, tables = {}, {}
+    summaries, tables, views = {}, {}, {}
     for control in controls:
         rows = sweep([str(p) for p in paths], list(STRATEGIES), values, hold=CONTROLS[control], jobs=jobs,
                      dask=dask, progress=progress, desc=f"rooms, {control}", out=out / f"runs_{control}.csv",
                      resume=resume, parquet=None if parquet_problem() else out / f"runs_{control}.parquet")
-        summaries[control], tables[control] = summarise(rows, clutter, starts), rows
+        views.update(room_views(rows, paths, views, progress))
+        summaries[control], tables[control] = summarise(rows, clutter, starts, views), rows
     study = {"count": count, "seed": seed, "knobs": {k: list(v) if isinstance(v, tuple) else v
                                                      for k, v in vars(knobs).items()},
              "params": params, "controls": summaries}
+    study["views"] = views
     return study, tables
+
+
+def room_views(rows: list[dict], paths, known: dict, progress: bool = False) -> dict:
+    """:func:`vnav.study.visibility.room_verdict` of each room with a Remark-1 stop that the other strategy did
+    not get past either (:func:`needs_view`), but those in ``known``: ``{room: verdict}``."""
+    from tqdm import tqdm
+    from ..scenario import load_scenario
+    from .visibility import room_verdict
+    table, by_name = _by_room(rows), {Path(p).stem: p for p in paths}
+    rooms = sorted({r["scenario"] for r in rows
+                    if needs_view(r, table.get((r["scenario"], "dynamical" if r["strategy"] == "convex" else "convex")))
+                    and r["scenario"] not in known})
+    return {room: room_verdict(load_scenario(by_name[room]))
+            for room in tqdm(rooms, desc="views of the rooms", disable=not progress or not rooms)}
