@@ -23,6 +23,13 @@ def test_the_section_gives_each_studys_numbers_from_its_file(tmp_path):
     for name, data in (("rooms", rooms), ("tune", tune), ("gainset", gainset)):
         (tmp_path / FILES[name]).write_text(json.dumps(data))
     lines = section(tmp_path)
+    assert not any("outside every envelope" in line for line in lines)   # that study's file is not there
+    (tmp_path / "rooms_outside").mkdir()
+    (tmp_path / FILES["outside"]).write_text(json.dumps({**rooms, "command": "vnav study --rooms 4 --clear 150"}))
+    again = section(tmp_path)
+    assert sum("| continuous | convex | 4 | 3 | 75.0 %" in line for line in again) == 2
+    assert any(line.startswith("**Rooms that start outside every envelope** (`vnav study --rooms 4 --clear 150`")
+               for line in again)
     assert "| continuous | convex | 4 | 3 | 75.0 % | 10.0–90.0 % | 1 | 0 | 0 | 0 |" in lines
     assert "| continuous | dynamical | 4 | 1 | 25.0 % | 10.0–90.0 % | 3 | 0 | 0 | 0 |" in lines
     assert "| chosen | 10 | 9 | 90.0 % (60.0–98.0 %) |" in lines and "| defaults | 10 | 7 | 70.0 % (40.0–89.0 %) |" in lines

@@ -12,7 +12,12 @@ import json
 from pathlib import Path
 
 #: the result each study leaves in the docs folder beside its report
-FILES = {"rooms": "rooms.json", "tune": "tune.json", "gainset": "gainset_summary.json"}
+FILES = {"rooms": "rooms.json", "tune": "tune.json", "gainset": "gainset_summary.json",
+         "outside": "rooms_outside/rooms.json"}
+#: the rooms studies the section shows: (result, title, report, what the rooms are)
+ROOM_STUDIES = (("rooms", "Random rooms", "rooms.md", "rooms drawn under the paper's assumptions"),
+                ("outside", "Rooms that start outside every envelope", "rooms_outside/rooms.md",
+                 "rooms whose start is outside every envelope of the image as well (no tall silhouette within D+)"))
 
 
 def _read(folder: Path, name: str):
@@ -27,14 +32,16 @@ def _percent(rate: float, interval) -> str:
 def section(folder: Path) -> list[str]:
     """The section's lines, with the numbers of the studies whose results ``folder`` holds."""
     lines = ["## Beyond the paper's three rooms", ""]
-    rooms, tune, gainset = (_read(folder, name) for name in ("rooms", "tune", "gainset"))
-    if rooms:
-        from .roomreport import gains_text, success_table
-        lines += [f"**Random rooms** (`{rooms['command']}`; [rooms.md](rooms.md): pairs, every failure "
-                  f"classified, figures): {rooms['count']} rooms drawn under the paper's assumptions, both "
-                  f"strategies with {gains_text(rooms)}.", "", *success_table(rooms), ""]
-    else:
-        lines += ["**Random rooms**: `vnav study --rooms N --docs docs` (rooms.md).", ""]
+    tune, gainset = (_read(folder, name) for name in ("tune", "gainset"))
+    for name, title, link, what in ROOM_STUDIES:
+        rooms = _read(folder, name)
+        if rooms:
+            from .roomreport import gains_text, success_table
+            lines += [f"**{title}** (`{rooms['command']}`; [{link}]({link}): pairs, every failure classified, "
+                      f"figures): {rooms['count']} {what}, both strategies with {gains_text(rooms)}.", "",
+                      *success_table(rooms), ""]
+        elif name == "rooms":
+            lines += ["**Random rooms**: `vnav study --rooms N --docs docs` (rooms.md).", ""]
     if tune:
         lines += [f"**Tuning** (`{tune['command']}`; [tuning.md](tuning.md)): {tune['samples']} settings searched "
                   f"on {tune['rooms']} training rooms, the best and the defaults then run in {tune['test_rooms']} "
