@@ -9,7 +9,7 @@ import pytest
 from vnav.camera import project, visible
 from vnav.cli import main
 from vnav.robot import camera_pose
-from vnav.study.rooms import Knobs, generate
+from vnav.study.rooms import START_OCCLUSION_PX, Knobs, generate
 from vnav.study.roomstudy import classify, mcnemar, summarise, wilson
 from vnav.scenario import load_scenario
 from vnav.sensors import occlusion_candidates
@@ -141,6 +141,11 @@ def test_a_remark_1_stop_is_avoidable_where_the_other_strategy_arrived():
     ok, stop = _row("r", "dynamical", True), _row("r", "convex", False, "occlusion_unavoidable")
     assert classify(stop, ok).endswith("avoidable (the other strategy arrived)")
     assert classify(stop, _row("r", "dynamical", False, "collision")).endswith("not shown avoidable")
+    from vnav.study.visibility import KEPT, LOST
+    assert classify(stop, _row("r", "dynamical", False, "collision"), LOST).endswith("unavoidable (no path "
+                                                                                    "keeps the landmark in view)")
+    assert classify(stop, ok, LOST).endswith("avoidable (the other strategy arrived)")   # the other's run first
+    assert classify(stop, None, KEPT).endswith("avoidable (a path keeps the landmark in view)")
     assert classify(_row("r", "convex", False, "collision"), ok) == "collision"
     assert classify(ok, stop) == "arrived"
 
@@ -163,6 +168,42 @@ def test_the_summary_pairs_rooms_and_counts_outcomes():
     from vnav.study.roomreport import start_table
     assert "| continuous | convex | inside Ξ- | 2 | 0 | 0.0 % |" in "\n".join(start_table(
         {"controls": {"continuous": summary}}))
+
+
+def test_the_success_against_the_knobs_reads_each_rooms_draw():
+    """The distance, bearing and pan offset of a room from its geometry, in the bands of the knobs' ranges, and
+    the summary's success by band."""
+    from vnav.study.roomstudy import PLACED_BANDS, placed_bands, placed_values, room_facts
+    from vnav.study.roomreport import knob_table
+    knobs = Knobs(clear_px=START_OCCLUSION_PX)
+    scenes = rooms(6, seed=2, knobs=knobs)
+    for scene in scenes:
+        values = placed_values(scene)
+        assert knobs.distance_m[0] - 1e-3 <= values["distance_m"] <= knobs.distance_m[1] + 1e-3
+        assert values["bearing_deg"] <= knobs.bearing_deg + 1e-2 and values["pan_deg"] <= knobs.pan_deg + 1e-2
+        x, y = scene.landmark.x, scene.landmark.y   # the start is the origin, heading 0
+        assert values["distance_m"] == pytest.approx(math.hypot(x, y))
+        assert values["pan_deg"] == pytest.approx(abs(math.degrees(scene.start[3] - math.atan2(y, x))))
+    bands = placed_bands(knobs)
+    assert [v for b in bands["distance_m"] for v in b[:2]] == pytest.approx([6, 7, 7, 8, 8, 9])
+    assert len(bands["pan_deg"]) == PLACED_BANDS and bands["pan_deg"][-1][1] == knobs.pan_deg
+    import tempfile
+    from vnav.study.rooms import write_rooms
+    with tempfile.TemporaryDirectory() as folder:
+        paths = write_rooms(generate(6, 2, knobs), folder)
+        _, _, placed = room_facts(paths, knobs)
+    names = [s.name for s in scenes]
+    for name, scene in zip(names, scenes):
+        value = placed_values(scene)["distance_m"]
+        low, high, label = next(b for b in bands["distance_m"] if b[2] == placed["distance_m"]["rooms"][name])
+        assert low - 1e-9 <= value <= high + 1e-9
+    rows = [_row(n, st, i % 2 == 0) for i, n in enumerate(names) for st in ("convex", "dynamical")]
+    summary = summarise(rows, {n: 0 for n in names}, None, None, placed)
+    by_distance = summary["strategies"]["convex"]["by_knob"]["distance_m"]
+    assert sum(g["runs"] for g in by_distance.values()) == 6
+    assert sum(g["arrived"] for g in by_distance.values()) == 3
+    text = "\n".join(knob_table({"controls": {"continuous": summary}}))
+    assert "| continuous | convex | the landmark's distance |" in text
 
 
 def test_the_start_band_is_the_nearest_silhouette_against_the_envelopes():

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from .roomstudy import STATUS_FACTS, STRATEGIES, SUMMARISED, VIEW_CLASSES
+from .roomstudy import PLACED, STATUS_FACTS, STRATEGIES, SUMMARISED, VIEW_CLASSES
 
 
 def _rate(s: dict) -> str:
@@ -105,6 +105,14 @@ def metrics_table(study: dict) -> list[str]:
     return lines
 
 
+def _group_row(g: dict) -> str:
+    """A group of :func:`vnav.study.roomstudy._success_by` as the cells rooms, arrived, rate, interval, others."""
+    low, high = g["interval"]
+    others = ", ".join(f"{status} {n}" for status, n in g["statuses"].items() if status != "arrived")
+    return (f"{g['runs']} | {g['arrived']} | {100 * g['arrived'] / g['runs']:.1f} % | "
+            f"{100 * low:.1f}–{100 * high:.1f} % | {others or '-'} |")
+
+
 def start_table(study: dict) -> list[str]:
     """Success by where the start lies among the image's envelopes (``by_start``), and how the others ended."""
     lines = ["| control | strategy | the start | rooms | arrived | rate | 95 % interval | the others |",
@@ -112,11 +120,19 @@ def start_table(study: dict) -> list[str]:
     for control, summary in study["controls"].items():
         for strategy in STRATEGIES:
             for band, g in summary["strategies"][strategy].get("by_start", {}).items():
-                low, high = g["interval"]
-                others = ", ".join(f"{status} {n}" for status, n in g["statuses"].items() if status != "arrived")
-                lines.append(f"| {control} | {strategy} | {band} | {g['runs']} | {g['arrived']} | "
-                             f"{100 * g['arrived'] / g['runs']:.1f} % | {100 * low:.1f}–{100 * high:.1f} % | "
-                             f"{others or '-'} |")
+                lines.append(f"| {control} | {strategy} | {band} | " + _group_row(g))
+    return lines
+
+
+def knob_table(study: dict) -> list[str]:
+    """Success against each knob drawn once per room (``by_knob``: :data:`vnav.study.roomstudy.PLACED`)."""
+    lines = ["| control | strategy | knob | band | rooms | arrived | rate | 95 % interval | the others |",
+             "|---|---|---|---|---:|---:|---:|---:|---|"]
+    for control, summary in study["controls"].items():
+        for strategy in STRATEGIES:
+            for name, what, _ in PLACED:
+                for band, g in summary["strategies"][strategy].get("by_knob", {}).get(name, {}).items():
+                    lines.append(f"| {control} | {strategy} | {what} | {band} | " + _group_row(g))
     return lines
 
 
@@ -250,6 +266,10 @@ def report(study: dict, command: str, figures: dict) -> str:
              "envelopes (D-, D0, D+ of eq 18): within D- occlusion avoidance has its full weight from the first "
              "instant, as in the paper's test 3; `vnav study --clear 150` draws only rooms outside every Ξ+.",
              "", *start_table(study), "",
+             "## Against the knobs", "",
+             "The rooms by the knobs drawn once for each (`vnav rooms`: `--distance`, `--bearing`, `--pan`), each "
+             "range cut in three equal bands; the number of tall obstacles is the figure's.", "",
+             *knob_table(study), "",
              "## How hard the rooms are", "", *difficulty_table(study), "",
              "## Metrics", "", *metrics_table(study), "",
              "Time to goal and path length over the runs that arrived, the others over every run.", ""]

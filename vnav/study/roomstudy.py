@@ -98,12 +98,14 @@ def _success_by(runs, group_of, groups) -> dict:
     return found
 
 
-def summarise(rows: list[dict], rooms: dict, starts: dict | None = None, views: dict | None = None) -> dict:
+def summarise(rows: list[dict], rooms: dict, starts: dict | None = None, views: dict | None = None,
+              placed: dict | None = None) -> dict:
     """The study's numbers for one control: per strategy the success rate and its interval, the outcomes,
     the share of runs that needed each avoidance, the metrics' distributions, success by clutter and by where
     the start lies among the image's envelopes; the outcomes paired by room.  ``rooms`` maps each room's name
     to its number of tall obstacles, ``starts`` to its :func:`start_band` (None: not summarised), ``views`` to
-    its :func:`vnav.study.visibility.room_verdict` where one was made."""
+    its :func:`vnav.study.visibility.room_verdict` where one was made; ``placed`` gives each room's band of
+    each :data:`PLACED` knob (:func:`room_facts`)."""
     table = _by_room(rows)
     names = sorted(rooms)
     result = {"rooms": len(names), "strategies": {}, "paired": {}}
@@ -123,6 +125,8 @@ def summarise(rows: list[dict], rooms: dict, starts: dict | None = None, views: 
                             dict(zip(("p10", "median", "p90"), map(float, np.percentile(values, [10, 50, 90])))))
         by_clutter = _success_by(runs, lambda r: rooms[r["scenario"]], sorted(set(rooms.values())))
         by_start = {} if starts is None else _success_by(runs, lambda r: starts[r["scenario"]], START_BANDS)
+        by_knob = {name: _success_by(runs, lambda r, rooms_=knob["rooms"]: rooms_[r["scenario"]], knob["bands"])
+                   for name, knob in (placed or {}).items()}
         by_status = {}
         for status in sorted({r["status"] for r in runs}):
             group = [r for r in runs if r["status"] == status]
@@ -133,7 +137,8 @@ def summarise(rows: list[dict], rooms: dict, starts: dict | None = None, views: 
             "needed_oa": _share(runs, lambda r: (r.get("time_in_oa_s") or 0) + (r.get("time_in_blend_s") or 0) > 0),
             "needed_ca": _share(runs, lambda r: (r.get("time_in_ca_s") or 0) > 0),
             "turned_round": _share(runs, lambda r: (r.get("heading_range_deg") or 0) > 180),
-            "metrics": metrics, "by_tall_obstacles": by_clutter, "by_start": by_start, "by_status": by_status,
+            "metrics": metrics, "by_tall_obstacles": by_clutter, "by_start": by_start, "by_knob": by_knob,
+            "by_status": by_status,
             "stops": dict(Counter(f"{r.get('stop_danger') or 'unknown'}, in {r.get('stop_controller') or 'unknown'}"
                                   for r in runs if r["status"] == "occlusion_unavoidable").most_common()),
             "wall_s": float(sum(r.get("wall_s") or 0.0 for r in runs))}
@@ -171,18 +176,57 @@ def start_band(d_occ_px: float, envelopes=None) -> str:
     return START_BANDS[-1]
 
 
-def room_facts(paths) -> tuple[dict, dict]:
-    """Each room's number of tall obstacles (those that can hide the landmark) and its :func:`start_band`, by
-    its name: ``(clutter, starts)``, each room's file read once."""
+#: the knobs drawn once per room that the report splits the success by: (name, what it is, unit)
+PLACED = (("distance_m", "the landmark's distance", "m"), ("bearing_deg", "the landmark's bearing", "deg"),
+          ("pan_deg", "the initial pan off the landmark", "deg"))
+#: the bands of each of them: the knob's range cut in this many equal parts
+PLACED_BANDS = 3
+
+
+def placed_values(scene) -> dict:
+    """The :data:`PLACED` knobs' values in ``scene``: the landmark's distance and bearing from the start
+    (its absolute value, against the heading), and the pan's absolute offset from the landmark's direction."""
+    x, y, theta, pan = scene.start
+    bearing = math.atan2(scene.landmark.y - y, scene.landmark.x - x) - theta
+    return {"distance_m": math.hypot(scene.landmark.x - x, scene.landmark.y - y),
+            "bearing_deg": abs(math.degrees(bearing)), "pan_deg": abs(math.degrees(pan - bearing))}
+
+
+def placed_bands(knobs: Knobs) -> dict:
+    """``{knob: [(low, high, label), ...]}``: the bands of each :data:`PLACED` knob over its range."""
+    ranges = {"distance_m": knobs.distance_m, "bearing_deg": (0.0, knobs.bearing_deg),
+              "pan_deg": (0.0, knobs.pan_deg)}
+    found = {}
+    for name, _, unit in PLACED:
+        edges = np.linspace(*ranges[name], PLACED_BANDS + 1)
+        found[name] = [(float(a), float(b), f"{a:.3g}–{b:.3g} {unit}") for a, b in zip(edges[:-1], edges[1:])]
+    return found
+
+
+def _band_of(value: float, bands) -> str:
+    for low, high, label in bands:
+        if value <= high:
+            return label
+    return bands[-1][2]
+
+
+def room_facts(paths, knobs: Knobs = Knobs()) -> tuple[dict, dict, dict]:
+    """Each room's number of tall obstacles (those that can hide the landmark), its :func:`start_band` and the
+    band of each :data:`PLACED` knob, by its name: ``(clutter, starts, placed)``, ``placed`` as ``{knob:
+    {"bands": labels in order, "rooms": {room: label}}}``; each room's file read once."""
     from ..scenario import load_scenario
     from .rooms import nearest_occluder_px
+    bands = placed_bands(knobs)
     clutter, starts = {}, {}
+    placed = {name: {"bands": [label for _, _, label in bands[name]], "rooms": {}} for name, _, _ in PLACED}
     for path in paths:
         scene = load_scenario(path)
         lowest = float(np.min(scene.landmark.points()[:, 2]))
         clutter[scene.name] = sum(1 for ob in scene.obstacles if ob.height >= lowest)
         starts[scene.name] = start_band(nearest_occluder_px(scene), scene.envelopes)
-    return clutter, starts
+        for name, value in placed_values(scene).items():
+            placed[name]["rooms"][scene.name] = _band_of(value, bands[name])
+    return clutter, starts, placed
 
 
 def run_study(count: int, out, *, seed: int = 0, knobs: Knobs = Knobs(), controls=tuple(CONTROLS),
@@ -196,7 +240,7 @@ def run_study(count: int, out, *, seed: int = 0, knobs: Knobs = Knobs(), control
     from .sweep import sweep
     out = Path(out)
     paths = write_rooms(generate(count, seed, knobs), out / "rooms")
-    clutter, starts = room_facts(paths)
+    clutter, starts, placed = room_facts(paths, knobs)
     params = {name: float(value) for name, value in (params or {}).items()}
     values = {name: [value] for name, value in params.items()}   # one setting: a column of each row
     summaries, tables, views = {}, {}, {}
@@ -205,7 +249,7 @@ def run_study(count: int, out, *, seed: int = 0, knobs: Knobs = Knobs(), control
                      dask=dask, progress=progress, desc=f"rooms, {control}", out=out / f"runs_{control}.csv",
                      resume=resume, parquet=None if parquet_problem() else out / f"runs_{control}.parquet")
         views.update(room_views(rows, paths, views, progress))
-        summaries[control], tables[control] = summarise(rows, clutter, starts, views), rows
+        summaries[control], tables[control] = summarise(rows, clutter, starts, views, placed), rows
     study = {"count": count, "seed": seed, "knobs": {k: list(v) if isinstance(v, tuple) else v
                                                      for k, v in vars(knobs).items()},
              "params": params, "controls": summaries}
