@@ -170,11 +170,21 @@ class Transition:
 
 
 def _cycles(edges) -> list:
-    """The simple cycles of the directed graph of ``edges`` (networkx's, imported only when there is an edge)."""
+    """The simple cycles of the directed graph of ``edges``: none where the standard library's topological
+    sort finds an order (every model that loads: networkx, 0.15 s to import, is then not imported by a run),
+    else networkx's list of them."""
     if not edges:
         return []
-    import networkx as nx
-    return list(nx.simple_cycles(nx.DiGraph(edges)))
+    from graphlib import CycleError, TopologicalSorter
+    following: dict = {}
+    for a, b in edges:
+        following.setdefault(a, set()).add(b)
+    try:
+        TopologicalSorter(following).prepare()
+        return []
+    except CycleError:
+        import networkx as nx
+        return list(nx.simple_cycles(nx.DiGraph(edges)))
 
 
 def _reachable(following: dict, start) -> set:

@@ -486,3 +486,17 @@ def test_every_option_of_every_command_says_what_it_does(command):
     if command in ("run", "sweep"):
         text = sub.choices[command].format_help()
         assert "dynamical2" in text and "eq (25)" in text and "default dynamical" in text
+
+
+def test_a_run_with_its_metrics_imports_no_plotting_no_graphs_no_cluster(tmp_path):
+    """`vnav run --json` reaches the mission without matplotlib, networkx or dask (docs/performance.md: the
+    process's imports); each is imported by the code that draws, checks cycles or distributes."""
+    import subprocess
+    import sys
+    code = ("import sys\nfrom vnav.cli import main\n"
+            f"main(['run', {str(MODELS / 'scenarios' / 'test1.yaml')!r}, '--strategy', 'dynamical', '--t-end', '5', "
+            f"'--json', {str(tmp_path / 'm.json')!r}])\n"
+            "print(sorted(m for m in ('matplotlib', 'networkx', 'dask') if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True)
+    assert done.stdout.strip().splitlines()[-1] == "[]"
+    assert json.loads((tmp_path / "m.json").read_text())["scenario"] == "test1"
