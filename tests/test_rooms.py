@@ -356,7 +356,7 @@ def test_the_report_counts_the_stops_by_danger_and_controller():
     assert not any("dynamical" in line for line in table)
 
 
-@pytest.mark.parametrize("variant", ["sight", "occluder", "bend"])
+@pytest.mark.parametrize("variant", ["sight", "occluder", "bend", "bound"])
 def test_the_method_variants_script_runs_each_room_both_ways_and_counts_every_run(tmp_path, capsys, monkeypatch,
                                                                                   variant):
     import importlib
@@ -370,6 +370,25 @@ def test_the_method_variants_script_runs_each_room_both_ways_and_counts_every_ru
     assert lines[0].startswith("2 rooms from room_0_0000")
     counts = {}
     for line in lines[1:]:   # "convex    the models arrived 1, occlusion_stop 1"
-        strategy, label, ends = re.match(r"(convex|dynamical)\s+(the models|sight|occluder|bend)\s+(.*)", line).groups()
+        strategy, label, ends = re.match(r"(convex|dynamical)\s+(the models|sight|occluder|bend|bound)\s+(.*)",
+                                         line).groups()
         counts[(strategy, label)] = sum(int(part.split()[-1]) for part in ends.split(", "))
-    assert counts == {(s, l): 2 for s in ("convex", "dynamical") for l in ("the models", variant)}
+    strategies = ("convex",) if variant == "bound" else ("convex", "dynamical")
+    assert counts == {(s, l): 2 for s in strategies for l in ("the models", variant)}
+
+
+def test_the_bound_variant_scales_each_controller_down_along_its_direction(monkeypatch):
+    import importlib
+    from vnav import system
+    from vnav.runner import run
+    monkeypatch.syspath_prepend(str(ROOT / "scripts"))
+    for name in ("qdot_vs", "qdot_oa", "qdot_ca"):   # put back after the test
+        monkeypatch.setattr(system.Snapshot, name, getattr(system.Snapshot, name))
+    _, trace = run(ROOT / "vnav" / "models" / "scenarios" / "test1.yaml", "convex", t_end=0.2)
+    seg = trace.segments[0]
+    free = np.asarray(trace.namespace(seg.mode, seg.t[0], seg.x[0], seg.discrete)["snap"].qdot_vs, dtype=float)
+    importlib.import_module("method_variants").bounded_controllers(0.05, 0.02)
+    bounded = np.asarray(trace.namespace(seg.mode, seg.t[0], seg.x[0], seg.discrete)["snap"].qdot_vs, dtype=float)
+    assert abs(bounded[0]) <= 0.05 + 1e-12 and np.all(np.abs(bounded[1:]) <= 0.02 + 1e-12)
+    scale = bounded / free
+    assert np.allclose(scale, scale[0]) and 0 < scale[0] < 1   # the same direction, shorter
