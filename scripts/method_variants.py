@@ -171,9 +171,9 @@ def main(argv=None) -> int:
             counts[(strategy, label, end)] += 1
     control = "continuous control" if not args.hold else f"a {args.hold:g} s hold"
     gains = "the models' gains" + (" but " + ", ".join(args.set) if args.set else "")
+    bounds = f", |v| <= {args.max_speed:g} m/s, |ω|, |ϖ| <= {args.max_rate:g} rad/s"
     print(f"{len(paths)} rooms from {paths[0].stem}, {control}, {gains}"
-          + (f", bend {args.bend:g} m" if args.variant == "bend" else "")
-          + (f", |v| <= {args.max_speed:g} m/s, |ω|, |ϖ| <= {args.max_rate:g} rad/s" if args.variant == "bound" else ""))
+          + (f", bend {args.bend:g} m" if args.variant == "bend" else "") + (bounds if args.variant == "bound" else ""))
     for strategy in strategies:
         for label in ("the models", args.variant):
             ends = {end: n for (s, l, end), n in sorted(counts.items()) if s == strategy and l == label}

@@ -22,12 +22,12 @@ STRATEGIES = ("convex", "dynamical")
 #: the controls of the study: name -> hold period (None: continuous control)
 CONTROLS = {"continuous": None, "100ms": 0.1}
 #: outcome of a run that did not arrive, by its status (``classify`` refines Remark-1 stops)
+FAILURES = {"collision": "collision", "occlusion_unavoidable": "Remark-1 stop", "timeout": "timeout",
+            "error": "engine error", "zeno": "chattering (Zeno)"}
 #: a Remark-1 stop that neither strategy got past, by the room's verdict (vnav.study.visibility)
 VIEW_CLASSES = {KEPT: "avoidable (a path keeps the landmark in view)",
                 LOST: "unavoidable (no path keeps the landmark in view)",
                 UNDECIDED: "not decided (by the grid of views)"}
-FAILURES = {"collision": "collision", "occlusion_unavoidable": "Remark-1 stop", "timeout": "timeout",
-            "error": "engine error", "zeno": "chattering (Zeno)"}
 #: metrics summarised over the runs (median and the 10th-90th percentiles)
 SUMMARISED = {"t_final_s": "time to goal (s)", "path_length_m": "path length (m)",
               "min_clearance_m": "minimum clearance (m)", "peak_linear_acceleration": "peak dv/dt (m/s²)",
@@ -80,6 +80,10 @@ def needs_view(row: dict, other: dict | None) -> bool:
     return row["status"] == "occlusion_unavoidable" and not row["success"] and not (other and other["success"])
 
 
+def _other(strategy: str) -> str:
+    return "dynamical" if strategy == "convex" else "convex"
+
+
 def _by_room(rows) -> dict:
     """``{(scenario, strategy): row}``."""
     return {(row["scenario"], row["strategy"]): row for row in rows}
@@ -111,7 +115,7 @@ def summarise(rows: list[dict], rooms: dict, starts: dict | None = None, views: 
     result = {"rooms": len(names), "strategies": {}, "paired": {}}
     for strategy in STRATEGIES:
         runs = [table[(name, strategy)] for name in names if (name, strategy) in table]
-        other = "dynamical" if strategy == "convex" else "convex"
+        other = _other(strategy)
         wins = sum(bool(r["success"]) for r in runs)
         low, high = wilson(wins, len(runs))
         outcomes = Counter(classify(r, table.get((r["scenario"], other)), (views or {}).get(r["scenario"]))
@@ -252,8 +256,7 @@ def run_study(count: int, out, *, seed: int = 0, knobs: Knobs = Knobs(), control
         summaries[control], tables[control] = summarise(rows, clutter, starts, views, placed), rows
     study = {"count": count, "seed": seed, "knobs": {k: list(v) if isinstance(v, tuple) else v
                                                      for k, v in vars(knobs).items()},
-             "params": params, "controls": summaries}
-    study["views"] = views
+             "params": params, "controls": summaries, "views": views}
     return study, tables
 
 
@@ -265,7 +268,6 @@ def room_views(rows: list[dict], paths, known: dict, progress: bool = False) -> 
     from .visibility import room_verdict
     table, by_name = _by_room(rows), {Path(p).stem: p for p in paths}
     rooms = sorted({r["scenario"] for r in rows
-                    if needs_view(r, table.get((r["scenario"], "dynamical" if r["strategy"] == "convex" else "convex")))
-                    and r["scenario"] not in known})
+                    if needs_view(r, table.get((r["scenario"], _other(r["strategy"])))) and r["scenario"] not in known})
     return {room: room_verdict(load_scenario(by_name[room]))
             for room in tqdm(rooms, desc="views of the rooms", disable=not progress or not rooms)}

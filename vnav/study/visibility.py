@@ -3,11 +3,12 @@
 A Remark-1 stop says that the controller found no way past an occlusion, not that there is none.  Here the
 floor is cut into square cells of :data:`CELL_M`; a cell is *free* where the body centred there is
 farther than d- from every obstacle (outside every ξ-, which the method's collision avoidance is to keep
-out of: a path that grazes an obstacle keeps nothing the paper asks for), and *in view* from a heading where, with the camera panned onto the landmark's centre, every
-feature is inside the image, in front of the landmark's face and farther than the models' ``lost_px`` (the
-threshold of Remark 1) from the image sides and from every tall obstacle's silhouette (2.4.1, as
-:class:`vnav.batch.Batch` computes them).  The headings are :data:`HEADINGS` evenly spaced ones: the camera
-sits off the base's centre (``Dx``, ``Cx``), so where it sees from turns with the base.
+out of: a path that grazes an obstacle keeps nothing the paper asks for), and *in view* from a heading
+where, with the camera panned onto the landmark's centre, every feature is inside the image, in front of
+the landmark's face and farther than the models' ``lost_px`` (the threshold of Remark 1) from the image
+sides and from every tall obstacle's silhouette (2.4.1, as :class:`vnav.batch.Batch` computes them).  The
+headings are :data:`HEADINGS` evenly spaced ones: the camera sits off the base's centre (``Dx``, ``Cx``), so
+where it sees from turns with the base.
 
 A differential-drive base moves along its heading, forwards or backwards, and turns on the spot, and the
 pan keeps the camera on the landmark; with headings 45° apart, driving along one moves the base to a
@@ -62,8 +63,10 @@ def floor_grid(scene, cell: float = CELL_M) -> tuple[np.ndarray, np.ndarray]:
     x0, y0 = scene.start[0], scene.start[1]
     px = [x0, gx] + [o.x + s * o.radius for o in scene.obstacles for s in (-1, 1)]
     py = [y0, gy] + [o.y + s * o.radius for o in scene.obstacles for s in (-1, 1)]
+
     def axis(origin, values):
-        low, high = math.floor((min(values) - MARGIN_M - origin) / cell), math.ceil((max(values) + MARGIN_M - origin) / cell)
+        low = math.floor((min(values) - MARGIN_M - origin) / cell)
+        high = math.ceil((max(values) + MARGIN_M - origin) / cell)
         return origin + cell * np.arange(low, high + 1)
     return axis(x0, px), axis(y0, py)
 
@@ -167,21 +170,27 @@ def path_back(count: np.ndarray, end: tuple[int, int, int]) -> list[tuple[int, i
     return found[::-1]
 
 
-def kept_path(grids: dict, start, goal) -> list[tuple[int, int, int]] | None:
-    """The (heading, row, column) states of a motion from ``start`` (heading 0, in view: the rooms'
-    assumption) to ``goal`` that keeps the landmark in view out of every ξ-, fewest moves first; None if none."""
+def _motions(grids: dict, start, goal) -> tuple[np.ndarray, list]:
+    """:func:`moves_from` the start (heading 0, in view: the rooms' assumption) through the free states in view,
+    and the goal's states it reaches."""
     xs, ys, free, seen = grids["xs"], grids["ys"], grids["free"], grids["seen"]
     a, b = _cell_of(xs, ys, start), _cell_of(xs, ys, goal)
     ok = seen & free[None]
     ok[(0, *a)] = True
     count = moves_from(ok, (0, *a))
-    ends = [(k, *b) for k in range(HEADINGS) if count[(k, *b)] >= 0]
+    return count, [(k, *b) for k in range(HEADINGS) if count[(k, *b)] >= 0]
+
+
+def kept_path(grids: dict, start, goal) -> list[tuple[int, int, int]] | None:
+    """The (heading, row, column) states of a motion from ``start`` to ``goal`` that keeps the landmark in view
+    out of every ξ-, fewest moves first; None if none."""
+    count, ends = _motions(grids, start, goal)
     return path_back(count, min(ends, key=lambda e: count[e])) if ends else None
 
 
 def verdict(grids: dict, start, goal) -> str:
     """:data:`KEPT`, :data:`LOST` or :data:`UNDECIDED` for the base's centre going from ``start`` to ``goal``."""
-    if kept_path(grids, start, goal) is not None:
+    if _motions(grids, start, goal)[1]:
         return KEPT
     xs, ys = grids["xs"], grids["ys"]
     if not joined(grids["free"] & grids["seen"].any(axis=0), _cell_of(xs, ys, start), _cell_of(xs, ys, goal)):
