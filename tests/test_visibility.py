@@ -164,3 +164,17 @@ def test_a_motion_found_stays_out_of_every_xi_minus_with_the_landmark_in_view():
 def test_a_room_without_tall_obstacles_always_keeps_the_landmark_in_view():
     for scene in rooms(2, 5, Knobs(tall=0.0)):
         assert V.room_verdict(scene) == V.KEPT
+
+
+def test_vnav_views_prints_the_verdict_and_draws_the_map(tmp_path, capsys):
+    from vnav.cli import main
+    scene = load_scenario("test3")
+    expected = V.room_verdict(scene)
+    assert main(["views", "test3", "--out", str(tmp_path / "views.png")]) == 0
+    assert capsys.readouterr().out.startswith(f"test3: {expected} (map: ")
+    assert (tmp_path / "views.png").stat().st_size > 10_000
+    for bad in (["--cell", "0"], ["--out", str(tmp_path / "no" / "such" / "views.png")]):
+        with pytest.raises(SystemExit):
+            main(["views", "test3", *bad])
+    err = capsys.readouterr().err
+    assert "--cell: the side of a cell in metres, from 0.01 to 0.5, got 0" in err and "does not exist" in err

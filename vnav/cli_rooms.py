@@ -211,6 +211,26 @@ def cmd_gainset(args) -> int:
     return 0
 
 
+def cmd_views(args) -> int:
+    """Could any motion keep the landmark in view from the start to the goal (vnav.study.visibility)?"""
+    from .scenario import load_scenario
+    from .study.visibility import KEPT, goal_centre, kept_path, verdict, view_grids
+    if not 0.01 <= args.cell <= 0.5:
+        args.parser.error(f"--cell: the side of a cell in metres, from 0.01 to 0.5, got {args.cell:g}")
+    if args.out and not Path(args.out).resolve().parent.is_dir():
+        args.parser.error(f"--out {args.out}: the folder {Path(args.out).resolve().parent} does not exist; "
+                          "give a file in a folder that does")
+    scene = load_scenario(args.scenario)
+    grids = view_grids(scene, args.cell)
+    found = verdict(grids, scene.start[:2], goal_centre(scene))
+    if args.out:
+        from .study.plots import figure_views
+        path = kept_path(grids, scene.start[:2], goal_centre(scene)) if found == KEPT else None
+        figure_views([(f"{scene.name}: {found}", scene, grids, path)], args.out)
+    print(f"{scene.name}: {found}" + (f" (map: {args.out})" if args.out else ""))
+    return 0
+
+
 def add_parsers(sub, jobs_type, jobs_help: str) -> None:
     from .cli import assignment   # vnav.cli calls this: imported here, once it is whole
     rooms = sub.add_parser("rooms", help="draw random rooms under the paper's assumptions, to scenario files")
@@ -218,6 +238,13 @@ def add_parsers(sub, jobs_type, jobs_help: str) -> None:
     rooms.add_argument("--out", default="rooms", help="the folder of the scenario files (default rooms)")
     add_knobs(rooms)
     rooms.set_defaults(run=cmd_rooms, parser=rooms)
+
+    views = sub.add_parser("views", help="could any motion keep the landmark in view from the start to the goal, "
+                                         "out of every ξ-? (the room's side of a Remark-1 stop)")
+    views.add_argument("scenario", help="a built-in scenario (vnav scenarios) or a scenario file")
+    views.add_argument("--out", default=None, metavar="PNG", help="draw the cells in view and the motion found")
+    views.add_argument("--cell", type=float, default=0.05, metavar="M", help="the side of a cell, m (default 0.05)")
+    views.set_defaults(run=cmd_views, parser=views)
 
     study = sub.add_parser("study", help="both strategies over random rooms: success rates, paired outcomes, "
                                          "every failure classified")
