@@ -232,7 +232,22 @@ def cmd_views(args) -> int:
 
 
 def add_parsers(sub, jobs_type, jobs_help: str) -> None:
-    from .cli import assignment   # vnav.cli calls this: imported here, once it is whole
+    _add_rooms(sub)
+    _add_study(sub, jobs_type, jobs_help)
+    _add_tune(sub, jobs_type, jobs_help)
+    _add_gainset(sub, jobs_type, jobs_help)
+
+
+def _add_workers(parser, jobs_type, jobs_help: str, resume_help: str) -> None:
+    """The options of a command whose runs go to worker processes or a Dask cluster, and resume."""
+    parser.add_argument("--jobs", type=jobs_type, default=None, help=jobs_help)
+    parser.add_argument("--dask", metavar="ADDRESS", help="run on a Dask scheduler instead (pip install -e '.[dask]')")
+    parser.add_argument("--resume", action="store_true", help=resume_help)
+    parser.add_argument("--quiet", action="store_true", help="no progress bars")
+
+
+def _add_rooms(sub) -> None:
+    """``vnav rooms`` (the generator) and ``vnav views`` (a room's verdict)."""
     rooms = sub.add_parser("rooms", help="draw random rooms under the paper's assumptions, to scenario files")
     rooms.add_argument("count", type=int, help="how many rooms")
     rooms.add_argument("--out", default="rooms", help="the folder of the scenario files (default rooms)")
@@ -246,6 +261,9 @@ def add_parsers(sub, jobs_type, jobs_help: str) -> None:
     views.add_argument("--cell", type=float, default=0.05, metavar="M", help="the side of a cell, m (default 0.05)")
     views.set_defaults(run=cmd_views, parser=views)
 
+
+def _add_study(sub, jobs_type, jobs_help: str) -> None:
+    from .cli import assignment   # vnav.cli calls this: imported here, once it is whole
     study = sub.add_parser("study", help="both strategies over random rooms: success rates, paired outcomes, "
                                          "every failure classified")
     study.add_argument("--rooms", type=int, required=True, metavar="N", help="how many rooms to draw and run")
@@ -255,17 +273,16 @@ def add_parsers(sub, jobs_type, jobs_help: str) -> None:
                                                           "out/rooms)")
     study.add_argument("--docs", default=None, help="write rooms.md and its figure here instead (--docs docs: "
                                                     "the committed report)")
-    study.add_argument("--jobs", type=jobs_type, default=None, help=jobs_help)
-    study.add_argument("--dask", metavar="ADDRESS", help="run on a Dask scheduler instead (pip install -e '.[dask]')")
-    study.add_argument("--resume", action="store_true", help="continue an interrupted study of the same --out: "
-                                                             "only the runs its tables lack are made")
-    study.add_argument("--quiet", action="store_true", help="no progress bars")
+    _add_workers(study, jobs_type, jobs_help, "continue an interrupted study of the same --out: only the runs its "
+                                              "tables lack are made")
     study.add_argument("--set", action="append", type=assignment, metavar="NAME=VALUE",
                        help="a model parameter for every run instead of the models' value, e.g. --set tau_ca=10 "
                             "(repeatable)")
     add_knobs(study)
     study.set_defaults(run=cmd_study, parser=study)
 
+
+def _add_tune(sub, jobs_type, jobs_help: str) -> None:
     from .study.tune import DEFAULT_SPACE, OBJECTIVES
     tune = sub.add_parser("tune", help="search the gains over random rooms; measure the best on rooms it did not "
                                        "see")
@@ -287,13 +304,9 @@ def add_parsers(sub, jobs_type, jobs_help: str) -> None:
     tune.add_argument("--out", default="out/tune", help="rooms, train.csv, test.csv, tune.json, tuning.md "
                                                         "(default out/tune)")
     tune.add_argument("--docs", default=None, help="write tuning.md here instead (--docs docs: the committed one)")
-    tune.add_argument("--jobs", type=jobs_type, default=None, help=jobs_help)
-    tune.add_argument("--dask", metavar="ADDRESS", help="run on a Dask scheduler instead (pip install -e '.[dask]')")
-    tune.add_argument("--resume", action="store_true", help="continue an interrupted search of the same --out")
-    tune.add_argument("--quiet", action="store_true", help="no progress bars")
+    _add_workers(tune, jobs_type, jobs_help, "continue an interrupted search of the same --out")
     add_knobs(tune)
     tune.set_defaults(run=cmd_tune, parser=tune)
-    _add_gainset(sub, jobs_type, jobs_help)
 
 
 def _add_gainset(sub, jobs_type, jobs_help: str) -> None:
