@@ -392,3 +392,32 @@ def test_the_bound_variant_scales_each_controller_down_along_its_direction(monke
     assert abs(bounded[0]) <= 0.05 + 1e-12 and np.all(np.abs(bounded[1:]) <= 0.02 + 1e-12)
     scale = bounded / free
     assert np.allclose(scale, scale[0]) and 0 < scale[0] < 1   # the same direction, shorter
+
+
+def test_the_hold_pairs_count_each_room_once_by_both_outcomes():
+    from vnav.study.roomreport import hold_table
+    from vnav.study.roomstudy import hold_pairs
+    rng = np.random.default_rng(3)
+    names = [f"r{i}" for i in range(40)]
+    statuses = ("arrived", "occlusion_unavoidable", "collision", "timeout")
+    tables = {}
+    for control in ("continuous", "100ms"):
+        tables[control] = [_row(n, s, status == "arrived", status) for n in names for s in ("convex", "dynamical")
+                           for status in [statuses[rng.integers(4)]]]
+    tables["100ms"] = [r for r in tables["100ms"] if r["scenario"] != "r0"]   # a room held control did not run
+    pairs = hold_pairs(tables["continuous"], tables["100ms"])
+    for strategy in ("convex", "dynamical"):
+        steady = {r["scenario"]: r for r in tables["continuous"] if r["strategy"] == strategy}
+        held = {r["scenario"]: r for r in tables["100ms"] if r["strategy"] == strategy}
+        p = pairs[strategy]
+        assert p["rooms"] == 39 == p["both"] + p["only_continuous"] + p["only_held"] + p["neither"]
+        assert p["only_held"] == sum(held[n]["success"] and not steady[n]["success"] for n in held)
+        assert p["both"] == sum(held[n]["success"] and steady[n]["success"] for n in held)
+        lost = [held[n]["status"] for n in held if steady[n]["success"] and not held[n]["success"]]
+        assert p["lost"] == {status: lost.count(status) for status in set(lost)}
+        assert sum(p["lost"].values()) == p["only_continuous"]
+    line = next(row for row in hold_table({"hold_pairs": pairs}) if row.startswith("| convex |"))
+    p = pairs["convex"]
+    assert line.startswith(f"| convex | 39 | {p['both']} | {p['only_continuous']} | {p['only_held']} | {p['neither']} |")
+    assert ("Remark-1 stop" in line) == ("occlusion_unavoidable" in p["lost"])
+    assert hold_table({}) == []

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from .roomstudy import PLACED, STATUS_FACTS, STRATEGIES, SUMMARISED, VIEW_CLASSES
+from .roomstudy import FAILURES, PLACED, STATUS_FACTS, STRATEGIES, SUMMARISED, VIEW_CLASSES
 
 
 def _rate(s: dict) -> str:
@@ -227,6 +227,21 @@ def view_table(study: dict) -> list[str]:
             *(f"| {VIEW_CLASSES[verdict]} | {n} |" for verdict, n in counts.items())]
 
 
+def hold_table(study: dict) -> list[str]:
+    """The rooms each strategy gets through under continuous control, the 100 ms hold, both or neither; empty
+    for a study that ran one control."""
+    pairs = study.get("hold_pairs")
+    if not pairs:
+        return []
+    lines = ["| strategy | rooms | both arrive | only continuous | only held | neither | how the held runs of "
+             "\"only continuous\" ended |", "|---|---:|---:|---:|---:|---:|---|"]
+    for strategy, p in pairs.items():
+        ended = ", ".join(f"{FAILURES.get(status, status)} {n}" for status, n in p["lost"].items()) or "-"
+        lines.append(f"| {strategy} | {p['rooms']} | {p['both']} | {p['only_continuous']} | {p['only_held']} | "
+                     f"{p['neither']} | {ended} |")
+    return lines
+
+
 def gains_text(study: dict) -> str:
     """The gains of a study's runs in words: the models', but those ``vnav study --set`` gave."""
     params = study.get("params") or {}
@@ -261,6 +276,12 @@ def report(study: dict, command: str, figures: dict) -> str:
              "in force then (`blend`: convex combination with both weights between 0 and 1):", "",
              *stop_table(study), "",
              "The runs of each outcome, by their medians:", "", *status_table(study), "",
+             *(["## What the hold changes", "",
+                "Each strategy in the same rooms under continuous control and the 100 ms hold. Why a held run "
+                "can stop on Remark 1 where continuous control arrives: docs/theory.md, \"Under the hold, "
+                "image-side stops\"; `python scripts/held_stops.py OUT` prints the hold's last sample before "
+                "each held Remark-1 stop of a study, and how the room ends under shorter holds.", "",
+                *hold_table(study), ""] if study.get("hold_pairs") else []),
              "## Where the start is", "",
              "The rooms by the nearest tall obstacle's silhouette in the first image, against the image's "
              "envelopes (D-, D0, D+ of eq 18): within D- occlusion avoidance has its full weight from the first "

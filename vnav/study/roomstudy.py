@@ -257,7 +257,27 @@ def run_study(count: int, out, *, seed: int = 0, knobs: Knobs = Knobs(), control
     study = {"count": count, "seed": seed, "knobs": {k: list(v) if isinstance(v, tuple) else v
                                                      for k, v in vars(knobs).items()},
              "params": params, "controls": summaries, "views": views}
+    if "continuous" in tables and "100ms" in tables:
+        study["hold_pairs"] = hold_pairs(tables["continuous"], tables["100ms"])
     return study, tables
+
+
+def hold_pairs(continuous: list[dict], held: list[dict]) -> dict:
+    """What the hold changes, per strategy, over the rooms run under both controls: how many both arrive in,
+    only continuous control, only the held control, neither; and how the runs only continuous control got
+    through ended under the hold (``lost``: status -> runs)."""
+    found = {}
+    steady, sampled = _by_room(continuous), _by_room(held)
+    for strategy in STRATEGIES:
+        rooms = sorted(name for name, s in steady if s == strategy and (name, strategy) in sampled)
+        pairs = [(steady[(n, strategy)], sampled[(n, strategy)]) for n in rooms]
+        lost = Counter(h["status"] for c, h in pairs if c["success"] and not h["success"])
+        found[strategy] = {"rooms": len(pairs), "both": sum(bool(c["success"] and h["success"]) for c, h in pairs),
+                           "only_continuous": sum(bool(c["success"] and not h["success"]) for c, h in pairs),
+                           "only_held": sum(bool(h["success"] and not c["success"]) for c, h in pairs),
+                           "neither": sum(not (c["success"] or h["success"]) for c, h in pairs),
+                           "lost": dict(lost.most_common())}
+    return found
 
 
 def room_views(rows: list[dict], paths, known: dict, progress: bool = False) -> dict:
