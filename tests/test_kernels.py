@@ -124,3 +124,53 @@ def test_the_c_parser_gives_the_located_data_of_the_python_parser():
     for name in files:
         with open(name, encoding="utf-8") as f:
             same(load_yaml(name), yaml.load(f.read(), Loader=_make_loader(name)))  # noqa: S506 - safe loader
+
+
+def test_the_avoidance_kernels_give_eq_4_to_12_as_the_array_forms_do():
+    rng = np.random.default_rng(5)
+    D_plus = 150 / 554.3
+    closed = 0
+    for _ in range(300):
+        state, g, points = random_view(rng)
+        rows = kernels.jacobian(state[3], g.Dx, g.Cx, g.Cy)
+        J_r = np.array(rows)
+        Y, z = rng.uniform(-0.5, 0.5), rng.uniform(0.5, 6.0)
+        for depth in (z, math.inf):   # an obstacle's border, and a fixed image side
+            assert np.allclose(kernels.image_row(Y, depth, rows), tasks.image_row_jacobian(Y, depth, J_r),
+                               rtol=1e-13, atol=1e-15)   # eq (8)
+        dYs, dYo = tuple(rng.normal(size=3)), tuple(rng.normal(size=3))
+        d_occ, d_bord = rng.uniform(0, 1.2 * D_plus), rng.uniform(0, 0.5)
+        eps_occ, eps_bord = rng.choice([-1.0, 1.0]), rng.choice([-1.0, 0.0, 1.0])
+        J = kernels.J_occ(d_occ, D_plus, eps_occ, eps_bord, dYs, dYo)
+        assert np.allclose(J, tasks.J_occ(d_occ, D_plus, eps_occ, eps_bord, np.array(dYs), np.array(dYo)),
+                           rtol=1e-13, atol=1e-15)   # eq (7)
+        assert np.allclose(kernels.e_occ(d_occ, d_bord, D_plus), tasks.e_occ(d_occ, d_bord, D_plus), rtol=1e-15)
+        assert np.allclose(kernels.g_occ(d_occ, eps_occ, dYs, dYo, D_plus),
+                           tasks.g_occ(d_occ, eps_occ, np.array(dYs), np.array(dYo), D_plus), rtol=1e-14, atol=0)
+        (cx, cy), phi = camera_pose(state, g)
+        X, Yp, Z = project(points, np.array([cx, cy]), phi, g.camera_height)
+        s_star = features(X, Yp) + rng.normal(0, 0.05, 8)
+        expected = tasks.g_s(features(X, Yp), s_star, interaction_matrix(X, Yp, Z), J_r)
+        got = kernels.g_s(X.tolist(), Yp.tolist(), Z.tolist(), s_star.tolist(), rows)
+        assert np.allclose(got, expected, rtol=1e-12, atol=1e-14 * np.abs(expected).max())
+        e1, grad, beta = tuple(rng.normal(size=2)), tuple(rng.normal(size=3)), rng.uniform(0, 0.1)
+        for W in (J, (J[0], (0.0, 0.0, 0.0)), ((0.0, 0.0, 0.0), J[1]), ((1.0, 0.0, 0.0), (0.3, 0.4, 0.0))):
+            got = kernels.redundant_task(W, e1, beta, grad)
+            if not any(W[0]) and not any(W[1]):
+                continue
+            if got is None:   # left to the array form exactly where vnav.tasks.pinv takes the SVD
+                (a, b), (_, d) = (np.array(W) @ np.array(W).T).tolist()
+                assert a * d - b * b <= tasks.PINV_CLOSED_FORM_LIMIT * (a + d) ** 2 and any(W[0]) and any(W[1])
+                continue
+            expected = tasks.redundant_task(np.array(W), np.array(e1), beta, np.array(grad))   # eq (4)
+            assert np.allclose(got, expected, rtol=1e-10, atol=1e-12 * np.abs(expected).max())
+            closed += 1
+    assert closed > 900   # of the 1200 Jacobians, most in the closed form
+
+
+def test_the_scalar_redundant_task_leaves_rank_loss_to_the_svd():
+    row = (0.2, -0.1, 0.3)
+    nearly = (0.2 * (1 + 1e-4), -0.1, 0.3)   # det / tr² ~ 1e-9: below tasks.PINV_CLOSED_FORM_LIMIT
+    assert kernels.redundant_task((row, nearly), (1.0, 0.5), 0.1, (0.0, 1.0, 0.0)) is None
+    both_zero = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    assert kernels.redundant_task(both_zero, (1.0, 0.5), 0.1, (0.1, 0.2, 0.3)) == pytest.approx((0.01, 0.02, 0.03))

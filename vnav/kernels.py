@@ -12,6 +12,8 @@ from __future__ import annotations
 import math
 from operator import mul
 
+from . import tasks
+
 
 def camera_pose(x: float, y: float, theta: float, pan: float, Dx: float, Cx: float, Cy: float):
     """``(c_x, c_y, φ)``: the camera centre in the world and its heading ``φ = θ + ϑ``
@@ -79,3 +81,80 @@ def e_vs(L_star_pinv_rows, X, Y, s_star) -> tuple:
 def feature_error(X, Y, s_star) -> float:
     """The largest distance between an image point and its desired position (normalized)."""
     return max(math.hypot(Xi - s_star[2 * k], Yi - s_star[2 * k + 1]) for k, (Xi, Yi) in enumerate(zip(X, Y)))
+
+
+# -- occlusion and collision avoidance (eq 4-12), as vnav.tasks computes them over arrays ------------------
+def image_row(Y: float, z: float, J_r) -> tuple:
+    """``∂Y/∂q = (-1/z, Y/z, 1 + Y²) J_r`` (eq 8), zero for a fixed image side (z = inf)
+    (:func:`vnav.tasks.image_row_jacobian`); ``J_r``: the rows of :func:`jacobian`."""
+    if math.isinf(z):
+        return 0.0, 0.0, 0.0
+    a, b, c = -1.0 / z, Y / z, 1.0 + Y * Y
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = J_r
+    return a * r00 + b * r10 + c * r20, a * r01 + b * r11 + c * r21, a * r02 + b * r12 + c * r22
+
+
+def J_occ(d_occ: float, D_plus: float, eps_occ: float, eps_bord: float, dYs, dYocc) -> tuple:
+    """The two rows of ``J_occ`` (eq 7, :func:`vnav.tasks.J_occ`)."""
+    if d_occ >= D_plus:
+        first = (0.0, 0.0, 0.0)
+    else:
+        d = max(d_occ, tasks.D_OCC_FLOOR * D_plus)
+        tan = math.tan(0.5 * math.pi - 0.5 * math.pi * d / D_plus)
+        scale = -(1.0 / D_plus) * (0.5 * math.pi) * eps_occ * (1.0 + tan * tan)
+        first = tuple(scale * (s - o) for s, o in zip(dYs, dYocc))
+    return first, tuple(eps_bord * o for o in dYocc)
+
+
+def g_s(X, Y, Z, s_star, J_r) -> tuple:
+    """``((s - s*)^T L(s) J_r)^T`` (section 2.4.2, :func:`vnav.tasks.g_s`), the rows of ``L`` of eq (2)
+    ``(0, X/z, XY)`` and ``(-1/z, Y/z, 1 + Y²)`` never built."""
+    a = b = c = 0.0   # (s - s*)^T L
+    for k, (Xi, Yi, zi) in enumerate(zip(X, Y, Z)):
+        dX, dY = Xi - s_star[2 * k], Yi - s_star[2 * k + 1]
+        a += dY * (-1.0 / zi)
+        b += dX * (Xi / zi) + dY * (Yi / zi)
+        c += dX * (Xi * Yi) + dY * (1.0 + Yi * Yi)
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = J_r
+    return a * r00 + b * r10 + c * r20, a * r01 + b * r11 + c * r21, a * r02 + b * r12 + c * r22
+
+
+def g_occ(d_occ: float, eps_occ: float, dYs, dYocc, D_plus: float) -> tuple:
+    """``-ε_occ / d_occ² (∂Y_s/∂q - ∂Y_occ/∂q)`` with d floored (:func:`vnav.tasks.g_occ`)."""
+    d = max(d_occ, tasks.G_OCC_FLOOR * D_plus)
+    scale = -eps_occ / (d * d)
+    return tuple(scale * (s - o) for s, o in zip(dYs, dYocc))
+
+
+def redundant_task(J, e1, beta: float, g):
+    """``J^+ e1 + β (I - J^+ J) g`` (eq 4) for a task Jacobian of two rows of three, with ``J^+ = J^T (J J^T)^-1``
+    where :func:`vnav.tasks.pinv` takes that closed form; None elsewhere (rank loss nears: the caller takes the
+    array form, :func:`vnav.tasks.redundant_task`)."""
+    (w0, w1, w2), (v0, v1, v2) = J
+    a, b, d = w0 * w0 + w1 * w1 + w2 * w2, w0 * v0 + w1 * v1 + w2 * v2, v0 * v0 + v1 * v1 + v2 * v2
+    det, trace = a * d - b * b, a + d
+    if det > tasks.PINV_CLOSED_FORM_LIMIT * trace * trace:
+        i00, i01, i11 = d / det, -b / det, a / det   # (J J^T)^-1, symmetric
+        # J^+ = J^T (J J^T)^-1: its column k is w * i0k + v * i1k
+        p0 = (w0 * i00 + v0 * i01, w1 * i00 + v1 * i01, w2 * i00 + v2 * i01)
+        p1 = (w0 * i01 + v0 * i11, w1 * i01 + v1 * i11, w2 * i01 + v2 * i11)
+    else:
+        zero_w, zero_v = not (w0 or w1 or w2), not (v0 or v1 or v2)
+        if not (zero_w or zero_v):
+            return None
+        # a row of zeros (eq 7's first row past D+, an image side's second row): J^+ of rows (r, 0) is (r^T/|r|², 0)
+        p0 = (0.0, 0.0, 0.0) if zero_w else (w0 / a, w1 / a, w2 / a)
+        p1 = (0.0, 0.0, 0.0) if zero_v else (v0 / d, v1 / d, v2 / d)
+    g0, g1, g2 = g
+    jg0, jg1 = w0 * g0 + w1 * g1 + w2 * g2, v0 * g0 + v1 * g1 + v2 * g2   # J g
+    e0, e1_ = e1
+    return tuple(p0[i] * e0 + p1[i] * e1_ + beta * (gi - (p0[i] * jg0 + p1[i] * jg1))   # (I - J^+ J) g
+                 for i, gi in enumerate((g0, g1, g2)))
+
+
+def e_occ(d_occ: float, d_bord: float, D_plus: float) -> tuple:
+    """``(tan(π/2 - π/2 d_occ/D+), d_bord)`` (eq 6, :func:`vnav.tasks.e_occ`): 0 first for ``d_occ >= D+``."""
+    if d_occ >= D_plus:
+        return 0.0, d_bord
+    d = max(d_occ, tasks.D_OCC_FLOOR * D_plus)
+    return math.tan(0.5 * math.pi - 0.5 * math.pi * d / D_plus), d_bord

@@ -79,13 +79,13 @@ def occlusion_candidates(Y_points, z_points, obstacles, position, phi, y_max, oc
     (``d_bord > 0``).  When an obstacle leaves the image its inner border
     meets the image side, so the smallest ``d_occ`` stays continuous.
     """
-    # array methods rather than np.argmin and np.min: the same values without their dispatch, at every
-    # point the solver evaluates
-    Y_points, z_points = np.asarray(Y_points), np.asarray(z_points)
-    i_min, i_max = int(Y_points.argmin()), int(Y_points.argmax())
-    ys_min, ys_max = float(Y_points[i_min]), float(Y_points[i_max])
-    z_min, z_max = float(z_points[i_min]), float(z_points[i_max])
-    landmark_range = float(np.hypot(z_points, Y_points * z_points).min())
+    # over Python floats: four points, at every point the solver evaluates, where numpy's calls cost more than
+    # the arithmetic; min and max keep the first of equal values, as argmin and argmax do
+    Ys = Y_points.tolist() if hasattr(Y_points, "tolist") else [float(v) for v in Y_points]
+    zs = z_points.tolist() if hasattr(z_points, "tolist") else [float(v) for v in z_points]
+    i_min, i_max = min(range(len(Ys)), key=Ys.__getitem__), max(range(len(Ys)), key=Ys.__getitem__)
+    ys_min, ys_max, z_min, z_max = Ys[i_min], Ys[i_max], zs[i_min], zs[i_max]
+    landmark_range = min(math.hypot(z, y * z) for y, z in zip(Ys, zs))
     # the image sides: Y_occ is the side, which does not move, and d_bord = 0
     candidates = [
         Occlusion(ys_min + y_max, 0.0, ys_min, z_min, -y_max, FIXED, -y_max, 1.0, 0.0, -1, False, 0),

@@ -255,7 +255,7 @@ class Snapshot(ControlLaws):
     # -- occlusion ------------------------------------------------------------------
     @lazy
     def occlusion_candidates(self) -> list:
-        _, Y, z = self.image
+        _, Y, z = self.image_values
         cx, cy, phi = self._pose   # the camera's position in floats (camera_pose: the same numbers as an array)
         return occlusion_candidates(Y, z, self.ctx.obstacles, (cx, cy), phi, self.ctx.camera.y_max,
                                     self.ctx.occluder_height)
@@ -286,12 +286,12 @@ class Snapshot(ControlLaws):
     @lazy
     def dYs_dq(self):
         o = self.occlusion
-        return tasks.image_row_jacobian(o.Y_s, o.z_s, self.J_r)      # eq (8)
+        return kernels.image_row(o.Y_s, o.z_s, self.J_r_rows)      # eq (8)
 
     @lazy
     def dYocc_dq(self):
         o = self.occlusion
-        return tasks.image_row_jacobian(o.Y_occ, o.z_occ, self.J_r)  # eq (8)
+        return kernels.image_row(o.Y_occ, o.z_occ, self.J_r_rows)  # eq (8)
 
     # -- proximity ---------------------------------------------------------------------
     @lazy
@@ -383,40 +383,48 @@ class Snapshot(ControlLaws):
     @lazy
     def e_occ(self):
         o = self.occlusion
-        return tasks.e_occ(o.d_occ, o.d_bord, self.ctx.D[2])                      # eq (6)
+        return kernels.e_occ(o.d_occ, o.d_bord, self.ctx.D[2])                      # eq (6)
 
     @lazy
     def J_occ(self):
         o = self.occlusion
-        return tasks.J_occ(o.d_occ, self.ctx.D[2], o.eps_occ, o.eps_bord, self.dYs_dq, self.dYocc_dq)  # eq (7)
+        return kernels.J_occ(o.d_occ, self.ctx.D[2], o.eps_occ, o.eps_bord, self.dYs_dq, self.dYocc_dq)  # eq (7)
 
     @lazy
     def g_s(self):
-        return tasks.g_s(self.s, self.ctx.s_star, self.L, self.J_r)
+        return kernels.g_s(*self.image_values, self.ctx.s_star_values, self.J_r_rows)
 
     @lazy
     def e_oa(self):
-        return tasks.e_oa(self.J_occ, self.e_occ, self.ctx.gains["beta_oa"], self.g_s,   # eq (5)
-                          self.ctx.gains["damping_oa"])
+        return self._redundant(self.J_occ, self.e_occ, "beta_oa", self.g_s, self.ctx.gains["damping_oa"])  # eq (5)
 
     @lazy
     def e_coll(self):
         delta, alpha, _ = self.path
-        return tasks.e_coll(self.l_offset, delta, alpha, self.ctx.gains["k_coll"])  # eq (10)
+        return self.l_offset, delta + self.ctx.gains["k_coll"] * alpha   # eq (10), as vnav.tasks.e_coll
 
     @lazy
     def J_coll(self):
         _, alpha, chi = self.path
-        return tasks.J_coll(alpha, chi, self.ctx.gains["k_coll"])                   # eq (12)
+        k = self.ctx.gains["k_coll"]
+        return (1.0, 0.0, 0.0), (math.sin(alpha) - k * chi * math.cos(alpha), k, 0.0)   # eq (12), as vnav.tasks.J_coll
 
     @lazy
     def g_occ(self):
         o = self.occlusion
-        return tasks.g_occ(o.d_occ, o.eps_occ, self.dYs_dq, self.dYocc_dq, self.ctx.D[2])
+        return kernels.g_occ(o.d_occ, o.eps_occ, self.dYs_dq, self.dYocc_dq, self.ctx.D[2])
 
     @lazy
     def e_ca(self):
-        return tasks.e_ca(self.J_coll, self.e_coll, self.ctx.gains["beta_ca"], self.g_occ)  # eq (11)
+        return self._redundant(self.J_coll, self.e_coll, "beta_ca", self.g_occ)   # eq (11)
+
+    def _redundant(self, J, e1, beta: str, g, damping: float = 0.0) -> np.ndarray:
+        """Eq (4) with the gain ``beta``: in scalar arithmetic where :func:`vnav.kernels.redundant_task` takes
+        it, else by :func:`vnav.tasks.redundant_task` (near rank loss, or a damped inverse)."""
+        found = None if damping > 0.0 else kernels.redundant_task(J, e1, self.ctx.gains[beta], g)
+        if found is None:
+            found = tasks.redundant_task(np.array(J), np.array(e1), self.ctx.gains[beta], np.array(g), damping)
+        return np.array(found)
 
     # -- controllers of section 3.1.1 ---------------------------------------------------
     @lazy
