@@ -30,6 +30,13 @@ def test_the_section_gives_each_studys_numbers_from_its_file(tmp_path):
     assert sum("| continuous | convex | 4 | 3 | 75.0 %" in line for line in again) == 2
     assert any(line.startswith("**Rooms that start outside every envelope** (`vnav study --rooms 4 --clear 150`")
                for line in again)
+    assert not any("tuned under the hold" in line for line in again)
+    (tmp_path / "rooms_tuned").mkdir()
+    (tmp_path / FILES["tuned"]).write_text(json.dumps({**rooms, "params": {"beta_ca": 0.03}}))
+    tuned = section(tmp_path)
+    assert sum("| continuous | convex | 4 | 3 | 75.0 %" in line for line in tuned) == 3
+    assert any(line.startswith("**The same rooms with gains tuned under the hold**") and "beta_ca = 0.03" in line
+               for line in tuned)
     assert "| continuous | convex | 4 | 3 | 75.0 % | 10.0–90.0 % | 1 | 0 | 0 | 0 |" in lines
     assert "| continuous | dynamical | 4 | 1 | 25.0 % | 10.0–90.0 % | 3 | 0 | 0 | 0 |" in lines
     assert "| chosen | 10 | 9 | 90.0 % (60.0–98.0 %) |" in lines and "| defaults | 10 | 7 | 70.0 % (40.0–89.0 %) |" in lines

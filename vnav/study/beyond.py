@@ -13,11 +13,14 @@ from pathlib import Path
 
 #: the result each study leaves in the docs folder beside its report
 FILES = {"rooms": "rooms.json", "tune": "tune.json", "gainset": "gainset_summary.json",
-         "outside": "rooms_outside/rooms.json"}
+         "outside": "rooms_outside/rooms.json", "tuned": "rooms_tuned/rooms.json"}
 #: the rooms studies the section shows: (result, title, report, what the rooms are)
 ROOM_STUDIES = (("rooms", "Random rooms", "rooms.md", "rooms drawn under the paper's assumptions"),
                 ("outside", "Rooms that start outside every envelope", "rooms_outside/rooms.md",
-                 "rooms whose start is outside every envelope of the image as well (no tall silhouette within D+)"))
+                 "rooms whose start is outside every envelope of the image as well (no tall silhouette within D+)"),
+                ("tuned", "The same rooms with gains tuned under the hold", "rooms_tuned/rooms.md",
+                 "rooms outside every envelope, with the τ_ca and β_ca that `vnav tune` chose under the 100 ms hold "
+                 "in other rooms ([rooms_tuned/tuning.md](rooms_tuned/tuning.md))"))
 
 
 def _read(folder: Path, name: str):
