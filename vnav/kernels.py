@@ -52,11 +52,16 @@ def pairs(L_star_pinv_rows) -> tuple:
     return tuple(tuple(zip(row[0::2], row[1::2])) for row in L_star_pinv_rows)
 
 
+def _times_J_r(a: float, b: float, c: float, J_r) -> tuple:
+    """The row ``(a, b, c) J_r``; ``J_r``: the rows of :func:`jacobian`."""
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = J_r
+    return a * r00 + b * r10 + c * r20, a * r01 + b * r11 + c * r21, a * r02 + b * r12 + c * r22
+
+
 def J_vs(L_star_pinv_pairs, X, Y, Z, J_r) -> list:
     """``L(s*)^+ L(s) J_r`` (the matrix of eq 13), associated as ``(L(s*)^+ L(s)) J_r``, with the rows of
     ``L(s, z)`` for each point ``(0, X/z, XY)`` and ``(-1/z, Y/z, 1 + Y²)`` (eq 2, 8) never built.
     ``L_star_pinv_pairs``: :func:`pairs` of the rows of ``L(s*)^+``."""
-    (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = J_r
     columns = [(-1.0 / zi, Xi / zi, Yi / zi, Xi * Yi, 1.0 + Yi * Yi) for Xi, Yi, zi in zip(X, Y, Z)]   # eq (2)
     out = []
     for row in L_star_pinv_pairs:
@@ -65,7 +70,7 @@ def J_vs(L_star_pinv_pairs, X, Y, Z, J_r) -> list:
             l0 += my * inv
             l1 += mx * xz + my * yz
             l2 += mx * xy + my * yy
-        out.append((l0 * a0 + l1 * b0 + l2 * c0, l0 * a1 + l1 * b1 + l2 * c1, l0 * a2 + l1 * b2 + l2 * c2))
+        out.append(_times_J_r(l0, l1, l2, J_r))
     return out
 
 
@@ -89,9 +94,7 @@ def image_row(Y: float, z: float, J_r) -> tuple:
     (:func:`vnav.tasks.image_row_jacobian`); ``J_r``: the rows of :func:`jacobian`."""
     if math.isinf(z):
         return 0.0, 0.0, 0.0
-    a, b, c = -1.0 / z, Y / z, 1.0 + Y * Y
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = J_r
-    return a * r00 + b * r10 + c * r20, a * r01 + b * r11 + c * r21, a * r02 + b * r12 + c * r22
+    return _times_J_r(-1.0 / z, Y / z, 1.0 + Y * Y, J_r)
 
 
 def J_occ(d_occ: float, D_plus: float, eps_occ: float, eps_bord: float, dYs, dYocc) -> tuple:
@@ -106,6 +109,14 @@ def J_occ(d_occ: float, D_plus: float, eps_occ: float, eps_bord: float, dYs, dYo
     return first, tuple(eps_bord * o for o in dYocc)
 
 
+def e_occ(d_occ: float, d_bord: float, D_plus: float) -> tuple:
+    """``(tan(π/2 - π/2 d_occ/D+), d_bord)`` (eq 6, :func:`vnav.tasks.e_occ`): 0 first for ``d_occ >= D+``."""
+    if d_occ >= D_plus:
+        return 0.0, d_bord
+    d = max(d_occ, tasks.D_OCC_FLOOR * D_plus)
+    return math.tan(0.5 * math.pi - 0.5 * math.pi * d / D_plus), d_bord
+
+
 def g_s(X, Y, Z, s_star, J_r) -> tuple:
     """``((s - s*)^T L(s) J_r)^T`` (section 2.4.2, :func:`vnav.tasks.g_s`), the rows of ``L`` of eq (2)
     ``(0, X/z, XY)`` and ``(-1/z, Y/z, 1 + Y²)`` never built."""
@@ -115,8 +126,7 @@ def g_s(X, Y, Z, s_star, J_r) -> tuple:
         a += dY * (-1.0 / zi)
         b += dX * (Xi / zi) + dY * (Yi / zi)
         c += dX * (Xi * Yi) + dY * (1.0 + Yi * Yi)
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = J_r
-    return a * r00 + b * r10 + c * r20, a * r01 + b * r11 + c * r21, a * r02 + b * r12 + c * r22
+    return _times_J_r(a, b, c, J_r)
 
 
 def g_occ(d_occ: float, eps_occ: float, dYs, dYocc, D_plus: float) -> tuple:
@@ -151,10 +161,3 @@ def redundant_task(J, e1, beta: float, g):
     return tuple(p0[i] * e0 + p1[i] * e1_ + beta * (gi - (p0[i] * jg0 + p1[i] * jg1))   # (I - J^+ J) g
                  for i, gi in enumerate((g0, g1, g2)))
 
-
-def e_occ(d_occ: float, d_bord: float, D_plus: float) -> tuple:
-    """``(tan(π/2 - π/2 d_occ/D+), d_bord)`` (eq 6, :func:`vnav.tasks.e_occ`): 0 first for ``d_occ >= D+``."""
-    if d_occ >= D_plus:
-        return 0.0, d_bord
-    d = max(d_occ, tasks.D_OCC_FLOOR * D_plus)
-    return math.tan(0.5 * math.pi - 0.5 * math.pi * d / D_plus), d_bord
