@@ -2,7 +2,7 @@
 command it held, and whether a shorter hold gets the same room through.
 
 Run:  python scripts/held_stops.py OUT [--control 100ms] [--strategy convex] [--rooms 40] [--holds 0.05 0.02]
-          [--jobs 2] [--set NAME=VALUE ...]
+          [--jobs 2] [--set NAME=VALUE]...
 
 ``OUT`` is the ``--out`` folder of ``vnav study --rooms N`` (its ``rooms/``, ``rooms.json`` and
 ``runs_<control>.csv``).  Each of the first ``--rooms`` held runs of ``--strategy`` that ended on a Remark-1
@@ -37,6 +37,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from method_variants import ending  # noqa: E402
+from vnav.cli import assignment, check_parameters  # noqa: E402
 
 
 def last_sample(path: str, strategy: str, hold: float, params: dict) -> dict:
@@ -70,16 +71,11 @@ def held_rows(out: Path, control: str, strategy: str, rooms: int) -> list[dict]:
     return sorted(rows, key=lambda r: r["scenario"])[:rooms]
 
 
-def study_params(out: Path, given: list[str]) -> dict:
-    """The study's parameters (``rooms.json``), then each ``NAME=VALUE`` of ``given``."""
+def study_params(out: Path, given) -> dict:
+    """The study's parameters (``rooms.json``), then each ``(name, value)`` of ``given`` (``--set``)."""
     meta = out / "rooms.json"
     params = dict(json.loads(meta.read_text(encoding="utf-8")).get("params", {})) if meta.is_file() else {}
-    for item in given:
-        name, _, value = item.partition("=")
-        try:
-            params[name] = float(value)
-        except ValueError:
-            raise SystemExit(f"--set: NAME=VALUE with a number, got {item!r}") from None
+    params.update(given)
     return params
 
 
@@ -110,8 +106,10 @@ def main(argv=None) -> int:
     parser.add_argument("--holds", type=float, nargs="*", default=[0.05, 0.02],
                         help="shorter hold periods to run the same rooms under, s (default 0.05 0.02)")
     parser.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
-    parser.add_argument("--set", nargs="*", default=[], metavar="NAME=VALUE", help="a model parameter for every run")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", type=assignment,
+                        help="a model parameter for every run (repeatable)")
     args = parser.parse_args(argv)
+    check_parameters(parser, dict(args.set), [args.strategy])
     out = Path(args.out)
     rows = held_rows(out, args.control, args.strategy, args.rooms)
     if not rows:

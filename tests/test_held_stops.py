@@ -83,9 +83,13 @@ def test_the_report_gives_medians_and_counts_the_endings_of_the_shorter_holds(sc
     assert script.report([{"ending": "arrived"}], {}) == ["no run stopped on Remark 1 again"]
 
 
-def test_a_folder_without_the_table_is_named(script, tmp_path):
+def test_a_folder_without_the_table_is_named(script, tmp_path, capsys):
     with pytest.raises(SystemExit, match="runs_100ms.csv: no such table"):
         script.main([str(tmp_path)])
     (tmp_path / "runs_100ms.csv").write_text("scenario,strategy,hold_s,status\n", encoding="utf-8")
-    with pytest.raises(SystemExit, match="--set: NAME=VALUE with a number, got 'tau_ca=fast'"):
-        script.study_params(tmp_path, ["tau_ca=fast"])
+    for bad, said in (("tau_ca=fast", "--set expects NAME=NUMBER, got 'tau_ca=fast'"), ("tau_cb=3", "tau_ca")):
+        with pytest.raises(SystemExit):
+            script.main([str(tmp_path), "--set", bad])
+        assert said in capsys.readouterr().err   # argparse's message: the value, or the nearest parameter's name
+    (tmp_path / "rooms.json").write_text(json.dumps({"params": {"tau_ca": 10.0}}), encoding="utf-8")
+    assert script.study_params(tmp_path, [("beta_ca", 0.02), ("tau_ca", 8.0)]) == {"tau_ca": 8.0, "beta_ca": 0.02}
