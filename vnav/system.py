@@ -3,7 +3,8 @@
 A :class:`Context` holds the constants of a run (robot, camera, landmark,
 desired features, obstacles, envelopes, gains); a :class:`Snapshot` is the
 robot at one state, with each quantity of the paper computed on first use:
-``J_r`` (eq 1), features and ``L`` (eq 2), ``e_vs`` (eq 3), occlusion data
+``J_r`` (eq 1), the features (eq 2; ``L(s)`` only inside the products that
+read it, :mod:`vnav.kernels`), ``e_vs`` (eq 3), occlusion data
 (2.4.1), ``e_occ``/``J_occ`` (eq 6-8), ``e_oa`` (eq 5), the path errors
 (eq 9), ``e_coll``/``J_coll`` (eq 10, 12), ``e_ca`` (eq 11) and the three
 controllers (eq 13-15).
@@ -20,7 +21,7 @@ import numpy as np
 from hybrid.expressions import solve
 
 from . import kernels, tasks
-from .camera import Camera, features, interaction_matrix
+from .camera import Camera, interaction_matrix
 from .robot import Geometry
 from .sensors import (Occlusion, Proximity, occlusion_candidates, path_errors, proximity_exact, ring_echoes,
                       select_occlusion, sonar_proximity, sonar_sensor, with_noise)
@@ -225,20 +226,6 @@ class Snapshot(ControlLaws):
         """``X``, ``Y``, ``z`` of the landmark points as lists of floats."""
         cx, cy, phi = self._pose
         return kernels.project(self.ctx.points_rows, cx, cy, phi, self.ctx.geometry.camera_height)
-
-    @lazy
-    def image(self):
-        X, Y, z = self.image_values
-        return np.array(X), np.array(Y), np.array(z)
-
-    @lazy
-    def s(self):
-        X, Y, _ = self.image
-        return features(X, Y)
-
-    @lazy
-    def L(self):
-        return interaction_matrix(*self.image)   # eq (2)
 
     @lazy
     def feature_error_px(self) -> float:
