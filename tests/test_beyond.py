@@ -40,5 +40,7 @@ def test_the_section_gives_each_studys_numbers_from_its_file(tmp_path):
     assert "| continuous | convex | 4 | 3 | 75.0 % | 10.0–90.0 % | 1 | 0 | 0 | 0 |" in lines
     assert "| continuous | dynamical | 4 | 1 | 25.0 % | 10.0–90.0 % | 3 | 0 | 0 | 0 |" in lines
     assert "| chosen | 10 | 9 | 90.0 % (60.0–98.0 %) |" in lines and "| defaults | 10 | 7 | 70.0 % (40.0–89.0 %) |" in lines
+    # the lowest rate of the table, named with its strategy and control (dynamical: 1 of 4)
+    assert "The least success rate of the table: 25.0 % (10.0–90.0 %), dynamical under continuous control." in lines
     text = "\n".join(lines)
     assert "6 settings, each judged on the 13 claims" in text and "the most any gives is 5, and 2 hold in none" in text

@@ -15,9 +15,13 @@ from pathlib import Path
 FILES = {"rooms": "rooms.json", "tune": "tune.json", "gainset": "gainset_summary.json",
          "outside": "rooms_outside/rooms.json", "tuned": "rooms_tuned/rooms.json"}
 #: the rooms studies the section shows: (result, title, report, what the rooms are)
-ROOM_STUDIES = (("rooms", "Random rooms", "rooms.md", "rooms drawn under the paper's assumptions"),
+ROOM_STUDIES = (("rooms", "Random rooms", "rooms.md",
+                  "rooms with obstacles more than 2 d+ apart and the start outside every ξ+ of the floor, the "
+                  "landmark in view and hidden by nothing, but the start allowed inside the image's envelopes (a "
+                  "tall silhouette nearer than D+ to the features, or D-, as in the paper's test 3)"),
                 ("outside", "Rooms that start outside every envelope", "rooms_outside/rooms.md",
-                 "rooms whose start is outside every envelope of the image as well (no tall silhouette within D+)"),
+                 "rooms whose start is outside every envelope, of the image as well (no tall silhouette within D+), "
+                 "as it is of the floor"),
                 ("tuned", "The same rooms with gains tuned under the hold", "rooms_tuned/rooms.md",
                  "rooms outside every envelope, with the τ_ca and β_ca that `vnav tune` chose under the 100 ms hold "
                  "in other rooms ([rooms_tuned/tuning.md](rooms_tuned/tuning.md))"))
@@ -32,6 +36,15 @@ def _percent(rate: float, interval) -> str:
     return f"{100 * rate:.1f} % ({100 * interval[0]:.1f}–{100 * interval[1]:.1f} %)"
 
 
+def least_rate(study: dict) -> str:
+    """The sentence that names the lowest success rate of a rooms study, its strategy and control."""
+    rows = [(s["rate"], strategy, control, s) for control, summary in study["controls"].items()
+            for strategy, s in summary["strategies"].items() if s["runs"]]
+    rate, strategy, control, s = min(rows, key=lambda row: row[0])
+    return (f"The least success rate of the table: {_percent(rate, s['interval'])}, {strategy} under "
+            f"{control} control.")
+
+
 def section(folder: Path) -> list[str]:
     """The section's lines, with the numbers of the studies whose results ``folder`` holds."""
     lines = ["## Beyond the paper's three rooms", ""]
@@ -42,7 +55,7 @@ def section(folder: Path) -> list[str]:
             from .roomreport import gains_text, success_table
             lines += [f"**{title}** (`{rooms['command']}`; [{link}]({link}): pairs, every failure classified, "
                       f"figures): {rooms['count']} {what}, both strategies with {gains_text(rooms)}.", "",
-                      *success_table(rooms), ""]
+                      *success_table(rooms), "", least_rate(rooms), ""]
         elif name == "rooms":
             lines += ["**Random rooms**: `vnav study --rooms N --docs docs` (rooms.md).", ""]
     if tune:
