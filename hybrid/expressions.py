@@ -43,11 +43,11 @@ def solve(a, b):
     matrix (a controller's ``solve(J, e)`` runs at every point the solver evaluates: 4.6 against 10.3 µs)."""
     if (type(a) is np.ndarray and type(b) is np.ndarray and a.shape == (3, 3) and b.shape == (3,)
             and a.dtype == np.float64 and b.dtype == np.float64):
-        return np.array(_solve3(a.tolist(), b.tolist()))
+        return np.array(solve3(a.tolist(), b.tolist()))
     return np.linalg.solve(a, b)
 
 
-def _solve3(a, b) -> tuple:
+def solve3(a, b) -> tuple:
     """``a^-1 b`` for 3×3 ``a`` (rows): rows swapped to put the first of the largest ``|a_i0|``, then of
     ``|a_i1|``, on the diagonal; LinAlgError for a singular matrix, as numpy's."""
     (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a

@@ -8,7 +8,7 @@ length in pixels to compare with the paper's pixel envelopes.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -17,9 +17,9 @@ FIXED = math.inf  # depth given to an image side: it does not move in the image
 NONE = -1
 
 
-@dataclass(frozen=True)
-class Occlusion:
-    """The occlusion quantities of Fig. 2 for the most dangerous object.
+class Occlusion(NamedTuple):
+    """The occlusion quantities of Fig. 2 for the most dangerous object (a named tuple: several are made at
+    every point the solver evaluates, and a frozen dataclass of twelve fields took 2.7 µs to make, this 0.6).
 
     ``source`` is the obstacle index, or -1 / -2 for the right / left image
     side (used when nothing closer threatens the features, Remark 1).
@@ -139,8 +139,7 @@ def occlusion(Y_points, z_points, obstacles, position, phi, y_max, occluder_heig
                                                  occluder_height))
 
 
-@dataclass(frozen=True)
-class Proximity:
+class Proximity(NamedTuple):
     """Collision-detection data of section 2.5.1 for the nearest obstacle.
 
     ``d_coll`` is measured from the robot's body (where the sonars are) to

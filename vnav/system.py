@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hybrid.expressions import solve
+from hybrid.expressions import solve3
 
 from . import kernels, tasks
 from .camera import Camera, interaction_matrix
@@ -358,14 +358,22 @@ class Snapshot(ControlLaws):
 
     # -- task functions ---------------------------------------------------------------
     @lazy
+    def J_vs_rows(self):
+        """``L(s*)^+ L(s) J_r`` (eq 13; :func:`vnav.tasks.J_vs`, here in scalar arithmetic) as rows of floats."""
+        return kernels.J_vs(self.ctx.L_star_pinv_pairs, *self.image_values, self.J_r_rows)  # eq (1), (2)
+
+    @lazy
     def J_vs(self):
-        """``L(s*)^+ L(s) J_r`` (eq 13; :func:`vnav.tasks.J_vs`, here in scalar arithmetic)."""
-        return np.array(kernels.J_vs(self.ctx.L_star_pinv_pairs, *self.image_values, self.J_r_rows))  # eq (1), (2)
+        return np.array(self.J_vs_rows)
+
+    @lazy
+    def e_vs_values(self):
+        X, Y, _ = self.image_values
+        return kernels.e_vs(self.ctx.L_star_pinv_rows, X, Y, self.ctx.s_star_values)   # eq (3)
 
     @lazy
     def e_vs(self):
-        X, Y, _ = self.image_values
-        return np.array(kernels.e_vs(self.ctx.L_star_pinv_rows, X, Y, self.ctx.s_star_values))   # eq (3)
+        return np.array(self.e_vs_values)
 
     @lazy
     def e_occ(self):
@@ -417,4 +425,5 @@ class Snapshot(ControlLaws):
     @lazy
     def qdot_vs(self):
         """``q̇_vs = (L(s*)^+ L(s) J_r)^-1 (-γ_vs) e_vs`` (eq 13)."""
-        return solve(self.J_vs, -self.ctx.gains["lambda_vs"] * self.e_vs)   # LAPACK's elimination, in floats
+        gain = -self.ctx.gains["lambda_vs"]   # LAPACK's elimination, in floats (hybrid.expressions.solve)
+        return np.array(solve3(self.J_vs_rows, [gain * e for e in self.e_vs_values]))
