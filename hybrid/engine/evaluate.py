@@ -294,6 +294,22 @@ class Evaluation:
     def invariant(self, mode, ns) -> float:
         return _signed(mode.invariant, ns, f"mode {mode.name!r} invariant", "invariant")
 
+    def enabled_among(self, transitions, ns) -> list[Transition]:
+        """Those of ``transitions`` (out of ``ns``'s mode) whose ``when`` holds at ``ns``, in their order: what
+        :meth:`enabled` says of each, with the mode's conditions looked up once (a clock's tick asks this of
+        every transition of its mode, two or three times)."""
+        found = self._of_mode("when", ns, _truths)
+        kept = []
+        for tr in transitions:
+            if tr.when is not None:
+                value = None if found is None else found.get(id(tr))
+                if value is None:
+                    value = _call(tr.when, ns, f"transition {tr.name!r} when", bool)
+                if not value:
+                    continue
+            kept.append(tr)
+        return kept
+
     def enabled(self, tr: Transition, ns) -> bool:
         """Does ``tr``'s ``when`` hold at ``ns`` (from the conditions of all the transitions of its mode at that
         point, one compiled program, or the interpreted way)?"""

@@ -80,8 +80,8 @@ class Jumps:
         if not self.watched:
             return set(), {}
         others = [other for other in self.model.outgoing(tr.source)
-                  if other.name != tr.name and other.name in self.watched and other.guard is not None
-                  and self.enabled(other, before) and self.enabled(other, after)]
+                  if other.name != tr.name and other.name in self.watched and other.guard is not None]
+        others = self.enabled_among(self.enabled_among(others, before), after)
         if not others:
             return set(), {}
         g0 = self.guards_at(others, before.t, before.x, before.discrete)

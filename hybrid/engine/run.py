@@ -179,9 +179,7 @@ class _Run(Crossings, Jumps, Evaluation):
         """Transitions that must fire at the current instant, best first."""
         ns = self.ns(self.t, self.x)
         found = []
-        for tr in self.model.outgoing(self.mode):
-            if not self.enabled(tr, ns):
-                continue
+        for tr in self.enabled_among(self.model.outgoing(self.mode), ns):
             if tr.is_clock:
                 if self.clock_active(tr) and self.clock_due(tr, self.t):
                     found.append(tr)
@@ -215,8 +213,9 @@ class _Run(Crossings, Jumps, Evaluation):
         t_start, x_start = self.t, self.x.copy()
         ns0 = self.ns(t_start, x_start)
         mode = self.model.modes[self.mode]
-        guards = [tr for tr in self.model.outgoing(self.mode) if tr.guard is not None and self.enabled(tr, ns0)]
-        clocks = [tr for tr in self.model.outgoing(self.mode) if self.clock_active(tr) and self.enabled(tr, ns0)]
+        enabled = self.enabled_among(self.model.outgoing(self.mode), ns0)
+        guards = [tr for tr in enabled if tr.guard is not None]
+        clocks = [tr for tr in enabled if self.clock_active(tr)]
         t_tick = min((self.next_tick(tr, t_start) for tr in clocks), default=math.inf)
         watched_before = self.watched
         rooted = self.rooted if self.rooted_t == t_start else set()

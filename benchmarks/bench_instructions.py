@@ -1,0 +1,85 @@
+"""Instructions a vnav run executes, counted by valgrind, on two code trees: an A/B that the machine's load does not move.
+
+Run:  python benchmarks/bench_instructions.py OLD_TREE NEW_TREE [--run test1:convex:sonar ...] [--ends 3 9] [--jobs 2]
+
+Each tree is a checkout of this repository (``git worktree add /tmp/old REV`` gives one of an older commit).
+Each run (scenario:strategy:variant, the variants of ``vnav.study.runs.VARIANTS`` and ``stiff``, continuous
+control at ``vnav.study.design.STIFF_GAINS``) is simulated under ``valgrind --tool=callgrind`` up to two end
+times, in a fresh interpreter with the tree first on ``sys.path``; the difference of the two counts is what
+the simulation between them executed, without the interpreter's start, the imports and the model's loading.
+Wall and processor times on this shared machine moved by a third from one run of the same code to the next
+(docs/performance.md); the counts repeat to a few parts in 10^4, so a change of a few per cent shows.
+Under valgrind a run is about 50 times slower: keep the end times short.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import shutil
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+#: what one run does: the run of vnav.study.runs' main runs, ended at argv's end time
+RUN = """
+import dataclasses, sys, warnings
+warnings.simplefilter("ignore")
+from vnav.runner import run
+from vnav.scenario import load_scenario
+from vnav.study.runs import VARIANTS, MODELS
+from vnav.study.design import STIFF_GAINS
+name, strategy, variant, t_end = sys.argv[1], sys.argv[2], sys.argv[3], float(sys.argv[4])
+how = VARIANTS["continuous" if variant == "stiff" else variant]
+scenario = load_scenario(MODELS / "scenarios" / f"{name}.yaml")
+if how["sonar_noise"] is not None:
+    scenario = dataclasses.replace(scenario, sensing="sonar", sonar_noise=how["sonar_noise"])
+run(scenario, strategy, hold=how["hold"], params=STIFF_GAINS if variant == "stiff" else None, t_end=t_end)
+"""
+
+
+def instructions(tree: Path, spec: str, t_end: float) -> int:
+    """Instructions executed by ``spec`` (scenario:strategy:variant) run to ``t_end`` with ``tree`` first on the path."""
+    env = {**os.environ, "PYTHONPATH": str(tree)}
+    done = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", sys.executable, "-c",
+                           RUN, *spec.split(":"), repr(t_end)], env=env, capture_output=True, text=True,
+                          cwd="/tmp" if os.path.isdir("/tmp") else None)
+    found = re.search(r"Collected\s*:\s*(\d+)", done.stderr)
+    if done.returncode or not found:
+        raise SystemExit(f"{spec} on {tree} to t = {t_end:g} s failed:\n{done.stderr[-2000:]}")
+    return int(found.group(1))
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("old", type=Path, help="the tree of the code before (a checkout of this repository)")
+    parser.add_argument("new", type=Path, help="the tree of the code after")
+    parser.add_argument("--run", nargs="+", default=["test1:convex:sonar", "test1:dynamical:continuous"],
+                        help="runs as scenario:strategy:variant (variants: continuous, hold, sonar, stiff)")
+    parser.add_argument("--ends", nargs=2, type=float, default=[3.0, 9.0], metavar=("T0", "T1"),
+                        help="the two end times (s); the table counts what runs between them")
+    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="valgrind processes at once")
+    args = parser.parse_args(argv)
+    if shutil.which("valgrind") is None:
+        parser.error("valgrind is not installed (Debian: apt-get install valgrind); it counts the instructions")
+    for tree in (args.old, args.new):
+        if not (tree / "vnav" / "runner.py").is_file():
+            parser.error(f"{tree} is no checkout of this repository (no vnav/runner.py there)")
+    if not args.ends[0] < args.ends[1]:
+        parser.error(f"--ends: the first end time must be the smaller, got {args.ends}")
+    jobs = [(tree, spec, t) for spec in args.run for tree in (args.old, args.new) for t in args.ends]
+    with ThreadPoolExecutor(args.jobs) as pool:
+        counts = dict(zip(jobs, pool.map(lambda job: instructions(*job), jobs)))
+    t0, t1 = args.ends
+    print(f"instructions executed between t = {t0:g} and {t1:g} s of each run (valgrind --tool=callgrind)")
+    print(f"{'run':34s} {'old':>15s} {'new':>15s} {'new / old':>9s}")
+    for spec in args.run:
+        old, new = (counts[(tree, spec, t1)] - counts[(tree, spec, t0)] for tree in (args.old, args.new))
+        print(f"{spec:34s} {old:15,d} {new:15,d} {new / old:9.3f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
