@@ -8,7 +8,8 @@ control at ``vnav.study.design.STIFF_GAINS``) is simulated under ``valgrind --to
 times, in a fresh interpreter with the tree first on ``sys.path``; the difference of the two counts is what
 the simulation between them executed, without the interpreter's start, the imports and the model's loading.
 Wall and processor times on this shared machine moved by a third from one run of the same code to the next
-(docs/performance.md); the counts repeat to a few parts in 10^4, so a change of a few per cent shows.
+(docs/performance.md). Two runs of the same code gave the same count to the instruction; setting PYTHONHASHSEED
+(now always 0) moved it by 0.7 %, so compare only the counts of one invocation.
 Under valgrind a run is about 50 times slower: keep the end times short.
 """
 
@@ -42,7 +43,7 @@ run(scenario, strategy, hold=how["hold"], params=STIFF_GAINS if variant == "stif
 
 def instructions(tree: Path, spec: str, t_end: float) -> int:
     """Instructions executed by ``spec`` (scenario:strategy:variant) run to ``t_end`` with ``tree`` first on the path."""
-    env = {**os.environ, "PYTHONPATH": str(tree)}
+    env = {**os.environ, "PYTHONPATH": str(tree), "PYTHONHASHSEED": "0"}   # the same order of every set, each time
     done = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", sys.executable, "-c",
                            RUN, *spec.split(":"), repr(t_end)], env=env, capture_output=True, text=True,
                           cwd="/tmp" if os.path.isdir("/tmp") else None)

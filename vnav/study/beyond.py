@@ -41,8 +41,8 @@ def least_rate(study: dict) -> str:
     rows = [(s["rate"], strategy, control, s) for control, summary in study["controls"].items()
             for strategy, s in summary["strategies"].items() if s["runs"]]
     rate, strategy, control, s = min(rows, key=lambda row: row[0])
-    return (f"The least success rate of the table: {_percent(rate, s['interval'])}, {strategy} under "
-            f"{control} control.")
+    how = "continuous control" if control == "continuous" else f"the {control} hold"
+    return f"The least success rate of the table: {_percent(rate, s['interval'])}, {strategy} under {how}."
 
 
 def section(folder: Path) -> list[str]:
