@@ -21,6 +21,7 @@ import re
 import shutil
 import subprocess
 import sys
+import tempfile
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -44,9 +45,10 @@ run(scenario, strategy, hold=how["hold"], params=STIFF_GAINS if variant == "stif
 def instructions(tree: Path, spec: str, t_end: float) -> int:
     """Instructions executed by ``spec`` (scenario:strategy:variant) run to ``t_end`` with ``tree`` first on the path."""
     env = {**os.environ, "PYTHONPATH": str(tree), "PYTHONHASHSEED": "0"}   # the same order of every set, each time
+    # run from a folder of no checkout: `python -c` puts its working folder first on sys.path, before PYTHONPATH
     done = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", sys.executable, "-c",
                            RUN, *spec.split(":"), repr(t_end)], env=env, capture_output=True, text=True,
-                          cwd="/tmp" if os.path.isdir("/tmp") else None)
+                          cwd=tempfile.gettempdir())
     found = re.search(r"Collected\s*:\s*(\d+)", done.stderr)
     if done.returncode or not found:
         raise SystemExit(f"{spec} on {tree} to t = {t_end:g} s failed:\n{done.stderr[-2000:]}")

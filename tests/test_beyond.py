@@ -44,3 +44,11 @@ def test_the_section_gives_each_studys_numbers_from_its_file(tmp_path):
     assert "The least success rate of the table: 25.0 % (10.0–90.0 %), dynamical under continuous control." in lines
     text = "\n".join(lines)
     assert "6 settings, each judged on the 13 claims" in text and "the most any gives is 5, and 2 hold in none" in text
+
+
+def test_a_study_with_no_run_yet_names_no_least_rate():
+    from vnav.study.beyond import least_rate
+    empty = {"controls": {"continuous": {"strategies": {
+        st: {"runs": 0, "arrived": 0, "rate": 0.0, "interval": [0.0, 1.0], "outcomes": {}}
+        for st in ("convex", "dynamical")}}}}
+    assert least_rate(empty) == "No run of the study has a result yet."

@@ -40,6 +40,8 @@ def least_rate(study: dict) -> str:
     """The sentence that names the lowest success rate of a rooms study, its strategy and control."""
     rows = [(s["rate"], strategy, control, s) for control, summary in study["controls"].items()
             for strategy, s in summary["strategies"].items() if s["runs"]]
+    if not rows:
+        return "No run of the study has a result yet."
     rate, strategy, control, s = min(rows, key=lambda row: row[0])
     how = "continuous control" if control == "continuous" else f"the {control} hold"
     return f"The least success rate of the table: {_percent(rate, s['interval'])}, {strategy} under {how}."
