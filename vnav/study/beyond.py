@@ -38,8 +38,8 @@ def _percent(rate: float, interval) -> str:
 
 def least_rate(study: dict) -> str:
     """The sentence that names the lowest success rate of a rooms study, its strategy and control."""
-    rows = [(s["rate"], strategy, control, s) for control, summary in study["controls"].items()
-            for strategy, s in summary["strategies"].items() if s["runs"]]
+    from .roomreport import _each   # the report's own walk over its controls and strategies
+    rows = [(s["rate"], strategy, control, s) for control, strategy, s in _each(study) if s["runs"]]
     if not rows:
         return "No run of the study has a result yet."
     rate, strategy, control, s = min(rows, key=lambda row: row[0])
