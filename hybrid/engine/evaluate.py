@@ -313,8 +313,4 @@ class Evaluation:
     def enabled(self, tr: Transition, ns) -> bool:
         """Does ``tr``'s ``when`` hold at ``ns`` (from the conditions of all the transitions of its mode at that
         point, one compiled program, or the interpreted way)?"""
-        if tr.when is None:
-            return True
-        found = self._of_mode("when", ns, _truths)
-        value = None if found is None else found.get(id(tr))
-        return _call(tr.when, ns, f"transition {tr.name!r} when", bool) if value is None else value
+        return bool(self.enabled_among([tr], ns))
