@@ -1,6 +1,7 @@
 """Instructions a vnav run executes, counted by valgrind, on two code trees: an A/B that the machine's load does not move.
 
 Run:  python benchmarks/bench_instructions.py OLD_TREE NEW_TREE [--run test1:convex:sonar ...] [--ends 3 9] [--jobs 2]
+      python benchmarks/bench_instructions.py OLD_TREE NEW_TREE --run thermostat:engine:RK45 thermostat:hand:RK45 --ends 1 2
 
 Each tree is a checkout of this repository (``git worktree add /tmp/old REV`` gives one of an older commit).
 Each run (scenario:strategy:variant, the variants of ``vnav.study.runs.VARIANTS`` and ``stiff``, continuous
@@ -11,6 +12,11 @@ Wall and processor times on this shared machine moved by a third from one run of
 (docs/performance.md). Two runs of the same code gave the same count to the instruction; setting PYTHONHASHSEED
 (now always 0) moved it by 0.7 %, so compare only the counts of one invocation.
 Under valgrind a run is about 50 times slower: keep the end times short.
+
+``thermostat:engine:METHOD`` and ``thermostat:hand:METHOD`` are the calibrator of ``bench_speed.py`` (200
+switches of its thermostat by ``hybrid.simulate`` and by its hand-written solve_ivp loop, at its tolerances
+for METHOD): for them the two end values are numbers of whole runs, and with both in ``--run`` the table adds
+the engine's count over the hand loop's for each tree, the calibrator's ratio without the machine's noise.
 """
 
 from __future__ import annotations
@@ -42,13 +48,31 @@ run(scenario, strategy, hold=how["hold"], params=STIFF_GAINS if variant == "stif
 """
 
 
+#: ``thermostat:engine:METHOD`` or ``thermostat:hand:METHOD`` run ``argv[3]`` times (bench_speed.py's calibrator)
+THERMOSTAT = """
+import sys
+sys.path.insert(0, sys.argv[4])
+import bench_speed as b
+from hybrid import load_model, simulate
+_, side, method, runs = sys.argv[:4]
+rtol, atol = {"RK45": (1e-6, 1e-9), "DOP853": (1e-10, 1e-12)}[method]
+model = load_model("thermostat2.yaml", text=b.THERMOSTAT)
+for _ in range(int(float(runs))):
+    simulate(model, b.T_END, method=method, rtol=rtol, atol=atol) if side == "engine" else b.hand_loop(method, rtol, atol)
+"""
+
+
 def instructions(tree: Path, spec: str, t_end: float) -> int:
-    """Instructions executed by ``spec`` (scenario:strategy:variant) run to ``t_end`` with ``tree`` first on the path."""
+    """Instructions executed by ``spec`` (scenario:strategy:variant) run to ``t_end`` with ``tree`` first on the path
+    (a thermostat's spec: ``t_end`` runs)."""
     env = {**os.environ, "PYTHONPATH": str(tree), "PYTHONHASHSEED": "0"}   # the same order of every set, each time
+    thermostat = spec.startswith("thermostat:")
+    code, words, extra = ((THERMOSTAT, spec.split(":")[1:], [str(tree / "benchmarks")]) if thermostat
+                          else (RUN, spec.split(":"), []))
     # run from a folder of no checkout: `python -c` puts its working folder first on sys.path, before PYTHONPATH
     done = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", sys.executable, "-c",
-                           RUN, *spec.split(":"), repr(t_end)], env=env, capture_output=True, text=True,
-                          cwd=tempfile.gettempdir())
+                           code, *words, repr(t_end), *extra], env=env,
+                          capture_output=True, text=True, cwd=tempfile.gettempdir())
     found = re.search(r"Collected\s*:\s*(\d+)", done.stderr)
     if done.returncode or not found:
         raise SystemExit(f"{spec} on {tree} to t = {t_end:g} s failed:\n{done.stderr[-2000:]}")
@@ -76,11 +100,18 @@ def main(argv=None) -> int:
     with ThreadPoolExecutor(args.jobs) as pool:
         counts = dict(zip(jobs, pool.map(lambda job: instructions(*job), jobs)))
     t0, t1 = args.ends
-    print(f"instructions executed between t = {t0:g} and {t1:g} s of each run (valgrind --tool=callgrind)")
+    print(f"instructions executed between t = {t0:g} and {t1:g} s of each run (the thermostat's: between "
+          f"{t0:g} and {t1:g} whole runs; valgrind --tool=callgrind)")
     print(f"{'run':34s} {'old':>15s} {'new':>15s} {'new / old':>9s}")
     for spec in args.run:
         old, new = (counts[(tree, spec, t1)] - counts[(tree, spec, t0)] for tree in (args.old, args.new))
         print(f"{spec:34s} {old:15,d} {new:15,d} {new / old:9.3f}")
+    for method in sorted({spec.split(":")[2] for spec in args.run if spec.startswith("thermostat:")}):
+        engine, hand = f"thermostat:engine:{method}", f"thermostat:hand:{method}"
+        if engine in args.run and hand in args.run:
+            ratios = [(counts[(tree, engine, t1)] - counts[(tree, engine, t0)])
+                      / (counts[(tree, hand, t1)] - counts[(tree, hand, t0)]) for tree in (args.old, args.new)]
+            print(f"{'engine / hand loop, ' + method:34s} {ratios[0]:15.3f} {ratios[1]:15.3f}")
     return 0
 
 

@@ -66,6 +66,12 @@ ELEMENTWISE = frozenset({
     "atan2", "_pow"})
 _ELEMENTWISE_NODES = (ast.BinOp, ast.UnaryOp, ast.Name, ast.Load, ast.Constant, ast.Call, ast.Add, ast.Sub,
                       ast.Mult, ast.Div, ast.FloorDiv, ast.Mod, ast.Pow, ast.USub, ast.UAdd)
+#: the nodes of a program whose values over arrays are its values point by point to the bit: IEEE 754 rounds
+#: + - * / correctly in numpy's loops as in Python's floats (no call: numpy's sin or pow may differ in the last
+#: bit from the math module's)
+_EXACT_NODES = (ast.Module, ast.FunctionDef, ast.arguments, ast.arg, ast.Assign, ast.Return, ast.Tuple, ast.Name,
+                ast.Load, ast.Store, ast.Constant, ast.Subscript, ast.BinOp, ast.UnaryOp, ast.Add, ast.Sub, ast.Mult,
+                ast.Div, ast.USub, ast.UAdd)
 
 
 def elementwise(tree: ast.AST, constants=frozenset()) -> bool:
@@ -396,6 +402,9 @@ class Program:
                              and all(isinstance(derived[n], Expression) or _has_array_form(derived[n])
                                      for n in order)
                              and all(elementwise(f.tree.body, constants) for f in inlined))
+        #: its finite values over arrays are those it gives point by point, bit for bit (arithmetic alone)
+        self.exact = (self.vectorizable and self._array_function is self.function
+                      and all(isinstance(node, _EXACT_NODES) for node in ast.walk(self.tree)))
 
     def _results(self, rename, glb) -> tuple[list, list]:
         """``(assignments, the expression of each target's value)``; the Python functions among them put in
@@ -459,6 +468,9 @@ class Program:
                                                params, discrete, None, points)
             found = []
             for value in columns:
+                if type(value) is np.ndarray and value.dtype == _FLOAT and value.shape == (n,):   # the usual case
+                    found.append(value.tolist())
+                    continue
                 value = np.asarray(value)
                 if value.dtype.kind not in "fiu" or value.shape not in ((), (n,)):
                     return None
@@ -466,6 +478,9 @@ class Program:
         except Exception:   # noqa: BLE001 - evaluated one by one, where the error is reported as it should be
             return None
         return found
+
+
+_FLOAT = np.dtype(float)
 
 
 def _vector_part(target: Expression):

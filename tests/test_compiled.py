@@ -217,3 +217,45 @@ def test_a_python_function_with_an_array_form_is_evaluated_at_all_points_in_one_
         assert row == pytest.approx([(xi[0] + ti) * 1.5 - xi[0], xi[0] + ti], rel=1e-15)
     # a function of one point only (no array form): point by point
     assert not Program(automaton, automaton.modes["m"], [compile_expression("pt * a")]).vectorizable
+
+
+def test_an_exact_program_gives_over_arrays_its_values_point_by_point_to_the_bit(automaton):
+    # + - * / are rounded correctly in numpy's loops as in Python's floats: the checks inside the steps then take
+    # the values over arrays as the event functions' own (hybrid.engine.crossings)
+    from hybrid.expressions import compile_expression
+    exact = ["a * x - b / y + s1", "-(x - y) / (a + 2) * k", "x * x * x - n * y", "s1 * s1 - 0.1 * (x + 3)"]
+    program = Program(automaton, automaton.modes["m"], [compile_expression(text) for text in exact])
+    assert program.exact
+    rng = np.random.default_rng(3)
+    t = rng.uniform(0, 5, 400)
+    states = rng.uniform(-1, 1, (400, 2)) * 10.0 ** rng.integers(-8, 8, (400, 2))
+    columns = program.columns_at(t, states, automaton.params, automaton.discrete)
+    for k, (ti, xi) in enumerate(zip(t.tolist(), states)):
+        point = program(ti, xi.tolist(), automaton.params, automaton.discrete, None)
+        assert [column[k] for column in columns] == [float(v) for v in point]
+    for text in ("sin(x) - a", "x ** 2 - a", "abs(x) - a", "ps * x", "x if x > 0 else y"):
+        assert not Program(automaton, automaton.modes["m"], [compile_expression(text)]).exact, text
+
+
+def test_a_run_whose_guards_are_exact_finds_the_crossings_inside_steps_it_finds_point_by_point(monkeypatch):
+    # bumps of a guard that the solver's long steps (its flow is constant) step over: only the checks inside
+    # the steps find them; taking the values over arrays as they are (exact arithmetic) must give the run that
+    # evaluates them again point by point
+    import hybrid.compiled
+    text = """
+states: [c]
+discrete: {n: 0}
+modes:
+  m: {flow: {c: "1.0"}}
+transitions:
+  - {name: bump, from: m, to: m, guard: "(c - 0.1 - 0.3 * n) * (0.2 + 0.3 * n - c)", direction: rising,
+     reset: {n: "n + 1"}}
+initial: {mode: m, state: {c: 0.0}}
+"""
+    def events():
+        trace = simulate(load_model("e.yaml", text=text), 3.0, method="RK45", max_step=0.5)
+        return [(e.t, e.discrete_after["n"]) for e in trace.events]
+    fast = events()
+    monkeypatch.setattr(hybrid.compiled, "_EXACT_NODES", ())   # no program exact: every crossing looked at again
+    assert fast == events() and len(fast) == 10
+    assert all(abs(t - (0.1 + 0.3 * k)) < 1e-9 for k, (t, _) in enumerate(fast))

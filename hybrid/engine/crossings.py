@@ -90,7 +90,7 @@ class Crossings:
         return best
 
     def _crossing_inside_steps(self, events, neutral, sol, t_start: float, t_limit: float, columns_at=None,
-                               cutoff: float = math.inf):
+                               cutoff: float = math.inf, exact: bool = False):
         """The first crossing, in its direction, of one of the segment's event functions (the watched
         guards, then the invariant) between two points ``guard_samples`` apart inside the solver's steps (and
         at most ``guard_spacing`` apart) up to ``t_limit``: ``(index of the event function, instant)`` or None.
@@ -102,7 +102,9 @@ class Crossings:
         once it has left zero.  A crossing in a bracket that starts at ``cutoff`` or later (the solver's own
         root, within ``simultaneous_tol``, which the caller keeps) is given the bracket's start, not
         searched.  ``columns_at(points, states)``: the guards' values at a step's points in one call, a list
-        per guard, or None (then each event function is asked point by point)."""
+        per guard, or None (then each event function is asked point by point); ``exact``: its finite values are
+        those of the event functions to the bit (arithmetic alone), so a crossing it shows is not looked for
+        again point by point."""
         if (self.guard_samples <= 0 and self.guard_spacing == math.inf) or not events:
             return None
         ends = [float(t) for t in sol.t if t < t_limit] + [t_limit]
@@ -115,8 +117,8 @@ class Crossings:
             if count == 2:   # a step within guard_spacing and no guard_samples: its ends are the solver's to check
                 at_end.clear()
                 continue
-            points = search.sample_points(a, b, count)
-            times = points.tolist()
+            times = search.sample_points(a, b, count)
+            points = np.array(times)
             states = sol.step_states(step, points)   # the step's points in one call of its interpolant
             # and the guards there in one call, where they allow it: each event function's values as it gives them
             columns = columns_at(points, states) if columns_at is not None else None
@@ -135,8 +137,13 @@ class Crossings:
                 k, armed[index] = search.first_crossing(values, event.direction, armed[index], self.guard_tol)
                 if k is not None and columns is not None:
                     # the values over arrays only point at the crossing: the root search evaluates point by point,
-                    # whose values may differ in the last bits, so the crossing is found again with those
-                    values = [event(t, x) for t, x in zip(times, states)]
+                    # whose values may differ in the last bits, so the crossing is found again with those (and
+                    # with the step's own first value, not the last one of the step before)
+                    column = columns[event.slot]
+                    if exact and all(map(math.isfinite, column)):   # those values, without evaluating again
+                        values = search.seen_values(event, times, column)
+                    else:
+                        values = [event(t, x) for t, x in zip(times, states)]
                     k, armed[index] = search.first_crossing(values, event.direction, was_armed, self.guard_tol)
                 at_end[index] = values[-1]
                 if k is not None:

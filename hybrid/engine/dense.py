@@ -33,16 +33,31 @@ def at_instant(interpolant):
 def at_instants(interpolant, points) -> np.ndarray:
     """``interpolant`` at the instants ``points`` (an array), shape (len(points), states), bit for bit as
     ``interpolant(points).T``."""
-    if type(interpolant) is not RkDenseOutput:
+    kind = type(interpolant)
+    if kind is Dop853DenseOutput:
+        return _dop853_at(interpolant, points)
+    if kind is not RkDenseOutput:
         return np.asarray(interpolant(points), dtype=float).T
     x = (points - interpolant.t_old) / interpolant.h
     powers = np.empty((interpolant.order + 1, len(x)))
-    powers[0] = x
-    for k in range(1, interpolant.order + 1):   # the rows np.cumprod would give, one product each
-        np.multiply(powers[k - 1], x, out=powers[k])
+    powers[:] = x
+    np.multiply.accumulate(powers, axis=0, out=powers)   # row k = row k-1 times x: np.cumprod's products
     y = interpolant.h * interpolant.Q.dot(powers)
     y += interpolant.y_old[:, None]
     return y.T
+
+
+def _dop853_at(dense, points) -> np.ndarray:
+    """scipy's Dop853DenseOutput at many instants, its operations in its order, with ``x`` and ``1 - x`` formed
+    once instead of at every row."""
+    x = ((points - dense.t_old) / dense.h)[:, None]
+    factors = (x, 1 - x)
+    y = np.zeros((len(points), len(dense.y_old)))
+    for i, row in enumerate(dense.F[::-1]):
+        y += row
+        y *= factors[i & 1]
+    y += dense.y_old
+    return y
 
 
 def _rk(dense):

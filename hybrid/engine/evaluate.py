@@ -120,11 +120,11 @@ class Evaluation:
         return _kept(self._kept_ns, (mode, float(t), x.tobytes(), id(d)), d,
                      lambda: self.model.namespace(mode, t, x.copy(), d, self.params, self.trace.cache))   # its own x
 
-    def _run_program(self, program, t: float, y, d=None, ns=None):
+    def _run_program(self, program, t: float, y, d=None, ns=None, namespace=None):
         """``program``'s values at ``(t, y)`` (discrete values ``d``, the current ones by default), giving it
-        the point's namespace (``ns`` when the caller has it) and :class:`~hybrid.compiled.Point` (each made on
-        the program's first request, and kept like the namespaces, so that the flow and the guards at one
-        point share what was computed there)."""
+        the point's namespace (``ns`` when the caller has it, or ``namespace()`` makes it) and
+        :class:`~hybrid.compiled.Point` (each made on the program's first request, and kept like the
+        namespaces, so that the flow and the guards at one point share what was computed there)."""
         d = self.d if d is None else d
         x = y.tolist()
         if program.pure:
@@ -134,8 +134,11 @@ class Evaluation:
         def point():
             return _kept(self._kept_points, (mode, t, y.tobytes(), id(d)), d,
                          lambda: Point(t, x, self.params, d, self.trace.cache, self._state_index))
-        namespace = once(lambda: self.ns(t, y, d=d)) if ns is None else (lambda: ns)
-        return program(t, x, self.params, d, namespace, once(point))
+        if ns is not None:
+            namespace = (lambda: ns)
+        elif namespace is None:
+            namespace = lambda: self.ns(t, y, d=d)   # noqa: E731
+        return program(t, x, self.params, d, once(namespace), once(point))
 
     def flow(self, t, y):
         """The derivative at ``(t, y)`` in the current mode: by the mode's compiled program, or the interpreted
@@ -209,11 +212,12 @@ class Evaluation:
             then reports it)."""
             columns = (None if program is None else
                        program.columns_at(ts, states, self.params, self.d, self.trace.cache, self._state_index))
-            if columns is None or any(v != v for column in columns for v in column):
+            if columns is None or any(any(map(math.isnan, column)) for column in columns):
                 return None
             return columns
 
         values.columns_at = columns_at
+        values.exact = program is not None and program.exact   # columns_at gives the values to the bit
         return values
 
     def _program_at(self, program, ns):
@@ -253,16 +257,20 @@ class Evaluation:
             made = self._mode_programs[key] = ([id(tr) for tr in transitions], program)
         return made
 
-    def reset_values(self, tr: Transition, ns) -> dict:
-        """The values ``tr``'s reset (a mapping of expressions) assigns, at ``ns``: by one compiled program, or the
-        interpreted way where it fails, which names the assignment that failed."""
+    def reset_values(self, tr: Transition, ns, t: float, x) -> dict:
+        """The values ``tr``'s reset (a mapping of expressions) assigns at ``(t, x)`` in the current mode, ``ns()``
+        giving the namespace there: by one compiled program, or the interpreted way where it fails, which names
+        the assignment that failed."""
         program = self.model.program(("reset", id(tr)), tr.source, list(tr.reset.values()))
         if program is not None:
             try:
-                return dict(zip(tr.reset, self._program_at(program, ns)))
+                return dict(zip(tr.reset, self._run_program(program, float(t), np.asarray(x, dtype=float),
+                                                            namespace=ns)))
             except Exception:   # noqa: BLE001 - the interpreted way says what it was
                 pass
-        return {name: _call(fn, ns, f"transition {tr.name!r} reset of {name!r}") for name, fn in tr.reset.items()}
+        point = ns()
+        return {name: _call(fn, point, f"transition {tr.name!r} reset of {name!r}")
+                for name, fn in tr.reset.items()}
 
     def guards_at(self, guards, t: float, x, d) -> list[float]:
         """The values of ``guards`` (transitions of the current mode) at ``(t, x)`` with discrete values ``d``, in

@@ -21,11 +21,12 @@ class Jumps:
     """A transition's reset and task entry, and what a self-loop's reset does to the mode's other guards."""
 
     def apply_reset(self, tr: Transition, t: float, x_minus: np.ndarray):
-        ns = self.ns(t, x_minus, mode=tr.source)
+        def ns():   # made only where the reset reads it (a reset of expressions alone does not)
+            return self.ns(t, x_minus, mode=tr.source)
         if isinstance(tr.reset, Mapping):
-            values = self.reset_values(tr, ns)
+            values = self.reset_values(tr, ns, t, x_minus)
         else:
-            values = _call(tr.reset, ns, f"transition {tr.name!r} reset")
+            values = _call(tr.reset, ns(), f"transition {tr.name!r} reset")
             if not isinstance(values, Mapping):
                 raise UserFunctionError(f"transition {tr.name!r} reset",
                                         TypeError("a reset function must return a dict of new values"))

@@ -354,7 +354,8 @@ class _Run(Crossings, Jumps, Evaluation):
         cutoff = math.inf if t_seen is None else t_seen - self.simultaneous_tol * max(1.0, abs(t_seen))
         inside = self._crossing_inside_steps(events, neutral_events, sol, t_start,
                                              float(sol.t[-1]) if t_seen is None else t_seen,
-                                             getattr(values, "columns_at", None), cutoff)
+                                             getattr(values, "columns_at", None), cutoff,
+                                             getattr(values, "exact", False))
         if inside is not None and inside[1] < cutoff:
             earlier = (owner[inside[0]], inside[1])
         if earlier is not None:
@@ -365,10 +366,9 @@ class _Run(Crossings, Jumps, Evaluation):
             sol.y = np.column_stack([sol.y[:, keep], x_minus])
         triggered = []
         if t_s is not None:
+            # the guard whose root this is triggers whatever its values beside t_s say: it is not asked
             triggered = [tr for i, tr in enumerate(guards)
-                         if self._crosses(tr, lambda t, i=i: values(t, sol.at(t))[i], t_s, t_start)]
-            if first < len(guards) and guards[first] not in triggered:
-                triggered.append(guards[first])
+                         if i == first or self._crosses(tr, lambda t, i=i: values(t, sol.at(t))[i], t_s, t_start)]
             triggered.sort(key=_rank)
         return sol, first, t_s, x_minus, triggered
 

@@ -100,6 +100,8 @@ def first_crossing(values, direction: int, armed: bool, tol: float) -> tuple:
     >>> first_crossing([-1.0, -0.5, -0.1], 1, True, 1e-9)
     (None, True)
     """
+    if armed and values and (min(values) > 0.0 or max(values) < 0.0):   # one strict side: no pair crosses
+        return None, True
     for k in range(len(values) - 1):
         g0, g1 = values[k], values[k + 1]
         if not armed:
@@ -178,15 +180,16 @@ def points_in_step(h: float, samples: int, spacing: float) -> int:
     return inside + 2
 
 
-def sample_points(a: float, b: float, n: int) -> np.ndarray:
-    """``np.linspace(a, b, n)`` (the same numbers: ``a + k (b - a) / (n - 1)``, then ``b`` itself) without its
-    cost in Python, at every step the checks inside the steps look into.
+def sample_points(a: float, b: float, n: int) -> list:
+    """``np.linspace(a, b, n)`` as a list (the same numbers: ``k (b - a) / (n - 1) + a``, then ``b`` itself)
+    without its cost, at every step the checks inside the steps look into.
 
-    >>> bool(np.array_equal(sample_points(0.1, 0.7, 12), np.linspace(0.1, 0.7, 12)))
+    >>> sample_points(0.1, 0.7, 12) == np.linspace(0.1, 0.7, 12).tolist()
     True
     """
-    points = np.arange(n) * ((b - a) / (n - 1)) + a
-    points[-1] = b
+    h = (b - a) / (n - 1)
+    points = [k * h + a for k in range(n - 1)]
+    points.append(b)
     return points
 
 
