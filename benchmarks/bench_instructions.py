@@ -2,6 +2,7 @@
 
 Run:  python benchmarks/bench_instructions.py OLD_TREE NEW_TREE [--run test1:convex:sonar ...] [--ends 3 9] [--jobs 2]
       python benchmarks/bench_instructions.py OLD_TREE NEW_TREE --run thermostat:engine:RK45 thermostat:hand:RK45 --ends 1 2
+      ... --update docs/performance.md --section NAME   # the table written between that section's markers
 
 Each tree is a checkout of this repository (``git worktree add /tmp/old REV`` gives one of an older commit).
 Each run (scenario:strategy:variant, the variants of ``vnav.study.runs.VARIANTS`` and ``stiff``, continuous
@@ -30,6 +31,9 @@ import sys
 import tempfile
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from markers import commit_of, write_between  # noqa: E402
 
 #: what one run does: the run of vnav.study.runs' main runs, ended at argv's end time
 RUN = """
@@ -84,10 +88,15 @@ def main(argv=None) -> int:
     parser.add_argument("old", type=Path, help="the tree of the code before (a checkout of this repository)")
     parser.add_argument("new", type=Path, help="the tree of the code after")
     parser.add_argument("--run", nargs="+", default=["test1:convex:sonar", "test1:dynamical:continuous"],
-                        help="runs as scenario:strategy:variant (variants: continuous, hold, sonar, stiff)")
+                        help="runs as scenario:strategy:variant (variants: continuous, hold, sonar, stiff), or "
+                             "thermostat:engine:METHOD and thermostat:hand:METHOD (RK45, DOP853)")
     parser.add_argument("--ends", nargs=2, type=float, default=[3.0, 9.0], metavar=("T0", "T1"),
                         help="the two end times (s); the table counts what runs between them")
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="valgrind processes at once")
+    parser.add_argument("--update", type=Path, default=None, metavar="FILE",
+                        help="write the table into FILE between '<!-- bench_instructions:SECTION -->' and "
+                             "'<!-- /bench_instructions:SECTION -->'")
+    parser.add_argument("--section", default="latest", help="the section --update writes (default latest)")
     args = parser.parse_args(argv)
     if shutil.which("valgrind") is None:
         parser.error("valgrind is not installed (Debian: apt-get install valgrind); it counts the instructions")
@@ -99,20 +108,33 @@ def main(argv=None) -> int:
     jobs = [(tree, spec, t) for spec in args.run for tree in (args.old, args.new) for t in args.ends]
     with ThreadPoolExecutor(args.jobs) as pool:
         counts = dict(zip(jobs, pool.map(lambda job: instructions(*job), jobs)))
-    t0, t1 = args.ends
-    print(f"instructions executed between t = {t0:g} and {t1:g} s of each run (the thermostat's: between "
-          f"{t0:g} and {t1:g} whole runs; valgrind --tool=callgrind)")
-    print(f"{'run':34s} {'old':>15s} {'new':>15s} {'new / old':>9s}")
-    for spec in args.run:
-        old, new = (counts[(tree, spec, t1)] - counts[(tree, spec, t0)] for tree in (args.old, args.new))
-        print(f"{spec:34s} {old:15,d} {new:15,d} {new / old:9.3f}")
-    for method in sorted({spec.split(":")[2] for spec in args.run if spec.startswith("thermostat:")}):
-        engine, hand = f"thermostat:engine:{method}", f"thermostat:hand:{method}"
-        if engine in args.run and hand in args.run:
-            ratios = [(counts[(tree, engine, t1)] - counts[(tree, engine, t0)])
-                      / (counts[(tree, hand, t1)] - counts[(tree, hand, t0)]) for tree in (args.old, args.new)]
-            print(f"{'engine / hand loop, ' + method:34s} {ratios[0]:15.3f} {ratios[1]:15.3f}")
+    lines = table(counts, args.run, args.old, args.new, *args.ends)
+    print("\n".join(lines))
+    if args.update is not None:
+        words = [a for a in (argv if argv is not None else sys.argv[1:]) if not str(a).startswith("--update")
+                 and a != str(args.update)]
+        body = (f"Measured with `python benchmarks/bench_instructions.py {' '.join(map(str, words))}`, old = "
+                f"{commit_of(args.old)}, new = {commit_of(args.new)}:\n\n```\n" + "\n".join(lines) + "\n```\n")
+        write_between(args.update, "bench_instructions", args.section, body)
     return 0
+
+
+def table(counts: dict, runs, old_tree: Path, new_tree: Path, t0: float, t1: float) -> list[str]:
+    """The lines of the table: each run's count between the two ends in each tree, and for the thermostat the
+    engine's count over the hand loop's."""
+    lines = [f"instructions executed between t = {t0:g} and {t1:g} s of each run (the thermostat's: between "
+             f"{t0:g} and {t1:g} whole runs; valgrind --tool=callgrind)",
+             f"{'run':34s} {'old':>15s} {'new':>15s} {'new / old':>9s}"]
+    for spec in runs:
+        old, new = (counts[(tree, spec, t1)] - counts[(tree, spec, t0)] for tree in (old_tree, new_tree))
+        lines.append(f"{spec:34s} {old:15,d} {new:15,d} {new / old:9.3f}")
+    for method in sorted({spec.split(":")[2] for spec in runs if spec.startswith("thermostat:")}):
+        engine, hand = f"thermostat:engine:{method}", f"thermostat:hand:{method}"
+        if engine in runs and hand in runs:
+            ratios = [(counts[(tree, engine, t1)] - counts[(tree, engine, t0)])
+                      / (counts[(tree, hand, t1)] - counts[(tree, hand, t0)]) for tree in (old_tree, new_tree)]
+            lines.append(f"{'engine / hand loop, ' + method:34s} {ratios[0]:15.3f} {ratios[1]:15.3f}")
+    return lines
 
 
 if __name__ == "__main__":

@@ -38,6 +38,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from hybrid import load_model, simulate  # noqa: E402
+from markers import commit_of, write_between  # noqa: E402
 
 #: the two-mode thermostat both sides run: on x' = -a x + heat until x = high, off x' = -a x until x = low
 A, HEAT, HIGH, LOW, X0, SWITCHES = 1.0, 30.0, 22.0, 18.0, 20.0, 200
@@ -313,24 +314,11 @@ def main(argv=None) -> int:
 def update(path: Path, section: str, argv) -> None:
     """Put the tables of this run into ``path`` between the markers of ``section``, with the command and the
     commit measured."""
-    try:
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
-                                check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        commit = "?"
     command = "python benchmarks/bench_speed.py " + " ".join(a for a in (argv or sys.argv[1:])
                                                                if not str(a).startswith("--update") and a != str(path))
-    body = (f"Measured on commit {commit} with `{command.strip()}`:\n\n"
+    body = (f"Measured on commit {commit_of(ROOT)} with `{command.strip()}`:\n\n"
             + "\n".join(table.markdown() for table in Table.tables))
-    start, end = f"<!-- bench_speed:{section} -->", f"<!-- /bench_speed:{section} -->"
-    text = path.read_text(encoding="utf-8")
-    if start not in text or end not in text:
-        raise SystemExit(f"{path}: no '{start}' ... '{end}' markers to write between")
-    head, rest = text.split(start, 1)
-    _, tail = rest.split(end, 1)
-    path.write_text(f"{head}{start}\n{body}{end}{tail}", encoding="utf-8")
-    print(f"\nwrote the tables into {path} ({section})")
-
+    write_between(path, "bench_speed", section, body)
 
 if __name__ == "__main__":
     sys.exit(main())
