@@ -8,7 +8,8 @@ measured side by side do not move much):
 1. a pure-scipy calibrator: a hand-written ``solve_ivp`` restart loop over 200 switches of a two-mode
    thermostat, and ``hybrid.simulate`` on the same model, method and tolerances (RK45 1e-6, DOP853 1e-10)
    at the engine's default event settings (guards also checked at 10 points inside each step): wall
-   time, events per second and the engine's ratio to the loop (the best of ``--repeat`` runs of each);
+   time, events per second and the engine's ratio to the loop (the best of ``--repeat`` runs of each, the
+   two taken in turn so that a change of load falls on both);
 2. the paper's three tests with both strategies, continuous and with the 100 ms hold: wall time, flow
    evaluations, solver steps, events, and the time of the run's metrics;
 3. ``vnav run test1 --strategy dynamical --json`` as a process: its wall time, the share of its imports
@@ -86,13 +87,22 @@ def hand_loop(method: str, rtol: float, atol: float) -> list[float]:
     return times
 
 
+def best_of_each(repeat: int, *functions):
+    """(results, smallest wall time of each function) over ``repeat`` rounds, each round calling every function
+    once in turn: a change of the machine's load during the measurement then falls on all of them, not on the
+    one that happened to be timed then (the ratio of two of them is what is read)."""
+    best, results = [math.inf] * len(functions), [None] * len(functions)
+    for _ in range(repeat):
+        for i, function in enumerate(functions):
+            start = time.perf_counter()
+            results[i] = function()
+            best[i] = min(best[i], time.perf_counter() - start)
+    return results, best
+
+
 def best_of(repeat: int, function):
     """(result, smallest wall time of ``repeat`` calls)."""
-    best, result = math.inf, None
-    for _ in range(repeat):
-        start = time.perf_counter()
-        result = function()
-        best = min(best, time.perf_counter() - start)
+    (result,), (best,) = best_of_each(repeat, function)
     return result, best
 
 
@@ -123,11 +133,12 @@ class Table:
 def calibrator(repeat: int) -> None:
     model = load_model("thermostat2.yaml", text=THERMOSTAT)
     table = Table(f"1. Two-mode thermostat, {SWITCHES} switches: hybrid.simulate against a hand-written solve_ivp "
-                  f"loop (best of {repeat})", ["method", "hand loop [s]", "engine [s]", "ratio", "events/s",
+                  f"loop (best of {repeat}, the two in turn)", ["method", "hand loop [s]", "engine [s]", "ratio", "events/s",
                                                "max abs(t_s - hand) [s]"])
     for method, rtol, atol in (("RK45", 1e-6, 1e-9), ("DOP853", 1e-10, 1e-12)):
-        hand, t_hand = best_of(repeat, lambda: hand_loop(method, rtol, atol))
-        trace, t_engine = best_of(repeat, lambda: simulate(model, T_END, method=method, rtol=rtol, atol=atol))
+        (hand, trace), (t_hand, t_engine) = best_of_each(
+            repeat, lambda: hand_loop(method, rtol, atol), lambda: simulate(model, T_END, method=method, rtol=rtol,
+                                                                             atol=atol))
         ours = [e.t for e in trace.events if e.name.startswith("switch")]
         error = float(np.max(np.abs(np.array(ours[:SWITCHES]) - np.array(hand)))) if len(ours) >= SWITCHES else math.nan
         table.add(f"{method} {rtol:g}", f"{t_hand:.3f}", f"{t_engine:.3f}", f"{t_engine / t_hand:.2f}",
