@@ -200,15 +200,17 @@ def process(repeat: int) -> None:
         out = Path(tmp, "m.json")
         command = [sys.executable, "-m", "vnav.cli", "run", str(scenario), "--strategy", "dynamical", "--json",
                    str(out)]
-        _, wall = best_of(repeat, lambda: subprocess.run(command, cwd=ROOT, check=True, capture_output=True))
-        _, imports = best_of(repeat, lambda: subprocess.run([sys.executable, "-c", "import vnav.cli"], cwd=ROOT,
-                                                            check=True))
-        _, bare = best_of(repeat, lambda: subprocess.run([sys.executable, "-c", "pass"], cwd=ROOT, check=True))
+        _, (wall, imports, bare) = best_of_each(
+            repeat, lambda: subprocess.run(command, cwd=ROOT, check=True, capture_output=True),
+            lambda: subprocess.run([sys.executable, "-c", "import vnav.cli"], cwd=ROOT, check=True),
+            lambda: subprocess.run([sys.executable, "-c", "pass"], cwd=ROOT, check=True))
     from vnav.study.metrics import run_metrics
     from vnav.runner import run
-    (ran, trace), mission = best_of(repeat, lambda: run(scenario, "dynamical"))
-    _, metrics = best_of(repeat, lambda: run_metrics(ran, trace, "dynamical"))
-    table = Table(f"3. `vnav run test1 --strategy dynamical --json` as a process (best of {repeat})",
+    ran = []   # the mission's (scenario, trace), which its metrics read in the same round
+    _, (mission, metrics) = best_of_each(repeat, lambda: ran.append(run(scenario, "dynamical")),
+                                         lambda: run_metrics(*ran[-1], "dynamical"))
+    table = Table(f"3. `vnav run test1 --strategy dynamical --json` as a process (best of {repeat}, its parts in "
+                  f"turn)",
                   ["process [s]", "interpreter [s]", "imports [s]", "mission [s]", "metrics [s]",
                    "metrics share of the run", "the rest [s]"])
     table.add(f"{wall:.3f}", f"{bare:.3f}", f"{imports - bare:.3f}", f"{mission:.3f}", f"{metrics:.3f}",
