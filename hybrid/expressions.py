@@ -332,7 +332,7 @@ def model_function(function):
 
     A trusted module is not trusted whole: only the functions its author marks so can be named from a
     file, so that a model cannot call the rest of the package (``vnav.cli:main`` ran the command line with
-    an argv made of the model's names, and its SystemExit ended the run).  :func:`hybrid.compiled.takes_points`
+    an argv made of the model's names, and its SystemExit ended the run).  :func:`hybrid.points.takes_points`
     registers the functions it marks too.
 
     >>> @model_function

@@ -320,7 +320,8 @@ class Trace:
         made), and the interpreted way, with a namespace, at an instant where the program fails, so that the
         values and the errors are those of :meth:`evaluate`.
         """
-        from .compiled import Point, Program, compilable, once
+        from .compiled import Program, compilable
+        from .points import Point, once
         from .expressions import compile_expression
         segments, states = self.states_at(times)
         model, quantities = self.automaton, list(quantities)

@@ -46,7 +46,7 @@ def _side_by(pick) -> None:
     the models' rule): +1 (round by the left) when that obstacle is right of the line from the camera to the
     landmark, -1 when it is left.  Sonar sensing, which cannot tell obstacles apart, keeps the models' rule."""
     import numpy as np
-    from hybrid.compiled import takes_points
+    from hybrid.points import takes_points
     from vnav import model
 
     @takes_points

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hybrid.compiled import Point
+from hybrid.points import Point
 from vnav import model
 from vnav.study import grid
 from vnav.batch import Batch

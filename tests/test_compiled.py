@@ -177,7 +177,7 @@ initial: {mode: a, state: {x: 0}}
 """, allow_modules=["helpers_models"])
     made = []
     program = m.program(("flow", "a"), "a", None)
-    from hybrid.compiled import Point
+    from hybrid.points import Point
     point = Point(0.5, [0.25], m.params, m.discrete, {}, {"x": 0})
     (dx,) = program(0.5, [0.25], m.params, m.discrete, lambda: made.append(1), lambda: point)
     assert not made and dx == 2.0 - (0.25 + 0.5)

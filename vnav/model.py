@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from hybrid.compiled import Point, Points, takes_points
+from hybrid.points import Point, Points, takes_points
 
 from .batch import NO_OBSTACLE_M, Batch, metres, occ_tracked
 from .sensors import NONE
@@ -68,7 +68,7 @@ def _batch(points: Points) -> Batch:
 def array_form(form):
     """Give a function of this module its values over many states of one segment: ``form(batch, params)``,
     from a :class:`vnav.batch.Batch`.  ``over_batch`` is that form (the metrics' grid calls it), and
-    ``over_arrays`` the framework's (:func:`hybrid.compiled.over_arrays`: the guards inside a solver step)."""
+    ``over_arrays`` the framework's (:func:`hybrid.points.over_arrays`: the guards inside a solver step)."""
     def attach(function):
         function.over_batch = form
         function.over_arrays = lambda points: form(_batch(points), points.params)
@@ -78,7 +78,7 @@ def array_form(form):
 
 def _snap(v) -> Snapshot:
     """The snapshot at ``v``'s point: the signal ``snap`` of a namespace (computed once there), or made once
-    in a compiled program's :class:`~hybrid.compiled.Point` (its ``memo``, shared by the flow and the guards
+    in a compiled program's :class:`~hybrid.points.Point` (its ``memo``, shared by the flow and the guards
     evaluated at that point)."""
     if type(v) is Point:
         snap = v.memo.get(SNAPSHOT_KEY)

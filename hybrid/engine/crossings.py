@@ -124,28 +124,8 @@ class Crossings:
             columns = columns_at(points, states) if columns_at is not None else None
             best = None
             for index, event in enumerate(events):
-                if columns is not None:
-                    values = search.seen_values(event, times, columns[event.slot])
-                    if index in at_end:
-                        values[0] = at_end[index]
-                else:
-                    start = at_end[index] if index in at_end else event(a, states[0])
-                    values = [start] + [event(t, x) for t, x in zip(times[1:], states[1:])]
-                if index not in at_end and a > t_start:   # after steps left to the solver: armed if off zero now
-                    armed[index] = armed[index] or abs(values[0]) > self.guard_tol
-                was_armed = armed[index]
-                k, armed[index] = search.first_crossing(values, event.direction, armed[index], self.guard_tol)
-                if k is not None and columns is not None:
-                    # the values over arrays only point at the crossing: the root search evaluates point by point,
-                    # whose values may differ in the last bits, so the crossing is found again with those (and
-                    # with the step's own first value, not the last one of the step before)
-                    column = columns[event.slot]
-                    if exact and all(map(math.isfinite, column)):   # those values, without evaluating again
-                        values = search.seen_values(event, times, column)
-                    else:
-                        values = [event(t, x) for t, x in zip(times, states)]
-                    k, armed[index] = search.first_crossing(values, event.direction, was_armed, self.guard_tol)
-                at_end[index] = values[-1]
+                column = None if columns is None else columns[event.slot]
+                k, values = self._event_in_step(index, event, times, states, column, at_end, armed, t_start, exact)
                 if k is not None:
                     root = self._root_before(event, sol, times[k], times[k + 1], values[k], cutoff)
                     if best is None or root < best[1]:
@@ -153,6 +133,35 @@ class Crossings:
             if best is not None:
                 return best
         return None
+
+    def _event_in_step(self, index: int, event, times, states, column, at_end: dict, armed: list, t_start: float,
+                       exact: bool) -> tuple:
+        """Event function ``index`` at a step's points ``times`` (``states``; ``column``: its values there over
+        arrays, or None): ``(k, values)``, ``k`` the first pair across which it crosses (None: none) and
+        ``values`` what it gives there as the root search reads it; ``armed[index]`` and ``at_end[index]`` (its
+        value at the step's end) brought up to date."""
+        if column is not None:
+            values = search.seen_values(event, times, column)
+            if index in at_end:
+                values[0] = at_end[index]
+        else:
+            start = at_end[index] if index in at_end else event(times[0], states[0])
+            values = [start] + [event(t, x) for t, x in zip(times[1:], states[1:])]
+        if index not in at_end and times[0] > t_start:   # after steps left to the solver: armed if off zero now
+            armed[index] = armed[index] or abs(values[0]) > self.guard_tol
+        was_armed = armed[index]
+        k, armed[index] = search.first_crossing(values, event.direction, armed[index], self.guard_tol)
+        if k is not None and column is not None:
+            # the values over arrays only point at the crossing: the root search evaluates point by point, whose
+            # values may differ in the last bits, so the crossing is found again with those (and with the step's
+            # own first value, not the last one of the step before)
+            if exact and all(map(math.isfinite, column)):   # those values, without evaluating again
+                values = search.seen_values(event, times, column)
+            else:
+                values = [event(t, x) for t, x in zip(times, states)]
+            k, armed[index] = search.first_crossing(values, event.direction, was_armed, self.guard_tol)
+        at_end[index] = values[-1]
+        return k, values
 
     @staticmethod
     def _root_before(event, sol, a: float, b: float, value_a: float, cutoff: float) -> float:

@@ -15,7 +15,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from ..compiled import Point, once
+from ..points import Point, once
 from ..model import Transition
 
 #: namespaces (and points) kept for the points evaluated again (a step's end after DOP853's dense output)
@@ -123,7 +123,7 @@ class Evaluation:
     def _run_program(self, program, t: float, y, d=None, ns=None, namespace=None):
         """``program``'s values at ``(t, y)`` (discrete values ``d``, the current ones by default), giving it
         the point's namespace (``ns`` when the caller has it, or ``namespace()`` makes it) and
-        :class:`~hybrid.compiled.Point` (each made on the program's first request, and kept like the
+        :class:`~hybrid.points.Point` (each made on the program's first request, and kept like the
         namespaces, so that the flow and the guards at one point share what was computed there)."""
         d = self.d if d is None else d
         x = y.tolist()

@@ -99,7 +99,7 @@ class _Run(Crossings, Jumps, Evaluation):
         # search, which costs a flow evaluation, at every tick); None after any other event
         self.carried_step: float | None = None
         self._kept_ns: dict = {}   # the last namespaces ns() made: {key: (discrete values, namespace)}
-        self._kept_points: dict = {}   # the same for the points of compiled programs (hybrid.compiled.Point)
+        self._kept_points: dict = {}   # the same for the points of compiled programs (hybrid.points.Point)
         self._at_namespace: dict = {}  # {(kind, id): (namespace, values)}: what a mode's programs gave at the last ones
         self._mode_programs: dict = {}  # {(kind, mode): (transitions, program)}
         self._state_index = {name: i for i, name in enumerate(automaton.states)}

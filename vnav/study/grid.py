@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from hybrid import arrays
-from hybrid.compiled import once
+from hybrid.points import once
 from hybrid.expressions import CallableRef
 from hybrid.model import is_number
 from hybrid.trace import check_grid
