@@ -66,13 +66,15 @@ for _ in range(int(float(runs))):
 """
 
 
-def instructions(tree: Path, spec: str, t_end: float) -> int:
+def instructions(tree: Path, spec: str, t_end: float, collect: bool = True) -> int:
     """Instructions executed by ``spec`` (scenario:strategy:variant) run to ``t_end`` with ``tree`` first on the path
     (a thermostat's spec: ``t_end`` runs)."""
     env = {**os.environ, "PYTHONPATH": str(tree), "PYTHONHASHSEED": "0"}   # the same order of every set, each time
     thermostat = spec.startswith("thermostat:")
     code, words, extra = ((THERMOSTAT, spec.split(":")[1:], [str(tree / "benchmarks")]) if thermostat
                           else (RUN, spec.split(":"), []))
+    if not collect:   # the cyclic collector off: when its passes fall moves a short window's count by several %
+        code = "import gc; gc.disable()\n" + code
     # run from a folder of no checkout: `python -c` puts its working folder first on sys.path, before PYTHONPATH
     done = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", sys.executable, "-c",
                            code, *words, repr(t_end), *extra], env=env,
@@ -93,6 +95,9 @@ def main(argv=None) -> int:
     parser.add_argument("--ends", nargs=2, type=float, default=[3.0, 9.0], metavar=("T0", "T1"),
                         help="the two end times (s); the table counts what runs between them")
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="valgrind processes at once")
+    parser.add_argument("--no-gc", action="store_true",
+                        help="run with Python's cyclic garbage collector off: where its passes fall moved the count "
+                             "of a window of 30 events by 10 %% between two trees")
     parser.add_argument("--update", type=Path, default=None, metavar="FILE",
                         help="write the table into FILE between '<!-- bench_instructions:SECTION -->' and "
                              "'<!-- /bench_instructions:SECTION -->'")
@@ -107,7 +112,7 @@ def main(argv=None) -> int:
         parser.error(f"--ends: the first end time must be the smaller, got {args.ends}")
     jobs = [(tree, spec, t) for spec in args.run for tree in (args.old, args.new) for t in args.ends]
     with ThreadPoolExecutor(args.jobs) as pool:
-        counts = dict(zip(jobs, pool.map(lambda job: instructions(*job), jobs)))
+        counts = dict(zip(jobs, pool.map(lambda job: instructions(*job, collect=not args.no_gc), jobs)))
     lines = table(counts, args.run, args.old, args.new, *args.ends)
     print("\n".join(lines))
     if args.update is not None:

@@ -285,7 +285,10 @@ class Program:
         exec(code, glb)  # noqa: S102 - the expressions' checked trees in a fixed frame, no builtins
         self.function = glb["_program"]
         #: it reads neither the point's namespace nor its Point: the caller need not offer them
-        self.pure = not any(isinstance(node, ast.Name) and node.id in ("_N", "_Pt") for node in ast.walk(self.tree))
+        read = {node.id for node in ast.walk(self.tree) if isinstance(node, ast.Name) and node.id in ("_N", "_Pt")}
+        self.pure = not read
+        #: it may ask for the point's namespace (``_N()``): without it the caller need not offer one
+        self.reads_namespace = "_N" in read
         # the same code over arrays of points: each Python function replaced by its array form, if it has one
         arrays = {name: getattr(value, "over_arrays", None) for name, value in glb.items()
                   if name.startswith(("_C_", "_T")) and callable(value)}

@@ -134,17 +134,21 @@ class Evaluation:
         def point():
             return _kept(self._kept_points, (mode, t, y.tobytes(), id(d)), d,
                          lambda: Point(t, x, self.params, d, self.trace.cache, self._state_index))
-        if ns is not None:
+        if not program.reads_namespace:
+            namespace = None
+        elif ns is not None:
             namespace = (lambda: ns)
-        elif namespace is None:
-            namespace = lambda: self.ns(t, y, d=d)   # noqa: E731
-        return program(t, x, self.params, d, once(namespace), once(point))
+        else:
+            namespace = once(namespace or (lambda: self.ns(t, y, d=d)))
+        return program.function(t, x, self.params, d, namespace, once(point))
 
     def flow(self, t, y):
         """The derivative at ``(t, y)`` in the current mode: by the mode's compiled program, or the interpreted
         way (:meth:`flow_interpreted`) where the program raises or gives a value that is not a finite number,
         so that errors are reported as the interpreted way reports them."""
-        program = self.model.program(("flow", self.mode), self.mode, None)
+        program = self._flow_programs.get(self.mode, False)
+        if program is False:
+            program = self._flow_programs[self.mode] = self.model.program(("flow", self.mode), self.mode, None)
         if program is not None:
             t = float(t)
             try:

@@ -102,6 +102,7 @@ class _Run(Crossings, Jumps, Evaluation):
         self._kept_points: dict = {}   # the same for the points of compiled programs (hybrid.points.Point)
         self._at_namespace: dict = {}  # {(kind, id): (namespace, values)}: what a mode's programs gave at the last ones
         self._mode_programs: dict = {}  # {(kind, mode): (transitions, program)}
+        self._flow_programs: dict = {}  # {mode: its flow's program, or None}
         self._state_index = {name: i for i, name in enumerate(automaton.states)}
         self.periods = clocks.periods(automaton, params, self.t, self.t_end, options.events.max_events)
 
