@@ -11,7 +11,11 @@ times, in a fresh interpreter with the tree first on ``sys.path``; the differenc
 the simulation between them executed, without the interpreter's start, the imports and the model's loading.
 Wall and processor times on this shared machine moved by a third from one run of the same code to the next
 (docs/performance.md). Two runs of the same code gave the same count to the instruction; setting PYTHONHASHSEED
-(now always 0) moved it by 0.7 %, so compare only the counts of one invocation.
+(now always 0) moved it by 0.7 %, so compare only the counts of one invocation. Even so, the same code
+counted in two invocations (a fixed environment, addresses not randomized, one BLAS thread, the collector
+off with ``--no-gc``) gave counts 1-6 % apart, and a change to the per-point glue measured 0.947 of the old
+count in one invocation and 1.082 in the next: a difference of a few per cent is noise until two
+invocations agree on it.
 Under valgrind a run is about 50 times slower: keep the end times short.
 
 ``thermostat:engine:METHOD`` and ``thermostat:hand:METHOD`` are the calibrator of ``bench_speed.py`` (200
@@ -24,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import platform
 import re
 import shutil
 import subprocess
@@ -69,14 +74,21 @@ for _ in range(int(float(runs))):
 def instructions(tree: Path, spec: str, t_end: float, collect: bool = True) -> int:
     """Instructions executed by ``spec`` (scenario:strategy:variant) run to ``t_end`` with ``tree`` first on the path
     (a thermostat's spec: ``t_end`` runs)."""
-    env = {**os.environ, "PYTHONPATH": str(tree), "PYTHONHASHSEED": "0"}   # the same order of every set, each time
+    # a fixed environment: its size moves where the stack lies, and with it the addresses below; and the same
+    # hash seed, for the same order of every set, each time
+    env = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "HOME": os.environ.get("HOME", "/tmp"),
+           "PYTHONPATH": str(tree), "PYTHONHASHSEED": "0", "PYTHONDONTWRITEBYTECODE": "1",
+           "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}   # one thread: no waits counted
     thermostat = spec.startswith("thermostat:")
     code, words, extra = ((THERMOSTAT, spec.split(":")[1:], [str(tree / "benchmarks")]) if thermostat
                           else (RUN, spec.split(":"), []))
-    if not collect:   # the cyclic collector off: when its passes fall moves a short window's count by several %
+    if not collect:   # the cyclic collector off: when its passes fall depends on every allocation before
         code = "import gc; gc.disable()\n" + code
     # run from a folder of no checkout: `python -c` puts its working folder first on sys.path, before PYTHONPATH
-    done = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", sys.executable, "-c",
+    # the same addresses in every process (where the allocator's memory lands decides the order of what is
+    # hashed by id); the count of the same code still moves by 1-6 % from one invocation to the next
+    fixed = ["setarch", platform.machine(), "-R"] if shutil.which("setarch") else []
+    done = subprocess.run([*fixed, "valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", sys.executable, "-c",
                            code, *words, repr(t_end), *extra], env=env,
                           capture_output=True, text=True, cwd=tempfile.gettempdir())
     found = re.search(r"Collected\s*:\s*(\d+)", done.stderr)
@@ -96,8 +108,8 @@ def main(argv=None) -> int:
                         help="the two end times (s); the table counts what runs between them")
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="valgrind processes at once")
     parser.add_argument("--no-gc", action="store_true",
-                        help="run with Python's cyclic garbage collector off: where its passes fall moved the count "
-                             "of a window of 30 events by 10 %% between two trees")
+                        help="run with Python's cyclic garbage collector off (one source of variation less: when "
+                             "its passes fall depends on every allocation before)")
     parser.add_argument("--update", type=Path, default=None, metavar="FILE",
                         help="write the table into FILE between '<!-- bench_instructions:SECTION -->' and "
                              "'<!-- /bench_instructions:SECTION -->'")
