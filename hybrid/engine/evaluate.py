@@ -104,7 +104,7 @@ def _kept(store: dict, key, d, make):
 
 class Evaluation:
     """The evaluation of the model at points of a run; the run sets ``model``, ``params``, ``mode``, ``d``,
-    ``trace`` (for its cache), ``_kept_ns``, ``_kept_points`` and ``_state_index``."""
+    ``trace`` (for its cache), ``_kept_ns``, ``_kept_points``, ``_flow_programs`` and ``_state_index``."""
 
     # -- evaluation ----------------------------------------------------------
     def ns(self, t, x, mode=None, d=None):
