@@ -11,11 +11,10 @@ times, in a fresh interpreter with the tree first on ``sys.path``; the differenc
 the simulation between them executed, without the interpreter's start, the imports and the model's loading.
 Wall and processor times on this shared machine moved by a third from one run of the same code to the next
 (docs/performance.md). Two runs of the same code gave the same count to the instruction; setting PYTHONHASHSEED
-(now always 0) moved it by 0.7 %, so compare only the counts of one invocation. Even so, the same code
-counted in two invocations (a fixed environment, addresses not randomized, one BLAS thread, the collector
-off with ``--no-gc``) gave counts 1-6 % apart, and a change to the per-point glue measured 0.947 of the old
-count in one invocation and 1.082 in the next: a difference of a few per cent is noise until two
-invocations agree on it.
+(now always 0) moved it by 0.7 %. Each process runs in an empty folder of its own: run from the shared /tmp,
+whose listing the import system reads again whenever it changed, the same code counted 1-6 % apart from one
+invocation to the next (a change measured 0.947 of the old count in one and 1.082 in the next); from its
+own folder, 0.003 % apart.
 Under valgrind a run is about 50 times slower: keep the end times short.
 
 ``thermostat:engine:METHOD`` and ``thermostat:hand:METHOD`` are the calibrator of ``bench_speed.py`` (200
@@ -72,6 +71,11 @@ for _ in range(int(float(runs))):
 
 
 def instructions(tree: Path, spec: str, t_end: float, collect: bool = True) -> int:
+    with tempfile.TemporaryDirectory() as folder:
+        return _count(tree, spec, t_end, collect, folder)
+
+
+def _count(tree: Path, spec: str, t_end: float, collect: bool, folder: str) -> int:
     """Instructions executed by ``spec`` (scenario:strategy:variant) run to ``t_end`` with ``tree`` first on the path
     (a thermostat's spec: ``t_end`` runs)."""
     # a fixed environment: its size moves where the stack lies, and with it the addresses below; and the same
@@ -84,13 +88,14 @@ def instructions(tree: Path, spec: str, t_end: float, collect: bool = True) -> i
                           else (RUN, spec.split(":"), []))
     if not collect:   # the cyclic collector off: when its passes fall depends on every allocation before
         code = "import gc; gc.disable()\n" + code
-    # run from a folder of no checkout: `python -c` puts its working folder first on sys.path, before PYTHONPATH
-    # the same addresses in every process (where the allocator's memory lands decides the order of what is
-    # hashed by id); the count of the same code still moves by 1-6 % from one invocation to the next
+    # run from an empty folder of its own: `python -c` puts its working folder first on sys.path, before
+    # PYTHONPATH, so a checkout there would be imported, and the import system lists that folder again whenever
+    # it changed: run from the shared /tmp, the same code counted 1-6 % apart from one invocation to the next,
+    # from its own empty folder 0.003 % apart; and the same addresses in every process
     fixed = ["setarch", platform.machine(), "-R"] if shutil.which("setarch") else []
     done = subprocess.run([*fixed, "valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", sys.executable, "-c",
                            code, *words, repr(t_end), *extra], env=env,
-                          capture_output=True, text=True, cwd=tempfile.gettempdir())
+                          capture_output=True, text=True, cwd=folder)
     found = re.search(r"Collected\s*:\s*(\d+)", done.stderr)
     if done.returncode or not found:
         raise SystemExit(f"{spec} on {tree} to t = {t_end:g} s failed:\n{done.stderr[-2000:]}")
