@@ -63,7 +63,7 @@ sys.path.insert(0, sys.argv[4])
 import bench_speed as b
 from hybrid import load_model, simulate
 _, side, method, runs = sys.argv[:4]
-rtol, atol = {"RK45": (1e-6, 1e-9), "DOP853": (1e-10, 1e-12)}[method]
+rtol, atol = b.TOLERANCES[method]
 model = load_model("thermostat2.yaml", text=b.THERMOSTAT)
 for _ in range(int(float(runs))):
     simulate(model, b.T_END, method=method, rtol=rtol, atol=atol) if side == "engine" else b.hand_loop(method, rtol, atol)
@@ -71,18 +71,14 @@ for _ in range(int(float(runs))):
 
 
 def instructions(tree: Path, spec: str, t_end: float, collect: bool = True) -> int:
-    with tempfile.TemporaryDirectory() as folder:
-        return _count(tree, spec, t_end, collect, folder)
-
-
-def _count(tree: Path, spec: str, t_end: float, collect: bool, folder: str) -> int:
     """Instructions executed by ``spec`` (scenario:strategy:variant) run to ``t_end`` with ``tree`` first on the path
     (a thermostat's spec: ``t_end`` runs)."""
-    # a fixed environment: its size moves where the stack lies, and with it the addresses below; and the same
-    # hash seed, for the same order of every set, each time
+    # the same inputs in every process: a fixed environment, the same hash seed (the same order of every set),
+    # one BLAS thread, and addresses not randomized
     env = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "HOME": os.environ.get("HOME", "/tmp"),
            "PYTHONPATH": str(tree), "PYTHONHASHSEED": "0", "PYTHONDONTWRITEBYTECODE": "1",
-           "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}   # one thread: no waits counted
+           "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+    fixed = ["setarch", platform.machine(), "-R"] if shutil.which("setarch") else []
     thermostat = spec.startswith("thermostat:")
     code, words, extra = ((THERMOSTAT, spec.split(":")[1:], [str(tree / "benchmarks")]) if thermostat
                           else (RUN, spec.split(":"), []))
@@ -90,12 +86,12 @@ def _count(tree: Path, spec: str, t_end: float, collect: bool, folder: str) -> i
         code = "import gc; gc.disable()\n" + code
     # run from an empty folder of its own: `python -c` puts its working folder first on sys.path, before
     # PYTHONPATH, so a checkout there would be imported, and the import system lists that folder again whenever
-    # it changed: run from the shared /tmp, the same code counted 1-6 % apart from one invocation to the next,
-    # from its own empty folder 0.003 % apart; and the same addresses in every process
-    fixed = ["setarch", platform.machine(), "-R"] if shutil.which("setarch") else []
-    done = subprocess.run([*fixed, "valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", sys.executable, "-c",
-                           code, *words, repr(t_end), *extra], env=env,
-                          capture_output=True, text=True, cwd=folder)
+    # it changed (from the shared /tmp the same code counted 1-6 % apart between invocations; from its own
+    # empty folder, 0.003 %)
+    with tempfile.TemporaryDirectory() as folder:
+        done = subprocess.run([*fixed, "valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null",
+                               sys.executable, "-c", code, *words, repr(t_end), *extra], env=env,
+                              capture_output=True, text=True, cwd=folder)
     found = re.search(r"Collected\s*:\s*(\d+)", done.stderr)
     if done.returncode or not found:
         raise SystemExit(f"{spec} on {tree} to t = {t_end:g} s failed:\n{done.stderr[-2000:]}")
@@ -120,6 +116,7 @@ def main(argv=None) -> int:
                              "'<!-- /bench_instructions:SECTION -->'")
     parser.add_argument("--section", default="latest", help="the section --update writes (default latest)")
     args = parser.parse_args(argv)
+    args.old, args.new = args.old.resolve(), args.new.resolve()   # each process runs in a folder of its own
     if shutil.which("valgrind") is None:
         parser.error("valgrind is not installed (Debian: apt-get install valgrind); it counts the instructions")
     for tree in (args.old, args.new):

@@ -61,6 +61,8 @@ transitions:
 initial: {{mode: on, state: {{x: {X0}}}}}
 """
 T_END = 1e3
+#: the calibrator's methods and their tolerances (rtol, atol)
+TOLERANCES = {"RK45": (1e-6, 1e-9), "DOP853": (1e-10, 1e-12)}
 
 
 def hand_loop(method: str, rtol: float, atol: float) -> list[float]:
@@ -135,7 +137,7 @@ def calibrator(repeat: int) -> None:
     table = Table(f"1. Two-mode thermostat, {SWITCHES} switches: hybrid.simulate against a hand-written solve_ivp "
                   f"loop (best of {repeat}, the two in turn)", ["method", "hand loop [s]", "engine [s]", "ratio", "events/s",
                                                "max abs(t_s - hand) [s]"])
-    for method, rtol, atol in (("RK45", 1e-6, 1e-9), ("DOP853", 1e-10, 1e-12)):
+    for method, (rtol, atol) in TOLERANCES.items():
         (hand, trace), (t_hand, t_engine) = best_of_each(
             repeat, lambda: hand_loop(method, rtol, atol), lambda: simulate(model, T_END, method=method, rtol=rtol,
                                                                              atol=atol))

@@ -74,6 +74,8 @@ _ELEMENTWISE_NODES = (ast.BinOp, ast.UnaryOp, ast.Name, ast.Load, ast.Constant, 
 _EXACT_NODES = (ast.Module, ast.FunctionDef, ast.arguments, ast.arg, ast.Assign, ast.Return, ast.Tuple, ast.Name,
                 ast.Load, ast.Store, ast.Constant, ast.Subscript, ast.BinOp, ast.UnaryOp, ast.Add, ast.Sub, ast.Mult,
                 ast.Div, ast.USub, ast.UAdd)
+#: the dtype of the arrays a program's array form gives in the usual case (Program.columns_at)
+_FLOAT = np.dtype(float)
 
 
 def elementwise(tree: ast.AST, constants=frozenset()) -> bool:
@@ -384,9 +386,6 @@ class Program:
         except Exception:   # noqa: BLE001 - evaluated one by one, where the error is reported as it should be
             return None
         return found
-
-
-_FLOAT = np.dtype(float)
 
 
 def _vector_part(target: Expression):
