@@ -246,3 +246,32 @@ def test_a_snapshot_computes_each_quantity_once_and_keeps_it_per_instant():
     a, b = Probe(), Probe()
     assert a.value is a.value and a.value == [1] and b.value == [2] and calls == [a, b]
     assert Probe.value.__doc__ == "doc of value" and isinstance(Snapshot.J_vs, lazy)
+
+
+def test_the_tracked_candidate_alone_is_the_one_among_all_the_candidates_to_the_bit():
+    """``vnav.sensors.tracked_candidate`` (what the flow reads, without the other obstacles' geometry) against
+    ``occlusion_candidates``: for every source, at random poses in test 3's room, the same numbers to the bit,
+    and None exactly where that obstacle is no candidate; a snapshot's danger avoided is then the same either
+    way."""
+    from vnav import model
+    from vnav.runner import MODELS, run
+    from vnav.sensors import occlusion_candidates, select_occlusion, tracked_candidate
+    from vnav.system import Snapshot
+    _, trace = run(MODELS / "scenarios" / "test3.yaml", "convex", t_end=0.01)
+    ctx = model.context(trace, trace.params)
+    rng = np.random.default_rng(23)
+    kinds = set()
+    for _ in range(300):
+        state = (rng.uniform(-0.5, 4.0), rng.uniform(-1.5, 1.5), rng.uniform(-1.0, 1.0), rng.uniform(-1.2, 1.2))
+        snap = Snapshot(ctx, 0.0, state)
+        _, Y, z = snap.image_values
+        cx, cy, phi = snap._pose
+        args = (Y, z, ctx.obstacles, (cx, cy), phi, ctx.camera.y_max, ctx.occluder_height)
+        candidates = {c.source: c for c in occlusion_candidates(*args)}
+        for source in range(-2, len(ctx.obstacles)):
+            alone = tracked_candidate(*args, source)
+            assert alone == candidates.get(source)
+            kinds.add("side" if source < 0 else "absent" if alone is None else "obstacle")
+            tracked = Snapshot(ctx, 0.0, state, tracked=source)
+            assert tracked.occlusion == select_occlusion(list(candidates.values()), source)
+    assert kinds == {"side", "absent", "obstacle"}

@@ -79,43 +79,67 @@ def occlusion_candidates(Y_points, z_points, obstacles, position, phi, y_max, oc
     (``d_bord > 0``).  When an obstacle leaves the image its inner border
     meets the image side, so the smallest ``d_occ`` stays continuous.
     """
+    features = _features(Y_points, z_points)
+    candidates = [_side_candidate(features, y_max, -1), _side_candidate(features, y_max, -2)]
+    for index, obstacle in enumerate(obstacles):
+        found = _obstacle_candidate(index, obstacle, features, position, phi, y_max, occluder_height)
+        if found is not None:
+            candidates.append(found)
+    return candidates
+
+
+def tracked_candidate(Y_points, z_points, obstacles, position, phi, y_max, occluder_height, tracked: int):
+    """The candidate of :func:`occlusion_candidates` whose source is ``tracked`` (an image side, -1 or -2, is
+    always one), or None where that obstacle is no candidate: the same numbers without the geometry of the
+    other obstacles (the flow reads only the danger tracked, at every point the solver evaluates)."""
+    features = _features(Y_points, z_points)
+    if tracked < 0:
+        return _side_candidate(features, y_max, tracked)
+    if tracked >= len(obstacles):
+        return None
+    return _obstacle_candidate(tracked, obstacles[tracked], features, position, phi, y_max, occluder_height)
+
+
+def _features(Y_points, z_points) -> tuple:
+    """``(Y_min, Y_max, z at Y_min, z at Y_max, the landmark's nearest range)`` of the image points."""
     # over Python floats: four points, at every point the solver evaluates, where numpy's calls cost more than
     # the arithmetic; min and max keep the first of equal values, as argmin and argmax do
     Ys = Y_points.tolist() if hasattr(Y_points, "tolist") else [float(v) for v in Y_points]
     zs = z_points.tolist() if hasattr(z_points, "tolist") else [float(v) for v in z_points]
     i_min, i_max = min(range(len(Ys)), key=Ys.__getitem__), max(range(len(Ys)), key=Ys.__getitem__)
-    ys_min, ys_max, z_min, z_max = Ys[i_min], Ys[i_max], zs[i_min], zs[i_max]
     landmark_range = min(math.hypot(z, y * z) for y, z in zip(Ys, zs))
-    # the image sides: Y_occ is the side, which does not move, and d_bord = 0
-    candidates = [
-        Occlusion(ys_min + y_max, 0.0, ys_min, z_min, -y_max, FIXED, -y_max, 1.0, 0.0, -1, False, 0),
-        Occlusion(y_max - ys_max, 0.0, ys_max, z_max, y_max, FIXED, y_max, -1.0, 0.0, -2, False, 0),
-    ]
-    for index, (ox, oy, radius, height) in enumerate(obstacles):
-        if height < occluder_height:
-            continue
-        borders = obstacle_borders((ox, oy), radius, position, phi)
-        if borders is None:
-            continue
-        y_lo, y_hi, z_lo, z_hi, rho = borders
-        if rho - radius >= landmark_range:
-            continue
-        if not (y_hi > -y_max and y_lo < y_max):
-            continue
-        in_view = 1
-        if y_hi <= ys_min:      # to the right of the features: leaves by the right side
-            candidates.append(Occlusion(ys_min - y_hi, y_hi + y_max, ys_min, z_min, y_hi, z_hi, -y_max, 1.0, 1.0,
-                                        index, False, in_view))
-        elif y_lo >= ys_max:    # to the left
-            candidates.append(Occlusion(y_lo - ys_max, y_max - y_lo, ys_max, z_max, y_lo, z_lo, y_max, -1.0, -1.0,
-                                        index, False, in_view))
-        elif 0.5 * (y_lo + y_hi) < 0.5 * (ys_min + ys_max):   # overlaps the features: an occlusion
-            candidates.append(Occlusion(0.0, y_hi + y_max, ys_min, z_min, y_hi, z_hi, -y_max, 1.0, 1.0, index,
-                                        bool(in_view), in_view))
-        else:
-            candidates.append(Occlusion(0.0, y_max - y_lo, ys_max, z_max, y_lo, z_lo, y_max, -1.0, -1.0, index,
-                                        bool(in_view), in_view))
-    return candidates
+    return Ys[i_min], Ys[i_max], zs[i_min], zs[i_max], landmark_range
+
+
+def _side_candidate(features, y_max: float, source: int) -> Occlusion:
+    """An image side (``source`` -1 right, -2 left): ``Y_occ`` is the side, which does not move, and
+    ``d_bord = 0``."""
+    ys_min, ys_max, z_min, z_max, _ = features
+    if source == -1:
+        return Occlusion(ys_min + y_max, 0.0, ys_min, z_min, -y_max, FIXED, -y_max, 1.0, 0.0, -1, False, 0)
+    return Occlusion(y_max - ys_max, 0.0, ys_max, z_max, y_max, FIXED, y_max, -1.0, 0.0, -2, False, 0)
+
+
+def _obstacle_candidate(index: int, obstacle, features, position, phi, y_max, occluder_height):
+    """Obstacle ``index``'s candidate, or None where it is none (too low, behind the camera, beyond the
+    landmark, or out of the image)."""
+    ox, oy, radius, height = obstacle
+    if height < occluder_height:
+        return None
+    borders = obstacle_borders((ox, oy), radius, position, phi)
+    if borders is None:
+        return None
+    ys_min, ys_max, z_min, z_max, landmark_range = features
+    y_lo, y_hi, z_lo, z_hi, rho = borders
+    if rho - radius >= landmark_range or not (y_hi > -y_max and y_lo < y_max):
+        return None
+    if y_hi <= ys_min:      # to the right of the features: leaves by the right side
+        return Occlusion(ys_min - y_hi, y_hi + y_max, ys_min, z_min, y_hi, z_hi, -y_max, 1.0, 1.0, index, False, 1)
+    if y_lo >= ys_max:      # to the left
+        return Occlusion(y_lo - ys_max, y_max - y_lo, ys_max, z_max, y_lo, z_lo, y_max, -1.0, -1.0, index, False, 1)
+    if 0.5 * (y_lo + y_hi) < 0.5 * (ys_min + ys_max):   # overlaps the features: an occlusion
+        return Occlusion(0.0, y_hi + y_max, ys_min, z_min, y_hi, z_hi, -y_max, 1.0, 1.0, index, True, 1)
+    return Occlusion(0.0, y_max - y_lo, ys_max, z_max, y_lo, z_lo, y_max, -1.0, -1.0, index, True, 1)
 
 
 def select_occlusion(candidates, tracked: int | None = None):

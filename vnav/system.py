@@ -24,7 +24,7 @@ from . import kernels, tasks
 from .camera import Camera, interaction_matrix
 from .robot import Geometry
 from .sensors import (Occlusion, Proximity, occlusion_candidates, path_errors, proximity_exact, ring_echoes,
-                      select_occlusion, sonar_proximity, sonar_sensor, with_noise)
+                      select_occlusion, sonar_proximity, sonar_sensor, tracked_candidate, with_noise)
 
 
 class lazy:
@@ -257,7 +257,15 @@ class Snapshot(ControlLaws):
 
     @lazy
     def occlusion(self) -> Occlusion:
-        """The danger avoided: the tracked candidate, or the nearest (Remark 1)."""
+        """The danger avoided: the tracked candidate, or the nearest (Remark 1).  Where the candidates are
+        not known yet, the tracked one alone is made (what the flow reads); all of them only if it is gone."""
+        if self.tracked is not None and "occlusion_candidates" not in self.__dict__:
+            _, Y, z = self.image_values
+            cx, cy, phi = self._pose
+            found = tracked_candidate(Y, z, self.ctx.obstacles, (cx, cy), phi, self.ctx.camera.y_max,
+                                      self.ctx.occluder_height, self.tracked)
+            if found is not None:
+                return found
         return select_occlusion(self.occlusion_candidates, self.tracked)
 
     @lazy
