@@ -255,7 +255,7 @@ def test_the_tracked_candidate_alone_is_the_one_among_all_the_candidates_to_the_
     way."""
     from vnav import model
     from vnav.runner import MODELS, run
-    from vnav.sensors import occlusion_candidates, select_occlusion, tracked_candidate
+    from vnav.sensors import image_features, occlusion_candidates, select_occlusion, tracked_candidate
     from vnav.system import Snapshot
     _, trace = run(MODELS / "scenarios" / "test3.yaml", "convex", t_end=0.01)
     ctx = model.context(trace, trace.params)
@@ -269,7 +269,7 @@ def test_the_tracked_candidate_alone_is_the_one_among_all_the_candidates_to_the_
         args = (Y, z, ctx.obstacles, (cx, cy), phi, ctx.camera.y_max, ctx.occluder_height)
         candidates = {c.source: c for c in occlusion_candidates(*args)}
         for source in range(-2, len(ctx.obstacles)):
-            alone = tracked_candidate(*args, source)
+            alone = tracked_candidate(image_features(Y, z), *args[2:], source)
             assert alone == candidates.get(source)
             kinds.add("side" if source < 0 else "absent" if alone is None else "obstacle")
             tracked = Snapshot(ctx, 0.0, state, tracked=source)

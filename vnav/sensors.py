@@ -79,7 +79,11 @@ def occlusion_candidates(Y_points, z_points, obstacles, position, phi, y_max, oc
     (``d_bord > 0``).  When an obstacle leaves the image its inner border
     meets the image side, so the smallest ``d_occ`` stays continuous.
     """
-    features = _features(Y_points, z_points)
+    return candidates_of(image_features(Y_points, z_points), obstacles, position, phi, y_max, occluder_height)
+
+
+def candidates_of(features, obstacles, position, phi, y_max, occluder_height) -> list:
+    """:func:`occlusion_candidates` from the image points' :func:`image_features`."""
     candidates = [_side_candidate(features, y_max, -1), _side_candidate(features, y_max, -2)]
     for index, obstacle in enumerate(obstacles):
         found = _obstacle_candidate(index, obstacle, features, position, phi, y_max, occluder_height)
@@ -88,11 +92,10 @@ def occlusion_candidates(Y_points, z_points, obstacles, position, phi, y_max, oc
     return candidates
 
 
-def tracked_candidate(Y_points, z_points, obstacles, position, phi, y_max, occluder_height, tracked: int):
-    """The candidate of :func:`occlusion_candidates` whose source is ``tracked`` (an image side, -1 or -2, is
-    always one), or None where that obstacle is no candidate: the same numbers without the geometry of the
-    other obstacles (the flow reads only the danger tracked, at every point the solver evaluates)."""
-    features = _features(Y_points, z_points)
+def tracked_candidate(features, obstacles, position, phi, y_max, occluder_height, tracked: int):
+    """The candidate of :func:`candidates_of` whose source is ``tracked`` (an image side, -1 or -2, is always
+    one), or None where that obstacle is no candidate: the same numbers without the geometry of the other
+    obstacles (the flow reads only the danger tracked, at every point the solver evaluates)."""
     if tracked < 0:
         return _side_candidate(features, y_max, tracked)
     if tracked >= len(obstacles):
@@ -100,8 +103,9 @@ def tracked_candidate(Y_points, z_points, obstacles, position, phi, y_max, occlu
     return _obstacle_candidate(tracked, obstacles[tracked], features, position, phi, y_max, occluder_height)
 
 
-def _features(Y_points, z_points) -> tuple:
-    """``(Y_min, Y_max, z at Y_min, z at Y_max, the landmark's nearest range)`` of the image points."""
+def image_features(Y_points, z_points) -> tuple:
+    """``(Y_min, Y_max, z at Y_min, z at Y_max, the landmark's nearest range)`` of the image points: what the
+    occlusion candidates read of them."""
     # over Python floats: four points, at every point the solver evaluates, where numpy's calls cost more than
     # the arithmetic; min and max keep the first of equal values, as argmin and argmax do
     Ys = Y_points.tolist() if hasattr(Y_points, "tolist") else [float(v) for v in Y_points]

@@ -23,7 +23,7 @@ from hybrid.expressions import solve3
 from . import kernels, tasks
 from .camera import Camera, interaction_matrix
 from .robot import Geometry
-from .sensors import (Occlusion, Proximity, occlusion_candidates, path_errors, proximity_exact, ring_echoes,
+from .sensors import (Occlusion, Proximity, candidates_of, image_features, path_errors, proximity_exact, ring_echoes,
                       select_occlusion, sonar_proximity, sonar_sensor, tracked_candidate, with_noise)
 
 
@@ -241,11 +241,15 @@ class Snapshot(ControlLaws):
 
     # -- occlusion ------------------------------------------------------------------
     @lazy
-    def occlusion_candidates(self) -> list:
+    def _occlusion_features(self) -> tuple:
         _, Y, z = self.image_values
+        return image_features(Y, z)
+
+    @lazy
+    def occlusion_candidates(self) -> list:
         cx, cy, phi = self._pose   # the camera's position in floats (camera_pose: the same numbers as an array)
-        return occlusion_candidates(Y, z, self.ctx.obstacles, (cx, cy), phi, self.ctx.camera.y_max,
-                                    self.ctx.occluder_height)
+        return candidates_of(self._occlusion_features, self.ctx.obstacles, (cx, cy), phi, self.ctx.camera.y_max,
+                             self.ctx.occluder_height)
 
     @lazy
     def nearest_to_track(self) -> Occlusion:
@@ -260,10 +264,9 @@ class Snapshot(ControlLaws):
         """The danger avoided: the tracked candidate, or the nearest (Remark 1).  Where the candidates are
         not known yet, the tracked one alone is made (what the flow reads); all of them only if it is gone."""
         if self.tracked is not None and "occlusion_candidates" not in self.__dict__:
-            _, Y, z = self.image_values
             cx, cy, phi = self._pose
-            found = tracked_candidate(Y, z, self.ctx.obstacles, (cx, cy), phi, self.ctx.camera.y_max,
-                                      self.ctx.occluder_height, self.tracked)
+            found = tracked_candidate(self._occlusion_features, self.ctx.obstacles, (cx, cy), phi,
+                                      self.ctx.camera.y_max, self.ctx.occluder_height, self.tracked)
             if found is not None:
                 return found
         return select_occlusion(self.occlusion_candidates, self.tracked)
