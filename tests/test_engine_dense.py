@@ -23,7 +23,7 @@ def _steps(method, n, count=6):
 
 
 @pytest.mark.parametrize("method", [RK23, RK45, DOP853, Radau, BDF, LSODA])
-@pytest.mark.parametrize("n", [1, 3, SCALAR_STATES + 4])
+@pytest.mark.parametrize("n", [1, 3, 5, SCALAR_STATES, SCALAR_STATES + 4])
 def test_an_instant_and_many_instants_are_scipys_values_to_the_bit(method, n):
     _, interpolants = _steps(method, n)
     for dense in interpolants:

@@ -15,9 +15,10 @@ from bisect import bisect_left, bisect_right
 import numpy as np
 from scipy.integrate._ivp.rk import Dop853DenseOutput, RkDenseOutput
 
-#: up to this many states DOP853's polynomial is evaluated with Python floats, beyond it by scipy
-#: (numpy's in-place operations on a longer vector cost less than the Python loop over its components)
-SCALAR_STATES = 4
+#: up to this many states DOP853's polynomial is evaluated with Python floats, beyond it by scipy (numpy's
+#: in-place operations on a longer vector cost less than the Python arithmetic over its components): one
+#: instant took scipy about 20 µs at any size here, the floats 6 µs at 5 states, 16 at 12 and 22 at 16
+SCALAR_STATES = 12
 
 
 def at_instant(interpolant):
@@ -80,17 +81,15 @@ def _dop853(dense):
     # Dop853DenseOutput: from the last row of F on, add the row and multiply by x and (1 - x) in turn
     t_old, h, y_old = dense.t_old, dense.h, dense.y_old
     columns = dense.F[::-1].T.tolist()
+    if len(columns[0]) != 7:   # scipy's DOP853 has 7 rows: another scipy's is called as it is
+        return dense
 
     def at(t):
         x = (t - t_old) / h
-        factors = (x, 1 - x)
-        out = []
-        for column in columns:
-            y = 0.0
-            for i, f in enumerate(column):
-                y = (y + f) * factors[i & 1]
-            out.append(y)
-        return np.array(out) + y_old
+        x1 = 1 - x
+        # the 7 rows unrolled, from 0.0 as scipy's zeros: x, 1 - x, x, ... in turn
+        return np.array([(((((((0.0 + a) * x + b) * x1 + c) * x + d) * x1 + e) * x + f) * x1 + g) * x
+                         for a, b, c, d, e, f, g in columns]) + y_old
     return at
 
 
