@@ -291,6 +291,8 @@ class Program:
         self.pure = not read
         #: it may ask for the point's namespace (``_N()``): without it the caller need not offer one
         self.reads_namespace = "_N" in read
+        #: it may ask for the point's :class:`~hybrid.points.Point` (``_Pt()``)
+        self.reads_point = "_Pt" in read
         # the same code over arrays of points: each Python function replaced by its array form, if it has one
         arrays = {name: getattr(value, "over_arrays", None) for name, value in glb.items()
                   if name.startswith(("_C_", "_T")) and callable(value)}

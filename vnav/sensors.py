@@ -86,6 +86,8 @@ def candidates_of(features, obstacles, position, phi, y_max, occluder_height) ->
     """:func:`occlusion_candidates` from the image points' :func:`image_features`."""
     candidates = [_side_candidate(features, y_max, -1), _side_candidate(features, y_max, -2)]
     for index, obstacle in enumerate(obstacles):
+        if obstacle[3] < occluder_height:   # too low to hide the landmark (asked here too: a call fewer)
+            continue
         found = _obstacle_candidate(index, obstacle, features, position, phi, y_max, occluder_height)
         if found is not None:
             candidates.append(found)

@@ -89,13 +89,13 @@ def _truths(values) -> list[bool]:
     return [bool(v) for v in values]
 
 
-def _kept(store: dict, key, d, make):
-    """``store[key]``'s value, else ``make()`` kept there (the oldest dropped beyond KEPT_NAMESPACES); ``d``,
-    the discrete values whose ``id`` is in ``key``, is held with it so that the id is not reused."""
+def _kept(store: dict, key, d, make, *args):
+    """``store[key]``'s value, else ``make(*args)`` kept there (the oldest dropped beyond KEPT_NAMESPACES);
+    ``d``, the discrete values whose ``id`` is in ``key``, is held with it so that the id is not reused."""
     kept = store.get(key)
     if kept is not None and kept[0] is d:
         return kept[1]
-    value = make()
+    value = make(*args)
     if len(store) >= KEPT_NAMESPACES:
         del store[next(iter(store))]
     store[key] = (d, value)
@@ -122,25 +122,26 @@ class Evaluation:
 
     def _run_program(self, program, t: float, y, d=None, ns=None, namespace=None):
         """``program``'s values at ``(t, y)`` (discrete values ``d``, the current ones by default), giving it
-        the point's namespace (``ns`` when the caller has it, or ``namespace()`` makes it) and
-        :class:`~hybrid.points.Point` (each made on the program's first request, and kept like the
-        namespaces, so that the flow and the guards at one point share what was computed there)."""
+        the point's namespace (``ns`` when the caller has it, or ``namespace()`` makes it, on the program's
+        first request) and :class:`~hybrid.points.Point` (made for a program that may read it, and kept like
+        the namespaces, so that the flow and the guards at one point share what was computed there)."""
         d = self.d if d is None else d
         x = y.tolist()
         if program.pure:
             return program.function(t, x, self.params, d, None, None)
         mode = self.mode if ns is None else ns.mode.name
-
-        def point():
-            return _kept(self._kept_points, (mode, t, y.tobytes(), id(d)), d,
-                         lambda: Point(t, x, self.params, d, self.trace.cache, self._state_index))
+        point = None
+        if program.reads_point:   # made now rather than on request: fewer functions made per evaluation
+            found = _kept(self._kept_points, (mode, t, y.tobytes(), id(d)), d, Point, t, x, self.params, d,
+                          self.trace.cache, self._state_index)
+            point = (lambda: found)
         if not program.reads_namespace:
             namespace = None
         elif ns is not None:
             namespace = (lambda: ns)
         else:
             namespace = once(namespace or (lambda: self.ns(t, y, d=d)))
-        return program.function(t, x, self.params, d, namespace, once(point))
+        return program.function(t, x, self.params, d, namespace, point)
 
     def flow(self, t, y):
         """The derivative at ``(t, y)`` in the current mode: by the mode's compiled program, or the interpreted
