@@ -30,9 +30,10 @@ from vnav.runner import run  # noqa: E402
 
 
 def solver_steps(trace) -> int:
-    """Steps whose interpolants the trace keeps (scipy's OdeSolution holds one per step)."""
-    return sum(len(s.solution.interpolants) for s in trace.segments
-               if s.solution is not None and hasattr(s.solution, "interpolants"))
+    """Steps whose interpolants the trace keeps (scipy's OdeSolution holds one per step; a segment of one step
+    keeps its interpolant alone)."""
+    return sum(len(getattr(s.solution, "interpolants", [s.solution])) for s in trace.segments
+               if s.solution is not None)
 
 
 def measure(make):

@@ -85,7 +85,7 @@ class Segment:
     t: np.ndarray
     x: np.ndarray
     discrete: dict
-    solution: Any = None  # scipy OdeSolution (dense output) or None
+    solution: Any = None  # the dense output: scipy's OdeSolution, a one-step segment's interpolant, or None
 
     @property
     def t0(self) -> float:

@@ -43,3 +43,19 @@ def test_steps_pick_the_step_scipys_solution_picks_at_shared_ends_and_beyond(met
     outside = [ends[0] - 0.1, ends[-1] + 0.1]   # extrapolated by the first and the last step, as scipy does
     for t in ends + inside + outside:
         assert np.array_equal(steps(t), solution(t)), t
+
+
+@pytest.mark.parametrize("method, alt", [(RK45, False), (DOP853, False), (BDF, True), (LSODA, True)])
+def test_a_step_alone_gives_what_a_solution_of_that_one_step_gives_to_the_bit(method, alt):
+    """A segment of one step keeps that step's interpolant instead of an OdeSolution over it
+    (``Integration.dense``): the same values at an instant and at many (in any order), inside the step and
+    beyond its ends."""
+    ends, interpolants = _steps(method, 3)
+    for k, dense in enumerate(interpolants):
+        solution = OdeSolution(ends[k:k + 2], [dense], alt_segment=alt)
+        a, b = ends[k], ends[k + 1]
+        instants = [a - 0.3 * (b - a), a, 0.5 * (a + b), b, b + 0.2 * (b - a)]
+        for t in instants:
+            assert np.array_equal(dense(t), solution(t))
+        shuffled = np.array(instants)[[3, 0, 4, 2, 1]]
+        assert np.array_equal(dense(shuffled), solution(shuffled))

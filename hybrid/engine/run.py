@@ -375,13 +375,14 @@ class _Run(Crossings, Jumps, Evaluation):
 
     def record(self, sol) -> None:
         t, x = np.asarray(sol.t, dtype=float), np.asarray(sol.y, dtype=float).T
+        dense = sol.dense
         if self.dt_out and len(t) > 1:
             inner = np.arange(math.floor(t[0] / self.dt_out) + 1, math.ceil(t[-1] / self.dt_out)) * self.dt_out
             inner = inner[(inner > t[0]) & (inner < t[-1])]
             grid = np.concatenate([[t[0]], inner, [t[-1]]])
-            x = np.vstack([x[0], sol.sol(inner).T.reshape(len(inner), -1), x[-1]]) if len(inner) else x[[0, -1]]
+            x = np.vstack([x[0], dense(inner).T.reshape(len(inner), -1), x[-1]]) if len(inner) else x[[0, -1]]
             t = grid
-        self.trace.add_segment(Segment(self.mode, t, x, dict(self.d), sol.sol))
+        self.trace.add_segment(Segment(self.mode, t, x, dict(self.d), dense))
 
     def run(self) -> Trace:
         bar, interrupt = None, None

@@ -65,6 +65,13 @@ class Integration:
             self._sol = OdeSolution(self._steps, self.interpolants, alt_segment=self.alt_segment)
         return self._sol
 
+    @property
+    def dense(self):
+        """What a trace keeps of the segment's dense output: :attr:`sol`, or for a segment of one step that
+        step's interpolant itself, which is all :attr:`sol` would call (the same values at any instant,
+        without building an OdeSolution for each segment of a run with many events)."""
+        return self.interpolants[0] if len(self.interpolants) == 1 else self.sol
+
     def at(self, t: float) -> np.ndarray:
         """The state at the instant ``t``, bit for bit as :attr:`sol` gives it, in fewer operations."""
         return self._at(t)
