@@ -100,14 +100,30 @@ def _variables(tree: ast.AST) -> set:
     return {node.id for node in ast.walk(tree) if isinstance(node, ast.Name) and id(node) not in called}
 
 
-class _Lazy(ast.NodeTransformer):
-    """Derived names read on a branch only: an expression's becomes a call of its function ``_L_name()``, a
-    Python function's ``_N()['name']`` (the namespace computes it)."""
+#: a program whose derived names read on a branch, written out where they are read, would pass this many
+#: nodes keeps them as functions instead (each place repeats the expression: the size can grow fast)
+MAX_INLINED_NODES = 4_000
+#: what a derived name read on a branch holds until it is computed (``_U`` in a program)
+_UNSET = object()
 
-    def __init__(self, functions, from_namespace, by_point=()):
+
+class _Lazy(ast.NodeTransformer):
+    """Derived names read on a branch only: an expression's becomes, where ``inline`` gives their trees,
+    ``(_V_name if _V_name is not _U else (_V_name := <its expression>))`` (computed where first read, kept in a
+    local variable), else a call of its function ``_L_name()``; a Python function's ``_N()['name']`` (the
+    namespace computes it), or its call with the point."""
+
+    def __init__(self, functions, from_namespace, by_point=(), inline=None):
         self.functions, self.from_namespace, self.by_point = functions, from_namespace, by_point
+        self.inline = inline
 
     def visit_Name(self, node):
+        if node.id in self.functions and self.inline is not None:
+            kept = f"_V_{node.id}"
+            value = self.visit(_body(self.inline[node.id]))
+            first = ast.NamedExpr(ast.Name(kept, ast.Store()), value)
+            test = ast.Compare(ast.Name(kept, ast.Load()), [ast.IsNot()], [ast.Name("_U", ast.Load())])
+            return ast.copy_location(ast.IfExp(test, ast.Name(kept, ast.Load()), first), node)
         if node.id in self.functions:
             return ast.copy_location(ast.Call(ast.Name(f"_L_{node.id}", ast.Load()), [], []), node)
         if node.id in self.from_namespace and node.id in self.by_point:
@@ -191,6 +207,10 @@ def _derived_lines(derived, lazy, order, rename) -> list:
     ``order``."""
     lines = []
     branch_names = [name for name in sorted(lazy) if isinstance(derived[name], Expression)]
+    if branch_names and rename.inline is not None:   # written out where read: _V_a = _V_b = ... = _U
+        lines.append(ast.Assign([ast.Name(f"_V_{name}", ast.Store()) for name in branch_names],
+                                ast.Name("_U", ast.Load())))
+        branch_names = []
     if branch_names:   # their values once computed, for the other places that read them: _M = {}
         lines.append(_assign("_M", ast.Dict([], [])))
     for name in branch_names:
@@ -274,15 +294,11 @@ class Program:
         for name in needed:
             if _by_point(derived[name]):
                 glb[f"_C_{name}"] = _point_function(derived[name])
-        rename = _Lazy({n for n in lazy if isinstance(derived[n], Expression)},
-                       {n for n in lazy if not isinstance(derived[n], Expression)},
-                       {n for n in needed if _by_point(derived[n])})
-        shared, results = self._results(rename, glb)
-        lines = (_loads(automaton, base) + _derived_lines(derived, lazy, order, rename) + shared
-                 + [ast.Return(ast.Tuple(results, ast.Load()))])
-        arguments = _arguments(("t", "_x", "_P", "_D", "_N", "_Pt"))
-        self.tree = ast.fix_missing_locations(ast.Module([ast.FunctionDef("_program", arguments, lines, [], None)],
-                                                         []))
+        branch = {n: derived[n] for n in lazy if isinstance(derived[n], Expression)}
+        glb["_U"] = _UNSET
+        self.tree = self._tree(automaton, derived, lazy, needed, order, base, glb, branch)
+        if sum(1 for _ in ast.walk(self.tree)) > MAX_INLINED_NODES:
+            self.tree = self._tree(automaton, derived, lazy, needed, order, base, glb, None)
         code = compile(self.tree, "<model program>", "exec")
         exec(code, glb)  # noqa: S102 - the expressions' checked trees in a fixed frame, no builtins
         self.function = glb["_program"]
@@ -315,6 +331,17 @@ class Program:
         #: its finite values over arrays are those it gives point by point, bit for bit (arithmetic alone)
         self.exact = (self.vectorizable and self._array_function is self.function
                       and all(isinstance(node, _EXACT_NODES) for node in ast.walk(self.tree)))
+
+    def _tree(self, automaton, derived, lazy, needed, order, base, glb, inline) -> ast.Module:
+        """The program's syntax tree; the derived names read on a branch written out where they are read
+        (``inline``: their expressions) or kept as functions (None)."""
+        branch = {n for n in lazy if isinstance(derived[n], Expression)}
+        rename = _Lazy(branch, lazy - branch, {n for n in needed if _by_point(derived[n])}, inline)
+        shared, results = self._results(rename, glb)
+        lines = (_loads(automaton, base) + _derived_lines(derived, lazy, order, rename) + shared
+                 + [ast.Return(ast.Tuple(results, ast.Load()))])
+        arguments = _arguments(("t", "_x", "_P", "_D", "_N", "_Pt"))
+        return ast.fix_missing_locations(ast.Module([ast.FunctionDef("_program", arguments, lines, [], None)], []))
 
     def _results(self, rename, glb) -> tuple[list, list]:
         """``(assignments, the expression of each target's value)``; the Python functions among them put in

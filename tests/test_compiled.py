@@ -259,3 +259,43 @@ initial: {mode: m, state: {c: 0.0}}
     monkeypatch.setattr(hybrid.compiled, "_EXACT_NODES", ())   # no program exact: every crossing looked at again
     assert fast == events() and len(fast) == 10
     assert all(abs(t - (0.1 + 0.3 * k)) < 1e-9 for k, (t, _) in enumerate(fast))
+
+
+BRANCHES = """
+states: [x, y]
+params: {a: 1.5, b: -0.25}
+discrete: {on: true, k: 2}
+signals:
+  s1: "a * x - b * y"
+  s2: "s1 * s1 - y"
+  s3: "s2 / (1 + s1 * s1) + s1"
+  ps: "helpers_models:counted_signal"
+modes:
+  m:
+    outputs: {o: "s3 if on else (s2 if x > 0 else s1 * ps)", w: "clip(s1, -1.0, 1.0) if k > 1 else 0.0"}
+    flow: {x: "o * (1 - w) + w * s2 if x < y else s1", y: "o if on else -o"}
+initial: {mode: m, state: {x: 0.3, y: -0.7}}
+"""
+
+
+def test_names_read_on_a_branch_give_the_same_values_written_out_where_read_as_kept_in_functions(monkeypatch):
+    """A signal read on a branch only is written out where it is read and kept in a local variable once
+    computed (``hybrid.compiled.MAX_INLINED_NODES``); past that size it stays a function of its own. Both give
+    the interpreted values, to the bit, at random points with the branches taken either way."""
+    import hybrid.compiled as compiled
+    automaton = load_model("b.yaml", text=BRANCHES, allow_modules=["helpers_models"])
+    mode = automaton.modes["m"]
+    targets = [mode.flow["x"], mode.flow["y"]]
+    inline = Program(automaton, mode, targets)
+    monkeypatch.setattr(compiled, "MAX_INLINED_NODES", 10)
+    kept = Program(automaton, mode, targets)
+    assert "_L_" not in inline.source and ":=" in inline.source and "def _L_s2" in kept.source
+    rng = np.random.default_rng(5)
+    for k in range(60):
+        x = rng.uniform(-2, 2, size=2)
+        discrete = {"on": bool(k % 2), "k": int(k % 3)}
+        ns = automaton.namespace("m", 0.0, x, discrete, automaton.params)
+        expected = [fn(ns) for fn in targets]
+        for program in (inline, kept):
+            found = program(0.0, x.tolist(), automaton.params, discrete, lambda: ns)
+            assert np.array_equal(np.asarray(found, dtype=float), np.asarray(expected, dtype=float))
