@@ -275,3 +275,19 @@ def test_the_tracked_candidate_alone_is_the_one_among_all_the_candidates_to_the_
             tracked = Snapshot(ctx, 0.0, state, tracked=source)
             assert tracked.occlusion == select_occlusion(list(candidates.values()), source)
     assert kinds == {"side", "absent", "obstacle"}
+
+
+def test_the_image_features_pick_the_first_of_equal_extremes_as_argmin_and_argmax_do():
+    """``vnav.sensors.image_features`` finds the extreme points by ``list.index`` of ``min``/``max``: the same
+    points as ``np.argmin``/``np.argmax`` (the first of equal values), with ties and signed zeros."""
+    from vnav.sensors import image_features
+    rng = np.random.default_rng(29)
+    for _ in range(2000):
+        n = int(rng.integers(1, 7))
+        Y = [float(v) for v in rng.choice([0.0, -0.0, 0.25, -0.5, 0.25], n)] if rng.random() < 0.5 \
+            else rng.uniform(-1, 1, n).tolist()
+        z = rng.uniform(0.5, 4.0, n).tolist()
+        ys_min, ys_max, z_min, z_max, reach = image_features(Y, z)
+        lo, hi = int(np.argmin(Y)), int(np.argmax(Y))
+        assert (ys_min, ys_max, z_min, z_max) == (Y[lo], Y[hi], z[lo], z[hi])
+        assert reach == min(math.hypot(zi, yi * zi) for yi, zi in zip(Y, z))

@@ -8,6 +8,7 @@ length in pixels to compare with the paper's pixel envelopes.
 from __future__ import annotations
 
 import math
+from operator import mul
 from typing import NamedTuple
 
 import numpy as np
@@ -109,12 +110,19 @@ def image_features(Y_points, z_points) -> tuple:
     """``(Y_min, Y_max, z at Y_min, z at Y_max, the landmark's nearest range)`` of the image points: what the
     occlusion candidates read of them."""
     # over Python floats: four points, at every point the solver evaluates, where numpy's calls cost more than
-    # the arithmetic; min and max keep the first of equal values, as argmin and argmax do
-    Ys = Y_points.tolist() if hasattr(Y_points, "tolist") else [float(v) for v in Y_points]
-    zs = z_points.tolist() if hasattr(z_points, "tolist") else [float(v) for v in z_points]
-    i_min, i_max = min(range(len(Ys)), key=Ys.__getitem__), max(range(len(Ys)), key=Ys.__getitem__)
-    landmark_range = min(math.hypot(z, y * z) for y, z in zip(Ys, zs))
+    # the arithmetic; min and max keep the first of equal values, as argmin and argmax do, and index finds
+    # that one (no equal value comes before it)
+    Ys, zs = _floats(Y_points), _floats(z_points)
+    i_min, i_max = Ys.index(min(Ys)), Ys.index(max(Ys))
+    landmark_range = min(map(math.hypot, zs, map(mul, Ys, zs)))   # |(z, Y z)|, the point's range
     return Ys[i_min], Ys[i_max], zs[i_min], zs[i_max], landmark_range
+
+
+def _floats(values) -> list:
+    """``values`` as a list of floats (a list from :func:`vnav.kernels.project` as it is)."""
+    if type(values) is list:
+        return values
+    return values.tolist() if hasattr(values, "tolist") else [float(v) for v in values]
 
 
 def _side_candidate(features, y_max: float, source: int) -> Occlusion:
