@@ -169,3 +169,24 @@ def test_one_sensor_in_floats_reads_what_the_whole_ring_reads():
             assert alone.d_coll == pytest.approx(ring.d_coll, rel=1e-13, abs=1e-13) or ring.d_coll == alone.d_coll
             kinds.add("none" if ring.index < 0 else "contact" if ring.d_coll == 0.0 else "echo")
     assert kinds == {"none", "contact", "echo"}
+
+
+def test_the_discs_one_sensor_skips_change_nothing_it_reads(monkeypatch):
+    """``sonar_sensor`` skips a disc whose nearest point lies beyond the best echo so far or beyond the range
+    (``NEARER_SLACK``): among many discs, at random poses, with noise or without, every sensor reads the same
+    to the bit as with no disc skipped."""
+    import vnav.sensors as sensors
+    rng = np.random.default_rng(17)
+    obstacles = [(float(x), float(y), float(r), 1.0) for x, y, r in
+                 zip(rng.uniform(-4, 4, 14), rng.uniform(-4, 4, 14), rng.uniform(0.1, 0.6, 14))]
+    poses = [(rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-4, 4)) for _ in range(150)]
+    noises = [None if k % 2 else rng.normal(0.0, 0.05, SONAR_COUNT) for k in range(len(poses))]
+
+    def readings():
+        return [sonar_sensor(x, y, theta, obstacles, BODY, n, noise)
+                for (x, y, theta), noise in zip(poses, noises) for n in range(SONAR_COUNT)]
+    skipping = readings()
+    monkeypatch.setattr(sensors, "NEARER_SLACK", math.inf)   # no disc is ever beyond the bound
+    everything = readings()
+    assert skipping == everything
+    assert {p.index for p in skipping} >= {-1} and len({p.index for p in skipping}) > 5

@@ -216,10 +216,16 @@ def proximity_exact(x, y, theta, obstacles, body_radius=0.0, only: int | None = 
 
 
 SONAR_COUNT = 16
+#: m: a disc whose nearest point lies this much beyond the best echo so far, or beyond the range, cannot give
+#: a nearer echo (a reading off a disc is never below its nearest point's distance; this covers the rounding)
+NEARER_SLACK = 1e-9
 
 
 #: each sensor's axis against the heading, 2 n π / 16 (Fig. 3a)
 SONAR_AXES = 2 * np.arange(SONAR_COUNT) * math.pi / SONAR_COUNT
+#: the same axes as floats, and each sensor's θ_det = wrap(2 n π / 16), for the one-sensor form in floats
+_AXES = tuple(SONAR_AXES.tolist())
+_DETECTED = tuple(float(wrap(2 * n * math.pi / SONAR_COUNT)) for n in range(SONAR_COUNT))
 
 
 def sonar_ring(x, y, theta, obstacles, body_radius, half_cone=math.radians(12.5), max_range=3.0, noise=None):
@@ -300,12 +306,15 @@ def sonar_sensor(x, y, theta, obstacles, body_radius, sensor: int, noise=None, m
     :func:`sonar_ring`): the same geometry for one sensor in Python floats (the flow reads the tracked
     sensor at every point the solver evaluates, and numpy's dispatch on so few numbers costs 15 times more)."""
     n = int(sensor)
-    axis = theta + float(SONAR_AXES[n])
+    axis = theta + _AXES[n]
     sx, sy = x + body_radius * math.cos(axis), y + body_radius * math.sin(axis)
     best, nearest = math.inf, NONE
+    bound = max_range + NEARER_SLACK   # a disc beyond it can give neither an echo nor a nearer one
     for index, (ox, oy, radius, _height) in enumerate(obstacles):
         dx, dy = ox - sx, oy - sy
         rho = math.hypot(dx, dy)
+        if rho - radius > bound:   # no reading off a disc is below its nearest point's distance
+            continue
         if rho <= radius:
             reading = 0.0
         else:
@@ -319,6 +328,7 @@ def sonar_sensor(x, y, theta, obstacles, body_radius, sensor: int, noise=None, m
                 reading = math.inf
         if reading < best:   # of equal readings, the first obstacle's
             best, nearest = reading, index
+            bound = min(best, max_range) + NEARER_SLACK
     if not best < max_range:
         return _sensor_proximity(n, float(max_range), NONE, obstacles, body_radius)
     if noise is not None:   # on an echo only, as in the ring
@@ -330,7 +340,7 @@ def _sensor_proximity(n: int, reading, obstacle, obstacles, body_radius) -> Prox
     """The Proximity of sensor ``n`` reading ``reading`` off obstacle ``obstacle`` (NONE: none in range)."""
     if obstacle == NONE:
         return Proximity(math.inf, 0.0, n, NONE, 1.0)
-    det = float(wrap(2 * n * math.pi / SONAR_COUNT))
+    det = _DETECTED[n] if 0 <= n < SONAR_COUNT else float(wrap(2 * n * math.pi / SONAR_COUNT))
     return Proximity(float(reading), det, n, int(obstacle), float(obstacles[obstacle][2]) + body_radius)
 
 
