@@ -190,3 +190,24 @@ def test_the_discs_one_sensor_skips_change_nothing_it_reads(monkeypatch):
     everything = readings()
     assert skipping == everything
     assert {p.index for p in skipping} >= {-1} and len({p.index for p in skipping}) > 5
+
+
+def test_exact_proximity_is_the_nearest_surface_and_its_bearing_written_out_plainly():
+    """``proximity_exact`` (the bearing computed for the nearest obstacle alone) against the plain
+    computation of every obstacle's distance and bearing, to the bit, with ``only`` and without."""
+    from vnav.sensors import wrap
+    rng = np.random.default_rng(19)
+    obstacles = [(float(x), float(y), float(r), 1.0) for x, y, r in
+                 zip(rng.uniform(-4, 4, 9), rng.uniform(-4, 4, 9), rng.uniform(0.1, 0.6, 9))]
+    for _ in range(300):
+        x, y, theta = rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-4, 4)
+        only = int(rng.integers(-1, len(obstacles) + 1)) if rng.random() < 0.3 else None
+        rows = [(math.hypot(ox - x, oy - y) - r - BODY, k) for k, (ox, oy, r, _) in enumerate(obstacles)
+                if only is None or k == only]
+        found = proximity_exact(x, y, theta, obstacles, BODY, only=only)
+        if not rows:
+            assert found.index == -1 and found.d_coll == math.inf
+            continue
+        distance, k = min(rows)
+        det = float(wrap(math.atan2(obstacles[k][1] - y, obstacles[k][0] - x) - theta))
+        assert found == (distance, det, int(round(det / (2 * math.pi / 16))) % 16, k, obstacles[k][2] + BODY)

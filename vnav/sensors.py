@@ -203,16 +203,17 @@ def wrap(angle):
 def proximity_exact(x, y, theta, obstacles, body_radius=0.0, only: int | None = None) -> Proximity:
     """Ground truth: distance from the body to the nearest obstacle surface
     (to obstacle ``only`` when given: the one an avoidance tracks)."""
-    best = Proximity(math.inf, 0.0, 0, NONE, 1.0)
-    for index, (ox, oy, radius, _height) in enumerate(obstacles):
-        if only is not None and index != only:
-            continue
+    nearest, best = NONE, math.inf
+    for index in (range(len(obstacles)) if only is None else (only,) if 0 <= only < len(obstacles) else ()):
+        ox, oy, radius, _height = obstacles[index]
         distance = math.hypot(ox - x, oy - y) - radius - body_radius
-        if distance < best.d_coll:
-            det = float(wrap(math.atan2(oy - y, ox - x) - theta))
-            sensor = int(round(det / (2 * math.pi / 16))) % 16
-            best = Proximity(distance, det, sensor, index, radius + body_radius)
-    return best
+        if distance < best:   # of equal distances, the first obstacle's
+            nearest, best = index, distance
+    if nearest == NONE:
+        return Proximity(math.inf, 0.0, 0, NONE, 1.0)
+    ox, oy, radius, _height = obstacles[nearest]   # its bearing, once: the nearest's alone is read
+    det = float(wrap(math.atan2(oy - y, ox - x) - theta))
+    return Proximity(best, det, int(round(det / (2 * math.pi / 16))) % 16, nearest, radius + body_radius)
 
 
 SONAR_COUNT = 16
