@@ -195,9 +195,12 @@ class Proximity(NamedTuple):
     radius: float
 
 
+_TWO_PI = 2 * math.pi
+
+
 def wrap(angle):
     """Angle in (-pi, pi]."""
-    return (angle + np.pi) % (2 * np.pi) - np.pi
+    return (angle + math.pi) % _TWO_PI - math.pi   # math.pi is np.pi, the same float
 
 
 def proximity_exact(x, y, theta, obstacles, body_radius=0.0, only: int | None = None) -> Proximity:

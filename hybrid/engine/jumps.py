@@ -53,7 +53,7 @@ class Jumps:
                     d[name] = cast_like(self.model.discrete[name], value, name)
             except (TypeError, ValueError, OverflowError) as exc:
                 raise UserFunctionError(f"{where} of {name!r}", exc) from exc
-        if not np.all(np.isfinite(x)):
+        if not np.isfinite(x).all():   # the method: np.all dispatches through Python
             raise UserFunctionError(where, FloatingPointError("non-finite state"))
         return x, d
 
