@@ -105,8 +105,9 @@ def J_occ(d_occ: float, D_plus: float, eps_occ: float, eps_bord: float, dYs, dYo
         d = max(d_occ, tasks.D_OCC_FLOOR * D_plus)
         tan = math.tan(0.5 * math.pi - 0.5 * math.pi * d / D_plus)
         scale = -(1.0 / D_plus) * (0.5 * math.pi) * eps_occ * (1.0 + tan * tan)
-        first = tuple(scale * (s - o) for s, o in zip(dYs, dYocc))
-    return first, tuple(eps_bord * o for o in dYocc)
+        first = _scaled_difference(scale, dYs, dYocc)
+    o0, o1, o2 = dYocc
+    return first, (eps_bord * o0, eps_bord * o1, eps_bord * o2)
 
 
 def e_occ(d_occ: float, d_bord: float, D_plus: float) -> tuple:
@@ -132,8 +133,14 @@ def g_s(X, Y, Z, s_star, J_r) -> tuple:
 def g_occ(d_occ: float, eps_occ: float, dYs, dYocc, D_plus: float) -> tuple:
     """``-ε_occ / d_occ² (∂Y_s/∂q - ∂Y_occ/∂q)`` with d floored (:func:`vnav.tasks.g_occ`)."""
     d = max(d_occ, tasks.G_OCC_FLOOR * D_plus)
-    scale = -eps_occ / (d * d)
-    return tuple(scale * (s - o) for s, o in zip(dYs, dYocc))
+    return _scaled_difference(-eps_occ / (d * d), dYs, dYocc)
+
+
+def _scaled_difference(scale: float, a, b) -> tuple:
+    """``scale (a - b)`` for two rows of three."""
+    a0, a1, a2 = a
+    b0, b1, b2 = b
+    return scale * (a0 - b0), scale * (a1 - b1), scale * (a2 - b2)
 
 
 def redundant_task(J, e1, beta: float, g):
@@ -158,6 +165,8 @@ def redundant_task(J, e1, beta: float, g):
     g0, g1, g2 = g
     jg0, jg1 = w0 * g0 + w1 * g1 + w2 * g2, v0 * g0 + v1 * g1 + v2 * g2   # J g
     e0, e1_ = e1
-    return tuple(p0[i] * e0 + p1[i] * e1_ + beta * (gi - (p0[i] * jg0 + p1[i] * jg1))   # (I - J^+ J) g
-                 for i, gi in enumerate((g0, g1, g2)))
+    (a0, a1, a2), (b0, b1, b2) = p0, p1   # the columns of J^+; then J^+ e1 + β (I - J^+ J) g, row by row
+    return (a0 * e0 + b0 * e1_ + beta * (g0 - (a0 * jg0 + b0 * jg1)),
+            a1 * e0 + b1 * e1_ + beta * (g1 - (a1 * jg0 + b1 * jg1)),
+            a2 * e0 + b2 * e1_ + beta * (g2 - (a2 * jg0 + b2 * jg1)))
 
