@@ -199,7 +199,7 @@ class Snapshot(ControlLaws):
     @lazy
     def _values(self):
         """The state as Python floats (the kernels' arguments)."""
-        x, y, theta, pan = (float(v) for v in self._state[:4])
+        x, y, theta, pan = map(float, self._state[:4])
         return x, y, theta, pan
 
     @lazy
@@ -355,8 +355,9 @@ class Snapshot(ControlLaws):
 
     @lazy
     def side(self) -> float:
-        if self._side:
-            return float(np.sign(self._side))
+        side = self._side
+        if side:   # its sign, as np.sign gives it (nan stays nan), without a numpy call at every point
+            return 1.0 if side > 0 else -1.0 if side < 0 else float(np.sign(side))
         return 1.0 if self.nearest_proximity.theta_det < 0 else -1.0
 
     @lazy
