@@ -268,10 +268,10 @@ def test_the_tracked_candidate_alone_is_the_one_among_all_the_candidates_to_the_
         cx, cy, phi = snap._pose
         args = (Y, z, ctx.obstacles, (cx, cy), phi, ctx.camera.y_max, ctx.occluder_height)
         candidates = {c.source: c for c in occlusion_candidates(*args)}
-        for source in range(-2, len(ctx.obstacles)):
+        for source in range(-3, len(ctx.obstacles) + 1):   # and two sources no candidate has
             alone = tracked_candidate(image_features(Y, z), *args[2:], source)
             assert alone == candidates.get(source)
-            kinds.add("side" if source < 0 else "absent" if alone is None else "obstacle")
+            kinds.add("side" if source in (-1, -2) else "absent" if alone is None else "obstacle")
             tracked = Snapshot(ctx, 0.0, state, tracked=source)
             assert tracked.occlusion == select_occlusion(list(candidates.values()), source)
     assert kinds == {"side", "absent", "obstacle"}

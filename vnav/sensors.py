@@ -99,9 +99,9 @@ def tracked_candidate(features, obstacles, position, phi, y_max, occluder_height
     """The candidate of :func:`candidates_of` whose source is ``tracked`` (an image side, -1 or -2, is always
     one), or None where that obstacle is no candidate: the same numbers without the geometry of the other
     obstacles (the flow reads only the danger tracked, at every point the solver evaluates)."""
-    if tracked < 0:
+    if tracked in (-1, -2):
         return _side_candidate(features, y_max, tracked)
-    if tracked >= len(obstacles):
+    if not 0 <= tracked < len(obstacles):   # no candidate has that source
         return None
     return _obstacle_candidate(tracked, obstacles[tracked], features, position, phi, y_max, occluder_height)
 
