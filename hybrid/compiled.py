@@ -296,9 +296,9 @@ class Program:
                 glb[f"_C_{name}"] = _point_function(derived[name])
         branch = {n: derived[n] for n in lazy if isinstance(derived[n], Expression)}
         glb["_U"] = _UNSET
-        self.tree = self._tree(automaton, derived, lazy, needed, order, base, glb, branch)
+        self.tree = self._tree(automaton, derived, lazy, needed, order, base, glb, branch, inline=True)
         if sum(1 for _ in ast.walk(self.tree)) > MAX_INLINED_NODES:
-            self.tree = self._tree(automaton, derived, lazy, needed, order, base, glb, None)
+            self.tree = self._tree(automaton, derived, lazy, needed, order, base, glb, branch, inline=False)
         code = compile(self.tree, "<model program>", "exec")
         exec(code, glb)  # noqa: S102 - the expressions' checked trees in a fixed frame, no builtins
         self.function = glb["_program"]
@@ -332,11 +332,11 @@ class Program:
         self.exact = (self.vectorizable and self._array_function is self.function
                       and all(isinstance(node, _EXACT_NODES) for node in ast.walk(self.tree)))
 
-    def _tree(self, automaton, derived, lazy, needed, order, base, glb, inline) -> ast.Module:
-        """The program's syntax tree; the derived names read on a branch written out where they are read
-        (``inline``: their expressions) or kept as functions (None)."""
-        branch = {n for n in lazy if isinstance(derived[n], Expression)}
-        rename = _Lazy(branch, lazy - branch, {n for n in needed if _by_point(derived[n])}, inline)
+    def _tree(self, automaton, derived, lazy, needed, order, base, glb, branch, inline: bool) -> ast.Module:
+        """The program's syntax tree; the derived names read on a branch (``branch``: their expressions)
+        written out where they are read (``inline``) or kept as functions."""
+        rename = _Lazy(set(branch), lazy - set(branch), {n for n in needed if _by_point(derived[n])},
+                       branch if inline else None)
         shared, results = self._results(rename, glb)
         lines = (_loads(automaton, base) + _derived_lines(derived, lazy, order, rename) + shared
                  + [ast.Return(ast.Tuple(results, ast.Load()))])

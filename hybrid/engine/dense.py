@@ -80,9 +80,9 @@ def _rk(dense):
 def _dop853(dense):
     # Dop853DenseOutput: from the last row of F on, add the row and multiply by x and (1 - x) in turn
     t_old, h, y_old = dense.t_old, dense.h, dense.y_old
-    columns = dense.F[::-1].T.tolist()
-    if len(columns[0]) != 7:   # scipy's DOP853 has 7 rows: another scipy's is called as it is
+    if len(dense.F) != 7:   # scipy's DOP853 has 7 rows: another scipy's is called as it is
         return dense
+    columns = dense.F[::-1].T.tolist()
 
     def at(t):
         x = (t - t_old) / h
