@@ -18,21 +18,74 @@ from pathlib import Path
 from typing import Callable, Iterator
 
 
-def json_text(data, indent: int = 2) -> str:
+def json_text(data, indent: int = 2, inline: int | None = None) -> str:
     """``data`` as JSON that any reader takes: a number that is not finite becomes the string ``"inf"``,
     ``"-inf"`` or ``"nan"`` (Python's json writes the bare words Infinity and NaN, which JSON has not, and
-    which jq, JavaScript or a strict parser refuse), numpy scalars and arrays plain numbers and lists."""
-    def plain(value):
-        if isinstance(value, dict):
-            return {key: plain(v) for key, v in value.items()}
-        if isinstance(value, (list, tuple)):
-            return [plain(v) for v in value]
-        if hasattr(value, "tolist") and not isinstance(value, (str, bytes)):   # numpy scalar or array
-            return plain(value.tolist())
-        if isinstance(value, float) and not math.isfinite(value):
-            return "nan" if value != value else ("inf" if value > 0 else "-inf")
+    which jq, JavaScript or a strict parser refuse), numpy scalars and arrays plain numbers and lists.
+
+    Indented by ``indent``; with ``inline``, each list or mapping ``inline`` levels down is written on one
+    line (a trace's events one per line: json's C encoder writes them, and its indenting encoder, in Python,
+    took most of the time of writing a run of thousands of events).
+
+    >>> print(json_text({"events": [{"t": 0.5, "x": [1, float("inf")]}], "n": 1}, inline=2), end="")
+    {
+      "events": [
+        {"t": 0.5, "x": [1, "inf"]}
+      ],
+      "n": 1
+    }
+    """
+    data = _plain_json(data)
+    if inline is None:
+        return json.dumps(data, indent=indent, allow_nan=False) + "\n"
+    return _indented(data, 0, indent, inline) + "\n"
+
+
+def _plain_json(value):
+    """``value`` with numpy's scalars and arrays as Python's, and the numbers that are not finite as strings."""
+    kind = type(value)
+    if kind is float:
+        return value if value - value == 0.0 else _non_finite(value)   # inf - inf and nan - nan are nan
+    if kind is str or kind is int or kind is bool or value is None:
         return value
-    return json.dumps(plain(data), indent=indent, allow_nan=False) + "\n"
+    if kind is dict:
+        return {key: _plain_json(v) for key, v in value.items()}
+    if kind is list or kind is tuple:
+        return [_plain_json(v) for v in value]
+    if isinstance(value, dict):
+        return {key: _plain_json(v) for key, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain_json(v) for v in value]
+    if hasattr(value, "tolist") and not isinstance(value, (str, bytes)):   # numpy scalar or array
+        return _plain_json(value.tolist())
+    if isinstance(value, float) and not math.isfinite(value):
+        return _non_finite(value)
+    return value
+
+
+def _non_finite(value: float) -> str:
+    return "nan" if value != value else ("inf" if value > 0 else "-inf")
+
+
+#: json's C encoder (json.dumps makes a new encoder at each call given any option)
+_ONE_LINE = json.JSONEncoder(allow_nan=False).encode
+
+
+def _indented(value, depth: int, indent: int, inline: int) -> str:
+    """``value`` (plain) as json.dumps(value, indent=indent) writes it, its containers ``inline`` levels down on one line."""
+    if depth >= inline or not isinstance(value, (dict, list)) or not value:
+        return _ONE_LINE(value)
+    pad, close = " " * (indent * (depth + 1)), " " * (indent * depth)
+    if isinstance(value, dict):
+        items = [f"{pad}{_key(key)}: {_indented(v, depth + 1, indent, inline)}" for key, v in value.items()]
+        return "{\n" + ",\n".join(items) + "\n" + close + "}"
+    items = [pad + _indented(v, depth + 1, indent, inline) for v in value]
+    return "[\n" + ",\n".join(items) + "\n" + close + "]"
+
+
+def _key(key) -> str:
+    """A mapping's key as json writes it: a string, a number or a truth value in quotes."""
+    return _ONE_LINE(key if isinstance(key, str) else _ONE_LINE(key))
 
 
 @contextmanager

@@ -384,7 +384,8 @@ class Trace:
         }
 
     def to_json(self, path: str | Path) -> None:
-        write_text(path, json_text(self.to_dict()))
+        """The JSON of :meth:`to_dict`, an event (and an entry of the timeline) per line."""
+        write_text(path, json_text(self.to_dict(), inline=2))
 
     def to_csv(self, path: str | Path, signals=()) -> None:
         """One row per sample: t, mode, states, discrete variables (a vector one column per element,

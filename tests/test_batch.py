@@ -180,3 +180,33 @@ def test_the_controller_in_force_over_arrays_is_the_one_at_each_sample():
     modes = ["navigate"] * len(mus) + ["vs", "oa", "ca", "arrived", "collided"]
     mus += [(math.nan, math.nan)] * 5
     assert list(active_controllers(modes, mus)) == [active_controller(m, *mu) for m, mu in zip(modes, mus)]
+
+
+def test_eq4_over_arrays_is_the_scalar_kernel_to_the_bit_and_the_svd_near_rank_loss():
+    from vnav import kernels, tasks
+    from vnav.batch import _by_inverse, _redundant
+    rng = np.random.default_rng(7)
+    n = 3000
+    J = rng.normal(size=(n, 2, 3))
+    J[::7, 1] = 0.0                                # eq (7)'s first row past D+: a row of zeros
+    J[::11, 0] = 0.0
+    J[::13, 1] = J[::13, 0] * (1 + 1e-5)           # rank loss nears: det / tr² below the closed form's limit
+    J[::17] = 0.0
+    J[::19, 1] = -0.0
+    e1, g, beta = rng.normal(size=(n, 2)), rng.normal(size=(n, 3)), 0.07
+    got = _redundant(J, e1, beta, g)
+    cases = {"kernel": 0, "svd": 0}
+    for k in range(n):
+        scalar = kernels.redundant_task(tuple(map(tuple, J[k])), tuple(e1[k]), beta, tuple(g[k]))
+        if scalar is None:   # the snapshot then takes the array form (vnav.system.Snapshot._redundant)
+            cases["svd"] += 1
+            assert np.allclose(got[k], tasks.redundant_task(J[k], e1[k], beta, g[k]), rtol=1e-9, atol=1e-12)
+        else:
+            cases["kernel"] += 1
+            assert tuple(got[k]) == scalar
+    assert cases["svd"] > 100 and cases["kernel"] > 2000
+    # the closed form and the SVD give one pseudo-inverse (to rounding)
+    assert np.allclose(got, _by_inverse(J, e1, beta, g), rtol=1e-8, atol=1e-10)
+    damped = _redundant(J, e1, beta, g, damping=0.05)
+    expected = [tasks.redundant_task(J[k], e1[k], beta, g[k], 0.05) for k in range(0, n, 97)]
+    assert np.allclose(damped[::97], expected, rtol=1e-12, atol=1e-14)

@@ -8,6 +8,7 @@ import threading
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from hybrid import Interrupted, ModelError, load_model, simulate
 from hybrid.errors import MESSAGE_CHARS, elide
@@ -697,3 +698,31 @@ def test_a_sweep_over_an_obstacles_place_and_a_compare_with_it(tmp_path, capsys)
     assert all(row["set"] == {"O1.y": 0.8} for row in json.loads((tmp_path / "c.json").read_text()))
     assert exit_of(["sweep", "test1", "--set", "O7.y=1,2", "--t-end", "1", "--quiet"]) == 2
     assert "has no obstacle 'O7'" in capsys.readouterr().err
+
+
+# -- JSON written an item per line -------------------------------------------------------------
+_JSON_LEAVES = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(), st.booleans(), st.none(),
+                         st.text(max_size=5))
+_JSON_VALUES = st.recursive(_JSON_LEAVES, lambda inner: st.one_of(
+    st.lists(inner, max_size=4), st.tuples(inner, inner),
+    st.dictionaries(st.one_of(st.text(max_size=4), st.integers(), st.booleans()), inner, max_size=4)), max_leaves=20)
+
+
+@settings(max_examples=300, deadline=None)
+@given(_JSON_VALUES)
+def test_json_with_lines_inline_reads_as_the_indented_json_and_is_it_when_nothing_is_inline(value):
+    import math
+    from hybrid.outputs import json_text
+
+    def expected(v):   # what the plain indented writer gives: non-finite numbers as strings, tuples as lists
+        if isinstance(v, float) and not math.isfinite(v):
+            return "nan" if v != v else ("inf" if v > 0 else "-inf")
+        if isinstance(v, dict):
+            return {next(iter(json.loads(json.dumps({k: 0})))): expected(x) for k, x in v.items()}   # json's key
+        return [expected(x) for x in v] if isinstance(v, (list, tuple)) else v
+
+    full = json_text({"data": value})
+    assert json.loads(full) == {"data": expected(value)}
+    assert json_text({"data": value}, inline=50) == full
+    for inline in (0, 1, 2):
+        assert json.loads(json_text({"data": value}, inline=inline)) == json.loads(full)

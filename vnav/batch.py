@@ -18,6 +18,7 @@ import numpy as np
 
 from .sensors import NONE, SONAR_AXES, SONAR_COUNT, wrap
 from .system import ControlLaws, lazy
+from .tasks import PINV_CLOSED_FORM_LIMIT
 
 def occ_tracked(discrete) -> int | None:
     """The danger occlusion avoidance follows (Remark 1: an obstacle index, -1/-2 an image side), or None before
@@ -378,8 +379,37 @@ class Batch(ControlLaws):
 
 
 def _redundant(J, e1, beta, g, damping: float = 0.0):
-    """``J^+ e1 + β (I - J^+ J) g`` (eq 4) for a stack of 2 x 3 Jacobians (:func:`vnav.tasks.redundant_task`:
-    the damped inverse ``J^T (J J^T + ρ² I)^-1`` for ``damping`` ρ > 0)."""
+    """``J^+ e1 + β (I - J^+ J) g`` (eq 4) for a stack of 2 x 3 Jacobians: where :func:`vnav.kernels.redundant_task`
+    takes the closed form ``J^+ = J^T (J J^T)^-1`` (or a row of zeros), its arithmetic over arrays, so that each
+    state gets the snapshot's value to the bit; elsewhere (rank loss nears) :func:`vnav.tasks.redundant_task`'s SVD;
+    for ``damping`` ρ > 0 the damped inverse ``J^T (J J^T + ρ² I)^-1``."""
+    if damping > 0.0:
+        return _by_inverse(J, e1, beta, g, damping)
+    W, V = J[:, 0], J[:, 1]
+    (w0, w1, w2), (v0, v1, v2) = W.T, V.T
+    a, b, d = w0 * w0 + w1 * w1 + w2 * w2, w0 * v0 + w1 * v1 + w2 * v2, v0 * v0 + v1 * v1 + v2 * v2
+    det, trace = a * d - b * b, a + d
+    closed = det > PINV_CLOSED_FORM_LIMIT * trace * trace
+    with np.errstate(divide="ignore", invalid="ignore"):   # the rows of the other cases, replaced below
+        i00, i01, i11 = d / det, -b / det, a / det
+        P0, P1 = W * i00[:, None] + V * i01[:, None], W * i01[:, None] + V * i11[:, None]   # the columns of J^+
+    svd = ~closed
+    if svd.any():   # a row of zeros (r, 0) gives (r^T / |r|², 0), as in the kernel; else the SVD, below
+        zero_w, zero_v = ~W.any(axis=1), ~V.any(axis=1)
+        for P, R, norm, zero in ((P0, W, a, zero_w), (P1, V, d, zero_v)):
+            rows = svd & (zero_w | zero_v)
+            P[rows] = np.where(zero[rows, None], 0.0, R[rows] / np.where(zero[rows], 1.0, norm[rows])[:, None])
+        svd &= ~(zero_w | zero_v)
+    g0, g1, g2 = g.T
+    jg0, jg1 = (w0 * g0 + w1 * g1 + w2 * g2)[:, None], (v0 * g0 + v1 * g1 + v2 * g2)[:, None]   # J g
+    out = P0 * e1[:, :1] + P1 * e1[:, 1:] + beta * (g - (P0 * jg0 + P1 * jg1))
+    if svd.any():
+        out[svd] = _by_inverse(J[svd], e1[svd], beta, g[svd])
+    return out
+
+
+def _by_inverse(J, e1, beta, g, damping: float = 0.0):
+    """Eq (4) with ``J^+`` by the SVD (``damping`` 0), else the damped inverse."""
     if damping > 0.0:
         JJt = J @ np.swapaxes(J, 1, 2) + damping * damping * np.eye(J.shape[1])
         Jp = np.swapaxes(J, 1, 2) @ np.linalg.inv(JJt)

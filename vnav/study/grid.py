@@ -149,7 +149,17 @@ PER_INSTANT = frozenset({"sonar_k", "sonar_n"})
 def _same_choices(a: dict, b: dict) -> bool:
     if a.keys() != b.keys():
         return False
-    return all(k in UNREAD or k in PER_INSTANT or np.array_equal(np.asarray(a[k]), np.asarray(b[k])) for k in a)
+    return all(k in UNREAD or k in PER_INSTANT or _equal(a[k], b[k]) for k in a)
+
+
+_NUMBERS = (int, float, bool, str)
+
+
+def _equal(u, v) -> bool:
+    """``np.array_equal`` of two discrete values, without numpy for two plain numbers (thousands of blocks)."""
+    if type(u) in _NUMBERS and type(v) in _NUMBERS:
+        return u == v
+    return np.array_equal(np.asarray(u), np.asarray(v))
 
 
 class _Stay:
