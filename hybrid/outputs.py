@@ -46,12 +46,13 @@ def _plain_json(value):
     kind = type(value)
     if kind is float:
         return value if value - value == 0.0 else _non_finite(value)   # inf - inf and nan - nan are nan
-    if kind is str or kind is int or kind is bool or value is None:
+    if kind in _LEAVES:
         return value
-    if kind is dict:
-        return {key: _plain_json(v) for key, v in value.items()}
+    if kind is dict:   # the leaves that need nothing, without a call each (a trace has 10^5)
+        return {key: v if type(v) in _LEAVES or (type(v) is float and v - v == 0.0) else _plain_json(v)
+                for key, v in value.items()}
     if kind is list or kind is tuple:
-        return [_plain_json(v) for v in value]
+        return [v if type(v) in _LEAVES or (type(v) is float and v - v == 0.0) else _plain_json(v) for v in value]
     if isinstance(value, dict):
         return {key: _plain_json(v) for key, v in value.items()}
     if isinstance(value, (list, tuple)):
@@ -61,6 +62,10 @@ def _plain_json(value):
     if isinstance(value, float) and not math.isfinite(value):
         return _non_finite(value)
     return value
+
+
+#: the types json writes as they are
+_LEAVES = frozenset({str, int, bool, type(None)})
 
 
 def _non_finite(value: float) -> str:

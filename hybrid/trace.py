@@ -18,6 +18,9 @@ from .outputs import atomic_path, json_text, write_text
 
 def _plain(value: Any):
     """JSON-friendly copy of a number, bool or vector."""
+    kind = type(value)
+    if kind is float or kind is int or kind is bool or kind is str:   # most values: no isinstance chain
+        return value
     if isinstance(value, np.ndarray):
         return [float(v) for v in value]
     if isinstance(value, (np.floating, float)):
