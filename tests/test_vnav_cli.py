@@ -220,6 +220,31 @@ def test_compare_applies_a_parameter_of_one_strategy_to_that_strategy_only(tmp_p
     assert (dynamical["strategy"], dynamical["set"]) == ("dynamical", {})
 
 
+def test_the_switches_are_marked_across_each_time_plot_without_changing_its_scale():
+    """One collection of vertical lines, at each switch of the run, from the bottom of the axes to its top,
+    whatever its values: the y scale is the curves' alone, the x scale takes in every switch."""
+    import matplotlib
+    matplotlib.use("Agg")
+    from matplotlib.collections import LineCollection
+    from vnav.study.plots import RunSamples, figure_run
+    from vnav.runner import run
+    scenario, trace = run(MODELS / "scenarios" / "test1.yaml", "convex", t_end=12.0)
+    samples = RunSamples.of(trace)
+    assert len(samples.switch_times) >= 3
+    fig = figure_run(scenario, samples, "convex")
+    for ax in [ax for ax in fig.axes if ax.get_xlabel() == "t [s]"]:
+        marks = [c for c in ax.collections if isinstance(c, LineCollection) and c.get_transform() != ax.transData]
+        assert len(marks) == 1
+        segments = marks[0].get_segments()
+        assert sorted(s[0, 0] for s in segments) == sorted(samples.switch_times)
+        assert all(s[0, 0] == s[1, 0] and (s[0, 1], s[1, 1]) == (0.0, 1.0) for s in segments)
+        curves = np.concatenate([np.ravel(line.get_ydata()) for line in ax.get_lines()])
+        low, high = ax.get_ylim()
+        span = curves.max() - curves.min()   # matplotlib's margins, 5 % of the data's span each side
+        assert low == pytest.approx(curves.min() - 0.05 * span) and high == pytest.approx(curves.max() + 0.05 * span)
+        assert ax.get_xlim()[0] <= min(samples.switch_times) and ax.get_xlim()[1] >= max(samples.switch_times)
+
+
 def test_a_time_window_limits_the_time_plots_and_keeps_the_whole_trajectory(tmp_path):
     import matplotlib
     matplotlib.use("Agg")

@@ -77,8 +77,12 @@ def check_window(window) -> tuple[float, float] | None:
 
 
 def _mark_switches(ax, samples: RunSamples):
-    for t in samples.switch_times:
-        ax.axvline(t, color="0.55", lw=0.6, ls=":")
+    """A dotted line across the axes at each switch, all of them one collection (a line each, as axvline
+    makes them, cost seconds to draw for a run with hundreds of switches, and the legend's search for its
+    place went through every one)."""
+    if len(samples.switch_times):
+        ax.vlines(samples.switch_times, 0.0, 1.0, transform=ax.get_xaxis_transform(), colors="0.55", lw=0.6,
+                  linestyles=":", zorder=2)
 
 
 def _time_axis(ax, window):
