@@ -5,7 +5,8 @@ Run:  python benchmarks/bench_figures.py [--scenario vnav/models/scenarios/test2
 Runs the scenario once with each strategy, then draws from those runs, ``--repeat`` times each, a run's
 figure (``vnav.study.plots.figure_run``, convex combination) as PNG and as SVG, and the comparison of both
 strategies (``figure_compare``) as PNG, and prints the best time of each, the file's size and the number
-of lines on the trajectory axes (the path is drawn as one line per stretch under one controller).  The
+of lines on the trajectory axes (the path is drawn as one line per stretch under one controller); ``--stiff``
+runs at the study's stiff gains, where the tracked danger chatters (hundreds of switches a run).  The
 best of several draws is the figure to compare between two versions of the code on a shared machine.
 Last, the animation of ``vnav run --animate`` at its default frame rate and speed-up, against the time of
 the mission it shows (``vnav.runner.run`` of test 1 with dynamical sequencing, the README's example).
@@ -30,6 +31,7 @@ sys.path.insert(0, str(ROOT))
 from vnav.cli import ANIMATION_FPS, ANIMATION_SPEEDUP  # noqa: E402
 from vnav.study.plots import RunSamples, animate, figure_compare, figure_run  # noqa: E402
 from vnav.runner import run  # noqa: E402
+from vnav.study.design import STIFF_GAINS  # noqa: E402
 
 
 def best_time(draw, repeat: int) -> tuple[float, object]:
@@ -47,16 +49,18 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--scenario", default=str(ROOT / "vnav" / "models" / "scenarios" / "test2.yaml"))
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--stiff", action="store_true",
+                        help="the runs at the study's stiff gains (vnav.study.design.STIFF_GAINS): hundreds of switches")
     args = parser.parse_args(argv)
     if args.repeat < 1:
         parser.error(f"--repeat: at least 1, got {args.repeat}")
     warnings.simplefilter("ignore")
     runs = {}
     for strategy in ("convex", "dynamical"):
-        scenario, trace = run(args.scenario, strategy)
+        scenario, trace = run(args.scenario, strategy, params=STIFF_GAINS if args.stiff else None)
         runs[strategy] = RunSamples.of(trace)
-    print(f"{scenario.name}: convex {len(runs['convex'].grid)} samples, dynamical "
-          f"{len(runs['dynamical'].grid)} (t_final {runs['convex'].grid[-1]:.1f} / {runs['dynamical'].grid[-1]:.1f} s)")
+    print(f"{scenario.name}: convex {len(runs['convex'].grid)} samples and {len(runs['convex'].switch_times)} switches, "
+          f"dynamical {len(runs['dynamical'].grid)} and {len(runs['dynamical'].switch_times)} (t_final {runs['convex'].grid[-1]:.1f} / {runs['dynamical'].grid[-1]:.1f} s)")
     print(f"{'figure':28s} {'best [s]':>9s} {'size [kB]':>10s} {'path lines':>11s}")
     with tempfile.TemporaryDirectory() as folder:
         cases = [("run (convex), png", lambda p: figure_run(scenario, runs["convex"], "convex", p), "png"),
