@@ -1,10 +1,10 @@
 """Where the time of a segment goes: the engine's pieces timed in one vnav run, per call and per segment.
 
-Run:  python benchmarks/bench_segments.py [--run test1:convex:hold] [--run test1:convex:sonar] ...
+Run:  python benchmarks/bench_segments.py [--run test1:convex:hold] [--run test3:convex:continuous:stiff] ...
                                           [--update docs/performance.md --section segments]
 
 Runs each ``SCENARIO:STRATEGY:CONTROL`` (control ``continuous``, ``hold`` for the 100 ms hold or ``sonar`` for
-the noisy ring) once to warm up (the model loaded, its programs compiled), then again with the engine's
+the noisy ring; ``:stiff`` after it for the study's stiff gains) once to warm up (the model loaded, its programs compiled), then again with the engine's
 pieces wrapped in timers: the flow, the guards at a step's end and around a reset, the reset, the firing and
 what follows it, and scipy's own work in a step (``RungeKutta._step_impl`` and the dense output, less the flow
 evaluations inside them) and in making the solver of each segment.  A run of the study with a hold or the
@@ -91,20 +91,24 @@ def run_case(spec: str):
     """``(seconds, segments, Timers)`` of one timed run of ``SCENARIO:STRATEGY:CONTROL``."""
     from vnav.runner import MODELS, run
     from vnav.scenario import load_scenario
-    name, strategy, control = spec.split(":")
+    from vnav.study.design import STIFF_GAINS
+    name, strategy, control, *stiff = spec.split(":")
+    if stiff not in ([], ["stiff"]):
+        raise SystemExit(f"--run {spec}: SCENARIO:STRATEGY:CONTROL, then :stiff or nothing")
+    params = STIFF_GAINS if stiff else None
     scenario = load_scenario(MODELS / "scenarios" / f"{name}.yaml")
     if control == "sonar":
         scenario = dataclasses.replace(scenario, sensing="sonar", sonar_noise=0.01)
     elif control not in ("hold", "continuous"):
         raise SystemExit(f"--run {spec}: the control is continuous, hold or sonar")
     hold = 0.1 if control == "hold" else None
-    run(scenario, strategy, hold=hold)   # the model loaded and its programs compiled, as in a study's worker
+    run(scenario, strategy, hold=hold, params=params)   # the model loaded and its programs compiled, as in a study's worker
     timers = Timers()
     for path, method, label in PIECES:
         timers.wrap(_owner(path), method, label)
     try:
         start = time.perf_counter()
-        _, trace = run(scenario, strategy, hold=hold)
+        _, trace = run(scenario, strategy, hold=hold, params=params)
         seconds = time.perf_counter() - start
     finally:
         timers.restore()
