@@ -396,10 +396,10 @@ def _redundant(J, e1, beta, g, damping: float = 0.0):
     svd = ~closed
     if svd.any():   # a row of zeros (r, 0) gives (r^T / |r|², 0), as in the kernel; else the SVD, below
         zero_w, zero_v = ~W.any(axis=1), ~V.any(axis=1)
+        rows = svd & (zero_w | zero_v)
         for P, R, norm, zero in ((P0, W, a, zero_w), (P1, V, d, zero_v)):
-            rows = svd & (zero_w | zero_v)
             P[rows] = np.where(zero[rows, None], 0.0, R[rows] / np.where(zero[rows], 1.0, norm[rows])[:, None])
-        svd &= ~(zero_w | zero_v)
+        svd &= ~rows
     g0, g1, g2 = g.T
     jg0, jg1 = (w0 * g0 + w1 * g1 + w2 * g2)[:, None], (v0 * g0 + v1 * g1 + v2 * g2)[:, None]   # J g
     out = P0 * e1[:, :1] + P1 * e1[:, 1:] + beta * (g - (P0 * jg0 + P1 * jg1))
