@@ -89,8 +89,13 @@ def _indented(value, depth: int, indent: int, inline: int) -> str:
 
 
 def _key(key) -> str:
-    """A mapping's key as json writes it: a string, a number or a truth value in quotes."""
-    return _ONE_LINE(key if isinstance(key, str) else _ONE_LINE(key))
+    """A mapping's key as json writes it: a string, a number or a truth value in quotes (json's TypeError for
+    any other key)."""
+    if isinstance(key, str):
+        return _ONE_LINE(key)
+    if key is not None and not isinstance(key, (int, float)):
+        raise TypeError(f"keys must be str, int, float, bool or None, not {type(key).__name__}")
+    return _ONE_LINE(_ONE_LINE(key))
 
 
 @contextmanager
