@@ -136,6 +136,27 @@ def test_the_grid_over_arrays_is_the_grid_point_by_point(strategy, hold, law, no
         assert np.nanmax(fast["mu"]) > 0    # the blend weights were exercised
 
 
+def test_the_stays_a_chattering_choice_returns_to_are_one_block_and_the_grid_is_the_point_by_point_one():
+    """At the stiff gains the tracked danger switches between two obstacles every few ms (Remark 1): the stays
+    with one danger tracked, apart in time, are evaluated together, and each instant gets its point's values."""
+    from vnav.study.design import STIFF_GAINS, head_on_scenario
+    scenario, trace = run(head_on_scenario(0.8, 0.1), "convex", params=STIFF_GAINS, t_end=20.0)
+    blocks = arrays_blocks(trace)
+    merged = grid._merged(blocks)
+    assert len(trace.events) > 100 and len(merged) < len(blocks) / 10
+    assert sorted(np.concatenate([b[1] for b in merged]).tolist()) == list(range(sum(len(b[1]) for b in blocks)))
+    for segment, index, t, x in merged:   # each in time order, and one choice of danger
+        assert np.all(np.diff(t) > 0) and np.all(np.diff(index) > 0)
+        if isinstance(segment, grid._Stay):
+            parts = [b for b in blocks if b[1][0] in set(index.tolist())]
+            assert len(parts) > 1 and len({b[0].discrete["occ_track"] for b in parts}) == 1
+    wanted = ("qdot", "mu", "clearance", "occluded", "path")
+    _, _, _, fast = grid.grid_values(trace, 0.01, wanted)
+    _, _, _, slow = grid.grid_values(trace, 0.01, wanted, vectorized=False)
+    for name in wanted:
+        assert np.allclose(fast[name], slow[name], rtol=0, atol=1e-12, equal_nan=True), name
+
+
 def arrays_blocks(trace):
     from hybrid import arrays
     return list(arrays.blocks(trace, grid.uniform_grid(trace, 0.01)))

@@ -163,8 +163,8 @@ def _equal(u, v) -> bool:
 
 
 class _Stay:
-    """Consecutive segments of one mode taken together: the mode, and the discrete values with those of
-    :data:`PER_INSTANT` as a column (one per instant, what expressions over arrays read); no dense output,
+    """Segments of one mode with the same choices taken together: the mode, and the discrete values with those
+    of :data:`PER_INSTANT` as a column (one per instant, what expressions over arrays read); no dense output,
     so that a q̇ is never read from one segment's rates at another's instants."""
 
     solution = None
@@ -174,18 +174,31 @@ class _Stay:
         self.t0, self.t1 = float(t[0]), float(t[-1])
 
 
+def _choices_key(block) -> tuple:
+    """A key equal for the blocks :func:`_same_choices` may take together (it confirms): the mode and the
+    discrete values that matter, an array by its bytes."""
+    segment = block[0]
+    return (segment.mode,) + tuple(
+        (k, v if type(v) in _NUMBERS else (np.shape(v), np.asarray(v).tobytes()))
+        for k, v in sorted(segment.discrete.items()) if k not in UNREAD and k not in PER_INSTANT)
+
+
 def _merged(blocks) -> list:
-    """Consecutive blocks in one mode whose discrete values differ only in what no quantity reads
-    (:data:`UNREAD`) or in what may be one per instant (:data:`PER_INSTANT`), as one."""
-    groups = []
+    """The blocks in one mode whose discrete values differ only in what no quantity reads (:data:`UNREAD`) or
+    in what may be one per instant (:data:`PER_INSTANT`), as one, in time order: a hold's samples and the
+    sonar's firings, and the stays a chattering choice comes back to (a retarget between two dangers every
+    few ms: a Batch of a few instants each cost more than their arithmetic)."""
+    groups: dict = {}
     for block in sorted(blocks, key=lambda b: b[1][0]):
-        if groups and groups[-1][0][0].mode == block[0].mode and _same_choices(groups[-1][0][0].discrete,
-                                                                               block[0].discrete):
-            groups[-1].append(block)
+        found = groups.setdefault(_choices_key(block), [])
+        for group in found:
+            if _same_choices(group[0][0].discrete, block[0].discrete):
+                group.append(block)
+                break
         else:
-            groups.append([block])
+            found.append([block])
     out = []
-    for group in groups:
+    for group in sorted((g for found in groups.values() for g in found), key=lambda g: g[0][1][0]):
         if len(group) == 1:
             out.append(group[0])
             continue
