@@ -74,7 +74,9 @@ def _rate_points(segment, t: float, side: int) -> tuple | None:
     if length <= 0:
         return None
     h = min(1e-3, length / 4)
-    return [(segment, t + k * side * h, segment.at(t + k * side * h)) for k in range(3)], h
+    times = [t + k * side * h for k in range(3)]
+    states = segment.at_many(times)   # one call of the dense output (a run at the stiff gains has 900 switches)
+    return [(segment, tk, xk) for tk, xk in zip(times, states)], h
 
 
 def _switch_rows(trace) -> list[dict]:
