@@ -34,7 +34,8 @@ def reproduce(out: Path, docs: Path | None = None, jobs: int | None = None, scen
     phases = [name for name, _, _ in study_calls(out, scenarios)]
     with StudyPool(jobs, store=out / RUNS_STORE, resume=resume, progress=progress, phases=phases) as pool:
         queue_study(pool, out, scenarios)
-        results, graphs = _main_runs(out, figures, docs is not None, scenarios, progress, pool)
+        graphs = _graphs(figures)   # while the workers make the first runs: the parent has nothing else to do yet
+        results = _main_runs(out, figures, docs is not None, scenarios, progress, pool)
         families = _families(out, figures, scenarios, progress, pool)
     _report(out, docs, results, graphs, scenarios, families, time.perf_counter() - start,
             (pool.reused, pool.submitted + pool.reused))
@@ -46,8 +47,8 @@ def reproduce(out: Path, docs: Path | None = None, jobs: int | None = None, scen
     return results
 
 
-def _main_runs(out: Path, figures: Path, to_docs: bool, scenarios, progress: bool, pool) -> tuple[dict, dict]:
-    """The paper's tests: their metrics (``summary.json``), their comparison figures and the mode graphs."""
+def _main_runs(out: Path, figures: Path, to_docs: bool, scenarios, progress: bool, pool) -> dict:
+    """The paper's tests: their metrics (``summary.json``) and their comparison figures."""
     samples: dict = {}
     results = run_all(out, scenarios=scenarios, progress=progress, samples=samples, pool=pool)
     _compare_figures(figures, scenarios, samples)
@@ -57,9 +58,8 @@ def _main_runs(out: Path, figures: Path, to_docs: bool, scenarios, progress: boo
                 src = out / f"{name}_{st}_continuous.png"
                 if src.exists():
                     shutil.copy(src, figures / src.name)
-    graphs = _graphs(figures)
     write_text(out / "summary.json", json_text(results))
-    return results, graphs
+    return results
 
 
 def _families(out: Path, figures: Path, scenarios, progress: bool, pool) -> dict:
@@ -81,9 +81,9 @@ def _families(out: Path, figures: Path, scenarios, progress: bool, pool) -> dict
     keep("stiff", stiff_study(scenarios=scenarios, progress=progress, samples=samples["stiff"], pool=pool))
     _stiff_figures(figures, scenarios, samples["stiff"])
     keep("head_on", head_on_family(progress=progress, samples=samples["head_on"], drawn=[HEAD_ON_SHOWN], pool=pool))
+    _head_on_figure(figures / "head_on_compare.png", samples["head_on"])   # while the last phase runs
     keep("head_on_stiff", head_on_family(progress=progress, params=dict(STIFF_GAINS),
                                          samples=samples["head_on_stiff"], drawn=[HEAD_ON_SHOWN], pool=pool))
-    _head_on_figure(figures / "head_on_compare.png", samples["head_on"])
     _head_on_figure(figures / "head_on_stiff_compare.png", samples["head_on_stiff"], STIFF_GAINS)
     return found
 
