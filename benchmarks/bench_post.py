@@ -2,8 +2,9 @@
 
 Run:  python benchmarks/bench_post.py [--tree DIR] [--repeat 3]
 
-Makes five runs (test 1 by convex combination with the noisy sonar, by dynamical sequencing continuous,
-test 2 by convex combination with the 100 ms hold, two head-on runs, one at the stiff gains), then times
+Makes six runs (test 1 by convex combination with the noisy sonar, by dynamical sequencing continuous,
+test 2 by convex combination with the 100 ms hold, three head-on runs, two at the stiff gains, one of them
+with the tracked danger chattering: 977 events), then times
 ``run_metrics`` and ``Trace.to_json`` on each, in processor time, the best of ``--repeat``.  ``--tree`` takes
 the code from another checkout (its ``vnav`` and ``hybrid``), to compare two versions in one sitting: run
 the script for each tree in turn, twice.
@@ -23,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def cases():
-    """``(label, strategy, scenario, trace)`` of the five runs."""
+    """``(label, strategy, scenario, trace)`` of the six runs."""
     from vnav.runner import MODELS, run
     from vnav.scenario import load_scenario
     from vnav.study.design import STIFF_GAINS, head_on_scenario
@@ -38,6 +39,8 @@ def cases():
     made.append(("head-on 0.8/0.4 convex", "convex", *run(head_on_scenario(0.8, 0.4), "convex", t_end=200.0)))
     made.append(("head-on 0.6/0.4 dynamical, stiff", "dynamical",
                  *run(head_on_scenario(0.6, 0.4), "dynamical", t_end=200.0, params=STIFF_GAINS)))
+    made.append(("head-on 0.8/0.1 convex, stiff", "convex",
+                 *run(head_on_scenario(0.8, 0.1), "convex", t_end=200.0, params=STIFF_GAINS)))
     return made
 
 
