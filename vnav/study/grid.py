@@ -176,11 +176,12 @@ class _Stay:
 
 def _choices_key(block) -> tuple:
     """A key equal for the blocks :func:`_same_choices` may take together (it confirms): the mode and the
-    discrete values that matter, an array by its bytes."""
+    discrete values that matter, an array by its bytes (in the order of the run's discrete values, which every
+    segment keeps; blocks whose keys differ only in order would stay apart, never be taken together wrongly)."""
     segment = block[0]
     return (segment.mode,) + tuple(
         (k, v if type(v) in _NUMBERS else (np.shape(v), np.asarray(v).tobytes()))
-        for k, v in sorted(segment.discrete.items()) if k not in UNREAD and k not in PER_INSTANT)
+        for k, v in segment.discrete.items() if k not in UNREAD and k not in PER_INSTANT)
 
 
 def _merged(blocks) -> list:
