@@ -1195,3 +1195,39 @@ def test_after_a_tick_that_moves_no_state_the_solver_goes_on_with_the_step_it_pr
             assert first is None
         else:
             assert first == min(proposed, t_stop - t0) and proposed > 0
+
+
+def test_a_root_search_evaluates_the_crossing_guard_alone_and_finds_the_same_instant(monkeypatch):
+    """The solver's root search asks one guard at a dozen points: it evaluates that guard alone (the other
+    guard, a counted Python signal, is not computed there), and finds the instant the whole vector of guards
+    finds, to the bit."""
+    import helpers_models
+    from hybrid.engine import evaluate
+    text = """
+states: [x]
+signals: {s: "helpers_models:counted_signal"}
+modes:
+  a: {flow: {x: "1"}}
+  b: {flow: {x: "0"}, terminal: true}
+transitions:
+  - {name: far, from: a, to: b, guard: "s - 10", direction: rising}
+  - {name: cross, from: a, to: b, guard: "exp(x) - 2", direction: rising}
+initial: {mode: a, state: {x: 0}}
+"""
+    runs = {}
+    for alone in (True, False):
+        if not alone:   # the vector of every guard at each point of the search, as before
+            watched = evaluate.Evaluation.watched_values
+
+            def whole(self, guards, invariant):
+                values = watched(self, guards, invariant)
+                del values.alone
+                return values
+            monkeypatch.setattr(evaluate.Evaluation, "watched_values", whole)
+        helpers_models.COUNTS.clear()
+        trace = simulate(model(text, allow_modules=["helpers_models"]), 5.0, max_step=0.5, guard_samples=0)
+        runs[alone] = (trace.events[0].t, trace.events[0].state_before["x"], len(helpers_models.COUNTS))
+    (t_alone, x_alone, counted_alone), (t_whole, x_whole, counted_whole) = runs[True], runs[False]
+    assert t_alone == t_whole and x_alone == x_whole
+    assert abs(t_alone - math.log(2.0)) < 1e-12   # x = t, exp(x) = 2
+    assert counted_whole - counted_alone >= 3      # the search's points, where s was not needed

@@ -175,7 +175,8 @@ class Crossings:
             if not search.changes_sign(value_a, event(cutoff, sol.at(cutoff)), event.direction):
                 return cutoff
             b = cutoff
-        return search.root(lambda tt: event(tt, sol.at(tt)), a, b)
+        one = getattr(event, "alone", event)
+        return search.root(lambda tt: one(tt, sol.at(tt)), a, b)
 
     def _event_function(self, values, index: int, direction: int, t_start: float, neutral: bool):
         """Guard ``index`` of ``values`` (:meth:`watched_values`) as the solver sees it, watched in ``direction`` (+1 rising, -1 falling; an 'either'
@@ -197,6 +198,14 @@ class Crossings:
             return value if value != 0.0 else on_zero
         event.terminal, event.direction = True, direction
         event.slot, event.on_zero, event.neutral, event.t_start = index, on_zero, neutral, t_start
+        one = getattr(values, "alone", None)
+        if one is not None:   # the same function, evaluating this guard only: what the root searches call
+            def alone(t, y):
+                if neutral and t == t_start:
+                    return on_zero
+                value = one(index, t, y)
+                return value if value != 0.0 else on_zero
+            event.alone = alone
         return event
 
     @staticmethod

@@ -221,8 +221,29 @@ class Evaluation:
                 return None
             return columns
 
+        singles: dict = {}   # {index: the program of that value alone}, made when a root search first asks
+
+        def alone(index: int, t, y):
+            """Value ``index`` of :func:`values` alone at ``(t, y)``, by a program of that guard (or invariant)
+            only: a root search asks for one value at a dozen points where no other is needed; where that
+            program fails or gives no sign, :func:`values` says what it is."""
+            single = singles.get(index, False)
+            if single is False:
+                name = guards[index].name if index < len(guards) else None
+                single = singles[index] = self.model.program(("watched one", self.mode, name), self.mode,
+                                                             [targets[index]])
+            if single is not None:
+                try:
+                    found = _signs(self._run_program(single, float(t), y))
+                except Exception:   # noqa: BLE001 - values() evaluates it the interpreted way, which says what it was
+                    found = None
+                if found is not None:
+                    return found[0]
+            return values(t, y)[index]
+
         values.columns_at = columns_at
         values.exact = program is not None and program.exact   # columns_at gives the values to the bit
+        values.alone = alone
         return values
 
     def _program_at(self, program, ns):

@@ -155,7 +155,9 @@ def _take_step(solver, events, direction, g):
     if not active:
         return t, y, dense, g_new, None
     at = at_instant(dense)
-    roots = [float(brentq(lambda tt, ev=events[i]: ev(tt, at(tt)), t_old, t, xtol=ROOT_TOL, rtol=ROOT_TOL))
+    # each root by its own event function alone (``alone``, where it has one: the others are not needed there)
+    roots = [float(brentq(lambda tt, ev=getattr(events[i], "alone", events[i]): ev(tt, at(tt)), t_old, t,
+                          xtol=ROOT_TOL, rtol=ROOT_TOL))
              for i in active]
     first = int(np.argsort(roots)[0]) if t > t_old else int(np.argsort(-np.asarray(roots))[0])
     t = roots[first]
