@@ -84,7 +84,10 @@ class Crossings:
             seen = [values(ti, xi)[index] for ti, xi in zip(samples.tolist(), states)]
             k = search.return_after_leaving(seen, tr.direction, tol)
             if k is not None:
-                root = search.root(lambda tt, i=index: values(tt, sol.at(tt))[i], samples[k - 1], samples[k])
+                one = getattr(values, "alone", None)   # the guard alone at the search's points, where it can be
+                value = ((lambda tt, i=index: one(i, tt, sol.at(tt))) if one is not None else
+                         (lambda tt, i=index: values(tt, sol.at(tt))[i]))
+                root = search.root(value, samples[k - 1], samples[k])
                 if best is None or root < best[1]:
                     best = (index, root)
         return best
