@@ -200,11 +200,7 @@ class Evaluation:
             found = memo.get(key)
             if found is not None:
                 return found
-            if program is not None:
-                try:
-                    found = _signs(self._run_program(program, t, y))
-                except Exception:   # noqa: BLE001 - the interpreted way says what it was
-                    found = None
+            found = self._program_signs(program, t, y)
             if found is None:
                 found = interpreted(t, y)
             memo.clear()
@@ -221,30 +217,36 @@ class Evaluation:
                 return None
             return columns
 
-        singles: dict = {}   # {index: the program of that value alone}, made when a root search first asks
+        values.columns_at = columns_at
+        values.exact = program is not None and program.exact   # columns_at gives the values to the bit
+        values.alone = self._alone(guards, targets, values)
+        return values
+
+    def _program_signs(self, program, t: float, y):
+        """``program``'s values at ``(t, y)`` as :func:`_signs` gives them: None where there is no program, it
+        raises, or a value has no sign (the interpreted way then says what it was)."""
+        if program is None:
+            return None
+        try:
+            return _signs(self._run_program(program, t, y))
+        except Exception:   # noqa: BLE001 - the interpreted way says what it was
+            return None
+
+    def _alone(self, guards, targets, values):
+        """A function ``alone(index, t, y)``: value ``index`` of ``values`` (:meth:`watched_values`) alone, by a
+        program of that guard (or invariant) only, made on first use: a root search asks for one value at a
+        dozen points where no other is needed; where that program gives no sign, ``values`` says what it is."""
+        singles: dict = {}   # {index: the program of that value alone}
+        mode = self.mode
 
         def alone(index: int, t, y):
-            """Value ``index`` of :func:`values` alone at ``(t, y)``, by a program of that guard (or invariant)
-            only: a root search asks for one value at a dozen points where no other is needed; where that
-            program fails or gives no sign, :func:`values` says what it is."""
             single = singles.get(index, False)
             if single is False:
                 name = guards[index].name if index < len(guards) else None
-                single = singles[index] = self.model.program(("watched one", self.mode, name), self.mode,
-                                                             [targets[index]])
-            if single is not None:
-                try:
-                    found = _signs(self._run_program(single, float(t), y))
-                except Exception:   # noqa: BLE001 - values() evaluates it the interpreted way, which says what it was
-                    found = None
-                if found is not None:
-                    return found[0]
-            return values(t, y)[index]
-
-        values.columns_at = columns_at
-        values.exact = program is not None and program.exact   # columns_at gives the values to the bit
-        values.alone = alone
-        return values
+                single = singles[index] = self.model.program(("watched one", mode, name), mode, [targets[index]])
+            found = self._program_signs(single, float(t), y)
+            return found[0] if found is not None else values(t, y)[index]
+        return alone
 
     def _program_at(self, program, ns):
         """``program``'s values at the point of namespace ``ns`` (:meth:`_run_program` given that namespace)."""
