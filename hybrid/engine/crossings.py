@@ -194,21 +194,20 @@ class Crossings:
         """
         on_zero = direction * ON_ZERO
 
-        def event(t, y):
-            if neutral and t == t_start:
-                return on_zero
-            value = values(t, y)[index]
-            return value if value != 0.0 else on_zero
+        def seen(value_at):   # the solver's view of a guard's value: on_zero at a re-armed start and for 0
+            def view(t, y):
+                if neutral and t == t_start:
+                    return on_zero
+                value = value_at(t, y)
+                return value if value != 0.0 else on_zero
+            return view
+
+        event = seen(lambda t, y: values(t, y)[index])
         event.terminal, event.direction = True, direction
         event.slot, event.on_zero, event.neutral, event.t_start = index, on_zero, neutral, t_start
         one = getattr(values, "alone", None)
         if one is not None:   # the same function, evaluating this guard only: what the root searches call
-            def alone(t, y):
-                if neutral and t == t_start:
-                    return on_zero
-                value = one(index, t, y)
-                return value if value != 0.0 else on_zero
-            event.alone = alone
+            event.alone = seen(lambda t, y: one(index, t, y))
         return event
 
     @staticmethod
