@@ -291,3 +291,54 @@ def test_the_image_features_pick_the_first_of_equal_extremes_as_argmin_and_argma
         lo, hi = int(np.argmin(Y)), int(np.argmax(Y))
         assert (ys_min, ys_max, z_min, z_max) == (Y[lo], Y[hi], z[lo], z[hi])
         assert reach == min(math.hypot(zi, yi * zi) for yi, zi in zip(Y, z))
+
+
+def _quantities(snap, names) -> dict:
+    """Each lazy quantity of ``snap`` as comparable text (its repr; an exception's type where it raises)."""
+    found = {}
+    for name in names:
+        try:
+            value = getattr(snap, name)
+            found[name] = repr(np.asarray(value).tolist()) if isinstance(value, np.ndarray) else repr(value)
+        except Exception as exc:  # noqa: BLE001 - a quantity that cannot be had here must fail the same way
+            found[name] = type(exc).__name__
+    return found
+
+
+@pytest.mark.parametrize("sonar", [False, True])
+def test_a_snapshot_adopting_the_state_quantities_of_another_choice_computes_every_quantity_to_the_bit(sonar):
+    """``Snapshot.adopt`` (what the points before and after a reset share, ``Point.shared``): at random states
+    of test 3's room, a snapshot that takes the state-only quantities of one with other discrete choices (the
+    danger tracked, the obstacle and sensor followed, ε, the firing, the abscissa), which computed all of
+    them, gives every quantity as a snapshot that computed its own, to the bit; a quantity that depends on a
+    choice listed as state-only would differ.  And every name adopted is a quantity of a snapshot."""
+    import dataclasses
+    from vnav import model
+    from vnav.runner import MODELS, run
+    from vnav.scenario import load_scenario
+    from vnav.system import STATE_ONLY_EXACT, Snapshot, lazy
+    scenario = load_scenario(MODELS / "scenarios" / "test3.yaml")
+    if sonar:
+        scenario = dataclasses.replace(scenario, sensing="sonar", sonar_noise=0.01)
+    _, trace = run(scenario, "convex", t_end=0.01)
+    ctx = model.context(trace, trace.params)
+    names = sorted(name for name in dir(Snapshot) if isinstance(getattr(Snapshot, name), lazy))
+    assert STATE_ONLY_EXACT <= set(names)
+    rng = np.random.default_rng(5)
+    obstacles = len(ctx.obstacles)
+
+    def choices():
+        return dict(l_offset=rng.normal(0.0, 0.3), side=float(rng.choice([-1.0, 0.0, 1.0])),
+                    tracked=int(rng.integers(-2, obstacles)), coll_tracked=rng.choice([None, *range(obstacles)]),
+                    sonar_n=int(rng.integers(0, 16)) if sonar else None, sonar_k=int(rng.integers(0, 50)))
+    adopted = 0
+    for _ in range(60):
+        state = (rng.uniform(-0.5, 4.0), rng.uniform(-1.5, 1.5), rng.uniform(-1.0, 1.0), rng.uniform(-1.2, 1.2))
+        donor = Snapshot(ctx, 1.0, state, **choices())
+        _quantities(donor, names)   # the donor computes everything first
+        mine = choices()
+        fresh, adopting = Snapshot(ctx, 1.0, state, **mine), Snapshot(ctx, 1.0, state, **mine)
+        adopting.adopt(donor)
+        adopted += len(set(adopting.__dict__) & set(names))
+        assert _quantities(adopting, names) == _quantities(fresh, names)
+    assert adopted > 60 * 15   # the adopted quantities were there to be taken
