@@ -52,20 +52,14 @@ def takes_points(function):
 class Point:
     """One point of a run for the Python functions marked :func:`takes_points`: ``t``, the states (a list in
     the model's order), the parameters and discrete variables, the run's cache, and ``memo``, a dict of what
-    functions derived at this point (a snapshot the flow and the guards at one point share).
+    functions derived at this point (a snapshot the flow and the guards at one point share)."""
 
-    ``shared`` (a dict, or None) is shared by the points of a run at the same instant and states whatever
-    their discrete values: the points before and after a reset that moves no state.  A function may keep
-    there only what it derives from ``t``, the states and the parameters, never from a discrete value."""
+    __slots__ = ("t", "x", "params", "discrete", "cache", "memo", "_index")
 
-    __slots__ = ("t", "x", "params", "discrete", "cache", "memo", "_index", "shared")
-
-    def __init__(self, t: float, x, params: Mapping, discrete: Mapping, cache: dict, index: Mapping,
-                 shared: dict | None = None):
+    def __init__(self, t: float, x, params: Mapping, discrete: Mapping, cache: dict, index: Mapping):
         self.t, self.x, self.params, self.discrete, self.cache = t, x, params, discrete, cache
         self.memo: dict = {}
         self._index = index   # state name -> position in x
-        self.shared = shared
 
     def __getitem__(self, name):
         i = self._index.get(name)

@@ -79,19 +79,11 @@ def array_form(form):
 def _snap(v) -> Snapshot:
     """The snapshot at ``v``'s point: the signal ``snap`` of a namespace (computed once there), or made once
     in a compiled program's :class:`~hybrid.points.Point` (its ``memo``, shared by the flow and the guards
-    evaluated at that point), taking what the first snapshot at its instant and state computed of the
-    state's own quantities (``Point.shared``: the points before and after a reset)."""
+    evaluated at that point)."""
     if type(v) is Point:
         snap = v.memo.get(SNAPSHOT_KEY)
         if snap is None:
             snap = v.memo[SNAPSHOT_KEY] = _snapshot_of(context(v), v.t, v.state, v.discrete)
-            shared = v.shared   # the points at this instant and state (before and after a reset)
-            if shared is not None:
-                first = shared.get(SNAPSHOT_KEY)
-                if first is None:
-                    shared[SNAPSHOT_KEY] = snap
-                else:
-                    snap.adopt(first)
         return snap
     return v["snap"]
 

@@ -153,16 +153,6 @@ class ControlLaws:
         return -self.ctx.gains["lambda_ca"] * self.e_ca
 
 
-#: the quantities of a Snapshot that depend on its state alone (with the run's constants), never on a discrete
-#: choice, the instant or the sonar's firing: those :meth:`Snapshot.adopt` takes from another snapshot
-STATE_ONLY = frozenset({
-    "state", "_values", "J_r_rows", "J_r", "_pose", "camera_pose", "image_values", "feature_error_px", "in_view",
-    "_occlusion_features", "occlusion_candidates", "nearest_to_track", "occluded", "J_vs_rows", "J_vs",
-    "e_vs_values", "e_vs", "qdot_vs", "g_s", "true_clearance"})
-#: under exact geometry the nearest obstacle too (with the sonar it is the ring's reading, noise and all)
-STATE_ONLY_EXACT = STATE_ONLY | {"nearest_proximity"}
-
-
 class Snapshot(ControlLaws):
     """The robot at state ``(x, y, θ, ϑ)`` with curvilinear abscissa offset.
 
@@ -188,18 +178,6 @@ class Snapshot(ControlLaws):
         self.coll_tracked = coll_tracked
         self.sonar_n = sonar_n
         self.sonar_k = sonar_k
-
-    def adopt(self, other: "Snapshot") -> None:
-        """Take what ``other``, a snapshot of the same run at the same state, has computed of the quantities
-        that depend on the state alone (:data:`STATE_ONLY`, with ``nearest_proximity`` under exact geometry):
-        the points before and after a reset that moves no state (a sonar firing, a hold's sample, a retarget)
-        then compute them once."""
-        if other.ctx is not self.ctx or other._state != self._state:
-            return
-        names = STATE_ONLY if self.ctx.sonar else STATE_ONLY_EXACT
-        mine, known = self.__dict__, other.__dict__
-        for name in names.intersection(known):
-            mine[name] = known[name]
 
     def but(self, **changes) -> "Snapshot":
         """The same instant with some discrete choices changed (what a reset would make them):

@@ -104,8 +104,7 @@ def _kept(store: dict, key, d, make, *args):
 
 class Evaluation:
     """The evaluation of the model at points of a run; the run sets ``model``, ``params``, ``mode``, ``d``,
-    ``trace`` (for its cache), ``_kept_ns``, ``_kept_points``, ``_kept_shared``, ``_flow_programs`` and
-    ``_state_index``."""
+    ``trace`` (for its cache), ``_kept_ns``, ``_kept_points``, ``_flow_programs`` and ``_state_index``."""
 
     # -- evaluation ----------------------------------------------------------
     def ns(self, t, x, mode=None, d=None):
@@ -133,8 +132,8 @@ class Evaluation:
         mode = self.mode if ns is None else ns.mode.name
         point = None
         if program.reads_point:   # made now rather than on request: fewer functions made per evaluation
-            state = y.tobytes()
-            found = _kept(self._kept_points, (mode, t, state, id(d)), d, self._point, t, x, d, state)
+            found = _kept(self._kept_points, (mode, t, y.tobytes(), id(d)), d, Point, t, x, self.params, d,
+                          self.trace.cache, self._state_index)
             point = (lambda: found)
         if not program.reads_namespace:
             namespace = None
@@ -143,17 +142,6 @@ class Evaluation:
         else:
             namespace = once(namespace or (lambda: self.ns(t, y, d=d)))
         return program.function(t, x, self.params, d, namespace, point)
-
-    def _point(self, t: float, x: list, d, state: bytes) -> Point:
-        """A new :class:`~hybrid.points.Point` at ``(t, x)``, its ``shared`` dict that of the other points kept
-        at that instant and state (the last few instants and states have one each)."""
-        key = (t, state)
-        shared = self._kept_shared.get(key)
-        if shared is None:
-            if len(self._kept_shared) >= KEPT_NAMESPACES:
-                del self._kept_shared[next(iter(self._kept_shared))]
-            shared = self._kept_shared[key] = {}
-        return Point(t, x, self.params, d, self.trace.cache, self._state_index, shared)
 
     def flow(self, t, y):
         """The derivative at ``(t, y)`` in the current mode: by the mode's compiled program, or the interpreted

@@ -100,7 +100,6 @@ class _Run(Crossings, Jumps, Evaluation):
         self.carried_step: float | None = None
         self._kept_ns: dict = {}   # the last namespaces ns() made: {key: (discrete values, namespace)}
         self._kept_points: dict = {}   # the same for the points of compiled programs (hybrid.points.Point)
-        self._kept_shared: dict = {}   # {(t, states' bytes): the dict those points share (Point.shared)}
         self._at_namespace: dict = {}  # {(kind, id): (namespace, values)}: what a mode's programs gave at the last ones
         self._mode_programs: dict = {}  # {(kind, mode): (transitions, program)}
         self._flow_programs: dict = {}  # {mode: its flow's program, or None}
