@@ -26,7 +26,8 @@ sys.path.insert(0, str(ROOT))
 
 
 def kernels(njit):
-    """The one-sensor reading as two numba kernels: the distance by hypot, and by a square root."""
+    """The one-sensor reading as three numba kernels: the distance by numba's ``math.hypot``, by a square root
+    of the sum of squares, and by :func:`cpython_hypot`."""
     def make(distance):
         @njit(cache=False)
         def reading(x, y, theta, obstacles, body_radius, axis_n, max_range, half_cone, slack):
@@ -122,7 +123,7 @@ def main(argv=None) -> int:
     scenario = load_scenario(MODELS / "scenarios" / "test3.yaml")
     obstacles = tuple((float(ob.x), float(ob.y), float(ob.radius), float(ob.height)) for ob in scenario.obstacles)
     array = np.array(obstacles, dtype=float).reshape(-1, 4)
-    radius, max_range, half_cone = 0.25, 3.0, math.radians(12.5)
+    radius, max_range, half_cone = 0.25, 3.0, math.radians(12.5)   # the models' body radius, sonar_sensor's defaults
     by_hypot, by_root, by_cpython = kernels(njit)
     start = time.perf_counter()
     by_hypot(0.0, 0.0, 0.0, array, radius, 0.0, max_range, half_cone, NEARER_SLACK)

@@ -17,6 +17,7 @@ import hashlib
 import sys
 import warnings
 from concurrent.futures import ProcessPoolExecutor
+from functools import partial
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -78,7 +79,7 @@ def main(argv=None) -> int:
     tree = str(args.tree.resolve())
     every = hashlib.sha1()
     with ProcessPoolExecutor(args.jobs) as pool:
-        for label, sha, events in pool.map(digest, cases(), [args.t_end] * 99, [tree] * 99):
+        for label, sha, events in pool.map(partial(digest, t_end=args.t_end, tree=tree), cases()):
             print(f"{label:34s} {events:6d} {sha}")
             every.update(sha.encode())
     print(f"ALL {every.hexdigest()}")
