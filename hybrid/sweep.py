@@ -143,17 +143,20 @@ def worker_setup(parent: int) -> None:
     threading.Thread(target=watch, daemon=True, name="parent-watch").start()
 
 
-def run_tasks(function, tasks, finished, jobs: int | None = None, dask: str | None = None) -> None:
+def run_tasks(function, tasks, finished, jobs: int | None = None, dask: str | None = None,
+              initializer=None) -> None:
     """``function(*args)`` for each ``(index, args)`` of ``tasks``, in ``jobs`` local worker processes (default
     :func:`default_jobs`) or on the Dask scheduler at ``dask``; ``finished(index, result)`` is called in
     this process as each ends (``result()`` gives its value or raises what it raised).  Ctrl-C stops the
-    workers, after the runs that had finished are handed to ``finished``, and is raised again."""
+    workers, after the runs that had finished are handed to ``finished``, and is raised again.
+    ``initializer(parent_pid)`` sets each local worker up (default :func:`worker_setup`; one of its own
+    should call that too)."""
     if not tasks:
         return
     if dask:
         _on_dask(dask, function, tasks, finished)
     else:
-        _on_processes(jobs, function, tasks, finished)
+        _on_processes(jobs, function, tasks, finished, initializer or worker_setup)
 
 
 def _keep_finished(index: dict, finished) -> None:
@@ -166,8 +169,8 @@ def _keep_finished(index: dict, finished) -> None:
                 pass
 
 
-def _on_processes(jobs: int | None, function, tasks, finished) -> None:
-    with ProcessPoolExecutor(max_workers=jobs or default_jobs(), initializer=worker_setup,
+def _on_processes(jobs: int | None, function, tasks, finished, initializer) -> None:
+    with ProcessPoolExecutor(max_workers=jobs or default_jobs(), initializer=initializer,
                              initargs=(os.getpid(),)) as pool:
         index = {pool.submit(function, *args): i for i, args in tasks}
         try:

@@ -25,6 +25,7 @@ import numpy as np
 from hybrid.points import Point, Points, takes_points
 
 from .batch import NO_OBSTACLE_M, Batch, metres, occ_tracked
+from .compiled import CompiledSnapshot
 from .sensors import NONE
 from .system import Context, Snapshot
 
@@ -104,7 +105,8 @@ def _snapshot_of(ctx, t: float, state, discrete) -> Snapshot:
     tracked = occ_tracked(discrete)
     coll = int(discrete["coll_track"]) if "coll_track" in discrete else NONE
     sensor = int(discrete["sonar_n"]) if "sonar_n" in discrete else NONE
-    return Snapshot(ctx, t, (state("x"), state("y"), state("theta"), state("pan")), l_offset, discrete["side"],
+    kind = Snapshot if ctx.kernel is None else CompiledSnapshot   # the same numbers (vnav.compiled)
+    return kind(ctx, t, (state("x"), state("y"), state("theta"), state("pan")), l_offset, discrete["side"],
                     tracked, coll if coll != NONE else None,
                     sensor if sensor != NONE else None, int(discrete["sonar_k"]) if "sonar_k" in discrete else 0)
 

@@ -12,6 +12,7 @@ controllers (eq 13-15).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -107,6 +108,9 @@ class Context:
     #: the sonar ring's echoes at the last few states, {(x, y, θ): ring_echoes(...)}: this run's, as the
     #: Context is (made once per run, vnav.model.context)
     echoes: dict = field(default_factory=dict, compare=False, repr=False)
+    #: what the compiled kernel of a point reads (vnav.compiled.arrays), where this process's runs use it
+    #: (vnav.compiled.enabled): their snapshots are then vnav.compiled.CompiledSnapshot; None: Snapshot
+    kernel: tuple | None = field(default=None, compare=False, repr=False)
 
     @classmethod
     def from_params(cls, p) -> "Context":
@@ -130,12 +134,14 @@ class Context:
             rng = np.random.default_rng(int(p["seed"]))
             noise = rng.normal(0.0, p["sonar_noise"], size=(4096, 16))
         L_star_pinv = np.linalg.pinv(L_star)
-        return cls(geometry, camera, points, s_star, z_star, L_star_pinv, obstacles,
+        ctx = cls(geometry, camera, points, s_star, z_star, L_star_pinv, obstacles,
                    float(np.min(points[:, 2])), (p["D_minus"] / f, p["D_0"] / f, p["D_plus"] / f),
                    (p["d_minus"], p["d_0"], p["d_plus"]), {k: float(p[k]) for k in DEFAULT_GAINS if k not in SWITCHING_RATES},
                    bool(p["sonar"]), noise, p["eps_bord_px"] / f, float(p["sonar_margin_m"]),
                    tuple(map(tuple, points.tolist())), tuple(map(tuple, L_star_pinv.tolist())),
                    kernels.pairs(L_star_pinv.tolist()), tuple(s_star.tolist()))
+        from . import compiled
+        return dataclasses.replace(ctx, kernel=compiled.arrays(ctx)) if compiled.enabled() else ctx
 
 
 class ControlLaws:
@@ -188,7 +194,7 @@ class Snapshot(ControlLaws):
         if unknown:
             raise TypeError(f"Snapshot.but: unknown field(s) {sorted(unknown)}; choose from {sorted(fields)}")
         fields.update(changes)
-        return Snapshot(self.ctx, self.t, self._state, **fields)
+        return type(self)(self.ctx, self.t, self._state, **fields)
 
     # -- robot and camera -----------------------------------------------------
     @lazy

@@ -9,7 +9,9 @@ from contextlib import nullcontext
 from pathlib import Path
 
 from hybrid.outputs import atomic_path
-from hybrid.sweep import default_jobs, worker_setup
+from hybrid.sweep import default_jobs
+
+from ..compiled import worker_setup
 
 class StudyPool:
     """Worker processes shared by the phases of a study (:func:`vnav.study.reproduce.reproduce`).

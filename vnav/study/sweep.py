@@ -199,7 +199,9 @@ def sweep(scenarios, strategies, values, *, hold=None, t_end=None, jobs: int | N
 
     todo = [(i, task) for i, task in enumerate(tasks) if rows[i] is None]
     try:
-        run_tasks(function, [(i, (*task, hold, t_end)) for i, task in todo], finished, jobs, dask)
+        from ..compiled import worker_setup   # the workers' runs by the compiled kernel of a point
+        run_tasks(function, [(i, (*task, hold, t_end)) for i, task in todo], finished, jobs, dask,
+                  initializer=worker_setup)
     except KeyboardInterrupt:
         raise SweepInterrupted([r for r in rows if r is not None], len(tasks)) from None
     finally:

@@ -1,0 +1,205 @@
+"""The snapshot of a point from one compiled call (:func:`vnav.point_kernel.point`), where a process makes
+many runs.
+
+:class:`CompiledSnapshot` is a :class:`vnav.system.Snapshot` whose flow quantities — the image, eq (1)-(3),
+the danger avoided and the tracked one's state (Remark 1), the proximity, eq (13)-(15) — come from one numba
+call at the point's first use, the same numbers to the bit as the Python functions give.  Each override takes
+the kernel's value only where the Python one would read the same inputs (a sonar run whose ring is already
+known at that point reads the ring, as Python does), and leaves to the Python functions what the kernel
+flags (a singular ``J_vs``, eq (4) near rank loss or damped, ε of a sonar run not chosen yet).
+
+Whether runs use it is the process's choice (:func:`enable`): numba's import and the kernel's loading from
+its cache take about a second, which a study's worker pays once for dozens of runs and a single ``vnav run``
+(a mission of a third of a second) would pay for one.  ``VNAV_NUMBA=0`` keeps the Python functions
+everywhere; ``VNAV_NUMBA=1`` asks for the kernel in every process.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+from .point_layout import (NO_TRACK, O_CA_OK, O_EVS, O_EXACT, O_FEAT, O_FERR, O_JR, O_JVS, O_LOST, O_NEAR, O_OA_OK,
+                           O_OCC, O_OCCLUDED, O_POSE, O_PROX, O_QCA, O_QOA, O_QVS, O_VS_OK, O_XYZ)
+from .sensors import NONE, SONAR_COUNT, Occlusion, Proximity
+from .system import Snapshot, lazy
+
+#: the environment variable that chooses: "0" the Python functions everywhere, "1" the kernel everywhere;
+#: unset, the kernel where a process asks for it (:func:`enable`: a study's workers)
+ENVIRONMENT = "VNAV_NUMBA"
+_SECTOR = 2 * math.pi / SONAR_COUNT
+_state = {"enabled": None}
+
+
+def enable(warm: bool = True) -> bool:
+    """Use the kernel for the runs made in this process from now on, unless ``VNAV_NUMBA=0`` or numba is not
+    installed; ``warm``: load (or compile) it now.  Whether it is used."""
+    if os.environ.get(ENVIRONMENT) == "0":
+        return False
+    try:
+        from . import point_kernel
+    except ImportError:   # numba missing: the Python functions, the same numbers
+        return False
+    _state["enabled"] = True
+    if warm:
+        warm_up(point_kernel)
+    return True
+
+
+def enabled() -> bool:
+    """Whether a run made now uses :class:`CompiledSnapshot` (:func:`enable`, ``VNAV_NUMBA``)."""
+    if _state["enabled"] is None:
+        _state["enabled"] = os.environ.get(ENVIRONMENT) == "1" and enable(warm=False)
+    return bool(_state["enabled"])
+
+
+def worker_setup(parent: int) -> None:
+    """Initializer of the worker processes of vnav's studies and sweeps: :func:`hybrid.sweep.worker_setup`, and
+    the kernel for the runs to come (loaded from numba's cache; compiled there on the first use after an
+    install, about 8 s)."""
+    from hybrid.sweep import worker_setup as setup
+    setup(parent)
+    enable()
+
+
+def warm_up(point_kernel) -> None:
+    """Compile the kernel (or load it from numba's cache) on a point of no consequence."""
+    n = 3
+    consts = np.ones(point_kernel.C_POINTS + 17 * n)
+    consts[point_kernel.C_N], consts[point_kernel.C_SONAR] = n, 0.0
+    consts[point_kernel.C_POINTS:point_kernel.C_POINTS + 3 * n] = [3.0, 0.0, 0.0, 3.0, 1.0, 0.0, 3.0, 0.0, 1.0]
+    point_kernel.point(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, point_kernel.NO_TRACK, -1, -1, math.nan, consts,
+                       np.zeros((0, 4)))
+
+
+def arrays(ctx) -> tuple:
+    """What the kernel reads of a run's :class:`vnav.system.Context`: its constants and its obstacles."""
+    from .point_layout import constants, obstacle_array
+    return constants(ctx), obstacle_array(ctx)
+
+
+def _occlusion(k, at: int) -> Occlusion:
+    return Occlusion(*k[at:at + 9], int(k[at + 9]), k[at + 10] != 0.0, int(k[at + 11]))
+
+
+class CompiledSnapshot(Snapshot):
+    """A :class:`~vnav.system.Snapshot` whose flow quantities come from :func:`vnav.point_kernel.point`."""
+
+    @lazy
+    def _k(self) -> list:
+        from .point_kernel import point
+        consts, obstacles = self.ctx.kernel
+        sensor, row = self.sonar_n, self._noise_row
+        noise = float(row[sensor]) if row is not None and sensor is not None and 0 <= sensor < SONAR_COUNT \
+            else math.nan
+        x, y, theta, pan = self._values
+        return point(x, y, theta, pan, float(self.l_offset), float(self._side),
+                     NO_TRACK if self.tracked is None else int(self.tracked),
+                     -1 if self.coll_tracked is None else int(self.coll_tracked),
+                     -1 if sensor is None else int(sensor), noise, consts, obstacles).tolist()
+
+    def _python(self, name: str):
+        """The quantity ``name`` as :class:`~vnav.system.Snapshot` computes it."""
+        return getattr(Snapshot, name).function(self)
+
+    # -- the state's own ------------------------------------------------------------------
+    @lazy
+    def _pose(self):
+        return tuple(self._k[O_POSE:O_POSE + 3])
+
+    @lazy
+    def J_r_rows(self):
+        k = self._k
+        return tuple(k[O_JR:O_JR + 3]), tuple(k[O_JR + 3:O_JR + 6]), tuple(k[O_JR + 6:O_JR + 9])
+
+    @lazy
+    def image_values(self):
+        k, n = self._k, len(self.ctx.points_rows)
+        return k[O_XYZ:O_XYZ + n], k[O_XYZ + n:O_XYZ + 2 * n], k[O_XYZ + 2 * n:O_XYZ + 3 * n]
+
+    @lazy
+    def J_vs_rows(self):
+        k = self._k
+        return [tuple(k[O_JVS:O_JVS + 3]), tuple(k[O_JVS + 3:O_JVS + 6]), tuple(k[O_JVS + 6:O_JVS + 9])]
+
+    @lazy
+    def e_vs_values(self):
+        return tuple(self._k[O_EVS:O_EVS + 3])
+
+    @lazy
+    def feature_error_px(self) -> float:
+        return self._k[O_FERR]
+
+    @lazy
+    def _occlusion_features(self) -> tuple:
+        return tuple(self._k[O_FEAT:O_FEAT + 5])
+
+    @lazy
+    def qdot_vs(self):
+        k = self._k
+        return np.array(k[O_QVS:O_QVS + 3]) if k[O_VS_OK] else self._python("qdot_vs")   # singular: it raises
+
+    # -- occlusion (Remark 1) -------------------------------------------------------------------
+    @lazy
+    def occlusion(self) -> Occlusion:
+        return _occlusion(self._k, O_OCC)   # the tracked candidate is that of all candidates: one branch
+
+    @lazy
+    def nearest_to_track(self) -> Occlusion:
+        return _occlusion(self._k, O_NEAR)
+
+    @lazy
+    def tracked_lost(self) -> bool:
+        return self._k[O_LOST] != 0.0
+
+    @lazy
+    def occluded(self) -> bool:
+        return self._k[O_OCCLUDED] != 0.0
+
+    # -- proximity ---------------------------------------------------------------------------
+    def _exact(self, at: int) -> Proximity:
+        d_coll, det, _, index, radius = self._k[at:at + 5]
+        if index < 0:
+            return Proximity(math.inf, 0.0, 0, NONE, 1.0)
+        return Proximity(d_coll, det, int(round(det / _SECTOR)) % SONAR_COUNT, int(index), radius)
+
+    @lazy
+    def nearest_proximity(self) -> Proximity:
+        if self.ctx.sonar:   # the smallest reading of the whole ring
+            return self._python("nearest_proximity")
+        return self._exact(O_EXACT)
+
+    @lazy
+    def true_clearance(self) -> float:
+        if not self.ctx.sonar:
+            return self.nearest_proximity.d_coll
+        return self._k[O_EXACT]
+
+    @lazy
+    def proximity(self) -> Proximity:
+        if not self.ctx.sonar:
+            return self.nearest_proximity if self.coll_tracked is None else self._exact(O_PROX)
+        sensor = self.sonar_n
+        # the tracked sensor alone, unless the ring is known here (Snapshot._sonar): then the ring's reading
+        if sensor is None or "sonar_readings" in self.__dict__ or not 0 <= sensor < SONAR_COUNT:
+            return self._python("proximity")
+        self.__dict__["_prox_compiled"] = True
+        d_coll, det, _, index, radius = self._k[O_PROX:O_PROX + 5]
+        if index < 0:
+            return Proximity(math.inf, 0.0, sensor, NONE, 1.0)
+        return Proximity(d_coll, det, sensor, int(index), radius)
+
+    # -- the avoidance controllers ---------------------------------------------------------------
+    @lazy
+    def qdot_oa(self):
+        k = self._k
+        return np.array(k[O_QOA:O_QOA + 3]) if k[O_OA_OK] else self._python("qdot_oa")
+
+    @lazy
+    def qdot_ca(self):
+        k = self._k
+        if k[O_CA_OK] and (not self.ctx.sonar or (self.proximity is not None and "_prox_compiled" in self.__dict__)):
+            return np.array(k[O_QCA:O_QCA + 3])
+        return self._python("qdot_ca")
