@@ -20,7 +20,11 @@ import math
 import numpy as np
 from numba import njit
 
-from .point_layout import *  # noqa: F403 (the offsets, compile-time constants to numba)
+from .point_layout import (C_AXES, C_BCA, C_BOA, C_BODY, C_CX, C_CY, C_D0, C_DAMP, C_DET, C_DPLUS, C_DX,
+                           C_EPS_BORD, C_FOCAL, C_HEIGHT, C_K, C_LCA, C_LOA, C_LVS, C_N, C_OCC_H, C_POINTS, C_SONAR, C_YMAX, HALF_CONE,
+                           NO_TRACK, OCC_SIZE, O_CA_OK, O_EVS, O_EXACT, O_FEAT, O_FERR, O_JR, O_JVS, O_LOST,
+                           O_NEAR, O_OA_OK, O_OCC, O_OCCLUDED, O_POSE, O_PROX, O_QCA, O_QOA, O_QVS, O_VS_OK,
+                           O_XYZ, SONAR_RANGE)   # numba takes them as constants
 from .sensors import NEARER_SLACK, SONAR_COUNT
 from .tasks import D_OCC_FLOOR, G_OCC_FLOOR, PINV_CLOSED_FORM_LIMIT
 

@@ -10,8 +10,6 @@ import numpy as np
 
 from .sensors import _AXES, _DETECTED, SONAR_COUNT
 
-__all__ = ['NO_TRACK', 'SONAR_RANGE', 'HALF_CONE', 'C_DX', 'C_CX', 'C_CY', 'C_HEIGHT', 'C_BODY', 'C_YMAX', 'C_OCC_H', 'C_EPS_BORD', 'C_DPLUS', 'C_D0', 'C_LVS', 'C_LOA', 'C_LCA', 'C_BOA', 'C_BCA', 'C_K', 'C_DAMP', 'C_SONAR', 'C_N', 'C_FOCAL', 'C_AXES', 'C_DET', 'C_POINTS', 'OCC_SIZE', 'O_POSE', 'O_JR', 'O_JVS', 'O_EVS', 'O_FEAT', 'O_FERR', 'O_QVS', 'O_VS_OK', 'O_OCC', 'O_NEAR', 'O_LOST', 'O_OCCLUDED', 'O_PROX', 'O_EXACT', 'O_QOA', 'O_OA_OK', 'O_QCA', 'O_CA_OK', 'O_XYZ']
-
 #: a snapshot's ``tracked`` when it is None, for the kernel's integer argument (sources are >= -2)
 NO_TRACK = -99
 #: the sonar's range and half cone, as :func:`vnav.sensors.sonar_sensor` takes them by default
