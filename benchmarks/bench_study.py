@@ -17,6 +17,7 @@ import argparse
 import sys
 import tempfile
 import time
+import os
 import warnings
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -26,6 +27,7 @@ sys.path.insert(0, str(ROOT))
 
 from vnav.study.runs import study_calls  # noqa: E402
 from hybrid.sweep import default_jobs  # noqa: E402
+from vnav.compiled import worker_setup  # noqa: E402
 
 
 def timed(function, args) -> float:
@@ -53,7 +55,9 @@ def main(argv=None) -> int:
         phases = [p for p in phases if args.phase is None or p[0] in args.phase]
         jobs = args.jobs or default_jobs()
         start = time.perf_counter()
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
+        # the workers set up as the study's are (vnav.compiled.worker_setup: the compiled kernel of a point, or
+        # the Python functions with VNAV_NUMBA=0), that setup in the wall time but not in the runs' times
+        with ProcessPoolExecutor(max_workers=jobs, initializer=worker_setup, initargs=(os.getpid(),)) as pool:
             futures = [(name, function.__name__, call, pool.submit(timed, function, call))
                        for name, function, calls in phases for call in calls]
             rows = [(name, label, call, future.result())
