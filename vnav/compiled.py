@@ -31,6 +31,8 @@ from .system import Snapshot, lazy
 ENVIRONMENT = "VNAV_NUMBA"
 _SECTOR = 2 * math.pi / SONAR_COUNT
 _state = {"enabled": None}
+#: the kernel (vnav.point_kernel.point), once enable() has imported it
+_point = None
 
 
 def enable(warm: bool = True) -> bool:
@@ -38,10 +40,12 @@ def enable(warm: bool = True) -> bool:
     installed; ``warm``: load (or compile) it now.  Whether it is used."""
     if os.environ.get(ENVIRONMENT) == "0":
         return False
+    global _point
     try:
         from . import point_kernel
     except ImportError:   # numba missing: the Python functions, the same numbers
         return False
+    _point = point_kernel.point
     _state["enabled"] = True
     if warm:
         warm_up(point_kernel)
@@ -75,8 +79,12 @@ def warm_up(point_kernel) -> None:
 
 
 def arrays(ctx) -> tuple:
-    """What the kernel reads of a run's :class:`vnav.system.Context`: its constants and its obstacles."""
+    """What the kernel reads of a run's :class:`vnav.system.Context`: its constants and its obstacles (and the
+    kernel imported, for the snapshots that read them)."""
+    global _point
+    from .point_kernel import point
     from .point_layout import constants, obstacle_array
+    _point = point
     return constants(ctx), obstacle_array(ctx)
 
 
@@ -89,16 +97,17 @@ class CompiledSnapshot(Snapshot):
 
     @lazy
     def _k(self) -> list:
-        from .point_kernel import point
-        consts, obstacles = self.ctx.kernel
-        sensor, row = self.sonar_n, self._noise_row
-        noise = float(row[sensor]) if row is not None and sensor is not None and 0 <= sensor < SONAR_COUNT \
-            else math.nan
-        x, y, theta, pan = self._values
-        return point(x, y, theta, pan, float(self.l_offset), float(self._side),
-                     NO_TRACK if self.tracked is None else int(self.tracked),
-                     -1 if self.coll_tracked is None else int(self.coll_tracked),
-                     -1 if sensor is None else int(sensor), noise, consts, obstacles).tolist()
+        ctx, sensor = self.ctx, self.sonar_n
+        noise = math.nan
+        if sensor is None:
+            sensor = -1
+        elif ctx.noise is not None and 0 <= sensor < SONAR_COUNT:   # Snapshot._noise_row's, at the sensor
+            noise = float(ctx.noise[self.sonar_k % len(ctx.noise), sensor])
+        x, y, theta, pan = self.__dict__["_values"] = tuple(map(float, self._state[:4]))   # Snapshot._values
+        tracked, coll = self.tracked, self.coll_tracked
+        return _point(x, y, theta, pan, float(self.l_offset), float(self._side),
+                      NO_TRACK if tracked is None else int(tracked), -1 if coll is None else int(coll), int(sensor),
+                      noise, *ctx.kernel).tolist()
 
     def _python(self, name: str):
         """The quantity ``name`` as :class:`~vnav.system.Snapshot` computes it."""
