@@ -514,14 +514,15 @@ def test_every_option_of_every_command_says_what_it_does(command):
 
 
 def test_a_run_with_its_metrics_imports_no_plotting_no_graphs_no_cluster(tmp_path):
-    """`vnav run --json` reaches the mission without matplotlib, networkx or dask (docs/performance.md: the
-    process's imports); each is imported by the code that draws, checks cycles or distributes."""
+    """`vnav run --json` reaches the mission without matplotlib, networkx, dask or numba (docs/performance.md:
+    the process's imports); each is imported by the code that draws, checks cycles, distributes or compiles the
+    kernel of a point for a study's workers."""
     import subprocess
     import sys
     code = ("import sys\nfrom vnav.cli import main\n"
             f"main(['run', {str(MODELS / 'scenarios' / 'test1.yaml')!r}, '--strategy', 'dynamical', '--t-end', '5', "
             f"'--json', {str(tmp_path / 'm.json')!r}])\n"
-            "print(sorted(m for m in ('matplotlib', 'networkx', 'dask') if m in sys.modules))")
+            "print(sorted(m for m in ('matplotlib', 'networkx', 'dask', 'numba') if m in sys.modules))")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True)
     assert done.stdout.strip().splitlines()[-1] == "[]"
     assert json.loads((tmp_path / "m.json").read_text())["scenario"] == "test1"
