@@ -89,14 +89,16 @@ def arrays(ctx) -> tuple:
 
 
 def _occlusion(k, at: int) -> Occlusion:
-    return Occlusion(*k[at:at + 9], int(k[at + 9]), k[at + 10] != 0.0, int(k[at + 11]))
+    """The Occlusion whose twelve fields are at ``k[at:]``."""
+    v = k[at:at + 12].tolist()
+    return Occlusion(*v[:9], int(v[9]), v[10] != 0.0, int(v[11]))
 
 
 class CompiledSnapshot(Snapshot):
     """A :class:`~vnav.system.Snapshot` whose flow quantities come from :func:`vnav.point_kernel.point`."""
 
     @lazy
-    def _k(self) -> list:
+    def _k(self) -> np.ndarray:
         ctx, sensor = self.ctx, self.sonar_n
         noise = math.nan
         if sensor is None:
@@ -107,7 +109,7 @@ class CompiledSnapshot(Snapshot):
         tracked, coll = self.tracked, self.coll_tracked
         return _point(x, y, theta, pan, float(self.l_offset), float(self._side),
                       NO_TRACK if tracked is None else int(tracked), -1 if coll is None else int(coll), int(sensor),
-                      noise, *ctx.kernel).tolist()
+                      noise, *ctx.kernel)
 
     def _python(self, name: str):
         """The quantity ``name`` as :class:`~vnav.system.Snapshot` computes it."""
@@ -116,39 +118,39 @@ class CompiledSnapshot(Snapshot):
     # -- the state's own ------------------------------------------------------------------
     @lazy
     def _pose(self):
-        return tuple(self._k[O_POSE:O_POSE + 3])
+        return tuple(self._k[O_POSE:O_POSE + 3].tolist())
 
     @lazy
     def J_r_rows(self):
-        k = self._k
-        return tuple(k[O_JR:O_JR + 3]), tuple(k[O_JR + 3:O_JR + 6]), tuple(k[O_JR + 6:O_JR + 9])
+        k = self._k[O_JR:O_JR + 9].tolist()
+        return tuple(k[0:3]), tuple(k[3:6]), tuple(k[6:9])
 
     @lazy
     def image_values(self):
-        k, n = self._k, len(self.ctx.points_rows)
-        return k[O_XYZ:O_XYZ + n], k[O_XYZ + n:O_XYZ + 2 * n], k[O_XYZ + 2 * n:O_XYZ + 3 * n]
+        k, n = self._k[O_XYZ:].tolist(), len(self.ctx.points_rows)
+        return k[:n], k[n:2 * n], k[2 * n:3 * n]
 
     @lazy
     def J_vs_rows(self):
-        k = self._k
-        return [tuple(k[O_JVS:O_JVS + 3]), tuple(k[O_JVS + 3:O_JVS + 6]), tuple(k[O_JVS + 6:O_JVS + 9])]
+        k = self._k[O_JVS:O_JVS + 9].tolist()
+        return [tuple(k[0:3]), tuple(k[3:6]), tuple(k[6:9])]
 
     @lazy
     def e_vs_values(self):
-        return tuple(self._k[O_EVS:O_EVS + 3])
+        return tuple(self._k[O_EVS:O_EVS + 3].tolist())
 
     @lazy
     def feature_error_px(self) -> float:
-        return self._k[O_FERR]
+        return float(self._k[O_FERR])
 
     @lazy
     def _occlusion_features(self) -> tuple:
-        return tuple(self._k[O_FEAT:O_FEAT + 5])
+        return tuple(self._k[O_FEAT:O_FEAT + 5].tolist())
 
     @lazy
     def qdot_vs(self):
         k = self._k
-        return np.array(k[O_QVS:O_QVS + 3]) if k[O_VS_OK] else self._python("qdot_vs")   # singular: it raises
+        return k[O_QVS:O_QVS + 3].copy() if k[O_VS_OK] else self._python("qdot_vs")   # singular: it raises
 
     # -- occlusion (Remark 1) -------------------------------------------------------------------
     @lazy
@@ -161,15 +163,15 @@ class CompiledSnapshot(Snapshot):
 
     @lazy
     def tracked_lost(self) -> bool:
-        return self._k[O_LOST] != 0.0
+        return bool(self._k[O_LOST])
 
     @lazy
     def occluded(self) -> bool:
-        return self._k[O_OCCLUDED] != 0.0
+        return bool(self._k[O_OCCLUDED])
 
     # -- proximity ---------------------------------------------------------------------------
     def _exact(self, at: int) -> Proximity:
-        d_coll, det, _, index, radius = self._k[at:at + 5]
+        d_coll, det, _, index, radius = self._k[at:at + 5].tolist()
         if index < 0:
             return Proximity(math.inf, 0.0, 0, NONE, 1.0)
         return Proximity(d_coll, det, int(round(det / _SECTOR)) % SONAR_COUNT, int(index), radius)
@@ -184,7 +186,7 @@ class CompiledSnapshot(Snapshot):
     def true_clearance(self) -> float:
         if not self.ctx.sonar:
             return self.nearest_proximity.d_coll
-        return self._k[O_EXACT]
+        return float(self._k[O_EXACT])
 
     @lazy
     def proximity(self) -> Proximity:
@@ -195,7 +197,7 @@ class CompiledSnapshot(Snapshot):
         if sensor is None or "sonar_readings" in self.__dict__ or not 0 <= sensor < SONAR_COUNT:
             return self._python("proximity")
         self.__dict__["_prox_compiled"] = True
-        d_coll, det, _, index, radius = self._k[O_PROX:O_PROX + 5]
+        d_coll, det, _, index, radius = self._k[O_PROX:O_PROX + 5].tolist()
         if index < 0:
             return Proximity(math.inf, 0.0, sensor, NONE, 1.0)
         return Proximity(d_coll, det, sensor, int(index), radius)
@@ -204,11 +206,11 @@ class CompiledSnapshot(Snapshot):
     @lazy
     def qdot_oa(self):
         k = self._k
-        return np.array(k[O_QOA:O_QOA + 3]) if k[O_OA_OK] else self._python("qdot_oa")
+        return k[O_QOA:O_QOA + 3].copy() if k[O_OA_OK] else self._python("qdot_oa")
 
     @lazy
     def qdot_ca(self):
         k = self._k
         if k[O_CA_OK] and (not self.ctx.sonar or (self.proximity is not None and "_prox_compiled" in self.__dict__)):
-            return np.array(k[O_QCA:O_QCA + 3])
+            return k[O_QCA:O_QCA + 3].copy()
         return self._python("qdot_ca")
