@@ -1,6 +1,13 @@
+import os
 from pathlib import Path
 
 import pytest
+
+# the workers the tests' studies and sweeps start keep the Python functions: the compiled kernel of a point gives
+# the same numbers to the bit (tests/test_point_kernel.py, which asks for it itself), and loading it in each of
+# some forty short-lived workers would cost the suite more than their runs (a second each, eight on a fresh
+# install before numba's cache holds it)
+os.environ.setdefault("VNAV_NUMBA", "0")
 
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = ROOT / "vnav" / "models"
