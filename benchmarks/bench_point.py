@@ -25,24 +25,6 @@ sys.path.insert(0, str(ROOT))
 from markers import commit_of, write_between  # noqa: E402
 
 
-def recorded(scenario, strategy, limit: int, **options) -> list:
-    """The arguments of the first ``limit`` snapshots a run makes."""
-    from vnav import system
-    from vnav.runner import run
-    made, original = [], system.Snapshot.__init__
-
-    def record(self, ctx, t, state, *args, **kwargs):
-        if len(made) < limit:
-            made.append((ctx, t, tuple(map(float, state[:4])), *args))
-        original(self, ctx, t, state, *args, **kwargs)
-    system.Snapshot.__init__ = record
-    try:
-        run(scenario, strategy, **options)
-    finally:
-        system.Snapshot.__init__ = original
-    return made
-
-
 READS = {"the flow far from obstacles (q̇_vs, occlusion, proximity)": ("qdot_vs", "occlusion", "proximity"),
          "the three controllers": ("qdot_vs", "occlusion", "proximity", "qdot_oa", "qdot_ca")}
 
@@ -76,13 +58,14 @@ def main(argv=None) -> None:
              f"import)", ""]
     print(lines[0])
     compiled._state["enabled"] = False   # the runs below record Python snapshots
+    from vnav.compiled import recorded_snapshots
     from vnav.runner import MODELS
     from vnav.scenario import load_scenario
     from vnav.study.design import STIFF_GAINS
     sonar = dataclasses.replace(load_scenario(MODELS / "scenarios" / "test1.yaml"), sensing="sonar", sonar_noise=0.01)
-    runs = {"test 3, convex, stiff gains": recorded(MODELS / "scenarios" / "test3.yaml", "convex", 20000,
+    runs = {"test 3, convex, stiff gains": recorded_snapshots(MODELS / "scenarios" / "test3.yaml", "convex", 20000,
                                                     params=dict(STIFF_GAINS), t_end=60.0),
-            "test 1, convex, noisy sonar": recorded(sonar, "convex", 20000, t_end=40.0)}
+            "test 1, convex, noisy sonar": recorded_snapshots(sonar, "convex", 20000, t_end=40.0)}
     lines += ["| run | reads | points | Python [µs] | compiled [µs] | ratio |", "|---|---|---:|---:|---:|---:|"]
     print(*lines[-2:], sep="\n")
     for label, made in runs.items():

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from vnav import compiled, system
+from vnav.compiled import recorded_snapshots
 from vnav.runner import MODELS, run
 from vnav.scenario import load_scenario
 from vnav.study.design import STIFF_GAINS
@@ -43,23 +44,6 @@ def value(snapshot, name):
         return getattr(snapshot, name)
     except Exception as exc:   # the same error either way
         return type(exc).__name__
-
-
-def recorded(scenario, strategy, limit=3000, **options) -> list:
-    """The arguments of the snapshots a run makes (its first ``limit``)."""
-    made = []
-    original = system.Snapshot.__init__
-
-    def record(self, ctx, t, state, *args, **kwargs):
-        if len(made) < limit:
-            made.append((ctx, t, tuple(map(float, state[:4])), *args))
-        original(self, ctx, t, state, *args, **kwargs)
-    system.Snapshot.__init__ = record
-    try:
-        run(scenario, strategy, **options)
-    finally:
-        system.Snapshot.__init__ = original
-    return made
 
 
 def assert_same_snapshots(made) -> None:
@@ -96,7 +80,8 @@ def test_the_kernel_gives_the_snapshots_of_real_runs_to_the_bit(case):
     if how == "sonar":
         scenario = dataclasses.replace(scenario, sensing="sonar", sonar_noise=0.01)
     options = {"params": dict(STIFF_GAINS)} if how == "stiff" else {}
-    made = recorded(scenario, "dynamical" if how == "dynamical" else "convex", t_end=25.0, **options)
+    made = recorded_snapshots(scenario, "dynamical" if how == "dynamical" else "convex", 3000, t_end=25.0,
+                              **options)
     assert len(made) > 500
     assert_same_snapshots(made[::3])
 
@@ -109,7 +94,7 @@ def test_the_kernel_gives_the_snapshots_of_random_points_to_the_bit(sonar):
     scenario = load_scenario(MODELS / "scenarios" / "test3.yaml")
     if sonar:
         scenario = dataclasses.replace(scenario, sensing="sonar", sonar_noise=0.02)
-    ctx = recorded(scenario, "convex", limit=1, t_end=0.5)[0][0]
+    ctx = recorded_snapshots(scenario, "convex", limit=1, t_end=0.5)[0][0]
     m = len(ctx.obstacles)
     rng = np.random.default_rng(11 + sonar)
     made = []
@@ -127,7 +112,7 @@ def test_the_kernel_gives_the_snapshots_of_random_points_to_the_bit(sonar):
 
 def test_what_the_kernel_flags_is_left_to_python():
     """A damped eq (4) (damping_oa > 0): the kernel says so, and the snapshot gives Python's values."""
-    made = recorded(MODELS / "scenarios" / "test3.yaml", "convex", limit=200, t_end=5.0,
+    made = recorded_snapshots(MODELS / "scenarios" / "test3.yaml", "convex", limit=200, t_end=5.0,
                     params={"damping_oa": 0.05})
     ctx = made[0][0]
     fast = dataclasses.replace(ctx, kernel=compiled.arrays(ctx))

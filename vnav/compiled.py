@@ -214,3 +214,23 @@ class CompiledSnapshot(Snapshot):
         if k[O_CA_OK] and (not self.ctx.sonar or (self.proximity is not None and "_prox_compiled" in self.__dict__)):
             return k[O_QCA:O_QCA + 3].copy()
         return self._python("qdot_ca")
+
+
+def recorded_snapshots(scenario, strategy: str, limit: int, **options) -> list:
+    """The arguments of the first ``limit`` snapshots a run makes (:func:`vnav.runner.run` of ``scenario`` by
+    ``strategy`` with ``options``), each ``(ctx, t, state, ...)`` as :class:`~vnav.system.Snapshot` takes
+    them: the points real runs visit, to check and time the kernel on (tests/test_point_kernel.py,
+    benchmarks/bench_point.py)."""
+    from .runner import run
+    made, original = [], Snapshot.__init__
+
+    def record(self, ctx, t, state, *args, **kwargs):
+        if len(made) < limit:
+            made.append((ctx, t, tuple(map(float, state[:4])), *args))
+        original(self, ctx, t, state, *args, **kwargs)
+    Snapshot.__init__ = record
+    try:
+        run(scenario, strategy, **options)
+    finally:
+        Snapshot.__init__ = original
+    return made
