@@ -49,7 +49,7 @@ def value(snapshot, name):
 def assert_same_snapshots(made) -> None:
     ctx = made[0][0]
     fast = dataclasses.replace(ctx, kernel=compiled.arrays(ctx))
-    names = [n for n in QUANTITIES if not (n == "nearest_proximity" and ctx.sonar)]
+    names = list(QUANTITIES) + (["sonar_readings"] if ctx.sonar else [])
     for args in made:
         for order in (names, names[::-1]):   # what is known already decides some of Python's branches
             slow, quick = system.Snapshot(*args), compiled.CompiledSnapshot(fast, *args[1:])
@@ -108,6 +108,28 @@ def test_the_kernel_gives_the_snapshots_of_random_points_to_the_bit(sonar):
                      None if tracked is None else int(tracked), None if coll is None else int(coll),
                      None if sensor is None else int(sensor), int(rng.integers(0, 5000))))
     assert_same_snapshots(made)
+
+
+def test_the_kernel_ring_is_numpys_where_the_machine_says_so():
+    """vnav.compiled.ring_matches decides whether snapshots take the kernel's ring; here, on states of test 3's
+    room, the ring and numpy's agree to the bit exactly where it says they do, and within rounding anyway."""
+    from vnav.sensors import ring_echoes
+    scenario = load_scenario(MODELS / "scenarios" / "test3.yaml")
+    ctx = recorded_snapshots(scenario, "convex", 1, t_end=0.5)[0][0]
+    consts, obstacles = compiled.arrays(ctx)
+    rng = np.random.default_rng(7)
+    equal = []
+    for x, y, theta in np.column_stack([rng.uniform(-1, 6, 3000), rng.uniform(-3, 3, 3000),
+                                        rng.uniform(-4, 4, 3000)]):
+        mine = point_kernel.ring(x, y, theta, consts, obstacles)
+        numpy_ = ring_echoes(x, y, theta, ctx.obstacles, ctx.geometry.body_radius)
+        assert [a.dtype for a in mine] == [b.dtype for b in numpy_]
+        assert np.array_equal(mine[1], numpy_[1]) and np.array_equal(mine[2], numpy_[2])
+        assert np.allclose(mine[0], numpy_[0], rtol=1e-13, atol=1e-15)
+        equal.append(all(a.tobytes() == b.tobytes() for a, b in zip(mine, numpy_)))
+    assert all(equal) == compiled.ring_matches()
+    empty = point_kernel.ring(0.0, 0.0, 0.0, consts, np.zeros((0, 4)))
+    assert [a.tolist() for a in empty] == [a.tolist() for a in ring_echoes(0.0, 0.0, 0.0, (), 0.25)]
 
 
 def test_what_the_kernel_flags_is_left_to_python():

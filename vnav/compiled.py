@@ -21,8 +21,9 @@ import os
 
 import numpy as np
 
-from .point_layout import (NO_TRACK, O_CA_OK, O_EVS, O_EXACT, O_FEAT, O_FERR, O_JR, O_JVS, O_LOST, O_NEAR, O_OA_OK,
-                           O_OCC, O_OCCLUDED, O_POSE, O_PROX, O_QCA, O_QOA, O_QVS, O_VS_OK, O_XYZ)
+from .point_layout import (C_AXES, C_BODY, C_POINTS, NO_TRACK, O_CA_OK, O_EVS, O_EXACT, O_FEAT, O_FERR, O_JR, O_JVS,
+                           O_LOST, O_NEAR, O_OA_OK, O_OCC, O_OCCLUDED, O_POSE, O_PROX, O_QCA, O_QOA, O_QVS, O_VS_OK,
+                           O_XYZ)
 from .sensors import NONE, SONAR_COUNT, Occlusion, Proximity
 from .system import Snapshot, lazy
 
@@ -88,6 +89,28 @@ def arrays(ctx) -> tuple:
     return constants(ctx), obstacle_array(ctx)
 
 
+def ring_matches() -> bool:
+    """Whether :func:`vnav.point_kernel.ring` gives :func:`vnav.sensors.ring_echoes`'s echoes to the bit on this
+    machine: numpy takes the C library's ``sin``, ``cos``, ``arctan2``, ``arcsin`` and ``hypot`` on some
+    processors and vectorized ones of its own on others (AVX-512), and the kernel the C library's.  Checked
+    once per process on 400 states of a random room of eight obstacles."""
+    if _state.get("ring") is None:
+        from .point_kernel import ring
+        from .sensors import ring_echoes
+        rng = np.random.default_rng(20261224)
+        obstacles = np.column_stack([rng.uniform(-3, 3, (8, 2)), rng.uniform(0.05, 0.8, 8), np.ones(8)])
+        consts = np.zeros(C_POINTS)
+        from .sensors import _AXES
+        consts[C_BODY], consts[C_AXES:C_AXES + SONAR_COUNT] = 0.25, _AXES
+        rows = tuple(map(tuple, obstacles.tolist()))
+        same = True
+        for x, y, theta in rng.uniform(-3, 3, (400, 3)):
+            mine, numpy_ = ring(x, y, theta, consts, obstacles), ring_echoes(x, y, theta, rows, 0.25)
+            same = same and all(a.dtype == b.dtype and a.tobytes() == b.tobytes() for a, b in zip(mine, numpy_))
+        _state["ring"] = same
+    return _state["ring"]
+
+
 def _occlusion(k, at: int) -> Occlusion:
     """The Occlusion whose twelve fields are at ``k[at:]``."""
     v = k[at:at + 12].tolist()
@@ -110,6 +133,12 @@ class CompiledSnapshot(Snapshot):
         return _point(x, y, theta, pan, float(self.l_offset), float(self._side),
                       NO_TRACK if tracked is None else int(tracked), -1 if coll is None else int(coll), int(sensor),
                       noise, *ctx.kernel)
+
+    def _ring(self, x: float, y: float, theta: float) -> tuple:
+        if not ring_matches():   # numpy's sin, arctan2, ... are not the C library's here: numpy's ring
+            return Snapshot._ring(self, x, y, theta)
+        from .point_kernel import ring
+        return ring(x, y, theta, *self.ctx.kernel)
 
     def _python(self, name: str):
         """The quantity ``name`` as :class:`~vnav.system.Snapshot` computes it."""

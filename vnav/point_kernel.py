@@ -449,3 +449,52 @@ def point(x, y, theta, pan, l_offset, side, tracked, coll, sensor, noise, consts
     # the proximity of a sonar outside the ring, and ε chosen from the ring's nearest reading: Python's
     out[O_CA_OK] = 1.0 if ok and not (sonar and (side == 0.0 or not 0 <= sensor < SONAR_COUNT)) else 0.0
     return out
+
+
+@njit(cache=True)
+def ring(x, y, theta, consts, obstacles):
+    """The ring's echoes before noise, :func:`vnav.sensors.ring_echoes` of the state: the readings, the
+    obstacle behind each (-1: none in range) and where there is an echo.  numpy computes that ring with its
+    own ``sin``, ``arctan2``, ``arcsin`` and ``hypot``; this one with the C library's, which are numpy's where
+    numpy calls them (:func:`vnav.compiled.ring_matches` checks, and the ring is used only where it does)."""
+    body, m = consts[C_BODY], obstacles.shape[0]
+    readings, which, echo = np.empty(SONAR_COUNT), np.empty(SONAR_COUNT, np.int64), np.empty(SONAR_COUNT, np.bool_)
+    for n in range(SONAR_COUNT):
+        axis = theta + consts[C_AXES + n]
+        sx, sy = x + body * math.cos(axis), y + body * math.sin(axis)
+        nearest, best, nan_seen = 0, math.inf, False
+        for j in range(m):
+            dx, dy, radius = obstacles[j, 0] - sx, obstacles[j, 1] - sy, obstacles[j, 2]
+            rho = math.hypot(dx, dy)
+            off = abs(_wrap(math.atan2(dy, dx) - axis))
+            if rho <= radius:
+                value = 0.0
+            elif off <= HALF_CONE:
+                value = rho - radius
+            else:   # the disc across the cone's edge: the edge ray's nearest intersection
+                spread = math.asin(radius / (rho if rho >= radius else radius))
+                if off - spread <= HALF_CONE:
+                    perp = rho * math.sin(off - HALF_CONE)
+                    value = rho * math.cos(off - HALF_CONE) - math.sqrt(_npmax(0.0, radius * radius - perp * perp))
+                else:
+                    value = math.inf
+            if nan_seen:   # numpy's argmin: the first nan, else the first of the least values
+                continue
+            if math.isnan(value):
+                nearest, best, nan_seen = j, value, True
+            elif j == 0 or value < best:
+                nearest, best = j, value
+        if m == 0:
+            best = math.inf
+        echo[n] = best < SONAR_RANGE
+        readings[n] = best if echo[n] else SONAR_RANGE
+        which[n] = nearest if echo[n] else -1
+    return readings, which, echo
+
+
+@njit(cache=True)
+def _npmax(a, b):
+    """numpy's ``maximum(a, b)``: nan if either is, else the larger."""
+    if math.isnan(a) or math.isnan(b):
+        return math.nan
+    return a if a >= b else b

@@ -306,13 +306,17 @@ class Snapshot(ControlLaws):
         x, y, theta = self._values[:3]
         echoes = self.ctx.echoes.get((x, y, theta))
         if echoes is None:
-            echoes = ring_echoes(x, y, theta, self.ctx.obstacles, self.ctx.geometry.body_radius)
+            echoes = self._ring(x, y, theta)
             for array in echoes:   # shared by the snapshots of this state: read, never written
                 array.flags.writeable = False
             if len(self.ctx.echoes) >= KEPT_ECHOES:
                 del self.ctx.echoes[next(iter(self.ctx.echoes))]
             self.ctx.echoes[(x, y, theta)] = echoes
         return with_noise(echoes, self._noise_row)
+
+    def _ring(self, x: float, y: float, theta: float) -> tuple:
+        """The ring's echoes at a state (:func:`vnav.sensors.ring_echoes`)."""
+        return ring_echoes(x, y, theta, self.ctx.obstacles, self.ctx.geometry.body_radius)
 
     @lazy
     def _noise_row(self):
