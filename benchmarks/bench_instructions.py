@@ -15,7 +15,9 @@ Wall and processor times on this shared machine moved by a third from one run of
 whose listing the import system reads again whenever it changed, the same code counted 1-6 % apart from one
 invocation to the next (a change measured 0.947 of the old count in one and 1.082 in the next); from its
 own folder, 0.003 % apart.
-Under valgrind a run is about 50 times slower: keep the end times short.
+Under valgrind a run is about 50 times slower: keep the end times short. ``VNAV_NUMBA=1`` in the environment is
+handed on, so that the runs take the compiled kernel of a point, as a study's workers do (a tree without it
+ignores it).
 
 ``thermostat:engine:METHOD`` and ``thermostat:hand:METHOD`` are the calibrator of ``bench_speed.py`` (200
 switches of its thermostat by ``hybrid.simulate`` and by its hand-written solve_ivp loop, at its tolerances
@@ -78,6 +80,8 @@ def instructions(tree: Path, spec: str, t_end: float, collect: bool = True) -> i
     env = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "HOME": os.environ.get("HOME", "/tmp"),
            "PYTHONPATH": str(tree), "PYTHONHASHSEED": "0", "PYTHONDONTWRITEBYTECODE": "1",
            "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+    if "VNAV_NUMBA" in os.environ:   # VNAV_NUMBA=1: the runs by the compiled kernel of a point (vnav.compiled)
+        env["VNAV_NUMBA"] = os.environ["VNAV_NUMBA"]
     fixed = ["setarch", platform.machine(), "-R"] if shutil.which("setarch") else []
     thermostat = spec.startswith("thermostat:")
     code, words, extra = ((THERMOSTAT, spec.split(":")[1:], [str(tree / "benchmarks")]) if thermostat
