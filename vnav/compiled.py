@@ -24,7 +24,7 @@ import numpy as np
 from .point_layout import (C_AXES, C_BODY, C_POINTS, NO_TRACK, O_CA_OK, O_EVS, O_EXACT, O_FEAT, O_FERR, O_JR, O_JVS,
                            O_LOST, O_NEAR, O_OA_OK, O_OCC, O_OCCLUDED, O_POSE, O_PROX, O_QCA, O_QOA, O_QVS, O_VS_OK,
                            O_XYZ)
-from .sensors import NONE, SONAR_COUNT, Occlusion, Proximity
+from .sensors import _AXES, NONE, SONAR_COUNT, Occlusion, Proximity, ring_echoes
 from .system import Snapshot, lazy
 
 #: the environment variable that chooses: "0" the Python functions everywhere, "1" the kernel everywhere;
@@ -32,7 +32,7 @@ from .system import Snapshot, lazy
 ENVIRONMENT = "VNAV_NUMBA"
 _SECTOR = 2 * math.pi / SONAR_COUNT
 _state = {"enabled": None}
-#: the kernel (vnav.point_kernel.point), once enable() has imported it
+#: the kernel (vnav.point_kernel.point), once arrays() has made what it reads
 _point = None
 
 
@@ -41,15 +41,14 @@ def enable(warm: bool = True) -> bool:
     installed; ``warm``: load (or compile) it now.  Whether it is used."""
     if os.environ.get(ENVIRONMENT) == "0":
         return False
-    global _point
     try:
         from . import point_kernel
     except ImportError:   # numba missing: the Python functions, the same numbers
         return False
-    _point = point_kernel.point
     _state["enabled"] = True
-    if warm:
+    if warm:   # and whether its ring may stand for numpy's, so that no run pays for either
         warm_up(point_kernel)
+        ring_matches()
     return True
 
 
@@ -96,11 +95,9 @@ def ring_matches() -> bool:
     once per process on 400 states of a random room of eight obstacles."""
     if _state.get("ring") is None:
         from .point_kernel import ring
-        from .sensors import ring_echoes
         rng = np.random.default_rng(20261224)
         obstacles = np.column_stack([rng.uniform(-3, 3, (8, 2)), rng.uniform(0.05, 0.8, 8), np.ones(8)])
         consts = np.zeros(C_POINTS)
-        from .sensors import _AXES
         consts[C_BODY], consts[C_AXES:C_AXES + SONAR_COUNT] = 0.25, _AXES
         rows = tuple(map(tuple, obstacles.tolist()))
         same = True

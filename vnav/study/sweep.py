@@ -18,6 +18,8 @@ from hybrid.sweep import (MAX_RUNS, TIMING, SweepInterrupted, columns, count, gr
 
 from hybrid.rowlog import RUN, RowLog, parquet_problem, read_rows, same_values, write_parquet
 
+from ..compiled import worker_setup
+
 COLUMNS = ("success", "status", "t_final_s", "min_clearance_m", "final_feature_error_px", "max_control_jump",
            "max_acceleration_jump",
            "rms_delta_ca_m", "rms_delta_ca_only_m", "peak_delta_ca_m", "delta_half_return_s", "back_on_xi0_s",
@@ -199,9 +201,8 @@ def sweep(scenarios, strategies, values, *, hold=None, t_end=None, jobs: int | N
 
     todo = [(i, task) for i, task in enumerate(tasks) if rows[i] is None]
     try:
-        from ..compiled import worker_setup   # the workers' runs by the compiled kernel of a point
         run_tasks(function, [(i, (*task, hold, t_end)) for i, task in todo], finished, jobs, dask,
-                  initializer=worker_setup)
+                  initializer=worker_setup)   # the workers' runs by the compiled kernel of a point
     except KeyboardInterrupt:
         raise SweepInterrupted([r for r in rows if r is not None], len(tasks)) from None
     finally:
