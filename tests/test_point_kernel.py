@@ -20,7 +20,8 @@ from vnav.study.design import STIFF_GAINS
 pytest.importorskip("numba")
 from vnav import point_kernel  # noqa: E402
 
-#: CPython 3.11's math.hypot is what py_hypot ports; elsewhere the two may differ in the last bit
+#: CPython 3.11's math.hypot is what py_hypot ports, and its sum of floats what the kernel's sums follow;
+#: elsewhere they may differ in the last bit (and the runs keep the Python functions: test below)
 HYPOT_IS_311 = sys.version_info[:2] == (3, 11)
 #: what CompiledSnapshot computes by the kernel (nearest_proximity too, with exact geometry)
 QUANTITIES = ("_pose", "J_r_rows", "image_values", "J_vs_rows", "e_vs_values", "feature_error_px",
@@ -195,3 +196,12 @@ def test_the_workers_of_a_study_use_the_kernel_unless_told_not_to(monkeypatch):
             monkeypatch.setenv(compiled.ENVIRONMENT, setting)
         with ProcessPoolExecutor(1, initializer=compiled.worker_setup, initargs=(os.getpid(),)) as pool:
             assert pool.submit(compiled.enabled).result() is expected
+
+
+def test_the_kernel_is_used_only_where_this_interpreter_is_the_one_it_follows(monkeypatch):
+    if HYPOT_IS_311:   # the interpreter the kernel follows
+        assert compiled.interpreter_matches()
+    monkeypatch.setitem(compiled._state, "interpreter", False)
+    monkeypatch.setitem(compiled._state, "enabled", None)
+    monkeypatch.delenv(compiled.ENVIRONMENT, raising=False)
+    assert compiled.enable(warm=False) is False and compiled._state["enabled"] is None

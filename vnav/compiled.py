@@ -45,6 +45,8 @@ def enable(warm: bool = True) -> bool:
         from . import point_kernel
     except ImportError:   # numba missing: the Python functions, the same numbers
         return False
+    if not interpreter_matches():   # this Python's hypot or sum is not the one the kernel follows
+        return False
     _state["enabled"] = True
     if warm:   # and whether its ring may stand for numpy's, so that no run pays for either
         warm_up(point_kernel)
@@ -86,6 +88,26 @@ def arrays(ctx) -> tuple:
     from .point_layout import constants, obstacle_array
     _point = point
     return constants(ctx), obstacle_array(ctx)
+
+
+def interpreter_matches() -> bool:
+    """Whether this interpreter's ``math.hypot`` and ``sum`` of floats are the ones the kernel follows (CPython
+    3.11's: :func:`vnav.point_kernel.py_hypot`, and a sum added in order, where 3.12 compensates its
+    rounding), checked on random numbers once per process: elsewhere the kernel's values could differ from
+    the Python functions' in the last bit, so the runs keep the Python functions."""
+    if _state.get("interpreter") is None:
+        from operator import mul
+        from .point_kernel import py_hypot
+        rng = np.random.default_rng(3)
+        pairs = np.exp(rng.uniform(-12, 12, (2000, 2))).tolist()
+        same = all(py_hypot(a, b) == math.hypot(a, b) for a, b in pairs)
+        for row, diff in rng.normal(size=(300, 2, 8)).tolist():
+            total = 0.0
+            for a, b in zip(row, diff):
+                total += a * b
+            same = same and total == sum(map(mul, row, diff))
+        _state["interpreter"] = same
+    return _state["interpreter"]
 
 
 def ring_matches() -> bool:
