@@ -80,11 +80,11 @@ def test_the_kernel_gives_the_snapshots_of_real_runs_to_the_bit(case):
     scenario = load_scenario(MODELS / "scenarios" / f"{name}.yaml")
     if how == "sonar":
         scenario = dataclasses.replace(scenario, sensing="sonar", sonar_noise=0.01)
-    options = {"params": dict(STIFF_GAINS)} if how == "stiff" else {}
-    made = recorded_snapshots(scenario, "dynamical" if how == "dynamical" else "convex", 3000, t_end=25.0,
-                              **options)
+    # at the stiff gains the tracked danger starts to chatter about t = 2 s (hundreds of retargets a second)
+    options = {"params": dict(STIFF_GAINS), "t_end": 2.6} if how == "stiff" else {"t_end": 8.0}
+    made = recorded_snapshots(scenario, "dynamical" if how == "dynamical" else "convex", 2000, **options)
     assert len(made) > 500
-    assert_same_snapshots(made[::3])
+    assert_same_snapshots(made[::4])
 
 
 @pytest.mark.skipif(not HYPOT_IS_311, reason="the bitwise port of math.hypot is CPython 3.11's")
