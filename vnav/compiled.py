@@ -24,13 +24,12 @@ import numpy as np
 from .point_layout import (C_AXES, C_BODY, C_POINTS, NO_TRACK, O_CA_OK, O_EVS, O_EXACT, O_FEAT, O_FERR, O_JR, O_JVS,
                            O_LOST, O_NEAR, O_OA_OK, O_OCC, O_OCCLUDED, O_POSE, O_PROX, O_QCA, O_QOA, O_QVS, O_VS_OK,
                            O_XYZ)
-from .sensors import _AXES, NONE, SONAR_COUNT, Occlusion, Proximity, ring_echoes
+from .sensors import _AXES, NONE, SONAR_COUNT, Occlusion, Proximity, ring_echoes, sector
 from .system import Snapshot, lazy
 
 #: the environment variable that chooses: "0" the Python functions everywhere, "1" the kernel everywhere;
 #: unset, the kernel where a process asks for it (:func:`enable`: a study's workers)
 ENVIRONMENT = "VNAV_NUMBA"
-_SECTOR = 2 * math.pi / SONAR_COUNT
 _state = {"enabled": None}
 #: the kernel (vnav.point_kernel.point), once arrays() has made what it reads
 _point = None
@@ -222,7 +221,7 @@ class CompiledSnapshot(Snapshot):
         d_coll, det, _, index, radius = self._k[at:at + 5].tolist()
         if index < 0:
             return Proximity(math.inf, 0.0, 0, NONE, 1.0)
-        return Proximity(d_coll, det, int(round(det / _SECTOR)) % SONAR_COUNT, int(index), radius)
+        return Proximity(d_coll, det, sector(det), int(index), radius)
 
     @lazy
     def nearest_proximity(self) -> Proximity:
@@ -259,9 +258,14 @@ class CompiledSnapshot(Snapshot):
     @lazy
     def qdot_ca(self):
         k = self._k
-        if k[O_CA_OK] and (not self.ctx.sonar or (self.proximity is not None and "_prox_compiled" in self.__dict__)):
+        if k[O_CA_OK] and (not self.ctx.sonar or self._proximity_compiled()):
             return k[O_QCA:O_QCA + 3].copy()
         return self._python("qdot_ca")
+
+    def _proximity_compiled(self) -> bool:
+        """Whether :attr:`proximity` (computed now if it is not yet) is the kernel's, which its q̇_ca reads."""
+        self.proximity   # noqa: B018 - the lazy property decides its branch on first use
+        return "_prox_compiled" in self.__dict__
 
 
 def recorded_snapshots(scenario, strategy: str, limit: int, **options) -> list:

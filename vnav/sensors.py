@@ -216,10 +216,16 @@ def proximity_exact(x, y, theta, obstacles, body_radius=0.0, only: int | None = 
         return Proximity(math.inf, 0.0, 0, NONE, 1.0)
     ox, oy, radius, _height = obstacles[nearest]   # its bearing, once: the nearest's alone is read
     det = float(wrap(math.atan2(oy - y, ox - x) - theta))
-    return Proximity(best, det, int(round(det / (2 * math.pi / 16))) % 16, nearest, radius + body_radius)
+    return Proximity(best, det, sector(det), nearest, radius + body_radius)
 
 
 SONAR_COUNT = 16
+
+
+def sector(det: float) -> int:
+    """The sensor of the ring nearest the direction ``det`` (rad from the heading): the ``sensor`` of an exact
+    Proximity, halves rounded to even as Python rounds."""
+    return int(round(det / (2 * math.pi / SONAR_COUNT))) % SONAR_COUNT
 #: m: a disc whose nearest point lies this much beyond the best echo so far, or beyond the range, cannot give
 #: a nearer echo (a reading off a disc is never below its nearest point's distance; this covers the rounding)
 NEARER_SLACK = 1e-9
