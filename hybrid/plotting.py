@@ -7,6 +7,14 @@ import matplotlib.pyplot as plt
 from .outputs import atomic_path
 
 
+def tight(fig) -> None:
+    """Lay ``fig`` out once (``tight_layout``) and drop the layout engine it leaves behind: with one set,
+    matplotlib (3.6 and later) draws the whole figure once more in ``savefig`` to lay it out again, to the
+    same pixels (about a tenth of a figure's time)."""
+    fig.tight_layout()
+    fig.set_layout_engine(None)
+
+
 def mode_colors(names):
     cmap = plt.get_cmap("tab10")
     return {name: cmap(i % 10) for i, name in enumerate(names)}
@@ -43,7 +51,7 @@ def plot_trace(trace, path=None, states=None, ax=None):
     axes[0].legend(loc="upper right", fontsize=7, ncol=4)
     axes[-1].set_xlabel("t [s]")
     axes[0].set_title(f"{trace.automaton.name} ({trace.status}, {len(trace.events)} events)")
-    fig.tight_layout()
+    tight(fig)
     if path is not None:
         with atomic_path(path) as temporary:
             fig.savefig(temporary, dpi=150)

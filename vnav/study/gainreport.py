@@ -96,6 +96,8 @@ def figure(result: dict, path: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from hybrid.plotting import tight
     import numpy as np
     s = summary(result)
     keys = s["claims"]
@@ -117,6 +119,6 @@ def figure(result: dict, path: Path) -> None:
     right.set_title("settings where both claims hold", fontsize=10)
     fig.colorbar(shown, ax=right, shrink=0.7)
     fig.suptitle("One gain set for section 4: the claims over the settings searched")
-    fig.tight_layout()
+    tight(fig)
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -11,6 +11,7 @@ import numpy as np
 from matplotlib.patches import Circle, Polygon
 
 from hybrid.outputs import atomic_path
+from hybrid.plotting import tight
 
 from .metrics import XI0_ALPHA_RAD, XI0_TOLERANCE_M, _uniform, active_controller, is_switch
 
@@ -93,7 +94,7 @@ def _time_axis(ax, window):
 
 
 def _finish(fig, path):
-    fig.tight_layout()
+    tight(fig)
     if path:
         with atomic_path(path) as temporary:
             fig.savefig(temporary, dpi=130)
