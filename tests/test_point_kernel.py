@@ -26,7 +26,8 @@ HYPOT_IS_311 = sys.version_info[:2] == (3, 11)
 #: what CompiledSnapshot computes by the kernel (nearest_proximity too, with exact geometry)
 QUANTITIES = ("_pose", "J_r_rows", "image_values", "J_vs_rows", "e_vs_values", "feature_error_px",
               "_occlusion_features", "occlusion", "nearest_to_track", "tracked_lost", "occluded", "proximity",
-              "true_clearance", "qdot_vs", "qdot_oa", "qdot_ca", "nearest_proximity", "e_oa", "e_ca", "side")
+              "true_clearance", "qdot_vs", "qdot_oa", "qdot_ca", "nearest_proximity", "e_oa", "e_ca", "side",
+              "d_occ_px", "d_coll_m")
 
 
 def same(a, b) -> bool:

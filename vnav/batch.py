@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from .sensors import NONE, SONAR_AXES, SONAR_COUNT, wrap
+from .sensors import NO_OBSTACLE_M, NONE, SONAR_AXES, SONAR_COUNT, wrap
 from .system import ControlLaws, lazy
 from .tasks import PINV_CLOSED_FORM_LIMIT
 
@@ -28,12 +28,8 @@ def occ_tracked(discrete) -> int | None:
     return int(discrete["occ_track"])
 
 
-#: the stand-in for "no obstacle" of :func:`vnav.model.d_coll` and :func:`vnav.model.clearance` (m)
-NO_OBSTACLE_M = 1e3
-
-
 def metres(d):
-    """Distances with inf (nothing sensed) as :data:`NO_OBSTACLE_M` (:func:`vnav.model._metres`)."""
+    """Distances with inf (nothing sensed) as :data:`NO_OBSTACLE_M` (:func:`vnav.sensors.metres` of each)."""
     return np.where(np.isfinite(d), d, NO_OBSTACLE_M)
 
 

@@ -24,7 +24,7 @@ import numpy as np
 from .point_layout import (C_AXES, C_BODY, C_POINTS, NO_TRACK, O_CA_OK, O_EVS, O_EXACT, O_FEAT, O_FERR, O_JR, O_JVS,
                            O_LOST, O_NEAR, O_OA_OK, O_OCC, O_OCCLUDED, O_POSE, O_PROX, O_QCA, O_QOA, O_QVS, O_VS_OK,
                            O_XYZ)
-from .sensors import _AXES, NONE, SONAR_COUNT, Occlusion, Proximity, ring_echoes, sector
+from .sensors import _AXES, NO_OBSTACLE_M, NONE, SONAR_COUNT, Occlusion, Proximity, metres, ring_echoes, sector
 from .system import Snapshot, lazy
 
 #: the environment variable that chooses: "0" the Python functions everywhere, "1" the kernel everywhere;
@@ -129,9 +129,9 @@ def ring_matches() -> bool:
     return _state["ring"]
 
 
-def _occlusion(k, at: int) -> Occlusion:
+def _occlusion(k: list, at: int) -> Occlusion:
     """The Occlusion whose twelve fields are at ``k[at:]``."""
-    v = k[at:at + 12].tolist()
+    v = k[at:at + 12]
     return Occlusion(*v[:9], int(v[9]), v[10] != 0.0, int(v[11]))
 
 
@@ -139,7 +139,9 @@ class CompiledSnapshot(Snapshot):
     """A :class:`~vnav.system.Snapshot` whose flow quantities come from :func:`vnav.point_kernel.point`."""
 
     @lazy
-    def _k(self) -> np.ndarray:
+    def _k(self) -> list:
+        """The kernel's values as a list of floats: each quantity below reads a few of them, and a list's
+        items and slices are read faster than an array's."""
         ctx, sensor = self.ctx, self.sonar_n
         noise = math.nan
         if sensor is None:
@@ -150,7 +152,7 @@ class CompiledSnapshot(Snapshot):
         tracked, coll = self.tracked, self.coll_tracked
         return _point(x, y, theta, pan, float(self.l_offset), float(self._side),
                       NO_TRACK if tracked is None else int(tracked), -1 if coll is None else int(coll), int(sensor),
-                      noise, *ctx.kernel)
+                      noise, *ctx.kernel).tolist()
 
     def _ring(self, x: float, y: float, theta: float) -> tuple:
         if not ring_matches():   # numpy's sin, arctan2, ... are not the C library's here: numpy's ring
@@ -165,39 +167,39 @@ class CompiledSnapshot(Snapshot):
     # -- the state's own ------------------------------------------------------------------
     @lazy
     def _pose(self):
-        return tuple(self._k[O_POSE:O_POSE + 3].tolist())
+        return tuple(self._k[O_POSE:O_POSE + 3])
 
     @lazy
     def J_r_rows(self):
-        k = self._k[O_JR:O_JR + 9].tolist()
+        k = self._k[O_JR:O_JR + 9]
         return tuple(k[0:3]), tuple(k[3:6]), tuple(k[6:9])
 
     @lazy
     def image_values(self):
-        k, n = self._k[O_XYZ:].tolist(), len(self.ctx.points_rows)
+        k, n = self._k[O_XYZ:], len(self.ctx.points_rows)
         return k[:n], k[n:2 * n], k[2 * n:3 * n]
 
     @lazy
     def J_vs_rows(self):
-        k = self._k[O_JVS:O_JVS + 9].tolist()
+        k = self._k[O_JVS:O_JVS + 9]
         return [tuple(k[0:3]), tuple(k[3:6]), tuple(k[6:9])]
 
     @lazy
     def e_vs_values(self):
-        return tuple(self._k[O_EVS:O_EVS + 3].tolist())
+        return tuple(self._k[O_EVS:O_EVS + 3])
 
     @lazy
     def feature_error_px(self) -> float:
-        return float(self._k[O_FERR])
+        return self._k[O_FERR]
 
     @lazy
     def _occlusion_features(self) -> tuple:
-        return tuple(self._k[O_FEAT:O_FEAT + 5].tolist())
+        return tuple(self._k[O_FEAT:O_FEAT + 5])
 
     @lazy
     def qdot_vs(self):
         k = self._k
-        return k[O_QVS:O_QVS + 3].copy() if k[O_VS_OK] else self._python("qdot_vs")   # singular: it raises
+        return np.array(k[O_QVS:O_QVS + 3]) if k[O_VS_OK] else self._python("qdot_vs")   # singular: it raises
 
     # -- occlusion (Remark 1) -------------------------------------------------------------------
     @lazy
@@ -218,7 +220,7 @@ class CompiledSnapshot(Snapshot):
 
     # -- proximity ---------------------------------------------------------------------------
     def _exact(self, at: int) -> Proximity:
-        d_coll, det, _, index, radius = self._k[at:at + 5].tolist()
+        d_coll, det, _, index, radius = self._k[at:at + 5]
         if index < 0:
             return Proximity(math.inf, 0.0, 0, NONE, 1.0)
         return Proximity(d_coll, det, sector(det), int(index), radius)
@@ -233,7 +235,7 @@ class CompiledSnapshot(Snapshot):
     def true_clearance(self) -> float:
         if not self.ctx.sonar:
             return self.nearest_proximity.d_coll
-        return float(self._k[O_EXACT])
+        return self._k[O_EXACT]
 
     @lazy
     def proximity(self) -> Proximity:
@@ -244,22 +246,34 @@ class CompiledSnapshot(Snapshot):
         if sensor is None or "sonar_readings" in self.__dict__ or not 0 <= sensor < SONAR_COUNT:
             return self._python("proximity")
         self.__dict__["_prox_compiled"] = True
-        d_coll, det, _, index, radius = self._k[O_PROX:O_PROX + 5].tolist()
+        d_coll, det, _, index, radius = self._k[O_PROX:O_PROX + 5]
         if index < 0:
             return Proximity(math.inf, 0.0, sensor, NONE, 1.0)
         return Proximity(d_coll, det, sensor, int(index), radius)
+
+    @lazy
+    def d_occ_px(self) -> float:
+        return self._k[O_OCC] * self.ctx.camera.focal_px   # the danger avoided's d_occ (occlusion)
+
+    @lazy
+    def d_coll_m(self) -> float:
+        if self.ctx.sonar:   # which reading proximity takes depends on what is known already: its own choice
+            return metres(self.proximity.d_coll)
+        at = O_EXACT if self.coll_tracked is None else O_PROX   # as proximity chooses, without its tuple
+        k = self._k
+        return metres(k[at]) if k[at + 3] >= 0 else NO_OBSTACLE_M
 
     # -- the avoidance controllers ---------------------------------------------------------------
     @lazy
     def qdot_oa(self):
         k = self._k
-        return k[O_QOA:O_QOA + 3].copy() if k[O_OA_OK] else self._python("qdot_oa")
+        return np.array(k[O_QOA:O_QOA + 3]) if k[O_OA_OK] else self._python("qdot_oa")
 
     @lazy
     def qdot_ca(self):
         k = self._k
         if k[O_CA_OK] and (not self.ctx.sonar or self._proximity_compiled()):
-            return k[O_QCA:O_QCA + 3].copy()
+            return np.array(k[O_QCA:O_QCA + 3])
         return self._python("qdot_ca")
 
     def _proximity_compiled(self) -> bool:

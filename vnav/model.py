@@ -26,7 +26,7 @@ from hybrid.points import Point, Points, takes_points
 
 from .batch import NO_OBSTACLE_M, Batch, metres, occ_tracked
 from .compiled import CompiledSnapshot
-from .sensors import NONE
+from .sensors import NONE, metres as _metres
 from .system import Context, Snapshot
 
 #: the parameters the functions of this module read, through the run's Context (vnav.system) or by name: with
@@ -170,7 +170,7 @@ def _px(value, ns):
 @takes_points
 def d_occ_px(ns):
     """``d_occ`` in pixels (section 2.4.1)."""
-    return _px(_snap(ns).occlusion.d_occ, ns)
+    return _snap(ns).d_occ_px
 
 
 @array_form(lambda b, p: np.where(b.occlusion[2] < 0, float(p["width_px"]), b.occlusion[1] * b.ctx.camera.focal_px))
@@ -194,17 +194,12 @@ def occluder(ns):
     return float(_snap(ns).occlusion.source)
 
 
-def _metres(value) -> float:
-    """A distance (m) with inf (nothing sensed) as :data:`vnav.batch.NO_OBSTACLE_M`, which a guard can compare."""
-    return float(value) if math.isfinite(value) else NO_OBSTACLE_M
-
-
 @array_form(lambda b, p: metres(b.proximity.d_coll))
 @takes_points
 def d_coll(ns):
     """Distance from the body to the surface of the obstacle collision avoidance acts on (m):
     the tracked one during an avoidance, else the nearest; NO_OBSTACLE_M (1 km) when none is sensed."""
-    return _metres(_snap(ns).proximity.d_coll)
+    return _snap(ns).d_coll_m
 
 
 def _nearer_by(tracked, near, margin: float) -> float:

@@ -16,6 +16,13 @@ import numpy as np
 FIXED = math.inf  # depth given to an image side: it does not move in the image
 #: the index of no obstacle and of no sonar sensor: the vnav models' constant NONE (vnav_base.yaml)
 NONE = -1
+#: the stand-in for "no obstacle" of :func:`vnav.model.d_coll` and :func:`vnav.model.clearance` (m)
+NO_OBSTACLE_M = 1e3
+
+
+def metres(value) -> float:
+    """A distance (m) with inf (nothing sensed) as :data:`NO_OBSTACLE_M`, which a guard can compare."""
+    return float(value) if math.isfinite(value) else NO_OBSTACLE_M
 
 
 class Occlusion(NamedTuple):

@@ -24,8 +24,8 @@ from hybrid.expressions import solve3
 from . import kernels, tasks
 from .camera import Camera, interaction_matrix
 from .robot import Geometry
-from .sensors import (Occlusion, Proximity, candidates_of, image_features, path_errors, proximity_exact, ring_echoes,
-                      select_occlusion, sonar_proximity, sonar_sensor, tracked_candidate, with_noise)
+from .sensors import (Occlusion, Proximity, candidates_of, image_features, metres, path_errors, proximity_exact,
+                      ring_echoes, select_occlusion, sonar_proximity, sonar_sensor, tracked_candidate, with_noise)
 
 
 class lazy:
@@ -362,6 +362,17 @@ class Snapshot(ControlLaws):
         x, y, theta = self._values[:3]
         return proximity_exact(x, y, theta, self.ctx.obstacles, self.ctx.geometry.body_radius,
                                only=self.coll_tracked)
+
+    # -- the two distances the weights of eq (17)-(19) read at every point ------------------------
+    @lazy
+    def d_occ_px(self) -> float:
+        """``d_occ`` of the danger avoided, in pixels (section 2.4.1)."""
+        return float(self.occlusion.d_occ) * self.ctx.camera.focal_px
+
+    @lazy
+    def d_coll_m(self) -> float:
+        """``d_coll`` of what collision avoidance acts on (m), NO_OBSTACLE_M where nothing is sensed."""
+        return metres(self.proximity.d_coll)
 
     @lazy
     def side(self) -> float:
