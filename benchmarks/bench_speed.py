@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import subprocess
 import sys
 import tempfile
@@ -198,14 +199,17 @@ def missions(repeat: int) -> None:
 
 def process(repeat: int) -> None:
     scenario = ROOT / "vnav" / "models" / "scenarios" / "test1.yaml"
+    # as an installed package runs: with the byte-code cache, whatever this shell says (without it, every
+    # process compiles the project's modules from source again, a quarter of a second more here)
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp, "m.json")
         command = [sys.executable, "-m", "vnav.cli", "run", str(scenario), "--strategy", "dynamical", "--json",
                    str(out)]
         _, (wall, imports, bare) = best_of_each(
-            repeat, lambda: subprocess.run(command, cwd=ROOT, check=True, capture_output=True),
-            lambda: subprocess.run([sys.executable, "-c", "import vnav.cli"], cwd=ROOT, check=True),
-            lambda: subprocess.run([sys.executable, "-c", "pass"], cwd=ROOT, check=True))
+            repeat, lambda: subprocess.run(command, cwd=ROOT, check=True, capture_output=True, env=env),
+            lambda: subprocess.run([sys.executable, "-c", "import vnav.cli"], cwd=ROOT, check=True, env=env),
+            lambda: subprocess.run([sys.executable, "-c", "pass"], cwd=ROOT, check=True, env=env))
     from vnav.study.metrics import run_metrics
     from vnav.runner import run
     ran = []   # the mission's (scenario, trace), which its metrics read in the same round
