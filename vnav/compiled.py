@@ -260,7 +260,7 @@ class CompiledSnapshot(Snapshot):
         if self.ctx.sonar:   # which reading proximity takes depends on what is known already: its own choice
             return metres(self.proximity.d_coll)
         at = O_EXACT if self.coll_tracked is None else O_PROX   # as proximity chooses, without its tuple
-        k = self._k
+        k = self._k   # at: d_coll, θ_det, sensor, obstacle (< 0: none sensed), radius + body
         return metres(k[at]) if k[at + 3] >= 0 else NO_OBSTACLE_M
 
     # -- the avoidance controllers ---------------------------------------------------------------

@@ -18,13 +18,11 @@ guard here that makes its change an event (``occ_switch``, ``coll_switch``,
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from hybrid.points import Point, Points, takes_points
 
-from .batch import NO_OBSTACLE_M, Batch, metres, occ_tracked
+from .batch import Batch, metres, occ_tracked
 from .compiled import CompiledSnapshot
 from .sensors import NONE, metres as _metres
 from .system import Context, Snapshot
