@@ -233,6 +233,8 @@ def sector(det: float) -> int:
     """The sensor of the ring nearest the direction ``det`` (rad from the heading): the ``sensor`` of an exact
     Proximity, halves rounded to even as Python rounds."""
     return int(round(det / (2 * math.pi / SONAR_COUNT))) % SONAR_COUNT
+
+
 #: m: a disc whose nearest point lies this much beyond the best echo so far, or beyond the range, cannot give
 #: a nearer echo (a reading off a disc is never below its nearest point's distance; this covers the rounding)
 NEARER_SLACK = 1e-9
